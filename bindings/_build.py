@@ -1,0 +1,62 @@
+"""cffi API-mode, out-of-line build of ``bindings._drm``: the runtime plus every generated model.
+
+The cdef is read from the real headers (the part between ``cffi-begin`` and ``cffi-end``
+markers), never copied by hand. setup.py names this file in ``cffi_modules``.
+"""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from cffi import FFI
+
+ROOT = Path(__file__).resolve().parent.parent
+RUNTIME = ROOT / "runtime"
+GENERATED = ROOT / "generated"
+
+_DEFINE = re.compile(r"^\s*#define\s+\w+\s+-?\d+\s*$")
+
+
+def cdef_of(header: Path) -> str:
+    text = header.read_text()
+    try:
+        block = text.split("/* cffi-begin */", 1)[1].split("/* cffi-end */", 1)[0]
+    except IndexError as exc:
+        raise RuntimeError(f"{header}: no cffi-begin/cffi-end block") from exc
+    # cffi parses declarations only; integer #defines it understands, other directives it does not
+    keep = [line for line in block.splitlines() if not line.lstrip().startswith("#") or _DEFINE.match(line)]
+    return "\n".join(keep) + "\n"
+
+
+def model_dirs() -> list[Path]:
+    return sorted(p.parent for p in GENERATED.glob("*/manifest.json"))
+
+
+def make_builder() -> FFI:
+    models = model_dirs()
+    if not models:
+        raise RuntimeError(f"no generated models under {GENERATED}: run `make codegen`")
+    ffi = FFI()
+    text = cdef_of(RUNTIME / "drm_model.h") + cdef_of(RUNTIME / "drm.h")
+    for d in models:
+        text += cdef_of(d / f"{d.name}_model.h")
+    ffi.cdef(text)
+    includes = "\n".join(['#include "drm.h"'] + [f'#include "{d.name}_model.h"' for d in models])
+    sources = sorted(str(p.relative_to(ROOT)) for p in RUNTIME.glob("*.c"))
+    for d in models:
+        sources += sorted(str(p.relative_to(ROOT)) for p in d.glob("*.c"))
+    ffi.set_source(
+        "bindings._drm",
+        includes,
+        sources=sources,
+        include_dirs=[str(RUNTIME.relative_to(ROOT))] + [str(d.relative_to(ROOT)) for d in models],
+        # CasADi's emitted kernels leave iw, w and mem unused
+        extra_compile_args=["-std=c99", "-O2", "-Wno-unused-parameter"],
+    )
+    return ffi
+
+
+ffibuilder = make_builder()
+
+if __name__ == "__main__":
+    ffibuilder.compile(verbose=True)

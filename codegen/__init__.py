@@ -1,0 +1,1 @@
+"""Robot descriptions -> CasADi expressions -> C (see emit.py)."""

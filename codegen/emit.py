@@ -1,0 +1,233 @@
+"""The collector: gathers every kernel of a model, generates them together as C, and writes the
+model table and the manifest.
+
+For a model ``<m>`` it writes, into ``<out>/<m>/``:
+- ``<m>.c``, ``<m>.h``: what CasADi's CodeGenerator emits (dense inputs and outputs);
+- ``<m>_model.c``, ``<m>_model.h``: a read-only ``drm_model`` table (runtime/drm_model.h) pointing at those
+  kernels, so the runtime and the bindings find them by kind and point;
+- ``manifest.json``: dims, kernels and their shapes, CasADi's version, hashes of the description
+  and of the codegen sources.
+
+No timestamps and no absolute paths go into any of them: regenerating gives identical bytes.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+
+from . import dynamics as dyn
+from .robot import Robot
+
+# kernel kinds, shared with runtime/drm_model.h (DRM_KERNEL_*); the order is the enum's
+KINDS = (
+    "mass_matrix",
+    "bias",
+    "gravity",
+    "point_positions",
+    "link_poses",
+    "com",
+    "com_jacobian",
+    "com_jacobian_dot_qdot",
+    "jacobian",
+    "jacobian_dot_qdot",
+    "dynamics",
+)
+
+
+@dataclass
+class Kernel:
+    kind: str
+    point: int  # index of the named point for per-point kernels, else -1
+    function: ca.Function
+
+
+def build_kernels(robot: Robot) -> list[Kernel]:
+    """CasADi Functions of every kernel of ``robot``, dense in and out."""
+    nv = robot.nv
+    m = robot.name
+    q = ca.SX.sym("q", nv)
+    qd = ca.SX.sym("qd", nv)
+    kin = dyn.forward_kinematics(robot, q)
+
+    def fn(name, ins, in_names, outs, out_names):
+        return ca.Function(f"{m}_{name}", ins, [ca.densify(o) for o in outs], in_names, out_names)
+
+    M = dyn.crba(kin)
+    h = dyn.bias(kin, qd)
+    g = dyn.gravity_forces(kin)
+    points = [p.name for p in robot.points]
+    P = ca.horzcat(*[kin.point_position(p) for p in points]) if points else ca.SX(3, 0)
+    poses = ca.horzcat(*[ca.vertcat(kin.p[k], ca.reshape(kin.R[k], 9, 1)) for k in range(nv)])
+    jac = [dyn.point_jacobian(kin, p, angular=True) for p in points]
+    jdqd = [dyn.point_jacobian_dot_qdot(kin, p, qd, angular=True) for p in points]
+    J_all = ca.vertcat(*jac) if jac else ca.SX(0, nv)
+
+    ks = [
+        Kernel("mass_matrix", -1, fn("mass_matrix", [q], ["q"], [M], ["M"])),
+        Kernel("bias", -1, fn("bias", [q, qd], ["q", "qd"], [h], ["h"])),
+        Kernel("gravity", -1, fn("gravity", [q], ["q"], [g], ["g"])),
+        Kernel("point_positions", -1, fn("point_positions", [q], ["q"], [P], ["P"])),
+        Kernel("link_poses", -1, fn("link_poses", [q], ["q"], [poses], ["poses"])),
+        Kernel("com", -1, fn("com", [q], ["q"], [dyn.com_position(kin)], ["c"])),
+        Kernel("com_jacobian", -1, fn("com_jacobian", [q], ["q"], [dyn.com_jacobian(kin)], ["J"])),
+        Kernel(
+            "com_jacobian_dot_qdot",
+            -1,
+            fn("com_jacobian_dot_qdot", [q, qd], ["q", "qd"], [dyn.com_jacobian_dot_qdot(kin, qd)], ["a"]),
+        ),
+    ]
+    for i, p in enumerate(points):
+        ks.append(Kernel("jacobian", i, fn(f"jac_{p}", [q], ["q"], [jac[i]], ["J"])))
+    for i, p in enumerate(points):
+        ks.append(Kernel("jacobian_dot_qdot", i, fn(f"jdqd_{p}", [q, qd], ["q", "qd"], [jdqd[i]], ["a"])))
+    # one call for a controller's whole cycle: M, h, g and every point Jacobian, CSE'd together
+    ks.append(
+        Kernel("dynamics", -1, fn("dynamics", [q, qd], ["q", "qd"], [M, h, g, J_all], ["M", "h", "g", "J"]))
+    )
+    return ks
+
+
+def _source_digest() -> str:
+    here = Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for path in sorted(here.glob("*.py")):
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def _shape(sp: ca.Sparsity) -> list[int]:
+    return [int(sp.size1()), int(sp.size2())]
+
+
+def manifest(robot: Robot, kernels: list[Kernel]) -> dict:
+    return {
+        "model": robot.name,
+        "nv": robot.nv,
+        "layout": "column-major, dense",
+        "casadi_version": ca.__version__,
+        "description_sha256": robot.digest(),
+        "codegen_sha256": _source_digest(),
+        "gravity": list(robot.gravity),
+        "total_mass": robot.total_mass,
+        "joints": [
+            {"name": j.name, "type": j.type, "parent": j.parent, "child": j.child, "damping": j.damping}
+            for j in robot.joints
+        ],
+        "points": [{"name": p.name, "link": p.link, "offset": list(p.offset)} for p in robot.points],
+        "notes": robot.notes,
+        "kernels": [
+            {
+                "name": k.function.name(),
+                "kind": k.kind,
+                "point": k.point,
+                "inputs": [
+                    {"name": k.function.name_in(i), "shape": _shape(k.function.sparsity_in(i))}
+                    for i in range(k.function.n_in())
+                ],
+                "outputs": [
+                    {"name": k.function.name_out(i), "shape": _shape(k.function.sparsity_out(i))}
+                    for i in range(k.function.n_out())
+                ],
+            }
+            for k in kernels
+        ],
+    }
+
+
+def _model_table(robot: Robot, kernels: list[Kernel], digest: str) -> str:
+    m = robot.name
+    lines = [
+        f"/* The {m} model table, written by codegen/emit.py: do not edit. */",
+        f'#include "{m}_model.h"',
+        f'#include "{m}.h"',
+        "",
+        f"static const char *const {m}_point_names[] = {{",
+    ]
+    lines += [f'  "{p.name}",' for p in robot.points] or ['  ""']
+    lines += ["};", "", f"static const char *const {m}_joint_names[] = {{"]
+    lines += [f'  "{j.name}",' for j in robot.joints]
+    lines += ["};", "", f"static const double {m}_damping[{robot.nv}] = {{"]
+    lines += [f"  {j.damping!r}," for j in robot.joints]
+    lines += ["};", "", f"static const drm_kernel {m}_kernels[] = {{"]
+    for k in kernels:
+        f = k.function.name()
+        lines.append(
+            f"  {{\"{f}\", DRM_KERNEL_{k.kind.upper()}, {k.point}, {k.function.n_in()}, "
+            f"{k.function.n_out()}, {f}, {f}_work}},"
+        )
+    lines += [
+        "};",
+        "",
+        f"const drm_model drm_model_{m} = {{",
+        f'  "{m}",',
+        f"  {robot.nv},",
+        f"  {len(robot.points)},",
+        f"  {len(kernels)},",
+        f"  {robot.total_mass!r},",
+        f"  {{{', '.join(repr(float(v)) for v in robot.gravity)}}},",
+        f"  {m}_joint_names,",
+        f"  {m}_point_names,",
+        f"  {m}_damping,",
+        f"  {m}_kernels,",
+        f'  "{digest}"',
+        "};",
+        "",
+        f"const drm_model *drm_model_{m}_get(void) {{ return &drm_model_{m}; }}",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _model_header(robot: Robot) -> str:
+    m = robot.name
+    guard = f"DRM_MODEL_{m.upper()}_H"
+    return "\n".join(
+        [
+            f"/* The {m} model table, written by codegen/emit.py: do not edit. */",
+            f"#ifndef {guard}",
+            f"#define {guard}",
+            '#include "drm_model.h"',
+            "#ifdef __cplusplus",
+            'extern "C" {',
+            "#endif",
+            f"/* nv = {robot.nv}; points: {', '.join(p.name for p in robot.points)} */",
+            f"extern const drm_model drm_model_{m};",
+            "/* cffi-begin */",
+            "/* the same table through a function, for FFI layers that cannot take a const's address */",
+            f"const drm_model *drm_model_{m}_get(void);",
+            "/* cffi-end */",
+            "#ifdef __cplusplus",
+            "}",
+            "#endif",
+            "#endif",
+            "",
+        ]
+    )
+
+
+def generate(robot: Robot, out_dir: str | os.PathLike) -> Path:
+    """Write the model's C, header, table and manifest into ``out_dir/<name>/``; returns it."""
+    m = robot.name
+    target = Path(out_dir) / m
+    kernels = build_kernels(robot)
+    man = manifest(robot, kernels)
+    with tempfile.TemporaryDirectory() as tmp:
+        cg = ca.CodeGenerator(f"{m}.c", {"with_header": True, "casadi_real": "double"})
+        for k in kernels:
+            cg.add(k.function)
+        cg.generate(tmp + os.sep)
+        target.mkdir(parents=True, exist_ok=True)
+        for name in (f"{m}.c", f"{m}.h"):
+            shutil.copyfile(Path(tmp) / name, target / name)
+    (target / f"{m}_model.c").write_text(_model_table(robot, kernels, man["description_sha256"]))
+    (target / f"{m}_model.h").write_text(_model_header(robot))
+    (target / "manifest.json").write_text(json.dumps(man, indent=2, sort_keys=True) + "\n")
+    return target

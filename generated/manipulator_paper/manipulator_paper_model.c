@@ -1,0 +1,60 @@
+/* The manipulator_paper model table, written by codegen/emit.py: do not edit. */
+#include "manipulator_paper_model.h"
+#include "manipulator_paper.h"
+
+static const char *const manipulator_paper_point_names[] = {
+  "tip1",
+  "tip2",
+  "tip3",
+  "tip4",
+};
+
+static const char *const manipulator_paper_joint_names[] = {
+  "q1",
+  "q2",
+  "q3",
+  "q4",
+};
+
+static const double manipulator_paper_damping[4] = {
+  2.0,
+  2.0,
+  2.0,
+  2.0,
+};
+
+static const drm_kernel manipulator_paper_kernels[] = {
+  {"manipulator_paper_mass_matrix", DRM_KERNEL_MASS_MATRIX, -1, 1, 1, manipulator_paper_mass_matrix, manipulator_paper_mass_matrix_work},
+  {"manipulator_paper_bias", DRM_KERNEL_BIAS, -1, 2, 1, manipulator_paper_bias, manipulator_paper_bias_work},
+  {"manipulator_paper_gravity", DRM_KERNEL_GRAVITY, -1, 1, 1, manipulator_paper_gravity, manipulator_paper_gravity_work},
+  {"manipulator_paper_point_positions", DRM_KERNEL_POINT_POSITIONS, -1, 1, 1, manipulator_paper_point_positions, manipulator_paper_point_positions_work},
+  {"manipulator_paper_link_poses", DRM_KERNEL_LINK_POSES, -1, 1, 1, manipulator_paper_link_poses, manipulator_paper_link_poses_work},
+  {"manipulator_paper_com", DRM_KERNEL_COM, -1, 1, 1, manipulator_paper_com, manipulator_paper_com_work},
+  {"manipulator_paper_com_jacobian", DRM_KERNEL_COM_JACOBIAN, -1, 1, 1, manipulator_paper_com_jacobian, manipulator_paper_com_jacobian_work},
+  {"manipulator_paper_com_jacobian_dot_qdot", DRM_KERNEL_COM_JACOBIAN_DOT_QDOT, -1, 2, 1, manipulator_paper_com_jacobian_dot_qdot, manipulator_paper_com_jacobian_dot_qdot_work},
+  {"manipulator_paper_jac_tip1", DRM_KERNEL_JACOBIAN, 0, 1, 1, manipulator_paper_jac_tip1, manipulator_paper_jac_tip1_work},
+  {"manipulator_paper_jac_tip2", DRM_KERNEL_JACOBIAN, 1, 1, 1, manipulator_paper_jac_tip2, manipulator_paper_jac_tip2_work},
+  {"manipulator_paper_jac_tip3", DRM_KERNEL_JACOBIAN, 2, 1, 1, manipulator_paper_jac_tip3, manipulator_paper_jac_tip3_work},
+  {"manipulator_paper_jac_tip4", DRM_KERNEL_JACOBIAN, 3, 1, 1, manipulator_paper_jac_tip4, manipulator_paper_jac_tip4_work},
+  {"manipulator_paper_jdqd_tip1", DRM_KERNEL_JACOBIAN_DOT_QDOT, 0, 2, 1, manipulator_paper_jdqd_tip1, manipulator_paper_jdqd_tip1_work},
+  {"manipulator_paper_jdqd_tip2", DRM_KERNEL_JACOBIAN_DOT_QDOT, 1, 2, 1, manipulator_paper_jdqd_tip2, manipulator_paper_jdqd_tip2_work},
+  {"manipulator_paper_jdqd_tip3", DRM_KERNEL_JACOBIAN_DOT_QDOT, 2, 2, 1, manipulator_paper_jdqd_tip3, manipulator_paper_jdqd_tip3_work},
+  {"manipulator_paper_jdqd_tip4", DRM_KERNEL_JACOBIAN_DOT_QDOT, 3, 2, 1, manipulator_paper_jdqd_tip4, manipulator_paper_jdqd_tip4_work},
+  {"manipulator_paper_dynamics", DRM_KERNEL_DYNAMICS, -1, 2, 4, manipulator_paper_dynamics, manipulator_paper_dynamics_work},
+};
+
+const drm_model drm_model_manipulator_paper = {
+  "manipulator_paper",
+  4,
+  4,
+  17,
+  4.0,
+  {0.0, -9.81, 0.0},
+  manipulator_paper_joint_names,
+  manipulator_paper_point_names,
+  manipulator_paper_damping,
+  manipulator_paper_kernels,
+  "e9a1dc06cc47ba9d8dce481df2464f99b68b2aaf722ce4e43c8fdb817e104cef"
+};
+
+const drm_model *drm_model_manipulator_paper_get(void) { return &drm_model_manipulator_paper; }

@@ -1,0 +1,301 @@
+/* linalg.c: small dense linear algebra, column-major, caller-owned memory. */
+#include <float.h>
+#include <math.h>
+#include <string.h>
+
+#include "drm.h"
+#include "internal.h"
+
+#define JACOBI_MAX_SWEEPS 80
+
+const char *drm_status_message(int status) {
+  static const char *const msg[] = {
+      "ok",
+      "a required pointer is NULL",
+      "a dimension is out of range or inconsistent",
+      "an input holds NaN or Inf",
+      "a matrix that must be symmetric positive definite is not",
+      "the workspace is too short",
+      "a generated kernel returned nonzero",
+      "the Jacobi SVD did not converge",
+      "an argument is outside its domain",
+      "no such kernel or point in the model",
+  };
+  int idx = -status;
+  if (idx < 0 || idx >= (int)(sizeof msg / sizeof msg[0])) return "unknown status";
+  return msg[idx];
+}
+
+int drm__dim_ok(int d) { return d >= 1 && d <= DRM_MAX_DIM; }
+
+int drm__all_finite(size_t count, const double *x) {
+  size_t i;
+  for (i = 0; i < count; ++i)
+    if (!isfinite(x[i])) return 0;
+  return 1;
+}
+
+int drm__rtol_ok(double rtol) { return isfinite(rtol) && rtol >= 0.0 && rtol < 1.0; }
+
+int drm_cholesky(int n, const double *A, double *L) {
+  int i, j, p;
+  if (A == NULL || L == NULL) return DRM_ERR_NULL;
+  if (!drm__dim_ok(n)) return DRM_ERR_DIM;
+  for (j = 0; j < n; ++j)
+    for (i = j; i < n; ++i)
+      if (!isfinite(A[i + (size_t)j * n])) return DRM_ERR_NONFINITE;
+  if (L != A) {
+    for (j = 0; j < n; ++j)
+      for (i = j; i < n; ++i) L[i + (size_t)j * n] = A[i + (size_t)j * n];
+  }
+  /* the matrix is decided SPD on its own scale: a pivot must stay above eps times the diagonal */
+  for (j = 0; j < n; ++j) {
+    double d = L[j + (size_t)j * n];
+    double ref = fabs(d);
+    for (p = 0; p < j; ++p) d -= L[j + (size_t)p * n] * L[j + (size_t)p * n];
+    if (!(d > 64.0 * DBL_EPSILON * ref) || !isfinite(d)) return DRM_ERR_NOT_SPD;
+    d = sqrt(d);
+    L[j + (size_t)j * n] = d;
+    for (i = j + 1; i < n; ++i) {
+      double v = L[i + (size_t)j * n];
+      for (p = 0; p < j; ++p) v -= L[i + (size_t)p * n] * L[j + (size_t)p * n];
+      L[i + (size_t)j * n] = v / d;
+    }
+  }
+  for (j = 1; j < n; ++j)
+    for (i = 0; i < j; ++i) L[i + (size_t)j * n] = 0.0;
+  return DRM_OK;
+}
+
+int drm_cholesky_solve(int n, const double *L, int nrhs, double *B) {
+  int i, j, c;
+  if (L == NULL || B == NULL) return DRM_ERR_NULL;
+  if (!drm__dim_ok(n) || !drm__dim_ok(nrhs)) return DRM_ERR_DIM;
+  if (!drm__all_finite((size_t)n * (size_t)nrhs, B)) return DRM_ERR_NONFINITE;
+  for (c = 0; c < nrhs; ++c) {
+    double *b = B + (size_t)c * n;
+    for (i = 0; i < n; ++i) {
+      double v = b[i];
+      for (j = 0; j < i; ++j) v -= L[i + (size_t)j * n] * b[j];
+      b[i] = v / L[i + (size_t)i * n];
+    }
+    for (i = n - 1; i >= 0; --i) {
+      double v = b[i];
+      for (j = i + 1; j < n; ++j) v -= L[j + (size_t)i * n] * b[j];
+      b[i] = v / L[i + (size_t)i * n];
+    }
+  }
+  return DRM_OK;
+}
+
+/* one-sided Jacobi (Hestenes) on G (r x c, r >= c): rotate column pairs until orthogonal,
+ * accumulating the rotations in V (c x c). */
+static int jacobi(int r, int c, double *G, double *V) {
+  int sweep, p, q, i;
+  memset(V, 0, sizeof(double) * (size_t)c * (size_t)c);
+  for (i = 0; i < c; ++i) V[i + (size_t)i * c] = 1.0;
+  for (sweep = 0; sweep < JACOBI_MAX_SWEEPS; ++sweep) {
+    int rotated = 0;
+    for (p = 0; p < c - 1; ++p) {
+      for (q = p + 1; q < c; ++q) {
+        double *gp = G + (size_t)p * r, *gq = G + (size_t)q * r;
+        double alpha = 0.0, beta = 0.0, gamma = 0.0, zeta, t, cs, sn;
+        for (i = 0; i < r; ++i) {
+          alpha += gp[i] * gp[i];
+          beta += gq[i] * gq[i];
+          gamma += gp[i] * gq[i];
+        }
+        if (alpha == 0.0 || beta == 0.0) continue;
+        if (fabs(gamma) <= DBL_EPSILON * sqrt(alpha) * sqrt(beta)) continue;
+        rotated = 1;
+        zeta = (beta - alpha) / (2.0 * gamma);
+        t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + hypot(1.0, zeta));
+        cs = 1.0 / hypot(1.0, t);
+        sn = cs * t;
+        for (i = 0; i < r; ++i) {
+          double a = gp[i], b = gq[i];
+          gp[i] = cs * a - sn * b;
+          gq[i] = sn * a + cs * b;
+        }
+        for (i = 0; i < c; ++i) {
+          double *vp = V + (size_t)p * c, *vq = V + (size_t)q * c;
+          double a = vp[i], b = vq[i];
+          vp[i] = cs * a - sn * b;
+          vq[i] = sn * a + cs * b;
+        }
+      }
+    }
+    if (!rotated) return DRM_OK;
+  }
+  return DRM_ERR_NO_CONVERGENCE;
+}
+
+/* normalise G's columns into Q (r x c) with s their norms; columns whose norm is negligible are
+ * replaced by unit vectors orthogonal to the others, so Q stays orthonormal */
+static void normalise_columns(int r, int c, const double *G, double *Q, double *s) {
+  int j, i, e, p;
+  for (j = 0; j < c; ++j) {
+    double nrm = 0.0;
+    for (i = 0; i < r; ++i) nrm += G[i + (size_t)j * r] * G[i + (size_t)j * r];
+    s[j] = sqrt(nrm);
+  }
+  for (j = 0; j < c; ++j) {
+    if (s[j] > 1e4 * DBL_MIN) {
+      for (i = 0; i < r; ++i) Q[i + (size_t)j * r] = G[i + (size_t)j * r] / s[j];
+    } else {
+      for (i = 0; i < r; ++i) Q[i + (size_t)j * r] = 0.0;
+    }
+  }
+  /* orthonormal completion: Gram-Schmidt of unit vectors against the columns already set */
+  for (j = 0; j < c; ++j) {
+    double *qj = Q + (size_t)j * r;
+    double nrm = 0.0;
+    for (i = 0; i < r; ++i) nrm += qj[i] * qj[i];
+    if (nrm > 0.5) continue;
+    for (e = 0; e < r; ++e) {
+      double len = 0.0;
+      for (i = 0; i < r; ++i) qj[i] = (i == e) ? 1.0 : 0.0;
+      for (p = 0; p < c; ++p) {
+        const double *qp = Q + (size_t)p * r;
+        double d = 0.0, n2 = 0.0;
+        if (p == j) continue;
+        for (i = 0; i < r; ++i) n2 += qp[i] * qp[i];
+        if (n2 < 0.5) continue;
+        for (i = 0; i < r; ++i) d += qp[i] * qj[i];
+        for (i = 0; i < r; ++i) qj[i] -= d * qp[i];
+      }
+      for (i = 0; i < r; ++i) len += qj[i] * qj[i];
+      if (len > 0.25) {
+        len = sqrt(len);
+        for (i = 0; i < r; ++i) qj[i] /= len;
+        break;
+      }
+    }
+  }
+}
+
+static void swap_cols(int r, double *X, int a, int b) {
+  int i;
+  for (i = 0; i < r; ++i) {
+    double t = X[i + (size_t)a * r];
+    X[i + (size_t)a * r] = X[i + (size_t)b * r];
+    X[i + (size_t)b * r] = t;
+  }
+}
+
+size_t drm_svd_work(int m, int n) {
+  size_t lo = (size_t)(m < n ? m : n), hi = (size_t)(m < n ? n : m);
+  if (!drm__dim_ok(m) || !drm__dim_ok(n)) return 0;
+  return hi * lo + lo * lo;
+}
+
+int drm_svd(int m, int n, const double *A, double *U, double *s, double *V, double *work, size_t nwork) {
+  int p, i, j, st;
+  double *G, *W;
+  if (A == NULL || U == NULL || s == NULL || V == NULL || work == NULL) return DRM_ERR_NULL;
+  if (!drm__dim_ok(m) || !drm__dim_ok(n)) return DRM_ERR_DIM;
+  if (nwork < drm_svd_work(m, n)) return DRM_ERR_WORKSPACE;
+  if (!drm__all_finite((size_t)m * (size_t)n, A)) return DRM_ERR_NONFINITE;
+  p = m < n ? m : n;
+  G = work;
+  W = work + (size_t)(m < n ? n : m) * (size_t)p;
+  if (m >= n) {
+    /* A V = G, so A = (G / s) diag(s) V^T */
+    memcpy(G, A, sizeof(double) * (size_t)m * (size_t)n);
+    st = jacobi(m, n, G, W);
+    if (st != DRM_OK) return st;
+    normalise_columns(m, n, G, U, s);
+    memcpy(V, W, sizeof(double) * (size_t)n * (size_t)n);
+  } else {
+    /* the same on A^T (n x m): A^T = Ug diag(s) W^T, so A = W diag(s) Ug^T */
+    for (j = 0; j < n; ++j)
+      for (i = 0; i < m; ++i) G[j + (size_t)i * n] = A[i + (size_t)j * m];
+    st = jacobi(n, m, G, W);
+    if (st != DRM_OK) return st;
+    normalise_columns(n, m, G, V, s);
+    memcpy(U, W, sizeof(double) * (size_t)m * (size_t)m);
+  }
+  /* descending order */
+  for (i = 0; i < p; ++i) {
+    int best = i;
+    for (j = i + 1; j < p; ++j)
+      if (s[j] > s[best]) best = j;
+    if (best != i) {
+      double t = s[i];
+      s[i] = s[best];
+      s[best] = t;
+      swap_cols(m, U, i, best);
+      swap_cols(n, V, i, best);
+    }
+  }
+  return DRM_OK;
+}
+
+/* the rank of a descending spectrum under a relative tolerance */
+int drm__rank(int p, const double *s, double rtol) {
+  int r = 0;
+  if (p < 1 || !(s[0] > 0.0)) return 0;
+  while (r < p && s[r] > rtol * s[0]) ++r;
+  return r;
+}
+
+size_t drm_pinv_work(int m, int n) {
+  size_t p = (size_t)(m < n ? m : n);
+  if (!drm__dim_ok(m) || !drm__dim_ok(n)) return 0;
+  return (size_t)m * p + p + (size_t)n * p + drm_svd_work(m, n);
+}
+
+int drm_pinv(int m, int n, const double *A, double rtol, double *Aplus, int *rank, double *work, size_t nwork) {
+  int p, r, i, j, c, st;
+  double *U, *s, *V;
+  if (A == NULL || Aplus == NULL || work == NULL) return DRM_ERR_NULL;
+  if (!drm__dim_ok(m) || !drm__dim_ok(n)) return DRM_ERR_DIM;
+  if (!drm__rtol_ok(rtol)) return DRM_ERR_DOMAIN;
+  if (nwork < drm_pinv_work(m, n)) return DRM_ERR_WORKSPACE;
+  p = m < n ? m : n;
+  U = work;
+  s = U + (size_t)m * p;
+  V = s + p;
+  st = drm_svd(m, n, A, U, s, V, V + (size_t)n * p, nwork - ((size_t)m * p + p + (size_t)n * p));
+  if (st != DRM_OK) return st;
+  r = drm__rank(p, s, rtol);
+  /* A+ = V_r diag(1/s_r) U_r^T */
+  for (j = 0; j < m; ++j) {
+    for (i = 0; i < n; ++i) {
+      double v = 0.0;
+      for (c = 0; c < r; ++c) v += V[i + (size_t)c * n] * U[j + (size_t)c * m] / s[c];
+      Aplus[i + (size_t)j * n] = v;
+    }
+  }
+  if (rank != NULL) *rank = r;
+  return DRM_OK;
+}
+
+size_t drm_nullspace_projector_work(int k, int n) { return drm_pinv_work(k, n); }
+
+int drm_nullspace_projector(int k, int n, const double *B, double rtol, double *P, int *rank, double *work,
+                            size_t nwork) {
+  int p, r, i, j, c, st;
+  double *U, *s, *V;
+  if (B == NULL || P == NULL || work == NULL) return DRM_ERR_NULL;
+  if (!drm__dim_ok(k) || !drm__dim_ok(n)) return DRM_ERR_DIM;
+  if (!drm__rtol_ok(rtol)) return DRM_ERR_DOMAIN;
+  if (nwork < drm_nullspace_projector_work(k, n)) return DRM_ERR_WORKSPACE;
+  p = k < n ? k : n;
+  U = work;
+  s = U + (size_t)k * p;
+  V = s + p;
+  st = drm_svd(k, n, B, U, s, V, V + (size_t)n * p, nwork - ((size_t)k * p + p + (size_t)n * p));
+  if (st != DRM_OK) return st;
+  r = drm__rank(p, s, rtol);
+  /* B+ B = V_r V_r^T, the projector onto B's row space */
+  for (j = 0; j < n; ++j) {
+    for (i = 0; i < n; ++i) {
+      double v = (i == j) ? 1.0 : 0.0;
+      for (c = 0; c < r; ++c) v -= V[i + (size_t)c * n] * V[j + (size_t)c * n];
+      P[i + (size_t)j * n] = v;
+    }
+  }
+  if (rank != NULL) *rank = r;
+  return DRM_OK;
+}

@@ -1,0 +1,114 @@
+/* model.c: evaluating a generated model's kernels with caller-owned workspace. */
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "drm.h"
+
+#define ALIGN 16u
+
+static size_t round_up(size_t x) { return (x + (ALIGN - 1u)) & ~(size_t)(ALIGN - 1u); }
+
+static int model_ok(const drm_model *m) {
+  return m != NULL && m->kernels != NULL && m->nv > 0 && m->nv <= DRM_MAX_DIM && m->nkernels > 0 &&
+         m->npoints >= 0;
+}
+
+/* the largest work sizes over every kernel of the model */
+static int max_work(const drm_model *m, size_t *arg, size_t *res, size_t *iw, size_t *w) {
+  int k;
+  *arg = *res = *iw = *w = 0;
+  for (k = 0; k < m->nkernels; ++k) {
+    drm_int a = 0, r = 0, i = 0, x = 0;
+    const drm_kernel *kr = &m->kernels[k];
+    if (kr->work == NULL || kr->eval == NULL || kr->work(&a, &r, &i, &x) != 0) return DRM_ERR_KERNEL;
+    if (a < 0 || r < 0 || i < 0 || x < 0) return DRM_ERR_KERNEL;
+    /* sz_arg can exceed n_in: size from the work query, never from n_in */
+    if ((size_t)a > *arg) *arg = (size_t)a;
+    if ((size_t)r > *res) *res = (size_t)r;
+    if ((size_t)i > *iw) *iw = (size_t)i;
+    if ((size_t)x > *w) *w = (size_t)x;
+  }
+  return DRM_OK;
+}
+
+size_t drm_work_size(const drm_model *m) {
+  size_t a, r, i, w;
+  if (!model_ok(m) || max_work(m, &a, &r, &i, &w) != DRM_OK) return 0;
+  return ALIGN + round_up(a * sizeof(double *)) + round_up(r * sizeof(double *)) + round_up(i * sizeof(drm_int)) +
+         round_up(w * sizeof(double)) + ALIGN;
+}
+
+int drm_work_init(drm_work *wk, const drm_model *m, void *buf, size_t nbytes) {
+  size_t a, r, i, w, need;
+  unsigned char *p;
+  int st;
+  if (wk == NULL || m == NULL || buf == NULL) return DRM_ERR_NULL;
+  if (!model_ok(m)) return DRM_ERR_DIM;
+  st = max_work(m, &a, &r, &i, &w);
+  if (st != DRM_OK) return st;
+  need = drm_work_size(m);
+  if (nbytes < need) return DRM_ERR_WORKSPACE;
+  p = (unsigned char *)buf;
+  p += (ALIGN - ((uintptr_t)p % ALIGN)) % ALIGN;
+  wk->arg = (const double **)(void *)p;
+  p += round_up(a * sizeof(double *));
+  wk->res = (double **)(void *)p;
+  p += round_up(r * sizeof(double *));
+  wk->iw = (drm_int *)(void *)p;
+  p += round_up(i * sizeof(drm_int));
+  wk->w = (double *)(void *)p;
+  wk->sz_arg = a;
+  wk->sz_res = r;
+  wk->sz_iw = i;
+  wk->sz_w = w;
+  return DRM_OK;
+}
+
+int drm_find_kernel(const drm_model *m, int kind, int point) {
+  int k;
+  if (m == NULL) return DRM_ERR_NULL;
+  if (!model_ok(m)) return DRM_ERR_DIM;
+  for (k = 0; k < m->nkernels; ++k) {
+    if (m->kernels[k].kind == kind && m->kernels[k].point == point) return k;
+  }
+  return DRM_ERR_NOT_FOUND;
+}
+
+int drm_find_point(const drm_model *m, const char *name) {
+  int i;
+  if (m == NULL || name == NULL) return DRM_ERR_NULL;
+  if (!model_ok(m) || (m->npoints > 0 && m->point_names == NULL)) return DRM_ERR_DIM;
+  for (i = 0; i < m->npoints; ++i) {
+    if (m->point_names[i] != NULL && strcmp(m->point_names[i], name) == 0) return i;
+  }
+  return DRM_ERR_NOT_FOUND;
+}
+
+int drm_kernel_eval(const drm_model *m, drm_work *wk, int k, const double *const *in, double *const *out) {
+  const drm_kernel *kr;
+  drm_int a = 0, r = 0, iw = 0, w = 0;
+  int i, j;
+  if (m == NULL || wk == NULL || in == NULL || out == NULL) return DRM_ERR_NULL;
+  if (!model_ok(m)) return DRM_ERR_DIM;
+  if (k < 0 || k >= m->nkernels) return DRM_ERR_NOT_FOUND;
+  kr = &m->kernels[k];
+  if (kr->work == NULL || kr->eval == NULL || kr->work(&a, &r, &iw, &w) != 0) return DRM_ERR_KERNEL;
+  if (a < kr->n_in || r < kr->n_out) return DRM_ERR_KERNEL;
+  if ((size_t)a > wk->sz_arg || (size_t)r > wk->sz_res || (size_t)iw > wk->sz_iw || (size_t)w > wk->sz_w)
+    return DRM_ERR_WORKSPACE;
+  if (wk->arg == NULL || wk->res == NULL || (iw > 0 && wk->iw == NULL) || (w > 0 && wk->w == NULL))
+    return DRM_ERR_NULL;
+  for (i = 0; i < kr->n_in; ++i) {
+    if (in[i] == NULL) return DRM_ERR_NULL;
+    /* every kernel input is a vector of nv */
+    for (j = 0; j < m->nv; ++j)
+      if (!isfinite(in[i][j])) return DRM_ERR_NONFINITE;
+  }
+  for (i = 0; i < kr->n_out; ++i)
+    if (out[i] == NULL) return DRM_ERR_NULL;
+  for (i = 0; i < (int)a; ++i) wk->arg[i] = i < kr->n_in ? in[i] : NULL;
+  for (i = 0; i < (int)r; ++i) wk->res[i] = i < kr->n_out ? out[i] : NULL;
+  if (kr->eval(wk->arg, wk->res, wk->iw, wk->w, 0) != 0) return DRM_ERR_KERNEL;
+  return DRM_OK;
+}
