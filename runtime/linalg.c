@@ -21,9 +21,10 @@ const char *drm_status_message(int status) {
       "an argument is outside its domain",
       "no such kernel or point in the model",
   };
-  int idx = -status;
-  if (idx < 0 || idx >= (int)(sizeof msg / sizeof msg[0])) return "unknown status";
-  return msg[idx];
+  const int count = (int)(sizeof msg / sizeof msg[0]);
+  /* compare before negating: -INT_MIN overflows */
+  if (status > 0 || status <= -count) return "unknown status";
+  return msg[-status];
 }
 
 int drm__dim_ok(int d) { return d >= 1 && d <= DRM_MAX_DIM; }

@@ -1,0 +1,66 @@
+# The project's commands. `make sweep` and `make test` set a fresh machine up first.
+PY      ?= .venv/bin/python
+CC      ?= cc
+STRICT  := -std=c99 -Wall -Wextra -Werror -pedantic
+# CasADi's emitted kernels leave iw, w and mem unused: the only warning relaxed, and only there
+GENFLAGS := $(STRICT) -Wno-unused-parameter
+SAN     := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
+
+MODEL_DIRS := $(patsubst %/manifest.json,%,$(wildcard generated/*/manifest.json))
+RUNTIME_SRC := $(wildcard runtime/*.c)
+GEN_SRC := $(foreach d,$(MODEL_DIRS),$(wildcard $(d)/*.c))
+INCLUDES := -Iruntime $(addprefix -I,$(MODEL_DIRS))
+TEST_BIN := runtime/tests/bin
+
+.PHONY: all setup install codegen sweep test pytest ctest ctest-sanitize cwarnings bench clean
+
+all: install
+
+setup:
+	./scripts/setup.sh
+
+# rebuild the cffi extension after C changes (fast, no network)
+install: setup
+	$(PY) -m pip install -q --no-build-isolation --no-deps -e .
+
+codegen:
+	$(PY) -m codegen --out generated
+
+sweep: install
+	$(PY) -m bindings.sweep $(ARGS)
+
+test: install cwarnings ctest pytest
+
+pytest:
+	$(PY) -m pytest -q tests
+
+# every C file, runtime and generated, compiled warning-free by gcc and by clang
+cwarnings:
+	@for cc in gcc clang; do \
+	  command -v $$cc >/dev/null || { echo "cwarnings: $$cc not found" >&2; exit 1; }; \
+	  for f in $(RUNTIME_SRC) runtime/tests/test_runtime.c; do $$cc $(STRICT) $(INCLUDES) -fsyntax-only $$f || exit 1; done; \
+	  for f in $(GEN_SRC); do $$cc $(GENFLAGS) $(INCLUDES) -fsyntax-only $$f || exit 1; done; \
+	done; echo "cwarnings: gcc and clang clean at $(STRICT)"
+
+$(TEST_BIN)/test_runtime: runtime/tests/test_runtime.c $(RUNTIME_SRC) $(GEN_SRC) $(wildcard runtime/*.h)
+	@mkdir -p $(TEST_BIN)
+	$(CC) $(STRICT) -O2 -g $(INCLUDES) -c runtime/tests/test_runtime.c -o $(TEST_BIN)/test_runtime.o
+	$(CC) $(GENFLAGS) -O2 -g $(INCLUDES) $(RUNTIME_SRC) $(GEN_SRC) $(TEST_BIN)/test_runtime.o -lcmocka -lm -o $@
+
+$(TEST_BIN)/test_runtime_san: runtime/tests/test_runtime.c $(RUNTIME_SRC) $(GEN_SRC) $(wildcard runtime/*.h)
+	@mkdir -p $(TEST_BIN)
+	$(CC) $(GENFLAGS) -O1 -g $(SAN) $(INCLUDES) $(RUNTIME_SRC) $(GEN_SRC) runtime/tests/test_runtime.c -lcmocka -lm -o $@
+
+ctest: $(TEST_BIN)/test_runtime
+	$(TEST_BIN)/test_runtime
+
+ctest-sanitize: $(TEST_BIN)/test_runtime_san
+	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 $(TEST_BIN)/test_runtime_san
+
+ctest-valgrind: $(TEST_BIN)/test_runtime
+	valgrind --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect -q $(TEST_BIN)/test_runtime
+
+-include bench/bench.mk
+
+clean:
+	rm -rf $(TEST_BIN) build bindings/_drm.c bindings/*.so

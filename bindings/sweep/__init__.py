@@ -1,0 +1,1 @@
+"""``python -m bindings.sweep [STUDY] [--out DIR]``: the paper's studies (see __main__.py)."""

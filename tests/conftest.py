@@ -1,0 +1,98 @@
+"""Shared hypothesis strategies, fixtures and profiles for the test suite.
+
+Profiles: ``ci`` (the default: no deadline, modest example counts, derandomized so a run is
+reproducible) and ``dev`` (more examples, random). Choose one with ``HYPOTHESIS_PROFILE=dev``.
+"""
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, settings
+from hypothesis import strategies as st
+
+settings.register_profile(
+    "ci",
+    deadline=None,
+    max_examples=30,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+settings.register_profile("dev", deadline=None, max_examples=200)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+MODEL_NAMES = ("manipulator", "manipulator_paper")
+
+# the paper's arm, written down independently of codegen (Section II-D)
+LENGTH = 0.3
+MASS = 1.0
+DAMPING = 2.0
+GRAVITY = 9.81
+# mass model -> (centre of mass as a fraction of the link, inertia about the COM)
+MASS_MODELS = {
+    "manipulator": (0.5, MASS * LENGTH**2 / 12.0),
+    "manipulator_paper": (1.0, MASS * LENGTH**2 / 12.0),
+}
+
+
+def _import_bindings(retries: int = 5):
+    """The cffi extension may be rebuilt concurrently by another process: retry an import that
+    fails transiently."""
+    last = None
+    for _ in range(retries):
+        try:
+            import bindings  # noqa: F401
+
+            return bindings
+        except ImportError as exc:  # pragma: no cover - only while a rebuild is in flight
+            last = exc
+            time.sleep(1.0)
+    raise last
+
+
+_import_bindings()
+
+
+# -- strategies -------------------------------------------------------------------------------------
+def finite_floats(lo: float, hi: float) -> st.SearchStrategy[float]:
+    return st.floats(lo, hi, allow_nan=False, allow_infinity=False, allow_subnormal=False)
+
+
+def configurations(nv: int = 4, bound: float = np.pi) -> st.SearchStrategy[np.ndarray]:
+    """Joint positions q (nv,) with |q_i| <= bound [rad]."""
+    return st.lists(finite_floats(-bound, bound), min_size=nv, max_size=nv).map(np.array)
+
+
+def velocities(nv: int = 4, bound: float = 3.0) -> st.SearchStrategy[np.ndarray]:
+    """Joint velocities q' (nv,) with |q'_i| <= bound [rad/s]."""
+    return st.lists(finite_floats(-bound, bound), min_size=nv, max_size=nv).map(np.array)
+
+
+def generic_configurations(nv: int = 4, margin: float = 0.15) -> st.SearchStrategy[np.ndarray]:
+    """Configurations at least ``margin`` rad away from the arm's singular set (q2, q3, q4 not
+    near 0 or +-pi), where the task Jacobians keep full rank with a modest condition number."""
+
+    def ok(q):
+        rel = np.abs(np.asarray(q[1:]))
+        return bool(np.all((rel > margin) & (rel < np.pi - margin)))
+
+    return configurations(nv).filter(ok)
+
+
+def seeds() -> st.SearchStrategy[int]:
+    return st.integers(0, 2**32 - 1)
+
+
+# -- fixtures ---------------------------------------------------------------------------------------
+@pytest.fixture(scope="session")
+def models():
+    from bindings import Model
+
+    return {name: Model(name) for name in MODEL_NAMES}
+
+
+@pytest.fixture(scope="session", params=MODEL_NAMES)
+def model(request, models):
+    return models[request.param]
