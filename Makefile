@@ -12,24 +12,36 @@ GEN_SRC := $(foreach d,$(MODEL_DIRS),$(wildcard $(d)/*.c))
 INCLUDES := -Iruntime $(addprefix -I,$(MODEL_DIRS))
 TEST_BIN := runtime/tests/bin
 
-.PHONY: all setup install codegen sweep test pytest ctest ctest-sanitize cwarnings bench clean
+.PHONY: all setup develop bench-setup codegen sweep test pytest ctest ctest-sanitize cwarnings bench clean lib install ctest-threads fuzz fuzz-ci
 
-all: install
+all: develop
 
-setup:
+# setup runs once per version of its inputs (a stamp in .venv); set-up by hand: ./scripts/setup.sh
+SETUP_STAMP := .venv/.setup-$(shell cat pyproject.toml setup.py scripts/setup.sh 2>/dev/null | cksum | cut -d' ' -f1)
+setup: $(SETUP_STAMP)
+$(SETUP_STAMP):
 	./scripts/setup.sh
+	@rm -f .venv/.setup-*
+	touch $@
 
-# rebuild the cffi extension after C changes (fast, no network)
-install: setup
+# the cffi extension, rebuilt (no network) whenever a C source or header changes
+EXT := bindings/_drm.abi3.so
+develop: setup $(EXT)
+$(EXT): $(RUNTIME_SRC) $(GEN_SRC) $(wildcard runtime/*.h) $(wildcard generated/*/*.h) bindings/_build.py setup.py | setup
 	$(PY) -m pip install -q --no-build-isolation --no-deps -e .
+	@touch $@
+
+# the benchmarks' extra dependencies (Pinocchio's C++ needs Eigen's and urdfdom's headers)
+bench-setup: develop
+	DRM_EXTRAS=bench ./scripts/setup.sh
 
 codegen:
 	$(PY) -m codegen --out generated
 
-sweep: install
+sweep: develop
 	$(PY) -m bindings.sweep $(ARGS)
 
-test: install cwarnings ctest pytest
+test: develop cwarnings ctest ctest-threads pytest
 
 pytest:
 	$(PY) -m pytest -q tests
@@ -61,6 +73,9 @@ ctest-valgrind: $(TEST_BIN)/test_runtime
 	valgrind --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect -q $(TEST_BIN)/test_runtime
 
 -include bench/bench.mk
+bench: bench-setup
+-include mk/lib.mk
+-include mk/fuzz.mk
 
 clean:
 	rm -rf $(TEST_BIN) build bindings/_drm.c bindings/*.so

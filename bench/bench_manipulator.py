@@ -60,45 +60,49 @@ def grid(step_deg: float):
 # -- the numpy peer -------------------------------------------------------------------------------
 class PlanarArm:
     """Closed-form M(q) and tip Jacobians of a planar serial arm of identical links (relative joint
-    angles about z), vectorised over a stack of configurations. Link i: length l, mass m, centre
-    of mass at c l from its joint, inertia I about the centre of mass."""
+    angles about z), vectorised over a stack of configurations Q (N, n). Link k: length l, mass m,
+    centre of mass at c l from its joint, inertia I about the centre of mass.
+
+    With absolute angles th = Q @ triu(1) and u_p = (-sin th_p, cos th_p):
+    - tip of link j: column i of its (x, y) Jacobian is sum_{p=i..j} l u_p, so J = [-s; c] @ T_j
+      with the constant T_j[p, i] = l for i <= p <= j;
+    - COM of link k: column i is sum_p W[k, p, i] u_p, W = l for i <= p < k, c l for p = k >= i;
+      M = sum_k m Jc_k^T Jc_k + I Jw_k^T Jw_k, so M_ij = sum_{p,r} G[p, r, i, j] cos(th_p - th_r)
+      + I #{k >= max(i, j)}, one (N, n^2) @ (n^2, n^2) product with constant G.
+    """
 
     def __init__(self, n: int, length: float, mass: float, com_fraction: float, inertia: float):
         self.n, self.l, self.m, self.c, self.I = n, length, mass, com_fraction, inertia
-        # U[i, k] = 1 if joint i moves link k (i <= k): absolute angles theta = q @ U
         self.U = np.triu(np.ones((n, n)))
+        idx = np.arange(n)
+        self.T = [length * ((idx[None, :] <= idx[:, None]) & (idx[:, None] <= j)) for j in range(n)]
+        W = np.zeros((n, n, n))  # W[k, p, i]
+        for k in range(n):
+            for i in range(k + 1):
+                W[k, i:k, i] = length
+                W[k, k, i] = com_fraction * length
+        self.G = (mass * np.einsum("kpi,krj->prij", W, W)).reshape(n * n, n * n)
+        self.M0 = inertia * (n - np.maximum(idx[:, None], idx[None, :]))
 
     def _trig(self, Q):
         th = Q @ self.U  # (N, n) absolute link angles
         return np.cos(th), np.sin(th)
 
     def tip_jacobian(self, Q, link: int, trig=None):
-        """(N, 2, n) x, y rows of the Jacobian of link ``link``'s tip (0-based link index):
-        column i = sum_{k=i..link} l (-sin th_k, cos th_k) for i <= link, else 0."""
+        """(N, 2, n) x, y rows of the Jacobian of link ``link``'s tip (0-based link index)."""
         c, s = self._trig(Q) if trig is None else trig
-        N, n, l = Q.shape[0], self.n, self.l
-        J = np.zeros((N, 2, n))
-        # suffix sums over k = i..link
-        J[:, 0, : link + 1] = -l * np.cumsum(s[:, link::-1], axis=1)[:, ::-1]
-        J[:, 1, : link + 1] = l * np.cumsum(c[:, link::-1], axis=1)[:, ::-1]
+        J = np.empty((Q.shape[0], 2, self.n))
+        np.matmul(s, self.T[link], out=J[:, 0])
+        np.negative(J[:, 0], out=J[:, 0])
+        np.matmul(c, self.T[link], out=J[:, 1])
         return J
 
     def mass_matrix(self, Q, trig=None):
-        """(N, n, n): M = sum_k m Jc_k^T Jc_k + I Jw_k^T Jw_k, Jc_k the COM Jacobian of link k
-        (column i <= k: sum_{p=i..k-1} l (-s_p, c_p) + c l (-s_k, c_k)), Jw_k = [1 .. 1 0 .. 0]."""
+        """(N, n, n) joint-space inertia."""
         c, s = self._trig(Q) if trig is None else trig
-        N, n, l = Q.shape[0], self.n, self.l
-        M = np.zeros((N, n, n))
-        for k in range(n):
-            Jc = np.zeros((N, 2, n))
-            if k > 0:
-                Jc[:, 0, :k] = -l * np.cumsum(s[:, k - 1::-1], axis=1)[:, ::-1]
-                Jc[:, 1, :k] = l * np.cumsum(c[:, k - 1::-1], axis=1)[:, ::-1]
-            Jc[:, 0, : k + 1] -= self.c * l * s[:, k : k + 1]
-            Jc[:, 1, : k + 1] += self.c * l * c[:, k : k + 1]
-            M += self.m * np.matmul(Jc.transpose(0, 2, 1), Jc)
-            M[:, : k + 1, : k + 1] += self.I
-        return M
+        N, n = Q.shape[0], self.n
+        C = c[:, :, None] * c[:, None, :] + s[:, :, None] * s[:, None, :]  # cos(th_p - th_r)
+        return (C.reshape(N, n * n) @ self.G).reshape(N, n, n) + self.M0
 
     def dynamics(self, Q, j: int, hand: int):
         trig = self._trig(Q)
@@ -155,6 +159,31 @@ def _load_model(name: str, attempts: int = 5):
             for mod in [k for k in sys.modules if k == "bindings" or k.startswith("bindings.")]:
                 del sys.modules[mod]
             time.sleep(2.0)
+
+
+def _stale_extension(model, model_name: str) -> str:
+    """A warning if the compiled extension looks stale: a runtime C file newer than it, or a model
+    table whose description hash differs from generated/<model>/manifest.json."""
+    why = []
+    try:
+        from bindings import _drm
+
+        built = Path(_drm.__file__).stat().st_mtime
+        newer = sorted(p.name for p in (ROOT / "runtime").glob("*.[ch]") if p.stat().st_mtime > built)
+        if newer:
+            why.append(f"runtime/{{{','.join(newer)}}} newer than the extension")
+    except (ImportError, OSError, AttributeError):
+        pass
+    try:
+        manifest = json.loads((ROOT / "generated" / model_name / "manifest.json").read_text())
+        if manifest.get("description_sha256") != model.description_sha256:
+            why.append(f"generated/{model_name} describes another model than the extension's")
+    except (OSError, ValueError):
+        pass
+    if not why:
+        return ""
+    return ("WARNING: the bindings extension may be stale (" + "; ".join(why) + "): the C sweep may time "
+            "old code; rebuild with `.venv/bin/pip install -q --no-build-isolation -e .`")
 
 
 def _arm_for(model_name: str) -> PlanarArm:
@@ -280,6 +309,9 @@ def main(argv=None) -> int:
           f"median of {args.repeat} runs")
     print(f"  {platform.python_implementation()} {platform.python_version()}, {platform.machine()}, "
           f"{os.cpu_count()} CPUs; {_blas_info()}")
+    stale = _stale_extension(model, args.model)
+    if stale:
+        print(stale)
     print()
     print("agreement with the C sweep (max over the grid of |a-b|/max(|a|,|b|); max |a-b| / max |C|):")
     for name, (pw, nrm) in agree.items():

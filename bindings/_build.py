@@ -37,11 +37,11 @@ def make_builder() -> FFI:
     if not models:
         raise RuntimeError(f"no generated models under {GENERATED}: run `make codegen`")
     ffi = FFI()
-    text = cdef_of(RUNTIME / "drm_model.h") + cdef_of(RUNTIME / "drm.h")
+    text = cdef_of(RUNTIME / "drm_model.h") + cdef_of(RUNTIME / "drm.h") + cdef_of(RUNTIME / "walker.h")
     for d in models:
         text += cdef_of(d / f"{d.name}_model.h")
     ffi.cdef(text)
-    includes = "\n".join(['#include "drm.h"'] + [f'#include "{d.name}_model.h"' for d in models])
+    includes = "\n".join(['#include "drm.h"', '#include "walker.h"'] + [f'#include "{d.name}_model.h"' for d in models])
     sources = sorted(str(p.relative_to(ROOT)) for p in RUNTIME.glob("*.c"))
     for d in models:
         sources += sorted(str(p.relative_to(ROOT)) for p in d.glob("*.c"))

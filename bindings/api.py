@@ -92,6 +92,8 @@ def _work(count: int) -> np.ndarray:
 
 
 def _rtol(rtol) -> float:
+    if isinstance(rtol, bool) or not isinstance(rtol, (int, float, np.integer, np.floating)):
+        raise ValueError(f"rtol: expected a number in [0, 1), got {rtol!r}")
     r = float(rtol)
     if not (np.isfinite(r) and 0.0 <= r < 1.0):
         raise ValueError(f"rtol: must lie in [0, 1), got {rtol!r}")
@@ -200,8 +202,16 @@ class Model:
             return None
         if isinstance(rows, str):
             rows = [rows] if rows in ROWS else list(rows)
+        elif isinstance(rows, (int, np.integer)) and not isinstance(rows, bool):
+            rows = [rows]
+        try:
+            rows = list(rows)
+        except TypeError:
+            raise ValueError(f"rows: expected names such as 'xy' or indices 0..5, got {rows!r}") from None
         out = []
         for r in rows:
+            if isinstance(r, (bool, np.bool_)):
+                raise ValueError(f"rows: {r!r} is a bool, not a row 0..5")
             if isinstance(r, str):
                 if r not in ROWS:
                     raise ValueError(f"rows: unknown row {r!r}; use {sorted(ROWS)} or 0..5")
@@ -254,6 +264,9 @@ class Model:
         if Qa.shape[1] != self.nv:
             raise ValueError(f"Q: expected shape (count, {self.nv}), got {Qa.shape}")
         rj, rn = self._rows(rows_j), self._rows(rows_n)
+        for name, rows in (("rows_j", rj), ("rows_n", rn)):
+            if len(rows) > 6:
+                raise ValueError(f"{name}: at most 6 rows of a point's 6-row Jacobian, got {len(rows)}")
         spec = ffi.new("drm_map_spec *")
         spec.point_j, spec.point_n = self.point_index(point_j), self.point_index(point_n)
         spec.m, spec.k = len(rj), len(rn)
@@ -369,11 +382,17 @@ def analyze(A, rtol=DEFAULT_RTOL) -> Ellipsoid:
     return Ellipsoid(a.copy(), s, _back(axes), int(e.rank), float(e.measure), float(e.volume))
 
 
-def _task_shapes(M, Jj, Jn):
+def _task_shapes(M, Jj, Jn, need_jn: bool = False):
     Ma = _matrix(M, "M")
     n = Ma.shape[0]
     if Ma.shape != (n, n):
         raise ValueError(f"M: expected a square matrix, got {Ma.shape}")
+    # the C side reads M's lower triangle only: an asymmetric M would silently be another matrix
+    scale = float(np.max(np.abs(Ma))) if Ma.size else 0.0
+    if not np.allclose(Ma, Ma.T, rtol=0.0, atol=1e-12 * scale):
+        raise ValueError("M: must be symmetric (to 1e-12 of its largest entry)")
+    if need_jn and Jn is None:
+        raise ValueError("Jn: the hand task's Jacobian is required")
     Ja = _matrix(Jj, "Jj")
     if Ja.shape[1] != n:
         raise ValueError(f"Jj: expected shape (m, {n}), got {Ja.shape}")
@@ -422,7 +441,7 @@ def drm(M, Jj, Jn, rtol=DEFAULT_RTOL, jdqd_j=None, jdqd_n=None, rnd=None) -> Ell
     M (n, n) SPD; Jj (m, n) the measured link's task Jacobian; Jn (k, n) the hand's. Give all of
     jdqd_j (m,) = J_j' q', jdqd_n (k,) = J_n' q' and rnd (k,) = the hand's desired acceleration to
     get eq. (13)'s offset o, with r_j'' = o + A_j l1."""
-    Ma, Ja, Na = _task_shapes(M, Jj, Jn)
+    Ma, Ja, Na = _task_shapes(M, Jj, Jn, need_jn=True)
     m, n = Ja.shape
     k = Na.shape[0]
     extras = (jdqd_j, jdqd_n, rnd)

@@ -6,7 +6,8 @@ For a model ``<m>`` it writes, into ``<out>/<m>/``:
 - ``<m>_model.c``, ``<m>_model.h``: a read-only ``drm_model`` table (runtime/drm_model.h) pointing at those
   kernels, so the runtime and the bindings find them by kind and point;
 - ``manifest.json``: dims, kernels and their shapes, CasADi's version, hashes of the description
-  and of the codegen sources.
+  and of the codegen sources;
+- ``<m>.urdf``: the description as URDF (codegen/urdf.py), for Pinocchio and MuJoCo cross-checks.
 
 No timestamps and no absolute paths go into any of them: regenerating gives identical bytes.
 """
@@ -24,6 +25,7 @@ import casadi as ca
 
 from . import dynamics as dyn
 from .robot import Robot
+from .urdf import write_urdf
 
 # kernel kinds, shared with runtime/drm_model.h (DRM_KERNEL_*); the order is the enum's
 KINDS = (
@@ -38,6 +40,7 @@ KINDS = (
     "jacobian",
     "jacobian_dot_qdot",
     "dynamics",
+    "mass_jacobians",
 )
 
 
@@ -91,6 +94,10 @@ def build_kernels(robot: Robot) -> list[Kernel]:
     ks.append(
         Kernel("dynamics", -1, fn("dynamics", [q, qd], ["q", "qd"], [M, h, g, J_all], ["M", "h", "g", "J"]))
     )
+    # what the measures need at one configuration, without h and g: the sweeps' kernel (a model
+    # may leave it out to save compile time; drm_reconfiguration_map then calls M and J apart)
+    if robot.notes.get("mass_jacobians_kernel", True):
+        ks.append(Kernel("mass_jacobians", -1, fn("mass_jacobians", [q], ["q"], [M, J_all], ["M", "J"])))
     return ks
 
 
@@ -230,4 +237,5 @@ def generate(robot: Robot, out_dir: str | os.PathLike) -> Path:
     (target / f"{m}_model.c").write_text(_model_table(robot, kernels, man["description_sha256"]))
     (target / f"{m}_model.h").write_text(_model_header(robot))
     (target / "manifest.json").write_text(json.dumps(man, indent=2, sort_keys=True) + "\n")
+    write_urdf(robot, target / f"{m}.urdf")
     return target

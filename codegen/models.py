@@ -1,9 +1,16 @@
 """Every model that ``make codegen`` writes, by name: a builder returning its ``Robot``."""
 from __future__ import annotations
 
-from . import manipulator_model
+from . import humanoid_model, manipulator_model
 
 MODELS = {
     "manipulator": lambda: manipulator_model.build("rod"),
     "manipulator_paper": lambda: manipulator_model.build("paper"),
+    # the paper's humanoid (codegen/humanoid_model.py, docs/humanoid.md) on its right foot: toe
+    # contact (18 DOF), foot flat (17 DOF), extended with the toe link's translations (21 DOF).
+    # Left support is the mirror image, q_left = S q_right (humanoid_model.mirror_signs): its
+    # description is humanoid_model.build("left", ...), not generated to halve the C to compile.
+    "humanoid_r_toe": lambda: humanoid_model.build("right", "toe"),
+    "humanoid_r_flat": lambda: humanoid_model.build("right", "flat"),
+    "humanoid_r_ext": lambda: humanoid_model.build("right", "extended"),
 }

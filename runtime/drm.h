@@ -1,17 +1,34 @@
 /* drm.h: dense linear algebra and the manipulability measures of the paper (DME, RME, DRM).
  *
  * Conventions for every function here:
- * - matrices are dense and column-major: element (i, j) of an (r x c) matrix X is X[i + j r];
- * - the caller owns all memory: each function that needs scratch takes `work` with its length
- *   `nwork` in doubles, and a companion `*_work(...)` says how many it needs;
- * - the return value is a status: DRM_OK (0) or a negative enum drm_status; outputs are only
- *   written when the status is DRM_OK;
- * - inputs must be finite (DRM_ERR_NONFINITE otherwise); dimensions must lie in 1..DRM_MAX_DIM;
+ * - layout: matrices are dense and column-major, without padding: element (i, j) of an (r x c)
+ *   matrix X is X[i + j r]; a vector (r) is r consecutive doubles. Shapes are written next to
+ *   each argument as (rows x columns). Inputs are const and only read; outputs must not overlap
+ *   inputs or each other unless a function says so (only drm_cholesky's L may alias A).
+ * - workspace: the caller owns all memory. A function that needs scratch takes `work`, `nwork`
+ *   (a length in doubles, any alignment of double), and has a companion `*_work(dims)` that
+ *   returns how many doubles it needs (0 for dimensions out of range). The sizes depend only on
+ *   the dimensions: query them once at set-up and size static buffers from them; none of the
+ *   queries taking dimensions exceeds 4 (n + m + k)^2 doubles (a test holds them to it). A shorter `nwork` gives DRM_ERR_WORKSPACE; work's contents on entry
+ *   do not matter and are garbage on return.
+ * - status: every function returns DRM_OK (0) or a negative enum drm_status, and checks its
+ *   arguments before computing anything: a NULL required pointer gives DRM_ERR_NULL, a dimension
+ *   outside 1..DRM_MAX_DIM DRM_ERR_DIM, an input holding NaN or Inf DRM_ERR_NONFINITE. On DRM_OK
+ *   every output is finite: a result too large for a double gives DRM_ERR_OVERFLOW instead. On
+ *   any error the outputs' contents are unspecified (they may be partly written).
  * - `rtol` is the explicit rank tolerance: singular values sigma_i <= rtol * sigma_1 count as
- *   zero; it must lie in [0, 1).
+ *   zero; it must lie in [0, 1) (DRM_ERR_DOMAIN otherwise). 0 counts every nonzero value.
+ * - units and frames: the functions are plain linear algebra and keep whatever units and frame
+ *   their inputs have. With the model kernels' outputs (drm_model.h: SI units, Jacobian rows in
+ *   world-aligned axes at the point) E and A_j map a torque [N m] to a task acceleration
+ *   [m/s^2] (their entries in m/s^2 per N m = 1/(kg m)), R maps joint rates [rad/s] to task
+ *   velocity [m/s] (entries in m/rad), in the frame of the Jacobian rows given; a measure (DMM,
+ *   RMM, DRMM) is a product of r singular values, in those units to the power r.
+ * - threads: no globals and no hidden state; calls with distinct outputs and workspaces may run
+ *   concurrently (the model tables are read-only). No function allocates, prints or exits.
  *
  * Symbols: n generalized coordinates; m rows of the measured link's task (J_j is m x n); k rows
- * of the hand task (J_n is k x n); M the (n x n) inertia matrix.
+ * of the hand task (J_n is k x n); M the (n x n) inertia matrix, symmetric positive definite.
  */
 #ifndef DRM_H
 #define DRM_H
@@ -35,57 +52,75 @@ enum drm_status {
   DRM_ERR_KERNEL = -6,         /* a generated kernel returned nonzero */
   DRM_ERR_NO_CONVERGENCE = -7, /* the Jacobi SVD did not converge */
   DRM_ERR_DOMAIN = -8,         /* an argument is outside its domain (tolerance, direction) */
-  DRM_ERR_NOT_FOUND = -9       /* no such kernel or point in the model */
+  DRM_ERR_NOT_FOUND = -9,      /* no such kernel or point in the model */
+  DRM_ERR_OVERFLOW = -10       /* a result is too large for a double (finite inputs, infinite output) */
 };
 
 #define DRM_MAX_DIM 1024
 
-/* a static message for any int (unknown codes give "unknown status") */
+/* a static, NUL-terminated message for any int (unknown codes give "unknown status"); never NULL */
 const char *drm_status_message(int status);
 
 /* ---- linear algebra ------------------------------------------------------------------------ */
 
-/* A = L L^T. A: (n x n) symmetric, only its lower triangle is read; L: (n x n), lower
- * triangular on return (the upper triangle is zeroed). L may alias A. */
+/* A = L L^T, no workspace. A: (n x n) symmetric positive definite, only its lower triangle is
+ * read (NaN or Inf there: DRM_ERR_NONFINITE); L: (n x n) out, lower triangular with a positive
+ * diagonal (its upper triangle is zeroed). L may alias A. A pivot at or below 64 eps times its
+ * diagonal entry gives DRM_ERR_NOT_SPD. */
 int drm_cholesky(int n, const double *A, double *L);
 
-/* solve L L^T X = B in place. L: (n x n) from drm_cholesky; B: (n x nrhs), becomes X. */
+/* solve L L^T X = B in place, no workspace. L: (n x n) from drm_cholesky (only its lower
+ * triangle is read; a diagonal entry <= 0 gives DRM_ERR_NOT_SPD); B: (n x nrhs) in, X out;
+ * nrhs in 1..DRM_MAX_DIM. */
 int drm_cholesky_solve(int n, const double *L, int nrhs, double *B);
 
-/* thin SVD A = U diag(s) V^T by one-sided Jacobi, p = min(m, n).
- * A: (m x n); U: (m x p); s: (p), descending, >= 0; V: (n x p). U and V have orthonormal columns,
- * also where s is zero. */
+/* thin SVD A = U diag(s) V^T by one-sided Jacobi, p = min(m, n); work: drm_svd_work(m, n).
+ * A: (m x n) in; U: (m x p) out; s: (p) out, descending, >= 0; V: (n x p) out. U and V have
+ * orthonormal columns, also where s is zero. A is scaled by a power of two first, so any finite A
+ * works; DRM_ERR_NO_CONVERGENCE if the sweeps do not settle (not seen in practice). */
 size_t drm_svd_work(int m, int n);
 int drm_svd(int m, int n, const double *A, double *U, double *s, double *V, double *work, size_t nwork);
 
-/* Moore-Penrose pseudo-inverse with an explicit rank tolerance.
- * A: (m x n); Aplus: (n x m); rank: out, may be NULL. */
+/* Moore-Penrose pseudo-inverse with an explicit rank tolerance; work: drm_pinv_work(m, n).
+ * A: (m x n) in; Aplus: (n x m) out, in the reciprocal units of A; rank: out (0..min(m, n)), may
+ * be NULL. */
 size_t drm_pinv_work(int m, int n);
 int drm_pinv(int m, int n, const double *A, double rtol, double *Aplus, int *rank, double *work, size_t nwork);
 
-/* P = I_n - B^+ B, the projector onto the null space of B. B: (k x n); P: (n x n). */
+/* P = I_n - B^+ B, the orthogonal projector onto the null space of B (dimensionless,
+ * symmetric); work: drm_nullspace_projector_work(k, n).
+ * B: (k x n) in; P: (n x n) out; rank: out, rank of B (0..min(k, n)), may be NULL. */
 size_t drm_nullspace_projector_work(int k, int n);
 int drm_nullspace_projector(int k, int n, const double *B, double rtol, double *P, int *rank, double *work,
                             size_t nwork);
 
 /* ---- the measures' matrices ---------------------------------------------------------------- */
 
-/* DME, eq. (8): E = J_j M^-1. M: (n x n) SPD; Jj: (m x n); E: (m x n). */
+/* DME, eq. (8): E = J_j M^-1; work: drm_dme_work(n, m).
+ * M: (n x n) SPD [kg m^2] (lower triangle read); Jj: (m x n) [m/rad]; E: (m x n) out
+ * [m/s^2 per N m]. Not SPD: DRM_ERR_NOT_SPD. */
 size_t drm_dme_work(int n, int m);
 int drm_dme_matrix(int n, int m, const double *M, const double *Jj, double *E, double *work, size_t nwork);
 
-/* RME: R = J_j (I - J_n^+ J_n). Jj: (m x n); Jn: (k x n); R: (m x n); rank_n: rank of J_n, may be
- * NULL. */
+/* RME: R = J_j (I - J_n^+ J_n); work: drm_rme_work(n, m, k).
+ * Jj: (m x n), Jn: (k x n) the measured and the hand task's Jacobians [m/rad], same frame;
+ * R: (m x n) out [m/rad]; rank_n: out, rank of J_n (0..min(k, n)), may be NULL. */
 size_t drm_rme_work(int n, int m, int k);
 int drm_rme_matrix(int n, int m, int k, const double *Jj, const double *Jn, double rtol, double *R, int *rank_n,
                    double *work, size_t nwork);
 
-/* DRM, eq. (15): A = J_j M^-1 (I - B^+ B) with B = J_n M^-1.
- * M: (n x n) SPD; Jj: (m x n); Jn: (k x n); A: (m x n); rank_b: rank of B, may be NULL.
+/* DRM, eq. (15): A = J_j M^-1 (I - B^+ B) with B = J_n M^-1; work: drm_drm_work(n, m, k).
+ * M: (n x n) SPD [kg m^2] (lower triangle read); Jj: (m x n), Jn: (k x n) the measured and the
+ * hand task's Jacobians [m/rad], same frame; A: (m x n) out [m/s^2 per N m]: link j's
+ * acceleration per unit of the null-space torque l1 [N m]; rank_b: out, rank of B, may be NULL.
  * The offset of eq. (13), o = J_j' q' + J_j M^-1 B^+ (r_nd'' - J_n' q'), so that link j's
- * acceleration is r_j'' = o + A l1, is written to `offset` (m) when offset is not NULL; it then
- * needs jdqd_j (m) = J_j' q', jdqd_n (k) = J_n' q' and rnd (k) = r_nd'', else they may be NULL.
- * Here tau~ = tau - h - g - D q' as in eq. (5). */
+ * acceleration is r_j'' = o + A l1 [m/s^2], is written to `offset` (m) when offset is not NULL;
+ * it then needs jdqd_j (m) = J_j' q' [m/s^2], jdqd_n (k) = J_n' q' [m/s^2] and rnd (k) = r_nd''
+ * (the hand's desired acceleration) [m/s^2], else they may be NULL (DRM_ERR_NULL if offset is
+ * given without all three). Here tau~ = tau - h - g - D q' as in eq. (5).
+ * A's singular directions at the projection's rounding level, (n + m) eps ||J_j M^-1||_F, are
+ * removed: at a posture where link j cannot move without moving the hand, A is exactly zero
+ * (rank 0) rather than rounding noise. drm_rme_matrix does the same with ||J_j||_F. */
 size_t drm_drm_work(int n, int m, int k);
 int drm_drm_matrix(int n, int m, int k, const double *M, const double *Jj, const double *Jn, const double *jdqd_j,
                    const double *jdqd_n, const double *rnd, double rtol, double *A, double *offset, int *rank_b,
@@ -100,39 +135,52 @@ typedef struct drm_ellipsoid {
                      4/3 pi s1 s2 s3, ...; 0 if r = 0 */
 } drm_ellipsoid;
 
-/* A: (m x n) the measure's matrix (E, R or A_j); s: (p = min(m, n)) singular values, descending;
- * axes: (m x p) principal axes (U's columns; the ellipsoid's semi-axes are s_i axes_i); axes may
- * be NULL; out: may be NULL. */
+/* the ellipsoid of a measure's matrix; work: drm_ellipsoid_work(m, n).
+ * A: (m x n) in, the measure's matrix (E, R or A_j); s: (p = min(m, n)) out, singular values,
+ * descending, in A's units; axes: (m x p) out, unit principal axes in the frame of A's rows (U's
+ * columns; the semi-axes are s_i axes_i), may be NULL; out: rank, measure, volume, may be NULL.
+ * A measure or volume too large for a double gives DRM_ERR_OVERFLOW. */
 size_t drm_ellipsoid_work(int m, int n);
 int drm_ellipsoid_analyze(int m, int n, const double *A, double rtol, double *s, double *axes, drm_ellipsoid *out,
                           double *work, size_t nwork);
 
-/* volume of an r-dimensional ellipsoid with semi-axes s[0..r) (r = 0 gives 0) */
+/* volume of an r-dimensional ellipsoid with semi-axes s (r) >= 0 (a negative one gives
+ * DRM_ERR_DOMAIN); r in 0..DRM_MAX_DIM, r = 0 gives 0 and s may then be NULL; no workspace.
+ * volume: out, in s's units to the power r. */
 int drm_ellipsoid_volume(int r, const double *s, double *volume);
 
-/* reach along a unit direction: ||A^T d||. A: (m x n); d: (m), |d| = 1 within 1e-9. */
+/* reach along a unit direction: ||A^T d||, no workspace. A: (m x n); d: (m), a direction in
+ * the frame of A's rows, |d| = 1 within 1e-9 (DRM_ERR_DOMAIN otherwise); reach: out, A's units. */
 int drm_reach(int m, int n, const double *A, const double *d, double *reach);
 
-/* DRMSI, eq. (24): W = sum_j a_j V_j over count links. */
+/* DRMSI, eq. (24): W = sum_j a_j V_j over count links (1..DRM_MAX_DIM), no workspace.
+ * weights: (count) a_j; volumes: (count) V_j; out: W. */
 int drm_drmsi(int count, const double *weights, const double *volumes, double *out);
 
 /* ---- maps over many configurations (the sweeps) -------------------------------------------- */
 
 typedef struct drm_map_spec {
-  int point_j;     /* measured point (index into the model's points) */
+  int point_j;     /* measured point (index into the model's points, drm_find_point) */
   int point_n;     /* hand point */
   int m;           /* rows of point_j's 6-row Jacobian used, 1..6 */
   int k;           /* rows of point_n's 6-row Jacobian used, 1..6 */
-  int rows_j[6];   /* which rows: 0..2 linear x y z, 3..5 angular */
-  int rows_n[6];
-  double rtol;
+  int rows_j[6];   /* which rows (first m read): 0..2 linear x y z [m/rad], 3..5 angular [rad/rad],
+                      world-aligned axes at the point */
+  int rows_n[6];   /* the same for the hand (first k read) */
+  double rtol;     /* rank tolerance, [0, 1) */
 } drm_map_spec;
 
-/* per configuration c (column c of Q: (nv x count)), writes
- *   drmm[c], rmm[c]: DRMM and RMM of point_j;   rank_drm[c], rank_rme[c] (may be NULL);
+/* the DRM and RME of point_j under the hand task on point_n at count configurations, in one
+ * loop over the model's kernels. model: a generated table; wk: from drm_work_init for that model
+ * (one per thread); spec: as above (a point, row count or row out of range: DRM_ERR_DIM; a bad
+ * rtol: DRM_ERR_DOMAIN); work: drm_map_work(model, spec) doubles (0 for a bad spec).
+ * Q: (nv x count) in, column c = configuration c [rad]; count >= 0. Per configuration c, writes
+ *   drmm[c], rmm[c] (count): DRMM [(m/s^2 per N m)^r] and RMM [(m/rad)^r] of point_j;
+ *   rank_drm[c], rank_rme[c] (count, may be NULL): their ranks r;
  *   sv_drm, sv_rme: (p x count), p = min(m, nv), singular values (may be NULL).
  * A failure at any configuration stops the map and returns its status, with *failed_at (may be
- * NULL) set to that configuration. */
+ * NULL) set to that configuration (-1 on success or an error before the first one); the
+ * configurations before it are written. */
 size_t drm_map_work(const drm_model *model, const drm_map_spec *spec);
 int drm_reconfiguration_map(const drm_model *model, drm_work *wk, const drm_map_spec *spec, int count,
                             const double *Q, double *drmm, double *rmm, int *rank_drm, int *rank_rme,

@@ -1,20 +1,34 @@
 /* drm_model.h: the read-only model tables that codegen writes (generated/<m>/<m>_model.c) and
  * the calls that evaluate their kernels with caller-owned workspace.
  *
- * Every matrix is dense and column-major, as CasADi emits it. All kernels take q (nv) [rad or m]
- * and, where named so, qd (nv) [rad/s or m/s]; their outputs are:
- *   MASS_MATRIX            M  (nv x nv) [kg m^2]
- *   BIAS                   h  (nv)      Coriolis and centrifugal forces [N m]
- *   GRAVITY                g  (nv)      [N m]
- *   POINT_POSITIONS        P  (3 x npoints) world positions of the named points [m]
- *   LINK_POSES             (12 x nv): column i = [p; R(:)] of joint i's child link, world frame
- *   COM                    c  (3) whole-body centre of mass, world [m]
- *   COM_JACOBIAN           Jc (3 x nv)
- *   COM_JACOBIAN_DOT_QDOT  (3)
- *   JACOBIAN               J  (6 x nv) of one point: rows [linear; angular], world-aligned axes
- *                          at the point (Pinocchio's LOCAL_WORLD_ALIGNED)
- *   JACOBIAN_DOT_QDOT      (6) J'q' of one point, same rows
- *   DYNAMICS               M, h, g and J (6 npoints x nv: every point's J stacked) in one call
+ * Layout: every matrix is dense and column-major, as CasADi emits it: element (i, j) of an
+ * (r x c) output is out[i + j r]. Frame: the model's world frame, fixed to the base (the arm: the
+ * x-y plane, gravity -y; the humanoids: z up, gravity -z; m->gravity says which). Units: SI,
+ * with revolute coordinates in rad (a prismatic one, like the extended humanoid's base
+ * translations, in m; the units below then read N for N m, kg m for kg m^2 and so on).
+ *
+ * Kernel inputs: in[0] = q (nv) [rad]; kernels marked (q, qd) also take in[1] = qd (nv) [rad/s].
+ * Kernel outputs, out[i] for i in 0..n_out-1, each of exactly this many doubles:
+ *   MASS_MATRIX            (q)     M  (nv x nv) joint-space inertia, symmetric positive definite
+ *                                     [kg m^2]
+ *   BIAS                   (q, qd) h  (nv) Coriolis and centrifugal forces [N m]
+ *   GRAVITY                (q)     g  (nv) gravity forces [N m]; the dynamics are
+ *                                     M q'' + h + g + D q' = tau, D = diag(damping)
+ *   POINT_POSITIONS        (q)     P  (3 x npoints) column i = world position of point i [m]
+ *   LINK_POSES             (q)        (12 x nv) column i = [p (3) [m]; R (9), column-major] of
+ *                                     joint i's child link: its world position and the rotation
+ *                                     from link to world axes
+ *   COM                    (q)     c  (3) whole-body centre of mass, world [m]
+ *   COM_JACOBIAN           (q)     Jc (3 x nv) dc/dq [m/rad], world axes
+ *   COM_JACOBIAN_DOT_QDOT  (q, qd)    (3) Jc' q' [m/s^2], world axes
+ *   JACOBIAN               (q)     J  (6 x nv) of one point: rows 0..2 the point's linear
+ *                                     velocity [m/s per rad/s], rows 3..5 its link's angular
+ *                                     velocity [rad/s per rad/s], both in world-aligned axes at
+ *                                     the point (Pinocchio's LOCAL_WORLD_ALIGNED)
+ *   JACOBIAN_DOT_QDOT      (q, qd)    (6) J' q' of one point, same rows [m/s^2; rad/s^2]
+ *   DYNAMICS               (q, qd)    out[0] M (nv x nv), out[1] h (nv), out[2] g (nv),
+ *                                     out[3] J (6 npoints x nv): rows 6i..6i+5 are point i's J
+ *   MASS_JACOBIANS         (q)        out[0] M (nv x nv), out[1] J (6 npoints x nv) as above
  */
 #ifndef DRM_MODEL_H
 #define DRM_MODEL_H
@@ -42,17 +56,18 @@ enum drm_kernel_kind {
   DRM_KERNEL_COM_JACOBIAN_DOT_QDOT = 7,
   DRM_KERNEL_JACOBIAN = 8,
   DRM_KERNEL_JACOBIAN_DOT_QDOT = 9,
-  DRM_KERNEL_DYNAMICS = 10
+  DRM_KERNEL_DYNAMICS = 10,
+  DRM_KERNEL_MASS_JACOBIANS = 11
 };
 
 typedef struct drm_kernel {
-  const char *name;
-  int kind;       /* enum drm_kernel_kind */
-  int point;      /* named point index for per-point kernels, else -1 */
-  int n_in;
-  int n_out;
-  drm_eval_fn eval;
-  drm_work_fn work;
+  const char *name;    /* <model>_<quantity>, CasADi's function name */
+  int kind;            /* enum drm_kernel_kind */
+  int point;           /* named point index for per-point kernels (JACOBIAN, JACOBIAN_DOT_QDOT), else -1 */
+  int n_in;            /* inputs: 1 (q) or 2 (q, qd), each (nv) */
+  int n_out;           /* outputs, sized as in the table above */
+  drm_eval_fn eval;    /* CasADi's entry point; call it through drm_kernel_eval */
+  drm_work_fn work;    /* CasADi's work-size query */
 } drm_kernel;
 
 typedef struct drm_model {
@@ -62,14 +77,16 @@ typedef struct drm_model {
   int nkernels;
   double total_mass;               /* [kg] */
   double gravity[3];               /* [m/s^2], world frame */
-  const char *const *joint_names;  /* nv */
-  const char *const *point_names;  /* npoints */
+  const char *const *joint_names;  /* nv, in coordinate order */
+  const char *const *point_names;  /* npoints, in point order (drm_find_point) */
   const double *damping;           /* nv, D = diag(damping) [N m s/rad] */
   const drm_kernel *kernels;       /* nkernels */
   const char *description_sha256;  /* the description this was generated from */
 } drm_model;
 
-/* pointers carved from one caller-owned buffer; enough for any kernel of one model */
+/* pointers carved from one caller-owned buffer of drm_work_size(m) bytes; enough for any kernel
+ * of model m. Fill it with drm_work_init, never by hand. One per thread: kernels write their
+ * scratch into it. */
 typedef struct drm_work {
   const double **arg;
   double **res;
@@ -78,17 +95,24 @@ typedef struct drm_work {
   size_t sz_arg, sz_res, sz_iw, sz_w;
 } drm_work;
 
-/* bytes of buffer drm_work_init needs for model m (0 if m is invalid) */
+/* bytes of buffer drm_work_init needs for model m, alignment slack included (0 if m or one of
+ * its kernels is invalid); constant for a model: query it once at set-up */
 size_t drm_work_size(const drm_model *m);
-/* carve buf (nbytes, any alignment) into wk; DRM_ERR_WORKSPACE if nbytes is short */
+/* carve buf (nbytes, any alignment; it must outlive wk) into wk; DRM_ERR_WORKSPACE if nbytes
+ * is short, DRM_ERR_DIM or DRM_ERR_KERNEL for a broken table */
 int drm_work_init(drm_work *wk, const drm_model *m, void *buf, size_t nbytes);
-/* index of the kernel of this kind (and point, for per-point kinds; else pass -1), or a negative
- * status (DRM_ERR_NOT_FOUND) */
+/* index of the kernel of this kind (and point, 0..npoints-1, for per-point kinds; else pass -1),
+ * or a negative status (DRM_ERR_NOT_FOUND); constant for a model: look it up once at set-up */
 int drm_find_kernel(const drm_model *m, int kind, int point);
-/* index of the named point, or DRM_ERR_NOT_FOUND */
+/* index (0..npoints-1) of the point named `name` (NUL-terminated, exact match), or
+ * DRM_ERR_NOT_FOUND */
 int drm_find_point(const drm_model *m, const char *name);
-/* evaluate kernel k: in[0..n_in) and out[0..n_out) are dense column-major buffers of the sizes in
- * the table above; every input must be finite (DRM_ERR_NONFINITE otherwise) */
+/* evaluate kernel k of model m with workspace wk (from drm_work_init for m): in[0..n_in) are the
+ * inputs, (nv) each; out[0..n_out) the outputs, dense column-major, of exactly the sizes in the
+ * table above (none may be NULL or overlap an input). Every input must be finite
+ * (DRM_ERR_NONFINITE otherwise); every output is finite on DRM_OK: a kernel that yields Inf or NaN
+ * from finite input (overflow, as with |qd| ~ 1e200) gives DRM_ERR_OVERFLOW. No allocation, no
+ * globals: safe to call from several threads, each with its own wk and outputs. */
 int drm_kernel_eval(const drm_model *m, drm_work *wk, int k, const double *const *in, double *const *out);
 /* cffi-end */
 

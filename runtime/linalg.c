@@ -20,6 +20,7 @@ const char *drm_status_message(int status) {
       "the Jacobi SVD did not converge",
       "an argument is outside its domain",
       "no such kernel or point in the model",
+      "a result overflows the range of double",
   };
   const int count = (int)(sizeof msg / sizeof msg[0]);
   /* compare before negating: -INT_MIN overflows */
@@ -36,15 +37,28 @@ int drm__all_finite(size_t count, const double *x) {
   return 1;
 }
 
+/* Euclidean norm without overflow or underflow of the squares */
+double drm__norm2(int n, const double *x) {
+  double amax = 0.0, acc = 0.0;
+  int i;
+  /* the plain sum of squares is exact enough wherever it neither underflows nor overflows */
+  for (i = 0; i < n; ++i) acc += x[i] * x[i];
+  if (acc > 1e-290 && acc < 1e290) return sqrt(acc);
+  acc = 0.0;
+  for (i = 0; i < n; ++i)
+    if (fabs(x[i]) > amax) amax = fabs(x[i]);
+  if (amax == 0.0 || !isfinite(amax)) return amax;
+  for (i = 0; i < n; ++i) {
+    double t = x[i] / amax;
+    acc += t * t;
+  }
+  return amax * sqrt(acc);
+}
+
 int drm__rtol_ok(double rtol) { return isfinite(rtol) && rtol >= 0.0 && rtol < 1.0; }
 
-int drm_cholesky(int n, const double *A, double *L) {
+int drm__cholesky(int n, const double *A, double *L) {
   int i, j, p;
-  if (A == NULL || L == NULL) return DRM_ERR_NULL;
-  if (!drm__dim_ok(n)) return DRM_ERR_DIM;
-  for (j = 0; j < n; ++j)
-    for (i = j; i < n; ++i)
-      if (!isfinite(A[i + (size_t)j * n])) return DRM_ERR_NONFINITE;
   if (L != A) {
     for (j = 0; j < n; ++j)
       for (i = j; i < n; ++i) L[i + (size_t)j * n] = A[i + (size_t)j * n];
@@ -68,11 +82,18 @@ int drm_cholesky(int n, const double *A, double *L) {
   return DRM_OK;
 }
 
-int drm_cholesky_solve(int n, const double *L, int nrhs, double *B) {
+int drm_cholesky(int n, const double *A, double *L) {
+  int i, j;
+  if (A == NULL || L == NULL) return DRM_ERR_NULL;
+  if (!drm__dim_ok(n)) return DRM_ERR_DIM;
+  for (j = 0; j < n; ++j)
+    for (i = j; i < n; ++i)
+      if (!isfinite(A[i + (size_t)j * n])) return DRM_ERR_NONFINITE;
+  return drm__cholesky(n, A, L);
+}
+
+int drm__cholesky_solve(int n, const double *L, int nrhs, double *B) {
   int i, j, c;
-  if (L == NULL || B == NULL) return DRM_ERR_NULL;
-  if (!drm__dim_ok(n) || !drm__dim_ok(nrhs)) return DRM_ERR_DIM;
-  if (!drm__all_finite((size_t)n * (size_t)nrhs, B)) return DRM_ERR_NONFINITE;
   for (c = 0; c < nrhs; ++c) {
     double *b = B + (size_t)c * n;
     for (i = 0; i < n; ++i) {
@@ -86,15 +107,48 @@ int drm_cholesky_solve(int n, const double *L, int nrhs, double *B) {
       b[i] = v / L[i + (size_t)i * n];
     }
   }
+  if (!drm__all_finite((size_t)n * (size_t)nrhs, B)) return DRM_ERR_OVERFLOW;
   return DRM_OK;
 }
 
-/* one-sided Jacobi (Hestenes) on G (r x c, r >= c): rotate column pairs until orthogonal,
- * accumulating the rotations in V (c x c). */
-static int jacobi(int r, int c, double *G, double *V) {
+int drm_cholesky_solve(int n, const double *L, int nrhs, double *B) {
+  int i, j;
+  if (L == NULL || B == NULL) return DRM_ERR_NULL;
+  if (!drm__dim_ok(n) || !drm__dim_ok(nrhs)) return DRM_ERR_DIM;
+  if (!drm__all_finite((size_t)n * (size_t)nrhs, B)) return DRM_ERR_NONFINITE;
+  /* L is the caller's: a factor from drm_cholesky has a finite lower triangle and a positive
+   * diagonal; anything else would divide by zero or spread NaN */
+  for (j = 0; j < n; ++j) {
+    for (i = j; i < n; ++i)
+      if (!isfinite(L[i + (size_t)j * n])) return DRM_ERR_NONFINITE;
+    if (!(L[j + (size_t)j * n] > 0.0)) return DRM_ERR_NOT_SPD;
+  }
+  return drm__cholesky_solve(n, L, nrhs, B);
+}
+
+/* one-sided Jacobi (Hestenes) on G (r x c): rotate column pairs until orthogonal, accumulating
+ * the rotations in V (c x c) unless V is NULL. The columns' norms are then G's singular values. */
+int drm__jacobi(int r, int c, double *G, double *V) {
   int sweep, p, q, i;
-  memset(V, 0, sizeof(double) * (size_t)c * (size_t)c);
-  for (i = 0; i < c; ++i) V[i + (size_t)i * c] = 1.0;
+  /* orthogonality is declared at r eps (as LAPACK's dgesvj does with sqrt(r) eps): demanding
+   * plain eps lets rounding keep rotating nearly orthogonal pairs forever */
+  const double tol = (double)(r > 4 ? r : 4) * DBL_EPSILON;
+  double amax = 0.0, scale = 1.0;
+  int e2, st = DRM_ERR_NO_CONVERGENCE;
+  size_t idx, count = (size_t)r * (size_t)c;
+  /* scale by a power of two (exact) so that the squares below neither overflow nor underflow */
+  for (idx = 0; idx < count; ++idx)
+    if (fabs(G[idx]) > amax) amax = fabs(G[idx]);
+  /* only far from 1 does the scaling matter; near it, skip the two passes */
+  if (amax > 0.0 && (amax < 0x1p-400 || amax > 0x1p400)) {
+    (void)frexp(amax, &e2);
+    scale = ldexp(1.0, -e2);
+    for (idx = 0; idx < count; ++idx) G[idx] *= scale;
+  }
+  if (V != NULL) {
+    memset(V, 0, sizeof(double) * (size_t)c * (size_t)c);
+    for (i = 0; i < c; ++i) V[i + (size_t)i * c] = 1.0;
+  }
   for (sweep = 0; sweep < JACOBI_MAX_SWEEPS; ++sweep) {
     int rotated = 0;
     for (p = 0; p < c - 1; ++p) {
@@ -107,18 +161,19 @@ static int jacobi(int r, int c, double *G, double *V) {
           gamma += gp[i] * gq[i];
         }
         if (alpha == 0.0 || beta == 0.0) continue;
-        if (fabs(gamma) <= DBL_EPSILON * sqrt(alpha) * sqrt(beta)) continue;
+        if (fabs(gamma) <= tol * sqrt(alpha) * sqrt(beta)) continue;
         rotated = 1;
         zeta = (beta - alpha) / (2.0 * gamma);
-        t = (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + hypot(1.0, zeta));
-        cs = 1.0 / hypot(1.0, t);
+        /* |t| <= 1; past 1e150, sqrt(1 + zeta^2) would overflow and t = 1 / (2 zeta) anyway */
+        t = fabs(zeta) > 1e150 ? 0.5 / zeta : (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+        cs = 1.0 / sqrt(1.0 + t * t);
         sn = cs * t;
         for (i = 0; i < r; ++i) {
           double a = gp[i], b = gq[i];
           gp[i] = cs * a - sn * b;
           gq[i] = sn * a + cs * b;
         }
-        for (i = 0; i < c; ++i) {
+        for (i = 0; V != NULL && i < c; ++i) {
           double *vp = V + (size_t)p * c, *vq = V + (size_t)q * c;
           double a = vp[i], b = vq[i];
           vp[i] = cs * a - sn * b;
@@ -126,35 +181,47 @@ static int jacobi(int r, int c, double *G, double *V) {
         }
       }
     }
-    if (!rotated) return DRM_OK;
+    if (!rotated) {
+      st = DRM_OK;
+      break;
+    }
   }
-  return DRM_ERR_NO_CONVERGENCE;
+  if (scale != 1.0)
+    for (idx = 0; idx < count; ++idx) G[idx] /= scale;
+  return st;
 }
 
 /* normalise G's columns into Q (r x c) with s their norms; columns whose norm is negligible are
  * replaced by unit vectors orthogonal to the others, so Q stays orthonormal */
 static void normalise_columns(int r, int c, const double *G, double *Q, double *s) {
-  int j, i, e, p;
+  int j, i, e, p, e0 = 0;
+  double smax = 0.0, noise;
   for (j = 0; j < c; ++j) {
-    double nrm = 0.0;
-    for (i = 0; i < r; ++i) nrm += G[i + (size_t)j * r] * G[i + (size_t)j * r];
-    s[j] = sqrt(nrm);
+    s[j] = drm__norm2(r, G + (size_t)j * r);
+    if (s[j] > smax) smax = s[j];
   }
+  /* a column at the rounding level of the largest one has no direction of its own: the Jacobi
+   * rotations cannot orthogonalise it (their own rounding is that big), so it is completed */
+  noise = 4.0 * (double)(r > c ? r : c) * DBL_EPSILON * smax;
   for (j = 0; j < c; ++j) {
-    if (s[j] > 1e4 * DBL_MIN) {
+    if (s[j] > noise && s[j] > 1e4 * DBL_MIN) {
       for (i = 0; i < r; ++i) Q[i + (size_t)j * r] = G[i + (size_t)j * r] / s[j];
     } else {
       for (i = 0; i < r; ++i) Q[i + (size_t)j * r] = 0.0;
     }
   }
-  /* orthonormal completion: Gram-Schmidt of unit vectors against the columns already set */
+  /* orthonormal completion: Gram-Schmidt of unit vectors against the columns already set. The
+   * candidates start after the last one used: starting at e_0 each time made a zero matrix
+   * O(n^4) (fuzz_measures: a 294 x 294 B timed out; 1024 x 1024 took minutes) */
   for (j = 0; j < c; ++j) {
     double *qj = Q + (size_t)j * r;
     double nrm = 0.0;
+    int t;
     for (i = 0; i < r; ++i) nrm += qj[i] * qj[i];
     if (nrm > 0.5) continue;
-    for (e = 0; e < r; ++e) {
+    for (t = 0; t < r; ++t) {
       double len = 0.0;
+      e = (e0 + t) % r;
       for (i = 0; i < r; ++i) qj[i] = (i == e) ? 1.0 : 0.0;
       for (p = 0; p < c; ++p) {
         const double *qp = Q + (size_t)p * r;
@@ -169,6 +236,7 @@ static void normalise_columns(int r, int c, const double *G, double *Q, double *
       if (len > 0.25) {
         len = sqrt(len);
         for (i = 0; i < r; ++i) qj[i] /= len;
+        e0 = e + 1;
         break;
       }
     }
@@ -191,8 +259,9 @@ size_t drm_svd_work(int m, int n) {
 }
 
 int drm_svd(int m, int n, const double *A, double *U, double *s, double *V, double *work, size_t nwork) {
-  int p, i, j, st;
-  double *G, *W;
+  int p, i, j, st, e = 0;
+  size_t x;
+  double *G, *W, amax = 0.0;
   if (A == NULL || U == NULL || s == NULL || V == NULL || work == NULL) return DRM_ERR_NULL;
   if (!drm__dim_ok(m) || !drm__dim_ok(n)) return DRM_ERR_DIM;
   if (nwork < drm_svd_work(m, n)) return DRM_ERR_WORKSPACE;
@@ -200,18 +269,23 @@ int drm_svd(int m, int n, const double *A, double *U, double *s, double *V, doub
   p = m < n ? m : n;
   G = work;
   W = work + (size_t)(m < n ? n : m) * (size_t)p;
+  /* work on A / 2^e with its largest entry in [0.5, 1): the column sums of squares can then
+   * neither overflow (entries near 1e308) nor underflow to zero (entries near 1e-200); dividing
+   * by a power of two is exact */
+  for (x = 0; x < (size_t)m * (size_t)n; ++x) amax = fmax(amax, fabs(A[x]));
+  if (amax > 0.0) (void)frexp(amax, &e);
   if (m >= n) {
     /* A V = G, so A = (G / s) diag(s) V^T */
-    memcpy(G, A, sizeof(double) * (size_t)m * (size_t)n);
-    st = jacobi(m, n, G, W);
+    for (x = 0; x < (size_t)m * (size_t)n; ++x) G[x] = ldexp(A[x], -e);
+    st = drm__jacobi(m, n, G, W);
     if (st != DRM_OK) return st;
     normalise_columns(m, n, G, U, s);
     memcpy(V, W, sizeof(double) * (size_t)n * (size_t)n);
   } else {
     /* the same on A^T (n x m): A^T = Ug diag(s) W^T, so A = W diag(s) Ug^T */
     for (j = 0; j < n; ++j)
-      for (i = 0; i < m; ++i) G[j + (size_t)i * n] = A[i + (size_t)j * m];
-    st = jacobi(n, m, G, W);
+      for (i = 0; i < m; ++i) G[j + (size_t)i * n] = ldexp(A[i + (size_t)j * m], -e);
+    st = drm__jacobi(n, m, G, W);
     if (st != DRM_OK) return st;
     normalise_columns(n, m, G, V, s);
     memcpy(U, W, sizeof(double) * (size_t)m * (size_t)m);
@@ -229,6 +303,8 @@ int drm_svd(int m, int n, const double *A, double *U, double *s, double *V, doub
       swap_cols(n, V, i, best);
     }
   }
+  for (i = 0; i < p; ++i) s[i] = ldexp(s[i], e);
+  if (!drm__all_finite((size_t)p, s)) return DRM_ERR_OVERFLOW;
   return DRM_OK;
 }
 
@@ -268,6 +344,8 @@ int drm_pinv(int m, int n, const double *A, double rtol, double *Aplus, int *ran
       Aplus[i + (size_t)j * n] = v;
     }
   }
+  /* 1 / s overflows when a kept singular value is below about 1e-308 */
+  if (!drm__all_finite((size_t)n * (size_t)m, Aplus)) return DRM_ERR_OVERFLOW;
   if (rank != NULL) *rank = r;
   return DRM_OK;
 }

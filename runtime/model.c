@@ -4,8 +4,12 @@
 #include <string.h>
 
 #include "drm.h"
+#include "internal.h"
 
 #define ALIGN 16u
+
+/* no kernel needs more work entries than this: 4 blocks of at most SIZE_MAX / 64 bytes each */
+#define MAX_ENTRIES ((drm_int)(SIZE_MAX / 64u / sizeof(double)))
 
 static size_t round_up(size_t x) { return (x + (ALIGN - 1u)) & ~(size_t)(ALIGN - 1u); }
 
@@ -23,6 +27,8 @@ static int max_work(const drm_model *m, size_t *arg, size_t *res, size_t *iw, si
     const drm_kernel *kr = &m->kernels[k];
     if (kr->work == NULL || kr->eval == NULL || kr->work(&a, &r, &i, &x) != 0) return DRM_ERR_KERNEL;
     if (a < 0 || r < 0 || i < 0 || x < 0) return DRM_ERR_KERNEL;
+    /* a table claiming more than this is broken; the byte count below must not wrap */
+    if (a > MAX_ENTRIES || r > MAX_ENTRIES || i > MAX_ENTRIES || x > MAX_ENTRIES) return DRM_ERR_KERNEL;
     /* sz_arg can exceed n_in: size from the work query, never from n_in */
     if ((size_t)a > *arg) *arg = (size_t)a;
     if ((size_t)r > *res) *res = (size_t)r;
@@ -85,10 +91,30 @@ int drm_find_point(const drm_model *m, const char *name) {
   return DRM_ERR_NOT_FOUND;
 }
 
+/* the length of output i of a kernel of this kind, as drm_model.h documents; 0 if unknown */
+static size_t out_count(const drm_model *m, int kind, int i) {
+  size_t nv = (size_t)m->nv, np = (size_t)m->npoints;
+  switch (kind) {
+  case DRM_KERNEL_MASS_MATRIX: return i == 0 ? nv * nv : 0;
+  case DRM_KERNEL_BIAS:
+  case DRM_KERNEL_GRAVITY: return i == 0 ? nv : 0;
+  case DRM_KERNEL_POINT_POSITIONS: return i == 0 ? 3 * np : 0;
+  case DRM_KERNEL_LINK_POSES: return i == 0 ? 12 * nv : 0;
+  case DRM_KERNEL_COM:
+  case DRM_KERNEL_COM_JACOBIAN_DOT_QDOT: return i == 0 ? 3 : 0;
+  case DRM_KERNEL_COM_JACOBIAN: return i == 0 ? 3 * nv : 0;
+  case DRM_KERNEL_JACOBIAN: return i == 0 ? 6 * nv : 0;
+  case DRM_KERNEL_JACOBIAN_DOT_QDOT: return i == 0 ? 6 : 0;
+  case DRM_KERNEL_DYNAMICS: return i == 0 ? nv * nv : (i == 1 || i == 2) ? nv : i == 3 ? 6 * np * nv : 0;
+  case DRM_KERNEL_MASS_JACOBIANS: return i == 0 ? nv * nv : i == 1 ? 6 * np * nv : 0;
+  default: return 0;
+  }
+}
+
 int drm_kernel_eval(const drm_model *m, drm_work *wk, int k, const double *const *in, double *const *out) {
   const drm_kernel *kr;
-  drm_int a = 0, r = 0, iw = 0, w = 0;
-  int i, j;
+  drm_int a = 0, r = 0, iw = 0, w = 0, i;
+  int j;
   if (m == NULL || wk == NULL || in == NULL || out == NULL) return DRM_ERR_NULL;
   if (!model_ok(m)) return DRM_ERR_DIM;
   if (k < 0 || k >= m->nkernels) return DRM_ERR_NOT_FOUND;
@@ -107,8 +133,11 @@ int drm_kernel_eval(const drm_model *m, drm_work *wk, int k, const double *const
   }
   for (i = 0; i < kr->n_out; ++i)
     if (out[i] == NULL) return DRM_ERR_NULL;
-  for (i = 0; i < (int)a; ++i) wk->arg[i] = i < kr->n_in ? in[i] : NULL;
-  for (i = 0; i < (int)r; ++i) wk->res[i] = i < kr->n_out ? out[i] : NULL;
+  for (i = 0; i < a; ++i) wk->arg[i] = i < kr->n_in ? in[i] : NULL;
+  for (i = 0; i < r; ++i) wk->res[i] = i < kr->n_out ? out[i] : NULL;
   if (kr->eval(wk->arg, wk->res, wk->iw, wk->w, 0) != 0) return DRM_ERR_KERNEL;
+  /* finite q can still give Inf or NaN (sin of q1 + q2 when the sum overflows): say so */
+  for (i = 0; i < kr->n_out; ++i)
+    if (!drm__all_finite(out_count(m, kr->kind, (int)i), out[i])) return DRM_ERR_OVERFLOW;
   return DRM_OK;
 }

@@ -10,6 +10,12 @@ command -v cc >/dev/null 2>&1 || need+=(gcc)
 command -v make >/dev/null 2>&1 || need+=(make)
 [ -f /usr/include/cmocka.h ] || need+=(libcmocka-dev)
 command -v clang >/dev/null 2>&1 || need+=(clang)
+# libFuzzer's runtime (make fuzz, make fuzz-ci), the package matching the installed clang
+if ! command -v clang >/dev/null 2>&1; then
+  need+=(libclang-rt-dev)
+elif ! ls "$(clang -print-resource-dir)"/lib/*/libclang_rt.fuzzer*.a >/dev/null 2>&1; then
+  need+=("libclang-rt-$(clang -dumpversion | cut -d. -f1)-dev")
+fi
 command -v valgrind >/dev/null 2>&1 || need+=(valgrind)
 python3 -c 'import venv, ensurepip' >/dev/null 2>&1 || need+=(python3-venv)
 if [ ${#need[@]} -gt 0 ]; then

@@ -1,7 +1,8 @@
 """Shared hypothesis strategies, fixtures and profiles for the test suite.
 
 Profiles: ``ci`` (the default: no deadline, modest example counts, derandomized so a run is
-reproducible) and ``dev`` (more examples, random). Choose one with ``HYPOTHESIS_PROFILE=dev``.
+reproducible) and ``dev`` (random, and every test's example count times ten through
+``examples``). Choose one with ``HYPOTHESIS_PROFILE=dev``.
 """
 from __future__ import annotations
 
@@ -20,8 +21,17 @@ settings.register_profile(
     derandomize=True,
     suppress_health_check=[HealthCheck.too_slow],
 )
-settings.register_profile("dev", deadline=None, max_examples=200)
-settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+settings.register_profile("dev", deadline=None, max_examples=300, suppress_health_check=[HealthCheck.too_slow])
+PROFILE = os.environ.get("HYPOTHESIS_PROFILE", "ci")
+settings.load_profile(PROFILE)
+EXAMPLE_SCALE = 10 if PROFILE == "dev" else 1
+
+
+def examples(n: int) -> settings:
+    """Per-test settings: n examples under ``ci`` (kept small so the suite stays fast), 10 n
+    under ``dev``."""
+    return settings(max_examples=n * EXAMPLE_SCALE, deadline=None)
+
 
 MODEL_NAMES = ("manipulator", "manipulator_paper")
 
@@ -61,7 +71,7 @@ def finite_floats(lo: float, hi: float) -> st.SearchStrategy[float]:
 
 
 def configurations(nv: int = 4, bound: float = np.pi) -> st.SearchStrategy[np.ndarray]:
-    """Joint positions q (nv,) with |q_i| <= bound [rad]."""
+    """Joint positions q (nv,) with |q_i| <= bound [rad] (exact zeros are common)."""
     return st.lists(finite_floats(-bound, bound), min_size=nv, max_size=nv).map(np.array)
 
 

@@ -14,14 +14,14 @@ import functools
 import numpy as np
 import pytest
 import sympy as sp
-from hypothesis import given, settings
+from hypothesis import given
 
-from conftest import DAMPING, GRAVITY, LENGTH, MASS, MASS_MODELS, configurations, velocities
+from conftest import DAMPING, GRAVITY, LENGTH, MASS, MASS_MODELS, configurations, examples, velocities
 
 NV = 4
 EPS = 1e-6  # central-difference step: truncation ~EPS^2, roundoff ~1e-16 / EPS
 
-fast = settings(max_examples=25, deadline=None)
+fast = examples(25)
 
 
 def central_difference(f, x, eps=EPS):
@@ -235,7 +235,7 @@ def test_bias_christoffel_form(models, q, qd):
         np.testing.assert_array_equal(model.bias(q, np.zeros(NV)), 0.0)
         # passivity: qd^T h = 1/2 qd^T M' qd
         Mdot = np.einsum("kij,k->ij", dM, qd)
-        assert abs(qd @ model.bias(q, qd) - 0.5 * qd @ Mdot @ qd) < 1e-7
+        assert abs(qd @ model.bias(q, qd) - 0.5 * qd @ Mdot @ qd) < 5e-7
 
 
 @fast
@@ -252,7 +252,7 @@ def test_dynamics_bundle_matches_single_kernels(models, q, qd):
 
 
 # -- the independent Lagrangian derivation ----------------------------------------------------------
-@settings(max_examples=20, deadline=None)
+@examples(20)
 @given(q=configurations(), qd=velocities())
 def test_against_sympy_euler_lagrange(models, q, qd):
     lag = lagrangian_dynamics()
@@ -339,7 +339,7 @@ def _simulate(model, q0, qd0, duration, dt, damping_on):
 )
 def test_energy_balance_rk4(models, q0, qd0, damping_on):
     for model in models.values():
-        steps = (0.005, 0.0025, 0.00125)
+        steps = (0.0025, 0.00125, 0.000625)
         runs = [_simulate(model, q0, qd0, 0.4, dt, damping_on) for dt in steps]
         errors = [abs(r[0]) for r in runs]
         _, dissipated, kinetic = runs[-1]

@@ -38,6 +38,7 @@ extern "C" {
 #define casadi_f14 CASADI_PREFIX(f14)
 #define casadi_f15 CASADI_PREFIX(f15)
 #define casadi_f16 CASADI_PREFIX(f16)
+#define casadi_f17 CASADI_PREFIX(f17)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
@@ -3424,6 +3425,380 @@ CASADI_SYMBOL_EXPORT int manipulator_dynamics_work(casadi_int *sz_arg, casadi_in
 CASADI_SYMBOL_EXPORT int manipulator_dynamics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 4*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* manipulator_mass_jacobians:(q[4])->(M[4x4],J[24x4]) */
+static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31;
+  a00=7.4999999999999997e-03;
+  a01=1.4999999999999999e-01;
+  a02=1.;
+  a03=arg[0]? arg[0][0] : 0;
+  a04=cos(a03);
+  a04=(a02-a04);
+  a05=(a02-a04);
+  a06=(a01*a05);
+  a06=casadi_sq(a06);
+  a03=sin(a03);
+  a07=(a01*a03);
+  a07=casadi_sq(a07);
+  a06=(a06+a07);
+  a06=(a00+a06);
+  a07=2.9999999999999999e-01;
+  a08=(a07*a05);
+  a09=arg[0]? arg[0][1] : 0;
+  a10=cos(a09);
+  a10=(a02-a10);
+  a11=(a02-a10);
+  a12=(a05*a11);
+  a09=sin(a09);
+  a13=(a03*a09);
+  a12=(a12-a13);
+  a13=(a01*a12);
+  a13=(a08+a13);
+  a14=casadi_sq(a13);
+  a15=(a07*a03);
+  a11=(a03*a11);
+  a04=(a02-a04);
+  a16=(a04*a09);
+  a11=(a11+a16);
+  a16=(a01*a11);
+  a16=(a15+a16);
+  a17=casadi_sq(a16);
+  a14=(a14+a17);
+  a14=(a00+a14);
+  a17=(a07*a12);
+  a17=(a08+a17);
+  a18=arg[0]? arg[0][2] : 0;
+  a19=cos(a18);
+  a19=(a02-a19);
+  a20=(a02-a19);
+  a21=(a12*a20);
+  a22=(a05*a09);
+  a10=(a02-a10);
+  a23=(a03*a10);
+  a22=(a22+a23);
+  a18=sin(a18);
+  a23=(a22*a18);
+  a21=(a21-a23);
+  a23=(a01*a21);
+  a23=(a17+a23);
+  a24=casadi_sq(a23);
+  a25=(a07*a11);
+  a25=(a15+a25);
+  a20=(a11*a20);
+  a04=(a04*a10);
+  a09=(a03*a09);
+  a04=(a04-a09);
+  a09=(a04*a18);
+  a20=(a20+a09);
+  a09=(a01*a20);
+  a09=(a25+a09);
+  a10=casadi_sq(a09);
+  a24=(a24+a10);
+  a24=(a00+a24);
+  a10=(a07*a21);
+  a10=(a17+a10);
+  a26=arg[0]? arg[0][3] : 0;
+  a27=cos(a26);
+  a27=(a02-a27);
+  a27=(a02-a27);
+  a28=(a21*a27);
+  a29=(a12*a18);
+  a19=(a02-a19);
+  a22=(a22*a19);
+  a29=(a29+a22);
+  a26=sin(a26);
+  a29=(a29*a26);
+  a28=(a28-a29);
+  a29=(a01*a28);
+  a22=(a10+a29);
+  a30=casadi_sq(a22);
+  a31=(a07*a20);
+  a31=(a25+a31);
+  a27=(a20*a27);
+  a04=(a04*a19);
+  a18=(a11*a18);
+  a04=(a04-a18);
+  a04=(a04*a26);
+  a27=(a27+a04);
+  a01=(a01*a27);
+  a04=(a31+a01);
+  a26=casadi_sq(a04);
+  a30=(a30+a26);
+  a00=(a00+a30);
+  a24=(a24+a00);
+  a14=(a14+a24);
+  a06=(a06+a14);
+  if (res[0]!=0) res[0][0]=a06;
+  a23=(a23+a22);
+  a13=(a13+a23);
+  a06=(a13*a08);
+  a09=(a09+a04);
+  a16=(a16+a09);
+  a30=(a16*a15);
+  a06=(a06+a30);
+  a14=(a14-a06);
+  if (res[0]!=0) res[0][1]=a14;
+  a06=(a23*a17);
+  a30=(a09*a25);
+  a06=(a06+a30);
+  a24=(a24-a06);
+  if (res[0]!=0) res[0][2]=a24;
+  a22=(a22*a10);
+  a04=(a04*a31);
+  a22=(a22+a04);
+  a00=(a00-a22);
+  if (res[0]!=0) res[0][3]=a00;
+  if (res[0]!=0) res[0][4]=a14;
+  a22=8.9999999999999991e-01;
+  a04=(a22*a03);
+  a04=(a04-a16);
+  a04=(a15*a04);
+  a22=(a22*a05);
+  a13=(a13-a22);
+  a13=(a08*a13);
+  a04=(a04-a13);
+  a14=(a14+a04);
+  if (res[0]!=0) res[0][5]=a14;
+  a14=(2.*a25);
+  a14=(a14-a09);
+  a09=(a15*a14);
+  a04=(-a17);
+  a04=(2.*a04);
+  a04=(a04+a23);
+  a23=(a08*a04);
+  a09=(a09-a23);
+  a09=(a24+a09);
+  if (res[0]!=0) res[0][6]=a09;
+  a23=(a15*a01);
+  a13=(a08*a29);
+  a23=(a23+a13);
+  a23=(a00-a23);
+  if (res[0]!=0) res[0][7]=a23;
+  if (res[0]!=0) res[0][8]=a24;
+  if (res[0]!=0) res[0][9]=a09;
+  a14=(a25*a14);
+  a04=(a17*a04);
+  a14=(a14-a04);
+  a24=(a24+a14);
+  if (res[0]!=0) res[0][10]=a24;
+  a24=(a25*a01);
+  a14=(a17*a29);
+  a24=(a24+a14);
+  a24=(a00-a24);
+  if (res[0]!=0) res[0][11]=a24;
+  if (res[0]!=0) res[0][12]=a00;
+  if (res[0]!=0) res[0][13]=a23;
+  if (res[0]!=0) res[0][14]=a24;
+  a01=(a31*a01);
+  a29=(a10*a29);
+  a01=(a01+a29);
+  a00=(a00-a01);
+  if (res[0]!=0) res[0][15]=a00;
+  a03=(a07*a03);
+  a03=(-a03);
+  if (res[1]!=0) res[1][0]=a03;
+  a05=(a07*a05);
+  if (res[1]!=0) res[1][1]=a05;
+  a05=0.;
+  if (res[1]!=0) res[1][2]=a05;
+  if (res[1]!=0) res[1][3]=a05;
+  if (res[1]!=0) res[1][4]=a05;
+  if (res[1]!=0) res[1][5]=a02;
+  a11=(a07*a11);
+  a03=(a15+a11);
+  a03=(-a03);
+  if (res[1]!=0) res[1][6]=a03;
+  a12=(a07*a12);
+  a03=(a08+a12);
+  if (res[1]!=0) res[1][7]=a03;
+  if (res[1]!=0) res[1][8]=a05;
+  if (res[1]!=0) res[1][9]=a05;
+  if (res[1]!=0) res[1][10]=a05;
+  if (res[1]!=0) res[1][11]=a02;
+  a20=(a07*a20);
+  a03=(a25+a20);
+  a00=(-a03);
+  if (res[1]!=0) res[1][12]=a00;
+  a21=(a07*a21);
+  a00=(a17+a21);
+  if (res[1]!=0) res[1][13]=a00;
+  if (res[1]!=0) res[1][14]=a05;
+  if (res[1]!=0) res[1][15]=a05;
+  if (res[1]!=0) res[1][16]=a05;
+  if (res[1]!=0) res[1][17]=a02;
+  a27=(a07*a27);
+  a31=(a31+a27);
+  a01=(-a31);
+  if (res[1]!=0) res[1][18]=a01;
+  a07=(a07*a28);
+  a10=(a10+a07);
+  if (res[1]!=0) res[1][19]=a10;
+  if (res[1]!=0) res[1][20]=a05;
+  if (res[1]!=0) res[1][21]=a05;
+  if (res[1]!=0) res[1][22]=a05;
+  if (res[1]!=0) res[1][23]=a02;
+  if (res[1]!=0) res[1][24]=a05;
+  if (res[1]!=0) res[1][25]=a05;
+  if (res[1]!=0) res[1][26]=a05;
+  if (res[1]!=0) res[1][27]=a05;
+  if (res[1]!=0) res[1][28]=a05;
+  if (res[1]!=0) res[1][29]=a05;
+  a11=(-a11);
+  if (res[1]!=0) res[1][30]=a11;
+  if (res[1]!=0) res[1][31]=a12;
+  if (res[1]!=0) res[1][32]=a05;
+  if (res[1]!=0) res[1][33]=a05;
+  if (res[1]!=0) res[1][34]=a05;
+  if (res[1]!=0) res[1][35]=a02;
+  a03=(a03-a15);
+  a03=(-a03);
+  if (res[1]!=0) res[1][36]=a03;
+  a00=(a00-a08);
+  if (res[1]!=0) res[1][37]=a00;
+  if (res[1]!=0) res[1][38]=a05;
+  if (res[1]!=0) res[1][39]=a05;
+  if (res[1]!=0) res[1][40]=a05;
+  if (res[1]!=0) res[1][41]=a02;
+  a15=(a31-a15);
+  a15=(-a15);
+  if (res[1]!=0) res[1][42]=a15;
+  a08=(a10-a08);
+  if (res[1]!=0) res[1][43]=a08;
+  if (res[1]!=0) res[1][44]=a05;
+  if (res[1]!=0) res[1][45]=a05;
+  if (res[1]!=0) res[1][46]=a05;
+  if (res[1]!=0) res[1][47]=a02;
+  if (res[1]!=0) res[1][48]=a05;
+  if (res[1]!=0) res[1][49]=a05;
+  if (res[1]!=0) res[1][50]=a05;
+  if (res[1]!=0) res[1][51]=a05;
+  if (res[1]!=0) res[1][52]=a05;
+  if (res[1]!=0) res[1][53]=a05;
+  if (res[1]!=0) res[1][54]=a05;
+  if (res[1]!=0) res[1][55]=a05;
+  if (res[1]!=0) res[1][56]=a05;
+  if (res[1]!=0) res[1][57]=a05;
+  if (res[1]!=0) res[1][58]=a05;
+  if (res[1]!=0) res[1][59]=a05;
+  a20=(-a20);
+  if (res[1]!=0) res[1][60]=a20;
+  if (res[1]!=0) res[1][61]=a21;
+  if (res[1]!=0) res[1][62]=a05;
+  if (res[1]!=0) res[1][63]=a05;
+  if (res[1]!=0) res[1][64]=a05;
+  if (res[1]!=0) res[1][65]=a02;
+  a31=(a31-a25);
+  a31=(-a31);
+  if (res[1]!=0) res[1][66]=a31;
+  a10=(a10-a17);
+  if (res[1]!=0) res[1][67]=a10;
+  if (res[1]!=0) res[1][68]=a05;
+  if (res[1]!=0) res[1][69]=a05;
+  if (res[1]!=0) res[1][70]=a05;
+  if (res[1]!=0) res[1][71]=a02;
+  if (res[1]!=0) res[1][72]=a05;
+  if (res[1]!=0) res[1][73]=a05;
+  if (res[1]!=0) res[1][74]=a05;
+  if (res[1]!=0) res[1][75]=a05;
+  if (res[1]!=0) res[1][76]=a05;
+  if (res[1]!=0) res[1][77]=a05;
+  if (res[1]!=0) res[1][78]=a05;
+  if (res[1]!=0) res[1][79]=a05;
+  if (res[1]!=0) res[1][80]=a05;
+  if (res[1]!=0) res[1][81]=a05;
+  if (res[1]!=0) res[1][82]=a05;
+  if (res[1]!=0) res[1][83]=a05;
+  if (res[1]!=0) res[1][84]=a05;
+  if (res[1]!=0) res[1][85]=a05;
+  if (res[1]!=0) res[1][86]=a05;
+  if (res[1]!=0) res[1][87]=a05;
+  if (res[1]!=0) res[1][88]=a05;
+  if (res[1]!=0) res[1][89]=a05;
+  a27=(-a27);
+  if (res[1]!=0) res[1][90]=a27;
+  if (res[1]!=0) res[1][91]=a07;
+  if (res[1]!=0) res[1][92]=a05;
+  if (res[1]!=0) res[1][93]=a05;
+  if (res[1]!=0) res[1][94]=a05;
+  if (res[1]!=0) res[1][95]=a02;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_mass_jacobians(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f17(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_mass_jacobians_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void manipulator_mass_jacobians_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void manipulator_mass_jacobians_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void manipulator_mass_jacobians_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int manipulator_mass_jacobians_n_in(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_int manipulator_mass_jacobians_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real manipulator_mass_jacobians_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* manipulator_mass_jacobians_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* manipulator_mass_jacobians_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "M";
+    case 1: return "J";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* manipulator_mass_jacobians_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* manipulator_mass_jacobians_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s7;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_mass_jacobians_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_mass_jacobians_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

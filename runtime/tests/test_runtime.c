@@ -8,12 +8,20 @@
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include <cmocka.h>
 
 #include "drm.h"
 #include "manipulator_model.h"
 #include "manipulator_paper_model.h"
+#if defined(__has_include)
+#if __has_include("walker.h") && __has_include("humanoid_r_ext_model.h")
+#include "humanoid_r_ext_model.h"
+#include "walker.h"
+#define HAVE_WALKER 1
+#endif
+#endif
 
 #define TOL 1e-12
 #define PI 3.14159265358979323846
@@ -62,7 +70,8 @@ static void test_status_messages(void **state) {
   assert_string_equal(drm_status_message(DRM_OK), "ok");
   assert_string_equal(drm_status_message(DRM_ERR_NOT_FOUND), "no such kernel or point in the model");
   assert_string_equal(drm_status_message(1), "unknown status");
-  assert_string_equal(drm_status_message(-10), "unknown status");
+  assert_string_equal(drm_status_message(DRM_ERR_OVERFLOW), "a result overflows the range of double");
+  assert_string_equal(drm_status_message(-11), "unknown status");
   assert_string_equal(drm_status_message(-2147483647 - 1), "unknown status");
 }
 
@@ -339,6 +348,301 @@ static void test_volumes_reach_drmsi(void **state) {
   assert_int_equal(drm_drmsi(0, wts, vols, &v), DRM_ERR_DIM);
 }
 
+/* ---- bad inputs: every one gets a status (the fuzzers' findings are regressions here) -------- */
+
+/* a factor that drm_cholesky cannot have produced (fuzz_linalg: zero diagonal gave NaN with
+ * DRM_OK), and a solve whose result overflows */
+static void test_cholesky_solve_refuses_bad_factors(void **state) {
+  double L[4] = {2.0, 1.0, 0.0, 0.0}, B[2] = {1.0, 2.0}, tiny[1] = {1e-200}, big[1] = {1e200};
+  (void)state;
+  assert_int_equal(drm_cholesky_solve(2, L, 1, B), DRM_ERR_NOT_SPD); /* L[1][1] = 0 */
+  L[3] = -1.0;
+  assert_int_equal(drm_cholesky_solve(2, L, 1, B), DRM_ERR_NOT_SPD);
+  L[3] = 1.0;
+  L[1] = NAN;
+  assert_int_equal(drm_cholesky_solve(2, L, 1, B), DRM_ERR_NONFINITE);
+  L[1] = 1.0;
+  L[2] = NAN; /* the upper triangle is never read */
+  assert_int_equal(drm_cholesky_solve(2, L, 1, B), DRM_OK);
+  assert_true(fabs(B[0] - (1.0 / 4.0 - (2.0 - 0.5) / 2.0)) < TOL && fabs(B[1] - 1.5) < TOL);
+  assert_int_equal(drm_cholesky_solve(1, tiny, 1, big), DRM_ERR_OVERFLOW);
+  assert_int_equal(drm_cholesky_solve(2, L, 0, B), DRM_ERR_DIM);
+  assert_int_equal(drm_cholesky_solve(2, NULL, 1, B), DRM_ERR_NULL);
+}
+
+/* a table whose kernel claims absurd work sizes (fuzz_model: drm_work_size wrapped around to 48
+ * bytes, and the evaluation would have written past them) */
+static int absurd_work(drm_int *a, drm_int *r, drm_int *iw, drm_int *w) {
+  *a = (drm_int)1 << 61, *r = 1, *iw = 0, *w = (drm_int)1 << 62;
+  return 0;
+}
+
+static void test_work_size_refuses_absurd_tables(void **state) {
+  const drm_model *m = drm_model_manipulator_get();
+  drm_kernel kernels[64];
+  drm_model copy = *m;
+  drm_work wk;
+  double buf[64];
+  (void)state;
+  assert_true(m->nkernels <= 64);
+  memcpy(kernels, m->kernels, sizeof(drm_kernel) * (size_t)m->nkernels);
+  kernels[2].work = absurd_work;
+  copy.kernels = kernels;
+  assert_int_equal(drm_work_size(&copy), 0);
+  assert_int_equal(drm_work_init(&wk, &copy, buf, sizeof buf), DRM_ERR_KERNEL);
+  kernels[2].work = m->kernels[2].work;
+  kernels[2].eval = NULL;
+  assert_int_equal(drm_work_size(&copy), 0);
+  copy.kernels = m->kernels;
+  copy.nv = DRM_MAX_DIM + 1;
+  assert_int_equal(drm_work_size(&copy), 0);
+  assert_int_equal(drm_work_init(&wk, &copy, buf, sizeof buf), DRM_ERR_DIM);
+  copy.nv = m->nv;
+  copy.point_names = NULL;
+  assert_int_equal(drm_find_point(&copy, "tip1"), DRM_ERR_DIM);
+  assert_int_equal(drm_find_point(m, NULL), DRM_ERR_NULL);
+}
+
+/* the workspace may start at any address; exactly drm_work_size bytes are enough */
+static void test_work_init_any_alignment(void **state) {
+  const drm_model *m = drm_model_manipulator_get();
+  size_t nb = drm_work_size(m);
+  unsigned char *block = malloc(nb + 16);
+  double q[4] = {0.1, 0.2, 0.3, 0.4}, M[16], ref[16];
+  const double *in[1];
+  double *out[1];
+  drm_work wk;
+  int off, k = drm_find_kernel(m, DRM_KERNEL_MASS_MATRIX, -1);
+  (void)state;
+  assert_non_null(block);
+  in[0] = q;
+  for (off = 0; off < 16; ++off) {
+    assert_int_equal(drm_work_init(&wk, m, block + off, nb), DRM_OK);
+    assert_int_equal(drm_work_init(&wk, m, block + off, nb - 1), DRM_ERR_WORKSPACE);
+    assert_int_equal(drm_work_init(&wk, m, block + off, nb), DRM_OK);
+    out[0] = off == 0 ? ref : M;
+    assert_int_equal(drm_kernel_eval(m, &wk, k, in, out), DRM_OK);
+    if (off > 0) assert_memory_equal(M, ref, sizeof M);
+  }
+  /* a drm_work claiming less than a kernel needs */
+  wk.sz_arg = 0;
+  assert_int_equal(drm_kernel_eval(m, &wk, k, in, out), DRM_ERR_WORKSPACE);
+  free(block);
+}
+
+/* finite inputs whose results do not fit a double get DRM_ERR_OVERFLOW, never Inf or NaN with
+ * DRM_OK; tiny and huge inputs whose results do fit are exact (fuzz_measures: a volume with
+ * semi-axes (1e308, 2.8, 0) gave NaN with DRM_OK) */
+static void test_overflow_is_a_status(void **state) {
+  const drm_model *m = drm_model_manipulator_get();
+  drm_work wk;
+  void *buf = work_for(m, &wk);
+  double s3[3] = {1e308, 2.8, 0.0}, v, big[3] = {1e300, 1e300, 1e300}, ones[DRM_MAX_DIM];
+  double A[6] = {3.0, 0.0, 0.0, 0.0, 4.0, 0.0}, As[6], U[6], s[2], V[4], X[6], w[64], r;
+  double full[4] = {1.5e308, 1.5e308, 1.5e308, 1.5e308}, sub[1] = {1e-310}, row[2] = {1e300, 1e300}, d1[1] = {1.0};
+  double wts[1] = {1e200}, vols[1] = {1e200}, M[4] = {1e-300, 0.0, 0.0, 1e-300}, J[2] = {1e300, 1e300}, E[2];
+  double q[4] = {0.3, 0.3, 0.3, 0.3}, qd[4] = {1e200, 1e200, 1e200, 1e200}, h[4];
+  const double *in[2];
+  double *out[1];
+  drm_ellipsoid e;
+  int i, rank;
+  double scales[4] = {1e-300, 1e-200, 1e200, 1e300};
+  (void)state;
+  assert_int_equal(drm_ellipsoid_volume(3, s3, &v), DRM_OK);
+  assert_true(v == 0.0);
+  assert_int_equal(drm_ellipsoid_volume(3, big, &v), DRM_ERR_OVERFLOW);
+  for (i = 0; i < DRM_MAX_DIM; ++i) ones[i] = 1.0;
+  /* the unit 400-ball: pi^200 / 200! = 4.4e-276, past tgamma's range */
+  assert_int_equal(drm_ellipsoid_volume(400, ones, &v), DRM_OK);
+  assert_true(fabs(log(v) - (200.0 * log(PI) - lgamma(201.0))) < 1e-9);
+  assert_int_equal(drm_ellipsoid_volume(DRM_MAX_DIM, ones, &v), DRM_OK);
+  assert_true(v == 0.0); /* 1e-700 rounds to zero */
+  /* the SVD is exact at any scale */
+  for (i = 0; i < 4; ++i) {
+    int j;
+    for (j = 0; j < 6; ++j) As[j] = A[j] * scales[i];
+    assert_int_equal(drm_svd(3, 2, As, U, s, V, w, 64), DRM_OK);
+    assert_true(fabs(s[0] / scales[i] - 4.0) < 1e-14 && fabs(s[1] / scales[i] - 3.0) < 1e-14);
+    assert_int_equal(drm_ellipsoid_analyze(3, 2, As, 1e-9, s, NULL, &e, w, 64), i < 2 ? DRM_OK : DRM_ERR_OVERFLOW);
+  }
+  assert_int_equal(drm_svd(2, 2, full, U, s, V, w, 64), DRM_ERR_OVERFLOW); /* s1 = 3e308 */
+  assert_int_equal(drm_pinv(1, 1, sub, 0.0, X, &rank, w, 64), DRM_ERR_OVERFLOW); /* 1 / 1e-310 */
+  assert_int_equal(drm_reach(1, 2, row, d1, &r), DRM_OK);
+  assert_true(fabs(r / 1e300 - sqrt(2.0)) < 1e-15);
+  assert_int_equal(drm_drmsi(1, wts, vols, &v), DRM_ERR_OVERFLOW);
+  assert_int_equal(drm_dme_matrix(2, 1, M, J, E, w, 64), DRM_ERR_OVERFLOW);
+  /* a kernel: h ~ qd^2 overflows for finite qd */
+  in[0] = q, in[1] = qd, out[0] = h;
+  assert_int_equal(drm_kernel_eval(m, &wk, drm_find_kernel(m, DRM_KERNEL_BIAS, -1), in, out), DRM_ERR_OVERFLOW);
+  free(buf);
+}
+
+/* required NULL pointers, dimensions out of range and short workspaces, for every measure */
+static void test_measures_refuse_bad_arguments(void **state) {
+  double M[9] = {2, 0, 0, 0, 2, 0, 0, 0, 2}, J[6] = {1, 0, 0, 1, 1, 1}, Jn[3] = {1, 0, 1}, out[9], w[512], o[2], v[2];
+  size_t nd = drm_dme_work(3, 2), nr = drm_rme_work(3, 2, 1), nm = drm_drm_work(3, 2, 1), ne = drm_ellipsoid_work(2, 3);
+  drm_ellipsoid e;
+  int dims[3] = {0, -1, DRM_MAX_DIM + 1}, i;
+  (void)state;
+  assert_true(nd <= 512 && nr <= 512 && nm <= 512 && ne <= 512);
+  assert_int_equal(drm_dme_matrix(3, 2, M, J, out, w, nd), DRM_OK);
+  assert_int_equal(drm_dme_matrix(3, 2, M, J, out, w, nd - 1), DRM_ERR_WORKSPACE);
+  assert_int_equal(drm_dme_matrix(3, 2, NULL, J, out, w, nd), DRM_ERR_NULL);
+  assert_int_equal(drm_rme_matrix(3, 2, 1, J, Jn, 1e-9, out, NULL, w, nr), DRM_OK);
+  assert_int_equal(drm_rme_matrix(3, 2, 1, J, Jn, 1e-9, out, NULL, w, nr - 1), DRM_ERR_WORKSPACE);
+  assert_int_equal(drm_rme_matrix(3, 2, 1, J, NULL, 1e-9, out, NULL, w, nr), DRM_ERR_NULL);
+  assert_int_equal(drm_rme_matrix(3, 2, 1, J, Jn, -1.0, out, NULL, w, nr), DRM_ERR_DOMAIN);
+  assert_int_equal(drm_drm_matrix(3, 2, 1, M, J, Jn, NULL, NULL, NULL, 1e-9, out, NULL, NULL, w, nm), DRM_OK);
+  assert_int_equal(drm_drm_matrix(3, 2, 1, M, J, Jn, NULL, NULL, NULL, 1e-9, out, NULL, NULL, w, nm - 1),
+                   DRM_ERR_WORKSPACE);
+  /* the offset needs its three vectors */
+  assert_int_equal(drm_drm_matrix(3, 2, 1, M, J, Jn, v, NULL, v, 1e-9, out, o, NULL, w, nm), DRM_ERR_NULL);
+  v[0] = NAN;
+  assert_int_equal(drm_drm_matrix(3, 2, 1, M, J, Jn, v, v, v, 1e-9, out, o, NULL, w, nm), DRM_ERR_NONFINITE);
+  assert_int_equal(drm_ellipsoid_analyze(2, 3, J, 1e-9, v, NULL, &e, w, ne - 1), DRM_ERR_WORKSPACE);
+  assert_int_equal(drm_ellipsoid_analyze(2, 3, J, 1e-9, NULL, NULL, &e, w, ne), DRM_ERR_NULL);
+  assert_int_equal(drm_ellipsoid_volume(-1, v, o), DRM_ERR_DIM);
+  assert_int_equal(drm_ellipsoid_volume(2, NULL, o), DRM_ERR_NULL);
+  for (i = 0; i < 3; ++i) {
+    int d = dims[i];
+    assert_int_equal(drm_dme_work(d, 2), 0);
+    assert_int_equal(drm_drm_work(3, d, 1), 0);
+    assert_int_equal(drm_svd_work(2, d), 0);
+    assert_int_equal(drm_dme_matrix(d, 2, M, J, out, w, 512), DRM_ERR_DIM);
+    assert_int_equal(drm_rme_matrix(3, 2, d, J, Jn, 1e-9, out, NULL, w, 512), DRM_ERR_DIM);
+    assert_int_equal(drm_drm_matrix(3, d, 1, M, J, Jn, NULL, NULL, NULL, 1e-9, out, NULL, NULL, w, 512), DRM_ERR_DIM);
+    assert_int_equal(drm_ellipsoid_analyze(d, 3, J, 1e-9, v, NULL, &e, w, 512), DRM_ERR_DIM);
+    assert_int_equal(drm_reach(2, d, J, v, o), DRM_ERR_DIM);
+    assert_int_equal(drm_drmsi(d, v, v, o), DRM_ERR_DIM);
+    assert_int_equal(drm_cholesky(d, M, out), DRM_ERR_DIM);
+    assert_int_equal(drm_nullspace_projector(1, d, Jn, 1e-9, out, NULL, w, 512), DRM_ERR_DIM);
+  }
+}
+
+/* DME and RME by their definitions: E M = Jj; R Jn^T = 0 and (Jj - R) in Jn's row space; the
+ * DRM offset o = Jj' q' + E B+ (r_nd'' - Jn' q') */
+static void test_dme_rme_offset_definitions(void **state) {
+  double M[9] = {3, 1, 0.5, 1, 2, 0.2, 0.5, 0.2, 1.5}, J[6] = {1, 0.3, -0.2, 1, 0.5, 0.7}, Jn[3] = {0.4, 1, -0.6};
+  double E[6], EM[6], R[6], A[6], o[2], aj[2] = {0.1, -0.2}, an[1] = {0.3}, rnd[1] = {1.0}, w[512], Bp[3], B[3];
+  double L[9], X[3], z[3];
+  int i, j, rank = -1;
+  (void)state;
+  assert_int_equal(drm_dme_matrix(3, 2, M, J, E, w, 512), DRM_OK);
+  mm(2, 3, 3, E, M, EM);
+  assert_true(max_abs_diff(6, EM, J) < TOL);
+  assert_int_equal(drm_rme_matrix(3, 2, 1, J, Jn, 1e-9, R, &rank, w, 512), DRM_OK);
+  assert_int_equal(rank, 1);
+  for (i = 0; i < 2; ++i) {
+    double dot = 0.0, nn = 0.0, c;
+    for (j = 0; j < 3; ++j) dot += R[i + 2 * j] * Jn[j], nn += Jn[j] * Jn[j];
+    assert_true(fabs(dot) < TOL);
+    /* Jj - R is a multiple of Jn */
+    c = 0.0;
+    for (j = 0; j < 3; ++j) c += (J[i + 2 * j] - R[i + 2 * j]) * Jn[j] / nn;
+    for (j = 0; j < 3; ++j) assert_true(fabs(J[i + 2 * j] - R[i + 2 * j] - c * Jn[j]) < TOL);
+  }
+  assert_int_equal(drm_drm_matrix(3, 2, 1, M, J, Jn, aj, an, rnd, 1e-9, A, o, &rank, w, 512), DRM_OK);
+  /* B = Jn M^-1 (1 x 3), B+ = B^T / |B|^2 */
+  assert_int_equal(drm_cholesky(3, M, L), DRM_OK);
+  memcpy(X, Jn, sizeof X);
+  assert_int_equal(drm_cholesky_solve(3, L, 1, X), DRM_OK); /* M symmetric: M^-1 Jn^T = (Jn M^-1)^T */
+  {
+    double nb = 0.0;
+    for (j = 0; j < 3; ++j) B[j] = X[j], nb += X[j] * X[j];
+    for (j = 0; j < 3; ++j) Bp[j] = B[j] / nb * (rnd[0] - an[0]);
+  }
+  for (j = 0; j < 3; ++j) z[j] = Bp[j];
+  for (i = 0; i < 2; ++i) {
+    double want = aj[i];
+    for (j = 0; j < 3; ++j) want += E[i + 2 * j] * z[j];
+    assert_true(fabs(o[i] - want) < TOL);
+  }
+}
+
+/* a hand task with a column too small to square (fuzz_measures: Jn^T = (1, 1e-300) in R^1 was
+ * kept as two directions, rank 2 and R = -Jj): the projection keeps at most n directions */
+static void test_projection_with_tiny_rows(void **state) {
+  double Jj[1] = {1.0}, Jn[2] = {1.0, 1e-300}, R[1], A[1], M[1] = {2.0}, w[64];
+  double Jj3[3] = {1.0, 2.0, 3.0}, Jn3[6] = {1.0, 1e-300, 0.0, 0.0, 0.0, 0.0}, R3[3];
+  int rank = -1;
+  (void)state;
+  assert_int_equal(drm_rme_matrix(1, 1, 2, Jj, Jn, 0.0, R, &rank, w, 64), DRM_OK);
+  assert_int_equal(rank, 1);
+  assert_true(fabs(R[0]) < TOL);
+  assert_int_equal(drm_drm_matrix(1, 1, 2, M, Jj, Jn, NULL, NULL, NULL, 0.0, A, NULL, &rank, w, 64), DRM_OK);
+  assert_int_equal(rank, 1);
+  assert_true(fabs(A[0]) < TOL);
+  /* rows (1, 0, 0) and (1e-300, 0, 0) in R^3: one direction; R = (0, 2, 3) */
+  assert_int_equal(drm_rme_matrix(3, 1, 2, Jj3, Jn3, 0.0, R3, &rank, w, 64), DRM_OK);
+  assert_int_equal(rank, 1);
+  assert_true(fabs(R3[0]) < TOL && fabs(R3[1] - 2.0) < TOL && fabs(R3[2] - 3.0) < TOL);
+}
+
+/* the SVD of a large zero matrix completes U and V in O(n^3) (fuzz_measures: a 294 x 294 B timed
+ * out, the completion restarting from e_0 for every column made it O(n^4): 1024 x 1024 took
+ * minutes) */
+static void test_svd_of_a_large_zero_matrix(void **state) {
+  const int n = 256;
+  size_t nw = drm_svd_work(n, n);
+  double *A = calloc((size_t)n * n, sizeof(double)), *U = malloc(sizeof(double) * (size_t)n * n);
+  double *V = malloc(sizeof(double) * (size_t)n * n), *s = malloc(sizeof(double) * n), *w = malloc(sizeof(double) * nw);
+  clock_t t0 = clock();
+  int i;
+  (void)state;
+  assert_true(A != NULL && U != NULL && V != NULL && s != NULL && w != NULL);
+  assert_int_equal(drm_svd(n, n, A, U, s, V, w, nw), DRM_OK);
+  /* 0.003 s natively, where the quartic completion took 2.5 s (valgrind is 50 times slower:
+   * skip the bound there; its preload library names it in LD_PRELOAD) */
+  if (getenv("LD_PRELOAD") == NULL || strstr(getenv("LD_PRELOAD"), "vgpreload") == NULL)
+    assert_true((double)(clock() - t0) / CLOCKS_PER_SEC < 1.0);
+  for (i = 0; i < n; ++i) assert_true(s[i] == 0.0);
+  assert_orthonormal_columns(n, n, U);
+  assert_orthonormal_columns(n, n, V);
+  free(A), free(U), free(V), free(s), free(w);
+}
+
+#ifdef HAVE_WALKER
+/* the walker's swap map copies qd: an Inf rate came back in qdn with DRM_OK (fuzz_walker) */
+static void test_walker_swap_map_refuses_nonfinite_rates(void **state) {
+  const drm_model *m = &drm_model_humanoid_r_ext;
+  drm_walker_params p;
+  drm_walker *w = NULL;
+  size_t nb = drm_walker_size(m);
+  void *buf = malloc(nb);
+  double q[DRM_WALKER_NV] = {0}, qd[DRM_WALKER_NV] = {0}, qn[DRM_WALKER_NV], qdn[DRM_WALKER_NV];
+  (void)state;
+  assert_non_null(buf);
+  drm_walker_default_params(&p);
+  assert_int_equal(drm_walker_init(buf, nb, m, &p, &w), DRM_OK);
+  assert_int_equal(drm_walker_swap_map(w, q, qd, qn, qdn), DRM_OK);
+  qd[10] = -INFINITY;
+  assert_int_equal(drm_walker_swap_map(w, q, qd, qn, qdn), DRM_ERR_NONFINITE);
+  qd[10] = 0.0;
+  q[4] = NAN;
+  assert_int_equal(drm_walker_swap_map(w, q, qd, qn, qdn), DRM_ERR_NONFINITE);
+  free(buf);
+}
+#endif
+
+/* drm.h promises that no workspace query taking dimensions exceeds 4 (n + m + k)^2 doubles, so
+ * firmware can size static buffers from the task's dimensions alone */
+static void test_workspace_bound(void **state) {
+  int n, m, k;
+  (void)state;
+  for (n = 1; n <= 48; n += 1 + n / 8)
+    for (m = 1; m <= 12; ++m)
+      for (k = 1; k <= 12; ++k) {
+        size_t bound = 4 * (size_t)(n + m + k) * (size_t)(n + m + k);
+        assert_true(drm_svd_work(m, n) <= bound && drm_svd_work(n, m) <= bound);
+        assert_true(drm_pinv_work(m, n) <= bound && drm_pinv_work(k, n) <= bound);
+        assert_true(drm_nullspace_projector_work(k, n) <= bound);
+        assert_true(drm_dme_work(n, m) <= bound && drm_rme_work(n, m, k) <= bound);
+        assert_true(drm_drm_work(n, m, k) <= bound && drm_ellipsoid_work(m, n) <= bound);
+      }
+  assert_true(drm_drm_work(DRM_MAX_DIM, 6, 6) <= 4 * (size_t)(DRM_MAX_DIM + 12) * (DRM_MAX_DIM + 12));
+  assert_true(drm_svd_work(DRM_MAX_DIM, DRM_MAX_DIM) <= 4 * (size_t)(2 * DRM_MAX_DIM) * (2 * DRM_MAX_DIM));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_status_messages),
@@ -350,6 +654,18 @@ int main(void) {
       cmocka_unit_test(test_drm_null_space_property),
       cmocka_unit_test(test_map_finds_the_paper_peaks),
       cmocka_unit_test(test_volumes_reach_drmsi),
+      cmocka_unit_test(test_cholesky_solve_refuses_bad_factors),
+      cmocka_unit_test(test_work_size_refuses_absurd_tables),
+      cmocka_unit_test(test_work_init_any_alignment),
+      cmocka_unit_test(test_overflow_is_a_status),
+      cmocka_unit_test(test_measures_refuse_bad_arguments),
+      cmocka_unit_test(test_dme_rme_offset_definitions),
+      cmocka_unit_test(test_projection_with_tiny_rows),
+      cmocka_unit_test(test_svd_of_a_large_zero_matrix),
+      cmocka_unit_test(test_workspace_bound),
+#ifdef HAVE_WALKER
+      cmocka_unit_test(test_walker_swap_map_refuses_nonfinite_rates),
+#endif
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,0 +1,179 @@
+# bench/bench.mk: `make bench` (include from the top-level Makefile: `include bench/bench.mk`,
+# or run alone: `make -f bench/bench.mk bench`).
+#
+# Builds bench/bin/bench_kernels from the C sources directly (runtime/*.c and the generated models
+# in BENCH_MODELS, one object each under bench/bin/obj/), runs it for each model in
+# BENCH_KERNEL_MODELS, then runs the Python sweep bench (C sweep vs numpy) with $(PY).
+#
+# Knobs: PY (default .venv/bin/python), CC, BENCH_KERNEL_MODELS (models timed; default
+# manipulator), BENCH_MODELS (models compiled in; default the timed ones, e.g. "manipulator
+# humanoid_l_flat"), BENCH_KERNEL_ARGS (e.g. --reps 9 --ms 20), BENCH_PY_ARGS (e.g. --step 2).
+#
+# `make bench-humanoid` (part of `make bench`, run first): bench/bin/bench_pinocchio, one C++
+# program linking the generated humanoid C (compiled with $(CC)) and Pinocchio's C++ library from
+# the `pin` wheel's cmeel prefix, checks M, h, g and every point's J against Pinocchio on the
+# exported URDF, then times both, interleaved. It is skipped (exit 0, with the reason) when
+# Pinocchio's C++ headers or libraries, or Eigen's headers (`cmeel-eigen`) or urdfdom's
+# (`cmeel-urdfdom-headers`), are not in the prefix. Knobs: BENCH_HUMANOID_MODELS (default
+# humanoid_r_toe; any of humanoid_r_toe humanoid_r_flat humanoid_r_ext), BENCH_HUMANOID_ARGS
+# (e.g. --reps 21 --ms 20), CXX, BENCH_PIN_CXXFLAGS (default -O3 -DNDEBUG), BENCH_PIN_INSTANTIATION
+# (0, the default: Pinocchio's algorithms compiled from its headers into the program; 1: called
+# in the wheel's libpinocchio_default.so), BENCH_PIN_PREFIX (default <PY's site-packages>/cmeel.prefix).
+
+BENCH_DIR := $(patsubst %/,%,$(dir $(lastword $(MAKEFILE_LIST))))
+BENCH_ROOT := $(patsubst %/,%,$(dir $(BENCH_DIR)))
+# "" when included from the repository's root, else "<root>/" (make drops leading "./")
+BENCH_PFX := $(if $(filter .,$(BENCH_ROOT)),,$(BENCH_ROOT)/)
+# including this file must not make `bench` the default goal of the includer
+BENCH_SAVED_DEFAULT_GOAL := $(.DEFAULT_GOAL)
+
+PY ?= .venv/bin/python
+BENCH_KERNEL_MODELS ?= manipulator
+BENCH_MODELS ?= $(BENCH_KERNEL_MODELS)
+BENCH_KERNEL_ARGS ?=
+BENCH_PY_ARGS ?=
+BENCH_CFLAGS ?= -O2 -std=c99 -Wall -Wextra -pedantic
+# CasADi's emitted kernels leave iw, w and mem unused
+BENCH_GEN_CFLAGS ?= $(BENCH_CFLAGS) -Wno-unused-parameter
+
+BENCH_BIN := $(BENCH_DIR)/bin/bench_kernels
+BENCH_OBJDIR := $(BENCH_DIR)/bin/obj
+BENCH_STAMP := $(BENCH_OBJDIR)/models.txt
+BENCH_RT_SRCS := $(wildcard $(BENCH_PFX)runtime/*.c)
+BENCH_GEN_SRCS := $(foreach m,$(BENCH_MODELS),$(wildcard $(BENCH_PFX)generated/$(m)/*.c))
+BENCH_HDRS := $(wildcard $(BENCH_PFX)runtime/*.h) \
+	$(foreach m,$(BENCH_MODELS),$(wildcard $(BENCH_PFX)generated/$(m)/*.h))
+BENCH_INCS := -I$(BENCH_PFX)runtime $(foreach m,$(BENCH_MODELS),-I$(BENCH_PFX)generated/$(m))
+BENCH_RT_OBJS := $(patsubst $(BENCH_PFX)%.c,$(BENCH_OBJDIR)/%.o,$(BENCH_RT_SRCS))
+BENCH_GEN_OBJS := $(patsubst $(BENCH_PFX)%.c,$(BENCH_OBJDIR)/%.o,$(BENCH_GEN_SRCS))
+BENCH_MAIN_OBJ := $(BENCH_OBJDIR)/bench_kernels.o
+
+.PHONY: bench bench-kernels bench-sweep bench-force bench-humanoid bench-humanoid-run
+
+bench: bench-humanoid bench-kernels bench-sweep
+
+# rewritten only when the list of models changes, so that bench_kernels.o is rebuilt then
+$(BENCH_STAMP): bench-force
+	@mkdir -p $(@D)
+	@for m in $(BENCH_MODELS); do test -f $(BENCH_PFX)generated/$$m/manifest.json || \
+	  { echo "bench: no generated model '$$m' under $(BENCH_PFX)generated/ (make codegen?)" >&2; exit 1; }; done
+	@echo '$(BENCH_MODELS)' | cmp -s - $@ || echo '$(BENCH_MODELS)' > $@
+
+bench-force:
+
+$(BENCH_MAIN_OBJ): $(BENCH_DIR)/bench_kernels.c $(BENCH_HDRS) $(BENCH_STAMP)
+	@mkdir -p $(@D)
+	$(CC) $(BENCH_CFLAGS) $(BENCH_INCS) '-DDRM_BENCH_MODELS=$(foreach m,$(BENCH_MODELS),X($(m)))' -c $< -o $@
+
+$(BENCH_RT_OBJS): $(BENCH_OBJDIR)/%.o: $(BENCH_PFX)%.c $(BENCH_HDRS)
+	@mkdir -p $(@D)
+	$(CC) $(BENCH_CFLAGS) $(BENCH_INCS) -c $< -o $@
+
+$(BENCH_GEN_OBJS): $(BENCH_OBJDIR)/%.o: $(BENCH_PFX)%.c $(BENCH_HDRS)
+	@mkdir -p $(@D)
+	$(CC) $(BENCH_GEN_CFLAGS) $(BENCH_INCS) -c $< -o $@
+
+$(BENCH_BIN): $(BENCH_MAIN_OBJ) $(BENCH_RT_OBJS) $(BENCH_GEN_OBJS)
+	$(CC) -o $@ $^ -lm
+
+bench-kernels: $(BENCH_BIN)
+	@for m in $(BENCH_KERNEL_MODELS); do $(BENCH_BIN) $$m $(BENCH_KERNEL_ARGS) || exit 1; echo; done
+
+bench-sweep:
+	cd $(BENCH_ROOT) && $(PY) -m bench.bench_manipulator $(BENCH_PY_ARGS)
+
+# ---- bench-humanoid: the generated humanoid kernels against Pinocchio's C++ API ----------------
+BENCH_HUMANOID_MODELS ?= humanoid_r_toe
+BENCH_HUMANOID_ARGS ?=
+BENCH_PIN_CXXFLAGS ?= -O3 -DNDEBUG -std=c++17 -Wall -Wextra
+# 0: Pinocchio's algorithms compiled here from its headers at BENCH_PIN_CXXFLAGS (the faster Pinocchio
+# on this machine); 1: the wheel's explicit instantiations in libpinocchio_default.so
+BENCH_PIN_INSTANTIATION ?= 0
+# deferred: Python runs only when a recipe needs it
+BENCH_PIN_PREFIX ?= $(shell cd $(BENCH_ROOT) && $(PY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"] + "/cmeel.prefix")' 2>/dev/null)
+
+BENCH_PIN_BIN := $(BENCH_DIR)/bin/bench_pinocchio
+BENCH_PIN_OBJ := $(BENCH_OBJDIR)/bench_pinocchio.o
+BENCH_PIN_REG_OBJ := $(BENCH_OBJDIR)/bench_pinocchio_registry.o
+BENCH_PIN_STAMP := $(BENCH_OBJDIR)/humanoid_models.txt
+BENCH_PIN_FLAGSTAMP := $(BENCH_OBJDIR)/pinocchio_flags.txt
+BENCH_PIN_PTSDIR := $(BENCH_DIR)/bin/points
+BENCH_HUM_SRCS := $(foreach m,$(BENCH_HUMANOID_MODELS),$(wildcard $(BENCH_PFX)generated/$(m)/*.c))
+BENCH_HUM_HDRS := $(foreach m,$(BENCH_HUMANOID_MODELS),$(wildcard $(BENCH_PFX)generated/$(m)/*.h))
+BENCH_HUM_OBJS := $(patsubst $(BENCH_PFX)%.c,$(BENCH_OBJDIR)/%.o,$(BENCH_HUM_SRCS))
+# objects that the bench_kernels rules above do not build already
+BENCH_HUM_OWN_OBJS := $(filter-out $(BENCH_GEN_OBJS),$(BENCH_HUM_OBJS))
+BENCH_HUM_PTS := $(foreach m,$(BENCH_HUMANOID_MODELS),$(BENCH_PIN_PTSDIR)/$(m).points)
+# the pinocchio_headers, _default and _parsers targets' definitions in the wheel's
+# lib/cmake/pinocchio/pinocchioTargets.cmake (PINOCCHIO_WITH_COLLISION is left out: nothing here
+# uses collisions), and its urdfdom-headers version
+BENCH_PIN_URDFDOM_V = $(shell grep -o 'PINOCCHIO_URDFDOM_HEADERS_[A-Z]*_VERSION=[0-9]*' \
+	$(BENCH_PIN_PREFIX)/lib/cmake/pinocchio/pinocchioTargets.cmake 2>/dev/null | sort -u | sed 's/^/-D/')
+BENCH_PIN_DEFS = -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30 \
+	-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS -DBOOST_FUSION_INVOKE_MAX_ARITY=12 -DPINOCCHIO_WITH_URDFDOM \
+	$(if $(filter 1,$(BENCH_PIN_INSTANTIATION)),-DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION) \
+	$(or $(BENCH_PIN_URDFDOM_V),-DPINOCCHIO_URDFDOM_HEADERS_MAJOR_VERSION=3 \
+	  -DPINOCCHIO_URDFDOM_HEADERS_MINOR_VERSION=0 -DPINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=0)
+BENCH_PIN_INCS = -I$(BENCH_PFX)runtime -isystem $(BENCH_PIN_PREFIX)/include -isystem $(BENCH_PIN_PREFIX)/include/eigen3 \
+	-isystem $(BENCH_PIN_PREFIX)/include/urdfdom_headers
+BENCH_PIN_LIBS = -L$(BENCH_PIN_PREFIX)/lib -Wl,-rpath,$(BENCH_PIN_PREFIX)/lib -lpinocchio_parsers \
+	-lpinocchio_default $(if $(filter 1,$(BENCH_PIN_INSTANTIATION)),,-lurdfdom_model) -lm
+# what must be in the prefix (the pip package that ships it is named when it is missing)
+BENCH_PIN_NEEDS := include/pinocchio/algorithm/crba.hpp lib/libpinocchio_default.so lib/libpinocchio_parsers.so \
+	include/eigen3/Eigen/Core include/urdfdom_headers/urdf_model/model.h include/boost/version.hpp
+
+# skip (exit 0) with the reason when Pinocchio's C++ side is not installed; else build and run
+bench-humanoid:
+	@prefix='$(BENCH_PIN_PREFIX)'; \
+	if [ -z "$$prefix" ] || [ ! -d "$$prefix" ]; then \
+	  echo "bench-humanoid: skipped: no cmeel prefix (the pin wheel's) for $(PY)$${prefix:+ at $$prefix}"; exit 0; fi; \
+	for f in $(BENCH_PIN_NEEDS); do [ -f "$$prefix/$$f" ] && continue; \
+	  case $$f in *eigen3*) pkg=cmeel-eigen;; *urdfdom*) pkg=cmeel-urdfdom-headers;; *boost*) pkg=cmeel-boost;; \
+	    *) pkg="libpinocchio (with pin)";; esac; \
+	  echo "bench-humanoid: skipped: Pinocchio's C++ API needs $$prefix/$$f, from the pip package $$pkg" \
+	    "(e.g. $(PY) -m pip install cmeel-eigen cmeel-urdfdom-headers)"; exit 0; done; \
+	$(MAKE) --no-print-directory -f $(BENCH_DIR)/bench.mk bench-humanoid-run BENCH_PIN_PREFIX="$$prefix"
+
+bench-humanoid-run: $(BENCH_PIN_BIN) $(BENCH_HUM_PTS)
+	@for m in $(BENCH_HUMANOID_MODELS); do \
+	  $(BENCH_PIN_BIN) $$m --urdf $(BENCH_PFX)generated/$$m/$$m.urdf --points $(BENCH_PIN_PTSDIR)/$$m.points \
+	    $(BENCH_HUMANOID_ARGS) || exit 1; echo; done
+
+# the named points of generated/<m>/manifest.json, one "name link x y z" a line
+$(BENCH_PIN_PTSDIR)/%.points: $(BENCH_PFX)generated/%/manifest.json
+	@mkdir -p $(@D)
+	cd $(BENCH_ROOT) && $(PY) -c 'import json, sys; [print(p["name"], p["link"], *map(repr, p["offset"])) \
+	  for p in json.load(open(sys.argv[1]))["points"]]' $(abspath $<) > $(abspath $@)
+
+# rewritten only when the list of models (or the Pinocchio build flags) changes
+$(BENCH_PIN_STAMP): bench-force
+	@mkdir -p $(@D)
+	@for m in $(BENCH_HUMANOID_MODELS); do test -f $(BENCH_PFX)generated/$$m/manifest.json || \
+	  { echo "bench-humanoid: no generated model '$$m' under $(BENCH_PFX)generated/ (make codegen?)" >&2; exit 1; }; done
+	@echo '$(BENCH_HUMANOID_MODELS)' | cmp -s - $@ || echo '$(BENCH_HUMANOID_MODELS)' > $@
+
+$(BENCH_PIN_FLAGSTAMP): bench-force
+	@mkdir -p $(@D)
+	@echo '$(CXX) $(BENCH_PIN_CXXFLAGS) $(BENCH_PIN_DEFS) $(BENCH_PIN_INCS) $(BENCH_PIN_LIBS)' | cmp -s - $@ || \
+	  echo '$(CXX) $(BENCH_PIN_CXXFLAGS) $(BENCH_PIN_DEFS) $(BENCH_PIN_INCS) $(BENCH_PIN_LIBS)' > $@
+
+$(BENCH_PIN_OBJ): $(BENCH_DIR)/bench_pinocchio.cpp $(wildcard $(BENCH_PFX)runtime/*.h) $(BENCH_PIN_FLAGSTAMP)
+	@mkdir -p $(@D)
+	$(CXX) $(BENCH_PIN_CXXFLAGS) $(BENCH_PIN_DEFS) $(BENCH_PIN_INCS) \
+	  '-DBENCH_PIN_CXXFLAGS="$(CXX) $(BENCH_PIN_CXXFLAGS)"' '-DBENCH_GEN_CFLAGS_STR="$(CC) $(BENCH_GEN_CFLAGS)"' -c $< -o $@
+
+$(BENCH_PIN_REG_OBJ): $(BENCH_DIR)/bench_pinocchio.cpp $(wildcard $(BENCH_PFX)runtime/*.h) $(BENCH_PIN_STAMP)
+	@mkdir -p $(@D)
+	$(CXX) -O2 -std=c++17 -I$(BENCH_PFX)runtime -DBENCH_PIN_REGISTRY \
+	  '-DDRM_BENCH_MODELS=$(foreach m,$(BENCH_HUMANOID_MODELS),X($(m)))' -c $< -o $@
+
+ifneq ($(strip $(BENCH_HUM_OWN_OBJS)),)
+$(BENCH_HUM_OWN_OBJS): $(BENCH_OBJDIR)/%.o: $(BENCH_PFX)%.c $(wildcard $(BENCH_PFX)runtime/*.h) $(BENCH_HUM_HDRS)
+	@mkdir -p $(@D)
+	$(CC) $(BENCH_GEN_CFLAGS) -I$(BENCH_PFX)runtime -I$(dir $<) -c $< -o $@
+endif
+
+$(BENCH_PIN_BIN): $(BENCH_PIN_OBJ) $(BENCH_PIN_REG_OBJ) $(BENCH_RT_OBJS) $(BENCH_HUM_OBJS)
+	$(CXX) -o $@ $^ $(BENCH_PIN_LIBS)
+
+.DEFAULT_GOAL := $(BENCH_SAVED_DEFAULT_GOAL)

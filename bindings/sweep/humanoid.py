@@ -1,0 +1,384 @@
+"""The paper's humanoid (Section V-B, Fig. 14): DRM ellipsoids of its links with the head position
+as the prior task, at a few postures, with the supporting foot flat (17 DOF) and on its toe
+(18 DOF).
+
+For every posture and contact variant, with B = J_h M^-1 (J_h: the head point's position
+Jacobian, 3 x n) and, for each measured point j, A_j = J_j M^-1 (I - B+ B) (J_j: the point's
+position Jacobian), it reports the DRME's singular values, rank, DRMM w_j (product of the nonzero
+singular values, eq. 23) and volume V_j (the rank-dimensional volume: 2 s1 for a segment,
+pi s1 s2 for an ellipse, 4/3 pi s1 s2 s3 for an ellipsoid), and the DRMSI W = sum_j a_j V_j
+(eq. 24) over the links j = 1..n-1, each represented by its distal point (the knee for the
+supporting shank, the hand tip for a hand, ...; see LINK_TIPS). The weights a_j are explicit:
+``unit`` (a_j = 1, the default) or ``hundredfold`` (a_j = 100^rank_j: every singular value scaled
+by 100, the paper's "singular-values increase a hundredfold").
+
+The model is the right-support humanoid (codegen/humanoid_model.py; left support is its mirror
+image and has the same measures). Outputs under ``<out>/humanoid/``: ``summary.json``, one figure
+per posture (``posture_<name>.png``: three orthographic views per contact variant, DRMEs drawn
+at their points, scaled) and ``drmsi_crouch.png`` (DRMSI against crouch depth in both variants).
+"""
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from codegen import humanoid_model as H
+
+from .. import _io
+from ..api import DEFAULT_RTOL, Model, drm
+from ._common import progress
+
+MODELS = {"flat": "humanoid_r_flat", "toe": "humanoid_r_toe"}
+TASK_POINT = "head"
+
+# paper link number -> (label, the link's distal point): a named point or a hand tip
+LINK_TIPS = {
+    1: ("supporting foot", "ankle_s"),
+    2: ("supporting shank", "knee_s"),
+    3: ("supporting thigh", "hip_s"),
+    4: ("waist", "pelvis"),
+    5: ("floating thigh", "knee_f"),
+    6: ("floating shank", "ankle_f"),
+    7: ("floating foot", "ball_f"),
+    8: ("floating toe", "toe_f"),
+    9: ("lower body", "lumbar"),
+    10: ("middle body", "thorax"),
+    11: ("upper body", "neck"),
+    12: ("supporting-side upper arm", "elbow_s"),
+    13: ("supporting-side lower arm", "wrist_s"),
+    14: ("supporting-side hand", "hand_tip_s"),
+    15: ("floating-side upper arm", "elbow_f"),
+    16: ("floating-side lower arm", "wrist_f"),
+    17: ("floating-side hand", "hand_tip_f"),
+}
+HAND_LENGTH = H.TABLE_I["hand"][0]  # the hand tip is 0.18 m from the wrist along the hand's -z
+HEAD_LENGTH = H.TABLE_I["head"][0]
+
+
+def _q(**kw) -> np.ndarray:
+    """A right-support posture in toe coordinates q1..q18 [rad] from keyword angles."""
+    q = np.zeros(18)
+    for k, v in kw.items():
+        q[int(k[1:]) - 1] = v
+    return q
+
+
+def crouch(a: float, trunk: float = 0.0) -> np.ndarray:
+    """Both shanks forward by a, thighs back by a, pelvis level, feet flat; trunk pitched."""
+    return H.crouch(a, trunk, "toe")
+
+
+# name -> (description, q1..q18); postures with q1 = 0 are evaluated in both contact variants
+POSTURES = {
+    "upright": ("standing, knees bent 0.1 rad (the exact zero posture is degenerate for the DRM, "
+                "docs/humanoid.md)", crouch(0.05)),
+    "crouched": ("shanks 0.35 rad forward, thighs 0.35 rad back, trunk 0.15 rad forward",
+                 crouch(0.35, 0.15)),
+    "midstance": ("single support, floating leg swinging forward, arms swinging, waist rolled over "
+                  "the supporting foot",
+                  _q(q2=-0.1, q3=0.15, q4=0.05, q5=0.4, q6=0.9, q7=-0.2, q11=0.05, q12=0.3, q13=0.2,
+                     q15=-0.3, q16=0.2)),
+    "toe_off": ("heel-off: supporting heel raised 0.3 rad about the toe joint, floating leg forward "
+                "before heel strike",
+                _q(q1=-0.3, q2=0.2, q3=0.2, q4=0.1, q5=0.4, q6=0.15, q7=-0.15, q12=0.3, q15=-0.3)),
+}
+
+WEIGHTS = ("unit", "hundredfold")
+VIEWS = (("front", 1, 2, "y [m]", "z [m]"), ("side", 0, 2, "x [m]", "z [m]"), ("top", 0, 1, "x [m]", "y [m]"))
+RANK_COLOR = {0: "0.5", 1: "tab:red", 2: "tab:orange", 3: "tab:blue"}
+
+
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    g = ap.add_argument_group("humanoid")
+    g.add_argument("--humanoid-weights", choices=WEIGHTS, default="unit",
+                   help="DRMSI weights a_j: unit (a_j = 1, default) or hundredfold (a_j = 100^rank_j)")
+    g.add_argument("--humanoid-postures", nargs="+", choices=sorted(POSTURES), default=None,
+                   metavar="NAME", help=f"postures to draw (default all: {', '.join(POSTURES)})")
+    g.add_argument("--humanoid-rtol", type=float, default=DEFAULT_RTOL,
+                   help="rank tolerance of the DRM (default 1e-9)")
+    g.add_argument("--humanoid-crouch-steps", type=int, default=16,
+                   help="crouch depths in the DRMSI series (default 16)")
+
+
+def _opt(args, name, default):
+    v = getattr(args, name, None)
+    return default if v is None else v
+
+
+def weight(rank: int, scheme: str) -> float:
+    if scheme == "unit":
+        return 1.0
+    if scheme == "hundredfold":
+        return 100.0 ** rank
+    raise ValueError(f"unknown weights {scheme!r}; choose from {WEIGHTS}")
+
+
+def _skew(r):
+    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+
+
+class Evaluation:
+    """Positions and Jacobians (6 x n) of every named point of one model at one q, plus the hand
+    tips (q14's and q17's links, the hands) and the head top (drawing only)."""
+
+    def __init__(self, model: Model, q: np.ndarray):
+        self.model, self.q = model, q
+        self.M = model.mass_matrix(q)
+        self.P = dict(zip(model.points, model.point_positions(q)))
+        self.J = {}
+        for p in model.points:
+            self.J[p] = model.jacobian(q, p)
+        # hand tips: rigidly on the hand, whose frame origin is the wrist point
+        T = model.link_poses(q)
+        link = {n: T[model.joint_names.index(n), :3, :3] for n in ("q14", "q17", "q18")}
+        for side, joint in (("s", "q14"), ("f", "q17")):
+            Jw = self.J[f"wrist_{side}"]
+            r = link[joint] @ np.array([0.0, 0.0, -HAND_LENGTH])
+            self.P[f"hand_tip_{side}"] = self.P[f"wrist_{side}"] + r
+            self.J[f"hand_tip_{side}"] = np.vstack([Jw[:3] - _skew(r) @ Jw[3:], Jw[3:]])
+        self.P["head_top"] = self.P["neck"] + link["q18"] @ np.array([0.0, 0.0, HEAD_LENGTH])
+
+
+def measure(model: Model, q: np.ndarray, rtol: float, scheme: str) -> dict:
+    """DRM of every measured point of ``model`` at ``q`` with the head position as the prior task."""
+    ev = Evaluation(model, q)
+    Jn = ev.J[TASK_POINT][:3]
+    points = [p for p in model.points if p != TASK_POINT] + ["hand_tip_s", "hand_tip_f"]
+    out = {}
+    task_rank = None
+    for p in points:
+        e = drm(ev.M, ev.J[p][:3], Jn, rtol)
+        task_rank = e.task_rank
+        out[p] = {
+            "position": ev.P[p].tolist(),
+            "rank": int(e.rank),
+            "singular_values": [float(s) for s in e.singular_values[: e.rank]],
+            "axes": [e.axes[:, i].tolist() for i in range(e.rank)],
+            "drmm": float(e.measure),
+            "volume": float(e.volume),
+            "matrix": e.matrix,
+        }
+    first = 1 if model.nv == 18 else 2  # with the foot flat, link 1 (the foot) is the ground
+    links = {}
+    total = 0.0
+    for j, (label, p) in LINK_TIPS.items():
+        if j < first:
+            continue
+        a = weight(out[p]["rank"], scheme)
+        links[str(j)] = {"link": label, "point": p, "weight": a, "rank": out[p]["rank"],
+                         "volume": out[p]["volume"], "drmm": out[p]["drmm"]}
+        total += a * out[p]["volume"]
+    return {"nv": model.nv, "task_rank": int(task_rank), "points": out, "links": links, "drmsi": total,
+            "positions": {k: v.tolist() for k, v in ev.P.items()}}
+
+
+def _public(res: dict) -> dict:
+    """The JSON-able part of one measure() result."""
+    pts = {p: {k: v for k, v in d.items() if k != "matrix"} for p, d in res["points"].items()}
+    return {k: (pts if k == "points" else v) for k, v in res.items() if k != "positions"}
+
+
+# -- drawing ----------------------------------------------------------------------------------------
+def _ground_foot(P: dict, nv: int) -> dict:
+    """World points of the supporting foot that are not moving points of the model."""
+    ball = np.array(H.ball_position("right"))
+    extra = {"ball_s": ball, "toe_s": ball + np.array([H.TOE_LENGTH, 0.0, 0.0])}
+    if nv == 17:
+        extra["heel_s"] = ball - np.array([H.HEEL_BACK + H.BALL_FORWARD, 0.0, 0.0])
+    return {k: v for k, v in extra.items() if k not in P}
+
+
+SEGMENTS = (
+    ("toe_s", "ball_s"), ("ball_s", "heel_s"), ("heel_s", "ankle_s"), ("ankle_s", "ball_s"),
+    ("ankle_s", "knee_s"), ("knee_s", "hip_s"), ("hip_s", "hip_f"),
+    ("hip_f", "knee_f"), ("knee_f", "ankle_f"), ("ankle_f", "heel_f"), ("heel_f", "ball_f"),
+    ("ball_f", "ankle_f"), ("ball_f", "toe_f"),
+    ("pelvis", "lumbar"), ("lumbar", "thorax"), ("thorax", "neck"), ("neck", "head_top"),
+    ("shoulder_s", "shoulder_f"), ("shoulder_s", "elbow_s"), ("elbow_s", "wrist_s"), ("wrist_s", "hand_tip_s"),
+    ("shoulder_f", "elbow_f"), ("elbow_f", "wrist_f"), ("wrist_f", "hand_tip_f"),
+)
+
+
+DRAW_MAX = 0.12  # [m] drawn length of the largest semi-axis in a figure
+DRAW_POWER = 1.0 / 3.0  # drawn size ~ s1^(1/3): the arms' DRMEs are ~100x the trunk's
+
+
+def draw_scale(s1: float, s_max: float) -> float:
+    """Factor applied to a DRME whose largest semi-axis is s1: its shape is exact, its drawn size
+    DRAW_MAX (s1 / s_max)^DRAW_POWER, so small and large ellipsoids are both visible."""
+    if s1 <= 0.0:
+        return 0.0
+    return DRAW_MAX * (s1 / s_max) ** DRAW_POWER / s1
+
+
+def _projected_ellipse(A: np.ndarray, i: int, j: int, scale: float, n: int = 72) -> np.ndarray:
+    """Boundary of the projection of {A l : |l| <= 1} on world axes (i, j), scaled: (n, 2)."""
+    Ap = A[[i, j]]
+    G = Ap @ Ap.T
+    lam, U = np.linalg.eigh(G)
+    lam = np.clip(lam, 0.0, None)
+    t = np.linspace(0.0, 2 * np.pi, n)
+    circle = np.stack([np.cos(t), np.sin(t)])
+    return scale * (U @ (np.sqrt(lam)[:, None] * circle)).T
+
+
+def draw_posture(path: Path, name: str, desc: str, results: dict, scheme: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    variants = list(results)
+    s_max = max((d["singular_values"][0] for r in results.values() for d in r["points"].values() if d["rank"]),
+                default=1.0)
+    fig, axes = plt.subplots(len(variants), 3, figsize=(13, 1.0 + 5.0 * len(variants)), squeeze=False,
+                             layout="constrained", gridspec_kw={"width_ratios": [1.0, 1.0, 1.2]})
+    for row, v in enumerate(variants):
+        r = results[v]
+        P = {k: np.asarray(x) for k, x in r["positions"].items()}
+        P.update(_ground_foot(P, r["nv"]))
+        for col, (view, i, j, xl, yl) in enumerate(VIEWS):
+            ax = axes[row][col]
+            ax.axhline(0.0, color="0.6", lw=0.8) if view != "top" else None
+            for a, b in SEGMENTS:
+                if a in P and b in P:
+                    ax.plot([P[a][i], P[b][i]], [P[a][j], P[b][j]], "-", color="0.25", lw=2.2,
+                            solid_capstyle="round")
+            h = P[TASK_POINT]
+            ax.plot(h[i], h[j], "s", color="tab:green", ms=7, zorder=5)
+            for p, d in r["points"].items():
+                c = P[p]
+                scale = draw_scale(d["singular_values"][0] if d["rank"] else 0.0, s_max)
+                pts = _projected_ellipse(d["matrix"], i, j, scale) + c[[i, j]]
+                color = RANK_COLOR[min(d["rank"], 3)]
+                ax.fill(pts[:, 0], pts[:, 1], color=color, alpha=0.25, lw=0)
+                ax.plot(pts[:, 0], pts[:, 1], color=color, lw=1.0)
+                ax.plot(c[i], c[j], "o", color="k", ms=2.5)
+            ax.set_aspect("equal")
+            xs = [p[i] for p in P.values()]
+            ax.set_xlim(min(xs) - 0.2, max(xs) + 0.2)
+            if view != "top":
+                ax.set_ylim(-0.15, 1.8)
+            ax.grid(alpha=0.25)
+            ax.set_xlabel(xl)
+            ax.set_ylabel(yl)
+            ax.set_title(f"{v} ({r['nv']} DOF), {view} view" + (f", DRMSI {r['drmsi']:.4g}" if col == 0 else ""),
+                         fontsize=10)
+        knee = r["points"]["knee_s"]
+        axes[row][1].annotate(f"supporting knee: rank {knee['rank']}", xy=(0.03, 0.95), va="top",
+                              xycoords="axes fraction", fontsize=9, color=RANK_COLOR[min(knee["rank"], 3)])
+    fig.suptitle(f"{name}: {desc}\nDRMEs with the head position (green) as the prior task; exact shapes, "
+                 f"drawn size {DRAW_MAX} m x (s1 / {s_max:.3g} m/s^2 per N m)^(1/3)\n"
+                 f"red = segment (rank 1), orange = ellipse (rank 2), blue = ellipsoid (rank 3); "
+                 f"DRMSI weights: {scheme}", fontsize=10)
+    _io.save_figure(fig, path)
+    plt.close(fig)
+
+
+def draw_crouch(path: Path, series: dict, scheme: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+    a = np.array(series["crouch_rad"])
+    for v in ("flat", "toe"):
+        ax[0].plot(np.rad2deg(a), series[v]["drmsi"], "-o", ms=3, label=f"{v}")
+        ax[1].plot(np.rad2deg(a), series[v]["head_z"], "-", label=f"{v}")
+    ax[0].set_xlabel("crouch depth a [deg] (shanks forward a, thighs back a)")
+    ax[0].set_ylabel(f"DRMSI ({scheme} weights)")
+    ax[0].legend()
+    ax[0].grid(alpha=0.3)
+    ax[1].set_xlabel("crouch depth a [deg]")
+    ax[1].set_ylabel("head height [m]")
+    ax[1].grid(alpha=0.3)
+    fig.suptitle("DRMSI against crouch depth (trunk upright, arms hanging)", fontsize=10)
+    _io.save_figure(fig, path)
+    plt.close(fig)
+
+
+# -- the study --------------------------------------------------------------------------------------
+def run(out_dir: Path, args) -> dict:
+    scheme = _opt(args, "humanoid_weights", "unit")
+    weight(0, scheme)  # a clear error before any work
+    rtol = float(_opt(args, "humanoid_rtol", DEFAULT_RTOL))
+    names = list(_opt(args, "humanoid_postures", list(POSTURES)))
+    steps = int(_opt(args, "humanoid_crouch_steps", 16))
+    if steps < 2:
+        raise ValueError("--humanoid-crouch-steps: need at least 2")
+    quiet = bool(getattr(args, "quiet", False))
+    models = {v: Model(m) for v, m in MODELS.items()}
+    d = Path(out_dir) / "humanoid"
+    t0 = time.perf_counter()
+    summary = {
+        "study": "humanoid",
+        "models": {v: {"name": m.name, "nv": m.nv, "description_sha256": m.description_sha256}
+                   for v, m in models.items()},
+        "support": "right (left support is the mirror image: the same measures)",
+        "prior_task": "head position (point 'head', the head's centre), linear rows x y z",
+        "measured": "position rows x y z of every named point but the head, and both hand tips",
+        "drmsi": "sum over links j = 1..n-1 (flat: 2..n-1) of a_j V_j, link j represented by LINK_TIPS[j]",
+        "weights": scheme,
+        "weights_rule": "unit: a_j = 1; hundredfold: a_j = 100^rank_j (singular values x 100)",
+        "volume": "rank-dimensional volume: 2 s1 (segment), pi s1 s2 (ellipse), 4/3 pi s1 s2 s3",
+        "units": "semi-axes in m/s^2 per unit torque norm (N m)",
+        "rtol": rtol,
+        "postures": {},
+        "figures": [],
+    }
+    work = sum(2 if POSTURES[n][1][0] == 0.0 else 1 for n in names) + 2 * steps
+    with progress(total=work, desc="humanoid DRM", unit="posture", disable=quiet) as bar:
+        for name in names:
+            desc, q = POSTURES[name]
+            results = {}
+            for v, m in models.items():
+                if v == "flat" and q[0] != 0.0:
+                    continue  # heel off: only the toe contact applies
+                qv = q if v == "toe" else q[1:]
+                results[v] = measure(m, qv, rtol, scheme)
+                bar.update(1)
+            entry = {"description": desc, "q_deg": {f"q{i + 1}": float(np.rad2deg(x)) for i, x in enumerate(q)},
+                     "variants": {v: _public(r) for v, r in results.items()}}
+            entry["knee_s_rank"] = {v: r["points"]["knee_s"]["rank"] for v, r in results.items()}
+            summary["postures"][name] = entry
+            fig = f"posture_{name}.png"
+            draw_posture(d / fig, name, desc, results, scheme)
+            summary["figures"].append(fig)
+        # DRMSI against crouch depth
+        series = {"crouch_rad": np.linspace(0.05, 0.6, steps).tolist(), "flat": {}, "toe": {}}
+        for v, m in models.items():
+            vals, heads = [], []
+            for a in series["crouch_rad"]:
+                q = crouch(a)
+                qv = q if v == "toe" else q[1:]
+                r = measure(m, qv, rtol, scheme)
+                vals.append(r["drmsi"])
+                heads.append(r["positions"][TASK_POINT][2])
+                bar.update(1)
+            series[v] = {"drmsi": vals, "head_z": heads}
+        summary["crouch_series"] = series
+        draw_crouch(d / "drmsi_crouch.png", series, scheme)
+        summary["figures"].append("drmsi_crouch.png")
+    ks = [e["knee_s_rank"] for e in summary["postures"].values()]
+    summary["paper_check"] = {
+        "claim": "knee DRME: a line segment with the foot flat, an ellipse with the toe in contact",
+        "knee_rank_flat": [k["flat"] for k in ks if "flat" in k],
+        "knee_rank_toe": [k["toe"] for k in ks],
+        "holds": all(k.get("flat", 1) == 1 and k["toe"] == 2 for k in ks),
+        "crouch_drmsi_increases": {v: bool(np.all(np.diff(series[v]["drmsi"]) > 0)) for v in ("flat", "toe")},
+    }
+    summary["seconds"] = time.perf_counter() - t0
+    summary["files"] = ["summary.json"] + summary["figures"]
+    _io.write_json(d / "summary.json", summary)
+    print(f"humanoid ({len(names)} postures, weights {scheme}, {summary['seconds']:.2f} s):")
+    for name, e in summary["postures"].items():
+        parts = ", ".join(f"{v}: DRMSI {r['drmsi']:.4g}, knee rank {e['knee_s_rank'][v]}"
+                          for v, r in e["variants"].items())
+        print(f"  {name:10s} {parts}")
+    print(f"  paper's knee observation holds: {summary['paper_check']['holds']}")
+    print(f"  wrote {d}/")
+    return summary

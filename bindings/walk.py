@@ -1,0 +1,289 @@
+"""The paper's walking humanoid (Sections IV-V), simulated by runtime/walker.c.
+
+    python -m bindings.walk --gain 1100 --steps 200 --out DIR
+
+runs the hybrid C loop (3 ms zero-order-hold control periods) until ``--steps`` support swaps, a
+fall, or ``--max-time``; prints stride, speed, steps walked and the fall (time and state) if any;
+writes DIR/summary.json and DIR/trajectory.npz. docs/walker.md explains the model and choices.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Optional
+
+import numpy as np
+
+from ._drm import ffi, lib
+from .api import DrmError, _check
+
+NV = 21
+NAMES = ["tx", "ty", "tz"] + [f"q{i}" for i in range(1, 19)]
+IDX = {n: i for i, n in enumerate(NAMES)}
+MODES = {0: "FLAT", 1: "TOE", 2: "SLIP_FLAT", 3: "SLIP_TOE"}
+EVENTS = {
+    1: "toe_off", 2: "heel_down", 3: "slip", 4: "stick", 5: "heel_strike", 6: "swap", 7: "heel_lift",
+    8: "liftoff", 9: "collapse", 10: "failure", 11: "ds_unload",
+}
+MODEL = "humanoid_r_ext"
+
+
+def default_params() -> dict:
+    p = ffi.new("drm_walker_params *")
+    lib.drm_walker_default_params(p)
+    return {
+        "kp": list(p.kp), "amp_f5": p.amp_f5, "amp_w11": p.amp_w11, "period": p.period, "mu": p.mu,
+        "dt_control": p.dt_control, "substeps": p.substeps, "v_d": p.v_d, "head_x0": p.head_x0,
+        "head_z": p.head_z, "head_y": p.head_y, "head_min_z": p.head_min_z, "baumgarte": p.baumgarte,
+        "t_event_tol": p.t_event_tol,
+    }
+
+
+def initial_posture(crouch: float = 0.15, hip_f: float = -0.3, knee_f: float = 0.5) -> np.ndarray:
+    """The start: right foot flat, a shallow crouch with a level pelvis (q2 = -a, q3 = 2a, q4 = a),
+    the floating (left) leg behind (hip q5 < 0, knee q6 > 0) with its foot off the ground, trunk,
+    arms and head upright, at rest. This is the posture just after toe-off of the rear leg."""
+    q = np.zeros(NV)
+    q[IDX["q2"]], q[IDX["q3"]], q[IDX["q4"]] = -crouch, 2 * crouch, crouch
+    q[IDX["q5"]], q[IDX["q6"]] = hip_f, knee_f
+    return q
+
+
+class Walker:
+    """A C walker with its caller-owned buffer (kept alive by this object)."""
+
+    def __init__(self, **params):
+        self.model = getattr(lib, f"drm_model_{MODEL}_get")()
+        self.params = ffi.new("drm_walker_params *")
+        lib.drm_walker_default_params(self.params)
+        for k, v in params.items():
+            if k == "kp":
+                for i in range(3):
+                    self.params.kp[i] = float(v[i])
+            elif k == "substeps":
+                self.params.substeps = int(v)
+            else:
+                if not hasattr(self.params, k):
+                    raise ValueError(f"unknown walker parameter {k!r}")
+                setattr(self.params, k, float(v))
+        n = lib.drm_walker_size(self.model)
+        if n == 0:
+            raise DrmError(lib.DRM_ERR_DIM, "drm_walker_size")
+        self._buf = ffi.new("char[]", n)
+        out = ffi.new("drm_walker **")
+        _check(lib.drm_walker_init(self._buf, n, self.model, self.params, out), "drm_walker_init")
+        self.w = out[0]
+        self._st = ffi.new("drm_walker_state *")
+        self.npoints = self.model.npoints
+        self.points = [ffi.string(self.model.point_names[i]).decode() for i in range(self.npoints)]
+
+    def reset(self, q, qd=None, mode: int = 0, side: int = 0):
+        q = np.ascontiguousarray(q, dtype=np.float64)
+        qd = np.zeros(NV) if qd is None else np.ascontiguousarray(qd, dtype=np.float64)
+        if q.shape != (NV,) or qd.shape != (NV,):
+            raise ValueError("q, qd: expected shape (21,)")
+        _check(lib.drm_walker_reset(self.w, ffi.from_buffer("double[]", q), ffi.from_buffer("double[]", qd),
+                                    mode, side), "drm_walker_reset")
+
+    def step(self):
+        _check(lib.drm_walker_step(self.w), "drm_walker_step")
+
+    def integrate_fixed(self, tau, duration: float, nsteps: int):
+        tau = np.ascontiguousarray(tau, dtype=np.float64)
+        _check(lib.drm_walker_integrate_fixed(self.w, ffi.from_buffer("double[]", tau), duration, nsteps),
+               "drm_walker_integrate_fixed")
+
+    def impact(self, point: str, rows: int = 7):
+        _check(lib.drm_walker_impact(self.w, self.points.index(point), rows), "drm_walker_impact")
+
+    def state(self) -> dict:
+        _check(lib.drm_walker_get_state(self.w, self._st), "drm_walker_get_state")
+        s = self._st
+        n = s.n_ev
+        return {
+            "t": s.t, "t1": s.t1, "q": np.array(list(s.q)), "qd": np.array(list(s.qd)), "mode": s.mode,
+            "side": s.side, "double_support": s.double_support, "steps": s.steps, "fell": bool(s.fell),
+            "fall_reason": s.fall_reason, "fall_t": s.fall_t, "fall_mode": s.fall_mode,
+            "lambda": np.array(list(getattr(s, "lambda"))),
+            "lambda_heel": np.array(list(s.lambda_heel)), "tau": np.array(list(s.tau)), "energy": s.energy,
+            "work_tau": s.work_tau, "work_damp": s.work_damp, "work_fric": s.work_fric,
+            "impact_loss": s.impact_loss, "swap_snap": s.swap_snap, "ds_unload_count": s.ds_unload_count,
+            "events": [(EVENTS.get(s.ev_kind[i], str(s.ev_kind[i])), s.ev_t[i], MODES[s.ev_mode[i]])
+                       for i in range(n)],
+        }
+
+    def world_points(self) -> dict:
+        P = np.zeros((self.npoints, 3))
+        _check(lib.drm_walker_points(self.w, ffi.from_buffer("double[]", P)), "drm_walker_points")
+        return dict(zip(self.points, P))
+
+
+def state_name(mode: int, ds: int) -> str:
+    return MODES[mode] + ("+HEEL" if ds else "")
+
+
+def poincare_limit_cycle(sections: list[np.ndarray], tol: float) -> Optional[int]:
+    """The first step k from which every later Poincare section (the state just after each support
+    swap, with the root x removed) stays within tol (max-norm) of the next one (period-1 cycle);
+    None if never (or fewer than 4 sections after it)."""
+    if len(sections) < 5:
+        return None
+    X = np.array(sections)
+    d = np.max(np.abs(X[1:] - X[:-1]), axis=1)
+    for k in range(len(d) - 3):
+        if np.all(d[k:] < tol):
+            return k + 1
+    return None
+
+
+def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None, progress: bool = True,
+        crouch: float = 0.15, hip_f: float = -0.3, knee_f: float = 0.5, record_every: int = 1,
+        **params) -> dict:
+    kp = params.pop("kp", None) or [20.0, 290.0, gain]
+    w = Walker(kp=kp, **params)
+    q0 = initial_posture(crouch, hip_f, knee_f)
+    # the head target: the start posture's head height, x moving at v_d from the head's start
+    from .api import Model
+    head0 = Model(MODEL).point_positions(q0)[0]
+    if "head_x0" not in params:
+        w.params.head_x0 = float(head0[0])
+    w = _rebuild(w, kp, params)
+    w.reset(q0)
+    if max_time is None:
+        max_time = 3.0 * steps + 5.0
+    nper = int(math.ceil(max_time / w.params.dt_control))
+    rec = {k: [] for k in ("t", "q", "qd", "mode", "ds", "side", "lambda", "lambda_heel", "head", "neck", "tau",
+                           "energy")}
+    seq, swaps = [], []
+    last = None
+    bar = None
+    if progress:
+        try:
+            from tqdm import tqdm
+            bar = tqdm(total=steps, unit="step", file=sys.stderr)
+        except Exception:  # tqdm missing: run quietly
+            bar = None
+    sections = []
+    try:
+        for k in range(nper):
+            w.step()
+            s = w.state()
+            for name, t, mode in s["events"]:
+                seq.append({"t": t, "event": name, "mode": mode})
+                if name == "swap":
+                    swaps.append(t)
+            name = state_name(s["mode"], s["double_support"])
+            if name != last:
+                last = name
+            if k % record_every == 0 or s["fell"]:
+                P = w.world_points()
+                rec["t"].append(s["t"]); rec["q"].append(s["q"]); rec["qd"].append(s["qd"])
+                rec["mode"].append(s["mode"]); rec["ds"].append(s["double_support"]); rec["side"].append(s["side"])
+                rec["lambda"].append(s["lambda"]); rec["lambda_heel"].append(s["lambda_heel"])
+                rec["head"].append(P["head"]); rec["neck"].append(P["neck"]); rec["tau"].append(s["tau"])
+                rec["energy"].append(s["energy"])
+            if any(e[0] == "swap" for e in s["events"]):
+                x = np.concatenate([s["q"][1:], s["qd"]])
+                sections.append(x)
+                if bar is not None:
+                    bar.update(1)
+            if s["fell"] or s["steps"] >= steps:
+                break
+    finally:
+        if bar is not None:
+            bar.close()
+    s = w.state()
+    P = w.world_points()
+    stride = speed = None
+    if len(swaps) >= 2:
+        # stride: the supporting toe's forward travel per step, from the recorded root x at swaps
+        xs = []
+        for t in swaps:
+            i = int(np.searchsorted(rec["t"], t))
+            i = min(i, len(rec["t"]) - 1)
+            xs.append(rec["q"][i][0])
+        d = np.diff(xs)
+        stride = float(np.mean(d)) if len(d) else None
+        speed = float((xs[-1] - xs[0]) / (swaps[-1] - swaps[0]) * 3.6)
+    summary = {
+        "steps": int(s["steps"]),
+        "fell": s["fell"],
+        "fall": ({"t": s["fall_t"], "state": MODES[s["fall_mode"]], "reason": EVENTS.get(s["fall_reason"])}
+                 if s["fell"] else None),
+        "stride_m": stride,
+        "speed_kmh": speed,
+        "limit_cycle_step": poincare_limit_cycle(sections, 1e-3),
+        "limit_cycle_test": "max-norm difference < 1e-3 between consecutive post-swap states (q without tx, q')",
+        "state_sequence": seq[:2000],
+        "drmsi_mean": None,
+        "t_end": s["t"],
+        "head_end": P["head"].tolist(),
+        "impact_loss_J": s["impact_loss"],
+        "swap_snap_rad": s["swap_snap"],
+        "ds_unload_count": s["ds_unload_count"],
+        "kp": list(kp),
+        "params": {k: (list(getattr(w.params, k)) if k == "kp" else getattr(w.params, k))
+                   for k in default_params()},
+        "initial": {"crouch": crouch, "hip_f": hip_f, "knee_f": knee_f},
+    }
+    traj = {k: np.array(v) for k, v in rec.items()}
+    return {"summary": summary, "trajectory": traj}
+
+
+def _rebuild(w: Walker, kp, params) -> Walker:
+    """A new walker with w's (possibly updated) parameters: init copies the parameters."""
+    p = {k: getattr(w.params, k) for k in default_params() if k != "kp"}
+    p.update({k: v for k, v in params.items() if k != "kp"})
+    return Walker(kp=kp, **p)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m bindings.walk", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    d = default_params()
+    ap.add_argument("--gain", type=float, default=1100.0, help="K_p z (lifting) gain [N/m]")
+    ap.add_argument("--kx", type=float, default=d["kp"][0])
+    ap.add_argument("--ky", type=float, default=d["kp"][1])
+    ap.add_argument("--steps", type=int, default=200)
+    ap.add_argument("--out", type=Path, default=Path("walk_out"))
+    ap.add_argument("--max-time", type=float, default=None, help="simulated seconds at most")
+    for k in ("amp_f5", "amp_w11", "period", "mu", "dt_control", "v_d", "head_min_z", "baumgarte"):
+        ap.add_argument("--" + k.replace("_", "-"), type=float, default=d[k], dest=k)
+    ap.add_argument("--head-z", type=float, default=None, help="head target height (default: start head)")
+    ap.add_argument("--substeps", type=int, default=d["substeps"])
+    ap.add_argument("--crouch", type=float, default=0.15)
+    ap.add_argument("--hip-f", type=float, default=-0.3)
+    ap.add_argument("--knee-f", type=float, default=0.5)
+    ap.add_argument("--no-progress", action="store_true")
+    a = ap.parse_args(argv)
+    params = {k: getattr(a, k) for k in ("amp_f5", "amp_w11", "period", "mu", "dt_control", "v_d", "head_min_z",
+                                         "baumgarte", "substeps")}
+    if a.head_z is not None:
+        params["head_z"] = a.head_z
+    try:
+        res = run(gain=a.gain, steps=a.steps, max_time=a.max_time, progress=not a.no_progress, crouch=a.crouch,
+                  hip_f=a.hip_f, knee_f=a.knee_f, kp=[a.kx, a.ky, a.gain], **params)
+    except (DrmError, ValueError) as exc:
+        print(f"walk: {exc}", file=sys.stderr)
+        return 2
+    s = res["summary"]
+    a.out.mkdir(parents=True, exist_ok=True)
+    (a.out / "summary.json").write_text(json.dumps(s, indent=1))
+    np.savez_compressed(a.out / "trajectory.npz", **res["trajectory"])
+    fmt = lambda v, u: "n/a" if v is None else f"{v:.3f} {u}"
+    print(f"steps walked: {s['steps']}")
+    print(f"stride: {fmt(s['stride_m'], 'm')} (paper 0.43 m)   speed: {fmt(s['speed_kmh'], 'km/h')} (paper 2.15 km/h)")
+    print(f"limit cycle from step: {s['limit_cycle_step']}")
+    if s["fell"]:
+        print(f"FELL at t = {s['fall']['t']:.4f} s in state {s['fall']['state']} ({s['fall']['reason']})")
+    else:
+        print("no fall")
+    print(f"wrote {a.out / 'summary.json'} and {a.out / 'trajectory.npz'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,197 @@
+/* fuzz_model.c: the model-table calls, drm_work_size, drm_work_init, drm_find_kernel,
+ * drm_find_point and drm_kernel_eval, on every generated model and on damaged copies of their
+ * tables (dimensions out of range, missing kernels, NULL or failing kernel functions, absurd
+ * work sizes), with short or misaligned work buffers, damaged drm_work structs, NULL pointers
+ * and NaN/Inf inputs. fuzz_models.h (written by mk/fuzz.mk) lists the generated models. */
+#include "fuzz_common.h"
+#include "fuzz_models.h"
+
+static const drm_model *const MODELS[] = {FUZZ_MODELS};
+#define NMODELS ((int)(sizeof MODELS / sizeof MODELS[0]))
+
+/* stand-ins for a broken table's kernel functions */
+static int work_fails(drm_int *a, drm_int *r, drm_int *iw, drm_int *w) {
+  (void)a, (void)r, (void)iw, (void)w;
+  return 1;
+}
+static int work_negative(drm_int *a, drm_int *r, drm_int *iw, drm_int *w) {
+  *a = 1, *r = -1, *iw = 0, *w = 0;
+  return 0;
+}
+static int work_huge(drm_int *a, drm_int *r, drm_int *iw, drm_int *w) {
+  *a = (drm_int)1 << 61, *r = 1, *iw = 0, *w = (drm_int)1 << 62;
+  return 0;
+}
+static int eval_fails(const double **arg, double **res, drm_int *iw, double *w, int mem) {
+  (void)arg, (void)res, (void)iw, (void)w, (void)mem;
+  return 1;
+}
+
+/* the output sizes drm_model.h documents for each kind; 0 for an unknown kind */
+static size_t out_size(const drm_model *m, int kind, int i) {
+  size_t nv = (size_t)m->nv, np = (size_t)m->npoints;
+  switch (kind) {
+  case DRM_KERNEL_MASS_MATRIX: return i == 0 ? nv * nv : 0;
+  case DRM_KERNEL_BIAS:
+  case DRM_KERNEL_GRAVITY: return i == 0 ? nv : 0;
+  case DRM_KERNEL_POINT_POSITIONS: return i == 0 ? 3 * np : 0;
+  case DRM_KERNEL_LINK_POSES: return i == 0 ? 12 * nv : 0;
+  case DRM_KERNEL_COM:
+  case DRM_KERNEL_COM_JACOBIAN_DOT_QDOT: return i == 0 ? 3 : 0;
+  case DRM_KERNEL_COM_JACOBIAN: return i == 0 ? 3 * nv : 0;
+  case DRM_KERNEL_JACOBIAN: return i == 0 ? 6 * nv : 0;
+  case DRM_KERNEL_JACOBIAN_DOT_QDOT: return i == 0 ? 6 : 0;
+  case DRM_KERNEL_DYNAMICS: return i == 0 ? nv * nv : i == 1 || i == 2 ? nv : i == 3 ? 6 * np * nv : 0;
+  case DRM_KERNEL_MASS_JACOBIANS: return i == 0 ? nv * nv : i == 1 ? 6 * np * nv : 0;
+  default: return 0;
+  }
+}
+
+static void find_points(fz *f, const drm_model *m) {
+  char name[24];
+  int i, len, st;
+  for (i = 0; i < 2; ++i) {
+    uint8_t c = fz_u8(f);
+    const char *arg = name;
+    if (c < 100 && m->npoints > 0) {
+      arg = m->point_names[c % m->npoints];
+    } else if (c < 110) {
+      arg = NULL;
+    } else {
+      int j;
+      len = fz_u8(f) % (int)sizeof name;
+      for (j = 0; j < len; ++j) name[j] = (char)(fz_u8(f) | 1);
+      name[len] = '\0';
+      if (len > 0 && m->npoints > 0 && (c & 1)) /* a real name with a byte changed or cut */
+        strncpy(name, m->point_names[c % m->npoints], (size_t)len), name[len] = '\0';
+    }
+    st = drm_find_point(m, arg);
+    if (st < 0) fz_status_known("drm_find_point", st);
+    if (st >= 0) {
+      if (st >= m->npoints || arg == NULL || strcmp(m->point_names[st], arg) != 0)
+        FZ_FAIL("drm_find_point(%s) = %d", arg ? arg : "NULL", st);
+    } else if (arg != NULL && c < 100) {
+      FZ_FAIL("drm_find_point missed %s", arg);
+    }
+  }
+}
+
+static void eval_one(fz *f, const drm_model *m, drm_work *wk, int must_fail) {
+  int k, st, i, bad = 0, nulls = fz_u8(f) & 0x3f, kind = -1, n_in = 0, n_out = 0, nv = m->nv;
+  const double *in[8];
+  double *out[8];
+  double *bufs_in[8], *bufs_out[8];
+  size_t sizes[8];
+  uint8_t how = fz_u8(f);
+  if (how < 160) {
+    st = drm_find_kernel(m, (int)(fz_u8(f) % 14) - 1, (int)(fz_u8(f) % (m->npoints > 0 ? m->npoints + 3 : 3)) - 1);
+  } else if (how < 200) {
+    st = drm_find_kernel(how & 1 ? m : NULL, (int)fz_u32(f), (int)fz_u32(f));
+  } else {
+    st = (int)(fz_u8(f) % 24) - 2;
+  }
+  fz_status_known("drm_find_kernel", st < 0 ? st : 0);
+  k = st;
+  if (k >= 0 && k < m->nkernels) {
+    kind = m->kernels[k].kind;
+    n_in = m->kernels[k].n_in;
+    n_out = m->kernels[k].n_out;
+  } else if (k >= 0) {
+    n_in = n_out = 2; /* an index past the table: the call must refuse it */
+  }
+  if (n_in < 0) n_in = 0;
+  if (n_out < 0) n_out = 0;
+  if (n_in > 8) n_in = 8;
+  if (n_out > 8) n_out = 8;
+  for (i = 0; i < n_in; ++i) {
+    bufs_in[i] = fz_doubles(f, nv > 0 && nv <= DRM_MAX_DIM ? (size_t)nv : 0, &bad);
+    in[i] = nulls == 8 + i ? NULL : bufs_in[i];
+  }
+  for (i = 0; i < n_out; ++i) {
+    sizes[i] = out_size(m, kind, i);
+    bufs_out[i] = fz_out(sizes[i]);
+    out[i] = nulls == 16 + i ? NULL : bufs_out[i];
+  }
+  st = drm_kernel_eval(nulls == 1 ? NULL : m, nulls == 2 ? NULL : wk, k, nulls == 3 ? NULL : in,
+                       nulls == 4 ? NULL : out);
+  fz_expect_error("drm_kernel_eval", st,
+                  must_fail || bad || k < 0 || k >= m->nkernels || (nulls >= 1 && nulls <= 4) ||
+                      (nulls >= 8 && nulls < 8 + n_in) || (nulls >= 16 && nulls < 16 + n_out),
+                  "bad input");
+  if (st == DRM_OK)
+    for (i = 0; i < n_out; ++i) fz_expect_finite("drm_kernel_eval", "out", sizes[i], bufs_out[i]);
+  for (i = 0; i < n_in; ++i) free(bufs_in[i]);
+  for (i = 0; i < n_out; ++i) free(bufs_out[i]);
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
+  fz f;
+  drm_model copy;
+  drm_kernel kernels[64];
+  const drm_model *m;
+  drm_work wk;
+  size_t need, nbytes;
+  unsigned char *block;
+  int off, st, short_ws = 0, bad_model = 0, damage, calls, nulls;
+  f.p = data;
+  f.n = size;
+  m = MODELS[fz_u8(&f) % NMODELS];
+  copy = *m;
+  if (copy.nkernels > 64) abort();
+  memcpy(kernels, m->kernels, sizeof(drm_kernel) * (size_t)copy.nkernels);
+  copy.kernels = kernels;
+  damage = fz_u8(&f);
+  if (damage >= 192) {
+    int k = (int)(fz_u8(&f) % (uint8_t)copy.nkernels);
+    switch (damage % 14) {
+    case 0: copy.nv = 0, bad_model = 1; break;
+    case 1: copy.nv = -1, bad_model = 1; break;
+    case 2: copy.nv = DRM_MAX_DIM + 1, bad_model = 1; break;
+    case 3: copy.nkernels = 0, bad_model = 1; break;
+    case 4: copy.nkernels = -3, bad_model = 1; break;
+    case 5: copy.kernels = NULL, bad_model = 1; break;
+    case 6: copy.npoints = -1, bad_model = 1; break;
+    case 7: copy.nkernels = 1 + k; break; /* a shorter table is still a table */
+    case 8: kernels[k].eval = NULL, bad_model = 2; break;
+    case 9: kernels[k].work = NULL, bad_model = 2; break;
+    case 10: kernels[k].work = work_fails, bad_model = 2; break;
+    case 11: kernels[k].work = work_negative, bad_model = 2; break;
+    case 12: kernels[k].work = work_huge, bad_model = 2; break;
+    default: kernels[k].eval = eval_fails, kernels[k].n_in = (int)(fz_u8(&f) % 4) - 1; break;
+    }
+  }
+  m = &copy;
+  need = drm_work_size(m);
+  if (bad_model && need != 0) FZ_FAIL("drm_work_size of a damaged table = %zu", need);
+  if (!bad_model && need == 0) FZ_FAIL("drm_work_size = 0 for a good table");
+  nbytes = fz_nwork(&f, need, &short_ws);
+  off = fz_u8(&f) % 16;
+  block = (unsigned char *)malloc((size_t)off + nbytes + 1);
+  if (block == NULL) abort();
+  nulls = fz_u8(&f) & 0x1f;
+  st = drm_work_init(nulls == 1 ? NULL : &wk, nulls == 2 ? NULL : m, nulls == 3 ? NULL : block + off, nbytes);
+  fz_expect_error("drm_work_init", st, bad_model || short_ws || (nulls >= 1 && nulls <= 3), "bad input");
+  if (bad_model == 0) find_points(&f, m);
+  if (copy.npoints > 0 && fz_chance(&f, 4)) { /* a table without its names */
+    copy.point_names = NULL;
+    if (drm_find_point(m, "tip1") >= 0) FZ_FAIL("drm_find_point on a table without point names");
+  }
+  if (st == DRM_OK) {
+    /* a damaged workspace: shorter than it says, or missing a block */
+    uint8_t c = fz_u8(&f);
+    int wk_bad = 0;
+    if (c >= 230) {
+      switch (c % 6) {
+      case 0: wk.sz_arg = 0, wk_bad = 1; break;
+      case 1: wk.sz_res = 0, wk_bad = 1; break;
+      case 2: wk.arg = NULL, wk_bad = 1; break;
+      case 3: wk.res = NULL, wk_bad = 1; break;
+      default: break;
+      }
+    }
+    for (calls = 1 + fz_u8(&f) % 4; calls > 0; --calls) eval_one(&f, m, &wk, bad_model || wk_bad);
+  }
+  free(block);
+  return 0;
+}

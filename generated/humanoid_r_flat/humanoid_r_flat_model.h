@@ -1,0 +1,17 @@
+/* The humanoid_r_flat model table, written by codegen/emit.py: do not edit. */
+#ifndef DRM_MODEL_HUMANOID_R_FLAT_H
+#define DRM_MODEL_HUMANOID_R_FLAT_H
+#include "drm_model.h"
+#ifdef __cplusplus
+extern "C" {
+#endif
+/* nv = 17; points: head, neck, ankle_s, knee_s, hip_s, pelvis, lumbar, thorax, hip_f, knee_f, ankle_f, ball_f, heel_f, toe_f, shoulder_s, elbow_s, wrist_s, shoulder_f, elbow_f, wrist_f */
+extern const drm_model drm_model_humanoid_r_flat;
+/* cffi-begin */
+/* the same table through a function, for FFI layers that cannot take a const's address */
+const drm_model *drm_model_humanoid_r_flat_get(void);
+/* cffi-end */
+#ifdef __cplusplus
+}
+#endif
+#endif

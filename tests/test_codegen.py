@@ -1,0 +1,304 @@
+"""The code generator: byte-identical regeneration of generated/, manifest sanity, the kernels'
+numbers against CasADi's own evaluation, and the robot description's validation."""
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from bindings import Model
+from bindings._drm import ffi
+from codegen import emit, manipulator_model
+from codegen.models import MODELS
+from codegen.robot import Joint, Link, Point, Robot, box_inertia, rod_inertia
+
+ROOT = Path(__file__).resolve().parent.parent
+GENERATED = ROOT / "generated"
+
+
+@pytest.fixture(scope="module")
+def regenerated(tmp_path_factory):
+    out = tmp_path_factory.mktemp("generated")
+    return {name: emit.generate(build(), out) for name, build in MODELS.items()}
+
+
+def _files(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir()) if p.is_file()}
+
+
+# -- regeneration -----------------------------------------------------------------------------------
+def test_every_generated_model_is_in_the_table():
+    on_disk = sorted(p.parent.name for p in GENERATED.glob("*/manifest.json"))
+    assert on_disk == sorted(MODELS)
+
+
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_regeneration_is_byte_identical(regenerated, name):
+    fresh, committed = _files(regenerated[name]), _files(GENERATED / name)
+    assert sorted(fresh) == sorted(committed)
+    core = {f"{name}.c", f"{name}.h", f"{name}_model.c", f"{name}_model.h", "manifest.json"}
+    assert core <= set(fresh)
+    for fname in fresh:
+        assert fresh[fname] == committed[fname], f"generated/{name}/{fname} differs from a fresh regeneration"
+
+
+def test_regeneration_is_deterministic(tmp_path):
+    """Two regenerations in different folders give the same bytes (no paths, no timestamps)."""
+    name = "manipulator"
+    a = _files(emit.generate(MODELS[name](), tmp_path / "a"))
+    b = _files(emit.generate(MODELS[name](), tmp_path / "b"))
+    assert a == b
+
+
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_generated_files_hold_no_paths_or_timestamps(name):
+    for fname, data in _files(GENERATED / name).items():
+        text = data.decode()
+        assert str(ROOT) not in text and "/tmp" not in text, fname
+        assert not re.search(r"\b20\d\d-\d\d-\d\d\b", text), fname
+        assert not re.search(r"\b\d\d:\d\d:\d\d\b", text), fname
+
+
+# -- the manifest -----------------------------------------------------------------------------------
+def _table_kernel_names(name: str) -> list[str]:
+    text = (GENERATED / name / f"{name}_model.c").read_text()
+    return re.findall(r'^\s*\{"(\w+)", DRM_KERNEL_\w+,', text, flags=re.M)
+
+
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_manifest_sanity(name):
+    robot = MODELS[name]()
+    man = json.loads((GENERATED / name / "manifest.json").read_text())
+    nv, npoints = robot.nv, len(robot.points)
+    assert man["model"] == name == robot.name
+    assert man["nv"] == nv
+    assert man["layout"] == "column-major, dense"
+    assert man["casadi_version"] == ca.__version__
+    assert man["description_sha256"] == robot.digest()
+    assert man["codegen_sha256"] == emit._source_digest(), "generated/ is stale against codegen/*.py"
+    assert man["gravity"] == list(robot.gravity)
+    assert man["total_mass"] == robot.total_mass
+    assert [j["name"] for j in man["joints"]] == [j.name for j in robot.joints]
+    assert [j["damping"] for j in man["joints"]] == [j.damping for j in robot.joints]
+    assert [p["name"] for p in man["points"]] == [p.name for p in robot.points]
+    assert [p["offset"] for p in man["points"]] == [list(p.offset) for p in robot.points]
+
+    kernels = man["kernels"]
+    names = [k["name"] for k in kernels]
+    # the manifest, the C model table and the compiled table list the same kernels in order
+    assert names == _table_kernel_names(name)
+    model = Model(name)
+    compiled = [ffi.string(model._m.kernels[i].name).decode() for i in range(model._m.nkernels)]
+    assert names == compiled
+    assert model.description_sha256 == man["description_sha256"]
+    assert model.nv == nv and model.points == [p.name for p in robot.points]
+    np.testing.assert_array_equal(model.damping, robot.damping)
+    assert [int(model._m.kernels[i].kind) for i in range(model._m.nkernels)] == [
+        emit.KINDS.index(k["kind"]) for k in kernels
+    ]
+    assert [int(model._m.kernels[i].point) for i in range(model._m.nkernels)] == [k["point"] for k in kernels]
+    # every kernel is declared in CasADi's header
+    header = (GENERATED / name / f"{name}.h").read_text()
+    for n in names:
+        assert re.search(rf"\bint {n}\(", header), n
+
+    assert all(n.startswith(f"{name}_") for n in names)
+    assert len(set(names)) == len(names)
+    by_kind = {}
+    for k in kernels:
+        assert k["kind"] in emit.KINDS
+        by_kind.setdefault(k["kind"], []).append(k)
+    # every kind once, but for the optional sweeps' kernel a model may leave out
+    optional = set() if robot.notes.get("mass_jacobians_kernel", True) else {"mass_jacobians"}
+    assert set(by_kind) == set(emit.KINDS) - optional
+    per_point = {"jacobian", "jacobian_dot_qdot"}
+    for kind, ks in by_kind.items():
+        if kind in per_point:
+            assert sorted(k["point"] for k in ks) == list(range(npoints))
+        else:
+            assert [k["point"] for k in ks] == [-1]
+
+    def shape(kind, io, point=-1):
+        k = next(k for k in by_kind[kind] if k["point"] == point)
+        return [x["shape"] for x in k[io]]
+
+    for kind in by_kind:
+        for point in sorted({k["point"] for k in by_kind[kind]}):
+            assert shape(kind, "inputs", point) in ([[nv, 1]], [[nv, 1], [nv, 1]])
+    assert shape("mass_matrix", "outputs") == [[nv, nv]]
+    assert shape("bias", "outputs") == [[nv, 1]]
+    assert shape("gravity", "outputs") == [[nv, 1]]
+    assert shape("point_positions", "outputs") == [[3, npoints]]
+    assert shape("link_poses", "outputs") == [[12, nv]]
+    assert shape("com", "outputs") == [[3, 1]]
+    assert shape("com_jacobian", "outputs") == [[3, nv]]
+    assert shape("com_jacobian_dot_qdot", "outputs") == [[3, 1]]
+    for point in range(npoints):
+        assert shape("jacobian", "outputs", point) == [[6, nv]]
+        assert shape("jacobian_dot_qdot", "outputs", point) == [[6, 1]]
+    assert shape("dynamics", "outputs") == [[nv, nv], [nv, 1], [nv, 1], [6 * npoints, nv]]
+    if "mass_jacobians" in by_kind:
+        assert shape("mass_jacobians", "outputs") == [[nv, nv], [6 * npoints, nv]]
+
+
+@pytest.mark.parametrize("name", ["manipulator", "manipulator_paper"])
+def test_manipulator_manifests(name):
+    man = json.loads((GENERATED / name / "manifest.json").read_text())
+    assert man["nv"] == 4
+    assert man["gravity"] == [0.0, -9.81, 0.0]
+    assert man["total_mass"] == 4.0
+    assert [j["name"] for j in man["joints"]] == ["q1", "q2", "q3", "q4"]
+    assert [j["damping"] for j in man["joints"]] == [2.0] * 4
+    assert [p["name"] for p in man["points"]] == ["tip1", "tip2", "tip3", "tip4"]
+    assert all(p["offset"] == [0.3, 0.0, 0.0] for p in man["points"])
+    assert man["notes"]["com_fraction"] == {"manipulator": 0.5, "manipulator_paper": 1.0}[name]
+    # one kernel per kind (the sweeps' mass_jacobians included), the per-point kinds once per point
+    assert "mass_jacobians" in {k["kind"] for k in man["kernels"]}
+    assert len(man["kernels"]) == len(emit.KINDS) - 2 + 2 * 4
+
+
+# -- the compiled kernels against CasADi's own evaluation -------------------------------------------
+def _public_api(model, kind, point, q, qd):
+    """The same kernel through the public Model API, shaped like CasADi's outputs (None for a
+    kind the public API does not wrap)."""
+    if kind == "mass_matrix":
+        return [model.mass_matrix(q)]
+    if kind == "bias":
+        return [model.bias(q, qd)]
+    if kind == "gravity":
+        return [model.gravity(q)]
+    if kind == "point_positions":
+        return [model.point_positions(q).T]
+    if kind == "com":
+        return [model.com(q)]
+    if kind == "com_jacobian":
+        return [model.com_jacobian(q)]
+    if kind == "com_jacobian_dot_qdot":
+        return [model.com_jacobian_dot_qdot(q, qd)]
+    if kind == "jacobian":
+        return [model.jacobian(q, point)]
+    if kind == "jacobian_dot_qdot":
+        return [model.jacobian_dot_qdot(q, qd, point)]
+    if kind == "link_poses":
+        T = model.link_poses(q)
+        return [np.stack([np.concatenate([T[i, :3, 3], T[i, :3, :3].ravel(order="F")]) for i in range(model.nv)], 1)]
+    if kind == "dynamics":
+        M, h, g, J = model.dynamics(q, qd)
+        return [M, h, g, J.reshape(-1, model.nv)]
+    if kind == "mass_jacobians":
+        return [model.mass_matrix(q), np.vstack([model.jacobian(q, i) for i in range(len(model.points))])]
+    return None
+
+
+@pytest.mark.parametrize("name", sorted(MODELS))
+def test_compiled_kernels_match_casadi(name):
+    """Every compiled kernel, called through the C table, equals CasADi's own evaluation of the
+    Function it was generated from (so also the column-major plumbing of the bindings)."""
+    kernels = emit.build_kernels(MODELS[name]())
+    model = Model(name)
+    rng = np.random.default_rng(11)
+    for _ in range(3):
+        q, qd = rng.uniform(-np.pi, np.pi, model.nv), rng.uniform(-3, 3, model.nv)
+        for k in kernels:
+            f = k.function
+            args = [q, qd][: f.n_in()]
+            ref = [np.array(x) for x in f.call([ca.DM(a) for a in args])]
+            got = model._eval(emit.KINDS.index(k.kind), k.point, args, [r.shape for r in ref])
+            api = _public_api(model, k.kind, k.point, q, qd)
+            for i, r in enumerate(ref):
+                tol = 1e-14 * max(1.0, np.abs(r).max())
+                np.testing.assert_allclose(got[i].reshape(r.shape), r, rtol=0, atol=tol, err_msg=f.name())
+                if api is not None:
+                    np.testing.assert_allclose(api[i].reshape(r.shape), r, rtol=0, atol=tol, err_msg=f.name())
+
+
+# -- the robot description --------------------------------------------------------------------------
+def _arm(**overrides):
+    links = [Link("a", 1.0, (0.1, 0, 0), rod_inertia(1.0, 0.2)), Link("b", 1.0, (0.1, 0, 0), rod_inertia(1.0, 0.2))]
+    joints = [Joint("j1", None, "a"), Joint("j2", "a", "b", xyz=(0.2, 0, 0))]
+    points = [Point("tip", "b", (0.2, 0, 0))]
+    kw = dict(name="arm", joints=joints, links=links, points=points)
+    kw.update(overrides)
+    return Robot(**kw)
+
+
+def test_valid_description():
+    r = _arm()
+    assert r.nv == 2 and r.path("b") == [0, 1] and r.parent_index(1) == 0
+    assert r.total_mass == 2.0
+    np.testing.assert_array_equal(r.damping, [0.0, 0.0])
+    assert r.digest() == _arm().digest()
+    assert r.digest() != _arm(name="other").digest()
+    assert box_inertia(12.0, (1.0, 2.0, 3.0))[0][0] == pytest.approx(13.0)
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: Joint("j", None, "a", axis=(0, 0, 2)),  # not a unit vector
+        lambda: Joint("j", None, "a", axis=(0, 0, 0)),
+        lambda: Joint("j", None, "a", axis=(0, np.nan, 1)),
+        lambda: Joint("j", None, "a", axis=(0, 1)),
+        lambda: Joint("j", None, "a", type="spherical"),
+        lambda: Joint("j", None, "a", damping=-1.0),
+        lambda: Joint("j", None, "a", xyz=(0, 0, np.inf)),
+        lambda: Link("l", 1.0, inertia=((1, 0.1, 0), (0, 1, 0), (0, 0, 1))),  # asymmetric
+        lambda: Link("l", 1.0, inertia=((1, 0, 0), (0, 1, 0), (0, 0, 3))),  # triangle inequality
+        lambda: Link("l", 1.0, inertia=((-1, 0, 0), (0, 1, 0), (0, 0, 1))),  # not PSD
+        lambda: Link("l", 1.0, inertia=((1, 0), (0, 1))),
+        lambda: Link("l", -1.0),
+        lambda: Link("l", np.nan),
+        lambda: Link("l", 1.0, com=(0, 0)),
+        lambda: Point("p", "a", (0, 0, np.nan)),
+    ],
+    ids=[
+        "axis_length", "axis_zero", "axis_nan", "axis_2d", "joint_type", "damping", "xyz_inf",
+        "asymmetric_inertia", "triangle_inequality", "inertia_not_psd", "inertia_shape", "negative_mass",
+        "nan_mass", "com_shape", "point_nan",
+    ],
+)
+def test_part_validation(make):
+    with pytest.raises(ValueError):
+        make()
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        dict(joints=[Joint("j1", None, "a"), Joint("j2", "ghost", "b")]),  # parent not defined
+        dict(joints=[Joint("j1", "b", "a"), Joint("j2", None, "b")]),  # parent defined later
+        dict(joints=[Joint("j1", None, "a"), Joint("j2", "a", "c")]),  # child not described
+        dict(joints=[Joint("j1", None, "a"), Joint("j2", None, "a")]),  # a link with two parents
+        dict(joints=[Joint("j1", None, "a")]),  # a link without a joint
+        dict(joints=[Joint("j1", None, "a"), Joint("j1", "a", "b")]),  # duplicate joint names
+        dict(links=[Link("a", 1.0), Link("a", 1.0)]),  # duplicate link names
+        dict(points=[Point("tip", "nowhere")]),
+        dict(points=[Point("tip", "a"), Point("tip", "b")]),
+        dict(gravity=(0, 0)),
+    ],
+    ids=[
+        "parent_undefined", "parent_later", "child_undefined", "two_parents", "orphan_link",
+        "duplicate_joint", "duplicate_link", "point_link", "duplicate_point", "gravity_shape",
+    ],
+)
+def test_robot_validation(overrides):
+    with pytest.raises(ValueError):
+        _arm(**overrides)
+
+
+def test_manipulator_builder():
+    with pytest.raises(ValueError):
+        manipulator_model.build("lumpy")
+    custom = manipulator_model.build(manipulator_model.MassModel(0.25, 0.01))
+    assert custom.name == "manipulator_custom"
+    assert custom.links[0].com == (0.075, 0.0, 0.0)
+    for name in ("manipulator", "manipulator_paper"):
+        r = MODELS[name]()
+        assert r.name == name and r.nv == 4 and r.gravity == (0.0, -9.81, 0.0)
+        assert [j.damping for j in r.joints] == [2.0] * 4
+    q = manipulator_model.posture(1.0, 0.5)
+    assert q == [-0.5, 1.0, -0.75, 0.5]

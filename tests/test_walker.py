@@ -1,0 +1,140 @@
+"""Oracles for runtime/walker.c (the hybrid walking simulator), through bindings.walk."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+walk = pytest.importorskip("bindings.walk")
+from bindings.api import Model  # noqa: E402
+from bindings._drm import ffi, lib  # noqa: E402
+
+MU = 0.7
+M_EXT = Model(walk.MODEL)
+
+
+def make(**kw):
+    w = walk.Walker(**kw)
+    w.reset(walk.initial_posture())
+    return w
+
+
+def kinetic(q, qd):
+    return 0.5 * qd @ M_EXT.mass_matrix(q) @ qd
+
+
+def run_periods(w, n):
+    out = []
+    for _ in range(n):
+        w.step()
+        s = w.state()
+        out.append((s, w.world_points()))
+        if s["fell"]:
+            break
+    return out
+
+
+def test_supporting_toe_stays_put_while_sticking():
+    w = make()
+    p0 = w.world_points()
+    rows = run_periods(w, 150)
+    assert not rows[-1][0]["fell"]
+    for s, P in rows:
+        if s["mode"] in (0, 1):
+            assert np.max(np.abs(P["ball_s"] - p0["ball_s"])) <= 1e-9
+            assert np.max(np.abs(P["toe_s"] - p0["toe_s"])) <= 1e-9
+        if s["mode"] == 0:
+            assert np.max(np.abs(P["heel_s"] - p0["heel_s"])) <= 1e-9
+
+
+def test_constraint_forces_respect_each_state():
+    for mu in (MU, 0.02):  # a slippery floor makes the foot slip
+        w = make(mu=mu)
+        modes = set()
+        for s, _ in run_periods(w, 120):
+            if s["fell"]:
+                break
+            lam = s["lambda"]
+            modes.add(s["mode"])
+            fn, ft = lam[2], np.hypot(lam[0], lam[1])
+            assert fn >= -1e-9, "normal force pulls"
+            if s["mode"] in (0, 1):
+                assert ft <= mu * fn + 1e-6, "outside the friction cone while sticking"
+            else:
+                assert abs(ft - mu * fn) <= 1e-6 * max(1.0, fn), "slip friction is not mu f_n"
+                v = s["qd"][:2]
+                if np.hypot(*v) > 1e-9:
+                    assert lam[:2] @ v <= 0.0, "friction does not oppose the slip"
+            if s["mode"] in (0, 2):
+                assert lam[3] <= 1e-9, "the heel would have to pull the foot down"
+        if mu < 0.1:
+            assert modes & {2, 3}, "no slip on a floor with mu = 0.02"
+
+
+def test_heel_impact_stops_heel_and_loses_energy():
+    q = walk.initial_posture()
+    rng = np.random.default_rng(1)
+    qd = np.zeros(21)
+    qd[3:] = 0.5 * rng.standard_normal(18)
+    for mode in (0, 1, 3):
+        w = walk.Walker()
+        w.reset(q, qd, mode=mode)
+        s0 = w.state()
+        w.impact("heel_f", 7)
+        s1 = w.state()
+        J = M_EXT.jacobian(s1["q"], "heel_f")[:3]
+        assert np.max(np.abs(J @ s1["qd"])) < 1e-9
+        assert kinetic(s1["q"], s1["qd"]) <= kinetic(s0["q"], s0["qd"]) + 1e-12
+        assert s1["impact_loss"] >= -1e-12
+
+
+@pytest.mark.parametrize("mode", [0, 1, 3])
+def test_energy_balance_converges(mode):
+    """E(T) - E(0) = W_tau - W_damp + W_fric over a continuous phase, error shrinking with h."""
+    q = walk.initial_posture()
+    rng = np.random.default_rng(2)
+    qd = np.zeros(21)
+    qd[3:] = 0.2 * rng.standard_normal(18)
+    if mode == 3:
+        qd[0] = 0.1  # already slipping forward
+    errs = []
+    for n in (250, 500):
+        w = walk.Walker(mu=0.3)
+        w.reset(q, qd, mode=mode)
+        s0 = w.state()
+        tau = s0["tau"]
+        w.integrate_fixed(tau, 0.02, n)
+        s1 = w.state()
+        assert s1["mode"] == mode
+        err = (s1["energy"] - s0["energy"]) - (s1["work_tau"] - s1["work_damp"] + s1["work_fric"])
+        errs.append(abs(err))
+    assert errs[1] < 1e-6
+    assert errs[1] < errs[0] / 4 or errs[1] < 1e-10
+
+
+def test_rerun_is_bit_identical():
+    def trace():
+        w = make()
+        return np.array([np.concatenate([s["q"], s["qd"], s["lambda"]]) for s, _ in run_periods(w, 80)])
+
+    a, b = trace(), trace()
+    assert a.shape == b.shape and np.array_equal(a, b)
+
+
+def test_swap_map_preserves_every_point():
+    """The support swap (permutation + mirror) puts every point where it was, names swapped."""
+    names = walk.NAMES
+    i = {n: k for k, n in enumerate(names)}
+    q = walk.initial_posture()
+    q[i["q5"]], q[i["q6"]], q[i["q7"]] = 0.3, 0.2, -0.1
+    pitch = -q[i["q1"]] - q[i["q2"]] - q[i["q3"]] + q[i["q4"]] - q[i["q5"]] + q[i["q6"]] + q[i["q7"]]
+    q[i["q8"]] = -pitch
+    q[i["q10"]], q[i["q11"]] = 0.05, -0.1
+    w = walk.Walker()
+    qn, qdn = np.zeros(21), np.zeros(21)
+    lib.drm_walker_swap_map(w.w, ffi.from_buffer("double[]", q), ffi.from_buffer("double[]", np.zeros(21)),
+                            ffi.from_buffer("double[]", qn), ffi.from_buffer("double[]", qdn))
+    P_old = dict(zip(M_EXT.points, M_EXT.point_positions(q)))
+    P_new = dict(zip(M_EXT.points, M_EXT.point_positions(qn) * np.array([1.0, -1.0, 1.0])))
+    sw = lambda p: p[:-2] + ("_f" if p.endswith("_s") else "_s") if p[-2:] in ("_s", "_f") else p
+    for p in M_EXT.points:
+        assert np.max(np.abs(P_new[sw(p)] - P_old[p])) < 1e-12, p
