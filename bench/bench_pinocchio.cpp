@@ -355,18 +355,22 @@ int main(int argc, char **argv) {
   const size_t NN = (size_t)nv * nv, J6 = 6 * (size_t)nv;
   std::vector<double> oM(NN), oh(nv), og(nv), oJ(J6 * np);           /* single kernels; J point by point */
   std::vector<double> dM(NN), dh(nv), dg(nv), dJ(J6 * np);           /* DYNAMICS: J 6 np x nv stacked */
+  std::vector<double> aJ(J6 * np);                                    /* JACOBIANS: the same stacking */
   const int kM = drm_find_kernel(mdl, DRM_KERNEL_MASS_MATRIX, -1);
   const int kh = drm_find_kernel(mdl, DRM_KERNEL_BIAS, -1);
   const int kg = drm_find_kernel(mdl, DRM_KERNEL_GRAVITY, -1);
   const int kD = drm_find_kernel(mdl, DRM_KERNEL_DYNAMICS, -1);
-  Direct cM, ch, cg, cD;
+  const int kJA = drm_find_kernel(mdl, DRM_KERNEL_JACOBIANS, -1);
+  Direct cM, ch, cg, cD, cJA;
+  Checked eJA{mdl, &wk, kJA, {aJ.data()}};
   std::vector<Direct> cJ((size_t)np);
   Checked eM{mdl, &wk, kM, {oM.data()}}, eh{mdl, &wk, kh, {oh.data()}}, eg{mdl, &wk, kg, {og.data()}},
       eD{mdl, &wk, kD, {dM.data(), dh.data(), dg.data(), dJ.data()}};
   std::vector<Checked> eJ((size_t)np);
   bool ok = cM.setup(mdl, &wk, kM, {oM.data()}) && ch.setup(mdl, &wk, kh, {oh.data()}) &&
             cg.setup(mdl, &wk, kg, {og.data()}) &&
-            cD.setup(mdl, &wk, kD, {dM.data(), dh.data(), dg.data(), dJ.data()});
+            cD.setup(mdl, &wk, kD, {dM.data(), dh.data(), dg.data(), dJ.data()}) &&
+            cJA.setup(mdl, &wk, kJA, {aJ.data()});
   for (int p = 0; p < np && ok; ++p) {
     const int k = drm_find_kernel(mdl, DRM_KERNEL_JACOBIAN, pts[p].index);
     ok = cJ[p].setup(mdl, &wk, k, {oJ.data() + J6 * p});
@@ -447,9 +451,14 @@ int main(int argc, char **argv) {
         pinocchio::getFrameJacobian(model, data, pts[p].fid, pinocchio::LOCAL_WORLD_ALIGNED, J[p]);
       }
       /* ours */
-      ok = cM(q, qd) == 0 && ch(q, qd) == 0 && cg(q, qd) == 0 && cD(q, qd) == 0;
+      ok = cM(q, qd) == 0 && ch(q, qd) == 0 && cg(q, qd) == 0 && cD(q, qd) == 0 && cJA(q, qd) == 0;
       for (int p = 0; p < np && ok; ++p) ok = cJ[p](q, qd) == 0;
       if (!ok) break;
+      /* the JACOBIANS kernel stacks like DYNAMICS, which is checked against Pinocchio below */
+      if (rel_err(aJ.data(), dJ.data(), (size_t)(J6 * np)) > tol) {
+        fprintf(stderr, "bench_pinocchio: the jacobians kernel differs from the dynamics kernel's J\n");
+        return 1;
+      }
       err[E_M] = std::max(err[E_M], rel_err(oM.data(), M.data(), NN));
       err[E_H] = std::max(err[E_H], rel_err(oh.data(), h.data(), nv));
       err[E_G] = std::max(err[E_G], rel_err(og.data(), g.data(), nv));
@@ -523,18 +532,7 @@ int main(int argc, char **argv) {
     }                                             \
     return acc;                                   \
   }
-  auto allJ_direct = [&](const double *q, const double *qd) {
-    int st = 0;
-    for (int p = 0; p < np; ++p) st |= cJ[p](q, qd);
-    return st;
-  };
-  auto allJ_checked = [&](const double *q, const double *qd) {
-    int st = 0;
-    for (int p = 0; p < np; ++p) st |= eJ[p](q, qd);
-    return st;
-  };
   auto hg_direct = [&](const double *q, const double *qd) { return ch(q, qd) | cg(q, qd); };
-  double *lastJ = oJ.data() + J6 * (np - 1);
 
   /* rows of the table: our kernel(s), and Pinocchio's ways to the same quantities (the fastest counts) */
   struct Row {
@@ -602,10 +600,10 @@ int main(int argc, char **argv) {
   {
     Row r;
     r.quantity = "all J";
-    snprintf(lbl, sizeof lbl, "%d jac_<point> kernels", np);
+    snprintf(lbl, sizeof lbl, "jacobians (%d points, one call)", np);
     r.ours_what = lbl;
-    r.ours = Timed{lbl, OURS_LOOP(allJ_direct, lastJ)};
-    r.ours_eval = Timed{"all J (drm_kernel_eval)", OURS_LOOP(allJ_checked, lastJ)};
+    r.ours = Timed{lbl, OURS_LOOP(cJA, aJ)};
+    r.ours_eval = Timed{"jacobians (drm_kernel_eval)", OURS_LOOP(eJA, aJ)};
     snprintf(lbl, sizeof lbl, "computeJointJacobians + %d getFrameJacobian LWA", np);
     r.pin.push_back(Timed{lbl, PIN_LOOP(pinocchio::computeJointJacobians(model, data, Q[j]); frames(),
                                         PJ[np - 1].data())});

@@ -232,6 +232,12 @@ class Model:
         r = self._rows(rows)
         return J if r is None else J[r]
 
+    def jacobians(self, q) -> np.ndarray:
+        """Every named point's Jacobian in one call: (npoints, 6, nv), point i = ``points[i]``."""
+        n, npt = self.nv, len(self.points)
+        J = self._eval(lib.DRM_KERNEL_JACOBIANS, -1, [self._q(q)], [(6 * npt, n)])[0]
+        return J.reshape(npt, 6, n)
+
     def jacobian_dot_qdot(self, q, qd, point, rows=None) -> np.ndarray:
         """J'(q, q') q' of a named point (6,), or only ``rows``."""
         i = self.point_index(point)

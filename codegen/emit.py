@@ -41,6 +41,7 @@ KINDS = (
     "jacobian_dot_qdot",
     "dynamics",
     "mass_jacobians",
+    "jacobians",
 )
 
 
@@ -94,6 +95,8 @@ def build_kernels(robot: Robot) -> list[Kernel]:
     ks.append(
         Kernel("dynamics", -1, fn("dynamics", [q, qd], ["q", "qd"], [M, h, g, J_all], ["M", "h", "g", "J"]))
     )
+    # every point's Jacobian in one call: the kinematics once instead of once per point
+    ks.append(Kernel("jacobians", -1, fn("jacobians", [q], ["q"], [J_all], ["J"])))
     # what the measures need at one configuration, without h and g: the sweeps' kernel (a model
     # may leave it out to save compile time; drm_reconfiguration_map then calls M and J apart)
     if robot.notes.get("mass_jacobians_kernel", True):

@@ -29,6 +29,7 @@
  *   DYNAMICS               (q, qd)    out[0] M (nv x nv), out[1] h (nv), out[2] g (nv),
  *                                     out[3] J (6 npoints x nv): rows 6i..6i+5 are point i's J
  *   MASS_JACOBIANS         (q)        out[0] M (nv x nv), out[1] J (6 npoints x nv) as above
+ *   JACOBIANS              (q)        out[0] J (6 npoints x nv): every point's JACOBIAN stacked, one call
  */
 #ifndef DRM_MODEL_H
 #define DRM_MODEL_H
@@ -57,7 +58,8 @@ enum drm_kernel_kind {
   DRM_KERNEL_JACOBIAN = 8,
   DRM_KERNEL_JACOBIAN_DOT_QDOT = 9,
   DRM_KERNEL_DYNAMICS = 10,
-  DRM_KERNEL_MASS_JACOBIANS = 11
+  DRM_KERNEL_MASS_JACOBIANS = 11,
+  DRM_KERNEL_JACOBIANS = 12
 };
 
 typedef struct drm_kernel {

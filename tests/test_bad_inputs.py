@@ -142,6 +142,7 @@ def _kernel_cases(model: Model) -> list[Case]:
         ("forward_kinematics", [q], good_q, wrap(m.forward_kinematics)),
         ("link_poses", [q], good_q, wrap(m.link_poses)),
         ("jacobian", [q], good_q, wrap(m.jacobian, pt)),
+        ("jacobians", [q], good_q, wrap(m.jacobians)),
         ("jacobian_dot_qdot", [q, qd], good_qqd, wrap(m.jacobian_dot_qdot, pt)),
         ("com", [q], good_q, wrap(m.com)),
         ("com_jacobian", [q], good_q, wrap(m.com_jacobian)),

@@ -189,6 +189,8 @@ def _public_api(model, kind, point, q, qd):
     if kind == "dynamics":
         M, h, g, J = model.dynamics(q, qd)
         return [M, h, g, J.reshape(-1, model.nv)]
+    if kind == "jacobians":
+        return [model.jacobians(q).reshape(-1, model.nv)]
     if kind == "mass_jacobians":
         return [model.mass_matrix(q), np.vstack([model.jacobian(q, i) for i in range(len(model.points))])]
     return None

@@ -120,13 +120,14 @@ static const drm_kernel humanoid_r_toe_kernels[] = {
   {"humanoid_r_toe_jdqd_wrist_f", DRM_KERNEL_JACOBIAN_DOT_QDOT, 19, 2, 1, humanoid_r_toe_jdqd_wrist_f, humanoid_r_toe_jdqd_wrist_f_work},
   {"humanoid_r_toe_jdqd_heel_s", DRM_KERNEL_JACOBIAN_DOT_QDOT, 20, 2, 1, humanoid_r_toe_jdqd_heel_s, humanoid_r_toe_jdqd_heel_s_work},
   {"humanoid_r_toe_dynamics", DRM_KERNEL_DYNAMICS, -1, 2, 4, humanoid_r_toe_dynamics, humanoid_r_toe_dynamics_work},
+  {"humanoid_r_toe_jacobians", DRM_KERNEL_JACOBIANS, -1, 1, 1, humanoid_r_toe_jacobians, humanoid_r_toe_jacobians_work},
 };
 
 const drm_model drm_model_humanoid_r_toe = {
   "humanoid_r_toe",
   18,
   21,
-  51,
+  52,
   63.59999999999998,
   {0.0, 0.0, -9.81},
   humanoid_r_toe_joint_names,

@@ -323,6 +323,24 @@ int manipulator_dynamics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casa
 #define manipulator_dynamics_SZ_RES 4
 #define manipulator_dynamics_SZ_IW 0
 #define manipulator_dynamics_SZ_W 0
+int manipulator_jacobians(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int manipulator_jacobians_checkout(void);
+void manipulator_jacobians_release(int mem);
+void manipulator_jacobians_incref(void);
+void manipulator_jacobians_decref(void);
+casadi_int manipulator_jacobians_n_in(void);
+casadi_int manipulator_jacobians_n_out(void);
+casadi_real manipulator_jacobians_default_in(casadi_int i);
+const char* manipulator_jacobians_name_in(casadi_int i);
+const char* manipulator_jacobians_name_out(casadi_int i);
+const casadi_int* manipulator_jacobians_sparsity_in(casadi_int i);
+const casadi_int* manipulator_jacobians_sparsity_out(casadi_int i);
+int manipulator_jacobians_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int manipulator_jacobians_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define manipulator_jacobians_SZ_ARG 1
+#define manipulator_jacobians_SZ_RES 1
+#define manipulator_jacobians_SZ_IW 0
+#define manipulator_jacobians_SZ_W 0
 int manipulator_mass_jacobians(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int manipulator_mass_jacobians_checkout(void);
 void manipulator_mass_jacobians_release(int mem);

@@ -39,6 +39,7 @@ extern "C" {
 #define casadi_f15 CASADI_PREFIX(f15)
 #define casadi_f16 CASADI_PREFIX(f16)
 #define casadi_f17 CASADI_PREFIX(f17)
+#define casadi_f18 CASADI_PREFIX(f18)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
@@ -3423,8 +3424,278 @@ CASADI_SYMBOL_EXPORT int manipulator_paper_dynamics_work_bytes(casadi_int *sz_ar
   return 0;
 }
 
-/* manipulator_paper_mass_jacobians:(q[4])->(M[4x4],J[24x4]) */
+/* manipulator_paper_jacobians:(q[4])->(J[24x4]) */
 static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  a00=2.9999999999999999e-01;
+  a01=arg[0]? arg[0][0] : 0;
+  a02=sin(a01);
+  a03=(a00*a02);
+  a03=(-a03);
+  if (res[0]!=0) res[0][0]=a03;
+  a03=1.;
+  a01=cos(a01);
+  a01=(a03-a01);
+  a04=(a03-a01);
+  a05=(a00*a04);
+  if (res[0]!=0) res[0][1]=a05;
+  a05=0.;
+  if (res[0]!=0) res[0][2]=a05;
+  if (res[0]!=0) res[0][3]=a05;
+  if (res[0]!=0) res[0][4]=a05;
+  if (res[0]!=0) res[0][5]=a03;
+  a06=(a00*a02);
+  a07=arg[0]? arg[0][1] : 0;
+  a08=cos(a07);
+  a08=(a03-a08);
+  a09=(a03-a08);
+  a10=(a02*a09);
+  a01=(a03-a01);
+  a07=sin(a07);
+  a11=(a01*a07);
+  a10=(a10+a11);
+  a11=(a00*a10);
+  a12=(a06+a11);
+  a12=(-a12);
+  if (res[0]!=0) res[0][6]=a12;
+  a12=(a00*a04);
+  a09=(a04*a09);
+  a13=(a02*a07);
+  a09=(a09-a13);
+  a13=(a00*a09);
+  a14=(a12+a13);
+  if (res[0]!=0) res[0][7]=a14;
+  if (res[0]!=0) res[0][8]=a05;
+  if (res[0]!=0) res[0][9]=a05;
+  if (res[0]!=0) res[0][10]=a05;
+  if (res[0]!=0) res[0][11]=a03;
+  a14=(a00*a10);
+  a14=(a06+a14);
+  a15=arg[0]? arg[0][2] : 0;
+  a16=cos(a15);
+  a16=(a03-a16);
+  a17=(a03-a16);
+  a18=(a10*a17);
+  a08=(a03-a08);
+  a01=(a01*a08);
+  a19=(a02*a07);
+  a01=(a01-a19);
+  a15=sin(a15);
+  a19=(a01*a15);
+  a18=(a18+a19);
+  a19=(a00*a18);
+  a20=(a14+a19);
+  a21=(-a20);
+  if (res[0]!=0) res[0][12]=a21;
+  a21=(a00*a09);
+  a21=(a12+a21);
+  a17=(a09*a17);
+  a04=(a04*a07);
+  a02=(a02*a08);
+  a04=(a04+a02);
+  a02=(a04*a15);
+  a17=(a17-a02);
+  a02=(a00*a17);
+  a08=(a21+a02);
+  if (res[0]!=0) res[0][13]=a08;
+  if (res[0]!=0) res[0][14]=a05;
+  if (res[0]!=0) res[0][15]=a05;
+  if (res[0]!=0) res[0][16]=a05;
+  if (res[0]!=0) res[0][17]=a03;
+  a07=(a00*a18);
+  a07=(a14+a07);
+  a22=arg[0]? arg[0][3] : 0;
+  a23=cos(a22);
+  a23=(a03-a23);
+  a23=(a03-a23);
+  a18=(a18*a23);
+  a16=(a03-a16);
+  a01=(a01*a16);
+  a10=(a10*a15);
+  a01=(a01-a10);
+  a22=sin(a22);
+  a01=(a01*a22);
+  a18=(a18+a01);
+  a18=(a00*a18);
+  a07=(a07+a18);
+  a01=(-a07);
+  if (res[0]!=0) res[0][18]=a01;
+  a01=(a00*a17);
+  a01=(a21+a01);
+  a17=(a17*a23);
+  a09=(a09*a15);
+  a04=(a04*a16);
+  a09=(a09+a04);
+  a09=(a09*a22);
+  a17=(a17-a09);
+  a00=(a00*a17);
+  a01=(a01+a00);
+  if (res[0]!=0) res[0][19]=a01;
+  if (res[0]!=0) res[0][20]=a05;
+  if (res[0]!=0) res[0][21]=a05;
+  if (res[0]!=0) res[0][22]=a05;
+  if (res[0]!=0) res[0][23]=a03;
+  if (res[0]!=0) res[0][24]=a05;
+  if (res[0]!=0) res[0][25]=a05;
+  if (res[0]!=0) res[0][26]=a05;
+  if (res[0]!=0) res[0][27]=a05;
+  if (res[0]!=0) res[0][28]=a05;
+  if (res[0]!=0) res[0][29]=a05;
+  a11=(-a11);
+  if (res[0]!=0) res[0][30]=a11;
+  if (res[0]!=0) res[0][31]=a13;
+  if (res[0]!=0) res[0][32]=a05;
+  if (res[0]!=0) res[0][33]=a05;
+  if (res[0]!=0) res[0][34]=a05;
+  if (res[0]!=0) res[0][35]=a03;
+  a20=(a20-a06);
+  a20=(-a20);
+  if (res[0]!=0) res[0][36]=a20;
+  a08=(a08-a12);
+  if (res[0]!=0) res[0][37]=a08;
+  if (res[0]!=0) res[0][38]=a05;
+  if (res[0]!=0) res[0][39]=a05;
+  if (res[0]!=0) res[0][40]=a05;
+  if (res[0]!=0) res[0][41]=a03;
+  a06=(a07-a06);
+  a06=(-a06);
+  if (res[0]!=0) res[0][42]=a06;
+  a12=(a01-a12);
+  if (res[0]!=0) res[0][43]=a12;
+  if (res[0]!=0) res[0][44]=a05;
+  if (res[0]!=0) res[0][45]=a05;
+  if (res[0]!=0) res[0][46]=a05;
+  if (res[0]!=0) res[0][47]=a03;
+  if (res[0]!=0) res[0][48]=a05;
+  if (res[0]!=0) res[0][49]=a05;
+  if (res[0]!=0) res[0][50]=a05;
+  if (res[0]!=0) res[0][51]=a05;
+  if (res[0]!=0) res[0][52]=a05;
+  if (res[0]!=0) res[0][53]=a05;
+  if (res[0]!=0) res[0][54]=a05;
+  if (res[0]!=0) res[0][55]=a05;
+  if (res[0]!=0) res[0][56]=a05;
+  if (res[0]!=0) res[0][57]=a05;
+  if (res[0]!=0) res[0][58]=a05;
+  if (res[0]!=0) res[0][59]=a05;
+  a19=(-a19);
+  if (res[0]!=0) res[0][60]=a19;
+  if (res[0]!=0) res[0][61]=a02;
+  if (res[0]!=0) res[0][62]=a05;
+  if (res[0]!=0) res[0][63]=a05;
+  if (res[0]!=0) res[0][64]=a05;
+  if (res[0]!=0) res[0][65]=a03;
+  a07=(a07-a14);
+  a07=(-a07);
+  if (res[0]!=0) res[0][66]=a07;
+  a01=(a01-a21);
+  if (res[0]!=0) res[0][67]=a01;
+  if (res[0]!=0) res[0][68]=a05;
+  if (res[0]!=0) res[0][69]=a05;
+  if (res[0]!=0) res[0][70]=a05;
+  if (res[0]!=0) res[0][71]=a03;
+  if (res[0]!=0) res[0][72]=a05;
+  if (res[0]!=0) res[0][73]=a05;
+  if (res[0]!=0) res[0][74]=a05;
+  if (res[0]!=0) res[0][75]=a05;
+  if (res[0]!=0) res[0][76]=a05;
+  if (res[0]!=0) res[0][77]=a05;
+  if (res[0]!=0) res[0][78]=a05;
+  if (res[0]!=0) res[0][79]=a05;
+  if (res[0]!=0) res[0][80]=a05;
+  if (res[0]!=0) res[0][81]=a05;
+  if (res[0]!=0) res[0][82]=a05;
+  if (res[0]!=0) res[0][83]=a05;
+  if (res[0]!=0) res[0][84]=a05;
+  if (res[0]!=0) res[0][85]=a05;
+  if (res[0]!=0) res[0][86]=a05;
+  if (res[0]!=0) res[0][87]=a05;
+  if (res[0]!=0) res[0][88]=a05;
+  if (res[0]!=0) res[0][89]=a05;
+  a18=(-a18);
+  if (res[0]!=0) res[0][90]=a18;
+  if (res[0]!=0) res[0][91]=a00;
+  if (res[0]!=0) res[0][92]=a05;
+  if (res[0]!=0) res[0][93]=a05;
+  if (res[0]!=0) res[0][94]=a05;
+  if (res[0]!=0) res[0][95]=a03;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_paper_jacobians(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f17(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_paper_jacobians_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void manipulator_paper_jacobians_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void manipulator_paper_jacobians_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void manipulator_paper_jacobians_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int manipulator_paper_jacobians_n_in(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_int manipulator_paper_jacobians_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real manipulator_paper_jacobians_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* manipulator_paper_jacobians_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* manipulator_paper_jacobians_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "J";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* manipulator_paper_jacobians_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* manipulator_paper_jacobians_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s7;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_paper_jacobians_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_paper_jacobians_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* manipulator_paper_mass_jacobians:(q[4])->(M[4x4],J[24x4]) */
+static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30;
@@ -3724,7 +3995,7 @@ static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int manipulator_paper_mass_jacobians(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f17(arg, res, iw, w, mem);
+  return casadi_f18(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int manipulator_paper_mass_jacobians_checkout(void) {
