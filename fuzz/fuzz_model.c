@@ -27,7 +27,9 @@ static int eval_fails(const double **arg, double **res, drm_int *iw, double *w, 
   return 1;
 }
 
-/* the output sizes drm_model.h documents for each kind; 0 for an unknown kind */
+/* the output sizes drm_model.h documents for each kind; 0 for an unknown kind. Written out here
+ * from the header, not taken from model.c's own table: buffers of exactly these sizes let ASan
+ * catch a kernel or a table in model.c that writes more than the header promises. */
 static size_t out_size(const drm_model *m, int kind, int i) {
   size_t nv = (size_t)m->nv, np = (size_t)m->npoints;
   switch (kind) {
