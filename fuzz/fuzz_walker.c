@@ -50,6 +50,8 @@ static void mutate_params(fz *f, drm_walker_params *p) {
     case 11: p->head_min_z = v; break;
     case 12: p->baumgarte = v; break;
     case 13: p->t_event_tol = v; break;
+    case 14: p->strike_ahead = v; break;
+    case 15: p->integrator = (int)(fz_u8(f) % 4) - 1; break; /* -1 and 2 are invalid */
     default: break;
     }
   }
@@ -63,6 +65,7 @@ static int params_bad(const drm_walker_params *p) {
   bad |= !(isfinite(p->period) && p->period > 0.0) || !(isfinite(p->mu) && p->mu >= 0.0);
   bad |= !(isfinite(p->dt_control) && p->dt_control > 0.0) || p->substeps < 1;
   bad |= !(isfinite(p->baumgarte) && p->baumgarte >= 0.0) || !(isfinite(p->t_event_tol) && p->t_event_tol > 0.0);
+  bad |= !isfinite(p->strike_ahead) || (p->integrator != DRM_WALKER_RK4 && p->integrator != DRM_WALKER_EULER);
   return bad;
 }
 

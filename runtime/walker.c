@@ -40,6 +40,7 @@ struct drm_walker {
   double u_slip[2];      /* slip direction used while |v| is ~0 */
   double anchor[3];      /* double support: the landing heel's pinned position (model world) */
   int ev_budget;
+  double h_impl;         /* semi-implicit Euler: the step whose damping is taken implicitly (0: RK4) */
   /* scratch */
   double M[NV * NV], h[NV], g[NV], b[NV], P[3 * 32];
   double A[NV * NV], rhs[NV * (MAXC + 1)], J[6 * NV], C[MAXC * NV];
@@ -57,7 +58,8 @@ void drm_walker_default_params(drm_walker_params *p) {
   p->period = 1.85;
   p->mu = 0.7;
   p->dt_control = 3.0e-3;
-  p->substeps = 40; /* RK4 limit: the waist mode d/I ~ 2.7e4 1/s needs h < 0.1 ms */
+  p->substeps = 1; /* one semi-implicit Euler step per 3 ms period (RK4 would need 40) */
+  p->integrator = DRM_WALKER_EULER;
   p->v_d = 2.15 / 3.6;
   p->head_x0 = 0.0;
   p->head_z = 2.14;
@@ -65,6 +67,7 @@ void drm_walker_default_params(drm_walker_params *p) {
   p->head_min_z = 1.0;
   p->baumgarte = 40.0;
   p->t_event_tol = 1e-10;
+  p->strike_ahead = 0.0;
 }
 
 static size_t align_up(size_t x) { return (x + 15u) & ~(size_t)15u; }
@@ -80,9 +83,9 @@ static int params_ok(const drm_walker_params *p) {
     if (!isfinite(p->kp[i])) return 0;
   return isfinite(p->amp_f5) && isfinite(p->amp_w11) && isfinite(p->period) && p->period > 0.0 &&
          isfinite(p->mu) && p->mu >= 0.0 && isfinite(p->dt_control) && p->dt_control > 0.0 && p->substeps >= 1 &&
-         p->substeps <= 100000 && isfinite(p->v_d) && isfinite(p->head_x0) && isfinite(p->head_z) &&
+         p->substeps <= 100000 && (p->integrator == DRM_WALKER_RK4 || p->integrator == DRM_WALKER_EULER) && isfinite(p->v_d) && isfinite(p->head_x0) && isfinite(p->head_z) &&
          isfinite(p->head_y) && isfinite(p->head_min_z) && isfinite(p->baumgarte) && p->baumgarte >= 0.0 &&
-         isfinite(p->t_event_tol) && p->t_event_tol > 0.0;
+         isfinite(p->t_event_tol) && p->t_event_tol > 0.0 && isfinite(p->strike_ahead);
 }
 
 int drm_walker_init(void *buf, size_t nbytes, const drm_model *m, const drm_walker_params *p, drm_walker **out) {
@@ -101,6 +104,7 @@ int drm_walker_init(void *buf, size_t nbytes, const drm_model *m, const drm_walk
   memset(w, 0, sizeof *w);
   w->m = m;
   w->p = *p;
+  w->h_impl = p->integrator == DRM_WALKER_EULER ? p->dt_control / (double)p->substeps : 0.0;
   st = drm_work_init(&w->wk, m, (char *)w + align_up(sizeof(drm_walker)),
                      nbytes - (size_t)(a - (uintptr_t)buf) - align_up(sizeof(drm_walker)));
   if (st != DRM_OK) return st;
@@ -280,7 +284,10 @@ static int dynamics(drm_walker *w, const double *q, const double *qd, dyn_out *o
   /* free rows: M_FF qdd + b_F = Q_F, with friction Q_t = -mu u lambda_z and lambda_z = M_zF qdd + b_z */
   for (j = 0; j < nf; ++j)
     for (i = 0; i < nf; ++i) w->A[i + j * nf] = w->M[F[i] + F[j] * NV];
-  for (i = 0; i < nf; ++i) w->rhs[i] = -w->b[F[i]];
+  for (i = 0; i < nf; ++i) {
+    w->rhs[i] = -w->b[F[i]];
+    w->A[i + i * nf] += w->h_impl * D[F[i]]; /* implicit damping (semi-implicit Euler); 0 for RK4 */
+  }
   if (slip)
     for (i = 0; i < nf; ++i) {
       int c = F[i] == I_TX ? 0 : F[i] == I_TY ? 1 : -1;
@@ -406,6 +413,36 @@ static int rk4(drm_walker *w, const double *x0, double hstep, double *x1) {
   return all_finite(NX, x1) ? DRM_OK : DRM_ERR_NONFINITE;
 }
 
+/* semi-implicit Euler with implicit damping: v1 = v0 + h a (a from (M_FF + h D_F) a = -b_F),
+ * q1 = q0 + h v1; the work integrals use v1, the velocity the step moves with */
+static int euler(drm_walker *w, const double *x0, double hstep, double *x1) {
+  const double *D = kdamp(w);
+  double keep = w->h_impl, pt = 0.0, pd = 0.0, pf;
+  dyn_out o;
+  int i, st, lk[NV];
+  w->h_impl = hstep;
+  st = dynamics(w, x0, x0 + NV, &o);
+  w->h_impl = keep;
+  if (st != DRM_OK) return st;
+  locked_of(w->s.mode, lk);
+  for (i = 0; i < NV; ++i) {
+    double v = lk[i] ? 0.0 : x0[NV + i] + hstep * o.qdd[i];
+    x1[NV + i] = v;
+    x1[i] = lk[i] ? x0[i] : x0[i] + hstep * v;
+    pt += w->s.tau[i] * v;
+    pd += D[i] * v * v;
+  }
+  pf = o.lambda[0] * x1[NV + I_TX] + o.lambda[1] * x1[NV + I_TY];
+  x1[2 * NV] = x0[2 * NV] + hstep * pt;
+  x1[2 * NV + 1] = x0[2 * NV + 1] + hstep * pd;
+  x1[2 * NV + 2] = x0[2 * NV + 2] + (is_slip(w->s.mode) ? hstep * pf : 0.0);
+  return all_finite(NX, x1) ? DRM_OK : DRM_ERR_NONFINITE;
+}
+
+static int advance(drm_walker *w, const double *x0, double hstep, double *x1) {
+  return w->p.integrator == DRM_WALKER_EULER ? euler(w, x0, hstep, x1) : rk4(w, x0, hstep, x1);
+}
+
 /* ---- events ------------------------------------------------------------------------------- */
 
 static int events(drm_walker *w, const double *x, double *gv, int *active, dyn_out *o) {
@@ -432,11 +469,13 @@ static int events(drm_walker *w, const double *x, double *gv, int *active, dyn_o
     gv[G_SLIP_STOP] = x[NV + I_TX] * w->u_slip[0] + x[NV + I_TY] * w->u_slip[1];
   }
   if (!w->s.double_support) {
-    /* a landing is heel first and in front of the supporting heel; a toe-down foot behind
-     * (its ball under the ground) scuffs through, as in compass-gait models (docs/walker.md) */
-    int sh = drm_find_point(w->m, "heel_s");
-    active[G_HEEL_STRIKE] = P[2 + 3 * w->pt_ball] > 0.0 && sh >= 0 && P[0 + 3 * w->pt_heel] > P[0 + 3 * sh];
-    gv[G_HEEL_STRIKE] = P[2 + 3 * w->pt_heel];
+    /* a landing counts once the floating heel is strike_ahead in front of the supporting toe
+     * joint: then the foot's lower point (heel or ball) reaching the ground is the strike, even if
+     * it was already below while scuffing behind (compass-gait convention, docs/walker.md) */
+    int sb = drm_find_point(w->m, "ball_s");
+    double zl = P[2 + 3 * w->pt_heel] < P[2 + 3 * w->pt_ball] ? P[2 + 3 * w->pt_heel] : P[2 + 3 * w->pt_ball];
+    active[G_HEEL_STRIKE] = sb >= 0;
+    gv[G_HEEL_STRIKE] = sb >= 0 && P[0 + 3 * w->pt_heel] > P[0 + 3 * sb] + w->p.strike_ahead ? zl : 1.0;
   } else {
     active[G_FOOT_FLAT] = 1;
     gv[G_FOOT_FLAT] = P[2 + 3 * w->pt_ball];
@@ -834,7 +873,7 @@ int drm_walker_step(drm_walker *w) {
     dyn_out o;
     pack(w, x0);
     if ((st = events(w, x0, g0, a0, &o)) != DRM_OK) return soft(w, st);
-    if ((st = rk4(w, x0, hs, x1)) != DRM_OK) return soft(w, st);
+    if ((st = advance(w, x0, hs, x1)) != DRM_OK) return soft(w, st);
     if ((st = events(w, x1, g1, a1, &o)) != DRM_OK) return soft(w, st);
     for (i = 0; i < NEVF; ++i) {
       cand[i] = a0[i] && a1[i] && g0[i] > 0.0 && g1[i] <= 0.0;
@@ -854,7 +893,7 @@ int drm_walker_step(drm_walker *w) {
         int am[NEVF], crossed = 0;
         /* a tolerance below the spacing of doubles near the crossing cannot be met: stop there */
         if (!(mid > lo && mid < hi)) break;
-        if ((st = rk4(w, x0, mid, xm)) != DRM_OK) return soft(w, st);
+        if ((st = advance(w, x0, mid, xm)) != DRM_OK) return soft(w, st);
         if ((st = events(w, xm, gm, am, &o)) != DRM_OK) return soft(w, st);
         for (i = 0; i < NEVF; ++i)
           if (cand[i] && am[i] && gm[i] <= 0.0) crossed = 1;
@@ -863,7 +902,7 @@ int drm_walker_step(drm_walker *w) {
         else
           lo = mid;
       }
-      if ((st = rk4(w, x0, hi, x1)) != DRM_OK) return soft(w, st);
+      if ((st = advance(w, x0, hi, x1)) != DRM_OK) return soft(w, st);
       if ((st = events(w, x1, g1, a1, &o)) != DRM_OK) return soft(w, st);
       for (i = 0; i < NEVF && ev < 0; ++i)
         if (cand[ev_order[i]] && a1[ev_order[i]] && g1[ev_order[i]] <= 0.0) ev = ev_order[i];
@@ -877,6 +916,16 @@ int drm_walker_step(drm_walker *w) {
         break;
       }
     }
+  }
+  if (!s->fell) {
+    /* a state that ran away without overflowing (seen: |tx| ~ 1e12 m) is a numerical failure,
+     * not a walk: no joint of this robot turns at 1000 rad/s */
+    int i;
+    for (i = 0; i < NV; ++i)
+      if (fabs(s->qd[i]) > 1e3) {
+        fall(w, DRM_WALKER_EV_FAILURE);
+        break;
+      }
   }
   if ((st = refresh(w)) != DRM_OK) return soft(w, st);
   return DRM_OK;
@@ -911,7 +960,7 @@ int drm_walker_integrate_fixed(drm_walker *w, const double *tau, double duration
   memcpy(w->s.tau, tau, sizeof w->s.tau);
   for (k = 0; k < nsteps; ++k) {
     pack(w, x0);
-    if ((st = rk4(w, x0, duration / (double)nsteps, x1)) != DRM_OK) return st;
+    if ((st = advance(w, x0, duration / (double)nsteps, x1)) != DRM_OK) return st;
     unpack(w, x1);
     w->s.t += duration / (double)nsteps;
   }

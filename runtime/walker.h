@@ -36,6 +36,13 @@ enum drm_walker_mode {
   DRM_WALKER_SLIP_TOE = 3   /* toe contact, slipping: tz locked (20 free) */
 };
 
+/* integrators (docs/walker.md) */
+enum drm_walker_integrator {
+  DRM_WALKER_RK4 = 0,  /* classical RK4, explicit: the damped waist mode needs steps < 0.1 ms */
+  DRM_WALKER_EULER = 1 /* semi-implicit Euler, damping implicit: (M_FF + h D_F) dv = h (tau - h - g - D v),
+                          q += h v_new; first order, stable at the 3 ms control period */
+};
+
 /* events, as logged in drm_walker_state.ev_kind */
 enum drm_walker_event {
   DRM_WALKER_EV_TOE_OFF = 1,      /* heel moment would pull: q1 unlocked (FLAT -> TOE) */
@@ -47,7 +54,7 @@ enum drm_walker_event {
   DRM_WALKER_EV_HEEL_LIFT = 7,    /* in double support the landing heel's normal force would pull */
   DRM_WALKER_EV_LIFTOFF = 8,      /* supporting normal force would pull: fall (unsupported) */
   DRM_WALKER_EV_COLLAPSE = 9,     /* head below params.head_min_z: fall */
-  DRM_WALKER_EV_FAILURE = 10,     /* singular system, non-finite state or event storm: fall */
+  DRM_WALKER_EV_FAILURE = 10,     /* singular system, non-finite or runaway state (|q'| > 1e3), event storm: fall */
   DRM_WALKER_EV_DS_UNLOAD = 11    /* double support: old foot's normal force < 0 (kept, counted) */
 };
 
@@ -58,7 +65,8 @@ typedef struct drm_walker_params {
   double period;       /* [s] (paper: 1.85) */
   double mu;           /* Coulomb friction coefficient (paper: 0.7) */
   double dt_control;   /* zero-order-hold control period [s] (paper: 3e-3) */
-  int substeps;        /* RK4 steps per control period */
+  int substeps;        /* integrator steps per control period */
+  int integrator;      /* enum drm_walker_integrator */
   double v_d;          /* head target's forward speed [m/s] */
   double head_x0;      /* head target x at t = 0 (true world) [m] */
   double head_z;       /* head target height [m] */
@@ -66,6 +74,8 @@ typedef struct drm_walker_params {
   double head_min_z;   /* a head below this is a fall [m] */
   double baumgarte;    /* double support: heel drift stabilisation rate [1/s] */
   double t_event_tol;  /* event location: bracket width [s] */
+  double strike_ahead; /* a heel strike counts only with the floating heel this far in front of the
+                          supporting toe joint (ball_s) [m]; scuffing before that is ignored */
 } drm_walker_params;
 
 typedef struct drm_walker_state {

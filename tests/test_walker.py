@@ -87,9 +87,12 @@ def test_heel_impact_stops_heel_and_loses_energy():
         assert s1["impact_loss"] >= -1e-12
 
 
+# (integrator, order): RK4's error falls ~16x per halving, semi-implicit Euler's ~2x
+@pytest.mark.parametrize("integrator,order", [(0, 4), (1, 1)], ids=["rk4", "euler"])
 @pytest.mark.parametrize("mode", [0, 1, 3])
-def test_energy_balance_converges(mode):
-    """E(T) - E(0) = W_tau - W_damp + W_fric over a continuous phase, error shrinking with h."""
+def test_energy_balance_converges(mode, integrator, order):
+    """E(T) - E(0) = W_tau - W_damp + W_fric over a continuous phase, error shrinking with h at
+    the integrator's order."""
     q = walk.initial_posture()
     rng = np.random.default_rng(2)
     qd = np.zeros(21)
@@ -98,7 +101,7 @@ def test_energy_balance_converges(mode):
         qd[0] = 0.1  # already slipping forward
     errs = []
     for n in (250, 500):
-        w = walk.Walker(mu=0.3)
+        w = walk.Walker(mu=0.3, integrator=integrator)
         w.reset(q, qd, mode=mode)
         s0 = w.state()
         tau = s0["tau"]
@@ -107,8 +110,13 @@ def test_energy_balance_converges(mode):
         assert s1["mode"] == mode
         err = (s1["energy"] - s0["energy"]) - (s1["work_tau"] - s1["work_damp"] + s1["work_fric"])
         errs.append(abs(err))
-    assert errs[1] < 1e-6
-    assert errs[1] < errs[0] / 4 or errs[1] < 1e-10
+        scale = abs(s1["energy"] - s0["energy"]) + abs(s1["work_tau"]) + s1["work_damp"] + abs(s1["work_fric"])
+    if order == 4:
+        assert errs[1] < 1e-6
+        assert errs[1] < errs[0] / 4 or errs[1] < 1e-10
+    else:
+        assert errs[1] < 1e-3 * scale  # 0.02 s in 500 steps, first order
+        assert 1.8 < errs[0] / errs[1] < 2.2
 
 
 def test_rerun_is_bit_identical():
@@ -138,3 +146,86 @@ def test_swap_map_preserves_every_point():
     sw = lambda p: p[:-2] + ("_f" if p.endswith("_s") else "_s") if p[-2:] in ("_s", "_f") else p
     for p in M_EXT.points:
         assert np.max(np.abs(P_new[sw(p)] - P_old[p])) < 1e-12, p
+
+
+def test_swap_map_preserves_every_link_velocity():
+    """With the landing foot at rest (as after the foot-flat impact), the swap keeps every point's
+    linear velocity and every link's angular velocity, mirrored (y -> -y; an angular velocity is a
+    pseudo-vector: (wx, wy, wz) -> (-wx, wy, -wz)), names swapped."""
+    names = walk.NAMES
+    i = {n: k for k, n in enumerate(names)}
+    rng = np.random.default_rng(7)
+    q = walk.initial_posture()
+    q[i["q5"]], q[i["q6"]], q[i["q7"]] = 0.3, 0.2, -0.1
+    pitch = -q[i["q1"]] - q[i["q2"]] - q[i["q3"]] + q[i["q4"]] - q[i["q5"]] + q[i["q6"]] + q[i["q7"]]
+    q[i["q8"]] = -pitch
+    q[i["q10"]], q[i["q11"]] = 0.05, -0.1
+    qd = np.zeros(21)
+    qd[4:] = rng.standard_normal(17)  # root locked (foot flat), every joint moving
+    # the landing foot at rest: project qd onto the null space of its points' Jacobians
+    C = np.vstack([M_EXT.jacobian(q, p) for p in ("heel_f", "ball_f", "toe_f")])[:, 4:]
+    U, S, Vt = np.linalg.svd(C)
+    N = Vt[np.sum(S > 1e-10 * S[0]):].T
+    qd[4:] = N @ (N.T @ qd[4:])
+    assert np.linalg.norm(qd) > 1.0
+    w = walk.Walker()
+    qn, qdn = np.zeros(21), np.zeros(21)
+    _ = lib.drm_walker_swap_map(w.w, ffi.from_buffer("double[]", q), ffi.from_buffer("double[]", qd),
+                                ffi.from_buffer("double[]", qn), ffi.from_buffer("double[]", qdn))
+    sw = lambda p: p[:-2] + ("_f" if p.endswith("_s") else "_s") if p[-2:] in ("_s", "_f") else p
+    mirror_lin = np.array([1.0, -1.0, 1.0])
+    mirror_ang = np.array([-1.0, 1.0, -1.0])
+    # a joint's point sits on the link after it, which is a different body once the tree is
+    # re-rooted (ankle_s is on the shank, ankle_f on the foot): compare angular velocities only
+    # where both points are on the same physical link
+    from codegen import humanoid_model as H
+    link = {pt.name: pt.link for pt in H.build("right", "extended").points}
+    checked = 0
+    for p in M_EXT.points:
+        v_old = M_EXT.jacobian(q, p) @ qd
+        v_new = M_EXT.jacobian(qn, sw(p)) @ qdn
+        scale = max(1.0, np.max(np.abs(v_old)))
+        assert np.max(np.abs(v_new[:3] * mirror_lin - v_old[:3])) < 1e-12 * scale, p
+        if sw(link[p]) == link[sw(p)]:
+            assert np.max(np.abs(v_new[3:] * mirror_ang - v_old[3:])) < 1e-12 * scale, p
+            checked += 1
+    assert checked >= 14  # head, neck, trunk, arms, feet and toes
+
+
+def test_walk_cli_reports_a_fall_as_a_result(tmp_path):
+    """`python -m bindings.walk` writes summary.json with the issue's keys; a fall is reported with
+    its time and state (never NaN or a trace), and every number in the summary is finite."""
+    import json
+    import math
+    rc = walk.main(["--gain", "1100", "--steps", "200", "--out", str(tmp_path), "--no-figures", "--no-progress"])
+    assert rc == 0
+    s = json.loads((tmp_path / "summary.json").read_text())
+    for k in ("steps", "fell", "fall", "stride_m", "speed_kmh", "limit_cycle_step", "state_sequence", "drmsi_mean"):
+        assert k in s, k
+    assert isinstance(s["fell"], bool)
+    if s["fell"]:
+        assert s["fall"]["state"] in ("FLAT", "TOE", "SLIP_FLAT", "SLIP_TOE")
+        assert 0.0 < s["fall"]["t"] < 3 * 200 + 5
+        assert s["state_sequence"][-1]["event"] in ("liftoff", "collapse", "failure")
+    else:
+        assert s["fall"] is None and s["steps"] == 200
+    assert math.isfinite(s["drmsi_mean"]) and s["drmsi_mean"] > 0
+    traj = np.load(tmp_path / "trajectory.npz")
+    for k in ("t", "q", "qd", "mode", "lambda", "head", "neck", "drmsi"):
+        assert np.all(np.isfinite(traj[k])), k
+    assert traj["q"].shape == (len(traj["t"]), 21)
+
+
+def test_sweep_walking_writes_the_gain_table(tmp_path):
+    import json
+    from bindings.sweep import __main__ as sweep
+    rc = sweep.main(["walking", "--out", str(tmp_path), "--quiet", "--walking-steps", "2", "--walking-no-figures",
+                     "--walking-gains", "1100", "900"])
+    assert rc == 0
+    d = json.loads((tmp_path / "walking" / "comparison.json").read_text())
+    assert [r["gain"] for r in d["rows"]] == [1100.0, 900.0]
+    assert d["drmsi_decreases_with_gain"] in (True, False)
+    md = (tmp_path / "walking" / "comparison.md").read_text()
+    assert "| 1100 |" in md and "| 900 |" in md
+    for g in ("1100", "900"):
+        assert (tmp_path / "walking" / f"gain_{g}" / "summary.json").exists()
