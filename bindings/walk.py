@@ -36,9 +36,9 @@ def default_params() -> dict:
     lib.drm_walker_default_params(p)
     return {
         "kp": list(p.kp), "amp_f5": p.amp_f5, "amp_w11": p.amp_w11, "period": p.period, "mu": p.mu,
-        "dt_control": p.dt_control, "substeps": p.substeps, "v_d": p.v_d, "head_x0": p.head_x0,
+        "dt_control": p.dt_control, "substeps": p.substeps, "integrator": p.integrator, "v_d": p.v_d, "head_x0": p.head_x0,
         "head_z": p.head_z, "head_y": p.head_y, "head_min_z": p.head_min_z, "baumgarte": p.baumgarte,
-        "t_event_tol": p.t_event_tol,
+        "t_event_tol": p.t_event_tol, "strike_ahead": p.strike_ahead,
     }
 
 
@@ -63,8 +63,8 @@ class Walker:
             if k == "kp":
                 for i in range(3):
                     self.params.kp[i] = float(v[i])
-            elif k == "substeps":
-                self.params.substeps = int(v)
+            elif k in ("substeps", "integrator"):
+                setattr(self.params, k, int(v))
             else:
                 if not hasattr(self.params, k):
                     raise ValueError(f"unknown walker parameter {k!r}")
@@ -139,9 +139,38 @@ def poincare_limit_cycle(sections: list[np.ndarray], tol: float) -> Optional[int
     return None
 
 
+_DRM_MODELS: dict = {}
+
+
+def gait_drmsi(Q: np.ndarray, modes: np.ndarray, progress: bool = False) -> np.ndarray:
+    """DRMSI (eq. 24, unit weights a_j = 1, head position as the prior task) at walker states
+    Q (N x 21, model-world right-support coordinates): the foot-flat model (17 DOF) in FLAT and
+    SLIP_FLAT, the toe model (18 DOF) in TOE and SLIP_TOE. Left support is the mirror image of
+    right support and has the same measures, so the right-support models serve both."""
+    from .api import Model
+    from .sweep import humanoid as HS
+    if not _DRM_MODELS:
+        _DRM_MODELS.update(flat=Model("humanoid_r_flat"), toe=Model("humanoid_r_toe"))
+    out = np.empty(len(Q))
+    it = range(len(Q))
+    if progress:
+        try:
+            from tqdm import tqdm
+            it = tqdm(it, desc="DRMSI", unit="posture", file=sys.stderr)
+        except Exception:
+            pass
+    for i in it:
+        q, mode = Q[i], int(modes[i])
+        if mode in (0, 2):
+            out[i] = HS.measure(_DRM_MODELS["flat"], q[4:], HS.DEFAULT_RTOL, "unit")["drmsi"]
+        else:
+            out[i] = HS.measure(_DRM_MODELS["toe"], q[3:], HS.DEFAULT_RTOL, "unit")["drmsi"]
+    return out
+
+
 def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None, progress: bool = True,
         crouch: float = 0.15, hip_f: float = -0.3, knee_f: float = 0.5, record_every: int = 1,
-        **params) -> dict:
+        drmsi_every: int = 10, **params) -> dict:
     kp = params.pop("kp", None) or [20.0, 290.0, gain]
     w = Walker(kp=kp, **params)
     q0 = initial_posture(crouch, hip_f, knee_f)
@@ -156,7 +185,7 @@ def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None
         max_time = 3.0 * steps + 5.0
     nper = int(math.ceil(max_time / w.params.dt_control))
     rec = {k: [] for k in ("t", "q", "qd", "mode", "ds", "side", "lambda", "lambda_heel", "head", "neck", "tau",
-                           "energy")}
+                           "energy", "points")}
     seq, swaps = [], []
     last = None
     bar = None
@@ -185,6 +214,7 @@ def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None
                 rec["lambda"].append(s["lambda"]); rec["lambda_heel"].append(s["lambda_heel"])
                 rec["head"].append(P["head"]); rec["neck"].append(P["neck"]); rec["tau"].append(s["tau"])
                 rec["energy"].append(s["energy"])
+                rec["points"].append(np.array([P[n] for n in w.points]))
             if any(e[0] == "swap" for e in s["events"]):
                 x = np.concatenate([s["q"][1:], s["qd"]])
                 sections.append(x)
@@ -230,6 +260,16 @@ def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None
         "initial": {"crouch": crouch, "hip_f": hip_f, "knee_f": knee_f},
     }
     traj = {k: np.array(v) for k, v in rec.items()}
+    traj["point_names"] = np.array(w.points)
+    if drmsi_every > 0 and len(traj["t"]):
+        idx = np.arange(0, len(traj["t"]), drmsi_every)
+        traj["drmsi_t"] = traj["t"][idx]
+        traj["drmsi"] = gait_drmsi(traj["q"][idx], traj["mode"][idx], progress=progress)
+        summary["drmsi_mean"] = float(np.mean(traj["drmsi"]))
+        summary["drmsi_sample_period_s"] = float(drmsi_every * w.params.dt_control * record_every)
+    else:
+        traj["drmsi_t"] = np.zeros(0)
+        traj["drmsi"] = np.zeros(0)
     return {"summary": summary, "trajectory": traj}
 
 
@@ -240,48 +280,79 @@ def _rebuild(w: Walker, kp, params) -> Walker:
     return Walker(kp=kp, **p)
 
 
+def write_run(out: Path, res: dict, figures: bool = True, progress: bool = False) -> list[Path]:
+    """DIR/summary.json, DIR/trajectory.npz and (figures=True) the figures and animation of
+    bindings.walk_figures, each written atomically."""
+    from . import _io
+    out = Path(out)
+    written = [_io.write_json(out / "summary.json", res["summary"])]
+    written.append(_io._atomic(out / "trajectory.npz", lambda f: np.savez_compressed(f, **res["trajectory"])))
+    if figures:
+        from . import walk_figures
+        written += walk_figures.write_figures(out, res["trajectory"], res["summary"], progress=progress)
+    return written
+
+
+INTEGRATORS = {"euler": 1, "rk4": 0}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m bindings.walk", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     d = default_params()
-    ap.add_argument("--gain", type=float, default=1100.0, help="K_p z (lifting) gain [N/m]")
-    ap.add_argument("--kx", type=float, default=d["kp"][0])
-    ap.add_argument("--ky", type=float, default=d["kp"][1])
-    ap.add_argument("--steps", type=int, default=200)
+    ap.add_argument("--gain", type=float, default=1100.0, help="K_p z (lifting) gain [N/m] (paper: 1100, 950, 900)")
+    ap.add_argument("--kx", type=float, default=d["kp"][0], help="K_p x [N/m] (paper 20)")
+    ap.add_argument("--ky", type=float, default=d["kp"][1], help="K_p y [N/m] (paper 290)")
+    ap.add_argument("--steps", type=int, default=200, help="stop after this many support swaps")
     ap.add_argument("--out", type=Path, default=Path("walk_out"))
-    ap.add_argument("--max-time", type=float, default=None, help="simulated seconds at most")
-    for k in ("amp_f5", "amp_w11", "period", "mu", "dt_control", "v_d", "head_min_z", "baumgarte"):
-        ap.add_argument("--" + k.replace("_", "-"), type=float, default=d[k], dest=k)
-    ap.add_argument("--head-z", type=float, default=None, help="head target height (default: start head)")
-    ap.add_argument("--substeps", type=int, default=d["substeps"])
-    ap.add_argument("--crouch", type=float, default=0.15)
-    ap.add_argument("--hip-f", type=float, default=-0.3)
-    ap.add_argument("--knee-f", type=float, default=0.5)
+    ap.add_argument("--max-time", type=float, default=None, help="simulated seconds at most (default 3 s/step + 5)")
+    for k, h in (("amp_f5", "tau_f5 amplitude [N m] (paper 20)"), ("amp_w11", "tau_w11 amplitude [N m] (paper 50)"),
+                 ("period", "feed-forward period [s] (paper 1.85)"), ("mu", "friction coefficient (paper 0.7)"),
+                 ("dt_control", "control period [s] (paper 3e-3)"), ("v_d", "head target speed [m/s]"),
+                 ("head_min_z", "a head below this is a fall [m]"), ("baumgarte", "double-support drift rate [1/s]"),
+                 ("strike_ahead", "heel strike counts this far in front of the supporting toe joint [m]"),
+                 ("head_y", "head target y [m]")):
+        ap.add_argument("--" + k.replace("_", "-"), type=float, default=d[k], dest=k, help=h)
+    ap.add_argument("--head-z", type=float, default=None, help=f"head target height [m] (default {d['head_z']})")
+    ap.add_argument("--head-x0", type=float, default=None, help="head target x at t = 0 [m] (default: the start head x)")
+    ap.add_argument("--integrator", choices=sorted(INTEGRATORS), default="euler",
+                    help="euler: semi-implicit, damping implicit (default); rk4: classical, needs --substeps 40")
+    ap.add_argument("--substeps", type=int, default=d["substeps"], help="integrator steps per control period")
+    ap.add_argument("--crouch", type=float, default=0.15, help="initial crouch a: q2 = -a, q3 = 2a, q4 = a [rad]")
+    ap.add_argument("--hip-f", type=float, default=-0.3, help="initial floating hip q5 [rad]")
+    ap.add_argument("--knee-f", type=float, default=0.5, help="initial floating knee q6 [rad]")
+    ap.add_argument("--drmsi-every", type=int, default=10, help="DRMSI sampled every N control periods (0: none)")
+    ap.add_argument("--no-figures", action="store_true", help="summary and trajectory only")
     ap.add_argument("--no-progress", action="store_true")
     a = ap.parse_args(argv)
+    if a.steps < 1:
+        ap.error("--steps: need at least 1")
+    if a.drmsi_every < 0:
+        ap.error("--drmsi-every: need >= 0")
     params = {k: getattr(a, k) for k in ("amp_f5", "amp_w11", "period", "mu", "dt_control", "v_d", "head_min_z",
-                                         "baumgarte", "substeps")}
-    if a.head_z is not None:
-        params["head_z"] = a.head_z
+                                         "baumgarte", "substeps", "strike_ahead", "head_y")}
+    params["integrator"] = INTEGRATORS[a.integrator]
+    for k in ("head_z", "head_x0"):
+        if getattr(a, k) is not None:
+            params[k] = getattr(a, k)
     try:
         res = run(gain=a.gain, steps=a.steps, max_time=a.max_time, progress=not a.no_progress, crouch=a.crouch,
-                  hip_f=a.hip_f, knee_f=a.knee_f, kp=[a.kx, a.ky, a.gain], **params)
+                  hip_f=a.hip_f, knee_f=a.knee_f, kp=[a.kx, a.ky, a.gain], drmsi_every=a.drmsi_every, **params)
     except (DrmError, ValueError) as exc:
         print(f"walk: {exc}", file=sys.stderr)
         return 2
     s = res["summary"]
-    a.out.mkdir(parents=True, exist_ok=True)
-    (a.out / "summary.json").write_text(json.dumps(s, indent=1))
-    np.savez_compressed(a.out / "trajectory.npz", **res["trajectory"])
+    written = write_run(a.out, res, figures=not a.no_figures, progress=not a.no_progress)
     fmt = lambda v, u: "n/a" if v is None else f"{v:.3f} {u}"
     print(f"steps walked: {s['steps']}")
     print(f"stride: {fmt(s['stride_m'], 'm')} (paper 0.43 m)   speed: {fmt(s['speed_kmh'], 'km/h')} (paper 2.15 km/h)")
-    print(f"limit cycle from step: {s['limit_cycle_step']}")
+    print(f"limit cycle from step: {s['limit_cycle_step']} (paper: 21)")
+    print(f"DRMSI mean: {fmt(s['drmsi_mean'], '')}")
     if s["fell"]:
         print(f"FELL at t = {s['fall']['t']:.4f} s in state {s['fall']['state']} ({s['fall']['reason']})")
     else:
         print("no fall")
-    print(f"wrote {a.out / 'summary.json'} and {a.out / 'trajectory.npz'}")
+    print(f"wrote {len(written)} files under {a.out}")
     return 0
 
 

@@ -1,0 +1,123 @@
+"""The paper's walking study (Section V-B, Figs. 14-16): the humanoid walking under the visual
+lifting controller with K_p = diag(20, 290, G) for the lifting gains G = 1100, 950 and 900.
+
+For every gain it runs runtime/walker.c through bindings.walk (the same run as
+``python -m bindings.walk --gain G``), samples the DRMSI along the gait, and writes under
+``<out>/walking/``: ``gain_<G>/`` (summary.json, trajectory.npz and the per-run figures of
+bindings.walk_figures), ``comparison.json`` and ``comparison.md`` (one row per gain: steps, fall,
+stride, speed, mean head height, mean supporting-knee angle, DRMSI mean) and the comparison
+figures ``drmsi_gains.png`` and ``neck_gains.png``. A fall is a result, reported with its time and
+state, not an error. docs/walker.md says what this model does with the paper's numbers.
+"""
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .. import _io
+from .. import walk
+from ._common import progress
+
+GAINS = (1100.0, 950.0, 900.0)
+PAPER = {"stride_m": 0.43, "speed_kmh": 2.15, "limit_cycle_step": 21}
+
+
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    g = ap.add_argument_group("walking")
+    g.add_argument("--walking-gains", type=float, nargs="+", default=None, metavar="G",
+                   help="lifting gains K_z to compare (default 1100 950 900)")
+    g.add_argument("--walking-steps", type=int, default=200, help="support swaps per run (default 200)")
+    g.add_argument("--walking-max-time", type=float, default=None,
+                   help="simulated seconds per run at most (default 3 s per step + 5 s)")
+    g.add_argument("--walking-no-figures", action="store_true", help="numbers only (no figures, no animation)")
+
+
+def _opt(args, name, default):
+    v = getattr(args, name, None)
+    return default if v is None else v
+
+
+def _posture_stats(traj: dict) -> dict:
+    """Mean head height and mean supporting-knee angle q3 over the run (the crouch measure)."""
+    if len(traj["t"]) == 0:
+        return {"head_z_mean_m": None, "knee_s_mean_rad": None}
+    return {"head_z_mean_m": float(np.mean(traj["head"][:, 2])),
+            "knee_s_mean_rad": float(np.mean(traj["q"][:, walk.IDX["q3"]]))}
+
+
+def _row(gain: float, s: dict, traj: dict) -> dict:
+    r = {"gain": gain, "steps": s["steps"], "fell": s["fell"], "fall": s["fall"], "t_end_s": s["t_end"],
+         "stride_m": s["stride_m"], "speed_kmh": s["speed_kmh"], "limit_cycle_step": s["limit_cycle_step"],
+         "drmsi_mean": s["drmsi_mean"]}
+    r.update(_posture_stats(traj))
+    return r
+
+
+def _fmt(v, f="{:.3f}"):
+    return "n/a" if v is None else f.format(v)
+
+
+def _table(rows: list) -> str:
+    lines = ["| K_z [N/m] | steps | fall | stride [m] | speed [km/h] | limit cycle from | mean head z [m] "
+             "| mean knee q3 [rad] | DRMSI mean |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        fall = "none" if not r["fell"] else f"t = {r['fall']['t']:.3f} s, {r['fall']['state']} ({r['fall']['reason']})"
+        lines.append(f"| {r['gain']:.0f} | {r['steps']} | {fall} | {_fmt(r['stride_m'])} | {_fmt(r['speed_kmh'])} | "
+                     f"{_fmt(r['limit_cycle_step'], '{}')} | {_fmt(r['head_z_mean_m'])} | "
+                     f"{_fmt(r['knee_s_mean_rad'])} | {_fmt(r['drmsi_mean'], '{:.1f}')} |")
+    lines.append("")
+    lines.append(f"Paper (K_z = 1100): stride {PAPER['stride_m']} m, speed {PAPER['speed_kmh']} km/h, limit cycle "
+                 f"after {PAPER['limit_cycle_step']} steps, 200 steps without a fall; DRMSI(900) > DRMSI(950) > "
+                 "DRMSI(1100).")
+    return "\n".join(lines) + "\n"
+
+
+def drmsi_ordered(rows: list) -> bool | None:
+    """True if DRMSI decreases as the lifting gain increases (the paper's finding); None if a run
+    has no DRMSI samples."""
+    vals = [(r["gain"], r["drmsi_mean"]) for r in rows]
+    if any(v is None for _, v in vals):
+        return None
+    vals.sort()
+    return all(a[1] > b[1] for a, b in zip(vals, vals[1:]))
+
+
+def run(out_dir: Path, args) -> dict:
+    gains = [float(g) for g in _opt(args, "walking_gains", GAINS)]
+    steps = int(_opt(args, "walking_steps", 200))
+    if steps < 1:
+        raise ValueError("--walking-steps: need at least 1")
+    if any(not np.isfinite(g) or g < 0 for g in gains):
+        raise ValueError("--walking-gains: gains must be finite and >= 0")
+    max_time = _opt(args, "walking_max_time", None)
+    figures = not bool(getattr(args, "walking_no_figures", False))
+    quiet = bool(getattr(args, "quiet", False))
+    d = Path(out_dir) / "walking"
+    rows, runs = [], {}
+    t0 = time.perf_counter()
+    sim_wall = 0.0
+    with progress(total=len(gains), desc="walking gains", unit="gain", disable=quiet) as bar:
+        for g in gains:
+            t1 = time.perf_counter()
+            res = walk.run(gain=g, steps=steps, max_time=max_time, progress=not quiet)
+            sim_wall += time.perf_counter() - t1
+            s, traj = res["summary"], res["trajectory"]
+            walk.write_run(d / f"gain_{g:g}", res, figures=figures, progress=not quiet)
+            rows.append(_row(g, s, traj))
+            runs[f"{g:g}"] = (traj, s)
+            bar.update(1)
+    written = []
+    if figures:
+        from .. import walk_figures
+        written = [str(p) for p in walk_figures.write_comparison(d, runs)]
+    out = {"study": "walking", "gains": gains, "steps_requested": steps, "rows": rows,
+           "drmsi_decreases_with_gain": drmsi_ordered(rows), "paper": PAPER,
+           "wall_s": time.perf_counter() - t0, "simulate_and_sample_wall_s": sim_wall, "figures": written}
+    _io.write_json(d / "comparison.json", out)
+    _io.write_text(d / "comparison.md", _table(rows))
+    if not quiet:
+        print(_table(rows))
+    return out

@@ -1,0 +1,305 @@
+"""bindings/walk_figures.py: the walking figures and animation are written from a short real run
+(bindings.walk.run, gain 950, < 1 s), from runs that fall before their first step, with no DRMSI
+samples and with an empty trajectory; the DRMEs are placed in the true world correctly."""
+from __future__ import annotations
+
+import base64
+import copy
+import io
+import re
+
+import numpy as np
+import pytest
+
+walk = pytest.importorskip("bindings.walk")
+from bindings import walk_figures as W  # noqa: E402
+from bindings.api import DEFAULT_RTOL, Model, drm  # noqa: E402
+
+PNGS = ["fig11_states.png", "fig12_neck_3d.png", "fig13_neck_planes.png", "fig14_filmstrip.png",
+        "fig15_drmsi.png", "fig16_drmsi_step.png"]
+FILES = PNGS + ["walk.html"]
+S = np.diag([1.0, -1.0, 1.0])
+FAST = dict(anim_frames=6, film_frames=4, dpi=50, anim_dpi=50)  # keep the suite fast
+
+
+@pytest.fixture(scope="module")
+def run950():
+    r = walk.run(gain=950, steps=3, max_time=3.5, progress=False)
+    return r["trajectory"], r["summary"]
+
+
+def check_png(path, min_px=200):
+    from PIL import Image
+
+    assert path.stat().st_size > 1000, path
+    with Image.open(path) as im:
+        im.verify()
+    with Image.open(path) as im:
+        assert im.format == "PNG"
+        assert min(im.size) >= min_px, (path, im.size)
+        a = np.asarray(im.convert("L"))
+    assert a.std() > 1.0, f"{path} is blank"
+
+
+def html_frames(path) -> list[bytes]:
+    h = path.read_text()
+    return [base64.b64decode(x) for x in re.findall(r'"([A-Za-z0-9+/=]{200,})"', h)]
+
+
+def check_html(path, n_frames=None):
+    h = path.read_text()
+    assert h.startswith("<!DOCTYPE html>") and h.rstrip().endswith("</html>")
+    assert path.stat().st_size < W.HTML_LIMIT_MB * 1e6
+    # self-contained: nothing fetched
+    assert not re.search(r'(src|href)\s*=\s*["\']?(https?:)?//', h), "external resource"
+    assert "<link" not in h and "<script src" not in h
+    frames = html_frames(path)
+    for f in frames:
+        assert f[:8] == b"\x89PNG\r\n\x1a\n"
+    if n_frames is not None:
+        assert len(frames) == n_frames
+        assert n_frames == 0 or f'max="{n_frames - 1}"' in h
+    return h
+
+
+def truncated_before_first_swap(traj, summary, margin=0.3):
+    """The run cut `margin` s before its first swap, reported as a fall there (0 steps)."""
+    ts = [e["t"] for e in summary["state_sequence"] if e["event"] == "swap"]
+    assert ts, "the gain-950 run should make one step"
+    t_fall = ts[0] - margin
+    keep = traj["t"] <= t_fall
+    tr = {k: (v[keep] if k not in ("point_names", "drmsi_t", "drmsi") else v) for k, v in traj.items()}
+    kd = traj["drmsi_t"] <= t_fall
+    tr["drmsi_t"], tr["drmsi"] = traj["drmsi_t"][kd], traj["drmsi"][kd]
+    su = copy.deepcopy(summary)
+    t_last = float(tr["t"][-1])
+    su["state_sequence"] = [e for e in summary["state_sequence"] if e["t"] <= t_last] + \
+        [{"t": t_last, "event": "collapse", "mode": "TOE"}]
+    su.update(steps=0, fell=True, fall={"t": t_last, "state": "TOE", "reason": "collapse"}, t_end=t_last)
+    return tr, su
+
+
+def tiled(traj, summary, k=3, dx=0.8):
+    """k copies of the run one after the other (x shifted; a swap at each seam where the support
+    side changes): a fake walk with complete steps, to exercise the per-step figures."""
+    t = traj["t"]
+    T = float(t[-1] + (t[1] - t[0]))
+    out = {}
+    for n, v in traj.items():
+        if n == "point_names":
+            out[n] = v
+            continue
+        parts = []
+        for c in range(k):
+            x = np.array(v, dtype=float if n not in ("mode", "ds", "side") else int, copy=True)
+            if n in ("t", "drmsi_t"):
+                x = x + c * T
+            elif n in ("head", "neck"):
+                x[:, 0] += c * dx
+            elif n == "points":
+                x[:, :, 0] += c * dx
+            elif n == "q":
+                x[:, 0] += c * dx
+            parts.append(x)
+        out[n] = np.concatenate(parts)
+    su = copy.deepcopy(summary)
+    seq = []
+    for c in range(k):
+        if c and traj["side"][-1] != traj["side"][0]:
+            seq.append({"t": c * T, "event": "swap", "mode": "FLAT"})
+        seq += [dict(e, t=e["t"] + c * T) for e in summary["state_sequence"]
+                if e["event"] not in ("collapse", "liftoff", "failure")]
+    su.update(state_sequence=seq, fell=False, fall=None, steps=sum(e["event"] == "swap" for e in seq),
+              t_end=float(out["t"][-1]))
+    return out, su
+
+
+# -- world placement ------------------------------------------------------------------------------
+def test_run_covers_both_sides_and_both_models(run950):
+    traj, _ = run950
+    assert set(np.unique(traj["side"])) == {0, 1}
+    assert np.any(np.isin(traj["mode"], (0, 2))) and np.any(np.isin(traj["mode"], (1, 3)))
+    assert W.MODES == walk.MODES
+    st = W.state_index(traj)
+    for i in range(0, len(st), 37):
+        assert W.STATE_NAMES[st[i]] == walk.state_name(int(traj["mode"][i]), int(traj["ds"][i]))
+
+
+def test_model_frame_points_land_on_recorded_world_points(run950):
+    """measure()'s positions (support-rooted model frame) + root translation, y negated in left
+    support, are the recorded true-world points; without the mirror they are not."""
+    traj, _ = run950
+    names = [str(n) for n in traj["point_names"]]
+    side, mode = traj["side"], traj["mode"]
+    checked = set()
+    for s in (0, 1):
+        for flat in (True, False):
+            rows = np.flatnonzero((side == s) & (np.isin(mode, (0, 2)) == flat))
+            if not len(rows):
+                continue
+            for i in rows[[0, len(rows) // 2, -1]]:
+                q = traj["q"][i]
+                r = W.measure_row(q, mode[i])
+                common = [n for n in names if n in r["positions"]]
+                assert len(common) >= 20
+                for n in common:
+                    w = W.model_to_world(r["positions"][n], q, s)
+                    np.testing.assert_allclose(w, traj["points"][i][names.index(n)], atol=1e-9, err_msg=n)
+                if s == 1:  # the mirror matters: unmirrored, the points are off by 2|y|
+                    raw = np.array([np.asarray(r["positions"][n]) + q[:3] for n in common])
+                    rec = np.array([traj["points"][i][names.index(n)] for n in common])
+                    assert np.max(np.abs(raw - rec)) > 0.1
+                    assert np.abs(q[0]) > 0.1  # and the root translation is not zero there
+                geo = W.frame_geometry(traj, int(i))
+                assert geo["error"] is None
+                for p, e in geo["ell"].items():
+                    if p in names:
+                        np.testing.assert_allclose(e["c"], traj["points"][i][names.index(p)], atol=1e-9)
+                checked.add((s, flat))
+    assert checked == {(0, True), (0, False), (1, True), (1, False)}
+
+
+def test_mirrored_ellipse_matrix_is_the_drm_of_the_mirrored_jacobians(run950):
+    """True-world point p_w = S p_model (+ const) in left support, so J_w = S J; the DRM of the
+    mirrored Jacobians is S A (the projector is unchanged): matrix_to_world's y-row flip."""
+    traj, _ = run950
+    i = int(np.flatnonzero((traj["side"] == 1) & np.isin(traj["mode"], (1, 3)))[0])
+    q = traj["q"][i]
+    m = Model("humanoid_r_toe")
+    qm = q[3:]
+    M = m.mass_matrix(qm)
+    Jh = m.jacobian(qm, "head")[:3]
+    for p in ("wrist_s", "knee_f", "thorax"):
+        Jj = m.jacobian(qm, p)[:3]
+        A = drm(M, Jj, Jh, DEFAULT_RTOL).matrix
+        Aw = drm(M, S @ Jj, S @ Jh, DEFAULT_RTOL).matrix
+        np.testing.assert_allclose(W.matrix_to_world(A, 1), Aw, atol=1e-9 * max(1.0, np.abs(A).max()))
+        np.testing.assert_allclose(W.matrix_to_world(A, 0), A)
+    # and the flip is not a no-op for the arms: their ellipsoids have a y extent
+    A = drm(M, m.jacobian(qm, "wrist_s")[:3], Jh, DEFAULT_RTOL).matrix
+    assert np.abs(A[1]).max() > 1e-3 * np.abs(A).max()
+    geo = W.frame_geometry(traj, i)
+    r = W.measure_row(q, traj["mode"][i])
+    np.testing.assert_allclose(geo["ell"]["wrist_s"]["A"], S @ r["points"]["wrist_s"]["matrix"])
+
+
+def test_frame_drmsi_matches_the_recorded_drmsi(run950):
+    traj, _ = run950
+    t = traj["t"]
+    for k in (0, len(traj["drmsi_t"]) // 2, len(traj["drmsi_t"]) - 1):
+        i = int(np.flatnonzero(t == traj["drmsi_t"][k])[0])
+        assert W.frame_geometry(traj, i)["drmsi"] == pytest.approx(traj["drmsi"][k], rel=1e-9)
+
+
+# -- the figures ------------------------------------------------------------------------------------
+def test_write_figures_writes_every_file(run950, tmp_path):
+    traj, summary = run950
+    paths = W.write_figures(tmp_path, traj, summary, **FAST)
+    assert [p.name for p in paths] == FILES
+    for p in paths:
+        assert p.parent == tmp_path and p.exists() and p.stat().st_size > 0
+    for n in PNGS:
+        check_png(tmp_path / n)
+    h = check_html(tmp_path / "walk.html", n_frames=FAST["anim_frames"])
+    assert "mean DRMSI over the run" in h and "steps walked: %d" % summary["steps"] in h
+    # the animation ends at the end of the run
+    assert f"{traj['t'][-1]:.3f} s" in h
+
+
+def test_animation_size_and_frames(run950, tmp_path):
+    traj, summary = run950
+    (p,) = W.write_animation(tmp_path, traj, summary, frames=12, dt=0.05, dpi=50)
+    check_html(p, n_frames=12)
+    (g1, g2) = W.write_animation(tmp_path / "g", traj, summary, frames=4, dt=0.2, gif=True, dpi=40)
+    assert g2.name == "walk.gif" and g2.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+
+
+def test_step_selection_and_step_figures_with_complete_steps(run950, tmp_path):
+    n_run = sum(e["event"] == "swap" for e in run950[1]["state_sequence"])
+    seam = int(run950[0]["side"][-1] != run950[0]["side"][0])
+    traj, summary = tiled(*run950, k=3)
+    sw = W.swap_times(traj, summary)
+    assert len(sw) == 3 * n_run + 2 * seam >= 2  # the run's swaps in each copy, one at each seam
+    t0, t1, complete, _ = W.select_step(traj, summary)
+    assert complete and (t0, t1) == (sw[-2], sw[-1])
+    _, curves, G = W.step_phase_curves(traj, summary)
+    assert len(curves) == len(sw) - 1 and G.shape == (len(sw) - 1, 101)
+    for p, _ in curves:
+        assert p.min() >= 0.0 and p.max() < 1.0
+    rows, which = W._neck_window(traj, dict(summary, limit_cycle_step=2))  # Fig. 12 drops the transient
+    assert traj["t"][rows[0]] >= sw[1] and traj["t"][rows[0]] - sw[1] < 0.0031 and rows[-1] == len(traj["t"]) - 1
+    assert len(W._neck_window(traj, summary)[0]) == len(traj["t"])
+    rows = W._frame_rows(traj["t"], t0, t1, 6)
+    assert len(rows) == 6 and traj["t"][rows[0]] >= t0 - 1e-9 and traj["t"][rows[-1]] <= t1 + 1e-9
+    w = []
+    W.fig_states(tmp_path / "s.png", traj, summary, w, dpi=50)
+    W.fig_drmsi_step(tmp_path / "d.png", traj, summary, w, dpi=50)
+    for p in w:
+        check_png(p)
+    # the summary's event list is capped (bindings.walk keeps 2000): swaps still found from `side`
+    su = copy.deepcopy(summary)
+    last_swap = max(i for i, e in enumerate(su["state_sequence"]) if e["event"] == "swap")
+    su["state_sequence"] = su["state_sequence"][:last_swap - 2]
+    np.testing.assert_allclose(W.swap_times(traj, su), sw, atol=0.0031)
+
+
+def test_run_that_falls_before_the_first_step_still_draws_everything(run950, tmp_path):
+    traj, summary = truncated_before_first_swap(*run950)
+    assert W.fall_note(summary).endswith("before the first step")
+    assert len(W.swap_times(traj, summary)) == 0
+    t0, t1, complete, _ = W.select_step(traj, summary)
+    assert not complete and (t0, t1) == (traj["t"][0], traj["t"][-1])
+    paths = W.write_figures(tmp_path, traj, summary, **FAST)
+    assert [p.name for p in paths] == FILES
+    for n in PNGS:
+        check_png(tmp_path / n)
+    h = check_html(tmp_path / "walk.html", n_frames=FAST["anim_frames"])
+    assert f"fell at t = {summary['fall']['t']:.3f} s" in h and "before the first step" in h
+
+
+def test_missing_data_is_drawn_with_a_note(run950, tmp_path):
+    traj, summary = run950
+    nod = dict(traj, drmsi_t=np.zeros(0), drmsi=np.zeros(0))
+    w = []
+    W.fig_drmsi(tmp_path / "a.png", nod, summary, w, dpi=50)
+    W.fig_drmsi_step(tmp_path / "b.png", nod, summary, w, dpi=50)
+    for p in w:
+        check_png(p)
+    empty = {"t": np.zeros(0), "q": np.zeros((0, 21)), "qd": np.zeros((0, 21)), "mode": np.zeros(0, int),
+             "ds": np.zeros(0, int), "side": np.zeros(0, int), "neck": np.zeros((0, 3)), "head": np.zeros((0, 3)),
+             "points": np.zeros((0, 23, 3)), "point_names": traj["point_names"], "drmsi_t": np.zeros(0),
+             "drmsi": np.zeros(0)}
+    su = {"steps": 0, "fell": True, "fall": {"t": 0.0, "state": "FLAT", "reason": "failure"}, "t_end": 0.0,
+          "state_sequence": [{"t": 0.0, "event": "failure", "mode": "FLAT"}], "kp": [20, 290, 950]}
+    paths = W.write_figures(tmp_path / "empty", empty, su, **FAST)
+    assert [p.name for p in paths] == FILES
+    for n in PNGS:
+        check_png(tmp_path / "empty" / n)
+    h = check_html(tmp_path / "empty" / "walk.html", n_frames=0)
+    assert "empty trajectory" in h and "before the first step" in h
+
+
+def test_write_comparison(run950, tmp_path):
+    low = walk.run(gain=300, steps=3, max_time=3.5, progress=False)  # collapses within ~1 s
+    traj, summary = run950
+    nod = dict(traj, drmsi_t=np.zeros(0), drmsi=np.zeros(0))
+    runs = {"300": (low["trajectory"], low["summary"]), "950": (traj, summary), "900": (nod, summary),
+            "1100": tiled(traj, summary, k=2)}
+    paths = W.write_comparison(tmp_path, runs, dpi=50)
+    assert [p.name for p in paths] == ["drmsi_gains.png", "neck_gains.png"]
+    for p in paths:
+        check_png(p)
+    paths = W.write_comparison(tmp_path / "none", {}, dpi=50)
+    for p in paths:
+        check_png(p)
+
+
+def test_no_pyplot_figures_left_open(run950, tmp_path):
+    import matplotlib
+    import matplotlib.pyplot as plt
+
+    assert matplotlib.get_backend().lower() == "agg"
+    before = len(plt.get_fignums())
+    W.fig_states(tmp_path / "s.png", *run950, [], dpi=40)
+    W.write_animation(tmp_path, *run950, frames=3, dpi=40)
+    assert len(plt.get_fignums()) == before
