@@ -19,6 +19,15 @@
 # (e.g. --reps 21 --ms 20), CXX, BENCH_PIN_CXXFLAGS (default -O3 -DNDEBUG), BENCH_PIN_INSTANTIATION
 # (0, the default: Pinocchio's algorithms compiled from its headers into the program; 1: called
 # in the wheel's libpinocchio_default.so), BENCH_PIN_PREFIX (default <PY's site-packages>/cmeel.prefix).
+#
+# `make bench-walker` (part of `make bench`, run last): bench/bin/bench_walker (C: runtime/*.c and
+# generated/humanoid_r_ext, compiled at BENCH_CFLAGS) times runtime/walker.c: simulated s per wall s
+# on the paper's scenario, one fixed-torque dynamics step, and the three-gain study; then
+# bench/bench_walker_mujoco.py times MuJoCo's mj_step on generated/humanoid_r_flat/humanoid_r_flat.urdf
+# (Euler, contacts off), interleaved with the C step timing, checks both trajectories agree, prints
+# one table and writes bench/bin/walker.json. Without mujoco in PY it prints our figures alone.
+# Knobs: BENCH_WALKER_ARGS (bench_walker_mujoco.py's, e.g. --rounds 15 --max-time 60) and
+# BENCH_WALKER_C_ARGS (passed on to every bench_walker run, e.g. "--kp 20,290,950 --crouch 0.12").
 
 BENCH_DIR := $(patsubst %/,%,$(dir $(lastword $(MAKEFILE_LIST))))
 BENCH_ROOT := $(patsubst %/,%,$(dir $(BENCH_DIR)))
@@ -48,9 +57,9 @@ BENCH_RT_OBJS := $(patsubst $(BENCH_PFX)%.c,$(BENCH_OBJDIR)/%.o,$(BENCH_RT_SRCS)
 BENCH_GEN_OBJS := $(patsubst $(BENCH_PFX)%.c,$(BENCH_OBJDIR)/%.o,$(BENCH_GEN_SRCS))
 BENCH_MAIN_OBJ := $(BENCH_OBJDIR)/bench_kernels.o
 
-.PHONY: bench bench-kernels bench-sweep bench-force bench-humanoid bench-humanoid-run
+.PHONY: bench bench-kernels bench-sweep bench-force bench-humanoid bench-humanoid-run bench-walker
 
-bench: bench-humanoid bench-kernels bench-sweep
+bench: bench-humanoid bench-kernels bench-sweep bench-walker
 
 # rewritten only when the list of models changes, so that bench_kernels.o is rebuilt then
 $(BENCH_STAMP): bench-force
@@ -175,5 +184,34 @@ endif
 
 $(BENCH_PIN_BIN): $(BENCH_PIN_OBJ) $(BENCH_PIN_REG_OBJ) $(BENCH_RT_OBJS) $(BENCH_HUM_OBJS)
 	$(CXX) -o $@ $^ $(BENCH_PIN_LIBS)
+
+# ---- bench-walker: runtime/walker.c's speed, and one step against MuJoCo's mj_step -------------
+BENCH_WALKER_ARGS ?=
+BENCH_WALKER_C_ARGS ?=
+BENCH_WALKER_BIN := $(BENCH_DIR)/bin/bench_walker
+BENCH_WALKER_OBJ := $(BENCH_OBJDIR)/bench_walker.o
+BENCH_WALKER_GEN_SRCS := $(wildcard $(BENCH_PFX)generated/humanoid_r_ext/*.c)
+BENCH_WALKER_GEN_HDRS := $(wildcard $(BENCH_PFX)generated/humanoid_r_ext/*.h)
+BENCH_WALKER_GEN_OBJS := $(patsubst $(BENCH_PFX)%.c,$(BENCH_OBJDIR)/%.o,$(BENCH_WALKER_GEN_SRCS))
+# objects that the bench_kernels and bench_pinocchio rules above do not build already
+BENCH_WALKER_OWN_OBJS := $(filter-out $(BENCH_GEN_OBJS) $(BENCH_HUM_OBJS),$(BENCH_WALKER_GEN_OBJS))
+
+$(BENCH_WALKER_OBJ): $(BENCH_DIR)/bench_walker.c $(wildcard $(BENCH_PFX)runtime/*.h) $(BENCH_WALKER_GEN_HDRS)
+	@mkdir -p $(@D)
+	$(CC) $(BENCH_CFLAGS) -I$(BENCH_PFX)runtime -I$(BENCH_PFX)generated/humanoid_r_ext \
+	  '-DBENCH_WALKER_CFLAGS_STR="$(CC) $(BENCH_CFLAGS)"' -c $< -o $@
+
+ifneq ($(strip $(BENCH_WALKER_OWN_OBJS)),)
+$(BENCH_WALKER_OWN_OBJS): $(BENCH_OBJDIR)/%.o: $(BENCH_PFX)%.c $(wildcard $(BENCH_PFX)runtime/*.h) $(BENCH_WALKER_GEN_HDRS)
+	@mkdir -p $(@D)
+	$(CC) $(BENCH_GEN_CFLAGS) -I$(BENCH_PFX)runtime -I$(dir $<) -c $< -o $@
+endif
+
+$(BENCH_WALKER_BIN): $(BENCH_WALKER_OBJ) $(BENCH_RT_OBJS) $(BENCH_WALKER_GEN_OBJS)
+	$(CC) -o $@ $^ -lm
+
+bench-walker: $(BENCH_WALKER_BIN)
+	cd $(BENCH_ROOT) && $(PY) -m bench.bench_walker_mujoco --bin $(abspath $(BENCH_WALKER_BIN)) \
+	  --out $(abspath $(BENCH_DIR)/bin/walker.json) $(BENCH_WALKER_ARGS)$(if $(strip $(BENCH_WALKER_C_ARGS)), --c-args "$(BENCH_WALKER_C_ARGS)")
 
 .DEFAULT_GOAL := $(BENCH_SAVED_DEFAULT_GOAL)
