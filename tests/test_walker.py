@@ -225,6 +225,11 @@ def test_sweep_walking_writes_the_gain_table(tmp_path):
     d = json.loads((tmp_path / "walking" / "comparison.json").read_text())
     assert [r["gain"] for r in d["rows"]] == [1100.0, 900.0]
     assert d["drmsi_decreases_with_gain"] in (True, False)
+    assert d["drmsi_decreases_with_gain_common_window"] in (True, False)
+    w = d["common_window_s"]
+    assert w == min(r["t_end_s"] for r in d["rows"]) and w > 0
+    for r in d["rows"]:
+        assert r["drmsi_mean_common"] > 0 and 1.0 < r["head_z_mean_common_m"] < 1.8
     md = (tmp_path / "walking" / "comparison.md").read_text()
     assert "| 1100 |" in md and "| 900 |" in md
     for g in ("1100", "900"):

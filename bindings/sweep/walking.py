@@ -5,7 +5,8 @@ For every gain it runs runtime/walker.c through bindings.walk (the same run as
 ``python -m bindings.walk --gain G``), samples the DRMSI along the gait, and writes under
 ``<out>/walking/``: ``gain_<G>/`` (summary.json, trajectory.npz and the per-run figures of
 bindings.walk_figures), ``comparison.json`` and ``comparison.md`` (one row per gain: steps, fall,
-stride, speed, mean head height, mean supporting-knee angle, DRMSI mean) and the comparison
+stride, speed, mean head height, mean supporting-knee angle, DRMSI mean, over the whole run and over
+the window [0, t] that every run covers before any falls) and the comparison
 figures ``drmsi_gains.png`` and ``neck_gains.png``. A fall is a result, reported with its time and
 state, not an error. docs/walker.md says what this model does with the paper's numbers.
 """
@@ -48,6 +49,18 @@ def _posture_stats(traj: dict) -> dict:
             "knee_s_mean_rad": float(np.mean(traj["q"][:, walk.IDX["q3"]]))}
 
 
+def _window_stats(traj: dict, t_end: float) -> dict:
+    """DRMSI, head height and knee angle averaged over [0, t_end]: the window every run covers
+    before any of them falls, so runs of different length are compared on the same time span."""
+    m = traj["t"] <= t_end
+    md = traj["drmsi_t"] <= t_end
+    if not np.any(m):
+        return {"drmsi_mean_common": None, "head_z_mean_common_m": None, "knee_s_mean_common_rad": None}
+    return {"drmsi_mean_common": float(np.mean(traj["drmsi"][md])) if np.any(md) else None,
+            "head_z_mean_common_m": float(np.mean(traj["head"][m, 2])),
+            "knee_s_mean_common_rad": float(np.mean(traj["q"][m, walk.IDX["q3"]]))}
+
+
 def _row(gain: float, s: dict, traj: dict) -> dict:
     r = {"gain": gain, "steps": s["steps"], "fell": s["fell"], "fall": s["fall"], "t_end_s": s["t_end"],
          "stride_m": s["stride_m"], "speed_kmh": s["speed_kmh"], "limit_cycle_step": s["limit_cycle_step"],
@@ -69,16 +82,25 @@ def _table(rows: list) -> str:
                      f"{_fmt(r['limit_cycle_step'], '{}')} | {_fmt(r['head_z_mean_m'])} | "
                      f"{_fmt(r['knee_s_mean_rad'])} | {_fmt(r['drmsi_mean'], '{:.1f}')} |")
     lines.append("")
+    if rows and rows[0].get("common_window_s") is not None:
+        lines.append(f"Over the window every run covers, t in [0, {rows[0]['common_window_s']:.3f}] s:")
+        lines.append("")
+        lines.append("| K_z [N/m] | mean head z [m] | mean knee q3 [rad] | DRMSI mean |")
+        lines.append("|---|---|---|---|")
+        for r in rows:
+            lines.append(f"| {r['gain']:.0f} | {_fmt(r['head_z_mean_common_m'])} | {_fmt(r['knee_s_mean_common_rad'])} | "
+                         f"{_fmt(r['drmsi_mean_common'], '{:.1f}')} |")
+        lines.append("")
     lines.append(f"Paper (K_z = 1100): stride {PAPER['stride_m']} m, speed {PAPER['speed_kmh']} km/h, limit cycle "
                  f"after {PAPER['limit_cycle_step']} steps, 200 steps without a fall; DRMSI(900) > DRMSI(950) > "
                  "DRMSI(1100).")
     return "\n".join(lines) + "\n"
 
 
-def drmsi_ordered(rows: list) -> bool | None:
-    """True if DRMSI decreases as the lifting gain increases (the paper's finding); None if a run
-    has no DRMSI samples."""
-    vals = [(r["gain"], r["drmsi_mean"]) for r in rows]
+def drmsi_ordered(rows: list, key: str = "drmsi_mean") -> bool | None:
+    """True if DRMSI (rows[i][key]) decreases as the lifting gain increases (the paper's
+    finding); None if a run has no DRMSI samples."""
+    vals = [(r["gain"], r[key]) for r in rows]
     if any(v is None for _, v in vals):
         return None
     vals.sort()
@@ -109,12 +131,18 @@ def run(out_dir: Path, args) -> dict:
             rows.append(_row(g, s, traj))
             runs[f"{g:g}"] = (traj, s)
             bar.update(1)
+    common = min(r["t_end_s"] for r in rows)
+    for r, (traj, _s) in zip(rows, runs.values()):
+        r["common_window_s"] = common
+        r.update(_window_stats(traj, common))
     written = []
     if figures:
         from .. import walk_figures
         written = [str(p) for p in walk_figures.write_comparison(d, runs)]
     out = {"study": "walking", "gains": gains, "steps_requested": steps, "rows": rows,
-           "drmsi_decreases_with_gain": drmsi_ordered(rows), "paper": PAPER,
+           "drmsi_decreases_with_gain": drmsi_ordered(rows),
+           "drmsi_decreases_with_gain_common_window": drmsi_ordered(rows, "drmsi_mean_common"),
+           "common_window_s": common, "paper": PAPER,
            "wall_s": time.perf_counter() - t0, "simulate_and_sample_wall_s": sim_wall, "figures": written}
     _io.write_json(d / "comparison.json", out)
     _io.write_text(d / "comparison.md", _table(rows))
