@@ -36,7 +36,7 @@ struct drm_walker {
   drm_walker_state s;
   drm_work wk;
   int k_M, k_h, k_g, k_P, k_com, k_Jhead, k_J[3], k_jd_heel;
-  int pt_head, pt_neck, pt_heel, pt_ball, pt_toe;
+  int pt_head, pt_neck, pt_heel, pt_ball, pt_toe, pt_ball_s;
   double u_slip[2];      /* slip direction used while |v| is ~0 */
   double anchor[3];      /* double support: the landing heel's pinned position (model world) */
   int ev_budget;
@@ -113,7 +113,8 @@ int drm_walker_init(void *buf, size_t nbytes, const drm_model *m, const drm_walk
   w->pt_heel = drm_find_point(m, "heel_f");
   w->pt_ball = drm_find_point(m, "ball_f");
   w->pt_toe = drm_find_point(m, "toe_f");
-  if (w->pt_head < 0 || w->pt_neck < 0 || w->pt_heel < 0 || w->pt_ball < 0 || w->pt_toe < 0)
+  w->pt_ball_s = drm_find_point(m, "ball_s");
+  if (w->pt_head < 0 || w->pt_neck < 0 || w->pt_heel < 0 || w->pt_ball < 0 || w->pt_toe < 0 || w->pt_ball_s < 0)
     return DRM_ERR_NOT_FOUND;
   w->k_M = drm_find_kernel(m, DRM_KERNEL_MASS_MATRIX, -1);
   w->k_h = drm_find_kernel(m, DRM_KERNEL_BIAS, -1);
@@ -472,10 +473,10 @@ static int events(drm_walker *w, const double *x, double *gv, int *active, dyn_o
     /* a landing counts once the floating heel is strike_ahead in front of the supporting toe
      * joint: then the foot's lower point (heel or ball) reaching the ground is the strike, even if
      * it was already below while scuffing behind (compass-gait convention, docs/walker.md) */
-    int sb = drm_find_point(w->m, "ball_s");
+    int sb = w->pt_ball_s;
     double zl = P[2 + 3 * w->pt_heel] < P[2 + 3 * w->pt_ball] ? P[2 + 3 * w->pt_heel] : P[2 + 3 * w->pt_ball];
-    active[G_HEEL_STRIKE] = sb >= 0;
-    gv[G_HEEL_STRIKE] = sb >= 0 && P[0 + 3 * w->pt_heel] > P[0 + 3 * sb] + w->p.strike_ahead ? zl : 1.0;
+    active[G_HEEL_STRIKE] = 1;
+    gv[G_HEEL_STRIKE] = P[0 + 3 * w->pt_heel] > P[0 + 3 * sb] + w->p.strike_ahead ? zl : 1.0;
   } else {
     active[G_FOOT_FLAT] = 1;
     gv[G_FOOT_FLAT] = P[2 + 3 * w->pt_ball];
@@ -525,43 +526,15 @@ static int energy(drm_walker *w, double *E) {
   return DRM_OK;
 }
 
-/* plastic impact on rows of point kernels: q'+ = q'- - A^-1 C^T (C A^-1 C^T)^-1 C q'-, A = M_FF */
+static int impact_C(drm_walker *w, const double *C, int nc);
+
+/* plastic impact on rows of point kernels (see contact_rows): the rows, then impact_C */
 static int impact_rows(drm_walker *w, int npts, const int *kidx, const int *rows) {
-  int lk[NV], F[NV], nf = 0, i, j, a, st, nc;
-  double C[MAXC * NV], G[MAXC * MAXC], cv[MAXC], e0, e1;
-  double *q = w->s.q, *qd = w->s.qd;
+  int lk[NV], st, nc;
+  double C[MAXC * NV];
   locked_of(w->s.mode, lk);
-  for (i = 0; i < NV; ++i)
-    if (!lk[i]) F[nf++] = i;
-  if ((st = contact_rows(w, q, lk, npts, kidx, rows, C, &nc)) != DRM_OK) return st;
-  if (nc == 0) return DRM_OK;
-  e0 = kinetic(w, q, qd, &st);
-  if (st != DRM_OK) return st;
-  for (j = 0; j < nf; ++j)
-    for (i = 0; i < nf; ++i) w->A[i + j * nf] = w->M[F[i] + F[j] * NV];
-  for (a = 0; a < nc; ++a)
-    for (i = 0; i < nf; ++i) w->rhs[i + a * nf] = C[a + F[i] * MAXC];
-  if ((st = lu_solve(nf, w->A, nc, w->rhs)) != DRM_OK) return st; /* rhs = A^-1 C^T */
-  for (a = 0; a < nc; ++a) {
-    double s = 0.0;
-    for (i = 0; i < nf; ++i) s += C[a + F[i] * MAXC] * qd[F[i]];
-    cv[a] = s;
-    for (j = 0; j < nc; ++j) {
-      double gsum = 0.0;
-      for (i = 0; i < nf; ++i) gsum += C[a + F[i] * MAXC] * w->rhs[i + j * nf];
-      G[a + j * nc] = gsum;
-    }
-  }
-  if ((st = lu_solve(nc, G, 1, cv)) != DRM_OK) return st;
-  for (i = 0; i < nf; ++i) {
-    double s = 0.0;
-    for (a = 0; a < nc; ++a) s += w->rhs[i + a * nf] * cv[a];
-    qd[F[i]] -= s;
-  }
-  e1 = kinetic(w, q, qd, &st);
-  if (st != DRM_OK) return st;
-  w->s.impact_loss += e0 - e1;
-  return DRM_OK;
+  if ((st = contact_rows(w, w->s.q, lk, npts, kidx, rows, C, &nc)) != DRM_OK) return st;
+  return nc == 0 ? DRM_OK : impact_C(w, C, nc);
 }
 
 int drm_walker_impact(drm_walker *w, int point, int rows) {
@@ -632,7 +605,8 @@ static int refresh(drm_walker *w) {
   return energy(w, &w->s.energy);
 }
 
-/* plastic impact with explicit rows C (MAXC x NV, nc rows) on the current free coordinates */
+/* plastic impact with explicit rows C (MAXC x NV, nc rows) on the current free coordinates:
+ * q'+ = q'- - A^-1 C^T (C A^-1 C^T)^-1 C q'-, A = M_FF */
 static int impact_C(drm_walker *w, const double *C, int nc) {
   int lk[NV], F[NV], nf = 0, i, j, a, st;
   double G[MAXC * MAXC], cv[MAXC], e0, e1;
