@@ -96,6 +96,8 @@ static const param_field param_fields[] = {
     {"baumgarte", offsetof(drm_walker_params, baumgarte), 0},
     {"t_event_tol", offsetof(drm_walker_params, t_event_tol), 0},
     {"strike_ahead", offsetof(drm_walker_params, strike_ahead), 0},
+    {"k_toe", offsetof(drm_walker_params, k_toe), 0},
+    {"toe_min", offsetof(drm_walker_params, toe_min), 0},
 };
 #define N_PARAM_FIELDS (sizeof param_fields / sizeof param_fields[0])
 

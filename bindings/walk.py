@@ -38,7 +38,7 @@ def default_params() -> dict:
         "kp": list(p.kp), "amp_f5": p.amp_f5, "amp_w11": p.amp_w11, "period": p.period, "mu": p.mu,
         "dt_control": p.dt_control, "substeps": p.substeps, "integrator": p.integrator, "v_d": p.v_d, "head_x0": p.head_x0,
         "head_z": p.head_z, "head_y": p.head_y, "head_min_z": p.head_min_z, "baumgarte": p.baumgarte,
-        "t_event_tol": p.t_event_tol, "strike_ahead": p.strike_ahead,
+        "t_event_tol": p.t_event_tol, "strike_ahead": p.strike_ahead, "k_toe": p.k_toe, "toe_min": p.toe_min,
     }
 
 
@@ -125,9 +125,29 @@ def state_name(mode: int, ds: int) -> str:
     return MODES[mode] + ("+HEEL" if ds else "")
 
 
+# The waist link (link 4) turns about the hip axis, which the stance hip q4, the floating hip q5 and
+# the trunk pitch q9 share: q -> q + d * WAIST_MODE turns that link alone and changes nothing else
+# (M, h, g, every named point and Jacobian are invariant: tests/test_walker.py checks it), so the
+# waist's angle is a cyclic coordinate and drifts freely along a gait.
+WAIST_MODE = np.zeros(NV)
+WAIST_MODE[[IDX["q4"], IDX["q5"]]] = 1.0
+WAIST_MODE[IDX["q9"]] = -1.0
+
+
+def poincare_section(q, qd) -> np.ndarray:
+    """The Poincare section's coordinates of a post-swap state: q and q' without the two
+    symmetries of the dynamics, the forward position tx and the waist's angle (q4, q5, q9 replaced
+    by q4 + q9 and q5 + q9, which WAIST_MODE leaves unchanged)."""
+    def reduce(v):
+        v = np.asarray(v, dtype=np.float64)
+        keep = [i for i in range(NV) if i not in (IDX["q4"], IDX["q5"], IDX["q9"])]
+        return np.concatenate([v[keep], [v[IDX["q4"]] + v[IDX["q9"]], v[IDX["q5"]] + v[IDX["q9"]]]])
+    return np.concatenate([reduce(q)[1:], reduce(qd)])
+
+
 def poincare_limit_cycle(sections: list[np.ndarray], tol: float) -> Optional[int]:
-    """The first step k from which every later Poincare section (the state just after each support
-    swap, with the root x removed) stays within tol (max-norm) of the next one (period-1 cycle);
+    """The first step k from which every later Poincare section (poincare_section of the state
+    just after each support swap) stays within tol (max-norm) of the next one (period-1 cycle);
     None if never (or fewer than 4 sections after it)."""
     if len(sections) < 5:
         return None
@@ -216,8 +236,7 @@ def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None
                 rec["energy"].append(s["energy"])
                 rec["points"].append(np.array([P[n] for n in w.points]))
             if any(e[0] == "swap" for e in s["events"]):
-                x = np.concatenate([s["q"][1:], s["qd"]])
-                sections.append(x)
+                sections.append(poincare_section(s["q"], s["qd"]))
                 if bar is not None:
                     bar.update(1)
             if s["fell"] or s["steps"] >= steps:
@@ -246,7 +265,10 @@ def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None
         "stride_m": stride,
         "speed_kmh": speed,
         "limit_cycle_step": poincare_limit_cycle(sections, 1e-3),
-        "limit_cycle_test": "max-norm difference < 1e-3 between consecutive post-swap states (q without tx, q')",
+        "limit_cycle_test": ("max-norm difference < 1e-3 between consecutive post-swap states (q, q' without tx and "
+                             "the waist's free angle), from that step on"),
+        "limit_cycle_residual": (float(np.max(np.abs(np.diff(np.array(sections[-5:]), axis=0))))
+                                 if len(sections) >= 5 else None),
         "state_sequence": seq[:2000],
         "drmsi_mean": None,
         "t_end": s["t"],
@@ -311,7 +333,10 @@ def main(argv=None) -> int:
                  ("dt_control", "control period [s] (paper 3e-3)"), ("v_d", "head target speed [m/s]"),
                  ("head_min_z", "a head below this is a fall [m]"), ("baumgarte", "double-support drift rate [1/s]"),
                  ("strike_ahead", "heel strike counts this far in front of the supporting toe joint [m]"),
-                 ("head_y", "head target y [m]")):
+                 ("head_y", "head target y [m]"),
+                 ("k_toe", "stiffness of the supporting toe joint's range stop [N m/rad] (0: a free toe joint, "
+                           "the model that falls; docs/walker.md)"),
+                 ("toe_min", "the supporting toe joint's range: q1 >= toe_min [rad]")):
         ap.add_argument("--" + k.replace("_", "-"), type=float, default=d[k], dest=k, help=h)
     ap.add_argument("--head-z", type=float, default=None, help=f"head target height [m] (default {d['head_z']})")
     ap.add_argument("--head-x0", type=float, default=None, help="head target x at t = 0 [m] (default: the start head x)")
@@ -330,7 +355,7 @@ def main(argv=None) -> int:
     if a.drmsi_every < 0:
         ap.error("--drmsi-every: need >= 0")
     params = {k: getattr(a, k) for k in ("amp_f5", "amp_w11", "period", "mu", "dt_control", "v_d", "head_min_z",
-                                         "baumgarte", "substeps", "strike_ahead", "head_y")}
+                                         "baumgarte", "substeps", "strike_ahead", "head_y", "k_toe", "toe_min")}
     params["integrator"] = INTEGRATORS[a.integrator]
     for k in ("head_z", "head_x0"):
         if getattr(a, k) is not None:

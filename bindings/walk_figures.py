@@ -194,7 +194,8 @@ def events(summary: dict, name: Optional[str] = None) -> list:
 def swap_times(traj: dict, summary: dict) -> np.ndarray:
     """Support-swap times: the ``swap`` events of the summary. The summary's sequence is capped
     (2000 events in bindings.walk), so side changes of the trajectory after its last event are
-    swaps it did not keep: they are added (at the period's time, within 3 ms)."""
+    swaps it did not keep: they are added (at the period's time, within 3 ms). A side change
+    whose sampling interval (t[k-1], t[k]] holds a listed swap is that swap, not another one."""
     seq = events(summary)
     ts = [float(e["t"]) for e in seq if e.get("event") == "swap"]
     n = _n(traj)
@@ -203,7 +204,9 @@ def swap_times(traj: dict, summary: dict) -> np.ndarray:
         ch = np.flatnonzero(np.diff(side) != 0) + 1
         t = np.asarray(traj["t"], dtype=float)
         last = max((float(e["t"]) for e in seq), default=-np.inf)
-        ts += [float(t[k]) for k in ch if t[k] > last + 1e-9]
+        listed = np.array(ts)
+        ts += [float(t[k]) for k in ch if t[k] > last + 1e-9 and
+               not np.any((listed > t[k - 1] - 1e-9) & (listed <= t[k] + 1e-9))]
     return np.array(sorted(ts))
 
 

@@ -28,7 +28,7 @@ static void expect_finite_state(const char *fn, const drm_walker_state *s) {
 static void mutate_params(fz *f, drm_walker_params *p) {
   int n = fz_u8(f) % 4, i;
   for (i = 0; i < n; ++i) {
-    uint8_t which = fz_u8(f) % 16;
+    uint8_t which = fz_u8(f) % 18;
     double v = fz_double(f);
     switch (which) {
     case 0: p->kp[fz_u8(f) % 3] = v; break;
@@ -52,6 +52,8 @@ static void mutate_params(fz *f, drm_walker_params *p) {
     case 13: p->t_event_tol = v; break;
     case 14: p->strike_ahead = v; break;
     case 15: p->integrator = (int)(fz_u8(f) % 4) - 1; break; /* -1 and 2 are invalid */
+    case 16: p->k_toe = v; break;
+    case 17: p->toe_min = v; break;
     default: break;
     }
   }
@@ -66,6 +68,7 @@ static int params_bad(const drm_walker_params *p) {
   bad |= !(isfinite(p->dt_control) && p->dt_control > 0.0) || p->substeps < 1;
   bad |= !(isfinite(p->baumgarte) && p->baumgarte >= 0.0) || !(isfinite(p->t_event_tol) && p->t_event_tol > 0.0);
   bad |= !isfinite(p->strike_ahead) || (p->integrator != DRM_WALKER_RK4 && p->integrator != DRM_WALKER_EULER);
+  bad |= !(isfinite(p->k_toe) && p->k_toe >= 0.0) || !(isfinite(p->toe_min) && p->toe_min <= 0.0);
   return bad;
 }
 

@@ -67,7 +67,9 @@ void drm_walker_default_params(drm_walker_params *p) {
   p->head_min_z = 1.0;
   p->baumgarte = 40.0;
   p->t_event_tol = 1e-10;
-  p->strike_ahead = 0.0;
+  p->strike_ahead = 0.25;
+  p->k_toe = 1000.0;
+  p->toe_min = -0.3;
 }
 
 static size_t align_up(size_t x) { return (x + 15u) & ~(size_t)15u; }
@@ -85,7 +87,8 @@ static int params_ok(const drm_walker_params *p) {
          isfinite(p->mu) && p->mu >= 0.0 && isfinite(p->dt_control) && p->dt_control > 0.0 && p->substeps >= 1 &&
          p->substeps <= 100000 && (p->integrator == DRM_WALKER_RK4 || p->integrator == DRM_WALKER_EULER) && isfinite(p->v_d) && isfinite(p->head_x0) && isfinite(p->head_z) &&
          isfinite(p->head_y) && isfinite(p->head_min_z) && isfinite(p->baumgarte) && p->baumgarte >= 0.0 &&
-         isfinite(p->t_event_tol) && p->t_event_tol > 0.0 && isfinite(p->strike_ahead);
+         isfinite(p->t_event_tol) && p->t_event_tol > 0.0 && isfinite(p->strike_ahead) && 
+         isfinite(p->k_toe) && p->k_toe >= 0.0 && isfinite(p->toe_min) && p->toe_min <= 0.0;
 }
 
 int drm_walker_init(void *buf, size_t nbytes, const drm_model *m, const drm_walker_params *p, drm_walker **out) {
@@ -268,6 +271,8 @@ static int dynamics(drm_walker *w, const double *q, const double *qd, dyn_out *o
   if ((st = eval1(w, w->k_h, q, qd, w->h)) != DRM_OK) return st;
   if ((st = eval1(w, w->k_g, q, NULL, w->g)) != DRM_OK) return st;
   for (i = 0; i < NV; ++i) w->b[i] = w->h[i] + w->g[i] + D[i] * qd[i] - tau[i];
+  /* the supporting toe joint's range: a passive stop (spring) beyond toe_min */
+  if (q[I_Q1] < w->p.toe_min) w->b[I_Q1] -= w->p.k_toe * (w->p.toe_min - q[I_Q1]);
   locked_of(mode, lk);
   for (i = 0; i < NV; ++i)
     if (!lk[i]) F[nf++] = i;
@@ -523,6 +528,8 @@ static int energy(drm_walker *w, double *E) {
   if (st != DRM_OK) return st;
   if ((st = eval1(w, w->k_com, w->s.q, NULL, c)) != DRM_OK) return st;
   *E = k - w->m->total_mass * (w->m->gravity[0] * c[0] + w->m->gravity[1] * c[1] + w->m->gravity[2] * c[2]);
+  /* the toe stop is a spring: its potential belongs to the energy */
+  if (w->s.q[I_Q1] < w->p.toe_min) *E += 0.5 * w->p.k_toe * (w->p.toe_min - w->s.q[I_Q1]) * (w->p.toe_min - w->s.q[I_Q1]);
   return DRM_OK;
 }
 

@@ -76,6 +76,10 @@ typedef struct drm_walker_params {
   double t_event_tol;  /* event location: bracket width [s] */
   double strike_ahead; /* a heel strike counts only with the floating heel this far in front of the
                           supporting toe joint (ball_s) [m]; scuffing before that is ignored */
+  /* the supporting toe joint's range (docs/walker.md, "The toe joint's range") */
+  double k_toe;        /* supporting toe joint range: a passive stop, torque k_toe (toe_min - q1) on q1
+                          while q1 < toe_min (heel lifted beyond the range) [N m/rad] */
+  double toe_min;      /* [rad], <= 0 */
 } drm_walker_params;
 
 typedef struct drm_walker_state {

@@ -89,11 +89,14 @@ def test_heel_impact_stops_heel_and_loses_energy():
 
 # (integrator, order): RK4's error falls ~16x per halving, semi-implicit Euler's ~2x
 @pytest.mark.parametrize("integrator,order", [(0, 4), (1, 1)], ids=["rk4", "euler"])
-@pytest.mark.parametrize("mode", [0, 1, 3])
-def test_energy_balance_converges(mode, integrator, order):
+@pytest.mark.parametrize("mode,q1", [(0, 0.0), (1, 0.0), (3, 0.0), (1, -0.45)],
+                         ids=["flat", "toe", "slip_toe", "toe_stop"])
+def test_energy_balance_converges(mode, q1, integrator, order):
     """E(T) - E(0) = W_tau - W_damp + W_fric over a continuous phase, error shrinking with h at
-    the integrator's order."""
+    the integrator's order; toe_stop starts with the heel lifted beyond the toe joint's range
+    (q1 < toe_min), where the stop's spring energy must be part of E."""
     q = walk.initial_posture()
+    q[walk.IDX["q1"]] = q1
     rng = np.random.default_rng(2)
     qd = np.zeros(21)
     qd[3:] = 0.2 * rng.standard_normal(18)
@@ -117,6 +120,29 @@ def test_energy_balance_converges(mode, integrator, order):
     else:
         assert errs[1] < 1e-3 * scale  # 0.02 s in 500 steps, first order
         assert 1.8 < errs[0] / errs[1] < 2.2
+
+
+def test_waist_angle_is_a_symmetry():
+    """Turning the waist link about the hip axis it shares with q4, q5 and q9 (WAIST_MODE) changes
+    no term of the dynamics, no named point and no Jacobian: the Poincare section may drop it.
+    A direction that is not the symmetry (q4 alone) changes them (the test can fail)."""
+    rng = np.random.default_rng(11)
+    for _ in range(4):
+        q, qd = rng.uniform(-1, 1, 21), rng.uniform(-1, 1, 21)
+        d = rng.uniform(-3, 3)
+        for v, same in ((walk.WAIST_MODE, True), (np.eye(21)[walk.IDX["q4"]], False)):
+            q2 = q + d * v
+            diffs = [np.max(np.abs(M_EXT.mass_matrix(q2) - M_EXT.mass_matrix(q))),
+                     np.max(np.abs(M_EXT.bias(q2, qd) - M_EXT.bias(q, qd))),
+                     np.max(np.abs(M_EXT.gravity(q2) - M_EXT.gravity(q))),
+                     np.max(np.abs(M_EXT.point_positions(q2) - M_EXT.point_positions(q))),
+                     np.max(np.abs(M_EXT.jacobians(q2) - M_EXT.jacobians(q)))]
+            if same:
+                assert max(diffs) < 1e-11, diffs
+                a, b = walk.poincare_section(q, qd), walk.poincare_section(q2, qd)
+                assert a.shape == (39,) and np.max(np.abs(a - b)) < 1e-12
+            else:
+                assert max(diffs) > 1e-3
 
 
 def test_rerun_is_bit_identical():
@@ -192,24 +218,38 @@ def test_swap_map_preserves_every_link_velocity():
     assert checked >= 14  # head, neck, trunk, arms, feet and toes
 
 
-def test_walk_cli_reports_a_fall_as_a_result(tmp_path):
-    """`python -m bindings.walk` writes summary.json with the issue's keys; a fall is reported with
-    its time and state (never NaN or a trace), and every number in the summary is finite."""
+def _cli_summary(tmp_path, extra):
     import json
     import math
-    rc = walk.main(["--gain", "1100", "--steps", "200", "--out", str(tmp_path), "--no-figures", "--no-progress"])
+    rc = walk.main(["--gain", "1100", "--out", str(tmp_path), "--no-figures", "--no-progress"] + extra)
     assert rc == 0
     s = json.loads((tmp_path / "summary.json").read_text())
     for k in ("steps", "fell", "fall", "stride_m", "speed_kmh", "limit_cycle_step", "state_sequence", "drmsi_mean"):
         assert k in s, k
     assert isinstance(s["fell"], bool)
-    if s["fell"]:
-        assert s["fall"]["state"] in ("FLAT", "TOE", "SLIP_FLAT", "SLIP_TOE")
-        assert 0.0 < s["fall"]["t"] < 3 * 200 + 5
-        assert s["state_sequence"][-1]["event"] in ("liftoff", "collapse", "failure")
-    else:
-        assert s["fall"] is None and s["steps"] == 200
     assert math.isfinite(s["drmsi_mean"]) and s["drmsi_mean"] > 0
+    return s
+
+
+def test_walk_cli_reports_a_fall_as_a_result(tmp_path):
+    """With a free toe joint (--k-toe 0) and the first landing rule the model falls: the CLI
+    reports the fall with its time and state (never NaN or a trace)."""
+    s = _cli_summary(tmp_path, ["--steps", "200", "--k-toe", "0", "--strike-ahead", "0"])
+    assert s["fell"] and s["steps"] < 200
+    assert s["fall"]["state"] in ("FLAT", "TOE", "SLIP_FLAT", "SLIP_TOE")
+    assert 0.0 < s["fall"]["t"] < 3 * 200 + 5
+    assert s["state_sequence"][-1]["event"] in ("liftoff", "collapse", "failure")
+    traj = np.load(tmp_path / "trajectory.npz")
+    for k in ("t", "q", "qd", "mode", "lambda", "head", "neck", "drmsi"):
+        assert np.all(np.isfinite(traj[k])), k
+
+
+def test_walk_cli_walks_with_the_default_model(tmp_path):
+    """The default model (toe joint range, landing rule: docs/walker.md) walks: no fall, the
+    steps asked for, a stride and a speed."""
+    s = _cli_summary(tmp_path, ["--steps", "12", "--drmsi-every", "50"])
+    assert not s["fell"] and s["fall"] is None and s["steps"] == 12
+    assert s["stride_m"] > 0.2 and s["speed_kmh"] > 1.0
     traj = np.load(tmp_path / "trajectory.npz")
     for k in ("t", "q", "qd", "mode", "lambda", "head", "neck", "drmsi"):
         assert np.all(np.isfinite(traj[k])), k
