@@ -162,16 +162,22 @@ def poincare_limit_cycle(sections: list[np.ndarray], tol: float) -> Optional[int
 _DRM_MODELS: dict = {}
 
 
-def gait_drmsi(Q: np.ndarray, modes: np.ndarray, progress: bool = False) -> np.ndarray:
-    """DRMSI (eq. 24, unit weights a_j = 1, head position as the prior task) at walker states
-    Q (N x 21, model-world right-support coordinates): the foot-flat model (17 DOF) in FLAT and
-    SLIP_FLAT, the toe model (18 DOF) in TOE and SLIP_TOE. Left support is the mirror image of
-    right support and has the same measures, so the right-support models serve both."""
+def gait_drmsi(Q: np.ndarray, modes: np.ndarray, progress: bool = False,
+               weights: str = "unit") -> np.ndarray:
+    """DRMSI (eq. 24, head position as the prior task) at walker states Q (N x 21, model-world
+    right-support coordinates): the foot-flat model (17 DOF) in FLAT and SLIP_FLAT, the toe model
+    (18 DOF) in TOE and SLIP_TOE. Left support is the mirror image of right support and has the
+    same measures, so the right-support models serve both. ``weights``: the a_j of
+    bindings.sweep.humanoid (``unit``, or ``hundredfold`` = 100^rank_j: the paper's singular values
+    scaled by 100), or ``both``: an (N, 2) array, unit then hundredfold, from one evaluation."""
     from .api import Model
     from .sweep import humanoid as HS
     if not _DRM_MODELS:
         _DRM_MODELS.update(flat=Model("humanoid_r_flat"), toe=Model("humanoid_r_toe"))
-    out = np.empty(len(Q))
+    schemes = ("unit", "hundredfold") if weights == "both" else (weights,)
+    for sc in schemes:
+        HS.weight(0, sc)  # an unknown scheme fails here, before any work
+    out = np.empty((len(Q), len(schemes)))
     it = range(len(Q))
     if progress:
         try:
@@ -182,10 +188,12 @@ def gait_drmsi(Q: np.ndarray, modes: np.ndarray, progress: bool = False) -> np.n
     for i in it:
         q, mode = Q[i], int(modes[i])
         if mode in (0, 2):
-            out[i] = HS.measure(_DRM_MODELS["flat"], q[4:], HS.DEFAULT_RTOL, "unit")["drmsi"]
+            r = HS.measure(_DRM_MODELS["flat"], q[4:], HS.DEFAULT_RTOL, "unit")
         else:
-            out[i] = HS.measure(_DRM_MODELS["toe"], q[3:], HS.DEFAULT_RTOL, "unit")["drmsi"]
-    return out
+            r = HS.measure(_DRM_MODELS["toe"], q[3:], HS.DEFAULT_RTOL, "unit")
+        for c, sc in enumerate(schemes):
+            out[i, c] = sum(HS.weight(L["rank"], sc) * L["volume"] for L in r["links"].values())
+    return out if weights == "both" else out[:, 0]
 
 
 def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None, progress: bool = True,
@@ -286,12 +294,16 @@ def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None
     if drmsi_every > 0 and len(traj["t"]):
         idx = np.arange(0, len(traj["t"]), drmsi_every)
         traj["drmsi_t"] = traj["t"][idx]
-        traj["drmsi"] = gait_drmsi(traj["q"][idx], traj["mode"][idx], progress=progress)
+        both = gait_drmsi(traj["q"][idx], traj["mode"][idx], progress=progress, weights="both")
+        traj["drmsi"], traj["drmsi_hundredfold"] = both[:, 0], both[:, 1]
         summary["drmsi_mean"] = float(np.mean(traj["drmsi"]))
+        summary["drmsi_hundredfold_mean"] = float(np.mean(traj["drmsi_hundredfold"]))
         summary["drmsi_sample_period_s"] = float(drmsi_every * w.params.dt_control * record_every)
     else:
         traj["drmsi_t"] = np.zeros(0)
         traj["drmsi"] = np.zeros(0)
+        traj["drmsi_hundredfold"] = np.zeros(0)
+        summary["drmsi_hundredfold_mean"] = None
     return {"summary": summary, "trajectory": traj}
 
 
@@ -372,7 +384,9 @@ def main(argv=None) -> int:
     print(f"steps walked: {s['steps']}")
     print(f"stride: {fmt(s['stride_m'], 'm')} (paper 0.43 m)   speed: {fmt(s['speed_kmh'], 'km/h')} (paper 2.15 km/h)")
     print(f"limit cycle from step: {s['limit_cycle_step']} (paper: 21)")
-    print(f"DRMSI mean: {fmt(s['drmsi_mean'], '')}")
+    print(f"DRMSI mean: {fmt(s['drmsi_mean'], '')} (unit weights); "
+          f"{'n/a' if s['drmsi_hundredfold_mean'] is None else format(s['drmsi_hundredfold_mean'], '.4g')} "
+          "(hundredfold: a_j = 100^rank_j)")
     if s["fell"]:
         print(f"FELL at t = {s['fall']['t']:.4f} s in state {s['fall']['state']} ({s['fall']['reason']})")
     else:

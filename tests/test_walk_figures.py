@@ -68,9 +68,11 @@ def truncated_before_first_swap(traj, summary, margin=0.3):
     assert ts, "the gain-950 run should make one step"
     t_fall = ts[0] - margin
     keep = traj["t"] <= t_fall
-    tr = {k: (v[keep] if k not in ("point_names", "drmsi_t", "drmsi") else v) for k, v in traj.items()}
+    per_sample = ("drmsi_t", "drmsi", "drmsi_hundredfold")
+    tr = {k: (v[keep] if k not in ("point_names",) + per_sample else v) for k, v in traj.items()}
     kd = traj["drmsi_t"] <= t_fall
-    tr["drmsi_t"], tr["drmsi"] = traj["drmsi_t"][kd], traj["drmsi"][kd]
+    for k in per_sample:
+        tr[k] = traj[k][kd]
     su = copy.deepcopy(summary)
     t_last = float(tr["t"][-1])
     su["state_sequence"] = [e for e in summary["state_sequence"] if e["t"] <= t_last] + \

@@ -266,11 +266,33 @@ def test_sweep_walking_writes_the_gain_table(tmp_path):
     assert [r["gain"] for r in d["rows"]] == [1100.0, 900.0]
     assert d["drmsi_decreases_with_gain"] in (True, False)
     assert d["drmsi_decreases_with_gain_common_window"] in (True, False)
+    assert d["drmsi_hundredfold_decreases_with_gain"] in (True, False)
     w = d["common_window_s"]
     assert w == min(r["t_end_s"] for r in d["rows"]) and w > 0
     for r in d["rows"]:
         assert r["drmsi_mean_common"] > 0 and 1.0 < r["head_z_mean_common_m"] < 1.8
+        assert r["drmsi_hundredfold_mean"] > r["drmsi_mean"] > 0
     md = (tmp_path / "walking" / "comparison.md").read_text()
     assert "| 1100 |" in md and "| 900 |" in md
     for g in ("1100", "900"):
         assert (tmp_path / "walking" / f"gain_{g}" / "summary.json").exists()
+
+
+def test_gait_drmsi_weights_match_the_humanoid_study():
+    """gait_drmsi's two weightings, from one evaluation, equal bindings.sweep.humanoid.measure's
+    own DRMSI with each scheme (flat model in FLAT, toe model in TOE)."""
+    from bindings.sweep import humanoid as HS
+    rng = np.random.default_rng(5)
+    Q = np.array([walk.initial_posture(c) for c in (0.1, 0.3)])
+    Q[:, 3:] += 0.05 * rng.standard_normal((2, 18))
+    Q[0, 3] = 0.0  # flat: q1 = 0
+    modes = np.array([0, 1])
+    both = walk.gait_drmsi(Q, modes, weights="both")
+    flat, toe = Model("humanoid_r_flat"), Model("humanoid_r_toe")
+    for k, sc in enumerate(("unit", "hundredfold")):
+        ref = [HS.measure(flat, Q[0, 4:], HS.DEFAULT_RTOL, sc)["drmsi"],
+               HS.measure(toe, Q[1, 3:], HS.DEFAULT_RTOL, sc)["drmsi"]]
+        np.testing.assert_allclose(both[:, k], ref, rtol=1e-12)
+        np.testing.assert_allclose(walk.gait_drmsi(Q, modes, weights=sc), ref, rtol=1e-12)
+    with pytest.raises(ValueError):
+        walk.gait_drmsi(Q, modes, weights="tenfold")

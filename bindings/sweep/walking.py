@@ -55,8 +55,11 @@ def _window_stats(traj: dict, t_end: float) -> dict:
     m = traj["t"] <= t_end
     md = traj["drmsi_t"] <= t_end
     if not np.any(m):
-        return {"drmsi_mean_common": None, "head_z_mean_common_m": None, "knee_s_mean_common_rad": None}
+        return {"drmsi_mean_common": None, "drmsi_hundredfold_mean_common": None, "head_z_mean_common_m": None,
+                "knee_s_mean_common_rad": None}
+    hf = traj.get("drmsi_hundredfold", np.zeros(0))
     return {"drmsi_mean_common": float(np.mean(traj["drmsi"][md])) if np.any(md) else None,
+            "drmsi_hundredfold_mean_common": float(np.mean(hf[md])) if np.any(md) and len(hf) == len(md) else None,
             "head_z_mean_common_m": float(np.mean(traj["head"][m, 2])),
             "knee_s_mean_common_rad": float(np.mean(traj["q"][m, walk.IDX["q3"]]))}
 
@@ -64,7 +67,7 @@ def _window_stats(traj: dict, t_end: float) -> dict:
 def _row(gain: float, s: dict, traj: dict) -> dict:
     r = {"gain": gain, "steps": s["steps"], "fell": s["fell"], "fall": s["fall"], "t_end_s": s["t_end"],
          "stride_m": s["stride_m"], "speed_kmh": s["speed_kmh"], "limit_cycle_step": s["limit_cycle_step"],
-         "drmsi_mean": s["drmsi_mean"]}
+         "drmsi_mean": s["drmsi_mean"], "drmsi_hundredfold_mean": s.get("drmsi_hundredfold_mean")}
     r.update(_posture_stats(traj))
     return r
 
@@ -75,21 +78,24 @@ def _fmt(v, f="{:.3f}"):
 
 def _table(rows: list) -> str:
     lines = ["| K_z [N/m] | steps | fall | stride [m] | speed [km/h] | limit cycle from | mean head z [m] "
-             "| mean knee q3 [rad] | DRMSI mean |", "|---|---|---|---|---|---|---|---|---|"]
+             "| mean knee q3 [rad] | DRMSI mean (unit) | DRMSI mean (hundredfold) |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         fall = "none" if not r["fell"] else f"t = {r['fall']['t']:.3f} s, {r['fall']['state']} ({r['fall']['reason']})"
         lines.append(f"| {r['gain']:.0f} | {r['steps']} | {fall} | {_fmt(r['stride_m'])} | {_fmt(r['speed_kmh'])} | "
                      f"{_fmt(r['limit_cycle_step'], '{}')} | {_fmt(r['head_z_mean_m'])} | "
-                     f"{_fmt(r['knee_s_mean_rad'])} | {_fmt(r['drmsi_mean'], '{:.1f}')} |")
+                     f"{_fmt(r['knee_s_mean_rad'])} | {_fmt(r['drmsi_mean'], '{:.1f}')} | "
+                     f"{_fmt(r.get('drmsi_hundredfold_mean'), '{:.4g}')} |")
     lines.append("")
     if rows and rows[0].get("common_window_s") is not None:
         lines.append(f"Over the window every run covers, t in [0, {rows[0]['common_window_s']:.3f}] s:")
         lines.append("")
-        lines.append("| K_z [N/m] | mean head z [m] | mean knee q3 [rad] | DRMSI mean |")
-        lines.append("|---|---|---|---|")
+        lines.append("| K_z [N/m] | mean head z [m] | mean knee q3 [rad] | DRMSI mean (unit) | DRMSI mean (hundredfold) |")
+        lines.append("|---|---|---|---|---|")
         for r in rows:
             lines.append(f"| {r['gain']:.0f} | {_fmt(r['head_z_mean_common_m'])} | {_fmt(r['knee_s_mean_common_rad'])} | "
-                         f"{_fmt(r['drmsi_mean_common'], '{:.1f}')} |")
+                         f"{_fmt(r['drmsi_mean_common'], '{:.1f}')} | "
+                         f"{_fmt(r.get('drmsi_hundredfold_mean_common'), '{:.4g}')} |")
         lines.append("")
     lines.append(f"Paper (K_z = 1100): stride {PAPER['stride_m']} m, speed {PAPER['speed_kmh']} km/h, limit cycle "
                  f"after {PAPER['limit_cycle_step']} steps, 200 steps without a fall; DRMSI(900) > DRMSI(950) > "
@@ -142,6 +148,8 @@ def run(out_dir: Path, args) -> dict:
     out = {"study": "walking", "gains": gains, "steps_requested": steps, "rows": rows,
            "drmsi_decreases_with_gain": drmsi_ordered(rows),
            "drmsi_decreases_with_gain_common_window": drmsi_ordered(rows, "drmsi_mean_common"),
+           "drmsi_hundredfold_decreases_with_gain": drmsi_ordered(rows, "drmsi_hundredfold_mean"),
+           "drmsi_hundredfold_decreases_with_gain_common_window": drmsi_ordered(rows, "drmsi_hundredfold_mean_common"),
            "common_window_s": common, "paper": PAPER,
            "wall_s": time.perf_counter() - t0, "simulate_and_sample_wall_s": sim_wall, "figures": written}
     _io.write_json(d / "comparison.json", out)
