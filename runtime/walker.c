@@ -30,6 +30,13 @@ enum {
   G_COLLAPSE = 8
 };
 
+/* the inputs of a kernel's last successful evaluation into its own output slot (qd unused for
+ * kernels of q alone) */
+typedef struct kcache {
+  int valid;
+  double q[NV], qd[NV];
+} kcache;
+
 struct drm_walker {
   const drm_model *m;
   drm_walker_params p;
@@ -41,8 +48,11 @@ struct drm_walker {
   double anchor[3];      /* double support: the landing heel's pinned position (model world) */
   int ev_budget;
   double h_impl;         /* semi-implicit Euler: the step whose damping is taken implicitly (0: RK4) */
+  /* kernel outputs, written only through eval_cached: M(q), h(q, q'), g(q), P(q) (3 x npoints) */
+  double M[NV * NV], h[NV], g[NV], P[3 * 32];
+  kcache c_M, c_h, c_g, c_P;
   /* scratch */
-  double M[NV * NV], h[NV], g[NV], b[NV], P[3 * 32];
+  double b[NV];
   double A[NV * NV], rhs[NV * (MAXC + 1)], J[6 * NV], C[MAXC * NV];
 };
 
@@ -196,6 +206,23 @@ static int eval1(drm_walker *w, int k, const double *q, const double *qd, double
   return drm_kernel_eval(w->m, &w->wk, k, in, o);
 }
 
+/* eval1 into a cached output: a kernel is a pure function of its inputs, so when they are the same
+ * bytes as at its last successful call, out still holds the result (one control period asks for
+ * M, h, g at the same state up to five times). qd is NULL for kernels of q alone. */
+static int eval_cached(drm_walker *w, kcache *c, int k, const double *q, const double *qd, double *out) {
+  int st;
+  if (c->valid && memcmp(c->q, q, sizeof c->q) == 0 && (!qd || memcmp(c->qd, qd, sizeof c->qd) == 0))
+    return DRM_OK;
+  c->valid = 0; /* a failed call may have written out partly */
+  if ((st = eval1(w, k, q, qd, out)) != DRM_OK) return st;
+  memcpy(c->q, q, sizeof c->q);
+  if (qd) memcpy(c->qd, qd, sizeof c->qd);
+  c->valid = 1;
+  return DRM_OK;
+}
+
+static void cache_invalidate(drm_walker *w) { w->c_M.valid = w->c_h.valid = w->c_g.valid = w->c_P.valid = 0; }
+
 /* locked coordinates of a mode: tx, ty (sticking), tz (always), q1 (foot flat) */
 static void locked_of(int mode, int *lk) {
   int i;
@@ -264,9 +291,9 @@ static int dynamics(drm_walker *w, const double *q, const double *qd, dyn_out *o
   double Cf[MAXC * NV];
   int mode = w->s.mode;
   memset(o, 0, sizeof *o);
-  if ((st = eval1(w, w->k_M, q, NULL, w->M)) != DRM_OK) return st;
-  if ((st = eval1(w, w->k_h, q, qd, w->h)) != DRM_OK) return st;
-  if ((st = eval1(w, w->k_g, q, NULL, w->g)) != DRM_OK) return st;
+  if ((st = eval_cached(w, &w->c_M, w->k_M, q, NULL, w->M)) != DRM_OK) return st;
+  if ((st = eval_cached(w, &w->c_h, w->k_h, q, qd, w->h)) != DRM_OK) return st;
+  if ((st = eval_cached(w, &w->c_g, w->k_g, q, NULL, w->g)) != DRM_OK) return st;
   for (i = 0; i < NV; ++i) w->b[i] = w->h[i] + w->g[i] + D[i] * qd[i] - tau[i];
   locked_of(mode, lk);
   for (i = 0; i < NV; ++i)
@@ -299,11 +326,12 @@ static int dynamics(drm_walker *w, const double *q, const double *qd, dyn_out *o
   /* double support: the landing heel is pinned (Baumgarte-stabilised) */
   if (w->s.double_support) {
     int kk[1], rr[1];
-    double P[3 * 32], jd[6], Ajj[NV * NV];
+    const double *P = w->P;
+    double jd[6], Ajj[NV * NV];
     kk[0] = w->k_J[0];
     rr[0] = 7;
     if ((st = contact_rows(w, q, lk, 1, kk, rr, Cf, &nc)) != DRM_OK) return st;
-    if ((st = eval1(w, w->k_P, q, NULL, P)) != DRM_OK) return st;
+    if ((st = eval_cached(w, &w->c_P, w->k_P, q, NULL, w->P)) != DRM_OK) return st;
     if ((st = eval1(w, w->k_jd_heel, q, qd, jd)) != DRM_OK) return st;
     for (a = 0; a < nc; ++a)
       for (i = 0; i < nf; ++i) w->rhs[i + (a + 1) * nf] = Cf[a + F[i] * MAXC];
@@ -448,10 +476,10 @@ static int advance(drm_walker *w, const double *x0, double hstep, double *x1) {
 
 static int events(drm_walker *w, const double *x, double *gv, int *active, dyn_out *o) {
   int mode = w->s.mode, st, i;
-  double P[3 * 32];
+  const double *P = w->P;
   double dummy[NX];
   if ((st = deriv(w, x, dummy, o)) != DRM_OK) return st;
-  if ((st = eval1(w, w->k_P, x, NULL, P)) != DRM_OK) return st;
+  if ((st = eval_cached(w, &w->c_P, w->k_P, x, NULL, w->P)) != DRM_OK) return st;
   for (i = 0; i < NEVF; ++i) active[i] = 0, gv[i] = 1.0;
   active[G_LIFTOFF] = 1;
   gv[G_LIFTOFF] = o->lambda[2];
@@ -509,7 +537,7 @@ static void fall(drm_walker *w, int reason) {
 static double kinetic(drm_walker *w, const double *q, const double *qd, int *st) {
   int i, j;
   double e = 0.0;
-  *st = eval1(w, w->k_M, q, NULL, w->M);
+  *st = eval_cached(w, &w->c_M, w->k_M, q, NULL, w->M);
   if (*st != DRM_OK) return 0.0;
   for (j = 0; j < NV; ++j)
     for (i = 0; i < NV; ++i) e += 0.5 * qd[i] * w->M[i + j * NV] * qd[j];
@@ -550,12 +578,13 @@ int drm_walker_impact(drm_walker *w, int point, int rows) {
  * right model: q_new = S perm(q), the root at the old floating toe link, rates of the root zero */
 int drm_walker_swap_map(drm_walker *w, const double *q, const double *qd, double *qn, double *qdn) {
   static const int perm[18] = {8, 7, 6, 5, 4, 3, 2, 1, 9, 10, 11, 15, 16, 17, 12, 13, 14, 18};
-  double P[3 * 32];
+  const double *P;
   int i, st;
   if (!w || !q || !qd || !qn || !qdn) return DRM_ERR_NULL;
   /* qd is only copied: check it here (fuzz_walker: an Inf rate came back in qdn with DRM_OK) */
   if (!all_finite(NV, q) || !all_finite(NV, qd)) return DRM_ERR_NONFINITE;
-  if ((st = eval1(w, w->k_P, q, NULL, P)) != DRM_OK) return st;
+  if ((st = eval_cached(w, &w->c_P, w->k_P, q, NULL, w->P)) != DRM_OK) return st;
+  P = w->P;
   for (i = 0; i < 18; ++i) {
     qn[3 + i] = q[IQ(perm[i])];
     qdn[3 + i] = qd[IQ(perm[i])];
@@ -575,10 +604,11 @@ int drm_walker_swap_map(drm_walker *w, const double *q, const double *qd, double
 
 /* the controller, sampled at the current state: tau = J_h^T K_p dp + tau_f5 + tau_w11 */
 static int control(drm_walker *w) {
-  double P[3 * 32], dp[3], ph;
+  const double *P = w->P;
+  double dp[3], ph;
   int i, st;
   drm_walker_state *s = &w->s;
-  if ((st = eval1(w, w->k_P, s->q, NULL, P)) != DRM_OK) return st;
+  if ((st = eval_cached(w, &w->c_P, w->k_P, s->q, NULL, w->P)) != DRM_OK) return st;
   if ((st = eval1(w, w->k_Jhead, s->q, NULL, w->J)) != DRM_OK) return st;
   dp[0] = w->p.head_x0 + w->p.v_d * s->t - P[0 + 3 * w->pt_head];
   dp[1] = (s->side ? -w->p.head_y : w->p.head_y) - P[1 + 3 * w->pt_head];
@@ -672,10 +702,10 @@ static int swap(drm_walker *w);
  * if the landing foot's ball is already on the ground) */
 static int heel_strike(drm_walker *w) {
   static const int rows[1] = {7};
-  double P[3 * 32];
+  const double *P = w->P;
   int st, k = w->k_J[0];
   if ((st = impact_rows(w, 1, &k, rows)) != DRM_OK) return st;
-  if ((st = eval1(w, w->k_P, w->s.q, NULL, P)) != DRM_OK) return st;
+  if ((st = eval_cached(w, &w->c_P, w->k_P, w->s.q, NULL, w->P)) != DRM_OK) return st;
   w->anchor[0] = P[0 + 3 * w->pt_heel];
   w->anchor[1] = P[1 + 3 * w->pt_heel];
   w->anchor[2] = 0.0;
@@ -911,6 +941,7 @@ int drm_walker_reset(drm_walker *w, const double *q, const double *qd, int mode,
   if (mode < DRM_WALKER_FLAT || mode > DRM_WALKER_SLIP_TOE || (side != 0 && side != 1)) return DRM_ERR_DOMAIN;
   if (!all_finite(NV, q) || !all_finite(NV, qd)) return DRM_ERR_NONFINITE;
   memset(&w->s, 0, sizeof w->s);
+  cache_invalidate(w); /* not needed (kernels are pure), but a reset walker is then a fresh one */
   memcpy(w->s.q, q, sizeof w->s.q);
   memcpy(w->s.qd, qd, sizeof w->s.qd);
   w->s.mode = mode;
@@ -950,7 +981,8 @@ int drm_walker_get_state(const drm_walker *w, drm_walker_state *out) {
 int drm_walker_points(drm_walker *w, double *P) {
   int st, k;
   if (!w || !P) return DRM_ERR_NULL;
-  if ((st = eval1(w, w->k_P, w->s.q, NULL, P)) != DRM_OK) return st;
+  if ((st = eval_cached(w, &w->c_P, w->k_P, w->s.q, NULL, w->P)) != DRM_OK) return st;
+  memcpy(P, w->P, sizeof(double) * 3u * (size_t)w->m->npoints);
   if (w->s.side)
     for (k = 0; k < w->m->npoints; ++k) P[1 + 3 * k] = -P[1 + 3 * k];
   return DRM_OK;

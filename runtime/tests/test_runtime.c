@@ -622,6 +622,54 @@ static void test_walker_swap_map_refuses_nonfinite_rates(void **state) {
   assert_int_equal(drm_walker_swap_map(w, q, qd, qn, qdn), DRM_ERR_NONFINITE);
   free(buf);
 }
+
+/* the walker keeps M, h, g and P of the last state it evaluated them at: after steps, an impact
+ * (q' changes, q does not) and a swap map at another q (P evaluated there), a fixed-torque step
+ * and the points must be bit for bit a fresh walker's from the same state */
+static void test_walker_kernel_cache_is_never_stale(void **state) {
+  const drm_model *m = &drm_model_humanoid_r_ext;
+  drm_walker_params p;
+  drm_walker *a = NULL, *f = NULL;
+  drm_walker_state sa, sf;
+  size_t nb = drm_walker_size(m);
+  void *bufa = malloc(nb), *buff = malloc(nb);
+  double q0[DRM_WALKER_NV] = {0}, qd0[DRM_WALKER_NV] = {0}, qn[DRM_WALKER_NV], qdn[DRM_WALKER_NV];
+  double tau[DRM_WALKER_NV], pa[3 * 32], pf[3 * 32];
+  int k, heel = drm_find_point(m, "heel_f");
+  (void)state;
+  assert_non_null(bufa);
+  assert_non_null(buff);
+  assert_true(heel >= 0 && m->npoints <= 32);
+  /* bindings/walk.py's initial_posture(): a shallow crouch, the floating leg behind */
+  q0[4] = -0.15, q0[5] = 0.3, q0[6] = 0.15, q0[7] = -0.3, q0[8] = 0.5;
+  drm_walker_default_params(&p);
+  assert_int_equal(drm_walker_init(bufa, nb, m, &p, &a), DRM_OK);
+  assert_int_equal(drm_walker_init(buff, nb, m, &p, &f), DRM_OK);
+  assert_int_equal(drm_walker_reset(a, q0, qd0, DRM_WALKER_FLAT, 0), DRM_OK);
+  for (k = 0; k < 20; ++k) assert_int_equal(drm_walker_step(a), DRM_OK);
+  assert_int_equal(drm_walker_impact(a, heel, 7), DRM_OK);
+  assert_int_equal(drm_walker_swap_map(a, q0, qd0, qn, qdn), DRM_OK);
+  assert_int_equal(drm_walker_get_state(a, &sa), DRM_OK);
+  /* the fresh walker's state matches only where these hold (u_slip and the anchor are not reset) */
+  assert_false(sa.fell);
+  assert_true(sa.mode == DRM_WALKER_FLAT || sa.mode == DRM_WALKER_TOE);
+  assert_false(sa.double_support);
+  assert_int_equal(drm_walker_reset(f, sa.q, sa.qd, sa.mode, sa.side), DRM_OK);
+  assert_int_equal(drm_walker_points(a, pa), DRM_OK);
+  assert_int_equal(drm_walker_points(f, pf), DRM_OK);
+  assert_memory_equal(pa, pf, sizeof(double) * 3u * (size_t)m->npoints);
+  memcpy(tau, sa.tau, sizeof tau);
+  assert_int_equal(drm_walker_integrate_fixed(a, tau, 3e-3, 1), DRM_OK);
+  assert_int_equal(drm_walker_integrate_fixed(f, tau, 3e-3, 1), DRM_OK);
+  assert_int_equal(drm_walker_get_state(a, &sa), DRM_OK);
+  assert_int_equal(drm_walker_get_state(f, &sf), DRM_OK);
+  assert_memory_equal(sa.q, sf.q, sizeof sa.q);
+  assert_memory_equal(sa.qd, sf.qd, sizeof sa.qd);
+  assert_memory_equal(sa.lambda, sf.lambda, sizeof sa.lambda);
+  assert_memory_equal(&sa.energy, &sf.energy, sizeof sa.energy);
+  free(bufa);
+  free(buff);
+}
 #endif
 
 /* drm.h promises that no workspace query taking dimensions exceeds 4 (n + m + k)^2 doubles, so
@@ -665,6 +713,7 @@ int main(void) {
       cmocka_unit_test(test_workspace_bound),
 #ifdef HAVE_WALKER
       cmocka_unit_test(test_walker_swap_map_refuses_nonfinite_rates),
+      cmocka_unit_test(test_walker_kernel_cache_is_never_stale),
 #endif
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
