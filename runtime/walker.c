@@ -375,7 +375,14 @@ static int dynamics(drm_walker *w, const double *q, const double *qd, dyn_out *o
       for (a = 0; a < nc; ++a) o->fheel[rowsel[a]] = fr[a];
     }
   } else {
-    if ((st = lu_solve(nf, w->A, 1, w->rhs)) != DRM_OK) return st;
+    /* without friction rows A = M_FF + h D_F is symmetric positive definite: Cholesky, about half
+     * of LU's work; LU (pivoting) still takes what Cholesky declines, the statuses as before */
+    double L[NV * NV];
+    if (slip || drm_cholesky(nf, w->A, L) != DRM_OK) {
+      if ((st = lu_solve(nf, w->A, 1, w->rhs)) != DRM_OK) return st;
+    } else if ((st = drm_cholesky_solve(nf, L, 1, w->rhs)) != DRM_OK) {
+      return st == DRM_ERR_OVERFLOW ? DRM_ERR_NONFINITE : st;
+    }
   }
   for (i = 0; i < nf; ++i) o->qdd[F[i]] = w->rhs[i];
   /* the generalized contact force: M qdd + b, minus the heel's share J_heel^T f_heel */
