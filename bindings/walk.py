@@ -145,14 +145,18 @@ def poincare_section(q, qd) -> np.ndarray:
     return np.concatenate([reduce(q)[1:], reduce(qd)])
 
 
-def poincare_limit_cycle(sections: list[np.ndarray], tol: float) -> Optional[int]:
+def poincare_limit_cycle(sections: list[np.ndarray], tol: float, period: int = 1) -> Optional[int]:
     """The first step k from which every later Poincare section (poincare_section of the state
-    just after each support swap) stays within tol (max-norm) of the next one (period-1 cycle);
-    None if never (or fewer than 4 sections after it)."""
-    if len(sections) < 5:
+    just after each support swap) stays within tol (max-norm) of the one `period` steps later:
+    period 1, a gait whose left and right steps are mirror images; period 2, a gait cycle of a left
+    and a right step that differ (in the model world, which mirrors every other step). None if
+    never (or fewer than 4 comparisons after it)."""
+    if period < 1:
+        raise ValueError("period: need >= 1")
+    if len(sections) < 4 + period:
         return None
     X = np.array(sections)
-    d = np.max(np.abs(X[1:] - X[:-1]), axis=1)
+    d = np.max(np.abs(X[period:] - X[:-period]), axis=1)
     for k in range(len(d) - 3):
         if np.all(d[k:] < tol):
             return k + 1
@@ -265,6 +269,11 @@ def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None
         d = np.diff(xs)
         stride = float(np.mean(d)) if len(d) else None
         speed = float((xs[-1] - xs[0]) / (swaps[-1] - swaps[0]) * 3.6)
+    lc_step, lc_period = poincare_limit_cycle(sections, 1e-3), 1
+    if lc_step is None:
+        lc_step, lc_period = poincare_limit_cycle(sections, 1e-3, period=2), 2
+    if lc_step is None:
+        lc_period = None
     summary = {
         "steps": int(s["steps"]),
         "fell": s["fell"],
@@ -272,11 +281,12 @@ def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None
                  if s["fell"] else None),
         "stride_m": stride,
         "speed_kmh": speed,
-        "limit_cycle_step": poincare_limit_cycle(sections, 1e-3),
-        "limit_cycle_test": ("max-norm difference < 1e-3 between consecutive post-swap states (q, q' without tx and "
-                             "the waist's free angle), from that step on"),
-        "limit_cycle_residual": (float(np.max(np.abs(np.diff(np.array(sections[-5:]), axis=0))))
-                                 if len(sections) >= 5 else None),
+        "limit_cycle_step": lc_step,
+        "limit_cycle_period": lc_period,
+        "limit_cycle_test": ("max-norm difference < 1e-3 between post-swap states (q, q' without tx and the waist's "
+                             "free angle) 1 step apart (period 1), else 2 steps apart (period 2), from that step on"),
+        "limit_cycle_residual": _residual(sections, 1),
+        "limit_cycle_residual_period_2": _residual(sections, 2),
         "state_sequence": seq[:2000],
         "drmsi_mean": None,
         "t_end": s["t"],
@@ -305,6 +315,14 @@ def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None
         traj["drmsi_hundredfold"] = np.zeros(0)
         summary["drmsi_hundredfold_mean"] = None
     return {"summary": summary, "trajectory": traj}
+
+
+def _residual(sections: list, period: int) -> Optional[float]:
+    """max-norm difference between post-swap sections `period` steps apart over the last 5 steps"""
+    if len(sections) < 5 + period:
+        return None
+    X = np.array(sections[-(5 + period):])
+    return float(np.max(np.abs(X[period:] - X[:-period])))
 
 
 def _rebuild(w: Walker, kp, params) -> Walker:
@@ -383,8 +401,12 @@ def main(argv=None) -> int:
     fmt = lambda v, u: "n/a" if v is None else f"{v:.3f} {u}"
     print(f"steps walked: {s['steps']}")
     print(f"stride: {fmt(s['stride_m'], 'm')} (paper 0.43 m)   speed: {fmt(s['speed_kmh'], 'km/h')} (paper 2.15 km/h)")
-    print(f"limit cycle from step: {s['limit_cycle_step']} (paper: 21)")
-    print(f"DRMSI mean: {fmt(s['drmsi_mean'], '')} (unit weights); "
+    lc = ("none" if s["limit_cycle_step"] is None else
+          f"{s['limit_cycle_step']} (period {s['limit_cycle_period']} step{'s' if s['limit_cycle_period'] == 2 else ''})")
+    g2 = lambda v: "n/a" if v is None else f"{v:.2g}"
+    print(f"limit cycle from step: {lc} (paper: 21); the last sections differ by {g2(s['limit_cycle_residual'])}"
+          f" (1 step apart), {g2(s['limit_cycle_residual_period_2'])} (2 steps apart)")
+    print(f"DRMSI mean: {fmt(s['drmsi_mean'], '').strip()} (unit weights); "
           f"{'n/a' if s['drmsi_hundredfold_mean'] is None else format(s['drmsi_hundredfold_mean'], '.4g')} "
           "(hundredfold: a_j = 100^rank_j)")
     if s["fell"]:

@@ -296,3 +296,23 @@ def test_gait_drmsi_weights_match_the_humanoid_study():
         np.testing.assert_allclose(walk.gait_drmsi(Q, modes, weights=sc), ref, rtol=1e-12)
     with pytest.raises(ValueError):
         walk.gait_drmsi(Q, modes, weights="tenfold")
+
+
+def test_poincare_limit_cycle_periods():
+    """A sequence converging to a 2-cycle is found with period 2 (from the first step whose tail
+    stays within tol) and not with period 1; a 1-cycle is found with both."""
+    rng = np.random.default_rng(3)
+    n = 40
+    base = rng.standard_normal((2, 5))
+    decay = 10.0 ** -(np.arange(n) / 4.0)  # 1e-3 reached at step 12
+    two = np.array([base[k % 2] + decay[k] * rng.uniform(-1, 1, 5) for k in range(n)])
+    one = np.array([base[0] + decay[k] * rng.uniform(-1, 1, 5) for k in range(n)])
+    assert walk.poincare_limit_cycle(list(two), 1e-3) is None
+    k2 = walk.poincare_limit_cycle(list(two), 1e-3, period=2)
+    d = np.max(np.abs(two[2:] - two[:-2]), axis=1)
+    assert k2 is not None and np.all(d[k2 - 1:] < 1e-3) and d[k2 - 2] >= 1e-3
+    k1 = walk.poincare_limit_cycle(list(one), 1e-3)
+    assert k1 is not None and walk.poincare_limit_cycle(list(one), 1e-3, period=2) <= k1 + 1
+    assert walk.poincare_limit_cycle(list(one[:4]), 1e-3) is None
+    with pytest.raises(ValueError):
+        walk.poincare_limit_cycle(list(one), 1e-3, period=0)

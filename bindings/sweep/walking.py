@@ -67,6 +67,7 @@ def _window_stats(traj: dict, t_end: float) -> dict:
 def _row(gain: float, s: dict, traj: dict) -> dict:
     r = {"gain": gain, "steps": s["steps"], "fell": s["fell"], "fall": s["fall"], "t_end_s": s["t_end"],
          "stride_m": s["stride_m"], "speed_kmh": s["speed_kmh"], "limit_cycle_step": s["limit_cycle_step"],
+         "limit_cycle_period": s.get("limit_cycle_period"), "limit_cycle_residual": s.get("limit_cycle_residual"),
          "drmsi_mean": s["drmsi_mean"], "drmsi_hundredfold_mean": s.get("drmsi_hundredfold_mean")}
     r.update(_posture_stats(traj))
     return r
@@ -76,6 +77,13 @@ def _fmt(v, f="{:.3f}"):
     return "n/a" if v is None else f.format(v)
 
 
+def _lc(r: dict) -> str:
+    if r.get("limit_cycle_step") is None:
+        res = r.get("limit_cycle_residual")
+        return "none" + ("" if res is None else f" (residual {res:.2g})")
+    return f"{r['limit_cycle_step']} (period {r.get('limit_cycle_period')})"
+
+
 def _table(rows: list) -> str:
     lines = ["| K_z [N/m] | steps | fall | stride [m] | speed [km/h] | limit cycle from | mean head z [m] "
              "| mean knee q3 [rad] | DRMSI mean (unit) | DRMSI mean (hundredfold) |",
@@ -83,7 +91,7 @@ def _table(rows: list) -> str:
     for r in rows:
         fall = "none" if not r["fell"] else f"t = {r['fall']['t']:.3f} s, {r['fall']['state']} ({r['fall']['reason']})"
         lines.append(f"| {r['gain']:.0f} | {r['steps']} | {fall} | {_fmt(r['stride_m'])} | {_fmt(r['speed_kmh'])} | "
-                     f"{_fmt(r['limit_cycle_step'], '{}')} | {_fmt(r['head_z_mean_m'])} | "
+                     f"{_lc(r)} | {_fmt(r['head_z_mean_m'])} | "
                      f"{_fmt(r['knee_s_mean_rad'])} | {_fmt(r['drmsi_mean'], '{:.1f}')} | "
                      f"{_fmt(r.get('drmsi_hundredfold_mean'), '{:.4g}')} |")
     lines.append("")
