@@ -113,7 +113,8 @@ typedef struct drm_walker_state {
 
 typedef struct drm_walker drm_walker;
 
-/* the paper's parameters (K_p = diag(20, 290, 1100), 3 ms, mu 0.7, ...) */
+/* the paper's parameters (K_p = diag(20, 290, 1100), 3 ms, mu 0.7, ...) and this model's choices where
+ * the paper is silent (head target, landing margin 0.25 m, toe range: docs/walker.md) */
 void drm_walker_default_params(drm_walker_params *p);
 /* bytes drm_walker_init needs for model m (0 if m is not a 21-coordinate extended humanoid) */
 size_t drm_walker_size(const drm_model *m);
