@@ -37,6 +37,21 @@ typedef struct kcache {
   double q[NV], qd[NV];
 } kcache;
 
+typedef struct dyn_out {
+  double qdd[NV];
+  double lambda[4];   /* tx, ty, tz, q1 */
+  double fheel[3];    /* double support heel reaction */
+  double pfric;       /* friction power */
+} dyn_out;
+
+/* dynamics()'s last successful result and every input it read that can change after init (the
+ * params, the model and the kernel and point indices cannot) */
+typedef struct dcache {
+  int valid, mode, double_support;
+  double q[NV], qd[NV], tau[NV], h_impl, u_slip[2], anchor[3];
+  dyn_out o;
+} dcache;
+
 struct drm_walker {
   const drm_model *m;
   drm_walker_params p;
@@ -51,6 +66,7 @@ struct drm_walker {
   /* kernel outputs, written only through eval_cached: M(q), h(q, q'), g(q), P(q) (3 x npoints) */
   double M[NV * NV], h[NV], g[NV], P[3 * 32];
   kcache c_M, c_h, c_g, c_P;
+  dcache c_dyn;
   /* scratch */
   double b[NV];
   double A[NV * NV], rhs[NV * (MAXC + 1)], J[6 * NV], C[MAXC * NV];
@@ -114,7 +130,7 @@ int drm_walker_init(void *buf, size_t nbytes, const drm_model *m, const drm_walk
   if (!params_ok(p)) return DRM_ERR_DOMAIN;
   a = ((uintptr_t)buf + 15u) & ~(uintptr_t)15u;
   w = (drm_walker *)a;
-  memset(w, 0, sizeof *w);
+  memset(w, 0, sizeof *w); /* every cache (kcache, dcache) invalid */
   w->m = m;
   w->p = *p;
   w->h_impl = p->integrator == DRM_WALKER_EULER ? p->dt_control / (double)p->substeps : 0.0;
@@ -224,7 +240,10 @@ static int eval_cached(drm_walker *w, kcache *c, int k, const double *q, const d
   return DRM_OK;
 }
 
-static void cache_invalidate(drm_walker *w) { w->c_M.valid = w->c_h.valid = w->c_g.valid = w->c_P.valid = 0; }
+static void cache_invalidate(drm_walker *w) {
+  w->c_M.valid = w->c_h.valid = w->c_g.valid = w->c_P.valid = 0;
+  w->c_dyn.valid = 0;
+}
 
 /* locked coordinates of a mode: tx, ty (sticking), tz (always), q1 (foot flat) */
 static void locked_of(int mode, int *lk) {
@@ -278,15 +297,8 @@ static int contact_rows(drm_walker *w, const double *q, const int *lk, int npts,
 
 /* ---- dynamics ----------------------------------------------------------------------------- */
 
-typedef struct dyn_out {
-  double qdd[NV];
-  double lambda[4];   /* tx, ty, tz, q1 */
-  double fheel[3];    /* double support heel reaction */
-  double pfric;       /* friction power */
-} dyn_out;
-
 /* accelerations of the current mode at (q, qd) under w->s.tau, and the constraint forces */
-static int dynamics(drm_walker *w, const double *q, const double *qd, dyn_out *o) {
+static int dynamics_eval(drm_walker *w, const double *q, const double *qd, dyn_out *o) {
   int lk[NV], F[NV], nf = 0, i, j, a, st, slip, nc = 0;
   const double *D = kdamp(w);
   const double *tau = w->s.tau;
@@ -408,6 +420,36 @@ static int dynamics(drm_walker *w, const double *q, const double *qd, dyn_out *o
     o->pfric = o->lambda[0] * qd[I_TX] + o->lambda[1] * qd[I_TY];
   }
   if (!all_finite(NV, o->qdd) || !all_finite(4, o->lambda)) return DRM_ERR_NONFINITE;
+  return DRM_OK;
+}
+
+/* dynamics_eval, or its last result when every input it reads has the same bytes as then: a
+ * control period without events asks at the same state three times (settle, events at x0, the
+ * Euler step) and then twice (events at x1, refresh). Only o is reused; the scratch a computation
+ * leaves is read by no one after it (b: dynamics_eval only; A, rhs, J: written before every read;
+ * M, h, g, P: read only after eval_cached at the reader's own state). */
+static int dynamics(drm_walker *w, const double *q, const double *qd, dyn_out *o) {
+  dcache *c = &w->c_dyn;
+  int st;
+  if (c->valid && c->mode == w->s.mode && c->double_support == w->s.double_support &&
+      memcmp(c->q, q, sizeof c->q) == 0 && memcmp(c->qd, qd, sizeof c->qd) == 0 &&
+      memcmp(c->tau, w->s.tau, sizeof c->tau) == 0 && memcmp(&c->h_impl, &w->h_impl, sizeof c->h_impl) == 0 &&
+      memcmp(c->u_slip, w->u_slip, sizeof c->u_slip) == 0 && memcmp(c->anchor, w->anchor, sizeof c->anchor) == 0) {
+    *o = c->o;
+    return DRM_OK;
+  }
+  c->valid = 0;
+  if ((st = dynamics_eval(w, q, qd, o)) != DRM_OK) return st;
+  c->mode = w->s.mode;
+  c->double_support = w->s.double_support;
+  memcpy(c->q, q, sizeof c->q);
+  memcpy(c->qd, qd, sizeof c->qd);
+  memcpy(c->tau, w->s.tau, sizeof c->tau);
+  c->h_impl = w->h_impl;
+  memcpy(c->u_slip, w->u_slip, sizeof c->u_slip);
+  memcpy(c->anchor, w->anchor, sizeof c->anchor);
+  c->o = *o;
+  c->valid = 1;
   return DRM_OK;
 }
 
@@ -955,7 +997,9 @@ int drm_walker_reset(drm_walker *w, const double *q, const double *qd, int mode,
   if (mode < DRM_WALKER_FLAT || mode > DRM_WALKER_SLIP_TOE || (side != 0 && side != 1)) return DRM_ERR_DOMAIN;
   if (!all_finite(NV, q) || !all_finite(NV, qd)) return DRM_ERR_NONFINITE;
   memset(&w->s, 0, sizeof w->s);
-  cache_invalidate(w); /* not needed (kernels are pure), but a reset walker is then a fresh one */
+  /* not needed (the kernels are pure, dynamics is keyed on all it reads), but a reset walker is
+   * then a fresh one */
+  cache_invalidate(w);
   memcpy(w->s.q, q, sizeof w->s.q);
   memcpy(w->s.qd, qd, sizeof w->s.qd);
   w->s.mode = mode;

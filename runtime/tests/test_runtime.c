@@ -670,6 +670,84 @@ static void test_walker_kernel_cache_is_never_stale(void **state) {
   free(bufa);
   free(buff);
 }
+
+/* a's and f's states are the same bits where a dynamics result shows (asserted at the caller, so
+ * that a failure names the case) */
+static int same_walker_state(const drm_walker *a, const drm_walker *f) {
+  drm_walker_state sa, sf;
+  if (drm_walker_get_state(a, &sa) != DRM_OK || drm_walker_get_state(f, &sf) != DRM_OK) return 0;
+  return sa.mode == sf.mode && !sa.fell && !sf.fell && memcmp(sa.q, sf.q, sizeof sa.q) == 0 &&
+         memcmp(sa.qd, sf.qd, sizeof sa.qd) == 0 && memcmp(sa.lambda, sf.lambda, sizeof sa.lambda) == 0 &&
+         memcmp(&sa.energy, &sf.energy, sizeof sa.energy) == 0 &&
+         memcmp(&sa.work_tau, &sf.work_tau, sizeof sa.work_tau) == 0 &&
+         memcmp(&sa.work_damp, &sf.work_damp, sizeof sa.work_damp) == 0;
+}
+
+/* the walker reuses its last dynamics result when every input is the same bytes: a's last result
+ * is at the state it is asked about again, with one input changed (the torque, the implicit step,
+ * q' through an impact, the mode through a toe-off in settle); f's last result differs in the
+ * torque (K_p = 0 at reset), or f starts in the new mode, so f computes afresh; a must match it */
+static void test_walker_dynamics_cache_is_never_stale(void **state) {
+  const drm_model *m = &drm_model_humanoid_r_ext;
+  drm_walker_params p, p0;
+  drm_walker *a = NULL, *f = NULL;
+  drm_walker_state sa, sf;
+  size_t nb = drm_walker_size(m);
+  void *bufa = malloc(nb), *buff = malloc(nb);
+  double q0[DRM_WALKER_NV] = {0}, qd0[DRM_WALKER_NV] = {0}, qd1[DRM_WALKER_NV] = {0}, half[DRM_WALKER_NV];
+  int i, heel = drm_find_point(m, "heel_f");
+  (void)state;
+  assert_non_null(bufa);
+  assert_non_null(buff);
+  assert_true(heel >= 0);
+  q0[4] = -0.15, q0[5] = 0.3, q0[6] = 0.15, q0[7] = -0.3, q0[8] = 0.5;
+  drm_walker_default_params(&p);
+  p0 = p;
+  p0.kp[0] = p0.kp[1] = p0.kp[2] = 0.0;
+  assert_int_equal(drm_walker_init(bufa, nb, m, &p, &a), DRM_OK);
+  assert_int_equal(drm_walker_init(buff, nb, m, &p0, &f), DRM_OK);
+  /* the torque: reset's refresh was under the controller's, integrate_fixed asks under half of it */
+  assert_int_equal(drm_walker_reset(a, q0, qd0, DRM_WALKER_FLAT, 0), DRM_OK);
+  assert_int_equal(drm_walker_reset(f, q0, qd0, DRM_WALKER_FLAT, 0), DRM_OK);
+  assert_int_equal(drm_walker_get_state(a, &sa), DRM_OK);
+  assert_int_equal(drm_walker_get_state(f, &sf), DRM_OK);
+  assert_true(memcmp(sa.tau, sf.tau, sizeof sa.tau) != 0);
+  for (i = 0; i < DRM_WALKER_NV; ++i) half[i] = 0.5 * sa.tau[i];
+  assert_int_equal(drm_walker_integrate_fixed(a, half, 3e-3, 1), DRM_OK);
+  assert_int_equal(drm_walker_integrate_fixed(f, half, 3e-3, 1), DRM_OK);
+  assert_true(same_walker_state(a, f));
+  /* the implicit step: the same torque, 1.5 ms where reset's refresh took the 3 ms period */
+  assert_int_equal(drm_walker_reset(a, q0, qd0, DRM_WALKER_FLAT, 0), DRM_OK);
+  assert_int_equal(drm_walker_reset(f, q0, qd0, DRM_WALKER_FLAT, 0), DRM_OK);
+  assert_int_equal(drm_walker_get_state(a, &sa), DRM_OK);
+  assert_int_equal(drm_walker_integrate_fixed(a, sa.tau, 1.5e-3, 1), DRM_OK);
+  assert_int_equal(drm_walker_integrate_fixed(f, sa.tau, 1.5e-3, 1), DRM_OK);
+  assert_true(same_walker_state(a, f));
+  /* q': the floating heel's impact changes q' and not q; then the same torque and step */
+  qd1[7] = 1.0, qd1[8] = -2.0;
+  assert_int_equal(drm_walker_reset(a, q0, qd1, DRM_WALKER_FLAT, 0), DRM_OK);
+  assert_int_equal(drm_walker_impact(a, heel, 7), DRM_OK);
+  assert_int_equal(drm_walker_get_state(a, &sa), DRM_OK);
+  assert_memory_equal(sa.q, q0, sizeof q0);
+  assert_true(memcmp(sa.qd, qd1, sizeof qd1) != 0);
+  assert_int_equal(drm_walker_reset(f, sa.q, sa.qd, DRM_WALKER_FLAT, 0), DRM_OK);
+  assert_int_equal(drm_walker_integrate_fixed(a, sa.tau, 3e-3, 1), DRM_OK);
+  assert_int_equal(drm_walker_integrate_fixed(f, sa.tau, 3e-3, 1), DRM_OK);
+  assert_true(same_walker_state(a, f));
+  /* the mode: leaning back (q2 = -0.45) the heel's moment pulls, so the step's first settle turns
+   * FLAT into TOE at reset's state and torque; f is reset in TOE (same K_p as a) */
+  q0[4] = -0.45;
+  assert_int_equal(drm_walker_init(buff, nb, m, &p, &f), DRM_OK);
+  assert_int_equal(drm_walker_reset(a, q0, qd0, DRM_WALKER_FLAT, 0), DRM_OK);
+  assert_int_equal(drm_walker_reset(f, q0, qd0, DRM_WALKER_TOE, 0), DRM_OK);
+  assert_int_equal(drm_walker_step(a), DRM_OK);
+  assert_int_equal(drm_walker_step(f), DRM_OK);
+  assert_int_equal(drm_walker_get_state(a, &sa), DRM_OK);
+  assert_true(sa.n_ev >= 1 && sa.ev_kind[0] == DRM_WALKER_EV_TOE_OFF);
+  assert_true(same_walker_state(a, f));
+  free(bufa);
+  free(buff);
+}
 #endif
 
 /* drm.h promises that no workspace query taking dimensions exceeds 4 (n + m + k)^2 doubles, so
@@ -714,6 +792,7 @@ int main(void) {
 #ifdef HAVE_WALKER
       cmocka_unit_test(test_walker_swap_map_refuses_nonfinite_rates),
       cmocka_unit_test(test_walker_kernel_cache_is_never_stale),
+      cmocka_unit_test(test_walker_dynamics_cache_is_never_stale),
 #endif
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
