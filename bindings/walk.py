@@ -134,15 +134,23 @@ WAIST_MODE[[IDX["q4"], IDX["q5"]]] = 1.0
 WAIST_MODE[IDX["q9"]] = -1.0
 
 
+_NOT_WAIST = [i for i in range(NV) if i not in (IDX["q4"], IDX["q5"], IDX["q9"])]
+
+
 def poincare_section(q, qd) -> np.ndarray:
     """The Poincare section's coordinates of a post-swap state: q and q' without the two
     symmetries of the dynamics, the forward position tx and the waist's angle (q4, q5, q9 replaced
     by q4 + q9 and q5 + q9, which WAIST_MODE leaves unchanged)."""
     def reduce(v):
         v = np.asarray(v, dtype=np.float64)
-        keep = [i for i in range(NV) if i not in (IDX["q4"], IDX["q5"], IDX["q9"])]
-        return np.concatenate([v[keep], [v[IDX["q4"]] + v[IDX["q9"]], v[IDX["q5"]] + v[IDX["q9"]]]])
+        return np.concatenate([v[_NOT_WAIST], [v[IDX["q4"]] + v[IDX["q9"]], v[IDX["q5"]] + v[IDX["q9"]]]])
     return np.concatenate([reduce(q)[1:], reduce(qd)])
+
+
+def _section_gaps(sections: list, period: int) -> np.ndarray:
+    """max-norm differences between post-swap sections `period` steps apart (one per pair)"""
+    X = np.array(sections)
+    return np.max(np.abs(X[period:] - X[:-period]), axis=1)
 
 
 def poincare_limit_cycle(sections: list[np.ndarray], tol: float, period: int = 1) -> Optional[int]:
@@ -155,8 +163,7 @@ def poincare_limit_cycle(sections: list[np.ndarray], tol: float, period: int = 1
         raise ValueError("period: need >= 1")
     if len(sections) < 4 + period:
         return None
-    X = np.array(sections)
-    d = np.max(np.abs(X[period:] - X[:-period]), axis=1)
+    d = _section_gaps(sections, period)
     for k in range(len(d) - 3):
         if np.all(d[k:] < tol):
             return k + 1
@@ -196,7 +203,7 @@ def gait_drmsi(Q: np.ndarray, modes: np.ndarray, progress: bool = False,
         else:
             r = HS.measure(_DRM_MODELS["toe"], q[3:], HS.DEFAULT_RTOL, "unit")
         for c, sc in enumerate(schemes):
-            out[i, c] = sum(HS.weight(L["rank"], sc) * L["volume"] for L in r["links"].values())
+            out[i, c] = HS.drmsi(r["links"], sc)
     return out if weights == "both" else out[:, 0]
 
 
@@ -321,8 +328,7 @@ def _residual(sections: list, period: int) -> Optional[float]:
     """max-norm difference between post-swap sections `period` steps apart over the last 5 steps"""
     if len(sections) < 5 + period:
         return None
-    X = np.array(sections[-(5 + period):])
-    return float(np.max(np.abs(X[period:] - X[:-period])))
+    return float(np.max(_section_gaps(sections[-(5 + period):], period)))
 
 
 def _rebuild(w: Walker, kp, params) -> Walker:

@@ -941,6 +941,14 @@ def _gain_label(key: str, summary: dict) -> str:
     return f"K_z = {g}"
 
 
+def _grid_legend(*axes) -> None:
+    """a light grid on every axis, and a legend where something was labelled"""
+    for a in axes:
+        a.grid(alpha=0.3)
+        if a.get_legend_handles_labels()[0]:
+            a.legend(fontsize=8)
+
+
 def write_comparison(out_dir: Path, runs: dict, dpi: int = 120) -> list[Path]:
     """drmsi_gains.png and neck_gains.png for several lifting gains: ``runs`` maps a label (e.g.
     "1100") to (traj, summary). Runs are drawn in decreasing gain order."""
@@ -990,10 +998,7 @@ def write_comparison(out_dir: Path, runs: dict, dpi: int = 120) -> list[Path]:
     ap.set_ylabel("DRMSI W_DR (unit weights)")
     ap.set_title("DRMSI over one step: mean +- 1 s.d. over complete steps (paper Fig. 16)", fontsize=10)
     ap.set_xlim(0, 1)
-    for a in (ax, ap):
-        a.grid(alpha=0.3)
-        if a.get_legend_handles_labels()[0]:
-            a.legend(fontsize=8)
+    _grid_legend(ax, ap)
     if not keys:
         notes_t.append("no runs given")
     _note(ax, "\n".join(notes_t), "top")
@@ -1029,10 +1034,7 @@ def write_comparison(out_dir: Path, runs: dict, dpi: int = 120) -> list[Path]:
     ax2.set_xlabel("neck x [m] (forward)")
     ax2.set_ylabel("neck height z [m]")
     ax2.set_title("neck path in the x-z plane (side view)", fontsize=10)
-    for a in (az, ax2):
-        a.grid(alpha=0.3)
-        if a.get_legend_handles_labels()[0]:
-            a.legend(fontsize=8)
+    _grid_legend(az, ax2)
     if not keys:
         notes.append("no runs given")
     _note(ax2, "\n".join(notes), "bottom")

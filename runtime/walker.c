@@ -113,7 +113,7 @@ static int params_ok(const drm_walker_params *p) {
          isfinite(p->mu) && p->mu >= 0.0 && isfinite(p->dt_control) && p->dt_control > 0.0 && p->substeps >= 1 &&
          p->substeps <= 100000 && (p->integrator == DRM_WALKER_RK4 || p->integrator == DRM_WALKER_EULER) && isfinite(p->v_d) && isfinite(p->head_x0) && isfinite(p->head_z) &&
          isfinite(p->head_y) && isfinite(p->head_min_z) && isfinite(p->baumgarte) && p->baumgarte >= 0.0 &&
-         isfinite(p->t_event_tol) && p->t_event_tol > 0.0 && isfinite(p->strike_ahead) && 
+         isfinite(p->t_event_tol) && p->t_event_tol > 0.0 && isfinite(p->strike_ahead) &&
          isfinite(p->k_toe) && p->k_toe >= 0.0 && isfinite(p->toe_min) && p->toe_min <= 0.0;
 }
 
@@ -245,6 +245,12 @@ static void cache_invalidate(drm_walker *w) {
   w->c_dyn.valid = 0;
 }
 
+/* how far the supporting toe joint is beyond its range (toe_min - q1 where q1 < toe_min, else 0):
+ * the stop is a spring k_toe on it (torque in dynamics_eval, potential in energy) */
+static double toe_overrun(const drm_walker *w, const double *q) {
+  return q[I_Q1] < w->p.toe_min ? w->p.toe_min - q[I_Q1] : 0.0;
+}
+
 /* locked coordinates of a mode: tx, ty (sticking), tz (always), q1 (foot flat) */
 static void locked_of(int mode, int *lk) {
   int i;
@@ -311,7 +317,7 @@ static int dynamics_eval(drm_walker *w, const double *q, const double *qd, dyn_o
   if ((st = eval_cached(w, &w->c_g, w->k_g, q, NULL, w->g)) != DRM_OK) return st;
   for (i = 0; i < NV; ++i) w->b[i] = w->h[i] + w->g[i] + D[i] * qd[i] - tau[i];
   /* the supporting toe joint's range: a passive stop (spring) beyond toe_min */
-  if (q[I_Q1] < w->p.toe_min) w->b[I_Q1] -= w->p.k_toe * (w->p.toe_min - q[I_Q1]);
+  w->b[I_Q1] -= w->p.k_toe * toe_overrun(w, q);
   locked_of(mode, lk);
   for (i = 0; i < NV; ++i)
     if (!lk[i]) F[nf++] = i;
@@ -606,7 +612,7 @@ static int energy(drm_walker *w, double *E) {
   if ((st = eval1(w, w->k_com, w->s.q, NULL, c)) != DRM_OK) return st;
   *E = k - w->m->total_mass * (w->m->gravity[0] * c[0] + w->m->gravity[1] * c[1] + w->m->gravity[2] * c[2]);
   /* the toe stop is a spring: its potential belongs to the energy */
-  if (w->s.q[I_Q1] < w->p.toe_min) *E += 0.5 * w->p.k_toe * (w->p.toe_min - w->s.q[I_Q1]) * (w->p.toe_min - w->s.q[I_Q1]);
+  *E += 0.5 * w->p.k_toe * toe_overrun(w, w->s.q) * toe_overrun(w, w->s.q);
   return DRM_OK;
 }
 

@@ -116,6 +116,15 @@ def weight(rank: int, scheme: str) -> float:
     raise ValueError(f"unknown weights {scheme!r}; choose from {WEIGHTS}")
 
 
+def drmsi(links: dict, scheme: str) -> float:
+    """eq. (24): W_DR = sum_j a_j V_DR,j over measure()'s ``links``, with the a_j of ``scheme``
+    (any scheme, whatever the one the links were measured with: only ranks and volumes are used)."""
+    total = 0.0
+    for L in links.values():
+        total += weight(L["rank"], scheme) * L["volume"]
+    return total
+
+
 def _skew(r):
     return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
 
@@ -163,15 +172,12 @@ def measure(model: Model, q: np.ndarray, rtol: float, scheme: str) -> dict:
         }
     first = 1 if model.nv == 18 else 2  # with the foot flat, link 1 (the foot) is the ground
     links = {}
-    total = 0.0
     for j, (label, p) in LINK_TIPS.items():
         if j < first:
             continue
-        a = weight(out[p]["rank"], scheme)
-        links[str(j)] = {"link": label, "point": p, "weight": a, "rank": out[p]["rank"],
+        links[str(j)] = {"link": label, "point": p, "weight": weight(out[p]["rank"], scheme), "rank": out[p]["rank"],
                          "volume": out[p]["volume"], "drmm": out[p]["drmm"]}
-        total += a * out[p]["volume"]
-    return {"nv": model.nv, "task_rank": int(task_rank), "points": out, "links": links, "drmsi": total,
+    return {"nv": model.nv, "task_rank": int(task_rank), "points": out, "links": links, "drmsi": drmsi(links, scheme),
             "positions": {k: v.tolist() for k, v in ev.P.items()}}
 
 
