@@ -98,6 +98,9 @@ static const param_field param_fields[] = {
     {"strike_ahead", offsetof(drm_walker_params, strike_ahead), 0},
     {"k_toe", offsetof(drm_walker_params, k_toe), 0},
     {"toe_min", offsetof(drm_walker_params, toe_min), 0},
+    {"target_mode", offsetof(drm_walker_params, target_mode), 1},
+    {"target_lead", offsetof(drm_walker_params, target_lead), 0},
+    {"resync_at_swap", offsetof(drm_walker_params, resync_at_swap), 1},
 };
 #define N_PARAM_FIELDS (sizeof param_fields / sizeof param_fields[0])
 

@@ -39,6 +39,7 @@ def default_params() -> dict:
         "dt_control": p.dt_control, "substeps": p.substeps, "integrator": p.integrator, "v_d": p.v_d, "head_x0": p.head_x0,
         "head_z": p.head_z, "head_y": p.head_y, "head_min_z": p.head_min_z, "baumgarte": p.baumgarte,
         "t_event_tol": p.t_event_tol, "strike_ahead": p.strike_ahead, "k_toe": p.k_toe, "toe_min": p.toe_min,
+        "target_mode": p.target_mode, "target_lead": p.target_lead, "resync_at_swap": p.resync_at_swap,
     }
 
 
@@ -63,7 +64,7 @@ class Walker:
             if k == "kp":
                 for i in range(3):
                     self.params.kp[i] = float(v[i])
-            elif k in ("substeps", "integrator"):
+            elif k in ("substeps", "integrator", "target_mode", "resync_at_swap"):
                 setattr(self.params, k, int(v))
             else:
                 if not hasattr(self.params, k):
@@ -105,6 +106,7 @@ class Walker:
         n = s.n_ev
         return {
             "t": s.t, "t1": s.t1, "q": np.array(list(s.q)), "qd": np.array(list(s.qd)), "mode": s.mode,
+            "x_s": s.x_s, "q_swap": np.array(list(s.q_swap)), "qd_swap": np.array(list(s.qd_swap)),
             "side": s.side, "double_support": s.double_support, "steps": s.steps, "fell": bool(s.fell),
             "fall_reason": s.fall_reason, "fall_t": s.fall_t, "fall_mode": s.fall_mode,
             "lambda": np.array(list(getattr(s, "lambda"))),
@@ -222,7 +224,8 @@ def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None
     w.reset(q0)
     if max_time is None:
         max_time = 3.0 * steps + 5.0
-    nper = int(math.ceil(max_time / w.params.dt_control))
+    # periods: max_time's worth, plus one per swap (with resync_at_swap a period ends at each swap)
+    nper = int(math.ceil(max_time / w.params.dt_control)) + steps + 1
     rec = {k: [] for k in ("t", "q", "qd", "mode", "ds", "side", "lambda", "lambda_heel", "head", "neck", "tau",
                            "energy", "points")}
     seq, swaps = [], []
@@ -255,10 +258,10 @@ def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None
                 rec["energy"].append(s["energy"])
                 rec["points"].append(np.array([P[n] for n in w.points]))
             if any(e[0] == "swap" for e in s["events"]):
-                sections.append(poincare_section(s["q"], s["qd"]))
+                sections.append(poincare_section(s["q_swap"], s["qd_swap"]))
                 if bar is not None:
                     bar.update(1)
-            if s["fell"] or s["steps"] >= steps:
+            if s["fell"] or s["steps"] >= steps or s["t"] >= max_time - 1e-12:
                 break
     finally:
         if bar is not None:
@@ -352,6 +355,8 @@ def write_run(out: Path, res: dict, figures: bool = True, progress: bool = False
 
 
 INTEGRATORS = {"euler": 1, "rk4": 0}
+TARGETS = {"clock": 0, "step": 1}
+TARGET_NAMES = {v: k for k, v in TARGETS.items()}
 
 
 def main(argv=None) -> int:
@@ -376,6 +381,14 @@ def main(argv=None) -> int:
         ap.add_argument("--" + k.replace("_", "-"), type=float, default=d[k], dest=k, help=h)
     ap.add_argument("--head-z", type=float, default=None, help=f"head target height [m] (default {d['head_z']})")
     ap.add_argument("--head-x0", type=float, default=None, help="head target x at t = 0 [m] (default: the start head x)")
+    ap.add_argument("--target", choices=sorted(TARGETS), default=TARGET_NAMES[d["target_mode"]],
+                    help="head target x_d: step = restarted at each swap, target_lead ahead of the head, moving at "
+                         "v_d (default); clock = head_x0 + v_d t, the previous version's")
+    ap.add_argument("--target-lead", type=float, default=d["target_lead"],
+                    help="step target: its lead over the head at each swap [m]")
+    ap.add_argument("--resync", action=argparse.BooleanOptionalAction, default=bool(d["resync_at_swap"]),
+                    help="end the control period at each support swap, so the 3 ms sampling restarts at t1 "
+                         "(default); --no-resync keeps one 3 ms grid from t = 0 (the previous version)")
     ap.add_argument("--integrator", choices=sorted(INTEGRATORS), default="euler",
                     help="euler: semi-implicit, damping implicit (default); rk4: classical, needs --substeps 40")
     ap.add_argument("--substeps", type=int, default=d["substeps"], help="integrator steps per control period")
@@ -393,6 +406,9 @@ def main(argv=None) -> int:
     params = {k: getattr(a, k) for k in ("amp_f5", "amp_w11", "period", "mu", "dt_control", "v_d", "head_min_z",
                                          "baumgarte", "substeps", "strike_ahead", "head_y", "k_toe", "toe_min")}
     params["integrator"] = INTEGRATORS[a.integrator]
+    params["target_mode"] = TARGETS[a.target]
+    params["target_lead"] = a.target_lead
+    params["resync_at_swap"] = int(a.resync)
     for k in ("head_z", "head_x0"):
         if getattr(a, k) is not None:
             params[k] = getattr(a, k)

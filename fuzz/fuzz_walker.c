@@ -28,7 +28,7 @@ static void expect_finite_state(const char *fn, const drm_walker_state *s) {
 static void mutate_params(fz *f, drm_walker_params *p) {
   int n = fz_u8(f) % 4, i;
   for (i = 0; i < n; ++i) {
-    uint8_t which = fz_u8(f) % 18;
+    uint8_t which = fz_u8(f) % 21;
     double v = fz_double(f);
     switch (which) {
     case 0: p->kp[fz_u8(f) % 3] = v; break;
@@ -54,6 +54,9 @@ static void mutate_params(fz *f, drm_walker_params *p) {
     case 15: p->integrator = (int)(fz_u8(f) % 4) - 1; break; /* -1 and 2 are invalid */
     case 16: p->k_toe = v; break;
     case 17: p->toe_min = v; break;
+    case 18: p->target_mode = (int)(fz_u8(f) % 4) - 1; break; /* -1 and 2 are invalid */
+    case 19: p->target_lead = v; break;
+    case 20: p->resync_at_swap = (int)(fz_u8(f) % 4) - 1; break;
     default: break;
     }
   }
@@ -69,6 +72,8 @@ static int params_bad(const drm_walker_params *p) {
   bad |= !(isfinite(p->baumgarte) && p->baumgarte >= 0.0) || !(isfinite(p->t_event_tol) && p->t_event_tol > 0.0);
   bad |= !isfinite(p->strike_ahead) || (p->integrator != DRM_WALKER_RK4 && p->integrator != DRM_WALKER_EULER);
   bad |= !(isfinite(p->k_toe) && p->k_toe >= 0.0) || !(isfinite(p->toe_min) && p->toe_min <= 0.0);
+  bad |= (p->target_mode != DRM_WALKER_TARGET_CLOCK && p->target_mode != DRM_WALKER_TARGET_STEP) ||
+         !isfinite(p->target_lead) || (p->resync_at_swap != 0 && p->resync_at_swap != 1);
   return bad;
 }
 

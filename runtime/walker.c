@@ -93,9 +93,12 @@ void drm_walker_default_params(drm_walker_params *p) {
   p->head_min_z = 1.0;
   p->baumgarte = 40.0;
   p->t_event_tol = 1e-10;
-  p->strike_ahead = 0.25;
+  p->strike_ahead = 0.21;
   p->k_toe = 1000.0;
   p->toe_min = -0.3;
+  p->target_mode = DRM_WALKER_TARGET_STEP;
+  p->target_lead = 3.8;
+  p->resync_at_swap = 1;
 }
 
 static size_t align_up(size_t x) { return (x + 15u) & ~(size_t)15u; }
@@ -114,7 +117,9 @@ static int params_ok(const drm_walker_params *p) {
          p->substeps <= 100000 && (p->integrator == DRM_WALKER_RK4 || p->integrator == DRM_WALKER_EULER) && isfinite(p->v_d) && isfinite(p->head_x0) && isfinite(p->head_z) &&
          isfinite(p->head_y) && isfinite(p->head_min_z) && isfinite(p->baumgarte) && p->baumgarte >= 0.0 &&
          isfinite(p->t_event_tol) && p->t_event_tol > 0.0 && isfinite(p->strike_ahead) &&
-         isfinite(p->k_toe) && p->k_toe >= 0.0 && isfinite(p->toe_min) && p->toe_min <= 0.0;
+         isfinite(p->k_toe) && p->k_toe >= 0.0 && isfinite(p->toe_min) && p->toe_min <= 0.0 &&
+         (p->target_mode == DRM_WALKER_TARGET_CLOCK || p->target_mode == DRM_WALKER_TARGET_STEP) &&
+         isfinite(p->target_lead) && (p->resync_at_swap == 0 || p->resync_at_swap == 1);
 }
 
 int drm_walker_init(void *buf, size_t nbytes, const drm_model *m, const drm_walker_params *p, drm_walker **out) {
@@ -664,6 +669,14 @@ int drm_walker_swap_map(drm_walker *w, const double *q, const double *qd, double
   return DRM_OK;
 }
 
+/* x_s: the head's x now (true world: the mirror keeps x), the step target's base */
+static int mark_head(drm_walker *w) {
+  int st = eval_cached(w, &w->c_P, w->k_P, w->s.q, NULL, w->P);
+  if (st != DRM_OK) return st;
+  w->s.x_s = w->P[0 + 3 * w->pt_head];
+  return DRM_OK;
+}
+
 /* the controller, sampled at the current state: tau = J_h^T K_p dp + tau_f5 + tau_w11 */
 static int control(drm_walker *w) {
   const double *P = w->P;
@@ -672,7 +685,10 @@ static int control(drm_walker *w) {
   drm_walker_state *s = &w->s;
   if ((st = eval_cached(w, &w->c_P, w->k_P, s->q, NULL, w->P)) != DRM_OK) return st;
   if ((st = eval1(w, w->k_Jhead, s->q, NULL, w->J)) != DRM_OK) return st;
-  dp[0] = w->p.head_x0 + w->p.v_d * s->t - P[0 + 3 * w->pt_head];
+  if (w->p.target_mode == DRM_WALKER_TARGET_STEP)
+    dp[0] = s->x_s + w->p.target_lead + w->p.v_d * (s->t - s->t1) - P[0 + 3 * w->pt_head];
+  else
+    dp[0] = w->p.head_x0 + w->p.v_d * s->t - P[0 + 3 * w->pt_head];
   dp[1] = (s->side ? -w->p.head_y : w->p.head_y) - P[1 + 3 * w->pt_head];
   dp[2] = w->p.head_z - P[2 + 3 * w->pt_head];
   for (i = 0; i < NV; ++i)
@@ -800,7 +816,10 @@ static int swap(drm_walker *w) {
   s->steps += 1;
   s->t1 = s->t;
   s->double_support = 0;
+  memcpy(s->q_swap, s->q, sizeof s->q);
+  memcpy(s->qd_swap, s->qd, sizeof s->qd);
   log_event(w, DRM_WALKER_EV_SWAP);
+  if ((st = mark_head(w)) != DRM_OK) return st;
   return control(w);
 }
 
@@ -924,9 +943,10 @@ static const int ev_order[NEVF] = {G_COLLAPSE, G_LIFTOFF, G_FOOT_FLAT, G_HEEL_ST
 int drm_walker_step(drm_walker *w) {
   drm_walker_state *s;
   double remaining, hsub;
-  int st, nevents = 0;
+  int st, nevents = 0, steps0;
   if (!w) return DRM_ERR_NULL;
   s = &w->s;
+  steps0 = s->steps;
   s->n_ev = 0;
   if (s->fell) return DRM_OK;
   if ((st = control(w)) != DRM_OK) return soft(w, st);
@@ -981,6 +1001,7 @@ int drm_walker_step(drm_walker *w) {
         fall(w, DRM_WALKER_EV_FAILURE);
         break;
       }
+      if (w->p.resync_at_swap && s->steps != steps0) break; /* the period ends at the swap */
     }
   }
   if (!s->fell) {
@@ -1015,6 +1036,7 @@ int drm_walker_reset(drm_walker *w, const double *q, const double *qd, int mode,
   locked_of(mode, lk);
   for (i = 0; i < NV; ++i)
     if (lk[i]) w->s.qd[i] = 0.0;
+  if ((st = mark_head(w)) != DRM_OK) return st;
   if ((st = control(w)) != DRM_OK) return st;
   if ((st = refresh(w)) != DRM_OK) return st;
   w->s.n_ev = 0;

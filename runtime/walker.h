@@ -43,6 +43,13 @@ enum drm_walker_integrator {
                           q += h v_new; first order, stable at the 3 ms control period */
 };
 
+/* the head target's x_d(t) */
+enum drm_walker_target {
+  DRM_WALKER_TARGET_CLOCK = 0, /* x_d = head_x0 + v_d t: a target moving on the clock */
+  DRM_WALKER_TARGET_STEP = 1   /* x_d = x_s + target_lead + v_d (t - t1), x_s the head's x at the last swap
+                                  (or reset): restarted each step, like eqs. (26)-(27) */
+};
+
 /* events, as logged in drm_walker_state.ev_kind */
 enum drm_walker_event {
   DRM_WALKER_EV_TOE_OFF = 1,      /* heel moment would pull: q1 unlocked (FLAT -> TOE) */
@@ -80,11 +87,21 @@ typedef struct drm_walker_params {
   double k_toe;        /* supporting toe joint range: a passive stop, torque k_toe (toe_min - q1) on q1
                           while q1 < toe_min (heel lifted beyond the range) [N m/rad] */
   double toe_min;      /* [rad], <= 0 */
+  /* the head target's forward coordinate x_d (docs/walker.md, "p_d(t)"), enum drm_walker_target */
+  int target_mode;
+  double target_lead;  /* DRM_WALKER_TARGET_STEP: the target's lead over the head at each swap [m] */
+  int resync_at_swap;  /* 1: a control period ends at a support swap, so the sampling clock restarts at
+                          t1 (each step then depends only on the state after its swap); 0: the 3 ms
+                          grid runs on from t = 0 */
 } drm_walker_params;
 
 typedef struct drm_walker_state {
   double t;                       /* time [s] */
   double t1;                      /* time of the last support swap [s] */
+  double x_s;                     /* head x (true world) at the last swap or reset [m] */
+  double q_swap[DRM_WALKER_NV];   /* the state just after the last swap (impact and map applied), at
+                                     t1: the Poincare section, exact whatever the sampling */
+  double qd_swap[DRM_WALKER_NV];
   double q[DRM_WALKER_NV];        /* right-support model coordinates, model world */
   double qd[DRM_WALKER_NV];
   int mode;                       /* enum drm_walker_mode */

@@ -24,7 +24,7 @@ FAST = dict(anim_frames=6, film_frames=4, dpi=50, anim_dpi=50)  # keep the suite
 
 @pytest.fixture(scope="module")
 def run950():
-    r = walk.run(gain=950, steps=3, max_time=3.0, progress=False)
+    r = walk.run(gain=950, steps=10, max_time=3.0, progress=False)
     return r["trajectory"], r["summary"]
 
 

@@ -234,7 +234,9 @@ def _cli_summary(tmp_path, extra):
 def test_walk_cli_reports_a_fall_as_a_result(tmp_path):
     """With a free toe joint (--k-toe 0) and the first landing rule the model falls: the CLI
     reports the fall with its time and state (never NaN or a trace)."""
-    s = _cli_summary(tmp_path, ["--steps", "200", "--k-toe", "0", "--strike-ahead", "0"])
+    s = _cli_summary(tmp_path, ["--steps", "200", "--k-toe", "0", "--strike-ahead", "0", "--target", "clock",
+                                "--no-resync"])
+    assert (s["steps"], round(s["fall"]["t"], 3), s["fall"]["state"]) == (2, 3.366, "SLIP_FLAT")  # as before
     assert s["fell"] and s["steps"] < 200
     assert s["fall"]["state"] in ("FLAT", "TOE", "SLIP_FLAT", "SLIP_TOE")
     assert 0.0 < s["fall"]["t"] < 3 * 200 + 5
@@ -316,3 +318,78 @@ def test_poincare_limit_cycle_periods():
     assert walk.poincare_limit_cycle(list(one[:4]), 1e-3) is None
     with pytest.raises(ValueError):
         walk.poincare_limit_cycle(list(one), 1e-3, period=0)
+
+
+def _to_first_swaps(w, n):
+    """step w until n support swaps; the states right after each period that held one"""
+    out = []
+    for _ in range(5000):
+        w.step()
+        s = w.state()
+        assert not s["fell"]
+        if any(e[0] == "swap" for e in s["events"]):
+            out.append(s)
+            if len(out) == n:
+                return out
+    raise AssertionError("no swap")
+
+
+def test_resync_ends_the_period_at_the_swap_and_records_the_section():
+    """With resync_at_swap the period that holds a swap ends at it: the state is then the one
+    just after the swap (t == t1, q == q_swap); the next period is a full 3 ms from t1. Without
+    it the period runs on, and q_swap still holds the post-swap state, not the period's end."""
+    w = make()
+    (s,) = _to_first_swaps(w, 1)
+    assert s["t"] == s["t1"] and np.array_equal(s["q"], s["q_swap"]) and np.array_equal(s["qd"], s["qd_swap"])
+    assert s["mode"] == 0 and s["qd_swap"][walk.IDX["q1"]] == 0.0
+    w.step()
+    assert abs(w.state()["t"] - (s["t1"] + w.params.dt_control)) < 1e-12
+    w = make(resync_at_swap=0)
+    (s,) = _to_first_swaps(w, 1)
+    assert s["t"] > s["t1"] and not np.array_equal(s["q"], s["q_swap"])
+
+
+def test_step_target_leads_the_head_by_target_lead():
+    """The step target at a reset (and at every swap): x_d - x_head = target_lead, y_d, z_d as
+    given; tau = J_h^T K_p dp on the active joints plus eqs. (26)-(27) at t - t1 = 0."""
+    kp = [20.0, 290.0, 1100.0]
+    for lead in (0.0, 3.8):
+        w = make(kp=kp, target_lead=lead)
+        s = w.state()
+        q = s["q"]
+        P = M_EXT.point_positions(q)
+        head = P[M_EXT.point_index("head")]
+        assert s["x_s"] == pytest.approx(head[0], abs=1e-15)
+        J = M_EXT.jacobian(q, "head")[:3]
+        dp = np.array([lead, w.params.head_y - head[1], w.params.head_z - head[2]])
+        tau = J.T @ (np.array(kp) * dp)
+        tau[:4] = 0.0
+        tau[walk.IDX["q5"]] += w.params.amp_f5
+        np.testing.assert_allclose(s["tau"], tau, rtol=0, atol=1e-9)
+
+
+def test_a_step_depends_only_on_the_state_after_its_swap():
+    """The Poincare section is a true map with the step target and resync: a fresh walker reset
+    at the post-swap state (t = t1 = 0, a different clock) reaches the same next post-swap state.
+    With the clock target it does not (the target's lag is a state the section does not hold)."""
+    for kw, same in (({}, True), ({"target_mode": 0, "resync_at_swap": 0}, False)):
+        w = make(**kw)
+        a, b = _to_first_swaps(w, 3)[1:]
+        w2 = walk.Walker(**kw)
+        w2.reset(a["q_swap"], a["qd_swap"], mode=0, side=a["side"])
+        (c,) = _to_first_swaps(w2, 1)
+        gap = np.max(np.abs(walk.poincare_section(b["q_swap"], b["qd_swap"]) -
+                            walk.poincare_section(c["q_swap"], c["qd_swap"])))
+        assert (gap < 1e-6) == same, (kw, gap)
+        if same:
+            assert abs((b["t1"] - a["t1"]) - c["t1"]) < 1e-9
+
+
+def test_default_gait_converges_to_a_limit_cycle():
+    """K_p = diag(20, 290, 1100), 200 steps, the default model: the post-swap sections contract
+    (the gap shrinks by 1e3 over the run) and the 1e-3 test finds a limit-cycle step."""
+    r = walk.run(gain=1100, steps=200, progress=False, drmsi_every=0, record_every=1000)
+    s = r["summary"]
+    assert s["steps"] == 200 and not s["fell"]
+    assert s["limit_cycle_step"] is not None and s["limit_cycle_step"] < 200
+    assert s["limit_cycle_residual"] < 1e-3
