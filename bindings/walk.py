@@ -237,7 +237,7 @@ def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None
             bar = tqdm(total=steps, unit="step", file=sys.stderr)
         except Exception:  # tqdm missing: run quietly
             bar = None
-    sections = []
+    sections, swap_x = [], []
     try:
         for k in range(nper):
             w.step()
@@ -259,6 +259,7 @@ def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None
                 rec["points"].append(np.array([P[n] for n in w.points]))
             if any(e[0] == "swap" for e in s["events"]):
                 sections.append(poincare_section(s["q_swap"], s["qd_swap"]))
+                swap_x.append(float(s["q_swap"][0]))
                 if bar is not None:
                     bar.update(1)
             if s["fell"] or s["steps"] >= steps or s["t"] >= max_time - 1e-12:
@@ -270,12 +271,8 @@ def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None
     P = w.world_points()
     stride = speed = None
     if len(swaps) >= 2:
-        # stride: the supporting toe's forward travel per step, from the recorded root x at swaps
-        xs = []
-        for t in swaps:
-            i = int(np.searchsorted(rec["t"], t))
-            i = min(i, len(rec["t"]) - 1)
-            xs.append(rec["q"][i][0])
+        # stride: the supporting toe's forward travel per step, from the root x just after each swap
+        xs = swap_x
         d = np.diff(xs)
         stride = float(np.mean(d)) if len(d) else None
         speed = float((xs[-1] - xs[0]) / (swaps[-1] - swaps[0]) * 3.6)
@@ -395,7 +392,10 @@ def main(argv=None) -> int:
     ap.add_argument("--crouch", type=float, default=0.15, help="initial crouch a: q2 = -a, q3 = 2a, q4 = a [rad]")
     ap.add_argument("--hip-f", type=float, default=-0.3, help="initial floating hip q5 [rad]")
     ap.add_argument("--knee-f", type=float, default=0.5, help="initial floating knee q6 [rad]")
-    ap.add_argument("--drmsi-every", type=int, default=10, help="DRMSI sampled every N control periods (0: none)")
+    ap.add_argument("--record-every", type=int, default=1,
+                    help="keep every Nth control period in trajectory.npz (1: all, ~26 MB for 200 steps)")
+    ap.add_argument("--drmsi-every", type=int, default=10,
+                    help="DRMSI sampled every N recorded periods (0: none)")
     ap.add_argument("--no-figures", action="store_true", help="summary and trajectory only")
     ap.add_argument("--no-progress", action="store_true")
     a = ap.parse_args(argv)
@@ -403,6 +403,8 @@ def main(argv=None) -> int:
         ap.error("--steps: need at least 1")
     if a.drmsi_every < 0:
         ap.error("--drmsi-every: need >= 0")
+    if a.record_every < 1:
+        ap.error("--record-every: need >= 1")
     params = {k: getattr(a, k) for k in ("amp_f5", "amp_w11", "period", "mu", "dt_control", "v_d", "head_min_z",
                                          "baumgarte", "substeps", "strike_ahead", "head_y", "k_toe", "toe_min")}
     params["integrator"] = INTEGRATORS[a.integrator]
@@ -414,7 +416,8 @@ def main(argv=None) -> int:
             params[k] = getattr(a, k)
     try:
         res = run(gain=a.gain, steps=a.steps, max_time=a.max_time, progress=not a.no_progress, crouch=a.crouch,
-                  hip_f=a.hip_f, knee_f=a.knee_f, kp=[a.kx, a.ky, a.gain], drmsi_every=a.drmsi_every, **params)
+                  hip_f=a.hip_f, knee_f=a.knee_f, kp=[a.kx, a.ky, a.gain], drmsi_every=a.drmsi_every,
+                  record_every=a.record_every, **params)
     except (DrmError, ValueError) as exc:
         print(f"walk: {exc}", file=sys.stderr)
         return 2

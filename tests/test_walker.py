@@ -393,3 +393,15 @@ def test_default_gait_converges_to_a_limit_cycle():
     assert s["steps"] == 200 and not s["fell"]
     assert s["limit_cycle_step"] is not None and s["limit_cycle_step"] < 200
     assert s["limit_cycle_residual"] < 1e-3
+
+
+def test_record_every_thins_the_trajectory_not_the_results():
+    """run(record_every=N) keeps every Nth period; stride, speed and the sections come from the
+    exact swap states, so they do not change."""
+    a = walk.run(gain=1100, steps=6, progress=False, drmsi_every=0)
+    b = walk.run(gain=1100, steps=6, progress=False, drmsi_every=0, record_every=7)
+    for k in ("steps", "stride_m", "speed_kmh", "limit_cycle_residual", "t_end"):
+        assert a["summary"][k] == b["summary"][k], k
+    n = len(a["trajectory"]["t"])
+    assert len(b["trajectory"]["t"]) in (-(-n // 7), -(-n // 7) + 1)
+    np.testing.assert_array_equal(b["trajectory"]["q"][1], a["trajectory"]["q"][7])
