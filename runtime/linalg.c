@@ -57,24 +57,78 @@ double drm__norm2(int n, const double *x) {
 
 int drm__rtol_ok(double rtol) { return isfinite(rtol) && rtol >= 0.0 && rtol < 1.0; }
 
+/* column j's rows i0 .. i0 + 3 of the factor (L, n x n, column-major), the pivot d known: each
+ * subtracts L_ip L_jp in ascending p from A_ij, then is divided by d; four independent chains */
+static void chol_rows4(int n, double *L, int j, int i0, double d) {
+  double *lj = L + (size_t)j * n + i0;
+  double a0 = lj[0], a1 = lj[1], a2 = lj[2], a3 = lj[3];
+  int p;
+  for (p = 0; p < j; ++p) {
+    const double *lp = L + (size_t)p * n + i0;
+    double l = L[j + (size_t)p * n];
+    a0 -= lp[0] * l;
+    a1 -= lp[1] * l;
+    a2 -= lp[2] * l;
+    a3 -= lp[3] * l;
+  }
+  lj[0] = a0 / d;
+  lj[1] = a1 / d;
+  lj[2] = a2 / d;
+  lj[3] = a3 / d;
+}
+
+/* the same for eight rows i0 .. i0 + 7 */
+static void chol_rows8(int n, double *L, int j, int i0, double d) {
+  double *lj = L + (size_t)j * n + i0;
+  double a0 = lj[0], a1 = lj[1], a2 = lj[2], a3 = lj[3], a4 = lj[4], a5 = lj[5], a6 = lj[6], a7 = lj[7];
+  int p;
+  for (p = 0; p < j; ++p) {
+    const double *lp = L + (size_t)p * n + i0;
+    double l = L[j + (size_t)p * n];
+    a0 -= lp[0] * l;
+    a1 -= lp[1] * l;
+    a2 -= lp[2] * l;
+    a3 -= lp[3] * l;
+    a4 -= lp[4] * l;
+    a5 -= lp[5] * l;
+    a6 -= lp[6] * l;
+    a7 -= lp[7] * l;
+  }
+  lj[0] = a0 / d;
+  lj[1] = a1 / d;
+  lj[2] = a2 / d;
+  lj[3] = a3 / d;
+  lj[4] = a4 / d;
+  lj[5] = a5 / d;
+  lj[6] = a6 / d;
+  lj[7] = a7 / d;
+}
+
 int drm__cholesky(int n, const double *A, double *L) {
   int i, j, p;
   if (L != A) {
     for (j = 0; j < n; ++j)
       for (i = j; i < n; ++i) L[i + (size_t)j * n] = A[i + (size_t)j * n];
   }
-  /* the matrix is decided SPD on its own scale: a pivot must stay above eps times the diagonal */
+  /* the textbook dot-product form, entry by entry the same operations in the same order (the
+   * same doubles, bit for bit), but a column's rows go eight or four at a time: one row's
+   * subtractions are a chain, and independent chains side by side keep the adder busy */
   for (j = 0; j < n; ++j) {
-    double d = L[j + (size_t)j * n];
+    double *lj = L + (size_t)j * n;
+    double d = lj[j];
+    /* the matrix is decided SPD on its own scale: a pivot must stay above eps times the diagonal */
     double ref = fabs(d);
     for (p = 0; p < j; ++p) d -= L[j + (size_t)p * n] * L[j + (size_t)p * n];
     if (!(d > 64.0 * DBL_EPSILON * ref) || !isfinite(d)) return DRM_ERR_NOT_SPD;
     d = sqrt(d);
-    L[j + (size_t)j * n] = d;
-    for (i = j + 1; i < n; ++i) {
-      double v = L[i + (size_t)j * n];
+    lj[j] = d;
+    i = j + 1;
+    for (; i + 8 <= n; i += 8) chol_rows8(n, L, j, i, d);
+    for (; i + 4 <= n; i += 4) chol_rows4(n, L, j, i, d);
+    for (; i < n; ++i) {
+      double v = lj[i];
       for (p = 0; p < j; ++p) v -= L[i + (size_t)p * n] * L[j + (size_t)p * n];
-      L[i + (size_t)j * n] = v / d;
+      lj[i] = v / d;
     }
   }
   for (j = 1; j < n; ++j)
