@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "drm.h"
+#include "internal.h"
 #include "walker.h"
 
 #define NV DRM_WALKER_NV
@@ -308,12 +309,42 @@ static int contact_rows(drm_walker *w, const double *q, const int *lk, int npts,
 
 /* ---- dynamics ----------------------------------------------------------------------------- */
 
+/* w->A (nf x nf) = M_FF + h D_F, the free rows' matrix with implicit damping (semi-implicit
+ * Euler; h = 0 for RK4) */
+static void pack_free(drm_walker *w, const int *F, int nf, const double *D) {
+  int i, j;
+  for (j = 0; j < nf; ++j)
+    for (i = 0; i < nf; ++i) w->A[i + j * nf] = w->M[F[i] + F[j] * NV];
+  for (i = 0; i < nf; ++i) w->A[i + i * nf] += w->h_impl * D[F[i]];
+}
+
+/* solve A qdd_F = rhs (w->rhs, nf) for A = M_FF + h D_F, symmetric positive definite without
+ * friction rows: its lower triangle goes straight into L and is factored there (Cholesky, about
+ * half of LU's work); LU (pivoting) still takes what Cholesky declines, the statuses as before.
+ * M is finite (the kernel checks it) and a non-finite A or rhs fails as it did through the
+ * checking drm_cholesky and drm_cholesky_solve (NOT_SPD, then LU's own verdict; NONFINITE). */
+static int solve_spd(drm_walker *w, const int *F, int nf, const double *D) {
+  double L[NV * NV];
+  int i, j, st;
+  for (j = 0; j < nf; ++j) {
+    const double *Mj = w->M + F[j] * NV;
+    for (i = j; i < nf; ++i) L[i + j * nf] = Mj[F[i]];
+    L[j + j * nf] += w->h_impl * D[F[j]];
+  }
+  if (drm__cholesky(nf, L, L) != DRM_OK) {
+    pack_free(w, F, nf, D);
+    return lu_solve(nf, w->A, 1, w->rhs);
+  }
+  st = drm__cholesky_solve(nf, L, 1, w->rhs);
+  return st == DRM_ERR_OVERFLOW ? DRM_ERR_NONFINITE : st;
+}
+
 /* accelerations of the current mode at (q, qd) under w->s.tau, and the constraint forces */
 static int dynamics_eval(drm_walker *w, const double *q, const double *qd, dyn_out *o) {
   int lk[NV], F[NV], nf = 0, i, j, a, st, slip, nc = 0;
   const double *D = kdamp(w);
   const double *tau = w->s.tau;
-  double u[2] = {0.0, 0.0}, mu = w->p.mu, full[NV];
+  double u[2] = {0.0, 0.0}, mu = w->p.mu, full[4];
   double Cf[MAXC * NV];
   int mode = w->s.mode;
   memset(o, 0, sizeof *o);
@@ -338,11 +369,11 @@ static int dynamics_eval(drm_walker *w, const double *q, const double *qd, dyn_o
     }
   }
   /* free rows: M_FF qdd + b_F = Q_F, with friction Q_t = -mu u lambda_z and lambda_z = M_zF qdd + b_z */
-  for (j = 0; j < nf; ++j)
-    for (i = 0; i < nf; ++i) w->A[i + j * nf] = w->M[F[i] + F[j] * NV];
-  for (i = 0; i < nf; ++i) {
-    w->rhs[i] = -w->b[F[i]];
-    w->A[i + i * nf] += w->h_impl * D[F[i]]; /* implicit damping (semi-implicit Euler); 0 for RK4 */
+  for (i = 0; i < nf; ++i) w->rhs[i] = -w->b[F[i]];
+  if (!slip && !w->s.double_support) {
+    if ((st = solve_spd(w, F, nf, D)) != DRM_OK) return st;
+  } else {
+    pack_free(w, F, nf, D);
   }
   if (slip)
     for (i = 0; i < nf; ++i) {
@@ -402,26 +433,21 @@ static int dynamics_eval(drm_walker *w, const double *q, const double *qd, dyn_o
       }
       for (a = 0; a < nc; ++a) o->fheel[rowsel[a]] = fr[a];
     }
-  } else {
-    /* without friction rows A = M_FF + h D_F is symmetric positive definite: Cholesky, about half
-     * of LU's work; LU (pivoting) still takes what Cholesky declines, the statuses as before */
-    double L[NV * NV];
-    if (slip || drm_cholesky(nf, w->A, L) != DRM_OK) {
-      if ((st = lu_solve(nf, w->A, 1, w->rhs)) != DRM_OK) return st;
-    } else if ((st = drm_cholesky_solve(nf, L, 1, w->rhs)) != DRM_OK) {
-      return st == DRM_ERR_OVERFLOW ? DRM_ERR_NONFINITE : st;
-    }
+  } else if (slip) {
+    /* the friction rows make A unsymmetric: LU */
+    if ((st = lu_solve(nf, w->A, 1, w->rhs)) != DRM_OK) return st;
   }
   for (i = 0; i < nf; ++i) o->qdd[F[i]] = w->rhs[i];
-  /* the generalized contact force: M qdd + b, minus the heel's share J_heel^T f_heel */
-  for (i = 0; i < NV; ++i) {
+  /* the generalized contact force on the rows that can be locked (tx, ty, tz, q1): M qdd + b,
+   * minus the heel's share J_heel^T f_heel; the free rows' would be zero (their equations hold) */
+  for (i = 0; i < 4; ++i) {
     double s = w->b[i];
     for (j = 0; j < nf; ++j) s += w->M[i + F[j] * NV] * o->qdd[F[j]];
     full[i] = s;
   }
   if (w->s.double_support) {
     if ((st = eval1(w, w->k_J[0], q, NULL, w->J)) != DRM_OK) return st;
-    for (i = 0; i < NV; ++i)
+    for (i = 0; i < 4; ++i)
       for (a = 0; a < 3; ++a) full[i] -= w->J[a + i * 6] * o->fheel[a];
   }
   for (i = 0; i < 4; ++i) o->lambda[i] = full[i];
