@@ -626,12 +626,16 @@ static void fall(drm_walker *w, int reason) {
 }
 
 static double kinetic(drm_walker *w, const double *q, const double *qd, int *st) {
-  int i, j;
+  int i, j, nz[NV], n = 0;
   double e = 0.0;
   *st = eval_cached(w, &w->c_M, w->k_M, q, NULL, w->M);
   if (*st != DRM_OK) return 0.0;
-  for (j = 0; j < NV; ++j)
-    for (i = 0; i < NV; ++i) e += 0.5 * qd[i] * w->M[i + j * NV] * qd[j];
+  /* a term with a zero rate (a locked coordinate's) is a signed zero, which leaves the sum as it
+   * is (M is finite): the sum over the others alone, in the same order, is the same double */
+  for (i = 0; i < NV; ++i)
+    if (qd[i] != 0.0) nz[n++] = i;
+  for (j = 0; j < n; ++j)
+    for (i = 0; i < n; ++i) e += 0.5 * qd[nz[i]] * w->M[nz[i] + nz[j] * NV] * qd[nz[j]];
   return e;
 }
 
