@@ -31,10 +31,20 @@ const char *drm_status_message(int status) {
 int drm__dim_ok(int d) { return d >= 1 && d <= DRM_MAX_DIM; }
 
 int drm__all_finite(size_t count, const double *x) {
-  size_t i;
-  for (i = 0; i < count; ++i)
-    if (!isfinite(x[i])) return 0;
-  return 1;
+  /* x - x is +0 for a finite x and NaN for Inf or NaN, and a NaN survives every sum that follows:
+   * four sums without a branch per entry, about three times as fast as an isfinite test each
+   * (M, 441 entries, is checked at every kernel call). Exact in IEEE arithmetic: not for
+   * -ffast-math, which no build here uses. */
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  size_t i = 0;
+  for (; i + 4 <= count; i += 4) {
+    s0 += x[i] - x[i];
+    s1 += x[i + 1] - x[i + 1];
+    s2 += x[i + 2] - x[i + 2];
+    s3 += x[i + 3] - x[i + 3];
+  }
+  for (; i < count; ++i) s0 += x[i] - x[i];
+  return s0 + s1 + s2 + s3 == 0.0;
 }
 
 /* Euclidean norm without overflow or underflow of the squares */

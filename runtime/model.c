@@ -1,5 +1,4 @@
 /* model.c: evaluating a generated model's kernels with caller-owned workspace. */
-#include <math.h>
 #include <stdint.h>
 #include <string.h>
 
@@ -115,7 +114,6 @@ static size_t out_count(const drm_model *m, int kind, int i) {
 int drm_kernel_eval(const drm_model *m, drm_work *wk, int k, const double *const *in, double *const *out) {
   const drm_kernel *kr;
   drm_int a = 0, r = 0, iw = 0, w = 0, i;
-  int j;
   if (m == NULL || wk == NULL || in == NULL || out == NULL) return DRM_ERR_NULL;
   if (!model_ok(m)) return DRM_ERR_DIM;
   if (k < 0 || k >= m->nkernels) return DRM_ERR_NOT_FOUND;
@@ -129,8 +127,7 @@ int drm_kernel_eval(const drm_model *m, drm_work *wk, int k, const double *const
   for (i = 0; i < kr->n_in; ++i) {
     if (in[i] == NULL) return DRM_ERR_NULL;
     /* every kernel input is a vector of nv */
-    for (j = 0; j < m->nv; ++j)
-      if (!isfinite(in[i][j])) return DRM_ERR_NONFINITE;
+    if (!drm__all_finite((size_t)m->nv, in[i])) return DRM_ERR_NONFINITE;
   }
   for (i = 0; i < kr->n_out; ++i)
     if (out[i] == NULL) return DRM_ERR_NULL;

@@ -479,7 +479,9 @@ static void test_overflow_is_a_status(void **state) {
 
 /* required NULL pointers, dimensions out of range and short workspaces, for every measure */
 static void test_measures_refuse_bad_arguments(void **state) {
-  double M[9] = {2, 0, 0, 0, 2, 0, 0, 0, 2}, J[6] = {1, 0, 0, 1, 1, 1}, Jn[3] = {1, 0, 1}, out[9], w[512], o[2], v[2];
+  double M[9] = {2, 0, 0, 0, 2, 0, 0, 0, 2}, J[6] = {1, 0, 0, 1, 1, 1}, Jn[3] = {1, 0, 1}, out[9], w[512], o[2];
+  /* every entry set: a finiteness check may read all of a vector, past a NaN */
+  double v[2] = {0.0, 0.0};
   size_t nd = drm_dme_work(3, 2), nr = drm_rme_work(3, 2, 1), nm = drm_drm_work(3, 2, 1), ne = drm_ellipsoid_work(2, 3);
   drm_ellipsoid e;
   int dims[3] = {0, -1, DRM_MAX_DIM + 1}, i;
