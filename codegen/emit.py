@@ -42,6 +42,7 @@ KINDS = (
     "dynamics",
     "mass_jacobians",
     "jacobians",
+    "mass_bias_gravity",
 )
 
 
@@ -97,6 +98,11 @@ def build_kernels(robot: Robot) -> list[Kernel]:
     )
     # every point's Jacobian in one call: the kinematics once instead of once per point
     ks.append(Kernel("jacobians", -1, fn("jacobians", [q], ["q"], [J_all], ["J"])))
+    # the walker's dynamics at one state: M, h and g share their kinematics (and the trigonometry),
+    # CSE'd together; each output is the same doubles as its own kernel's
+    ks.append(
+        Kernel("mass_bias_gravity", -1, fn("mass_bias_gravity", [q, qd], ["q", "qd"], [M, h, g], ["M", "h", "g"]))
+    )
     # what the measures need at one configuration, without h and g: the sweeps' kernel (a model
     # may leave it out to save compile time; drm_reconfiguration_map then calls M and J apart)
     if robot.notes.get("mass_jacobians_kernel", True):

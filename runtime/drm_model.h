@@ -30,6 +30,8 @@
  *                                     out[3] J (6 npoints x nv): rows 6i..6i+5 are point i's J
  *   MASS_JACOBIANS         (q)        out[0] M (nv x nv), out[1] J (6 npoints x nv) as above
  *   JACOBIANS              (q)        out[0] J (6 npoints x nv): every point's JACOBIAN stacked, one call
+ *   MASS_BIAS_GRAVITY      (q, qd)    out[0] M (nv x nv), out[1] h (nv), out[2] g (nv): the three in
+ *                                     one call, each the same doubles as its own kernel's
  */
 #ifndef DRM_MODEL_H
 #define DRM_MODEL_H
@@ -59,7 +61,8 @@ enum drm_kernel_kind {
   DRM_KERNEL_JACOBIAN_DOT_QDOT = 9,
   DRM_KERNEL_DYNAMICS = 10,
   DRM_KERNEL_MASS_JACOBIANS = 11,
-  DRM_KERNEL_JACOBIANS = 12
+  DRM_KERNEL_JACOBIANS = 12,
+  DRM_KERNEL_MASS_BIAS_GRAVITY = 13
 };
 
 typedef struct drm_kernel {

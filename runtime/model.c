@@ -107,6 +107,7 @@ static size_t out_count(const drm_model *m, int kind, int i) {
   case DRM_KERNEL_DYNAMICS: return i == 0 ? nv * nv : (i == 1 || i == 2) ? nv : i == 3 ? 6 * np * nv : 0;
   case DRM_KERNEL_MASS_JACOBIANS: return i == 0 ? nv * nv : i == 1 ? 6 * np * nv : 0;
   case DRM_KERNEL_JACOBIANS: return i == 0 ? 6 * np * nv : 0;
+  case DRM_KERNEL_MASS_BIAS_GRAVITY: return i == 0 ? nv * nv : i == 1 || i == 2 ? nv : 0;
   default: return 0;
   }
 }

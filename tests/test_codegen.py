@@ -143,6 +143,7 @@ def test_manifest_sanity(name):
     assert shape("dynamics", "outputs") == [[nv, nv], [nv, 1], [nv, 1], [6 * npoints, nv]]
     if "mass_jacobians" in by_kind:
         assert shape("mass_jacobians", "outputs") == [[nv, nv], [6 * npoints, nv]]
+    assert shape("mass_bias_gravity", "outputs") == [[nv, nv], [nv, 1], [nv, 1]]
 
 
 @pytest.mark.parametrize("name", ["manipulator", "manipulator_paper"])
@@ -191,6 +192,8 @@ def _public_api(model, kind, point, q, qd):
         return [M, h, g, J.reshape(-1, model.nv)]
     if kind == "jacobians":
         return [model.jacobians(q).reshape(-1, model.nv)]
+    if kind == "mass_bias_gravity":
+        return [model.mass_matrix(q), model.bias(q, qd), model.gravity(q)]
     if kind == "mass_jacobians":
         return [model.mass_matrix(q), np.vstack([model.jacobian(q, i) for i in range(len(model.points))])]
     return None

@@ -133,13 +133,14 @@ static const drm_kernel humanoid_r_ext_kernels[] = {
   {"humanoid_r_ext_jdqd_toe_s", DRM_KERNEL_JACOBIAN_DOT_QDOT, 22, 2, 1, humanoid_r_ext_jdqd_toe_s, humanoid_r_ext_jdqd_toe_s_work},
   {"humanoid_r_ext_dynamics", DRM_KERNEL_DYNAMICS, -1, 2, 4, humanoid_r_ext_dynamics, humanoid_r_ext_dynamics_work},
   {"humanoid_r_ext_jacobians", DRM_KERNEL_JACOBIANS, -1, 1, 1, humanoid_r_ext_jacobians, humanoid_r_ext_jacobians_work},
+  {"humanoid_r_ext_mass_bias_gravity", DRM_KERNEL_MASS_BIAS_GRAVITY, -1, 2, 3, humanoid_r_ext_mass_bias_gravity, humanoid_r_ext_mass_bias_gravity_work},
 };
 
 const drm_model drm_model_humanoid_r_ext = {
   "humanoid_r_ext",
   21,
   23,
-  56,
+  57,
   63.79999999999998,
   {0.0, 0.0, -9.81},
   humanoid_r_ext_joint_names,

@@ -116,13 +116,14 @@ static const drm_kernel humanoid_r_flat_kernels[] = {
   {"humanoid_r_flat_jdqd_wrist_f", DRM_KERNEL_JACOBIAN_DOT_QDOT, 19, 2, 1, humanoid_r_flat_jdqd_wrist_f, humanoid_r_flat_jdqd_wrist_f_work},
   {"humanoid_r_flat_dynamics", DRM_KERNEL_DYNAMICS, -1, 2, 4, humanoid_r_flat_dynamics, humanoid_r_flat_dynamics_work},
   {"humanoid_r_flat_jacobians", DRM_KERNEL_JACOBIANS, -1, 1, 1, humanoid_r_flat_jacobians, humanoid_r_flat_jacobians_work},
+  {"humanoid_r_flat_mass_bias_gravity", DRM_KERNEL_MASS_BIAS_GRAVITY, -1, 2, 3, humanoid_r_flat_mass_bias_gravity, humanoid_r_flat_mass_bias_gravity_work},
 };
 
 const drm_model drm_model_humanoid_r_flat = {
   "humanoid_r_flat",
   17,
   20,
-  50,
+  51,
   62.69999999999999,
   {0.0, 0.0, -9.81},
   humanoid_r_flat_joint_names,

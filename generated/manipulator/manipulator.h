@@ -341,6 +341,24 @@ int manipulator_jacobians_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, cas
 #define manipulator_jacobians_SZ_RES 1
 #define manipulator_jacobians_SZ_IW 0
 #define manipulator_jacobians_SZ_W 0
+int manipulator_mass_bias_gravity(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int manipulator_mass_bias_gravity_checkout(void);
+void manipulator_mass_bias_gravity_release(int mem);
+void manipulator_mass_bias_gravity_incref(void);
+void manipulator_mass_bias_gravity_decref(void);
+casadi_int manipulator_mass_bias_gravity_n_in(void);
+casadi_int manipulator_mass_bias_gravity_n_out(void);
+casadi_real manipulator_mass_bias_gravity_default_in(casadi_int i);
+const char* manipulator_mass_bias_gravity_name_in(casadi_int i);
+const char* manipulator_mass_bias_gravity_name_out(casadi_int i);
+const casadi_int* manipulator_mass_bias_gravity_sparsity_in(casadi_int i);
+const casadi_int* manipulator_mass_bias_gravity_sparsity_out(casadi_int i);
+int manipulator_mass_bias_gravity_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int manipulator_mass_bias_gravity_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define manipulator_mass_bias_gravity_SZ_ARG 2
+#define manipulator_mass_bias_gravity_SZ_RES 3
+#define manipulator_mass_bias_gravity_SZ_IW 0
+#define manipulator_mass_bias_gravity_SZ_W 0
 int manipulator_mass_jacobians(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
 int manipulator_mass_jacobians_checkout(void);
 void manipulator_mass_jacobians_release(int mem);

@@ -42,6 +42,7 @@ static const drm_kernel manipulator_kernels[] = {
   {"manipulator_jdqd_tip4", DRM_KERNEL_JACOBIAN_DOT_QDOT, 3, 2, 1, manipulator_jdqd_tip4, manipulator_jdqd_tip4_work},
   {"manipulator_dynamics", DRM_KERNEL_DYNAMICS, -1, 2, 4, manipulator_dynamics, manipulator_dynamics_work},
   {"manipulator_jacobians", DRM_KERNEL_JACOBIANS, -1, 1, 1, manipulator_jacobians, manipulator_jacobians_work},
+  {"manipulator_mass_bias_gravity", DRM_KERNEL_MASS_BIAS_GRAVITY, -1, 2, 3, manipulator_mass_bias_gravity, manipulator_mass_bias_gravity_work},
   {"manipulator_mass_jacobians", DRM_KERNEL_MASS_JACOBIANS, -1, 1, 2, manipulator_mass_jacobians, manipulator_mass_jacobians_work},
 };
 
@@ -49,7 +50,7 @@ const drm_model drm_model_manipulator = {
   "manipulator",
   4,
   4,
-  19,
+  20,
   4.0,
   {0.0, -9.81, 0.0},
   manipulator_joint_names,

@@ -40,6 +40,7 @@ extern "C" {
 #define casadi_f16 CASADI_PREFIX(f16)
 #define casadi_f17 CASADI_PREFIX(f17)
 #define casadi_f18 CASADI_PREFIX(f18)
+#define casadi_f19 CASADI_PREFIX(f19)
 #define casadi_f2 CASADI_PREFIX(f2)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
@@ -3694,8 +3695,401 @@ CASADI_SYMBOL_EXPORT int manipulator_paper_jacobians_work_bytes(casadi_int *sz_a
   return 0;
 }
 
-/* manipulator_paper_mass_jacobians:(q[4])->(M[4x4],J[24x4]) */
+/* manipulator_paper_mass_bias_gravity:(q[4],qd[4])->(M[4x4],h[4],g[4]) */
 static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31;
+  a00=7.4999999999999997e-03;
+  a01=2.9999999999999999e-01;
+  a02=1.;
+  a03=arg[0]? arg[0][0] : 0;
+  a04=cos(a03);
+  a04=(a02-a04);
+  a05=(a02-a04);
+  a06=(a01*a05);
+  a06=casadi_sq(a06);
+  a03=sin(a03);
+  a07=(a01*a03);
+  a07=casadi_sq(a07);
+  a06=(a06+a07);
+  a06=(a00+a06);
+  a07=(a01*a05);
+  a08=arg[0]? arg[0][1] : 0;
+  a09=cos(a08);
+  a09=(a02-a09);
+  a10=(a02-a09);
+  a11=(a05*a10);
+  a08=sin(a08);
+  a12=(a03*a08);
+  a11=(a11-a12);
+  a12=(a01*a11);
+  a12=(a07+a12);
+  a13=casadi_sq(a12);
+  a14=(a01*a03);
+  a10=(a03*a10);
+  a04=(a02-a04);
+  a15=(a04*a08);
+  a10=(a10+a15);
+  a15=(a01*a10);
+  a15=(a14+a15);
+  a16=casadi_sq(a15);
+  a13=(a13+a16);
+  a13=(a00+a13);
+  a16=(a01*a11);
+  a16=(a07+a16);
+  a17=arg[0]? arg[0][2] : 0;
+  a18=cos(a17);
+  a18=(a02-a18);
+  a19=(a02-a18);
+  a20=(a11*a19);
+  a21=(a05*a08);
+  a09=(a02-a09);
+  a22=(a03*a09);
+  a21=(a21+a22);
+  a17=sin(a17);
+  a22=(a21*a17);
+  a20=(a20-a22);
+  a22=(a01*a20);
+  a22=(a16+a22);
+  a23=casadi_sq(a22);
+  a24=(a01*a10);
+  a24=(a14+a24);
+  a19=(a10*a19);
+  a04=(a04*a09);
+  a08=(a03*a08);
+  a04=(a04-a08);
+  a08=(a04*a17);
+  a19=(a19+a08);
+  a08=(a01*a19);
+  a08=(a24+a08);
+  a09=casadi_sq(a08);
+  a23=(a23+a09);
+  a23=(a00+a23);
+  a09=(a01*a20);
+  a09=(a16+a09);
+  a25=arg[0]? arg[0][3] : 0;
+  a26=cos(a25);
+  a26=(a02-a26);
+  a26=(a02-a26);
+  a27=(a20*a26);
+  a28=(a11*a17);
+  a02=(a02-a18);
+  a21=(a21*a02);
+  a28=(a28+a21);
+  a25=sin(a25);
+  a28=(a28*a25);
+  a27=(a27-a28);
+  a28=(a01*a27);
+  a21=(a09+a28);
+  a18=casadi_sq(a21);
+  a29=(a01*a19);
+  a29=(a24+a29);
+  a26=(a19*a26);
+  a04=(a04*a02);
+  a17=(a10*a17);
+  a04=(a04-a17);
+  a04=(a04*a25);
+  a26=(a26+a04);
+  a04=(a01*a26);
+  a25=(a29+a04);
+  a17=casadi_sq(a25);
+  a18=(a18+a17);
+  a00=(a00+a18);
+  a23=(a23+a00);
+  a13=(a13+a23);
+  a06=(a06+a13);
+  if (res[0]!=0) res[0][0]=a06;
+  a22=(a22+a21);
+  a12=(a12+a22);
+  a06=(a12*a07);
+  a08=(a08+a25);
+  a15=(a15+a08);
+  a18=(a15*a14);
+  a06=(a06+a18);
+  a13=(a13-a06);
+  if (res[0]!=0) res[0][1]=a13;
+  a06=(a22*a16);
+  a18=(a08*a24);
+  a06=(a06+a18);
+  a23=(a23-a06);
+  if (res[0]!=0) res[0][2]=a23;
+  a21=(a21*a09);
+  a25=(a25*a29);
+  a21=(a21+a25);
+  a00=(a00-a21);
+  if (res[0]!=0) res[0][3]=a00;
+  if (res[0]!=0) res[0][4]=a13;
+  a21=8.9999999999999991e-01;
+  a03=(a21*a03);
+  a03=(a03-a15);
+  a03=(a14*a03);
+  a21=(a21*a05);
+  a12=(a12-a21);
+  a12=(a07*a12);
+  a03=(a03-a12);
+  a13=(a13+a03);
+  if (res[0]!=0) res[0][5]=a13;
+  a13=(2.*a24);
+  a13=(a13-a08);
+  a08=(a14*a13);
+  a03=(-a16);
+  a03=(2.*a03);
+  a03=(a03+a22);
+  a22=(a07*a03);
+  a08=(a08-a22);
+  a08=(a23+a08);
+  if (res[0]!=0) res[0][6]=a08;
+  a22=(a14*a04);
+  a12=(a07*a28);
+  a22=(a22+a12);
+  a22=(a00-a22);
+  if (res[0]!=0) res[0][7]=a22;
+  if (res[0]!=0) res[0][8]=a23;
+  if (res[0]!=0) res[0][9]=a08;
+  a13=(a24*a13);
+  a03=(a16*a03);
+  a13=(a13-a03);
+  a23=(a23+a13);
+  if (res[0]!=0) res[0][10]=a23;
+  a23=(a24*a04);
+  a13=(a16*a28);
+  a23=(a23+a13);
+  a23=(a00-a23);
+  if (res[0]!=0) res[0][11]=a23;
+  if (res[0]!=0) res[0][12]=a00;
+  if (res[0]!=0) res[0][13]=a22;
+  if (res[0]!=0) res[0][14]=a23;
+  a04=(a29*a04);
+  a28=(a09*a28);
+  a04=(a04+a28);
+  a00=(a00-a04);
+  if (res[0]!=0) res[0][15]=a00;
+  a00=(a01*a11);
+  a00=(a07+a00);
+  a04=arg[1]? arg[1][0] : 0;
+  a28=(a04*a14);
+  a23=arg[1]? arg[1][1] : 0;
+  a28=(a28*a23);
+  a22=(a00*a28);
+  a10=(a01*a10);
+  a10=(a14+a10);
+  a13=(a04*a07);
+  a13=(a13*a23);
+  a03=(a10*a13);
+  a22=(a22-a03);
+  a03=(a14*a23);
+  a04=(a04+a23);
+  a00=(a00*a04);
+  a23=(a07*a23);
+  a00=(a00-a23);
+  a08=(a03*a00);
+  a10=(a10*a04);
+  a10=(a03-a10);
+  a12=(a23*a10);
+  a08=(a08+a12);
+  a22=(a22+a08);
+  a08=(a01*a20);
+  a08=(a16+a08);
+  a12=(a04*a24);
+  a12=(a12-a03);
+  a21=arg[1]? arg[1][2] : 0;
+  a12=(a12*a21);
+  a12=(a28+a12);
+  a15=(a08*a12);
+  a19=(a01*a19);
+  a19=(a24+a19);
+  a25=(a04*a16);
+  a25=(a25-a23);
+  a25=(a25*a21);
+  a25=(a13+a25);
+  a06=(a19*a25);
+  a15=(a15-a06);
+  a06=(a24*a21);
+  a03=(a03+a06);
+  a06=(a04+a21);
+  a08=(a08*a06);
+  a21=(a16*a21);
+  a23=(a23+a21);
+  a08=(a08-a23);
+  a21=(a03*a08);
+  a19=(a19*a06);
+  a19=(a03-a19);
+  a18=(a23*a19);
+  a21=(a21+a18);
+  a15=(a15+a21);
+  a21=(a01*a27);
+  a21=(a09+a21);
+  a18=(a06*a29);
+  a18=(a18-a03);
+  a17=arg[1]? arg[1][3] : 0;
+  a18=(a18*a17);
+  a18=(a12+a18);
+  a02=(a21*a18);
+  a26=(a01*a26);
+  a26=(a29+a26);
+  a30=(a06*a09);
+  a30=(a30-a23);
+  a30=(a30*a17);
+  a30=(a25+a30);
+  a31=(a26*a30);
+  a02=(a02-a31);
+  a31=(a29*a17);
+  a03=(a03+a31);
+  a31=(a06+a17);
+  a21=(a21*a31);
+  a17=(a09*a17);
+  a23=(a23+a17);
+  a21=(a21-a23);
+  a17=(a03*a21);
+  a26=(a26*a31);
+  a03=(a03-a26);
+  a23=(a23*a03);
+  a17=(a17+a23);
+  a02=(a02+a17);
+  a15=(a15+a02);
+  a22=(a22+a15);
+  if (res[1]!=0) res[1][0]=a22;
+  a00=(a04*a00);
+  a13=(a13-a00);
+  a08=(a06*a08);
+  a25=(a25-a08);
+  a21=(a31*a21);
+  a30=(a30-a21);
+  a25=(a25+a30);
+  a13=(a13+a25);
+  a14=(a14*a13);
+  a04=(a04*a10);
+  a28=(a28+a04);
+  a06=(a06*a19);
+  a12=(a12+a06);
+  a31=(a31*a03);
+  a18=(a18+a31);
+  a12=(a12+a18);
+  a28=(a28+a12);
+  a28=(a07*a28);
+  a14=(a14-a28);
+  a22=(a22+a14);
+  if (res[1]!=0) res[1][1]=a22;
+  a24=(a24*a25);
+  a12=(a16*a12);
+  a24=(a24-a12);
+  a15=(a15+a24);
+  if (res[1]!=0) res[1][2]=a15;
+  a29=(a29*a30);
+  a18=(a09*a18);
+  a29=(a29-a18);
+  a02=(a02+a29);
+  if (res[1]!=0) res[1][3]=a02;
+  a02=2.9430000000000001e+00;
+  a02=(a02*a05);
+  a29=9.8100000000000005e+00;
+  a11=(a01*a11);
+  a07=(a07+a11);
+  a07=(a29*a07);
+  a20=(a01*a20);
+  a20=(a16+a20);
+  a20=(a29*a20);
+  a01=(a01*a27);
+  a01=(a09+a01);
+  a01=(a29*a01);
+  a20=(a20+a01);
+  a07=(a07+a20);
+  a02=(a02+a07);
+  if (res[2]!=0) res[2][0]=a02;
+  a02=8.8289999999999988e+00;
+  a02=(a02*a05);
+  a07=(a07-a02);
+  if (res[2]!=0) res[2][1]=a07;
+  a07=1.9620000000000001e+01;
+  a07=(a07*a16);
+  a20=(a20-a07);
+  if (res[2]!=0) res[2][2]=a20;
+  a29=(a29*a09);
+  a01=(a01-a29);
+  if (res[2]!=0) res[2][3]=a01;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_paper_mass_bias_gravity(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f18(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_paper_mass_bias_gravity_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void manipulator_paper_mass_bias_gravity_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void manipulator_paper_mass_bias_gravity_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void manipulator_paper_mass_bias_gravity_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int manipulator_paper_mass_bias_gravity_n_in(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_int manipulator_paper_mass_bias_gravity_n_out(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_real manipulator_paper_mass_bias_gravity_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* manipulator_paper_mass_bias_gravity_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "qd";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* manipulator_paper_mass_bias_gravity_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "M";
+    case 1: return "h";
+    case 2: return "g";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* manipulator_paper_mass_bias_gravity_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* manipulator_paper_mass_bias_gravity_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s0;
+    case 2: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_paper_mass_bias_gravity_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2;
+  if (sz_res) *sz_res = 3;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_paper_mass_bias_gravity_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 3*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* manipulator_paper_mass_jacobians:(q[4])->(M[4x4],J[24x4]) */
+static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
   casadi_real a24, a25, a26, a27, a28, a29, a30;
@@ -3995,7 +4389,7 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 CASADI_SYMBOL_EXPORT int manipulator_paper_mass_jacobians(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
-  return casadi_f18(arg, res, iw, w, mem);
+  return casadi_f19(arg, res, iw, w, mem);
 }
 
 CASADI_SYMBOL_EXPORT int manipulator_paper_mass_jacobians_checkout(void) {

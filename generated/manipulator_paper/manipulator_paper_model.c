@@ -42,6 +42,7 @@ static const drm_kernel manipulator_paper_kernels[] = {
   {"manipulator_paper_jdqd_tip4", DRM_KERNEL_JACOBIAN_DOT_QDOT, 3, 2, 1, manipulator_paper_jdqd_tip4, manipulator_paper_jdqd_tip4_work},
   {"manipulator_paper_dynamics", DRM_KERNEL_DYNAMICS, -1, 2, 4, manipulator_paper_dynamics, manipulator_paper_dynamics_work},
   {"manipulator_paper_jacobians", DRM_KERNEL_JACOBIANS, -1, 1, 1, manipulator_paper_jacobians, manipulator_paper_jacobians_work},
+  {"manipulator_paper_mass_bias_gravity", DRM_KERNEL_MASS_BIAS_GRAVITY, -1, 2, 3, manipulator_paper_mass_bias_gravity, manipulator_paper_mass_bias_gravity_work},
   {"manipulator_paper_mass_jacobians", DRM_KERNEL_MASS_JACOBIANS, -1, 1, 2, manipulator_paper_mass_jacobians, manipulator_paper_mass_jacobians_work},
 };
 
@@ -49,7 +50,7 @@ const drm_model drm_model_manipulator_paper = {
   "manipulator_paper",
   4,
   4,
-  19,
+  20,
   4.0,
   {0.0, -9.81, 0.0},
   manipulator_paper_joint_names,

@@ -46,6 +46,7 @@ static size_t out_count(const drm_model *m, int kind, int i) {
   case DRM_KERNEL_JACOBIAN_DOT_QDOT: return 6;
   case DRM_KERNEL_DYNAMICS: return i == 0 ? nv * nv : (i == 1 || i == 2) ? nv : 6 * np * nv;
   case DRM_KERNEL_MASS_JACOBIANS: return i == 0 ? nv * nv : 6 * np * nv;
+  case DRM_KERNEL_MASS_BIAS_GRAVITY: return i == 0 ? nv * nv : nv;
   default: return 0;
   }
 }
