@@ -59,6 +59,7 @@ struct drm_walker {
   drm_walker_state s;
   drm_work wk;
   int k_M, k_h, k_g, k_P, k_com, k_Jhead, k_J[3], k_jd_heel;
+  int k_Mhg; /* M, h and g in one call (-1: a model without it; the three apart) */
   int pt_head, pt_neck, pt_heel, pt_ball, pt_toe, pt_ball_s;
   double u_slip[2];      /* slip direction used while |v| is ~0 */
   double anchor[3];      /* double support: the landing heel's pinned position (model world) */
@@ -158,6 +159,7 @@ int drm_walker_init(void *buf, size_t nbytes, const drm_model *m, const drm_walk
   w->k_com = drm_find_kernel(m, DRM_KERNEL_COM, -1);
   w->k_Jhead = drm_find_kernel(m, DRM_KERNEL_JACOBIAN, w->pt_head);
   w->k_jd_heel = drm_find_kernel(m, DRM_KERNEL_JACOBIAN_DOT_QDOT, w->pt_heel);
+  w->k_Mhg = drm_find_kernel(m, DRM_KERNEL_MASS_BIAS_GRAVITY, -1);
   for (i = 0; i < 3; ++i) {
     int pt = drm_find_point(m, jac_pts[i]);
     w->k_J[i] = drm_find_kernel(m, DRM_KERNEL_JACOBIAN, pt);
@@ -231,19 +233,54 @@ static int eval1(drm_walker *w, int k, const double *q, const double *qd, double
   return drm_kernel_eval(w->m, &w->wk, k, in, o);
 }
 
+/* whether c holds the result for the inputs (q, qd), and marking that it does */
+static int cache_hit(const kcache *c, const double *q, const double *qd) {
+  return c->valid && memcmp(c->q, q, sizeof c->q) == 0 && (!qd || memcmp(c->qd, qd, sizeof c->qd) == 0);
+}
+
+static void cache_set(kcache *c, const double *q, const double *qd) {
+  memcpy(c->q, q, sizeof c->q);
+  if (qd) memcpy(c->qd, qd, sizeof c->qd);
+  c->valid = 1;
+}
+
 /* eval1 into a cached output: a kernel is a pure function of its inputs, so when they are the same
  * bytes as at its last successful call, out still holds the result (one control period asks for
  * M, h, g at the same state up to five times). qd is NULL for kernels of q alone. */
 static int eval_cached(drm_walker *w, kcache *c, int k, const double *q, const double *qd, double *out) {
   int st;
-  if (c->valid && memcmp(c->q, q, sizeof c->q) == 0 && (!qd || memcmp(c->qd, qd, sizeof c->qd) == 0))
-    return DRM_OK;
+  if (cache_hit(c, q, qd)) return DRM_OK;
   c->valid = 0; /* a failed call may have written out partly */
   if ((st = eval1(w, k, q, qd, out)) != DRM_OK) return st;
-  memcpy(c->q, q, sizeof c->q);
-  if (qd) memcpy(c->qd, qd, sizeof c->qd);
-  c->valid = 1;
+  cache_set(c, q, qd);
   return DRM_OK;
+}
+
+/* M, h and g at (q, qd) into w->M, w->h, w->g: when all three are stale, one call of the combined
+ * kernel (the kinematics and trigonometry once instead of three times; the same doubles as the
+ * three kernels'). If it fails, the three calls apart, which then say what failed, as before. */
+static int eval_mhg(drm_walker *w, const double *q, const double *qd) {
+  int st;
+  if (w->k_Mhg >= 0 && !cache_hit(&w->c_M, q, NULL) && !cache_hit(&w->c_h, q, qd) &&
+      !cache_hit(&w->c_g, q, NULL)) {
+    const double *in[2];
+    double *out[3];
+    in[0] = q;
+    in[1] = qd;
+    out[0] = w->M;
+    out[1] = w->h;
+    out[2] = w->g;
+    w->c_M.valid = w->c_h.valid = w->c_g.valid = 0; /* a failed call may have written out partly */
+    if (drm_kernel_eval(w->m, &w->wk, w->k_Mhg, in, out) == DRM_OK) {
+      cache_set(&w->c_M, q, NULL);
+      cache_set(&w->c_h, q, qd);
+      cache_set(&w->c_g, q, NULL);
+      return DRM_OK;
+    }
+  }
+  if ((st = eval_cached(w, &w->c_M, w->k_M, q, NULL, w->M)) != DRM_OK) return st;
+  if ((st = eval_cached(w, &w->c_h, w->k_h, q, qd, w->h)) != DRM_OK) return st;
+  return eval_cached(w, &w->c_g, w->k_g, q, NULL, w->g);
 }
 
 static void cache_invalidate(drm_walker *w) {
@@ -348,9 +385,7 @@ static int dynamics_eval(drm_walker *w, const double *q, const double *qd, dyn_o
   double Cf[MAXC * NV];
   int mode = w->s.mode;
   memset(o, 0, sizeof *o);
-  if ((st = eval_cached(w, &w->c_M, w->k_M, q, NULL, w->M)) != DRM_OK) return st;
-  if ((st = eval_cached(w, &w->c_h, w->k_h, q, qd, w->h)) != DRM_OK) return st;
-  if ((st = eval_cached(w, &w->c_g, w->k_g, q, NULL, w->g)) != DRM_OK) return st;
+  if ((st = eval_mhg(w, q, qd)) != DRM_OK) return st;
   for (i = 0; i < NV; ++i) w->b[i] = w->h[i] + w->g[i] + D[i] * qd[i] - tau[i];
   /* the supporting toe joint's range: a passive stop (spring) beyond toe_min */
   w->b[I_Q1] -= w->p.k_toe * toe_overrun(w, q);
