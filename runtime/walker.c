@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "drm.h"
+#include "internal.h"
 #include "walker.h"
 
 #define NV DRM_WALKER_NV
@@ -58,6 +59,7 @@ struct drm_walker {
   drm_walker_state s;
   drm_work wk;
   int k_M, k_h, k_g, k_P, k_com, k_Jhead, k_J[3], k_jd_heel;
+  int k_Mhg; /* M, h and g in one call (-1: a model without it; the three apart) */
   int pt_head, pt_neck, pt_heel, pt_ball, pt_toe, pt_ball_s;
   double u_slip[2];      /* slip direction used while |v| is ~0 */
   double anchor[3];      /* double support: the landing heel's pinned position (model world) */
@@ -157,6 +159,7 @@ int drm_walker_init(void *buf, size_t nbytes, const drm_model *m, const drm_walk
   w->k_com = drm_find_kernel(m, DRM_KERNEL_COM, -1);
   w->k_Jhead = drm_find_kernel(m, DRM_KERNEL_JACOBIAN, w->pt_head);
   w->k_jd_heel = drm_find_kernel(m, DRM_KERNEL_JACOBIAN_DOT_QDOT, w->pt_heel);
+  w->k_Mhg = drm_find_kernel(m, DRM_KERNEL_MASS_BIAS_GRAVITY, -1);
   for (i = 0; i < 3; ++i) {
     int pt = drm_find_point(m, jac_pts[i]);
     w->k_J[i] = drm_find_kernel(m, DRM_KERNEL_JACOBIAN, pt);
@@ -230,19 +233,54 @@ static int eval1(drm_walker *w, int k, const double *q, const double *qd, double
   return drm_kernel_eval(w->m, &w->wk, k, in, o);
 }
 
+/* whether c holds the result for the inputs (q, qd), and marking that it does */
+static int cache_hit(const kcache *c, const double *q, const double *qd) {
+  return c->valid && memcmp(c->q, q, sizeof c->q) == 0 && (!qd || memcmp(c->qd, qd, sizeof c->qd) == 0);
+}
+
+static void cache_set(kcache *c, const double *q, const double *qd) {
+  memcpy(c->q, q, sizeof c->q);
+  if (qd) memcpy(c->qd, qd, sizeof c->qd);
+  c->valid = 1;
+}
+
 /* eval1 into a cached output: a kernel is a pure function of its inputs, so when they are the same
  * bytes as at its last successful call, out still holds the result (one control period asks for
  * M, h, g at the same state up to five times). qd is NULL for kernels of q alone. */
 static int eval_cached(drm_walker *w, kcache *c, int k, const double *q, const double *qd, double *out) {
   int st;
-  if (c->valid && memcmp(c->q, q, sizeof c->q) == 0 && (!qd || memcmp(c->qd, qd, sizeof c->qd) == 0))
-    return DRM_OK;
+  if (cache_hit(c, q, qd)) return DRM_OK;
   c->valid = 0; /* a failed call may have written out partly */
   if ((st = eval1(w, k, q, qd, out)) != DRM_OK) return st;
-  memcpy(c->q, q, sizeof c->q);
-  if (qd) memcpy(c->qd, qd, sizeof c->qd);
-  c->valid = 1;
+  cache_set(c, q, qd);
   return DRM_OK;
+}
+
+/* M, h and g at (q, qd) into w->M, w->h, w->g: when all three are stale, one call of the combined
+ * kernel (the kinematics and trigonometry once instead of three times; the same doubles as the
+ * three kernels'). If it fails, the three calls apart, which then say what failed, as before. */
+static int eval_mhg(drm_walker *w, const double *q, const double *qd) {
+  int st;
+  if (w->k_Mhg >= 0 && !cache_hit(&w->c_M, q, NULL) && !cache_hit(&w->c_h, q, qd) &&
+      !cache_hit(&w->c_g, q, NULL)) {
+    const double *in[2];
+    double *out[3];
+    in[0] = q;
+    in[1] = qd;
+    out[0] = w->M;
+    out[1] = w->h;
+    out[2] = w->g;
+    w->c_M.valid = w->c_h.valid = w->c_g.valid = 0; /* a failed call may have written out partly */
+    if (drm_kernel_eval(w->m, &w->wk, w->k_Mhg, in, out) == DRM_OK) {
+      cache_set(&w->c_M, q, NULL);
+      cache_set(&w->c_h, q, qd);
+      cache_set(&w->c_g, q, NULL);
+      return DRM_OK;
+    }
+  }
+  if ((st = eval_cached(w, &w->c_M, w->k_M, q, NULL, w->M)) != DRM_OK) return st;
+  if ((st = eval_cached(w, &w->c_h, w->k_h, q, qd, w->h)) != DRM_OK) return st;
+  return eval_cached(w, &w->c_g, w->k_g, q, NULL, w->g);
 }
 
 static void cache_invalidate(drm_walker *w) {
@@ -308,18 +346,46 @@ static int contact_rows(drm_walker *w, const double *q, const int *lk, int npts,
 
 /* ---- dynamics ----------------------------------------------------------------------------- */
 
+/* w->A (nf x nf) = M_FF + h D_F, the free rows' matrix with implicit damping (semi-implicit
+ * Euler; h = 0 for RK4) */
+static void pack_free(drm_walker *w, const int *F, int nf, const double *D) {
+  int i, j;
+  for (j = 0; j < nf; ++j)
+    for (i = 0; i < nf; ++i) w->A[i + j * nf] = w->M[F[i] + F[j] * NV];
+  for (i = 0; i < nf; ++i) w->A[i + i * nf] += w->h_impl * D[F[i]];
+}
+
+/* solve A qdd_F = rhs (w->rhs, nf) for A = M_FF + h D_F, symmetric positive definite without
+ * friction rows: its lower triangle goes straight into L and is factored there (Cholesky, about
+ * half of LU's work); LU (pivoting) still takes what Cholesky declines, the statuses as before.
+ * M is finite (the kernel checks it) and a non-finite A or rhs fails as it did through the
+ * checking drm_cholesky and drm_cholesky_solve (NOT_SPD, then LU's own verdict; NONFINITE). */
+static int solve_spd(drm_walker *w, const int *F, int nf, const double *D) {
+  double L[NV * NV];
+  int i, j, st;
+  for (j = 0; j < nf; ++j) {
+    const double *Mj = w->M + F[j] * NV;
+    for (i = j; i < nf; ++i) L[i + j * nf] = Mj[F[i]];
+    L[j + j * nf] += w->h_impl * D[F[j]];
+  }
+  if (drm__cholesky(nf, L, L) != DRM_OK) {
+    pack_free(w, F, nf, D);
+    return lu_solve(nf, w->A, 1, w->rhs);
+  }
+  st = drm__cholesky_solve(nf, L, 1, w->rhs);
+  return st == DRM_ERR_OVERFLOW ? DRM_ERR_NONFINITE : st;
+}
+
 /* accelerations of the current mode at (q, qd) under w->s.tau, and the constraint forces */
 static int dynamics_eval(drm_walker *w, const double *q, const double *qd, dyn_out *o) {
   int lk[NV], F[NV], nf = 0, i, j, a, st, slip, nc = 0;
   const double *D = kdamp(w);
   const double *tau = w->s.tau;
-  double u[2] = {0.0, 0.0}, mu = w->p.mu, full[NV];
+  double u[2] = {0.0, 0.0}, mu = w->p.mu, full[4];
   double Cf[MAXC * NV];
   int mode = w->s.mode;
   memset(o, 0, sizeof *o);
-  if ((st = eval_cached(w, &w->c_M, w->k_M, q, NULL, w->M)) != DRM_OK) return st;
-  if ((st = eval_cached(w, &w->c_h, w->k_h, q, qd, w->h)) != DRM_OK) return st;
-  if ((st = eval_cached(w, &w->c_g, w->k_g, q, NULL, w->g)) != DRM_OK) return st;
+  if ((st = eval_mhg(w, q, qd)) != DRM_OK) return st;
   for (i = 0; i < NV; ++i) w->b[i] = w->h[i] + w->g[i] + D[i] * qd[i] - tau[i];
   /* the supporting toe joint's range: a passive stop (spring) beyond toe_min */
   w->b[I_Q1] -= w->p.k_toe * toe_overrun(w, q);
@@ -338,11 +404,11 @@ static int dynamics_eval(drm_walker *w, const double *q, const double *qd, dyn_o
     }
   }
   /* free rows: M_FF qdd + b_F = Q_F, with friction Q_t = -mu u lambda_z and lambda_z = M_zF qdd + b_z */
-  for (j = 0; j < nf; ++j)
-    for (i = 0; i < nf; ++i) w->A[i + j * nf] = w->M[F[i] + F[j] * NV];
-  for (i = 0; i < nf; ++i) {
-    w->rhs[i] = -w->b[F[i]];
-    w->A[i + i * nf] += w->h_impl * D[F[i]]; /* implicit damping (semi-implicit Euler); 0 for RK4 */
+  for (i = 0; i < nf; ++i) w->rhs[i] = -w->b[F[i]];
+  if (!slip && !w->s.double_support) {
+    if ((st = solve_spd(w, F, nf, D)) != DRM_OK) return st;
+  } else {
+    pack_free(w, F, nf, D);
   }
   if (slip)
     for (i = 0; i < nf; ++i) {
@@ -402,26 +468,21 @@ static int dynamics_eval(drm_walker *w, const double *q, const double *qd, dyn_o
       }
       for (a = 0; a < nc; ++a) o->fheel[rowsel[a]] = fr[a];
     }
-  } else {
-    /* without friction rows A = M_FF + h D_F is symmetric positive definite: Cholesky, about half
-     * of LU's work; LU (pivoting) still takes what Cholesky declines, the statuses as before */
-    double L[NV * NV];
-    if (slip || drm_cholesky(nf, w->A, L) != DRM_OK) {
-      if ((st = lu_solve(nf, w->A, 1, w->rhs)) != DRM_OK) return st;
-    } else if ((st = drm_cholesky_solve(nf, L, 1, w->rhs)) != DRM_OK) {
-      return st == DRM_ERR_OVERFLOW ? DRM_ERR_NONFINITE : st;
-    }
+  } else if (slip) {
+    /* the friction rows make A unsymmetric: LU */
+    if ((st = lu_solve(nf, w->A, 1, w->rhs)) != DRM_OK) return st;
   }
   for (i = 0; i < nf; ++i) o->qdd[F[i]] = w->rhs[i];
-  /* the generalized contact force: M qdd + b, minus the heel's share J_heel^T f_heel */
-  for (i = 0; i < NV; ++i) {
+  /* the generalized contact force on the rows that can be locked (tx, ty, tz, q1): M qdd + b,
+   * minus the heel's share J_heel^T f_heel; the free rows' would be zero (their equations hold) */
+  for (i = 0; i < 4; ++i) {
     double s = w->b[i];
     for (j = 0; j < nf; ++j) s += w->M[i + F[j] * NV] * o->qdd[F[j]];
     full[i] = s;
   }
   if (w->s.double_support) {
     if ((st = eval1(w, w->k_J[0], q, NULL, w->J)) != DRM_OK) return st;
-    for (i = 0; i < NV; ++i)
+    for (i = 0; i < 4; ++i)
       for (a = 0; a < 3; ++a) full[i] -= w->J[a + i * 6] * o->fheel[a];
   }
   for (i = 0; i < 4; ++i) o->lambda[i] = full[i];
@@ -600,12 +661,16 @@ static void fall(drm_walker *w, int reason) {
 }
 
 static double kinetic(drm_walker *w, const double *q, const double *qd, int *st) {
-  int i, j;
+  int i, j, nz[NV], n = 0;
   double e = 0.0;
   *st = eval_cached(w, &w->c_M, w->k_M, q, NULL, w->M);
   if (*st != DRM_OK) return 0.0;
-  for (j = 0; j < NV; ++j)
-    for (i = 0; i < NV; ++i) e += 0.5 * qd[i] * w->M[i + j * NV] * qd[j];
+  /* a term with a zero rate (a locked coordinate's) is a signed zero, which leaves the sum as it
+   * is (M is finite): the sum over the others alone, in the same order, is the same double */
+  for (i = 0; i < NV; ++i)
+    if (qd[i] != 0.0) nz[n++] = i;
+  for (j = 0; j < n; ++j)
+    for (i = 0; i < n; ++i) e += 0.5 * qd[nz[i]] * w->M[nz[i] + nz[j] * NV] * qd[nz[j]];
   return e;
 }
 
