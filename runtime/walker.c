@@ -376,9 +376,40 @@ static int solve_spd(drm_walker *w, const int *F, int nf, const double *D) {
   return st == DRM_ERR_OVERFLOW ? DRM_ERR_NONFINITE : st;
 }
 
+/* slip without double support: A = S + c m^T with S = M_FF + h D_F (SPD), c = mu (u_x e_tx + u_y
+ * e_ty) on the free rows and m = M_zF, a rank-one update, so A^-1 rhs = y - z (m.y) / (1 + m.z)
+ * with y = S^-1 rhs, z = S^-1 c from one Cholesky factor (Sherman-Morrison; det A = det S (1 + m.z),
+ * so a small denominator is the same singularity LU would meet). rhs (w->rhs) already holds the
+ * friction term; what Cholesky declines, or a denominator near zero, goes to LU on the full A. */
+static int solve_slip(drm_walker *w, const int *F, int nf, const double *D, const double *u, int *declined) {
+  double L[NV * NV], *y = w->rhs, *z = w->rhs + nf, my = 0.0, mz = 0.0, den, mu = w->p.mu;
+  int i, j, st;
+  *declined = 1;
+  for (j = 0; j < nf; ++j) {
+    const double *Mj = w->M + F[j] * NV;
+    for (i = j; i < nf; ++i) L[i + j * nf] = Mj[F[i]];
+    L[j + j * nf] += w->h_impl * D[F[j]];
+    z[j] = F[j] == I_TX ? mu * u[0] : F[j] == I_TY ? mu * u[1] : 0.0;
+  }
+  if (drm__cholesky(nf, L, L) == DRM_OK) {
+    st = drm__cholesky_solve(nf, L, 2, y);
+    if (st != DRM_OK) return st == DRM_ERR_OVERFLOW ? DRM_ERR_NONFINITE : st;
+    for (j = 0; j < nf; ++j) {
+      my += w->M[I_TZ + F[j] * NV] * y[j];
+      mz += w->M[I_TZ + F[j] * NV] * z[j];
+    }
+    den = 1.0 + mz;
+    if (fabs(den) > 1e-12 * (1.0 + fabs(mz))) {
+      for (j = 0; j < nf; ++j) y[j] -= z[j] * (my / den);
+      *declined = 0;
+    }
+  }
+  return DRM_OK; /* declined: the caller falls back to LU on the full matrix */
+}
+
 /* accelerations of the current mode at (q, qd) under w->s.tau, and the constraint forces */
 static int dynamics_eval(drm_walker *w, const double *q, const double *qd, dyn_out *o) {
-  int lk[NV], F[NV], nf = 0, i, j, a, st, slip, nc = 0;
+  int lk[NV], F[NV], nf = 0, i, j, a, st, slip, slip_lu, nc = 0;
   const double *D = kdamp(w);
   const double *tau = w->s.tau;
   double u[2] = {0.0, 0.0}, mu = w->p.mu, full[4];
@@ -405,18 +436,29 @@ static int dynamics_eval(drm_walker *w, const double *q, const double *qd, dyn_o
   }
   /* free rows: M_FF qdd + b_F = Q_F, with friction Q_t = -mu u lambda_z and lambda_z = M_zF qdd + b_z */
   for (i = 0; i < nf; ++i) w->rhs[i] = -w->b[F[i]];
-  if (!slip && !w->s.double_support) {
-    if ((st = solve_spd(w, F, nf, D)) != DRM_OK) return st;
-  } else {
-    pack_free(w, F, nf, D);
-  }
   if (slip)
     for (i = 0; i < nf; ++i) {
       int c = F[i] == I_TX ? 0 : F[i] == I_TY ? 1 : -1;
-      if (c < 0) continue;
-      for (j = 0; j < nf; ++j) w->A[i + j * nf] += mu * u[c] * w->M[I_TZ + F[j] * NV];
-      w->rhs[i] -= mu * u[c] * w->b[I_TZ];
+      if (c >= 0) w->rhs[i] -= mu * u[c] * w->b[I_TZ];
     }
+  slip_lu = 0;
+  if (!slip && !w->s.double_support) {
+    if ((st = solve_spd(w, F, nf, D)) != DRM_OK) return st;
+  } else if (slip && !w->s.double_support) {
+    double r0[NV];
+    memcpy(r0, w->rhs, sizeof(double) * (size_t)nf);
+    if ((st = solve_slip(w, F, nf, D, u, &slip_lu)) != DRM_OK) return st;
+    if (slip_lu) memcpy(w->rhs, r0, sizeof(double) * (size_t)nf);
+  }
+  if (w->s.double_support || slip_lu) {
+    pack_free(w, F, nf, D);
+    if (slip)
+      for (i = 0; i < nf; ++i) {
+        int c = F[i] == I_TX ? 0 : F[i] == I_TY ? 1 : -1;
+        if (c < 0) continue;
+        for (j = 0; j < nf; ++j) w->A[i + j * nf] += mu * u[c] * w->M[I_TZ + F[j] * NV];
+      }
+  }
   /* double support: the landing heel is pinned (Baumgarte-stabilised) */
   if (w->s.double_support) {
     int kk[1], rr[1];
@@ -468,8 +510,8 @@ static int dynamics_eval(drm_walker *w, const double *q, const double *qd, dyn_o
       }
       for (a = 0; a < nc; ++a) o->fheel[rowsel[a]] = fr[a];
     }
-  } else if (slip) {
-    /* the friction rows make A unsymmetric: LU */
+  } else if (slip_lu) {
+    /* the friction rows make A unsymmetric: LU where Sherman-Morrison declined */
     if ((st = lu_solve(nf, w->A, 1, w->rhs)) != DRM_OK) return st;
   }
   for (i = 0; i < nf; ++i) o->qdd[F[i]] = w->rhs[i];
