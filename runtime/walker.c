@@ -376,6 +376,11 @@ static int solve_spd(drm_walker *w, const int *F, int nf, const double *D) {
   return st == DRM_ERR_OVERFLOW ? DRM_ERR_NONFINITE : st;
 }
 
+/* the friction rows' factor on coordinate i while slipping in direction u: f_t = -mu u f_n */
+static double fric_coef(int i, double mu, const double *u) {
+  return i == I_TX ? mu * u[0] : i == I_TY ? mu * u[1] : 0.0;
+}
+
 /* slip without double support: A = S + c m^T with S = M_FF + h D_F (SPD), c = mu (u_x e_tx + u_y
  * e_ty) on the free rows and m = M_zF, a rank-one update, so A^-1 rhs = y - z (m.y) / (1 + m.z)
  * with y = S^-1 rhs, z = S^-1 c from one Cholesky factor (Sherman-Morrison; det A = det S (1 + m.z),
@@ -389,7 +394,7 @@ static int solve_slip(drm_walker *w, const int *F, int nf, const double *D, cons
     const double *Mj = w->M + F[j] * NV;
     for (i = j; i < nf; ++i) L[i + j * nf] = Mj[F[i]];
     L[j + j * nf] += w->h_impl * D[F[j]];
-    z[j] = F[j] == I_TX ? mu * u[0] : F[j] == I_TY ? mu * u[1] : 0.0;
+    z[j] = fric_coef(F[j], mu, u);
   }
   if (drm__cholesky(nf, L, L) == DRM_OK) {
     st = drm__cholesky_solve(nf, L, 2, y);
@@ -437,10 +442,8 @@ static int dynamics_eval(drm_walker *w, const double *q, const double *qd, dyn_o
   /* free rows: M_FF qdd + b_F = Q_F, with friction Q_t = -mu u lambda_z and lambda_z = M_zF qdd + b_z */
   for (i = 0; i < nf; ++i) w->rhs[i] = -w->b[F[i]];
   if (slip)
-    for (i = 0; i < nf; ++i) {
-      int c = F[i] == I_TX ? 0 : F[i] == I_TY ? 1 : -1;
-      if (c >= 0) w->rhs[i] -= mu * u[c] * w->b[I_TZ];
-    }
+    for (i = 0; i < nf; ++i)
+      if (F[i] == I_TX || F[i] == I_TY) w->rhs[i] -= fric_coef(F[i], mu, u) * w->b[I_TZ];
   slip_lu = 0;
   if (!slip && !w->s.double_support) {
     if ((st = solve_spd(w, F, nf, D)) != DRM_OK) return st;
@@ -453,11 +456,9 @@ static int dynamics_eval(drm_walker *w, const double *q, const double *qd, dyn_o
   if (w->s.double_support || slip_lu) {
     pack_free(w, F, nf, D);
     if (slip)
-      for (i = 0; i < nf; ++i) {
-        int c = F[i] == I_TX ? 0 : F[i] == I_TY ? 1 : -1;
-        if (c < 0) continue;
-        for (j = 0; j < nf; ++j) w->A[i + j * nf] += mu * u[c] * w->M[I_TZ + F[j] * NV];
-      }
+      for (i = 0; i < nf; ++i)
+        if (F[i] == I_TX || F[i] == I_TY)
+          for (j = 0; j < nf; ++j) w->A[i + j * nf] += fric_coef(F[i], mu, u) * w->M[I_TZ + F[j] * NV];
   }
   /* double support: the landing heel is pinned (Baumgarte-stabilised) */
   if (w->s.double_support) {
