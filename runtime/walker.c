@@ -355,6 +355,17 @@ static void pack_free(drm_walker *w, const int *F, int nf, const double *D) {
   for (i = 0; i < nf; ++i) w->A[i + i * nf] += w->h_impl * D[F[i]];
 }
 
+/* the lower triangle of M_FF + h D_F packed straight into L and factored there (Cholesky) */
+static int factor_free(drm_walker *w, const int *F, int nf, const double *D, double *L) {
+  int i, j;
+  for (j = 0; j < nf; ++j) {
+    const double *Mj = w->M + F[j] * NV;
+    for (i = j; i < nf; ++i) L[i + j * nf] = Mj[F[i]];
+    L[j + j * nf] += w->h_impl * D[F[j]];
+  }
+  return drm__cholesky(nf, L, L);
+}
+
 /* solve A qdd_F = rhs (w->rhs, nf) for A = M_FF + h D_F, symmetric positive definite without
  * friction rows: its lower triangle goes straight into L and is factored there (Cholesky, about
  * half of LU's work); LU (pivoting) still takes what Cholesky declines, the statuses as before.
@@ -362,13 +373,8 @@ static void pack_free(drm_walker *w, const int *F, int nf, const double *D) {
  * checking drm_cholesky and drm_cholesky_solve (NOT_SPD, then LU's own verdict; NONFINITE). */
 static int solve_spd(drm_walker *w, const int *F, int nf, const double *D) {
   double L[NV * NV];
-  int i, j, st;
-  for (j = 0; j < nf; ++j) {
-    const double *Mj = w->M + F[j] * NV;
-    for (i = j; i < nf; ++i) L[i + j * nf] = Mj[F[i]];
-    L[j + j * nf] += w->h_impl * D[F[j]];
-  }
-  if (drm__cholesky(nf, L, L) != DRM_OK) {
+  int st;
+  if (factor_free(w, F, nf, D, L) != DRM_OK) {
     pack_free(w, F, nf, D);
     return lu_solve(nf, w->A, 1, w->rhs);
   }
@@ -381,22 +387,27 @@ static double fric_coef(int i, double mu, const double *u) {
   return i == I_TX ? mu * u[0] : i == I_TY ? mu * u[1] : 0.0;
 }
 
+/* w->A = M_FF + h D_F, plus the friction rows' mu u M_zF while slipping (unsymmetric: for LU) */
+static void pack_slip(drm_walker *w, const int *F, int nf, const double *D, int slip, const double *u) {
+  int i, j;
+  pack_free(w, F, nf, D);
+  if (slip)
+    for (i = 0; i < nf; ++i)
+      if (F[i] == I_TX || F[i] == I_TY)
+        for (j = 0; j < nf; ++j) w->A[i + j * nf] += fric_coef(F[i], w->p.mu, u) * w->M[I_TZ + F[j] * NV];
+}
+
 /* slip without double support: A = S + c m^T with S = M_FF + h D_F (SPD), c = mu (u_x e_tx + u_y
  * e_ty) on the free rows and m = M_zF, a rank-one update, so A^-1 rhs = y - z (m.y) / (1 + m.z)
  * with y = S^-1 rhs, z = S^-1 c from one Cholesky factor (Sherman-Morrison; det A = det S (1 + m.z),
  * so a small denominator is the same singularity LU would meet). rhs (w->rhs) already holds the
  * friction term; what Cholesky declines, or a denominator near zero, goes to LU on the full A. */
-static int solve_slip(drm_walker *w, const int *F, int nf, const double *D, const double *u, int *declined) {
-  double L[NV * NV], *y = w->rhs, *z = w->rhs + nf, my = 0.0, mz = 0.0, den, mu = w->p.mu;
-  int i, j, st;
-  *declined = 1;
-  for (j = 0; j < nf; ++j) {
-    const double *Mj = w->M + F[j] * NV;
-    for (i = j; i < nf; ++i) L[i + j * nf] = Mj[F[i]];
-    L[j + j * nf] += w->h_impl * D[F[j]];
-    z[j] = fric_coef(F[j], mu, u);
-  }
-  if (drm__cholesky(nf, L, L) == DRM_OK) {
+static int solve_slip(drm_walker *w, const int *F, int nf, const double *D, const double *u) {
+  double L[NV * NV], r0[NV], *y = w->rhs, *z = w->rhs + nf, my = 0.0, mz = 0.0, den;
+  int j, st;
+  memcpy(r0, y, sizeof(double) * (size_t)nf);
+  for (j = 0; j < nf; ++j) z[j] = fric_coef(F[j], w->p.mu, u);
+  if (factor_free(w, F, nf, D, L) == DRM_OK) {
     st = drm__cholesky_solve(nf, L, 2, y);
     if (st != DRM_OK) return st == DRM_ERR_OVERFLOW ? DRM_ERR_NONFINITE : st;
     for (j = 0; j < nf; ++j) {
@@ -406,15 +417,17 @@ static int solve_slip(drm_walker *w, const int *F, int nf, const double *D, cons
     den = 1.0 + mz;
     if (fabs(den) > 1e-12 * (1.0 + fabs(mz))) {
       for (j = 0; j < nf; ++j) y[j] -= z[j] * (my / den);
-      *declined = 0;
+      return DRM_OK;
     }
   }
-  return DRM_OK; /* declined: the caller falls back to LU on the full matrix */
+  memcpy(y, r0, sizeof(double) * (size_t)nf);
+  pack_slip(w, F, nf, D, 1, u);
+  return lu_solve(nf, w->A, 1, y);
 }
 
 /* accelerations of the current mode at (q, qd) under w->s.tau, and the constraint forces */
 static int dynamics_eval(drm_walker *w, const double *q, const double *qd, dyn_out *o) {
-  int lk[NV], F[NV], nf = 0, i, j, a, st, slip, slip_lu, nc = 0;
+  int lk[NV], F[NV], nf = 0, i, j, a, st = DRM_OK, slip, nc = 0;
   const double *D = kdamp(w);
   const double *tau = w->s.tau;
   double u[2] = {0.0, 0.0}, mu = w->p.mu, full[4];
@@ -444,22 +457,13 @@ static int dynamics_eval(drm_walker *w, const double *q, const double *qd, dyn_o
   if (slip)
     for (i = 0; i < nf; ++i)
       if (F[i] == I_TX || F[i] == I_TY) w->rhs[i] -= fric_coef(F[i], mu, u) * w->b[I_TZ];
-  slip_lu = 0;
-  if (!slip && !w->s.double_support) {
-    if ((st = solve_spd(w, F, nf, D)) != DRM_OK) return st;
-  } else if (slip && !w->s.double_support) {
-    double r0[NV];
-    memcpy(r0, w->rhs, sizeof(double) * (size_t)nf);
-    if ((st = solve_slip(w, F, nf, D, u, &slip_lu)) != DRM_OK) return st;
-    if (slip_lu) memcpy(w->rhs, r0, sizeof(double) * (size_t)nf);
-  }
-  if (w->s.double_support || slip_lu) {
-    pack_free(w, F, nf, D);
-    if (slip)
-      for (i = 0; i < nf; ++i)
-        if (F[i] == I_TX || F[i] == I_TY)
-          for (j = 0; j < nf; ++j) w->A[i + j * nf] += fric_coef(F[i], mu, u) * w->M[I_TZ + F[j] * NV];
-  }
+  if (w->s.double_support)
+    pack_slip(w, F, nf, D, slip, u); /* solved below, with the heel pin */
+  else if (slip)
+    st = solve_slip(w, F, nf, D, u);
+  else
+    st = solve_spd(w, F, nf, D);
+  if (!w->s.double_support && st != DRM_OK) return st;
   /* double support: the landing heel is pinned (Baumgarte-stabilised) */
   if (w->s.double_support) {
     int kk[1], rr[1];
@@ -511,9 +515,6 @@ static int dynamics_eval(drm_walker *w, const double *q, const double *qd, dyn_o
       }
       for (a = 0; a < nc; ++a) o->fheel[rowsel[a]] = fr[a];
     }
-  } else if (slip_lu) {
-    /* the friction rows make A unsymmetric: LU where Sherman-Morrison declined */
-    if ((st = lu_solve(nf, w->A, 1, w->rhs)) != DRM_OK) return st;
   }
   for (i = 0; i < nf; ++i) o->qdd[F[i]] = w->rhs[i];
   /* the generalized contact force on the rows that can be locked (tx, ty, tz, q1): M qdd + b,
