@@ -38,10 +38,17 @@ def make_builder() -> FFI:
         raise RuntimeError(f"no generated models under {GENERATED}: run `make codegen`")
     ffi = FFI()
     text = cdef_of(RUNTIME / "drm_model.h") + cdef_of(RUNTIME / "drm.h") + cdef_of(RUNTIME / "walker.h")
+    headers = []
     for d in models:
-        text += cdef_of(d / f"{d.name}_model.h")
+        headers.append(f"{d.name}_model.h")
+        if (d / f"{d.name}_walker.h").exists():
+            headers.append(f"{d.name}_walker.h")
+    for d in models:
+        for hname in headers:
+            if (d / hname).exists():
+                text += cdef_of(d / hname)
     ffi.cdef(text)
-    includes = "\n".join(['#include "drm.h"', '#include "walker.h"'] + [f'#include "{d.name}_model.h"' for d in models])
+    includes = "\n".join(['#include "drm.h"', '#include "walker.h"'] + [f'#include "{h}"' for h in headers])
     sources = sorted(str(p.relative_to(ROOT)) for p in RUNTIME.glob("*.c"))
     for d in models:
         sources += sorted(str(p.relative_to(ROOT)) for p in d.glob("*.c"))

@@ -2,14 +2,15 @@
 
     python -m bindings.walk --gain 1100 --steps 200 --out DIR
 
-runs the hybrid C loop (3 ms zero-order-hold control periods) until ``--steps`` support swaps, a
-fall, or ``--max-time``; prints stride, speed, steps walked and the fall (time and state) if any;
-writes DIR/summary.json and DIR/trajectory.npz. docs/walker.md explains the model and choices.
+runs the time-stepping simulation (unilateral contacts with Coulomb friction, hard joint stops,
+3 ms zero-order-hold control periods) until ``--steps`` support swaps, a fall, or ``--max-time``;
+prints steps, stride, speed, step time, the contact states, the limit-cycle test, DRMSI and the
+physical invariants of the run (docs/walker.md, "Invariants"); writes DIR/summary.json,
+DIR/trajectory.npz and the figures. A run whose invariants fail exits with status 3.
 """
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from pathlib import Path
@@ -18,113 +19,270 @@ from typing import Optional
 import numpy as np
 
 from ._drm import ffi, lib
-from .api import DrmError, _check
+from .api import DrmError, Model, _check, as_input
 
-NV = 21
-NAMES = ["tx", "ty", "tz"] + [f"q{i}" for i in range(1, 19)]
-IDX = {n: i for i, n in enumerate(NAMES)}
-MODES = {0: "FLAT", 1: "TOE", 2: "SLIP_FLAT", 3: "SLIP_TOE"}
-EVENTS = {
-    1: "toe_off", 2: "heel_down", 3: "slip", 4: "stick", 5: "heel_strike", 6: "swap", 7: "heel_lift",
-    8: "liftoff", 9: "collapse", 10: "failure", 11: "ds_unload",
-}
 MODEL = "humanoid_r_ext"
+_WM = getattr(lib, f"drm_walker_model_{MODEL}_get")()
+NV = int(_WM.model.nv)
+NAMES = [ffi.string(_WM.model.joint_names[i]).decode() for i in range(NV)]
+IDX = {n: i for i, n in enumerate(NAMES)}
+POINTS = [ffi.string(_WM.model.point_names[i]).decode() for i in range(_WM.model.npoints)]
+CONTACTS = [POINTS[_WM.contact_point[c]] for c in range(_WM.ncontacts)]
+CONTACT_FOOT = [int(_WM.contact_foot[c]) for c in range(_WM.ncontacts)]
+CONTACT_PART = [int(_WM.contact_part[c]) for c in range(_WM.ncontacts)]
+ROOT = [int(_WM.root[i]) for i in range(4)]
+
+
+def _enum(prefix: str) -> dict:
+    """The C enum's values by name (lower case, prefix dropped): names come from walker.h"""
+    return {int(getattr(lib, n)): n[len(prefix):].lower() for n in dir(lib) if n.startswith(prefix)}
+
+
+PHASES = {int(getattr(lib, f"DRM_WALKER_{n}")): n for n in ("FLAT", "TOE", "HEEL", "AIR")}
+EVENTS = _enum("DRM_WALKER_EV_")
+SWAP_RULES = {v: k for k, v in _enum("DRM_WALKER_SWAP_").items()}
+TARGETS = {v: k for k, v in _enum("DRM_WALKER_TARGET_").items()}
+FAULTS = {v: k for k, v in _enum("DRM_WALKER_FAULT_").items()}
+MAX_STEPS = 100_000
+MAX_RECORDS = 200_000  # control periods kept in memory at most: beyond, every other one is dropped
+
+# parameter -> (kind, lower, upper, lower open, upper open): the checks drm_walker_init makes, said
+# here with the parameter's name
+_REAL = (-math.inf, math.inf, True, True)
+PARAM_SPEC = {
+    "kp": ("vec3",) + _REAL,
+    "amp_f5": ("real",) + _REAL, "amp_w11": ("real",) + _REAL,
+    "period": ("real", 0.0, math.inf, True, True),
+    "mu": ("real", 0.0, math.inf, False, True),
+    "dt_control": ("real", 1e-6, 1.0, False, False),
+    "substeps": ("int", 1, 10000, False, False),
+    "v_d": ("real",) + _REAL, "head_x0": ("real",) + _REAL, "head_z": ("real",) + _REAL,
+    "head_y": ("real",) + _REAL, "head_min_z": ("real",) + _REAL,
+    "target_mode": ("choice", TARGETS), "target_lead": ("real",) + _REAL,
+    "resync_at_swap": ("bool",), "swap_rule": ("choice", SWAP_RULES), "limits": ("bool",),
+    "lower": ("limits",), "upper": ("limits",),
+    "erp": ("real", 0.0, 1.0, False, True),
+    "solver_tol": ("real", 0.0, math.inf, True, True),
+    "solver_iter": ("int", 1, 1_000_000, False, False),
+    "solver_reg": ("real", 0.0, 1.0, False, True),
+    "amp_f6": ("real",) + _REAL, "period_f6": ("real", 0.0, math.inf, True, True),
+    "phase_f6": ("real",) + _REAL, "amp_f7": ("real",) + _REAL, "phase_f7": ("real",) + _REAL,
+    "k_ankle": ("real", 0.0, math.inf, False, True), "ankle_rest": ("real",) + _REAL,
+    "k_trunk": ("real", 0.0, math.inf, False, True), "fault": ("choice", FAULTS),
+}
+
+
+def _number(name: str, v) -> float:
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name}: expected a number, got {v!r}")
+    return float(v)
+
+
+def _in_range(name: str, x: float, lo, hi, lo_open, hi_open) -> None:
+    ok = math.isfinite(x) and (x > lo if lo_open else x >= lo) and (x < hi if hi_open else x <= hi)
+    if not ok:
+        lb = "(" if lo_open else "["
+        rb = ")" if hi_open else "]"
+        raise ValueError(f"{name}: must be finite and in {lb}{lo:g}, {hi:g}{rb}, got {x!r}")
+
+
+def check_param(name: str, value):
+    """The value drm_walker_params takes for ``name``, or ValueError naming it."""
+    if name not in PARAM_SPEC:
+        raise ValueError(f"unknown walker parameter {name!r}; known: {sorted(PARAM_SPEC)}")
+    spec = PARAM_SPEC[name]
+    kind = spec[0]
+    if kind == "vec3":
+        try:
+            vals = [_number(f"{name}[{i}]", x) for i, x in enumerate(value)]
+        except TypeError:
+            raise ValueError(f"{name}: expected 3 numbers, got {value!r}") from None
+        if len(vals) != 3:
+            raise ValueError(f"{name}: expected 3 numbers, got {len(vals)}")
+        for i, x in enumerate(vals):
+            _in_range(f"{name}[{i}]", x, *spec[1:])
+        return vals
+    if kind == "real":
+        x = _number(name, value)
+        _in_range(name, x, *spec[1:])
+        return x
+    if kind == "int":
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+            raise ValueError(f"{name}: expected an integer, got {value!r}")
+        _in_range(name, float(value), *spec[1:])
+        return int(value)
+    if kind == "bool":
+        if value in (0, 1, True, False) and not isinstance(value, float):
+            return int(bool(value))
+        raise ValueError(f"{name}: expected 0 or 1 (or a bool), got {value!r}")
+    if kind == "choice":
+        choices = spec[1]
+        if isinstance(value, str) and value in choices:
+            return choices[value]
+        if isinstance(value, (int, np.integer)) and not isinstance(value, bool) and int(value) in choices.values():
+            return int(value)
+        raise ValueError(f"{name}: expected one of {sorted(choices)}, got {value!r}")
+    if kind == "limits":
+        # a dict {joint name: value} (the rest as the model has them) or an (nv,) array
+        if isinstance(value, dict):
+            out = {}
+            for k, v in value.items():
+                if k not in IDX:
+                    raise ValueError(f"{name}: unknown coordinate {k!r}; coordinates are {NAMES}")
+                x = _number(f"{name}[{k}]", v)
+                if math.isnan(x):
+                    raise ValueError(f"{name}[{k}]: must not be NaN")
+                out[IDX[k]] = x
+            return out
+        arr = as_input(value, name, (NV,), finite=False)
+        if np.any(np.isnan(arr)):
+            raise ValueError(f"{name}: must not hold NaN (use +-inf for no limit)")
+        return dict(enumerate(arr.tolist()))
+    raise AssertionError(kind)
 
 
 def default_params() -> dict:
+    """The C defaults (drm_walker_default_params), as a dict of Python values."""
     p = ffi.new("drm_walker_params *")
-    lib.drm_walker_default_params(p)
-    return {
-        "kp": list(p.kp), "amp_f5": p.amp_f5, "amp_w11": p.amp_w11, "period": p.period, "mu": p.mu,
-        "dt_control": p.dt_control, "substeps": p.substeps, "integrator": p.integrator, "v_d": p.v_d, "head_x0": p.head_x0,
-        "head_z": p.head_z, "head_y": p.head_y, "head_min_z": p.head_min_z, "baumgarte": p.baumgarte,
-        "t_event_tol": p.t_event_tol, "strike_ahead": p.strike_ahead, "k_toe": p.k_toe, "toe_min": p.toe_min,
-        "target_mode": p.target_mode, "target_lead": p.target_lead, "resync_at_swap": p.resync_at_swap,
-    }
+    lib.drm_walker_default_params(_WM, p)
+    return _params_dict(p)
 
 
-def initial_posture(crouch: float = 0.15, hip_f: float = -0.3, knee_f: float = 0.5) -> np.ndarray:
-    """The start: right foot flat, a shallow crouch with a level pelvis (q2 = -a, q3 = 2a, q4 = a),
-    the floating (left) leg behind (hip q5 < 0, knee q6 > 0) with its foot off the ground, trunk,
-    arms and head upright, at rest. This is the posture just after toe-off of the rear leg."""
+def _params_dict(p) -> dict:
+    out = {}
+    for k, spec in PARAM_SPEC.items():
+        if spec[0] == "vec3":
+            out[k] = list(getattr(p, k))
+        elif spec[0] == "limits":
+            out[k] = {NAMES[i]: float(getattr(p, k)[i]) for i in range(NV)}
+        else:
+            out[k] = getattr(p, k)
+    return out
+
+
+def initial_posture(crouch: float = 0.21, hip_f: float = -0.20, knee_f: float = 0.72) -> np.ndarray:
+    """The start: right foot flat, a crouch with a level pelvis (q2 = -a, q3 = 2a, q4 = a), the
+    floating (left) leg behind (hip q5 < 0, knee q6 > 0) with its foot off the ground, trunk, arms
+    and head upright, at rest: the posture just after toe-off of the rear leg."""
     q = np.zeros(NV)
+    for name, v in (("crouch", crouch), ("hip_f", hip_f), ("knee_f", knee_f)):
+        x = _number(name, v)
+        _in_range(name, x, -math.pi, math.pi, False, False)
     q[IDX["q2"]], q[IDX["q3"]], q[IDX["q4"]] = -crouch, 2 * crouch, crouch
     q[IDX["q5"]], q[IDX["q6"]] = hip_f, knee_f
     return q
 
 
+_STATE_SCALARS = ("t", "t1", "x_s", "side", "steps", "phase", "double_support", "contact_mask", "load_mask",
+                  "slip_mask", "fall_reason", "fall_t", "fall_phase", "energy", "energy0", "work_tau",
+                  "work_damp", "work_contact", "work_stab", "max_step_contact_work", "min_normal_impulse",
+                  "max_friction_ratio", "min_foot_z", "period_min_foot_z", "max_stop_overrun", "solver_iter_max",
+                  "solver_unconverged", "solver_relaxed", "solver_restarts", "solver_local_fail",
+                  "solver_change_max", "flight_time")
+_STATE_VECTORS = ("q", "qd", "stop_torque", "tau", "q_swap", "qd_swap", "q_pre_swap", "qd_pre_swap")
+
+
 class Walker:
-    """A C walker with its caller-owned buffer (kept alive by this object)."""
+    """A C walker with its caller-owned buffer (kept alive by this object); every argument is
+    checked here, before any pointer crosses into C."""
 
     def __init__(self, **params):
-        self.model = getattr(lib, f"drm_model_{MODEL}_get")()
         self.params = ffi.new("drm_walker_params *")
-        lib.drm_walker_default_params(self.params)
+        lib.drm_walker_default_params(_WM, self.params)
         for k, v in params.items():
+            x = check_param(k, v)
             if k == "kp":
                 for i in range(3):
-                    self.params.kp[i] = float(v[i])
-            elif k in ("substeps", "integrator", "target_mode", "resync_at_swap"):
-                setattr(self.params, k, int(v))
+                    self.params.kp[i] = x[i]
+            elif k in ("lower", "upper"):
+                for i, val in x.items():
+                    getattr(self.params, k)[i] = val
             else:
-                if not hasattr(self.params, k):
-                    raise ValueError(f"unknown walker parameter {k!r}")
-                setattr(self.params, k, float(v))
-        n = lib.drm_walker_size(self.model)
+                setattr(self.params, k, x)
+        for i in range(NV):
+            if not self.params.lower[i] < self.params.upper[i]:
+                raise ValueError(f"lower, upper: the range of {NAMES[i]} is empty "
+                                 f"({self.params.lower[i]!r} >= {self.params.upper[i]!r})")
+        n = lib.drm_walker_size(_WM)
         if n == 0:
             raise DrmError(lib.DRM_ERR_DIM, "drm_walker_size")
         self._buf = ffi.new("char[]", n)
         out = ffi.new("drm_walker **")
-        _check(lib.drm_walker_init(self._buf, n, self.model, self.params, out), "drm_walker_init")
+        _check(lib.drm_walker_init(self._buf, n, _WM, self.params, out), "drm_walker_init")
         self.w = out[0]
         self._st = ffi.new("drm_walker_state *")
-        self.npoints = self.model.npoints
-        self.points = [ffi.string(self.model.point_names[i]).decode() for i in range(self.npoints)]
+        self.npoints = int(_WM.model.npoints)
+        self.points = list(POINTS)
+        self._P = np.zeros((self.npoints, 3))
 
-    def reset(self, q, qd=None, mode: int = 0, side: int = 0):
-        q = np.ascontiguousarray(q, dtype=np.float64)
-        qd = np.zeros(NV) if qd is None else np.ascontiguousarray(qd, dtype=np.float64)
-        if q.shape != (NV,) or qd.shape != (NV,):
-            raise ValueError("q, qd: expected shape (21,)")
-        _check(lib.drm_walker_reset(self.w, ffi.from_buffer("double[]", q), ffi.from_buffer("double[]", qd),
-                                    mode, side), "drm_walker_reset")
+    def reset(self, q, qd=None, side: int = 0):
+        """Start at q (nv), qd (nv, default zero) on support side 0 (right) or 1 (left)."""
+        q = as_input(q, "q", (NV,))
+        qd = np.zeros(NV) if qd is None else as_input(qd, "qd", (NV,))
+        if isinstance(side, bool) or side not in (0, 1):
+            raise ValueError(f"side: expected 0 (right) or 1 (left), got {side!r}")
+        st = lib.drm_walker_reset(self.w, ffi.from_buffer("double[]", q), ffi.from_buffer("double[]", qd), int(side))
+        if st == lib.DRM_ERR_DOMAIN:
+            raise ValueError("q: a foot contact point is more than 1 mm below the floor")
+        _check(st, "drm_walker_reset")
 
     def step(self):
         _check(lib.drm_walker_step(self.w), "drm_walker_step")
 
-    def integrate_fixed(self, tau, duration: float, nsteps: int):
-        tau = np.ascontiguousarray(tau, dtype=np.float64)
-        _check(lib.drm_walker_integrate_fixed(self.w, ffi.from_buffer("double[]", tau), duration, nsteps),
-               "drm_walker_integrate_fixed")
+    def integrate(self, tau, duration: float, nsteps: int):
+        """nsteps time steps over duration [s] with the fixed torque tau (nv), no controller, no swap."""
+        tau = as_input(tau, "tau", (NV,))
+        d = _number("duration", duration)
+        _in_range("duration", d, 0.0, 1e3, True, False)
+        if isinstance(nsteps, bool) or not isinstance(nsteps, (int, np.integer)) or not 1 <= nsteps <= 10**7:
+            raise ValueError(f"nsteps: expected an integer in [1, 1e7], got {nsteps!r}")
+        _check(lib.drm_walker_integrate(self.w, ffi.from_buffer("double[]", tau), d, int(nsteps)),
+               "drm_walker_integrate")
 
-    def impact(self, point: str, rows: int = 7):
-        _check(lib.drm_walker_impact(self.w, self.points.index(point), rows), "drm_walker_impact")
+    def swap_map(self, q, qd):
+        q = as_input(q, "q", (NV,))
+        qd = as_input(qd, "qd", (NV,))
+        qn, qdn = np.zeros(NV), np.zeros(NV)
+        _check(lib.drm_walker_swap_map(self.w, ffi.from_buffer("double[]", q), ffi.from_buffer("double[]", qd),
+                                       ffi.from_buffer("double[]", qn), ffi.from_buffer("double[]", qdn)),
+               "drm_walker_swap_map")
+        return qn, qdn
 
     def state(self) -> dict:
+        """The state after the last call, copied into numpy arrays and Python numbers."""
         _check(lib.drm_walker_get_state(self.w, self._st), "drm_walker_get_state")
         s = self._st
-        n = s.n_ev
-        return {
-            "t": s.t, "t1": s.t1, "q": np.array(list(s.q)), "qd": np.array(list(s.qd)), "mode": s.mode,
-            "x_s": s.x_s, "q_swap": np.array(list(s.q_swap)), "qd_swap": np.array(list(s.qd_swap)),
-            "side": s.side, "double_support": s.double_support, "steps": s.steps, "fell": bool(s.fell),
-            "fall_reason": s.fall_reason, "fall_t": s.fall_t, "fall_mode": s.fall_mode,
-            "lambda": np.array(list(getattr(s, "lambda"))),
-            "lambda_heel": np.array(list(s.lambda_heel)), "tau": np.array(list(s.tau)), "energy": s.energy,
-            "work_tau": s.work_tau, "work_damp": s.work_damp, "work_fric": s.work_fric,
-            "impact_loss": s.impact_loss, "swap_snap": s.swap_snap, "ds_unload_count": s.ds_unload_count,
-            "events": [(EVENTS.get(s.ev_kind[i], str(s.ev_kind[i])), s.ev_t[i], MODES[s.ev_mode[i]])
-                       for i in range(n)],
-        }
+        nc = len(CONTACTS)
+        buf = lambda a, n: np.frombuffer(ffi.buffer(a), dtype=np.float64)[:n].copy()
+        out = {k: getattr(s, k) for k in _STATE_SCALARS}
+        for k in _STATE_VECTORS:
+            out[k] = buf(getattr(s, k), NV)
+        out["force"] = np.frombuffer(ffi.buffer(s.force), dtype=np.float64).reshape(-1, 3)[:nc].copy()
+        out["slip_velocity"] = np.frombuffer(ffi.buffer(s.slip_velocity), dtype=np.float64).reshape(-1, 2)[:nc].copy()
+        out["fell"] = bool(s.fell)
+        out["events"] = [(EVENTS.get(s.ev_kind[i], str(s.ev_kind[i])), s.ev_t[i], s.ev_arg[i]) for i in range(s.n_ev)]
+        out["events_lost"] = s.ev_lost
+        return out
 
     def world_points(self) -> dict:
-        P = np.zeros((self.npoints, 3))
-        _check(lib.drm_walker_points(self.w, ffi.from_buffer("double[]", P)), "drm_walker_points")
-        return dict(zip(self.points, P))
+        _check(lib.drm_walker_points(self.w, ffi.from_buffer("double[]", self._P)), "drm_walker_points")
+        return dict(zip(self.points, self._P.copy()))
 
 
-def state_name(mode: int, ds: int) -> str:
-    return MODES[mode] + ("+HEEL" if ds else "")
+def state_label(phase: int, ds: int, slipping: bool) -> str:
+    """The contact state of the support: FLAT, TOE, HEEL or AIR, '+DS' in double support, '+SLIP'
+    while a loaded support contact slides."""
+    return PHASES[int(phase)] + ("+DS" if ds else "") + ("+SLIP" if slipping else "")
+
+
+# the paper's state numerals (Fig. 10/11) for the labels above: docs/walker.md says how they map
+PAPER_STATE = {"FLAT": "II", "TOE": "III", "FLAT+SLIP": "IV", "TOE+SLIP": "IV'", "HEEL": "V", "HEEL+SLIP": "V'",
+               "FLAT+DS": "VII", "TOE+DS": "VI", "HEEL+DS": "VI'", "FLAT+DS+SLIP": "VII'", "TOE+DS+SLIP": "VI+slip",
+               "HEEL+DS+SLIP": "VI'+slip", "AIR": "air", "AIR+DS": "VI'", "AIR+DS+SLIP": "VI'+slip"}
+
+
+def _support_bits(mask: int, foot: int = 0) -> int:
+    return sum(1 << c for c in range(len(CONTACTS)) if mask & (1 << c) and CONTACT_FOOT[c] == foot)
 
 
 # The waist link (link 4) turns about the hip axis, which the stance hip q4, the floating hip q5 and
@@ -134,9 +292,15 @@ def state_name(mode: int, ds: int) -> str:
 WAIST_MODE = np.zeros(NV)
 WAIST_MODE[[IDX["q4"], IDX["q5"]]] = 1.0
 WAIST_MODE[IDX["q9"]] = -1.0
-
-
 _NOT_WAIST = [i for i in range(NV) if i not in (IDX["q4"], IDX["q5"], IDX["q9"])]
+
+
+def waist_angle(q) -> np.ndarray:
+    """The waist link's pitch relative to the trunk's lower body, q4 + q5 - ... : the coordinate
+    along WAIST_MODE (its projection), wrapped to (-pi, pi]."""
+    q = np.asarray(q, dtype=float)
+    a = (q[..., IDX["q4"]] + q[..., IDX["q5"]] - q[..., IDX["q9"]]) / 3.0
+    return np.angle(np.exp(1j * a))
 
 
 def poincare_section(q, qd) -> np.ndarray:
@@ -155,7 +319,7 @@ def _section_gaps(sections: list, period: int) -> np.ndarray:
     return np.max(np.abs(X[period:] - X[:-period]), axis=1)
 
 
-def poincare_limit_cycle(sections: list[np.ndarray], tol: float, period: int = 1) -> Optional[int]:
+def poincare_limit_cycle(sections: list, tol: float, period: int = 1) -> Optional[int]:
     """The first step k from which every later Poincare section (poincare_section of the state
     just after each support swap) stays within tol (max-norm) of the one `period` steps later:
     period 1, a gait whose left and right steps are mirror images; period 2, a gait cycle of a left
@@ -172,158 +336,6 @@ def poincare_limit_cycle(sections: list[np.ndarray], tol: float, period: int = 1
     return None
 
 
-_DRM_MODELS: dict = {}
-
-
-def gait_drmsi(Q: np.ndarray, modes: np.ndarray, progress: bool = False,
-               weights: str = "unit") -> np.ndarray:
-    """DRMSI (eq. 24, head position as the prior task) at walker states Q (N x 21, model-world
-    right-support coordinates): the foot-flat model (17 DOF) in FLAT and SLIP_FLAT, the toe model
-    (18 DOF) in TOE and SLIP_TOE. Left support is the mirror image of right support and has the
-    same measures, so the right-support models serve both. ``weights``: the a_j of
-    bindings.sweep.humanoid (``unit``, or ``hundredfold`` = 100^rank_j: the paper's singular values
-    scaled by 100), or ``both``: an (N, 2) array, unit then hundredfold, from one evaluation."""
-    from .api import Model
-    from .sweep import humanoid as HS
-    if not _DRM_MODELS:
-        _DRM_MODELS.update(flat=Model("humanoid_r_flat"), toe=Model("humanoid_r_toe"))
-    schemes = ("unit", "hundredfold") if weights == "both" else (weights,)
-    for sc in schemes:
-        HS.weight(0, sc)  # an unknown scheme fails here, before any work
-    out = np.empty((len(Q), len(schemes)))
-    it = range(len(Q))
-    if progress:
-        try:
-            from tqdm import tqdm
-            it = tqdm(it, desc="DRMSI", unit="posture", file=sys.stderr)
-        except Exception:
-            pass
-    for i in it:
-        q, mode = Q[i], int(modes[i])
-        if mode in (0, 2):
-            r = HS.measure(_DRM_MODELS["flat"], q[4:], HS.DEFAULT_RTOL, "unit")
-        else:
-            r = HS.measure(_DRM_MODELS["toe"], q[3:], HS.DEFAULT_RTOL, "unit")
-        for c, sc in enumerate(schemes):
-            out[i, c] = HS.drmsi(r["links"], sc)
-    return out if weights == "both" else out[:, 0]
-
-
-def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None, progress: bool = True,
-        crouch: float = 0.15, hip_f: float = -0.3, knee_f: float = 0.5, record_every: int = 1,
-        drmsi_every: int = 10, **params) -> dict:
-    kp = params.pop("kp", None) or [20.0, 290.0, gain]
-    w = Walker(kp=kp, **params)
-    q0 = initial_posture(crouch, hip_f, knee_f)
-    # the head target: the start posture's head height, x moving at v_d from the head's start
-    from .api import Model
-    head0 = Model(MODEL).point_positions(q0)[0]
-    if "head_x0" not in params:
-        w.params.head_x0 = float(head0[0])
-    w = _rebuild(w, kp, params)
-    w.reset(q0)
-    if max_time is None:
-        max_time = 3.0 * steps + 5.0
-    # periods: max_time's worth, plus one per swap (with resync_at_swap a period ends at each swap)
-    nper = int(math.ceil(max_time / w.params.dt_control)) + steps + 1
-    rec = {k: [] for k in ("t", "q", "qd", "mode", "ds", "side", "lambda", "lambda_heel", "head", "neck", "tau",
-                           "energy", "points")}
-    seq, swaps = [], []
-    last = None
-    bar = None
-    if progress:
-        try:
-            from tqdm import tqdm
-            bar = tqdm(total=steps, unit="step", file=sys.stderr)
-        except Exception:  # tqdm missing: run quietly
-            bar = None
-    sections, swap_x = [], []
-    try:
-        for k in range(nper):
-            w.step()
-            s = w.state()
-            for name, t, mode in s["events"]:
-                seq.append({"t": t, "event": name, "mode": mode})
-                if name == "swap":
-                    swaps.append(t)
-            name = state_name(s["mode"], s["double_support"])
-            if name != last:
-                last = name
-            if k % record_every == 0 or s["fell"]:
-                P = w.world_points()
-                rec["t"].append(s["t"]); rec["q"].append(s["q"]); rec["qd"].append(s["qd"])
-                rec["mode"].append(s["mode"]); rec["ds"].append(s["double_support"]); rec["side"].append(s["side"])
-                rec["lambda"].append(s["lambda"]); rec["lambda_heel"].append(s["lambda_heel"])
-                rec["head"].append(P["head"]); rec["neck"].append(P["neck"]); rec["tau"].append(s["tau"])
-                rec["energy"].append(s["energy"])
-                rec["points"].append(np.array([P[n] for n in w.points]))
-            if any(e[0] == "swap" for e in s["events"]):
-                sections.append(poincare_section(s["q_swap"], s["qd_swap"]))
-                swap_x.append(float(s["q_swap"][0]))
-                if bar is not None:
-                    bar.update(1)
-            if s["fell"] or s["steps"] >= steps or s["t"] >= max_time - 1e-12:
-                break
-    finally:
-        if bar is not None:
-            bar.close()
-    s = w.state()
-    P = w.world_points()
-    stride = speed = None
-    if len(swaps) >= 2:
-        # stride: the supporting toe's forward travel per step, from the root x just after each swap
-        xs = swap_x
-        d = np.diff(xs)
-        stride = float(np.mean(d)) if len(d) else None
-        speed = float((xs[-1] - xs[0]) / (swaps[-1] - swaps[0]) * 3.6)
-    lc_step, lc_period = poincare_limit_cycle(sections, 1e-3), 1
-    if lc_step is None:
-        lc_step, lc_period = poincare_limit_cycle(sections, 1e-3, period=2), 2
-    if lc_step is None:
-        lc_period = None
-    summary = {
-        "steps": int(s["steps"]),
-        "fell": s["fell"],
-        "fall": ({"t": s["fall_t"], "state": MODES[s["fall_mode"]], "reason": EVENTS.get(s["fall_reason"])}
-                 if s["fell"] else None),
-        "stride_m": stride,
-        "speed_kmh": speed,
-        "limit_cycle_step": lc_step,
-        "limit_cycle_period": lc_period,
-        "limit_cycle_test": ("max-norm difference < 1e-3 between post-swap states (q, q' without tx and the waist's "
-                             "free angle) 1 step apart (period 1), else 2 steps apart (period 2), from that step on"),
-        "limit_cycle_residual": _residual(sections, 1),
-        "limit_cycle_residual_period_2": _residual(sections, 2),
-        "state_sequence": seq[:2000],
-        "drmsi_mean": None,
-        "t_end": s["t"],
-        "head_end": P["head"].tolist(),
-        "impact_loss_J": s["impact_loss"],
-        "swap_snap_rad": s["swap_snap"],
-        "ds_unload_count": s["ds_unload_count"],
-        "kp": list(kp),
-        "params": {k: (list(getattr(w.params, k)) if k == "kp" else getattr(w.params, k))
-                   for k in default_params()},
-        "initial": {"crouch": crouch, "hip_f": hip_f, "knee_f": knee_f},
-    }
-    traj = {k: np.array(v) for k, v in rec.items()}
-    traj["point_names"] = np.array(w.points)
-    if drmsi_every > 0 and len(traj["t"]):
-        idx = np.arange(0, len(traj["t"]), drmsi_every)
-        traj["drmsi_t"] = traj["t"][idx]
-        both = gait_drmsi(traj["q"][idx], traj["mode"][idx], progress=progress, weights="both")
-        traj["drmsi"], traj["drmsi_hundredfold"] = both[:, 0], both[:, 1]
-        summary["drmsi_mean"] = float(np.mean(traj["drmsi"]))
-        summary["drmsi_hundredfold_mean"] = float(np.mean(traj["drmsi_hundredfold"]))
-        summary["drmsi_sample_period_s"] = float(drmsi_every * w.params.dt_control * record_every)
-    else:
-        traj["drmsi_t"] = np.zeros(0)
-        traj["drmsi"] = np.zeros(0)
-        traj["drmsi_hundredfold"] = np.zeros(0)
-        summary["drmsi_hundredfold_mean"] = None
-    return {"summary": summary, "trajectory": traj}
-
-
 def _residual(sections: list, period: int) -> Optional[float]:
     """max-norm difference between post-swap sections `period` steps apart over the last 5 steps"""
     if len(sections) < 5 + period:
@@ -331,14 +343,372 @@ def _residual(sections: list, period: int) -> Optional[float]:
     return float(np.max(_section_gaps(sections[-(5 + period):], period)))
 
 
-def _rebuild(w: Walker, kp, params) -> Walker:
-    """A new walker with w's (possibly updated) parameters: init copies the parameters."""
-    p = {k: getattr(w.params, k) for k in default_params() if k != "kp"}
-    p.update({k: v for k, v in params.items() if k != "kp"})
-    return Walker(kp=kp, **p)
+# -- invariants ---------------------------------------------------------------------------------------
+# the limits a reported run must meet (docs/walker.md, "Invariants"); none is a tuning knob
+FLOOR_TOL = 1e-3          # no foot point below z = -1 mm
+SWAP_POS_TOL = 1e-9       # every point's position [m] and velocity [m/s] continuous across a swap
+SWAP_ENERGY_TOL = 1e-9    # mechanical energy across a swap [J]
+IMPACT_TOL = 1e-9         # a step's impulses add no kinetic energy against the free step [J]
+PULL_TOL = 0.0            # normal impulses never negative [N s]
+STOP_TOL = math.radians(1.0)  # a joint at most 1 degree past its stop
+FRICTION_TOL = 1e-9       # |p_t| <= mu p_n (relative)
+
+def _role_swap(n: str) -> str:
+    if n.endswith("_s"):
+        return n[:-2] + "_f"
+    if n.endswith("_f"):
+        return n[:-2] + "_s"
+    return n
 
 
-def write_run(out: Path, res: dict, figures: bool = True, progress: bool = False) -> list[Path]:
+_MODEL_CACHE: dict = {}
+
+
+def _ext_model() -> Model:
+    if "ext" not in _MODEL_CACHE:
+        _MODEL_CACHE["ext"] = Model(MODEL)
+    return _MODEL_CACHE["ext"]
+
+
+def spring_energy(q, params: Optional[dict] = None) -> float:
+    """The passive springs' energy (the ankles' return springs and the trunk pitch spring,
+    docs/walker.md) for walker parameters ``params`` (default_params() if None)."""
+    p = default_params() if params is None else params
+    q = np.asarray(q, dtype=float)
+    ankles = (int(_WM.ankle_f), int(_WM.swap_source[_WM.ankle_f]))
+    e = sum(0.5 * p["k_ankle"] * (q[j] - p["ankle_rest"]) ** 2 for j in ankles)
+    return float(e + 0.5 * p["k_trunk"] * q[int(_WM.trunk_pitch)] ** 2)
+
+
+def mechanical_energy(q, qd, params: Optional[dict] = None) -> float:
+    """Kinetic + gravitational + the springs' energy of a state, from the model's own kernels (M
+    and the COM) and the spring constants: an oracle independent of the walker's code."""
+    m = _ext_model()
+    return float(0.5 * qd @ m.mass_matrix(q) @ qd - m.total_mass * (m.gravity_vector @ m.com(q))
+                 + spring_energy(q, params))
+
+
+def true_world_kinematics(q, qd, side: int):
+    """Every named point's true-world position and velocity (npoints, 3) from the model's kernels,
+    the model world mirrored back when side == 1."""
+    m = _ext_model()
+    P = m.point_positions(q)
+    V = (m.jacobians(q) @ qd)[:, :3]
+    if side:
+        P, V = P * [1, -1, 1], V * [1, -1, 1]
+    return P, V
+
+
+def swap_continuity(q_pre, qd_pre, side_pre, q_post, qd_post, side_post) -> dict:
+    """How far the support swap moved anything: every named point's world position and velocity
+    and the mechanical energy, before against after (names trade roles, _s <-> _f), from the
+    model's kernels, not from the walker's swap map."""
+    Pa, Va = true_world_kinematics(q_pre, qd_pre, side_pre)
+    Pb, Vb = true_world_kinematics(q_post, qd_post, side_post)
+    perm = [POINTS.index(_role_swap(n)) for n in POINTS]
+    return {"position_m": float(np.max(np.abs(Pa - Pb[perm]))),
+            "velocity_mps": float(np.max(np.abs(Va - Vb[perm]))),
+            "energy_J": abs(mechanical_energy(q_pre, qd_pre) - mechanical_energy(q_post, qd_post))}
+
+
+def invariants(final: dict, swaps: list, min_foot_z: float) -> dict:
+    """The physical invariants of a run (docs/walker.md, "Invariants"), each {value, limit, ok}:
+    from the C's running extremes over every time step (floor, impulses, impacts, stops, friction)
+    and from the model's kernels at every swap (continuity)."""
+    def item(value, limit, ok):
+        return {"value": value, "limit": limit, "ok": bool(ok)}
+    cont = [swap_continuity(*s) for s in swaps]
+    worst = {k: max([c[k] for c in cont], default=0.0) for k in ("position_m", "velocity_mps", "energy_J")}
+    led = final["energy"] - final["energy0"] - (final["work_tau"] - final["work_damp"] + final["work_contact"])
+    flows = abs(final["work_tau"]) + abs(final["work_damp"]) + abs(final["work_contact"])
+    out = {
+        "floor_min_z_m": item(min_foot_z, -FLOOR_TOL, min_foot_z >= -FLOOR_TOL),
+        "swap_position_jump_m": item(worst["position_m"], SWAP_POS_TOL, worst["position_m"] <= SWAP_POS_TOL),
+        "swap_velocity_jump_mps": item(worst["velocity_mps"], SWAP_POS_TOL, worst["velocity_mps"] <= SWAP_POS_TOL),
+        "swap_energy_jump_J": item(worst["energy_J"], SWAP_ENERGY_TOL, worst["energy_J"] <= SWAP_ENERGY_TOL),
+        "impact_max_energy_added_J": item(final["max_step_contact_work"], IMPACT_TOL,
+                                          final["max_step_contact_work"] <= IMPACT_TOL),
+        "min_normal_impulse_Ns": item(final["min_normal_impulse"], PULL_TOL,
+                                      final["min_normal_impulse"] >= -PULL_TOL or
+                                      final["min_normal_impulse"] == math.inf),
+        "max_stop_overrun_rad": item(final["max_stop_overrun"], STOP_TOL, final["max_stop_overrun"] <= STOP_TOL),
+        "max_friction_ratio": item(final["max_friction_ratio"], 1.0 + FRICTION_TOL,
+                                   final["max_friction_ratio"] <= 1.0 + FRICTION_TOL),
+        # first order in h: reported with the flows it closes against, tested for convergence
+        "ledger_residual_J": item(led, None, True),
+        "ledger_flows_J": item(flows, None, True),
+        "penetration_correction_J": item(final["work_stab"], None, True),
+        "solver_unconverged_steps": item(final["solver_unconverged"], 0, final["solver_unconverged"] == 0),
+        "solver_relaxed_steps": item(final["solver_relaxed"], None, True),
+    }
+    out["all_ok"] = all(v["ok"] for v in out.values() if isinstance(v, dict))
+    return out
+
+
+# -- a run --------------------------------------------------------------------------------------------
+_DRM_MODELS: dict = {}
+
+
+def drm_model_for(phase: int) -> Optional[str]:
+    """The fixed-base model the paper's DRM uses in a support phase: the foot-flat model (17 DOF,
+    q2..q18) with the foot flat, the toe model (18 DOF, q1..q18) with the heel off; none on the
+    heel alone or with the supporting foot off the ground (docs/walker.md, "DRMSI")."""
+    return {"FLAT": "flat", "TOE": "toe"}.get(PHASES.get(int(phase)))
+
+
+def gait_drmsi(Q: np.ndarray, phases: np.ndarray, progress: bool = False, weights: str = "unit") -> np.ndarray:
+    """DRMSI (eq. 24, head position as the prior task) at walker states Q (N x nv, model-world
+    right-support coordinates): the foot-flat model in FLAT, the toe model in TOE, NaN elsewhere
+    (drm_model_for). Left support is the mirror image of right support and has the same measures,
+    so the right-support models serve both. ``weights``: the a_j of bindings.sweep.humanoid
+    (``unit``, or ``hundredfold`` = 100^rank_j: the paper's singular values scaled by 100), or
+    ``both``: an (N, 2) array, unit then hundredfold, from one evaluation."""
+    from .sweep import humanoid as HS
+    if not _DRM_MODELS:
+        _DRM_MODELS.update(flat=Model("humanoid_r_flat"), toe=Model("humanoid_r_toe"))
+    schemes = ("unit", "hundredfold") if weights == "both" else (weights,)
+    for sc in schemes:
+        HS.weight(0, sc)  # an unknown scheme fails here, before any work
+    Q = np.asarray(Q, dtype=float)
+    out = np.full((len(Q), len(schemes)), np.nan)
+    it = range(len(Q))
+    if progress:
+        try:
+            from tqdm import tqdm
+            it = tqdm(it, desc="DRMSI", unit="posture", file=sys.stderr)
+        except Exception:
+            pass
+    q1 = IDX["q1"]
+    for i in it:
+        which = drm_model_for(phases[i])
+        if which is None:
+            continue
+        q = Q[i, q1 + 1:] if which == "flat" else Q[i, q1:]
+        r = HS.measure(_DRM_MODELS[which], q, HS.DEFAULT_RTOL, "unit")
+        for c, sc in enumerate(schemes):
+            out[i, c] = HS.drmsi(r["links"], sc)
+    return out if weights == "both" else out[:, 0]
+
+
+class _Recorder:
+    """Per control period records, at most max_records of them: when full, every other one is
+    dropped and the interval doubles (memory stays bounded however long the run)."""
+
+    def __init__(self, every: int, max_records: int):
+        self.every, self.max = every, max_records
+        self.rows: dict = {}
+        self.k = 0
+
+    def due(self) -> bool:
+        return self.k % self.every == 0
+
+    def add(self, row: dict):
+        for key, v in row.items():
+            self.rows.setdefault(key, []).append(v)
+        if len(self.rows["t"]) >= self.max:
+            for key in self.rows:
+                self.rows[key] = self.rows[key][::2]
+            self.every *= 2
+
+    def arrays(self) -> dict:
+        return {k: np.array(v) for k, v in self.rows.items()}
+
+
+def _labels(phase, ds, slip_support) -> list:
+    return [state_label(p, d, s) for p, d, s in zip(phase, ds, slip_support)]
+
+
+def contact_state_stats(t: np.ndarray, labels: list, swaps: list) -> dict:
+    """Time spent in each contact state (total and as a fraction), and the typical sequence of
+    states within a step (between two swaps: the most frequent one)."""
+    if len(t) < 2:
+        return {"durations_s": {}, "fractions": {}, "step_sequences": {}}
+    dt = np.diff(t, prepend=t[0])
+    dur: dict = {}
+    for lab, d in zip(labels, dt):
+        dur[lab] = dur.get(lab, 0.0) + float(d)
+    total = sum(dur.values()) or 1.0
+    seqs: dict = {}
+    bounds = [s for s in swaps]
+    for a, b in zip(bounds, bounds[1:]):
+        idx = [i for i in range(len(t)) if a < t[i] <= b]
+        seq = []
+        for i in idx:
+            if not seq or seq[-1] != labels[i]:
+                seq.append(labels[i])
+        key = " -> ".join(seq)
+        seqs[key] = seqs.get(key, 0) + 1
+    top = dict(sorted(seqs.items(), key=lambda kv: -kv[1])[:5])
+    return {"durations_s": dur, "fractions": {k: v / total for k, v in dur.items()}, "step_sequences": top}
+
+
+# the start (docs/walker.md, "Start"): a setting from the search, like the parameters' defaults
+START = {"crouch": 0.21, "hip_f": -0.20, "knee_f": 0.72, "lean_rate": 0.0}
+
+
+def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None, progress: bool = True,
+        crouch: float = START["crouch"], hip_f: float = START["hip_f"], knee_f: float = START["knee_f"],
+        lean_rate: float = START["lean_rate"],
+        record_every: int = 1, drmsi_every: int = 10, max_records: int = MAX_RECORDS, **params) -> dict:
+    """One walk: reset at initial_posture(crouch, hip_f, knee_f) with the supporting ankle turning
+    at -lean_rate (the body leaning forward about it), step until ``steps`` swaps, a fall or
+    ``max_time``; returns {"summary": ..., "trajectory": ...} (docs/walker.md, "Outputs")."""
+    g = _number("gain", gain)
+    _in_range("gain", g, 0.0, 1e6, False, False)
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or not 1 <= steps <= MAX_STEPS:
+        raise ValueError(f"steps: expected an integer in [1, {MAX_STEPS}], got {steps!r}")
+    for name, v in (("record_every", record_every), ("max_records", max_records)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+            raise ValueError(f"{name}: expected an integer >= 1, got {v!r}")
+    if isinstance(drmsi_every, bool) or not isinstance(drmsi_every, (int, np.integer)) or drmsi_every < 0:
+        raise ValueError(f"drmsi_every: expected an integer >= 0, got {drmsi_every!r}")
+    lr = _number("lean_rate", lean_rate)
+    _in_range("lean_rate", lr, -10.0, 10.0, False, False)
+    kp = params.pop("kp", None) or [20.0, 290.0, g]
+    w = Walker(kp=kp, **params)
+    if max_time is None:
+        max_time = 3.0 * steps + 5.0
+    mt = _number("max_time", max_time)
+    _in_range("max_time", mt, 0.0, 1e6, True, False)
+    q0 = initial_posture(crouch, hip_f, knee_f)
+    qd0 = np.zeros(NV)
+    qd0[IDX["q2"]] = -lr
+    w.reset(q0, qd0)
+    head0 = w.world_points()["head"]
+    if "head_x0" not in params:  # the clock target starts at the head
+        p2 = dict(params, kp=kp, head_x0=float(head0[0]))
+        w = Walker(**p2)
+        w.reset(q0, qd0)
+    dt = w.params.dt_control
+    nper = int(math.ceil(mt / dt)) + steps + 1
+    rec = _Recorder(record_every, max_records)
+    seq, swap_t, swap_states, sections, swap_x = [], [], [], [], []
+    bar = None
+    if progress:
+        try:
+            from tqdm import tqdm
+            bar = tqdm(total=steps, unit="step", file=sys.stderr)
+        except Exception:  # tqdm missing: run quietly
+            bar = None
+    prev_side = 0
+    min_z = math.inf
+    nc = len(CONTACTS)
+    try:
+        for k in range(nper):
+            w.step()
+            s = w.state()
+            for name, t, arg in s["events"]:
+                if len(seq) < 4000:
+                    seq.append({"t": t, "event": name, "arg": CONTACTS[arg] if name in ("touchdown", "release", "slip",
+                                                                                        "stick") else
+                                (NAMES[arg] if name in ("stop", "stop_off") else arg)})
+            swapped = any(e[0] == "swap" for e in s["events"])
+            if swapped:
+                swap_t.append(s["t1"])
+                swap_states.append((s["q_pre_swap"], s["qd_pre_swap"], prev_side, s["q_swap"], s["qd_swap"],
+                                    s["side"]))
+                sections.append(poincare_section(s["q_swap"], s["qd_swap"]))
+                swap_x.append(float(s["q_swap"][ROOT[0]]))
+                if bar is not None:
+                    bar.update(1)
+            prev_side = s["side"]
+            min_z = min(min_z, s["period_min_foot_z"])
+            rec.k = k
+            if rec.due() or s["fell"] or swapped:
+                P = w.world_points()
+                sup_slip = bool(_support_bits(s["slip_mask"]))
+                rec.add({"t": s["t"], "q": s["q"], "qd": s["qd"], "side": s["side"], "phase": s["phase"],
+                         "ds": s["double_support"], "slip": int(sup_slip), "contact_mask": s["contact_mask"],
+                         "load_mask": s["load_mask"], "slip_mask": s["slip_mask"], "force": s["force"],
+                         "tau": s["tau"], "energy": s["energy"], "work_tau": s["work_tau"],
+                         "work_damp": s["work_damp"], "work_contact": s["work_contact"],
+                         "min_foot_z": s["period_min_foot_z"], "head": P["head"], "neck": P["neck"],
+                         "points": np.array([P[n] for n in w.points])})
+            if s["fell"] or s["steps"] >= steps or s["t"] >= mt - 1e-12:
+                break
+    finally:
+        if bar is not None:
+            bar.close()
+    s = w.state()
+    P = w.world_points()
+    traj = rec.arrays()
+    traj["point_names"] = np.array(w.points)
+    traj["contact_names"] = np.array(CONTACTS)
+    traj["swap_t"] = np.array(swap_t)
+    traj["swap_q"] = np.array([x[3] for x in swap_states]).reshape(-1, NV)
+    traj["swap_qd"] = np.array([x[4] for x in swap_states]).reshape(-1, NV)
+    stride = speed = step_time = step_time_sd = None
+    if len(swap_t) >= 2:
+        d = np.diff(swap_x)
+        stride = float(np.mean(d))
+        speed = float((swap_x[-1] - swap_x[0]) / (swap_t[-1] - swap_t[0]) * 3.6)
+        st_ = np.diff(swap_t)
+        step_time, step_time_sd = float(np.mean(st_)), float(np.std(st_))
+    lc_step, lc_period = poincare_limit_cycle(sections, 1e-3), 1
+    if lc_step is None:
+        lc_step, lc_period = poincare_limit_cycle(sections, 1e-3, period=2), 2
+    if lc_step is None:
+        lc_period = None
+    t = traj.get("t", np.zeros(0))
+    labels = _labels(traj.get("phase", []), traj.get("ds", []), traj.get("slip", []))
+    inv = invariants(s, swap_states, min_z)
+    ds_frac = float(np.mean(traj["ds"])) if len(t) else None
+    summary = {
+        "steps": int(s["steps"]),
+        "fell": s["fell"],
+        "fall": ({"t": s["fall_t"], "state": PHASES[s["fall_phase"]], "reason": EVENTS.get(s["fall_reason"])}
+                 if s["fell"] else None),
+        "stride_m": stride,
+        "stride_note": "forward travel of the supporting toe link per support swap (one step)",
+        "speed_kmh": speed,
+        "step_time_s": step_time,
+        "step_time_sd_s": step_time_sd,
+        "limit_cycle_step": lc_step,
+        "limit_cycle_period": lc_period,
+        "limit_cycle_test": ("max-norm difference < 1e-3 between post-swap states (q, q' without tx and the waist's "
+                             "free angle) 1 step apart (period 1), else 2 steps apart (period 2), from that step on"),
+        "limit_cycle_residual": _residual(sections, 1),
+        "limit_cycle_residual_period_2": _residual(sections, 2),
+        "contact_states": contact_state_stats(t, labels, swap_t),
+        "double_support_fraction": ds_frac,
+        "flight_time_s": s["flight_time"],
+        "state_sequence": seq,
+        "invariants": inv,
+        "solver": {k: s[k] for k in ("solver_iter_max", "solver_unconverged", "solver_relaxed", "solver_restarts",
+                                     "solver_local_fail", "solver_change_max")},
+        "energy_ledger_J": {k: s[k] for k in ("energy", "energy0", "work_tau", "work_damp", "work_contact",
+                                               "work_stab")},
+        "waist_turned_rad": float(s["q"][IDX["q4"]] + s["q"][IDX["q5"]] - s["q"][IDX["q9"]]) / 3.0,
+        "t_end": s["t"],
+        "head_end": P["head"].tolist(),
+        "head_z_mean_m": float(np.mean(traj["head"][:, 2])) if len(t) else None,
+        "knee_s_mean_rad": float(np.mean(traj["q"][:, IDX["q3"]])) if len(t) else None,
+        "drmsi_mean": None,
+        "drmsi_hundredfold_mean": None,
+        "record_every_final": rec.every,
+        "kp": list(kp),
+        "params": _params_dict(w.params),
+        "initial": {"crouch": crouch, "hip_f": hip_f, "knee_f": knee_f, "lean_rate": lr},
+    }
+    if drmsi_every > 0 and len(t):
+        idx = np.arange(0, len(t), drmsi_every)
+        traj["drmsi_t"] = t[idx]
+        both = gait_drmsi(traj["q"][idx], traj["phase"][idx], progress=progress, weights="both")
+        traj["drmsi"], traj["drmsi_hundredfold"] = both[:, 0], both[:, 1]
+        ok = np.isfinite(both[:, 0])
+        if np.any(ok):
+            summary["drmsi_mean"] = float(np.mean(both[ok, 0]))
+            summary["drmsi_hundredfold_mean"] = float(np.mean(both[ok, 1]))
+        summary["drmsi_evaluated_fraction"] = float(np.mean(ok))
+        summary["drmsi_sample_period_s"] = float(drmsi_every * dt * rec.every)
+    else:
+        traj["drmsi_t"] = np.zeros(0)
+        traj["drmsi"] = np.zeros(0)
+        traj["drmsi_hundredfold"] = np.zeros(0)
+    return {"summary": summary, "trajectory": traj}
+
+
+def write_run(out: Path, res: dict, figures: bool = True, progress: bool = False) -> list:
     """DIR/summary.json, DIR/trajectory.npz and (figures=True) the figures and animation of
     bindings.walk_figures, each written atomically."""
     from . import _io
@@ -351,95 +721,168 @@ def write_run(out: Path, res: dict, figures: bool = True, progress: bool = False
     return written
 
 
-INTEGRATORS = {"euler": 1, "rk4": 0}
-TARGETS = {"clock": 0, "step": 1}
-TARGET_NAMES = {v: k for k, v in TARGETS.items()}
+def _print_summary(s: dict) -> None:
+    fmt = lambda v, u: "n/a" if v is None else f"{v:.3f} {u}"
+    print(f"steps walked: {s['steps']}")
+    print(f"stride (one step): {fmt(s['stride_m'], 'm')} (paper: 0.43 m)   speed: {fmt(s['speed_kmh'], 'km/h')} "
+          f"(paper: 2.15 km/h)   step time: {fmt(s['step_time_s'], 's')}")
+    lc = ("none" if s["limit_cycle_step"] is None else
+          f"{s['limit_cycle_step']} (period {s['limit_cycle_period']} step{'s' if s['limit_cycle_period'] == 2 else ''})")
+    g2 = lambda v: "n/a" if v is None else f"{v:.2g}"
+    print(f"limit cycle from step: {lc} (paper: 21); the last sections differ by {g2(s['limit_cycle_residual'])}"
+          f" (1 step apart), {g2(s['limit_cycle_residual_period_2'])} (2 steps apart)")
+    cs = s["contact_states"]
+    top = sorted(cs["fractions"].items(), key=lambda kv: -kv[1])[:6]
+    print("contact states: " + ", ".join(f"{k} ({PAPER_STATE.get(k, '?')}) {100 * v:.0f} %" for k, v in top))
+    if cs["step_sequences"]:
+        seq, n = next(iter(cs["step_sequences"].items()))
+        print(f"most frequent step: {seq} ({n} of {max(s['steps'] - 1, 0)} steps)")
+    dm = s["drmsi_mean"]
+    print(f"DRMSI mean: {'n/a' if dm is None else format(dm, '.1f')} (unit weights); "
+          f"{'n/a' if s['drmsi_hundredfold_mean'] is None else format(s['drmsi_hundredfold_mean'], '.4g')} "
+          "(hundredfold: a_j = 100^rank_j)")
+    inv = s["invariants"]
+    bad = [k for k, v in inv.items() if isinstance(v, dict) and not v["ok"]]
+    print("invariants: " + ("all met" if not bad else "FAILED: " + ", ".join(bad)) +
+          f" (lowest foot point {1e3 * inv['floor_min_z_m']['value']:.3f} mm, largest swap jump "
+          f"{inv['swap_position_jump_m']['value']:.1e} m, ledger residual {inv['ledger_residual_J']['value']:.3g} J "
+          f"of {inv['ledger_flows_J']['value']:.3g} J of flows)")
+    if s["fell"]:
+        print(f"FELL at t = {s['fall']['t']:.4f} s in state {s['fall']['state']} ({s['fall']['reason']})")
+    else:
+        print("no fall")
+
+
+def _finite_float(name: str):
+    def conv(text: str) -> float:
+        try:
+            x = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name}: not a number: {text!r}") from None
+        if not math.isfinite(x):
+            raise argparse.ArgumentTypeError(f"{name}: must be finite, got {text!r}")
+        return x
+    return conv
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m bindings.walk", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     d = default_params()
-    ap.add_argument("--gain", type=float, default=1100.0, help="K_p z (lifting) gain [N/m] (paper: 1100, 950, 900)")
-    ap.add_argument("--kx", type=float, default=d["kp"][0], help="K_p x [N/m] (paper 20)")
-    ap.add_argument("--ky", type=float, default=d["kp"][1], help="K_p y [N/m] (paper 290)")
-    ap.add_argument("--steps", type=int, default=200, help="stop after this many support swaps")
+    F = _finite_float
+    ap.add_argument("--gain", type=F("--gain"), default=1100.0,
+                    help="K_p z (lifting) gain [N/m] (paper: 1100, 950, 900)")
+    ap.add_argument("--kx", type=F("--kx"), default=d["kp"][0], help="K_p x [N/m] (paper 20)")
+    ap.add_argument("--ky", type=F("--ky"), default=d["kp"][1], help="K_p y [N/m] (paper 290)")
+    ap.add_argument("--steps", type=int, default=200, help=f"stop after this many support swaps (1..{MAX_STEPS})")
     ap.add_argument("--out", type=Path, default=Path("walk_out"))
-    ap.add_argument("--max-time", type=float, default=None, help="simulated seconds at most (default 3 s/step + 5)")
-    for k, h in (("amp_f5", "tau_f5 amplitude [N m] (paper 20)"), ("amp_w11", "tau_w11 amplitude [N m] (paper 50)"),
-                 ("period", "feed-forward period [s] (paper 1.85)"), ("mu", "friction coefficient (paper 0.7)"),
-                 ("dt_control", "control period [s] (paper 3e-3)"), ("v_d", "head target speed [m/s]"),
-                 ("head_min_z", "a head below this is a fall [m]"), ("baumgarte", "double-support drift rate [1/s]"),
-                 ("strike_ahead", "heel strike counts this far in front of the supporting toe joint [m]"),
-                 ("head_y", "head target y [m]"),
-                 ("k_toe", "stiffness of the supporting toe joint's range stop [N m/rad] (0: a free toe joint, "
-                           "the model that falls; docs/walker.md)"),
-                 ("toe_min", "the supporting toe joint's range: q1 >= toe_min [rad]")):
-        ap.add_argument("--" + k.replace("_", "-"), type=float, default=d[k], dest=k, help=h)
-    ap.add_argument("--head-z", type=float, default=None, help=f"head target height [m] (default {d['head_z']})")
-    ap.add_argument("--head-x0", type=float, default=None, help="head target x at t = 0 [m] (default: the start head x)")
-    ap.add_argument("--target", choices=sorted(TARGETS), default=TARGET_NAMES[d["target_mode"]],
+    ap.add_argument("--max-time", type=F("--max-time"), default=None,
+                    help="simulated seconds at most (default 3 s a step + 5 s)")
+    real = ("amp_f5", "amp_w11", "period", "mu", "dt_control", "v_d", "head_min_z", "head_y", "target_lead", "erp",
+            "amp_f6", "period_f6", "phase_f6", "amp_f7", "phase_f7", "k_ankle", "ankle_rest", "k_trunk",
+            "solver_tol", "solver_reg")
+    helps = {"amp_f5": "tau_f5 amplitude [N m] (paper 20)", "amp_w11": "tau_w11 amplitude [N m] (paper 50)",
+             "period": "feed-forward period [s] (paper 1.85)", "mu": "friction coefficient (paper 0.7)",
+             "dt_control": "control period [s] (paper 3e-3)", "v_d": "head target speed [m/s]",
+             "head_min_z": "a head below this is a fall [m]", "head_y": "head target y [m]",
+             "target_lead": "step target: its lead over the head at each swap [m]",
+             "erp": "fraction of a penetration removed per time step, in [0, 1)",
+             "amp_f6": "swing-knee torque amplitude [N m] (a clearance candidate; 0 = off)",
+             "period_f6": "its period [s]", "phase_f6": "its phase [rad]",
+             "amp_f7": "swing-ankle torque amplitude [N m] (0 = off)", "phase_f7": "its phase [rad]",
+             "k_ankle": "return spring on both ankles [N m/rad] (0 = off)", "ankle_rest": "its rest angle [rad]",
+             "k_trunk": "spring on the trunk pitch joint q9 [N m/rad] (0 = off)",
+             "solver_tol": "contact solver: velocity tolerance [m/s]",
+             "solver_reg": "contact solver: relative regularisation of W's diagonal"}
+    for k in real:
+        ap.add_argument("--" + k.replace("_", "-"), type=F("--" + k.replace("_", "-")), default=d[k], dest=k,
+                        help=helps[k] + f" (default {d[k]:g})")
+    ap.add_argument("--substeps", type=int, default=d["substeps"], help="time steps per control period")
+    ap.add_argument("--head-z", type=F("--head-z"), default=None, help=f"head target height [m] (default {d['head_z']})")
+    ap.add_argument("--head-x0", type=F("--head-x0"), default=None,
+                    help="clock target: x at t = 0 [m] (default: the start head x)")
+    ap.add_argument("--target", choices=sorted(TARGETS), default="step",
                     help="head target x_d: step = restarted at each swap, target_lead ahead of the head, moving at "
-                         "v_d (default); clock = head_x0 + v_d t, the previous version's")
-    ap.add_argument("--target-lead", type=float, default=d["target_lead"],
-                    help="step target: its lead over the head at each swap [m]")
+                         "v_d (default); clock = head_x0 + v_d t")
+    ap.add_argument("--swap-rule", choices=sorted(SWAP_RULES), default=[k for k, v in SWAP_RULES.items()
+                                                                         if v == d["swap_rule"]][0],
+                    help="when the support passes to the landing foot (docs/walker.md)")
     ap.add_argument("--resync", action=argparse.BooleanOptionalAction, default=bool(d["resync_at_swap"]),
-                    help="end the control period at each support swap, so the 3 ms sampling restarts at t1 "
-                         "(default); --no-resync keeps one 3 ms grid from t = 0 (the previous version)")
-    ap.add_argument("--integrator", choices=sorted(INTEGRATORS), default="euler",
-                    help="euler: semi-implicit, damping implicit (default); rk4: classical, needs --substeps 40")
-    ap.add_argument("--substeps", type=int, default=d["substeps"], help="integrator steps per control period")
-    ap.add_argument("--crouch", type=float, default=0.15, help="initial crouch a: q2 = -a, q3 = 2a, q4 = a [rad]")
-    ap.add_argument("--hip-f", type=float, default=-0.3, help="initial floating hip q5 [rad]")
-    ap.add_argument("--knee-f", type=float, default=0.5, help="initial floating knee q6 [rad]")
+                    help="end the control period at each support swap, so the 3 ms sampling restarts at t1")
+    ap.add_argument("--toe-min", type=F("--toe-min"), default=d["lower"]["q1"],
+                    help="the toe joints' lower stop (heel lifted) [rad]")
+    ap.add_argument("--no-limits", action="store_true", help="no joint stops at all")
+    ap.add_argument("--fault", choices=sorted(FAULTS), default="none",
+                    help="tests only: a deliberately broken simulator (the invariants must catch it)")
+    ap.add_argument("--crouch", type=F("--crouch"), default=START["crouch"],
+                    help=f"initial crouch a: q2 = -a, q3 = 2a, q4 = a [rad] (default {START['crouch']})")
+    ap.add_argument("--hip-f", type=F("--hip-f"), default=START["hip_f"],
+                    help=f"initial floating hip q5 [rad] (default {START['hip_f']})")
+    ap.add_argument("--knee-f", type=F("--knee-f"), default=START["knee_f"],
+                    help=f"initial floating knee q6 [rad] (default {START['knee_f']})")
+    ap.add_argument("--lean-rate", type=F("--lean-rate"), default=START["lean_rate"],
+                    help="initial forward lean rate about the supporting ankle [rad/s]")
+    ap.add_argument("--from-search", type=Path, default=None,
+                    help="start from a search's best.json (bindings.walk_search): its parameters, overridable")
     ap.add_argument("--record-every", type=int, default=1,
-                    help="keep every Nth control period in trajectory.npz (1: all, ~26 MB for 200 steps)")
-    ap.add_argument("--drmsi-every", type=int, default=10,
-                    help="DRMSI sampled every N recorded periods (0: none)")
+                    help="keep every Nth control period in trajectory.npz (memory is bounded either way)")
+    ap.add_argument("--drmsi-every", type=int, default=10, help="DRMSI sampled every N recorded periods (0: none)")
     ap.add_argument("--no-figures", action="store_true", help="summary and trajectory only")
     ap.add_argument("--no-progress", action="store_true")
     a = ap.parse_args(argv)
-    if a.steps < 1:
-        ap.error("--steps: need at least 1")
+    if not 1 <= a.steps <= MAX_STEPS:
+        ap.error(f"--steps: need an integer in [1, {MAX_STEPS}], got {a.steps}")
     if a.drmsi_every < 0:
         ap.error("--drmsi-every: need >= 0")
     if a.record_every < 1:
         ap.error("--record-every: need >= 1")
-    params = {k: getattr(a, k) for k in ("amp_f5", "amp_w11", "period", "mu", "dt_control", "v_d", "head_min_z",
-                                         "baumgarte", "substeps", "strike_ahead", "head_y", "k_toe", "toe_min")}
-    params["integrator"] = INTEGRATORS[a.integrator]
-    params["target_mode"] = TARGETS[a.target]
-    params["target_lead"] = a.target_lead
+    if a.max_time is not None and not 0 < a.max_time <= 1e6:
+        ap.error(f"--max-time: need a number in (0, 1e6], got {a.max_time}")
+    params = {k: getattr(a, k) for k in real}
+    params["substeps"] = a.substeps
+    params["target_mode"] = a.target
+    params["swap_rule"] = a.swap_rule
     params["resync_at_swap"] = int(a.resync)
+    params["limits"] = 0 if a.no_limits else 1
+    params["lower"] = {"q1": a.toe_min, "q8": a.toe_min}
+    params["fault"] = a.fault
     for k in ("head_z", "head_x0"):
         if getattr(a, k) is not None:
             params[k] = getattr(a, k)
+    init = {"crouch": a.crouch, "hip_f": a.hip_f, "knee_f": a.knee_f, "lean_rate": a.lean_rate}
+    if a.from_search is not None:
+        import json
+        try:
+            found = json.loads(a.from_search.read_text())["run_kwargs"]
+        except (OSError, ValueError, KeyError) as exc:
+            ap.error(f"--from-search: cannot read a search result from {a.from_search}: {exc}")
+        given = {x.split("=")[0].lstrip("-").replace("-", "_") for x in (argv if argv is not None else sys.argv[1:])
+                 if x.startswith("--")}
+        for k, v in found.items():
+            if k == "gain" or k in given:
+                continue
+            (init if k in init else params)[k] = v
+    from . import _io
     try:
-        res = run(gain=a.gain, steps=a.steps, max_time=a.max_time, progress=not a.no_progress, crouch=a.crouch,
-                  hip_f=a.hip_f, knee_f=a.knee_f, kp=[a.kx, a.ky, a.gain], drmsi_every=a.drmsi_every,
-                  record_every=a.record_every, **params)
+        _io.check_writable(a.out)
+    except OSError as exc:
+        print(f"walk: --out {a.out}: {exc}", file=sys.stderr)
+        return 2
+    try:
+        res = run(gain=a.gain, steps=a.steps, max_time=a.max_time, progress=not a.no_progress,
+                  kp=[a.kx, a.ky, a.gain], drmsi_every=a.drmsi_every, record_every=a.record_every, **init, **params)
     except (DrmError, ValueError) as exc:
         print(f"walk: {exc}", file=sys.stderr)
         return 2
     s = res["summary"]
-    written = write_run(a.out, res, figures=not a.no_figures, progress=not a.no_progress)
-    fmt = lambda v, u: "n/a" if v is None else f"{v:.3f} {u}"
-    print(f"steps walked: {s['steps']}")
-    print(f"stride: {fmt(s['stride_m'], 'm')} (paper 0.43 m)   speed: {fmt(s['speed_kmh'], 'km/h')} (paper 2.15 km/h)")
-    lc = ("none" if s["limit_cycle_step"] is None else
-          f"{s['limit_cycle_step']} (period {s['limit_cycle_period']} step{'s' if s['limit_cycle_period'] == 2 else ''})")
-    g2 = lambda v: "n/a" if v is None else f"{v:.2g}"
-    print(f"limit cycle from step: {lc} (paper: 21); the last sections differ by {g2(s['limit_cycle_residual'])}"
-          f" (1 step apart), {g2(s['limit_cycle_residual_period_2'])} (2 steps apart)")
-    print(f"DRMSI mean: {fmt(s['drmsi_mean'], '').strip()} (unit weights); "
-          f"{'n/a' if s['drmsi_hundredfold_mean'] is None else format(s['drmsi_hundredfold_mean'], '.4g')} "
-          "(hundredfold: a_j = 100^rank_j)")
-    if s["fell"]:
-        print(f"FELL at t = {s['fall']['t']:.4f} s in state {s['fall']['state']} ({s['fall']['reason']})")
-    else:
-        print("no fall")
+    try:
+        written = write_run(a.out, res, figures=not a.no_figures, progress=not a.no_progress)
+    except OSError as exc:
+        print(f"walk: writing {a.out}: {exc}", file=sys.stderr)
+        return 2
+    _print_summary(s)
     print(f"wrote {len(written)} files under {a.out}")
-    return 0
+    return 0 if s["invariants"]["all_ok"] else 3
 
 
 if __name__ == "__main__":

@@ -8,19 +8,21 @@ Figs. 11-16 (Kobayashi et al., Section V), and a comparison across lifting gains
 ``write_figures(out_dir, traj, summary)`` writes, into ``out_dir``:
 
 ``fig11_states.png``
-    Contact-state transitions over one step (paper Fig. 11): the state (FLAT, TOE, SLIP_FLAT,
-    SLIP_TOE and their ``+HEEL`` double-support variants; the paper's state numbers in brackets)
-    at every 3 ms control period against time, with the events of ``summary["state_sequence"]``
-    marked. The step is the last complete one (between the last two ``swap`` events); with fewer
-    than two swaps the whole run is shown, with a note.
+    Contact-state transitions over one step (paper Fig. 11): the supporting foot's state (FLAT,
+    TOE, HEEL, AIR; ``+DS`` in double support, ``+SLIP`` while it slides; the paper's numerals in
+    brackets, bindings.walk.PAPER_STATE) at every recorded control period against time; heel
+    strikes (solid), the support swap (dashed) and slips (dotted) marked, double support shaded.
+    The step is the last complete one (between the last two swaps); with fewer than two swaps the
+    whole run is shown, with a note.
 ``fig12_neck_3d.png``
     The neck trajectory in 3-D (paper Fig. 12), coloured by support side, heel strikes marked. x is
     shown relative to the mean forward progress (x - x0 - v t, a least-squares line), so a gait
-    limit cycle shows as a closed loop. If a limit cycle was detected (``limit_cycle_step``),
-    only the motion from that step on is drawn (the paper drops the transient); else all of it.
+    limit cycle shows as a closed loop. Drawn from the limit-cycle step (``limit_cycle_step``) if
+    one was detected, else after the paper's transient (steps 0-20) when there are more steps.
 ``fig13_neck_planes.png``
     The neck trajectory in planes (paper Fig. 13): x-z (true x, the path), x-z with x relative to
-    the fitted forward progress, y-z (the roll sway), and x-y seen from above.
+    the fitted forward progress, y-z (the roll sway), and x-y seen from above; the transient faint,
+    the periods with the supporting foot slipping marked.
 ``fig14_filmstrip.png``
     A film strip (paper Fig. 14): stick figures at ~10 instants over the step of Fig. 11, side
     view (x-z) above and front view (y-z) below, each with the DRM ellipsoids (DRMEs) of its links
@@ -44,9 +46,10 @@ Figs. 11-16 (Kobayashi et al., Section V), and a comparison across lifting gains
     (frames are dropped if needed). ``walk.gif`` as well if ``gif=True``.
 
 ``write_comparison(out_dir, runs)`` (runs: gain label -> (traj, summary)) writes
-``drmsi_gains.png`` (DRMSI against time and against step phase for every gain, paper Figs. 15/16)
-and ``neck_gains.png`` (neck height against time and against x: a lower lifting gain walks more
-crouched).
+``drmsi_gains.png`` (DRMSI against time and against step phase for every gain, paper Figs. 15/16),
+``neck_gains.png`` (neck height against time and against x: a lower lifting gain walks more
+crouched) and ``fig14_gains.png`` (paper Fig. 14 (a)-(c): each gain's last complete step with its
+DRMEs, one row a gain, one drawing scale).
 
 From saved files: ``python -m bindings.walk_figures RUN_DIR [OUT_DIR]`` (RUN_DIR written by
 ``python -m bindings.walk --out RUN_DIR``).
@@ -55,12 +58,15 @@ A figure whose data are missing (a run that fell before its first step, no DRMSI
 trajectory) is still drawn, with a note saying why it is empty or what is shown instead.
 
 World placement of the DRMEs. ``measure()`` works on the support-rooted right-support models
-(humanoid_r_flat, 17 DOF, q = q_ext[4:]; humanoid_r_toe, 18 DOF, q = q_ext[3:]); their frame is
-the walker's *model world* translated by the root (tx, ty, tz): p_model_world = p_model + q_ext[:3]
-(no rotation). The model world is the true world reflected in y when side == 1 (left support), so
-p_world = diag(1, -1, 1) p_model_world and an ellipsoid's A matrix (rows x, y, z) maps the same
-way. ``model_to_world`` does this; tests/test_walk_figures.py checks it against the recorded
-``traj["points"]``.
+(humanoid_r_flat, 17 DOF, q2..q18, with the foot flat; humanoid_r_toe, 18 DOF, q1..q18, with the
+heel off; none in the other phases); their frame is the supporting toe link at q = 0, which the
+walker's state moves (the toe model's base is the supporting toe link, posed by the root tx, ty,
+tz, ry; the flat model's is the supporting foot, posed by the root and q1):
+p_model_world = p + R (p_model - o), (R, p) the base link's pose and o its origin at q = 0. The
+model world is the true world reflected in y when side == 1 (left support), so p_world =
+diag(1, -1, 1) p_model_world and an ellipsoid's A matrix (rows x, y, z) is turned by R and mapped
+the same way. ``model_to_world`` does this; tests/test_walk_figures.py checks it
+against the recorded ``traj["points"]``.
 """
 from __future__ import annotations
 
@@ -79,21 +85,20 @@ import numpy as np  # noqa: E402
 from . import _io  # noqa: E402
 from .sweep import humanoid as HS  # noqa: E402
 
-# the same codes as bindings.walk.MODES (kept here so figures can be drawn from saved files alone)
-MODES = {0: "FLAT", 1: "TOE", 2: "SLIP_FLAT", 3: "SLIP_TOE"}
-# state index = mode + 4 * double_support; the paper's state numbers (docs/walker.md)
-STATE_NAMES = [MODES[m] + ("+HEEL" if ds else "") for ds in (0, 1) for m in range(4)]
-PAPER_STATE = {"FLAT": "II", "TOE": "III", "SLIP_FLAT": "IV", "SLIP_TOE": "IV'",
-               "FLAT+HEEL": "VI", "TOE+HEEL": "VI'", "SLIP_FLAT+HEEL": "VI, slip", "SLIP_TOE+HEEL": "VI', slip"}
-STATE_COLOR = ["tab:green", "tab:blue", "tab:orange", "tab:red",
-               "darkgreen", "navy", "chocolate", "darkred"]
+from . import walk as W  # noqa: E402
+
+# contact-state labels (bindings.walk.state_label): the supporting foot's phase, "+DS" in double
+# support, "+SLIP" while a loaded supporting contact slides; their index is STATE_NAMES'
+STATE_NAMES = [W.state_label(ph, ds, sl) for ph in sorted(W.PHASES) for ds in (0, 1) for sl in (0, 1)]
+PAPER_STATE = {k: W.PAPER_STATE.get(k, "?") for k in STATE_NAMES}
+_PHASE_COLOR = {"FLAT": "tab:green", "TOE": "tab:blue", "HEEL": "tab:orange", "AIR": "tab:red"}
+STATE_COLOR = [_PHASE_COLOR[n.split("+")[0]] for n in STATE_NAMES]
 SIDE_NAME = {0: "right", 1: "left"}
 SIDE_COLOR = {0: "tab:blue", 1: "tab:orange"}
 EVENT_STYLE = {  # event -> (marker colour, short label)
-    "toe_off": ("tab:blue", "toe-off"), "heel_down": ("tab:green", "heel down"), "slip": ("tab:red", "slip"),
-    "stick": ("tab:purple", "stick"), "heel_strike": ("k", "heel strike"), "swap": ("0.3", "swap"),
-    "heel_lift": ("tab:brown", "heel lift"), "liftoff": ("crimson", "lift-off"),
-    "collapse": ("crimson", "collapse"), "failure": ("crimson", "failure"), "ds_unload": ("tab:olive", "ds unload"),
+    "heel_strike": ("k", "heel strike"), "swap": ("0.3", "swap"), "slip": ("tab:red", "slip"),
+    "stick": ("tab:purple", "stick"), "liftoff": ("tab:brown", "trailing foot off"), "flight": ("crimson", "flight"),
+    "collapse": ("crimson", "collapse"), "failure": ("crimson", "failure"),
 }
 MODEL_NAMES = {"flat": "humanoid_r_flat", "toe": "humanoid_r_toe"}
 # points drawn with their DRMEs in the film strip (every link of the paper's DRMSI) and animation
@@ -101,6 +106,7 @@ FILM_POINTS = tuple(p for _, p in HS.LINK_TIPS.values())
 ANIM_POINTS = ("knee_s", "hip_s", "thorax", "neck", "knee_f", "ankle_f")
 EXTRA_POINTS = ("hand_tip_s", "hand_tip_f", "head_top")  # drawing-only points from measure()
 MIRROR = np.array([1.0, -1.0, 1.0])
+ROOT_ORIGIN = np.array([W._WM.root_origin[i] for i in range(3)])
 HTML_LIMIT_MB = 15.0
 
 _MODELS: dict = {}
@@ -114,52 +120,88 @@ def _models() -> dict:
     return _MODELS
 
 
-def model_to_world(p, q_ext, side: int) -> np.ndarray:
-    """True-world position(s) of point(s) ``p`` (..., 3) given in the support-rooted model frame of
-    measure(), at walker state q_ext (21,) with support ``side`` (0 right, 1 left)."""
-    w = np.asarray(p, dtype=float) + np.asarray(q_ext, dtype=float)[:3]
+_EXT: dict = {}
+
+
+def _root_pose(q_ext, which: str = "toe") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(R, p, o): the base link of the support-rooted model ``which`` ("toe": the supporting toe
+    link; "flat": the supporting foot) at walker state q_ext: its rotation R and origin p in the
+    model world, and its origin o at q = 0. A point x of that model (whose world is the base link
+    at q = 0) is at p + R (x - o)."""
+    q_ext = np.asarray(q_ext, dtype=float)
+    o = ROOT_ORIGIN
+    if which == "toe":
+        a = q_ext[W.ROOT[3]]
+        c, s_ = np.cos(a), np.sin(a)
+        R = np.array([[c, 0.0, s_], [0.0, 1.0, 0.0], [-s_, 0.0, c]])
+        return R, o + q_ext[W.ROOT[:3]], o
+    if "ext" not in _EXT:
+        from .api import Model
+        _EXT["ext"] = Model(W.MODEL)
+    T = _EXT["ext"].link_poses(q_ext)[W.IDX["q1"]]  # the supporting foot: the toe joint's child
+    return T[:3, :3], T[:3, 3], o
+
+
+def model_to_world(p, q_ext, side: int, which: str = "toe") -> np.ndarray:
+    """True-world position(s) of point(s) ``p`` (..., 3) given in the frame of the support-rooted
+    model ``which`` ("toe" or "flat", as measure_row chose), at walker state q_ext (nv,) with
+    support ``side`` (0 right, 1 left)."""
+    R, org, o = _root_pose(q_ext, which)
+    w = org + (np.asarray(p, dtype=float) - o) @ R.T
     return w * MIRROR if side else w
 
 
-def matrix_to_world(A, side: int) -> np.ndarray:
+def matrix_to_world(A, side: int, q_ext=None, which: str = "toe") -> np.ndarray:
     """An ellipsoid's matrix A (3 x n, rows x y z of the model frame) in the true world."""
     A = np.asarray(A, dtype=float)
+    if q_ext is not None:
+        A = _root_pose(q_ext, which)[0] @ A
     return A * MIRROR[:, None] if side else A.copy()
 
 
-def measure_row(q_ext, mode: int) -> dict:
-    """bindings.sweep.humanoid.measure() at one walker state: the foot-flat model (17 DOF) in FLAT
-    and SLIP_FLAT, the toe model (18 DOF) in TOE and SLIP_TOE; DEFAULT_RTOL, unit weights."""
+def measure_row(q_ext, phase: int) -> Optional[dict]:
+    """bindings.sweep.humanoid.measure() at one walker state with the model walk.drm_model_for
+    gives the phase (the foot-flat model with the foot flat, the toe model with the heel off;
+    None on the heel alone or in the air); DEFAULT_RTOL, unit weights."""
     from .api import DEFAULT_RTOL
+    which = W.drm_model_for(phase)
+    if which is None:
+        return None
     m = _models()
     q_ext = np.asarray(q_ext, dtype=float)
-    if int(mode) in (0, 2):
-        return HS.measure(m["flat"], q_ext[4:], DEFAULT_RTOL, "unit")
-    return HS.measure(m["toe"], q_ext[3:], DEFAULT_RTOL, "unit")
+    q1 = W.IDX["q1"]
+    return HS.measure(m[which], q_ext[q1 + 1:] if which == "flat" else q_ext[q1:], DEFAULT_RTOL, "unit")
 
 
 def frame_geometry(traj: dict, i: int, points=FILM_POINTS) -> dict:
     """Everything needed to draw row i: true-world positions of all points (the recorded ones plus
     hand tips and head top), and for every point in ``points`` its DRME (world centre, world A,
     rank, largest semi-axis); the DRMSI; an error string if the DRM could not be evaluated."""
-    q, mode, side = traj["q"][i], int(traj["mode"][i]), int(_side(traj)[i])
+    q, phase, side = traj["q"][i], int(traj["phase"][i]), int(_side(traj)[i])
     names = [str(n) for n in traj["point_names"]]
     P = {n: np.asarray(traj["points"][i][k], dtype=float) for k, n in enumerate(names)}
+    ds = int(_get(traj, "ds", np.zeros(_n(traj), int))[i])
+    slip = int(_get(traj, "slip", np.zeros(_n(traj), int))[i])
     out = {"P": P, "ell": {}, "drmsi": float("nan"), "error": None, "t": float(traj["t"][i]),
-           "mode": mode, "ds": int(_get(traj, "ds", np.zeros(len(traj["t"]), int))[i]), "side": side}
+           "phase": phase, "ds": ds, "slip": slip, "state": W.state_label(phase, ds, slip), "side": side}
     try:
-        r = measure_row(q, mode)
+        r = measure_row(q, phase)
     except Exception as exc:  # a singular or non-finite state (e.g. at a failure): stick figure only
         out["error"] = f"{type(exc).__name__}: {exc}"
         return out
+    if r is None:
+        out["error"] = f"no DRM in {W.PHASES[phase]} (the paper's DRM needs the foot flat or the toe on the ground)"
+        return out
+    which = W.drm_model_for(phase)
     for n in EXTRA_POINTS:
         if n in r["positions"]:
-            P[n] = model_to_world(r["positions"][n], q, side)
+            P[n] = model_to_world(r["positions"][n], q, side, which)
     for p in points:
         d = r["points"].get(p)
         if d is None:
             continue
-        out["ell"][p] = {"c": model_to_world(d["position"], q, side), "A": matrix_to_world(d["matrix"], side),
+        out["ell"][p] = {"c": model_to_world(d["position"], q, side, which),
+                         "A": matrix_to_world(d["matrix"], side, q, which),
                          "rank": int(d["rank"]), "s1": float(d["singular_values"][0]) if d["rank"] else 0.0}
     out["drmsi"] = float(r["drmsi"])
     return out
@@ -179,16 +221,29 @@ def _n(traj: dict) -> int:
 
 
 def state_index(traj: dict) -> np.ndarray:
-    """Per row: mode + 4 * double_support, an index into STATE_NAMES."""
+    """Per row: the index of its contact state in STATE_NAMES."""
     n = _n(traj)
-    mode = _get(traj, "mode", np.zeros(n, int)).astype(int)
-    ds = _get(traj, "ds", np.zeros(n, int)).astype(int)
-    return mode + 4 * (ds != 0)
+    ph = _get(traj, "phase", np.zeros(n, int)).astype(int)
+    ds = (_get(traj, "ds", np.zeros(n, int)) != 0).astype(int)
+    sl = (_get(traj, "slip", np.zeros(n, int)) != 0).astype(int)
+    order = sorted(W.PHASES)
+    return np.array([order.index(p) for p in ph], dtype=int) * 4 + ds * 2 + sl if n else np.zeros(0, int)
 
 
 def events(summary: dict, name: Optional[str] = None) -> list:
-    seq = summary.get("state_sequence") or []
-    return [e for e in seq if name is None or e.get("event") == name]
+    """The run's events (summary["state_sequence"]) with the ones the figures mark renamed: a
+    floating heel's touchdown is a heel strike, the floating foot's last release (no contact of
+    it loaded after) is the trailing foot's lift-off."""
+    out = []
+    for e in summary.get("state_sequence") or []:
+        ev = dict(e)
+        if ev.get("event") == "touchdown" and ev.get("arg") == "heel_f":
+            ev["event"] = "heel_strike"
+        elif ev.get("event") == "release" and str(ev.get("arg", "")).endswith("_f"):
+            ev["event"] = "release_f"
+        if name is None or ev.get("event") == name:
+            out.append(ev)
+    return out
 
 
 def swap_times(traj: dict, summary: dict) -> np.ndarray:
@@ -279,35 +334,45 @@ def _by_side(x: np.ndarray, side: np.ndarray, s: int) -> np.ndarray:
 
 # -- Fig. 11: states --------------------------------------------------------------------------------
 def fig_states(path: Path, traj: dict, summary: dict, written: list, dpi: int = 120) -> None:
+    """The contact state at every recorded period over one step, with the paper's state numerals;
+    heel strikes, double support (shaded), the support swap and slips are marked apart."""
     t = np.asarray(traj.get("t", []), dtype=float)
     fig, ax = plt.subplots(figsize=(11.5, 4.8), layout="constrained")
     t0, t1, complete, label = select_step(traj, summary)
-    ax.set_yticks(range(len(STATE_NAMES)), [f"{s} ({PAPER_STATE[s]})" for s in STATE_NAMES])
-    ax.set_ylim(-0.6, len(STATE_NAMES) - 0.4)
     ax.set_xlabel("time t [s]")
-    ax.set_ylabel("contact state (paper's number)")
+    ax.set_ylabel("contact state of the supporting foot\n(the paper's numeral)")
     ax.grid(alpha=0.3)
     note = []
     if len(t):
         idx = _rows_between(t, t0, t1)
         st = state_index(traj)
+        present = sorted(set(st[idx].tolist())) or [0]
+        ypos = {k: n for n, k in enumerate(present)}
+        ax.set_yticks(range(len(present)), [f"{STATE_NAMES[k]} ({PAPER_STATE[STATE_NAMES[k]]})" for k in present])
+        ax.set_ylim(-0.6, len(present) - 0.4)
+        y = np.array([ypos[k] for k in st[idx]])
         side = _side(traj)
-        ax.step(t[idx], st[idx], where="post", color="0.6", lw=1.0, zorder=1)
-        for s in (0, 1):
-            k = idx[side[idx] == s]
-            if len(k):
-                ax.plot(t[k], st[k], "o", ms=3.0, color=SIDE_COLOR[s], label=f"{SIDE_NAME[s]} foot supporting",
+        ax.step(t[idx], y, where="post", color="0.6", lw=1.0, zorder=1)
+        for sd in (0, 1):
+            m = side[idx] == sd
+            if np.any(m):
+                ax.plot(t[idx][m], y[m], "o", ms=3.0, color=SIDE_COLOR[sd], label=f"{SIDE_NAME[sd]} foot supporting",
                         zorder=2)
+        ds = _get(traj, "ds", np.zeros(len(t), int))[idx] != 0
+        if np.any(ds):
+            ax.fill_between(t[idx], 0, 1, where=ds, step="post", transform=ax.get_xaxis_transform(), color="gold",
+                            alpha=0.25, lw=0, label="double support")
         seen = set()
         for e in events(summary):
             te = float(e["t"])
-            if not (t0 - 1e-9 <= te <= t1 + 1e-9):
+            if not (t0 - 1e-9 <= te <= t1 + 1e-9) or e["event"] not in EVENT_STYLE:
                 continue
-            c, lab = EVENT_STYLE.get(e["event"], ("0.4", e["event"]))
-            ax.axvline(te, color=c, ls=":", lw=1.0, zorder=0, label=lab if lab not in seen else None)
+            if e["event"] in ("slip", "stick") and not str(e.get("arg", "")).endswith("_s"):
+                continue  # the supporting foot's slips only
+            c, lab = EVENT_STYLE[e["event"]]
+            ls = {"heel_strike": "-", "swap": "--"}.get(e["event"], ":")
+            ax.axvline(te, color=c, ls=ls, lw=1.2 if ls != ":" else 0.9, zorder=0, label=lab if lab not in seen else None)
             seen.add(lab)
-            ax.annotate(lab, (te, 1.0), xycoords=("data", "axes fraction"), rotation=90, fontsize=7, color=c,
-                        ha="right", va="top")
         ax.set_xlim(t0 - 0.01 * max(t1 - t0, 0.1), t1 + 0.01 * max(t1 - t0, 0.1))
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, framealpha=0.9, title="support, events",
                   title_fontsize=8)
@@ -319,22 +384,30 @@ def fig_states(path: Path, traj: dict, summary: dict, written: list, dpi: int = 
     if fn:
         note.append(fn)
     _note(ax, "\n".join(note), "below" if len(t) else "center")
-    ax.set_title(f"Contact-state transitions over one step ({label}, t = {t0:.3f}-{t1:.3f} s)\n"
-                 f"{_title_run(summary)}; one marker per 3 ms control period", fontsize=10)
+    ax.set_title(f"Contact-state transitions over one step (paper Fig. 11; {label}, t = {t0:.3f}-{t1:.3f} s)\n"
+                 f"{_title_run(summary)}; one marker per recorded control period", fontsize=10)
     _save(fig, path, written, dpi)
 
 
 # -- Figs. 12, 13: neck ----------------------------------------------------------------------------
+TRANSIENT_STEPS = 20  # the paper's Figs. 12-13 leave out steps 0-20
+
+
 def _neck_window(traj: dict, summary: dict) -> tuple[np.ndarray, str]:
-    """Rows for Fig. 12: from the limit-cycle step on if one was found, else all."""
+    """Rows for Figs. 12-13 without the transient: from the limit-cycle step on if one was
+    found, else after the paper's transient (steps 0-20) if the run is longer, else all."""
     n = _n(traj)
     k = summary.get("limit_cycle_step")
     sw = swap_times(traj, summary)
+    t = np.asarray(traj.get("t", []), dtype=float)
     if k is not None and 0 < int(k) <= len(sw):
-        t = np.asarray(traj["t"], dtype=float)
         ts = sw[int(k) - 1]
         return np.flatnonzero(t >= ts), f"from step {int(k)} (limit cycle reached, t >= {ts:.2f} s)"
-    return np.arange(n), "whole run (no limit cycle detected)"
+    if len(sw) > TRANSIENT_STEPS + 1:
+        ts = sw[TRANSIENT_STEPS]
+        return np.flatnonzero(t >= ts), (f"after the transient (steps 0-{TRANSIENT_STEPS} left out, as the paper; "
+                                         f"t >= {ts:.2f} s; no limit cycle detected)")
+    return np.arange(n), "whole run (no limit cycle detected, too few steps to leave out a transient)"
 
 
 def _heel_strikes(traj: dict, summary: dict, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -406,14 +479,32 @@ def fig_neck_planes(path: Path, traj: dict, summary: dict, written: list, dpi: i
         side = _side(traj)
         x0, v = _forward_fit(t, neck[:, 0])
         xr = neck[:, 0] - (x0 + v * t)
+        rows, which = _neck_window(traj, summary)
+        keep = np.zeros(n, bool)
+        keep[rows] = True
+        if not np.all(keep):  # the transient, drawn faint
+            kw = dict(color="0.75", lw=0.8, label=f"transient (steps 0-{TRANSIENT_STEPS})")
+            tr = np.where(~keep, 1.0, np.nan)
+            a_xz.plot(neck[:, 0] * tr, neck[:, 2], **kw)
+            a_rz.plot(xr * tr, neck[:, 2], **kw)
+            a_yz.plot(neck[:, 1] * tr, neck[:, 2], **kw)
+            a_xy.plot(neck[:, 0] * tr, neck[:, 1], **kw)
         for s in (0, 1):
-            if not np.any(side == s):
+            if not np.any(side[keep] == s):
                 continue
             kw = dict(color=SIDE_COLOR[s], lw=1.0, label=f"{SIDE_NAME[s]} leg supporting")
-            a_xz.plot(_by_side(neck[:, 0], side, s), neck[:, 2], **kw)
-            a_rz.plot(_by_side(xr, side, s), neck[:, 2], **kw)
-            a_yz.plot(_by_side(neck[:, 1], side, s), neck[:, 2], **kw)
-            a_xy.plot(_by_side(neck[:, 0], side, s), neck[:, 1], **kw)
+            sel = np.where(keep, 1.0, np.nan)
+            a_xz.plot(_by_side(neck[:, 0], side, s) * sel, neck[:, 2], **kw)
+            a_rz.plot(_by_side(xr, side, s) * sel, neck[:, 2], **kw)
+            a_yz.plot(_by_side(neck[:, 1], side, s) * sel, neck[:, 2], **kw)
+            a_xy.plot(_by_side(neck[:, 0], side, s) * sel, neck[:, 1], **kw)
+        slip = (_get(traj, "slip", np.zeros(n, int)) != 0) & keep
+        if np.any(slip):
+            kw = dict(marker=".", color="tab:red", ls="none", ms=3, label="supporting foot slipping")
+            a_xz.plot(neck[slip, 0], neck[slip, 2], **kw)
+            a_rz.plot(xr[slip], neck[slip, 2], **kw)
+            a_yz.plot(neck[slip, 1], neck[slip, 2], **kw)
+            a_xy.plot(neck[slip, 0], neck[slip, 1], **kw)
         hs, P = _heel_strikes(traj, summary, np.arange(n))
         if len(hs):
             kw = dict(marker="v", color="k", ls="none", ms=5, label="heel strike")
@@ -431,7 +522,8 @@ def fig_neck_planes(path: Path, traj: dict, summary: dict, written: list, dpi: i
     else:
         for ax in axes.flat:
             _note(ax, "empty trajectory: no neck positions" + (f"\n{fn}" if fn else ""))
-    fig.suptitle(f"Neck trajectory in planes (paper Fig. 13), true world; {_title_run(summary)}", fontsize=11)
+    fig.suptitle(f"Neck trajectory in planes (paper Fig. 13), true world; {_title_run(summary)}"
+                 + (f"\n{which}" if n else ""), fontsize=11)
     _save(fig, path, written, dpi)
 
 
@@ -513,7 +605,7 @@ def fig_filmstrip(path: Path, traj: dict, summary: dict, written: list, frames: 
             if c == 0:
                 ax.set_ylabel(("side view (x-z)" if r == 0 else "front view (y-z)") + "\nz [m]", fontsize=9)
             if r == 0:
-                st = STATE_NAMES[g["mode"] + 4 * (g["ds"] != 0)]
+                st = f"{g['state']} ({PAPER_STATE.get(g['state'], '?')})"
                 d = "DRM n/a" if g["error"] else f"DRMSI {g['drmsi']:.3g}"
                 ax.set_title(f"t = {g['t']:.3f} s\n{st}, {SIDE_NAME[g['side']][0].upper()} support\n{d}", fontsize=7.5)
     if not len(rows):
@@ -754,7 +846,7 @@ def _build_animation(traj: dict, summary: dict, rows: np.ndarray, progress: bool
                 rim.set_color(c)
         m = (neck_t >= t_first) & (neck_t <= g["t"])
         trail.set_data(neck[m, 0], neck[m, 2])
-        st = STATE_NAMES[g["mode"] + 4 * (g["ds"] != 0)]
+        st = g["state"]
         d = "n/a" if g["error"] else f"{g['drmsi']:.4g}"
         info.set_text(f"t = {g['t']:7.3f} s\n{st:>14s}\n{SIDE_NAME[g['side']]} support\nDRMSI {d}")
         return moving
@@ -1040,7 +1132,55 @@ def write_comparison(out_dir: Path, runs: dict, dpi: int = 120) -> list[Path]:
     _note(ax2, "\n".join(notes), "bottom")
     fig.suptitle("Neck trajectory for several lifting gains K_p = diag(20, 290, K_z)", fontsize=11)
     _save(fig, out_dir / "neck_gains.png", written, dpi)
+    fig_filmstrip_gains(out_dir / "fig14_gains.png", {k: runs[k] for k in keys}, written, dpi=dpi)
     return written
+
+
+def fig_filmstrip_gains(path: Path, runs: dict, written: list, frames: int = 6, dpi: int = 120) -> None:
+    """Paper Fig. 14 (a)-(c): for each gain (a row, in the order given), stick figures with their
+    DRMEs at ``frames`` instants over its last complete step, side view, on one drawing scale."""
+    keys = list(runs)
+    rows_geo = []
+    for k in keys:
+        traj, summary = runs[k]
+        t = np.asarray(traj.get("t", []), dtype=float)
+        t0, t1, complete, label = select_step(traj, summary)
+        rows = _frame_rows(t, t0, t1, frames) if len(t) else np.zeros(0, int)
+        rows_geo.append(([frame_geometry(traj, int(i)) for i in rows], summary, label, complete))
+    s_max = _s_max([g for geos, *_ in rows_geo for g in geos])
+    ncol = max([len(g) for g, *_ in rows_geo] + [1])
+    fig, axes = plt.subplots(max(len(keys), 1), ncol, figsize=(max(1.9 * ncol + 0.8, 6.0), max(3.1 * len(keys) + 0.8, 4.5)),
+                             squeeze=False, sharey=True)
+    if not keys:
+        _note(axes[0][0], "no runs given")
+    for r, (geos, summary, label, complete) in enumerate(rows_geo):
+        letter = "abcdefghij"[r] if r < 10 else str(r)
+        for c in range(ncol):
+            ax = axes[r][c]
+            if c >= len(geos):
+                ax.axis("off")
+                continue
+            g = geos[c]
+            X = np.array(list(g["P"].values()))
+            cx = 0.5 * (np.nanmin(X[:, 0]) + np.nanmax(X[:, 0]))
+            ax.axhline(0.0, color="0.5", lw=0.8)
+            draw_figure(ax, g, 0, 2, s_max, lw=1.3)
+            ax.set_xlim(cx - 0.55, cx + 0.55)
+            ax.set_ylim(-0.1, 1.9)
+            ax.set_aspect("equal")
+            ax.tick_params(labelsize=7)
+            ax.set_title(f"t = {g['t']:.2f} s, {g['state']}", fontsize=7.5)
+            if c == 0:
+                ax.set_ylabel(f"({letter}) {_gain_label(keys[r], summary)}\nz [m]", fontsize=9)
+        if not geos:
+            _note(axes[r][0], "no trajectory")
+        elif not complete:
+            _note(axes[r][0], "no complete step: instants over the whole run", "top")
+    fig.suptitle("Walking with DRMEs for the lifting gains (paper Fig. 14 (a)-(c)): the last complete step of each "
+                 f"run, side view;\nexact shapes, drawn size {HS.DRAW_MAX} m x (s1 / {s_max:.3g})^(1/3), one scale for "
+                 "all; red = segment, orange = ellipse, blue = ellipsoid", fontsize=9)
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
+    _save(fig, path, written, dpi)
 
 
 def load_run(run_dir: Path) -> tuple[dict, dict]:

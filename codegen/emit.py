@@ -138,6 +138,7 @@ def manifest(robot: Robot, kernels: list[Kernel]) -> dict:
             for j in robot.joints
         ],
         "points": [{"name": p.name, "link": p.link, "offset": list(p.offset)} for p in robot.points],
+        "limits": {j.name: [j.lower, j.upper] for j in robot.joints if j.lower is not None or j.upper is not None},
         "notes": robot.notes,
         "kernels": [
             {
@@ -158,10 +159,20 @@ def manifest(robot: Robot, kernels: list[Kernel]) -> dict:
     }
 
 
+def _c_limit(v: float) -> str:
+    """A joint limit as C: repr (round-trips), HUGE_VAL for an unlimited side."""
+    if v == float("inf"):
+        return "HUGE_VAL"
+    if v == float("-inf"):
+        return "-HUGE_VAL"
+    return repr(float(v))
+
+
 def _model_table(robot: Robot, kernels: list[Kernel], digest: str) -> str:
     m = robot.name
     lines = [
         f"/* The {m} model table, written by codegen/emit.py: do not edit. */",
+        "#include <math.h>",
         f'#include "{m}_model.h"',
         f'#include "{m}.h"',
         "",
@@ -172,7 +183,12 @@ def _model_table(robot: Robot, kernels: list[Kernel], digest: str) -> str:
     lines += [f'  "{j.name}",' for j in robot.joints]
     lines += ["};", "", f"static const double {m}_damping[{robot.nv}] = {{"]
     lines += [f"  {j.damping!r}," for j in robot.joints]
-    lines += ["};", "", f"static const drm_kernel {m}_kernels[] = {{"]
+    lines += ["};", ""]
+    for side, values in (("lower", robot.lower), ("upper", robot.upper)):
+        lines += [f"static const double {m}_{side}[{robot.nv}] = {{"]
+        lines += [f"  {_c_limit(v)}," for v in values]
+        lines += ["};", ""]
+    lines += [f"static const drm_kernel {m}_kernels[] = {{"]
     for k in kernels:
         f = k.function.name()
         lines.append(
@@ -193,7 +209,9 @@ def _model_table(robot: Robot, kernels: list[Kernel], digest: str) -> str:
         f"  {m}_point_names,",
         f"  {m}_damping,",
         f"  {m}_kernels,",
-        f'  "{digest}"',
+        f'  "{digest}",',
+        f"  {m}_lower,",
+        f"  {m}_upper",
         "};",
         "",
         f"const drm_model *drm_model_{m}_get(void) {{ return &drm_model_{m}; }}",
@@ -229,6 +247,83 @@ def _model_header(robot: Robot) -> str:
     )
 
 
+def _walker_files(robot: Robot) -> tuple[str, str]:
+    """The walker table (runtime/walker.h's drm_walker_model) of a model whose description has
+    ``notes["walker"]`` (codegen/humanoid_model.walker_table): names resolved to indices here."""
+    m = robot.name
+    wt = robot.notes["walker"]
+    coords = [j.name for j in robot.joints]
+    points = [p.name for p in robot.points]
+    ci = {n: i for i, n in enumerate(coords)}
+    pi = {n: i for i, n in enumerate(points)}
+    if [robot.joints[ci[n]].type for n in wt["root"]] != ["prismatic"] * 3 + ["revolute"]:
+        raise ValueError(f"{m}: the walker's root must be three translations and a pitch")
+    if tuple(robot.joints[ci[wt["root"][3]]].axis) != (0.0, 1.0, 0.0):
+        raise ValueError(f"{m}: the walker's root pitch must turn about +y")
+    nc = len(wt["contacts"])
+    ints = lambda xs: ", ".join(str(int(x)) for x in xs)
+    dbls = lambda xs: ", ".join(repr(float(x)) for x in xs)
+    src = [
+        f"/* The {m} walker table, written by codegen/emit.py from codegen/humanoid_model.py's",
+        " * walker_table(): do not edit. */",
+        f'#include "{m}_walker.h"',
+        f'#include "{m}_model.h"',
+        "",
+        f"static const int {m}_swap_source[{robot.nv}] = {{{ints(wt['swap_source'])}}};",
+        f"static const double {m}_swap_sign[{robot.nv}] = {{{dbls(wt['swap_sign'])}}};",
+        f"static const int {m}_contact_point[{nc}] = {{{ints(pi[c['point']] for c in wt['contacts'])}}};",
+        f"static const int {m}_contact_foot[{nc}] = {{{ints(c['foot'] for c in wt['contacts'])}}};",
+        f"static const int {m}_contact_part[{nc}] = {{{ints(c['part'] for c in wt['contacts'])}}};",
+        f"static const int {m}_actuated[{robot.nv}] = {{{ints(wt['actuated'])}}};",
+        "",
+        f"const drm_walker_model drm_walker_model_{m} = {{",
+        f"  &drm_model_{m},",
+        f"  {{{ints(ci[n] for n in wt['root'])}}},",
+        f"  {{{dbls(wt['root_origin'])}}},",
+        f"  {m}_swap_source,",
+        f"  {m}_swap_sign,",
+        f"  {pi[wt['swap_point']]},",
+        f"  {ci[wt['swap_link']]},",
+        f"  {nc},",
+        f"  {m}_contact_point,",
+        f"  {m}_contact_foot,",
+        f"  {m}_contact_part,",
+        f"  {m}_actuated,",
+        f"  {pi[wt['head_point']]},",
+        f"  {pi[wt['neck_point']]},",
+        f"  {ci[wt['hip_f']]},",
+        f"  {ci[wt['knee_f']]},",
+        f"  {ci[wt['ankle_f']]},",
+        f"  {ci[wt['waist_roll']]},",
+        f"  {ci[wt['trunk_pitch']]}",
+        "};",
+        "",
+        f"const drm_walker_model *drm_walker_model_{m}_get(void) {{ return &drm_walker_model_{m}; }}",
+        "",
+    ]
+    guard = f"DRM_WALKER_MODEL_{m.upper()}_H"
+    hdr = [
+        f"/* The {m} walker table, written by codegen/emit.py: do not edit. */",
+        f"#ifndef {guard}",
+        f"#define {guard}",
+        '#include "walker.h"',
+        "#ifdef __cplusplus",
+        'extern "C" {',
+        "#endif",
+        f"/* nv = {robot.nv}; contacts: {', '.join(c['point'] for c in wt['contacts'])} */",
+        f"extern const drm_walker_model drm_walker_model_{m};",
+        "/* cffi-begin */",
+        f"const drm_walker_model *drm_walker_model_{m}_get(void);",
+        "/* cffi-end */",
+        "#ifdef __cplusplus",
+        "}",
+        "#endif",
+        "#endif",
+        "",
+    ]
+    return "\n".join(src), "\n".join(hdr)
+
+
 def generate(robot: Robot, out_dir: str | os.PathLike) -> Path:
     """Write the model's C, header, table and manifest into ``out_dir/<name>/``; returns it."""
     m = robot.name
@@ -245,6 +340,10 @@ def generate(robot: Robot, out_dir: str | os.PathLike) -> Path:
             shutil.copyfile(Path(tmp) / name, target / name)
     (target / f"{m}_model.c").write_text(_model_table(robot, kernels, man["description_sha256"]))
     (target / f"{m}_model.h").write_text(_model_header(robot))
+    if "walker" in robot.notes:
+        wsrc, whdr = _walker_files(robot)
+        (target / f"{m}_walker.c").write_text(wsrc)
+        (target / f"{m}_walker.h").write_text(whdr)
     (target / "manifest.json").write_text(json.dumps(man, indent=2, sort_keys=True) + "\n")
     write_urdf(robot, target / f"{m}.urdf")
     return target

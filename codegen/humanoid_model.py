@@ -29,13 +29,17 @@ Variants:
 - ``toe`` (18 DOF, q = [q1..q18]): the supporting toe link is the world; only toe contact.
 - ``flat`` (17 DOF, q = [q2..q18]): the toe joint is locked at q1 = 0, the supporting foot is the
   world.
-- ``extended`` (21 DOF, q = [tx, ty, tz, q1..q18]): the supporting toe link is a body translating
-  along world x, y, z from its nominal place (prismatic root joints, massless intermediate links),
-  for slipping, lift-off and impacts. No root rotations: every leg joint is a pitch joint and the
-  pelvis only pitches relative to the supporting leg, so a toe link flat on the ground stays
-  world-aligned; a foot twisting about the vertical or rolling about its edge is not modelled.
+- ``extended`` (22 DOF, q = [tx, ty, tz, ry, q1..q18]): the supporting toe link is a free body in
+  the sagittal plane and beside it: it translates along world x, y, z from its nominal place and
+  pitches about +y through its origin, the toe joint on the sole (prismatic and revolute root
+  joints, massless intermediate links), for the walker's contacts, slipping, lift-off and impacts.
+  No roll or yaw: every leg joint is a pitch joint and the pelvis only pitches relative to the
+  supporting leg, so neither foot can roll or yaw relative to the other; the robot's roll and yaw
+  are held by the ground (a foot twisting about the vertical or rolling about its edge is not
+  modelled).
 
-The reduced models are sub-blocks of the extended one: M_toe(q) = M_ext(t, q)[3:, 3:] for any t,
+The reduced models are sub-blocks of the extended one at zero root pitch: M_toe(q) =
+M_ext(t, 0, q)[4:, 4:] for any t,
 M_flat(q2..) = M_toe(0, q2..)[1:, 1:], and likewise g, J, J'q' and h (at any root velocity; for
 the flat model at q1' = 0).
 A fixed-base model has no root link, so ``Robot.total_mass`` (and the ``com`` kernel) count the
@@ -79,6 +83,14 @@ HEEL_MASS = round(TABLE_I["foot"][1] - TOE_MASS, 12)  # 0.9
 SHOULDER_HALF = 0.19  # shoulder joints 0.19 m either side of the mid-sagittal plane
 SHOULDER_DROP = 0.05  # ... and 0.05 m below the neck
 HEAD_POINT = 0.12  # the "head" point: the head's centre (its COM), 0.12 m above the neck
+
+# joint ranges [rad] (docs/humanoid.md, "Joint ranges"; the paper gives none): the walker's hard
+# stops. The toe joints (passive, the same hardware on both feet) bend the toe up by at most
+# -TOE_RANGE[0] relative to the foot (heel-off) and curl it down by TOE_RANGE[1]; the knees do not
+# hyperextend.
+TOE_RANGE = (-0.54, 0.5)
+KNEE_RANGE = (0.0, 2.5)
+JOINT_RANGES = {"q1": TOE_RANGE, "q8": TOE_RANGE, "q3": KNEE_RANGE, "q6": KNEE_RANGE}
 
 # box cross-sections (depth x, width y) of the links whose length is along z
 SECTION = {
@@ -191,7 +203,8 @@ def _paper_joints(s: float, root_parent, root_xyz) -> list[Joint]:
         ("q17", "lower_arm_f", "hand_f", (0.0, 0.0, -L["lower_arm"]), d["hand"]),
         ("q18", "upper_body", "head", (0.0, 0.0, L["upper_body"]), d["head"]),
     ]
-    return [Joint(n, p, c, "revolute", ax[n], xyz, damping=dmp) for n, p, c, xyz, dmp in spec]
+    return [Joint(n, p, c, "revolute", ax[n], xyz, damping=dmp, lower=JOINT_RANGES.get(n, (None, None))[0],
+                  upper=JOINT_RANGES.get(n, (None, None))[1]) for n, p, c, xyz, dmp in spec]
 
 
 def _points(variant: str) -> list[Point]:
@@ -244,7 +257,7 @@ def default_name(support: str, variant: str) -> str:
 
 def build(support: str = "right", variant: str = "toe", name: str | None = None) -> Robot:
     """The humanoid with ``support`` ("right" or "left") the supporting leg and ``variant`` one of
-    "toe" (18 DOF), "flat" (17 DOF) or "extended" (21 DOF); see the module docstring."""
+    "toe" (18 DOF), "flat" (17 DOF) or "extended" (22 DOF); see the module docstring."""
     s = support_sign(support)
     if variant not in VARIANTS:
         raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
@@ -258,16 +271,19 @@ def build(support: str = "right", variant: str = "toe", name: str | None = None)
         root = [
             Joint("tx", None, "root_x", "prismatic", X, ball),
             Joint("ty", "root_x", "root_y", "prismatic", Y),
-            Joint("tz", "root_y", "toe_s", "prismatic", Z),
+            Joint("tz", "root_y", "root_z", "prismatic", Z),
+            Joint("ry", "root_z", "toe_s", "revolute", Y),
         ]
         links["root_x"] = Link("root_x", 0.0)
         links["root_y"] = Link("root_y", 0.0)
+        links["root_z"] = Link("root_z", 0.0)
         joints = root + _paper_joints(s, "toe_s", (0.0, 0.0, 0.0))
     else:  # flat: q1 locked at 0, the supporting foot is the world; q2 at the ankle's world place
         joints = _paper_joints(s, None, ball)[1:]
         ankle = (ball[0] - BALL_FORWARD, ball[1], ANKLE_HEIGHT)
         j2 = joints[0]
-        joints[0] = Joint(j2.name, None, j2.child, j2.type, j2.axis, ankle, damping=j2.damping)
+        joints[0] = Joint(j2.name, None, j2.child, j2.type, j2.axis, ankle, damping=j2.damping,
+                          lower=j2.lower, upper=j2.upper)
     link_list = [links[j.child] for j in joints]  # coordinate order
     notes = {
         "paper": "Kobayashi et al., DRM of humanoid bipedal walking, Fig. 8 / Table I",
@@ -280,14 +296,56 @@ def build(support: str = "right", variant: str = "toe", name: str | None = None)
         # no grid sweeps run on the humanoid: skip the sweeps' combined kernel, a third of the C
         "mass_jacobians_kernel": False,
     }
+    if variant == "extended":
+        notes["walker"] = walker_table(support)
     return Robot(name, tuple(joints), tuple(link_list), tuple(_points(variant)), (0.0, 0.0, -9.81), notes)
+
+
+def walker_table(support: str = "right") -> dict:
+    """What runtime/walker.c needs to know about the extended model, emitted as its walker table
+    (``<m>_walker.c``, runtime/walker.h's ``drm_walker_model``) so that no fact about this robot
+    is restated in the C:
+
+    - ``root``: the coordinates of the supporting toe link's pose (x, y, z translations of its
+      origin, the toe joint on the sole; pitch about +y), and ``root_origin``, that origin at q = 0;
+    - the support swap as a relabelling: the new joint coordinates are ``swap_sign[i] *
+      q[swap_source[i]]`` (the legs' and arms' roles trade places, then the mirror S), and the new
+      root pose is the floating toe link's (``swap_link``'s pose; its origin is ``swap_point``),
+      mirrored;
+    - the contact points of both feet (heel, ball, toe tip), the actuated coordinates (not the
+      root, not the passive toe joints), and the points and joints the controller reads or
+      drives (eqs. 25-27)."""
+    coords = coordinates("extended")
+    ix = {n: i for i, n in enumerate(coords)}
+    perm = swap_permutation()
+    source = [-1] * 4 + [ix[f"q{perm[k] + 1}"] for k in range(18)]
+    contacts = [(f"{part}_{foot}", fi, pi) for fi, foot in enumerate(("s", "f"))
+                for pi, part in enumerate(("heel", "ball", "toe"))]
+    passive = {"tx", "ty", "tz", "ry", "q1", "q8"}
+    return {
+        "root": ["tx", "ty", "tz", "ry"],
+        "root_origin": list(ball_position(support)),
+        "swap_source": source,
+        "swap_sign": [float(v) for v in mirror_signs("extended")],
+        "swap_point": "ball_f",
+        "swap_link": "q8",
+        "contacts": [{"point": n, "foot": f, "part": p} for n, f, p in contacts],
+        "actuated": [0 if n in passive else 1 for n in coords],
+        "head_point": "head",
+        "neck_point": "neck",
+        "hip_f": "q5",
+        "knee_f": "q6",
+        "ankle_f": "q7",
+        "waist_roll": "q11",
+        "trunk_pitch": "q9",
+    }
 
 
 # -- coordinate maps ----------------------------------------------------------------------------------
 def coordinates(variant: str) -> list[str]:
     """Names of the generalized coordinates of a variant, in order."""
     paper = [n for n, _, _ in PAPER_JOINTS]
-    return {"toe": paper, "flat": paper[1:], "extended": ["tx", "ty", "tz"] + paper}[variant]
+    return {"toe": paper, "flat": paper[1:], "extended": ["tx", "ty", "tz", "ry"] + paper}[variant]
 
 
 def mirror_signs(variant: str = "toe") -> np.ndarray:

@@ -66,10 +66,22 @@ class Joint:
     xyz: Vec3 = (0.0, 0.0, 0.0)
     rpy: Vec3 = (0.0, 0.0, 0.0)
     damping: float = 0.0
+    # the joint's range [rad or m]: a hard stop where the simulator honours limits (runtime/walker.c);
+    # None = unlimited on that side
+    lower: Optional[float] = None
+    upper: Optional[float] = None
 
     def __post_init__(self):
         if self.type not in ("revolute", "prismatic"):
             raise ValueError(f"joint {self.name}: type must be revolute or prismatic")
+        for side in ("lower", "upper"):
+            v = getattr(self, side)
+            if v is not None:
+                if not np.isfinite(v):
+                    raise ValueError(f"joint {self.name}: {side} limit must be finite or None")
+                object.__setattr__(self, side, float(v))
+        if self.lower is not None and self.upper is not None and not self.lower < self.upper:
+            raise ValueError(f"joint {self.name}: lower limit must be below the upper one")
         axis = np.asarray(_vec3(self.axis))
         norm = np.linalg.norm(axis)
         if not abs(norm - 1.0) < 1e-12:
@@ -177,6 +189,16 @@ class Robot:
     @property
     def damping(self) -> np.ndarray:
         return np.array([j.damping for j in self.joints])
+
+    @property
+    def lower(self) -> np.ndarray:
+        """Lower joint limits (nv), -inf where a joint has none."""
+        return np.array([-np.inf if j.lower is None else j.lower for j in self.joints])
+
+    @property
+    def upper(self) -> np.ndarray:
+        """Upper joint limits (nv), +inf where a joint has none."""
+        return np.array([np.inf if j.upper is None else j.upper for j in self.joints])
 
     @property
     def total_mass(self) -> float:

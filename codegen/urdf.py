@@ -6,9 +6,10 @@ The description already follows URDF's conventions (robot.py), so the export is 
   file as a fixed-base model (Pinocchio's ``buildModelFromUrdf`` without a root joint, MuJoCo's URDF
   import) reproduces our tree, with the world frame at the root link's frame;
 - joints are written in the order of q, with their ``origin`` (xyz, rpy), ``axis`` and viscous
-  friction as ``<dynamics damping=.../>``; revolute joints get generous position limits (URDF
-  requires them; nothing here enforces them) rather than ``continuous``, which Pinocchio would
-  turn into a (cos, sin) joint with two configuration variables;
+  friction as ``<dynamics damping=.../>``; a joint's range (``Joint.lower``/``upper``) is its
+  ``<limit>``; an unlimited side gets a generous one (URDF requires limits; revolute rather than
+  ``continuous``, which Pinocchio would turn into a (cos, sin) joint with two configuration
+  variables);
 - each link's inertial is in its own frame: ``<origin>`` at the centre of mass with rpy = 0, and the
   full inertia tensor about the centre of mass in the link's axes;
 - gravity is not part of URDF: the model's gravity vector is written in a comment (the loaders
@@ -69,13 +70,15 @@ def to_urdf(robot: Robot, world: str = WORLD) -> str:
             "  </link>",
         ]
         limit = REVOLUTE_LIMIT if j.type == "revolute" else PRISMATIC_LIMIT
+        lower = -limit if j.lower is None else j.lower
+        upper = limit if j.upper is None else j.upper
         out += [
             f"  <joint name={quoteattr(j.name)} type={quoteattr(j.type)}>",
             f"    <parent link={quoteattr(world if j.parent is None else j.parent)}/>",
             f"    <child link={quoteattr(j.child)}/>",
             f'    <origin xyz="{_vec(j.xyz)}" rpy="{_vec(j.rpy)}"/>',
             f'    <axis xyz="{_vec(j.axis)}"/>',
-            f'    <limit lower="{_num(-limit)}" upper="{_num(limit)}" effort="{_num(EFFORT)}" '
+            f'    <limit lower="{_num(lower)}" upper="{_num(upper)}" effort="{_num(EFFORT)}" '
             f'velocity="{_num(VELOCITY)}"/>',
             f'    <dynamics damping="{_num(j.damping)}" friction="0"/>',
             "  </joint>",

@@ -156,7 +156,11 @@ def tables() -> str:
            "|---|---|---|---|---|---|---|"]
     for j in robot.joints:
         z, o = joints[j.name]
-        meaning = role.get(j.name, f"root translation along {j.name[1]} (prismatic; extended variant only)")
+        meaning = role.get(j.name, "root pitch about +y through the toe joint (extended variant only)" if j.name == "ry"
+                           else f"root translation along {j.name[1]} (prismatic; extended variant only)")
+        if j.lower is not None or j.upper is not None:
+            meaning += f"; range [{_f(j.lower) if j.lower is not None else '-inf'}, " \
+                       f"{_f(j.upper) if j.upper is not None else 'inf'}] rad (a hard stop in the walker)"
         out.append(f"| {j.name} | {j.parent or 'world'} -> {j.child} | {_v(j.xyz)} | {_v(j.axis)} | {_v(o)} | "
                    f"{_f(j.damping)} | {meaning} |")
     out += ["", "| link | mass [kg] | COM in link frame [m] | COM in world at q = 0 [m] | box x, y, z [m] | "

@@ -25,9 +25,12 @@ fuzz-build: $(FUZZ_BINS)
 # the list of generated models, rewritten only when it changes
 $(FUZZ_DIR)/fuzz_models.h: FORCE
 	@mkdir -p $(@D)
-	@{ echo '/* written by mk/fuzz.mk: every generated model */'; \
+	@{ echo '/* written by mk/fuzz.mk: every generated model, and the walker tables */'; \
 	  for m in $(notdir $(MODEL_DIRS)); do echo "#include \"$${m}_model.h\""; done; \
 	  printf '#define FUZZ_MODELS'; for m in $(notdir $(MODEL_DIRS)); do printf ' &drm_model_%s,' $$m; done; \
+	  echo; \
+	  for m in $(notdir $(MODEL_DIRS)); do test -f generated/$$m/$${m}_walker.h && echo "#include \"$${m}_walker.h\""; done; \
+	  printf '#define FUZZ_WALKER_MODELS'; for m in $(notdir $(MODEL_DIRS)); do test -f generated/$$m/$${m}_walker.h && printf ' &drm_walker_model_%s,' $$m; done; \
 	  echo; } > $@.tmp
 	@cmp -s $@.tmp $@ || mv $@.tmp $@; rm -f $@.tmp
 

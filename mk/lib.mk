@@ -22,9 +22,11 @@ LIB_RUNTIME_OBJ := $(patsubst %.c,$(LIB_OBJDIR)/%.o,$(RUNTIME_SRC))
 LIB_GEN_OBJ     := $(patsubst %.c,$(LIB_OBJDIR)/%.o,$(GEN_SRC))
 LIB_OBJ         := $(LIB_RUNTIME_OBJ) $(LIB_GEN_OBJ)
 LIB_MODELS      := $(notdir $(MODEL_DIRS))
-# every public runtime header (drm.h, drm_model.h, walker.h, ...; not internal.h) and each model's two
-LIB_HEADERS     := $(filter-out runtime/internal.h,$(wildcard runtime/*.h)) \
-                   $(foreach d,$(MODEL_DIRS),$(d)/$(notdir $(d)).h $(d)/$(notdir $(d))_model.h)
+# every public runtime header (drm.h, drm_model.h, walker.h, ...; not the internal ones), each
+# model's two and the walker tables'
+LIB_HEADERS     := $(filter-out runtime/internal.h runtime/walker_internal.h,$(wildcard runtime/*.h)) \
+                   $(foreach d,$(MODEL_DIRS),$(d)/$(notdir $(d)).h $(d)/$(notdir $(d))_model.h) \
+                   $(wildcard $(addsuffix /*_walker.h,$(MODEL_DIRS)))
 LIB_STATIC      := $(LIB_DIR)/libdrm.a
 LIB_SHARED_REAL := $(LIB_DIR)/libdrm.so.$(LIB_VERSION)
 LIB_SHARED      := $(LIB_DIR)/libdrm.so

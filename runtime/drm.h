@@ -50,10 +50,11 @@ enum drm_status {
   DRM_ERR_NOT_SPD = -4,        /* a matrix that must be symmetric positive definite is not */
   DRM_ERR_WORKSPACE = -5,      /* the workspace is too short */
   DRM_ERR_KERNEL = -6,         /* a generated kernel returned nonzero */
-  DRM_ERR_NO_CONVERGENCE = -7, /* the Jacobi SVD did not converge */
+  DRM_ERR_NO_CONVERGENCE = -7, /* an iteration did not converge (the Jacobi SVD; a contact law with no solution) */
   DRM_ERR_DOMAIN = -8,         /* an argument is outside its domain (tolerance, direction) */
   DRM_ERR_NOT_FOUND = -9,      /* no such kernel or point in the model */
-  DRM_ERR_OVERFLOW = -10       /* a result is too large for a double (finite inputs, infinite output) */
+  DRM_ERR_OVERFLOW = -10,      /* a result is too large for a double (finite inputs, infinite output) */
+  DRM_ERR_SINGULAR = -11       /* a square matrix that must be invertible is singular */
 };
 
 #define DRM_MAX_DIM 1024

@@ -87,6 +87,8 @@ typedef struct drm_model {
   const double *damping;           /* nv, D = diag(damping) [N m s/rad] */
   const drm_kernel *kernels;       /* nkernels */
   const char *description_sha256;  /* the description this was generated from */
+  const double *lower;             /* nv, each joint's range [rad, or m for a prismatic one]: lower */
+  const double *upper;             /* nv, upper; -HUGE_VAL / HUGE_VAL on an unlimited side */
 } drm_model;
 
 /* pointers carved from one caller-owned buffer of drm_work_size(m) bytes; enough for any kernel

@@ -10,6 +10,10 @@ int drm__rtol_ok(double rtol);
 /* the unchecked cores of drm_cholesky and drm_cholesky_solve, for callers that checked already */
 int drm__cholesky(int n, const double *A, double *L);
 int drm__cholesky_solve(int n, const double *L, int nrhs, double *B);
+/* A x = r by Gaussian elimination with partial pivoting, for small dense systems: A (n x n,
+ * column-major) is overwritten, x holds r on entry and the solution on DRM_OK; DRM_ERR_SINGULAR if
+ * a pivot falls below 1e-13 of A's largest entry (no finiteness checks: the callers' inputs are) */
+int drm__lu_solve(int n, double *A, double *x);
 /* Euclidean norm of x (n), safe from overflow and underflow */
 double drm__norm2(int n, const double *x);
 /* one-sided Jacobi on G (r x c, column-major) in place: on DRM_OK its columns are orthogonal and

@@ -17,10 +17,11 @@ const char *drm_status_message(int status) {
       "a matrix that must be symmetric positive definite is not",
       "the workspace is too short",
       "a generated kernel returned nonzero",
-      "the Jacobi SVD did not converge",
+      "an iteration did not converge",
       "an argument is outside its domain",
       "no such kernel or point in the model",
       "a result overflows the range of double",
+      "a matrix that must be invertible is singular",
   };
   const int count = (int)(sizeof msg / sizeof msg[0]);
   /* compare before negating: -INT_MIN overflows */
@@ -29,6 +30,36 @@ const char *drm_status_message(int status) {
 }
 
 int drm__dim_ok(int d) { return d >= 1 && d <= DRM_MAX_DIM; }
+
+int drm__lu_solve(int n, double *A, double *x) {
+  int i, j, k;
+  double amax = 0.0;
+  for (i = 0; i < n * n; ++i)
+    if (fabs(A[i]) > amax) amax = fabs(A[i]);
+  if (!(amax > 0.0)) return DRM_ERR_SINGULAR;
+  for (k = 0; k < n; ++k) {
+    int piv = k;
+    for (i = k + 1; i < n; ++i)
+      if (fabs(A[i + k * n]) > fabs(A[piv + k * n])) piv = i;
+    if (!(fabs(A[piv + k * n]) > 1e-13 * amax)) return DRM_ERR_SINGULAR;
+    if (piv != k) {
+      double t;
+      for (j = 0; j < n; ++j) t = A[k + j * n], A[k + j * n] = A[piv + j * n], A[piv + j * n] = t;
+      t = x[k], x[k] = x[piv], x[piv] = t;
+    }
+    for (i = k + 1; i < n; ++i) {
+      double f = A[i + k * n] / A[k + k * n];
+      for (j = k + 1; j < n; ++j) A[i + j * n] -= f * A[k + j * n];
+      x[i] -= f * x[k];
+    }
+  }
+  for (i = n - 1; i >= 0; --i) {
+    double s = x[i];
+    for (j = i + 1; j < n; ++j) s -= A[i + j * n] * x[j];
+    x[i] = s / A[i + i * n];
+  }
+  return DRM_OK;
+}
 
 int drm__all_finite(size_t count, const double *x) {
   /* x - x is +0 for a finite x and NaN for Inf or NaN, and a NaN survives every sum that follows:

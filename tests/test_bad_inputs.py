@@ -509,3 +509,91 @@ def test_reference_values_survive_extreme_scales():
         np.testing.assert_allclose(s, [4.0 * scale, 3.0 * scale], rtol=1e-14)
     with pytest.raises(DrmError, match="overflow"):
         svd(np.full((2, 2), 1.5e308))  # s1 = 3e308
+
+
+# -- the walker (bindings.walk): every argument checked before C sees it -----------------------------
+walk = pytest.importorskip("bindings.walk")
+
+
+@pytest.fixture(scope="module")
+def walker():
+    w = walk.Walker()
+    w.reset(walk.initial_posture())
+    return w
+
+
+@pytest.mark.parametrize("bad", [np.zeros(3), np.zeros(walk.NV, np.float32), np.zeros(walk.NV, bool),
+                                 np.full(walk.NV, np.nan), [0.0] * (walk.NV + 1), None, "tau"])
+def test_walker_integrate_refuses_a_bad_torque(walker, bad):
+    with pytest.raises(ValueError, match="tau"):
+        walker.integrate(bad, 1e-3, 1)
+
+
+@pytest.mark.parametrize("duration,nsteps", [(0.0, 1), (-1.0, 1), (math.nan, 1), (math.inf, 1), (1e-3, 0),
+                                             (1e-3, 2.5), (1e-3, True), (1e-3, 10**9)])
+def test_walker_integrate_refuses_bad_times(walker, duration, nsteps):
+    with pytest.raises(ValueError, match="duration|nsteps"):
+        walker.integrate(np.zeros(walk.NV), duration, nsteps)
+
+
+@pytest.mark.parametrize("q,qd,side", [(np.zeros(3), None, 0), (np.zeros(walk.NV, np.float32), None, 0),
+                                        (np.zeros(walk.NV, bool), None, 0), (walk.initial_posture(), np.zeros(5), 0),
+                                        (walk.initial_posture(), None, 2), (walk.initial_posture(), None, True),
+                                        (np.full(walk.NV, np.inf), None, 0)])
+def test_walker_reset_refuses_bad_states(walker, q, qd, side):
+    with pytest.raises(ValueError, match="q|qd|side"):
+        walker.reset(q, qd, side)
+
+
+def test_walker_reset_refuses_a_foot_under_the_floor(walker):
+    q = walk.initial_posture()
+    q[walk.IDX["tz"]] = -0.01
+    with pytest.raises(ValueError, match="below the floor"):
+        walker.reset(q)
+
+
+@pytest.mark.parametrize("kw,name", [({"kp": [1.0]}, "kp"), ({"kp": [1.0, 2.0, "x"]}, "kp"), ({"kp": 3.0}, "kp"),
+                                     ({"dt_control": 1e-300}, "dt_control"), ({"dt_control": math.nan}, "dt_control"),
+                                     ({"substeps": 0}, "substeps"), ({"substeps": 2.5}, "substeps"),
+                                     ({"mu": -0.1}, "mu"), ({"erp": 1.0}, "erp"), ({"swap_rule": "later"}, "swap_rule"),
+                                     ({"target_mode": 7}, "target_mode"), ({"limits": 2}, "limits"),
+                                     ({"lower": {"q99": 0.0}}, "lower"), ({"lower": {"q3": math.nan}}, "lower"),
+                                     ({"lower": {"q3": 3.0}}, "lower"), ({"k_ankle": -1.0}, "k_ankle"),
+                                     ({"fault": "oops"}, "fault"), ({"bogus": 1.0}, "bogus"), ({"amp_f5": True}, "amp_f5")])
+def test_walker_refuses_bad_parameters(kw, name):
+    with pytest.raises(ValueError, match=name):
+        walk.Walker(**kw)
+
+
+@pytest.mark.parametrize("kw,name", [({"record_every": 0}, "record_every"), ({"max_records": 0}, "max_records"),
+                                     ({"steps": 0}, "steps"), ({"steps": 10**7}, "steps"), ({"gain": math.nan}, "gain"),
+                                     ({"max_time": -1.0}, "max_time"), ({"drmsi_every": -1}, "drmsi_every"),
+                                     ({"crouch": math.nan}, "crouch"), ({"lean_rate": 100.0}, "lean_rate")])
+def test_walk_run_refuses_bad_arguments(kw, name):
+    with pytest.raises(ValueError, match=name):
+        walk.run(progress=False, **kw)
+
+
+@pytest.mark.parametrize("args,word", [(["--dt-control", "1e-300"], "dt_control"), (["--steps", "10000000"], "--steps"),
+                                       (["--gain", "nan"], "--gain"), (["--max-time", "nan"], "--max-time"),
+                                       (["--max-time", "-3"], "--max-time"), (["--record-every", "0"], "--record-every"),
+                                       (["--mu", "inf"], "--mu")])
+def test_walk_cli_bad_options_are_one_line(args, word, tmp_path, capsys):
+    """each a clear message naming the option and a non-zero exit, never a traceback"""
+    try:
+        rc = walk.main(args + ["--out", str(tmp_path), "--no-progress", "--no-figures"])
+    except SystemExit as exc:  # argparse's own errors
+        rc = exc.code
+    err = capsys.readouterr().err
+    assert rc != 0 and word in err and "Traceback" not in err
+
+
+def test_walk_cli_refuses_an_unwritable_out_before_simulating(tmp_path, capsys, monkeypatch):
+    f = tmp_path / "a_file"
+    f.write_text("x")
+
+    def no_run(*a, **k):
+        raise AssertionError("simulated before checking --out")
+    monkeypatch.setattr(walk, "run", no_run)
+    rc = walk.main(["--out", str(f / "sub"), "--steps", "200", "--no-progress"])
+    assert rc == 2 and "--out" in capsys.readouterr().err

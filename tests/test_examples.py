@@ -56,10 +56,11 @@ def _run(exe: Path) -> subprocess.CompletedProcess:
 def test_installed_tree(prefix):
     inc = prefix / "include" / "drm"
     for h in (ROOT / "runtime").glob("*.h"):
-        assert (inc / h.name).is_file() == (h.name != "internal.h"), h.name
+        assert (inc / h.name).is_file() == (h.name not in ("internal.h", "walker_internal.h")), h.name
     for man in (ROOT / "generated").glob("*/manifest.json"):
         m = man.parent.name
         assert (inc / f"{m}.h").is_file() and (inc / f"{m}_model.h").is_file()
+        assert (inc / f"{m}_walker.h").is_file() == (man.parent / f"{m}_walker.h").is_file()
         assert (prefix / "share" / "drm" / m / "manifest.json").read_text() == man.read_text()
     assert (prefix / "lib" / "libdrm.a").is_file()
     assert (prefix / "lib" / "libdrm.so").resolve().is_file()

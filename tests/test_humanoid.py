@@ -187,7 +187,7 @@ def test_table_i_totals():
 def test_damping_from_table_i():
     r = robot("right", "extended")
     d = dict(zip([j.name for j in r.joints], r.damping))
-    expect = {"tx": 0, "ty": 0, "tz": 0, "q1": 10, "q2": 10, "q3": 10, "q4": 10, "q5": 10, "q6": 10, "q7": 10,
+    expect = {"tx": 0, "ty": 0, "tz": 0, "ry": 0, "q1": 10, "q2": 10, "q3": 10, "q4": 10, "q5": 10, "q6": 10, "q7": 10,
               "q8": 10, "q9": 10, "q10": 10, "q11": 10, "q12": 0.03, "q13": 1.0, "q14": 2.0, "q15": 0.03,
               "q16": 1.0, "q17": 2.0, "q18": 0.5}
     assert d == pytest.approx(expect)
@@ -254,18 +254,23 @@ def test_head_jacobian_columns(variant, data):
     names = H.coordinates(variant)
     nonzero = {n for n, c in zip(names, J.T) if np.linalg.norm(c) > 1e-9}
     exact_zero = {n for n, c in zip(names, J.T) if not np.any(c)}
-    expect = {"toe": JH_COLUMNS, "flat": JH_COLUMNS - {"q1"}, "extended": JH_COLUMNS | {"tx", "ty", "tz"}}[variant]
+    expect = {"toe": JH_COLUMNS, "flat": JH_COLUMNS - {"q1"}, "extended": JH_COLUMNS | {"tx", "ty", "tz", "ry"}}[variant]
     assert nonzero == expect
     assert exact_zero == set(names) - expect  # the others are structural zeros
 
 
 # -- sub-blocks of the extended model ---------------------------------------------------------------
 @slow
-@given(q=postures("extended"), qd=rates(21))
+@given(q=postures("extended"), qd=rates(22))
 def test_reduced_models_are_sub_blocks(q, qd):
     ext, toe, flat = generated("extended"), generated("toe"), generated("flat")
     it = index_of("toe", "extended")
-    # toe: any root translation and translation velocity
+    ry = H.coordinates("extended").index("ry")
+    # the inertia of the joints does not depend on the root's pitch: any q
+    assert_close(toe.mass_matrix(q[it]), ext.mass_matrix(q)[np.ix_(it, it)], what="M toe, any root pitch")
+    # the rest with the root level and not turning: any root translation and translation velocity
+    q, qd = q.copy(), qd.copy()
+    q[ry] = qd[ry] = 0.0
     qt, qdt = q[it], qd[it]
     assert_close(toe.mass_matrix(qt), ext.mass_matrix(q)[np.ix_(it, it)], what="M toe")
     assert_close(toe.gravity(qt), ext.gravity(q)[it], what="g toe")
@@ -279,7 +284,8 @@ def test_reduced_models_are_sub_blocks(q, qd):
         assert_close(toe.jacobian_dot_qdot(qt, qdt, p), ext.jacobian_dot_qdot(q, qd, p), what=f"J'q' {p} toe")
     # flat: the toe joint locked at q1 = 0 (and q1' = 0)
     q_f, qd_f = q.copy(), qd.copy()
-    q_f[3] = qd_f[3] = 0.0
+    q1 = H.coordinates("extended").index("q1")
+    q_f[q1] = qd_f[q1] = 0.0
     iflat = index_of("flat", "extended")
     qf, qdf = q_f[iflat], qd_f[iflat]
     assert_close(flat.mass_matrix(qf), ext.mass_matrix(q_f)[np.ix_(iflat, iflat)], what="M flat")
@@ -291,11 +297,17 @@ def test_reduced_models_are_sub_blocks(q, qd):
 
 
 def test_extended_root_rows():
-    """The root translation block is the total mass; its gravity row the weight."""
+    """The root translation block is the total mass; its gravity row the weight; the root pitch
+    row of g is the weight's moment about the toe joint's axis (the COM behind it tips the body
+    back: a positive pitch about +y)."""
     ext = generated("extended")
     q = np.zeros(ext.nv)
     assert_close(ext.mass_matrix(q)[:3, :3], 63.8 * np.eye(3), what="M_tt")
     assert_close(ext.gravity(q)[:3], [0.0, 0.0, 63.8 * 9.81], what="g_t")
+    c = ext.com(q)
+    ball = np.array(H.ball_position("right"))
+    # g_ry = dV/d(ry) = m g d(z_com)/d(ry) = m g (x_com - x_ball) for a turn about +y at the ball
+    assert_close(ext.gravity(q)[3], 63.8 * 9.81 * (ball[0] - c[0]), what="g_ry")
 
 
 # -- mirror image and support swap ------------------------------------------------------------------
@@ -327,22 +339,22 @@ def test_left_support_is_the_mirror_image(variant, data):
 @slow
 @given(q=postures("extended"))
 def test_support_swap_is_a_permutation(q):
-    """Right support -> left support: with the floating toe link flat on the ground, the
-    permuted coordinates (and the new root translation) put every point at the same place."""
+    """Right support -> left support at any posture: the permuted joint coordinates and, as the
+    new root, the floating toe link's pose (its origin, less the left model's nominal one; its
+    pitch) put every point at the same place, and the COM."""
     names = H.coordinates("extended")
     i = {n: names.index(n) for n in names}
-    q = q.copy()
-    # pitch of the floating toe link about +y, from the toe link up and back down; make it zero
-    pitch = -q[i["q1"]] - q[i["q2"]] - q[i["q3"]] + q[i["q4"]] - q[i["q5"]] + q[i["q6"]] + q[i["q7"]]
-    q[i["q8"]] = -pitch
     R, L = generated("extended"), left("extended")
     PR = dict(zip(R.points, R.point_positions(q)))
-    TR = R.link_poses(q)
-    assert_close(TR[i["q8"], :3, :3], np.eye(3), floor=1.0, what="floating toe link flat")
+    T = R.link_poses(q)[i["q8"], :3, :3]
+    pitch = np.arctan2(T[0, 2], T[0, 0])
+    assert_close(T, np.array([[np.cos(pitch), 0, np.sin(pitch)], [0, 1, 0], [-np.sin(pitch), 0, np.cos(pitch)]]),
+                 floor=1.0, what="the floating toe link only pitches")
     perm = H.swap_permutation()
     q_new = np.zeros_like(q)
-    q_new[3:] = q[3:][perm]
+    q_new[4:] = q[4:][perm]
     q_new[:3] = PR["ball_f"] - np.array(H.ball_position("left"))
+    q_new[3] = pitch
     PL = dict(zip(L.points, L.point_positions(q_new)))
     for p in R.points:
         assert_close(PL[H.swap_name(p)], PR[p], floor=1.0, what=p)

@@ -1,6 +1,6 @@
 """bindings/walk_figures.py: the walking figures and animation are written from a short real run
-(bindings.walk.run, gain 950, < 1 s), from runs that fall before their first step, with no DRMSI
-samples and with an empty trajectory; the DRMEs are placed in the true world correctly."""
+(bindings.walk.run, gain 950, a few steps), from runs that fall before their first step, with no
+DRMSI samples and with an empty trajectory; the DRMEs are placed in the true world correctly."""
 from __future__ import annotations
 
 import base64
@@ -24,7 +24,7 @@ FAST = dict(anim_frames=6, film_frames=4, dpi=50, anim_dpi=50)  # keep the suite
 
 @pytest.fixture(scope="module")
 def run950():
-    r = walk.run(gain=950, steps=10, max_time=3.0, progress=False)
+    r = walk.run(gain=950, steps=6, max_time=6.0, progress=False)
     return r["trajectory"], r["summary"]
 
 
@@ -69,14 +69,17 @@ def truncated_before_first_swap(traj, summary, margin=0.3):
     t_fall = ts[0] - margin
     keep = traj["t"] <= t_fall
     per_sample = ("drmsi_t", "drmsi", "drmsi_hundredfold")
-    tr = {k: (v[keep] if k not in ("point_names",) + per_sample else v) for k, v in traj.items()}
+    n = len(traj["t"])
+    tr = {k: (v[keep] if k not in per_sample and np.ndim(v) and len(v) == n else v) for k, v in traj.items()}
+    for k in ("swap_t", "swap_q", "swap_qd"):
+        tr[k] = traj[k][:0]
     kd = traj["drmsi_t"] <= t_fall
     for k in per_sample:
         tr[k] = traj[k][kd]
     su = copy.deepcopy(summary)
     t_last = float(tr["t"][-1])
     su["state_sequence"] = [e for e in summary["state_sequence"] if e["t"] <= t_last] + \
-        [{"t": t_last, "event": "collapse", "mode": "TOE"}]
+        [{"t": t_last, "event": "collapse", "arg": 0}]
     su.update(steps=0, fell=True, fall={"t": t_last, "state": "TOE", "reason": "collapse"}, t_end=t_last)
     return tr, su
 
@@ -88,27 +91,28 @@ def tiled(traj, summary, k=3, dx=0.8):
     T = float(t[-1] + (t[1] - t[0]))
     out = {}
     for n, v in traj.items():
-        if n == "point_names":
+        if n in ("point_names", "contact_names"):
             out[n] = v
             continue
         parts = []
         for c in range(k):
-            x = np.array(v, dtype=float if n not in ("mode", "ds", "side") else int, copy=True)
+            x = np.array(v, dtype=float if n not in ("phase", "ds", "side", "slip") else int, copy=True)
             if n in ("t", "drmsi_t"):
                 x = x + c * T
             elif n in ("head", "neck"):
                 x[:, 0] += c * dx
             elif n == "points":
                 x[:, :, 0] += c * dx
-            elif n == "q":
-                x[:, 0] += c * dx
+            elif n in ("q", "swap_q"):
+                if len(x):
+                    x[:, 0] += c * dx
             parts.append(x)
         out[n] = np.concatenate(parts)
     su = copy.deepcopy(summary)
     seq = []
     for c in range(k):
         if c and traj["side"][-1] != traj["side"][0]:
-            seq.append({"t": c * T, "event": "swap", "mode": "FLAT"})
+            seq.append({"t": c * T, "event": "swap", "arg": 0})
         seq += [dict(e, t=e["t"] + c * T) for e in summary["state_sequence"]
                 if e["event"] not in ("collapse", "liftoff", "failure")]
     su.update(state_sequence=seq, fell=False, fall=None, steps=sum(e["event"] == "swap" for e in seq),
@@ -117,78 +121,92 @@ def tiled(traj, summary, k=3, dx=0.8):
 
 
 # -- world placement ------------------------------------------------------------------------------
+FLAT, TOE = walk.lib.DRM_WALKER_FLAT, walk.lib.DRM_WALKER_TOE
+
+
 def test_run_covers_both_sides_and_both_models(run950):
     traj, _ = run950
     assert set(np.unique(traj["side"])) == {0, 1}
-    assert np.any(np.isin(traj["mode"], (0, 2))) and np.any(np.isin(traj["mode"], (1, 3)))
-    assert W.MODES == walk.MODES
+    assert np.any(traj["phase"] == FLAT) and np.any(traj["phase"] == TOE)
     st = W.state_index(traj)
     for i in range(0, len(st), 37):
-        assert W.STATE_NAMES[st[i]] == walk.state_name(int(traj["mode"][i]), int(traj["ds"][i]))
+        assert W.STATE_NAMES[st[i]] == walk.state_label(int(traj["phase"][i]), int(traj["ds"][i]), int(traj["slip"][i]))
 
 
 def test_model_frame_points_land_on_recorded_world_points(run950):
-    """measure()'s positions (support-rooted model frame) + root translation, y negated in left
-    support, are the recorded true-world points; without the mirror they are not."""
+    """measure()'s positions (support-rooted model frame) moved by the root's pose (translation
+    and pitch), y negated in left support, are the recorded true-world points; without the mirror,
+    or without the root's pitch, they are not."""
     traj, _ = run950
     names = [str(n) for n in traj["point_names"]]
-    side, mode = traj["side"], traj["mode"]
+    side, phase = traj["side"], traj["phase"]
     checked = set()
+    ry = walk.ROOT[3]
     for s in (0, 1):
-        for flat in (True, False):
-            rows = np.flatnonzero((side == s) & (np.isin(mode, (0, 2)) == flat))
+        for ph in (FLAT, TOE):
+            rows = np.flatnonzero((side == s) & (phase == ph))
             if not len(rows):
                 continue
             for i in rows[[0, len(rows) // 2, -1]]:
                 q = traj["q"][i]
-                r = W.measure_row(q, mode[i])
+                r = W.measure_row(q, ph)
+                which = walk.drm_model_for(ph)
                 common = [n for n in names if n in r["positions"]]
                 assert len(common) >= 20
                 for n in common:
-                    w = W.model_to_world(r["positions"][n], q, s)
+                    w = W.model_to_world(r["positions"][n], q, s, which)
                     np.testing.assert_allclose(w, traj["points"][i][names.index(n)], atol=1e-9, err_msg=n)
                 if s == 1:  # the mirror matters: unmirrored, the points are off by 2|y|
-                    raw = np.array([np.asarray(r["positions"][n]) + q[:3] for n in common])
+                    raw = np.array([W.model_to_world(r["positions"][n], q, 0, which) for n in common])
                     rec = np.array([traj["points"][i][names.index(n)] for n in common])
                     assert np.max(np.abs(raw - rec)) > 0.1
-                    assert np.abs(q[0]) > 0.1  # and the root translation is not zero there
+                if which == "toe" and abs(q[ry]) > 1e-3:  # the pitch matters where the root is not level
+                    q0 = q.copy()
+                    q0[ry] = 0.0
+                    lev = np.array([W.model_to_world(r["positions"][n], q0, s, which) for n in common])
+                    rec = np.array([traj["points"][i][names.index(n)] for n in common])
+                    assert np.max(np.abs(lev - rec)) > 1e-4
                 geo = W.frame_geometry(traj, int(i))
                 assert geo["error"] is None
                 for p, e in geo["ell"].items():
                     if p in names:
                         np.testing.assert_allclose(e["c"], traj["points"][i][names.index(p)], atol=1e-9)
-                checked.add((s, flat))
-    assert checked == {(0, True), (0, False), (1, True), (1, False)}
+                checked.add((s, ph))
+    assert checked == {(0, FLAT), (0, TOE), (1, FLAT), (1, TOE)}
 
 
 def test_mirrored_ellipse_matrix_is_the_drm_of_the_mirrored_jacobians(run950):
-    """True-world point p_w = S p_model (+ const) in left support, so J_w = S J; the DRM of the
-    mirrored Jacobians is S A (the projector is unchanged): matrix_to_world's y-row flip."""
+    """True-world point p_w = S R p_model (+ const) in left support, R the root's pitch, so
+    J_w = S R J; the DRM of the turned and mirrored Jacobians is S R A (the projector is
+    unchanged): matrix_to_world."""
     traj, _ = run950
-    i = int(np.flatnonzero((traj["side"] == 1) & np.isin(traj["mode"], (1, 3)))[0])
+    i = int(np.flatnonzero((traj["side"] == 1) & (traj["phase"] == TOE))[0])
     q = traj["q"][i]
     m = Model("humanoid_r_toe")
-    qm = q[3:]
+    qm = q[walk.IDX["q1"]:]
     M = m.mass_matrix(qm)
     Jh = m.jacobian(qm, "head")[:3]
+    R = W._root_pose(q)[0]
     for p in ("wrist_s", "knee_f", "thorax"):
         Jj = m.jacobian(qm, p)[:3]
         A = drm(M, Jj, Jh, DEFAULT_RTOL).matrix
-        Aw = drm(M, S @ Jj, S @ Jh, DEFAULT_RTOL).matrix
-        np.testing.assert_allclose(W.matrix_to_world(A, 1), Aw, atol=1e-9 * max(1.0, np.abs(A).max()))
+        Aw = drm(M, S @ R @ Jj, S @ R @ Jh, DEFAULT_RTOL).matrix
+        np.testing.assert_allclose(W.matrix_to_world(A, 1, q), Aw, atol=1e-9 * max(1.0, np.abs(A).max()))
         np.testing.assert_allclose(W.matrix_to_world(A, 0), A)
     # and the flip is not a no-op for the arms: their ellipsoids have a y extent
     A = drm(M, m.jacobian(qm, "wrist_s")[:3], Jh, DEFAULT_RTOL).matrix
     assert np.abs(A[1]).max() > 1e-3 * np.abs(A).max()
     geo = W.frame_geometry(traj, i)
-    r = W.measure_row(q, traj["mode"][i])
-    np.testing.assert_allclose(geo["ell"]["wrist_s"]["A"], S @ r["points"]["wrist_s"]["matrix"])
+    r = W.measure_row(q, traj["phase"][i])
+    np.testing.assert_allclose(geo["ell"]["wrist_s"]["A"], S @ R @ r["points"]["wrist_s"]["matrix"])
 
 
 def test_frame_drmsi_matches_the_recorded_drmsi(run950):
     traj, _ = run950
     t = traj["t"]
-    for k in (0, len(traj["drmsi_t"]) // 2, len(traj["drmsi_t"]) - 1):
+    ok = np.flatnonzero(np.isfinite(traj["drmsi"]))
+    assert len(ok) > 3
+    for k in (ok[0], ok[len(ok) // 2], ok[-1]):
         i = int(np.flatnonzero(t == traj["drmsi_t"][k])[0])
         assert W.frame_geometry(traj, i)["drmsi"] == pytest.approx(traj["drmsi"][k], rel=1e-9)
 
@@ -230,7 +248,7 @@ def test_step_selection_and_step_figures_with_complete_steps(run950, tmp_path):
         assert p.min() >= 0.0 and p.max() < 1.0
     rows, which = W._neck_window(traj, dict(summary, limit_cycle_step=2))  # Fig. 12 drops the transient
     assert traj["t"][rows[0]] >= sw[1] and traj["t"][rows[0]] - sw[1] < 0.0031 and rows[-1] == len(traj["t"]) - 1
-    assert len(W._neck_window(traj, summary)[0]) == len(traj["t"])
+    assert len(W._neck_window(traj, summary)[0]) == len(traj["t"])  # fewer than 21 steps: all of it
     rows = W._frame_rows(traj["t"], t0, t1, 6)
     assert len(rows) == 6 and traj["t"][rows[0]] >= t0 - 1e-9 and traj["t"][rows[-1]] <= t1 + 1e-9
     w = []
@@ -267,12 +285,12 @@ def test_missing_data_is_drawn_with_a_note(run950, tmp_path):
     W.fig_drmsi_step(tmp_path / "b.png", nod, summary, w, dpi=50)
     for p in w:
         check_png(p)
-    empty = {"t": np.zeros(0), "q": np.zeros((0, 21)), "qd": np.zeros((0, 21)), "mode": np.zeros(0, int),
-             "ds": np.zeros(0, int), "side": np.zeros(0, int), "neck": np.zeros((0, 3)), "head": np.zeros((0, 3)),
-             "points": np.zeros((0, 23, 3)), "point_names": traj["point_names"], "drmsi_t": np.zeros(0),
-             "drmsi": np.zeros(0)}
+    empty = {"t": np.zeros(0), "q": np.zeros((0, walk.NV)), "qd": np.zeros((0, walk.NV)),
+             "phase": np.zeros(0, int), "ds": np.zeros(0, int), "slip": np.zeros(0, int), "side": np.zeros(0, int),
+             "neck": np.zeros((0, 3)), "head": np.zeros((0, 3)), "points": np.zeros((0, 23, 3)),
+             "point_names": traj["point_names"], "drmsi_t": np.zeros(0), "drmsi": np.zeros(0)}
     su = {"steps": 0, "fell": True, "fall": {"t": 0.0, "state": "FLAT", "reason": "failure"}, "t_end": 0.0,
-          "state_sequence": [{"t": 0.0, "event": "failure", "mode": "FLAT"}], "kp": [20, 290, 950]}
+          "state_sequence": [{"t": 0.0, "event": "failure", "arg": 0}], "kp": [20, 290, 950]}
     paths = W.write_figures(tmp_path / "empty", empty, su, **FAST)
     assert [p.name for p in paths] == FILES
     for n in PNGS:
@@ -283,12 +301,13 @@ def test_missing_data_is_drawn_with_a_note(run950, tmp_path):
 
 def test_write_comparison(run950, tmp_path):
     low = walk.run(gain=300, steps=3, max_time=3.5, progress=False)  # collapses within ~1 s
+    assert low["summary"]["fell"]
     traj, summary = run950
     nod = dict(traj, drmsi_t=np.zeros(0), drmsi=np.zeros(0))
     runs = {"300": (low["trajectory"], low["summary"]), "950": (traj, summary), "900": (nod, summary),
             "1100": tiled(traj, summary, k=2)}
     paths = W.write_comparison(tmp_path, runs, dpi=50)
-    assert [p.name for p in paths] == ["drmsi_gains.png", "neck_gains.png"]
+    assert [p.name for p in paths] == ["drmsi_gains.png", "neck_gains.png", "fig14_gains.png"]
     for p in paths:
         check_png(p)
     paths = W.write_comparison(tmp_path / "none", {}, dpi=50)

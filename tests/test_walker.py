@@ -1,15 +1,25 @@
-"""Oracles for runtime/walker.c (the hybrid walking simulator), through bindings.walk."""
+"""Oracles for runtime/walker.c (the time-stepping walking simulator), through bindings.walk.
+
+The invariants (docs/walker.md, "Invariants") are checked on the runs the project reports (the
+default walk at the paper's three gains) and shown to fail on deliberately broken simulators
+(params.fault). The oracles are the model's own kernels (M, the COM, point positions and
+Jacobians: bindings.api.Model), numpy and finite differences in h, never the walker's own code."""
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 walk = pytest.importorskip("bindings.walk")
 from bindings.api import Model  # noqa: E402
 from bindings._drm import ffi, lib  # noqa: E402
 
-MU = 0.7
 M_EXT = Model(walk.MODEL)
+NV = walk.NV
+GAINS = (1100.0, 950.0, 900.0)
 
 
 def make(**kw):
@@ -18,119 +28,231 @@ def make(**kw):
     return w
 
 
-def kinetic(q, qd):
-    return 0.5 * qd @ M_EXT.mass_matrix(q) @ qd
+def random_state(rng, scale_q=0.4, scale_qd=1.0):
+    q = walk.initial_posture()
+    q[walk.ROOT[:3]] += 0.1 * rng.standard_normal(3)
+    q += scale_q * rng.uniform(-1, 1, NV) * (np.arange(NV) >= 3)
+    qd = scale_qd * rng.standard_normal(NV)
+    return q, qd
 
 
-def run_periods(w, n):
-    out = []
-    for _ in range(n):
+# -- the support swap is a relabelling --------------------------------------------------------------
+def test_swap_moves_no_point_and_keeps_the_energy():
+    """At random states (the landing foot anywhere, moving): every named point's true-world
+    position and velocity, and the mechanical energy, are the same before and after the swap map
+    (names trading roles, _s <-> _f), to 1e-9; by the model's kernels, not the walker's."""
+    rng = np.random.default_rng(1)
+    w = walk.Walker()
+    for _ in range(25):
+        q, qd = random_state(rng)
+        for side in (0, 1):
+            qn, qdn = w.swap_map(q, qd)
+            c = walk.swap_continuity(q, qd, side, qn, qdn, 1 - side)
+            assert c["position_m"] < 1e-9 and c["velocity_mps"] < 1e-9 and c["energy_J"] < 1e-9, c
+            q2, qd2 = w.swap_map(qn, qdn)  # swapping back is the identity
+            np.testing.assert_allclose(q2, q, atol=1e-12)
+            np.testing.assert_allclose(qd2, qd, atol=1e-12)
+
+
+def test_the_old_level_snap_is_caught():
+    """The swap_snap fault levels the new root (ry = tz = 0) as the old walker did: the
+    continuity check must see it (the invariant test can fail)."""
+    r = walk.run(steps=3, max_time=10, progress=False, drmsi_every=0, fault="swap_snap")
+    inv = r["summary"]["invariants"]
+    assert r["summary"]["steps"] >= 1
+    assert not inv["swap_position_jump_m"]["ok"] and not inv["all_ok"]
+    assert inv["swap_position_jump_m"]["value"] > 1e-4
+
+
+# -- the floor, impulses, impacts, stops -------------------------------------------------------------
+def test_a_missing_floor_for_the_swing_foot_is_caught():
+    """With the floating foot's floor switched off (fault no_swing_floor) it sinks: the floor
+    invariant fails, while the same start with the floor passes it."""
+    bad = walk.run(steps=2, max_time=3, progress=False, drmsi_every=0, fault="no_swing_floor")
+    good = walk.run(steps=2, max_time=3, progress=False, drmsi_every=0)
+    assert not bad["summary"]["invariants"]["floor_min_z_m"]["ok"]
+    assert bad["summary"]["invariants"]["floor_min_z_m"]["value"] < -0.01
+    assert good["summary"]["invariants"]["floor_min_z_m"]["ok"]
+
+
+def test_pulling_contacts_are_caught():
+    """Bilateral contacts (fault pull) pull at some point of a walk: the impulse-sign invariant
+    fails; the real law never gives a negative normal impulse."""
+    bad = walk.run(steps=3, max_time=5, progress=False, drmsi_every=0, fault="pull")
+    assert not bad["summary"]["invariants"]["min_normal_impulse_Ns"]["ok"]
+    assert bad["summary"]["invariants"]["min_normal_impulse_Ns"]["value"] < 0
+
+
+def test_a_drop_lands_without_penetration_or_energy_gain():
+    """Dropped 3 cm with random joint rates under gravity alone: the feet never go 1 mm under the
+    floor, no impulse pulls, and no step's impulses add kinetic energy (they take out more than
+    2 J in the landing)."""
+    rng = np.random.default_rng(4)
+    q = walk.initial_posture()
+    q[walk.IDX["tz"]] = 0.03
+    qd = np.zeros(NV)
+    qd[4:] = 0.5 * rng.standard_normal(NV - 4)
+    w = walk.Walker()
+    w.reset(q, qd)
+    w.integrate(np.zeros(NV), 0.4, 400)
+    s = w.state()
+    assert s["min_foot_z"] > -1e-3
+    assert s["min_normal_impulse"] >= 0.0
+    assert s["max_step_contact_work"] <= 1e-12
+    assert s["work_contact"] < -2.0
+    assert s["max_friction_ratio"] <= 1.0 + 1e-9
+
+
+def test_stops_are_hard():
+    """Lifted hard (K_z = 3000) the knees straighten onto their stops (no hyperextension): the
+    stop holds to far better than a degree; with the stops off the same walk takes the knees past
+    it (the stop is what holds them). The default gait never reaches a stop."""
+    on = walk.run(gain=3000, steps=4, max_time=4, progress=False, drmsi_every=0)
+    off = walk.run(gain=3000, steps=4, max_time=4, progress=False, drmsi_every=0, limits=0)
+    assert any(e["event"] == "stop" for e in on["summary"]["state_sequence"])
+    assert on["summary"]["invariants"]["max_stop_overrun_rad"]["value"] < 1e-9
+    q3 = np.concatenate([off["trajectory"]["q"][:, walk.IDX["q3"]], off["trajectory"]["q"][:, walk.IDX["q6"]]])
+    assert np.min(q3) < -0.01
+
+
+def test_slip_friction_opposes_the_slip_on_its_cone():
+    """On a floor with mu = 0.1 the supporting foot slides; every loaded sliding contact's
+    friction lies on the cone (|f_t| = mu f_n, its group's share) and opposes its velocity."""
+    w = make(mu=0.1)
+    seen = 0
+    for _ in range(400):
         w.step()
         s = w.state()
-        out.append((s, w.world_points()))
         if s["fell"]:
             break
-    return out
+        for c in range(len(walk.CONTACTS)):
+            if s["slip_mask"] & (1 << c) and s["load_mask"] & (1 << c):
+                f, v = s["force"][c], s["slip_velocity"][c]
+                ft = np.hypot(f[0], f[1])
+                assert ft <= 0.1 * f[2] * (1 + 1e-9) + 1e-9
+                assert ft >= 0.1 * f[2] * (1 - 1e-6) - 1e-6
+                assert f[:2] @ v <= 1e-12
+                seen += 1
+    assert seen > 10
 
 
-def test_supporting_toe_stays_put_while_sticking():
-    w = make()
-    p0 = w.world_points()
-    rows = run_periods(w, 150)
-    assert not rows[-1][0]["fell"]
-    for s, P in rows:
-        if s["mode"] in (0, 1):
-            assert np.max(np.abs(P["ball_s"] - p0["ball_s"])) <= 1e-9
-            assert np.max(np.abs(P["toe_s"] - p0["toe_s"])) <= 1e-9
-        if s["mode"] == 0:
-            assert np.max(np.abs(P["heel_s"] - p0["heel_s"])) <= 1e-9
+# -- the contact law ---------------------------------------------------------------------------------
+def law(k, W, b, mu):
+    n = 2 + k
+    p = np.zeros(n)
+    Wf = np.ascontiguousarray(np.asarray(W, dtype=float).T)
+    st_ = lib.drm_walker_contact_law(k, ffi.from_buffer("double[]", Wf), ffi.from_buffer("double[]", np.asarray(b, float)),
+                                     mu, ffi.from_buffer("double[]", p))
+    return st_, p
 
 
-def test_constraint_forces_respect_each_state():
-    for mu in (MU, 0.02):  # a slippery floor makes the foot slip
-        w = make(mu=mu)
-        modes = set()
-        for s, _ in run_periods(w, 120):
-            if s["fell"]:
-                break
-            lam = s["lambda"]
-            modes.add(s["mode"])
-            fn, ft = lam[2], np.hypot(lam[0], lam[1])
-            assert fn >= -1e-9, "normal force pulls"
-            if s["mode"] in (0, 1):
-                assert ft <= mu * fn + 1e-6, "outside the friction cone while sticking"
-            else:
-                assert abs(ft - mu * fn) <= 1e-6 * max(1.0, fn), "slip friction is not mu f_n"
-                v = s["qd"][:2]
-                if np.hypot(*v) > 1e-9:
-                    assert lam[:2] @ v <= 0.0, "friction does not oppose the slip"
-            if s["mode"] in (0, 2):
-                assert lam[3] <= 1e-9, "the heel would have to pull the foot down"
-        if mu < 0.1:
-            assert modes & {2, 3}, "no slip on a floor with mu = 0.02"
+@settings(max_examples=300, deadline=None)
+@given(k=st.integers(1, 3), seed=st.integers(0, 2**31), mu=st.floats(0.05, 1.5))
+def test_contact_law_is_coulombs(k, seed, mu):
+    """A group's answer, for random positive semidefinite W and b: p_n >= 0, u_n >= 0,
+    p_n u_n = 0; |p_t| <= mu sum(p_n); sticking inside the cone, friction against the slip on it."""
+    rng = np.random.default_rng(seed)
+    n = 2 + k
+    J = rng.standard_normal((n, 6))
+    if rng.random() < 0.5:
+        J[1] = 0.0
+        J[1, 0] = rng.uniform(0.1, 1)  # a lateral row shared by the whole foot, as on the robot
+    W = J @ J.T
+    b = rng.standard_normal(n)
+    st_, p = law(k, W, b, mu)
+    if st_ == lib.DRM_ERR_NO_CONVERGENCE:
+        return  # a Painleve-like case with no solution: rare (the C test bounds how rare)
+    assert st_ == 0
+    u = W @ p + b
+    sc = np.abs(b).max()
+    pn, un = p[2:], u[2:]
+    assert np.all(pn >= 0) and np.all(un >= -1e-9 * sc)
+    assert np.all(np.abs(pn * un) <= 1e-9 * sc * (1 + np.abs(pn)))
+    pt, ut = np.hypot(*p[:2]), np.hypot(*u[:2])
+    assert pt <= mu * pn.sum() * (1 + 1e-12) + 1e-300
+    if pt < mu * pn.sum() * (1 - 1e-9):
+        assert ut <= 1e-9 * sc
+    elif ut > 1e-9 * sc:
+        assert p[:2] @ u[:2] <= -(1 - 1e-9) * pt * ut
 
 
-def test_heel_impact_stops_heel_and_loses_energy():
+# -- energy ------------------------------------------------------------------------------------------
+def _ledger_residual(h, T=0.3, seed=2):
+    """|E(T) - E(0) - (W_tau - W_damp + W_contact)| and the flows, for a drop onto the floor with
+    random rates and a fixed random torque, in steps of h"""
+    rng = np.random.default_rng(seed)
     q = walk.initial_posture()
-    rng = np.random.default_rng(1)
-    qd = np.zeros(21)
-    qd[3:] = 0.5 * rng.standard_normal(18)
-    for mode in (0, 1, 3):
-        w = walk.Walker()
-        w.reset(q, qd, mode=mode)
-        s0 = w.state()
-        w.impact("heel_f", 7)
-        s1 = w.state()
-        J = M_EXT.jacobian(s1["q"], "heel_f")[:3]
-        assert np.max(np.abs(J @ s1["qd"])) < 1e-9
-        assert kinetic(s1["q"], s1["qd"]) <= kinetic(s0["q"], s0["qd"]) + 1e-12
-        assert s1["impact_loss"] >= -1e-12
+    q[walk.IDX["tz"]] = 0.01
+    qd = np.zeros(NV)
+    qd[4:] = 0.4 * rng.standard_normal(NV - 4)
+    tau = np.zeros(NV)
+    tau[5:] = 5.0 * rng.standard_normal(NV - 5)
+    w = walk.Walker()
+    w.reset(q, qd)
+    w.integrate(tau, T, int(round(T / h)))
+    s = w.state()
+    res = (s["energy"] - s["energy0"]) - (s["work_tau"] - s["work_damp"] + s["work_contact"])
+    flows = abs(s["work_tau"]) + abs(s["work_damp"]) + abs(s["work_contact"])
+    # the energy from the model's kernels, not the walker's
+    e_oracle = walk.mechanical_energy(s["q"], s["qd"])
+    assert abs(e_oracle - s["energy"]) < 1e-9 * max(1.0, abs(e_oracle))
+    assert s["load_mask"] != 0 and s["work_contact"] < 0  # the feet landed, and it took energy out
+    return abs(res), flows
 
 
-# (integrator, order): RK4's error falls ~16x per halving, semi-implicit Euler's ~2x
-@pytest.mark.parametrize("integrator,order", [(0, 4), (1, 1)], ids=["rk4", "euler"])
-@pytest.mark.parametrize("mode,q1", [(0, 0.0), (1, 0.0), (3, 0.0), (1, -0.45)],
-                         ids=["flat", "toe", "slip_toe", "toe_stop"])
-def test_energy_balance_converges(mode, q1, integrator, order):
-    """E(T) - E(0) = W_tau - W_damp + W_fric over a continuous phase, error shrinking with h at
-    the integrator's order; toe_stop starts with the heel lifted beyond the toe joint's range
-    (q1 < toe_min), where the stop's spring energy must be part of E."""
-    q = walk.initial_posture()
-    q[walk.IDX["q1"]] = q1
-    rng = np.random.default_rng(2)
-    qd = np.zeros(21)
-    qd[3:] = 0.2 * rng.standard_normal(18)
-    if mode == 3:
-        qd[0] = 0.1  # already slipping forward
-    errs = []
-    for n in (250, 500):
-        w = walk.Walker(mu=0.3, integrator=integrator)
-        w.reset(q, qd, mode=mode)
-        s0 = w.state()
-        tau = s0["tau"]
-        w.integrate_fixed(tau, 0.02, n)
-        s1 = w.state()
-        assert s1["mode"] == mode
-        err = (s1["energy"] - s0["energy"]) - (s1["work_tau"] - s1["work_damp"] + s1["work_fric"])
-        errs.append(abs(err))
-        scale = abs(s1["energy"] - s0["energy"]) + abs(s1["work_tau"]) + s1["work_damp"] + abs(s1["work_fric"])
-    if order == 4:
-        assert errs[1] < 1e-6
-        assert errs[1] < errs[0] / 4 or errs[1] < 1e-10
-    else:
-        assert errs[1] < 1e-3 * scale  # 0.02 s in 500 steps, first order
-        assert 1.8 < errs[0] / errs[1] < 2.2
+def test_energy_ledger_closes_at_first_order():
+    """E(T) - E(0) = actuator work - damping loss + contact work (impacts, friction; <= 0), with a
+    residual that halves with the step (semi-implicit Euler is first order): checked at h = 1, 0.5,
+    0.25 ms, and small against the energy that flowed."""
+    r = [_ledger_residual(h) for h in (1e-3, 5e-4, 2.5e-4)]
+    res = [x[0] for x in r]
+    assert res[2] < 1e-3 * r[2][1]
+    assert 1.6 < res[0] / res[1] < 2.5 and 1.6 < res[1] / res[2] < 2.5, res
 
 
+# -- the reported runs --------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def reported():
+    """the default walk at the paper's three gains, as the walking study runs it (fewer steps)"""
+    return {g: walk.run(gain=g, steps=20, progress=False, drmsi_every=0) for g in GAINS}
+
+
+def test_reported_runs_meet_every_invariant(reported):
+    for g, r in reported.items():
+        inv = r["summary"]["invariants"]
+        bad = {k: v for k, v in inv.items() if isinstance(v, dict) and not v["ok"]}
+        assert inv["all_ok"], (g, bad)
+        assert inv["ledger_residual_J"]["value"] <= 0.05 * inv["ledger_flows_J"]["value"], (g, inv["ledger_residual_J"])
+
+
+def test_reported_runs_have_real_double_support(reported):
+    """Both feet on the ground for a nonzero time in every step of the walk, and the support
+    swap happens inside it (no zero-length double support)."""
+    for g, r in reported.items():
+        s, tr = r["summary"], r["trajectory"]
+        assert s["double_support_fraction"] > 0.02, g
+        assert s["contact_states"]["durations_s"].get("FLAT+DS", 0) + \
+            s["contact_states"]["durations_s"].get("TOE+DS", 0) + \
+            s["contact_states"]["durations_s"].get("HEEL+DS", 0) > 0.05 * s["t_end"], g
+
+
+def test_rerun_is_bit_identical():
+    a = walk.run(steps=3, max_time=4, progress=False, drmsi_every=0)
+    b = walk.run(steps=3, max_time=4, progress=False, drmsi_every=0)
+    for k in ("q", "qd", "force", "energy"):
+        assert np.array_equal(a["trajectory"][k], b["trajectory"][k]), k
+
+
+# -- symmetries and the Poincare map ----------------------------------------------------------------
 def test_waist_angle_is_a_symmetry():
     """Turning the waist link about the hip axis it shares with q4, q5 and q9 (WAIST_MODE) changes
     no term of the dynamics, no named point and no Jacobian: the Poincare section may drop it.
     A direction that is not the symmetry (q4 alone) changes them (the test can fail)."""
     rng = np.random.default_rng(11)
     for _ in range(4):
-        q, qd = rng.uniform(-1, 1, 21), rng.uniform(-1, 1, 21)
+        q, qd = rng.uniform(-1, 1, NV), rng.uniform(-1, 1, NV)
         d = rng.uniform(-3, 3)
-        for v, same in ((walk.WAIST_MODE, True), (np.eye(21)[walk.IDX["q4"]], False)):
+        for v, same in ((walk.WAIST_MODE, True), (np.eye(NV)[walk.IDX["q4"]], False)):
             q2 = q + d * v
             diffs = [np.max(np.abs(M_EXT.mass_matrix(q2) - M_EXT.mass_matrix(q))),
                      np.max(np.abs(M_EXT.bias(q2, qd) - M_EXT.bias(q, qd))),
@@ -140,164 +262,9 @@ def test_waist_angle_is_a_symmetry():
             if same:
                 assert max(diffs) < 1e-11, diffs
                 a, b = walk.poincare_section(q, qd), walk.poincare_section(q2, qd)
-                assert a.shape == (39,) and np.max(np.abs(a - b)) < 1e-12
+                assert np.max(np.abs(a - b)) < 1e-12
             else:
                 assert max(diffs) > 1e-3
-
-
-def test_rerun_is_bit_identical():
-    def trace():
-        w = make()
-        return np.array([np.concatenate([s["q"], s["qd"], s["lambda"]]) for s, _ in run_periods(w, 80)])
-
-    a, b = trace(), trace()
-    assert a.shape == b.shape and np.array_equal(a, b)
-
-
-def test_swap_map_preserves_every_point():
-    """The support swap (permutation + mirror) puts every point where it was, names swapped."""
-    names = walk.NAMES
-    i = {n: k for k, n in enumerate(names)}
-    q = walk.initial_posture()
-    q[i["q5"]], q[i["q6"]], q[i["q7"]] = 0.3, 0.2, -0.1
-    pitch = -q[i["q1"]] - q[i["q2"]] - q[i["q3"]] + q[i["q4"]] - q[i["q5"]] + q[i["q6"]] + q[i["q7"]]
-    q[i["q8"]] = -pitch
-    q[i["q10"]], q[i["q11"]] = 0.05, -0.1
-    w = walk.Walker()
-    qn, qdn = np.zeros(21), np.zeros(21)
-    lib.drm_walker_swap_map(w.w, ffi.from_buffer("double[]", q), ffi.from_buffer("double[]", np.zeros(21)),
-                            ffi.from_buffer("double[]", qn), ffi.from_buffer("double[]", qdn))
-    P_old = dict(zip(M_EXT.points, M_EXT.point_positions(q)))
-    P_new = dict(zip(M_EXT.points, M_EXT.point_positions(qn) * np.array([1.0, -1.0, 1.0])))
-    sw = lambda p: p[:-2] + ("_f" if p.endswith("_s") else "_s") if p[-2:] in ("_s", "_f") else p
-    for p in M_EXT.points:
-        assert np.max(np.abs(P_new[sw(p)] - P_old[p])) < 1e-12, p
-
-
-def test_swap_map_preserves_every_link_velocity():
-    """With the landing foot at rest (as after the foot-flat impact), the swap keeps every point's
-    linear velocity and every link's angular velocity, mirrored (y -> -y; an angular velocity is a
-    pseudo-vector: (wx, wy, wz) -> (-wx, wy, -wz)), names swapped."""
-    names = walk.NAMES
-    i = {n: k for k, n in enumerate(names)}
-    rng = np.random.default_rng(7)
-    q = walk.initial_posture()
-    q[i["q5"]], q[i["q6"]], q[i["q7"]] = 0.3, 0.2, -0.1
-    pitch = -q[i["q1"]] - q[i["q2"]] - q[i["q3"]] + q[i["q4"]] - q[i["q5"]] + q[i["q6"]] + q[i["q7"]]
-    q[i["q8"]] = -pitch
-    q[i["q10"]], q[i["q11"]] = 0.05, -0.1
-    qd = np.zeros(21)
-    qd[4:] = rng.standard_normal(17)  # root locked (foot flat), every joint moving
-    # the landing foot at rest: project qd onto the null space of its points' Jacobians
-    C = np.vstack([M_EXT.jacobian(q, p) for p in ("heel_f", "ball_f", "toe_f")])[:, 4:]
-    U, S, Vt = np.linalg.svd(C)
-    N = Vt[np.sum(S > 1e-10 * S[0]):].T
-    qd[4:] = N @ (N.T @ qd[4:])
-    assert np.linalg.norm(qd) > 1.0
-    w = walk.Walker()
-    qn, qdn = np.zeros(21), np.zeros(21)
-    _ = lib.drm_walker_swap_map(w.w, ffi.from_buffer("double[]", q), ffi.from_buffer("double[]", qd),
-                                ffi.from_buffer("double[]", qn), ffi.from_buffer("double[]", qdn))
-    sw = lambda p: p[:-2] + ("_f" if p.endswith("_s") else "_s") if p[-2:] in ("_s", "_f") else p
-    mirror_lin = np.array([1.0, -1.0, 1.0])
-    mirror_ang = np.array([-1.0, 1.0, -1.0])
-    # a joint's point sits on the link after it, which is a different body once the tree is
-    # re-rooted (ankle_s is on the shank, ankle_f on the foot): compare angular velocities only
-    # where both points are on the same physical link
-    from codegen import humanoid_model as H
-    link = {pt.name: pt.link for pt in H.build("right", "extended").points}
-    checked = 0
-    for p in M_EXT.points:
-        v_old = M_EXT.jacobian(q, p) @ qd
-        v_new = M_EXT.jacobian(qn, sw(p)) @ qdn
-        scale = max(1.0, np.max(np.abs(v_old)))
-        assert np.max(np.abs(v_new[:3] * mirror_lin - v_old[:3])) < 1e-12 * scale, p
-        if sw(link[p]) == link[sw(p)]:
-            assert np.max(np.abs(v_new[3:] * mirror_ang - v_old[3:])) < 1e-12 * scale, p
-            checked += 1
-    assert checked >= 14  # head, neck, trunk, arms, feet and toes
-
-
-def _cli_summary(tmp_path, extra):
-    import json
-    import math
-    rc = walk.main(["--gain", "1100", "--out", str(tmp_path), "--no-figures", "--no-progress"] + extra)
-    assert rc == 0
-    s = json.loads((tmp_path / "summary.json").read_text())
-    for k in ("steps", "fell", "fall", "stride_m", "speed_kmh", "limit_cycle_step", "state_sequence", "drmsi_mean"):
-        assert k in s, k
-    assert isinstance(s["fell"], bool)
-    assert math.isfinite(s["drmsi_mean"]) and s["drmsi_mean"] > 0
-    return s
-
-
-def test_walk_cli_reports_a_fall_as_a_result(tmp_path):
-    """With a free toe joint (--k-toe 0) and the first landing rule the model falls: the CLI
-    reports the fall with its time and state (never NaN or a trace)."""
-    s = _cli_summary(tmp_path, ["--steps", "200", "--k-toe", "0", "--strike-ahead", "0", "--target", "clock",
-                                "--no-resync"])
-    assert (s["steps"], round(s["fall"]["t"], 3), s["fall"]["state"]) == (2, 3.366, "SLIP_FLAT")  # as before
-    assert s["fell"] and s["steps"] < 200
-    assert s["fall"]["state"] in ("FLAT", "TOE", "SLIP_FLAT", "SLIP_TOE")
-    assert 0.0 < s["fall"]["t"] < 3 * 200 + 5
-    assert s["state_sequence"][-1]["event"] in ("liftoff", "collapse", "failure")
-    traj = np.load(tmp_path / "trajectory.npz")
-    for k in ("t", "q", "qd", "mode", "lambda", "head", "neck", "drmsi"):
-        assert np.all(np.isfinite(traj[k])), k
-
-
-def test_walk_cli_walks_with_the_default_model(tmp_path):
-    """The default model (toe joint range, landing rule: docs/walker.md) walks: no fall, the
-    steps asked for, a stride and a speed."""
-    s = _cli_summary(tmp_path, ["--steps", "12", "--drmsi-every", "50"])
-    assert not s["fell"] and s["fall"] is None and s["steps"] == 12
-    assert s["stride_m"] > 0.2 and s["speed_kmh"] > 1.0
-    traj = np.load(tmp_path / "trajectory.npz")
-    for k in ("t", "q", "qd", "mode", "lambda", "head", "neck", "drmsi"):
-        assert np.all(np.isfinite(traj[k])), k
-    assert traj["q"].shape == (len(traj["t"]), 21)
-
-
-def test_sweep_walking_writes_the_gain_table(tmp_path):
-    import json
-    from bindings.sweep import __main__ as sweep
-    rc = sweep.main(["walking", "--out", str(tmp_path), "--quiet", "--walking-steps", "2", "--walking-no-figures",
-                     "--walking-gains", "1100", "900"])
-    assert rc == 0
-    d = json.loads((tmp_path / "walking" / "comparison.json").read_text())
-    assert [r["gain"] for r in d["rows"]] == [1100.0, 900.0]
-    assert d["drmsi_decreases_with_gain"] in (True, False)
-    assert d["drmsi_decreases_with_gain_common_window"] in (True, False)
-    assert d["drmsi_hundredfold_decreases_with_gain"] in (True, False)
-    w = d["common_window_s"]
-    assert w == min(r["t_end_s"] for r in d["rows"]) and w > 0
-    for r in d["rows"]:
-        assert r["drmsi_mean_common"] > 0 and 1.0 < r["head_z_mean_common_m"] < 1.8
-        assert r["drmsi_hundredfold_mean"] > r["drmsi_mean"] > 0
-    md = (tmp_path / "walking" / "comparison.md").read_text()
-    assert "| 1100 |" in md and "| 900 |" in md
-    for g in ("1100", "900"):
-        assert (tmp_path / "walking" / f"gain_{g}" / "summary.json").exists()
-
-
-def test_gait_drmsi_weights_match_the_humanoid_study():
-    """gait_drmsi's two weightings, from one evaluation, equal bindings.sweep.humanoid.measure's
-    own DRMSI with each scheme (flat model in FLAT, toe model in TOE)."""
-    from bindings.sweep import humanoid as HS
-    rng = np.random.default_rng(5)
-    Q = np.array([walk.initial_posture(c) for c in (0.1, 0.3)])
-    Q[:, 3:] += 0.05 * rng.standard_normal((2, 18))
-    Q[0, 3] = 0.0  # flat: q1 = 0
-    modes = np.array([0, 1])
-    both = walk.gait_drmsi(Q, modes, weights="both")
-    flat, toe = Model("humanoid_r_flat"), Model("humanoid_r_toe")
-    for k, sc in enumerate(("unit", "hundredfold")):
-        ref = [HS.measure(flat, Q[0, 4:], HS.DEFAULT_RTOL, sc)["drmsi"],
-               HS.measure(toe, Q[1, 3:], HS.DEFAULT_RTOL, sc)["drmsi"]]
-        np.testing.assert_allclose(both[:, k], ref, rtol=1e-12)
-        np.testing.assert_allclose(walk.gait_drmsi(Q, modes, weights=sc), ref, rtol=1e-12)
-    with pytest.raises(ValueError):
-        walk.gait_drmsi(Q, modes, weights="tenfold")
 
 
 def test_poincare_limit_cycle_periods():
@@ -320,10 +287,9 @@ def test_poincare_limit_cycle_periods():
         walk.poincare_limit_cycle(list(one), 1e-3, period=0)
 
 
-def _to_first_swaps(w, n):
-    """step w until n support swaps; the states right after each period that held one"""
+def _swaps(w, n, limit=20000):
     out = []
-    for _ in range(5000):
+    for _ in range(limit):
         w.step()
         s = w.state()
         assert not s["fell"]
@@ -331,77 +297,118 @@ def _to_first_swaps(w, n):
             out.append(s)
             if len(out) == n:
                 return out
-    raise AssertionError("no swap")
+    raise AssertionError("too few swaps")
 
 
-def test_resync_ends_the_period_at_the_swap_and_records_the_section():
-    """With resync_at_swap the period that holds a swap ends at it: the state is then the one
-    just after the swap (t == t1, q == q_swap); the next period is a full 3 ms from t1. Without
-    it the period runs on, and q_swap still holds the post-swap state, not the period's end."""
+def test_resync_ends_the_period_at_the_swap():
+    """With resync_at_swap the period that holds a swap ends at it: the state is the one just
+    after the swap (t == t1, q == q_swap); the next period is a full control period from t1."""
     w = make()
-    (s,) = _to_first_swaps(w, 1)
+    (s,) = _swaps(w, 1)
     assert s["t"] == s["t1"] and np.array_equal(s["q"], s["q_swap"]) and np.array_equal(s["qd"], s["qd_swap"])
-    assert s["mode"] == 0 and s["qd_swap"][walk.IDX["q1"]] == 0.0
     w.step()
     assert abs(w.state()["t"] - (s["t1"] + w.params.dt_control)) < 1e-12
-    w = make(resync_at_swap=0)
-    (s,) = _to_first_swaps(w, 1)
-    assert s["t"] > s["t1"] and not np.array_equal(s["q"], s["q_swap"])
 
 
 def test_step_target_leads_the_head_by_target_lead():
-    """The step target at a reset (and at every swap): x_d - x_head = target_lead, y_d, z_d as
-    given; tau = J_h^T K_p dp on the active joints plus eqs. (26)-(27) at t - t1 = 0."""
+    """The step target at a reset: x_d - x_head = target_lead; tau = J_h^T K_p dp on the actuated
+    joints plus eqs. (26)-(27) (and the swing-knee and swing-ankle candidates) at t - t1 = 0."""
     kp = [20.0, 290.0, 1100.0]
-    for lead in (0.0, 3.8):
+    for lead in (0.0, 1.5):
         w = make(kp=kp, target_lead=lead)
         s = w.state()
         q = s["q"]
-        P = M_EXT.point_positions(q)
-        head = P[M_EXT.point_index("head")]
+        head = M_EXT.point_positions(q)[M_EXT.point_index("head")]
         assert s["x_s"] == pytest.approx(head[0], abs=1e-15)
         J = M_EXT.jacobian(q, "head")[:3]
         dp = np.array([lead, w.params.head_y - head[1], w.params.head_z - head[2]])
         tau = J.T @ (np.array(kp) * dp)
-        tau[:4] = 0.0
+        act = np.array([_WM_ACT[i] for i in range(NV)])
+        tau[act == 0] = 0.0
         tau[walk.IDX["q5"]] += w.params.amp_f5
+        tau[walk.IDX["q6"]] += w.params.amp_f6 * math.cos(w.params.phase_f6)
+        tau[walk.IDX["q7"]] += w.params.amp_f7 * math.cos(w.params.phase_f7)
         np.testing.assert_allclose(s["tau"], tau, rtol=0, atol=1e-9)
+
+
+_WM_ACT = walk._WM.actuated
 
 
 def test_a_step_depends_only_on_the_state_after_its_swap():
     """The Poincare section is a true map with the step target and resync: a fresh walker reset
-    at the post-swap state (t = t1 = 0, a different clock) reaches the same next post-swap state.
-    With the clock target it does not (the target's lag is a state the section does not hold)."""
-    for kw, same in (({}, True), ({"target_mode": 0, "resync_at_swap": 0}, False)):
-        w = make(**kw)
-        a, b = _to_first_swaps(w, 3)[1:]
-        w2 = walk.Walker(**kw)
-        w2.reset(a["q_swap"], a["qd_swap"], mode=0, side=a["side"])
-        (c,) = _to_first_swaps(w2, 1)
-        gap = np.max(np.abs(walk.poincare_section(b["q_swap"], b["qd_swap"]) -
-                            walk.poincare_section(c["q_swap"], c["qd_swap"])))
-        assert (gap < 1e-6) == same, (kw, gap)
-        if same:
-            assert abs((b["t1"] - a["t1"]) - c["t1"]) < 1e-9
+    at a post-swap state (t = t1 = 0, another clock) reaches the same next post-swap state."""
+    w = make()
+    a, b = _swaps(w, 3)[1:]
+    w2 = walk.Walker()
+    w2.reset(a["q_swap"], a["qd_swap"], side=a["side"])
+    (c,) = _swaps(w2, 1)
+    gap = np.max(np.abs(walk.poincare_section(b["q_swap"], b["qd_swap"]) -
+                        walk.poincare_section(c["q_swap"], c["qd_swap"])))
+    assert gap < 1e-6, gap
 
 
-def test_default_gait_converges_to_a_limit_cycle():
-    """K_p = diag(20, 290, 1100), 200 steps, the default model: the post-swap sections contract
-    (the gap shrinks by 1e3 over the run) and the 1e-3 test finds a limit-cycle step."""
-    r = walk.run(gain=1100, steps=200, progress=False, drmsi_every=0, record_every=1000)
-    s = r["summary"]
-    assert s["steps"] == 200 and not s["fell"]
-    assert s["limit_cycle_step"] is not None and s["limit_cycle_step"] < 200
-    assert s["limit_cycle_residual"] < 1e-3
+# -- the study and the CLI ---------------------------------------------------------------------------
+def test_walk_cli_writes_its_files_and_reports_the_invariants(tmp_path, capsys):
+    rc = walk.main(["--steps", "4", "--out", str(tmp_path), "--no-figures", "--no-progress", "--drmsi-every", "20"])
+    out = capsys.readouterr().out
+    assert rc == 0 and "invariants: all met" in out
+    import json
+    s = json.loads((tmp_path / "summary.json").read_text())
+    for k in ("steps", "fell", "stride_m", "speed_kmh", "step_time_s", "limit_cycle_step", "contact_states",
+              "invariants", "double_support_fraction", "drmsi_mean"):
+        assert k in s, k
+    tr = np.load(tmp_path / "trajectory.npz")
+    for k in ("t", "q", "qd", "phase", "ds", "force", "head", "neck", "points", "drmsi"):
+        assert k in tr, k
+    assert tr["q"].shape == (len(tr["t"]), NV)
 
 
-def test_record_every_thins_the_trajectory_not_the_results():
-    """run(record_every=N) keeps every Nth period; stride, speed and the sections come from the
-    exact swap states, so they do not change."""
-    a = walk.run(gain=1100, steps=6, progress=False, drmsi_every=0)
-    b = walk.run(gain=1100, steps=6, progress=False, drmsi_every=0, record_every=7)
+def test_walk_cli_exits_3_when_an_invariant_fails(tmp_path, capsys):
+    rc = walk.main(["--steps", "2", "--max-time", "3", "--out", str(tmp_path), "--no-figures", "--no-progress",
+                    "--drmsi-every", "0", "--fault", "no_swing_floor"])
+    assert rc == 3 and "FAILED: floor_min_z_m" in capsys.readouterr().out
+
+
+def test_bounded_recording_keeps_the_results():
+    """max_records bounds the recording (every other period dropped when full, the interval
+    doubling); steps, stride and the sections come from the exact swap states, so they stay."""
+    a = walk.run(steps=4, max_time=6, progress=False, drmsi_every=0)
+    b = walk.run(steps=4, max_time=6, progress=False, drmsi_every=0, max_records=64)
     for k in ("steps", "stride_m", "speed_kmh", "limit_cycle_residual", "t_end"):
         assert a["summary"][k] == b["summary"][k], k
-    n = len(a["trajectory"]["t"])
-    assert len(b["trajectory"]["t"]) in (-(-n // 7), -(-n // 7) + 1)
-    np.testing.assert_array_equal(b["trajectory"]["q"][1], a["trajectory"]["q"][7])
+    assert len(b["trajectory"]["t"]) <= 64 + 8
+    assert b["summary"]["record_every_final"] > 1
+
+
+def test_sweep_walking_writes_the_gain_table(tmp_path):
+    import json
+    from bindings.sweep import __main__ as sweep
+    rc = sweep.main(["walking", "--out", str(tmp_path), "--quiet", "--walking-steps", "2", "--walking-no-figures",
+                     "--walking-gains", "1100", "900"])
+    assert rc == 0
+    d = json.loads((tmp_path / "walking" / "comparison.json").read_text())
+    assert [r["gain"] for r in d["rows"]] == [1100.0, 900.0]
+    for r in d["rows"]:
+        assert r["invariants_ok"] is True
+    md = (tmp_path / "walking" / "comparison.md").read_text()
+    assert "| 1100 |" in md and "| 900 |" in md
+
+
+def test_gait_drmsi_matches_the_humanoid_study():
+    """gait_drmsi's two weightings equal bindings.sweep.humanoid.measure's own DRMSI with each
+    scheme (flat model with the foot flat, toe model with the heel off), NaN elsewhere."""
+    from bindings.sweep import humanoid as HS
+    rng = np.random.default_rng(5)
+    Q = np.array([walk.initial_posture(c) for c in (0.1, 0.3, 0.2)])
+    Q[:, walk.IDX["q1"]:] += 0.05 * rng.standard_normal((3, 18))
+    phases = np.array([lib.DRM_WALKER_FLAT, lib.DRM_WALKER_TOE, lib.DRM_WALKER_HEEL])
+    both = walk.gait_drmsi(Q, phases, weights="both")
+    flat, toe = Model("humanoid_r_flat"), Model("humanoid_r_toe")
+    q1 = walk.IDX["q1"]
+    for k, sc in enumerate(("unit", "hundredfold")):
+        ref = [HS.measure(flat, Q[0, q1 + 1:], HS.DEFAULT_RTOL, sc)["drmsi"],
+               HS.measure(toe, Q[1, q1:], HS.DEFAULT_RTOL, sc)["drmsi"]]
+        np.testing.assert_allclose(both[:2, k], ref, rtol=1e-12)
+        assert np.isnan(both[2, k])
+    with pytest.raises(ValueError):
+        walk.gait_drmsi(Q, phases, weights="tenfold")

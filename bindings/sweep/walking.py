@@ -66,9 +66,13 @@ def _window_stats(traj: dict, t_end: float) -> dict:
 
 def _row(gain: float, s: dict, traj: dict) -> dict:
     r = {"gain": gain, "steps": s["steps"], "fell": s["fell"], "fall": s["fall"], "t_end_s": s["t_end"],
-         "stride_m": s["stride_m"], "speed_kmh": s["speed_kmh"], "limit_cycle_step": s["limit_cycle_step"],
+         "stride_m": s["stride_m"], "speed_kmh": s["speed_kmh"], "step_time_s": s["step_time_s"],
+         "double_support_fraction": s["double_support_fraction"], "limit_cycle_step": s["limit_cycle_step"],
          "limit_cycle_period": s.get("limit_cycle_period"), "limit_cycle_residual": s.get("limit_cycle_residual"),
-         "drmsi_mean": s["drmsi_mean"], "drmsi_hundredfold_mean": s.get("drmsi_hundredfold_mean")}
+         "drmsi_mean": s["drmsi_mean"], "drmsi_hundredfold_mean": s.get("drmsi_hundredfold_mean"),
+         "invariants_ok": s["invariants"]["all_ok"],
+         "invariants_failed": [k for k, v in s["invariants"].items() if isinstance(v, dict) and not v["ok"]],
+         "step_sequence": next(iter(s["contact_states"]["step_sequences"]), None)}
     r.update(_posture_stats(traj))
     return r
 
@@ -85,15 +89,18 @@ def _lc(r: dict) -> str:
 
 
 def _table(rows: list) -> str:
-    lines = ["| K_z [N/m] | steps | fall | stride [m] | speed [km/h] | limit cycle from | mean head z [m] "
-             "| mean knee q3 [rad] | DRMSI mean (unit) | DRMSI mean (hundredfold) |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| K_z [N/m] | steps | fall | stride [m] | speed [km/h] | step time [s] | double support | limit cycle from "
+             "| mean head z [m] | mean knee q3 [rad] | DRMSI mean (unit) | DRMSI mean (hundredfold) | invariants |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         fall = "none" if not r["fell"] else f"t = {r['fall']['t']:.3f} s, {r['fall']['state']} ({r['fall']['reason']})"
+        ds = r.get("double_support_fraction")
+        inv = "all met" if r.get("invariants_ok") else "FAILED: " + ", ".join(r.get("invariants_failed") or [])
         lines.append(f"| {r['gain']:.0f} | {r['steps']} | {fall} | {_fmt(r['stride_m'])} | {_fmt(r['speed_kmh'])} | "
+                     f"{_fmt(r.get('step_time_s'))} | {'n/a' if ds is None else f'{100 * ds:.0f} %'} | "
                      f"{_lc(r)} | {_fmt(r['head_z_mean_m'])} | "
                      f"{_fmt(r['knee_s_mean_rad'])} | {_fmt(r['drmsi_mean'], '{:.1f}')} | "
-                     f"{_fmt(r.get('drmsi_hundredfold_mean'), '{:.4g}')} |")
+                     f"{_fmt(r.get('drmsi_hundredfold_mean'), '{:.4g}')} | {inv} |")
     lines.append("")
     if rows and rows[0].get("common_window_s") is not None:
         lines.append(f"Over the window every run covers, t in [0, {rows[0]['common_window_s']:.3f}] s:")
@@ -105,10 +112,22 @@ def _table(rows: list) -> str:
                          f"{_fmt(r['drmsi_mean_common'], '{:.1f}')} | "
                          f"{_fmt(r.get('drmsi_hundredfold_mean_common'), '{:.4g}')} |")
         lines.append("")
+    for r in rows:
+        if r.get("step_sequence"):
+            lines.append(f"K_z = {r['gain']:.0f}, the most frequent step: {r['step_sequence']}")
+    lines.append("")
     lines.append(f"Paper (K_z = 1100): stride {PAPER['stride_m']} m, speed {PAPER['speed_kmh']} km/h, limit cycle "
                  f"after {PAPER['limit_cycle_step']} steps, 200 steps without a fall; DRMSI(900) > DRMSI(950) > "
                  "DRMSI(1100).")
     return "\n".join(lines) + "\n"
+
+
+def _crouch_ordered(rows: list) -> bool | None:
+    """True if the mean head height falls as the lifting gain falls (a lower gain crouches more)"""
+    vals = sorted((r["gain"], r["head_z_mean_m"]) for r in rows)
+    if any(v is None for _, v in vals):
+        return None
+    return all(a[1] < b[1] for a, b in zip(vals, vals[1:]))
 
 
 def drmsi_ordered(rows: list, key: str = "drmsi_mean") -> bool | None:
@@ -128,6 +147,8 @@ def run(out_dir: Path, args) -> dict:
         raise ValueError("--walking-steps: need at least 1")
     if any(not np.isfinite(g) or g < 0 for g in gains):
         raise ValueError("--walking-gains: gains must be finite and >= 0")
+    if len(set(gains)) != len(gains):
+        raise ValueError(f"--walking-gains: each gain once, got {gains}")
     max_time = _opt(args, "walking_max_time", None)
     figures = not bool(getattr(args, "walking_no_figures", False))
     quiet = bool(getattr(args, "quiet", False))
@@ -154,6 +175,8 @@ def run(out_dir: Path, args) -> dict:
         from .. import walk_figures
         written = [str(p) for p in walk_figures.write_comparison(d, runs)]
     out = {"study": "walking", "gains": gains, "steps_requested": steps, "rows": rows,
+           "invariants_all_ok": all(r["invariants_ok"] for r in rows),
+           "crouch_increases_as_gain_drops": _crouch_ordered(rows),
            "drmsi_decreases_with_gain": drmsi_ordered(rows),
            "drmsi_decreases_with_gain_common_window": drmsi_ordered(rows, "drmsi_mean_common"),
            "drmsi_hundredfold_decreases_with_gain": drmsi_ordered(rows, "drmsi_hundredfold_mean"),

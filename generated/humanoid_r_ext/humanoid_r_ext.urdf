@@ -1,6 +1,6 @@
 <?xml version="1.0"?>
 <!-- humanoid_r_ext: written by codegen/urdf.py from the description, do not edit. -->
-<!-- gravity 0 0 -9.81 m/s^2 (world frame); joints in the order of q: tx ty tz q1 q2 q3 q4 q5 q6 q7 q8 q9 q10 q11 q12 q13 q14 q15 q16 q17 q18 -->
+<!-- gravity 0 0 -9.81 m/s^2 (world frame); joints in the order of q: tx ty tz ry q1 q2 q3 q4 q5 q6 q7 q8 q9 q10 q11 q12 q13 q14 q15 q16 q17 q18 -->
 <robot name="humanoid_r_ext">
   <link name="world"/>
   <link name="root_x">
@@ -33,6 +33,21 @@
     <limit lower="-100.0" upper="100.0" effort="1000000.0" velocity="1000000.0"/>
     <dynamics damping="0" friction="0"/>
   </joint>
+  <link name="root_z">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="0"/>
+      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
+    </inertial>
+  </link>
+  <joint name="tz" type="prismatic">
+    <parent link="root_y"/>
+    <child link="root_z"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1.0"/>
+    <limit lower="-100.0" upper="100.0" effort="1000000.0" velocity="1000000.0"/>
+    <dynamics damping="0" friction="0"/>
+  </joint>
   <link name="toe_s">
     <inertial>
       <origin xyz="0.02 0 0.035" rpy="0 0 0"/>
@@ -40,12 +55,12 @@
       <inertia ixx="0.00021666666666666668" ixy="0" ixz="0" iyy="0.00010833333333333334" iyz="0" izz="0.00016166666666666668"/>
     </inertial>
   </link>
-  <joint name="tz" type="prismatic">
-    <parent link="root_y"/>
+  <joint name="ry" type="revolute">
+    <parent link="root_z"/>
     <child link="toe_s"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
-    <axis xyz="0 0 1.0"/>
-    <limit lower="-100.0" upper="100.0" effort="1000000.0" velocity="1000000.0"/>
+    <axis xyz="0 1.0 0"/>
+    <limit lower="-12.566370614359172" upper="12.566370614359172" effort="1000000.0" velocity="1000000.0"/>
     <dynamics damping="0" friction="0"/>
   </joint>
   <link name="foot_s">
@@ -60,7 +75,7 @@
     <child link="foot_s"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 -1.0 0"/>
-    <limit lower="-12.566370614359172" upper="12.566370614359172" effort="1000000.0" velocity="1000000.0"/>
+    <limit lower="-0.54" upper="0.5" effort="1000000.0" velocity="1000000.0"/>
     <dynamics damping="10.0" friction="0"/>
   </joint>
   <link name="shank_s">
@@ -90,7 +105,7 @@
     <child link="thigh_s"/>
     <origin xyz="0 0 0.4" rpy="0 0 0"/>
     <axis xyz="0 -1.0 0"/>
-    <limit lower="-12.566370614359172" upper="12.566370614359172" effort="1000000.0" velocity="1000000.0"/>
+    <limit lower="0" upper="2.5" effort="1000000.0" velocity="1000000.0"/>
     <dynamics damping="10.0" friction="0"/>
   </joint>
   <link name="waist">
@@ -135,7 +150,7 @@
     <child link="shank_f"/>
     <origin xyz="0 0 -0.38" rpy="0 0 0"/>
     <axis xyz="0 1.0 0"/>
-    <limit lower="-12.566370614359172" upper="12.566370614359172" effort="1000000.0" velocity="1000000.0"/>
+    <limit lower="0" upper="2.5" effort="1000000.0" velocity="1000000.0"/>
     <dynamics damping="10.0" friction="0"/>
   </joint>
   <link name="foot_f">
@@ -165,7 +180,7 @@
     <child link="toe_f"/>
     <origin xyz="0.13 0 -0.07" rpy="0 0 0"/>
     <axis xyz="0 1.0 0"/>
-    <limit lower="-12.566370614359172" upper="12.566370614359172" effort="1000000.0" velocity="1000000.0"/>
+    <limit lower="-0.54" upper="0.5" effort="1000000.0" velocity="1000000.0"/>
     <dynamics damping="10.0" friction="0"/>
   </joint>
   <link name="lower_body">

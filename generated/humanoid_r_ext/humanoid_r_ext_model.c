@@ -1,4 +1,5 @@
 /* The humanoid_r_ext model table, written by codegen/emit.py: do not edit. */
+#include <math.h>
 #include "humanoid_r_ext_model.h"
 #include "humanoid_r_ext.h"
 
@@ -32,6 +33,7 @@ static const char *const humanoid_r_ext_joint_names[] = {
   "tx",
   "ty",
   "tz",
+  "ry",
   "q1",
   "q2",
   "q3",
@@ -52,7 +54,8 @@ static const char *const humanoid_r_ext_joint_names[] = {
   "q18",
 };
 
-static const double humanoid_r_ext_damping[21] = {
+static const double humanoid_r_ext_damping[22] = {
+  0.0,
   0.0,
   0.0,
   0.0,
@@ -74,6 +77,56 @@ static const double humanoid_r_ext_damping[21] = {
   1.0,
   2.0,
   0.5,
+};
+
+static const double humanoid_r_ext_lower[22] = {
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -0.54,
+  -HUGE_VAL,
+  0.0,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  0.0,
+  -HUGE_VAL,
+  -0.54,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+};
+
+static const double humanoid_r_ext_upper[22] = {
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  0.5,
+  HUGE_VAL,
+  2.5,
+  HUGE_VAL,
+  HUGE_VAL,
+  2.5,
+  HUGE_VAL,
+  0.5,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
 };
 
 static const drm_kernel humanoid_r_ext_kernels[] = {
@@ -138,7 +191,7 @@ static const drm_kernel humanoid_r_ext_kernels[] = {
 
 const drm_model drm_model_humanoid_r_ext = {
   "humanoid_r_ext",
-  21,
+  22,
   23,
   57,
   63.79999999999998,
@@ -147,7 +200,9 @@ const drm_model drm_model_humanoid_r_ext = {
   humanoid_r_ext_point_names,
   humanoid_r_ext_damping,
   humanoid_r_ext_kernels,
-  "564126fdbe93729a805a97988b7457d2a416b211fd80c46a738f7e17573246de"
+  "cb2150249d07bf20cb91be89c5a957fb831c553286a157913018ac5d2ae15269",
+  humanoid_r_ext_lower,
+  humanoid_r_ext_upper
 };
 
 const drm_model *drm_model_humanoid_r_ext_get(void) { return &drm_model_humanoid_r_ext; }

@@ -30,7 +30,7 @@
     <child link="thigh_s"/>
     <origin xyz="0 0 0.4" rpy="0 0 0"/>
     <axis xyz="0 -1.0 0"/>
-    <limit lower="-12.566370614359172" upper="12.566370614359172" effort="1000000.0" velocity="1000000.0"/>
+    <limit lower="0" upper="2.5" effort="1000000.0" velocity="1000000.0"/>
     <dynamics damping="10.0" friction="0"/>
   </joint>
   <link name="waist">
@@ -75,7 +75,7 @@
     <child link="shank_f"/>
     <origin xyz="0 0 -0.38" rpy="0 0 0"/>
     <axis xyz="0 1.0 0"/>
-    <limit lower="-12.566370614359172" upper="12.566370614359172" effort="1000000.0" velocity="1000000.0"/>
+    <limit lower="0" upper="2.5" effort="1000000.0" velocity="1000000.0"/>
     <dynamics damping="10.0" friction="0"/>
   </joint>
   <link name="foot_f">
@@ -105,7 +105,7 @@
     <child link="toe_f"/>
     <origin xyz="0.13 0 -0.07" rpy="0 0 0"/>
     <axis xyz="0 1.0 0"/>
-    <limit lower="-12.566370614359172" upper="12.566370614359172" effort="1000000.0" velocity="1000000.0"/>
+    <limit lower="-0.54" upper="0.5" effort="1000000.0" velocity="1000000.0"/>
     <dynamics damping="10.0" friction="0"/>
   </joint>
   <link name="lower_body">

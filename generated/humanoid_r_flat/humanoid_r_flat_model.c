@@ -1,4 +1,5 @@
 /* The humanoid_r_flat model table, written by codegen/emit.py: do not edit. */
+#include <math.h>
 #include "humanoid_r_flat_model.h"
 #include "humanoid_r_flat.h"
 
@@ -63,6 +64,46 @@ static const double humanoid_r_flat_damping[17] = {
   1.0,
   2.0,
   0.5,
+};
+
+static const double humanoid_r_flat_lower[17] = {
+  -HUGE_VAL,
+  0.0,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  0.0,
+  -HUGE_VAL,
+  -0.54,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+};
+
+static const double humanoid_r_flat_upper[17] = {
+  HUGE_VAL,
+  2.5,
+  HUGE_VAL,
+  HUGE_VAL,
+  2.5,
+  HUGE_VAL,
+  0.5,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
 };
 
 static const drm_kernel humanoid_r_flat_kernels[] = {
@@ -130,7 +171,9 @@ const drm_model drm_model_humanoid_r_flat = {
   humanoid_r_flat_point_names,
   humanoid_r_flat_damping,
   humanoid_r_flat_kernels,
-  "b7bfd9e59d9a700adad720db25297a5faf0d5d8a92e7f21190c6b45ca576bd6e"
+  "8ff191c490613079dbd7b565852372cfdc29f25bdd4e80eec5d2b91099bbd87a",
+  humanoid_r_flat_lower,
+  humanoid_r_flat_upper
 };
 
 const drm_model *drm_model_humanoid_r_flat_get(void) { return &drm_model_humanoid_r_flat; }

@@ -1,4 +1,5 @@
 /* The humanoid_r_toe model table, written by codegen/emit.py: do not edit. */
+#include <math.h>
 #include "humanoid_r_toe_model.h"
 #include "humanoid_r_toe.h"
 
@@ -68,6 +69,48 @@ static const double humanoid_r_toe_damping[18] = {
   0.5,
 };
 
+static const double humanoid_r_toe_lower[18] = {
+  -0.54,
+  -HUGE_VAL,
+  0.0,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  0.0,
+  -HUGE_VAL,
+  -0.54,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+};
+
+static const double humanoid_r_toe_upper[18] = {
+  0.5,
+  HUGE_VAL,
+  2.5,
+  HUGE_VAL,
+  HUGE_VAL,
+  2.5,
+  HUGE_VAL,
+  0.5,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+};
+
 static const drm_kernel humanoid_r_toe_kernels[] = {
   {"humanoid_r_toe_mass_matrix", DRM_KERNEL_MASS_MATRIX, -1, 1, 1, humanoid_r_toe_mass_matrix, humanoid_r_toe_mass_matrix_work},
   {"humanoid_r_toe_bias", DRM_KERNEL_BIAS, -1, 2, 1, humanoid_r_toe_bias, humanoid_r_toe_bias_work},
@@ -135,7 +178,9 @@ const drm_model drm_model_humanoid_r_toe = {
   humanoid_r_toe_point_names,
   humanoid_r_toe_damping,
   humanoid_r_toe_kernels,
-  "a8b88156ed8811de85cdf96fdf4044bf86e94c88a8407dac9e39e57f73e7ee32"
+  "71a5bd59cb78262bdd8c88493d27bf6b3038d7fc3601044dcc9b7ee088dc843c",
+  humanoid_r_toe_lower,
+  humanoid_r_toe_upper
 };
 
 const drm_model *drm_model_humanoid_r_toe_get(void) { return &drm_model_humanoid_r_toe; }

@@ -1,4 +1,5 @@
 /* The manipulator model table, written by codegen/emit.py: do not edit. */
+#include <math.h>
 #include "manipulator_model.h"
 #include "manipulator.h"
 
@@ -21,6 +22,20 @@ static const double manipulator_damping[4] = {
   2.0,
   2.0,
   2.0,
+};
+
+static const double manipulator_lower[4] = {
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+};
+
+static const double manipulator_upper[4] = {
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
 };
 
 static const drm_kernel manipulator_kernels[] = {
@@ -57,7 +72,9 @@ const drm_model drm_model_manipulator = {
   manipulator_point_names,
   manipulator_damping,
   manipulator_kernels,
-  "ccbfa35ec0cef26036f072ab156ae86041c9148afcaea09ae43b72d937f0e86a"
+  "2fa60d5a80a5b628d7b43dd5b2773be67de2b71106e3d3b9b34bba514b166927",
+  manipulator_lower,
+  manipulator_upper
 };
 
 const drm_model *drm_model_manipulator_get(void) { return &drm_model_manipulator; }

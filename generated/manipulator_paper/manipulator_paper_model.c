@@ -1,4 +1,5 @@
 /* The manipulator_paper model table, written by codegen/emit.py: do not edit. */
+#include <math.h>
 #include "manipulator_paper_model.h"
 #include "manipulator_paper.h"
 
@@ -21,6 +22,20 @@ static const double manipulator_paper_damping[4] = {
   2.0,
   2.0,
   2.0,
+};
+
+static const double manipulator_paper_lower[4] = {
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+  -HUGE_VAL,
+};
+
+static const double manipulator_paper_upper[4] = {
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
+  HUGE_VAL,
 };
 
 static const drm_kernel manipulator_paper_kernels[] = {
@@ -57,7 +72,9 @@ const drm_model drm_model_manipulator_paper = {
   manipulator_paper_point_names,
   manipulator_paper_damping,
   manipulator_paper_kernels,
-  "e9a1dc06cc47ba9d8dce481df2464f99b68b2aaf722ce4e43c8fdb817e104cef"
+  "37e5e0f7f9b797c5c59bc267bc721c0d8b7fdf919901c9b39837c1ade5903720",
+  manipulator_paper_lower,
+  manipulator_paper_upper
 };
 
 const drm_model *drm_model_manipulator_paper_get(void) { return &drm_model_manipulator_paper; }

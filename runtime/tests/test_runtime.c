@@ -16,8 +16,8 @@
 #include "manipulator_model.h"
 #include "manipulator_paper_model.h"
 #if defined(__has_include)
-#if __has_include("walker.h") && __has_include("humanoid_r_ext_model.h")
-#include "humanoid_r_ext_model.h"
+#if __has_include("walker.h") && __has_include("humanoid_r_ext_walker.h")
+#include "humanoid_r_ext_walker.h"
 #include "walker.h"
 #define HAVE_WALKER 1
 #endif
@@ -71,7 +71,8 @@ static void test_status_messages(void **state) {
   assert_string_equal(drm_status_message(DRM_ERR_NOT_FOUND), "no such kernel or point in the model");
   assert_string_equal(drm_status_message(1), "unknown status");
   assert_string_equal(drm_status_message(DRM_ERR_OVERFLOW), "a result overflows the range of double");
-  assert_string_equal(drm_status_message(-11), "unknown status");
+  assert_string_equal(drm_status_message(DRM_ERR_SINGULAR), "a matrix that must be invertible is singular");
+  assert_string_equal(drm_status_message(-12), "unknown status");
   assert_string_equal(drm_status_message(-2147483647 - 1), "unknown status");
 }
 
@@ -604,18 +605,34 @@ static void test_svd_of_a_large_zero_matrix(void **state) {
 }
 
 #ifdef HAVE_WALKER
-/* the walker's swap map copies qd: an Inf rate came back in qdn with DRM_OK (fuzz_walker) */
-static void test_walker_swap_map_refuses_nonfinite_rates(void **state) {
-  const drm_model *m = &drm_model_humanoid_r_ext;
-  drm_walker_params p;
+/* a walker on the generated table, at bindings/walk.py's initial_posture() (right foot flat, a
+ * crouch, the floating leg behind with its foot in the air) */
+static drm_walker *walker_at_start(void **buf, const drm_walker_params *p) {
+  const drm_walker_model *wm = &drm_walker_model_humanoid_r_ext;
+  drm_walker_params d;
   drm_walker *w = NULL;
-  size_t nb = drm_walker_size(m);
-  void *buf = malloc(nb);
-  double q[DRM_WALKER_NV] = {0}, qd[DRM_WALKER_NV] = {0}, qn[DRM_WALKER_NV], qdn[DRM_WALKER_NV];
+  double q[DRM_WALKER_MAX_NV] = {0}, qd[DRM_WALKER_MAX_NV] = {0};
+  size_t nb = drm_walker_size(wm);
+  assert_true(nb > 0);
+  *buf = malloc(nb);
+  assert_non_null(*buf);
+  if (!p) {
+    drm_walker_default_params(wm, &d);
+    p = &d;
+  }
+  assert_int_equal(drm_walker_init(*buf, nb, wm, p, &w), DRM_OK);
+  /* tx ty tz ry q1..q18: q2 = -0.15, q3 = 0.3, q4 = 0.15, q5 = -0.3, q6 = 0.5 */
+  q[5] = -0.15, q[6] = 0.3, q[7] = 0.15, q[8] = -0.3, q[9] = 0.5;
+  assert_int_equal(drm_walker_reset(w, q, qd, 0), DRM_OK);
+  return w;
+}
+
+/* the swap map reads qd only to copy it: an Inf rate came back in qdn with DRM_OK once */
+static void test_walker_swap_map_refuses_nonfinite_rates(void **state) {
+  void *buf;
+  drm_walker *w = walker_at_start(&buf, NULL);
+  double q[DRM_WALKER_MAX_NV] = {0}, qd[DRM_WALKER_MAX_NV] = {0}, qn[DRM_WALKER_MAX_NV], qdn[DRM_WALKER_MAX_NV];
   (void)state;
-  assert_non_null(buf);
-  drm_walker_default_params(&p);
-  assert_int_equal(drm_walker_init(buf, nb, m, &p, &w), DRM_OK);
   assert_int_equal(drm_walker_swap_map(w, q, qd, qn, qdn), DRM_OK);
   qd[10] = -INFINITY;
   assert_int_equal(drm_walker_swap_map(w, q, qd, qn, qdn), DRM_ERR_NONFINITE);
@@ -625,130 +642,170 @@ static void test_walker_swap_map_refuses_nonfinite_rates(void **state) {
   free(buf);
 }
 
-/* the walker keeps M, h, g and P of the last state it evaluated them at: after steps, an impact
- * (q' changes, q does not) and a swap map at another q (P evaluated there), a fixed-torque step
- * and the points must be bit for bit a fresh walker's from the same state */
-static void test_walker_kernel_cache_is_never_stale(void **state) {
-  const drm_model *m = &drm_model_humanoid_r_ext;
+/* the swap is a relabelling: at random postures every named point is where it was (names
+ * trading roles, the world mirrored), and swapping twice is the identity */
+static void test_walker_swap_map_moves_nothing(void **state) {
+  const drm_walker_model *wm = &drm_walker_model_humanoid_r_ext;
+  const drm_model *m = wm->model;
+  void *buf, *wbuf;
+  drm_walker *w = walker_at_start(&buf, NULL);
+  drm_work wk;
+  size_t nw = drm_work_size(m);
+  int kP = drm_find_kernel(m, DRM_KERNEL_POINT_POSITIONS, -1), trial, i, k, nv = m->nv;
+  uint64_t seed = 11;
+  (void)state;
+  wbuf = malloc(nw);
+  assert_non_null(wbuf);
+  assert_int_equal(drm_work_init(&wk, m, wbuf, nw), DRM_OK);
+  for (trial = 0; trial < 20; ++trial) {
+    double q[DRM_WALKER_MAX_NV], qd[DRM_WALKER_MAX_NV], qn[DRM_WALKER_MAX_NV], qdn[DRM_WALKER_MAX_NV];
+    double q2[DRM_WALKER_MAX_NV], qd2[DRM_WALKER_MAX_NV], Pa[3 * 32], Pb[3 * 32];
+    const double *in[1];
+    double *out[1];
+    fill_random(&seed, (size_t)nv, q);
+    fill_random(&seed, (size_t)nv, qd);
+    assert_int_equal(drm_walker_swap_map(w, q, qd, qn, qdn), DRM_OK);
+    in[0] = q, out[0] = Pa;
+    assert_int_equal(drm_kernel_eval(m, &wk, kP, in, out), DRM_OK);
+    in[0] = qn, out[0] = Pb;
+    assert_int_equal(drm_kernel_eval(m, &wk, kP, in, out), DRM_OK);
+    for (k = 0; k < m->npoints; ++k) {
+      /* the same physical point under its other role's name */
+      char name[64];
+      const char *n = m->point_names[k];
+      size_t len = strlen(n);
+      int j;
+      assert_true(len < sizeof name);
+      memcpy(name, n, len + 1);
+      if (len > 2 && name[len - 2] == '_' && (name[len - 1] == 's' || name[len - 1] == 'f'))
+        name[len - 1] = name[len - 1] == 's' ? 'f' : 's';
+      j = drm_find_point(m, name);
+      assert_true(j >= 0);
+      assert_true(fabs(Pa[3 * k] - Pb[3 * j]) < 1e-12);
+      assert_true(fabs(Pa[3 * k + 1] + Pb[3 * j + 1]) < 1e-12); /* mirrored */
+      assert_true(fabs(Pa[3 * k + 2] - Pb[3 * j + 2]) < 1e-12);
+    }
+    assert_int_equal(drm_walker_swap_map(w, qn, qdn, q2, qd2), DRM_OK);
+    for (i = 0; i < nv; ++i) {
+      assert_true(fabs(q2[i] - q[i]) < 1e-12);
+      assert_true(fabs(qd2[i] - qd[i]) < 1e-12);
+    }
+  }
+  free(wbuf);
+  free(buf);
+}
+
+/* the contact law of one group: random problems, each answer checked against Coulomb's law */
+static void test_walker_contact_law(void **state) {
+  uint64_t seed = 5;
+  int trial, found = 0;
+  (void)state;
+  for (trial = 0; trial < 3000; ++trial) {
+    int k = 1 + trial % 3, n = 2 + k, i, j, r;
+    double J[5 * 6], W[25], b[5], p[5], u[5], mu = 0.3 + 0.5 * (lcg_state_next(&seed) + 1.0), S = 0.0, pt, ut;
+    double scale = 0.0;
+    fill_random(&seed, (size_t)(n * 6), J);
+    for (i = 0; i < n; ++i)
+      for (j = 0; j < n; ++j) {
+        double s = 0.0;
+        for (r = 0; r < 6; ++r) s += J[i + r * n] * J[j + r * n];
+        W[i + j * n] = s;
+      }
+    fill_random(&seed, (size_t)n, b);
+    for (i = 0; i < n; ++i) scale = fmax(scale, fabs(b[i]));
+    if (drm_walker_contact_law(k, W, b, mu, p) != DRM_OK) continue;
+    ++found;
+    for (i = 0; i < n; ++i) {
+      double s = b[i];
+      for (j = 0; j < n; ++j) s += W[i + j * n] * p[j];
+      u[i] = s;
+    }
+    for (i = 2; i < n; ++i) {
+      assert_true(p[i] >= 0.0);
+      assert_true(u[i] >= -1e-9 * scale);
+      assert_true(fabs(p[i] * u[i]) <= 1e-9 * scale * (1.0 + fabs(p[i])));
+      S += p[i];
+    }
+    pt = sqrt(p[0] * p[0] + p[1] * p[1]);
+    ut = sqrt(u[0] * u[0] + u[1] * u[1]);
+    assert_true(pt <= mu * S * (1.0 + 1e-12) + 1e-300);
+    if (pt < mu * S * (1.0 - 1e-9))
+      assert_true(ut <= 1e-9 * scale); /* inside the cone: sticking */
+    else if (ut > 1e-9 * scale)
+      assert_true(p[0] * u[0] + p[1] * u[1] <= -(1.0 - 1e-9) * pt * ut); /* on its edge: against the slip */
+  }
+  assert_true(found > 2900); /* a Painleve-like case without a solution is rare */
+  assert_int_equal(drm_walker_contact_law(0, NULL, NULL, 0.5, NULL), DRM_ERR_NULL);
+}
+
+/* dropped 2 cm onto the floor under gravity alone: no foot point below 1 mm, no pulling impulse,
+ * no step whose impulses add energy; and a second walker doing the same is bit for bit the same */
+static void test_walker_drop_and_rerun(void **state) {
+  const drm_walker_model *wm = &drm_walker_model_humanoid_r_ext;
   drm_walker_params p;
-  drm_walker *a = NULL, *f = NULL;
-  drm_walker_state sa, sf;
-  size_t nb = drm_walker_size(m);
-  void *bufa = malloc(nb), *buff = malloc(nb);
-  double q0[DRM_WALKER_NV] = {0}, qd0[DRM_WALKER_NV] = {0}, qn[DRM_WALKER_NV], qdn[DRM_WALKER_NV];
-  double tau[DRM_WALKER_NV], pa[3 * 32], pf[3 * 32];
-  int k, heel = drm_find_point(m, "heel_f");
+  void *b1, *b2;
+  drm_walker *w1, *w2;
+  drm_walker_state s1, s2;
+  double q[DRM_WALKER_MAX_NV] = {0}, qd[DRM_WALKER_MAX_NV] = {0}, tau[DRM_WALKER_MAX_NV] = {0};
+  int k;
   (void)state;
-  assert_non_null(bufa);
-  assert_non_null(buff);
-  assert_true(heel >= 0 && m->npoints <= 32);
-  /* bindings/walk.py's initial_posture(): a shallow crouch, the floating leg behind */
-  q0[4] = -0.15, q0[5] = 0.3, q0[6] = 0.15, q0[7] = -0.3, q0[8] = 0.5;
-  drm_walker_default_params(&p);
-  assert_int_equal(drm_walker_init(bufa, nb, m, &p, &a), DRM_OK);
-  assert_int_equal(drm_walker_init(buff, nb, m, &p, &f), DRM_OK);
-  assert_int_equal(drm_walker_reset(a, q0, qd0, DRM_WALKER_FLAT, 0), DRM_OK);
-  for (k = 0; k < 20; ++k) assert_int_equal(drm_walker_step(a), DRM_OK);
-  assert_int_equal(drm_walker_impact(a, heel, 7), DRM_OK);
-  assert_int_equal(drm_walker_swap_map(a, q0, qd0, qn, qdn), DRM_OK);
-  assert_int_equal(drm_walker_get_state(a, &sa), DRM_OK);
-  /* the fresh walker's state matches only where these hold (u_slip and the anchor are not reset) */
-  assert_false(sa.fell);
-  assert_true(sa.mode == DRM_WALKER_FLAT || sa.mode == DRM_WALKER_TOE);
-  assert_false(sa.double_support);
-  assert_int_equal(drm_walker_reset(f, sa.q, sa.qd, sa.mode, sa.side), DRM_OK);
-  assert_int_equal(drm_walker_points(a, pa), DRM_OK);
-  assert_int_equal(drm_walker_points(f, pf), DRM_OK);
-  assert_memory_equal(pa, pf, sizeof(double) * 3u * (size_t)m->npoints);
-  memcpy(tau, sa.tau, sizeof tau);
-  assert_int_equal(drm_walker_integrate_fixed(a, tau, 3e-3, 1), DRM_OK);
-  assert_int_equal(drm_walker_integrate_fixed(f, tau, 3e-3, 1), DRM_OK);
-  assert_int_equal(drm_walker_get_state(a, &sa), DRM_OK);
-  assert_int_equal(drm_walker_get_state(f, &sf), DRM_OK);
-  assert_memory_equal(sa.q, sf.q, sizeof sa.q);
-  assert_memory_equal(sa.qd, sf.qd, sizeof sa.qd);
-  assert_memory_equal(sa.lambda, sf.lambda, sizeof sa.lambda);
-  assert_memory_equal(&sa.energy, &sf.energy, sizeof sa.energy);
-  free(bufa);
-  free(buff);
+  drm_walker_default_params(wm, &p);
+  w1 = walker_at_start(&b1, &p);
+  w2 = walker_at_start(&b2, &p);
+  q[2] = 0.02, q[5] = -0.15, q[6] = 0.3, q[7] = 0.15, q[8] = -0.3, q[9] = 0.5;
+  qd[0] = 0.3;
+  assert_int_equal(drm_walker_reset(w1, q, qd, 0), DRM_OK);
+  assert_int_equal(drm_walker_reset(w2, q, qd, 0), DRM_OK);
+  for (k = 0; k < 300; ++k) {
+    assert_int_equal(drm_walker_integrate(w1, tau, 1e-3, 1), DRM_OK);
+    assert_int_equal(drm_walker_integrate(w2, tau, 1e-3, 1), DRM_OK);
+  }
+  assert_int_equal(drm_walker_get_state(w1, &s1), DRM_OK);
+  assert_int_equal(drm_walker_get_state(w2, &s2), DRM_OK);
+  assert_true(s1.load_mask != 0u);
+  assert_true(s1.min_foot_z > -1e-3);
+  assert_true(s1.min_normal_impulse >= 0.0);
+  assert_true(s1.max_step_contact_work <= 1e-9);
+  assert_true(s1.max_friction_ratio <= 1.0 + 1e-9);
+  assert_true(s1.work_contact < 0.0); /* the landing took energy out */
+  assert_memory_equal(s1.q, s2.q, sizeof s1.q);
+  assert_memory_equal(s1.qd, s2.qd, sizeof s1.qd);
+  assert_memory_equal(&s1.energy, &s2.energy, sizeof s1.energy);
+  free(b1);
+  free(b2);
 }
 
-/* a's and f's states are the same bits where a dynamics result shows (asserted at the caller, so
- * that a failure names the case) */
-static int same_walker_state(const drm_walker *a, const drm_walker *f) {
-  drm_walker_state sa, sf;
-  if (drm_walker_get_state(a, &sa) != DRM_OK || drm_walker_get_state(f, &sf) != DRM_OK) return 0;
-  return sa.mode == sf.mode && !sa.fell && !sf.fell && memcmp(sa.q, sf.q, sizeof sa.q) == 0 &&
-         memcmp(sa.qd, sf.qd, sizeof sa.qd) == 0 && memcmp(sa.lambda, sf.lambda, sizeof sa.lambda) == 0 &&
-         memcmp(&sa.energy, &sf.energy, sizeof sa.energy) == 0 &&
-         memcmp(&sa.work_tau, &sf.work_tau, sizeof sa.work_tau) == 0 &&
-         memcmp(&sa.work_damp, &sf.work_damp, sizeof sa.work_damp) == 0;
-}
-
-/* the walker reuses its last dynamics result when every input is the same bytes: a's last result
- * is at the state it is asked about again, with one input changed (the torque, the implicit step,
- * q' through an impact, the mode through a toe-off in settle); f's last result differs in the
- * torque (K_p = 0 at reset), or f starts in the new mode, so f computes afresh; a must match it */
-static void test_walker_dynamics_cache_is_never_stale(void **state) {
-  const drm_model *m = &drm_model_humanoid_r_ext;
-  drm_walker_params p, p0;
-  drm_walker *a = NULL, *f = NULL;
-  drm_walker_state sa, sf;
-  size_t nb = drm_walker_size(m);
-  void *bufa = malloc(nb), *buff = malloc(nb);
-  double q0[DRM_WALKER_NV] = {0}, qd0[DRM_WALKER_NV] = {0}, qd1[DRM_WALKER_NV] = {0}, half[DRM_WALKER_NV];
-  int i, heel = drm_find_point(m, "heel_f");
+/* bad arguments: each a status, nothing written */
+static void test_walker_refuses_bad_arguments(void **state) {
+  const drm_walker_model *wm = &drm_walker_model_humanoid_r_ext;
+  drm_walker_params p;
+  drm_walker *w = NULL;
+  size_t nb = drm_walker_size(wm);
+  void *buf = malloc(nb);
+  double q[DRM_WALKER_MAX_NV] = {0}, qd[DRM_WALKER_MAX_NV] = {0};
   (void)state;
-  assert_non_null(bufa);
-  assert_non_null(buff);
-  assert_true(heel >= 0);
-  q0[4] = -0.15, q0[5] = 0.3, q0[6] = 0.15, q0[7] = -0.3, q0[8] = 0.5;
-  drm_walker_default_params(&p);
-  p0 = p;
-  p0.kp[0] = p0.kp[1] = p0.kp[2] = 0.0;
-  assert_int_equal(drm_walker_init(bufa, nb, m, &p, &a), DRM_OK);
-  assert_int_equal(drm_walker_init(buff, nb, m, &p0, &f), DRM_OK);
-  /* the torque: reset's refresh was under the controller's, integrate_fixed asks under half of it */
-  assert_int_equal(drm_walker_reset(a, q0, qd0, DRM_WALKER_FLAT, 0), DRM_OK);
-  assert_int_equal(drm_walker_reset(f, q0, qd0, DRM_WALKER_FLAT, 0), DRM_OK);
-  assert_int_equal(drm_walker_get_state(a, &sa), DRM_OK);
-  assert_int_equal(drm_walker_get_state(f, &sf), DRM_OK);
-  assert_true(memcmp(sa.tau, sf.tau, sizeof sa.tau) != 0);
-  for (i = 0; i < DRM_WALKER_NV; ++i) half[i] = 0.5 * sa.tau[i];
-  assert_int_equal(drm_walker_integrate_fixed(a, half, 3e-3, 1), DRM_OK);
-  assert_int_equal(drm_walker_integrate_fixed(f, half, 3e-3, 1), DRM_OK);
-  assert_true(same_walker_state(a, f));
-  /* the implicit step: the same torque, 1.5 ms where reset's refresh took the 3 ms period */
-  assert_int_equal(drm_walker_reset(a, q0, qd0, DRM_WALKER_FLAT, 0), DRM_OK);
-  assert_int_equal(drm_walker_reset(f, q0, qd0, DRM_WALKER_FLAT, 0), DRM_OK);
-  assert_int_equal(drm_walker_get_state(a, &sa), DRM_OK);
-  assert_int_equal(drm_walker_integrate_fixed(a, sa.tau, 1.5e-3, 1), DRM_OK);
-  assert_int_equal(drm_walker_integrate_fixed(f, sa.tau, 1.5e-3, 1), DRM_OK);
-  assert_true(same_walker_state(a, f));
-  /* q': the floating heel's impact changes q' and not q; then the same torque and step */
-  qd1[7] = 1.0, qd1[8] = -2.0;
-  assert_int_equal(drm_walker_reset(a, q0, qd1, DRM_WALKER_FLAT, 0), DRM_OK);
-  assert_int_equal(drm_walker_impact(a, heel, 7), DRM_OK);
-  assert_int_equal(drm_walker_get_state(a, &sa), DRM_OK);
-  assert_memory_equal(sa.q, q0, sizeof q0);
-  assert_true(memcmp(sa.qd, qd1, sizeof qd1) != 0);
-  assert_int_equal(drm_walker_reset(f, sa.q, sa.qd, DRM_WALKER_FLAT, 0), DRM_OK);
-  assert_int_equal(drm_walker_integrate_fixed(a, sa.tau, 3e-3, 1), DRM_OK);
-  assert_int_equal(drm_walker_integrate_fixed(f, sa.tau, 3e-3, 1), DRM_OK);
-  assert_true(same_walker_state(a, f));
-  /* the mode: leaning back (q2 = -0.45) the heel's moment pulls, so the step's first settle turns
-   * FLAT into TOE at reset's state and torque; f is reset in TOE (same K_p as a) */
-  q0[4] = -0.45;
-  assert_int_equal(drm_walker_init(buff, nb, m, &p, &f), DRM_OK);
-  assert_int_equal(drm_walker_reset(a, q0, qd0, DRM_WALKER_FLAT, 0), DRM_OK);
-  assert_int_equal(drm_walker_reset(f, q0, qd0, DRM_WALKER_TOE, 0), DRM_OK);
-  assert_int_equal(drm_walker_step(a), DRM_OK);
-  assert_int_equal(drm_walker_step(f), DRM_OK);
-  assert_int_equal(drm_walker_get_state(a, &sa), DRM_OK);
-  assert_true(sa.n_ev >= 1 && sa.ev_kind[0] == DRM_WALKER_EV_TOE_OFF);
-  assert_true(same_walker_state(a, f));
-  free(bufa);
-  free(buff);
+  assert_non_null(buf);
+  assert_int_equal(drm_walker_size(NULL), 0);
+  drm_walker_default_params(wm, &p);
+  assert_int_equal(drm_walker_init(buf, nb - 1, wm, &p, &w), DRM_ERR_WORKSPACE);
+  p.dt_control = 1e-300;
+  assert_int_equal(drm_walker_init(buf, nb, wm, &p, &w), DRM_ERR_DOMAIN);
+  drm_walker_default_params(wm, &p);
+  p.lower[7] = p.upper[7];
+  assert_int_equal(drm_walker_init(buf, nb, wm, &p, &w), DRM_ERR_DOMAIN);
+  drm_walker_default_params(wm, &p);
+  p.erp = 1.0;
+  assert_int_equal(drm_walker_init(buf, nb, wm, &p, &w), DRM_ERR_DOMAIN);
+  drm_walker_default_params(wm, &p);
+  assert_int_equal(drm_walker_init(buf, nb, wm, &p, &w), DRM_OK);
+  assert_int_equal(drm_walker_reset(w, q, qd, 2), DRM_ERR_DOMAIN);
+  q[2] = -0.01; /* the supporting foot 1 cm under the floor */
+  assert_int_equal(drm_walker_reset(w, q, qd, 0), DRM_ERR_DOMAIN);
+  q[2] = 0.0;
+  qd[3] = NAN;
+  assert_int_equal(drm_walker_reset(w, q, qd, 0), DRM_ERR_NONFINITE);
+  assert_int_equal(drm_walker_integrate(w, q, -1.0, 1), DRM_ERR_DOMAIN);
+  free(buf);
 }
 #endif
 
@@ -793,8 +850,10 @@ int main(void) {
       cmocka_unit_test(test_workspace_bound),
 #ifdef HAVE_WALKER
       cmocka_unit_test(test_walker_swap_map_refuses_nonfinite_rates),
-      cmocka_unit_test(test_walker_kernel_cache_is_never_stale),
-      cmocka_unit_test(test_walker_dynamics_cache_is_never_stale),
+      cmocka_unit_test(test_walker_swap_map_moves_nothing),
+      cmocka_unit_test(test_walker_contact_law),
+      cmocka_unit_test(test_walker_drop_and_rerun),
+      cmocka_unit_test(test_walker_refuses_bad_arguments),
 #endif
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

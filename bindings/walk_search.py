@@ -1,0 +1,261 @@
+"""A reproducible search for the nearest variant of the walking model that walks (docs/walker.md,
+"The search").
+
+    python -m bindings.walk_search --out DIR [--trials 400] [--refine 200] [--seed 1] [--duration 30]
+
+The paper's gains, feed-forward torques, friction and sampling stay fixed; the choices the paper
+does not make (the head target's lead and speed, its height, the start posture) and the
+candidate mechanisms this project adds (swing-knee and swing-ankle torques phased like eq. (26),
+a return spring on the ankles, a spring on the trunk pitch joint, the swap rule, the toe joint's
+range) are drawn from SPACE: first ``--trials`` uniformly at random, then ``--refine`` more as
+Gaussian perturbations of the best so far. Every trial simulates ``--duration`` seconds at
+K_z = ``--gain``; it is ranked by (1) no fall and every physical invariant met, (2) the forward
+distance walked. DIR/search.csv lists every trial (its values and outcome), DIR/search.md the best
+twenty, DIR/best.json the best one's parameters (bindings.walk takes them: --from-search
+DIR/best.json). Same seed, same table.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import multiprocessing as mp
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import _io
+from . import walk
+
+# name -> (low, high, where): "param" a walker parameter, "init" a start-posture argument of
+# walk.run, "toe" the toe joints' lower stop; (None, None, "choice", values) a discrete choice
+SPACE = {
+    "target_lead": (-0.5, 3.0, "param"),
+    "v_d": (0.1, 1.0, "param"),
+    "head_z": (2.0, 2.25, "param"),
+    "amp_f6": (0.0, 40.0, "param"),
+    "phase_f6": (-math.pi, math.pi, "param"),
+    "amp_f7": (-40.0, 40.0, "param"),
+    "phase_f7": (-math.pi, math.pi, "param"),
+    "k_ankle": (0.0, 60.0, "param"),
+    "ankle_rest": (-0.6, 0.2, "param"),
+    "k_trunk": (0.0, 400.0, "param"),
+    "toe_min": (-1.0, -0.1, "toe"),
+    "crouch": (0.0, 0.4, "init"),
+    "hip_f": (-0.5, 0.3, "init"),
+    "knee_f": (0.2, 1.0, "init"),
+    "lean_rate": (0.0, 1.5, "init"),
+    "swap_rule": (None, None, "choice", ("flat", "strike", "liftoff")),
+}
+COLUMNS = ["trial", "stage", "score", "walked", "t_end", "steps_per_gain", "distance_per_gain", "mean_step_m",
+           "step_time_s", "invariants_ok"] + list(SPACE)
+
+
+def sample(rng: np.random.Generator, center: dict | None = None, sigma: float = 0.1) -> dict:
+    """One point of SPACE: uniform, or (center given) a Gaussian step of sigma times each range
+    from center, clipped to the range (a discrete choice kept with probability 0.8)."""
+    x = {}
+    for k, spec in SPACE.items():
+        if spec[2] == "choice":
+            if center is not None and rng.random() < 0.8:
+                x[k] = center[k]
+            else:
+                x[k] = spec[3][int(rng.integers(len(spec[3])))]
+            continue
+        lo, hi = spec[0], spec[1]
+        if center is None:
+            x[k] = float(rng.uniform(lo, hi))
+        else:
+            x[k] = float(np.clip(center[k] + sigma * (hi - lo) * rng.standard_normal(), lo, hi))
+    return x
+
+
+def run_kwargs(x: dict, gain: float) -> dict:
+    """walk.run's keyword arguments for the point x"""
+    kw = {"gain": gain}
+    for k, spec in SPACE.items():
+        if spec[2] in ("param", "init", "choice"):
+            kw[k] = x[k]
+    kw["lower"] = {"q1": x["toe_min"], "q8": x["toe_min"]}
+    return kw
+
+
+def _one(x: dict, gain: float, duration: float) -> dict:
+    kw = run_kwargs(x, gain)
+    try:
+        res = walk.run(steps=walk.MAX_STEPS, max_time=duration, progress=False, drmsi_every=0,
+                       record_every=50, **kw)
+    except ValueError as exc:  # a start posture with a foot below the floor: not a trial
+        if "below the floor" not in str(exc):
+            raise
+        return {"error": str(exc)}
+    s = res["summary"]
+    swap_q = res["trajectory"]["swap_q"]
+    dist = float(swap_q[-1, walk.ROOT[0]] - swap_q[0, walk.ROOT[0]]) if len(swap_q) > 1 else 0.0
+    ok = bool(s["invariants"]["all_ok"])
+    walked = (not s["fell"]) and ok
+    return {"score": (100.0 if walked else s["t_end"]) + max(dist, 0.0), "walked": walked, "fell": s["fell"],
+            "t_end": s["t_end"], "steps": s["steps"], "distance_m": dist, "mean_step_m": s["stride_m"],
+            "step_time_s": s["step_time_s"], "invariants_ok": ok}
+
+
+def evaluate(args) -> dict:
+    """One point at every gain: the score is the mean over the gains of (100 if it walked the
+    whole duration with every invariant met, else the time it lasted) + the distance walked; the
+    other columns are the first gain's, with walked_all and the worst t_end over the gains."""
+    x, gains, duration = args
+    runs = []
+    for g in gains:
+        r = _one(x, g, duration)
+        if "error" in r:
+            return r
+        runs.append(r)
+    out = dict(runs[0])
+    out["score"] = float(np.mean([r["score"] for r in runs]))
+    out["walked"] = all(r["walked"] for r in runs)
+    out["t_end"] = min(r["t_end"] for r in runs)
+    out["steps_per_gain"] = "/".join(str(r["steps"]) for r in runs)
+    out["distance_per_gain"] = "/".join(f"{r['distance_m']:.2f}" for r in runs)
+    return out
+
+
+def search(trials: int, refine: int, seed: int, duration: float, gains: list, workers: int,
+           progress: bool = True, start: dict | None = None) -> list:
+    rng = np.random.default_rng(seed)
+    rows = []
+    gain = gains
+    pool = mp.Pool(workers) if workers > 1 else None
+    mapper = pool.imap if pool else map
+    bar = None
+    if progress:
+        try:
+            from tqdm import tqdm
+            bar = tqdm(total=trials + refine, unit="trial", file=sys.stderr)
+        except Exception:
+            bar = None
+
+    def batch(points, stage):
+        out = []
+        it = mapper(evaluate, [(p, gain, duration) for p in points])
+        for p, r in zip(points, it):
+            row = {"trial": len(rows) + len(out), "stage": stage}
+            row.update({k: r.get(k) for k in COLUMNS if k in r})
+            row.update(p)
+            if "error" in r:
+                row.update(score=-1.0, walked=False, fell=None)
+            out.append(row)
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix(best=f"{max(x['score'] for x in rows + out):.2f}")
+        return out
+
+    try:
+        if start is not None:
+            rows += batch([dict(start)], "start")
+        rows += batch([sample(rng) for _ in range(trials)], "random")
+        done = 0
+        while done < refine:
+            top = sorted(rows, key=lambda r: -r["score"])[:8]
+            n = min(16, refine - done)
+            pts = [sample(rng, center=top[i % len(top)], sigma=0.08) for i in range(n)]
+            rows += batch(pts, "refine")
+            done += n
+    finally:
+        if pool:
+            pool.close()
+            pool.join()
+        if bar is not None:
+            bar.close()
+    return rows
+
+
+def _fmt(v):
+    if isinstance(v, float):
+        return f"{v:.3g}"
+    return "" if v is None else str(v)
+
+
+def write(out: Path, rows: list, meta: dict) -> list:
+    out = Path(out)
+    ranked = sorted(rows, key=lambda r: -r["score"])
+
+    def csv_text(fh):
+        import io
+        s = io.StringIO()
+        wr = csv.DictWriter(s, fieldnames=COLUMNS, extrasaction="ignore")
+        wr.writeheader()
+        for r in rows:
+            wr.writerow(r)
+        fh.write(s.getvalue().encode())
+    files = [_io._atomic(out / "search.csv", csv_text)]
+    lines = [f"Search: {meta['trials']} random + {meta['refine']} refined trials"
+             f"{' from ' + meta['start'] if meta.get('start') else ''}, seed {meta['seed']}, {meta['duration']} s each "
+             f"at K_z = {', '.join(f'{g:g}' for g in meta['gains'])} ({meta['wall_s']:.0f} s wall). "
+             f"{sum(1 for r in rows if r['walked'])} of {len(rows)} walked at every gain without a fall with every "
+             "invariant met.",
+             "", "| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
+    for r in ranked[:20]:
+        lines.append("| " + " | ".join(_fmt(r.get(k)) for k in COLUMNS) + " |")
+    files.append(_io.write_text(out / "search.md", "\n".join(lines) + "\n"))
+    best = ranked[0]
+    files.append(_io.write_json(out / "best.json", {"point": {k: best[k] for k in SPACE},
+                                                    "run_kwargs": run_kwargs({k: best[k] for k in SPACE},
+                                                                             meta["gains"][0]),
+                                                    "outcome": {k: best.get(k) for k in COLUMNS[:10]}, "meta": meta}))
+    return files
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m bindings.walk_search", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--trials", type=int, default=400, help="uniform random trials (default 400)")
+    ap.add_argument("--refine", type=int, default=200, help="refined trials around the best (default 200)")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--duration", type=float, default=30.0, help="simulated seconds per trial (default 30)")
+    ap.add_argument("--gains", type=float, nargs="+", default=[1100.0, 950.0, 900.0],
+                    help="K_z of every trial (default 1100 950 900, the paper's)")
+    ap.add_argument("--start", type=Path, default=None,
+                    help="a best.json of an earlier search: its point is trial 0 and the first centre")
+    ap.add_argument("--workers", type=int, default=mp.cpu_count(), help="processes (default: the cores)")
+    ap.add_argument("--no-progress", action="store_true")
+    a = ap.parse_args(argv)
+    for name, v, lo in (("--trials", a.trials, 0), ("--refine", a.refine, 0), ("--workers", a.workers, 1)):
+        if v < lo:
+            ap.error(f"{name}: need >= {lo}")
+    if not (math.isfinite(a.duration) and 0 < a.duration <= 3600):
+        ap.error("--duration: need a number in (0, 3600]")
+    if not all(math.isfinite(g) and g >= 0 for g in a.gains) or len(set(a.gains)) != len(a.gains):
+        ap.error("--gains: finite numbers >= 0, each once")
+    start = None
+    if a.start is not None:
+        try:
+            start = json.loads(a.start.read_text())["point"]
+        except (OSError, ValueError, KeyError) as exc:
+            ap.error(f"--start: cannot read a search result from {a.start}: {exc}")
+        missing = [k for k in SPACE if k not in start]
+        if missing:
+            ap.error(f"--start: {a.start} lacks {missing}")
+    try:
+        from . import _io as io_
+        io_.check_writable(a.out)
+    except OSError as exc:
+        ap.error(f"--out {a.out}: {exc}")
+    t0 = time.perf_counter()
+    rows = search(a.trials, a.refine, a.seed, a.duration, a.gains, a.workers, progress=not a.no_progress,
+                  start=start)
+    meta = {"trials": a.trials, "refine": a.refine, "seed": a.seed, "duration": a.duration, "gains": a.gains,
+            "start": str(a.start) if a.start else None, "wall_s": time.perf_counter() - t0}
+    files = write(a.out, rows, meta)
+    best = sorted(rows, key=lambda r: -r["score"])[0]
+    print(f"best: trial {best['trial']} ({best['stage']}): walked at every gain {best['walked']}, "
+          f"steps {best.get('steps_per_gain')}, distance {best.get('distance_per_gain')} m")
+    print(f"wrote {len(files)} files under {a.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

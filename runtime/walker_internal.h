@@ -1,0 +1,102 @@
+/* walker_internal.h: the walker's private state and the calls its three files share
+ * (walker.c: the public API and the controller; walker_step.c: one time step, the ledger, the
+ * contact states and the swap; walker_contact.c: the contact problem). Not part of the API. */
+#ifndef DRM_WALKER_INTERNAL_H
+#define DRM_WALKER_INTERNAL_H
+
+#include "drm.h"
+#include "walker.h"
+
+#define WNV DRM_WALKER_MAX_NV
+#define WNC DRM_WALKER_MAX_CONTACTS
+/* constraint rows of one step: at most three a foot contact point (x, y, z), one a joint stop */
+#define WROWS (3 * WNC + 2 * WNV)
+
+/* points of one foot that share tangential rows: at most heel, ball and toe tip */
+#define WGROUP 3
+
+/* one block of the contact problem: a group of one foot's contact points (2 + npts rows: the
+ * shared x and y, then each point's normal z) or a joint stop (1 row, the coordinate's direction
+ * away from the stop) */
+typedef struct walker_block {
+  int kind;             /* 0 contact group, 1 stop */
+  int foot;             /* group: 0 supporting, 1 floating */
+  int npts;             /* group: its points */
+  int contact[WGROUP];  /* group: their contact indices */
+  double gap[WGROUP];   /* group: their heights [m]; stop: the distance inside the range [rad or m] */
+  int index;            /* stop: the coordinate */
+  int sign;             /* stop: +1 a lower stop, -1 an upper one */
+  int row;              /* its first row */
+  int nrows;
+} walker_block;
+
+/* the contact problem of one step: u = W p + b, b = J v_free + the gap terms */
+typedef struct walker_problem {
+  int nb, nr;
+  walker_block blk[WNC + 2 * WNV];
+  double J[WROWS * WNV];  /* (nr x nv) the rows, column-major with leading dimension WROWS */
+  double W[WROWS * WROWS];/* (nr x nr) J A^-1 J^T, leading dimension WROWS */
+  double b[WROWS];        /* free velocities of the rows plus the gap terms */
+  double ufree[WROWS];    /* free velocities alone */
+  double gap_term[WROWS]; /* the gap terms alone (normal rows) */
+  double p[WROWS];        /* impulses */
+  int iters;              /* sweeps, restarts included */
+  double change;          /* the last sweep's largest change of a row's velocity [m/s] */
+  int restarted;          /* 1: the sweeps from the warm start did not converge, started again from 0 */
+  int relaxed;            /* 1: solved on the convex relaxation (the fallback) */
+  int local_fail;         /* group solves that found no solution of the exact law */
+  int converged;
+} walker_problem;
+
+struct drm_walker {
+  const drm_walker_model *wm;
+  const drm_model *m;
+  drm_walker_params p;
+  drm_walker_state s;
+  drm_work wk;
+  int nv, np, nc;
+  int k_mhg, k_P, k_Jall, k_com, k_poses, k_Jhead, k_Jswap;
+  int knee_s, ankle_s; /* the supporting leg's knee and ankle: the floating ones' swap sources */
+  double h;            /* time step [s] */
+  /* kernel outputs at the current state */
+  double M[WNV * WNV], hb[WNV], g[WNV];
+  double *P;    /* (3 x np) */
+  double *Jall; /* (6 np x nv) */
+  double *poses;/* (12 x nv) */
+  double J6[6 * WNV];
+  /* scratch of one step */
+  double L[WNV * WNV], vfree[WNV], f[WNV], Y[WNV * WROWS];
+  walker_problem pr;
+  /* the last step's impulses, the next step's first guess (warm start) */
+  double warm_c[WNC][3], warm_lo[WNV], warm_hi[WNV];
+  unsigned prev_load, prev_slip;
+  int prev_stop[WNV];
+  int flight;
+  int swing_air; /* the floating foot has left the ground since the last swap */
+};
+
+/* walker_contact.c: build the rows and the Delassus matrix W (from the Cholesky factor L of
+ * A = M + h D, and vfree) and solve the contact problem by Gauss-Seidel; returns a status */
+int walker__contact_rows(drm_walker *w, int group); /* group: 0 one block per point (the fallback) */
+int walker__contact_solve(drm_walker *w);
+/* the free velocity v_free = A^-1 (M v + h f) into w->vfree, A = M + h D factored into w->L */
+int walker__free_velocity(drm_walker *w, const double *v);
+/* v = v_free + A^-1 J^T p */
+void walker__apply_impulses(drm_walker *w, double *v);
+/* exact solution of one group's Coulomb problem u = W p + b over its 2 + k rows (x, y, then the k
+ * normals; W at leading dimension ld): 1, or 0 if none was found (p = 0 then) */
+int walker__group(int k, const double *W, int ld, const double *b, double mu, double *p);
+
+/* walker_step.c */
+int walker__eval_state(drm_walker *w, const double *q, const double *qd); /* M, h, g, P, J at (q, qd) */
+int walker__step(drm_walker *w, int swaps);  /* one time step; swaps: 1 to apply the swap rule */
+int walker__refresh(drm_walker *w);          /* energy and the period's statistics at the current state */
+double walker__energy(drm_walker *w, const double *q, const double *qd, int *st);
+void walker__log(drm_walker *w, int kind, int arg);
+void walker__fall(drm_walker *w, int reason);
+
+/* walker.c */
+int walker__control(drm_walker *w); /* sample the controller at the current state into s.tau */
+int walker__mark_head(drm_walker *w);
+
+#endif
