@@ -43,6 +43,7 @@ KINDS = (
     "mass_jacobians",
     "jacobians",
     "mass_bias_gravity",
+    "contact_dynamics",
 )
 
 
@@ -103,6 +104,14 @@ def build_kernels(robot: Robot) -> list[Kernel]:
     ks.append(
         Kernel("mass_bias_gravity", -1, fn("mass_bias_gravity", [q, qd], ["q", "qd"], [M, h, g], ["M", "h", "g"]))
     )
+    # a walker's time step (models with a walker table): M, h, g and the contact points' positions
+    # and linear Jacobians, CSE'd together; `point` holds the number of contact points
+    if "walker" in robot.notes:
+        cpts = [c["point"] for c in robot.notes["walker"]["contacts"]]
+        Pc = ca.horzcat(*[kin.point_position(p) for p in cpts])
+        Jc = ca.vertcat(*[dyn.point_jacobian(kin, p) for p in cpts])
+        ks.append(Kernel("contact_dynamics", len(cpts),
+                         fn("contact_dynamics", [q, qd], ["q", "qd"], [M, h, g, Pc, Jc], ["M", "h", "g", "P", "J"])))
     # what the measures need at one configuration, without h and g: the sweeps' kernel (a model
     # may leave it out to save compile time; drm_reconfiguration_map then calls M and J apart)
     if robot.notes.get("mass_jacobians_kernel", True):

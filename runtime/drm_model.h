@@ -32,6 +32,10 @@
  *   JACOBIANS              (q)        out[0] J (6 npoints x nv): every point's JACOBIAN stacked, one call
  *   MASS_BIAS_GRAVITY      (q, qd)    out[0] M (nv x nv), out[1] h (nv), out[2] g (nv): the three in
  *                                     one call, each the same doubles as its own kernel's
+ *   CONTACT_DYNAMICS       (q, qd)    a walker's time step (models with a walker table, walker.h): out[0]
+ *                                     M, out[1] h, out[2] g as above, out[3] P (3 x nc) the positions of
+ *                                     the table's nc contact points, out[4] J (3 nc x nv): rows 3i..3i+2
+ *                                     their linear Jacobians; the kernel's `point` field holds nc
  */
 #ifndef DRM_MODEL_H
 #define DRM_MODEL_H
@@ -62,13 +66,15 @@ enum drm_kernel_kind {
   DRM_KERNEL_DYNAMICS = 10,
   DRM_KERNEL_MASS_JACOBIANS = 11,
   DRM_KERNEL_JACOBIANS = 12,
-  DRM_KERNEL_MASS_BIAS_GRAVITY = 13
+  DRM_KERNEL_MASS_BIAS_GRAVITY = 13,
+  DRM_KERNEL_CONTACT_DYNAMICS = 14
 };
 
 typedef struct drm_kernel {
   const char *name;    /* <model>_<quantity>, CasADi's function name */
   int kind;            /* enum drm_kernel_kind */
-  int point;           /* named point index for per-point kernels (JACOBIAN, JACOBIAN_DOT_QDOT), else -1 */
+  int point;           /* named point index for per-point kernels (JACOBIAN, JACOBIAN_DOT_QDOT); the number
+                          of contact points for CONTACT_DYNAMICS; else -1 */
   int n_in;            /* inputs: 1 (q) or 2 (q, qd), each (nv) */
   int n_out;           /* outputs, sized as in the table above */
   drm_eval_fn eval;    /* CasADi's entry point; call it through drm_kernel_eval */

@@ -90,9 +90,10 @@ int drm_find_point(const drm_model *m, const char *name) {
   return DRM_ERR_NOT_FOUND;
 }
 
-/* the length of output i of a kernel of this kind, as drm_model.h documents; 0 if unknown */
-static size_t out_count(const drm_model *m, int kind, int i) {
-  size_t nv = (size_t)m->nv, np = (size_t)m->npoints;
+/* the length of output i of kernel kr, as drm_model.h documents; 0 if unknown */
+static size_t out_count(const drm_model *m, const drm_kernel *kr, int i) {
+  size_t nv = (size_t)m->nv, np = (size_t)m->npoints, nc = kr->point > 0 ? (size_t)kr->point : 0;
+  int kind = kr->kind;
   switch (kind) {
   case DRM_KERNEL_MASS_MATRIX: return i == 0 ? nv * nv : 0;
   case DRM_KERNEL_BIAS:
@@ -108,6 +109,8 @@ static size_t out_count(const drm_model *m, int kind, int i) {
   case DRM_KERNEL_MASS_JACOBIANS: return i == 0 ? nv * nv : i == 1 ? 6 * np * nv : 0;
   case DRM_KERNEL_JACOBIANS: return i == 0 ? 6 * np * nv : 0;
   case DRM_KERNEL_MASS_BIAS_GRAVITY: return i == 0 ? nv * nv : i == 1 || i == 2 ? nv : 0;
+  case DRM_KERNEL_CONTACT_DYNAMICS:
+    return i == 0 ? nv * nv : i == 1 || i == 2 ? nv : i == 3 ? 3 * nc : i == 4 ? 3 * nc * nv : 0;
   default: return 0;
   }
 }
@@ -137,6 +140,6 @@ int drm_kernel_eval(const drm_model *m, drm_work *wk, int k, const double *const
   if (kr->eval(wk->arg, wk->res, wk->iw, wk->w, 0) != 0) return DRM_ERR_KERNEL;
   /* finite q can still give Inf or NaN (sin of q1 + q2 when the sum overflows): say so */
   for (i = 0; i < kr->n_out; ++i)
-    if (!drm__all_finite(out_count(m, kr->kind, (int)i), out[i])) return DRM_ERR_OVERFLOW;
+    if (!drm__all_finite(out_count(m, kr, (int)i), out[i])) return DRM_ERR_OVERFLOW;
   return DRM_OK;
 }

@@ -89,8 +89,7 @@ static int table_ok(const drm_walker_model *wm) {
 
 static size_t body_size(const drm_model *m) {
   size_t np = (size_t)m->npoints, nv = (size_t)m->nv;
-  return align_up(sizeof(drm_walker)) + align_up(sizeof(double) * 3u * np) + align_up(sizeof(double) * 6u * np * nv) +
-         align_up(sizeof(double) * 12u * nv);
+  return align_up(sizeof(drm_walker)) + align_up(sizeof(double) * 3u * np) + align_up(sizeof(double) * 12u * nv);
 }
 
 size_t drm_walker_size(const drm_walker_model *wm) {
@@ -143,8 +142,6 @@ int drm_walker_init(void *buf, size_t nbytes, const drm_walker_model *wm, const 
   np = (size_t)m->npoints, nv = (size_t)m->nv;
   w->P = (double *)(void *)base;
   base += align_up(sizeof(double) * 3u * np);
-  w->Jall = (double *)(void *)base;
-  base += align_up(sizeof(double) * 6u * np * nv);
   w->poses = (double *)(void *)base;
   base += align_up(sizeof(double) * 12u * nv);
   w->wm = wm;
@@ -160,12 +157,12 @@ int drm_walker_init(void *buf, size_t nbytes, const drm_walker_model *wm, const 
   if (st != DRM_OK) return st;
   w->k_mhg = drm_find_kernel(m, DRM_KERNEL_MASS_BIAS_GRAVITY, -1);
   w->k_P = drm_find_kernel(m, DRM_KERNEL_POINT_POSITIONS, -1);
-  w->k_Jall = drm_find_kernel(m, DRM_KERNEL_JACOBIANS, -1);
+  w->k_step = drm_find_kernel(m, DRM_KERNEL_CONTACT_DYNAMICS, wm->ncontacts);
   w->k_com = drm_find_kernel(m, DRM_KERNEL_COM, -1);
   w->k_poses = drm_find_kernel(m, DRM_KERNEL_LINK_POSES, -1);
   w->k_Jhead = drm_find_kernel(m, DRM_KERNEL_JACOBIAN, wm->head_point);
   w->k_Jswap = drm_find_kernel(m, DRM_KERNEL_JACOBIAN, wm->swap_point);
-  if (w->k_mhg < 0 || w->k_P < 0 || w->k_Jall < 0 || w->k_com < 0 || w->k_poses < 0 || w->k_Jhead < 0 ||
+  if (w->k_mhg < 0 || w->k_P < 0 || w->k_step < 0 || w->k_com < 0 || w->k_poses < 0 || w->k_Jhead < 0 ||
       w->k_Jswap < 0)
     return DRM_ERR_NOT_FOUND;
   w->s.nv = w->nv;

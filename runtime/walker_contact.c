@@ -27,7 +27,7 @@
 
 /* a contact point or a joint this close to the floor or its stop, or closing in within the step,
  * takes part in the step's contact problem [m or rad] */
-#define MARGIN 0.01
+#define MARGIN 0.002
 /* points of one foot within this of the same height share their tangential rows [m] */
 #define FLAT_TOL 1e-5
 #define PI_ 3.14159265358979323846
@@ -68,7 +68,7 @@ static walker_block *new_block(walker_problem *pr, int kind) {
 
 /* the Jacobian row (x = 0, y = 1, z = 2) of contact c, entry of coordinate i */
 static double jrow(const drm_walker *w, int c, int r, int i) {
-  return w->Jall[6 * w->wm->contact_point[c] + r + i * 6 * w->np];
+  return w->Jc[3 * c + r + i * 3 * w->nc];
 }
 
 int walker__contact_rows(drm_walker *w, int group) {
@@ -81,7 +81,7 @@ int walker__contact_rows(drm_walker *w, int group) {
   /* foot contacts: candidates, grouped by foot and height */
   for (f = 0; f < 2; ++f)
     for (c = 0; c < w->nc; ++c) {
-      double z = w->P[2 + 3 * wm->contact_point[c]], un = 0.0;
+      double z = w->Pc[2 + 3 * c], un = 0.0;
       walker_block *g = NULL;
       if (wm->contact_foot[c] != f) continue;
       if (w->p.fault == DRM_WALKER_FAULT_NO_SWING_FLOOR && f == 1) continue;
@@ -253,15 +253,14 @@ int walker__group(int k, const double *W, int ld, const double *b, double mu, do
   for (j = 0; j < k && b[2 + j] >= 0.0; ++j) {
   }
   if (j == k) return 1;
-  /* every set of active normals, fewest first: sticking, then sliding */
+  /* every set of active normals, fewest first, sticking (one small solve each: the usual case),
+   * then the same sets sliding (a scan and a root each) */
   for (pass = 1; pass <= k; ++pass)
     for (mask = 1; mask < (1 << k); ++mask) {
       int cnt = 0, act[GMAX], na = 0;
-      double A[GMAX * GMAX], x[GMAX], th[NSCAN + 1], cr[NSCAN + 1], dt[NSCAN + 1];
-      int ok[NSCAN + 1], s;
+      double A[GMAX * GMAX], x[GMAX], S = 0.0;
       for (j = 0; j < k; ++j) cnt += (mask >> j) & 1;
       if (cnt != pass) continue;
-      /* sticking: u_t = 0 and the active u_n = 0 */
       act[na++] = 0;
       act[na++] = 1;
       for (j = 0; j < k; ++j)
@@ -270,19 +269,24 @@ int walker__group(int k, const double *W, int ld, const double *b, double mu, do
         for (j = 0; j < na; ++j) A[i + j * na] = W[act[i] + act[j] * ld];
         x[i] = -b[act[i]];
       }
-      if (small_solve(na, A, x)) {
-        double S = 0.0;
-        for (i = 0; i < n; ++i) p[i] = 0.0;
-        for (i = 0; i < na; ++i) p[act[i]] = x[i];
-        for (j = 0; j < k; ++j) S += p[2 + j];
-        group_u(n, W, ld, b, p, u);
-        if (S > 0.0 && sqrt(p[0] * p[0] + p[1] * p[1]) <= mu * S && normals_ok(k, mask, p, u, pscale, uscale)) {
-          for (j = 0; j < k; ++j)
-            if (p[2 + j] < 0.0) p[2 + j] = 0.0;
-          return 1;
-        }
+      if (!small_solve(na, A, x)) continue;
+      for (i = 0; i < n; ++i) p[i] = 0.0;
+      for (i = 0; i < na; ++i) p[act[i]] = x[i];
+      for (j = 0; j < k; ++j) S += p[2 + j];
+      group_u(n, W, ld, b, p, u);
+      if (S > 0.0 && sqrt(p[0] * p[0] + p[1] * p[1]) <= mu * S && normals_ok(k, mask, p, u, pscale, uscale)) {
+        for (j = 0; j < k; ++j)
+          if (p[2 + j] < 0.0) p[2 + j] = 0.0;
+        return 1;
       }
-      /* sliding: a bracket of the slip direction, then regula falsi (Illinois) */
+    }
+  for (pass = 1; pass <= k; ++pass)
+    for (mask = 1; mask < (1 << k); ++mask) {
+      int cnt = 0, s;
+      double th[NSCAN + 1], cr[NSCAN + 1], dt[NSCAN + 1];
+      int ok[NSCAN + 1];
+      for (j = 0; j < k; ++j) cnt += (mask >> j) & 1;
+      if (cnt != pass) continue;
       /* the samples sit between the axis directions (a planar slip's root lies on the x axis: a
        * sample there could round to either side of zero); the last interval wraps around */
       for (s = 0; s <= NSCAN; ++s) {

@@ -55,13 +55,14 @@ struct drm_walker {
   drm_walker_state s;
   drm_work wk;
   int nv, np, nc;
-  int k_mhg, k_P, k_Jall, k_com, k_poses, k_Jhead, k_Jswap;
+  int k_mhg, k_step, k_P, k_com, k_poses, k_Jhead, k_Jswap;
   int knee_s, ankle_s; /* the supporting leg's knee and ankle: the floating ones' swap sources */
   double h;            /* time step [s] */
   /* kernel outputs at the current state */
   double M[WNV * WNV], hb[WNV], g[WNV];
-  double *P;    /* (3 x np) */
-  double *Jall; /* (6 np x nv) */
+  double *P;    /* (3 x np) every named point, when asked for */
+  double Pc[3 * WNC];       /* (3 x nc) the contact points at the current step's state */
+  double Jc[3 * WNC * WNV]; /* (3 nc x nv) their linear Jacobians */
   double *poses;/* (12 x nv) */
   double J6[6 * WNV];
   /* scratch of one step */
@@ -88,7 +89,7 @@ void walker__apply_impulses(drm_walker *w, double *v);
 int walker__group(int k, const double *W, int ld, const double *b, double mu, double *p);
 
 /* walker_step.c */
-int walker__eval_state(drm_walker *w, const double *q, const double *qd); /* M, h, g, P, J at (q, qd) */
+int walker__eval_state(drm_walker *w, const double *q, const double *qd); /* M, h, g, Pc, Jc at (q, qd) */
 int walker__step(drm_walker *w, int swaps);  /* one time step; swaps: 1 to apply the swap rule */
 int walker__refresh(drm_walker *w);          /* energy and the period's statistics at the current state */
 double walker__energy(drm_walker *w, const double *q, const double *qd, int *st);

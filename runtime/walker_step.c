@@ -26,10 +26,16 @@ static int eval(drm_walker *w, int k, const double *q, const double *qd, double 
 }
 
 int walker__eval_state(drm_walker *w, const double *q, const double *qd) {
-  int st;
-  if ((st = eval(w, w->k_mhg, q, qd, w->M, w->hb, w->g)) != DRM_OK) return st;
-  if ((st = eval(w, w->k_P, q, NULL, w->P, NULL, NULL)) != DRM_OK) return st;
-  return eval(w, w->k_Jall, q, NULL, w->Jall, NULL, NULL);
+  const double *in[2];
+  double *out[5];
+  in[0] = q;
+  in[1] = qd;
+  out[0] = w->M;
+  out[1] = w->hb;
+  out[2] = w->g;
+  out[3] = w->Pc;
+  out[4] = w->Jc;
+  return drm_kernel_eval(w->m, &w->wk, w->k_step, in, out);
 }
 
 void walker__log(drm_walker *w, int kind, int arg) {
@@ -190,19 +196,14 @@ static int swap_due(const drm_walker *w) {
 int walker__step(drm_walker *w, int swaps) {
   drm_walker_state *s = &w->s;
   walker_problem *pr = &w->pr;
-  const drm_walker_model *wm = w->wm;
   const double *D = w->m->damping;
   int nv = w->nv, i, a, c, st;
   double h = w->h, vnew[WNV], wt = 0.0, wd = 0.0, wc = 0.0, wi = 0.0, ws = 0.0;
   unsigned load = 0u, touch = 0u, slip = 0u;
   int stop_now[WNV];
   if ((st = walker__eval_state(w, s->q, s->qd)) != DRM_OK) return st;
-  if (w->P[2 + 3 * wm->head_point] < w->p.head_min_z) {
-    walker__fall(w, DRM_WALKER_EV_COLLAPSE);
-    return DRM_OK;
-  }
   for (c = 0; c < w->nc; ++c) {
-    double z = w->P[2 + 3 * wm->contact_point[c]];
+    double z = w->Pc[2 + 3 * c];
     if (z < s->min_foot_z) s->min_foot_z = z;
     if (z < s->period_min_foot_z) s->period_min_foot_z = z;
   }

@@ -114,11 +114,15 @@ def test_manifest_sanity(name):
         by_kind.setdefault(k["kind"], []).append(k)
     # every kind once, but for the optional sweeps' kernel a model may leave out
     optional = set() if robot.notes.get("mass_jacobians_kernel", True) else {"mass_jacobians"}
+    if "walker" not in robot.notes:
+        optional.add("contact_dynamics")  # a walker's kernel: models with a walker table only
     assert set(by_kind) == set(emit.KINDS) - optional
     per_point = {"jacobian", "jacobian_dot_qdot"}
     for kind, ks in by_kind.items():
         if kind in per_point:
             assert sorted(k["point"] for k in ks) == list(range(npoints))
+        elif kind == "contact_dynamics":  # `point` holds the number of contact points
+            assert [k["point"] for k in ks] == [len(robot.notes["walker"]["contacts"])]
         else:
             assert [k["point"] for k in ks] == [-1]
 
@@ -144,6 +148,9 @@ def test_manifest_sanity(name):
     if "mass_jacobians" in by_kind:
         assert shape("mass_jacobians", "outputs") == [[nv, nv], [6 * npoints, nv]]
     assert shape("mass_bias_gravity", "outputs") == [[nv, nv], [nv, 1], [nv, 1]]
+    if "contact_dynamics" in by_kind:
+        nc = len(robot.notes["walker"]["contacts"])
+        assert shape("contact_dynamics", "outputs", nc) == [[nv, nv], [nv, 1], [nv, 1], [3, nc], [3 * nc, nv]]
 
 
 @pytest.mark.parametrize("name", ["manipulator", "manipulator_paper"])
@@ -159,7 +166,7 @@ def test_manipulator_manifests(name):
     assert man["notes"]["com_fraction"] == {"manipulator": 0.5, "manipulator_paper": 1.0}[name]
     # one kernel per kind (the sweeps' mass_jacobians included), the per-point kinds once per point
     assert "mass_jacobians" in {k["kind"] for k in man["kernels"]}
-    assert len(man["kernels"]) == len(emit.KINDS) - 2 + 2 * 4
+    assert len(man["kernels"]) == len(emit.KINDS) - 3 + 2 * 4  # no contact_dynamics: no walker table
 
 
 # -- the compiled kernels against CasADi's own evaluation -------------------------------------------
@@ -196,6 +203,13 @@ def _public_api(model, kind, point, q, qd):
         return [model.mass_matrix(q), model.bias(q, qd), model.gravity(q)]
     if kind == "mass_jacobians":
         return [model.mass_matrix(q), np.vstack([model.jacobian(q, i) for i in range(len(model.points))])]
+    if kind == "contact_dynamics":
+        man = json.loads((GENERATED / model.name / "manifest.json").read_text())
+        names = [c["point"] for c in man["notes"]["walker"]["contacts"]]
+        P = model.point_positions(q)
+        return [model.mass_matrix(q), model.bias(q, qd), model.gravity(q),
+                np.stack([P[model.point_index(n)] for n in names], 1),
+                np.vstack([model.jacobian(q, n)[:3] for n in names])]
     return None
 
 

@@ -58,8 +58,8 @@ def _window_stats(traj: dict, t_end: float) -> dict:
         return {"drmsi_mean_common": None, "drmsi_hundredfold_mean_common": None, "head_z_mean_common_m": None,
                 "knee_s_mean_common_rad": None}
     hf = traj.get("drmsi_hundredfold", np.zeros(0))
-    return {"drmsi_mean_common": float(np.mean(traj["drmsi"][md])) if np.any(md) else None,
-            "drmsi_hundredfold_mean_common": float(np.mean(hf[md])) if np.any(md) and len(hf) == len(md) else None,
+    return {"drmsi_mean_common": float(np.nanmean(traj["drmsi"][md])) if np.any(md) else None,
+            "drmsi_hundredfold_mean_common": float(np.nanmean(hf[md])) if np.any(md) and len(hf) == len(md) else None,
             "head_z_mean_common_m": float(np.mean(traj["head"][m, 2])),
             "knee_s_mean_common_rad": float(np.mean(traj["q"][m, walk.IDX["q3"]]))}
 

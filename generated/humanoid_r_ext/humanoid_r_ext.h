@@ -1043,6 +1043,24 @@ int humanoid_r_ext_mass_bias_gravity_work_bytes(casadi_int *sz_arg, casadi_int* 
 #define humanoid_r_ext_mass_bias_gravity_SZ_RES 3
 #define humanoid_r_ext_mass_bias_gravity_SZ_IW 0
 #define humanoid_r_ext_mass_bias_gravity_SZ_W 0
+int humanoid_r_ext_contact_dynamics(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int humanoid_r_ext_contact_dynamics_checkout(void);
+void humanoid_r_ext_contact_dynamics_release(int mem);
+void humanoid_r_ext_contact_dynamics_incref(void);
+void humanoid_r_ext_contact_dynamics_decref(void);
+casadi_int humanoid_r_ext_contact_dynamics_n_in(void);
+casadi_int humanoid_r_ext_contact_dynamics_n_out(void);
+casadi_real humanoid_r_ext_contact_dynamics_default_in(casadi_int i);
+const char* humanoid_r_ext_contact_dynamics_name_in(casadi_int i);
+const char* humanoid_r_ext_contact_dynamics_name_out(casadi_int i);
+const casadi_int* humanoid_r_ext_contact_dynamics_sparsity_in(casadi_int i);
+const casadi_int* humanoid_r_ext_contact_dynamics_sparsity_out(casadi_int i);
+int humanoid_r_ext_contact_dynamics_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int humanoid_r_ext_contact_dynamics_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define humanoid_r_ext_contact_dynamics_SZ_ARG 2
+#define humanoid_r_ext_contact_dynamics_SZ_RES 5
+#define humanoid_r_ext_contact_dynamics_SZ_IW 0
+#define humanoid_r_ext_contact_dynamics_SZ_W 0
 void humanoid_r_ext_casadi_version(int* major, int* minor, int* patch);
 int humanoid_r_ext_casadi_int_size(void);
 int humanoid_r_ext_casadi_real_size(void);

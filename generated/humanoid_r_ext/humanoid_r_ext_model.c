@@ -187,13 +187,14 @@ static const drm_kernel humanoid_r_ext_kernels[] = {
   {"humanoid_r_ext_dynamics", DRM_KERNEL_DYNAMICS, -1, 2, 4, humanoid_r_ext_dynamics, humanoid_r_ext_dynamics_work},
   {"humanoid_r_ext_jacobians", DRM_KERNEL_JACOBIANS, -1, 1, 1, humanoid_r_ext_jacobians, humanoid_r_ext_jacobians_work},
   {"humanoid_r_ext_mass_bias_gravity", DRM_KERNEL_MASS_BIAS_GRAVITY, -1, 2, 3, humanoid_r_ext_mass_bias_gravity, humanoid_r_ext_mass_bias_gravity_work},
+  {"humanoid_r_ext_contact_dynamics", DRM_KERNEL_CONTACT_DYNAMICS, 6, 2, 5, humanoid_r_ext_contact_dynamics, humanoid_r_ext_contact_dynamics_work},
 };
 
 const drm_model drm_model_humanoid_r_ext = {
   "humanoid_r_ext",
   22,
   23,
-  57,
+  58,
   63.79999999999998,
   {0.0, 0.0, -9.81},
   humanoid_r_ext_joint_names,
