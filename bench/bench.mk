@@ -21,13 +21,13 @@
 # in the wheel's libpinocchio_default.so), BENCH_PIN_PREFIX (default <PY's site-packages>/cmeel.prefix).
 #
 # `make bench-walker` (part of `make bench`, run last): bench/bin/bench_walker (C: runtime/*.c and
-# generated/humanoid_r_ext, compiled at BENCH_CFLAGS) times runtime/walker.c: simulated s per wall s
-# on the paper's scenario, one fixed-torque dynamics step, and the three-gain study; then
-# bench/bench_walker_mujoco.py times MuJoCo's mj_step on generated/humanoid_r_flat/humanoid_r_flat.urdf
-# (Euler, contacts off), interleaved with the C step timing, checks both trajectories agree, prints
-# one table and writes bench/bin/walker.json. Without mujoco in PY it prints our figures alone.
-# Knobs: BENCH_WALKER_ARGS (bench_walker_mujoco.py's, e.g. --rounds 15 --max-time 60) and
-# BENCH_WALKER_C_ARGS (passed on to every bench_walker run, e.g. "--kp 20,290,950 --crouch 0.12").
+# generated/humanoid_r_ext, compiled at BENCH_CFLAGS) times runtime/walker.c: the default walk's
+# control period and real-time factor, one 1 ms time step with the contacts, and the three-gain
+# study; bench/bench_walker_mujoco.py runs it and times MuJoCo's mj_step on
+# generated/humanoid_r_ext/humanoid_r_ext.urdf with a floor and the six foot contact points as
+# small spheres (Euler, 1 ms), interleaved with the C step timing, prints one table and writes
+# bench/bin/walker.json. Without mujoco in PY it prints our figures alone. Knob: BENCH_WALKER_ARGS
+# (bench_walker_mujoco.py's, e.g. --rounds 15 --max-time 60).
 
 BENCH_DIR := $(patsubst %/,%,$(dir $(lastword $(MAKEFILE_LIST))))
 BENCH_ROOT := $(patsubst %/,%,$(dir $(BENCH_DIR)))
@@ -187,7 +187,6 @@ $(BENCH_PIN_BIN): $(BENCH_PIN_OBJ) $(BENCH_PIN_REG_OBJ) $(BENCH_RT_OBJS) $(BENCH
 
 # ---- bench-walker: runtime/walker.c's speed, and one step against MuJoCo's mj_step -------------
 BENCH_WALKER_ARGS ?=
-BENCH_WALKER_C_ARGS ?=
 BENCH_WALKER_BIN := $(BENCH_DIR)/bin/bench_walker
 BENCH_WALKER_OBJ := $(BENCH_OBJDIR)/bench_walker.o
 BENCH_WALKER_GEN_SRCS := $(wildcard $(BENCH_PFX)generated/humanoid_r_ext/*.c)
@@ -198,8 +197,7 @@ BENCH_WALKER_OWN_OBJS := $(filter-out $(BENCH_GEN_OBJS) $(BENCH_HUM_OBJS),$(BENC
 
 $(BENCH_WALKER_OBJ): $(BENCH_DIR)/bench_walker.c $(wildcard $(BENCH_PFX)runtime/*.h) $(BENCH_WALKER_GEN_HDRS)
 	@mkdir -p $(@D)
-	$(CC) $(BENCH_CFLAGS) -I$(BENCH_PFX)runtime -I$(BENCH_PFX)generated/humanoid_r_ext \
-	  '-DBENCH_WALKER_CFLAGS_STR="$(CC) $(BENCH_CFLAGS)"' -c $< -o $@
+	$(CC) $(BENCH_CFLAGS) -I$(BENCH_PFX)runtime -I$(BENCH_PFX)generated/humanoid_r_ext -c $< -o $@
 
 ifneq ($(strip $(BENCH_WALKER_OWN_OBJS)),)
 $(BENCH_WALKER_OWN_OBJS): $(BENCH_OBJDIR)/%.o: $(BENCH_PFX)%.c $(wildcard $(BENCH_PFX)runtime/*.h) $(BENCH_WALKER_GEN_HDRS)
@@ -212,6 +210,6 @@ $(BENCH_WALKER_BIN): $(BENCH_WALKER_OBJ) $(BENCH_RT_OBJS) $(BENCH_WALKER_GEN_OBJ
 
 bench-walker: $(BENCH_WALKER_BIN)
 	cd $(BENCH_ROOT) && $(PY) -m bench.bench_walker_mujoco --bin $(abspath $(BENCH_WALKER_BIN)) \
-	  --out $(abspath $(BENCH_DIR)/bin/walker.json) $(BENCH_WALKER_ARGS)$(if $(strip $(BENCH_WALKER_C_ARGS)), --c-args "$(BENCH_WALKER_C_ARGS)")
+	  --out $(abspath $(BENCH_DIR)/bin/walker.json) $(BENCH_WALKER_ARGS)
 
 .DEFAULT_GOAL := $(BENCH_SAVED_DEFAULT_GOAL)

@@ -295,12 +295,13 @@ WAIST_MODE[IDX["q9"]] = -1.0
 _NOT_WAIST = [i for i in range(NV) if i not in (IDX["q4"], IDX["q5"], IDX["q9"])]
 
 
-def waist_angle(q) -> np.ndarray:
-    """The waist link's pitch relative to the trunk's lower body, q4 + q5 - ... : the coordinate
-    along WAIST_MODE (its projection), wrapped to (-pi, pi]."""
+def waist_pitch(q, wrap: bool = True) -> np.ndarray:
+    """The waist link's (the pelvis bar's) world pitch about +y: the root pitch plus the supporting
+    chain's pitch joints up to the hip, each with its axis' sign (q1..q3 turn about -y, q4 about
+    +y), wrapped to (-pi, pi] unless ``wrap`` is False. WAIST_MODE turns it and nothing else."""
     q = np.asarray(q, dtype=float)
-    a = (q[..., IDX["q4"]] + q[..., IDX["q5"]] - q[..., IDX["q9"]]) / 3.0
-    return np.angle(np.exp(1j * a))
+    a = q[..., ROOT[3]] - q[..., IDX["q1"]] - q[..., IDX["q2"]] - q[..., IDX["q3"]] + q[..., IDX["q4"]]
+    return np.angle(np.exp(1j * a)) if wrap else a
 
 
 def poincare_section(q, qd) -> np.ndarray:
@@ -634,6 +635,7 @@ def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None
     traj = rec.arrays()
     traj["point_names"] = np.array(w.points)
     traj["contact_names"] = np.array(CONTACTS)
+    traj["waist_pitch"] = waist_pitch(traj["q"]) if len(traj.get("t", [])) else np.zeros(0)
     traj["swap_t"] = np.array(swap_t)
     traj["swap_q"] = np.array([x[3] for x in swap_states]).reshape(-1, NV)
     traj["swap_qd"] = np.array([x[4] for x in swap_states]).reshape(-1, NV)
@@ -678,7 +680,8 @@ def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None
                                      "solver_local_fail", "solver_change_max")},
         "energy_ledger_J": {k: s[k] for k in ("energy", "energy0", "work_tau", "work_damp", "work_contact",
                                                "work_stab")},
-        "waist_turned_rad": float(s["q"][IDX["q4"]] + s["q"][IDX["q5"]] - s["q"][IDX["q9"]]) / 3.0,
+        "waist_pitch_range_rad": ([float(np.min(traj["waist_pitch"])), float(np.max(traj["waist_pitch"]))]
+                                  if len(t) else None),
         "t_end": s["t"],
         "head_end": P["head"].tolist(),
         "head_z_mean_m": float(np.mean(traj["head"][:, 2])) if len(t) else None,

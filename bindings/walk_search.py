@@ -12,7 +12,8 @@ Gaussian perturbations of the best so far. Every trial simulates ``--duration`` 
 K_z = ``--gain``; it is ranked by (1) no fall and every physical invariant met, (2) the forward
 distance walked. DIR/search.csv lists every trial (its values and outcome), DIR/search.md the best
 twenty, DIR/best.json the best one's parameters (bindings.walk takes them: --from-search
-DIR/best.json). Same seed, same table.
+DIR/best.json). Same seed, same table. ``--ablate`` runs the defaults with one choice changed at
+a time instead (DIR/ablation.md).
 """
 from __future__ import annotations
 
@@ -208,6 +209,55 @@ def write(out: Path, rows: list, meta: dict) -> list:
     return files
 
 
+# the defaults with one choice changed at a time (python -m bindings.walk_search --ablate): what
+# each candidate mechanism and choice contributes (docs/walker.md, "Swing-foot clearance")
+ABLATIONS = {
+    "the defaults": {},
+    "no swing-knee torque (amp_f6 = 0)": {"amp_f6": 0.0},
+    "no swing-ankle torque (amp_f7 = 0)": {"amp_f7": 0.0},
+    "no ankle springs (k_ankle = 0)": {"k_ankle": 0.0},
+    "no trunk spring (k_trunk = 0)": {"k_trunk": 0.0},
+    "none of the four: the paper's controller alone": {"amp_f6": 0.0, "amp_f7": 0.0, "k_ankle": 0.0, "k_trunk": 0.0},
+    "the paper's controller with the previous version's target (lead 3.8 m, v_d 2.15 km/h, z_d 2.14 m)":
+        {"amp_f6": 0.0, "amp_f7": 0.0, "k_ankle": 0.0, "k_trunk": 0.0, "target_lead": 3.8, "v_d": 2.15 / 3.6,
+         "head_z": 2.14},
+    "swap at the first touch (swap_rule strike)": {"swap_rule": "strike"},
+    "swap when the old support lifts off (swap_rule liftoff)": {"swap_rule": "liftoff"},
+    "no joint stops (limits = 0)": {"limits": 0},
+}
+
+
+def _ablate_one(args) -> dict:
+    name, change, gain, steps = args
+    res = walk.run(gain=gain, steps=steps, progress=False, drmsi_every=0, record_every=50, **change)
+    s = res["summary"]
+    return {"variant": name, "gain": gain, "steps": s["steps"], "fell": s["fell"],
+            "fall_t": s["fall"]["t"] if s["fall"] else None, "stride_m": s["stride_m"], "speed_kmh": s["speed_kmh"],
+            "limit_cycle_step": s["limit_cycle_step"], "invariants_ok": s["invariants"]["all_ok"]}
+
+
+def ablate(out: Path, gains: list, steps: int, workers: int) -> list:
+    jobs = [(n, c, g, steps) for n, c in ABLATIONS.items() for g in gains]
+    if workers > 1:
+        with mp.Pool(workers) as pool:
+            rows = pool.map(_ablate_one, jobs)
+    else:
+        rows = [_ablate_one(j) for j in jobs]
+    f = lambda v, fmt: "n/a" if v is None else format(v, fmt)  # noqa: E731
+    lines = [f"The default walk with one choice changed, {steps} steps asked at K_z = "
+             f"{', '.join(f'{g:g}' for g in gains)} (python -m bindings.walk_search --ablate):", "",
+             "| variant | K_z | steps | fall at [s] | stride [m] | speed [km/h] | limit cycle from | invariants |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['variant']} | {r['gain']:g} | {r['steps']} | {f(r['fall_t'], '.2f') if r['fell'] else 'no fall'} "
+                     f"| {f(r['stride_m'], '.3f')} | {f(r['speed_kmh'], '.2f')} | {r['limit_cycle_step'] or 'none'} | "
+                     f"{'met' if r['invariants_ok'] else 'FAILED'} |")
+    _io.write_text(Path(out) / "ablation.md", "\n".join(lines) + "\n")
+    _io.write_json(Path(out) / "ablation.json", rows)
+    print("\n".join(lines))
+    return rows
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m bindings.walk_search", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -222,7 +272,20 @@ def main(argv=None) -> int:
                     help="a best.json of an earlier search: its point is trial 0 and the first centre")
     ap.add_argument("--workers", type=int, default=mp.cpu_count(), help="processes (default: the cores)")
     ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument("--ablate", action="store_true",
+                    help="instead of searching: the defaults with one choice changed at a time, --steps steps at "
+                         "each of --gains (DIR/ablation.md)")
+    ap.add_argument("--steps", type=int, default=200, help="--ablate: steps asked (default 200)")
     a = ap.parse_args(argv)
+    if a.ablate:
+        if not 1 <= a.steps <= walk.MAX_STEPS:
+            ap.error(f"--steps: 1..{walk.MAX_STEPS}")
+        try:
+            _io.check_writable(a.out)
+        except OSError as exc:
+            ap.error(f"--out {a.out}: {exc}")
+        ablate(a.out, a.gains, a.steps, a.workers)
+        return 0
     for name, v, lo in (("--trials", a.trials, 0), ("--refine", a.refine, 0), ("--workers", a.workers, 1)):
         if v < lo:
             ap.error(f"{name}: need >= {lo}")
@@ -240,8 +303,7 @@ def main(argv=None) -> int:
         if missing:
             ap.error(f"--start: {a.start} lacks {missing}")
     try:
-        from . import _io as io_
-        io_.check_writable(a.out)
+        _io.check_writable(a.out)
     except OSError as exc:
         ap.error(f"--out {a.out}: {exc}")
     t0 = time.perf_counter()

@@ -263,6 +263,11 @@ def test_waist_angle_is_a_symmetry():
                 assert max(diffs) < 1e-11, diffs
                 a, b = walk.poincare_section(q, qd), walk.poincare_section(q2, qd)
                 assert np.max(np.abs(a - b)) < 1e-12
+                # what turns is the waist link, by d: waist_pitch against the link's own pose
+                assert walk.waist_pitch(q2, wrap=False) - walk.waist_pitch(q, wrap=False) == pytest.approx(d)
+                for qq in (q, q2):
+                    R = M_EXT.link_poses(qq)[walk.IDX["q4"], :3, :3]
+                    assert walk.waist_pitch(qq) == pytest.approx(np.arctan2(R[0, 2], R[0, 0]), abs=1e-12)
             else:
                 assert max(diffs) > 1e-3
 
