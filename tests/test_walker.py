@@ -213,8 +213,9 @@ def test_energy_ledger_closes_at_first_order():
 # -- the reported runs --------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def reported():
-    """the default walk at the paper's three gains, as the walking study runs it (fewer steps)"""
-    return {g: walk.run(gain=g, steps=20, progress=False, drmsi_every=0) for g in GAINS}
+    """the default walk at the paper's three gains, as the walking study runs it: 200 steps each
+    (the same runs as `python -m bindings.sweep walking`, without the DRMSI sampling; ~12 s)"""
+    return {g: walk.run(gain=g, steps=200, progress=False, drmsi_every=0) for g in GAINS}
 
 
 def test_reported_runs_meet_every_invariant(reported):
@@ -226,14 +227,16 @@ def test_reported_runs_meet_every_invariant(reported):
 
 
 def test_reported_runs_have_real_double_support(reported):
-    """Both feet on the ground for a nonzero time in every step of the walk, and the support
-    swap happens inside it (no zero-length double support)."""
+    """Both feet carry load for a nonzero time in every step of the walk (no zero-length double
+    support): at least two control periods (6 ms) between any two support swaps."""
     for g, r in reported.items():
         s, tr = r["summary"], r["trajectory"]
-        assert s["double_support_fraction"] > 0.02, g
-        assert s["contact_states"]["durations_s"].get("FLAT+DS", 0) + \
-            s["contact_states"]["durations_s"].get("TOE+DS", 0) + \
-            s["contact_states"]["durations_s"].get("HEEL+DS", 0) > 0.05 * s["t_end"], g
+        assert s["double_support_fraction"] > 0.0, g
+        t, ds, sw = tr["t"], tr["ds"], tr["swap_t"]
+        dt = np.diff(t, prepend=0.0)
+        per_step = [float((dt * ds)[(t > a) & (t <= b)].sum()) for a, b in zip(sw[:-1], sw[1:])]
+        assert len(per_step) == s["steps"] - 1, g
+        assert min(per_step) >= 2 * 3e-3 - 1e-9, (g, min(per_step))
 
 
 def test_rerun_is_bit_identical():
@@ -397,6 +400,16 @@ def test_sweep_walking_writes_the_gain_table(tmp_path):
         assert r["invariants_ok"] is True
     md = (tmp_path / "walking" / "comparison.md").read_text()
     assert "| 1100 |" in md and "| 900 |" in md
+
+
+def test_sweep_walking_exits_3_when_an_invariant_fails(tmp_path, monkeypatch, capsys):
+    from bindings.sweep import __main__ as sweep
+    real = walk.run
+    monkeypatch.setattr(walk, "run", lambda **kw: real(fault="no_swing_floor", **kw))
+    rc = sweep.main(["walking", "--out", str(tmp_path), "--quiet", "--walking-steps", "2", "--walking-no-figures",
+                     "--walking-gains", "1100", "--walking-max-time", "3"])
+    assert rc == 3 and "invariant failed" in capsys.readouterr().err
+    assert "FAILED: floor_min_z_m" in (tmp_path / "walking" / "comparison.md").read_text()
 
 
 def test_gait_drmsi_matches_the_humanoid_study():

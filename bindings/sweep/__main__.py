@@ -40,13 +40,19 @@ def main(argv=None) -> int:
     unknown = [n for n in names if n not in studies]
     if unknown:
         ap.error(f"unknown study {unknown[0]!r}; choose from {', '.join(studies)}")
+    status = 0
     for name in names:
         try:
-            studies[name].run(args.out, args)
+            res = studies[name].run(args.out, args)
         except ValueError as exc:
             print(f"{name}: error: {exc}", file=sys.stderr)
             return 2
-    return 0
+        # a simulation whose physical invariants fail is no result: say so, exit 3 (as bindings.walk)
+        if isinstance(res, dict) and res.get("invariants_all_ok") is False:
+            print(f"{name}: a physical invariant failed (see {args.out / name}/comparison.md): "
+                  "the results are not physical", file=sys.stderr)
+            status = 3
+    return status
 
 
 if __name__ == "__main__":
