@@ -168,6 +168,10 @@ def manifest(robot: Robot, kernels: list[Kernel]) -> dict:
     }
 
 
+# the end of every generated table header: the cffi block, the C++ guard, the include guard
+_HEADER_TAIL = ("/* cffi-end */", "#ifdef __cplusplus", "}", "#endif", "#endif", "")
+
+
 def _c_limit(v: float) -> str:
     """A joint limit as C: repr (round-trips), HUGE_VAL for an unlimited side."""
     if v == float("inf"):
@@ -246,12 +250,7 @@ def _model_header(robot: Robot) -> str:
             "/* cffi-begin */",
             "/* the same table through a function, for FFI layers that cannot take a const's address */",
             f"const drm_model *drm_model_{m}_get(void);",
-            "/* cffi-end */",
-            "#ifdef __cplusplus",
-            "}",
-            "#endif",
-            "#endif",
-            "",
+            *_HEADER_TAIL,
         ]
     )
 
@@ -323,12 +322,7 @@ def _walker_files(robot: Robot) -> tuple[str, str]:
         f"extern const drm_walker_model drm_walker_model_{m};",
         "/* cffi-begin */",
         f"const drm_walker_model *drm_walker_model_{m}_get(void);",
-        "/* cffi-end */",
-        "#ifdef __cplusplus",
-        "}",
-        "#endif",
-        "#endif",
-        "",
+        *_HEADER_TAIL,
     ]
     return "\n".join(src), "\n".join(hdr)
 
