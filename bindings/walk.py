@@ -18,6 +18,7 @@ from typing import Optional
 
 import numpy as np
 
+from . import humanoid as HM
 from ._drm import ffi, lib
 from .api import DrmError, Model, _check, as_input
 
@@ -33,16 +34,18 @@ CONTACT_PART = [int(_WM.contact_part[c]) for c in range(_WM.ncontacts)]
 ROOT = [int(_WM.root[i]) for i in range(4)]
 
 
-def _enum(prefix: str) -> dict:
-    """The C enum's values by name (lower case, prefix dropped): names come from walker.h"""
-    return {int(getattr(lib, n)): n[len(prefix):].lower() for n in dir(lib) if n.startswith(prefix)}
+def _enum(name: str, prefix: str, lower: bool = True) -> dict:
+    """The values of walker.h's ``enum name`` by value -> its members' names with the prefix
+    dropped (lower case unless told): read from the C declarations cffi parsed, never restated."""
+    return {int(v): (k[len(prefix):].lower() if lower else k[len(prefix):])
+            for k, v in ffi.typeof(f"enum {name}").relements.items()}
 
 
-PHASES = {int(getattr(lib, f"DRM_WALKER_{n}")): n for n in ("FLAT", "TOE", "HEEL", "AIR")}
-EVENTS = _enum("DRM_WALKER_EV_")
-SWAP_RULES = {v: k for k, v in _enum("DRM_WALKER_SWAP_").items()}
-TARGETS = {v: k for k, v in _enum("DRM_WALKER_TARGET_").items()}
-FAULTS = {v: k for k, v in _enum("DRM_WALKER_FAULT_").items()}
+PHASES = _enum("drm_walker_phase", "DRM_WALKER_", lower=False)  # {0: "FLAT", 1: "TOE", 2: "HEEL", 3: "AIR"}
+EVENTS = _enum("drm_walker_event", "DRM_WALKER_EV_")
+SWAP_RULES = {v: k for k, v in _enum("drm_walker_swap_rule", "DRM_WALKER_SWAP_").items()}
+TARGETS = {v: k for k, v in _enum("drm_walker_target", "DRM_WALKER_TARGET_").items()}
+FAULTS = {v: k for k, v in _enum("drm_walker_fault", "DRM_WALKER_FAULT_").items()}
 MAX_STEPS = 100_000
 MAX_RECORDS = 200_000  # control periods kept in memory at most: beyond, every other one is dropped
 
@@ -365,7 +368,8 @@ def _role_swap(n: str) -> str:
 _MODEL_CACHE: dict = {}
 
 
-def _ext_model() -> Model:
+def ext_model() -> Model:
+    """The walker's model (humanoid_r_ext) as a bindings.api.Model, loaded once per process."""
     if "ext" not in _MODEL_CACHE:
         _MODEL_CACHE["ext"] = Model(MODEL)
     return _MODEL_CACHE["ext"]
@@ -384,7 +388,7 @@ def spring_energy(q, params: Optional[dict] = None) -> float:
 def mechanical_energy(q, qd, params: Optional[dict] = None) -> float:
     """Kinetic + gravitational + the springs' energy of a state, from the model's own kernels (M
     and the COM) and the spring constants: an oracle independent of the walker's code."""
-    m = _ext_model()
+    m = ext_model()
     return float(0.5 * qd @ m.mass_matrix(q) @ qd - m.total_mass * (m.gravity_vector @ m.com(q))
                  + spring_energy(q, params))
 
@@ -392,7 +396,7 @@ def mechanical_energy(q, qd, params: Optional[dict] = None) -> float:
 def true_world_kinematics(q, qd, side: int):
     """Every named point's true-world position and velocity (npoints, 3) from the model's kernels,
     the model world mirrored back when side == 1."""
-    m = _ext_model()
+    m = ext_model()
     P = m.point_positions(q)
     V = (m.jacobians(q) @ qd)[:, :3]
     if side:
@@ -447,9 +451,6 @@ def invariants(final: dict, swaps: list, min_foot_z: float) -> dict:
 
 
 # -- a run --------------------------------------------------------------------------------------------
-_DRM_MODELS: dict = {}
-
-
 def drm_model_for(phase: int) -> Optional[str]:
     """The fixed-base model the paper's DRM uses in a support phase: the foot-flat model (17 DOF,
     q2..q18) with the foot flat, the toe model (18 DOF, q1..q18) with the heel off; none on the
@@ -457,19 +458,27 @@ def drm_model_for(phase: int) -> Optional[str]:
     return {"FLAT": "flat", "TOE": "toe"}.get(PHASES.get(int(phase)))
 
 
+def gait_measure(q_ext, phase: int, scheme: str = "unit") -> Optional[dict]:
+    """bindings.humanoid.measure_support() at one walker state (model-world right-support
+    coordinates) with the model drm_model_for(phase) names; None where it names none. Left support
+    is the mirror image of right support and has the same measures, so the right-support models
+    serve both."""
+    which = drm_model_for(phase)
+    if which is None:
+        return None
+    q1 = IDX["q1"]
+    return HM.measure_support(which, np.asarray(q_ext, dtype=float)[q1:q1 + 18], HM.DEFAULT_RTOL, scheme)
+
+
 def gait_drmsi(Q: np.ndarray, phases: np.ndarray, progress: bool = False, weights: str = "unit") -> np.ndarray:
-    """DRMSI (eq. 24, head position as the prior task) at walker states Q (N x nv, model-world
-    right-support coordinates): the foot-flat model in FLAT, the toe model in TOE, NaN elsewhere
-    (drm_model_for). Left support is the mirror image of right support and has the same measures,
-    so the right-support models serve both. ``weights``: the a_j of bindings.sweep.humanoid
-    (``unit``, or ``hundredfold`` = 100^rank_j: the paper's singular values scaled by 100), or
-    ``both``: an (N, 2) array, unit then hundredfold, from one evaluation."""
-    from .sweep import humanoid as HS
-    if not _DRM_MODELS:
-        _DRM_MODELS.update(flat=Model("humanoid_r_flat"), toe=Model("humanoid_r_toe"))
+    """DRMSI (eq. 24, head position as the prior task) at walker states Q (N x nv) in phases
+    (gait_measure: the foot-flat model in FLAT, the toe model in TOE, NaN elsewhere).
+    ``weights``: the a_j of bindings.humanoid (``unit``, or ``hundredfold`` = 100^rank_j: the
+    paper's singular values scaled by 100), or ``both``: an (N, 2) array, unit then hundredfold,
+    from one evaluation."""
     schemes = ("unit", "hundredfold") if weights == "both" else (weights,)
     for sc in schemes:
-        HS.weight(0, sc)  # an unknown scheme fails here, before any work
+        HM.weight(0, sc)  # an unknown scheme fails here, before any work
     Q = np.asarray(Q, dtype=float)
     out = np.full((len(Q), len(schemes)), np.nan)
     it = range(len(Q))
@@ -479,15 +488,12 @@ def gait_drmsi(Q: np.ndarray, phases: np.ndarray, progress: bool = False, weight
             it = tqdm(it, desc="DRMSI", unit="posture", file=sys.stderr)
         except Exception:
             pass
-    q1 = IDX["q1"]
     for i in it:
-        which = drm_model_for(phases[i])
-        if which is None:
+        r = gait_measure(Q[i], phases[i])
+        if r is None:
             continue
-        q = Q[i, q1 + 1:] if which == "flat" else Q[i, q1:]
-        r = HS.measure(_DRM_MODELS[which], q, HS.DEFAULT_RTOL, "unit")
         for c, sc in enumerate(schemes):
-            out[i, c] = HS.drmsi(r["links"], sc)
+            out[i, c] = HM.drmsi(r["links"], sc)
     return out if weights == "both" else out[:, 0]
 
 
@@ -593,7 +599,6 @@ def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None
             bar = None
     prev_side = 0
     min_z = math.inf
-    nc = len(CONTACTS)
     try:
         for k in range(nper):
             w.step()

@@ -27,7 +27,7 @@ Figs. 11-16 (Kobayashi et al., Section V), and a comparison across lifting gains
     A film strip (paper Fig. 14): stick figures at ~10 instants over the step of Fig. 11, side
     view (x-z) above and front view (y-z) below, each with the DRM ellipsoids (DRMEs) of its links
     drawn at the links' points, projected on the view's plane. Shapes are exact; sizes are scaled
-    as in bindings/sweep/humanoid.py (drawn length DRAW_MAX (s1 / s_max)^(1/3)); colour = rank
+    as in bindings/humanoid.py (drawn length DRAW_MAX (s1 / s_max)^(1/3)); colour = rank
     (red segment, orange ellipse, blue ellipsoid).
 ``fig15_drmsi.png``
     DRMSI (eq. 24, unit weights, head position as the prior task) against time, the contact state
@@ -83,7 +83,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from . import _io  # noqa: E402
-from .sweep import humanoid as HS  # noqa: E402
+from . import humanoid as HM  # noqa: E402
+from ._drm import lib  # noqa: E402
 
 from . import walk as W  # noqa: E402
 
@@ -95,34 +96,23 @@ _PHASE_COLOR = {"FLAT": "tab:green", "TOE": "tab:blue", "HEEL": "tab:orange", "A
 STATE_COLOR = [_PHASE_COLOR[n.split("+")[0]] for n in STATE_NAMES]
 SIDE_NAME = {0: "right", 1: "left"}
 SIDE_COLOR = {0: "tab:blue", 1: "tab:orange"}
-EVENT_STYLE = {  # event -> (marker colour, short label)
+# events the figures name beyond the C's (bindings.walk.EVENTS, read from walker.h): events() derives them
+DERIVED_EVENTS = ("heel_strike", "release_f")
+EVENT_STYLE = {  # event -> (marker colour, short label); every key a C event or a DERIVED_EVENTS one
     "heel_strike": ("k", "heel strike"), "swap": ("0.3", "swap"), "slip": ("tab:red", "slip"),
-    "stick": ("tab:purple", "stick"), "liftoff": ("tab:brown", "trailing foot off"), "flight": ("crimson", "flight"),
+    "stick": ("tab:purple", "stick"), "release_f": ("tab:brown", "trailing foot off"), "flight": ("crimson", "flight"),
     "collapse": ("crimson", "collapse"), "failure": ("crimson", "failure"),
 }
-MODEL_NAMES = {"flat": "humanoid_r_flat", "toe": "humanoid_r_toe"}
 # points drawn with their DRMEs in the film strip (every link of the paper's DRMSI) and animation
-FILM_POINTS = tuple(p for _, p in HS.LINK_TIPS.values())
+FILM_POINTS = tuple(p for _, p in HM.LINK_TIPS.values())
 ANIM_POINTS = ("knee_s", "hip_s", "thorax", "neck", "knee_f", "ankle_f")
 EXTRA_POINTS = ("hand_tip_s", "hand_tip_f", "head_top")  # drawing-only points from measure()
 MIRROR = np.array([1.0, -1.0, 1.0])
 ROOT_ORIGIN = np.array([W._WM.root_origin[i] for i in range(3)])
 HTML_LIMIT_MB = 15.0
 
-_MODELS: dict = {}
-
 
 # -- data helpers -----------------------------------------------------------------------------------
-def _models() -> dict:
-    if not _MODELS:
-        from .api import Model
-        _MODELS.update({k: Model(v) for k, v in MODEL_NAMES.items()})
-    return _MODELS
-
-
-_EXT: dict = {}
-
-
 def _root_pose(q_ext, which: str = "toe") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(R, p, o): the base link of the support-rooted model ``which`` ("toe": the supporting toe
     link; "flat": the supporting foot) at walker state q_ext: its rotation R and origin p in the
@@ -135,10 +125,7 @@ def _root_pose(q_ext, which: str = "toe") -> tuple[np.ndarray, np.ndarray, np.nd
         c, s_ = np.cos(a), np.sin(a)
         R = np.array([[c, 0.0, s_], [0.0, 1.0, 0.0], [-s_, 0.0, c]])
         return R, o + q_ext[W.ROOT[:3]], o
-    if "ext" not in _EXT:
-        from .api import Model
-        _EXT["ext"] = Model(W.MODEL)
-    T = _EXT["ext"].link_poses(q_ext)[W.IDX["q1"]]  # the supporting foot: the toe joint's child
+    T = W.ext_model().link_poses(q_ext)[W.IDX["q1"]]  # the supporting foot: the toe joint's child
     return T[:3, :3], T[:3, 3], o
 
 
@@ -160,17 +147,9 @@ def matrix_to_world(A, side: int, q_ext=None, which: str = "toe") -> np.ndarray:
 
 
 def measure_row(q_ext, phase: int) -> Optional[dict]:
-    """bindings.sweep.humanoid.measure() at one walker state with the model walk.drm_model_for
-    gives the phase (the foot-flat model with the foot flat, the toe model with the heel off;
-    None on the heel alone or in the air); DEFAULT_RTOL, unit weights."""
-    from .api import DEFAULT_RTOL
-    which = W.drm_model_for(phase)
-    if which is None:
-        return None
-    m = _models()
-    q_ext = np.asarray(q_ext, dtype=float)
-    q1 = W.IDX["q1"]
-    return HS.measure(m[which], q_ext[q1 + 1:] if which == "flat" else q_ext[q1:], DEFAULT_RTOL, "unit")
+    """bindings.walk.gait_measure: the DRM of every link at one walker state, on the model the
+    phase calls for (None on the heel alone or in the air); unit weights."""
+    return W.gait_measure(q_ext, phase)
 
 
 def frame_geometry(traj: dict, i: int, points=FILM_POINTS) -> dict:
@@ -237,10 +216,10 @@ def events(summary: dict, name: Optional[str] = None) -> list:
     out = []
     for e in summary.get("state_sequence") or []:
         ev = dict(e)
-        if ev.get("event") == "touchdown" and ev.get("arg") == "heel_f":
-            ev["event"] = "heel_strike"
-        elif ev.get("event") == "release" and str(ev.get("arg", "")).endswith("_f"):
-            ev["event"] = "release_f"
+        if ev.get("event") == W.EVENTS[lib.DRM_WALKER_EV_TOUCHDOWN] and ev.get("arg") == "heel_f":
+            ev["event"] = DERIVED_EVENTS[0]
+        elif ev.get("event") == W.EVENTS[lib.DRM_WALKER_EV_RELEASE] and str(ev.get("arg", "")).endswith("_f"):
+            ev["event"] = DERIVED_EVENTS[1]
         if name is None or ev.get("event") == name:
             out.append(ev)
     return out
@@ -529,14 +508,14 @@ def fig_neck_planes(path: Path, traj: dict, summary: dict, written: list, dpi: i
 
 # -- stick figures and DRMEs ------------------------------------------------------------------------
 def _segments(P: dict):
-    for a, b in HS.SEGMENTS:
+    for a, b in HM.SEGMENTS:
         if a in P and b in P:
             yield a, b
 
 
 def draw_figure(ax, geo: dict, i: int, j: int, s_max: float, points=None, lw: float = 1.6) -> None:
     """Stick figure of one frame_geometry() on world axes (i, j), DRMEs of ``points`` (all the
-    frame's) drawn at their centres with bindings.sweep.humanoid.draw_scale(s1, s_max)."""
+    frame's) drawn at their centres with bindings.humanoid.draw_scale(s1, s_max)."""
     from matplotlib.collections import LineCollection, PolyCollection
     from matplotlib.colors import to_rgba
 
@@ -549,8 +528,8 @@ def draw_figure(ax, geo: dict, i: int, j: int, s_max: float, points=None, lw: fl
     for p, e in geo["ell"].items():
         if points is not None and p not in points:
             continue
-        polys.append(HS._projected_ellipse(e["A"], i, j, HS.draw_scale(e["s1"], s_max)) + e["c"][[i, j]])
-        colors.append(HS.RANK_COLOR[min(e["rank"], 3)])
+        polys.append(HM.projected_ellipse(e["A"], i, j, HM.draw_scale(e["s1"], s_max)) + e["c"][[i, j]])
+        colors.append(HM.RANK_COLOR[min(e["rank"], 3)])
         centres.append(e["c"][[i, j]])
     if polys:
         ax.add_collection(PolyCollection(polys, facecolors=[to_rgba(c, 0.25) for c in colors], edgecolors="none",
@@ -620,7 +599,7 @@ def fig_filmstrip(path: Path, traj: dict, summary: dict, written: list, frames: 
     fig.suptitle((f"NOTE: {'; '.join(notes)}\n" if notes and len(rows) else "") +
                  f"Walking with DRMEs (paper Fig. 14): {label}, t = {t0:.3f}-{t1:.3f} s; {_title_run(summary)}\n"
                  f"DRMEs of the links' points with the head position (green) as the prior task, projected on each "
-                 f"view; exact shapes, drawn size {HS.DRAW_MAX} m x (s1 / {s_max:.3g})^(1/3);\n"
+                 f"view; exact shapes, drawn size {HM.DRAW_MAX} m x (s1 / {s_max:.3g})^(1/3);\n"
                  f"red = segment (rank 1), orange = ellipse (rank 2), blue = ellipsoid (rank 3)", fontsize=9)
     _save(fig, path, written, dpi)
 
@@ -798,7 +777,7 @@ def _build_animation(traj: dict, summary: dict, rows: np.ndarray, progress: bool
         ax.set_xlabel(xl)
         ax.set_ylabel("z [m]")
         ax.set_title(title, fontsize=9)
-    segs = list(HS.SEGMENTS)
+    segs = list(HM.SEGMENTS)
     views = ((a_s, 0, 2), (a_f, 1, 2))
     art = {}  # view axis -> its moving artists
     for ax, _, _ in views:
@@ -838,8 +817,8 @@ def _build_animation(traj: dict, summary: dict, rows: np.ndarray, progress: bool
                     f.set_xy(np.full((1, 2), np.nan))
                     rim.set_data([], [])
                     continue
-                pts = HS._projected_ellipse(e["A"], i, j, HS.draw_scale(e["s1"], s_max), n=48) + e["c"][[i, j]]
-                c = HS.RANK_COLOR[min(e["rank"], 3)]
+                pts = HM.projected_ellipse(e["A"], i, j, HM.draw_scale(e["s1"], s_max), n=48) + e["c"][[i, j]]
+                c = HM.RANK_COLOR[min(e["rank"], 3)]
                 f.set_xy(pts)
                 f.set_color(c)
                 rim.set_data(pts[:, 0], pts[:, 1])
@@ -925,7 +904,7 @@ def write_animation(out_dir: Path, traj: dict, summary: dict, progress: bool = F
             f"<p>t = {t[rows[0]]:.3f}-{t[rows[-1]]:.3f} s, {len(rows)} frames, one every "
             f"{interval_ms / 1000:.3f} s (played in real time at speed 1). Side view (x-z) and front view (y-z), "
             f"true world coordinates. DRMEs of {', '.join(ANIM_POINTS)} with the head position as the prior "
-            f"task: exact shapes, drawn size {HS.DRAW_MAX} m x (s1 / s_max)^(1/3); red = segment (rank 1), "
+            f"task: exact shapes, drawn size {HM.DRAW_MAX} m x (s1 / s_max)^(1/3); red = segment (rank 1), "
             f"orange = ellipse (rank 2), blue = ellipsoid (rank 3).</p>"
             + (f"<p><b>{fn}</b></p>" if fn else "")
             + (f"<p>DRM not evaluable at {n_err} frames (stick figure only).</p>" if n_err else ""))
@@ -1177,7 +1156,7 @@ def fig_filmstrip_gains(path: Path, runs: dict, written: list, frames: int = 6, 
         elif not complete:
             _note(axes[r][0], "no complete step: instants over the whole run", "top")
     fig.suptitle("Walking with DRMEs for the lifting gains (paper Fig. 14 (a)-(c)): the last complete step of each "
-                 f"run, side view;\nexact shapes, drawn size {HS.DRAW_MAX} m x (s1 / {s_max:.3g})^(1/3), one scale for "
+                 f"run, side view;\nexact shapes, drawn size {HM.DRAW_MAX} m x (s1 / {s_max:.3g})^(1/3), one scale for "
                  "all; red = segment, orange = ellipse, blue = ellipsoid", fontsize=9)
     fig.tight_layout(rect=(0, 0, 1, 0.93))
     _save(fig, path, written, dpi)

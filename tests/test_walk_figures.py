@@ -324,3 +324,27 @@ def test_no_pyplot_figures_left_open(run950, tmp_path):
     W.fig_states(tmp_path / "s.png", *run950, [], dpi=40)
     W.write_animation(tmp_path, *run950, frames=3, dpi=40)
     assert len(plt.get_fignums()) == before
+
+
+def test_event_names_come_from_the_c_enum():
+    """Every event the figures style is one the C logs (walk.EVENTS, read from walker.h) or one
+    events() derives; the derived ones are produced from C events."""
+    from bindings import walk
+    known = set(walk.EVENTS.values()) | set(W.DERIVED_EVENTS)
+    assert set(W.EVENT_STYLE) <= known, set(W.EVENT_STYLE) - known
+    seq = [{"event": "touchdown", "arg": "heel_f", "t": 0.1}, {"event": "release", "arg": "toe_f", "t": 0.2},
+           {"event": "swap", "arg": 1, "t": 0.3}]
+    assert [e["event"] for e in W.events({"state_sequence": seq})] == ["heel_strike", "release_f", "swap"]
+    assert set(walk.PHASES.values()) == {"FLAT", "TOE", "HEEL", "AIR"}
+
+
+def test_the_library_never_imports_a_study():
+    """bindings.walk, bindings.walk_figures and bindings.humanoid are library modules: the studies
+    (bindings.sweep.*) import them, never the other way round."""
+    import subprocess
+    import sys
+    code = ("import sys, bindings.walk, bindings.walk_figures, bindings.humanoid; "
+            "bad = sorted(m for m in sys.modules if m.startswith('bindings.sweep')); "
+            "print(bad); raise SystemExit(1 if bad else 0)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr

@@ -413,9 +413,9 @@ def test_sweep_walking_exits_3_when_an_invariant_fails(tmp_path, monkeypatch, ca
 
 
 def test_gait_drmsi_matches_the_humanoid_study():
-    """gait_drmsi's two weightings equal bindings.sweep.humanoid.measure's own DRMSI with each
+    """gait_drmsi's two weightings equal bindings.humanoid.measure's own DRMSI with each
     scheme (flat model with the foot flat, toe model with the heel off), NaN elsewhere."""
-    from bindings.sweep import humanoid as HS
+    from bindings import humanoid as HS
     rng = np.random.default_rng(5)
     Q = np.array([walk.initial_posture(c) for c in (0.1, 0.3, 0.2)])
     Q[:, walk.IDX["q1"]:] += 0.05 * rng.standard_normal((3, 18))

@@ -28,35 +28,11 @@ import numpy as np
 from codegen import humanoid_model as H
 
 from .. import _io
-from ..api import DEFAULT_RTOL, Model, drm
+from ..api import DEFAULT_RTOL, Model
+# the measures live in the library (bindings/humanoid.py); the study draws and tabulates them
+from ..humanoid import (DRAW_MAX, MODELS, RANK_COLOR, SEGMENTS, TASK_POINT, WEIGHTS, draw_scale, measure,
+                        projected_ellipse, weight)
 from ._common import progress
-
-MODELS = {"flat": "humanoid_r_flat", "toe": "humanoid_r_toe"}
-TASK_POINT = "head"
-
-# paper link number -> (label, the link's distal point): a named point or a hand tip
-LINK_TIPS = {
-    1: ("supporting foot", "ankle_s"),
-    2: ("supporting shank", "knee_s"),
-    3: ("supporting thigh", "hip_s"),
-    4: ("waist", "pelvis"),
-    5: ("floating thigh", "knee_f"),
-    6: ("floating shank", "ankle_f"),
-    7: ("floating foot", "ball_f"),
-    8: ("floating toe", "toe_f"),
-    9: ("lower body", "lumbar"),
-    10: ("middle body", "thorax"),
-    11: ("upper body", "neck"),
-    12: ("supporting-side upper arm", "elbow_s"),
-    13: ("supporting-side lower arm", "wrist_s"),
-    14: ("supporting-side hand", "hand_tip_s"),
-    15: ("floating-side upper arm", "elbow_f"),
-    16: ("floating-side lower arm", "wrist_f"),
-    17: ("floating-side hand", "hand_tip_f"),
-}
-HAND_LENGTH = H.TABLE_I["hand"][0]  # the hand tip is 0.18 m from the wrist along the hand's -z
-HEAD_LENGTH = H.TABLE_I["head"][0]
-
 
 def _q(**kw) -> np.ndarray:
     """A right-support posture in toe coordinates q1..q18 [rad] from keyword angles."""
@@ -86,9 +62,7 @@ POSTURES = {
                 _q(q1=-0.3, q2=0.2, q3=0.2, q4=0.1, q5=0.4, q6=0.15, q7=-0.15, q12=0.3, q15=-0.3)),
 }
 
-WEIGHTS = ("unit", "hundredfold")
 VIEWS = (("front", 1, 2, "y [m]", "z [m]"), ("side", 0, 2, "x [m]", "z [m]"), ("top", 0, 1, "x [m]", "y [m]"))
-RANK_COLOR = {0: "0.5", 1: "tab:red", 2: "tab:orange", 3: "tab:blue"}
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
@@ -108,79 +82,6 @@ def _opt(args, name, default):
     return default if v is None else v
 
 
-def weight(rank: int, scheme: str) -> float:
-    if scheme == "unit":
-        return 1.0
-    if scheme == "hundredfold":
-        return 100.0 ** rank
-    raise ValueError(f"unknown weights {scheme!r}; choose from {WEIGHTS}")
-
-
-def drmsi(links: dict, scheme: str) -> float:
-    """eq. (24): W_DR = sum_j a_j V_DR,j over measure()'s ``links``, with the a_j of ``scheme``
-    (any scheme, whatever the one the links were measured with: only ranks and volumes are used)."""
-    total = 0.0
-    for L in links.values():
-        total += weight(L["rank"], scheme) * L["volume"]
-    return total
-
-
-def _skew(r):
-    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
-
-
-class Evaluation:
-    """Positions and Jacobians (6 x n) of every named point of one model at one q, plus the hand
-    tips (q14's and q17's links, the hands) and the head top (drawing only)."""
-
-    def __init__(self, model: Model, q: np.ndarray):
-        self.model, self.q = model, q
-        self.M = model.mass_matrix(q)
-        self.P = dict(zip(model.points, model.point_positions(q)))
-        self.J = {}
-        for p in model.points:
-            self.J[p] = model.jacobian(q, p)
-        # hand tips: rigidly on the hand, whose frame origin is the wrist point
-        T = model.link_poses(q)
-        link = {n: T[model.joint_names.index(n), :3, :3] for n in ("q14", "q17", "q18")}
-        for side, joint in (("s", "q14"), ("f", "q17")):
-            Jw = self.J[f"wrist_{side}"]
-            r = link[joint] @ np.array([0.0, 0.0, -HAND_LENGTH])
-            self.P[f"hand_tip_{side}"] = self.P[f"wrist_{side}"] + r
-            self.J[f"hand_tip_{side}"] = np.vstack([Jw[:3] - _skew(r) @ Jw[3:], Jw[3:]])
-        self.P["head_top"] = self.P["neck"] + link["q18"] @ np.array([0.0, 0.0, HEAD_LENGTH])
-
-
-def measure(model: Model, q: np.ndarray, rtol: float, scheme: str) -> dict:
-    """DRM of every measured point of ``model`` at ``q`` with the head position as the prior task."""
-    ev = Evaluation(model, q)
-    Jn = ev.J[TASK_POINT][:3]
-    points = [p for p in model.points if p != TASK_POINT] + ["hand_tip_s", "hand_tip_f"]
-    out = {}
-    task_rank = None
-    for p in points:
-        e = drm(ev.M, ev.J[p][:3], Jn, rtol)
-        task_rank = e.task_rank
-        out[p] = {
-            "position": ev.P[p].tolist(),
-            "rank": int(e.rank),
-            "singular_values": [float(s) for s in e.singular_values[: e.rank]],
-            "axes": [e.axes[:, i].tolist() for i in range(e.rank)],
-            "drmm": float(e.measure),
-            "volume": float(e.volume),
-            "matrix": e.matrix,
-        }
-    first = 1 if model.nv == 18 else 2  # with the foot flat, link 1 (the foot) is the ground
-    links = {}
-    for j, (label, p) in LINK_TIPS.items():
-        if j < first:
-            continue
-        links[str(j)] = {"link": label, "point": p, "weight": weight(out[p]["rank"], scheme), "rank": out[p]["rank"],
-                         "volume": out[p]["volume"], "drmm": out[p]["drmm"]}
-    return {"nv": model.nv, "task_rank": int(task_rank), "points": out, "links": links, "drmsi": drmsi(links, scheme),
-            "positions": {k: v.tolist() for k, v in ev.P.items()}}
-
-
 def _public(res: dict) -> dict:
     """The JSON-able part of one measure() result."""
     pts = {p: {k: v for k, v in d.items() if k != "matrix"} for p, d in res["points"].items()}
@@ -195,40 +96,6 @@ def _ground_foot(P: dict, nv: int) -> dict:
     if nv == 17:
         extra["heel_s"] = ball - np.array([H.HEEL_BACK + H.BALL_FORWARD, 0.0, 0.0])
     return {k: v for k, v in extra.items() if k not in P}
-
-
-SEGMENTS = (
-    ("toe_s", "ball_s"), ("ball_s", "heel_s"), ("heel_s", "ankle_s"), ("ankle_s", "ball_s"),
-    ("ankle_s", "knee_s"), ("knee_s", "hip_s"), ("hip_s", "hip_f"),
-    ("hip_f", "knee_f"), ("knee_f", "ankle_f"), ("ankle_f", "heel_f"), ("heel_f", "ball_f"),
-    ("ball_f", "ankle_f"), ("ball_f", "toe_f"),
-    ("pelvis", "lumbar"), ("lumbar", "thorax"), ("thorax", "neck"), ("neck", "head_top"),
-    ("shoulder_s", "shoulder_f"), ("shoulder_s", "elbow_s"), ("elbow_s", "wrist_s"), ("wrist_s", "hand_tip_s"),
-    ("shoulder_f", "elbow_f"), ("elbow_f", "wrist_f"), ("wrist_f", "hand_tip_f"),
-)
-
-
-DRAW_MAX = 0.12  # [m] drawn length of the largest semi-axis in a figure
-DRAW_POWER = 1.0 / 3.0  # drawn size ~ s1^(1/3): the arms' DRMEs are ~100x the trunk's
-
-
-def draw_scale(s1: float, s_max: float) -> float:
-    """Factor applied to a DRME whose largest semi-axis is s1: its shape is exact, its drawn size
-    DRAW_MAX (s1 / s_max)^DRAW_POWER, so small and large ellipsoids are both visible."""
-    if s1 <= 0.0:
-        return 0.0
-    return DRAW_MAX * (s1 / s_max) ** DRAW_POWER / s1
-
-
-def _projected_ellipse(A: np.ndarray, i: int, j: int, scale: float, n: int = 72) -> np.ndarray:
-    """Boundary of the projection of {A l : |l| <= 1} on world axes (i, j), scaled: (n, 2)."""
-    Ap = A[[i, j]]
-    G = Ap @ Ap.T
-    lam, U = np.linalg.eigh(G)
-    lam = np.clip(lam, 0.0, None)
-    t = np.linspace(0.0, 2 * np.pi, n)
-    circle = np.stack([np.cos(t), np.sin(t)])
-    return scale * (U @ (np.sqrt(lam)[:, None] * circle)).T
 
 
 def draw_posture(path: Path, name: str, desc: str, results: dict, scheme: str) -> None:
@@ -258,7 +125,7 @@ def draw_posture(path: Path, name: str, desc: str, results: dict, scheme: str) -
             for p, d in r["points"].items():
                 c = P[p]
                 scale = draw_scale(d["singular_values"][0] if d["rank"] else 0.0, s_max)
-                pts = _projected_ellipse(d["matrix"], i, j, scale) + c[[i, j]]
+                pts = projected_ellipse(d["matrix"], i, j, scale) + c[[i, j]]
                 color = RANK_COLOR[min(d["rank"], 3)]
                 ax.fill(pts[:, 0], pts[:, 1], color=color, alpha=0.25, lw=0)
                 ax.plot(pts[:, 0], pts[:, 1], color=color, lw=1.0)
