@@ -52,10 +52,16 @@ def make_builder() -> FFI:
     sources = sorted(str(p.relative_to(ROOT)) for p in RUNTIME.glob("*.c"))
     for d in models:
         sources += sorted(str(p.relative_to(ROOT)) for p in d.glob("*.c"))
+    # what the build reads besides the sources: a change rebuilds the extension, and setuptools
+    # puts these in the sdist (as it does the sources), so a wheel can be built from the sdist
+    depends = sorted(str(p.relative_to(ROOT)) for p in RUNTIME.glob("*.h"))
+    for d in models:
+        depends += sorted(str(p.relative_to(ROOT)) for p in [*d.glob("*.h"), d / "manifest.json"])
     ffi.set_source(
         "bindings._drm",
         includes,
         sources=sources,
+        depends=depends,
         include_dirs=[str(RUNTIME.relative_to(ROOT))] + [str(d.relative_to(ROOT)) for d in models],
         # CasADi's emitted kernels leave iw, w and mem unused
         extra_compile_args=["-std=c99", "-O2", "-Wno-unused-parameter"],
