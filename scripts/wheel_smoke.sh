@@ -1,0 +1,138 @@
+#!/usr/bin/env bash
+# The package as a user gets it: build the sdist, build the wheel from that sdist (so the sdist is
+# known to be complete too), install only the wheel into a fresh venv, and run the main job
+# (python -m bindings.sweep, every study) and a short walk from a folder outside the checkout,
+# where nothing of the source tree can be imported. Fails if a file is missing from the wheel or
+# the runs do not write what the README says. CI runs it (.ci/run); about 4 min on 2 cores.
+#
+#   scripts/wheel_smoke.sh                        # PY builds (default .venv/bin/python, else python3)
+#   SMOKE_PYTHON=python3.12 scripts/wheel_smoke.sh  # the fresh venv's interpreter (default: PY's)
+#   KEEP=1 scripts/wheel_smoke.sh                 # keep the temp folder (wheel, venv, outputs)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$PWD
+PY=${PY:-.venv/bin/python}
+[ -x "$PY" ] || PY=python3
+SMOKE_PYTHON=${SMOKE_PYTHON:-$PY}
+
+fail() { echo "wheel_smoke: FAIL: $*" >&2; exit 1; }
+stamp() { echo "wheel_smoke: $* ($((SECONDS - T0)) s)"; }
+
+WORK=$(mktemp -d "${TMPDIR:-/tmp}/drm_wheel_smoke.XXXXXX")
+case "$WORK" in "$ROOT"/*) fail "the temp folder $WORK is inside the checkout";; esac
+if [ "${KEEP:-0}" = 1 ]; then trap 'echo "wheel_smoke: kept $WORK"' EXIT; else trap 'rm -rf "$WORK"' EXIT; fi
+DIST=$WORK/dist
+mkdir -p "$DIST" "$WORK/run"
+T0=$SECONDS
+
+# 1. the sdist: with `build` if the building Python has it, else setuptools' PEP 517 hook
+#    in that Python (it needs setuptools and cffi, as .venv has them)
+if "$PY" -m build --version >/dev/null 2>&1; then
+  "$PY" -m build --sdist --outdir "$DIST" . >"$WORK/sdist.log" 2>&1 || { cat "$WORK/sdist.log" >&2; fail "sdist build"; }
+elif "$PY" -c 'import setuptools.build_meta, cffi' >/dev/null 2>&1; then
+  "$PY" -c 'import sys; from setuptools import build_meta; build_meta.build_sdist(sys.argv[1])' "$DIST" \
+    >"$WORK/sdist.log" 2>&1 || { cat "$WORK/sdist.log" >&2; fail "sdist build"; }
+else
+  fail "$PY has neither build nor setuptools + cffi to make the sdist (run ./scripts/setup.sh, or set PY)"
+fi
+SDISTS=("$DIST"/*.tar.gz)
+[ ${#SDISTS[@]} -eq 1 ] && [ -f "${SDISTS[0]}" ] || fail "expected one sdist in $DIST, found: $(ls "$DIST")"
+SDIST=${SDISTS[0]}
+# what the extension's build reads must be in it: every runtime header, every model's C and manifest
+listing=$(tar tzf "$SDIST" | sed 's|^[^/]*/||')
+for f in $(git ls-files 'runtime/*.c' 'runtime/*.h' 'generated/*/*.c' 'generated/*/*.h' 'generated/*/manifest.json' \
+             'bindings/*.py' 'codegen/*.py' | grep -v '^runtime/tests/'); do
+  grep -qxF "$f" <<<"$listing" || fail "the sdist $(basename "$SDIST") lacks $f"
+done
+stamp "sdist $(basename "$SDIST"), $(du -k "$SDIST" | cut -f1) KiB"
+
+# 2. the wheel, from the sdist (pip's isolated build: setuptools and cffi from PyPI)
+"$PY" -m pip wheel -q --no-deps -w "$DIST" "$SDIST" >"$WORK/wheel.log" 2>&1 || { cat "$WORK/wheel.log" >&2; fail "wheel build"; }
+WHEELS=("$DIST"/*.whl)
+[ ${#WHEELS[@]} -eq 1 ] && [ -f "${WHEELS[0]}" ] || fail "expected one wheel in $DIST, found: $(ls "$DIST")"
+WHL=${WHEELS[0]}
+case "$(basename "$WHL")" in
+  *-abi3-*) ;;
+  *) fail "$(basename "$WHL") is not tagged abi3 (setup.py: bdist_wheel py_limited_api)";;
+esac
+# every module of the checkout's packages is in the wheel, and the extension is the abi3 build
+"$PY" - "$WHL" $(git ls-files 'bindings/*.py' 'codegen/*.py') <<'EOF' || fail "the wheel's contents (above)"
+import sys, zipfile
+whl, want = sys.argv[1], sys.argv[2:]
+with zipfile.ZipFile(whl) as z:
+    names = set(z.namelist())
+    wheel_meta = next(z.read(n).decode() for n in names if n.endswith(".dist-info/WHEEL"))
+missing = [f for f in want if f not in names]
+so = [n for n in names if n.startswith("bindings/_drm")]
+tags = [l.split(":", 1)[1].strip() for l in wheel_meta.splitlines() if l.startswith("Tag:")]
+bad = []
+if missing:
+    bad.append(f"modules missing: {missing}")
+if not (len(so) == 1 and so[0].endswith(".abi3.so")):
+    bad.append(f"the extension is not one bindings/_drm*.abi3.so: {so}")
+if not tags or not all("-abi3-" in t for t in tags):
+    bad.append(f"WHEEL tags {tags}: not abi3")
+for b in bad:
+    print("wheel_smoke:", b, file=sys.stderr)
+sys.exit(1 if bad else 0)
+EOF
+stamp "wheel $(basename "$WHL"), $(du -k "$WHL" | cut -f1) KiB"
+
+# 3. a fresh venv with only the wheel (and its runtime dependencies from PyPI)
+"$SMOKE_PYTHON" -m venv "$WORK/venv"
+VPY=$WORK/venv/bin/python
+"$VPY" -m pip install -q "$WHL" >"$WORK/install.log" 2>&1 || { cat "$WORK/install.log" >&2; fail "pip install of the wheel"; }
+stamp "installed into a fresh venv ($("$VPY" -c 'import sys; print(sys.version.split()[0])'))"
+
+# 4. from a folder outside the checkout: the package and its extension come from the venv
+cd "$WORK/run"
+unset PYTHONPATH
+"$VPY" - "$WORK/venv" <<'EOF' || fail "bindings is not imported from the fresh venv"
+import sys
+from pathlib import Path
+import bindings, bindings._drm
+venv = Path(sys.argv[1]).resolve()
+so = Path(bindings._drm.__file__).resolve()
+print(f"wheel_smoke: bindings._drm from {so}")
+assert venv in so.parents, f"bindings._drm comes from {so}, not from {venv}"
+assert so.name.endswith(".abi3.so"), f"{so.name}: not the stable-ABI build"
+EOF
+
+t=$SECONDS
+rc=0; "$VPY" -m bindings.sweep --quiet --out out >"$WORK/sweep.log" 2>&1 || rc=$?
+[ $rc -eq 0 ] || { tail -40 "$WORK/sweep.log" >&2; fail "python -m bindings.sweep exited $rc (3: a physical invariant failed)"; }
+stamp "python -m bindings.sweep: every study in $((SECONDS - t)) s"
+t=$SECONDS
+rc=0; "$VPY" -m bindings.walk --steps 5 --no-progress --out walk5 >"$WORK/walk.log" 2>&1 || rc=$?
+[ $rc -eq 0 ] || { tail -40 "$WORK/walk.log" >&2; fail "python -m bindings.walk --steps 5 exited $rc (3: a physical invariant failed)"; }
+stamp "python -m bindings.walk --steps 5 in $((SECONDS - t)) s"
+
+# 5. what the README says they write; and every file each study's summary lists
+expect=(
+  out/manipulator/grid.csv out/manipulator/summary.json out/manipulator/maps.png out/manipulator/peaks.png
+  out/humanoid/summary.json
+  out/walking/comparison.md out/walking/comparison.json out/walking/drmsi_gains.png out/walking/neck_gains.png
+  out/walking/fig14_gains.png
+  walk5/summary.json walk5/trajectory.npz walk5/walk.html
+)
+for g in 1100 950 900; do expect+=("out/walking/gain_$g/summary.json" "out/walking/gain_$g/trajectory.npz"); done
+missing=()
+for f in "${expect[@]}"; do [ -s "$f" ] || missing+=("$f"); done
+[ ${#missing[@]} -eq 0 ] || fail "missing or empty after the runs: ${missing[*]} (in $WORK/run)"
+"$VPY" - <<'EOF' || fail "a file a summary lists is missing (above)"
+import json, sys
+from pathlib import Path
+bad = []
+for s in (Path("out/manipulator/summary.json"), Path("out/humanoid/summary.json")):
+    files = json.loads(s.read_text()).get("files")
+    if not files:
+        bad.append(f"{s} lists no files")
+    bad += [f"{s.parent / f} (listed in {s})" for f in files or [] if not (s.parent / f).is_file()]
+walk = json.loads(Path("walk5/summary.json").read_text())
+if not walk["invariants"]["all_ok"]:
+    bad.append("walk5/summary.json: a physical invariant failed")
+for b in bad:
+    print("wheel_smoke: missing:", b, file=sys.stderr)
+sys.exit(1 if bad else 0)
+EOF
+stamp "ok: $(basename "$WHL") built, installed in a fresh venv, the main job and a walk run from $WORK/run"
