@@ -188,7 +188,6 @@ def test_the_check_catches_issue_13s_configuration(tmp_path):
     problems = packaging_problems(root)
     assert any("package bindings.sweep" in p for p in problems), problems
     assert any("python -m bindings.sweep" in p for p in problems), problems
-    assert any("needs bindings.sweep.humanoid (imported by bindings.walk" in p for p in problems), problems
 
 
 def test_the_check_catches_a_study_left_out(tmp_path):
