@@ -711,17 +711,23 @@ def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None
     return {"summary": summary, "trajectory": traj}
 
 
+WALK_LEGACY = ("summary.json", "trajectory.npz")  # what a run wrote before the folder marker
+
+
 def write_run(out: Path, res: dict, figures: bool = True, progress: bool = False) -> list:
     """DIR/summary.json, DIR/trajectory.npz and (figures=True) the figures and animation of
-    bindings.walk_figures, each written atomically."""
+    bindings.walk_figures, written into a temporary sibling of DIR that replaces DIR when complete
+    (bindings._io.staged_folder: an interrupted write leaves the old DIR as it was). Returns the
+    paths under DIR."""
     from . import _io
     out = Path(out)
-    written = [_io.write_json(out / "summary.json", res["summary"])]
-    written.append(_io._atomic(out / "trajectory.npz", lambda f: np.savez_compressed(f, **res["trajectory"])))
-    if figures:
-        from . import walk_figures
-        written += walk_figures.write_figures(out, res["trajectory"], res["summary"], progress=progress)
-    return written
+    with _io.staged_folder(out, "python -m bindings.walk", WALK_LEGACY) as tmp:
+        written = [_io.write_json(tmp / "summary.json", res["summary"])]
+        written.append(_io._atomic(tmp / "trajectory.npz", lambda f: np.savez_compressed(f, **res["trajectory"])))
+        if figures:
+            from . import walk_figures
+            written += walk_figures.write_figures(tmp, res["trajectory"], res["summary"], progress=progress)
+    return [out / Path(p).relative_to(tmp) for p in written]
 
 
 def _print_summary(s: dict) -> None:
@@ -756,31 +762,38 @@ def _print_summary(s: dict) -> None:
         print("no fall")
 
 
-def _finite_float(name: str):
-    def conv(text: str) -> float:
-        try:
-            x = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name}: not a number: {text!r}") from None
-        if not math.isfinite(x):
-            raise argparse.ArgumentTypeError(f"{name}: must be finite, got {text!r}")
-        return x
-    return conv
+# the ranges walk.run checks (the CLI refuses anything else before it starts)
+MAX_GAIN = 1e6
+MAX_TIME = 1e6
+INITIAL_RANGE = (-math.pi, math.pi)  # initial_posture's crouch, hip_f, knee_f [rad]
+LEAN_RATE_RANGE = (-10.0, 10.0)
+
+
+def _param_type(name: str):
+    """The CLI's type= for walker parameter ``name``: PARAM_SPEC's range, checked by argparse."""
+    from . import _cli
+    spec = PARAM_SPEC[name]
+    if spec[0] == "int":
+        return _cli.integer(int(spec[1]), int(spec[2]))
+    return _cli.finite_float(*spec[1:])
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m bindings.walk", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    from . import _cli, _io
+    prog = "python -m bindings.walk"
+    ap = _cli.Parser(prog=prog, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     d = default_params()
-    F = _finite_float
-    ap.add_argument("--gain", type=F("--gain"), default=1100.0,
-                    help="K_p z (lifting) gain [N/m] (paper: 1100, 950, 900)")
-    ap.add_argument("--kx", type=F("--kx"), default=d["kp"][0], help="K_p x [N/m] (paper 20)")
-    ap.add_argument("--ky", type=F("--ky"), default=d["kp"][1], help="K_p y [N/m] (paper 290)")
-    ap.add_argument("--steps", type=int, default=200, help=f"stop after this many support swaps (1..{MAX_STEPS})")
-    ap.add_argument("--out", type=Path, default=Path("walk_out"))
-    ap.add_argument("--max-time", type=F("--max-time"), default=None,
-                    help="simulated seconds at most (default 3 s a step + 5 s)")
+    F = _cli.finite_float
+    ap.add_argument("--gain", type=F(0.0, MAX_GAIN), default=1100.0,
+                    help=f"K_p z (lifting) gain [N/m], in [0, {_cli.num(MAX_GAIN)}] (paper: 1100, 950, 900)")
+    ap.add_argument("--kx", type=F(), default=d["kp"][0], help="K_p x [N/m] (paper 20)")
+    ap.add_argument("--ky", type=F(), default=d["kp"][1], help="K_p y [N/m] (paper 290)")
+    ap.add_argument("--steps", type=_cli.integer(1, MAX_STEPS), default=200,
+                    help=f"stop after this many support swaps (1..{MAX_STEPS})")
+    ap.add_argument("--out", type=Path, default=Path("walk_out"),
+                    help="output folder, replaced as a whole when the run is complete (default walk_out)")
+    ap.add_argument("--max-time", type=F(0.0, MAX_TIME, lo_open=True), default=None,
+                    help=f"simulated seconds at most, in (0, {_cli.num(MAX_TIME)}] (default 3 s a step + 5 s)")
     real = ("amp_f5", "amp_w11", "period", "mu", "dt_control", "v_d", "head_min_z", "head_y", "target_lead", "erp",
             "amp_f6", "period_f6", "phase_f6", "amp_f7", "phase_f7", "k_ankle", "ankle_rest", "k_trunk",
             "solver_tol", "solver_reg")
@@ -798,11 +811,13 @@ def main(argv=None) -> int:
              "solver_tol": "contact solver: velocity tolerance [m/s]",
              "solver_reg": "contact solver: relative regularisation of W's diagonal"}
     for k in real:
-        ap.add_argument("--" + k.replace("_", "-"), type=F("--" + k.replace("_", "-")), default=d[k], dest=k,
+        ap.add_argument("--" + k.replace("_", "-"), type=_param_type(k), default=d[k], dest=k,
                         help=helps[k] + f" (default {d[k]:g})")
-    ap.add_argument("--substeps", type=int, default=d["substeps"], help="time steps per control period")
-    ap.add_argument("--head-z", type=F("--head-z"), default=None, help=f"head target height [m] (default {d['head_z']})")
-    ap.add_argument("--head-x0", type=F("--head-x0"), default=None,
+    ap.add_argument("--substeps", type=_param_type("substeps"), default=d["substeps"],
+                    help="time steps per control period")
+    ap.add_argument("--head-z", type=_param_type("head_z"), default=None,
+                    help=f"head target height [m] (default {d['head_z']})")
+    ap.add_argument("--head-x0", type=_param_type("head_x0"), default=None,
                     help="clock target: x at t = 0 [m] (default: the start head x)")
     ap.add_argument("--target", choices=sorted(TARGETS), default="step",
                     help="head target x_d: step = restarted at each swap, target_lead ahead of the head, moving at "
@@ -812,35 +827,29 @@ def main(argv=None) -> int:
                     help="when the support passes to the landing foot (docs/walker.md)")
     ap.add_argument("--resync", action=argparse.BooleanOptionalAction, default=bool(d["resync_at_swap"]),
                     help="end the control period at each support swap, so the 3 ms sampling restarts at t1")
-    ap.add_argument("--toe-min", type=F("--toe-min"), default=d["lower"]["q1"],
-                    help="the toe joints' lower stop (heel lifted) [rad]")
+    toe_max = min(d["upper"]["q1"], d["upper"]["q8"])
+    ap.add_argument("--toe-min", type=F(-math.pi, toe_max, hi_open=True), default=d["lower"]["q1"],
+                    help=f"the toe joints' lower stop (heel lifted) [rad], in [-pi, {toe_max:g})")
     ap.add_argument("--no-limits", action="store_true", help="no joint stops at all")
     ap.add_argument("--fault", choices=sorted(FAULTS), default="none",
                     help="tests only: a deliberately broken simulator (the invariants must catch it)")
-    ap.add_argument("--crouch", type=F("--crouch"), default=START["crouch"],
+    ap.add_argument("--crouch", type=F(*INITIAL_RANGE), default=START["crouch"],
                     help=f"initial crouch a: q2 = -a, q3 = 2a, q4 = a [rad] (default {START['crouch']})")
-    ap.add_argument("--hip-f", type=F("--hip-f"), default=START["hip_f"],
+    ap.add_argument("--hip-f", type=F(*INITIAL_RANGE), default=START["hip_f"],
                     help=f"initial floating hip q5 [rad] (default {START['hip_f']})")
-    ap.add_argument("--knee-f", type=F("--knee-f"), default=START["knee_f"],
+    ap.add_argument("--knee-f", type=F(*INITIAL_RANGE), default=START["knee_f"],
                     help=f"initial floating knee q6 [rad] (default {START['knee_f']})")
-    ap.add_argument("--lean-rate", type=F("--lean-rate"), default=START["lean_rate"],
-                    help="initial forward lean rate about the supporting ankle [rad/s]")
+    ap.add_argument("--lean-rate", type=F(*LEAN_RATE_RANGE), default=START["lean_rate"],
+                    help="initial forward lean rate about the supporting ankle [rad/s], in [-10, 10]")
     ap.add_argument("--from-search", type=Path, default=None,
                     help="start from a search's best.json (bindings.walk_search): its parameters, overridable")
-    ap.add_argument("--record-every", type=int, default=1,
+    ap.add_argument("--record-every", type=_cli.integer(1, None), default=1,
                     help="keep every Nth control period in trajectory.npz (memory is bounded either way)")
-    ap.add_argument("--drmsi-every", type=int, default=10, help="DRMSI sampled every N recorded periods (0: none)")
+    ap.add_argument("--drmsi-every", type=_cli.integer(0, None), default=10,
+                    help="DRMSI sampled every N recorded periods (0: none)")
     ap.add_argument("--no-figures", action="store_true", help="summary and trajectory only")
     ap.add_argument("--no-progress", action="store_true")
     a = ap.parse_args(argv)
-    if not 1 <= a.steps <= MAX_STEPS:
-        ap.error(f"--steps: need an integer in [1, {MAX_STEPS}], got {a.steps}")
-    if a.drmsi_every < 0:
-        ap.error("--drmsi-every: need >= 0")
-    if a.record_every < 1:
-        ap.error("--record-every: need >= 1")
-    if a.max_time is not None and not 0 < a.max_time <= 1e6:
-        ap.error(f"--max-time: need a number in (0, 1e6], got {a.max_time}")
     params = {k: getattr(a, k) for k in real}
     params["substeps"] = a.substeps
     params["target_mode"] = a.target
@@ -858,34 +867,34 @@ def main(argv=None) -> int:
         try:
             found = json.loads(a.from_search.read_text())["run_kwargs"]
         except (OSError, ValueError, KeyError) as exc:
-            ap.error(f"--from-search: cannot read a search result from {a.from_search}: {exc}")
+            ap.error(f"argument --from-search: cannot read a search result from {a.from_search}: {exc}")
         given = {x.split("=")[0].lstrip("-").replace("-", "_") for x in (argv if argv is not None else sys.argv[1:])
                  if x.startswith("--")}
         for k, v in found.items():
             if k == "gain" or k in given:
                 continue
             (init if k in init else params)[k] = v
-    from . import _io
-    try:
-        _io.check_writable(a.out)
-    except OSError as exc:
-        print(f"walk: --out {a.out}: {exc}", file=sys.stderr)
-        return 2
+    try:  # before the simulation: a run that cannot be written is not started
+        _io.check_out_folder(a.out, prog, WALK_LEGACY)
+    except _io.OutputError as exc:
+        ap.error(f"argument --out: {exc}")
+    started = _io.mark()
     try:
         res = run(gain=a.gain, steps=a.steps, max_time=a.max_time, progress=not a.no_progress,
                   kp=[a.kx, a.ky, a.gain], drmsi_every=a.drmsi_every, record_every=a.record_every, **init, **params)
-    except (DrmError, ValueError) as exc:
-        print(f"walk: {exc}", file=sys.stderr)
-        return 2
-    s = res["summary"]
-    try:
+        s = res["summary"]
         written = write_run(a.out, res, figures=not a.no_figures, progress=not a.no_progress)
+    except KeyboardInterrupt:
+        return _cli.interrupted(prog, [a.out], [a.out] if _io.committed(a.out, started) else [])
+    except _io.OutputError as exc:  # the folder changed under the run
+        return _cli.fail(prog, f"argument --out: {exc}")
     except OSError as exc:
-        print(f"walk: writing {a.out}: {exc}", file=sys.stderr)
-        return 2
+        return _cli.write_error(prog, a.out, exc)
+    except (DrmError, ValueError) as exc:
+        return _cli.fail(prog, str(exc))
     _print_summary(s)
     print(f"wrote {len(written)} files under {a.out}")
-    return 0 if s["invariants"]["all_ok"] else 3
+    return 0 if s["invariants"]["all_ok"] else _cli.EXIT_INVARIANT
 
 
 if __name__ == "__main__":

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _io
+from . import _cli, _io
 from . import walk
 
 # name -> (low, high, where): "param" a walker parameter, "init" a start-posture argument of
@@ -51,8 +51,18 @@ SPACE = {
     "lean_rate": (0.0, 1.5, "init"),
     "swap_rule": (None, None, "choice", ("flat", "strike", "liftoff")),
 }
+PROG = "python -m bindings.walk_search"
+MAX_TRIALS = 1_000_000
+MAX_WORKERS = 256
 COLUMNS = ["trial", "stage", "score", "walked", "t_end", "steps_per_gain", "distance_per_gain", "mean_step_m",
            "step_time_s", "invariants_ok"] + list(SPACE)
+
+
+def _ignore_sigint() -> None:
+    """Pool workers: Ctrl-C is the parent's to handle (one line, the workers terminated), not a
+    traceback from every worker."""
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def sample(rng: np.random.Generator, center: dict | None = None, sigma: float = 0.1) -> dict:
@@ -128,7 +138,7 @@ def search(trials: int, refine: int, seed: int, duration: float, gains: list, wo
     rng = np.random.default_rng(seed)
     rows = []
     gain = gains
-    pool = mp.Pool(workers) if workers > 1 else None
+    pool = mp.Pool(workers, initializer=_ignore_sigint) if workers > 1 else None
     mapper = pool.imap if pool else map
     bar = None
     if progress:
@@ -164,6 +174,12 @@ def search(trials: int, refine: int, seed: int, duration: float, gains: list, wo
             pts = [sample(rng, center=top[i % len(top)], sigma=0.08) for i in range(n)]
             rows += batch(pts, "refine")
             done += n
+    except BaseException:
+        if pool:  # Ctrl-C or an error: stop the workers now, not after the queued trials
+            pool.terminate()
+            pool.join()
+            pool = None
+        raise
     finally:
         if pool:
             pool.close()
@@ -179,7 +195,21 @@ def _fmt(v):
     return "" if v is None else str(v)
 
 
+SEARCH_KIND = "python -m bindings.walk_search"
+SEARCH_LEGACY = ("search.csv", "search.md", "best.json")  # what a run wrote before the folder marker
+ABLATE_KIND = "python -m bindings.walk_search --ablate"
+ABLATE_LEGACY = ("ablation.md", "ablation.json")
+
+
 def write(out: Path, rows: list, meta: dict) -> list:
+    """DIR/search.csv, search.md and best.json, written as a temporary sibling of DIR that
+    replaces DIR when complete (bindings._io.staged_folder)."""
+    with _io.staged_folder(out, SEARCH_KIND, SEARCH_LEGACY) as tmp:
+        files = _write(tmp, rows, meta)
+    return [Path(out) / Path(f).relative_to(tmp) for f in files]
+
+
+def _write(out: Path, rows: list, meta: dict) -> list:
     out = Path(out)
     ranked = sorted(rows, key=lambda r: -r["score"])
 
@@ -239,7 +269,7 @@ def _ablate_one(args) -> dict:
 def ablate(out: Path, gains: list, steps: int, workers: int) -> list:
     jobs = [(n, c, g, steps) for n, c in ABLATIONS.items() for g in gains]
     if workers > 1:
-        with mp.Pool(workers) as pool:
+        with mp.Pool(workers, initializer=_ignore_sigint) as pool:
             rows = pool.map(_ablate_one, jobs)
     else:
         rows = [_ablate_one(j) for j in jobs]
@@ -252,66 +282,78 @@ def ablate(out: Path, gains: list, steps: int, workers: int) -> list:
         lines.append(f"| {r['variant']} | {r['gain']:g} | {r['steps']} | {f(r['fall_t'], '.2f') if r['fell'] else 'no fall'} "
                      f"| {f(r['stride_m'], '.3f')} | {f(r['speed_kmh'], '.2f')} | {r['limit_cycle_step'] or 'none'} | "
                      f"{'met' if r['invariants_ok'] else 'FAILED'} |")
-    _io.write_text(Path(out) / "ablation.md", "\n".join(lines) + "\n")
-    _io.write_json(Path(out) / "ablation.json", rows)
+    with _io.staged_folder(out, ABLATE_KIND, ABLATE_LEGACY) as tmp:
+        _io.write_text(tmp / "ablation.md", "\n".join(lines) + "\n")
+        _io.write_json(tmp / "ablation.json", rows)
     print("\n".join(lines))
     return rows
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m bindings.walk_search", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", type=Path, required=True)
-    ap.add_argument("--trials", type=int, default=400, help="uniform random trials (default 400)")
-    ap.add_argument("--refine", type=int, default=200, help="refined trials around the best (default 200)")
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--duration", type=float, default=30.0, help="simulated seconds per trial (default 30)")
-    ap.add_argument("--gains", type=float, nargs="+", default=[1100.0, 950.0, 900.0],
-                    help="K_z of every trial (default 1100 950 900, the paper's)")
+    ap = _cli.Parser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, required=True,
+                    help="output folder, replaced as a whole when the search (or the ablation) is complete")
+    ap.add_argument("--trials", type=_cli.integer(0, MAX_TRIALS), default=400,
+                    help=f"uniform random trials, 0..{MAX_TRIALS} (default 400)")
+    ap.add_argument("--refine", type=_cli.integer(0, MAX_TRIALS), default=200,
+                    help=f"refined trials around the best, 0..{MAX_TRIALS} (default 200)")
+    ap.add_argument("--seed", type=_cli.integer(0, None), default=1, help="random seed, >= 0 (default 1)")
+    ap.add_argument("--duration", type=_cli.finite_float(0.0, 3600.0, lo_open=True), default=30.0,
+                    help="simulated seconds per trial, in (0, 3600] (default 30)")
+    ap.add_argument("--gains", type=_cli.finite_float(0.0, walk.MAX_GAIN), nargs="+",
+                    default=[1100.0, 950.0, 900.0],
+                    help=f"K_z of every trial, each once, in [0, {_cli.num(walk.MAX_GAIN)}] "
+                         "(default 1100 950 900, the paper's)")
     ap.add_argument("--start", type=Path, default=None,
                     help="a best.json of an earlier search: its point is trial 0 and the first centre")
-    ap.add_argument("--workers", type=int, default=mp.cpu_count(), help="processes (default: the cores)")
+    ap.add_argument("--workers", type=_cli.integer(1, MAX_WORKERS), default=min(mp.cpu_count(), MAX_WORKERS),
+                    help=f"processes, 1..{MAX_WORKERS} (default: the cores)")
     ap.add_argument("--no-progress", action="store_true")
     ap.add_argument("--ablate", action="store_true",
                     help="instead of searching: the defaults with one choice changed at a time, --steps steps at "
                          "each of --gains (DIR/ablation.md)")
-    ap.add_argument("--steps", type=int, default=200, help="--ablate: steps asked (default 200)")
+    ap.add_argument("--steps", type=_cli.integer(1, walk.MAX_STEPS), default=200,
+                    help=f"--ablate: steps asked, 1..{walk.MAX_STEPS} (default 200)")
     a = ap.parse_args(argv)
-    if a.ablate:
-        if not 1 <= a.steps <= walk.MAX_STEPS:
-            ap.error(f"--steps: 1..{walk.MAX_STEPS}")
-        try:
-            _io.check_writable(a.out)
-        except OSError as exc:
-            ap.error(f"--out {a.out}: {exc}")
-        ablate(a.out, a.gains, a.steps, a.workers)
-        return 0
-    for name, v, lo in (("--trials", a.trials, 0), ("--refine", a.refine, 0), ("--workers", a.workers, 1)):
-        if v < lo:
-            ap.error(f"{name}: need >= {lo}")
-    if not (math.isfinite(a.duration) and 0 < a.duration <= 3600):
-        ap.error("--duration: need a number in (0, 3600]")
-    if not all(math.isfinite(g) and g >= 0 for g in a.gains) or len(set(a.gains)) != len(a.gains):
-        ap.error("--gains: finite numbers >= 0, each once")
+    try:
+        _cli.unique("--gains", a.gains, "gain")
+    except _cli.OptionError as exc:
+        ap.error(str(exc))
     start = None
-    if a.start is not None:
+    if a.start is not None and not a.ablate:
         try:
             start = json.loads(a.start.read_text())["point"]
-        except (OSError, ValueError, KeyError) as exc:
-            ap.error(f"--start: cannot read a search result from {a.start}: {exc}")
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            ap.error(f"argument --start: cannot read a search result from {a.start}: {exc}")
         missing = [k for k in SPACE if k not in start]
         if missing:
-            ap.error(f"--start: {a.start} lacks {missing}")
+            ap.error(f"argument --start: {a.start} lacks {missing}")
+    if not a.ablate and a.trials == 0 and start is None:
+        ap.error("argument --trials: must be >= 1 without --start (the refinement starts from the best trial)")
+    try:  # before any trial: a search that cannot be written is not started
+        _io.check_out_folder(a.out, ABLATE_KIND if a.ablate else SEARCH_KIND,
+                             ABLATE_LEGACY if a.ablate else SEARCH_LEGACY)
+    except _io.OutputError as exc:
+        ap.error(f"argument --out: {exc}")
+    started = _io.mark()
     try:
-        _io.check_writable(a.out)
+        if a.ablate:
+            ablate(a.out, a.gains, a.steps, a.workers)
+            return 0
+        t0 = time.perf_counter()
+        rows = search(a.trials, a.refine, a.seed, a.duration, a.gains, a.workers, progress=not a.no_progress,
+                      start=start)
+        meta = {"trials": a.trials, "refine": a.refine, "seed": a.seed, "duration": a.duration, "gains": a.gains,
+                "start": str(a.start) if a.start else None, "wall_s": time.perf_counter() - t0}
+        files = write(a.out, rows, meta)
+    except KeyboardInterrupt:
+        return _cli.interrupted(PROG, [a.out], [a.out] if _io.committed(a.out, started) else [])
+    except _io.OutputError as exc:  # the folder changed under the run
+        return _cli.fail(PROG, f"argument --out: {exc}")
     except OSError as exc:
-        ap.error(f"--out {a.out}: {exc}")
-    t0 = time.perf_counter()
-    rows = search(a.trials, a.refine, a.seed, a.duration, a.gains, a.workers, progress=not a.no_progress,
-                  start=start)
-    meta = {"trials": a.trials, "refine": a.refine, "seed": a.seed, "duration": a.duration, "gains": a.gains,
-            "start": str(a.start) if a.start else None, "wall_s": time.perf_counter() - t0}
-    files = write(a.out, rows, meta)
+        return _cli.write_error(PROG, a.out, exc)
+    except ValueError as exc:
+        return _cli.fail(PROG, str(exc))
     best = sorted(rows, key=lambda r: -r["score"])[0]
     print(f"best: trial {best['trial']} ({best['stage']}): walked at every gain {best['walked']}, "
           f"steps {best.get('steps_per_gain')}, distance {best.get('distance_per_gain')} m")

@@ -574,26 +574,4 @@ def test_walk_run_refuses_bad_arguments(kw, name):
         walk.run(progress=False, **kw)
 
 
-@pytest.mark.parametrize("args,word", [(["--dt-control", "1e-300"], "dt_control"), (["--steps", "10000000"], "--steps"),
-                                       (["--gain", "nan"], "--gain"), (["--max-time", "nan"], "--max-time"),
-                                       (["--max-time", "-3"], "--max-time"), (["--record-every", "0"], "--record-every"),
-                                       (["--mu", "inf"], "--mu")])
-def test_walk_cli_bad_options_are_one_line(args, word, tmp_path, capsys):
-    """each a clear message naming the option and a non-zero exit, never a traceback"""
-    try:
-        rc = walk.main(args + ["--out", str(tmp_path), "--no-progress", "--no-figures"])
-    except SystemExit as exc:  # argparse's own errors
-        rc = exc.code
-    err = capsys.readouterr().err
-    assert rc != 0 and word in err and "Traceback" not in err
-
-
-def test_walk_cli_refuses_an_unwritable_out_before_simulating(tmp_path, capsys, monkeypatch):
-    f = tmp_path / "a_file"
-    f.write_text("x")
-
-    def no_run(*a, **k):
-        raise AssertionError("simulated before checking --out")
-    monkeypatch.setattr(walk, "run", no_run)
-    rc = walk.main(["--out", str(f / "sub"), "--steps", "200", "--no-progress"])
-    assert rc == 2 and "--out" in capsys.readouterr().err
+# the command lines (bindings.walk's among them): tests/test_cli.py

@@ -2,6 +2,12 @@
 
 Reproduces the paper's studies and writes numbers and figures under ``DIR/<study>/``
 (default ``./out``). With no study named, every study that exists runs with its defaults.
+
+Every option is checked, and every study folder proved writable, before any study starts: a bad
+one is one line on stderr and exit status 2. Each study folder is written as a temporary sibling
+(``DIR/.<study>.tmp-<pid>-...``) and replaces ``DIR/<study>`` as a whole when the study is
+complete; Ctrl-C leaves the previous folder as it was (exit status 130). A walking run whose
+physical invariants fail exits with status 3.
 """
 from __future__ import annotations
 
@@ -10,8 +16,11 @@ import importlib
 import sys
 from pathlib import Path
 
+from .. import _cli, _io
+
 # studies in the order they run; a module that does not exist yet is skipped
 STUDIES = ("manipulator", "humanoid", "walking")
+PROG = "python -m bindings.sweep"
 
 
 def _available() -> dict:
@@ -27,11 +36,11 @@ def _available() -> dict:
 
 def main(argv=None) -> int:
     studies = _available()
-    ap = argparse.ArgumentParser(prog="python -m bindings.sweep", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = _cli.Parser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("study", nargs="*",
                     help=f"studies to run (default: all of {', '.join(studies)})")
-    ap.add_argument("--out", type=Path, default=Path("out"), help="output folder (default ./out)")
+    ap.add_argument("--out", type=Path, default=Path("out"),
+                    help="output folder (default ./out): each study replaces DIR/<study> as a whole")
     ap.add_argument("--quiet", action="store_true", help="no progress bars")
     for mod in studies.values():
         mod.add_arguments(ap)
@@ -39,19 +48,47 @@ def main(argv=None) -> int:
     names = args.study or list(studies)
     unknown = [n for n in names if n not in studies]
     if unknown:
-        ap.error(f"unknown study {unknown[0]!r}; choose from {', '.join(studies)}")
+        ap.error(f"argument study: unknown study {unknown[0]!r}; choose from {', '.join(studies)}")
+    if len(set(names)) != len(names):
+        ap.error("argument study: each study once")
+    # everything that can be refused is refused here, before any study runs
+    for name in names:
+        try:
+            warnings = studies[name].validate(args)
+        except _cli.OptionError as exc:
+            ap.error(str(exc))
+        except ValueError as exc:  # a check of bindings.api's, in a study's own words
+            ap.error(f"{name}: {exc}")
+        for w in warnings:
+            _cli.warn(PROG, w)
+    folders = {name: args.out / name for name in names}
+    for name in names:
+        try:
+            _io.check_out_folder(folders[name], f"{PROG} {name}", studies[name].LEGACY)
+        except _io.OutputError as exc:
+            ap.error(f"argument --out: {exc}")
+    started = _io.mark()
     status = 0
+    done = []
     for name in names:
         try:
             res = studies[name].run(args.out, args)
+        except KeyboardInterrupt:
+            if _io.committed(folders[name], started):
+                done.append(folders[name])
+            return _cli.interrupted(PROG, [folders[name]], done)
+        except _io.OutputError as exc:  # the folder changed while the study ran
+            return _cli.fail(PROG, f"argument --out: {exc}")
+        except OSError as exc:
+            return _cli.write_error(PROG, folders[name], exc)
         except ValueError as exc:
-            print(f"{name}: error: {exc}", file=sys.stderr)
-            return 2
+            return _cli.fail(PROG, f"{name}: {exc}")
+        done.append(folders[name])
         # a simulation whose physical invariants fail is no result: say so, exit 3 (as bindings.walk)
         if isinstance(res, dict) and res.get("invariants_all_ok") is False:
-            print(f"{name}: a physical invariant failed (see {args.out / name}/comparison.md): "
+            print(f"{PROG}: {name}: a physical invariant failed (see {folders[name]}/comparison.md): "
                   "the results are not physical", file=sys.stderr)
-            status = 3
+            status = _cli.EXIT_INVARIANT
     return status
 
 

@@ -27,7 +27,7 @@ import numpy as np
 
 from codegen import humanoid_model as H
 
-from .. import _io
+from .. import _cli, _io
 from ..api import DEFAULT_RTOL, Model, drm
 from ._common import progress
 
@@ -91,16 +91,28 @@ VIEWS = (("front", 1, 2, "y [m]", "z [m]"), ("side", 0, 2, "x [m]", "z [m]"), ("
 RANK_COLOR = {0: "0.5", 1: "tab:red", 2: "tab:orange", 3: "tab:blue"}
 
 
+LEGACY = ("summary.json", "drmsi_crouch.png")  # what a run wrote before the folder marker
+MAX_CROUCH_STEPS = 10_000
+
+
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     g = ap.add_argument_group("humanoid")
     g.add_argument("--humanoid-weights", choices=WEIGHTS, default="unit",
                    help="DRMSI weights a_j: unit (a_j = 1, default) or hundredfold (a_j = 100^rank_j)")
     g.add_argument("--humanoid-postures", nargs="+", choices=sorted(POSTURES), default=None,
                    metavar="NAME", help=f"postures to draw (default all: {', '.join(POSTURES)})")
-    g.add_argument("--humanoid-rtol", type=float, default=DEFAULT_RTOL,
-                   help="rank tolerance of the DRM (default 1e-9)")
-    g.add_argument("--humanoid-crouch-steps", type=int, default=16,
-                   help="crouch depths in the DRMSI series (default 16)")
+    g.add_argument("--humanoid-rtol", type=_cli.finite_float(0.0, 1.0, hi_open=True), default=DEFAULT_RTOL,
+                   help="rank tolerance of the DRM, in [0, 1) (default 1e-9)")
+    g.add_argument("--humanoid-crouch-steps", type=_cli.integer(2, MAX_CROUCH_STEPS), default=16,
+                   help=f"crouch depths in the DRMSI series, 2..{MAX_CROUCH_STEPS} (default 16)")
+
+
+def validate(args) -> list[str]:
+    """The checks of the options beyond each one's own, before any work (OptionError); no warnings."""
+    names = _opt(args, "humanoid_postures", None)
+    if names:
+        _cli.unique("--humanoid-postures", names, "posture", key=str)
+    return []
 
 
 def _opt(args, name, default):
@@ -319,6 +331,20 @@ def run(out_dir: Path, args) -> dict:
     quiet = bool(getattr(args, "quiet", False))
     models = {v: Model(m) for v, m in MODELS.items()}
     d = Path(out_dir) / "humanoid"
+    with _io.staged_folder(d, "python -m bindings.sweep humanoid", LEGACY) as tmp:
+        summary = _study(tmp, models, names, scheme, rtol, steps, quiet)
+    print(f"humanoid ({len(names)} postures, weights {scheme}, {summary['seconds']:.2f} s):")
+    for name, e in summary["postures"].items():
+        parts = ", ".join(f"{v}: DRMSI {r['drmsi']:.4g}, knee rank {e['knee_s_rank'][v]}"
+                          for v, r in e["variants"].items())
+        print(f"  {name:10s} {parts}")
+    print(f"  paper's knee observation holds: {summary['paper_check']['holds']}")
+    print(f"  wrote {d}/")
+    return summary
+
+
+def _study(d: Path, models: dict, names: list, scheme: str, rtol: float, steps: int, quiet: bool) -> dict:
+    """Every posture, the crouch series and their figures, written into ``d``; the summary."""
     t0 = time.perf_counter()
     summary = {
         "study": "humanoid",
@@ -380,11 +406,4 @@ def run(out_dir: Path, args) -> dict:
     summary["seconds"] = time.perf_counter() - t0
     summary["files"] = ["summary.json"] + summary["figures"]
     _io.write_json(d / "summary.json", summary)
-    print(f"humanoid ({len(names)} postures, weights {scheme}, {summary['seconds']:.2f} s):")
-    for name, e in summary["postures"].items():
-        parts = ", ".join(f"{v}: DRMSI {r['drmsi']:.4g}, knee rank {e['knee_s_rank'][v]}"
-                          for v, r in e["variants"].items())
-        print(f"  {name:10s} {parts}")
-    print(f"  paper's knee observation holds: {summary['paper_check']['holds']}")
-    print(f"  wrote {d}/")
     return summary

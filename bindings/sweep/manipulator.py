@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import argparse
 import io
+import math
 import time
 from pathlib import Path
 
 import numpy as np
 
-from .. import _io
+from .. import _cli, _io
 from ..api import DEFAULT_RTOL, Model, drm, rme
 from ._common import progress
 
@@ -22,18 +23,42 @@ MASS_MODELS = {"rod": "manipulator", "paper": "manipulator_paper"}
 CHUNK = 4096
 
 
+POINTS = Model("manipulator").points  # the same points in both mass models
+LEGACY = ("grid.csv", "summary.json", "maps.png", "peaks.png")  # what a run wrote before the folder marker
+MAX_MEMORY_GB = 1.0
+
+
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     g = ap.add_argument_group("manipulator")
-    g.add_argument("--step", type=float, default=1.0, help="grid step [deg] (default 1)")
-    g.add_argument("--range", nargs=2, type=float, default=(0.0, 180.0), metavar=("LO", "HI"),
-                   help="open range of q2 and q4 [deg] (default 0 180: 1..179 at 1-deg steps)")
-    g.add_argument("--link", default="tip2", help="measured point (default tip2: link 2's tip)")
-    g.add_argument("--hand", default="tip4", help="hand point (default tip4)")
-    g.add_argument("--task-rows", default="xy", help="rows of the measured link's task: x, y, z, wz... (default xy)")
-    g.add_argument("--hand-rows", default="xy", help="rows of the hand task (default xy)")
+    g.add_argument("--step", type=_cli.finite_float(0.0, 360.0, lo_open=True), default=1.0,
+                   help="grid step [deg], in (0, 360] (default 1)")
+    g.add_argument("--range", nargs=2, type=_cli.finite_float(-360.0, 360.0), default=(0.0, 180.0),
+                   metavar=("LO", "HI"),
+                   help="open range of q2 and q4 [deg], in [-360, 360] (default 0 180: 1..179 at 1-deg steps)")
+    g.add_argument("--link", choices=POINTS, default="tip2", help="measured point (default tip2: link 2's tip)")
+    g.add_argument("--hand", choices=POINTS, default="tip4", help="hand point (default tip4)")
+    g.add_argument("--task-rows", type=_cli.task_rows, default="xy",
+                   help="rows of the measured link's task: x, y, z, wx, wy, wz, each once (default xy)")
+    g.add_argument("--hand-rows", type=_cli.task_rows, default="xy", help="rows of the hand task (default xy)")
     g.add_argument("--mass-model", choices=sorted(MASS_MODELS), default="rod",
                    help="rod: uniform rods (default); paper: COM at the distal joint, rod inertia")
-    g.add_argument("--rtol", type=float, default=DEFAULT_RTOL, help="rank tolerance (default 1e-9)")
+    g.add_argument("--rtol", type=_cli.finite_float(0.0, 1.0, hi_open=True), default=DEFAULT_RTOL,
+                   help="rank tolerance, in [0, 1) (default 1e-9)")
+    g.add_argument("--max-memory", type=_cli.finite_float(0.0, 1e4, lo_open=True), default=MAX_MEMORY_GB,
+                   metavar="GB", help=f"refuse grids estimated to need more memory [GB] (default {MAX_MEMORY_GB:g})")
+
+
+def axis_count(lo: float, hi: float, step: float) -> float:
+    """How many points lo + i step (i >= 1) lie strictly below hi: grid_axis's length, computed
+    without making the axis (a float: it may be astronomically large)."""
+    return max(math.ceil((hi - lo) / step - 1e-9) - 1, 0)
+
+
+def bytes_per_posture(p: int) -> int:
+    """Memory one posture of the grid takes at the peak (compute and grid.csv): the arrays (q2, q4,
+    Q, drmm, rmm, p + p singular values as doubles, two int ranks) and grid.csv's row (~22
+    characters a number, held as text and as bytes); ~470 B at p = 2, as measured with tracemalloc."""
+    return 8 * (8 + 2 * p) + 8 + 2 * (22 * (4 + 2 * p) + 6)
 
 
 def grid_axis(lo: float, hi: float, step: float) -> np.ndarray:
@@ -43,6 +68,73 @@ def grid_axis(lo: float, hi: float, step: float) -> np.ndarray:
     count = int(np.floor((hi - lo) / step + 1e-9))
     axis = lo + step * np.arange(1, count + 1)
     return axis[axis < hi - 1e-9]
+
+
+def _rows_list(rows: str) -> list[str]:
+    out, i = [], 0
+    while i < len(rows):
+        n = 2 if rows[i] == "w" else 1
+        out.append(rows[i:i + n])
+        i += n
+    return out
+
+
+def degenerate(model: Model, args, samples: int = 16) -> list[str]:
+    """Why DRMM or RMM is identically 0 for this task (empty if neither is): evaluated at
+    ``samples`` random postures of the family inside --range, then explained."""
+    lo, hi = args.range
+    rng = np.random.default_rng(0)
+    q2, q4 = rng.uniform(lo, hi, samples), rng.uniform(lo, hi, samples)
+    Q = postures(q2, q4)
+    r = model.reconfiguration_map(Q, args.link, args.hand, args.task_rows, args.hand_rows, args.rtol)
+    zero = [k.upper() for k in ("drmm", "rmm") if np.all(r[k] == 0.0)]
+    if not zero:
+        return []
+    which = " and ".join(zero) + (" are" if len(zero) == 2 else " is")
+    rj, rn = _rows_list(args.task_rows), _rows_list(args.hand_rows)
+    if args.link == args.hand and set(rj) <= set(rn):
+        return [f"--hand {args.hand} equals --link {args.link} and --task-rows {args.task_rows} are among "
+                f"--hand-rows {args.hand_rows}: the measured task is in the prior task's range, {which} identically 0"]
+    J = np.array([model.jacobian(q, args.link, args.task_rows) for q in Q])
+    scale = max(float(np.max(np.abs(J))), 1.0)
+    dead = [name for i, name in enumerate(rj) if np.max(np.abs(J[:, i, :])) <= 1e-12 * scale]
+    if len(dead) == len(rj):
+        rows = f"rows {' '.join(dead)} of {args.link}'s Jacobian are" if len(dead) > 1 else \
+            f"row {dead[0]} of {args.link}'s Jacobian is"
+        return [f"--task-rows {args.task_rows}: the {rows} 0 at every posture (the planar arm moves in x-y and "
+                f"turns about z only), so {which} identically 0"]
+    Jn = np.array([model.jacobian(q, args.hand, args.hand_rows) for q in Q])
+    tol = 1e-9 * max(scale, float(np.max(np.abs(Jn))))
+    rank = np.linalg.matrix_rank
+    inside = all(rank(np.vstack([a, b]), tol=tol) == rank(b, tol=tol) for a, b in zip(J, Jn))
+    if inside:
+        return [f"--task-rows {args.task_rows} of --link {args.link} lie in the range of --hand-rows {args.hand_rows} "
+                f"of --hand {args.hand} at every posture tried: the measured task is in the prior task's range, "
+                f"{which} identically 0"]
+    return [f"{which} 0 at {samples} random postures of the grid's family (rank tolerance --rtol {args.rtol:g})"]
+
+
+def validate(args) -> list[str]:
+    """Every check of the options that needs more than one of them, before any work: OptionError
+    (an empty grid, a grid over the memory budget), or the warnings to print (a task whose measure
+    is identically zero: the run goes on and says so; summary.json has the warning)."""
+    lo, hi = args.range
+    if not lo < hi:
+        raise _cli.OptionError("--range", f"LO must be below HI, got {lo:g} {hi:g}")
+    n = axis_count(lo, hi, args.step)
+    if n < 1:
+        raise _cli.OptionError("--step", f"--step {args.step:g} leaves no grid point strictly inside --range "
+                                         f"{lo:g} {hi:g} (the range is open): use a step below {hi - lo:g}")
+    p = min(len(_rows_list(args.task_rows)), len(POINTS))
+    need = float(n) ** 2 * bytes_per_posture(p)
+    budget = args.max_memory * 1e9
+    if need > budget:
+        raise _cli.OptionError("--step", f"--step {args.step:g} over --range {lo:g} {hi:g} gives {_cli.count(n)} x "
+                                         f"{_cli.count(n)} = {_cli.count(n * n)} postures (~{_cli.size(need)} at "
+                                         f"~{bytes_per_posture(p)} B each); the limit is --max-memory "
+                                         f"{args.max_memory:g} GB ({_cli.count(budget // bytes_per_posture(p))} "
+                                         "postures): use a larger --step or a smaller --range")
+    return degenerate(Model(MASS_MODELS[args.mass_model]), args)
 
 
 def postures(q2_deg: np.ndarray, q4_deg: np.ndarray) -> np.ndarray:
@@ -64,8 +156,12 @@ def compute(model: Model, axis: np.ndarray, args, show_progress: bool = True) ->
     return out
 
 
-def _peak(values: np.ndarray, res: dict) -> tuple[list[float], float, int]:
+def _peak(values: np.ndarray, res: dict) -> tuple[list[float] | None, float, int | None]:
+    """(q2, q4) of the largest value, the value, its index; (None, 0.0, None) if every value is 0:
+    a measure identically zero has no peak."""
     i = int(np.argmax(values))
+    if values[i] == 0.0:
+        return None, 0.0, None
     return [float(res["q2_deg"][i]), float(res["q4_deg"][i])], float(values[i]), i
 
 
@@ -112,13 +208,15 @@ def draw_figures(out_dir: Path, model: Model, axis: np.ndarray, res: dict, summa
         grid = res[key].reshape(n, n)
         im = ax.imshow(grid.T, origin="lower", extent=extent, aspect="equal", cmap="viridis")
         pk = summary[f"{key}_peak_deg"]
-        ax.plot(pk[0], pk[1], "r+", ms=14, mew=2)
-        right = pk[0] > 0.5 * (axis[0] + axis[-1])
-        ax.annotate(f"peak ({pk[0]:g}, {pk[1]:g})", (pk[0], pk[1]), xytext=(-8 if right else 8, 8),
-                    textcoords="offset points", color="w", ha="right" if right else "left")
+        if pk is not None:
+            ax.plot(pk[0], pk[1], "r+", ms=14, mew=2)
+            right = pk[0] > 0.5 * (axis[0] + axis[-1])
+            ax.annotate(f"peak ({pk[0]:g}, {pk[1]:g})", (pk[0], pk[1]), xytext=(-8 if right else 8, 8),
+                        textcoords="offset points", color="w", ha="right" if right else "left")
         ax.set_xlabel("q2 [deg]")
         ax.set_ylabel("q4 [deg]")
-        ax.set_title(f"{args.link} {title} ({args.mass_model} mass model)")
+        ax.set_title(f"{args.link} {title} ({args.mass_model} mass model)" +
+                     (", identically 0" if pk is None else ""))
         fig.colorbar(im, ax=ax, shrink=0.85)
     fig.suptitle(f"hand task: {args.hand} ({args.hand_rows}); measured: {args.link} ({args.task_rows})")
     _io.save_figure(fig, out_dir / "maps.png")
@@ -128,6 +226,11 @@ def draw_figures(out_dir: Path, model: Model, axis: np.ndarray, res: dict, summa
     # Fig. 6: the arm at each peak with its DRME and RME at the measured point
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.6))
     for ax, key, label in ((axes[0], "drmm", "DRME"), (axes[1], "rmm", "RME")):
+        if summary[f"{key}_peak_deg"] is None:
+            ax.text(0.5, 0.5, f"{key.upper()} is identically 0: no peak", ha="center", va="center",
+                    transform=ax.transAxes)
+            ax.set_axis_off()
+            continue
         q2, q4 = summary[f"{key}_peak_deg"]
         q = postures(np.array(q2), np.array(q4))
         P = model.point_positions(q)
@@ -155,10 +258,17 @@ def draw_figures(out_dir: Path, model: Model, axis: np.ndarray, res: dict, summa
     return written
 
 
+def _say_peak(link: str, name: str, pk, val: float) -> str:
+    if pk is None:
+        return f"  {link} {name} is 0 at every posture of the grid: no peak (see the warning)"
+    return f"  {link} {name:4s} peak at q2 = {pk[0]:g} deg, q4 = {pk[1]:g} deg (value {val:.6g})"
+
+
 def run(out: Path, args) -> dict:
+    """The study into ``out/manipulator``, replaced as a whole when complete; validate()'s
+    warnings go into summary.json."""
+    warnings = validate(args)
     model = Model(MASS_MODELS[args.mass_model])
-    for name in (args.link, args.hand):
-        model.point_index(name)  # a clear error before any work
     axis = grid_axis(args.range[0], args.range[1], args.step)
     t0 = time.perf_counter()
     res = compute(model, axis, args, show_progress=not getattr(args, "quiet", False))
@@ -183,16 +293,18 @@ def run(out: Path, args) -> dict:
         "drmm_peak_value": drmm_val,
         "rmm_peak_deg": rmm_pk,
         "rmm_peak_value": rmm_val,
+        "warnings": list(warnings),
         "posture": "q1 = -q2/2, q3 = -(q2 + q4)/2",
         "seconds": elapsed,
     }
     d = Path(out) / "manipulator"
-    write_grid_csv(d / "grid.csv", res)
-    summary["figures"] = draw_figures(d, model, axis, res, summary, args)
-    summary["files"] = ["grid.csv", "summary.json"] + summary["figures"]
-    _io.write_json(d / "summary.json", summary)
+    with _io.staged_folder(d, "python -m bindings.sweep manipulator", LEGACY) as tmp:
+        write_grid_csv(tmp / "grid.csv", res)
+        summary["figures"] = draw_figures(tmp, model, axis, res, summary, args)
+        summary["files"] = ["grid.csv", "summary.json"] + summary["figures"]
+        _io.write_json(tmp / "summary.json", summary)
     print(f"manipulator ({args.mass_model} mass model, {len(res['drmm'])} configurations, {elapsed:.3f} s):")
-    print(f"  {args.link} DRMM peak at q2 = {drmm_pk[0]:g} deg, q4 = {drmm_pk[1]:g} deg (value {drmm_val:.6g})")
-    print(f"  {args.link} RMM  peak at q2 = {rmm_pk[0]:g} deg, q4 = {rmm_pk[1]:g} deg (value {rmm_val:.6g})")
+    print(_say_peak(args.link, "DRMM", drmm_pk, drmm_val))
+    print(_say_peak(args.link, "RMM", rmm_pk, rmm_val))
     print(f"  wrote {d}/")
     return summary

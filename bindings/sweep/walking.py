@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import _io
+from .. import _cli, _io
 from .. import walk
 from ._common import progress
 
@@ -26,14 +26,27 @@ GAINS = (1100.0, 950.0, 900.0)
 PAPER = {"stride_m": 0.43, "speed_kmh": 2.15, "limit_cycle_step": 21}
 
 
+LEGACY = ("comparison.json", "comparison.md")  # what a run wrote before the folder marker
+
+
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     g = ap.add_argument_group("walking")
-    g.add_argument("--walking-gains", type=float, nargs="+", default=None, metavar="G",
-                   help="lifting gains K_z to compare (default 1100 950 900)")
-    g.add_argument("--walking-steps", type=int, default=200, help="support swaps per run (default 200)")
-    g.add_argument("--walking-max-time", type=float, default=None,
-                   help="simulated seconds per run at most (default 3 s per step + 5 s)")
+    g.add_argument("--walking-gains", type=_cli.finite_float(0.0, walk.MAX_GAIN), nargs="+", default=None,
+                   metavar="G", help=f"lifting gains K_z to compare, each once, in [0, {_cli.num(walk.MAX_GAIN)}] "
+                                     "(default 1100 950 900)")
+    g.add_argument("--walking-steps", type=_cli.integer(1, walk.MAX_STEPS), default=200,
+                   help=f"support swaps per run, 1..{walk.MAX_STEPS} (default 200)")
+    g.add_argument("--walking-max-time", type=_cli.finite_float(0.0, walk.MAX_TIME, lo_open=True), default=None,
+                   help=f"simulated seconds per run at most, in (0, {_cli.num(walk.MAX_TIME)}] "
+                        "(default 3 s per step + 5 s)")
     g.add_argument("--walking-no-figures", action="store_true", help="numbers only (no figures, no animation)")
+
+
+def validate(args) -> list[str]:
+    """The checks of the options beyond each one's own, before any work (OptionError); no warnings."""
+    gains = _opt(args, "walking_gains", GAINS)
+    _cli.unique("--walking-gains", gains, "gain", why=" (each writes gain_<G>/)")
+    return []
 
 
 def _opt(args, name, default):
@@ -147,12 +160,20 @@ def run(out_dir: Path, args) -> dict:
         raise ValueError("--walking-steps: need at least 1")
     if any(not np.isfinite(g) or g < 0 for g in gains):
         raise ValueError("--walking-gains: gains must be finite and >= 0")
-    if len(set(gains)) != len(gains):
-        raise ValueError(f"--walking-gains: each gain once, got {gains}")
+    validate(args)
     max_time = _opt(args, "walking_max_time", None)
     figures = not bool(getattr(args, "walking_no_figures", False))
     quiet = bool(getattr(args, "quiet", False))
     d = Path(out_dir) / "walking"
+    with _io.staged_folder(d, "python -m bindings.sweep walking", LEGACY) as tmp:
+        out, rows = _study(tmp, gains, steps, max_time, figures, quiet)
+    if not quiet:
+        print(_table(rows))
+    return out
+
+
+def _study(d: Path, gains: list, steps: int, max_time, figures: bool, quiet: bool):
+    """Every gain's run (d/gain_<G>/), the comparison and its figures, written into ``d``."""
     rows, runs = [], {}
     t0 = time.perf_counter()
     sim_wall = 0.0
@@ -173,7 +194,7 @@ def run(out_dir: Path, args) -> dict:
     written = []
     if figures:
         from .. import walk_figures
-        written = [str(p) for p in walk_figures.write_comparison(d, runs)]
+        written = [str(Path(p).relative_to(d)) for p in walk_figures.write_comparison(d, runs)]
     out = {"study": "walking", "gains": gains, "steps_requested": steps, "rows": rows,
            "invariants_all_ok": all(r["invariants_ok"] for r in rows),
            "crouch_increases_as_gain_drops": _crouch_ordered(rows),
@@ -185,6 +206,4 @@ def run(out_dir: Path, args) -> dict:
            "wall_s": time.perf_counter() - t0, "simulate_and_sample_wall_s": sim_wall, "figures": written}
     _io.write_json(d / "comparison.json", out)
     _io.write_text(d / "comparison.md", _table(rows))
-    if not quiet:
-        print(_table(rows))
-    return out
+    return out, rows
