@@ -467,3 +467,14 @@ def test_ctrl_c_in_a_real_process_is_one_line_and_exit_130(tmp_path):
     assert err.rstrip().splitlines()[-1].endswith(f"python -m bindings.walk: interrupted: nothing written to {out} "
                                                   "(the previous contents, if any, are intact)")
     assert snapshot(tmp_path) == before and not leftovers(tmp_path)
+
+
+def test_a_missing_study_module_is_an_error_not_a_skip(monkeypatch, capsys):
+    """An installation that lost a study (as the wheel once lost bindings.sweep's modules) fails
+    with one line instead of running the other studies and exiting 0."""
+    from bindings.sweep import __main__ as sweep
+    monkeypatch.setattr(sweep, "STUDIES", sweep.STUDIES + ("no_such_study",))
+    rc = sweep.main(["--help"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "bindings.sweep.no_such_study" in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1

@@ -1,7 +1,7 @@
 """``python -m bindings.sweep [STUDY ...] [--out DIR] [options]``
 
 Reproduces the paper's studies and writes numbers and figures under ``DIR/<study>/``
-(default ``./out``). With no study named, every study that exists runs with its defaults.
+(default ``./out``). With no study named, every study runs with its defaults.
 
 Every option is checked, and every study folder proved writable, before any study starts: a bad
 one is one line on stderr and exit status 2. Each study folder is written as a temporary sibling
@@ -18,24 +18,23 @@ from pathlib import Path
 
 from .. import _cli, _io
 
-# studies in the order they run; a module that does not exist yet is skipped
+# studies in the order they run; every one must be importable (an installation that lost one is
+# broken, and says so, rather than running the others and exiting 0)
 STUDIES = ("manipulator", "humanoid", "walking")
 PROG = "python -m bindings.sweep"
 
 
 def _available() -> dict:
-    found = {}
-    for name in STUDIES:
-        try:
-            found[name] = importlib.import_module(f"{__package__}.{name}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"{__package__}.{name}":
-                raise
-    return found
+    return {name: importlib.import_module(f"{__package__}.{name}") for name in STUDIES}
 
 
 def main(argv=None) -> int:
-    studies = _available()
+    try:
+        studies = _available()
+    except ModuleNotFoundError as exc:
+        print(f"{PROG}: error: the study module {exc.name} cannot be imported ({exc}): the installation is "
+              "incomplete", file=sys.stderr)
+        return 2
     ap = _cli.Parser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("study", nargs="*",
                     help=f"studies to run (default: all of {', '.join(studies)})")
