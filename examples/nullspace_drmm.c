@@ -15,14 +15,14 @@
  * Jacobians, M (4 x 4) the inertia matrix. Every 25 steps it prints DRMM and the hand's drift
  * |x4(q) - x0|; it exits nonzero unless DRMM rose and the drift stayed below 1e-6 m throughout.
  *
- *   cc -std=c99 -O2 nullspace_drmm.c -I$PREFIX/include/drm $PREFIX/lib/libdrm.a -lm */
+ *   cc -std=c99 -O2 nullspace_drmm.c -I$PREFIX/include $PREFIX/lib/libdrmkernels.a -lm */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "drm.h"
-#include "manipulator_model.h"
+#include <drmkernels/drm.h>
+#include <drmkernels/manipulator_model.h>
 
 #define NV 4
 #define STEPS 300

@@ -11,7 +11,7 @@
  *
  * The model is chosen at compile time (default humanoid_r_toe, the paper's 18-DOF model):
  *   cc -std=c99 -O2 -DDRM_EXAMPLE_MODEL=humanoid_r_toe visual_lifting.c \
- *      -I$PREFIX/include/drm $PREFIX/lib/libdrm.a -lm
+ *      -I$PREFIX/include $PREFIX/lib/libdrmkernels.a -lm
  * Only the model's table is named; the head is found by name, the kernels by kind.
  * Memory: every buffer is allocated once before the loop; the loop itself allocates nothing. */
 #define _POSIX_C_SOURCE 199309L
@@ -21,7 +21,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "drm.h"
+#include <drmkernels/drm.h>
 
 #ifndef DRM_EXAMPLE_MODEL
 #define DRM_EXAMPLE_MODEL humanoid_r_toe
@@ -30,7 +30,8 @@
 #define XSTR(x) STR(x)
 #define CAT(a, b) a##b
 #define XCAT(a, b) CAT(a, b)
-#include XSTR(XCAT(DRM_EXAMPLE_MODEL, _model).h)
+/* <drmkernels/<model>_model.h>, spelled without spaces so the string is the path */
+#include XSTR(drmkernels/XCAT(DRM_EXAMPLE_MODEL,_model).h)
 #define MODEL (&XCAT(drm_model_, DRM_EXAMPLE_MODEL))
 
 #define RATE_HZ 1000

@@ -30,6 +30,22 @@
  * Symbols: n generalized coordinates; m rows of the measured link's task (J_j is m x n); k rows
  * of the hand task (J_n is k x n); M the (n x n) inertia matrix, symmetric positive definite.
  */
+/* Names beside libdrm (the graphics stack's Direct Rendering Manager library) and Linux's DRM
+ * UAPI headers. The installed library is libdrmkernels (libdrmkernels.so.0, pkg-config module
+ * drmkernels, CMake package DrmKernels, headers in include/drmkernels/, used as
+ * <drmkernels/drm.h>): libdrm owns libdrm.so, -ldrm, libdrm.pc and include/libdrm/drm.h, Linux
+ * include/drm/drm.h. The C names keep the drm_ / DRM_ prefix; checked against Debian bookworm's
+ * libdrm-dev 2.4.114 (include/libdrm/, which carries the kernel's drm.h, drm_mode.h,
+ * drm_fourcc.h and the driver headers, and xf86drm.h, xf86drmMode.h; Debian's linux-libc-dev
+ * ships no include/drm/) and the exported symbols of libdrm.so.2 and libdrm_{amdgpu,intel,
+ * nouveau,radeon}: no identifier in them is a macro, include guard, tag, typedef, enumerator or
+ * function defined by our public headers or exported by libdrmkernels.so. Their API is drmXxx /
+ * drmModeXxx, drm_intel_*, struct drm_<ioctl> (drm_version, drm_map, drm_mode_*, ...), DRM_IOCTL_*,
+ * DRM_MODE_*, DRM_FORMAT_*, guards _DRM_H_, _XF86DRM_H_; ours drm_<measure or model>,
+ * DRM_OK, DRM_ERR_*, DRM_KERNEL_*, DRM_WALKER_*, DRM_MAX_DIM, guards DRM_H, DRM_MODEL_H, ...
+ * Both sets of headers compile in one translation unit and both libraries link into one program
+ * (tests/test_examples.py, where libdrm-dev is installed). A future kernel header could still add
+ * a drm_ name: the two share the prefix, not the names. */
 #ifndef DRM_H
 #define DRM_H
 
