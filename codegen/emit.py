@@ -60,19 +60,38 @@ def build_kernels(robot: Robot) -> list[Kernel]:
     m = robot.name
     q = ca.SX.sym("q", nv)
     qd = ca.SX.sym("qd", nv)
-    kin = dyn.forward_kinematics(robot, q)
+    if robot.mimic:
+        # the tree's joints move as T q + c: trace the tree, then M = T' M_tree T, h = T' h_tree,
+        # g = T' g_tree, J = J_tree T (the coupling is linear, so J' q' is the tree's at T q')
+        Tn, cn = robot.coupling()
+        T = ca.DM(Tn)
+        kin = dyn.forward_kinematics(robot.tree(), ca.mtimes(T, q) + ca.DM(cn))
+        qd_tree = ca.mtimes(T, qd)
+        coords = [robot.joints.index(j) for j in robot.coordinates]
+    else:
+        T, kin, qd_tree, coords = None, dyn.forward_kinematics(robot, q), qd, range(nv)
 
     def fn(name, ins, in_names, outs, out_names):
         return ca.Function(f"{m}_{name}", ins, [ca.densify(o) for o in outs], in_names, out_names)
 
+    def gen(x):  # tree forces -> generalized forces
+        return x if T is None else ca.mtimes(T.T, x)
+
+    def cols(x):  # d/d(tree joints) -> d/dq
+        return x if T is None else ca.mtimes(x, T)
+
     M = dyn.crba(kin)
-    h = dyn.bias(kin, qd)
-    g = dyn.gravity_forces(kin)
+    if T is not None:
+        M = ca.mtimes([T.T, M, T])
+    if robot.armature:
+        M = M + robot.armature * ca.SX.eye(nv)
+    h = gen(dyn.bias(kin, qd_tree))
+    g = gen(dyn.gravity_forces(kin))
     points = [p.name for p in robot.points]
     P = ca.horzcat(*[kin.point_position(p) for p in points]) if points else ca.SX(3, 0)
-    poses = ca.horzcat(*[ca.vertcat(kin.p[k], ca.reshape(kin.R[k], 9, 1)) for k in range(nv)])
-    jac = [dyn.point_jacobian(kin, p, angular=True) for p in points]
-    jdqd = [dyn.point_jacobian_dot_qdot(kin, p, qd, angular=True) for p in points]
+    poses = ca.horzcat(*[ca.vertcat(kin.p[k], ca.reshape(kin.R[k], 9, 1)) for k in coords])
+    jac = [cols(dyn.point_jacobian(kin, p, angular=True)) for p in points]
+    jdqd = [dyn.point_jacobian_dot_qdot(kin, p, qd_tree, angular=True) for p in points]
     J_all = ca.vertcat(*jac) if jac else ca.SX(0, nv)
 
     ks = [
@@ -82,11 +101,11 @@ def build_kernels(robot: Robot) -> list[Kernel]:
         Kernel("point_positions", -1, fn("point_positions", [q], ["q"], [P], ["P"])),
         Kernel("link_poses", -1, fn("link_poses", [q], ["q"], [poses], ["poses"])),
         Kernel("com", -1, fn("com", [q], ["q"], [dyn.com_position(kin)], ["c"])),
-        Kernel("com_jacobian", -1, fn("com_jacobian", [q], ["q"], [dyn.com_jacobian(kin)], ["J"])),
+        Kernel("com_jacobian", -1, fn("com_jacobian", [q], ["q"], [cols(dyn.com_jacobian(kin))], ["J"])),
         Kernel(
             "com_jacobian_dot_qdot",
             -1,
-            fn("com_jacobian_dot_qdot", [q, qd], ["q", "qd"], [dyn.com_jacobian_dot_qdot(kin, qd)], ["a"]),
+            fn("com_jacobian_dot_qdot", [q, qd], ["q", "qd"], [dyn.com_jacobian_dot_qdot(kin, qd_tree)], ["a"]),
         ),
     ]
     for i, p in enumerate(points):
@@ -109,7 +128,7 @@ def build_kernels(robot: Robot) -> list[Kernel]:
     if "walker" in robot.notes:
         cpts = [c["point"] for c in robot.notes["walker"]["contacts"]]
         Pc = ca.horzcat(*[kin.point_position(p) for p in cpts])
-        Jc = ca.vertcat(*[dyn.point_jacobian(kin, p) for p in cpts])
+        Jc = ca.vertcat(*[cols(dyn.point_jacobian(kin, p)) for p in cpts])
         ks.append(Kernel("contact_dynamics", len(cpts),
                          fn("contact_dynamics", [q, qd], ["q", "qd"], [M, h, g, Pc, Jc], ["M", "h", "g", "P", "J"])))
     # what the measures need at one configuration, without h and g: the sweeps' kernel (a model
@@ -133,7 +152,7 @@ def _shape(sp: ca.Sparsity) -> list[int]:
 
 
 def manifest(robot: Robot, kernels: list[Kernel]) -> dict:
-    return {
+    out = {
         "model": robot.name,
         "nv": robot.nv,
         "layout": "column-major, dense",
@@ -143,11 +162,11 @@ def manifest(robot: Robot, kernels: list[Kernel]) -> dict:
         "gravity": list(robot.gravity),
         "total_mass": robot.total_mass,
         "joints": [
-            {"name": j.name, "type": j.type, "parent": j.parent, "child": j.child, "damping": j.damping}
-            for j in robot.joints
+            {"name": j.name, "type": j.type, "parent": j.parent, "child": j.child, "damping": float(d)}
+            for j, d in zip(robot.coordinates, robot.damping)
         ],
         "points": [{"name": p.name, "link": p.link, "offset": list(p.offset)} for p in robot.points],
-        "limits": {j.name: [j.lower, j.upper] for j in robot.joints if j.lower is not None or j.upper is not None},
+        "limits": {j.name: [j.lower, j.upper] for j in robot.coordinates if j.lower is not None or j.upper is not None},
         "notes": robot.notes,
         "kernels": [
             {
@@ -166,6 +185,18 @@ def manifest(robot: Robot, kernels: list[Kernel]) -> dict:
             for k in kernels
         ],
     }
+    # keys of URDF robots only: the built-in models' manifests stay as they are
+    if robot.mimic:
+        out["mimic"] = [
+            {"joint": mm.joint, "source": mm.source, "multiplier": mm.multiplier, "offset": mm.offset}
+            for mm in robot.mimic
+        ]
+        out["tree_joints"] = [
+            {"name": j.name, "type": j.type, "parent": j.parent, "child": j.child} for j in robot.joints
+        ]
+    if robot.armature:
+        out["armature"] = robot.armature
+    return out
 
 
 # the end of every generated table header: the cffi block, the C++ guard, the include guard
@@ -193,9 +224,9 @@ def _model_table(robot: Robot, kernels: list[Kernel], digest: str) -> str:
     ]
     lines += [f'  "{p.name}",' for p in robot.points] or ['  ""']
     lines += ["};", "", f"static const char *const {m}_joint_names[] = {{"]
-    lines += [f'  "{j.name}",' for j in robot.joints]
+    lines += [f'  "{j.name}",' for j in robot.coordinates]
     lines += ["};", "", f"static const double {m}_damping[{robot.nv}] = {{"]
-    lines += [f"  {j.damping!r}," for j in robot.joints]
+    lines += [f"  {float(d)!r}," for d in robot.damping]
     lines += ["};", ""]
     for side, values in (("lower", robot.lower), ("upper", robot.upper)):
         lines += [f"static const double {m}_{side}[{robot.nv}] = {{"]
@@ -327,10 +358,11 @@ def _walker_files(robot: Robot) -> tuple[str, str]:
     return "\n".join(src), "\n".join(hdr)
 
 
-def generate(robot: Robot, out_dir: str | os.PathLike) -> Path:
-    """Write the model's C, header, table and manifest into ``out_dir/<name>/``; returns it."""
+def generate(robot: Robot, out_dir: str | os.PathLike, flat: bool = False) -> Path:
+    """Write the model's C, header, table and manifest into ``out_dir/<name>/`` (into ``out_dir``
+    itself when ``flat``: an out-of-tree model, python -m codegen --urdf); returns it."""
     m = robot.name
-    target = Path(out_dir) / m
+    target = Path(out_dir) if flat else Path(out_dir) / m
     kernels = build_kernels(robot)
     man = manifest(robot, kernels)
     with tempfile.TemporaryDirectory() as tmp:

@@ -56,6 +56,58 @@ class Link:
         object.__setattr__(self, "inertia", tuple(tuple(float(v) for v in row) for row in inertia))
 
 
+class RawLink(Link):
+    """A link read from a URDF: the inertia is taken as written wherever Pinocchio takes it.
+
+    Finite, symmetric (relative to the inertia's scale) and mass >= 0 are still required; a
+    non-positive-semidefinite inertia or one breaking the triangle inequality is accepted, with
+    a warning naming the link (codegen/urdf_read.py), because Pinocchio computes with it too.
+    The built-in models keep Link's strict checks."""
+
+    def __post_init__(self):
+        object.__setattr__(self, "com", _vec3(self.com))
+        inertia = np.asarray(self.inertia, dtype=float)
+        if inertia.shape != (3, 3) or not np.all(np.isfinite(inertia)):
+            raise ValueError(f"link {self.name}: inertia must be a finite 3 x 3 matrix")
+        scale = max(float(np.max(np.abs(inertia))), 1e-300)
+        if not np.allclose(inertia, inertia.T, rtol=0, atol=1e-12 * scale):
+            raise ValueError(f"link {self.name}: inertia must be symmetric")
+        if not (self.mass >= 0 and np.isfinite(self.mass)):
+            raise ValueError(f"link {self.name}: mass must be finite and >= 0")
+        inertia = (inertia + inertia.T) / 2
+        object.__setattr__(self, "inertia", tuple(tuple(float(v) for v in row) for row in inertia))
+
+    def doubts(self) -> list[str]:
+        """What is physically doubtful about this link's inertia (tolerances relative to its scale)."""
+        inertia = np.asarray(self.inertia)
+        eig = np.linalg.eigvalsh(inertia)
+        tol = 1e-9 * max(float(eig[-1]), 0.0)
+        out = []
+        if eig[0] < -tol:
+            out.append(f"inertia not positive semidefinite (smallest principal moment {eig[0]:.3g})")
+        elif eig[2] > eig[0] + eig[1] + tol:
+            out.append(f"principal moments {eig[0]:.3g}, {eig[1]:.3g}, {eig[2]:.3g} break the triangle inequality")
+        return out
+
+
+@dataclass(frozen=True)
+class Mimic:
+    """Joint ``joint`` is not a coordinate: it moves as ``multiplier * q[source] + offset``
+    (URDF's ``<mimic>``; ``source`` is a coordinate, never another mimic joint)."""
+
+    joint: str
+    source: str
+    multiplier: float = 1.0
+    offset: float = 0.0
+
+    def __post_init__(self):
+        for f in ("multiplier", "offset"):
+            v = getattr(self, f)
+            if not np.isfinite(v):
+                raise ValueError(f"mimic joint {self.joint}: {f} must be finite")
+            object.__setattr__(self, f, float(v))
+
+
 @dataclass(frozen=True)
 class Joint:
     name: str
@@ -113,9 +165,17 @@ class Robot:
     points: tuple[Point, ...] = ()
     gravity: Vec3 = (0.0, 0.0, -9.81)
     notes: dict = field(default_factory=dict)
+    # joints that follow another joint (URDF <mimic>): in the tree, not coordinates
+    mimic: tuple[Mimic, ...] = ()
+    # rotor inertia added to every diagonal entry of M [kg m^2, or kg for a prismatic coordinate]
+    armature: float = 0.0
 
     def __post_init__(self):
         object.__setattr__(self, "joints", tuple(self.joints))
+        object.__setattr__(self, "mimic", tuple(self.mimic))
+        if not (np.isfinite(self.armature) and self.armature >= 0):
+            raise ValueError("armature must be finite and >= 0")
+        object.__setattr__(self, "armature", float(self.armature))
         object.__setattr__(self, "links", tuple(self.links))
         object.__setattr__(self, "points", tuple(self.points))
         object.__setattr__(self, "gravity", _vec3(self.gravity))
@@ -142,11 +202,62 @@ class Robot:
         for p in self.points:
             if p.link not in names:
                 raise ValueError(f"point {p.name}: link {p.link} is not described")
+        joint_names = {j.name for j in self.joints}
+        mimics = {mm.joint for mm in self.mimic}
+        if len(mimics) != len(self.mimic):
+            raise ValueError("a joint mimics two joints")
+        for mm in self.mimic:
+            if mm.joint not in joint_names or mm.source not in joint_names:
+                raise ValueError(f"mimic joint {mm.joint}: joint or source {mm.source} is not described")
+            if mm.source in mimics:
+                raise ValueError(f"mimic joint {mm.joint}: its source {mm.source} is a mimic joint too")
 
     # -- queries ---------------------------------------------------------------------------------
     @property
+    def coordinates(self) -> tuple[Joint, ...]:
+        """The joints that are generalized coordinates (every joint but the mimic ones), in order."""
+        if not self.mimic:
+            return self.joints
+        mimics = {mm.joint for mm in self.mimic}
+        return tuple(j for j in self.joints if j.name not in mimics)
+
+    @property
     def nv(self) -> int:
-        return len(self.joints)
+        return len(self.coordinates)
+
+    def tree(self) -> "Robot":
+        """The same kinematic tree with every joint a coordinate (mimic couplings dropped)."""
+        return Robot(self.name, self.joints, self.links, self.points, self.gravity, self.notes)
+
+    def coupling(self) -> tuple[np.ndarray, np.ndarray]:
+        """(T, c): the tree's joint values are T q + c for the coordinates q; T is
+        (len(joints) x nv), c (len(joints))."""
+        ci = {j.name: i for i, j in enumerate(self.coordinates)}
+        mm = {m.joint: m for m in self.mimic}
+        T = np.zeros((len(self.joints), self.nv))
+        c = np.zeros(len(self.joints))
+        for r, j in enumerate(self.joints):
+            if j.name in mm:
+                T[r, ci[mm[j.name].source]] = mm[j.name].multiplier
+                c[r] = mm[j.name].offset
+            else:
+                T[r, ci[j.name]] = 1.0
+        return T, c
+
+    def massless_coordinates(self) -> list[str]:
+        """Coordinates whose moving bodies (the subtrees of the joint and of its mimic joints) have
+        zero mass and zero inertia: their column of M is zero, M is singular."""
+        tree = self.tree()
+        moved: dict[str, set[int]] = {j.name: {i} for i, j in enumerate(self.joints)}
+        for mm in self.mimic:
+            moved[mm.source] |= moved.pop(mm.joint)
+        out = []
+        for j in self.coordinates:
+            links = [tree.links_by_joint[k] for k in range(len(self.joints))
+                     if any(i in tree.path(self.joints[k].child) for i in moved[j.name])]
+            if all(link.mass == 0 and not np.any(np.asarray(link.inertia)) for link in links):
+                out.append(j.name)
+        return out
 
     def link(self, name: str) -> Link:
         for link in self.links:
@@ -188,24 +299,34 @@ class Robot:
 
     @property
     def damping(self) -> np.ndarray:
-        return np.array([j.damping for j in self.joints])
+        """D's diagonal (nv); a mimic joint's damping d adds multiplier^2 d to its source's
+        (T' diag(d) T stays diagonal: each mimic joint follows one coordinate)."""
+        if not self.mimic:
+            return np.array([j.damping for j in self.joints])
+        T, _ = self.coupling()
+        return (T * T).T @ np.array([j.damping for j in self.joints])
 
     @property
     def lower(self) -> np.ndarray:
         """Lower joint limits (nv), -inf where a joint has none."""
-        return np.array([-np.inf if j.lower is None else j.lower for j in self.joints])
+        return np.array([-np.inf if j.lower is None else j.lower for j in self.coordinates])
 
     @property
     def upper(self) -> np.ndarray:
         """Upper joint limits (nv), +inf where a joint has none."""
-        return np.array([np.inf if j.upper is None else j.upper for j in self.joints])
+        return np.array([np.inf if j.upper is None else j.upper for j in self.coordinates])
 
     @property
     def total_mass(self) -> float:
         return float(sum(link.mass for link in self.links))
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        d = asdict(self)
+        # fields added for URDF robots appear only when used: the built-in models' digests stay
+        for key in ("mimic", "armature"):
+            if not d[key]:
+                del d[key]
+        return d
 
     def digest(self) -> str:
         """SHA-256 of the description (its every number, printed to round-trip)."""

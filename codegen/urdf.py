@@ -12,6 +12,8 @@ The description already follows URDF's conventions (robot.py), so the export is 
   variables);
 - each link's inertial is in its own frame: ``<origin>`` at the centre of mass with rpy = 0, and the
   full inertia tensor about the centre of mass in the link's axes;
+- a mimic joint (``Robot.mimic``) gets its ``<mimic>`` element; ``Robot.armature`` has no URDF
+  element and is not written;
 - gravity is not part of URDF: the model's gravity vector is written in a comment (the loaders
   default to (0, 0, -9.81)).
 
@@ -56,6 +58,7 @@ def to_urdf(robot: Robot, world: str = WORLD) -> str:
         f"<robot name={quoteattr(robot.name)}>",
         f"  <link name={quoteattr(world)}/>",
     ]
+    mimic = {mm.joint: mm for mm in robot.mimic}
     for j in robot.joints:
         link = robot.link(j.child)
         I = link.inertia
@@ -81,8 +84,12 @@ def to_urdf(robot: Robot, world: str = WORLD) -> str:
             f'    <limit lower="{_num(lower)}" upper="{_num(upper)}" effort="{_num(EFFORT)}" '
             f'velocity="{_num(VELOCITY)}"/>',
             f'    <dynamics damping="{_num(j.damping)}" friction="0"/>',
-            "  </joint>",
         ]
+        if j.name in mimic:
+            mm = mimic[j.name]
+            out.append(f"    <mimic joint={quoteattr(mm.source)} multiplier=\"{_num(mm.multiplier)}\" "
+                       f"offset=\"{_num(mm.offset)}\"/>")
+        out.append("  </joint>")
     out += ["</robot>", ""]
     return "\n".join(out)
 
