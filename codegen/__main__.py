@@ -1,26 +1,86 @@
-"""``python -m codegen [--out DIR] [MODEL ...]``: write the generated C of every model."""
+"""``python -m codegen [--out DIR] [MODEL ...]``: write the generated C of every built-in model.
+
+``python -m codegen --urdf FILE --out DIR [--name NAME] [--point NAME=LINK[:x,y,z]] ...
+[--mimic coupled|independent|refuse] [--armature VALUE]``: the same files for any robot, read from
+a URDF (codegen/urdf_read.py, docs/urdf.md), written into DIR itself."""
 from __future__ import annotations
 
 import argparse
 import sys
 import time
+import warnings
 
 from . import emit
 from .models import MODELS
 
 
+def _point(spec: str) -> tuple[str, str, tuple[float, float, float]]:
+    """NAME=LINK[:x,y,z] -> (name, link, offset)."""
+    if "=" not in spec:
+        raise argparse.ArgumentTypeError(f"{spec!r}: expected NAME=LINK[:x,y,z]")
+    name, rest = spec.split("=", 1)
+    link, _, xyz = rest.partition(":")
+    offset = (0.0, 0.0, 0.0)
+    if xyz:
+        try:
+            offset = tuple(float(v) for v in xyz.split(","))
+        except ValueError:
+            offset = ()
+        if len(offset) != 3:
+            raise argparse.ArgumentTypeError(f"{spec!r}: the offset must be three numbers x,y,z")
+    if not name or not link:
+        raise argparse.ArgumentTypeError(f"{spec!r}: expected NAME=LINK[:x,y,z]")
+    return name, link, offset
+
+
+def _urdf(args, ap) -> int:
+    from .urdf_read import UrdfError, read_urdf
+
+    if args.models:
+        ap.error("--urdf takes no model names")
+    if args.out is None:
+        ap.error("--urdf needs --out DIR")
+    t0 = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            robot = read_urdf(args.urdf, name=args.name, points=args.point, mimic=args.mimic,
+                              armature=args.armature)
+        except (UrdfError, ValueError) as exc:
+            print(f"python -m codegen: error: {exc}", file=sys.stderr)
+            return 2
+    for w in caught:
+        print(f"python -m codegen: warning: {w.message}", file=sys.stderr)
+    path = emit.generate(robot, args.out, flat=True)
+    print(f"{robot.name}: nv = {robot.nv}, {len(robot.points)} points; wrote {path} in "
+          f"{time.perf_counter() - t0:.1f} s", file=sys.stderr)
+    return 0
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m codegen", description=__doc__)
+    ap = argparse.ArgumentParser(prog="python -m codegen", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("models", nargs="*", help=f"models to generate (default: all of {sorted(MODELS)})")
-    ap.add_argument("--out", default="generated", help="output folder (default: generated)")
+    ap.add_argument("--out", default=None, help="output folder (default: generated)")
+    ap.add_argument("--urdf", metavar="FILE", help="generate a model from this URDF into --out DIR")
+    ap.add_argument("--name", help="the URDF model's name (default: the robot's, as a C identifier)")
+    ap.add_argument("--point", metavar="NAME=LINK[:x,y,z]", action="append", default=[], type=_point,
+                    help="an extra named point, offset [m] in LINK's frame (repeatable)")
+    ap.add_argument("--mimic", choices=("coupled", "independent", "refuse"), default="coupled",
+                    help="URDF mimic joints: follow their source (default), free coordinates, or an error")
+    ap.add_argument("--armature", type=float, default=0.0, metavar="VALUE",
+                    help="added to M's diagonal [kg m^2 or kg]: needed when a coordinate moves no mass")
     args = ap.parse_args(argv)
+    if args.urdf is not None:
+        return _urdf(args, ap)
+    out = "generated" if args.out is None else args.out
     names = args.models or list(MODELS)
     for name in names:
         if name not in MODELS:
             ap.error(f"unknown model {name!r}; choose from {sorted(MODELS)}")
     for name in names:
         t0 = time.perf_counter()
-        path = emit.generate(MODELS[name](), args.out)
+        path = emit.generate(MODELS[name](), out)
         print(f"{name}: wrote {path} in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
     return 0
 

@@ -1,0 +1,554 @@
+"""URDF import: a URDF file -> a ``Robot`` (codegen/robot.py), with the rules of docs/urdf.md.
+
+- Joint types: ``revolute``; ``continuous`` (a revolute joint without limits: the coordinate is the
+  angle, where Pinocchio uses (cos, sin)); ``prismatic``; ``fixed`` (the child link is fused into
+  its parent's body). ``floating``, ``planar`` and anything else are refused with the joint's
+  name and line.
+- Fusion: a link hanging from a fixed joint joins the body of its parent; mass, centre of mass
+  and inertia are combined by the parallel-axis theorem; the fused link's frame stays available
+  as a named point. The root link, and every link fused to it, is the fixed world: its mass does
+  not enter M (Pinocchio's fixed-base model); those frames are listed in the manifest, not points.
+- Mimic joints (``<mimic joint= multiplier= offset=>``): ``coupled`` (default) makes the joint
+  follow its source, q_m = multiplier q + offset, not a coordinate (Pinocchio's
+  ``buildModelFromUrdf(path, mimic=True)``); ``independent`` ignores the element (Pinocchio's
+  default); ``refuse`` raises.
+- Joint order: Pinocchio's, depth-first from the root with the children of a link visited in the
+  order of their joint names (urdfdom keeps joints in a name-sorted map).
+- Names: every character outside [A-Za-z0-9_] becomes ``_``; a name that is empty or starts
+  with a digit gets the prefix ``n_``; a name already taken (in its kind: links and points share
+  one namespace, joints another) gets ``_2``, ``_3``, ... The manifest keeps the original names.
+- Axes are normalised; inertias are taken as written wherever Pinocchio takes them (a warning
+  names a body whose inertia is physically doubtful, with tolerances relative to its scale).
+- A coordinate that moves no mass and no inertia makes M singular: refused, naming the
+  coordinates, unless an armature (added to M's diagonal) is given.
+
+The XML is read with the standard library's expat parser rather than ``xml.etree``: ElementTree
+does not keep line numbers, and every error here names the line of the element at fault.
+``package://`` mesh paths are never resolved: dynamics do not read geometry.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import re
+import warnings
+import xml.parsers.expat
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Optional, Sequence
+
+import numpy as np
+
+from .dynamics import rpy_matrix
+from .robot import Joint, Mimic, Point, RawLink, Robot
+
+MIMIC_MODES = ("coupled", "independent", "refuse")
+MOVABLE = ("revolute", "continuous", "prismatic")
+REFUSED = ("floating", "planar")
+
+
+class UrdfError(ValueError):
+    """A URDF the reader cannot turn into a model; the message names the element (and line)."""
+
+
+class UrdfWarning(UserWarning):
+    """Something physically doubtful in a URDF that Pinocchio accepts (the model is built)."""
+
+
+# -- a small XML tree with line numbers ---------------------------------------------------------
+@dataclass
+class Node:
+    tag: str
+    attrib: dict
+    line: int
+    children: list = field(default_factory=list)
+
+    def find(self, tag: str) -> Optional["Node"]:
+        for c in self.children:
+            if c.tag == tag:
+                return c
+        return None
+
+    def findall(self, tag: str) -> list["Node"]:
+        return [c for c in self.children if c.tag == tag]
+
+
+def parse_xml(text: str | bytes, source: str = "<urdf>") -> Node:
+    """The document's root element as a ``Node`` tree; UrdfError with the line on malformed XML."""
+    parser = xml.parsers.expat.ParserCreate()
+    stack: list[Node] = []
+    root: list[Node] = []
+
+    def start(tag, attrib):
+        node = Node(tag, dict(attrib), parser.CurrentLineNumber)
+        if stack:
+            stack[-1].children.append(node)
+        else:
+            root.append(node)
+        stack.append(node)
+
+    def end(tag):
+        stack.pop()
+
+    parser.StartElementHandler = start
+    parser.EndElementHandler = end
+    try:
+        parser.Parse(text, True)
+    except xml.parsers.expat.ExpatError as exc:
+        raise UrdfError(f"{source}:{exc.lineno}: malformed XML: {xml.parsers.expat.ErrorString(exc.code)}") from None
+    return root[0]
+
+
+# -- names --------------------------------------------------------------------------------------
+_BAD = re.compile(r"[^A-Za-z0-9_]")
+
+
+def c_identifier(name: str) -> str:
+    """The documented rule without collisions: non-[A-Za-z0-9_] -> '_', 'n_' before a leading
+    digit (or for an empty name)."""
+    s = _BAD.sub("_", name)
+    if not s or s[0].isdigit():
+        s = "n_" + s
+    return s
+
+
+class Namespace:
+    """Original names -> unique C identifiers; a taken identifier gets _2, _3, ..."""
+
+    def __init__(self, reserved: Sequence[str] = ()):
+        self.taken = set(reserved)
+        self.map: dict[str, str] = {}
+
+    def add(self, name: str) -> str:
+        base = c_identifier(name)
+        s, k = base, 2
+        while s in self.taken:
+            s, k = f"{base}_{k}", k + 1
+        self.taken.add(s)
+        self.map[name] = s
+        return s
+
+
+# -- small geometry -----------------------------------------------------------------------------
+def matrix_to_rpy(R: np.ndarray) -> tuple[float, float, float]:
+    """URDF rpy (R = Rz(y) Ry(p) Rx(r)) of a rotation matrix."""
+    sp = -R[2, 0]
+    cp = math.hypot(R[0, 0], R[1, 0])
+    p = math.atan2(sp, cp)
+    if cp > 1e-9:
+        r = math.atan2(R[2, 1], R[2, 2])
+        y = math.atan2(R[1, 0], R[0, 0])
+    else:  # gimbal lock: only r -/+ y is defined; take y = 0
+        y = 0.0
+        r = math.atan2(-R[1, 2], R[1, 1])
+    return (r, p, y)
+
+
+@dataclass
+class Frame:
+    """A rigid transform: x_parent = R x_child + p."""
+
+    R: np.ndarray
+    p: np.ndarray
+
+    @staticmethod
+    def identity() -> "Frame":
+        return Frame(np.eye(3), np.zeros(3))
+
+    def __mul__(self, other: "Frame") -> "Frame":
+        return Frame(self.R @ other.R, self.R @ other.p + self.p)
+
+    def is_identity(self) -> bool:
+        return bool(np.array_equal(self.R, np.eye(3)) and not np.any(self.p))
+
+
+# -- the reader ---------------------------------------------------------------------------------
+@dataclass
+class _Link:
+    name: str
+    line: int
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray  # about the COM, in the link frame
+
+
+@dataclass
+class _Joint:
+    name: str
+    line: int
+    type: str
+    parent: str
+    child: str
+    origin: Frame
+    xyz: tuple
+    rpy: tuple
+    axis: np.ndarray
+    lower: Optional[float]
+    upper: Optional[float]
+    damping: float
+    mimic: Optional[tuple]  # (source, multiplier, offset, line)
+
+
+class _Reader:
+    def __init__(self, text, source: str):
+        self.source = source
+        self.root = parse_xml(text, source)
+
+    def err(self, node_or_line, msg: str) -> UrdfError:
+        line = node_or_line if isinstance(node_or_line, int) else node_or_line.line
+        return UrdfError(f"{self.source}:{line}: {msg}")
+
+    def floats(self, node: Node, attr: str, n: int, default: Sequence[float], what: str) -> tuple:
+        raw = node.attrib.get(attr)
+        if raw is None:
+            return tuple(float(v) for v in default)
+        parts = raw.split()
+        try:
+            vals = tuple(float(v) for v in parts)
+        except ValueError:
+            raise self.err(node, f"{what}: {node.tag} {attr}={raw!r} is not {n} numbers") from None
+        if len(vals) != n:
+            raise self.err(node, f"{what}: {node.tag} {attr}={raw!r} is not {n} numbers")
+        if not all(math.isfinite(v) for v in vals):
+            raise self.err(node, f"{what}: {node.tag} {attr}={raw!r} is not finite")
+        return vals
+
+    def origin(self, parent: Node, what: str) -> tuple[tuple, tuple]:
+        o = parent.find("origin")
+        if o is None:
+            return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+        return self.floats(o, "xyz", 3, (0, 0, 0), what), self.floats(o, "rpy", 3, (0, 0, 0), what)
+
+    def name_of(self, node: Node, kind: str) -> str:
+        name = node.attrib.get("name")
+        if name is None:
+            raise self.err(node, f"a {kind} without a name")
+        return name
+
+    def links(self) -> dict[str, _Link]:
+        out: dict[str, _Link] = {}
+        for node in self.root.findall("link"):
+            name = self.name_of(node, "link")
+            if name in out:
+                raise self.err(node, f"link {name!r}: duplicate name (first on line {out[name].line})")
+            what = f"link {name!r}"
+            mass, com, inertia = 0.0, np.zeros(3), np.zeros((3, 3))
+            inertial = node.find("inertial")
+            if inertial is not None:
+                xyz, rpy = self.origin(inertial, what)
+                m = inertial.find("mass")
+                if m is not None:
+                    (mass,) = self.floats(m, "value", 1, (0.0,), what)
+                if mass < 0:
+                    raise self.err(m, f"{what}: negative mass {mass!r}")
+                i = inertial.find("inertia")
+                if i is not None:
+                    v = {k: self.floats(i, k, 1, (0.0,), what)[0] for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+                    inertia = np.array(
+                        [[v["ixx"], v["ixy"], v["ixz"]], [v["ixy"], v["iyy"], v["iyz"]], [v["ixz"], v["iyz"], v["izz"]]]
+                    )
+                R = rpy_matrix(rpy)
+                inertia = R @ inertia @ R.T
+                com = np.array(xyz)
+            out[name] = _Link(name, node.line, float(mass), com, inertia)
+        return out
+
+    def joints(self, links: dict[str, _Link]) -> dict[str, _Joint]:
+        out: dict[str, _Joint] = {}
+        for node in self.root.findall("joint"):
+            name = self.name_of(node, "joint")
+            what = f"joint {name!r}"
+            if name in out:
+                raise self.err(node, f"{what}: duplicate name (first on line {out[name].line})")
+            jtype = node.attrib.get("type")
+            if jtype in REFUSED:
+                raise self.err(node, f"{what}: type {jtype!r} is not supported (a fixed-base tree of revolute, "
+                               "continuous, prismatic and fixed joints only)")
+            if jtype not in MOVABLE + ("fixed",):
+                raise self.err(node, f"{what}: unknown joint type {jtype!r}")
+            ends = {}
+            for end in ("parent", "child"):
+                e = node.find(end)
+                if e is None or "link" not in e.attrib:
+                    raise self.err(node, f"{what}: no <{end} link=...>")
+                if e.attrib["link"] not in links:
+                    raise self.err(e, f"{what}: {end} link {e.attrib['link']!r} is not described")
+                ends[end] = e.attrib["link"]
+            xyz, rpy = self.origin(node, what)
+            origin = Frame(rpy_matrix(rpy), np.array(xyz))
+            axis = np.array([1.0, 0.0, 0.0])
+            a = node.find("axis")
+            if a is not None:
+                axis = np.array(self.floats(a, "xyz", 3, (1, 0, 0), what))
+            lower = upper = None
+            damping = 0.0
+            mimic = None
+            if jtype in MOVABLE:
+                norm = float(np.linalg.norm(axis))
+                if not norm > 0:
+                    raise self.err(a if a is not None else node, f"{what}: zero axis")
+                axis = axis / norm
+                lim = node.find("limit")
+                if lim is not None and jtype != "continuous":
+                    (lower,) = self.floats(lim, "lower", 1, (0.0,), what)
+                    (upper,) = self.floats(lim, "upper", 1, (0.0,), what)
+                    if not lower < upper:
+                        lower = upper = None  # urdfdom's default 0, 0: no usable range
+                dyn = node.find("dynamics")
+                if dyn is not None:
+                    (damping,) = self.floats(dyn, "damping", 1, (0.0,), what)
+                    if damping < 0:
+                        raise self.err(dyn, f"{what}: negative damping {damping!r}")
+                mm = node.find("mimic")
+                if mm is not None:
+                    if "joint" not in mm.attrib:
+                        raise self.err(mm, f"{what}: <mimic> without joint=")
+                    (mult,) = self.floats(mm, "multiplier", 1, (1.0,), what)
+                    (off,) = self.floats(mm, "offset", 1, (0.0,), what)
+                    mimic = (mm.attrib["joint"], mult, off, mm.line)
+            out[name] = _Joint(name, node.line, jtype, ends["parent"], ends["child"], origin, xyz, rpy,
+                               axis, lower, upper, damping, mimic)
+        return out
+
+
+def _pinocchio_order(root: str, joints: dict[str, _Joint]) -> list[str]:
+    """Every joint (fixed ones too), depth-first from the root, children in joint-name order."""
+    by_parent: dict[str, list[_Joint]] = {}
+    for j in joints.values():
+        by_parent.setdefault(j.parent, []).append(j)
+    order = []
+    # an explicit stack (deep chains would exceed Python's recursion limit)
+    todo = [iter(sorted(by_parent.get(root, []), key=lambda j: j.name))]
+    while todo:
+        j = next(todo[-1], None)
+        if j is None:
+            todo.pop()
+            continue
+        order.append(j.name)
+        todo.append(iter(sorted(by_parent.get(j.child, []), key=lambda k: k.name)))
+    return order
+
+
+def _fuse(parts: list[tuple[float, np.ndarray, np.ndarray]]) -> tuple[float, np.ndarray, np.ndarray]:
+    """(mass, COM, inertia about the COM) of rigidly joined parts, each given in the body frame."""
+    mass = sum(m for m, _, _ in parts)
+    if mass > 0:
+        com = sum(m * c for m, c, _ in parts) / mass
+    else:
+        com = np.zeros(3)
+    inertia = np.zeros((3, 3))
+    for m, c, I in parts:
+        d = c - com
+        inertia = inertia + I + m * (float(d @ d) * np.eye(3) - np.outer(d, d))
+    return float(mass), com, inertia
+
+
+def read_urdf(
+    path: str | os.PathLike | None = None,
+    *,
+    text: str | bytes | None = None,
+    name: Optional[str] = None,
+    points: Sequence[tuple[str, str, Sequence[float]]] = (),
+    mimic: str = "coupled",
+    armature: float = 0.0,
+) -> Robot:
+    """The ``Robot`` of a URDF file (or of ``text``).
+
+    ``name``: the model's name (default: the URDF robot's, made a C identifier); ``points``: extra
+    named points (name, link, offset in that link's frame [m]) besides the default ones (every
+    link's origin, named after the link); ``mimic``: coupled | independent | refuse; ``armature``
+    [kg m^2 or kg]: added to M's diagonal (opt-in regularisation of a singular M).
+    Raises UrdfError naming the element (and its line) for what it cannot read."""
+    if mimic not in MIMIC_MODES:
+        raise UrdfError(f"mimic: expected one of {MIMIC_MODES}, got {mimic!r}")
+    if not (isinstance(armature, (int, float)) and math.isfinite(armature) and armature >= 0):
+        raise UrdfError(f"armature: expected a finite number >= 0, got {armature!r}")
+    if text is None:
+        if path is None:
+            raise UrdfError("read_urdf: give a path or text")
+        try:
+            text = Path(path).read_bytes()
+        except OSError as exc:
+            raise UrdfError(f"{path}: {exc.strerror}") from None
+        source = str(path)
+    else:
+        source = "<urdf>" if path is None else str(path)
+    raw = text.encode() if isinstance(text, str) else text
+    rd = _Reader(raw, source)
+    if rd.root.tag != "robot":
+        raise rd.err(rd.root, f"the root element is <{rd.root.tag}>, not <robot>")
+    links = rd.links()
+    if not links:
+        raise rd.err(rd.root, "no <link> in the robot")
+    joints = rd.joints(links)
+
+    # the tree: one parent per link, one root, no cycle
+    parent_joint: dict[str, _Joint] = {}
+    for j in joints.values():
+        if j.child in parent_joint:
+            raise rd.err(j.line, f"joint {j.name!r}: link {j.child!r} is already the child of joint "
+                         f"{parent_joint[j.child].name!r}")
+        parent_joint[j.child] = j
+    roots = [n for n in links if n not in parent_joint]
+    if not roots:
+        j = min(joints.values(), key=lambda j: j.line)
+        raise rd.err(j.line, f"joint {j.name!r}: the joints form a cycle (no root link)")
+    if len(roots) > 1:
+        raise rd.err(links[roots[1]].line, f"links {roots[:2]} are both roots (no joint has them as child)")
+    root = roots[0]
+    order = _pinocchio_order(root, joints)
+    if len(order) != len(joints):
+        stray = min((j for j in joints.values() if j.name not in set(order)), key=lambda j: j.line)
+        raise rd.err(stray.line, f"joint {stray.name!r}: part of a cycle, not reachable from the root link {root!r}")
+
+    # bodies: each link's body (the child link of its nearest movable joint, or the root = world)
+    # and its frame in that body
+    body: dict[str, str] = {root: root}
+    in_body: dict[str, Frame] = {root: Frame.identity()}
+    for jn in order:
+        j = joints[jn]
+        if j.type == "fixed":
+            body[j.child] = body[j.parent]
+            in_body[j.child] = in_body[j.parent] * j.origin
+        else:
+            body[j.child] = j.child
+            in_body[j.child] = Frame.identity()
+
+    # mimic joints
+    movable = [jn for jn in order if joints[jn].type != "fixed"]
+    couplings: dict[str, tuple[str, float, float]] = {}
+    for jn in movable:
+        j = joints[jn]
+        if j.mimic is None or mimic == "independent":
+            continue
+        if mimic == "refuse":
+            raise rd.err(j.mimic[3], f"joint {jn!r}: a mimic joint (refused: --mimic refuse)")
+        src = j.mimic[0]
+        if src not in joints or joints[src].type == "fixed":
+            raise rd.err(j.mimic[3], f"joint {jn!r}: mimics {src!r}, which is not a movable joint")
+        couplings[jn] = (src, j.mimic[1], j.mimic[2])
+    resolved: dict[str, tuple[str, float, float]] = {}
+    for jn in couplings:
+        src, mult, off = couplings[jn]
+        seen = {jn}
+        while src in couplings:  # a mimic of a mimic: compose the affine maps
+            if src in seen:
+                raise rd.err(joints[jn].line, f"joint {jn!r}: mimic joints that follow each other in a cycle")
+            seen.add(src)
+            s2, m2, o2 = couplings[src]
+            src, mult, off = s2, mult * m2, mult * o2 + off
+        resolved[jn] = (src, mult, off)
+
+    # names
+    link_ns = Namespace(reserved=("world",))
+    joint_ns = Namespace()
+    for ln in links:
+        link_ns.add(ln)
+    for jn in joints:
+        joint_ns.add(jn)
+    robot_name = rd.root.attrib.get("name", "robot")
+    model_name = c_identifier(robot_name) if name is None else name
+    if c_identifier(model_name) != model_name:
+        raise UrdfError(f"name: {model_name!r} is not a C identifier ([A-Za-z_][A-Za-z0-9_]*)")
+    L, J = link_ns.map, joint_ns.map
+
+    # mass properties of the moving bodies
+    parts: dict[str, list] = {}
+    for ln, lk in links.items():
+        f = in_body[ln]
+        parts.setdefault(body[ln], []).append((lk.mass, f.R @ lk.com + f.p, f.R @ lk.inertia @ f.R.T))
+    out_links, out_joints = {}, []
+    for jn in movable:
+        j = joints[jn]
+        b = j.child
+        mass, com, inertia = _fuse(parts[b])
+        members = sorted(L[ln] for ln in links if body[ln] == b)
+        lk = RawLink(L[b], mass, tuple(com), tuple(map(tuple, inertia)))
+        for doubt in lk.doubts():
+            warnings.warn(UrdfWarning(f"{source}: body {L[b]} (links {', '.join(members)}): {doubt}"), stacklevel=2)
+        out_links[b] = lk
+        pb = body[j.parent]
+        f = in_body[j.parent]
+        if f.is_identity():
+            xyz, rpy = j.xyz, j.rpy
+        else:  # the parent link is fused: the joint frame in the parent body's frame
+            g = f * j.origin
+            xyz, rpy = tuple(g.p), matrix_to_rpy(g.R)
+            if not np.allclose(rpy_matrix(rpy), g.R, rtol=0, atol=1e-12):
+                raise AssertionError(f"internal: rpy of joint {jn} does not round-trip")
+        out_joints.append(
+            Joint(
+                name=J[jn],
+                parent=None if pb == root else L[pb],
+                child=L[b],
+                type="prismatic" if j.type == "prismatic" else "revolute",
+                axis=tuple(j.axis),
+                xyz=xyz,
+                rpy=rpy,
+                damping=j.damping,
+                lower=j.lower,
+                upper=j.upper,
+            )
+        )
+
+    # points: every link's origin in its body (the world-fixed ones are listed, not points),
+    # then the user's
+    out_points = []
+    world_frames = {}
+    for ln in links:
+        f = in_body[ln]
+        if body[ln] == root:
+            world_frames[L[ln]] = {"xyz": list(f.p), "R": f.R.tolist()}
+            continue
+        out_points.append(Point(L[ln], L[body[ln]], tuple(f.p)))
+    for pname, plink, offset in points:
+        if plink not in links:
+            raise UrdfError(f"point {pname!r}: link {plink!r} is not in the URDF")
+        if body[plink] == root:
+            raise UrdfError(f"point {pname!r}: link {plink!r} is fixed to the world (its Jacobian is zero)")
+        if c_identifier(pname) != pname:
+            raise UrdfError(f"point {pname!r}: not a C identifier ([A-Za-z_][A-Za-z0-9_]*)")
+        if pname in link_ns.taken:
+            raise UrdfError(f"point {pname!r}: the name is taken by a link's point")
+        link_ns.taken.add(pname)
+        f = in_body[plink]
+        out_points.append(Point(pname, L[body[plink]], tuple(f.R @ np.asarray(offset, dtype=float) + f.p)))
+
+    notes = {
+        "urdf": {
+            "file": os.path.basename(source),
+            "sha256": hashlib.sha256(raw).hexdigest(),
+            "robot": robot_name,
+            "root_link": root,
+            "mimic_mode": mimic,
+            "joint_order": "pinocchio: depth-first, children of a link in joint-name order",
+            "names": {"links": dict(L), "joints": dict(J)},
+            "joint_types": {J[jn]: joints[jn].type for jn in movable},
+            "bodies": {L[ln]: L[body[ln]] for ln in links if body[ln] != root},
+            "world_frames": world_frames,
+        }
+    }
+    mimics = tuple(Mimic(J[jn], J[s], m, o) for jn, (s, m, o) in resolved.items())
+    try:
+        robot = Robot(
+            name=model_name,
+            joints=tuple(out_joints),
+            links=tuple(out_links[joints[jn].child] for jn in movable),
+            points=tuple(out_points),
+            notes=notes,
+            mimic=mimics,
+            armature=float(armature),
+        )
+    except ValueError as exc:
+        raise UrdfError(f"{source}: {exc}") from None
+    if robot.nv == 0:
+        raise UrdfError(f"{source}: no movable joint (nothing to generate)")
+    if not armature:
+        dead = robot.massless_coordinates()
+        if dead:
+            raise UrdfError(
+                f"{source}: M is singular: coordinates {', '.join(dead)} move no mass and no inertia "
+                "(give an armature, e.g. --armature 1e-6, to regularise M)"
+            )
+    return robot

@@ -1,0 +1,299 @@
+"""codegen/urdf_read.py on small hand-written URDFs: every refusal names its element and line,
+the naming rule, Pinocchio's joint order, fusion of fixed joints, mimic modes and the armature.
+No C is compiled here (the kernels are evaluated as CasADi Functions)."""
+from __future__ import annotations
+
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from codegen import emit
+from codegen.urdf_read import UrdfError, UrdfWarning, c_identifier, read_urdf
+
+ROOT = Path(__file__).resolve().parent.parent
+
+INERTIAL = '<inertial><mass value="{m}"/><inertia ixx="{i}" ixy="0" ixz="0" iyy="{i}" iyz="0" izz="{i}"/></inertial>'
+
+
+def link(name, m=1.0, i=0.01, extra=""):
+    return f'<link name="{name}">{INERTIAL.format(m=m, i=i)}{extra}</link>'
+
+
+def joint(name, parent, child, type="revolute", xyz="0 0 0.5", axis="0 0 1", extra=""):
+    return (f'<joint name="{name}" type="{type}"><parent link="{parent}"/><child link="{child}"/>'
+            f'<origin xyz="{xyz}" rpy="0 0 0"/><axis xyz="{axis}"/>{extra}</joint>')
+
+
+def urdf(*parts, name="r"):
+    return '<?xml version="1.0"?>\n<robot name="%s">\n%s\n</robot>\n' % (name, "\n".join(parts))
+
+
+def chain():
+    return [link("base"), link("a"), link("b"), joint("j1", "base", "a"), joint("j2", "a", "b")]
+
+
+def kernels(robot):
+    return {k.kind: k.function for k in emit.build_kernels(robot) if k.point < 0}
+
+
+def test_a_chain_reads():
+    r = read_urdf(text=urdf(*chain()))
+    assert r.nv == 2 and [j.name for j in r.joints] == ["j1", "j2"]
+    assert [p.name for p in r.points] == ["a", "b"]
+    assert r.joints[0].parent is None and r.joints[1].parent == "a"
+    assert r.total_mass == 2.0  # the root link is the world
+
+
+# -- refusals: one test each, the message names the element and its line --------------------------
+def refused(text, *needles):
+    with pytest.raises(UrdfError) as ei:
+        read_urdf(text=text)
+    msg = str(ei.value)
+    for n in needles:
+        assert n in msg, msg
+    return msg
+
+
+def test_malformed_xml():
+    refused('<robot name="r">\n<link name="a">\n</robot>\n', "<urdf>:3:", "malformed XML")
+
+
+def test_missing_parent_link():
+    refused(urdf(link("a"), link("b"), joint("j", "nowhere", "b")), "joint 'j'", "'nowhere'", "<urdf>:5:")
+
+
+def test_cycle():
+    refused(urdf(link("base"), link("a"), link("b"), joint("j0", "base", "a"), joint("j1", "a", "b"),
+                 joint("j2", "b", "a")), "already the child")
+    refused(urdf(link("a"), link("b"), joint("j1", "a", "b"), joint("j2", "b", "a")), "cycle", "joint 'j1'")
+
+
+def test_unreachable_cycle():
+    parts = [link("base"), link("a"), link("b"), link("c"), joint("j0", "base", "a"),
+             joint("j1", "b", "c"), joint("j2", "c", "b")]
+    refused(urdf(*parts), "cycle", "joint 'j1'", ":8:")
+
+
+def test_duplicate_names():
+    refused(urdf(link("a"), link("a")), "link 'a'", "duplicate", "<urdf>:4:", "line 3")
+    refused(urdf(*chain(), joint("j1", "b", "a")), "joint 'j1'", "duplicate")
+
+
+def test_negative_mass():
+    refused(urdf(link("base"), link("a", m=-1.0), joint("j", "base", "a")), "link 'a'", "negative mass", ":4:")
+
+
+def test_nan_in_origin():
+    refused(urdf(link("base"), link("a"), joint("j", "base", "a", xyz="0 nan 0")), "joint 'j'", "not finite", ":5:")
+
+
+def test_unknown_joint_type():
+    refused(urdf(link("base"), link("a"), joint("ball", "base", "a", type="spherical")),
+            "joint 'ball'", "unknown joint type 'spherical'", "<urdf>:5:")
+
+
+@pytest.mark.parametrize("jtype", ["floating", "planar"])
+def test_floating_and_planar_refused(jtype):
+    refused(urdf(link("base"), link("a"), joint("free", "base", "a", type=jtype)), "joint 'free'", jtype, ":5:")
+
+
+def test_no_links():
+    refused(urdf(), "no <link>")
+
+
+def test_not_a_robot():
+    refused("<model/>", "not <robot>")
+
+
+def test_no_movable_joint():
+    refused(urdf(link("a"), link("b"), joint("j", "a", "b", type="fixed")), "no movable joint")
+
+
+# -- names ---------------------------------------------------------------------------------------
+def test_identifier_rule():
+    assert c_identifier("shoulder-pan.joint") == "shoulder_pan_joint"
+    assert c_identifier("2dof_planar") == "n_2dof_planar"
+    assert c_identifier("") == "n_"
+
+
+def test_names_collision_free_and_kept():
+    parts = [link("base"), link("a-b"), link("a.b"), link("3rd"), joint("j-1", "base", "a-b"),
+             joint("j.1", "a-b", "a.b"), joint("j 3", "a.b", "3rd")]
+    r = read_urdf(text=urdf(*parts, name="2dof robot"))
+    assert r.name == "n_2dof_robot"
+    assert [p.name for p in r.points] == ["a_b", "a_b_2", "n_3rd"]
+    assert [j.name for j in r.joints] == ["j_1", "j_1_2", "j_3"]
+    names = r.notes["urdf"]["names"]
+    assert names["links"]["a.b"] == "a_b_2" and names["joints"]["j.1"] == "j_1_2"
+    assert r.notes["urdf"]["robot"] == "2dof robot"
+
+
+def test_bad_model_name():
+    with pytest.raises(UrdfError, match="C identifier"):
+        read_urdf(text=urdf(*chain()), name="my-robot")
+
+
+# -- joint order: Pinocchio's, not the file's ----------------------------------------------------
+def test_joint_order_is_depth_first_by_name():
+    parts = [link("base"), link("x"), link("y"), link("x2"), link("y2"),
+             joint("b_second", "base", "y"), joint("a_first", "base", "x"),
+             joint("z_under_y", "y", "y2"), joint("c_under_x", "x", "x2")]
+    r = read_urdf(text=urdf(*parts))
+    assert [j.name for j in r.joints] == ["a_first", "c_under_x", "b_second", "z_under_y"]
+
+
+def test_fixed_joint_subtree_ordered_by_its_name():
+    # Pinocchio visits the fixed joint "a_fix" (and the movable joint below it) before "b_mov"
+    parts = [link("base"), link("f"), link("g"), link("h"), joint("b_mov", "base", "g"),
+             joint("a_fix", "base", "f", type="fixed"), joint("c_mov", "f", "h")]
+    r = read_urdf(text=urdf(*parts))
+    assert [j.name for j in r.joints] == ["c_mov", "b_mov"]
+
+
+# -- fusion ----------------------------------------------------------------------------------------
+def test_fixed_joint_fuses_by_parallel_axis():
+    parts = [link("base"), link("a", m=1.0, i=0.0), link("tip", m=1.0, i=0.0),
+             joint("j", "base", "a"), joint("weld", "a", "tip", type="fixed", xyz="1 0 0")]
+    r = read_urdf(text=urdf(*parts))
+    (body,) = r.links
+    assert body.mass == 2.0
+    assert body.com == pytest.approx((0.5, 0.0, 0.0), abs=1e-15)
+    assert np.asarray(body.inertia) == pytest.approx(np.diag([0.0, 0.5, 0.5]), abs=1e-15)
+    assert r.point("tip").link == "a" and r.point("tip").offset == pytest.approx((1.0, 0.0, 0.0))
+    # a joint below a fused, rotated link: its frame goes through the fused transform
+    parts = [link("base"), link("a"), link("f"), link("c"), joint("j", "base", "a"),
+             joint("weld", "a", "f", type="fixed", xyz="0 0 1").replace('rpy="0 0 0"', 'rpy="0 0 1.5707963267948966"'),
+             joint("k", "f", "c", xyz="1 0 0", axis="1 0 0")]
+    r = read_urdf(text=urdf(*parts))
+    k = r.joints[1]
+    assert k.parent == "a" and k.xyz == pytest.approx((0.0, 1.0, 1.0), abs=1e-15)
+    assert k.rpy == pytest.approx((0.0, 0.0, np.pi / 2), abs=1e-15)
+
+
+def test_links_fused_to_the_root_are_world():
+    parts = [link("base", m=5.0), link("plate", m=3.0), link("a"), joint("bolt", "base", "plate", type="fixed"),
+             joint("j", "plate", "a")]
+    r = read_urdf(text=urdf(*parts))
+    assert r.total_mass == 1.0 and r.joints[0].parent is None
+    assert "plate" in r.notes["urdf"]["world_frames"]
+
+
+def test_axis_normalised_and_continuous_unlimited():
+    parts = [link("base"), link("a"), joint("j", "base", "a", type="continuous", axis="0 0 2",
+                                            extra='<limit lower="-1" upper="1" effort="1" velocity="1"/>')]
+    r = read_urdf(text=urdf(*parts))
+    assert r.joints[0].axis == (0.0, 0.0, 1.0) and r.joints[0].lower is None
+    assert r.notes["urdf"]["joint_types"]["j"] == "continuous"
+
+
+def test_user_point_in_a_fused_link():
+    parts = [link("base"), link("a"), link("tip"), joint("j", "base", "a"),
+             joint("weld", "a", "tip", type="fixed", xyz="1 0 0")]
+    r = read_urdf(text=urdf(*parts), points=[("tcp", "tip", (0.0, 0.0, 0.25))])
+    assert r.point("tcp").link == "a" and r.point("tcp").offset == pytest.approx((1.0, 0.0, 0.25))
+    with pytest.raises(UrdfError, match="taken"):
+        read_urdf(text=urdf(*parts), points=[("tip", "a", (0, 0, 0))])
+
+
+def test_doubtful_inertia_warns_with_the_link():
+    bad = '<link name="a"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial></link>'
+    with pytest.warns(UrdfWarning, match="body a .*triangle inequality"):
+        r = read_urdf(text=urdf(link("base"), bad, joint("j", "base", "a")))
+    assert r.links[0].inertia[0][0] == 1.0  # taken as written
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        read_urdf(text=urdf(*chain()))
+
+
+# -- mimic -------------------------------------------------------------------------------------------
+def mimic_parts(extra='<mimic joint="j1" multiplier="-2" offset="0.1"/>'):
+    return [link("base"), link("a"), link("b"), joint("j1", "base", "a"),
+            joint("j2", "a", "b", xyz="1 0 0", extra=extra)]
+
+
+def test_mimic_modes():
+    coupled = read_urdf(text=urdf(*mimic_parts()))
+    assert coupled.nv == 1 and [j.name for j in coupled.coordinates] == ["j1"]
+    free = read_urdf(text=urdf(*mimic_parts()), mimic="independent")
+    assert free.nv == 2 and not free.mimic
+    with pytest.raises(UrdfError, match=r"<urdf>:7: joint 'j2': a mimic joint"):
+        read_urdf(text=urdf(*mimic_parts()), mimic="refuse")
+    # coupled kinematics = the independent model at q2 = -2 q1 + 0.1
+    kc, kf = kernels(coupled), kernels(free)
+    q1 = 0.7
+    Pc = np.asarray(kc["point_positions"](q1))
+    Pf = np.asarray(kf["point_positions"]([q1, -2 * q1 + 0.1]))
+    assert Pc == pytest.approx(Pf, abs=1e-14)
+    # and M = T' M_tree T
+    T = np.array([[1.0], [-2.0]])
+    Mf = np.asarray(kf["mass_matrix"]([q1, -2 * q1 + 0.1]))
+    assert np.asarray(kc["mass_matrix"](q1)) == pytest.approx(T.T @ Mf @ T, rel=1e-13)
+
+
+def test_mimic_of_a_mimic_composes():
+    parts = mimic_parts() + [link("c"), joint("j3", "b", "c", extra='<mimic joint="j2" multiplier="3" offset="0"/>')]
+    r = read_urdf(text=urdf(*parts))
+    (m2, m3) = sorted(r.mimic, key=lambda m: m.joint)
+    assert (m3.source, m3.multiplier, m3.offset) == ("j1", -6.0, pytest.approx(0.3))
+
+
+def test_mimic_of_a_missing_joint():
+    refused(urdf(*mimic_parts('<mimic joint="nope"/>')), "joint 'j2'", "'nope'")
+
+
+# -- singular M and the armature ------------------------------------------------------------------------
+def massless_parts():
+    return [link("base"), link("a"), link("ghost", m=0.0, i=0.0), joint("j1", "base", "a"),
+            joint("j2", "a", "ghost")]
+
+
+def test_massless_coordinate_refused():
+    refused(urdf(*massless_parts()), "M is singular", "coordinates j2", "--armature")
+
+
+def test_armature_regularises():
+    r = read_urdf(text=urdf(*massless_parts()), armature=1e-3)
+    assert r.armature == 1e-3
+    M = np.asarray(kernels(r)["mass_matrix"]([0.3, 0.4]))
+    assert np.all(np.isfinite(M)) and M[1, 1] == pytest.approx(1e-3, rel=1e-12)
+    assert np.linalg.eigvalsh(M)[0] > 0
+    assert emit.manifest(r, emit.build_kernels(r))["armature"] == 1e-3
+
+
+# -- the CLI -------------------------------------------------------------------------------------------
+def cli(*args):
+    return subprocess.run([sys.executable, "-m", "codegen", *args], cwd=ROOT, capture_output=True, text=True)
+
+
+def test_cli_error_is_one_line(tmp_path):
+    f = tmp_path / "bad.urdf"
+    f.write_text(urdf(link("base"), link("a"), joint("ball", "base", "a", type="spherical")))
+    res = cli("--urdf", str(f), "--out", str(tmp_path / "out"))
+    assert res.returncode == 2
+    assert len(res.stderr.strip().splitlines()) == 1 and "Traceback" not in res.stderr
+    assert "joint 'ball'" in res.stderr and ":5:" in res.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_cli_writes_the_folder(tmp_path):
+    import json
+
+    f = tmp_path / "arm.urdf"
+    f.write_text(urdf(*mimic_parts(), name="arm-1"))
+    res = cli("--urdf", str(f), "--point", "tool=b:0.1,0,0", "--out", str(tmp_path / "out"))
+    assert res.returncode == 0, res.stderr
+    out = tmp_path / "out"
+    names = sorted(p.name for p in out.iterdir())
+    assert names == ["arm_1.c", "arm_1.h", "arm_1.urdf", "arm_1_model.c", "arm_1_model.h", "manifest.json"]
+    man = json.loads((out / "manifest.json").read_text())
+    assert [j["name"] for j in man["joints"]] == ["j1"]
+    assert man["mimic"] == [{"joint": "j2", "source": "j1", "multiplier": -2.0, "offset": 0.1}]
+    assert man["notes"]["urdf"]["robot"] == "arm-1"
+    assert [p["name"] for p in man["points"]] == ["a", "b", "tool"]
+    assert '<mimic joint="j1" multiplier="-2.0" offset="0.1"/>' in (out / "arm_1.urdf").read_text()
+    bad = cli("--urdf", str(f), "--point", "tool=b:0.1,0", "--out", str(tmp_path / "o2"))
+    assert bad.returncode == 2 and "three numbers" in bad.stderr
