@@ -122,8 +122,26 @@ class Model:
     def __init__(self, name: str):
         if not isinstance(name, str) or name not in available_models():
             raise ValueError(f"model: unknown model {name!r}; available: {available_models()}")
+        self._setup(name, getattr(lib, f"drm_model_{name}_get")())
+
+    @classmethod
+    def load(cls, folder, opt: str = "-O2") -> "Model":
+        """The model in ``folder``, written by ``python -m codegen --urdf FILE --out folder``:
+        its C is compiled (with ``opt``, once per content: bindings/_load.py caches the library)
+        and evaluated by this extension's runtime. The same API as a built-in model; ``manifest``
+        holds the folder's manifest.json (joint order, original URDF names, mimic, armature)."""
+        from ._load import load_table
+
+        table, keep, man = load_table(folder, ffi, opt)
+        self = cls.__new__(cls)
+        self._library = keep  # the table's code lives there: keep it loaded while the Model lives
+        self.manifest = man
+        self._setup(man["model"], table)
+        return self
+
+    def _setup(self, name: str, table) -> None:
         self.name = name
-        self._m = getattr(lib, f"drm_model_{name}_get")()
+        self._m = table
         nbytes = lib.drm_work_size(self._m)
         if nbytes == 0:
             raise DrmError(lib.DRM_ERR_KERNEL, f"{name}: work size")

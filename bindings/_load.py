@@ -1,0 +1,114 @@
+"""Out-of-tree models: a folder written by ``python -m codegen --urdf FILE --out DIR`` compiled
+into a shared library (once per content, cached) and its ``drm_model`` table handed to the runtime
+of the built-in extension (``bindings._drm``).
+
+Only the model's two C files are compiled: a ``drm_model`` table carries its kernels as function
+pointers, so the extension's ``drm_work_size``, ``drm_kernel_eval``, ``drm_reconfiguration_map``
+and the rest evaluate a table from any library, as long as it was compiled against the same
+runtime/drm_model.h (part of the cache key). The library is built by calling the C compiler
+(``$CC``, default ``cc``) and opened with an ABI-mode ``cffi.FFI().dlopen`` (RTLD_LOCAL: two
+models never share symbols); its table pointer is then cast to the extension's ``drm_model *``.
+cffi's ``set_source`` + ``compile`` would build a second Python extension with a second copy of the
+runtime, for no gain.
+
+Cache: ``$DRM_KERNELS_CACHE``, else ``$XDG_CACHE_HOME/drm-kernels``, else ``~/.cache/drm-kernels``;
+one file ``<model>-<key>.so`` where key is the SHA-256 of the model's C and headers, drm_model.h,
+the compiler's ``--version`` and the flags. Writes are atomic (a temporary file renamed), so
+concurrent loads of one model are safe.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shlex
+import subprocess
+import tempfile
+from pathlib import Path
+
+from cffi import FFI
+
+RUNTIME = Path(__file__).resolve().parent.parent / "runtime"
+# the runtime's flags (bindings/_build.py), position-independent for a shared library
+CFLAGS = ["-std=c99", "-Wno-unused-parameter", "-fPIC", "-shared"]
+DEFAULT_OPT = "-O2"
+
+
+class LoadError(ValueError):
+    """A model folder that cannot be loaded (missing files, a failed compile, a stale table)."""
+
+
+def cache_dir() -> Path:
+    if os.environ.get("DRM_KERNELS_CACHE"):
+        return Path(os.environ["DRM_KERNELS_CACHE"])
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "drm-kernels"
+
+
+def _compiler() -> list[str]:
+    return shlex.split(os.environ.get("CC") or "cc")
+
+
+def read_manifest(folder: str | os.PathLike) -> tuple[Path, dict]:
+    d = Path(folder)
+    try:
+        man = json.loads((d / "manifest.json").read_text())
+    except FileNotFoundError:
+        raise LoadError(f"{d}: no manifest.json (write the folder with python -m codegen --urdf FILE --out {d})") from None
+    except json.JSONDecodeError as exc:
+        raise LoadError(f"{d}/manifest.json: not JSON ({exc})") from None
+    if not isinstance(man, dict) or not isinstance(man.get("model"), str) or not isinstance(man.get("nv"), int):
+        raise LoadError(f"{d}/manifest.json: no model name and nv")
+    return d, man
+
+
+def library(folder: str | os.PathLike, opt: str = DEFAULT_OPT) -> tuple[Path, dict, bool]:
+    """(path of the compiled library, manifest, whether it was compiled now)."""
+    d, man = read_manifest(folder)
+    m = man["model"]
+    files = [d / f"{m}.c", d / f"{m}_model.c", d / f"{m}.h", d / f"{m}_model.h", RUNTIME / "drm_model.h"]
+    for f in files:
+        if not f.is_file():
+            raise LoadError(f"{f}: missing")
+    cc = _compiler()
+    try:
+        version = subprocess.run(cc + ["--version"], capture_output=True, text=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError) as exc:
+        raise LoadError(f"C compiler {' '.join(cc)!r} not usable: {exc}") from None
+    flags = CFLAGS + [opt]
+    h = hashlib.sha256()
+    for part in [version, " ".join(cc + flags)] + [f.name for f in files]:
+        h.update(part.encode() + b"\0")
+    for f in files:
+        h.update(f.read_bytes())
+    cache = cache_dir()
+    target = cache / f"{m}-{h.hexdigest()[:24]}.so"
+    if target.is_file():
+        return target, man, False
+    cache.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{m}-", suffix=".so", dir=cache)
+    os.close(fd)
+    cmd = cc + flags + ["-I", str(RUNTIME), "-I", str(d), str(d / f"{m}.c"), str(d / f"{m}_model.c"), "-o", tmp, "-lm"]
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    if res.returncode != 0:
+        os.unlink(tmp)
+        raise LoadError(f"{d}: compiling failed ({' '.join(cmd)}):\n{res.stderr[-2000:]}")
+    os.replace(tmp, target)
+    return target, man, True
+
+
+def load_table(folder: str | os.PathLike, ffi, opt: str = DEFAULT_OPT):
+    """(the model's ``const drm_model *`` as a cdata of ``ffi``, the opened library to keep
+    alive, the manifest)."""
+    path, man, _ = library(folder, opt)
+    m = man["model"]
+    abi = FFI()
+    abi.cdef(f"const void *drm_model_{m}_get(void);")
+    lib = abi.dlopen(str(path))
+    addr = int(abi.cast("uintptr_t", getattr(lib, f"drm_model_{m}_get")()))
+    table = ffi.cast("const drm_model *", addr)
+    if ffi.string(table.name).decode() != m or table.nv != man["nv"]:
+        raise LoadError(f"{folder}: the compiled table does not match manifest.json")
+    if ffi.string(table.description_sha256).decode() != man.get("description_sha256"):
+        raise LoadError(f"{folder}: the C is stale against manifest.json (regenerate the folder)")
+    return table, (abi, lib), man

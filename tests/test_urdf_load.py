@@ -1,0 +1,62 @@
+"""bindings.Model.load on a folder written by python -m codegen --urdf: compiled once into a
+private cache, evaluated by the built-in extension's runtime, the same API as a built-in model."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from codegen import emit
+from codegen.urdf_read import read_urdf
+
+from test_urdf_read import mimic_parts, urdf  # tests/ is on sys.path (rootdir conftest)
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture()
+def folder(tmp_path, monkeypatch):
+    monkeypatch.setenv("DRM_KERNELS_CACHE", str(tmp_path / "cache"))
+    f = tmp_path / "arm.urdf"
+    f.write_text(urdf(*mimic_parts(), name="arm"))
+    out = tmp_path / "arm"
+    subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(f), "--out", str(out)], cwd=ROOT,
+                   check=True, capture_output=True)
+    return f, out
+
+
+def test_load_evaluates_like_the_description(folder):
+    from bindings import Model
+
+    f, out = folder
+    m = Model.load(out, opt="-O0")
+    assert (m.name, m.nv, m.points, m.joint_names) == ("arm", 1, ["a", "b"], ["j1"])
+    ks = {k.kind: k.function for k in emit.build_kernels(read_urdf(f)) if k.point < 0}
+    q, qd = np.array([0.4]), np.array([-1.3])
+    assert m.mass_matrix(q) == pytest.approx(np.asarray(ks["mass_matrix"](q)), rel=1e-14)
+    assert m.bias(q, qd) == pytest.approx(np.asarray(ks["bias"](q, qd)).ravel(), rel=1e-14)
+    assert m.point_positions(q).T == pytest.approx(np.asarray(ks["point_positions"](q)), abs=1e-15)
+    assert m.jacobian(q, "b").shape == (6, 1) and m.link_poses(q).shape == (1, 4, 4)
+    # two Models of one folder share the cached library
+    assert Model.load(out, opt="-O0").mass_matrix(q) == pytest.approx(m.mass_matrix(q), rel=0)
+
+
+def test_load_errors(folder, tmp_path):
+    from bindings import Model
+    from bindings._load import LoadError
+
+    _, out = folder
+    with pytest.raises(LoadError, match="no manifest.json"):
+        Model.load(tmp_path / "nowhere")
+    man = json.loads((out / "manifest.json").read_text())
+    man["description_sha256"] = "0" * 64
+    (out / "manifest.json").write_text(json.dumps(man))
+    with pytest.raises(LoadError, match="stale"):
+        Model.load(out, opt="-O0")
+    (out / "arm_model.c").write_text("this is not C\n")
+    with pytest.raises(LoadError, match="compiling failed"):
+        Model.load(out, opt="-O0")
