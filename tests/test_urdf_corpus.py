@@ -1,0 +1,92 @@
+"""The URDF path end to end against Pinocchio on the ORIGINAL files of example-robot-data:
+``python -m codegen --urdf FILE --out DIR``, ``Model.load(DIR)``, then M, h, g, every point's
+position, J (LOCAL_WORLD_ALIGNED) and J'q', and the COM at random q, for a few small robots
+(the double pendulum, its continuous variant, UR5 with fixed joints to fuse, Panda with its mimic
+finger coupled and independent). Compiled at -O1 into a private cache to keep the run short."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pin = pytest.importorskip("pinocchio", reason="Pinocchio (pip install pin) is the oracle")
+
+from bindings.urdf_corpus import compare, robots_dir  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+TOL = 1e-9
+
+CASES = {
+    "double_pendulum": ("double_pendulum_description/urdf/double_pendulum.urdf", "coupled"),
+    "double_pendulum_continuous": ("double_pendulum_description/urdf/double_pendulum_continuous.urdf", "coupled"),
+    "ur5": ("ur_description/urdf/ur5_robot.urdf", "coupled"),
+    "panda_coupled": ("panda_description/urdf/panda.urdf", "coupled"),
+    "panda_independent": ("panda_description/urdf/panda.urdf", "independent"),
+}
+
+
+@pytest.fixture(scope="module")
+def robots():
+    d = robots_dir()
+    if d is None:
+        pytest.skip("example-robot-data is not installed (pip install example-robot-data)")
+    return d
+
+
+@pytest.fixture(scope="module", autouse=True)
+def private_cache(tmp_path_factory):
+    mp = pytest.MonkeyPatch()
+    mp.setenv("DRM_KERNELS_CACHE", str(tmp_path_factory.mktemp("drm-cache")))
+    yield
+    mp.undo()
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_against_pinocchio(case, robots, tmp_path):
+    from bindings import Model
+
+    rel, mimic = CASES[case]
+    urdf = robots / rel
+    out = tmp_path / case
+    res = subprocess.run(
+        [sys.executable, "-m", "codegen", "--urdf", str(urdf), "--mimic", mimic, "--out", str(out)],
+        cwd=ROOT, capture_output=True, text=True,
+    )
+    assert res.returncode == 0, res.stderr
+    model = Model.load(out, opt="-O1")
+    man = json.loads((out / "manifest.json").read_text())
+    assert model.manifest == man
+    errors = compare(model, urdf, mimic == "coupled", np.random.default_rng(7), trials=3)
+    assert set(errors) >= {"M", "h", "g", "P", "J", "Jdqd", "com"}
+    for key, err in errors.items():
+        assert err <= TOL, f"{case}: {key} differs from Pinocchio by {err:.3g}"
+
+
+def test_mimic_changes_the_model(robots, tmp_path):
+    """Coupled and independent Panda differ by one coordinate: the second finger."""
+    from codegen.urdf_read import read_urdf
+
+    coupled = read_urdf(robots / CASES["panda_coupled"][0])
+    free = read_urdf(robots / CASES["panda_coupled"][0], mimic="independent")
+    assert free.nv == coupled.nv + 1
+    assert [mm.joint for mm in coupled.mimic] == ["panda_finger_joint2"]
+
+
+def test_load_uses_the_cache(robots, tmp_path):
+    from bindings._load import library
+
+    out = tmp_path / "dp"
+    subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(robots / CASES["double_pendulum"][0]),
+                    "--out", str(out)], cwd=ROOT, check=True, capture_output=True)
+    p1, _, built1 = library(out, "-O1")
+    p2, _, built2 = library(out, "-O1")
+    assert p1 == p2 and not built2
+    # a changed C file is a different library
+    c = out / "n_2dof_planar_model.c"
+    c.write_text(c.read_text() + "\n/* changed */\n")
+    p3, _, built3 = library(out, "-O1")
+    assert p3 != p1 and built3
