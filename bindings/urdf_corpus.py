@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import datetime
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -116,7 +117,7 @@ def _row(urdf: Path, base: Path, opt: str, rng) -> dict:
     try:
         pin.buildModelFromUrdf(str(urdf))
     except Exception as exc:  # noqa: BLE001 -- Pinocchio's own refusal is the row's content
-        return {"robot": rel, "skip": f"Pinocchio does not load it: {str(exc).splitlines()[0][:120]}"}
+        return {"robot": rel, "skip": "Pinocchio does not load it: " + str(exc).splitlines()[0].replace(str(urdf), rel)[:160]}
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         res = subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(urdf), "--out", tmp],
@@ -127,9 +128,15 @@ def _row(urdf: Path, base: Path, opt: str, rng) -> dict:
             return {"robot": rel, "refused": msg[0].replace(str(urdf) + ": ", "")[:300]}
         cbytes = sum(p.stat().st_size for p in Path(tmp).glob("*.c"))
         t0 = time.perf_counter()
-        model = Model.load(tmp, opt=opt)
+        try:
+            model = Model.load(tmp, opt=opt)
+        except Exception as exc:  # noqa: BLE001 -- a row of the table, not a crash of the run
+            return {"robot": rel, "refused": f"Model.load: {str(exc).splitlines()[0][:200]}"}
         t_cc = time.perf_counter() - t0
-        err = compare(model, urdf, True, rng)
+        try:
+            err = compare(model, urdf, True, rng)
+        except AssertionError as exc:
+            return {"robot": rel, "refused": f"MISMATCH: {str(exc)[:200]}"}
     return {"robot": rel, "nv": model.nv, "points": len(model.points), "gen": t_gen, "bytes": cbytes,
             "cc": t_cc, "err": err}
 
@@ -145,19 +152,31 @@ def main(argv=None) -> int:
     if base is None:
         print("example-robot-data is not installed", file=sys.stderr)
         return 2
+    # a private cache: every model compiled afresh, so the compile times are real
+    cache = tempfile.mkdtemp(prefix="drm-corpus-")
+    os.environ["DRM_KERNELS_CACHE"] = cache
     rng = np.random.default_rng(0)
     rows = []
-    for urdf in sorted(base.rglob("*.urdf")):
-        if args.only not in str(urdf.relative_to(base)):
-            continue
-        r = _row(urdf, base, args.opt, rng)
-        rows.append(r)
-        print(r, file=sys.stderr, flush=True)
+    files = [u for u in sorted(base.rglob("*.urdf")) if args.only in str(u.relative_to(base))]
+    try:
+        for urdf in files:
+            r = _row(urdf, base, args.opt, rng)
+            rows.append(r)
+            print(r, file=sys.stderr, flush=True)
+            # the table so far, rewritten after every robot: an interrupted run still leaves its rows
+            _write(args, rows, len(files))
+    finally:
+        shutil.rmtree(cache, ignore_errors=True)
+    return 0
+
+
+def _write(args, rows: list, total: int) -> None:
     keys = ("M", "h", "g", "P", "J", "Jdqd", "com")
     out = [
         f"Measured {datetime.date.today().isoformat()} with `python -m bindings.urdf_corpus --out {args.out}"
         f"{' --opt ' + args.opt if args.opt != '-O1' else ''}{' --only ' + args.only if args.only else ''}`"
-        f" (mimic coupled, 3 random q in [-1, 1]^nv; errors max |a - b| / max(max |b|, 1)).",
+        f" (mimic coupled, 3 random q in [-1, 1]^nv; errors max |a - b| / max(max |b|, 1));"
+        f" {len(rows)} of {total} files.",
         "",
         "| robot | nv | points | codegen s | C bytes | compile s (" + args.opt + ") | max error "
         "(M, h, g, P, J, J'q', COM) | note |",
@@ -172,7 +191,6 @@ def main(argv=None) -> int:
         else:
             out.append(f"| {r['robot']} | | | | | | | {r.get('refused') or r.get('skip')} |")
     Path(args.out).write_text("\n".join(out) + "\n")
-    return 0
 
 
 if __name__ == "__main__":
