@@ -21,6 +21,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import shlex
 import subprocess
 import tempfile
@@ -49,8 +50,15 @@ def _compiler() -> list[str]:
     return shlex.split(os.environ.get("CC") or "cc")
 
 
+OPTS = ("-O0", "-O1", "-O2", "-O3", "-Os")
+
+
 def read_manifest(folder: str | os.PathLike) -> tuple[Path, dict]:
+    if not isinstance(folder, (str, os.PathLike)):
+        raise LoadError(f"folder: expected a path, got {folder!r}")
     d = Path(folder)
+    if not d.is_dir():
+        raise LoadError(f"{d}: not a folder (write one with python -m codegen --urdf FILE --out {d})")
     try:
         man = json.loads((d / "manifest.json").read_text())
     except FileNotFoundError:
@@ -64,8 +72,12 @@ def read_manifest(folder: str | os.PathLike) -> tuple[Path, dict]:
 
 def library(folder: str | os.PathLike, opt: str = DEFAULT_OPT) -> tuple[Path, dict, bool]:
     """(path of the compiled library, manifest, whether it was compiled now)."""
+    if opt not in OPTS:
+        raise LoadError(f"opt: expected one of {OPTS}, got {opt!r}")
     d, man = read_manifest(folder)
     m = man["model"]
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", m):
+        raise LoadError(f"{d}/manifest.json: model name {m!r} is not a C identifier")
     files = [d / f"{m}.c", d / f"{m}_model.c", d / f"{m}.h", d / f"{m}_model.h", RUNTIME / "drm_model.h"]
     for f in files:
         if not f.is_file():

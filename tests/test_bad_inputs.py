@@ -405,6 +405,7 @@ def test_every_public_function_is_covered():
     assert public <= covered, f"no bad-input cases for {sorted(public - covered)}"
     methods = {n for n in dir(Model) if not n.startswith("_") and callable(getattr(Model, n))}
     methods -= {"point_index"}  # covered by the point tests below
+    methods -= {"load"}  # bad folders and options: tests/test_urdf_load.py
     assert methods <= covered, f"no bad-input cases for Model.{sorted(methods - covered)}"
 
 

@@ -50,8 +50,17 @@ def test_load_errors(folder, tmp_path):
     from bindings._load import LoadError
 
     _, out = folder
-    with pytest.raises(LoadError, match="no manifest.json"):
+    with pytest.raises(LoadError, match="not a folder"):
         Model.load(tmp_path / "nowhere")
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(LoadError, match="no manifest.json"):
+        Model.load(tmp_path / "empty")
+    for bad in (None, 3, b"arm", ["arm"]):
+        with pytest.raises(LoadError, match="folder"):
+            Model.load(bad)
+    for opt in ("-O9", "-O2 -fplugin=x", "", None):
+        with pytest.raises(LoadError, match="opt"):
+            Model.load(out, opt=opt)
     man = json.loads((out / "manifest.json").read_text())
     man["description_sha256"] = "0" * 64
     (out / "manifest.json").write_text(json.dumps(man))
