@@ -125,7 +125,8 @@ def _row(urdf: Path, base: Path, opt: str, rng) -> dict:
         t_gen = time.perf_counter() - t0
         if res.returncode != 0:
             msg = [ln for ln in res.stderr.splitlines() if "error" in ln] or res.stderr.splitlines()[-1:]
-            return {"robot": rel, "refused": msg[0].replace(str(urdf) + ": ", "")[:300]}
+            msg = msg[0].replace("python -m codegen: error: ", "").replace(str(urdf), rel)
+            return {"robot": rel, "refused": msg[:300]}
         cbytes = sum(p.stat().st_size for p in Path(tmp).glob("*.c"))
         t0 = time.perf_counter()
         try:

@@ -425,8 +425,10 @@ def read_urdf(
         if mimic == "refuse":
             raise rd.err(j.mimic[3], f"joint {jn!r}: a mimic joint (refused: --mimic refuse)")
         src = j.mimic[0]
-        if src not in joints or joints[src].type == "fixed":
-            raise rd.err(j.mimic[3], f"joint {jn!r}: mimics {src!r}, which is not a movable joint")
+        if src not in joints:
+            raise rd.err(j.mimic[3], f"joint {jn!r}: mimics {src!r}, which is not a joint of the file")
+        if joints[src].type == "fixed":
+            raise rd.err(j.mimic[3], f"joint {jn!r}: mimics {src!r}, a fixed joint")
         couplings[jn] = (src, j.mimic[1], j.mimic[2])
     resolved: dict[str, tuple[str, float, float]] = {}
     for jn in couplings:

@@ -242,7 +242,7 @@ def test_mimic_of_a_mimic_composes():
 
 
 def test_mimic_of_a_missing_joint():
-    refused(urdf(*mimic_parts('<mimic joint="nope"/>')), "joint 'j2'", "'nope'")
+    refused(urdf(*mimic_parts('<mimic joint="nope"/>')), "joint 'j2'", "'nope'", "not a joint of the file")
 
 
 # -- singular M and the armature ------------------------------------------------------------------------
@@ -297,3 +297,9 @@ def test_cli_writes_the_folder(tmp_path):
     assert '<mimic joint="j1" multiplier="-2.0" offset="0.1"/>' in (out / "arm_1.urdf").read_text()
     bad = cli("--urdf", str(f), "--point", "tool=b:0.1,0", "--out", str(tmp_path / "o2"))
     assert bad.returncode == 2 and "three numbers" in bad.stderr
+
+
+def test_mimic_of_a_fixed_joint():
+    parts = [link("base"), link("a"), link("f"), link("b"), joint("j1", "base", "a"),
+             joint("weld", "a", "f", type="fixed"), joint("j2", "f", "b", extra='<mimic joint="weld"/>')]
+    refused(urdf(*parts), "joint 'j2'", "'weld', a fixed joint")
