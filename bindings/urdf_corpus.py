@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import datetime
+import json
 import os
 import shutil
 import subprocess
@@ -71,9 +72,10 @@ def compare(model, urdf, mimic: bool, rng, trials: int = 3) -> dict[str, float]:
     frames = []
     for p in model.points:
         name = orig_link.get(p, p)
-        if not pm.existFrame(name):
-            raise AssertionError(f"Pinocchio has no frame {name!r}")
-        frames.append(pm.getFrameId(name))
+        # a link's frame is a BODY frame (a joint may share its name: ANYmal C's LF_HFE)
+        if not pm.existFrame(name, pin.BODY):
+            raise AssertionError(f"Pinocchio has no body frame {name!r}")
+        frames.append(pm.getFrameId(name, pin.BODY))
     if model.manifest.get("armature"):
         pm.armature = np.full(pm.nv, model.manifest["armature"])
     err = {k: 0.0 for k in ("M", "h", "g", "P", "J", "Jdqd", "com")}
@@ -136,8 +138,8 @@ def _row(urdf: Path, base: Path, opt: str, rng) -> dict:
         t_cc = time.perf_counter() - t0
         try:
             err = compare(model, urdf, True, rng)
-        except AssertionError as exc:
-            return {"robot": rel, "refused": f"MISMATCH: {str(exc)[:200]}"}
+        except Exception as exc:  # noqa: BLE001 -- an order mismatch or a Pinocchio error: a row
+            return {"robot": rel, "refused": f"COMPARISON FAILED: {str(exc)[:200]}"}
     return {"robot": rel, "nv": model.nv, "points": len(model.points), "gen": t_gen, "bytes": cbytes,
             "cc": t_cc, "err": err}
 
@@ -148,6 +150,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", required=True, help="markdown file to write")
     ap.add_argument("--opt", default="-O1", help="optimisation flag of the compile (default -O1)")
     ap.add_argument("--only", default="", help="only the URDFs whose path contains this")
+    ap.add_argument("--rows", help="JSON-lines file of finished rows: appended to, and the robots it "
+                    "holds are not run again (resumes an interrupted run)")
     args = ap.parse_args(argv)
     base = robots_dir()
     if base is None:
@@ -159,11 +163,23 @@ def main(argv=None) -> int:
     rng = np.random.default_rng(0)
     rows = []
     files = [u for u in sorted(base.rglob("*.urdf")) if args.only in str(u.relative_to(base))]
+    done = {}
+    if args.rows and Path(args.rows).exists():
+        for line in Path(args.rows).read_text().splitlines():
+            r = json.loads(line)
+            done[r["robot"]] = r
     try:
         for urdf in files:
+            rel = str(urdf.relative_to(base))
+            if rel in done:
+                rows.append(done[rel])
+                continue
             r = _row(urdf, base, args.opt, rng)
             rows.append(r)
             print(r, file=sys.stderr, flush=True)
+            if args.rows:
+                with open(args.rows, "a") as fh:
+                    fh.write(json.dumps(r) + "\n")
             # the table so far, rewritten after every robot: an interrupted run still leaves its rows
             _write(args, rows, len(files))
     finally:
