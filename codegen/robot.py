@@ -251,13 +251,13 @@ class Robot:
         moved: dict[str, set[int]] = {j.name: {i} for i, j in enumerate(self.joints)}
         for mm in self.mimic:
             moved[mm.source] |= moved.pop(mm.joint)
-        out = []
-        for j in self.coordinates:
-            links = [tree.links_by_joint[k] for k in range(len(self.joints))
-                     if any(i in tree.path(self.joints[k].child) for i in moved[j.name])]
-            if all(link.mass == 0 and not np.any(np.asarray(link.inertia)) for link in links):
-                out.append(j.name)
-        return out
+        # a joint's subtree "has inertia" if its child link or any link below it does
+        loaded = [link.mass > 0 or bool(np.any(np.asarray(link.inertia))) for link in tree.links_by_joint]
+        for i in reversed(range(len(self.joints))):  # children come after their parents
+            par = tree.parent_index(i)
+            if par >= 0 and loaded[i]:
+                loaded[par] = True
+        return [j.name for j in self.coordinates if not any(loaded[i] for i in moved[j.name])]
 
     def link(self, name: str) -> Link:
         for link in self.links:
