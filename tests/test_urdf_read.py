@@ -303,3 +303,11 @@ def test_mimic_of_a_fixed_joint():
     parts = [link("base"), link("a"), link("f"), link("b"), joint("j1", "base", "a"),
              joint("weld", "a", "f", type="fixed"), joint("j2", "f", "b", extra='<mimic joint="weld"/>')]
     refused(urdf(*parts), "joint 'j2'", "'weld', a fixed joint")
+
+
+def test_a_coordinate_moving_mass_only_through_its_mimic_is_not_massless():
+    # j1's own link is massless, but the mimic joint on a separate branch moves a mass with it
+    parts = [link("base"), link("ghost", m=0.0, i=0.0), link("heavy"),
+             joint("j1", "base", "ghost"), joint("j2", "base", "heavy", extra='<mimic joint="j1"/>')]
+    assert read_urdf(text=urdf(*parts)).nv == 1
+    refused(urdf(*parts[:-1], joint("j2", "base", "heavy")), "coordinates j1")
