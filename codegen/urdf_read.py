@@ -14,9 +14,11 @@
   default); ``refuse`` raises.
 - Joint order: Pinocchio's, depth-first from the root with the children of a link visited in the
   order of their joint names (urdfdom keeps joints in a name-sorted map).
-- Names: every character outside [A-Za-z0-9_] becomes ``_``; a name that is empty or starts
-  with a digit gets the prefix ``n_``; a name already taken (in its kind: links and points share
-  one namespace, joints another) gets ``_2``, ``_3``, ... The manifest keeps the original names.
+- Names: every run of characters outside [A-Za-z0-9] becomes one ``_``, with none left at either
+  end (CasADi refuses doubled underscores in its function names, and a point's name is part of
+  ``<model>_jac_<point>``); a name that starts with a digit gets the prefix ``n_`` (an empty one
+  becomes ``n``); a name already taken (in its kind: links and points share one namespace, joints
+  another) gets ``_2``, ``_3``, ... The manifest keeps the original names.
 - Axes are normalised; inertias are taken as written wherever Pinocchio takes them (a warning
   names a body whose inertia is physically doubtful, with tolerances relative to its scale).
 - A coordinate that moves no mass and no inertia makes M singular: refused, naming the
@@ -101,14 +103,19 @@ def parse_xml(text: str | bytes, source: str = "<urdf>") -> Node:
 
 
 # -- names --------------------------------------------------------------------------------------
-_BAD = re.compile(r"[^A-Za-z0-9_]")
+_BAD = re.compile(r"[^A-Za-z0-9]+")
+# what a name must look like: a C identifier that CasADi also takes inside its function names
+# (<model>_jac_<point>: a letter first, no leading, trailing or doubled underscore)
+IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9]*(_[A-Za-z0-9]+)*")
 
 
 def c_identifier(name: str) -> str:
-    """The documented rule without collisions: non-[A-Za-z0-9_] -> '_', 'n_' before a leading
-    digit (or for an empty name)."""
-    s = _BAD.sub("_", name)
-    if not s or s[0].isdigit():
+    """The documented rule without collisions: every run of characters outside [A-Za-z0-9] ->
+    one '_', none at either end; 'n_' before a leading digit, 'n' for an empty name."""
+    s = _BAD.sub("_", name).strip("_")
+    if not s:
+        return "n"
+    if s[0].isdigit():
         s = "n_" + s
     return s
 
@@ -451,8 +458,9 @@ def read_urdf(
         joint_ns.add(jn)
     robot_name = rd.root.attrib.get("name", "robot")
     model_name = c_identifier(robot_name) if name is None else name
-    if c_identifier(model_name) != model_name:
-        raise UrdfError(f"name: {model_name!r} is not a C identifier ([A-Za-z_][A-Za-z0-9_]*)")
+    if not IDENTIFIER.fullmatch(model_name):
+        raise UrdfError(f"name: {model_name!r} is not a letter followed by letters, digits and single "
+                        "underscores (none at the end)")
     L, J = link_ns.map, joint_ns.map
 
     # mass properties of the moving bodies
@@ -509,8 +517,9 @@ def read_urdf(
             raise UrdfError(f"point {pname!r}: link {plink!r} is not in the URDF")
         if body[plink] == root:
             raise UrdfError(f"point {pname!r}: link {plink!r} is fixed to the world (its Jacobian is zero)")
-        if c_identifier(pname) != pname:
-            raise UrdfError(f"point {pname!r}: not a C identifier ([A-Za-z_][A-Za-z0-9_]*)")
+        if not IDENTIFIER.fullmatch(pname):
+            raise UrdfError(f"point {pname!r}: not a letter followed by letters, digits and single "
+                            "underscores (none at the end)")
         if pname in link_ns.taken:
             raise UrdfError(f"point {pname!r}: the name is taken by a link's point")
         link_ns.taken.add(pname)

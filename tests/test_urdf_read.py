@@ -117,7 +117,17 @@ def test_no_movable_joint():
 def test_identifier_rule():
     assert c_identifier("shoulder-pan.joint") == "shoulder_pan_joint"
     assert c_identifier("2dof_planar") == "n_2dof_planar"
-    assert c_identifier("") == "n_"
+    assert c_identifier("") == "n" and c_identifier("--") == "n"
+    # CasADi takes no doubled, leading or trailing underscore inside <model>_jac_<point>
+    assert c_identifier("_flying_arm_2__link_") == "flying_arm_2_link"
+
+
+def test_names_casadi_refused_are_generated(tmp_path):
+    parts = [link("base"), link("arm__link_"), joint("j__1", "base", "arm__link_")]
+    r = read_urdf(text=urdf(*parts, name="my__robot_"))
+    assert (r.name, r.points[0].name, r.joints[0].name) == ("my_robot", "arm_link", "j_1")
+    emit.generate(r, tmp_path, flat=True)  # CasADi would refuse a doubled underscore here
+    assert (tmp_path / "my_robot_model.c").exists()
 
 
 def test_names_collision_free_and_kept():
@@ -133,8 +143,9 @@ def test_names_collision_free_and_kept():
 
 
 def test_bad_model_name():
-    with pytest.raises(UrdfError, match="C identifier"):
-        read_urdf(text=urdf(*chain()), name="my-robot")
+    for bad in ("my-robot", "my__robot", "robot_", "_robot", "2dof"):
+        with pytest.raises(UrdfError, match="single underscores"):
+            read_urdf(text=urdf(*chain()), name=bad)
 
 
 # -- joint order: Pinocchio's, not the file's ----------------------------------------------------
