@@ -69,3 +69,24 @@ def test_load_errors(folder, tmp_path):
     (out / "arm_model.c").write_text("this is not C\n")
     with pytest.raises(LoadError, match="compiling failed"):
         Model.load(out, opt="-O0")
+
+
+def test_loaded_model_runs_the_measures(tmp_path, monkeypatch):
+    """drm_reconfiguration_map (C) on an external table gives what the Python measures give."""
+    from bindings import Model, drm
+    from test_urdf_read import chain
+
+    monkeypatch.setenv("DRM_KERNELS_CACHE", str(tmp_path / "cache"))
+    f = tmp_path / "two.urdf"
+    f.write_text(urdf(*chain(), name="two").replace('axis xyz="0 0 1"/></joint>\n</robot>',
+                                                    'axis xyz="0 1 0"/></joint>\n</robot>'))
+    out = tmp_path / "two"
+    subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(f), "--point", "tip=b:0.3,0,0", "--out", str(out)],
+                   cwd=ROOT, check=True, capture_output=True)
+    m = Model.load(out, opt="-O0")
+    Q = np.array([[0.3, 0.5], [-0.2, 1.1]])
+    r = m.reconfiguration_map(Q, "b", "tip", "xz", "xz")
+    assert np.all(r["drmm"] > 0)  # a real value, not 0 = 0
+    for q, got in zip(Q, r["drmm"]):
+        e = drm(m.mass_matrix(q), m.jacobian(q, "b", "xz"), m.jacobian(q, "tip", "xz"))
+        assert got == pytest.approx(e.measure, rel=1e-12)
