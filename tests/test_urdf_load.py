@@ -77,16 +77,18 @@ def test_loaded_model_runs_the_measures(tmp_path, monkeypatch):
     from test_urdf_read import chain
 
     monkeypatch.setenv("DRM_KERNELS_CACHE", str(tmp_path / "cache"))
-    f = tmp_path / "two.urdf"
-    f.write_text(urdf(*chain(), name="two").replace('axis xyz="0 0 1"/></joint>\n</robot>',
-                                                    'axis xyz="0 1 0"/></joint>\n</robot>'))
-    out = tmp_path / "two"
-    subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(f), "--point", "tip=b:0.3,0,0", "--out", str(out)],
+    f = tmp_path / "three.urdf"
+    from test_urdf_read import joint, link
+
+    parts = chain() + [link("c"), joint("j3", "b", "c")]
+    f.write_text(urdf(*parts, name="three").replace('axis xyz="0 0 1"', 'axis xyz="0 1 0"'))
+    out = tmp_path / "three"
+    subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(f), "--point", "tip=c:0.3,0,0", "--out", str(out)],
                    cwd=ROOT, check=True, capture_output=True)
     m = Model.load(out, opt="-O0")
-    Q = np.array([[0.3, 0.5], [-0.2, 1.1]])
-    r = m.reconfiguration_map(Q, "b", "tip", "xz", "xz")
+    Q = np.array([[0.3, 0.5, -0.4], [-0.2, 1.1, 0.7]])
+    r = m.reconfiguration_map(Q, "b", "tip", "xz", "x")
     assert np.all(r["drmm"] > 0)  # a real value, not 0 = 0
     for q, got in zip(Q, r["drmm"]):
-        e = drm(m.mass_matrix(q), m.jacobian(q, "b", "xz"), m.jacobian(q, "tip", "xz"))
+        e = drm(m.mass_matrix(q), m.jacobian(q, "b", "xz"), m.jacobian(q, "tip", "x"))
         assert got == pytest.approx(e.measure, rel=1e-12)
