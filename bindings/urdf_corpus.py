@@ -150,6 +150,8 @@ def main(argv=None) -> int:
     ap.add_argument("--out", required=True, help="markdown file to write")
     ap.add_argument("--opt", default="-O1", help="optimisation flag of the compile (default -O1)")
     ap.add_argument("--only", default="", help="only the URDFs whose path contains this")
+    ap.add_argument("--skip", action="append", default=[], metavar="SUBSTRING",
+                    help="do not run the URDFs whose path contains this (repeatable): a row says so")
     ap.add_argument("--rows", help="JSON-lines file of finished rows: appended to, and the robots it "
                     "holds are not run again (resumes an interrupted run)")
     args = ap.parse_args(argv)
@@ -174,6 +176,9 @@ def main(argv=None) -> int:
             if rel in done:
                 rows.append(done[rel])
                 continue
+            if any(k in rel for k in args.skip):
+                rows.append({"robot": rel, "skip": "not run (--skip)"})
+                continue
             r = _row(urdf, base, args.opt, rng)
             rows.append(r)
             print(r, file=sys.stderr, flush=True)
@@ -182,6 +187,7 @@ def main(argv=None) -> int:
                     fh.write(json.dumps(r) + "\n")
             # the table so far, rewritten after every robot: an interrupted run still leaves its rows
             _write(args, rows, len(files))
+        _write(args, rows, len(files))
     finally:
         shutil.rmtree(cache, ignore_errors=True)
     return 0
@@ -191,9 +197,10 @@ def _write(args, rows: list, total: int) -> None:
     keys = ("M", "h", "g", "P", "J", "Jdqd", "com")
     out = [
         f"Measured {datetime.date.today().isoformat()} with `python -m bindings.urdf_corpus --out {args.out}"
-        f"{' --opt ' + args.opt if args.opt != '-O1' else ''}{' --only ' + args.only if args.only else ''}`"
+        f"{' --opt ' + args.opt if args.opt != '-O1' else ''}{' --only ' + args.only if args.only else ''}"
+        f"{''.join(' --skip ' + k for k in args.skip)}{' --rows ' + Path(args.rows).name if args.rows else ''}`"
         f" (mimic coupled, 3 random q in [-1, 1]^nv; errors max |a - b| / max(max |b|, 1));"
-        f" {len(rows)} of {total} files.",
+        f" {sum(r.get('skip') != 'not run (--skip)' for r in rows)} of {total} files run.",
         "",
         "| robot | nv | points | codegen s | C bytes | compile s (" + args.opt + ") | max error "
         "(M, h, g, P, J, J'q', COM) | note |",
