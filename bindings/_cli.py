@@ -169,3 +169,23 @@ def write_error(prog: str, folder: Path, exc: OSError) -> int:
     where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
     return fail(prog, f"cannot write {folder}: {what}{where}; nothing written there "
                       "(the previous contents, if any, are intact)")
+
+
+def run_failure(prog: str, exc: BaseException, folder: Path, started, done=(), label: str = "") -> int:
+    """The one line and exit status for an exception that ended a run writing ``folder`` (begun at
+    ``started``, bindings._io.mark(); ``done``: folders the run completed before): Ctrl-C 130, the
+    folder changed under the run or an unwritable output 2, any other ValueError 2 (its message,
+    after ``label``), a C status (DrmError) 2. Anything else is re-raised: it is a bug, not a
+    user's error."""
+    from . import _io
+    from .api import DrmError
+    if isinstance(exc, KeyboardInterrupt):
+        return interrupted(prog, [folder], list(done) + ([folder] if _io.committed(folder, started) else []))
+    if isinstance(exc, _io.OutputError):
+        return fail(prog, f"argument --out: {exc}")
+    if isinstance(exc, OSError):
+        return write_error(prog, folder, exc)
+    if isinstance(exc, (ValueError, DrmError)):
+        return fail(prog, f"{label}{exc}")
+    raise exc
+

@@ -47,19 +47,6 @@ def save_figure(fig, path, **kwargs) -> Path:
     return _atomic(path, lambda fh: fig.savefig(fh, format=Path(path).suffix.lstrip("."), **kwargs))
 
 
-def check_writable(folder) -> Path:
-    """Create ``folder`` if need be and prove a file can be written there (before any long
-    computation): OSError, with the reason, if not."""
-    folder = Path(folder)
-    if folder.exists() and not folder.is_dir():
-        raise NotADirectoryError(f"{folder} exists and is not a folder")
-    folder.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".write-test.", dir=folder)
-    os.close(fd)
-    os.unlink(tmp)
-    return folder
-
-
 # -- one run, one folder ------------------------------------------------------------------------------
 # A run writes its whole output folder into a temporary sibling (``.NAME.tmp-<pid>-<random>``) and
 # renames it into place when complete: the old folder is renamed aside, the new one in, the old one

@@ -47,6 +47,11 @@ SWAP_RULES = {v: k for k, v in _enum("drm_walker_swap_rule", "DRM_WALKER_SWAP_")
 TARGETS = {v: k for k, v in _enum("drm_walker_target", "DRM_WALKER_TARGET_").items()}
 FAULTS = {v: k for k, v in _enum("drm_walker_fault", "DRM_WALKER_FAULT_").items()}
 MAX_STEPS = 100_000
+# the ranges run() checks (the CLI refuses anything else before it starts)
+MAX_GAIN = 1e6
+MAX_TIME = 1e6
+INITIAL_RANGE = (-math.pi, math.pi)  # initial_posture's crouch, hip_f, knee_f [rad]
+LEAN_RATE_RANGE = (-10.0, 10.0)
 MAX_RECORDS = 200_000  # control periods kept in memory at most: beyond, every other one is dropped
 
 # parameter -> (kind, lower, upper, lower open, upper open): the checks drm_walker_init makes, said
@@ -170,7 +175,7 @@ def initial_posture(crouch: float = 0.21, hip_f: float = -0.20, knee_f: float = 
     q = np.zeros(NV)
     for name, v in (("crouch", crouch), ("hip_f", hip_f), ("knee_f", knee_f)):
         x = _number(name, v)
-        _in_range(name, x, -math.pi, math.pi, False, False)
+        _in_range(name, x, *INITIAL_RANGE, False, False)
     q[IDX["q2"]], q[IDX["q3"]], q[IDX["q4"]] = -crouch, 2 * crouch, crouch
     q[IDX["q5"]], q[IDX["q6"]] = hip_f, knee_f
     return q
@@ -561,7 +566,7 @@ def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None
     at -lean_rate (the body leaning forward about it), step until ``steps`` swaps, a fall or
     ``max_time``; returns {"summary": ..., "trajectory": ...} (docs/walker.md, "Outputs")."""
     g = _number("gain", gain)
-    _in_range("gain", g, 0.0, 1e6, False, False)
+    _in_range("gain", g, 0.0, MAX_GAIN, False, False)
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or not 1 <= steps <= MAX_STEPS:
         raise ValueError(f"steps: expected an integer in [1, {MAX_STEPS}], got {steps!r}")
     for name, v in (("record_every", record_every), ("max_records", max_records)):
@@ -570,13 +575,13 @@ def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None
     if isinstance(drmsi_every, bool) or not isinstance(drmsi_every, (int, np.integer)) or drmsi_every < 0:
         raise ValueError(f"drmsi_every: expected an integer >= 0, got {drmsi_every!r}")
     lr = _number("lean_rate", lean_rate)
-    _in_range("lean_rate", lr, -10.0, 10.0, False, False)
+    _in_range("lean_rate", lr, *LEAN_RATE_RANGE, False, False)
     kp = params.pop("kp", None) or [20.0, 290.0, g]
     w = Walker(kp=kp, **params)
     if max_time is None:
         max_time = 3.0 * steps + 5.0
     mt = _number("max_time", max_time)
-    _in_range("max_time", mt, 0.0, 1e6, True, False)
+    _in_range("max_time", mt, 0.0, MAX_TIME, True, False)
     q0 = initial_posture(crouch, hip_f, knee_f)
     qd0 = np.zeros(NV)
     qd0[IDX["q2"]] = -lr
@@ -767,11 +772,6 @@ def _print_summary(s: dict) -> None:
         print("no fall")
 
 
-# the ranges walk.run checks (the CLI refuses anything else before it starts)
-MAX_GAIN = 1e6
-MAX_TIME = 1e6
-INITIAL_RANGE = (-math.pi, math.pi)  # initial_posture's crouch, hip_f, knee_f [rad]
-LEAN_RATE_RANGE = (-10.0, 10.0)
 
 
 def _param_type(name: str):
@@ -889,14 +889,8 @@ def main(argv=None) -> int:
                   kp=[a.kx, a.ky, a.gain], drmsi_every=a.drmsi_every, record_every=a.record_every, **init, **params)
         s = res["summary"]
         written = write_run(a.out, res, figures=not a.no_figures, progress=not a.no_progress)
-    except KeyboardInterrupt:
-        return _cli.interrupted(prog, [a.out], [a.out] if _io.committed(a.out, started) else [])
-    except _io.OutputError as exc:  # the folder changed under the run
-        return _cli.fail(prog, f"argument --out: {exc}")
-    except OSError as exc:
-        return _cli.write_error(prog, a.out, exc)
-    except (DrmError, ValueError) as exc:
-        return _cli.fail(prog, str(exc))
+    except (KeyboardInterrupt, ValueError, OSError, DrmError) as exc:
+        return _cli.run_failure(prog, exc, a.out, started)
     _print_summary(s)
     print(f"wrote {len(written)} files under {a.out}")
     return 0 if s["invariants"]["all_ok"] else _cli.EXIT_INVARIANT

@@ -346,14 +346,8 @@ def main(argv=None) -> int:
         meta = {"trials": a.trials, "refine": a.refine, "seed": a.seed, "duration": a.duration, "gains": a.gains,
                 "start": str(a.start) if a.start else None, "wall_s": time.perf_counter() - t0}
         files = write(a.out, rows, meta)
-    except KeyboardInterrupt:
-        return _cli.interrupted(PROG, [a.out], [a.out] if _io.committed(a.out, started) else [])
-    except _io.OutputError as exc:  # the folder changed under the run
-        return _cli.fail(PROG, f"argument --out: {exc}")
-    except OSError as exc:
-        return _cli.write_error(PROG, a.out, exc)
-    except ValueError as exc:
-        return _cli.fail(PROG, str(exc))
+    except (KeyboardInterrupt, ValueError, OSError) as exc:
+        return _cli.run_failure(PROG, exc, a.out, started)
     best = sorted(rows, key=lambda r: -r["score"])[0]
     print(f"best: trial {best['trial']} ({best['stage']}): walked at every gain {best['walked']}, "
           f"steps {best.get('steps_per_gain')}, distance {best.get('distance_per_gain')} m")

@@ -72,16 +72,8 @@ def main(argv=None) -> int:
     for name in names:
         try:
             res = studies[name].run(args.out, args)
-        except KeyboardInterrupt:
-            if _io.committed(folders[name], started):
-                done.append(folders[name])
-            return _cli.interrupted(PROG, [folders[name]], done)
-        except _io.OutputError as exc:  # the folder changed while the study ran
-            return _cli.fail(PROG, f"argument --out: {exc}")
-        except OSError as exc:
-            return _cli.write_error(PROG, folders[name], exc)
-        except ValueError as exc:
-            return _cli.fail(PROG, f"{name}: {exc}")
+        except (KeyboardInterrupt, ValueError, OSError) as exc:
+            return _cli.run_failure(PROG, exc, folders[name], started, done, label=f"{name}: ")
         done.append(folders[name])
         # a simulation whose physical invariants fail is no result: say so, exit 3 (as bindings.walk)
         if isinstance(res, dict) and res.get("invariants_all_ok") is False:
