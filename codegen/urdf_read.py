@@ -139,16 +139,19 @@ class Namespace:
 
 # -- small geometry -----------------------------------------------------------------------------
 def matrix_to_rpy(R: np.ndarray) -> tuple[float, float, float]:
-    """URDF rpy (R = Rz(y) Ry(p) Rx(r)) of a rotation matrix."""
+    """URDF rpy (R = Rz(y) Ry(p) Rx(r)) of a rotation matrix, accurate near gimbal lock.
+
+    y comes from the first column (however few digits it has near the lock, p = +-pi/2, its error
+    is multiplied there by cos p), and r from the second row of Rz(y)^T R = Ry(p) Rx(r), which is
+    (0, cos r, -sin r) whatever p: so rpy_matrix(matrix_to_rpy(R)) reproduces R to rounding for
+    every p. The textbook atan2 of the third row's two entries loses digits as cos p -> 0 (Tiago's
+    composed joint origins broke the reader's 1e-12 round trip that way; tests/test_urdf_rpy.py)."""
     sp = -R[2, 0]
     cp = math.hypot(R[0, 0], R[1, 0])
     p = math.atan2(sp, cp)
-    if cp > 1e-9:
-        r = math.atan2(R[2, 1], R[2, 2])
-        y = math.atan2(R[1, 0], R[0, 0])
-    else:  # gimbal lock: only r -/+ y is defined; take y = 0
-        y = 0.0
-        r = math.atan2(-R[1, 2], R[1, 1])
+    y = math.atan2(R[1, 0], R[0, 0])  # at the lock itself atan2(0, 0) = 0: any y is right there
+    cy, sy = math.cos(y), math.sin(y)
+    r = math.atan2(sy * R[0, 2] - cy * R[1, 2], cy * R[1, 1] - sy * R[0, 1])
     return (r, p, y)
 
 
