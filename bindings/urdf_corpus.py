@@ -1,6 +1,6 @@
 """The URDF corpus oracle: generated kernels against Pinocchio on the original URDF files.
 
-``python -m bindings.urdf_corpus --out docs/robots.md [--opt -O1] [--only SUBSTRING]``: for every
+``python -m bindings.urdf_corpus --out docs/robots.md [--opt=-O1] [--only SUBSTRING] [--jobs N] [--check]``: for every
 URDF of example-robot-data that Pinocchio loads, ``python -m codegen --urdf FILE --out TMP``,
 ``Model.load(TMP)``, and the largest relative error (max |a - b| / max(max |b|, 1)) of M, h, g,
 the points' positions, J (LOCAL_WORLD_ALIGNED), J'q' and the COM at random q, written as a
@@ -8,12 +8,20 @@ markdown table with the refusal message of the files the reader refuses.
 
 Conventions of the comparison: Pinocchio's fixed-base model (``buildModelFromUrdf(path,
 mimic=...)``); a continuous joint's angle q maps to Pinocchio's (cos q, sin q); coupled mimic joints
-compare with ``mimic=True``, independent ones with ``mimic=False``; every point is the origin of a
-link frame, compared with Pinocchio's frame of the same original name.
+compare with ``mimic=True``, or, where Pinocchio refuses that, with ``mimic=False`` through the
+manifest's couplings (``compare``); independent ones with ``mimic=False``; every point is the
+origin of a link frame, compared with Pinocchio's frame of the same original name. Each file is one
+row with codegen's defaults, plus the rows of ``VARIANTS`` (the same file with other options);
+each row's random q are seeded by the row itself, so ``--jobs`` changes nothing but the time.
+
+``--check`` (what .ci/run uses) exits with status 1 if any row fails: an error above ``TOL``, a
+comparison that cannot be made, a compile that fails, or codegen stopping any other way than by a
+clear refusal (exit status 2, one line naming the element: an intended refusal, listed as such).
 """
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
 import datetime
 import json
 import os
@@ -22,6 +30,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -52,7 +61,16 @@ def _rel(a, b) -> float:
 def compare(model, urdf, mimic: bool, rng, trials: int = 3) -> dict[str, float]:
     """Largest relative errors of ``model`` (bindings.Model loaded from ``urdf``'s folder) against
     Pinocchio on ``urdf``: keys M, h, g, P, J, Jdqd, com. Raises AssertionError if the joint
-    order differs from Pinocchio's."""
+    order differs from Pinocchio's.
+
+    ``mimic`` is how Pinocchio reads the file: True, ``buildModelFromUrdf(path, mimic=True)``, the
+    oracle of coupled mimic joints (same coordinates as ours); False, Pinocchio's default, where a
+    mimic joint is a coordinate of its own. A model with coupled mimic joints compared with
+    ``mimic=False`` is compared through the couplings the manifest states: Pinocchio's tree at
+    q_tree = T q + c, v_tree = T qd, and M = T' M_tree T, h = T' h_tree, g = T' g_tree, J = J_tree T
+    (J'q' and the COM unprojected). That is the oracle where Pinocchio 4.1's ``mimic=True``
+    refuses a file (``talos_full_v2``: a finger mimics a sibling joint that comes later in its
+    depth-first order)."""
     import pinocchio as pin
 
     pm = pin.buildModelFromUrdf(str(urdf), mimic=mimic)
@@ -60,15 +78,30 @@ def compare(model, urdf, mimic: bool, rng, trials: int = 3) -> dict[str, float]:
     notes = model.manifest["notes"]["urdf"]
     orig_joint = {v: k for k, v in notes["names"]["joints"].items()}
     orig_link = {v: k for k, v in notes["names"]["links"].items()}
-    coords = []
+    ours = {orig_joint[n]: i for i, n in enumerate(model.joint_names)}
+    couplings = {orig_joint[c["joint"]]: (orig_joint[c["source"]], c["multiplier"], c["offset"])
+                 for c in model.manifest.get("mimic", [])}
+    # Pinocchio's coordinates, each an affine function of ours: row iv of T and c
+    T = np.zeros((pm.nv, model.nv))
+    c = np.zeros(pm.nv)
+    joints, order = [], []
     for j in range(1, pm.njoints):
         jm = pm.joints[j]
         if jm.nv == 0:  # a mimic joint (mimic=True): no coordinate of its own
             continue
-        coords.append((pm.names[j], jm.idx_q, jm.nq, jm.idx_v))
-    ours = [orig_joint[n] for n in model.joint_names]
-    if [c[0] for c in coords] != ours or [c[3] for c in coords] != list(range(model.nv)) or pm.nv != model.nv:
-        raise AssertionError(f"joint order differs from Pinocchio's: {ours} vs {[c[0] for c in coords]}")
+        name = pm.names[j]
+        if name in ours:
+            T[jm.idx_v, ours[name]] = 1.0
+            order.append(name)
+        elif name in couplings:
+            src, mult, off = couplings[name]
+            T[jm.idx_v, ours[src]], c[jm.idx_v] = mult, off
+        else:
+            raise AssertionError(f"Pinocchio's joint {name!r} is neither a coordinate nor a coupled mimic joint")
+        joints.append((jm.idx_q, jm.nq, jm.idx_v))
+    if order != [orig_joint[n] for n in model.joint_names]:
+        raise AssertionError(f"joint order differs from Pinocchio's: {[orig_joint[n] for n in model.joint_names]} "
+                             f"vs {order}")
     frames = []
     for p in model.points:
         name = orig_link.get(p, p)
@@ -76,26 +109,33 @@ def compare(model, urdf, mimic: bool, rng, trials: int = 3) -> dict[str, float]:
         if not pm.existFrame(name, pin.BODY):
             raise AssertionError(f"Pinocchio has no body frame {name!r}")
         frames.append(pm.getFrameId(name, pin.BODY))
-    if model.manifest.get("armature"):
-        pm.armature = np.full(pm.nv, model.manifest["armature"])
+    # our armature is on our coordinates: Pinocchio's where the coordinates are the same, else
+    # added after the projection
+    armature = model.manifest.get("armature", 0.0)
+    arm = 0.0
+    if pm.nv == model.nv:
+        pm.armature = np.full(pm.nv, armature)
+    else:
+        arm = armature * np.eye(model.nv)
     err = {k: 0.0 for k in ("M", "h", "g", "P", "J", "Jdqd", "com")}
     for _ in range(trials):
         q = rng.uniform(-1.0, 1.0, model.nv)
         qd = rng.uniform(-1.0, 1.0, model.nv)
+        qt, vt = T @ q + c, T @ qd
         qp = np.zeros(pm.nq)
-        for _, iq, nq, iv in coords:
+        for iq, nq, iv in joints:
             if nq == 2:  # continuous: (cos, sin)
-                qp[iq], qp[iq + 1] = np.cos(q[iv]), np.sin(q[iv])
+                qp[iq], qp[iq + 1] = np.cos(qt[iv]), np.sin(qt[iv])
             else:
-                qp[iq] = q[iv]
+                qp[iq] = qt[iv]
         Mp = pin.crba(pm, pd, qp)
         Mp = np.triu(Mp) + np.triu(Mp, 1).T
         gp = pin.computeGeneralizedGravity(pm, pd, qp)
-        hp = pin.rnea(pm, pd, qp, qd, np.zeros(pm.nv)) - gp
-        err["M"] = max(err["M"], _rel(model.mass_matrix(q), Mp))
-        err["h"] = max(err["h"], _rel(model.bias(q, qd), hp))
-        err["g"] = max(err["g"], _rel(model.gravity(q), gp))
-        pin.forwardKinematics(pm, pd, qp, qd, np.zeros(pm.nv))
+        hp = pin.rnea(pm, pd, qp, vt, np.zeros(pm.nv)) - gp
+        err["M"] = max(err["M"], _rel(model.mass_matrix(q), T.T @ Mp @ T + arm))
+        err["h"] = max(err["h"], _rel(model.bias(q, qd), T.T @ hp))
+        err["g"] = max(err["g"], _rel(model.gravity(q), T.T @ gp))
+        pin.forwardKinematics(pm, pd, qp, vt, np.zeros(pm.nv))
         pin.updateFramePlacements(pm, pd)
         P = model.point_positions(q)
         Js = model.jacobians(q) if model.points else []
@@ -104,105 +144,181 @@ def compare(model, urdf, mimic: bool, rng, trials: int = 3) -> dict[str, float]:
             a = pin.getFrameClassicalAcceleration(pm, pd, fid, pin.LOCAL_WORLD_ALIGNED)
             err["Jdqd"] = max(err["Jdqd"], _rel(model.jacobian_dot_qdot(q, qd, i), np.r_[a.linear, a.angular]))
         for i, fid in enumerate(frames):
-            Jp = pin.computeFrameJacobian(pm, pd, qp, fid, pin.LOCAL_WORLD_ALIGNED)
+            Jp = pin.computeFrameJacobian(pm, pd, qp, fid, pin.LOCAL_WORLD_ALIGNED) @ T
             err["J"] = max(err["J"], _rel(model.jacobian(q, i), Jp), _rel(Js[i], Jp))
         err["com"] = max(err["com"], _rel(model.com(q), pin.centerOfMass(pm, pd, qp)))
     return err
 
 
-def _row(urdf: Path, base: Path, opt: str, rng) -> dict:
+# extra rows: a file read with options other than the defaults (each list is codegen's options)
+VARIANTS = {
+    # M is singular without an armature (the hands' coordinates move nothing): refused by default,
+    # compared with one
+    "romeo_description/urdf/romeo.urdf": [["--armature", "1e-6"]],
+    "romeo_description/urdf/romeo_laas_small.urdf": [["--armature", "1e-6"]],
+}
+TOL = 1e-9  # the issue's bound on max |a - b| / max(max |b|, 1)
+# row outcomes: "err" (compared), "refused" (codegen's own clear refusal, exit status 2: intended),
+# "skip" (not run, or a file Pinocchio does not load), "failed" (anything else: a defect)
+
+
+def _seed(key: str) -> int:
+    """A row's random q depend on the row alone, not on the order rows run in."""
+    return zlib.crc32(key.encode())
+
+
+def _row(urdf: Path, base: Path, opts: list, opt: str) -> dict:
     import pinocchio as pin
 
     from bindings import Model
 
     rel = str(urdf.relative_to(base))
+    key = " ".join([rel, *opts])
     try:
         pin.buildModelFromUrdf(str(urdf))
     except Exception as exc:  # noqa: BLE001 -- Pinocchio's own refusal is the row's content
-        return {"robot": rel, "skip": "Pinocchio does not load it: " + str(exc).splitlines()[0].replace(str(urdf), rel)[:160]}
+        return {"robot": key, "skip": "Pinocchio does not load it: " + str(exc).splitlines()[0].replace(str(urdf), rel)[:160]}
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        res = subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(urdf), "--out", tmp],
+        res = subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(urdf), *opts, "--out", tmp],
                              cwd=ROOT, capture_output=True, text=True)
         t_gen = time.perf_counter() - t0
         if res.returncode != 0:
-            msg = [ln for ln in res.stderr.splitlines() if "error" in ln] or res.stderr.splitlines()[-1:]
-            msg = msg[0].replace("python -m codegen: error: ", "").replace(str(urdf), rel)
-            return {"robot": rel, "refused": msg[:300]}
+            lines = res.stderr.strip().splitlines() or ["(no message)"]
+            msg = next((ln for ln in lines if "error" in ln), lines[-1])
+            msg = msg.replace("python -m codegen: error: ", "").replace(str(urdf), rel)[:300]
+            if res.returncode == 2:  # the reader's refusal: one line naming the element
+                return {"robot": key, "refused": msg}
+            return {"robot": key, "failed": f"codegen exit status {res.returncode}: {lines[-1][:300]}"}
         cbytes = sum(p.stat().st_size for p in Path(tmp).glob("*.c"))
         t0 = time.perf_counter()
         try:
             model = Model.load(tmp, opt=opt)
         except Exception as exc:  # noqa: BLE001 -- a row of the table, not a crash of the run
-            return {"robot": rel, "refused": f"Model.load: {str(exc).splitlines()[0][:200]}"}
+            return {"robot": key, "failed": f"Model.load: {str(exc).splitlines()[0][:200]}"}
         t_cc = time.perf_counter() - t0
+        rng = np.random.default_rng(_seed(key))
+        note = ""
+        coupled = bool(model.manifest.get("mimic"))
         try:
-            err = compare(model, urdf, True, rng)
+            pin.buildModelFromUrdf(str(urdf), mimic=coupled)
+            pin_mimic = coupled
+        except Exception as exc:  # noqa: BLE001 -- Pinocchio's mimic=True refusal: project instead
+            pin_mimic = False
+            note = ("Pinocchio's mimic=True refuses the file (" + str(exc).splitlines()[0][:80] +
+                    "): compared with mimic=False through the couplings")
+        try:
+            err = compare(model, urdf, pin_mimic, rng)
         except Exception as exc:  # noqa: BLE001 -- an order mismatch or a Pinocchio error: a row
-            return {"robot": rel, "refused": f"COMPARISON FAILED: {str(exc)[:200]}"}
-    return {"robot": rel, "nv": model.nv, "points": len(model.points), "gen": t_gen, "bytes": cbytes,
-            "cc": t_cc, "err": err}
+            return {"robot": key, "failed": f"comparison: {str(exc)[:200]}"}
+    return {"robot": key, "nv": model.nv, "points": len(model.points), "gen": t_gen, "bytes": cbytes,
+            "cc": t_cc, "err": err, "note": note}
+
+
+def _bad(r: dict, tol: float) -> str:
+    """Why a row fails the check, or ''."""
+    if "failed" in r:
+        return r["failed"]
+    if "err" in r and max(r["err"].values()) > tol:
+        return f"max error {max(r['err'].values()):.3g} > {tol:g}"
+    return ""
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m bindings.urdf_corpus", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", required=True, help="markdown file to write")
-    ap.add_argument("--opt", default="-O1", help="optimisation flag of the compile (default -O1)")
+    ap.add_argument("--opt", default="-O1", choices=("-O0", "-O1", "-O2", "-O3", "-Os"),
+                    help="optimisation flag of the compile (default -O1)")
     ap.add_argument("--only", default="", help="only the URDFs whose path contains this")
     ap.add_argument("--skip", action="append", default=[], metavar="SUBSTRING",
                     help="do not run the URDFs whose path contains this (repeatable): a row says so")
     ap.add_argument("--rows", help="JSON-lines file of finished rows: appended to, and the robots it "
                     "holds are not run again (resumes an interrupted run)")
+    ap.add_argument("--jobs", type=int, default=1, help="rows run at once, each in its own process (default 1)")
+    ap.add_argument("--check", action="store_true",
+                    help=f"exit status 1 if a row fails: an error above {TOL:g}, or anything but a "
+                    "clear refusal by the reader (the CI's use)")
     args = ap.parse_args(argv)
+    if args.jobs < 1:
+        ap.error(f"argument --jobs: must be >= 1, got {args.jobs}")
     base = robots_dir()
     if base is None:
-        print("example-robot-data is not installed", file=sys.stderr)
+        print("python -m bindings.urdf_corpus: error: example-robot-data is not installed "
+              "(pip install example-robot-data)", file=sys.stderr)
         return 2
     # a private cache: every model compiled afresh, so the compile times are real
     cache = tempfile.mkdtemp(prefix="drm-corpus-")
     os.environ["DRM_KERNELS_CACHE"] = cache
-    rng = np.random.default_rng(0)
-    rows = []
     files = [u for u in sorted(base.rglob("*.urdf")) if args.only in str(u.relative_to(base))]
+    todo = []  # (key, urdf, options)
+    for u in files:
+        rel = str(u.relative_to(base))
+        for opts in [[], *VARIANTS.get(rel, [])]:
+            todo.append((" ".join([rel, *opts]), u, opts))
     done = {}
     if args.rows and Path(args.rows).exists():
         for line in Path(args.rows).read_text().splitlines():
             r = json.loads(line)
             done[r["robot"]] = r
+    rows = {}
+    for key, _, _ in todo:
+        if key in done:
+            rows[key] = done[key]
+        elif any(k in key for k in args.skip):
+            rows[key] = {"robot": key, "skip": "not run (--skip)"}
+    run = [t for t in todo if t[0] not in rows]
+    t_start = time.perf_counter()
     try:
-        for urdf in files:
-            rel = str(urdf.relative_to(base))
-            if rel in done:
-                rows.append(done[rel])
-                continue
-            if any(k in rel for k in args.skip):
-                rows.append({"robot": rel, "skip": "not run (--skip)"})
-                continue
-            r = _row(urdf, base, args.opt, rng)
-            rows.append(r)
-            print(r, file=sys.stderr, flush=True)
-            if args.rows:
-                with open(args.rows, "a") as fh:
-                    fh.write(json.dumps(r) + "\n")
-            # the table so far, rewritten after every robot: an interrupted run still leaves its rows
-            _write(args, rows, len(files))
-        _write(args, rows, len(files))
+        with concurrent.futures.ProcessPoolExecutor(args.jobs) as pool:
+            futures = {pool.submit(_row, u, base, opts, args.opt): key for key, u, opts in run}
+            for n, fut in enumerate(concurrent.futures.as_completed(futures), 1):
+                r = fut.result()
+                rows[r["robot"]] = r
+                print(f"[{n}/{len(run)}, {time.perf_counter() - t_start:.0f} s] {r['robot']}: "
+                      f"{_summary(r)}", file=sys.stderr, flush=True)
+                if args.rows:
+                    with open(args.rows, "a") as fh:
+                        fh.write(json.dumps(r) + "\n")
+                # the table so far, rewritten after every robot: an interrupted run still leaves its rows
+                _write(args, [rows[k] for k, _, _ in todo if k in rows], len(todo))
+        _write(args, [rows[k] for k, _, _ in todo], len(todo))
+    except KeyboardInterrupt:
+        print("python -m bindings.urdf_corpus: interrupted; the rows finished are in " + args.out +
+              (f" and {args.rows}" if args.rows else ""), file=sys.stderr)
+        return 130
     finally:
         shutil.rmtree(cache, ignore_errors=True)
+    if args.check:
+        bad = [(k, _bad(rows[k], TOL)) for k, _, _ in todo if _bad(rows[k], TOL)]
+        for k, why in bad:
+            print(f"python -m bindings.urdf_corpus: FAILED {k}: {why}", file=sys.stderr)
+        counts = {kind: sum(kind in r for r in rows.values()) for kind in ("err", "refused", "skip", "failed")}
+        print(f"python -m bindings.urdf_corpus: {counts['err']} compared (worst "
+              f"{max((max(r['err'].values()) for r in rows.values() if 'err' in r), default=0):.2g}), "
+              f"{counts['refused']} refused by the reader, {counts['skip']} not run, {len(bad)} failed; "
+              f"{time.perf_counter() - t_start:.0f} s", file=sys.stderr)
+        return 1 if bad else 0
     return 0
+
+
+def _summary(r: dict) -> str:
+    if "err" in r:
+        return f"nv {r['nv']}, {r['points']} points, max error {max(r['err'].values()):.2g}"
+    return r.get("refused") or r.get("skip") or "FAILED: " + r["failed"]
 
 
 def _write(args, rows: list, total: int) -> None:
     keys = ("M", "h", "g", "P", "J", "Jdqd", "com")
+    flags = (f"{' --opt=' + args.opt if args.opt != '-O1' else ''}{' --only ' + args.only if args.only else ''}"
+             f"{''.join(' --skip ' + k for k in args.skip)}{' --jobs ' + str(args.jobs) if args.jobs > 1 else ''}"
+             f"{' --rows ' + Path(args.rows).name if args.rows else ''}")
     out = [
-        f"Measured {datetime.date.today().isoformat()} with `python -m bindings.urdf_corpus --out {args.out}"
-        f"{' --opt ' + args.opt if args.opt != '-O1' else ''}{' --only ' + args.only if args.only else ''}"
-        f"{''.join(' --skip ' + k for k in args.skip)}{' --rows ' + Path(args.rows).name if args.rows else ''}`"
-        f" (mimic coupled, 3 random q in [-1, 1]^nv; errors max |a - b| / max(max |b|, 1));"
-        f" {sum(r.get('skip') != 'not run (--skip)' for r in rows)} of {total} files run.",
+        f"Measured {datetime.date.today().isoformat()} with `python -m bindings.urdf_corpus --out {args.out}{flags}`"
+        f" (3 random q in [-1, 1]^nv; errors max |a - b| / max(max |b|, 1)); "
+        f"{sum(r.get('skip') != 'not run (--skip)' for r in rows)} of {total} rows run.",
         "",
-        "| robot | nv | points | codegen s | C bytes | compile s (" + args.opt + ") | max error "
+        "| robot (and codegen options) | nv | points | codegen s | C bytes | compile s (" + args.opt + ") | max error "
         "(M, h, g, P, J, J'q', COM) | note |",
         "|---|---|---|---|---|---|---|---|",
     ]
@@ -211,7 +327,9 @@ def _write(args, rows: list, total: int) -> None:
             worst = max(r["err"].values())
             each = ", ".join(f"{r['err'][k]:.0e}" for k in keys)
             out.append(f"| {r['robot']} | {r['nv']} | {r['points']} | {r['gen']:.1f} | {r['bytes']} | "
-                       f"{r['cc']:.1f} | {worst:.1e} ({each}) | |")
+                       f"{r['cc']:.1f} | {worst:.1e} ({each}) | {r.get('note', '')} |")
+        elif "failed" in r:
+            out.append(f"| {r['robot']} | | | | | | | **FAILED**: {r['failed']} |")
         else:
             out.append(f"| {r['robot']} | | | | | | | {r.get('refused') or r.get('skip')} |")
     Path(args.out).write_text("\n".join(out) + "\n")

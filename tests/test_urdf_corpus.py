@@ -90,3 +90,49 @@ def test_load_uses_the_cache(robots, tmp_path):
     c.write_text(c.read_text() + "\n/* changed */\n")
     p3, _, built3 = library(out, "-O1")
     assert p3 != p1 and built3
+
+
+def test_projected_oracle(robots, tmp_path):
+    """The coupled Panda against Pinocchio's default reading (the mimic finger a coordinate of its
+    own) through the manifest's couplings: the oracle the corpus uses where Pinocchio's mimic=True
+    refuses a file. A wrong coupling in the manifest must show."""
+    from bindings import Model
+
+    out = tmp_path / "panda"
+    subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(robots / CASES["panda_coupled"][0]),
+                    "--out", str(out)], cwd=ROOT, check=True, capture_output=True)
+    model = Model.load(out, opt="-O1")
+    errors = compare(model, robots / CASES["panda_coupled"][0], False, np.random.default_rng(3))
+    assert max(errors.values()) <= TOL, errors
+    model.manifest["mimic"][0]["multiplier"] = -1.0
+    errors = compare(model, robots / CASES["panda_coupled"][0], False, np.random.default_rng(3))
+    assert errors["M"] > 1e-3 and errors["P"] > 1e-3
+
+
+def test_corpus_check_passes_and_fails(robots, tmp_path, monkeypatch):
+    """``python -m bindings.urdf_corpus --check`` (the CI's whole-corpus step) on the double
+    pendulum files: status 0 while every row is within TOL; status 1 with the row named when a
+    comparison is off (here a compare made to report 1.0) or when codegen crashes."""
+    from bindings import urdf_corpus as C
+
+    out = tmp_path / "t.md"
+    assert C.main(["--out", str(out), "--opt=-O0", "--only", "double_pendulum", "--jobs", "2", "--check"]) == 0
+    text = out.read_text()
+    assert text.count("| double_pendulum_description/") == 3 and "FAILED" not in text
+    real = C.compare
+    monkeypatch.setattr(C, "compare", lambda *a, **k: {**real(*a, **k), "J": 1.0})  # the pool forks
+    assert C.main(["--out", str(out), "--opt=-O0", "--only", "double_pendulum_simple", "--check"]) == 1
+    assert "| 1.0e+00 (" in out.read_text()
+    # a reader crash (not a refusal) is a failure; a refusal (exit status 2) is not
+    row = C._row(robots / "double_pendulum_description/urdf/double_pendulum.urdf", robots,
+                 ["--mimic", "refuse", "--point", "bad name=x"], "-O0")
+    assert "refused" in row and C._bad(row, C.TOL) == ""
+    assert C._bad({"failed": "codegen exit status 1: Traceback"}, C.TOL)
+
+
+def test_corpus_bad_options(tmp_path, capsys):
+    from bindings import urdf_corpus as C
+
+    with pytest.raises(SystemExit) as exc:
+        C.main(["--out", str(tmp_path / "t.md"), "--jobs", "0"])
+    assert exc.value.code == 2 and "argument --jobs" in capsys.readouterr().err
