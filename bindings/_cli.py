@@ -26,8 +26,10 @@ class Parser(argparse.ArgumentParser):
 
     # argparse takes "-1e-9", "-inf" or "-nan" for an option (its pattern knows only -1 and -.5): they
     # are numbers, for the validators to judge ("--rtol -1e-9" is refused as negative, not as "expected
-    # one argument"); no option of these CLIs looks like a number
-    NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
+    # one argument"); so is a comma-separated list of numbers that starts with a negative one
+    # ("--posture -0.5,1.2,0"); no option of these CLIs looks like a number
+    _NUM = r"(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?|inf|infinity|nan"
+    NEGATIVE_NUMBER = re.compile(rf"^-({_NUM})(,\s*[-+]?({_NUM}))*$", re.IGNORECASE)
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)

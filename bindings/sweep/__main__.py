@@ -17,6 +17,7 @@ import sys
 from pathlib import Path
 
 from .. import _cli, _io
+from ._common import add_task_arguments
 
 # studies in the order they run; every one must be importable (an installation that lost one is
 # broken, and says so, rather than running the others and exiting 0)
@@ -41,6 +42,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=Path("out"),
                     help="output folder (default ./out): each study replaces DIR/<study> as a whole")
     ap.add_argument("--quiet", action="store_true", help="no progress bars")
+    add_task_arguments(ap)
     for mod in studies.values():
         mod.add_arguments(ap)
     args = ap.parse_args(argv)

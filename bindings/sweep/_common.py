@@ -1,12 +1,55 @@
-"""Shared pieces of the studies."""
+"""Shared pieces of the studies: the progress bar and the task options that the manipulator and
+robot studies share (``--hand``, ``--link``, ``--task-rows``, ``--hand-rows``, ``--rtol``; each
+study resolves its own defaults and checks the points against its own model)."""
 from __future__ import annotations
 
+import argparse
 import sys
 
 from tqdm import tqdm
+
+from .. import _cli
+from ..api import DEFAULT_RTOL
 
 
 def progress(total: int, desc: str, unit: str = "it", disable: bool = False):
     """A progress bar on stderr (hidden when stderr is not a terminal and the job is short)."""
     return tqdm(total=total, desc=desc, unit=unit, disable=disable, file=sys.stderr, leave=False,
                 mininterval=0.5, dynamic_ncols=True)
+
+
+def add_task_arguments(ap: argparse.ArgumentParser) -> None:
+    g = ap.add_argument_group("the task (shared by the manipulator and robot studies)")
+    g.add_argument("--hand", default=None, metavar="POINT",
+                   help="the prior (hand) task's point: manipulator: tip1..tip4 (default tip4); "
+                        "robot: a point of --model (required)")
+    g.add_argument("--link", default=None, metavar="POINT",
+                   help="the measured point: manipulator: tip1..tip4 (default tip2: link 2's tip); "
+                        "robot: a point of --model (required)")
+    g.add_argument("--task-rows", type=_cli.task_rows, default=None,
+                   help="rows of the measured point's task: x, y, z, wx, wy, wz, each once "
+                        "(default xy for manipulator, xyz for robot)")
+    g.add_argument("--hand-rows", type=_cli.task_rows, default=None,
+                   help="rows of the hand task (default xy for manipulator, xyz for robot)")
+    g.add_argument("--rtol", type=_cli.finite_float(0.0, 1.0, hi_open=True), default=DEFAULT_RTOL,
+                   help="rank tolerance, in [0, 1) (default 1e-9)")
+
+
+def with_defaults(args, **defaults) -> argparse.Namespace:
+    """A copy of ``args`` with each of ``defaults`` filled in where the option was not given (None):
+    the studies share the options but not their defaults."""
+    ns = argparse.Namespace(**vars(args))
+    for k, v in defaults.items():
+        if getattr(ns, k, None) is None:
+            setattr(ns, k, v)
+    return ns
+
+
+def rows_list(rows: str) -> list[str]:
+    """'xyz' -> ['x', 'y', 'z'], 'wx' -> ['wx']: the rows as bindings.api names them."""
+    out, i = [], 0
+    while i < len(rows):
+        n = 2 if rows[i] == "w" else 1
+        out.append(rows[i:i + n])
+        i += n
+    return out

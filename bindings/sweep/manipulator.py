@@ -17,7 +17,7 @@ import numpy as np
 
 from .. import _cli, _io
 from ..api import DEFAULT_RTOL, Model, drm, rme
-from ._common import progress
+from ._common import progress, rows_list as _rows_list, with_defaults
 
 MASS_MODELS = {"rod": "manipulator", "paper": "manipulator_paper"}
 CHUNK = 4096
@@ -29,21 +29,16 @@ MAX_MEMORY_GB = 1.0
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
+    """The manipulator's own options; --link, --hand, --task-rows, --hand-rows and --rtol are shared
+    with the robot study (_common.add_task_arguments), with this study's defaults (own())."""
     g = ap.add_argument_group("manipulator")
     g.add_argument("--step", type=_cli.finite_float(0.0, 360.0, lo_open=True), default=1.0,
                    help="grid step [deg], in (0, 360] (default 1)")
     g.add_argument("--range", nargs=2, type=_cli.finite_float(-360.0, 360.0), default=(0.0, 180.0),
                    metavar=("LO", "HI"),
                    help="open range of q2 and q4 [deg], in [-360, 360] (default 0 180: 1..179 at 1-deg steps)")
-    g.add_argument("--link", choices=POINTS, default="tip2", help="measured point (default tip2: link 2's tip)")
-    g.add_argument("--hand", choices=POINTS, default="tip4", help="hand point (default tip4)")
-    g.add_argument("--task-rows", type=_cli.task_rows, default="xy",
-                   help="rows of the measured link's task: x, y, z, wx, wy, wz, each once (default xy)")
-    g.add_argument("--hand-rows", type=_cli.task_rows, default="xy", help="rows of the hand task (default xy)")
     g.add_argument("--mass-model", choices=sorted(MASS_MODELS), default="rod",
                    help="rod: uniform rods (default); paper: COM at the distal joint, rod inertia")
-    g.add_argument("--rtol", type=_cli.finite_float(0.0, 1.0, hi_open=True), default=DEFAULT_RTOL,
-                   help="rank tolerance, in [0, 1) (default 1e-9)")
     g.add_argument("--max-memory", type=_cli.finite_float(0.0, 1e4, lo_open=True), default=MAX_MEMORY_GB,
                    metavar="GB", help=f"refuse grids estimated to need more memory [GB] (default {MAX_MEMORY_GB:g})")
 
@@ -70,13 +65,10 @@ def grid_axis(lo: float, hi: float, step: float) -> np.ndarray:
     return axis[axis < hi - 1e-9]
 
 
-def _rows_list(rows: str) -> list[str]:
-    out, i = [], 0
-    while i < len(rows):
-        n = 2 if rows[i] == "w" else 1
-        out.append(rows[i:i + n])
-        i += n
-    return out
+def own(args) -> argparse.Namespace:
+    """``args`` with this study's defaults for the shared task options (link 2's tip measured
+    under link 4's tip, rows x y)."""
+    return with_defaults(args, link="tip2", hand="tip4", task_rows="xy", hand_rows="xy", rtol=DEFAULT_RTOL)
 
 
 def degenerate(model: Model, args, samples: int = 16) -> list[str]:
@@ -118,6 +110,10 @@ def validate(args) -> list[str]:
     """Every check of the options that needs more than one of them, before any work: OptionError
     (an empty grid, a grid over the memory budget), or the warnings to print (a task whose measure
     is identically zero: the run goes on and says so; summary.json has the warning)."""
+    args = own(args)
+    for opt, name in (("--link", args.link), ("--hand", args.hand)):
+        if name not in POINTS:
+            raise _cli.OptionError(opt, f"unknown point {name!r} of the manipulator; choose from {', '.join(POINTS)}")
     lo, hi = args.range
     if not lo < hi:
         raise _cli.OptionError("--range", f"LO must be below HI, got {lo:g} {hi:g}")
@@ -267,6 +263,7 @@ def _say_peak(link: str, name: str, pk, val: float) -> str:
 def run(out: Path, args) -> dict:
     """The study into ``out/manipulator``, replaced as a whole when complete; validate()'s
     warnings go into summary.json."""
+    args = own(args)
     warnings = validate(args)
     model = Model(MASS_MODELS[args.mass_model])
     axis = grid_axis(args.range[0], args.range[1], args.step)
