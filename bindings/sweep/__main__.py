@@ -1,7 +1,9 @@
 """``python -m bindings.sweep [STUDY ...] [--out DIR] [options]``
 
 Reproduces the paper's studies and writes numbers and figures under ``DIR/<study>/``
-(default ``./out``). With no study named, every study runs with its defaults.
+(default ``./out``). With no study named, the paper's studies run with their defaults
+(manipulator, humanoid, walking); the robot study (any robot: ``robot --model DIR --hand POINT
+--link POINT``, docs/robot-study.md) runs only when named, since it needs a model folder.
 
 Every option is checked, and every study folder proved writable, before any study starts: a bad
 one is one line on stderr and exit status 2. Each study folder is written as a temporary sibling
@@ -21,7 +23,9 @@ from ._common import add_task_arguments
 
 # studies in the order they run; every one must be importable (an installation that lost one is
 # broken, and says so, rather than running the others and exiting 0)
-STUDIES = ("manipulator", "humanoid", "walking")
+STUDIES = ("manipulator", "humanoid", "walking", "robot")
+# what runs when no study is named: the paper's studies (robot needs --model, so it is named)
+DEFAULT = ("manipulator", "humanoid", "walking")
 PROG = "python -m bindings.sweep"
 
 
@@ -38,7 +42,8 @@ def main(argv=None) -> int:
         return 2
     ap = _cli.Parser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("study", nargs="*",
-                    help=f"studies to run (default: all of {', '.join(studies)})")
+                    help=f"studies to run, from {', '.join(studies)} (default: {', '.join(DEFAULT)}; "
+                         "robot runs only when named: it needs --model)")
     ap.add_argument("--out", type=Path, default=Path("out"),
                     help="output folder (default ./out): each study replaces DIR/<study> as a whole")
     ap.add_argument("--quiet", action="store_true", help="no progress bars")
@@ -46,12 +51,19 @@ def main(argv=None) -> int:
     for mod in studies.values():
         mod.add_arguments(ap)
     args = ap.parse_args(argv)
-    names = args.study or list(studies)
+    names = args.study or [n for n in DEFAULT if n in studies]
     unknown = [n for n in names if n not in studies]
     if unknown:
         ap.error(f"argument study: unknown study {unknown[0]!r}; choose from {', '.join(studies)}")
     if len(set(names)) != len(names):
         ap.error("argument study: each study once")
+    # an option of a study that is not named would be silently ignored: refuse it
+    for name, mod in studies.items():
+        given = getattr(mod, "given", None)
+        opts = given(args) if name not in names and given else []
+        if opts:
+            ap.error(f"argument {opts[0]}: an option of the {name} study, which is not named "
+                     f"(run it with {PROG} {name} ...)")
     # everything that can be refused is refused here, before any study runs
     for name in names:
         try:

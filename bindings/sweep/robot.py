@@ -1,0 +1,479 @@
+"""A study for any robot: ``python -m bindings.sweep robot --model DIR --hand POINT --link POINT
+[--posture Q | --samples N [--seed S]]``, DIR a folder written by ``python -m codegen --urdf FILE
+--out DIR`` (docs/robot-study.md).
+
+At one posture, for every named point j of the model (the link origins and fused frames the
+folder's manifest lists), with the hand point's task (rows ``--hand-rows``, default x y z: its
+position) as the prior task:
+
+- the DME (eq. 8): matrix J_j M^-1;
+- the RME (kinematic): matrix J_j (I - J_h+ J_h);
+- the DRM (eq. 15): A_j = J_j M^-1 (I - B+ B), B = J_h M^-1,
+
+each with its rank, measure (product of the nonzero singular values), rank-dimensional volume,
+singular values, principal axes and semi-axes (J_j: rows ``--task-rows`` of the point's Jacobian,
+default x y z). The posture is ``--posture`` (nv values [rad, or m for a prismatic coordinate], or
+a .npy/.json file), else the centre of the sampling box (below): the middle of each joint's limits,
+0 for an unlimited joint.
+
+With ``--samples N``: N postures drawn uniformly from the sampling box (each coordinate in its
+limits; an unlimited side: a 2 pi wide interval, [-pi, pi] for a joint with no limits), seeded by
+``--seed``; ``--link``'s DRMM (and RMM) at each by Model.reconfiguration_map (the C loop), its
+distribution, and the best posture (the largest DRMM), measured as above.
+
+Outputs under ``<out>/robot/``: ``summary.json``, ``posture.png`` (three orthographic views of the
+robot, segments between the body origins along the kinematic tree, the DRMEs drawn at their
+points), and with ``--samples`` also ``samples.png`` (histograms), ``best.png`` (the best posture,
+drawn as posture.png is) and ``samples.npz`` (every posture and its values); no posture.png then.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .. import _cli, _io
+from .._load import LoadError, OPTS, read_manifest
+from ..api import DEFAULT_RTOL, Model, dme, drm, rme
+from ..humanoid import DRAW_MAX, RANK_COLOR, draw_scale, projected_ellipse
+from ._common import progress, rows_list, with_defaults
+
+KIND = "python -m bindings.sweep robot"
+LEGACY = ()  # no run wrote this folder before the folder marker
+MAX_SAMPLES = 1_000_000  # ~8 nv bytes a posture held at once (Q), plus the values
+CHUNK = 4096
+ROWS_DEFAULT = "xyz"
+VIEWS = (("front", 1, 2, "y [m]", "z [m]"), ("side", 0, 2, "x [m]", "z [m]"), ("top", 0, 1, "x [m]", "y [m]"))
+# this study's own options (--hand, --link, --task-rows, --hand-rows, --rtol are shared: _common)
+OWN = (("model", "--model"), ("posture", "--posture"), ("samples", "--samples"), ("seed", "--seed"),
+       ("robot_opt", "--robot-opt"))
+
+
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    g = ap.add_argument_group("robot (any robot: runs only when named)")
+    g.add_argument("--model", type=Path, default=None, metavar="DIR",
+                   help="the model folder, written by python -m codegen --urdf FILE --out DIR (required)")
+    g.add_argument("--posture", default=None, metavar="Q",
+                   help="the posture: nv comma-separated values [rad; m for a prismatic coordinate] in the "
+                        "model's joint order, or a .npy or .json file holding them (default: the middle of "
+                        "each joint's limits, 0 for an unlimited joint)")
+    g.add_argument("--samples", type=_cli.integer(1, MAX_SAMPLES), default=None, metavar="N",
+                   help=f"instead of one posture: N random postures, uniform in the joint limits, 1..{MAX_SAMPLES}")
+    g.add_argument("--seed", type=_cli.integer(0), default=None,
+                   help="the seed of --samples (default 0)")
+    g.add_argument("--robot-opt", choices=[o[1:] for o in OPTS], default=None,
+                   help="the C compiler's optimisation for the model's library (default O2; O1 compiles faster)")
+
+
+def given(args) -> list[str]:
+    """The options of this study that were given (the sweep refuses them when robot is not named)."""
+    return [opt for name, opt in OWN if getattr(args, name, None) is not None]
+
+
+def own(args) -> argparse.Namespace:
+    return with_defaults(args, task_rows=ROWS_DEFAULT, hand_rows=ROWS_DEFAULT, rtol=DEFAULT_RTOL, seed=0,
+                         robot_opt="O2", quiet=False)
+
+
+# -- the model folder's joints and their ranges ------------------------------------------------------
+def sampling_box(man: dict) -> tuple[np.ndarray, np.ndarray]:
+    """(lo, hi), each (nv,), in the manifest's joint order: a joint's limits; an unlimited side
+    2 pi from the other; no limits: [-pi, pi] (radians, or metres for a prismatic coordinate)."""
+    lo, hi = [], []
+    limits = man.get("limits") or {}
+    for j in man["joints"]:
+        a, b = (limits.get(j["name"]) or [None, None])
+        a = None if a is None or not math.isfinite(a) else float(a)
+        b = None if b is None or not math.isfinite(b) else float(b)
+        if a is None and b is None:
+            a, b = -math.pi, math.pi
+        elif a is None:
+            a = b - 2 * math.pi
+        elif b is None:
+            b = a + 2 * math.pi
+        lo.append(a)
+        hi.append(b)
+    return np.array(lo), np.array(hi)
+
+
+def _limited(man: dict) -> list[bool]:
+    limits = man.get("limits") or {}
+    return [j["name"] in limits for j in man["joints"]]
+
+
+def parse_posture(text: str, man: dict) -> np.ndarray:
+    """The posture of ``--posture`` (values or a .npy/.json file), checked: nv finite values, each
+    within its joint's limits (an unlimited joint takes any finite value). OptionError if not."""
+    nv = int(man["nv"])
+    names = [j["name"] for j in man["joints"]]
+    if text.lower().endswith((".npy", ".json")):
+        path = Path(text)
+        try:
+            if text.lower().endswith(".npy"):
+                raw = np.load(path, allow_pickle=False)
+            else:
+                raw = json.loads(path.read_text())
+                if isinstance(raw, dict):
+                    if "q" not in raw:
+                        raise _cli.OptionError("--posture", f"{text}: a JSON object needs the key \"q\" (a list of "
+                                                            f"{nv} numbers)")
+                    raw = raw["q"]
+        except OSError as exc:
+            raise _cli.OptionError("--posture", f"cannot read {text}: {exc.strerror or exc}") from None
+        except ValueError as exc:  # not JSON, not a .npy
+            raise _cli.OptionError("--posture", f"{text}: not a posture file ({exc})") from None
+        try:
+            q = np.asarray(raw, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise _cli.OptionError("--posture", f"{text}: expected {nv} numbers") from None
+        if q.ndim != 1:
+            raise _cli.OptionError("--posture", f"{text}: expected a list of {nv} numbers, got shape {q.shape}")
+    else:
+        parts = [p.strip() for p in text.split(",")]
+        try:
+            q = np.array([float(p) for p in parts])
+        except ValueError:
+            raise _cli.OptionError("--posture", f"expected {nv} comma-separated numbers or a .npy/.json file, "
+                                                f"got {text!r}") from None
+    if q.shape != (nv,):
+        raise _cli.OptionError("--posture", f"expected {nv} values (the coordinates of {man['model']}: "
+                                            f"{', '.join(names)}), got {q.size}")
+    bad = [names[i] for i in range(nv) if not math.isfinite(q[i])]
+    if bad:
+        raise _cli.OptionError("--posture", f"must be finite: {bad[0]} is {q[names.index(bad[0])]!r}")
+    lo, hi = sampling_box(man)
+    for i, lim in enumerate(_limited(man)):
+        if lim and not (lo[i] <= q[i] <= hi[i]):
+            raise _cli.OptionError("--posture", f"{names[i]} = {q[i]:g} is outside its limits "
+                                                f"[{lo[i]:g}, {hi[i]:g}]")
+    return q
+
+
+def validate(args) -> list[str]:
+    """Every check before any work (no compile): OptionError naming the option, or the warnings."""
+    a = own(args)
+    if a.model is None:
+        raise _cli.OptionError("--model", "the robot study needs --model DIR, a folder written by "
+                                          "python -m codegen --urdf FILE --out DIR")
+    try:
+        _, man = read_manifest(a.model)
+        points = [p["name"] for p in man["points"]]
+        for j in man["joints"]:  # a joint without a name is a broken folder: say so here, not mid-run
+            j["name"]
+    except LoadError as exc:
+        raise _cli.OptionError("--model", str(exc)) from None
+    except (KeyError, TypeError) as exc:
+        raise _cli.OptionError("--model", f"{a.model}/manifest.json: no points or joints ({exc})") from None
+    if len(man["joints"]) != man["nv"]:
+        raise _cli.OptionError("--model", f"{a.model}/manifest.json: {len(man['joints'])} joints for nv = {man['nv']}")
+    for opt, name in (("--hand", a.hand), ("--link", a.link)):
+        if name is None:
+            raise _cli.OptionError(opt, f"the robot study needs {opt} POINT; the points of {man['model']} are "
+                                        f"{', '.join(points)}")
+        if name not in points:
+            raise _cli.OptionError(opt, f"unknown point {name!r} of {man['model']}; its points are "
+                                        f"{', '.join(points)}")
+    if a.link == a.hand:
+        raise _cli.OptionError("--link", f"{a.link} is also --hand: the measured point must differ from the hand "
+                                         "(its DRM would be 0 by construction)")
+    if a.posture is not None and a.samples is not None:
+        raise _cli.OptionError("--posture", "give --posture or --samples, not both")
+    if a.posture is not None:
+        parse_posture(a.posture, man)
+    warnings = []
+    if getattr(args, "seed", None) is not None and a.samples is None:
+        warnings.append("--seed is used only with --samples: ignored")
+    return warnings
+
+
+# -- the measures ------------------------------------------------------------------------------------
+def _entry(e) -> dict:
+    r = int(e.rank)
+    out = {
+        "rank": r,
+        "measure": float(e.measure),
+        "volume": float(e.volume),
+        "singular_values": [float(s) for s in e.singular_values],
+        "axes": [e.axes[:, i].tolist() for i in range(r)],
+        "semi_axes": [(e.singular_values[i] * e.axes[:, i]).tolist() for i in range(r)],
+    }
+    if e.task_rank is not None:
+        out["task_rank"] = int(e.task_rank)
+    return out
+
+
+def measure(model: Model, q: np.ndarray, hand: str, task_rows: str, hand_rows: str, rtol: float) -> dict:
+    """Every point's DME, RME and DRM at q with ``hand``'s task as the prior task; positions of the
+    points; the matrices A_j (for drawing, not in summary.json)."""
+    M = model.mass_matrix(q)
+    Jh = model.jacobian(q, hand, hand_rows)
+    P = model.point_positions(q)
+    points, matrices = {}, {}
+    for i, p in enumerate(model.points):
+        Jj = model.jacobian(q, p, task_rows)
+        d = drm(M, Jj, Jh, rtol)
+        points[p] = {"position": P[i].tolist(), "dme": _entry(dme(M, Jj, rtol)), "rme": _entry(rme(Jj, Jh, rtol)),
+                     "drm": _entry(d)}
+        matrices[p] = d.matrix
+    return {"points": points, "matrices": matrices, "task_rank": points[hand]["drm"]["task_rank"]}
+
+
+def sample(model: Model, count: int, seed: int, lo: np.ndarray, hi: np.ndarray, link: str, hand: str,
+           task_rows: str, hand_rows: str, rtol: float, quiet: bool) -> dict:
+    """``count`` postures uniform in [lo, hi] (numpy's default_rng(seed), one (count, nv) draw) and
+    ``link``'s DRMM and RMM at each, by the C loop in chunks; the time it took."""
+    rng = np.random.default_rng(seed)
+    Q = lo + (hi - lo) * rng.random((count, model.nv))
+    parts = []
+    t0 = time.perf_counter()
+    with progress(total=count, desc="robot samples", unit="posture", disable=quiet) as bar:
+        for s in range(0, count, CHUNK):
+            parts.append(model.reconfiguration_map(Q[s:s + CHUNK], link, hand, task_rows, hand_rows, rtol))
+            bar.update(min(CHUNK, count - s))
+    seconds = time.perf_counter() - t0
+    out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+    out["Q"], out["seconds"] = Q, seconds
+    return out
+
+
+def _stats(v: np.ndarray) -> dict:
+    qs = np.quantile(v, [0.05, 0.25, 0.5, 0.75, 0.95])
+    return {"min": float(v.min()), "max": float(v.max()), "mean": float(v.mean()), "std": float(v.std()),
+            "p05": float(qs[0]), "p25": float(qs[1]), "median": float(qs[2]), "p75": float(qs[3]),
+            "p95": float(qs[4]), "zero_count": int(np.count_nonzero(v == 0.0))}
+
+
+# -- drawing -----------------------------------------------------------------------------------------
+def skeleton(man: dict, model_points: list, P: np.ndarray, T: np.ndarray) -> tuple[dict, list]:
+    """(nodes: name -> world position, segments: (a, b) pairs) of the robot at one posture: the root
+    at the world origin, each body at its origin, a segment per joint of the kinematic tree (parent
+    body -> child body) and one from each body to each of its points that is off its origin."""
+    pos = {p: P[i] for i, p in enumerate(model_points)}
+    body_origin = {}
+    for pt in man["points"]:
+        if not any(pt["offset"]) and pt["link"] not in body_origin:
+            body_origin[pt["link"]] = pos[pt["name"]]
+    for i, j in enumerate(man["joints"]):
+        body_origin.setdefault(j["child"], T[i, :3, 3])
+    nodes = {"(root)": np.zeros(3)}
+    nodes.update({f"body:{b}": x for b, x in body_origin.items()})
+    nodes.update(pos)
+    segs = []
+    for j in man.get("tree_joints") or man["joints"]:
+        a = "(root)" if j["parent"] is None else f"body:{j['parent']}"
+        b = f"body:{j['child']}"
+        if a in nodes and b in nodes:
+            segs.append((a, b))
+    for pt in man["points"]:
+        if any(pt["offset"]) and f"body:{pt['link']}" in nodes:
+            segs.append((f"body:{pt['link']}", pt["name"]))
+    return nodes, segs
+
+
+def _position_rows(A: np.ndarray, task_rows: str) -> np.ndarray | None:
+    """A (m, n) as its x, y, z rows in world order (3, n) (a missing position row is 0: the drawn
+    shape is flat along it); None if the task has no position row."""
+    names = rows_list(task_rows)
+    out = np.zeros((3, A.shape[1]))
+    found = False
+    for r, name in enumerate(names):
+        if name in ("x", "y", "z"):
+            out["xyz".index(name)] = A[r]
+            found = True
+    return out if found else None
+
+
+def draw(path: Path, title: str, man: dict, model: Model, q: np.ndarray, res: dict, hand: str, link: str,
+         task_rows: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    P = np.array([res["points"][p]["position"] for p in model.points])
+    nodes, segs = skeleton(man, model.points, P, model.link_poses(q))
+    xyz = np.array(list(nodes.values()))
+    span = float(max(np.ptp(xyz, axis=0).max(), 0.1))
+    size = 0.12 * span  # drawn length of the largest semi-axis [m]
+    centre, half = 0.5 * (xyz.min(axis=0) + xyz.max(axis=0)), 0.5 * span + 1.2 * size
+    pts = res["points"]
+    s_max = max((d["drm"]["singular_values"][0] for d in pts.values() if d["drm"]["rank"]), default=1.0)
+    fig, axes = plt.subplots(1, 3, figsize=(14, 5.4), layout="constrained")
+    for ax, (view, i, j, xl, yl) in zip(axes, VIEWS):
+        for a, b in segs:
+            ax.plot([nodes[a][i], nodes[b][i]], [nodes[a][j], nodes[b][j]], "-", color="0.25", lw=2.2,
+                    solid_capstyle="round")
+        ax.plot(0.0, 0.0, "k^", ms=8, zorder=4)
+        for p, d in pts.items():
+            c = np.asarray(d["position"])
+            r = d["drm"]["rank"]
+            A3 = _position_rows(res["matrices"][p], task_rows)
+            if r and A3 is not None:
+                scale = draw_scale(d["drm"]["singular_values"][0], s_max) * size / DRAW_MAX
+                e = projected_ellipse(A3, i, j, scale) + c[[i, j]]
+                color = RANK_COLOR[min(r, 3)]
+                ax.fill(e[:, 0], e[:, 1], color=color, alpha=0.22 if p != link else 0.45, lw=0)
+                ax.plot(e[:, 0], e[:, 1], color=color, lw=1.0 if p != link else 2.0)
+            ax.plot(c[i], c[j], "o", color="k", ms=2.5, zorder=5)
+        h, lk = np.asarray(pts[hand]["position"]), np.asarray(pts[link]["position"])
+        ax.plot(h[i], h[j], "s", color="tab:green", ms=8, zorder=6)
+        ax.plot(lk[i], lk[j], "o", mfc="none", mec="m", ms=11, mew=2, zorder=6)
+        ax.annotate(hand, (h[i], h[j]), xytext=(6, 6), textcoords="offset points", color="tab:green", fontsize=8)
+        ax.annotate(link, (lk[i], lk[j]), xytext=(6, -12), textcoords="offset points", color="m", fontsize=8)
+        ax.set_xlim(centre[i] - half, centre[i] + half)  # one scale in every view
+        ax.set_ylim(centre[j] - half, centre[j] + half)
+        ax.set_aspect("equal")
+        ax.grid(alpha=0.25)
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
+        ax.set_title(f"{view} view", fontsize=10)
+    d = pts[link]["drm"]
+    fig.suptitle(f"{title}\nDRMEs with {hand}'s task (green square) as the prior task; {link} (magenta ring): "
+                 f"rank {d['rank']}, DRMM {d['measure']:.4g}\nexact shapes, drawn size {size:.3g} m x (s1 / "
+                 f"{s_max:.3g})^(1/3); red = segment (rank 1), orange = ellipse (2), blue = ellipsoid (3); "
+                 f"the base (triangle) at the origin", fontsize=10)
+    _io.save_figure(fig, path)
+    plt.close(fig)
+
+
+def draw_samples(path: Path, s: dict, best: int, link: str, hand: str, seed: int) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
+    for ax, key, name in ((axes[0], "drmm", "DRMM"), (axes[1], "rmm", "RMM")):
+        v = s[key]
+        ax.hist(v, bins=60, color="tab:blue" if key == "drmm" else "tab:gray", alpha=0.85)
+        ax.axvline(v[best], color="tab:red", lw=1.5, label=f"best DRMM's posture: {v[best]:.4g}")
+        ax.set_xlabel(f"{link} {name}")
+        ax.set_ylabel("postures")
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+    fig.suptitle(f"{link}'s DRMM and RMM with {hand}'s task as the prior task over {len(s['drmm'])} postures "
+                 f"uniform in the joint limits (seed {seed})", fontsize=10)
+    _io.save_figure(fig, path)
+    plt.close(fig)
+
+
+# -- the study ---------------------------------------------------------------------------------------
+def _public(res: dict) -> dict:
+    return {k: v for k, v in res.items() if k != "matrices"}
+
+
+def run(out_dir: Path, args) -> dict:
+    validate(args)
+    a = own(args)
+    t0 = time.perf_counter()
+    model = Model.load(a.model, opt="-" + a.robot_opt)
+    compile_s = time.perf_counter() - t0
+    d = Path(out_dir) / "robot"
+    with _io.staged_folder(d, KIND, LEGACY) as tmp:
+        summary = _study(tmp, model, a, compile_s)
+    _say(summary, d)
+    return summary
+
+
+def _study(d: Path, model: Model, a, compile_s: float) -> dict:
+    man = model.manifest
+    if model.joint_names != [j["name"] for j in man["joints"]]:
+        raise ValueError(f"--model: {a.model}: the compiled joints differ from manifest.json")
+    lo, hi = sampling_box(man)
+    t0 = time.perf_counter()
+    summary = {
+        "study": "robot",
+        "model": {"folder": str(a.model), "name": model.name, "nv": model.nv, "joints": model.joint_names,
+                  "points": model.points, "description_sha256": model.description_sha256,
+                  "urdf_robot": (man.get("notes") or {}).get("urdf", {}).get("robot"),
+                  "compile_opt": "-" + a.robot_opt, "load_seconds": compile_s},
+        "hand": a.hand, "link": a.link, "hand_rows": a.hand_rows, "task_rows": a.task_rows, "rtol": a.rtol,
+        "prior_task": f"{a.hand}, rows {' '.join(rows_list(a.hand_rows))}",
+        "definitions": {
+            "dme": "J_j M^-1 (eq. 8)", "rme": "J_j (I - J_h+ J_h)", "drm": "A_j = J_j M^-1 (I - B+ B), B = J_h M^-1",
+            "measure": "product of the nonzero singular values (DRMM, eq. 23, for the DRM)",
+            "volume": "rank-dimensional volume: 2 s1, pi s1 s2, 4/3 pi s1 s2 s3, ...",
+            "axes": "unit principal axes (rank of them) in the task rows' coordinates (world-aligned); "
+                    "semi_axes = singular value x axis",
+            "units": "DRM/DME: task acceleration per unit torque norm (m/s^2 per N m for position rows); "
+                     "RME: task velocity per unit joint-velocity norm",
+        },
+        "ranges": {n: [float(x), float(y)] for n, x, y in zip(model.joint_names, lo, hi)},
+        "range_rule": "a joint's limits; an unlimited side 2 pi from the other; no limits: [-pi, pi] "
+                      "(rad, or m for a prismatic coordinate)",
+        "warnings": [],
+    }
+    if a.samples is not None:
+        s = sample(model, a.samples, a.seed, lo, hi, a.link, a.hand, a.task_rows, a.hand_rows, a.rtol, a.quiet)
+        best = int(np.argmax(s["drmm"]))
+        q = s["Q"][best]
+        summary["mode"] = "samples"
+        summary["samples"] = {
+            "count": int(a.samples), "seed": int(a.seed),
+            "distribution": "uniform in ranges, numpy.random.default_rng(seed).random((count, nv))",
+            "method": f"Model.reconfiguration_map (one C loop per chunk of {CHUNK} postures)",
+            "seconds": s["seconds"], "seconds_per_posture": s["seconds"] / a.samples,
+            "drmm": _stats(s["drmm"]), "rmm": _stats(s["rmm"]),
+            "rank_drm_counts": {str(r): int(c) for r, c in zip(*np.unique(s["rank_drm"], return_counts=True))},
+        }
+        summary["best"] = {"index": best, "q": q.tolist(), "drmm": float(s["drmm"][best]),
+                           "rmm": float(s["rmm"][best]), "rank": int(s["rank_drm"][best])}
+        if s["drmm"][best] == 0.0:
+            summary["warnings"].append(f"{a.link}'s DRMM is 0 at every sampled posture: no best posture "
+                                       "(the one drawn is the first)")
+        summary["posture"] = {"source": f"the best of {a.samples} samples (seed {a.seed})", "q": q.tolist()}
+        _write_npz(d / "samples.npz", s)
+        draw_samples(d / "samples.png", s, best, a.link, a.hand, a.seed)
+        figure, title = "best.png", f"{model.name}: the best of {a.samples} postures (seed {a.seed})"
+        files = ["samples.npz", "samples.png"]
+    else:
+        if a.posture is not None:
+            q = parse_posture(a.posture, man)
+            source = f"--posture {a.posture}"
+        else:
+            q = 0.5 * (lo + hi)
+            source = "default: the middle of each joint's limits (0 for an unlimited joint)"
+        summary["mode"] = "posture"
+        summary["posture"] = {"source": source, "q": q.tolist()}
+        figure, title = "posture.png", f"{model.name} at {source}"
+        files = []
+    summary["posture"]["q_by_joint"] = dict(zip(model.joint_names, q.tolist()))
+    res = measure(model, q, a.hand, a.task_rows, a.hand_rows, a.rtol)
+    summary["task_rank"] = res["task_rank"]
+    summary["points"] = _public(res)["points"]
+    summary["link_drm"] = {k: res["points"][a.link]["drm"][k] for k in ("rank", "measure", "volume")}
+    if res["points"][a.link]["drm"]["rank"] == 0:
+        summary["warnings"].append(f"{a.link}'s DRM is rank 0 at the posture: it cannot move without moving "
+                                   f"{a.hand}'s task (or does not move at all)")
+    draw(d / figure, title, man, model, q, res, a.hand, a.link, a.task_rows)
+    summary["figures"] = [f for f in files + [figure] if f.endswith(".png")]
+    summary["files"] = ["summary.json"] + files + [figure]
+    summary["seconds"] = time.perf_counter() - t0
+    _io.write_json(d / "summary.json", summary)
+    return summary
+
+
+def _write_npz(path: Path, s: dict) -> None:
+    keys = ("Q", "drmm", "rmm", "rank_drm", "rank_rme", "sv_drm", "sv_rme")
+    _io._atomic(path, lambda fh: np.savez_compressed(fh, **{k: s[k] for k in keys}))
+
+
+def _say(summary: dict, d: Path) -> None:
+    m = summary["model"]
+    print(f"robot ({m['name']}, nv {m['nv']}, {summary['mode']}: {summary['posture']['source']}, "
+          f"{summary['seconds']:.2f} s, model load {m['load_seconds']:.1f} s):")
+    if summary["mode"] == "samples":
+        s = summary["samples"]
+        print(f"  {summary['link']} DRMM over {s['count']} postures: median {s['drmm']['median']:.4g}, "
+              f"max {s['drmm']['max']:.4g} ({s['seconds_per_posture'] * 1e6:.1f} us a posture)")
+    for kind in ("dme", "rme", "drm"):
+        e = summary["points"][summary["link"]][kind]
+        print(f"  {summary['link']} {kind.upper():3s}: rank {e['rank']}, measure {e['measure']:.4g}, "
+              f"volume {e['volume']:.4g}")
+    for w in summary["warnings"]:
+        print(f"  warning: {w}")
+    print(f"  wrote {d}/")
