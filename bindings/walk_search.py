@@ -346,7 +346,7 @@ def main(argv=None) -> int:
         meta = {"trials": a.trials, "refine": a.refine, "seed": a.seed, "duration": a.duration, "gains": a.gains,
                 "start": str(a.start) if a.start else None, "wall_s": time.perf_counter() - t0}
         files = write(a.out, rows, meta)
-    except (KeyboardInterrupt, ValueError, OSError) as exc:
+    except (KeyboardInterrupt, ValueError, OSError, walk.DrmError) as exc:
         return _cli.run_failure(PROG, exc, a.out, started)
     best = sorted(rows, key=lambda r: -r["score"])[0]
     print(f"best: trial {best['trial']} ({best['stage']}): walked at every gain {best['walked']}, "

@@ -478,3 +478,16 @@ def test_a_missing_study_module_is_an_error_not_a_skip(monkeypatch, capsys):
     err = capsys.readouterr().err
     assert rc == 2 and "bindings.sweep.no_such_study" in err and "Traceback" not in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_a_c_error_in_a_study_is_one_line(tmp_path, capsys, monkeypatch):
+    """A C status other than DRM_OK raised while a study runs (DrmError, not a ValueError) is one
+    line and exit 2, the previous folder kept, like any other failure of a run."""
+    from bindings.api import DrmError
+
+    def fails(*a, **k):
+        raise DrmError(-3, "drm_svd")
+    monkeypatch.setattr(manipulator, "draw_figures", fails)
+    rc, _, err = call("sweep", ["manipulator", "--step", "45", "--quiet", "--out", str(tmp_path)], capsys)
+    assert rc == 2 and "drm_svd" in one_line(err)
+    assert not leftovers(tmp_path) and not (tmp_path / "manipulator").exists()

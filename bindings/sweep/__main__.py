@@ -19,6 +19,7 @@ import sys
 from pathlib import Path
 
 from .. import _cli, _io
+from ..api import DrmError
 from ._common import add_task_arguments
 
 # studies in the order they run; every one must be importable (an installation that lost one is
@@ -86,7 +87,7 @@ def main(argv=None) -> int:
     for name in names:
         try:
             res = studies[name].run(args.out, args)
-        except (KeyboardInterrupt, ValueError, OSError) as exc:
+        except (KeyboardInterrupt, ValueError, OSError, DrmError) as exc:
             return _cli.run_failure(PROG, exc, folders[name], started, done, label=f"{name}: ")
         done.append(folders[name])
         # a simulation whose physical invariants fail is no result: say so, exit 3 (as bindings.walk)
