@@ -5,6 +5,10 @@
 # in BENCH_MODELS, one object each under bench/bin/obj/), runs it for each model in
 # BENCH_KERNEL_MODELS, then runs the Python sweep bench (C sweep vs numpy) with $(PY).
 #
+# `make bench-profile`: bench/profile_kernels.py counts instructions and simulated cache misses of
+# every kernel call under valgrind's callgrind, for BENCH_PROFILE_MODELS (default manipulator
+# humanoid_r_toe).
+#
 # Knobs: PY (default .venv/bin/python), CC, BENCH_KERNEL_MODELS (models timed; default
 # manipulator), BENCH_MODELS (models compiled in; default the timed ones, e.g. "manipulator
 # humanoid_l_flat"), BENCH_KERNEL_ARGS (e.g. --reps 9 --ms 20), BENCH_PY_ARGS (e.g. --step 2).
@@ -57,9 +61,9 @@ BENCH_RT_OBJS := $(patsubst $(BENCH_PFX)%.c,$(BENCH_OBJDIR)/%.o,$(BENCH_RT_SRCS)
 BENCH_GEN_OBJS := $(patsubst $(BENCH_PFX)%.c,$(BENCH_OBJDIR)/%.o,$(BENCH_GEN_SRCS))
 BENCH_MAIN_OBJ := $(BENCH_OBJDIR)/bench_kernels.o
 
-.PHONY: bench bench-kernels bench-sweep bench-force bench-humanoid bench-humanoid-run bench-walker
+.PHONY: bench bench-kernels bench-sweep bench-force bench-humanoid bench-humanoid-run bench-walker bench-profile
 
-bench: bench-humanoid bench-kernels bench-sweep bench-walker
+bench: bench-humanoid bench-kernels bench-profile bench-sweep bench-walker
 
 # rewritten only when the list of models changes, so that bench_kernels.o is rebuilt then
 $(BENCH_STAMP): bench-force
@@ -90,6 +94,13 @@ bench-kernels: $(BENCH_BIN)
 
 bench-sweep:
 	cd $(BENCH_ROOT) && $(PY) -m bench.bench_manipulator $(BENCH_PY_ARGS)
+
+# instruction and simulated cache-miss counts per kernel call (valgrind's callgrind; no timing):
+# bench/profile_kernels.py, for each of BENCH_PROFILE_MODELS
+BENCH_PROFILE_MODELS ?= manipulator humanoid_r_toe
+bench-profile:
+	@command -v valgrind >/dev/null || { echo "bench-profile: skipped: valgrind is not installed"; exit 0; }; \
+	for m in $(BENCH_PROFILE_MODELS); do (cd $(BENCH_ROOT) && $(PY) -m bench.profile_kernels --model $$m) || exit 1; echo; done
 
 # ---- bench-humanoid: the generated humanoid kernels against Pinocchio's C++ API ----------------
 BENCH_HUMANOID_MODELS ?= humanoid_r_toe

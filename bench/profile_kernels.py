@@ -10,7 +10,8 @@ kernel N times; callgrind_annotate's inclusive counts of each kernel's function 
 call's (set-up excluded). Counts do not depend on the load of a shared machine, which timings do
 (bench_kernels times the same calls).
 
-Columns: Ir (instructions, and of those the ones in libm's sin and cos, called from the kernel),
+Columns: Ir (instructions, and of those the ones in the functions the kernel calls: libm's sincos
+almost only),
 I1 and D1 misses (callgrind's simulation of this machine's L1 caches, printed in the table's
 heading), D refs (loads + stores), the kernel's machine code (bytes of its exported function and
 of its CasADi body unless inlined, ``nm -S``), and its arithmetic in the C source: the operators and math calls of the body
@@ -150,7 +151,7 @@ def main(argv=None) -> int:
     lines = [f"`python -m bench.profile_kernels {'--dir ' + str(args.dir) if args.dir else '--model ' + args.model}"
              f" --calls {args.calls} --opt={args.opt}`: {name}, nv {man['nv']}, {len(man['points'])} points; "
              f"counts per call; the simulated caches: {config}", "",
-             "| kernel | Ir | of which in libm (sin, cos) | I1 misses | D refs | D1 misses | code bytes | ops in the C | own Ir / op |",
+             "| kernel | Ir | of which in callees (libm's sincos) | I1 misses | D refs | D1 misses | code bytes | ops in the C | own Ir / op |",
              "|---|---|---|---|---|---|---|---|---|"]
     per_point = {}
     for r in rows:
