@@ -1,7 +1,7 @@
 """``python -m codegen [--out DIR] [MODEL ...]``: write the generated C of every built-in model.
 
-``python -m codegen --urdf FILE --out DIR [--name NAME] [--point NAME=LINK[:x,y,z]] ...
-[--mimic coupled|independent|refuse] [--armature VALUE]``: the same files for any robot, read from
+``python -m codegen --urdf FILE --out DIR [--name NAME] [--root LINK] [--point NAME=LINK[:x,y,z]]
+... [--mimic coupled|independent|refuse] [--armature VALUE]``: the same files for any robot, read from
 a URDF (codegen/urdf_read.py, docs/urdf.md), written into DIR itself."""
 from __future__ import annotations
 
@@ -45,7 +45,7 @@ def _urdf(args, ap) -> int:
         warnings.simplefilter("always")
         try:
             robot = read_urdf(args.urdf, name=args.name, points=args.point, mimic=args.mimic,
-                              armature=args.armature)
+                              armature=args.armature, root=args.root)
         except (UrdfError, ValueError) as exc:
             print(f"python -m codegen: error: {exc}", file=sys.stderr)
             return 2
@@ -68,6 +68,9 @@ def main(argv=None) -> int:
                     help="an extra named point, offset [m] in LINK's frame (repeatable)")
     ap.add_argument("--mimic", choices=("coupled", "independent", "refuse"), default="coupled",
                     help="URDF mimic joints: follow their source (default), free coordinates, or an error")
+    ap.add_argument("--root", metavar="LINK",
+                    help="the link welded to the world (default: the URDF's root); the joints on the "
+                    "path to it are reversed (docs/urdf.md, Re-rooting)")
     ap.add_argument("--armature", type=float, default=0.0, metavar="VALUE",
                     help="added to M's diagonal [kg m^2 or kg]: needed when a coordinate moves no mass")
     args = ap.parse_args(argv)

@@ -36,7 +36,7 @@ import os
 import re
 import warnings
 import xml.parsers.expat
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Optional, Sequence
 
@@ -165,6 +165,9 @@ class Frame:
 
     def __mul__(self, other: "Frame") -> "Frame":
         return Frame(self.R @ other.R, self.R @ other.p + self.p)
+
+    def inverse(self) -> "Frame":
+        return Frame(self.R.T, -self.R.T @ self.p)
 
     def is_identity(self) -> bool:
         return bool(np.array_equal(self.R, np.eye(3)) and not np.any(self.p))
@@ -337,6 +340,59 @@ def _pinocchio_order(root: str, joints: dict[str, _Joint]) -> list[str]:
     return order
 
 
+def _body_order(root: str, movable: list[str], joints: dict[str, _Joint], body: dict[str, str],
+                J: dict[str, str]) -> list[str]:
+    """The movable joints in Pinocchio's order on the fused tree (the exported URDF): depth-first
+    from the root body, the joints hanging from a body (from any link fused into it) in the order
+    of their exported names."""
+    by_body: dict[str, list[str]] = {}
+    for jn in movable:
+        by_body.setdefault(body[joints[jn].parent], []).append(jn)
+    order = []
+    todo = [iter(sorted(by_body.get(root, []), key=lambda jn: J[jn]))]
+    while todo:
+        jn = next(todo[-1], None)
+        if jn is None:
+            todo.pop()
+            continue
+        order.append(jn)
+        todo.append(iter(sorted(by_body.get(joints[jn].child, []), key=lambda k: J[k])))
+    return order
+
+
+def _reroot(root: str, new_root: str, joints: dict[str, _Joint], parent_joint: dict[str, _Joint]):
+    """The tree hung from ``new_root``: every joint on the path from ``root`` to ``new_root``
+    reversed. Returns (joints, path, shift): the new joint table, the reversed joints (from the new
+    root up to the old one) and, for each link that became the child of a reversed movable joint,
+    its original frame in its new link frame.
+
+    A reversed joint j (parent P, child C, origin O; C's frame = P's frame * O * motion(q)) gets
+    parent C and child P. URDF puts the child's frame at the joint frame, on the joint's axis, so
+    P's new link frame is the joint frame at C's original frame moved by the motion, and P's
+    original frame sits at O^-1 in it (``shift[P]``): P's inertial, P's other joints and P's
+    point are re-expressed through it by the fusion code, as for a fused link. The axis is
+    negated, so the coordinate keeps its value and sign (motion(-a, q) = motion(a, -q) = the
+    inverse motion): limits, damping and mimic couplings stay as written. A reversed fixed joint
+    gets the origin O^-1 (no motion: the child keeps its own frame)."""
+    path = []
+    link = new_root
+    while link != root:
+        path.append(parent_joint[link])
+        link = parent_joint[link].parent
+    out = dict(joints)
+    shift: dict[str, Frame] = {}
+    for j in path:
+        if j.type == "fixed":
+            inv = j.origin.inverse()
+            out[j.name] = replace(j, parent=j.child, child=j.parent, origin=inv, xyz=tuple(inv.p),
+                                  rpy=matrix_to_rpy(inv.R))
+        else:
+            out[j.name] = replace(j, parent=j.child, child=j.parent, origin=Frame.identity(),
+                                  xyz=(0.0, 0.0, 0.0), rpy=(0.0, 0.0, 0.0), axis=-j.axis)
+            shift[j.parent] = j.origin.inverse()
+    return out, [j.name for j in path], shift
+
+
 def _fuse(parts: list[tuple[float, np.ndarray, np.ndarray]]) -> tuple[float, np.ndarray, np.ndarray]:
     """(mass, COM, inertia about the COM) of rigidly joined parts, each given in the body frame."""
     mass = sum(m for m, _, _ in parts)
@@ -359,16 +415,22 @@ def read_urdf(
     points: Sequence[tuple[str, str, Sequence[float]]] = (),
     mimic: str = "coupled",
     armature: float = 0.0,
+    root: Optional[str] = None,
 ) -> Robot:
     """The ``Robot`` of a URDF file (or of ``text``).
 
     ``name``: the model's name (default: the URDF robot's, made a C identifier); ``points``: extra
     named points (name, link, offset in that link's frame [m]) besides the default ones (every
     link's origin, named after the link); ``mimic``: coupled | independent | refuse; ``armature``
-    [kg m^2 or kg]: added to M's diagonal (opt-in regularisation of a singular M).
+    [kg m^2 or kg]: added to M's diagonal (opt-in regularisation of a singular M); ``root``: the
+    link (its URDF name) welded to the world, the joints on the path from the URDF's root to it
+    reversed (default: the URDF's root; ``notes["urdf"]["root"]`` states the mapping of q).
     Raises UrdfError naming the element (and its line) for what it cannot read."""
+    rerooted = root  # ``root`` is the root link of the tree below
     if mimic not in MIMIC_MODES:
         raise UrdfError(f"mimic: expected one of {MIMIC_MODES}, got {mimic!r}")
+    if rerooted is not None and not isinstance(rerooted, str):
+        raise UrdfError(f"root: expected a link name, got {rerooted!r}")
     if not (isinstance(armature, (int, float)) and math.isfinite(armature) and armature >= 0):
         raise UrdfError(f"armature: expected a finite number >= 0, got {armature!r}")
     if text is None:
@@ -408,6 +470,14 @@ def read_urdf(
     if len(order) != len(joints):
         stray = min((j for j in joints.values() if j.name not in set(order)), key=lambda j: j.line)
         raise rd.err(stray.line, f"joint {stray.name!r}: part of a cycle, not reachable from the root link {root!r}")
+    # re-rooting: the same rules on the tree hung from the new root (the joint order too)
+    urdf_root, urdf_order, reversed_joints, shift = root, order, [], {}
+    if rerooted is not None and rerooted != root:
+        if rerooted not in links:
+            raise UrdfError(f"{source}: root: link {rerooted!r} is not a link of the file")
+        joints, reversed_joints, shift = _reroot(root, rerooted, joints, parent_joint)
+        root = rerooted
+        order = _pinocchio_order(root, joints)
 
     # bodies: each link's body (the child link of its nearest movable joint, or the root = world)
     # and its frame in that body
@@ -418,9 +488,9 @@ def read_urdf(
         if j.type == "fixed":
             body[j.child] = body[j.parent]
             in_body[j.child] = in_body[j.parent] * j.origin
-        else:
+        else:  # a link below a reversed joint keeps its own frame at shift[link] in its body's
             body[j.child] = j.child
-            in_body[j.child] = Frame.identity()
+            in_body[j.child] = shift.get(j.child, Frame.identity())
 
     # mimic joints
     movable = [jn for jn in order if joints[jn].type != "fixed"]
@@ -462,6 +532,10 @@ def read_urdf(
         raise UrdfError(f"name: {model_name!r} is not a letter followed by letters, digits and single "
                         "underscores (none at the end)")
     L, J = link_ns.map, joint_ns.map
+    if reversed_joints:
+        # a re-rooted model has no original file to agree with: its q order is the one Pinocchio
+        # gives on its own exported URDF, where the fixed joints are fused away
+        movable = _body_order(root, movable, joints, body, J)
 
     # mass properties of the moving bodies
     parts: dict[str, list] = {}
@@ -540,6 +614,19 @@ def read_urdf(
             "world_frames": world_frames,
         }
     }
+    if reversed_joints:
+        coords = [jn for jn in movable if jn not in resolved]
+        orig_coords = [jn for jn in urdf_order if joints[jn].type != "fixed" and jn not in resolved]
+        notes["urdf"]["root"] = {
+            "link": root,
+            "urdf_root": urdf_root,
+            "reversed_joints": reversed_joints,
+            # q[i] = sign * q_urdf[index], q_urdf the coordinates of the model without --root
+            "q_map": [{"joint": J[jn], "index": orig_coords.index(jn), "sign": 1} for jn in coords],
+            # each moving link's own (original) frame in its body's frame
+            "link_frames": {L[ln]: {"xyz": list(in_body[ln].p), "R": in_body[ln].R.tolist()}
+                            for ln in links if body[ln] != root},
+        }
     mimics = tuple(Mimic(J[jn], J[s], m, o) for jn, (s, m, o) in resolved.items())
     try:
         robot = Robot(
