@@ -14,6 +14,10 @@
   default); ``refuse`` raises.
 - Joint order: Pinocchio's, depth-first from the root with the children of a link visited in the
   order of their joint names (urdfdom keeps joints in a name-sorted map).
+- Re-rooting (``root=LINK``): the joints on the path from the URDF's root to LINK are reversed
+  (``_reroot``), then the same rules run on the tree hung from LINK; a reversed joint keeps its
+  coordinate's value and sign (its axis is negated), and the q order is Pinocchio's on the
+  exported (fused) URDF; ``notes["urdf"]["root"]`` maps q to the un-rooted model's.
 - Names: every run of characters outside [A-Za-z0-9] becomes one ``_``, with none left at either
   end (CasADi refuses doubled underscores in its function names, and a point's name is part of
   ``<model>_jac_<point>``); a name that starts with a digit gets the prefix ``n_`` (an empty one
