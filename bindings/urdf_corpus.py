@@ -1,6 +1,7 @@
 """The URDF corpus oracle: generated kernels against Pinocchio on the original URDF files.
 
-``python -m bindings.urdf_corpus --out docs/robots.md [--opt -O1] [--only SUBSTRING]``: for every
+``python -m bindings.urdf_corpus --out docs/robots.md [--opt -O1] [--only SUBSTRING]
+[--rooted FILE=LINK ...]``: for every
 URDF of example-robot-data that Pinocchio loads, ``python -m codegen --urdf FILE --out TMP``,
 ``Model.load(TMP)``, and the largest relative error (max |a - b| / max(max |b|, 1)) of M, h, g,
 the points' positions, J (LOCAL_WORLD_ALIGNED), J'q' and the COM at random q, written as a
@@ -10,6 +11,10 @@ Conventions of the comparison: Pinocchio's fixed-base model (``buildModelFromUrd
 mimic=...)``); a continuous joint's angle q maps to Pinocchio's (cos q, sin q); coupled mimic joints
 compare with ``mimic=True``, independent ones with ``mimic=False``; every point is the origin of a
 link frame, compared with Pinocchio's frame of the same original name.
+
+A ``--rooted FILE=LINK`` row is FILE re-rooted at LINK (``python -m codegen --root LINK``): its
+kernels are compared with Pinocchio on the exported URDF, and its links' relative poses with
+Pinocchio on the original file (bindings/urdf_reroot.py); the note gives the pose error.
 """
 from __future__ import annotations
 
@@ -25,6 +30,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from ._cli import Parser
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -110,20 +117,22 @@ def compare(model, urdf, mimic: bool, rng, trials: int = 3) -> dict[str, float]:
     return err
 
 
-def _row(urdf: Path, base: Path, opt: str, rng) -> dict:
+def _row(urdf: Path, base: Path, opt: str, rng, root: str | None = None) -> dict:
     import pinocchio as pin
 
     from bindings import Model
 
     rel = str(urdf.relative_to(base))
+    name = rel if root is None else f"{rel} (root {root})"
     try:
         pin.buildModelFromUrdf(str(urdf))
     except Exception as exc:  # noqa: BLE001 -- Pinocchio's own refusal is the row's content
-        return {"robot": rel, "skip": "Pinocchio does not load it: " + str(exc).splitlines()[0].replace(str(urdf), rel)[:160]}
+        return {"robot": name, "skip": "Pinocchio does not load it: " + str(exc).splitlines()[0].replace(str(urdf), rel)[:160]}
+    rel = name
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        res = subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(urdf), "--out", tmp],
-                             cwd=ROOT, capture_output=True, text=True)
+        res = subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(urdf), "--out", tmp]
+                             + ([] if root is None else ["--root", root]), cwd=ROOT, capture_output=True, text=True)
         t_gen = time.perf_counter() - t0
         if res.returncode != 0:
             msg = [ln for ln in res.stderr.splitlines() if "error" in ln] or res.stderr.splitlines()[-1:]
@@ -136,17 +145,34 @@ def _row(urdf: Path, base: Path, opt: str, rng) -> dict:
         except Exception as exc:  # noqa: BLE001 -- a row of the table, not a crash of the run
             return {"robot": rel, "refused": f"Model.load: {str(exc).splitlines()[0][:200]}"}
         t_cc = time.perf_counter() - t0
+        note = {}
         try:
-            err = compare(model, urdf, True, rng)
+            if root is None:
+                err = compare(model, urdf, True, rng)
+            else:
+                from bindings.urdf_reroot import compare_exported, relative_pose_errors
+
+                exported = Path(tmp) / f"{model.name}.urdf"
+                err = compare_exported(model, exported, True, rng)
+                pose = relative_pose_errors(model.manifest, urdf, exported, True, rng)
+                note = {"note": f"relative link poses vs the original: {pose:.1e}"}
         except Exception as exc:  # noqa: BLE001 -- an order mismatch or a Pinocchio error: a row
             return {"robot": rel, "refused": f"COMPARISON FAILED: {str(exc)[:200]}"}
     return {"robot": rel, "nv": model.nv, "points": len(model.points), "gen": t_gen, "bytes": cbytes,
-            "cc": t_cc, "err": err}
+            "cc": t_cc, "err": err, **note}
+
+
+def _rooted(spec: str) -> tuple[str, str]:
+    """FILE=LINK (FILE relative to example-robot-data's robots/) -> (FILE, LINK)."""
+    path, _, link = spec.partition("=")
+    if not path or not link:
+        raise argparse.ArgumentTypeError(f"expected FILE=LINK, got {spec!r}")
+    return path, link
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m bindings.urdf_corpus", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = Parser(prog="python -m bindings.urdf_corpus", description=__doc__,
+                formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", required=True, help="markdown file to write")
     ap.add_argument("--opt", default="-O1", help="optimisation flag of the compile (default -O1)")
     ap.add_argument("--only", default="", help="only the URDFs whose path contains this")
@@ -154,32 +180,39 @@ def main(argv=None) -> int:
                     help="do not run the URDFs whose path contains this (repeatable): a row says so")
     ap.add_argument("--rows", help="JSON-lines file of finished rows: appended to, and the robots it "
                     "holds are not run again (resumes an interrupted run)")
+    ap.add_argument("--rooted", action="append", default=[], type=_rooted, metavar="FILE=LINK",
+                    help="also a row of FILE (under example-robot-data's robots/) re-rooted at LINK "
+                    "(repeatable; run after the files, whatever --only and --skip say)")
     args = ap.parse_args(argv)
     base = robots_dir()
     if base is None:
         print("example-robot-data is not installed", file=sys.stderr)
         return 2
+    for path, _ in args.rooted:
+        if not (base / path).is_file():
+            ap.error(f"argument --rooted: no file {path!r} under {base}")
     # a private cache: every model compiled afresh, so the compile times are real
     cache = tempfile.mkdtemp(prefix="drm-corpus-")
     os.environ["DRM_KERNELS_CACHE"] = cache
     rng = np.random.default_rng(0)
     rows = []
-    files = [u for u in sorted(base.rglob("*.urdf")) if args.only in str(u.relative_to(base))]
+    files = [(u, None) for u in sorted(base.rglob("*.urdf")) if args.only in str(u.relative_to(base))]
+    files += [(base / path, link) for path, link in args.rooted]
     done = {}
     if args.rows and Path(args.rows).exists():
         for line in Path(args.rows).read_text().splitlines():
             r = json.loads(line)
             done[r["robot"]] = r
     try:
-        for urdf in files:
-            rel = str(urdf.relative_to(base))
+        for urdf, root in files:
+            rel = str(urdf.relative_to(base)) + ("" if root is None else f" (root {root})")
             if rel in done:
                 rows.append(done[rel])
                 continue
-            if any(k in rel for k in args.skip):
+            if root is None and any(k in rel for k in args.skip):
                 rows.append({"robot": rel, "skip": "not run (--skip)"})
                 continue
-            r = _row(urdf, base, args.opt, rng)
+            r = _row(urdf, base, args.opt, rng, root)
             rows.append(r)
             print(r, file=sys.stderr, flush=True)
             if args.rows:
@@ -198,7 +231,8 @@ def _write(args, rows: list, total: int) -> None:
     out = [
         f"Measured {datetime.date.today().isoformat()} with `python -m bindings.urdf_corpus --out {args.out}"
         f"{' --opt ' + args.opt if args.opt != '-O1' else ''}{' --only ' + args.only if args.only else ''}"
-        f"{''.join(' --skip ' + k for k in args.skip)}{' --rows ' + Path(args.rows).name if args.rows else ''}`"
+        f"{''.join(' --skip ' + k for k in args.skip)}{' --rows ' + Path(args.rows).name if args.rows else ''}"
+        f"{''.join(f' --rooted {p}={k}' for p, k in args.rooted)}`"
         f" (mimic coupled, 3 random q in [-1, 1]^nv; errors max |a - b| / max(max |b|, 1));"
         f" {sum(r.get('skip') != 'not run (--skip)' for r in rows)} of {total} files run.",
         "",
@@ -211,7 +245,7 @@ def _write(args, rows: list, total: int) -> None:
             worst = max(r["err"].values())
             each = ", ".join(f"{r['err'][k]:.0e}" for k in keys)
             out.append(f"| {r['robot']} | {r['nv']} | {r['points']} | {r['gen']:.1f} | {r['bytes']} | "
-                       f"{r['cc']:.1f} | {worst:.1e} ({each}) | |")
+                       f"{r['cc']:.1f} | {worst:.1e} ({each}) | {r.get('note', '')}{' |' if 'note' in r else '|'}")
         else:
             out.append(f"| {r['robot']} | | | | | | | {r.get('refused') or r.get('skip')} |")
     Path(args.out).write_text("\n".join(out) + "\n")

@@ -326,3 +326,21 @@ def test_cli_and_compiled_kernels(robots, tmp_path, private_cache):
     for key, e in compare_exported(model, exported, True, rng).items():
         assert e <= TOL, f"{key}: {e:.3g}"
     assert relative_pose_errors(model.manifest, urdf, exported, True, rng) <= POSE_TOL
+
+
+def test_corpus_rooted_row(robots, tmp_path):
+    """``python -m bindings.urdf_corpus --rooted FILE=LINK``: a row of the re-rooted model, its
+    pose error in the note; a bad spec is one line and exit status 2."""
+    out = tmp_path / "rows.md"
+    cmd = [sys.executable, "-m", "bindings.urdf_corpus", "--out", str(out), "--only", "no file matches this"]
+    res = subprocess.run(cmd + ["--rooted", f"{CASES['double_pendulum_at_link2'][0]}=link2"], cwd=ROOT,
+                         capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    (row,) = [ln for ln in out.read_text().splitlines() if "(root link2)" in ln]
+    cells = [c.strip() for c in row.split("|")]
+    assert cells[2] == "2" and float(cells[7].split()[0]) <= TOL
+    assert "relative link poses vs the original" in cells[8] and float(cells[8].split()[-1]) <= POSE_TOL
+    for bad, needle in (("nope", "expected FILE=LINK"), ("nope.urdf=x", "no file 'nope.urdf'")):
+        res = subprocess.run(cmd + ["--rooted", bad], cwd=ROOT, capture_output=True, text=True)
+        assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1, res.stderr
+        assert "argument --rooted" in res.stderr and needle in res.stderr
