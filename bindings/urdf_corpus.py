@@ -1,6 +1,7 @@
 """The URDF corpus oracle: generated kernels against Pinocchio on the original URDF files.
 
-``python -m bindings.urdf_corpus --out docs/robots.md [--opt=-O1] [--only SUBSTRING] [--jobs N] [--check]``: for every
+``python -m bindings.urdf_corpus --out docs/robots.md [--opt=-O1] [--only SUBSTRING] [--jobs N] [--check]
+[--rooted FILE=LINK ...]``: for every
 URDF of example-robot-data that Pinocchio loads, ``python -m codegen --urdf FILE --out TMP``,
 ``Model.load(TMP)``, and the largest relative error (max |a - b| / max(max |b|, 1)) of M, h, g,
 the points' positions, J (LOCAL_WORLD_ALIGNED), J'q' and the COM at random q, written as a
@@ -13,6 +14,11 @@ manifest's couplings (``compare``); independent ones with ``mimic=False``; every
 origin of a link frame, compared with Pinocchio's frame of the same original name. Each file is one
 row with codegen's defaults, plus the rows of ``VARIANTS`` (the same file with other options);
 each row's random q are seeded by the row itself, so ``--jobs`` changes nothing but the time.
+
+A row whose options hold ``--root LINK`` (``VARIANTS``: Talos, iCub and Romeo on a sole; or
+``--rooted FILE=LINK``) is FILE re-rooted at LINK: its kernels are compared with Pinocchio on the
+exported URDF, and its links' relative poses with Pinocchio on the original file
+(bindings/urdf_reroot.py); the note gives the pose error, which the check bounds too.
 
 ``--check`` (what .ci/run uses) exits with status 1 if any row fails: an error above ``TOL``, a
 comparison that cannot be made, a compile that fails, or codegen stopping any other way than by a
@@ -34,6 +40,8 @@ import zlib
 from pathlib import Path
 
 import numpy as np
+
+from ._cli import Parser
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -157,6 +165,10 @@ VARIANTS = {
     "romeo_description/urdf/romeo.urdf": [["--armature", "1e-6"]],
     "romeo_description/urdf/romeo_laas_small.urdf": [["--armature", "1e-6"]],
 }
+# the issue's humanoids also standing on a foot (docs/urdf.md, "Re-rooting")
+VARIANTS["romeo_description/urdf/romeo.urdf"].append(["--armature", "1e-6", "--root", "l_sole"])
+VARIANTS["icub_description/robots/icub.urdf"] = [["--root", "l_sole"]]
+VARIANTS["talos_data/robots/talos_full_v2.urdf"] = [["--root", "left_sole_link"]]
 TOL = 1e-9  # the issue's bound on max |a - b| / max(max |b|, 1)
 # row outcomes: "err" (compared), "refused" (codegen's own clear refusal, exit status 2: intended),
 # "skip" (not run, or a file Pinocchio does not load), "failed" (anything else: a defect)
@@ -207,12 +219,24 @@ def _row(urdf: Path, base: Path, opts: list, opt: str) -> dict:
             pin_mimic = False
             note = ("Pinocchio's mimic=True refuses the file (" + str(exc).splitlines()[0][:80] +
                     "): compared with mimic=False through the couplings")
+        pose = None
         try:
-            err = compare(model, urdf, pin_mimic, rng)
+            if "--root" in opts:
+                from .urdf_reroot import compare_exported, relative_pose_errors
+
+                exported = Path(tmp) / f"{model.name}.urdf"
+                err = compare_exported(model, exported, True, rng)
+                pose = relative_pose_errors(model.manifest, urdf, exported, True, rng)
+                note = f"re-rooted: relative link poses vs the original {pose:.1e}"
+            else:
+                err = compare(model, urdf, pin_mimic, rng)
         except Exception as exc:  # noqa: BLE001 -- an order mismatch or a Pinocchio error: a row
             return {"robot": key, "failed": f"comparison: {str(exc)[:200]}"}
-    return {"robot": key, "nv": model.nv, "points": len(model.points), "gen": t_gen, "bytes": cbytes,
-            "cc": t_cc, "err": err, "note": note}
+    row = {"robot": key, "nv": model.nv, "points": len(model.points), "gen": t_gen, "bytes": cbytes,
+           "cc": t_cc, "err": err, "note": note}
+    if pose is not None:
+        row["pose"] = pose
+    return row
 
 
 def _bad(r: dict, tol: float) -> str:
@@ -221,12 +245,22 @@ def _bad(r: dict, tol: float) -> str:
         return r["failed"]
     if "err" in r and max(r["err"].values()) > tol:
         return f"max error {max(r['err'].values()):.3g} > {tol:g}"
+    if r.get("pose", 0.0) > tol:
+        return f"relative link poses differ from the original's by {r['pose']:.3g} > {tol:g}"
     return ""
 
 
+def _rooted(spec: str) -> tuple[str, str]:
+    """FILE=LINK (FILE relative to example-robot-data's robots/) -> (FILE, LINK)."""
+    path, _, link = spec.partition("=")
+    if not path or not link:
+        raise argparse.ArgumentTypeError(f"expected FILE=LINK, got {spec!r}")
+    return path, link
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m bindings.urdf_corpus", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = Parser(prog="python -m bindings.urdf_corpus", description=__doc__,
+                formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", required=True, help="markdown file to write")
     ap.add_argument("--opt", default="-O1", choices=("-O0", "-O1", "-O2", "-O3", "-Os"),
                     help="optimisation flag of the compile (default -O1)")
@@ -239,6 +273,9 @@ def main(argv=None) -> int:
     ap.add_argument("--check", action="store_true",
                     help=f"exit status 1 if a row fails: an error above {TOL:g}, or anything but a "
                     "clear refusal by the reader (the CI's use)")
+    ap.add_argument("--rooted", action="append", default=[], type=_rooted, metavar="FILE=LINK",
+                    help="also a row of FILE (under example-robot-data's robots/) re-rooted at LINK "
+                    "(repeatable; run whatever --only and --skip say)")
     args = ap.parse_args(argv)
     if args.jobs < 1:
         ap.error(f"argument --jobs: must be >= 1, got {args.jobs}")
@@ -247,6 +284,9 @@ def main(argv=None) -> int:
         print("python -m bindings.urdf_corpus: error: example-robot-data is not installed "
               "(pip install example-robot-data)", file=sys.stderr)
         return 2
+    for path, _ in args.rooted:
+        if not (base / path).is_file():
+            ap.error(f"argument --rooted: no file {path!r} under {base}")
     # a private cache: every model compiled afresh, so the compile times are real
     cache = tempfile.mkdtemp(prefix="drm-corpus-")
     os.environ["DRM_KERNELS_CACHE"] = cache
@@ -256,6 +296,10 @@ def main(argv=None) -> int:
         rel = str(u.relative_to(base))
         for opts in [[], *VARIANTS.get(rel, [])]:
             todo.append((" ".join([rel, *opts]), u, opts))
+    asked = set()
+    for path, link in args.rooted:
+        asked.add(" ".join([path, "--root", link]))
+        todo.append((" ".join([path, "--root", link]), base / path, ["--root", link]))
     done = {}
     if args.rows and Path(args.rows).exists():
         for line in Path(args.rows).read_text().splitlines():
@@ -265,7 +309,7 @@ def main(argv=None) -> int:
     for key, _, _ in todo:
         if key in done:
             rows[key] = done[key]
-        elif any(k in key for k in args.skip):
+        elif any(k in key for k in args.skip) and key not in asked:
             rows[key] = {"robot": key, "skip": "not run (--skip)"}
     run = [t for t in todo if t[0] not in rows]
     t_start = time.perf_counter()
@@ -312,7 +356,8 @@ def _write(args, rows: list, total: int) -> None:
     keys = ("M", "h", "g", "P", "J", "Jdqd", "com")
     flags = (f"{' --opt=' + args.opt if args.opt != '-O1' else ''}{' --only ' + args.only if args.only else ''}"
              f"{''.join(' --skip ' + k for k in args.skip)}{' --jobs ' + str(args.jobs) if args.jobs > 1 else ''}"
-             f"{' --rows ' + Path(args.rows).name if args.rows else ''}")
+             f"{' --rows ' + Path(args.rows).name if args.rows else ''}"
+             f"{''.join(f' --rooted {p}={k}' for p, k in args.rooted)}")
     out = [
         f"Measured {datetime.date.today().isoformat()} with `python -m bindings.urdf_corpus --out {args.out}{flags}`"
         f" (3 random q in [-1, 1]^nv; errors max |a - b| / max(max |b|, 1)); "
