@@ -63,6 +63,7 @@ def compare_exported(model, exported, mimic: bool, rng, trials: int = 3) -> dict
         names = [j["name"] for j in man["tree_joints"]]
     if _coords(pm) != names:
         raise AssertionError(f"joint order differs from Pinocchio's on {exported}: {names} vs {_coords(pm)}")
+    projected = T is not None
     if T is None:
         T = (np.eye(model.nv), np.zeros(model.nv))
     pin_mimic = any(pm.joints[j].nv == 0 for j in range(1, pm.njoints))
@@ -74,8 +75,14 @@ def compare_exported(model, exported, mimic: bool, rng, trials: int = 3) -> dict
         fb = pm.frames[body]
         place = fb.placement * pin.SE3(np.eye(3), np.asarray(p["offset"], dtype=float))
         frames.append(pm.addFrame(pin.Frame("point_" + p["name"], fb.parentJoint, body, place, pin.OP_FRAME)))
-    if model.manifest.get("armature"):
-        pm.armature = np.full(pm.nv, model.manifest["armature"])
+    # the model's armature is on its coordinates: Pinocchio's where the coordinates are the same,
+    # else added after the projection (T' (M + a I) T would add it to each mimic source again)
+    armature = model.manifest.get("armature", 0.0)
+    arm = 0.0
+    if not projected:
+        pm.armature = np.full(pm.nv, armature)
+    else:
+        arm = armature * np.eye(model.nv)
     pd = pm.createData()
     err = {k: 0.0 for k in ("M", "h", "g", "P", "J", "Jdqd", "com")}
     for _ in range(trials):
@@ -90,7 +97,7 @@ def compare_exported(model, exported, mimic: bool, rng, trials: int = 3) -> dict
         else:
             Mp = pin.crba(pm, pd, qp)
             Mp = np.triu(Mp) + np.triu(Mp, 1).T
-        Mp = Tm.T @ Mp @ Tm
+        Mp = Tm.T @ Mp @ Tm + arm
         hp = Tm.T @ (pin.rnea(pm, pd, qp, qdp, np.zeros(pm.nv)) - gt)
         gp = Tm.T @ gt
         err["M"] = max(err["M"], _rel(model.mass_matrix(q), Mp))
@@ -136,37 +143,41 @@ def relative_pose_errors(manifest: dict, original, exported, mimic: bool, rng, t
     """The largest difference between the relative poses X_a^-1 X_b of every pair of links (a, b)
     in the original URDF (Pinocchio on ``original``) and in the re-rooted model described by
     ``manifest`` (Pinocchio on ``exported``, the model's URDF), at random q_urdf and the q the
-    manifest's q_map gives for it."""
+    manifest's q_map gives for it.
+
+    Both files are loaded as trees (``mimic=False``) and every joint is set by name: the
+    coordinates from q, each coupled mimic joint (``mimic``: the manifest has couplings) from
+    its source as the manifest states, so the check does not depend on which files Pinocchio's
+    ``mimic=True`` accepts (it refuses talos_full_v2, whose fingers mimic a later sibling)."""
     import pinocchio as pin
 
     notes = manifest["notes"]["urdf"]
     rr = notes["root"]
     names = notes["names"]["links"]  # original link name -> identifier
-    po = pin.buildModelFromUrdf(str(original), mimic=mimic)
-    coupling = None
-    try:
-        pe = pin.buildModelFromUrdf(str(exported), mimic=mimic)
-    except ValueError:  # a mimic joint ahead of its source (compare_exported): the tree, coupled here
-        if not (mimic and manifest.get("mimic")):
-            raise
-        pe = pin.buildModelFromUrdf(str(exported), mimic=False)
-        coupling = tree_coupling(manifest)
+    ident = {v: k for k, v in notes["names"]["joints"].items()}  # identifier -> original name
+    couplings = manifest.get("mimic", []) if mimic else []
+    po = pin.buildModelFromUrdf(str(original), mimic=False)
+    pe = pin.buildModelFromUrdf(str(exported), mimic=False)
     do, de = po.createData(), pe.createData()
-    orig = _coords(po)
-    ident = {v: k for k, v in notes["names"]["joints"].items()}
+    followers = {ident[m["joint"]] for m in couplings}
+    # q_urdf: the model generated from the file without --root: Pinocchio's order, mimic joints out
+    orig = [n for n in _coords(po) if n not in followers]
     if len(rr["q_map"]) != len(orig):
         raise AssertionError(f"q_map has {len(rr['q_map'])} entries, the original model {len(orig)} coordinates")
+
+    def with_mimic(values: dict, name) -> dict:
+        for m in couplings:
+            values[name(m["joint"])] = m["multiplier"] * values[name(m["source"])] + m["offset"]
+        return values
+
     worst = 0.0
     for _ in range(trials):
         qo = rng.uniform(-1.0, 1.0, len(orig))
         qn = {m["joint"]: m["sign"] * qo[m["index"]] for m in rr["q_map"]}
         if sorted(ident[j] for j in qn) != sorted(orig):
             raise AssertionError("q_map does not cover the original model's coordinates")
-        pin.framesForwardKinematics(po, do, _pin_q(po, dict(zip(orig, qo))))
-        if coupling is not None:
-            Tm, c = coupling
-            qv = Tm @ np.array([qn[j["name"]] for j in manifest["joints"]]) + c
-            qn = dict(zip([j["name"] for j in manifest["tree_joints"]], qv))
+        pin.framesForwardKinematics(po, do, _pin_q(po, with_mimic(dict(zip(orig, qo)), lambda n: ident[n])))
+        qn = with_mimic(qn, lambda n: n)
         pin.framesForwardKinematics(pe, de, _pin_q(pe, qn))
         Xo, Xn = [], []
         for ln, lid in names.items():

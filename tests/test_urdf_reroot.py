@@ -101,9 +101,9 @@ def welded_mass(urdf: Path, link: str) -> tuple[float, float]:
     return sum(mass.values()), sum(mass[n] for n in seen)
 
 
-def check(urdf: Path, root: str, folder: Path, mimic: str = "coupled", seed: int = 3) -> dict:
+def check(urdf: Path, root: str, folder: Path, mimic: str = "coupled", seed: int = 3, armature=None) -> dict:
     """The three oracles on ``urdf`` re-rooted at ``root``; returns the largest errors."""
-    robot = read_urdf(urdf, root=root, mimic=mimic)
+    robot = read_urdf(urdf, root=root, mimic=mimic, armature=armature)
     model = KernelModel(robot, folder)
     rng = np.random.default_rng(seed)
     err = compare_exported(model, model.urdf, mimic == "coupled", rng)
@@ -345,3 +345,12 @@ def test_corpus_rooted_row(robots, tmp_path):
         res = subprocess.run(cmd + ["--rooted", bad], cwd=ROOT, capture_output=True, text=True)
         assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1, res.stderr
         assert "argument --rooted" in res.stderr and needle in res.stderr
+
+
+def test_armature_with_the_projected_oracle(robots, tmp_path):
+    """Panda on its right finger puts the mimic finger ahead of its source, so the oracle projects
+    Pinocchio's tree (mimic=False); an armature is the model's on its coordinates only, and the
+    oracle must add it after the projection (found on Romeo rooted at l_sole with --armature,
+    where adding it to the tree's mimic joints too made a 6.7e-7 difference)."""
+    err = check(robots / "panda_description/urdf/panda.urdf", "panda_rightfinger", tmp_path, armature=1e-3)
+    assert err["M"] <= TOL
