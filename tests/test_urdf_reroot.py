@@ -101,7 +101,7 @@ def welded_mass(urdf: Path, link: str) -> tuple[float, float]:
     return sum(mass.values()), sum(mass[n] for n in seen)
 
 
-def check(urdf: Path, root: str, folder: Path, mimic: str = "coupled", seed: int = 3, armature=None) -> dict:
+def check(urdf: Path, root: str, folder: Path, mimic: str = "coupled", seed: int = 3, armature: float = 0.0) -> dict:
     """The three oracles on ``urdf`` re-rooted at ``root``; returns the largest errors."""
     robot = read_urdf(urdf, root=root, mimic=mimic, armature=armature)
     model = KernelModel(robot, folder)
