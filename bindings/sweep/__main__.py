@@ -21,6 +21,7 @@ from pathlib import Path
 from .. import _cli, _io
 from ..api import DrmError
 from ._common import add_task_arguments
+from . import _chunked
 
 # studies in the order they run; every one must be importable (an installation that lost one is
 # broken, and says so, rather than running the others and exiting 0)
@@ -51,6 +52,7 @@ def main(argv=None) -> int:
     add_task_arguments(ap)
     for mod in studies.values():
         mod.add_arguments(ap)
+    _chunked.add_arguments(ap)
     args = ap.parse_args(argv)
     names = args.study or [n for n in DEFAULT if n in studies]
     unknown = [n for n in names if n not in studies]
@@ -75,7 +77,13 @@ def main(argv=None) -> int:
             ap.error(f"{name}: {exc}")
         for w in warnings:
             _cli.warn(PROG, w)
-    folders = {name: args.out / name for name in names}
+    try:  # --workers, --scheduler, --grid...: chunked runs (bindings.sweep._chunked), refused where they do not apply
+        _chunked.validate(names, args)
+    except _cli.OptionError as exc:
+        ap.error(str(exc))
+    if _chunked.engaged(args):
+        return _run_chunked(names, folders_of(args.out, names), args, studies)
+    folders = folders_of(args.out, names)
     for name in names:
         try:
             _io.check_out_folder(folders[name], f"{PROG} {name}", studies[name].LEGACY)
@@ -95,6 +103,39 @@ def main(argv=None) -> int:
             print(f"{PROG}: {name}: a physical invariant failed (see {folders[name]}/comparison.md): "
                   "the results are not physical", file=sys.stderr)
             status = _cli.EXIT_INVARIANT
+    return status
+
+
+def folders_of(out: Path, names) -> dict:
+    return {name: out / name for name in names}
+
+
+def _run_chunked(names, folders, args, studies) -> int:
+    """The named studies chunked on one runner (a local Dask cluster, a scheduler, or in-process);
+    exit status EXIT_CHUNKS if a chunk failed (the others are kept), 2 and one line for a refused
+    folder or an unreachable scheduler, 130 on Ctrl-C (the finished chunks are kept)."""
+    from .. import _store, cluster
+    for name in names:
+        try:
+            _io.check_out_folder(folders[name], f"{PROG} {name}", studies[name].LEGACY)
+        except _io.OutputError as exc:
+            return _cli.fail(PROG, f"argument --out: {exc}")
+    status = 0
+    name = names[0]
+    try:
+        with _chunked.make_runner(args) as runner:
+            for name in names:
+                res = _chunked.run(name, args.out, args, runner)
+                if res.get("failed_chunks"):
+                    status = cluster.EXIT_CHUNKS
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted: the finished chunks are kept in {folders[name]}/chunks; run the same command "
+              "with --resume to compute only the missing ones", file=sys.stderr)
+        return _cli.EXIT_INTERRUPTED
+    except (_store.StoreError, cluster.ClusterError) as exc:
+        return _cli.fail(PROG, f"{name}: {exc}")
+    except (ValueError, OSError, DrmError) as exc:
+        return _cli.run_failure(PROG, exc, folders[name], _io.mark(), label=f"{name}: ")
     return status
 
 

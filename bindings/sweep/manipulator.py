@@ -270,6 +270,16 @@ def run(out: Path, args) -> dict:
     t0 = time.perf_counter()
     res = compute(model, axis, args, show_progress=not getattr(args, "quiet", False))
     elapsed = time.perf_counter() - t0
+    d = Path(out) / "manipulator"
+    with _io.staged_folder(d, "python -m bindings.sweep manipulator", LEGACY) as tmp:
+        summary = write_outputs(tmp, model, axis, res, args, warnings, elapsed)
+    report(summary, d)
+    return summary
+
+
+def write_outputs(folder: Path, model: Model, axis: np.ndarray, res: dict, args, warnings, elapsed: float) -> dict:
+    """grid.csv, the figures and summary.json of the computed grid ``res`` into ``folder`` (the
+    staged folder of run(), or a chunked store's folder: bindings.sweep._chunked); the summary."""
     drmm_pk, drmm_val, _ = _peak(res["drmm"], res)
     rmm_pk, rmm_val, _ = _peak(res["rmm"], res)
     summary = {
@@ -294,14 +304,16 @@ def run(out: Path, args) -> dict:
         "posture": "q1 = -q2/2, q3 = -(q2 + q4)/2",
         "seconds": elapsed,
     }
-    d = Path(out) / "manipulator"
-    with _io.staged_folder(d, "python -m bindings.sweep manipulator", LEGACY) as tmp:
-        write_grid_csv(tmp / "grid.csv", res)
-        summary["figures"] = draw_figures(tmp, model, axis, res, summary, args)
-        summary["files"] = ["grid.csv", "summary.json"] + summary["figures"]
-        _io.write_json(tmp / "summary.json", summary)
-    print(f"manipulator ({args.mass_model} mass model, {len(res['drmm'])} configurations, {elapsed:.3f} s):")
-    print(_say_peak(args.link, "DRMM", drmm_pk, drmm_val))
-    print(_say_peak(args.link, "RMM", rmm_pk, rmm_val))
-    print(f"  wrote {d}/")
+    write_grid_csv(folder / "grid.csv", res)
+    summary["figures"] = draw_figures(folder, model, axis, res, summary, args)
+    summary["files"] = ["grid.csv", "summary.json"] + summary["figures"]
+    _io.write_json(folder / "summary.json", summary)
     return summary
+
+
+def report(summary: dict, d: Path) -> None:
+    print(f"manipulator ({summary['mass_model']} mass model, {summary['configurations']} configurations, "
+          f"{summary['seconds']:.3f} s):")
+    print(_say_peak(summary["measured_point"], "DRMM", summary["drmm_peak_deg"], summary["drmm_peak_value"]))
+    print(_say_peak(summary["measured_point"], "RMM", summary["rmm_peak_deg"], summary["rmm_peak_value"]))
+    print(f"  wrote {d}/")

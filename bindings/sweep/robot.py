@@ -379,7 +379,9 @@ def run(out_dir: Path, args) -> dict:
     return summary
 
 
-def _study(d: Path, model: Model, a, compile_s: float) -> dict:
+def _study(d: Path, model: Model, a, compile_s: float, samples: dict | None = None) -> dict:
+    """The study into ``d``; ``samples``: sample()'s result computed elsewhere (the chunked runner,
+    bindings.sweep._chunked), else computed here."""
     man = model.manifest
     if model.joint_names != [j["name"] for j in man["joints"]]:
         raise ValueError(f"--model: {a.model}: the compiled joints differ from manifest.json")
@@ -408,7 +410,8 @@ def _study(d: Path, model: Model, a, compile_s: float) -> dict:
         "warnings": [],
     }
     if a.samples is not None:
-        s = sample(model, a.samples, a.seed, lo, hi, a.link, a.hand, a.task_rows, a.hand_rows, a.rtol, a.quiet)
+        s = samples if samples is not None else \
+            sample(model, a.samples, a.seed, lo, hi, a.link, a.hand, a.task_rows, a.hand_rows, a.rtol, a.quiet)
         best = int(np.argmax(s["drmm"]))
         q = s["Q"][best]
         summary["mode"] = "samples"

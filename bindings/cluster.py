@@ -1,0 +1,140 @@
+"""The study runner: chunks of a study computed in-process (``--workers 0``), on a local Dask
+cluster of N processes (``--workers N``) or on an existing dask.distributed scheduler
+(``--scheduler tcp://HOST:PORT``), each finished chunk handed to the client, which writes it to the
+study's store (bindings._store) once.
+
+Faults: a worker that dies mid-chunk loses nothing: the scheduler gives its tasks to another
+worker (a task that kills ``distributed.scheduler.allowed-failures`` + 1 workers, 4 by default,
+fails as KilledWorker and is reported as a failed chunk); a chunk whose task raises is reported
+with its key and inputs, the other chunks go on, and the command exits with EXIT_CHUNKS. Every
+task checks that the worker's code version is the client's (bindings._store.code_version()).
+"""
+from __future__ import annotations
+
+import logging
+import os
+import sys
+
+from . import _store
+
+EXIT_CHUNKS = 4  # some chunks failed (the rest are in the store; a re-run computes only those)
+CONNECT_TIMEOUT_S = 30
+
+
+class ClusterError(ValueError):
+    """A scheduler that cannot be reached, workers whose code differs (the message says which)."""
+
+
+class VersionMismatch(RuntimeError):
+    pass
+
+
+def call(fn, version: str, *args):
+    """What a task runs on a worker: ``fn(*args)`` after checking the worker runs the same code."""
+    mine = _store.code_version()
+    if mine != version:
+        raise VersionMismatch(f"this worker runs code version {mine}, the client {version}: install the same "
+                              "version of drm-kernels on every worker")
+    return fn(*args)
+
+
+def default_workers() -> int:
+    try:
+        return max(len(os.sched_getaffinity(0)), 1)
+    except (AttributeError, OSError):
+        return max(os.cpu_count() or 1, 1)
+
+
+class Runner:
+    """``with Runner(workers, scheduler) as r: r.run(tasks, done, failed)``"""
+
+    def __init__(self, workers: int | None = None, scheduler: str | None = None, quiet: bool = False):
+        self.workers = default_workers() if workers is None and scheduler is None else workers
+        self.scheduler = scheduler
+        self.quiet = quiet
+        self.client = None
+        self.cluster = None
+
+    @property
+    def serial(self) -> bool:
+        return self.scheduler is None and self.workers == 0
+
+    def describe(self) -> str:
+        if self.scheduler:
+            return f"the scheduler at {self.scheduler}"
+        return "in-process (serial)" if self.serial else f"a local Dask cluster of {self.workers} processes"
+
+    def __enter__(self):
+        if self.serial:
+            return self
+        import dask
+        from distributed import Client, LocalCluster
+        # one thread a worker: the C kernels hold the GIL, a second thread would only wait
+        dask.config.set({"distributed.worker.daemon": False, "distributed.comm.timeouts.connect": CONNECT_TIMEOUT_S})
+        try:
+            if self.scheduler:
+                self.client = Client(self.scheduler, timeout=CONNECT_TIMEOUT_S)
+            else:
+                self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
+                                            host="127.0.0.1", dashboard_address=None,
+                                            silence_logs=logging.ERROR)
+                self.client = Client(self.cluster)
+        except (OSError, TimeoutError) as exc:
+            self.__exit__(None, None, None)
+            raise ClusterError(f"cannot reach {self.describe()}: {exc}") from None
+        return self
+
+    def __exit__(self, *exc):
+        for obj in (self.client, self.cluster):
+            if obj is not None:
+                try:
+                    obj.close()
+                except Exception:  # closing after a fault: nothing more to do
+                    pass
+        self.client = self.cluster = None
+        return False
+
+    def run(self, tasks: list, done, failed, desc: str = "chunks") -> None:
+        """``tasks``: [(key, fn, args)]; ``done(key, result)`` for each finished one (in the order
+        they finish), ``failed(key, exc)`` for each that raised. fn must be importable by name on
+        the workers (a module-level function of bindings)."""
+        from .sweep._common import progress
+        version = _store.code_version()
+        with progress(total=len(tasks), desc=desc, unit="chunk", disable=self.quiet) as bar:
+            if self.serial:
+                for key, fn, args in tasks:
+                    try:
+                        res = call(fn, version, *args)
+                    except (KeyboardInterrupt, SystemExit, MemoryError):
+                        raise
+                    except Exception as exc:  # a chunk that raises is reported, the rest go on
+                        failed(key, exc)
+                    else:
+                        done(key, res)
+                    bar.update(1)
+                return
+            from distributed import as_completed
+            futures = [self.client.submit(call, fn, version, *args, key=key, pure=False, retries=0)
+                       for key, fn, args in tasks]
+            try:
+                for fut in as_completed(futures):
+                    if fut.status == "error":
+                        failed(fut.key, fut.exception())
+                    elif fut.status == "cancelled":
+                        failed(fut.key, RuntimeError("the task was cancelled (the scheduler restarted or lost it)"))
+                    else:
+                        done(fut.key, fut.result())
+                    fut.release()
+                    bar.update(1)
+            finally:
+                for f in futures:
+                    f.release()
+
+
+def describe_error(exc: BaseException) -> str:
+    text = f"{type(exc).__name__}: {exc}"
+    return " ".join(text.split())[:500]
+
+
+def say(msg: str) -> None:
+    print(msg, file=sys.stderr)
