@@ -120,6 +120,8 @@ class Store:
             os.rename(self.folder, aside)
             shutil.rmtree(aside, ignore_errors=True)
         (self.folder / CHUNKS).mkdir(parents=True, exist_ok=True)
+        for tmp in (self.folder / CHUNKS).glob(".*.tmp"):  # a write cut short by a killed client
+            tmp.unlink(missing_ok=True)
         if same:
             for key, _inputs in self.chunks:
                 f = self.folder / CHUNKS / f"{key}.parquet"

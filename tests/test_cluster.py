@@ -1,0 +1,246 @@
+"""The chunked studies on real Dask processes over loopback (issue 16): a `dask scheduler` and two
+`dask worker` processes on 127.0.0.1 (free ports), the study client as a subprocess; a worker
+SIGKILLed mid-run, a client SIGKILLed and resumed, a chunk that raises. Every result is compared
+with the serial run (--workers 0) of the same inputs, byte for byte. Every process is stopped by
+the fixture, every wait is bounded; nothing is timed."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pq = pytest.importorskip("pyarrow.parquet")
+pytest.importorskip("distributed")
+
+from bindings.sweep.__main__ import main as sweep  # noqa: E402
+
+BIN = Path(sys.executable).parent
+DASK = str(BIN / "dask") if (BIN / "dask").exists() else "dask"
+WAIT_S = 180  # the longest any one step may take before the test fails (a loaded 2-core machine)
+# 10 short walks (4 steps each, ~0.3 s) and a 17 x 17 manipulator grid in 6 chunks
+GRID = "gain=900:1100:100,swap_rule=flat|strike,k_ankle=0|10"
+WALK = ["walking", "--grid", GRID, "--walking-steps", "4", "--quiet"]
+MANIP = ["manipulator", "--step", "10", "--chunk", "50", "--quiet"]
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _until(cond, what: str, timeout: float = WAIT_S, every: float = 0.05):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        v = cond()
+        if v:
+            return v
+        time.sleep(every)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+def _stop(p: subprocess.Popen) -> None:
+    if p.poll() is None:
+        p.terminate()
+        try:
+            p.wait(10)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait(10)
+
+
+class Cluster:
+    def __init__(self, tmp: Path):
+        self.tmp = tmp
+        self.port = _free_port()
+        self.address = f"tcp://127.0.0.1:{self.port}"
+        self.procs: list = []
+        self.workers: list = []
+
+    def _spawn(self, args, log: str) -> subprocess.Popen:
+        fh = open(self.tmp / log, "ab")
+        p = subprocess.Popen(args, stdout=fh, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                             start_new_session=True)
+        fh.close()
+        self.procs.append(p)
+        return p
+
+    def start(self) -> "Cluster":
+        self._spawn([DASK, "scheduler", "--host", "127.0.0.1", "--port", str(self.port), "--no-dashboard"],
+                    "scheduler.log")
+        self.add_workers(2)
+        return self
+
+    def add_workers(self, n: int) -> None:
+        for _ in range(n):
+            i = len(self.workers)
+            d = self.tmp / f"worker{i}"
+            d.mkdir()
+            self.workers.append(self._spawn([DASK, "worker", self.address, "--nthreads", "1", "--no-nanny",
+                                             "--no-dashboard", "--host", "127.0.0.1", "--name", f"w{i}",
+                                             "--local-directory", str(d), "--death-timeout", "60"],
+                                            f"worker{i}.log"))
+        self.wait_workers(sum(1 for w in self.workers if w.poll() is None))
+
+    def client(self):
+        from distributed import Client
+        return Client(self.address, timeout=60)
+
+    def wait_workers(self, n: int) -> None:
+        def up():
+            try:
+                with socket.create_connection(("127.0.0.1", self.port), timeout=1):
+                    return True
+            except OSError:
+                return False
+        _until(up, "the scheduler's port")
+        with self.client() as c:
+            c.wait_for_workers(n, timeout=WAIT_S)
+            _until(lambda: len(c.scheduler_info()["workers"]) == n, f"{n} workers exactly")
+
+    def stop(self) -> None:
+        for p in reversed(self.procs):
+            _stop(p)
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    c = Cluster(tmp_path_factory.mktemp("dask"))
+    try:
+        yield c.start()
+    finally:
+        c.stop()
+
+
+@pytest.fixture(scope="module")
+def serial(tmp_path_factory):
+    """The serial runs (--workers 0, in this process) every cluster run is compared with."""
+    d = tmp_path_factory.mktemp("serial")
+    assert sweep(WALK + ["--workers", "0", "--out", str(d)]) == 0
+    assert sweep(MANIP + ["--workers", "0", "--out", str(d)]) == 0
+    assert sweep(MANIP[:-3] + ["--quiet", "--out", str(d / "legacy")]) == 0  # the in-process study, unchunked
+    return d
+
+
+def _client(args, out: Path, **kw) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "bindings.sweep", *args, "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True, **kw)
+
+
+def _finish(p: subprocess.Popen) -> tuple[int, str, str]:
+    try:
+        out, err = p.communicate(timeout=WAIT_S)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        out, err = p.communicate()
+        raise AssertionError(f"the study client did not finish in {WAIT_S} s: {err[-2000:]}")
+    return p.returncode, out, err
+
+
+def _same_as_serial(out: Path, serial: Path, study: str, files=("grid.csv",)) -> None:
+    for f in files:
+        assert (out / study / f).read_bytes() == (serial / study / f).read_bytes(), f"{study}/{f} differs"
+    man = json.loads((out / study / "manifest.json").read_text())
+    ref = json.loads((serial / study / "manifest.json").read_text())
+    assert man["complete"] and man["study_key"] == ref["study_key"]
+    assert sorted(man["chunks"]) == sorted(ref["chunks"]) and man["chunks_done"] == man["chunk_count"]
+    for k, c in man["chunks"].items():  # every chunk once, the same bytes as the serial run's
+        assert c["sha256"] == ref["chunks"][k]["sha256"], k
+    files_on_disk = sorted(p.name for p in (out / study / "chunks").iterdir() if not p.name.startswith("."))
+    assert files_on_disk == sorted(f"{k}.parquet" for k in man["chunks"])
+
+
+def _walk_cells(folder: Path) -> list:
+    t = pq.read_table(folder / "walking" / "grid.parquet")
+    return [(r["gain"], r["swap_rule"], r["k_ankle"]) for r in t.to_pylist()]
+
+
+def test_manipulator_grid_on_the_cluster_is_the_serial_run(cluster, serial, tmp_path):
+    p = _client(MANIP + ["--scheduler", cluster.address], tmp_path)
+    rc, _, err = _finish(p)
+    assert rc == 0, err
+    _same_as_serial(tmp_path, serial, "manipulator")
+    # the unchunked in-process study wrote the same grid
+    assert (tmp_path / "manipulator" / "grid.csv").read_bytes() == \
+        (serial / "legacy" / "manipulator" / "grid.csv").read_bytes()
+
+
+def test_a_chunk_that_raises_is_reported_and_the_rest_finishes(cluster, tmp_path):
+    # crouch 1.5 puts a foot below the floor: walk.run raises ValueError in that chunk only
+    p = _client(["walking", "--grid", "crouch=0.21|1.5|0.25", "--walking-steps", "2", "--quiet",
+                 "--scheduler", cluster.address], tmp_path)
+    rc, _, err = _finish(p)
+    assert rc == 4, err
+    man = json.loads((tmp_path / "walking" / "manifest.json").read_text())
+    assert list(man["failed"].values())[0]["inputs"] == {"cells": [{"crouch": 1.5}]}
+    key = next(iter(man["failed"]))
+    line = [ln for ln in err.splitlines() if key in ln]
+    assert line and '"crouch": 1.5' in line[0] and "below the floor" in line[0], err
+    assert man["chunks_done"] == 2 and not man["complete"]
+    assert not (tmp_path / "walking" / "grid.csv").exists()  # nothing derived from an incomplete store
+
+
+def test_a_killed_client_resumes(cluster, serial, tmp_path):
+    p = _client(WALK + ["--scheduler", cluster.address], tmp_path)
+    chunks = tmp_path / "walking" / "chunks"
+    try:
+        _until(lambda: p.poll() is not None or len(list(chunks.glob("*.parquet"))) >= 3, "3 chunks written")
+        assert p.poll() is None, "the client finished before it could be killed"
+        os.killpg(p.pid, signal.SIGKILL)
+        p.wait(30)
+    finally:
+        if p.poll() is None:
+            p.kill()
+        p.communicate()
+    before = {f.name: (f.stat().st_ino, f.stat().st_mtime_ns) for f in chunks.glob("*.parquet")}
+    assert 3 <= len(before) < 12
+    assert not (tmp_path / "walking" / "grid.csv").exists()
+    q = _client([a for a in WALK if a != "--quiet"] + ["--scheduler", cluster.address, "--resume"], tmp_path)
+    rc, _, err = _finish(q)
+    assert rc == 0, err
+    assert f"{len(before)} already in" in err
+    after = {f.name: (f.stat().st_ino, f.stat().st_mtime_ns) for f in chunks.glob("*.parquet")}
+    assert all(after[k] == v for k, v in before.items())  # the finished chunks were not computed again
+    _same_as_serial(tmp_path, serial, "walking", ("grid.csv", "grid.parquet"))
+
+
+def test_a_worker_killed_mid_run_loses_nothing(cluster, serial, tmp_path):
+    from distributed import Client
+    p = _client(WALK + ["--scheduler", cluster.address], tmp_path)
+    chunks = tmp_path / "walking" / "chunks"
+    try:
+        _until(lambda: p.poll() is not None or len(list(chunks.glob("*.parquet"))) >= 2, "2 chunks written")
+        with Client(cluster.address, timeout=60) as c:
+            pids = c.run(os.getpid)
+
+            def busy():  # a worker with a task running on it
+                return next((w for w, ts in c.processing().items() if ts), None)
+            victim = _until(lambda: p.poll() is not None or busy(), "a busy worker")
+            assert p.poll() is None, "the client finished before a worker could be killed"
+            os.kill(pids[victim], signal.SIGKILL)
+        rc, _, err = _finish(p)
+    finally:
+        _stop(p)
+    assert rc == 0, err
+    _same_as_serial(tmp_path, serial, "walking", ("grid.csv", "grid.parquet"))
+    cells = _walk_cells(tmp_path)
+    assert len(cells) == len(set(cells)) == 12 and cells == _walk_cells(serial)
+    cluster.add_workers(1)  # two workers again for whatever runs next
+
+
+def test_a_local_cluster_writes_what_the_scheduler_does(cluster, serial, tmp_path):
+    p = _client(WALK + ["--workers", "2"], tmp_path / "local")
+    rc, _, err = _finish(p)
+    assert rc == 0, err
+    q = _client(WALK + ["--scheduler", cluster.address], tmp_path / "sched")
+    rc, _, err = _finish(q)
+    assert rc == 0, err
+    for d in ("local", "sched"):
+        _same_as_serial(tmp_path / d, serial, "walking", ("grid.csv", "grid.parquet", "grid.png"))
