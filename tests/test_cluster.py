@@ -64,10 +64,10 @@ class Cluster:
         self.procs: list = []
         self.workers: list = []
 
-    def _spawn(self, args, log: str) -> subprocess.Popen:
+    def _spawn(self, args, log: str, env=None) -> subprocess.Popen:
         fh = open(self.tmp / log, "ab")
         p = subprocess.Popen(args, stdout=fh, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                             start_new_session=True)
+                             start_new_session=True, cwd=self.tmp, env=env)
         fh.close()
         self.procs.append(p)
         return p
@@ -86,7 +86,9 @@ class Cluster:
             self.workers.append(self._spawn([DASK, "worker", self.address, "--nthreads", "1", "--no-nanny",
                                              "--no-dashboard", "--host", "127.0.0.1", "--name", f"w{i}",
                                              "--local-directory", str(d), "--death-timeout", "60"],
-                                            f"worker{i}.log"))
+                                            f"worker{i}.log",
+                                            # each worker its own library cache: what it compiles is its own
+                                            env=dict(os.environ, DRM_KERNELS_CACHE=str(d / "cache"))))
         self.wait_workers(sum(1 for w in self.workers if w.poll() is None))
 
     def client(self):
@@ -244,3 +246,33 @@ def test_a_local_cluster_writes_what_the_scheduler_does(cluster, serial, tmp_pat
     assert rc == 0, err
     for d in ("local", "sched"):
         _same_as_serial(tmp_path / d, serial, "walking", ("grid.csv", "grid.parquet", "grid.png"))
+
+
+def test_an_out_of_tree_model_reaches_workers_that_lack_its_folder(cluster, tmp_path, monkeypatch):
+    """robot --samples with --model ur5, a path relative to the client's folder that the workers
+    (another working folder, their own library caches) cannot resolve: they get the generated
+    sources by content hash, compile them once, and the samples equal the unchunked study's."""
+    pytest.importorskip("casadi", reason="python -m codegen needs CasADi")
+    import numpy as np
+    from bindings.urdf_corpus import robots_dir
+    d = robots_dir()
+    if d is None:
+        pytest.skip("example-robot-data is not installed")
+    root = Path(__file__).resolve().parents[1]
+    subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(d / "ur_description/urdf/ur5_robot.urdf"),
+                    "--out", str(tmp_path / "ur5")], cwd=root, check=True, capture_output=True, timeout=WAIT_S)
+    monkeypatch.setenv("DRM_KERNELS_CACHE", str(tmp_path / "client-cache"))
+    monkeypatch.chdir(tmp_path)
+    R = ["robot", "--model", "ur5", "--hand", "tool0", "--link", "wrist_2_link", "--samples", "3000",
+         "--robot-opt", "O1", "--quiet"]
+    assert sweep(R + ["--out", "serial"]) == 0
+    p = _client(R + ["--chunk", "700", "--scheduler", cluster.address], Path("chunked"), cwd=tmp_path)
+    rc, _, err = _finish(p)
+    assert rc == 0, err
+    with np.load("serial/robot/samples.npz") as a, np.load("chunked/robot/samples.npz") as b:
+        assert a.files == b.files and all(np.array_equal(a[k], b[k]) for k in a.files)
+    man = json.loads(Path("chunked/robot/manifest.json").read_text())
+    sha = man["inputs"]["model_sources_sha256"]
+    shipped = [w for w in cluster.tmp.glob("worker*/cache/shipped/*") if sha.startswith(w.name)]
+    assert shipped and all((w / "manifest.json").is_file() for w in shipped)
+    assert all(list(w.parent.parent.glob("ur5-*.so")) for w in shipped)  # compiled there, once
