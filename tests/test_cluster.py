@@ -131,6 +131,36 @@ def serial(tmp_path_factory):
     return d
 
 
+REFUSED = [
+    (["humanoid", "--workers", "2"], ["argument --workers:", "humanoid study has no chunked form"]),
+    (["walking", "--workers", "2"], ["argument --workers:", "only as a grid", "--grid"]),
+    (["manipulator", "--grid", "gain=1:2:1"], ["argument --grid:", "walking study, which is not named"]),
+    (["manipulator", "--workers", "1", "--scheduler", "tcp://127.0.0.1:1"], ["argument --scheduler:", "not both"]),
+    (["manipulator", "--scheduler", "http://x"], ["argument --scheduler:", "tcp://HOST:PORT"]),
+    (["manipulator", "--workers", "-1"], ["argument --workers:", "[0, 1024]"]),
+    (["walking", "--grid", "gain=1:2"], ["argument --grid:", "LO:HI:STEP"]),
+    (["walking", "--grid", "foo=1|2"], ["argument --grid:", "unknown walker parameter 'foo'"]),
+    (["walking", "--grid", "gain=-5|3"], ["argument --grid:", "gain: must be finite"]),
+    (["walking", "--grid", "gain=900|900"], ["argument --grid:", "each value once"]),
+    (["walking", "--grid", "swap_rule=flat|nope"], ["argument --grid:", "swap_rule: expected one of"]),
+    (["walking", "--grid", "gain=900", "--walking-gains", "900"], ["argument --walking-gains:", "not with --grid"]),
+    (["manipulator", "--resume", "--workers", "0"], ["argument --resume:", "nothing to resume"]),
+]
+
+
+@pytest.mark.parametrize("argv,words", REFUSED)
+def test_a_chunking_option_that_does_not_apply_is_one_line(argv, words, tmp_path, capsys):
+    try:
+        rc = sweep(argv + ["--out", str(tmp_path)])
+    except SystemExit as exc:
+        rc = exc.code
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert rc == 2 and len(lines) == 1 and lines[0].startswith("python -m bindings.sweep: error: "), err
+    assert all(w in lines[0] for w in words), lines[0]
+
+
 def _client(args, out: Path, **kw) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "bindings.sweep", *args, "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True, **kw)

@@ -120,6 +120,9 @@ def _run_chunked(names, folders, args, studies) -> int:
             _io.check_out_folder(folders[name], f"{PROG} {name}", studies[name].LEGACY)
         except _io.OutputError as exc:
             return _cli.fail(PROG, f"argument --out: {exc}")
+        if args.resume and not (folders[name] / _store.MANIFEST).is_file():  # before any cluster starts
+            return _cli.fail(PROG, f"argument --resume: {folders[name]} holds no study store (no {_store.MANIFEST}): "
+                                   "nothing to resume")
     status = 0
     name = names[0]
     try:
