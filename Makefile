@@ -74,6 +74,7 @@ ctest-valgrind: $(TEST_BIN)/test_runtime
 
 -include bench/bench.mk
 bench-humanoid bench-kernels bench-profile bench-sweep bench-walker: bench-setup
+.PHONY: bench-cluster
 -include mk/lib.mk
 -include mk/fuzz.mk
 

@@ -95,6 +95,11 @@ bench-kernels: $(BENCH_BIN)
 bench-sweep:
 	cd $(BENCH_ROOT) && $(PY) -m bench.bench_manipulator $(BENCH_PY_ARGS)
 
+# the chunked runner (issue 16): throughput on 0, 1 and 2 local Dask workers, per-chunk overhead
+# (bench/README.md, "bench_cluster.py"); not part of `make bench` (it starts clusters)
+bench-cluster: develop
+	cd $(BENCH_ROOT) && $(PY) bench/bench_cluster.py $(BENCH_CLUSTER_ARGS)
+
 # instruction and simulated cache-miss counts per kernel call (valgrind's callgrind; no timing):
 # bench/profile_kernels.py, for each of BENCH_PROFILE_MODELS
 BENCH_PROFILE_MODELS ?= manipulator humanoid_r_toe

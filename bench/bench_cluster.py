@@ -1,0 +1,122 @@
+"""The chunked runner's throughput against workers and its per-chunk overhead (issue 16).
+
+    .venv/bin/python bench/bench_cluster.py [--reps 3] [--step 0.5] [--walk-cells 8] [--walk-steps 4]
+
+For the manipulator grid (--step over the default range) at several chunk sizes, and for a walking
+grid (one walk a chunk): the wall time of the chunks alone (bindings.cluster.Runner.run with every
+result written to a bindings._store folder: compute, transfer, Parquet and manifest; the cluster's
+start is not counted), best of --reps, on 0 (serial, in-process), 1 and 2 local Dask workers. The
+pure compute is the study's own loop in-process (manipulator: Model.reconfiguration_map over the
+whole grid; walking: the walks one after another). Reported: throughput, efficiency (speed-up over
+1 worker / workers) and per-chunk overhead ((wall - pure) / chunks, and as a fraction of wall).
+"""
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from bindings import _store, cluster  # noqa: E402
+from bindings.api import Model  # noqa: E402
+from bindings.sweep import _chunked, manipulator as M  # noqa: E402
+
+
+def _ns(**kw):
+    ns = argparse.Namespace(link=None, hand=None, task_rows=None, hand_rows=None, rtol=None, range=(0.0, 180.0),
+                            mass_model="rod", max_memory=1e4, quiet=True, workers=None, scheduler=None,
+                            resume=False, grid=None, walking_steps=None, walking_max_time=None,
+                            walking_no_figures=True, walking_gains=None)
+    for k, v in kw.items():
+        setattr(ns, k, v)
+    return ns
+
+
+def chunk_wall(plan, runner, reps: int) -> float:
+    best = float("inf")
+    for _ in range(reps):
+        d = Path(tempfile.mkdtemp(prefix="bench-cluster-"))
+        try:
+            keyed = [(f"bench-{i:06d}-{time.monotonic_ns()}", fn, args) for i, (_inp, fn, args) in enumerate(plan.tasks)]
+            store = _store.Store(d / "s", plan.kind, plan.study, plan.inputs, [(k, {}) for k, _, _ in keyed])
+            store.open()
+            t0 = time.perf_counter()
+            runner.run(keyed, store.add, lambda k, e: (_ for _ in ()).throw(e))
+            best = min(best, time.perf_counter() - t0)
+        finally:
+            shutil.rmtree(d, ignore_errors=True)
+    return best
+
+
+def pure_manipulator(step: float, reps: int) -> tuple[float, int]:
+    a = M.own(_ns(step=step))
+    axis = M.grid_axis(*a.range, step)
+    G2, G4 = np.meshgrid(axis, axis, indexing="ij")
+    Q = M.postures(G2.ravel(), G4.ravel())
+    m = Model("manipulator")
+    best = float("inf")
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        m.reconfiguration_map(Q, a.link, a.hand, a.task_rows, a.hand_rows, a.rtol)
+        best = min(best, time.perf_counter() - t0)
+    return best, len(Q)
+
+
+def pure_walking(cells: list, steps: int, reps: int) -> float:
+    best = float("inf")
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        for c in cells:
+            _chunked.walking_cell(c, steps, None)
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--reps", type=int, default=3)
+    ap.add_argument("--step", type=float, default=0.5)
+    ap.add_argument("--chunks", type=int, nargs="+", default=[1024, 4096, 16384, 65536])
+    ap.add_argument("--walk-cells", type=int, default=8)
+    ap.add_argument("--walk-steps", type=int, default=4)
+    ap.add_argument("--workers", type=int, nargs="+", default=[0, 1, 2])
+    a = ap.parse_args(argv)
+    pure_m, n = pure_manipulator(a.step, a.reps)
+    grid = f"gain=800:{800 + 50 * (a.walk_cells - 1)}:50"
+    _axes, cells = _chunked.parse_grid(grid)
+    pure_w = pure_walking(cells, a.walk_steps, a.reps)
+    print(f"manipulator grid: {n} postures, pure compute {pure_m:.3f} s ({1e6 * pure_m / n:.2f} us a posture); "
+          f"walking grid {grid}: {len(cells)} walks of {a.walk_steps} steps, pure {pure_w:.3f} s "
+          f"({pure_w / len(cells):.3f} s a walk); best of {a.reps}")
+    print()
+    print("| study | chunk | chunks | workers | wall [s] | throughput | efficiency | overhead a chunk [ms] | overhead |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for w in a.workers:
+        with cluster.Runner(workers=w, quiet=True) as runner:
+            rows = []
+            for c in a.chunks:
+                plan = _chunked.plan_manipulator(_ns(step=a.step, chunk=c))
+                rows.append(("manipulator", c, len(plan.tasks), n, pure_m, chunk_wall(plan, runner, a.reps), "postures/s"))
+            plan = _chunked.plan_walking(_ns(grid=grid, walking_steps=a.walk_steps, chunk=1))
+            rows.append(("walking", 1, len(plan.tasks), len(cells), pure_w, chunk_wall(plan, runner, a.reps), "walks/s"))
+        for study, c, k, items, pure, wall, unit in rows:
+            par = max(w, 1)
+            eff = pure / (wall * par)
+            over = (wall * par - pure) / k
+            print(f"| {study} | {c} | {k} | {w if w else '0 (serial)'} | {wall:.3f} | {items / wall:,.0f} {unit} | "
+                  f"{100 * eff:.0f} % | {1e3 * over:.2f} | {100 * max(over * k, 0) / (wall * par):.1f} % |")
+        sys.stdout.flush()
+    print()
+    print("efficiency: pure compute / (wall x workers) (the serial row: pure / wall); overhead a chunk: "
+          "(wall x workers - pure) / chunks, the worker-time each chunk costs beyond its compute")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
