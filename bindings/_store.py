@@ -22,13 +22,16 @@ import hashlib
 import io
 import json
 import os
+import math
 import shutil
+import time
 from pathlib import Path
 
 from . import _io
 
 MANIFEST = "manifest.json"
 CHUNKS = "chunks"
+MANIFEST_EVERY_S = 1.0
 FORMAT = 1  # the store's own layout version, part of every key
 
 
@@ -94,6 +97,7 @@ class Store:
         self.done: dict = {}     # key -> {"sha256", "rows"}
         self.failed: dict = {}   # key -> error text
         self.resumed = 0
+        self._written = -math.inf
 
     # -- opening -----------------------------------------------------------------------------------
     def _read_manifest(self):
@@ -154,7 +158,11 @@ class Store:
         _io._atomic(self.folder / CHUNKS / f"{key}.parquet", lambda fh: fh.write(data))
         self.done[key] = {"sha256": hashlib.sha256(data).hexdigest(), "rows": table.num_rows}
         self.failed.pop(key, None)
-        self.write_manifest()
+        # the manifest is rewritten at most once a second (it grows with the chunks); a chunk file
+        # it does not list yet is still found by its key on resume
+        now = time.monotonic()
+        if now - self._written >= MANIFEST_EVERY_S:
+            self.write_manifest()
 
     def fail(self, key: str, error: str) -> None:
         self.failed[key] = error
@@ -171,6 +179,7 @@ class Store:
         if extra:
             man.update(extra)
         _io.write_json(self.folder / MANIFEST, man)
+        self._written = time.monotonic()
 
     def tables(self) -> list:
         """Every chunk's table, in the study's chunk order (all must be done)."""

@@ -36,9 +36,13 @@ import numpy as np
 from .. import _cli, _io, _store, cluster
 from ._common import with_defaults
 
-MANIPULATOR_CHUNK = 8192   # postures a chunk (bench/README.md: the per-chunk overhead is < 5 % from here)
-ROBOT_CHUNK = 8192
-WALKING_CHUNK = 1          # cells a chunk: one walk is 0.1 s .. minutes, far above the overhead
+# postures a chunk, chosen by bench/bench_cluster.py (bench/README.md): a chunk costs ~10 ms on the
+# client (transfer, Parquet, manifest) whatever its size, so it should compute for >= 0.2 s to keep
+# that < 5 %: UR5's 65536 postures take ~0.4 s; the manipulator's (0.7 us a posture) only ~50 ms
+# and its rows cost about as much to move and write as to compute: it is bound by its data
+MANIPULATOR_CHUNK = 65536
+ROBOT_CHUNK = 65536
+WALKING_CHUNK = 1          # cells a chunk: one walk is 0.2 s (4 steps) .. minutes, above 20 x the overhead
 MAX_CHUNKS = 100_000
 MAX_CELLS = 1_000_000
 CHUNKED = ("manipulator", "walking", "robot")
@@ -561,7 +565,10 @@ def run(name: str, out: Path, args, runner: cluster.Runner) -> dict:
         failures.append((key, text))
 
     t0 = time.perf_counter()
-    runner.run(todo, done, failed, desc=f"{name} chunks")
+    try:
+        runner.run(todo, done, failed, desc=f"{name} chunks")
+    finally:  # the manifest as of the last chunk, also after Ctrl-C
+        store.write_manifest()
     elapsed = time.perf_counter() - t0
     if failures:
         for key, text in failures:
