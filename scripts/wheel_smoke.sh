@@ -106,6 +106,12 @@ t=$SECONDS
 rc=0; "$VPY" -m bindings.walk --steps 5 --no-progress --out walk5 >"$WORK/walk.log" 2>&1 || rc=$?
 [ $rc -eq 0 ] || { tail -40 "$WORK/walk.log" >&2; fail "python -m bindings.walk --steps 5 exited $rc (3: a physical invariant failed)"; }
 stamp "python -m bindings.walk --steps 5 in $((SECONDS - t)) s"
+# the chunked runner from the wheel alone: a local Dask cluster of one worker, Parquet chunks
+t=$SECONDS
+rc=0; "$VPY" -m bindings.sweep walking --grid "gain=1000|1100" --walking-steps 2 --workers 1 --quiet \
+    --out chunked >"$WORK/chunked.log" 2>&1 || rc=$?
+[ $rc -eq 0 ] || { tail -40 "$WORK/chunked.log" >&2; fail "python -m bindings.sweep walking --grid ... --workers 1 exited $rc"; }
+stamp "python -m bindings.sweep walking --grid (2 cells, a local Dask cluster) in $((SECONDS - t)) s"
 
 # 5. what the README says they write; and every file each study's summary lists
 expect=(
@@ -114,6 +120,7 @@ expect=(
   out/walking/comparison.md out/walking/comparison.json out/walking/drmsi_gains.png out/walking/neck_gains.png
   out/walking/fig14_gains.png
   walk5/summary.json walk5/trajectory.npz walk5/walk.html
+  chunked/walking/grid.parquet chunked/walking/grid.csv chunked/walking/manifest.json chunked/walking/grid.png
 )
 for g in 1100 950 900; do expect+=("out/walking/gain_$g/summary.json" "out/walking/gain_$g/trajectory.npz"); done
 missing=()
