@@ -106,8 +106,6 @@ def validate(names: list, args) -> None:
                                              f"{' '.join(given)})")
         if getattr(args, "walking_gains", None) is not None:
             raise _cli.OptionError("--walking-gains", "not with --grid (give the gains in the grid: gain=A|B|C)")
-        if getattr(args, "walking_no_figures", False):
-            pass
         cells = parse_grid(args.grid)[1]
         if len(cells) > MAX_CELLS:
             raise _cli.OptionError("--grid", f"{_cli.count(len(cells))} cells; at most {_cli.count(MAX_CELLS)}")
@@ -539,13 +537,10 @@ def run(name: str, out: Path, args, runner: cluster.Runner) -> dict:
     summary, with ``failed_chunks`` (a count) when some chunks failed (then nothing is derived)."""
     plan = PLANS[name](args)
     folder = Path(out) / name
-    chunks = []
-    for inp, fn, fargs in plan.tasks:
-        chunks.append((inp, fn, fargs))
     keyed = []
     version = _store.code_version()
     skey = _store.study_key(name, plan.inputs, version)
-    for i, (inp, fn, fargs) in enumerate(chunks):
+    for i, (inp, fn, fargs) in enumerate(plan.tasks):
         keyed.append((_store.chunk_key(name, skey, i, {"span": list(inp)}), plan.describe(inp), fn, fargs))
     store = _store.Store(folder, plan.kind, name, plan.inputs, [(k, d) for k, d, _, _ in keyed], version)
     store.open(resume=bool(getattr(args, "resume", False)))
