@@ -1,6 +1,7 @@
 /* fuzz_measures.c: drm_dme_matrix, drm_rme_matrix, drm_drm_matrix (with and without the offset),
  * drm_ellipsoid_analyze, drm_ellipsoid_volume, drm_reach and drm_drmsi, with their *_work
- * queries, under random dimensions, values, NULL pointers and short workspaces. The first byte
+ * queries, and their batches (drm_*_batch: svd, pinv, nullspace_projector, ellipsoid, dme, rme,
+ * drm), under random dimensions, values, NULL pointers and short workspaces. The first byte
  * picks the function. */
 #include "fuzz_common.h"
 
@@ -167,12 +168,106 @@ static void fuzz_drmsi(fz *f) {
   free(a), free(v);
 }
 
+
+/* the batches (drm.h, "batches"): one of the seven, count -1..3 problems of random dimensions */
+static void fuzz_batch(fz *f) {
+  int op = fz_u8(f) % 7, n = fz_dim(f, 1, 7), m = fz_dim(f, 1, 5), k = fz_dim(f, 1, 5);
+  int count = (int)(fz_u8(f) % 5) - 1, bad = 0, bad_off = 0, short_ws = 0, nulls = fz_u8(f) & 0x1f, st, c;
+  int failed = -7, want_offset = fz_chance(f, 96), overlap = fz_chance(f, 12), p, dims_bad, must, i;
+  double rtol = fz_rtol(f);
+  size_t cnt = count > 0 ? (size_t)count : 0, nn = fz_count2(n, n), mn = fz_count2(m, n), kn = fz_count2(k, n);
+  size_t mm = fz_dim_valid(m) ? (size_t)m : 0, kk = fz_dim_valid(k) ? (size_t)k : 0, need = 0, nwork, pp;
+  double *M, *Jj, *Jn, *aj, *an, *rnd, *X, *off, *s, *axes, *V, *w;
+  int *rank;
+  drm_ellipsoid *e;
+  dims_bad = !fz_dim_valid(n) || !fz_dim_valid(m) || (op >= 5 && !fz_dim_valid(k));
+  p = dims_bad ? 0 : (m < n ? m : n);
+  pp = (size_t)p;
+  /* per problem: M (n x n) SPD-ish, Jj (m x n), Jn (k x n); a batch of them */
+  M = fz_out(cnt * nn);
+  for (c = 0; c < (int)cnt; ++c) {
+    double *Mi = inertia(f, n, op == 4 || op == 6 ? &bad : &bad_off);
+    memcpy(M + c * nn, Mi, nn * sizeof(double));
+    free(Mi);
+  }
+  Jj = fz_doubles(f, cnt * mn, &bad);
+  Jn = fz_doubles(f, cnt * kn, op >= 5 ? &bad : NULL);
+  bad_off = 0;
+  aj = fz_doubles(f, cnt * mm, &bad_off), an = fz_doubles(f, cnt * kk, &bad_off), rnd = fz_doubles(f, cnt * kk, &bad_off);
+  X = fz_out(cnt * (nn > mn ? nn : mn)), off = fz_out(cnt * mm), s = fz_out(cnt * pp), axes = fz_out(cnt * mm * pp);
+  V = fz_out(cnt * (size_t)(fz_dim_valid(n) ? n : 0) * pp);
+  rank = (int *)malloc(cnt ? cnt * sizeof(int) : 1);
+  e = (drm_ellipsoid *)malloc(cnt ? cnt * sizeof(drm_ellipsoid) : 1);
+  if (rank == NULL || e == NULL) abort();
+  for (i = 0; i < (int)cnt; ++i) rank[i] = 0;
+  switch (op) {
+  case 0: need = drm_svd_batch_work(m, n); break;
+  case 1: need = drm_pinv_batch_work(m, n); break;
+  case 2: need = drm_nullspace_projector_batch_work(m, n); break;
+  case 3: need = drm_ellipsoid_batch_work(m, n); break;
+  case 4: need = drm_dme_batch_work(n, m); break;
+  case 5: need = drm_rme_batch_work(n, m, k); break;
+  default: need = drm_drm_batch_work(n, m, k); break;
+  }
+  if ((need == 0) != (dims_bad != 0)) FZ_FAIL("batch %d: work(%d, %d, %d) = %zu", op, n, m, k, need);
+  nwork = fz_nwork(f, need, &short_ws);
+  w = fz_out(nwork);
+  /* an output placed over the first input */
+  overlap = overlap && cnt > 0 && mn > 0 && op != 3;
+  if (overlap) {
+    free(X);
+    X = Jj; /* the matrix output's first block is Jj's */
+  }
+  must = dims_bad || count < 0 || short_ws || nulls == 1 || nulls == 3 || (nulls == 2 && op != 3) ||
+         (bad && cnt > 0) || overlap;
+  if (op != 0 && rtol_bad(rtol)) must = 1;
+  {
+    const double *A1 = nulls == 1 ? NULL : (op == 4 || op == 6 ? M : Jj);
+    double *W = nulls == 3 ? NULL : w, *O = nulls == 2 ? NULL : X;
+    switch (op) {
+    case 0: st = drm_svd_batch(m, n, count, A1, O, s, V, &failed, W, nwork); break;
+    case 1: st = drm_pinv_batch(m, n, count, A1, rtol, O, nulls == 4 ? NULL : rank, &failed, W, nwork); break;
+    case 2: st = drm_nullspace_projector_batch(m, n, count, A1, rtol, O, rank, &failed, W, nwork); break;
+    case 3:
+      st = drm_ellipsoid_batch(m, n, count, A1, rtol, s, nulls == 4 ? NULL : axes, nulls == 5 ? NULL : e, &failed, W,
+                               nwork);
+      break;
+    case 4:
+      st = drm_dme_batch(n, m, count, A1, nulls == 6 ? NULL : Jj, rtol, O, s, axes, e, &failed, W, nwork);
+      must |= nulls == 6;
+      break;
+    case 5:
+      st = drm_rme_batch(n, m, k, count, A1, nulls == 6 ? NULL : Jn, rtol, O, rank, s, axes, e, &failed, W, nwork);
+      must |= nulls == 6;
+      break;
+    default:
+      st = drm_drm_batch(n, m, k, count, A1, nulls == 6 ? NULL : Jj, Jn, aj, an, nulls == 7 ? NULL : rnd, rtol, O,
+                         want_offset ? off : NULL, rank, s, axes, e, &failed, W, nwork);
+      must |= nulls == 6 || (want_offset && (nulls == 7 || (bad_off && cnt > 0)));
+      break;
+    }
+  }
+  fz_expect_error("batch", st, must, "bad input");
+  if (failed < -1 || failed >= (count > 0 ? count : 1) || (st == DRM_OK && failed != -1))
+    FZ_FAIL("batch %d: failed_at %d of %d", op, failed, count);
+  if (st == DRM_OK && !overlap) {
+    fz_expect_finite("batch", "s", op == 1 || op == 2 ? 0 : cnt * pp, s);
+    for (i = 0; i < (int)cnt && (op == 2 || op == 5 || op == 6 || (op == 1 && nulls != 4)); ++i)
+      if (rank[i] < 0 || rank[i] > (op == 1 ? p : op == 2 ? (m < n ? m : n) : (k < n ? k : n)))
+        FZ_FAIL("batch %d: rank %d", op, rank[i]);
+  }
+  if (!overlap) free(X);
+  free(M), free(Jj), free(Jn), free(aj), free(an), free(rnd), free(off), free(s), free(axes), free(V), free(w);
+  free(rank), free(e);
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   fz f;
   f.p = data;
   f.n = size;
-  switch (fz_u8(&f) % 7) {
+  switch (fz_u8(&f) % 8) {
+  case 7: fuzz_batch(&f); break;
   case 0: fuzz_dme(&f); break;
   case 1: fuzz_rme(&f); break;
   case 2: fuzz_drm(&f); break;

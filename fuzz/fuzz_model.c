@@ -30,8 +30,8 @@ static int eval_fails(const double **arg, double **res, drm_int *iw, double *w, 
 /* the output sizes drm_model.h documents for each kind; 0 for an unknown kind. Written out here
  * from the header, not taken from model.c's own table: buffers of exactly these sizes let ASan
  * catch a kernel or a table in model.c that writes more than the header promises. */
-static size_t out_size(const drm_model *m, int kind, int i) {
-  size_t nv = (size_t)m->nv, np = (size_t)m->npoints;
+static size_t out_size(const drm_model *m, int kind, int point, int i) {
+  size_t nv = (size_t)m->nv, np = (size_t)m->npoints, nc = point > 0 ? (size_t)point : 0;
   switch (kind) {
   case DRM_KERNEL_MASS_MATRIX: return i == 0 ? nv * nv : 0;
   case DRM_KERNEL_BIAS:
@@ -47,6 +47,8 @@ static size_t out_size(const drm_model *m, int kind, int i) {
   case DRM_KERNEL_MASS_JACOBIANS: return i == 0 ? nv * nv : i == 1 ? 6 * np * nv : 0;
   case DRM_KERNEL_JACOBIANS: return i == 0 ? 6 * np * nv : 0;
   case DRM_KERNEL_MASS_BIAS_GRAVITY: return i == 0 ? nv * nv : i == 1 || i == 2 ? nv : 0;
+  case DRM_KERNEL_CONTACT_DYNAMICS:
+    return i == 0 ? nv * nv : i == 1 || i == 2 ? nv : i == 3 ? 3 * nc : i == 4 ? 3 * nc * nv : 0;
   default: return 0;
   }
 }
@@ -85,7 +87,8 @@ static void eval_one(fz *f, const drm_model *m, drm_work *wk, int must_fail) {
   const double *in[8];
   double *out[8];
   double *bufs_in[8], *bufs_out[8];
-  size_t sizes[8];
+  size_t sizes[8], blocks;
+  int batch, count, failed, overlap = 0, unknown_size = 0;
   uint8_t how = fz_u8(f);
   if (how < 160) {
     st = drm_find_kernel(m, (int)(fz_u8(f) % 14) - 1, (int)(fz_u8(f) % (m->npoints > 0 ? m->npoints + 3 : 3)) - 1);
@@ -107,23 +110,49 @@ static void eval_one(fz *f, const drm_model *m, drm_work *wk, int must_fail) {
   if (n_out < 0) n_out = 0;
   if (n_in > 8) n_in = 8;
   if (n_out > 8) n_out = 8;
+  /* drm_kernel_eval, or a batch of count configurations (-1..4) through drm_kernel_eval_batch */
+  batch = fz_chance(f, 96);
+  count = batch ? (int)(fz_u8(f) % 6) - 1 : 1;
+  blocks = count > 0 ? (size_t)count : 0;
   for (i = 0; i < n_in; ++i) {
-    bufs_in[i] = fz_doubles(f, nv > 0 && nv <= DRM_MAX_DIM ? (size_t)nv : 0, &bad);
+    bufs_in[i] = fz_doubles(f, nv > 0 && nv <= DRM_MAX_DIM ? blocks * (size_t)nv : 0, &bad);
     in[i] = nulls == 8 + i ? NULL : bufs_in[i];
   }
   for (i = 0; i < n_out; ++i) {
-    sizes[i] = out_size(m, kind, i);
-    bufs_out[i] = fz_out(sizes[i]);
+    sizes[i] = out_size(m, kind, kind >= 0 ? m->kernels[k].point : -1, i);
+    if (sizes[i] == 0) unknown_size = 1;
+    bufs_out[i] = fz_out(blocks * sizes[i]);
     out[i] = nulls == 16 + i ? NULL : bufs_out[i];
   }
-  st = drm_kernel_eval(nulls == 1 ? NULL : m, nulls == 2 ? NULL : wk, k, nulls == 3 ? NULL : in,
-                       nulls == 4 ? NULL : out);
-  fz_expect_error("drm_kernel_eval", st,
-                  must_fail || bad || k < 0 || k >= m->nkernels || (nulls >= 1 && nulls <= 4) ||
-                      (nulls >= 8 && nulls < 8 + n_in) || (nulls >= 16 && nulls < 16 + n_out),
-                  "bad input");
+  /* an output over an input (the batch must refuse it) */
+  if (batch && n_in > 0 && n_out > 0 && count > 0 && nv > 0 && (size_t)nv <= sizes[0] && fz_chance(f, 24)) {
+    out[0] = bufs_in[0];
+    overlap = 1;
+  }
+  if (batch) {
+    failed = -7;
+    st = drm_kernel_eval_batch(nulls == 1 ? NULL : m, nulls == 2 ? NULL : wk, k, count, nulls == 3 ? NULL : in,
+                               nulls == 4 ? NULL : out, nulls == 5 ? NULL : &failed);
+    fz_expect_error("drm_kernel_eval_batch", st,
+                    must_fail || (bad && count > 0) || k < 0 || k >= m->nkernels || (nulls >= 1 && nulls <= 4) ||
+                        (nulls >= 8 && nulls < 8 + n_in) || (nulls >= 16 && nulls < 16 + n_out) || count < 0 ||
+                        overlap || unknown_size,
+                    "bad input");
+    if (nulls != 5 && (failed < -1 || failed >= (count > 0 ? count : 1) || (st == DRM_OK && failed != -1)))
+      FZ_FAIL("drm_kernel_eval_batch: failed_at %d of %d", failed, count);
+  } else {
+    st = drm_kernel_eval(nulls == 1 ? NULL : m, nulls == 2 ? NULL : wk, k, nulls == 3 ? NULL : in,
+                         nulls == 4 ? NULL : out);
+    fz_expect_error("drm_kernel_eval", st,
+                    must_fail || bad || k < 0 || k >= m->nkernels || (nulls >= 1 && nulls <= 4) ||
+                        (nulls >= 8 && nulls < 8 + n_in) || (nulls >= 16 && nulls < 16 + n_out),
+                    "bad input");
+  }
   if (st == DRM_OK)
-    for (i = 0; i < n_out; ++i) fz_expect_finite("drm_kernel_eval", "out", sizes[i], bufs_out[i]);
+    for (i = 0; i < n_out; ++i) fz_expect_finite("drm_kernel_eval", "out", blocks * sizes[i], bufs_out[i]);
+  if (!batch && !must_fail && kind >= 0 && k >= 0 && k < m->nkernels)
+    for (i = 0; i < n_out + 1; ++i)
+      if (drm_kernel_out_count(m, k, i) != (i < n_out ? sizes[i] : 0)) FZ_FAIL("drm_kernel_out_count(%d)", i);
   for (i = 0; i < n_in; ++i) free(bufs_in[i]);
   for (i = 0; i < n_out; ++i) free(bufs_out[i]);
 }

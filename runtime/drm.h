@@ -70,7 +70,8 @@ enum drm_status {
   DRM_ERR_DOMAIN = -8,         /* an argument is outside its domain (tolerance, direction) */
   DRM_ERR_NOT_FOUND = -9,      /* no such kernel or point in the model */
   DRM_ERR_OVERFLOW = -10,      /* a result is too large for a double (finite inputs, infinite output) */
-  DRM_ERR_SINGULAR = -11       /* a square matrix that must be invertible is singular */
+  DRM_ERR_SINGULAR = -11,      /* a square matrix that must be invertible is singular */
+  DRM_ERR_OVERLAP = -12        /* an output overlaps an input or another output (the batch calls) */
 };
 
 #define DRM_MAX_DIM 1024
@@ -202,6 +203,56 @@ size_t drm_map_work(const drm_model *model, const drm_map_spec *spec);
 int drm_reconfiguration_map(const drm_model *model, drm_work *wk, const drm_map_spec *spec, int count,
                             const double *Q, double *drmm, double *rmm, int *rank_drm, int *rank_rme,
                             double *sv_drm, double *sv_rme, int *failed_at, double *work, size_t nwork);
+/* ---- batches: count problems of one size in one loop, row-major ---------------------------- */
+
+/* Each function below solves count (>= 0) problems of the same dimensions, problem c's arrays
+ * following problem c-1's without gaps, and is the function it names applied to each problem in
+ * turn (the same arithmetic: the same bits). Unlike the rest of this header, every matrix here is
+ * dense and ROW-major (C order, as numpy holds it): element (i, j) of problem t's (r x c)
+ * matrix X is X[t r c + i c + j]; shapes below are one problem's. work: *_batch_work(dims) doubles,
+ * shared by all the problems. Every required pointer must be non-NULL, also for count = 0. No
+ * output may overlap an input or another output over its whole batch: DRM_ERR_OVERLAP. A failure
+ * at problem c stops the loop and returns its status with *failed_at (may be NULL) = c (-1 on
+ * success or an error before the first problem); the problems before it are written. */
+
+/* drm_svd: A (m x n) in; U (m x p), s (p), V (n x p) out, p = min(m, n) */
+size_t drm_svd_batch_work(int m, int n);
+int drm_svd_batch(int m, int n, int count, const double *A, double *U, double *s, double *V, int *failed_at,
+                  double *work, size_t nwork);
+/* drm_pinv: A (m x n) in; Aplus (n x m) out; rank (count ints) out, may be NULL */
+size_t drm_pinv_batch_work(int m, int n);
+int drm_pinv_batch(int m, int n, int count, const double *A, double rtol, double *Aplus, int *rank, int *failed_at,
+                   double *work, size_t nwork);
+/* drm_nullspace_projector: B (k x n) in; P (n x n) out; rank (count ints) out, may be NULL */
+size_t drm_nullspace_projector_batch_work(int k, int n);
+int drm_nullspace_projector_batch(int k, int n, int count, const double *B, double rtol, double *P, int *rank,
+                                  int *failed_at, double *work, size_t nwork);
+/* drm_ellipsoid_analyze: A (m x n) in; s (p) out; axes (m x p) out, may be NULL; out (count
+ * structs), may be NULL */
+size_t drm_ellipsoid_batch_work(int m, int n);
+int drm_ellipsoid_batch(int m, int n, int count, const double *A, double rtol, double *s, double *axes,
+                        drm_ellipsoid *out, int *failed_at, double *work, size_t nwork);
+/* drm_dme_matrix, then drm_ellipsoid_analyze of its E: M (n x n) SPD, in, which must also be
+ * symmetric to 1e-12 of its largest entry (DRM_ERR_DOMAIN otherwise: drm_dme_matrix reads one
+ * triangle, a batch refuses an M that is another matrix); Jj (m x n) in; E (m x n) out; s (p),
+ * axes (m x p, may be NULL), out (may be NULL): E's ellipsoid, p = min(m, n) */
+size_t drm_dme_batch_work(int n, int m);
+int drm_dme_batch(int n, int m, int count, const double *M, const double *Jj, double rtol, double *E, double *s,
+                  double *axes, drm_ellipsoid *out, int *failed_at, double *work, size_t nwork);
+/* drm_rme_matrix, then the ellipsoid of its R: Jj (m x n), Jn (k x n) in; R (m x n) out;
+ * rank_n (count ints, may be NULL); s, axes, out as drm_dme_batch */
+size_t drm_rme_batch_work(int n, int m, int k);
+int drm_rme_batch(int n, int m, int k, int count, const double *Jj, const double *Jn, double rtol, double *R,
+                  int *rank_n, double *s, double *axes, drm_ellipsoid *out, int *failed_at, double *work,
+                  size_t nwork);
+/* drm_drm_matrix, then the ellipsoid of its A: M (n x n) as drm_dme_batch, Jj (m x n), Jn (k x n)
+ * in; jdqd_j (m), jdqd_n (k), rnd (k) in, read only when offset (m, out) is not NULL; A (m x n)
+ * out; rank_b (count ints, may be NULL); s, axes, out as drm_dme_batch */
+size_t drm_drm_batch_work(int n, int m, int k);
+int drm_drm_batch(int n, int m, int k, int count, const double *M, const double *Jj, const double *Jn,
+                  const double *jdqd_j, const double *jdqd_n, const double *rnd, double rtol, double *A,
+                  double *offset, int *rank_b, double *s, double *axes, drm_ellipsoid *out, int *failed_at,
+                  double *work, size_t nwork);
 /* cffi-end */
 
 #ifdef __cplusplus

@@ -127,6 +127,21 @@ int drm_find_point(const drm_model *m, const char *name);
  * from finite input (overflow, as with |qd| ~ 1e200) gives DRM_ERR_OVERFLOW. No allocation, no
  * globals: safe to call from several threads, each with its own wk and outputs. */
 int drm_kernel_eval(const drm_model *m, drm_work *wk, int k, const double *const *in, double *const *out);
+/* doubles of output i (0..n_out-1) of kernel k at one configuration, as the table above gives
+ * them (0 for a bad m, k or i, or a kind the runtime does not know) */
+size_t drm_kernel_out_count(const drm_model *m, int k, int i);
+/* drm_kernel_eval at count configurations (count >= 0; 0 does nothing), one loop, one wk:
+ * in[i] (count x nv), row c = configuration c's input i: nv doubles at in[i] + c nv;
+ * out[i] (count blocks of drm_kernel_out_count(m, k, i) doubles): block c, at
+ *   out[i] + c drm_kernel_out_count(m, k, i), is configuration c's output i, laid out (dense,
+ *   column-major) as drm_kernel_eval writes it.
+ * Every pointer must be non-NULL, also for count = 0. No output buffer (all count blocks) may
+ * overlap an input's or another output's: DRM_ERR_OVERLAP. A failure at a configuration (non-finite
+ * input, overflow) stops the loop and returns its status with *failed_at (may be NULL) set to it
+ * (-1 on success or an error before the first configuration); the blocks before it are written.
+ * Thread safety as drm_kernel_eval: one wk per concurrent caller. */
+int drm_kernel_eval_batch(const drm_model *m, drm_work *wk, int k, int count, const double *const *in,
+                          double *const *out, int *failed_at);
 /* cffi-end */
 
 #ifdef __cplusplus

@@ -7,6 +7,8 @@
 int drm__dim_ok(int d);
 int drm__all_finite(size_t count, const double *x);
 int drm__rtol_ok(double rtol);
+/* whether the byte ranges [a, a + na) and [b, b + nb) share a byte (empty ranges share none) */
+int drm__overlap(const void *a, size_t na, const void *b, size_t nb);
 /* the unchecked cores of drm_cholesky and drm_cholesky_solve, for callers that checked already */
 int drm__cholesky(int n, const double *A, double *L);
 int drm__cholesky_solve(int n, const double *L, int nrhs, double *B);

@@ -1,6 +1,7 @@
 /* linalg.c: small dense linear algebra, column-major, caller-owned memory. */
 #include <float.h>
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 #include "drm.h"
@@ -22,6 +23,7 @@ const char *drm_status_message(int status) {
       "no such kernel or point in the model",
       "a result overflows the range of double",
       "a matrix that must be invertible is singular",
+      "an output overlaps an input or another output",
   };
   const int count = (int)(sizeof msg / sizeof msg[0]);
   /* compare before negating: -INT_MIN overflows */
@@ -97,6 +99,13 @@ double drm__norm2(int n, const double *x) {
 }
 
 int drm__rtol_ok(double rtol) { return isfinite(rtol) && rtol >= 0.0 && rtol < 1.0; }
+
+int drm__overlap(const void *a, size_t na, const void *b, size_t nb) {
+  /* compared as integers: relational operators on pointers into different objects are undefined */
+  uintptr_t x = (uintptr_t)a, y = (uintptr_t)b;
+  if (na == 0 || nb == 0) return 0;
+  return x < y ? y - x < na : x - y < nb;
+}
 
 /* column j's rows i0 .. i0 + 3 of the factor (L, n x n, column-major), the pivot d known: each
  * subtracts L_ip L_jp in ascending p from A_ij, then is divided by d; four independent chains */

@@ -115,31 +115,91 @@ static size_t out_count(const drm_model *m, const drm_kernel *kr, int i) {
   }
 }
 
-int drm_kernel_eval(const drm_model *m, drm_work *wk, int k, const double *const *in, double *const *out) {
+/* the checks of a kernel call that do not depend on the inputs' values; *a and *r: the kernel's
+ * sz_arg and sz_res */
+static int eval_setup(const drm_model *m, const drm_work *wk, int k, drm_int *a, drm_int *r) {
   const drm_kernel *kr;
-  drm_int a = 0, r = 0, iw = 0, w = 0, i;
-  if (m == NULL || wk == NULL || in == NULL || out == NULL) return DRM_ERR_NULL;
+  drm_int iw = 0, w = 0;
   if (!model_ok(m)) return DRM_ERR_DIM;
   if (k < 0 || k >= m->nkernels) return DRM_ERR_NOT_FOUND;
   kr = &m->kernels[k];
-  if (kr->work == NULL || kr->eval == NULL || kr->work(&a, &r, &iw, &w) != 0) return DRM_ERR_KERNEL;
-  if (a < kr->n_in || r < kr->n_out) return DRM_ERR_KERNEL;
-  if ((size_t)a > wk->sz_arg || (size_t)r > wk->sz_res || (size_t)iw > wk->sz_iw || (size_t)w > wk->sz_w)
+  *a = *r = 0;
+  if (kr->work == NULL || kr->eval == NULL || kr->work(a, r, &iw, &w) != 0) return DRM_ERR_KERNEL;
+  if (*a < kr->n_in || *r < kr->n_out) return DRM_ERR_KERNEL;
+  if ((size_t)*a > wk->sz_arg || (size_t)*r > wk->sz_res || (size_t)iw > wk->sz_iw || (size_t)w > wk->sz_w)
     return DRM_ERR_WORKSPACE;
   if (wk->arg == NULL || wk->res == NULL || (iw > 0 && wk->iw == NULL) || (w > 0 && wk->w == NULL))
     return DRM_ERR_NULL;
-  for (i = 0; i < kr->n_in; ++i) {
-    if (in[i] == NULL) return DRM_ERR_NULL;
-    /* every kernel input is a vector of nv */
-    if (!drm__all_finite((size_t)m->nv, in[i])) return DRM_ERR_NONFINITE;
-  }
-  for (i = 0; i < kr->n_out; ++i)
-    if (out[i] == NULL) return DRM_ERR_NULL;
-  for (i = 0; i < a; ++i) wk->arg[i] = i < kr->n_in ? in[i] : NULL;
-  for (i = 0; i < r; ++i) wk->res[i] = i < kr->n_out ? out[i] : NULL;
+  return DRM_OK;
+}
+
+/* one evaluation of kernel kr at in[i] + c nv, into out[i] + c out_count(i); checked by eval_setup */
+static int eval_at(const drm_model *m, drm_work *wk, const drm_kernel *kr, drm_int a, drm_int r,
+                   const double *const *in, double *const *out, size_t c) {
+  drm_int i;
+  size_t nv = (size_t)m->nv;
+  /* every kernel input is a vector of nv */
+  for (i = 0; i < kr->n_in; ++i)
+    if (!drm__all_finite(nv, in[i] + c * nv)) return DRM_ERR_NONFINITE;
+  for (i = 0; i < a; ++i) wk->arg[i] = i < kr->n_in ? in[i] + c * nv : NULL;
+  for (i = 0; i < r; ++i) wk->res[i] = i < kr->n_out ? out[i] + c * out_count(m, kr, (int)i) : NULL;
   if (kr->eval(wk->arg, wk->res, wk->iw, wk->w, 0) != 0) return DRM_ERR_KERNEL;
   /* finite q can still give Inf or NaN (sin of q1 + q2 when the sum overflows): say so */
   for (i = 0; i < kr->n_out; ++i)
-    if (!drm__all_finite(out_count(m, kr, (int)i), out[i])) return DRM_ERR_OVERFLOW;
+    if (!drm__all_finite(out_count(m, kr, (int)i), wk->res[i])) return DRM_ERR_OVERFLOW;
+  return DRM_OK;
+}
+
+int drm_kernel_eval(const drm_model *m, drm_work *wk, int k, const double *const *in, double *const *out) {
+  drm_int a, r, i;
+  int st;
+  if (m == NULL || wk == NULL || in == NULL || out == NULL) return DRM_ERR_NULL;
+  if ((st = eval_setup(m, wk, k, &a, &r)) != DRM_OK) return st;
+  for (i = 0; i < m->kernels[k].n_in; ++i)
+    if (in[i] == NULL) return DRM_ERR_NULL;
+  for (i = 0; i < m->kernels[k].n_out; ++i)
+    if (out[i] == NULL) return DRM_ERR_NULL;
+  return eval_at(m, wk, &m->kernels[k], a, r, in, out, 0);
+}
+
+size_t drm_kernel_out_count(const drm_model *m, int k, int i) {
+  if (m == NULL || !model_ok(m) || k < 0 || k >= m->nkernels || i < 0 || i >= m->kernels[k].n_out) return 0;
+  return out_count(m, &m->kernels[k], i);
+}
+
+int drm_kernel_eval_batch(const drm_model *m, drm_work *wk, int k, int count, const double *const *in,
+                          double *const *out, int *failed_at) {
+  const drm_kernel *kr;
+  drm_int a, r, i, j;
+  size_t nv, c;
+  int st;
+  if (failed_at != NULL) *failed_at = -1;
+  if (m == NULL || wk == NULL || in == NULL || out == NULL) return DRM_ERR_NULL;
+  if ((st = eval_setup(m, wk, k, &a, &r)) != DRM_OK) return st;
+  if (count < 0) return DRM_ERR_DIM;
+  kr = &m->kernels[k];
+  nv = (size_t)m->nv;
+  for (i = 0; i < kr->n_in; ++i)
+    if (in[i] == NULL) return DRM_ERR_NULL;
+  for (i = 0; i < kr->n_out; ++i) {
+    if (out[i] == NULL) return DRM_ERR_NULL;
+    /* a kind whose output sizes the runtime does not know cannot be laid out in blocks */
+    if (out_count(m, kr, (int)i) == 0) return DRM_ERR_KERNEL;
+  }
+  /* no output block may overlap an input or another output (the buffers span count blocks) */
+  for (i = 0; i < kr->n_out; ++i) {
+    size_t ni = (size_t)count * out_count(m, kr, (int)i) * sizeof(double);
+    for (j = 0; j < kr->n_in; ++j)
+      if (drm__overlap(out[i], ni, in[j], (size_t)count * nv * sizeof(double))) return DRM_ERR_OVERLAP;
+    for (j = 0; j < i; ++j)
+      if (drm__overlap(out[i], ni, out[j], (size_t)count * out_count(m, kr, (int)j) * sizeof(double)))
+        return DRM_ERR_OVERLAP;
+  }
+  for (c = 0; c < (size_t)count; ++c) {
+    if ((st = eval_at(m, wk, kr, a, r, in, out, c)) != DRM_OK) {
+      if (failed_at != NULL) *failed_at = (int)c;
+      return st;
+    }
+  }
   return DRM_OK;
 }

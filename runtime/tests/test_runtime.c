@@ -72,7 +72,8 @@ static void test_status_messages(void **state) {
   assert_string_equal(drm_status_message(1), "unknown status");
   assert_string_equal(drm_status_message(DRM_ERR_OVERFLOW), "a result overflows the range of double");
   assert_string_equal(drm_status_message(DRM_ERR_SINGULAR), "a matrix that must be invertible is singular");
-  assert_string_equal(drm_status_message(-12), "unknown status");
+  assert_string_equal(drm_status_message(DRM_ERR_OVERLAP), "an output overlaps an input or another output");
+  assert_string_equal(drm_status_message(-13), "unknown status");
   assert_string_equal(drm_status_message(-2147483647 - 1), "unknown status");
 }
 
@@ -828,9 +829,180 @@ static void test_workspace_bound(void **state) {
   assert_true(drm_svd_work(DRM_MAX_DIM, DRM_MAX_DIM) <= 4 * (size_t)(2 * DRM_MAX_DIM) * (2 * DRM_MAX_DIM));
 }
 
+
+/* ---- batches ------------------------------------------------------------------------------- */
+
+/* a batch of kernel calls is, block by block, the single calls' bits; a NaN stops it where it is */
+static void test_kernel_batch_equals_single_calls(void **state) {
+  const drm_model *m = drm_model_manipulator_get();
+  enum { COUNT = 5 };
+  int kinds[3] = {DRM_KERNEL_MASS_MATRIX, DRM_KERNEL_DYNAMICS, DRM_KERNEL_JACOBIAN_DOT_QDOT};
+  int points[3] = {-1, -1, 1}, t, i, c, failed;
+  size_t nbytes = drm_work_size(m);
+  void *buf = malloc(nbytes);
+  drm_work wk;
+  uint64_t seed = 7;
+  double Q[COUNT * 4], QD[COUNT * 4];
+  (void)state;
+  assert_non_null(buf);
+  assert_int_equal(drm_work_init(&wk, m, buf, nbytes), DRM_OK);
+  fill_random(&seed, COUNT * 4, Q);
+  fill_random(&seed, COUNT * 4, QD);
+  for (t = 0; t < 3; ++t) {
+    int k = drm_find_kernel(m, kinds[t], points[t]), nout;
+    double *batch[8], *one[8], *b0;
+    const double *in[2];
+    size_t sz[8];
+    assert_true(k >= 0);
+    nout = m->kernels[k].n_out;
+    for (i = 0; i < nout; ++i) {
+      sz[i] = drm_kernel_out_count(m, k, i);
+      assert_true(sz[i] > 0);
+      batch[i] = calloc(COUNT * sz[i], sizeof(double));
+      one[i] = calloc(sz[i], sizeof(double));
+    }
+    assert_int_equal(drm_kernel_out_count(m, k, nout), 0);
+    in[0] = Q;
+    in[1] = QD;
+    assert_int_equal(drm_kernel_eval_batch(m, &wk, k, COUNT, in, batch, &failed), DRM_OK);
+    assert_int_equal(failed, -1);
+    for (c = 0; c < COUNT; ++c) {
+      const double *in1[2];
+      in1[0] = Q + 4 * c;
+      in1[1] = QD + 4 * c;
+      assert_int_equal(drm_kernel_eval(m, &wk, k, in1, one), DRM_OK);
+      for (i = 0; i < nout; ++i) assert_memory_equal(one[i], batch[i] + c * sz[i], sz[i] * sizeof(double));
+    }
+    /* count 0 writes nothing; a negative count is refused */
+    assert_int_equal(drm_kernel_eval_batch(m, &wk, k, 0, in, batch, &failed), DRM_OK);
+    assert_int_equal(drm_kernel_eval_batch(m, &wk, k, -1, in, batch, &failed), DRM_ERR_DIM);
+    /* an output over an input, or over another output */
+    b0 = batch[0];
+    batch[0] = Q;
+    assert_int_equal(drm_kernel_eval_batch(m, &wk, k, COUNT, in, batch, &failed), DRM_ERR_OVERLAP);
+    batch[0] = one[0];
+    if (nout > 1) {
+      double *keep = batch[1];
+      batch[1] = batch[0] + 1;
+      assert_int_equal(drm_kernel_eval_batch(m, &wk, k, 1, in, batch, &failed), DRM_ERR_OVERLAP);
+      batch[1] = keep;
+    }
+    free(b0);
+    for (i = 0; i < nout; ++i) {
+      if (i > 0) free(batch[i]);
+      free(one[i]);
+    }
+  }
+  /* a NaN at configuration 3 stops the loop there */
+  {
+    int k = drm_find_kernel(m, DRM_KERNEL_MASS_MATRIX, -1);
+    double *out[1];
+    const double *in[1];
+    out[0] = calloc(COUNT * 16, sizeof(double));
+    Q[3 * 4 + 2] = NAN;
+    in[0] = Q;
+    assert_int_equal(drm_kernel_eval_batch(m, &wk, k, COUNT, in, out, &failed), DRM_ERR_NONFINITE);
+    assert_int_equal(failed, 3);
+    assert_int_equal(drm_kernel_eval_batch(m, &wk, k, COUNT, in, NULL, &failed), DRM_ERR_NULL);
+    assert_int_equal(failed, -1);
+    free(out[0]);
+  }
+  free(buf);
+}
+
+/* row-major (r x c) -> column-major, for the references below */
+static void colmajor(int r, int c, const double *rowm, double *col) {
+  int i, j;
+  for (i = 0; i < r; ++i)
+    for (j = 0; j < c; ++j) col[i + j * r] = rowm[i * c + j];
+}
+
+/* the measures' batches: each problem is the column-major function's bits, transposed */
+static void test_measure_batches_equal_single_calls(void **state) {
+  enum { N = 5, M = 3, K = 2, COUNT = 3 };
+  double Mm[COUNT * N * N], Jj[COUNT * M * N], Jn[COUNT * K * N];
+  double A[COUNT * M * N], s[COUNT * M], ax[COUNT * M * M], Mc[N * N], Jc[M * N], Nc[K * N], Ac[M * N];
+  double s1[M], ax1[M * M], rowA[M * N], U[COUNT * M * M], V[COUNT * N * M], U1[M * M], V1[N * M];
+  double *w, *w1;
+  int rank[COUNT], rank1, c, failed, i, j;
+  drm_ellipsoid e[COUNT], e1;
+  size_t nw = drm_drm_batch_work(N, M, K), nw1 = drm_drm_work(N, M, K) + drm_ellipsoid_work(M, N);
+  uint64_t seed = 11;
+  (void)state;
+  assert_true(nw > 0);
+  w = malloc(nw * sizeof(double));
+  w1 = malloc(nw1 * sizeof(double));
+  fill_random(&seed, sizeof Jj / sizeof Jj[0], Jj);
+  fill_random(&seed, sizeof Jn / sizeof Jn[0], Jn);
+  for (c = 0; c < COUNT; ++c) {
+    double R[N * N];
+    fill_random(&seed, N * N, R);
+    for (i = 0; i < N; ++i)
+      for (j = 0; j < N; ++j) {
+        int p;
+        double v = i == j ? N : 0.0;
+        for (p = 0; p < N; ++p) v += R[i + p * N] * R[j + p * N];
+        Mm[c * N * N + i * N + j] = v;
+      }
+  }
+  assert_int_equal(drm_drm_batch(N, M, K, COUNT, Mm, Jj, Jn, NULL, NULL, NULL, 1e-9, A, NULL, rank, s, ax, e,
+                                 &failed, w, nw), DRM_OK);
+  assert_int_equal(failed, -1);
+  for (c = 0; c < COUNT; ++c) {
+    colmajor(N, N, Mm + c * N * N, Mc);
+    colmajor(M, N, Jj + c * M * N, Jc);
+    colmajor(K, N, Jn + c * K * N, Nc);
+    assert_int_equal(drm_drm_matrix(N, M, K, Mc, Jc, Nc, NULL, NULL, NULL, 1e-9, Ac, NULL, &rank1, w1, nw1), DRM_OK);
+    assert_int_equal(drm_ellipsoid_analyze(M, N, Ac, 1e-9, s1, ax1, &e1, w1, nw1), DRM_OK);
+    colmajor(N, M, Ac, rowA); /* column-major (M x N) read as row-major (N x M): its transpose */
+    for (i = 0; i < M; ++i)
+      for (j = 0; j < N; ++j) assert_memory_equal(&A[c * M * N + i * N + j], &Ac[i + j * M], sizeof(double));
+    assert_memory_equal(s + c * M, s1, sizeof s1);
+    for (i = 0; i < M; ++i)
+      for (j = 0; j < M; ++j) assert_memory_equal(&ax[c * M * M + i * M + j], &ax1[i + j * M], sizeof(double));
+    assert_int_equal(rank[c], rank1);
+    assert_int_equal(e[c].rank, e1.rank);
+    assert_memory_equal(&e[c].measure, &e1.measure, sizeof(double));
+  }
+  /* the SVD batch, the same way */
+  nw = drm_svd_batch_work(M, N);
+  assert_true(nw <= drm_drm_batch_work(N, M, K));
+  assert_int_equal(drm_svd_batch(M, N, COUNT, Jj, U, s, V, &failed, w, nw), DRM_OK);
+  for (c = 0; c < COUNT; ++c) {
+    colmajor(M, N, Jj + c * M * N, Jc);
+    assert_int_equal(drm_svd(M, N, Jc, U1, s1, V1, w1, drm_svd_work(M, N)), DRM_OK);
+    assert_memory_equal(s + c * M, s1, sizeof s1);
+    for (i = 0; i < N; ++i)
+      for (j = 0; j < M; ++j) assert_memory_equal(&V[c * N * M + i * M + j], &V1[i + j * N], sizeof(double));
+  }
+  /* an asymmetric M, a NaN, an output over an input, a short workspace, count 0 and -1 */
+  nw = drm_drm_batch_work(N, M, K);
+  Mm[N * N + 1] += 1e-6;
+  assert_int_equal(drm_dme_batch(N, M, COUNT, Mm, Jj, 1e-9, A, s, ax, e, &failed, w, drm_dme_batch_work(N, M)),
+                   DRM_ERR_DOMAIN);
+  assert_int_equal(failed, 1);
+  Mm[N * N + 1] -= 1e-6;
+  Jn[2 * K * N] = INFINITY;
+  assert_int_equal(drm_drm_batch(N, M, K, COUNT, Mm, Jj, Jn, NULL, NULL, NULL, 1e-9, A, NULL, rank, s, ax, e,
+                                 &failed, w, nw), DRM_ERR_NONFINITE);
+  assert_int_equal(failed, 2);
+  assert_int_equal(drm_drm_batch(N, M, K, COUNT, Mm, Jj, Jn, NULL, NULL, NULL, 1e-9, Jj + 1, NULL, rank, s, ax, e,
+                                 &failed, w, nw), DRM_ERR_OVERLAP);
+  assert_int_equal(drm_drm_batch(N, M, K, COUNT, Mm, Jj, Jn, NULL, NULL, NULL, 1e-9, A, NULL, rank, s, ax, e,
+                                 &failed, w, nw - 1), DRM_ERR_WORKSPACE);
+  assert_int_equal(drm_rme_batch(N, M, K, 0, Jj, Jn, 1e-9, A, rank, s, ax, e, &failed, w, nw), DRM_OK);
+  assert_int_equal(drm_pinv_batch(M, N, -1, Jj, 1e-9, A, rank, &failed, w, nw), DRM_ERR_DIM);
+  assert_int_equal(drm_nullspace_projector_batch(K, N, 1, Jn, 2.0, Mm, rank, &failed, w, nw), DRM_ERR_DOMAIN);
+  assert_int_equal(drm_ellipsoid_batch(M, N, 1, Jj, 1e-9, s, ax, e, &failed, NULL, nw), DRM_ERR_NULL);
+  free(w);
+  free(w1);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_status_messages),
+      cmocka_unit_test(test_kernel_batch_equals_single_calls),
+      cmocka_unit_test(test_measure_batches_equal_single_calls),
       cmocka_unit_test(test_cholesky),
       cmocka_unit_test(test_svd_shapes_and_rank_deficiency),
       cmocka_unit_test(test_pinv_moore_penrose),
