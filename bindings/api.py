@@ -5,8 +5,13 @@ Every array argument is checked before a pointer crosses into C: it must be a re
 and finite. Non-contiguous arrays are copied. A violation raises ``ValueError`` naming the
 argument; a C status other than DRM_OK raises ``DrmError`` carrying the C message.
 
-Matrices are returned as ordinary (row-major) numpy arrays; the C side is column-major and the
-conversion happens here.
+Matrices are returned with numpy's usual indexing; the model kernels' column-major outputs come
+back as transposed views of what C wrote (no copy), the measures' as C-order arrays (their batch
+functions in C read and write row-major). Every kernel method and the measures dme, rme, drm,
+analyze, svd, pinv and nullspace_projector also take a batch: a leading axis N on every array
+argument, evaluated in one C loop (cffi API mode calls C with the GIL released, so threads can run
+batches in parallel). Finiteness is checked in C, where the data is read anyway; a NaN or Inf
+still raises ValueError naming the argument (and the batch item).
 """
 from __future__ import annotations
 
@@ -107,6 +112,133 @@ def _matrix(a, name: str) -> np.ndarray:
     return as_input(a, name, arr.shape)
 
 
+# -- fast argument checks ---------------------------------------------------------------------------
+_F64 = np.dtype(np.float64)
+_ND = np.ndarray
+_fb = ffi.from_buffer
+_eval_batch = lib.drm_kernel_eval_batch
+_ELL = np.dtype([("rank", np.intc), ("measure", np.float64), ("volume", np.float64)], align=True)
+if _ELL.itemsize != ffi.sizeof("drm_ellipsoid"):
+    raise ImportError("drm_ellipsoid's layout is not the numpy dtype's")
+
+
+def _coerce(x, name: str) -> np.ndarray:
+    """``x`` as a float64 ndarray (not shape-checked, not copied if it is one): the dtype rules of
+    as_input."""
+    if isinstance(x, np.ndarray):
+        if x.dtype != np.float64:
+            raise ValueError(f"{name}: expected dtype float64, got {x.dtype}")
+        return x
+    try:
+        arr = np.asarray(x)
+    except Exception as exc:  # ragged lists and the like
+        raise ValueError(f"{name}: not an array of numbers ({exc})") from None
+    if arr.dtype.kind not in "fiu" or arr.dtype.kind == "b":
+        raise ValueError(f"{name}: expected real numbers, got dtype {arr.dtype}")
+    if arr.dtype.kind == "f" and arr.dtype != np.float64:
+        raise ValueError(f"{name}: expected dtype float64, got {arr.dtype}")
+    return arr.astype(np.float64)
+
+
+def _arr(x, name: str) -> np.ndarray:
+    """A C-contiguous float64 array of ``x`` (a view when it is one already), any shape; the caller
+    checks the shape and C checks finiteness (_finite_error names the argument)."""
+    if type(x) is np.ndarray and x.dtype is _F64 and x.flags.c_contiguous:
+        return x
+    return np.ascontiguousarray(_coerce(x, name))
+
+
+def _finite_error(named, failed: int = -1, where: str = "") -> Exception:
+    """The ValueError naming the first non-finite argument of ``named`` ((name, array) pairs), at
+    batch item ``failed`` if >= 0; a DrmError if none is (the C side found another cause)."""
+    for name, a in named:
+        if a is None:
+            continue
+        item = a[failed] if failed >= 0 and a.ndim > 0 and a.shape[0] > failed and failed < len(a) else a
+        if not np.all(np.isfinite(item)):
+            at = f" (batch item {failed})" if failed >= 0 else ""
+            return ValueError(f"{name}: must be finite (no NaN or Inf){at}")
+    return DrmError(lib.DRM_ERR_NONFINITE, where)
+
+
+def _rtol_fast(rtol) -> float:
+    if type(rtol) is float and 0.0 <= rtol < 1.0:
+        return rtol
+    return _rtol(rtol)
+
+
+# work buffers of the module functions, per (function, dims): a pool, so concurrent calls each get
+# their own (list.pop and list.append are atomic)
+_WORK: dict = {}
+
+
+def _take_work(key, size_fn, *dims):
+    pool = _WORK.get(key)
+    if pool is None:
+        pool = _WORK.setdefault(key, [])
+    try:
+        return pool.pop()
+    except IndexError:
+        n = size_fn(*dims)
+        if n == 0:
+            raise ValueError("dimensions out of range") from None
+        w = ffi.new("double[]", n)
+        return (w, n)
+
+
+def _give_work(key, w) -> None:
+    _WORK[key].append(w)
+
+
+def _dp(a):
+    return ffi.from_buffer("double[]", a)
+
+
+def _batch_of(arrays, names, core_ndims):
+    """The batch size shared by ``arrays`` (None for single problems): every array has its core
+    ndim, or one more, the same leading length for all."""
+    nb = None
+    for a, name, nd in zip(arrays, names, core_ndims):
+        if a.ndim == nd + 1:
+            b = a.shape[0]
+        elif a.ndim == nd:
+            b = None
+        else:
+            raise ValueError(f"{name}: expected {nd}-D, or {nd + 1}-D with a leading batch axis, got {a.ndim}-D")
+        if a is arrays[0]:
+            nb = b
+        elif b != nb:
+            raise ValueError(f"{name}: batch axis {b} does not match {names[0]}'s {nb}"
+                             if (b is not None and nb is not None) else
+                             f"{name}: every argument needs the same leading batch axis (or none)")
+    return nb
+
+
+def _view_as(a: np.ndarray, shape):
+    """A view of ``a`` with ``shape``, or None when that needs a copy."""
+    try:
+        return np.reshape(a, shape, copy=False)
+    except ValueError:
+        return None
+
+
+def _check_out(out, shape, name: str, inputs=()) -> np.ndarray:
+    """``out`` as a writable C-contiguous float64 array of ``shape`` that shares no memory with the
+    inputs, or ValueError."""
+    if not isinstance(out, np.ndarray):
+        raise ValueError(f"{name}: expected a numpy array, got {type(out).__name__}")
+    if out.dtype != np.float64:
+        raise ValueError(f"{name}: expected dtype float64, got {out.dtype}")
+    if out.shape != tuple(shape):
+        raise ValueError(f"{name}: expected shape {tuple(shape)}, got {out.shape}")
+    if not out.flags.writeable:
+        raise ValueError(f"{name}: not writable")
+    for a in inputs:
+        if a is not None and np.may_share_memory(out, a):
+            raise ValueError(f"{name}: shares memory with an input")
+    return out
+
+
 # -- the models -------------------------------------------------------------------------------------
 def available_models() -> list[str]:
     return sorted(
@@ -114,10 +246,56 @@ def available_models() -> list[str]:
     )
 
 
-class Model:
-    """A generated model (read-only table in C) with its own workspace.
+class _Kernel:
+    """One kernel of a model: its index, inputs and each output's (rows, cols) (cols None: a vector)."""
 
-    Not thread-safe: use one Model per thread (they share the read-only table)."""
+    __slots__ = ("k", "n_in", "shapes", "label", "store", "transposed")
+
+    def __init__(self, model, kind: int, point: int, shapes):
+        k = lib.drm_find_kernel(model._m, kind, point)
+        if k < 0:
+            raise DrmError(k, f"{model.name}: kernel kind {kind}")
+        self.k = k
+        self.n_in = int(model._m.kernels[k].n_in)
+        self.shapes = shapes
+        self.label = f"{model.name}: {ffi.string(model._m.kernels[k].name).decode()}"
+        # one configuration's first output as C writes it (column-major: the C-order transpose)
+        r, c = shapes[0]
+        self.store = (r,) if c is None else (c, r)
+        self.transposed = c is not None
+        for i, (r, c) in enumerate(shapes):
+            if lib.drm_kernel_out_count(model._m, k, i) != r * (c or 1):
+                raise DrmError(lib.DRM_ERR_KERNEL, f"{self.label}: output {i} size")
+
+
+class _Context:
+    """A workspace and the pointer arrays of one kernel call: one per concurrent caller."""
+
+    __slots__ = ("buf", "wk", "ins", "outs", "failed")
+
+    def __init__(self, model):
+        nbytes = lib.drm_work_size(model._m)
+        if nbytes == 0:
+            raise DrmError(lib.DRM_ERR_KERNEL, f"{model.name}: work size")
+        self.buf = ffi.new("char[]", nbytes)
+        self.wk = ffi.new("drm_work *")
+        _check(lib.drm_work_init(self.wk, model._m, self.buf, nbytes), f"{model.name}: drm_work_init")
+        self.ins = ffi.new("double *[2]")
+        self.outs = ffi.new("double *[8]")
+        self.failed = ffi.new("int *")
+
+
+class Model:
+    """A generated model (read-only table in C) with its own workspaces.
+
+    Every kernel method takes one configuration, q (nv,) [and qd (nv,)], or a batch with a leading
+    axis, Q (N, nv) [and QD (N, nv)], evaluated in one C loop with the GIL released (cffi releases
+    it around every C call); each output then gains the leading axis N. ``out=`` takes an array
+    (a tuple of them for ``dynamics``) of the result's shape to write into, e.g. a previous result:
+    float64, writable, sharing no memory with the inputs; it is returned.
+
+    Thread safety: a call takes a workspace from the Model's pool (making one when every one is in
+    use), so threads may call one Model at once, batched or not."""
 
     def __init__(self, name: str):
         if not isinstance(name, str) or name not in available_models():
@@ -142,77 +320,225 @@ class Model:
     def _setup(self, name: str, table) -> None:
         self.name = name
         self._m = table
-        nbytes = lib.drm_work_size(self._m)
-        if nbytes == 0:
-            raise DrmError(lib.DRM_ERR_KERNEL, f"{name}: work size")
-        self._buf = ffi.new("char[]", nbytes)
-        self._wk = ffi.new("drm_work *")
-        _check(lib.drm_work_init(self._wk, self._m, self._buf, nbytes), f"{name}: drm_work_init")
+        self._pool = [_Context(self)]
         self.nv = int(self._m.nv)
         self.points = [ffi.string(self._m.point_names[i]).decode() for i in range(self._m.npoints)]
+        self._point_ix = {p: i for i, p in enumerate(self.points)}
         self.joint_names = [ffi.string(self._m.joint_names[i]).decode() for i in range(self.nv)]
         self.damping = np.array([self._m.damping[i] for i in range(self.nv)])
         self.gravity_vector = np.array([self._m.gravity[i] for i in range(3)])
         self.total_mass = float(self._m.total_mass)
         self.description_sha256 = ffi.string(self._m.description_sha256).decode()
+        n, npt = self.nv, len(self.points)
+        K = lib
+        self._kern = {}
+        for kind, shapes in (
+            (K.DRM_KERNEL_MASS_MATRIX, [(n, n)]), (K.DRM_KERNEL_BIAS, [(n, None)]), (K.DRM_KERNEL_GRAVITY, [(n, None)]),
+            (K.DRM_KERNEL_POINT_POSITIONS, [(3, npt)]), (K.DRM_KERNEL_LINK_POSES, [(12, n)]),
+            (K.DRM_KERNEL_COM, [(3, None)]), (K.DRM_KERNEL_COM_JACOBIAN, [(3, n)]),
+            (K.DRM_KERNEL_COM_JACOBIAN_DOT_QDOT, [(3, None)]), (K.DRM_KERNEL_JACOBIANS, [(6 * npt, n)]),
+            (K.DRM_KERNEL_DYNAMICS, [(n, n), (n, None), (n, None), (6 * npt, n)]),
+        ):
+            if lib.drm_find_kernel(self._m, kind, -1) >= 0:
+                self._kern[kind] = _Kernel(self, kind, -1, shapes)
+        self._s1 = (n,)
+        self._kM, self._kh, self._kg = (self._kern.get(k) for k in (K.DRM_KERNEL_MASS_MATRIX, K.DRM_KERNEL_BIAS,
+                                                                    K.DRM_KERNEL_GRAVITY))
+        self._jac = [_Kernel(self, K.DRM_KERNEL_JACOBIAN, i, [(6, n)]) for i in range(npt)]
+        self._jdqd = [_Kernel(self, K.DRM_KERNEL_JACOBIAN_DOT_QDOT, i, [(6, None)]) for i in range(npt)]
 
     def __repr__(self) -> str:
         return f"Model({self.name!r}, nv={self.nv}, points={self.points})"
 
     # kernel plumbing
     def point_index(self, point) -> int:
+        i = self._point_ix.get(point) if isinstance(point, str) else None
+        if i is not None:
+            return i
         if isinstance(point, (int, np.integer)) and not isinstance(point, bool):
             if 0 <= point < len(self.points):
                 return int(point)
             raise ValueError(f"point: index {point} out of range 0..{len(self.points) - 1}")
-        if isinstance(point, str) and point in self.points:
-            return self.points.index(point)
         raise ValueError(f"point: unknown point {point!r}; points are {self.points}")
 
-    def _eval(self, kind: int, point: int, inputs: list[np.ndarray], shapes: list[tuple]) -> list[np.ndarray]:
+    def _kernel(self, kind: int) -> _Kernel:
+        kr = self._kern.get(kind)
+        if kr is None:
+            raise DrmError(lib.DRM_ERR_NOT_FOUND, f"{self.name}: kernel kind {kind}")
+        return kr
+
+    def _inputs(self, q, qd, n_in: int):
+        """(q, qd or None, batch size or None): checked C-contiguous float64 inputs."""
+        nv = self.nv
+        a = _arr(q, "q")
+        sh = a.shape
+        if sh == (nv,):
+            nb = None
+        elif len(sh) == 2 and sh[1] == nv:
+            nb = sh[0]
+        else:
+            raise ValueError(f"q: expected shape ({nv},) or (N, {nv}), got {sh}")
+        if n_in == 1:
+            return a, None, nb
+        b = _arr(qd, "qd")
+        if b.shape != sh:
+            raise ValueError(f"qd: expected shape {sh} (as q), got {b.shape}")
+        return a, b, nb
+
+    def _run(self, kr: _Kernel, q, qd=None, out=None):
+        """The kernel's outputs at q (and qd), single or batched, each shaped (rows, cols) (a
+        vector: (rows,)), with a leading N for a batch; column-major results are transposed views."""
+        a, b, nb = self._inputs(q, qd, kr.n_in)
+        count = 1 if nb is None else nb
+        shapes = kr.shapes
+        single = len(shapes) == 1
+        if out is not None and single:
+            out = (out,)
+        elif out is not None and (not isinstance(out, tuple) or len(out) != len(shapes)):
+            raise ValueError(f"out: expected a tuple of {len(shapes)} arrays")
+        results, stores, copies = [], [], []
+        for i, (r, c) in enumerate(shapes):
+            name = "out" if single else f"out[{i}]"
+            # C writes column-major (r x c) blocks: C-order (c, r) storage, its transpose the result
+            shape = ((r,) if c is None else (r, c)) if nb is None else ((nb, r) if c is None else (nb, r, c))
+            o = None if out is None else out[i]
+            if o is None:
+                st = np.empty((r,) if c is None else (c, r)) if nb is None else np.empty((nb, r) if c is None else (nb, c, r))
+                res = st if c is None else (st.T if nb is None else st.transpose(0, 2, 1))
+            else:
+                # the caller's arrays too: a strided one was copied, but an out over it is still refused
+                o = _check_out(o, shape, name, (a, b, q if isinstance(q, _ND) else None,
+                                                qd if isinstance(qd, _ND) else None))
+                st = o if c is None else (o.T if nb is None else o.transpose(0, 2, 1))
+                res = o
+                if not st.flags.c_contiguous:
+                    # another layout: computed apart, then copied in
+                    st = np.empty(st.shape)
+                    copies.append((o, st if c is None else (st.T if nb is None else st.transpose(0, 2, 1))))
+            stores.append(st)
+            results.append(res)
+        pool = self._pool
+        try:
+            ctx = pool.pop()
+        except IndexError:
+            ctx = _Context(self)
+        try:
+            ins, outs = ctx.ins, ctx.outs
+            pa = _dp(a)
+            ins[0] = pa
+            if b is not None:
+                pb = _dp(b)
+                ins[1] = pb
+            keep = [_dp(s) for s in stores]
+            for i, p in enumerate(keep):
+                outs[i] = p
+            st = lib.drm_kernel_eval_batch(self._m, ctx.wk, kr.k, count, ins, outs, ctx.failed)
+            failed = ctx.failed[0]
+        finally:
+            pool.append(ctx)
+        if st != 0:
+            self._raise(st, kr.label, (("q", a), ("qd", b)), failed if nb is not None else -1)
+        for o, res in copies:
+            o[...] = res
+        return results[0] if single else tuple(results)
+
+    def _eval(self, kind: int, point: int, inputs: list, shapes: list) -> list:
+        """The kernel of ``kind`` (and ``point``) at inputs [q] or [q, qd] (nv,) each, with outputs
+        of ``shapes`` as C-order arrays: the raw kernel call (tests/test_codegen.py compares it to
+        CasADi)."""
         k = lib.drm_find_kernel(self._m, kind, point)
         if k < 0:
             raise DrmError(k, f"{self.name}: kernel kind {kind}")
-        outs = [np.zeros(s[::-1], dtype=np.float64) for s in shapes]  # column-major = transposed C order
-        ins = ffi.new("double *[]", [_ptr(a) for a in inputs])
-        outp = ffi.new("double *[]", [_wptr(o) for o in outs])
-        _check(lib.drm_kernel_eval(self._m, self._wk, k, ffi.cast("const double *const *", ins), outp),
-               f"{self.name}: {ffi.string(self._m.kernels[k].name).decode()}")
+        ins = [as_input(x, "q" if i == 0 else "qd", (self.nv,)) for i, x in enumerate(inputs)]
+        outs = [np.zeros(s[::-1]) for s in shapes]  # column-major = transposed C order
+        pin = ffi.new("double *[]", [_dp(a) for a in ins])
+        pout = ffi.new("double *[]", [_dp(o) for o in outs])
+        ctx = self._pool.pop() if self._pool else _Context(self)
+        try:
+            st = lib.drm_kernel_eval_batch(self._m, ctx.wk, k, 1, pin, pout, ffi.NULL)
+        finally:
+            self._pool.append(ctx)
+        _check(st, f"{self.name}: {ffi.string(self._m.kernels[k].name).decode()}")
         return [o.T.copy() if o.ndim == 2 else o for o in outs]
 
-    def _q(self, q, name="q"):
-        return as_input(q, name, (self.nv,))
+    def _fast(self, kr: _Kernel, a, b=None):
+        """_eval of a one-output kernel at one configuration, for inputs _fast_ok accepted."""
+        st = np.empty(kr.store)
+        pool = self._pool
+        try:
+            ctx = pool.pop()
+        except IndexError:
+            ctx = _Context(self)
+        ins = ctx.ins
+        pa = _fb("double[]", a)
+        ins[0] = pa
+        if b is not None:
+            pb = _fb("double[]", b)
+            ins[1] = pb
+        po = _fb("double[]", st)
+        ctx.outs[0] = po
+        s = _eval_batch(self._m, ctx.wk, kr.k, 1, ins, ctx.outs, ctx.failed)
+        pool.append(ctx)
+        if s:
+            self._raise(s, kr.label, (("q", a), ("qd", b)), -1)
+        return st.T if kr.transposed else st
 
-    def mass_matrix(self, q) -> np.ndarray:
-        """M(q): (nv, nv) joint-space inertia [kg m^2]."""
-        return self._eval(lib.DRM_KERNEL_MASS_MATRIX, -1, [self._q(q)], [(self.nv, self.nv)])[0]
+    @staticmethod
+    def _raise(st, where, named, failed):
+        if st == lib.DRM_ERR_NONFINITE:
+            raise _finite_error(named, failed, where)
+        if st == lib.DRM_ERR_OVERLAP:
+            raise ValueError("out: shares memory with an input or another output")
+        at = f" at batch item {failed}" if failed >= 0 else ""
+        raise DrmError(st, where + at)
 
-    def bias(self, q, qd) -> np.ndarray:
-        """h(q, q'): (nv,) Coriolis and centrifugal forces."""
-        return self._eval(lib.DRM_KERNEL_BIAS, -1, [self._q(q), self._q(qd, "qd")], [(self.nv,)])[0]
+    # the single-configuration fast path: exact inputs, no out (anything else: _eval, which checks)
+    def mass_matrix(self, q, out=None) -> np.ndarray:
+        """M(q): (nv, nv) joint-space inertia [kg m^2]; Q (N, nv) -> (N, nv, nv)."""
+        if out is None and type(q) is _ND and q.dtype is _F64 and q.shape == self._s1 and q.flags.c_contiguous:
+            return self._fast(self._kM, q)
+        return self._run(self._kM, q, None, out)
 
-    def gravity(self, q) -> np.ndarray:
-        """g(q): (nv,) gravity forces (M q'' + h + g + D q' = tau)."""
-        return self._eval(lib.DRM_KERNEL_GRAVITY, -1, [self._q(q)], [(self.nv,)])[0]
+    def bias(self, q, qd, out=None) -> np.ndarray:
+        """h(q, q'): (nv,) Coriolis and centrifugal forces; (N, nv) for a batch."""
+        if (out is None and type(q) is _ND and type(qd) is _ND and q.dtype is _F64 and qd.dtype is _F64
+                and q.shape == self._s1 and qd.shape == self._s1 and q.flags.c_contiguous and qd.flags.c_contiguous):
+            return self._fast(self._kh, q, qd)
+        return self._run(self._kh, q, qd, out)
+
+    def gravity(self, q, out=None) -> np.ndarray:
+        """g(q): (nv,) gravity forces (M q'' + h + g + D q' = tau); (N, nv) for a batch."""
+        if out is None and type(q) is _ND and q.dtype is _F64 and q.shape == self._s1 and q.flags.c_contiguous:
+            return self._fast(self._kg, q)
+        return self._run(self._kg, q, None, out)
 
     def forward_kinematics(self, q) -> dict[str, np.ndarray]:
-        """World positions (3,) of every named point [m]."""
+        """World positions (3,) of every named point [m] ((N, 3) for a batch)."""
         P = self.point_positions(q)
-        return {name: P[i] for i, name in enumerate(self.points)}
+        return {name: P[..., i, :] for i, name in enumerate(self.points)}
 
-    def point_positions(self, q) -> np.ndarray:
-        """(npoints, 3) world positions of the named points, in ``self.points`` order [m]."""
-        P = self._eval(lib.DRM_KERNEL_POINT_POSITIONS, -1, [self._q(q)], [(3, len(self.points))])[0]
-        return P.T.copy()
+    def point_positions(self, q, out=None) -> np.ndarray:
+        """(npoints, 3) world positions of the named points, in ``self.points`` order [m];
+        (N, npoints, 3) for a batch."""
+        # C's column-major (3 x npoints) is the C-order (npoints, 3) result: no transpose
+        kr = self._kernel(lib.DRM_KERNEL_POINT_POSITIONS)
+        if out is None:
+            return self._run(kr, q).swapaxes(-1, -2)
+        if not isinstance(out, np.ndarray):
+            raise ValueError(f"out: expected a numpy array, got {type(out).__name__}")
+        self._run(kr, q, None, out.swapaxes(-1, -2))
+        return out
 
     def link_poses(self, q) -> np.ndarray:
-        """(nv, 4, 4) world poses of joint i's child link (homogeneous transforms)."""
-        raw = self._eval(lib.DRM_KERNEL_LINK_POSES, -1, [self._q(q)], [(12, self.nv)])[0]
-        T = np.zeros((self.nv, 4, 4))
-        T[:, :3, 3] = raw[:3].T
-        T[:, :3, :3] = raw[3:].T.reshape(self.nv, 3, 3).transpose(0, 2, 1)  # R stored column-major
-        T[:, 3, 3] = 1.0
-        return T
+        """(nv, 4, 4) world poses of joint i's child link (homogeneous transforms); (N, nv, 4, 4)."""
+        raw = self._run(self._kernel(lib.DRM_KERNEL_LINK_POSES), q)
+        raw = raw if raw.ndim == 3 else raw[None]
+        T = np.zeros((raw.shape[0], self.nv, 4, 4))
+        T[:, :, :3, 3] = raw[:, :3].transpose(0, 2, 1)
+        # R stored column-major
+        T[:, :, :3, :3] = raw[:, 3:].transpose(0, 2, 1).reshape(raw.shape[0], self.nv, 3, 3).transpose(0, 1, 3, 2)
+        T[:, :, 3, 3] = 1.0
+        return T if np.ndim(q) == 2 else T[0]
 
     @staticmethod
     def _rows(rows) -> Optional[list[int]]:
@@ -242,43 +568,108 @@ class Model:
             raise ValueError("rows: no rows selected")
         return out
 
-    def jacobian(self, q, point, rows=None) -> np.ndarray:
+    _ROW_CACHE: dict = {}
+
+    @classmethod
+    def _row_index(cls, rows):
+        """_rows(rows) as an index: a slice (a view) for consecutive rows, else the list; cached per
+        hashable ``rows``."""
+        try:
+            return cls._ROW_CACHE[rows]
+        except (KeyError, TypeError):
+            pass
+        r = cls._rows(rows)
+        ix = slice(r[0], r[-1] + 1) if r == list(range(r[0], r[-1] + 1)) else r
+        try:
+            if len(cls._ROW_CACHE) < 256 and not isinstance(rows, np.ndarray):
+                cls._ROW_CACHE[rows] = ix
+        except TypeError:
+            pass
+        return ix
+
+    def jacobian(self, q, point, rows=None, out=None) -> np.ndarray:
         """J of a named point: (6, nv) rows [vx vy vz wx wy wz] in world-aligned axes at the point,
-        or only ``rows`` (e.g. "xy" or [0, 1])."""
-        i = self.point_index(point)
-        J = self._eval(lib.DRM_KERNEL_JACOBIAN, i, [self._q(q)], [(6, self.nv)])[0]
-        r = self._rows(rows)
-        return J if r is None else J[r]
+        or only ``rows`` (e.g. "xy" or [0, 1]); (N, 6, nv) for a batch. With ``rows``, ``out`` has
+        the selected rows' shape."""
+        i = self._point_ix.get(point) if type(point) is str else None
+        kr = self._jac[self.point_index(point) if i is None else i]
+        if out is None and type(q) is _ND and q.dtype is _F64 and q.shape == self._s1 and q.flags.c_contiguous:
+            J = self._fast(kr, q)
+            return J if rows is None else J[self._row_index(rows)]
+        if rows is None:
+            return self._run(kr, q, None, out)
+        ix = self._row_index(rows)
+        J = self._run(kr, q)[..., ix, :]
+        if out is not None:
+            out = _check_out(out, J.shape, "out", (np.asarray(q),))
+            out[...] = J
+            return out
+        return J
 
-    def jacobians(self, q) -> np.ndarray:
-        """Every named point's Jacobian in one call: (npoints, 6, nv), point i = ``points[i]``."""
+    def jacobians(self, q, out=None) -> np.ndarray:
+        """Every named point's Jacobian in one call: (npoints, 6, nv), point i = ``points[i]``;
+        (N, npoints, 6, nv) for a batch."""
         n, npt = self.nv, len(self.points)
-        J = self._eval(lib.DRM_KERNEL_JACOBIANS, -1, [self._q(q)], [(6 * npt, n)])[0]
-        return J.reshape(npt, 6, n)
+        kr = self._kernel(lib.DRM_KERNEL_JACOBIANS)
+        if out is not None:
+            J = self.jacobians(q)
+            o = _check_out(out, J.shape, "out", (np.asarray(q),))
+            flat = _view_as(o, J.shape[:-3] + (6 * npt, n))
+            if flat is None:
+                o[...] = J  # a layout C cannot write: copied
+                return o
+            self._run(kr, q, None, flat)
+            return o
+        J = self._run(kr, q)
+        return J.reshape(J.shape[:-2] + (npt, 6, n))
 
-    def jacobian_dot_qdot(self, q, qd, point, rows=None) -> np.ndarray:
-        """J'(q, q') q' of a named point (6,), or only ``rows``."""
-        i = self.point_index(point)
-        a = self._eval(lib.DRM_KERNEL_JACOBIAN_DOT_QDOT, i, [self._q(q), self._q(qd, "qd")], [(6,)])[0]
-        r = self._rows(rows)
-        return a if r is None else a[r]
+    def jacobian_dot_qdot(self, q, qd, point, rows=None, out=None) -> np.ndarray:
+        """J'(q, q') q' of a named point (6,), or only ``rows``; (N, 6) for a batch."""
+        i = self._point_ix.get(point) if type(point) is str else None
+        kr = self._jdqd[self.point_index(point) if i is None else i]
+        if (out is None and type(q) is _ND and type(qd) is _ND and q.dtype is _F64 and qd.dtype is _F64
+                and q.shape == self._s1 and qd.shape == self._s1 and q.flags.c_contiguous and qd.flags.c_contiguous):
+            a = self._fast(kr, q, qd)
+            return a if rows is None else a[self._row_index(rows)]
+        if rows is None:
+            return self._run(kr, q, qd, out)
+        a = self._run(kr, q, qd)[..., self._row_index(rows)]
+        if out is not None:
+            out = _check_out(out, a.shape, "out", (np.asarray(q), np.asarray(qd)))
+            out[...] = a
+            return out
+        return a
 
-    def com(self, q) -> np.ndarray:
-        return self._eval(lib.DRM_KERNEL_COM, -1, [self._q(q)], [(3,)])[0]
+    def com(self, q, out=None) -> np.ndarray:
+        """Whole-body centre of mass (3,) [m], world; (N, 3) for a batch."""
+        return self._run(self._kernel(lib.DRM_KERNEL_COM), q, None, out)
 
-    def com_jacobian(self, q) -> np.ndarray:
-        return self._eval(lib.DRM_KERNEL_COM_JACOBIAN, -1, [self._q(q)], [(3, self.nv)])[0]
+    def com_jacobian(self, q, out=None) -> np.ndarray:
+        """dc/dq (3, nv); (N, 3, nv) for a batch."""
+        return self._run(self._kernel(lib.DRM_KERNEL_COM_JACOBIAN), q, None, out)
 
-    def com_jacobian_dot_qdot(self, q, qd) -> np.ndarray:
-        return self._eval(lib.DRM_KERNEL_COM_JACOBIAN_DOT_QDOT, -1, [self._q(q), self._q(qd, "qd")], [(3,)])[0]
+    def com_jacobian_dot_qdot(self, q, qd, out=None) -> np.ndarray:
+        """Jc' q' (3,); (N, 3) for a batch."""
+        return self._run(self._kernel(lib.DRM_KERNEL_COM_JACOBIAN_DOT_QDOT), q, qd, out)
 
-    def dynamics(self, q, qd):
-        """(M, h, g, J) in one call; J is (npoints, 6, nv)."""
+    def dynamics(self, q, qd, out=None):
+        """(M, h, g, J) in one call; J is (npoints, 6, nv); each with a leading N for a batch.
+        ``out``: a tuple (M, h, g, J) of arrays of those shapes (e.g. a previous result)."""
         n, npt = self.nv, len(self.points)
-        M, h, g, J = self._eval(
-            lib.DRM_KERNEL_DYNAMICS, -1, [self._q(q), self._q(qd, "qd")], [(n, n), (n,), (n,), (6 * npt, n)]
-        )
-        return M, h, g, J.reshape(npt, 6, n)
+        if out is not None:
+            if not isinstance(out, tuple) or len(out) != 4:
+                raise ValueError("out: expected a tuple (M, h, g, J) of 4 arrays")
+            Jo = out[3]
+            if not isinstance(Jo, np.ndarray) or Jo.shape[-3:] != (npt, 6, n):
+                raise ValueError(f"out[3]: expected shape (..., {npt}, 6, {n}), got "
+                                 f"{getattr(Jo, 'shape', type(Jo).__name__)}")
+            flat = _view_as(Jo, Jo.shape[:-3] + (6 * npt, n))
+            if flat is None:
+                raise ValueError("out[3]: a layout that cannot be written in place; pass a previous result")
+            M, h, g, _ = self._run(self._kernel(lib.DRM_KERNEL_DYNAMICS), q, qd, out[:3] + (flat,))
+            return M, h, g, Jo
+        M, h, g, J = self._run(self._kernel(lib.DRM_KERNEL_DYNAMICS), q, qd)
+        return M, h, g, J.reshape(J.shape[:-2] + (npt, 6, n))
 
     def reconfiguration_map(self, Q, point_j, point_n, rows_j="xy", rows_n="xy", rtol=DEFAULT_RTOL) -> dict:
         """DRMM and RMM of ``point_j`` under the hand task on ``point_n`` at every row of Q
@@ -313,15 +704,25 @@ class Model:
         work = _work(nwork)
         failed = ffi.new("int *")
         Qc = np.ascontiguousarray(Qa)  # row c = configuration c = column c of the (nv x count) C matrix
-        st = lib.drm_reconfiguration_map(
-            self._m, self._wk, spec, count, _ptr(Qc), _wptr(out["drmm"]), _wptr(out["rmm"]),
+        pool = self._pool
+        try:
+            ctx = pool.pop()
+        except IndexError:
+            ctx = _Context(self)
+        try:
+            st = lib.drm_reconfiguration_map(
+            self._m, ctx.wk, spec, count, _ptr(Qc), _wptr(out["drmm"]), _wptr(out["rmm"]),
             ffi.from_buffer("int[]", out["rank_drm"], require_writable=True),
             ffi.from_buffer("int[]", out["rank_rme"], require_writable=True),
             _wptr(out["sv_drm"]), _wptr(out["sv_rme"]), failed, _wptr(work), nwork,
-        )
+            )
+        finally:
+            pool.append(ctx)
         if st != lib.DRM_OK:
             raise DrmError(st, f"reconfiguration_map at configuration {failed[0]}")
         return out
+
+
 
 
 # -- linear algebra ---------------------------------------------------------------------------------
@@ -336,48 +737,111 @@ def cholesky(A) -> np.ndarray:
     return _back(L)
 
 
+def _mat2(A, name: str):
+    """(array, batch size or None, rows, cols) of a matrix argument: (m, n), or (N, m, n)."""
+    a = _arr(A, name)
+    nd = a.ndim
+    if nd == 2:
+        return a, None, a.shape[0], a.shape[1]
+    if nd == 3:
+        return a, a.shape[0], a.shape[1], a.shape[2]
+    raise ValueError(f"{name}: expected a 2-D matrix (or 3-D: a batch of them), got {nd}-D")
+
+
+def _lead(nb):
+    return () if nb is None else (nb,)
+
+
+def _status(st, fn: str, named, failed: int, nb):
+    """Raise for a batch call's status: named errors for non-finite inputs and an asymmetric M."""
+    f = failed if nb is not None else -1
+    if st == lib.DRM_ERR_NONFINITE:
+        raise _finite_error(named, f, fn)
+    if st == lib.DRM_ERR_DOMAIN and fn in ("drm_dme_batch", "drm_drm_batch"):
+        at = f" (batch item {failed})" if f >= 0 else ""
+        raise ValueError(f"M: must be symmetric (to 1e-12 of its largest entry){at}")
+    if st == lib.DRM_ERR_OVERLAP:
+        raise ValueError("out: shares memory with an input")
+    raise DrmError(st, fn + (f" at batch item {failed}" if f >= 0 else ""))
+
+
+def _nonempty(name, m, n):
+    if m == 0 or n == 0:
+        raise ValueError(f"{name}: dimensions out of range (an empty matrix)")
+
+
 def svd(A):
-    """Thin SVD by one-sided Jacobi: (U (m, p), s (p,), V (n, p)) with A = U diag(s) V^T."""
-    a = _matrix(A, "A")
-    m, n = a.shape
+    """Thin SVD by one-sided Jacobi: (U (m, p), s (p,), V (n, p)) with A = U diag(s) V^T;
+    A (N, m, n) gives each with a leading N."""
+    a, nb, m, n = _mat2(A, "A")
+    _nonempty("A", m, n)
     p = min(m, n)
-    U, s, V = _out(m, p), np.zeros(p), _out(n, p)
-    nw = lib.drm_svd_work(m, n)
-    work = _work(nw)
-    _check(lib.drm_svd(m, n, _ptr(_fortran(a)), _wptr(U), _wptr(s), _wptr(V), _wptr(work), nw), "drm_svd")
-    return _back(U), s, _back(V)
+    L = _lead(nb)
+    U, s, V = np.empty(L + (m, p)), np.empty(L + (p,)), np.empty(L + (n, p))
+    key = ("svd", m, n)
+    w = _take_work(key, lib.drm_svd_batch_work, m, n)
+    failed = ffi.new("int *")
+    st = lib.drm_svd_batch(m, n, 1 if nb is None else nb, _dp(a), _dp(U), _dp(s), _dp(V), failed, w[0], w[1])
+    _give_work(key, w)
+    if st:
+        _status(st, "drm_svd_batch", (("A", a),), failed[0], nb)
+    return U, s, V
 
 
-def pinv(A, rtol=DEFAULT_RTOL):
-    """(A+ (n, m), rank) with singular values <= rtol * s_max treated as zero."""
-    a = _matrix(A, "A")
-    m, n = a.shape
-    Ap = _out(n, m)
-    rank = ffi.new("int *")
-    nw = lib.drm_pinv_work(m, n)
-    work = _work(nw)
-    _check(lib.drm_pinv(m, n, _ptr(_fortran(a)), _rtol(rtol), _wptr(Ap), rank, _wptr(work), nw), "drm_pinv")
-    return _back(Ap), int(rank[0])
+def _rank_out(nb):
+    return (ffi.new("int *"), None) if nb is None else (None, np.empty(nb, dtype=np.intc))
 
 
-def nullspace_projector(B, rtol=DEFAULT_RTOL):
-    """(I - B+ B (n, n), rank of B)."""
-    b = _matrix(B, "B")
-    k, n = b.shape
-    P = _out(n, n)
-    rank = ffi.new("int *")
-    nw = lib.drm_nullspace_projector_work(k, n)
-    work = _work(nw)
-    _check(lib.drm_nullspace_projector(k, n, _ptr(_fortran(b)), _rtol(rtol), _wptr(P), rank, _wptr(work), nw),
-           "drm_nullspace_projector")
-    return _back(P), int(rank[0])
+def pinv(A, rtol=DEFAULT_RTOL, out=None):
+    """(A+ (n, m), rank) with singular values <= rtol * s_max treated as zero; A (N, m, n) gives
+    (N, n, m) and ranks (N,). ``out``: an array for A+ (float64, A+'s shape, writable, C-contiguous)."""
+    a, nb, m, n = _mat2(A, "A")
+    _nonempty("A", m, n)
+    r = _rtol_fast(rtol)
+    Ap = np.empty(_lead(nb) + (n, m)) if out is None else _check_out_c(out, _lead(nb) + (n, m), a)
+    one, ranks = _rank_out(nb)
+    key = ("pinv", m, n)
+    w = _take_work(key, lib.drm_pinv_batch_work, m, n)
+    failed = ffi.new("int *")
+    st = lib.drm_pinv_batch(m, n, 1 if nb is None else nb, _dp(a), r, _dp(Ap),
+                            one if nb is None else ffi.from_buffer("int[]", ranks), failed, w[0], w[1])
+    _give_work(key, w)
+    if st:
+        _status(st, "drm_pinv_batch", (("A", a),), failed[0], nb)
+    return Ap, (int(one[0]) if nb is None else ranks)
+
+
+def nullspace_projector(B, rtol=DEFAULT_RTOL, out=None):
+    """(I - B+ B (n, n), rank of B); B (N, k, n) gives (N, n, n) and ranks (N,). ``out``: as pinv's."""
+    b, nb, k, n = _mat2(B, "B")
+    _nonempty("B", k, n)
+    r = _rtol_fast(rtol)
+    P = np.empty(_lead(nb) + (n, n)) if out is None else _check_out_c(out, _lead(nb) + (n, n), b)
+    one, ranks = _rank_out(nb)
+    key = ("proj", k, n)
+    w = _take_work(key, lib.drm_nullspace_projector_batch_work, k, n)
+    failed = ffi.new("int *")
+    st = lib.drm_nullspace_projector_batch(k, n, 1 if nb is None else nb, _dp(b), r, _dp(P),
+                                           one if nb is None else ffi.from_buffer("int[]", ranks), failed, w[0], w[1])
+    _give_work(key, w)
+    if st:
+        _status(st, "drm_nullspace_projector_batch", (("B", b),), failed[0], nb)
+    return P, (int(one[0]) if nb is None else ranks)
+
+
+def _check_out_c(out, shape, *inputs):
+    o = _check_out(out, shape, "out", inputs)
+    if not o.flags.c_contiguous:
+        raise ValueError("out: must be C-contiguous")
+    return o
 
 
 # -- measures ---------------------------------------------------------------------------------------
 @dataclass
 class Ellipsoid:
     """A manipulability ellipsoid from its matrix (m, n): the semi-axes are
-    ``singular_values[i] * axes[:, i]`` for i < rank."""
+    ``singular_values[i] * axes[:, i]`` for i < rank. From a batched call every field has a leading
+    batch axis N (rank, measure, volume, task_rank: arrays (N,))."""
 
     matrix: np.ndarray
     singular_values: np.ndarray
@@ -392,71 +856,109 @@ class Ellipsoid:
         return reach(self.matrix, direction)
 
 
+def _ell_out(nb):
+    return ffi.new("drm_ellipsoid *") if nb is None else ffi.new("drm_ellipsoid[]", nb)
+
+
+def _ellipsoid(A, s, axes, ell, nb, offset=None, task=None) -> Ellipsoid:
+    if nb is None:
+        e = ell[0]
+        return Ellipsoid(A, s, axes, int(e.rank), float(e.measure), float(e.volume), offset,
+                         None if task is None else int(task[0]))
+    rec = np.frombuffer(ffi.buffer(ell), dtype=_ELL) if nb else np.zeros(0, dtype=_ELL)
+    return Ellipsoid(A, s, axes, rec["rank"].astype(int), rec["measure"].copy(), rec["volume"].copy(), offset,
+                     None if task is None else task.astype(int))
+
+
 def analyze(A, rtol=DEFAULT_RTOL) -> Ellipsoid:
-    """Singular values, principal axes, rank, measure and volume of a measure's matrix A (m, n)."""
-    a = _matrix(A, "A")
-    m, n = a.shape
+    """Singular values, principal axes, rank, measure and volume of a measure's matrix A (m, n),
+    or of each of A (N, m, n)."""
+    a, nb, m, n = _mat2(A, "A")
+    _nonempty("A", m, n)
+    r = _rtol_fast(rtol)
     p = min(m, n)
-    s, axes = np.zeros(p), _out(m, p)
-    e = ffi.new("drm_ellipsoid *")
-    nw = lib.drm_ellipsoid_work(m, n)
-    work = _work(nw)
-    _check(lib.drm_ellipsoid_analyze(m, n, _ptr(_fortran(a)), _rtol(rtol), _wptr(s), _wptr(axes), e, _wptr(work), nw),
-           "drm_ellipsoid_analyze")
-    return Ellipsoid(a.copy(), s, _back(axes), int(e.rank), float(e.measure), float(e.volume))
+    L = _lead(nb)
+    s, axes, ell = np.empty(L + (p,)), np.empty(L + (m, p)), _ell_out(nb)
+    key = ("ell", m, n)
+    w = _take_work(key, lib.drm_ellipsoid_batch_work, m, n)
+    failed = ffi.new("int *")
+    st = lib.drm_ellipsoid_batch(m, n, 1 if nb is None else nb, _dp(a), r, _dp(s), _dp(axes), ell, failed,
+                                 w[0], w[1])
+    _give_work(key, w)
+    if st:
+        _status(st, "drm_ellipsoid_batch", (("A", a),), failed[0], nb)
+    return _ellipsoid(a.copy(), s, axes, ell, nb)
 
 
-def _task_shapes(M, Jj, Jn, need_jn: bool = False):
-    Ma = _matrix(M, "M")
-    n = Ma.shape[0]
-    if Ma.shape != (n, n):
-        raise ValueError(f"M: expected a square matrix, got {Ma.shape}")
-    # the C side reads M's lower triangle only: an asymmetric M would silently be another matrix
-    scale = float(np.max(np.abs(Ma))) if Ma.size else 0.0
-    if not np.allclose(Ma, Ma.T, rtol=0.0, atol=1e-12 * scale):
-        raise ValueError("M: must be symmetric (to 1e-12 of its largest entry)")
+def _task_args(M, Jj, Jn, need_jn: bool = False):
+    """(M, Jj, Jn or None, batch, n, m, k) checked for shapes (C checks values and M's symmetry)."""
     if need_jn and Jn is None:
         raise ValueError("Jn: the hand task's Jacobian is required")
-    Ja = _matrix(Jj, "Jj")
-    if Ja.shape[1] != n:
+    Ma = _arr(M, "M")
+    Ja = _arr(Jj, "Jj")
+    Na = None if Jn is None else _arr(Jn, "Jn")
+    arrays, names = (Ma, Ja) if Na is None else (Ma, Ja, Na), ("M", "Jj", "Jn")
+    nb = _batch_of(arrays, names, (2, 2, 2))
+    n = Ma.shape[-1]
+    if Ma.shape[-2] != n:
+        raise ValueError(f"M: expected a square matrix, got {Ma.shape}")
+    if Ja.shape[-1] != n:
         raise ValueError(f"Jj: expected shape (m, {n}), got {Ja.shape}")
-    Na = None
-    if Jn is not None:
-        Na = _matrix(Jn, "Jn")
-        if Na.shape[1] != n:
-            raise ValueError(f"Jn: expected shape (k, {n}), got {Na.shape}")
-    return Ma, Ja, Na
+    if Na is not None and Na.shape[-1] != n:
+        raise ValueError(f"Jn: expected shape (k, {n}), got {Na.shape}")
+    m = Ja.shape[-2]
+    k = 0 if Na is None else Na.shape[-2]
+    if n == 0 or m == 0 or (Na is not None and k == 0):
+        raise ValueError("M, Jj, Jn: dimensions out of range (an empty matrix)")
+    return Ma, Ja, Na, nb, n, m, k
 
 
 def dme(M, Jj, rtol=DEFAULT_RTOL) -> Ellipsoid:
-    """Dynamic manipulability, eq. (8): matrix J_j M^-1; M (n, n) SPD, Jj (m, n)."""
-    Ma, Ja, _ = _task_shapes(M, Jj, None)
-    m, n = Ja.shape
-    E = _out(m, n)
-    nw = lib.drm_dme_work(n, m)
-    work = _work(nw)
-    _check(lib.drm_dme_matrix(n, m, _ptr(_fortran(Ma)), _ptr(_fortran(Ja)), _wptr(E), _wptr(work), nw),
-           "drm_dme_matrix")
-    return analyze(_back(E), rtol)
+    """Dynamic manipulability, eq. (8): matrix J_j M^-1; M (n, n) SPD, Jj (m, n); or batches
+    M (N, n, n), Jj (N, m, n)."""
+    Ma, Ja, _, nb, n, m, _k = _task_args(M, Jj, None)
+    r = _rtol_fast(rtol)
+    p = min(m, n)
+    L = _lead(nb)
+    E, s, axes, ell = np.empty(L + (m, n)), np.empty(L + (p,)), np.empty(L + (m, p)), _ell_out(nb)
+    key = ("dme", n, m)
+    w = _take_work(key, lib.drm_dme_batch_work, n, m)
+    failed = ffi.new("int *")
+    st = lib.drm_dme_batch(n, m, 1 if nb is None else nb, _dp(Ma), _dp(Ja), r, _dp(E), _dp(s), _dp(axes), ell,
+                           failed, w[0], w[1])
+    _give_work(key, w)
+    if st:
+        _status(st, "drm_dme_batch", (("M", Ma), ("Jj", Ja)), failed[0], nb)
+    return _ellipsoid(E, s, axes, ell, nb)
 
 
 def rme(Jj, Jn, rtol=DEFAULT_RTOL) -> Ellipsoid:
-    """Reconfiguration manipulability: matrix J_j (I - J_n+ J_n); Jj (m, n), Jn (k, n)."""
-    Ja = _matrix(Jj, "Jj")
-    m, n = Ja.shape
-    Na = _matrix(Jn, "Jn")
-    if Na.shape[1] != n:
+    """Reconfiguration manipulability: matrix J_j (I - J_n+ J_n); Jj (m, n), Jn (k, n); or
+    batches (N, m, n), (N, k, n)."""
+    Ja = _arr(Jj, "Jj")
+    Na = _arr(Jn, "Jn")
+    nb = _batch_of((Ja, Na), ("Jj", "Jn"), (2, 2))
+    m, n = Ja.shape[-2:]
+    if Na.shape[-1] != n:
         raise ValueError(f"Jn: expected shape (k, {n}), got {Na.shape}")
-    k = Na.shape[0]
-    R = _out(m, n)
-    rank = ffi.new("int *")
-    nw = lib.drm_rme_work(n, m, k)
-    work = _work(nw)
-    _check(lib.drm_rme_matrix(n, m, k, _ptr(_fortran(Ja)), _ptr(_fortran(Na)), _rtol(rtol), _wptr(R), rank,
-                              _wptr(work), nw), "drm_rme_matrix")
-    out = analyze(_back(R), rtol)
-    out.task_rank = int(rank[0])
-    return out
+    k = Na.shape[-2]
+    if n == 0 or m == 0 or k == 0:
+        raise ValueError("Jj, Jn: dimensions out of range (an empty matrix)")
+    r = _rtol_fast(rtol)
+    p = min(m, n)
+    L = _lead(nb)
+    R, s, axes, ell = np.empty(L + (m, n)), np.empty(L + (p,)), np.empty(L + (m, p)), _ell_out(nb)
+    one, ranks = _rank_out(nb)
+    key = ("rme", n, m, k)
+    w = _take_work(key, lib.drm_rme_batch_work, n, m, k)
+    failed = ffi.new("int *")
+    st = lib.drm_rme_batch(n, m, k, 1 if nb is None else nb, _dp(Ja), _dp(Na), r, _dp(R),
+                           one if nb is None else ffi.from_buffer("int[]", ranks), _dp(s), _dp(axes), ell, failed,
+                           w[0], w[1])
+    _give_work(key, w)
+    if st:
+        _status(st, "drm_rme_batch", (("Jj", Ja), ("Jn", Na)), failed[0], nb)
+    return _ellipsoid(R, s, axes, ell, nb, None, one if nb is None else ranks)
 
 
 def drm(M, Jj, Jn, rtol=DEFAULT_RTOL, jdqd_j=None, jdqd_n=None, rnd=None) -> Ellipsoid:
@@ -464,32 +966,39 @@ def drm(M, Jj, Jn, rtol=DEFAULT_RTOL, jdqd_j=None, jdqd_n=None, rnd=None) -> Ell
 
     M (n, n) SPD; Jj (m, n) the measured link's task Jacobian; Jn (k, n) the hand's. Give all of
     jdqd_j (m,) = J_j' q', jdqd_n (k,) = J_n' q' and rnd (k,) = the hand's desired acceleration to
-    get eq. (13)'s offset o, with r_j'' = o + A_j l1."""
-    Ma, Ja, Na = _task_shapes(M, Jj, Jn, need_jn=True)
-    m, n = Ja.shape
-    k = Na.shape[0]
+    get eq. (13)'s offset o, with r_j'' = o + A_j l1. Batches: every argument with a leading N."""
+    Ma, Ja, Na, nb, n, m, k = _task_args(M, Jj, Jn, need_jn=True)
     extras = (jdqd_j, jdqd_n, rnd)
     want_offset = any(x is not None for x in extras)
     if want_offset and any(x is None for x in extras):
         raise ValueError("jdqd_j, jdqd_n, rnd: give all three for the offset, or none")
-    A = _out(m, n)
-    offset = np.zeros(m) if want_offset else None
+    r = _rtol_fast(rtol)
+    p = min(m, n)
+    L = _lead(nb)
+    A, s, axes, ell = np.empty(L + (m, n)), np.empty(L + (p,)), np.empty(L + (m, p)), _ell_out(nb)
+    named = [("M", Ma), ("Jj", Ja), ("Jn", Na)]
     if want_offset:
-        aj = as_input(jdqd_j, "jdqd_j", (m,))
-        an = as_input(jdqd_n, "jdqd_n", (k,))
-        ar = as_input(rnd, "rnd", (k,))
-        pj, pn, pr, po = _ptr(aj), _ptr(an), _ptr(ar), _wptr(offset)
+        aj, an, ar = (_arr(x, nm) for x, nm in zip(extras, ("jdqd_j", "jdqd_n", "rnd")))
+        for x, nm, d in ((aj, "jdqd_j", m), (an, "jdqd_n", k), (ar, "rnd", k)):
+            if x.shape != L + (d,):
+                raise ValueError(f"{nm}: expected shape {L + (d,)}, got {x.shape}")
+        named += [("jdqd_j", aj), ("jdqd_n", an), ("rnd", ar)]
+        offset = np.empty(L + (m,))
+        pj, pn, pr, po = _dp(aj), _dp(an), _dp(ar), _dp(offset)
     else:
+        offset = None
         pj = pn = pr = po = ffi.NULL
-    rank = ffi.new("int *")
-    nw = lib.drm_drm_work(n, m, k)
-    work = _work(nw)
-    _check(lib.drm_drm_matrix(n, m, k, _ptr(_fortran(Ma)), _ptr(_fortran(Ja)), _ptr(_fortran(Na)), pj, pn, pr,
-                              _rtol(rtol), _wptr(A), po, rank, _wptr(work), nw), "drm_drm_matrix")
-    out = analyze(_back(A), rtol)
-    out.offset = offset
-    out.task_rank = int(rank[0])
-    return out
+    one, ranks = _rank_out(nb)
+    key = ("drm", n, m, k)
+    w = _take_work(key, lib.drm_drm_batch_work, n, m, k)
+    failed = ffi.new("int *")
+    st = lib.drm_drm_batch(n, m, k, 1 if nb is None else nb, _dp(Ma), _dp(Ja), _dp(Na), pj, pn, pr, r, _dp(A), po,
+                           one if nb is None else ffi.from_buffer("int[]", ranks), _dp(s), _dp(axes), ell, failed,
+                           w[0], w[1])
+    _give_work(key, w)
+    if st:
+        _status(st, "drm_drm_batch", named, failed[0], nb)
+    return _ellipsoid(A, s, axes, ell, nb, offset, one if nb is None else ranks)
 
 
 def reach(A, direction) -> float:

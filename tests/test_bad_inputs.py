@@ -344,7 +344,17 @@ def _close(got, want, what):
         assert err <= TOL * scale + 1e-300, f"{what}: output {i} off by {err:.3g} (scale {scale:.3g})"
 
 
+# functions that take a leading batch axis: with one array argument, x[None] is a valid batch of one
+# (tests/test_batch.py checks it gives the single call's results); with several, a batch axis on one
+# argument alone must still be refused
+BATCHED = {"svd", "pinv", "nullspace_projector", "analyze", "dme", "rme", "drm", "mass_matrix", "bias", "gravity",
+           "point_positions", "forward_kinematics", "link_poses", "jacobian", "jacobians", "jacobian_dot_qdot",
+           "com", "com_jacobian", "com_jacobian_dot_qdot", "dynamics"}
+
+
 def run_case(case: Case, arg_i: int, how: str, seed: int) -> str:
+    if how == "add_axis" and len(case.args) == 1 and case.name.split(".")[-1] in BATCHED:
+        return "n/a"
     rng = np.random.default_rng(seed)
     args = case.good(rng)
     arg = case.args[arg_i]
@@ -576,3 +586,107 @@ def test_walk_run_refuses_bad_arguments(kw, name):
 
 
 # the command lines (bindings.walk's among them): tests/test_cli.py
+
+
+# -- the batch and out= forms -----------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def hum():
+    return Model([n for n in available_models() if n.startswith("humanoid")][0])
+
+
+def test_batch_shapes_are_checked(hum):
+    n = hum.nv
+    Q = np.zeros((4, n))
+    for bad in (np.zeros((4, n + 1)), np.zeros((4, 2, n)), np.zeros((0,)), np.zeros((n, 4))):
+        with pytest.raises(ValueError, match="q"):
+            hum.mass_matrix(bad)
+    for qd in (np.zeros((3, n)), np.zeros(n), np.zeros((4, n, 1))):
+        with pytest.raises(ValueError, match="qd"):
+            hum.bias(Q, qd)
+    M, J = np.stack([np.eye(5)] * 3), np.ones((3, 2, 5))
+    with pytest.raises(ValueError, match="Jj"):
+        dme(M, np.ones((2, 2, 5)))  # batch axes differ
+    with pytest.raises(ValueError, match="Jn"):
+        drm(M, J, np.ones((2, 5)))  # one argument batched, another not
+    with pytest.raises(ValueError, match="M"):
+        drm(np.ones((3, 5, 4)), J, J)
+    with pytest.raises(ValueError, match="rnd"):
+        drm(M, J, J, RTOL, np.zeros((3, 2)), np.zeros((3, 2)), np.zeros(2))
+    with pytest.raises(ValueError, match="A"):
+        svd(np.ones((2, 3, 4, 5)))
+
+
+def test_batches_of_none_are_empty(hum):
+    n = hum.nv
+    assert hum.mass_matrix(np.zeros((0, n))).shape == (0, n, n)
+    M, h, g, J = hum.dynamics(np.zeros((0, n)), np.zeros((0, n)))
+    assert M.shape == (0, n, n) and h.shape == (0, n) and J.shape == (0, len(hum.points), 6, n)
+    e = drm(np.zeros((0, 5, 5)), np.zeros((0, 2, 5)), np.zeros((0, 2, 5)))
+    assert e.matrix.shape == (0, 2, 5) and e.measure.shape == (0,)
+    assert pinv(np.zeros((0, 2, 5)))[0].shape == (0, 5, 2)
+
+
+def test_a_bad_batch_item_is_named(hum):
+    Q = np.zeros((5, hum.nv))
+    Q[3, 2] = np.nan
+    with pytest.raises(ValueError, match=r"q: must be finite.*batch item 3"):
+        hum.mass_matrix(Q)
+    with pytest.raises(ValueError, match=r"qd: must be finite.*batch item 3"):
+        hum.bias(np.zeros((5, hum.nv)), Q)
+    M = np.stack([np.eye(4)] * 3)
+    J = np.ones((3, 2, 4))
+    J[1, 0, 0] = np.inf
+    with pytest.raises(ValueError, match=r"Jj: must be finite.*batch item 1"):
+        drm(M, J, np.ones((3, 2, 4)))
+    M[2, 0, 1] = 1.0  # asymmetric at item 2
+    with pytest.raises(ValueError, match=r"M: must be symmetric.*batch item 2"):
+        dme(M, np.ones((3, 2, 4)))
+
+
+@pytest.mark.parametrize("batch", [None, 3])
+def test_bad_out_arrays(hum, batch):
+    n = hum.nv
+    lead = () if batch is None else (batch,)
+    q = np.zeros(lead + (n,))
+    M = hum.mass_matrix(q)
+    ro = M.copy()
+    ro.setflags(write=False)
+    bad = {
+        "shape": np.zeros(lead + (n, n + 1)),
+        "dtype": np.zeros(lead + (n, n), dtype=np.float32),
+        "read-only": ro,
+        "a list": M.tolist(),
+    }
+    for what, out in bad.items():
+        with pytest.raises(ValueError, match="out"):
+            hum.mass_matrix(q, out=out)
+    # out aliasing the input: a buffer that holds q itself
+    buf = np.zeros(lead + (n, n))
+    qv = buf[..., 0, :]  # q lives in out's first row
+    with pytest.raises(ValueError, match="out"):
+        hum.mass_matrix(qv, out=buf)
+    with pytest.raises(ValueError, match="out"):
+        hum.bias(q, qv, out=buf[..., 0, :])
+    h = hum.bias(q, q)
+    with pytest.raises(ValueError, match="out"):
+        hum.dynamics(q, q, out=(M, h, h))  # a tuple of 3
+    with pytest.raises(ValueError, match="out"):
+        hum.dynamics(q, q, out=(M, h, M, hum.jacobians(q)))
+    with pytest.raises(ValueError, match="out"):
+        hum.jacobian(q, "head", "xy", out=np.zeros(lead + (3, n)))
+    A = np.ones(lead + (2, 5))
+    with pytest.raises(ValueError, match="out"):
+        pinv(A, out=np.zeros(lead + (2, 5)))
+    with pytest.raises(ValueError, match="out"):
+        nullspace_projector(A, out=np.zeros(lead + (5, 5)).T)  # not C-contiguous (batch: wrong shape)
+    buf = np.ones(lead + (5, 2))
+    with pytest.raises(ValueError, match="out"):
+        pinv(buf.reshape(lead + (2, 5)), out=buf)  # A+ over A
+    # the good form works
+    assert hum.mass_matrix(q, out=np.empty_like(M)).shape == M.shape
+
+
+def test_out_of_an_empty_batch(hum):
+    n = hum.nv
+    out = np.empty((0, n, n))
+    assert hum.mass_matrix(np.zeros((0, n)), out=out) is out

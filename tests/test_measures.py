@@ -810,7 +810,7 @@ BAD_VECTORS = [
     np.zeros(NV, dtype=complex),
     np.zeros(NV - 1),
     np.zeros(NV + 1),
-    np.zeros((1, NV)),
+    # np.zeros((1, NV)) was here: since issue 17 it is a batch of one configuration (tests/test_batch.py)
     np.zeros((NV, 1, 1)),
     np.float64(0.0),
     np.array([0.0, np.nan, 0.0, 0.0]),
@@ -900,12 +900,15 @@ def test_non_contiguous_inputs_equal_contiguous(arm):
             np.testing.assert_array_equal(got[key], ref[key])
 
 
-@pytest.mark.parametrize("shape", [(2,), (2, 2, 2), ()])
+# (2, 2, 2) was here too: since issue 17 it is a batch of two 2 x 2 matrices for all but cholesky
+@pytest.mark.parametrize("shape", [(2,), (2, 2, 2, 2), ()])
 def test_matrix_functions_reject_wrong_dimensions(shape):
     bad = np.ones(shape)
     for f in (svd, pinv, nullspace_projector, analyze, cholesky):
         with pytest.raises(ValueError):
             f(bad)
+    with pytest.raises(ValueError):
+        cholesky(np.ones((2, 2, 2)))
 
 
 @pytest.mark.parametrize(
