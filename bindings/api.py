@@ -172,7 +172,21 @@ def _rtol_fast(rtol) -> float:
 _WORK: dict = {}
 
 
-def _take_work(key, size_fn, *dims):
+class _Scratch:
+    """The scratch of one module-function call: its work buffer, and the failed-at, rank and
+    ellipsoid outputs of a single (unbatched) call."""
+
+    __slots__ = ("w", "n", "failed", "rank", "ell")
+
+    def __init__(self, n: int):
+        self.w = ffi.new("double[]", n)
+        self.n = n
+        self.failed = ffi.new("int *")
+        self.rank = ffi.new("int *")
+        self.ell = ffi.new("drm_ellipsoid *")
+
+
+def _take_work(key, size_fn, *dims) -> _Scratch:
     pool = _WORK.get(key)
     if pool is None:
         pool = _WORK.setdefault(key, [])
@@ -182,11 +196,10 @@ def _take_work(key, size_fn, *dims):
         n = size_fn(*dims)
         if n == 0:
             raise ValueError("dimensions out of range") from None
-        w = ffi.new("double[]", n)
-        return (w, n)
+        return _Scratch(n)
 
 
-def _give_work(key, w) -> None:
+def _give_work(key, w: _Scratch) -> None:
     _WORK[key].append(w)
 
 
@@ -780,16 +793,13 @@ def svd(A):
     U, s, V = np.empty(L + (m, p)), np.empty(L + (p,)), np.empty(L + (n, p))
     key = ("svd", m, n)
     w = _take_work(key, lib.drm_svd_batch_work, m, n)
-    failed = ffi.new("int *")
-    st = lib.drm_svd_batch(m, n, 1 if nb is None else nb, _dp(a), _dp(U), _dp(s), _dp(V), failed, w[0], w[1])
+    st = lib.drm_svd_batch(m, n, 1 if nb is None else nb, _fb("double[]", a), _fb("double[]", U), _fb("double[]", s),
+                           _fb("double[]", V), w.failed, w.w, w.n)
+    failed = w.failed[0]
     _give_work(key, w)
     if st:
-        _status(st, "drm_svd_batch", (("A", a),), failed[0], nb)
+        _status(st, "drm_svd_batch", (("A", a),), failed, nb)
     return U, s, V
-
-
-def _rank_out(nb):
-    return (ffi.new("int *"), None) if nb is None else (None, np.empty(nb, dtype=np.intc))
 
 
 def pinv(A, rtol=DEFAULT_RTOL, out=None):
@@ -799,16 +809,16 @@ def pinv(A, rtol=DEFAULT_RTOL, out=None):
     _nonempty("A", m, n)
     r = _rtol_fast(rtol)
     Ap = np.empty(_lead(nb) + (n, m)) if out is None else _check_out_c(out, _lead(nb) + (n, m), a)
-    one, ranks = _rank_out(nb)
+    ranks = None if nb is None else np.empty(nb, dtype=np.intc)
     key = ("pinv", m, n)
     w = _take_work(key, lib.drm_pinv_batch_work, m, n)
-    failed = ffi.new("int *")
-    st = lib.drm_pinv_batch(m, n, 1 if nb is None else nb, _dp(a), r, _dp(Ap),
-                            one if nb is None else ffi.from_buffer("int[]", ranks), failed, w[0], w[1])
+    st = lib.drm_pinv_batch(m, n, 1 if nb is None else nb, _fb("double[]", a), r, _fb("double[]", Ap),
+                            w.rank if nb is None else _fb("int[]", ranks), w.failed, w.w, w.n)
+    failed, rank = w.failed[0], w.rank[0]
     _give_work(key, w)
     if st:
-        _status(st, "drm_pinv_batch", (("A", a),), failed[0], nb)
-    return Ap, (int(one[0]) if nb is None else ranks)
+        _status(st, "drm_pinv_batch", (("A", a),), failed, nb)
+    return Ap, (int(rank) if nb is None else ranks)
 
 
 def nullspace_projector(B, rtol=DEFAULT_RTOL, out=None):
@@ -817,16 +827,16 @@ def nullspace_projector(B, rtol=DEFAULT_RTOL, out=None):
     _nonempty("B", k, n)
     r = _rtol_fast(rtol)
     P = np.empty(_lead(nb) + (n, n)) if out is None else _check_out_c(out, _lead(nb) + (n, n), b)
-    one, ranks = _rank_out(nb)
+    ranks = None if nb is None else np.empty(nb, dtype=np.intc)
     key = ("proj", k, n)
     w = _take_work(key, lib.drm_nullspace_projector_batch_work, k, n)
-    failed = ffi.new("int *")
-    st = lib.drm_nullspace_projector_batch(k, n, 1 if nb is None else nb, _dp(b), r, _dp(P),
-                                           one if nb is None else ffi.from_buffer("int[]", ranks), failed, w[0], w[1])
+    st = lib.drm_nullspace_projector_batch(k, n, 1 if nb is None else nb, _fb("double[]", b), r, _fb("double[]", P),
+                                           w.rank if nb is None else _fb("int[]", ranks), w.failed, w.w, w.n)
+    failed, rank = w.failed[0], w.rank[0]
     _give_work(key, w)
     if st:
-        _status(st, "drm_nullspace_projector_batch", (("B", b),), failed[0], nb)
-    return P, (int(one[0]) if nb is None else ranks)
+        _status(st, "drm_nullspace_projector_batch", (("B", b),), failed, nb)
+    return P, (int(rank) if nb is None else ranks)
 
 
 def _check_out_c(out, shape, *inputs):
@@ -856,18 +866,26 @@ class Ellipsoid:
         return reach(self.matrix, direction)
 
 
-def _ell_out(nb):
-    return ffi.new("drm_ellipsoid *") if nb is None else ffi.new("drm_ellipsoid[]", nb)
+def _ell_out(nb, w: _Scratch):
+    return w.ell if nb is None else ffi.new("drm_ellipsoid[]", nb)
+
+
+def _rank_ptr(nb, w: _Scratch, ranks):
+    return w.rank if nb is None else _fb("int[]", ranks)
 
 
 def _ellipsoid(A, s, axes, ell, nb, offset=None, task=None) -> Ellipsoid:
+    """The Ellipsoid of a call: ``ell`` the C struct(s), ``task`` the task rank (an int, or the
+    batch's array)."""
     if nb is None:
         e = ell[0]
-        return Ellipsoid(A, s, axes, int(e.rank), float(e.measure), float(e.volume), offset,
-                         None if task is None else int(task[0]))
+        return Ellipsoid(A, s, axes, e.rank, e.measure, e.volume, offset, task)
     rec = np.frombuffer(ffi.buffer(ell), dtype=_ELL) if nb else np.zeros(0, dtype=_ELL)
     return Ellipsoid(A, s, axes, rec["rank"].astype(int), rec["measure"].copy(), rec["volume"].copy(), offset,
                      None if task is None else task.astype(int))
+
+
+
 
 
 def analyze(A, rtol=DEFAULT_RTOL) -> Ellipsoid:
@@ -878,16 +896,18 @@ def analyze(A, rtol=DEFAULT_RTOL) -> Ellipsoid:
     r = _rtol_fast(rtol)
     p = min(m, n)
     L = _lead(nb)
-    s, axes, ell = np.empty(L + (p,)), np.empty(L + (m, p)), _ell_out(nb)
+    s, axes = np.empty(L + (p,)), np.empty(L + (m, p))
     key = ("ell", m, n)
     w = _take_work(key, lib.drm_ellipsoid_batch_work, m, n)
-    failed = ffi.new("int *")
-    st = lib.drm_ellipsoid_batch(m, n, 1 if nb is None else nb, _dp(a), r, _dp(s), _dp(axes), ell, failed,
-                                 w[0], w[1])
+    ell = _ell_out(nb, w)
+    st = lib.drm_ellipsoid_batch(m, n, 1 if nb is None else nb, _fb("double[]", a), r, _fb("double[]", s),
+                                 _fb("double[]", axes), ell, w.failed, w.w, w.n)
+    failed = w.failed[0]
+    e = _ellipsoid(a.copy(), s, axes, ell, nb) if st == 0 else None
     _give_work(key, w)
     if st:
-        _status(st, "drm_ellipsoid_batch", (("A", a),), failed[0], nb)
-    return _ellipsoid(a.copy(), s, axes, ell, nb)
+        _status(st, "drm_ellipsoid_batch", (("A", a),), failed, nb)
+    return e
 
 
 def _task_args(M, Jj, Jn, need_jn: bool = False):
@@ -897,16 +917,20 @@ def _task_args(M, Jj, Jn, need_jn: bool = False):
     Ma = _arr(M, "M")
     Ja = _arr(Jj, "Jj")
     Na = None if Jn is None else _arr(Jn, "Jn")
-    arrays, names = (Ma, Ja) if Na is None else (Ma, Ja, Na), ("M", "Jj", "Jn")
-    nb = _batch_of(arrays, names, (2, 2, 2))
-    n = Ma.shape[-1]
-    if Ma.shape[-2] != n:
-        raise ValueError(f"M: expected a square matrix, got {Ma.shape}")
-    if Ja.shape[-1] != n:
-        raise ValueError(f"Jj: expected shape (m, {n}), got {Ja.shape}")
+    if Ma.ndim == 2 and Ja.ndim == 2 and (Na is None or Na.ndim == 2):
+        nb = None
+    else:
+        arrays = (Ma, Ja) if Na is None else (Ma, Ja, Na)
+        nb = _batch_of(arrays, ("M", "Jj", "Jn"), (2, 2, 2))
+    ms, js = Ma.shape, Ja.shape
+    n = ms[-1]
+    if ms[-2] != n:
+        raise ValueError(f"M: expected a square matrix, got {ms}")
+    if js[-1] != n:
+        raise ValueError(f"Jj: expected shape (m, {n}), got {js}")
     if Na is not None and Na.shape[-1] != n:
         raise ValueError(f"Jn: expected shape (k, {n}), got {Na.shape}")
-    m = Ja.shape[-2]
+    m = js[-2]
     k = 0 if Na is None else Na.shape[-2]
     if n == 0 or m == 0 or (Na is not None and k == 0):
         raise ValueError("M, Jj, Jn: dimensions out of range (an empty matrix)")
@@ -920,16 +944,18 @@ def dme(M, Jj, rtol=DEFAULT_RTOL) -> Ellipsoid:
     r = _rtol_fast(rtol)
     p = min(m, n)
     L = _lead(nb)
-    E, s, axes, ell = np.empty(L + (m, n)), np.empty(L + (p,)), np.empty(L + (m, p)), _ell_out(nb)
+    E, s, axes = np.empty(L + (m, n)), np.empty(L + (p,)), np.empty(L + (m, p))
     key = ("dme", n, m)
     w = _take_work(key, lib.drm_dme_batch_work, n, m)
-    failed = ffi.new("int *")
-    st = lib.drm_dme_batch(n, m, 1 if nb is None else nb, _dp(Ma), _dp(Ja), r, _dp(E), _dp(s), _dp(axes), ell,
-                           failed, w[0], w[1])
+    ell = _ell_out(nb, w)
+    st = lib.drm_dme_batch(n, m, 1 if nb is None else nb, _fb("double[]", Ma), _fb("double[]", Ja), r,
+                           _fb("double[]", E), _fb("double[]", s), _fb("double[]", axes), ell, w.failed, w.w, w.n)
+    failed = w.failed[0]
+    e = _ellipsoid(E, s, axes, ell, nb) if st == 0 else None
     _give_work(key, w)
     if st:
-        _status(st, "drm_dme_batch", (("M", Ma), ("Jj", Ja)), failed[0], nb)
-    return _ellipsoid(E, s, axes, ell, nb)
+        _status(st, "drm_dme_batch", (("M", Ma), ("Jj", Ja)), failed, nb)
+    return e
 
 
 def rme(Jj, Jn, rtol=DEFAULT_RTOL) -> Ellipsoid:
@@ -937,7 +963,7 @@ def rme(Jj, Jn, rtol=DEFAULT_RTOL) -> Ellipsoid:
     batches (N, m, n), (N, k, n)."""
     Ja = _arr(Jj, "Jj")
     Na = _arr(Jn, "Jn")
-    nb = _batch_of((Ja, Na), ("Jj", "Jn"), (2, 2))
+    nb = None if Ja.ndim == 2 and Na.ndim == 2 else _batch_of((Ja, Na), ("Jj", "Jn"), (2, 2))
     m, n = Ja.shape[-2:]
     if Na.shape[-1] != n:
         raise ValueError(f"Jn: expected shape (k, {n}), got {Na.shape}")
@@ -947,18 +973,20 @@ def rme(Jj, Jn, rtol=DEFAULT_RTOL) -> Ellipsoid:
     r = _rtol_fast(rtol)
     p = min(m, n)
     L = _lead(nb)
-    R, s, axes, ell = np.empty(L + (m, n)), np.empty(L + (p,)), np.empty(L + (m, p)), _ell_out(nb)
-    one, ranks = _rank_out(nb)
+    R, s, axes = np.empty(L + (m, n)), np.empty(L + (p,)), np.empty(L + (m, p))
+    ranks = None if nb is None else np.empty(nb, dtype=np.intc)
     key = ("rme", n, m, k)
     w = _take_work(key, lib.drm_rme_batch_work, n, m, k)
-    failed = ffi.new("int *")
-    st = lib.drm_rme_batch(n, m, k, 1 if nb is None else nb, _dp(Ja), _dp(Na), r, _dp(R),
-                           one if nb is None else ffi.from_buffer("int[]", ranks), _dp(s), _dp(axes), ell, failed,
-                           w[0], w[1])
+    ell = _ell_out(nb, w)
+    st = lib.drm_rme_batch(n, m, k, 1 if nb is None else nb, _fb("double[]", Ja), _fb("double[]", Na), r,
+                           _fb("double[]", R), _rank_ptr(nb, w, ranks), _fb("double[]", s), _fb("double[]", axes),
+                           ell, w.failed, w.w, w.n)
+    failed = w.failed[0]
+    e = _ellipsoid(R, s, axes, ell, nb, None, w.rank[0] if nb is None else ranks) if st == 0 else None
     _give_work(key, w)
     if st:
-        _status(st, "drm_rme_batch", (("Jj", Ja), ("Jn", Na)), failed[0], nb)
-    return _ellipsoid(R, s, axes, ell, nb, None, one if nb is None else ranks)
+        _status(st, "drm_rme_batch", (("Jj", Ja), ("Jn", Na)), failed, nb)
+    return e
 
 
 def drm(M, Jj, Jn, rtol=DEFAULT_RTOL, jdqd_j=None, jdqd_n=None, rnd=None) -> Ellipsoid:
@@ -968,37 +996,38 @@ def drm(M, Jj, Jn, rtol=DEFAULT_RTOL, jdqd_j=None, jdqd_n=None, rnd=None) -> Ell
     jdqd_j (m,) = J_j' q', jdqd_n (k,) = J_n' q' and rnd (k,) = the hand's desired acceleration to
     get eq. (13)'s offset o, with r_j'' = o + A_j l1. Batches: every argument with a leading N."""
     Ma, Ja, Na, nb, n, m, k = _task_args(M, Jj, Jn, need_jn=True)
-    extras = (jdqd_j, jdqd_n, rnd)
-    want_offset = any(x is not None for x in extras)
-    if want_offset and any(x is None for x in extras):
-        raise ValueError("jdqd_j, jdqd_n, rnd: give all three for the offset, or none")
     r = _rtol_fast(rtol)
     p = min(m, n)
     L = _lead(nb)
-    A, s, axes, ell = np.empty(L + (m, n)), np.empty(L + (p,)), np.empty(L + (m, p)), _ell_out(nb)
-    named = [("M", Ma), ("Jj", Ja), ("Jn", Na)]
-    if want_offset:
+    A, s, axes = np.empty(L + (m, n)), np.empty(L + (p,)), np.empty(L + (m, p))
+    if jdqd_j is None and jdqd_n is None and rnd is None:
+        offset = None
+        pj = pn = pr = po = ffi.NULL
+        named = (("M", Ma), ("Jj", Ja), ("Jn", Na))
+    else:
+        extras = (jdqd_j, jdqd_n, rnd)
+        if any(x is None for x in extras):
+            raise ValueError("jdqd_j, jdqd_n, rnd: give all three for the offset, or none")
         aj, an, ar = (_arr(x, nm) for x, nm in zip(extras, ("jdqd_j", "jdqd_n", "rnd")))
         for x, nm, d in ((aj, "jdqd_j", m), (an, "jdqd_n", k), (ar, "rnd", k)):
             if x.shape != L + (d,):
                 raise ValueError(f"{nm}: expected shape {L + (d,)}, got {x.shape}")
-        named += [("jdqd_j", aj), ("jdqd_n", an), ("rnd", ar)]
+        named = (("M", Ma), ("Jj", Ja), ("Jn", Na), ("jdqd_j", aj), ("jdqd_n", an), ("rnd", ar))
         offset = np.empty(L + (m,))
-        pj, pn, pr, po = _dp(aj), _dp(an), _dp(ar), _dp(offset)
-    else:
-        offset = None
-        pj = pn = pr = po = ffi.NULL
-    one, ranks = _rank_out(nb)
+        pj, pn, pr, po = _fb("double[]", aj), _fb("double[]", an), _fb("double[]", ar), _fb("double[]", offset)
+    ranks = None if nb is None else np.empty(nb, dtype=np.intc)
     key = ("drm", n, m, k)
     w = _take_work(key, lib.drm_drm_batch_work, n, m, k)
-    failed = ffi.new("int *")
-    st = lib.drm_drm_batch(n, m, k, 1 if nb is None else nb, _dp(Ma), _dp(Ja), _dp(Na), pj, pn, pr, r, _dp(A), po,
-                           one if nb is None else ffi.from_buffer("int[]", ranks), _dp(s), _dp(axes), ell, failed,
-                           w[0], w[1])
+    ell = _ell_out(nb, w)
+    st = lib.drm_drm_batch(n, m, k, 1 if nb is None else nb, _fb("double[]", Ma), _fb("double[]", Ja),
+                           _fb("double[]", Na), pj, pn, pr, r, _fb("double[]", A), po, _rank_ptr(nb, w, ranks),
+                           _fb("double[]", s), _fb("double[]", axes), ell, w.failed, w.w, w.n)
+    failed = w.failed[0]
+    e = _ellipsoid(A, s, axes, ell, nb, offset, w.rank[0] if nb is None else ranks) if st == 0 else None
     _give_work(key, w)
     if st:
-        _status(st, "drm_drm_batch", named, failed[0], nb)
-    return _ellipsoid(A, s, axes, ell, nb, offset, one if nb is None else ranks)
+        _status(st, "drm_drm_batch", named, failed, nb)
+    return e
 
 
 def reach(A, direction) -> float:
