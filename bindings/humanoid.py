@@ -101,9 +101,8 @@ class Evaluation:
         self.model, self.q = model, q
         self.M = model.mass_matrix(q)
         self.P = dict(zip(model.points, model.point_positions(q)))
-        self.J = {}
-        for p in model.points:
-            self.J[p] = model.jacobian(q, p)
+        # every point's Jacobian in one kernel call (the same bits as the per-point kernels)
+        self.J = dict(zip(model.points, model.jacobians(q)))
         # hand tips: rigidly on the hand, whose frame origin is the wrist point
         T = model.link_poses(q)
         link = {n: T[model.joint_names.index(n), :3, :3] for n in ("q14", "q17", "q18")}
@@ -115,24 +114,80 @@ class Evaluation:
         self.P["head_top"] = self.P["neck"] + link["q18"] @ np.array([0.0, 0.0, HEAD_LENGTH])
 
 
+def _hand_tip_jacobians(model: Model, J: dict, T: np.ndarray) -> None:
+    """Add the hand tips' Jacobians to J (point -> (6, n)) from the link poses T (n, 4, 4), with
+    Evaluation's expressions (the same bits)."""
+    for side, joint in (("s", "q14"), ("f", "q17")):
+        Jw = J[f"wrist_{side}"]
+        r = T[model.joint_names.index(joint), :3, :3] @ np.array([0.0, 0.0, -HAND_LENGTH])
+        J[f"hand_tip_{side}"] = np.vstack([Jw[:3] - _skew(r) @ Jw[3:], Jw[3:]])
+
+
+def drmsi_many(model: Model, Q: np.ndarray, rtol: float = DEFAULT_RTOL, schemes=("unit",),
+               chunk: int = 256) -> np.ndarray:
+    """The DRMSI of measure() at every row of Q (count, nv), for each weight scheme: (count,
+    len(schemes)). The same numbers as drmsi(measure(model, q, rtol, s)["links"], s) row by row
+    (the same C per point, the same sums in the same order), with the kernels and the DRMs batched
+    (``chunk`` postures per C call)."""
+    Q = np.ascontiguousarray(np.asarray(Q, dtype=float))
+    for sc in schemes:
+        weight(0, sc)
+    count, n = Q.shape[0], model.nv
+    points = [p for p in model.points if p != TASK_POINT] + ["hand_tip_s", "hand_tip_f"]
+    first = 1 if n == 18 else 2
+    links = [(j, points.index(p)) for j, (_, p) in LINK_TIPS.items() if j >= first]
+    out = np.zeros((count, len(schemes)))
+    for c0 in range(0, count, chunk):
+        Qc = Q[c0:c0 + chunk]
+        s = len(Qc)
+        M = model.mass_matrix(Qc)
+        Jall = model.jacobians(Qc)
+        T = model.link_poses(Qc)
+        Jj = np.empty((s, len(points), 3, n))
+        for i in range(s):
+            J = dict(zip(model.points, Jall[i]))
+            _hand_tip_jacobians(model, J, T[i])
+            for k, p in enumerate(points):
+                Jj[i, k] = J[p][:3]
+        P = len(points)
+        e = drm(np.broadcast_to(M[:, None], (s, P, n, n)).reshape(s * P, n, n), Jj.reshape(s * P, 3, n),
+                np.broadcast_to(Jall[:, model.points.index(TASK_POINT), None, :3], (s, P, 3, n)).reshape(s * P, 3, n),
+                rtol)
+        ranks = e.rank.reshape(s, P).tolist()
+        vols = e.volume.reshape(s, P).tolist()
+        for i in range(s):
+            for c, sc in enumerate(schemes):
+                total = 0.0
+                for _, k in links:
+                    total += weight(ranks[i][k], sc) * vols[i][k]
+                out[c0 + i, c] = total
+    return out
+
+
 def measure(model: Model, q: np.ndarray, rtol: float, scheme: str) -> dict:
     """DRM of every measured point of ``model`` at ``q`` with the head position as the prior task."""
     ev = Evaluation(model, q)
-    Jn = ev.J[TASK_POINT][:3]
     points = [p for p in model.points if p != TASK_POINT] + ["hand_tip_s", "hand_tip_f"]
+    # every point's DRM in one batched call: the same C, so the same bits, as one drm() per point
+    count, n = len(points), model.nv
+    Jj = np.stack([ev.J[p][:3] for p in points])
+    Ms = np.broadcast_to(ev.M, (count, n, n))
+    Jn = np.broadcast_to(ev.J[TASK_POINT][:3], (count, 3, n))
+    e = drm(Ms, Jj, Jn, rtol)
+    ranks, sv, axes = e.rank.tolist(), e.singular_values.tolist(), e.axes.transpose(0, 2, 1).tolist()
+    drmm, volume = e.measure.tolist(), e.volume.tolist()
+    task_rank = int(e.task_rank[-1])
     out = {}
-    task_rank = None
-    for p in points:
-        e = drm(ev.M, ev.J[p][:3], Jn, rtol)
-        task_rank = e.task_rank
+    for i, p in enumerate(points):
+        r = ranks[i]
         out[p] = {
             "position": ev.P[p].tolist(),
-            "rank": int(e.rank),
-            "singular_values": [float(s) for s in e.singular_values[: e.rank]],
-            "axes": [e.axes[:, i].tolist() for i in range(e.rank)],
-            "drmm": float(e.measure),
-            "volume": float(e.volume),
-            "matrix": e.matrix,
+            "rank": r,
+            "singular_values": sv[i][:r],
+            "axes": axes[i][:r],
+            "drmm": drmm[i],
+            "volume": volume[i],
+            "matrix": e.matrix[i],
         }
     first = 1 if model.nv == 18 else 2  # with the foot flat, link 1 (the foot) is the ground
     links = {}

@@ -486,19 +486,26 @@ def gait_drmsi(Q: np.ndarray, phases: np.ndarray, progress: bool = False, weight
         HM.weight(0, sc)  # an unknown scheme fails here, before any work
     Q = np.asarray(Q, dtype=float)
     out = np.full((len(Q), len(schemes)), np.nan)
-    it = range(len(Q))
+    which = np.array([drm_model_for(p) or "" for p in phases]) if len(Q) else np.zeros(0, dtype=str)
+    q1 = IDX["q1"]
+    groups = [(w, np.flatnonzero(which == w)) for w in ("flat", "toe")]
+    bar = None
     if progress:
         try:
             from tqdm import tqdm
-            it = tqdm(it, desc="DRMSI", unit="posture", file=sys.stderr)
+            bar = tqdm(total=sum(len(ix) for _, ix in groups), desc="DRMSI", unit="posture", file=sys.stderr)
         except Exception:
             pass
-    for i in it:
-        r = gait_measure(Q[i], phases[i])
-        if r is None:
-            continue
-        for c, sc in enumerate(schemes):
-            out[i, c] = HM.drmsi(r["links"], sc)
+    # each support model's postures in batches (HM.drmsi_many: the numbers gait_measure gives one by one)
+    for w, ix in groups:
+        q18 = Q[ix, q1:q1 + 18]
+        qv = q18[:, 1:] if w == "flat" else q18
+        for c0 in range(0, len(ix), 256):
+            out[ix[c0:c0 + 256]] = HM.drmsi_many(HM.support_model(w), qv[c0:c0 + 256], HM.DEFAULT_RTOL, schemes)
+            if bar is not None:
+                bar.update(len(ix[c0:c0 + 256]))
+    if bar is not None:
+        bar.close()
     return out if weights == "both" else out[:, 0]
 
 

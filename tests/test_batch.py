@@ -252,3 +252,35 @@ def test_two_threads_on_the_measures():
     for t in threads:
         t.join()
     assert not errors
+
+
+@pytest.mark.parametrize("which", ["toe", "flat"])
+def test_drmsi_many_is_measure_by_measure(which):
+    from bindings import humanoid as HM
+
+    model = HM.support_model(which)
+    rng = np.random.default_rng(17)
+    Q = np.array([HM.H.crouch(a, t, which) for a, t in zip(rng.uniform(0.05, 0.6, 5), rng.uniform(-0.2, 0.3, 5))])
+    Q = Q + rng.uniform(-0.05, 0.05, Q.shape)
+    got = HM.drmsi_many(model, Q, 1e-9, ("unit", "hundredfold"), chunk=2)
+    for i, q in enumerate(Q):
+        links = HM.measure(model, q, 1e-9, "unit")["links"]
+        assert got[i, 0] == HM.drmsi(links, "unit")
+        assert got[i, 1] == HM.drmsi(links, "hundredfold")
+
+
+def test_gait_drmsi_is_gait_measure_by_gait_measure():
+    from bindings import humanoid as HM
+    from bindings import walk
+
+    rng = np.random.default_rng(3)
+    phases = np.array([p for p in walk.PHASES][:4] * 2)
+    q0 = np.zeros(walk.ext_model().nv)
+    Q = q0 + rng.uniform(-0.2, 0.2, (len(phases), q0.size))
+    got = walk.gait_drmsi(Q, phases, weights="both")
+    for i in range(len(Q)):
+        r = walk.gait_measure(Q[i], phases[i])
+        if r is None:
+            assert np.all(np.isnan(got[i]))
+        else:
+            assert got[i, 0] == HM.drmsi(r["links"], "unit") and got[i, 1] == HM.drmsi(r["links"], "hundredfold")
