@@ -117,6 +117,11 @@ _F64 = np.dtype(np.float64)
 _ND = np.ndarray
 _fb = ffi.from_buffer
 _eval_batch = lib.drm_kernel_eval_batch
+
+
+def _exact(x, shape) -> bool:
+    """x is already what C reads: a C-contiguous float64 ndarray of this shape."""
+    return type(x) is _ND and x.dtype is _F64 and x.shape == shape and x.flags.c_contiguous
 _ELL = np.dtype([("rank", np.intc), ("measure", np.float64), ("volume", np.float64)], align=True)
 if _ELL.itemsize != ffi.sizeof("drm_ellipsoid"):
     raise ImportError("drm_ellipsoid's layout is not the numpy dtype's")
@@ -176,9 +181,10 @@ class _Scratch:
     """The scratch of one module-function call: its work buffer, and the failed-at, rank and
     ellipsoid outputs of a single (unbatched) call."""
 
-    __slots__ = ("w", "n", "failed", "rank", "ell")
+    __slots__ = ("w", "n", "failed", "rank", "ell", "bufs", "ptrs")
 
     def __init__(self, n: int):
+        self.bufs = self.ptrs = None
         self.w = ffi.new("double[]", n)
         self.n = n
         self.failed = ffi.new("int *")
@@ -197,6 +203,18 @@ def _take_work(key, size_fn, *dims) -> _Scratch:
         if n == 0:
             raise ValueError("dimensions out of range") from None
         return _Scratch(n)
+
+
+def _outs(w: _Scratch, nb, shapes):
+    """(arrays, pointers) for a call's outputs: fresh arrays for a batch; for a single problem the
+    scratch's own (C writes there, the caller returns copies)."""
+    if nb is not None:
+        arrs = [np.empty((nb,) + s) for s in shapes]
+        return arrs, [_fb("double[]", a) for a in arrs]
+    if w.bufs is None:
+        w.bufs = [np.empty(s) for s in shapes]
+        w.ptrs = [_fb("double[]", a) for a in w.bufs]
+    return w.bufs, w.ptrs
 
 
 def _give_work(key, w: _Scratch) -> None:
@@ -284,7 +302,7 @@ class _Kernel:
 class _Context:
     """A workspace and the pointer arrays of one kernel call: one per concurrent caller."""
 
-    __slots__ = ("buf", "wk", "ins", "outs", "failed")
+    __slots__ = ("buf", "wk", "ins", "outs", "failed", "slots")
 
     def __init__(self, model):
         nbytes = lib.drm_work_size(model._m)
@@ -296,6 +314,16 @@ class _Context:
         self.ins = ffi.new("double *[2]")
         self.outs = ffi.new("double *[8]")
         self.failed = ffi.new("int *")
+        self.slots = {}
+
+    def slot(self, kr):
+        """One configuration's output buffers of kernel kr, owned by this context, and the pointer
+        array to them (the single-call fast path writes there, then copies out)."""
+        bufs = [np.empty((r,) if c is None else (c, r)) for r, c in kr.shapes]
+        keep = [_fb("double[]", b) for b in bufs]
+        ptrs = ffi.new("double *[]", keep)
+        self.slots[kr.k] = sl = (bufs, ptrs, keep)
+        return sl
 
 
 class Model:
@@ -475,26 +503,32 @@ class Model:
         return [o.T.copy() if o.ndim == 2 else o for o in outs]
 
     def _fast(self, kr: _Kernel, a, b=None):
-        """_eval of a one-output kernel at one configuration, for inputs _fast_ok accepted."""
-        st = np.empty(kr.store)
+        """_run at one configuration without out=, for inputs already exact (C-contiguous float64
+        (nv,)): C writes into the context's own buffers, the result is a copy of them."""
         pool = self._pool
         try:
             ctx = pool.pop()
         except IndexError:
             ctx = _Context(self)
+        sl = ctx.slots.get(kr.k) or ctx.slot(kr)
         ins = ctx.ins
         pa = _fb("double[]", a)
         ins[0] = pa
         if b is not None:
             pb = _fb("double[]", b)
             ins[1] = pb
-        po = _fb("double[]", st)
-        ctx.outs[0] = po
-        s = _eval_batch(self._m, ctx.wk, kr.k, 1, ins, ctx.outs, ctx.failed)
-        pool.append(ctx)
+        s = _eval_batch(self._m, ctx.wk, kr.k, 1, ins, sl[1], ctx.failed)
         if s:
+            pool.append(ctx)
             self._raise(s, kr.label, (("q", a), ("qd", b)), -1)
-        return st.T if kr.transposed else st
+        bufs = sl[0]
+        if len(bufs) == 1:
+            r = bufs[0].copy()
+            pool.append(ctx)
+            return r.T if kr.transposed else r
+        rs = [x.copy() for x in bufs]
+        pool.append(ctx)
+        return tuple(r.T if c is not None else r for r, (_, c) in zip(rs, kr.shapes))
 
     @staticmethod
     def _raise(st, where, named, failed):
@@ -536,6 +570,8 @@ class Model:
         # C's column-major (3 x npoints) is the C-order (npoints, 3) result: no transpose
         kr = self._kernel(lib.DRM_KERNEL_POINT_POSITIONS)
         if out is None:
+            if _exact(q, self._s1):
+                return self._fast(kr, q).T
             return self._run(kr, q).swapaxes(-1, -2)
         if not isinstance(out, np.ndarray):
             raise ValueError(f"out: expected a numpy array, got {type(out).__name__}")
@@ -624,6 +660,8 @@ class Model:
         (N, npoints, 6, nv) for a batch."""
         n, npt = self.nv, len(self.points)
         kr = self._kernel(lib.DRM_KERNEL_JACOBIANS)
+        if out is None and _exact(q, self._s1):
+            return self._fast(kr, q).reshape(npt, 6, n)
         if out is not None:
             J = self.jacobians(q)
             o = _check_out(out, J.shape, "out", (np.asarray(q),))
@@ -655,15 +693,24 @@ class Model:
 
     def com(self, q, out=None) -> np.ndarray:
         """Whole-body centre of mass (3,) [m], world; (N, 3) for a batch."""
-        return self._run(self._kernel(lib.DRM_KERNEL_COM), q, None, out)
+        kr = self._kernel(lib.DRM_KERNEL_COM)
+        if out is None and _exact(q, self._s1):
+            return self._fast(kr, q)
+        return self._run(kr, q, None, out)
 
     def com_jacobian(self, q, out=None) -> np.ndarray:
         """dc/dq (3, nv); (N, 3, nv) for a batch."""
-        return self._run(self._kernel(lib.DRM_KERNEL_COM_JACOBIAN), q, None, out)
+        kr = self._kernel(lib.DRM_KERNEL_COM_JACOBIAN)
+        if out is None and _exact(q, self._s1):
+            return self._fast(kr, q)
+        return self._run(kr, q, None, out)
 
     def com_jacobian_dot_qdot(self, q, qd, out=None) -> np.ndarray:
         """Jc' q' (3,); (N, 3) for a batch."""
-        return self._run(self._kernel(lib.DRM_KERNEL_COM_JACOBIAN_DOT_QDOT), q, qd, out)
+        kr = self._kernel(lib.DRM_KERNEL_COM_JACOBIAN_DOT_QDOT)
+        if out is None and _exact(q, self._s1) and _exact(qd, self._s1):
+            return self._fast(kr, q, qd)
+        return self._run(kr, q, qd, out)
 
     def dynamics(self, q, qd, out=None):
         """(M, h, g, J) in one call; J is (npoints, 6, nv); each with a leading N for a batch.
@@ -681,7 +728,8 @@ class Model:
                 raise ValueError("out[3]: a layout that cannot be written in place; pass a previous result")
             M, h, g, _ = self._run(self._kernel(lib.DRM_KERNEL_DYNAMICS), q, qd, out[:3] + (flat,))
             return M, h, g, Jo
-        M, h, g, J = self._run(self._kernel(lib.DRM_KERNEL_DYNAMICS), q, qd)
+        kr = self._kernel(lib.DRM_KERNEL_DYNAMICS)
+        M, h, g, J = self._fast(kr, q, qd) if _exact(q, self._s1) and _exact(qd, self._s1) else self._run(kr, q, qd)
         return M, h, g, J.reshape(J.shape[:-2] + (npt, 6, n))
 
     def reconfiguration_map(self, Q, point_j, point_n, rows_j="xy", rows_n="xy", rtol=DEFAULT_RTOL) -> dict:
@@ -790,12 +838,13 @@ def svd(A):
     _nonempty("A", m, n)
     p = min(m, n)
     L = _lead(nb)
-    U, s, V = np.empty(L + (m, p)), np.empty(L + (p,)), np.empty(L + (n, p))
     key = ("svd", m, n)
     w = _take_work(key, lib.drm_svd_batch_work, m, n)
-    st = lib.drm_svd_batch(m, n, 1 if nb is None else nb, _fb("double[]", a), _fb("double[]", U), _fb("double[]", s),
-                           _fb("double[]", V), w.failed, w.w, w.n)
+    (U, s, V), (pU, ps, pV) = _outs(w, nb, ((m, p), (p,), (n, p)))
+    st = lib.drm_svd_batch(m, n, 1 if nb is None else nb, _fb("double[]", a), pU, ps, pV, w.failed, w.w, w.n)
     failed = w.failed[0]
+    if nb is None:
+        U, s, V = U.copy(), s.copy(), V.copy()
     _give_work(key, w)
     if st:
         _status(st, "drm_svd_batch", (("A", a),), failed, nb)
@@ -896,13 +945,15 @@ def analyze(A, rtol=DEFAULT_RTOL) -> Ellipsoid:
     r = _rtol_fast(rtol)
     p = min(m, n)
     L = _lead(nb)
-    s, axes = np.empty(L + (p,)), np.empty(L + (m, p))
     key = ("ell", m, n)
     w = _take_work(key, lib.drm_ellipsoid_batch_work, m, n)
+    (s, axes), (ps, pax) = _outs(w, nb, ((p,), (m, p)))
     ell = _ell_out(nb, w)
-    st = lib.drm_ellipsoid_batch(m, n, 1 if nb is None else nb, _fb("double[]", a), r, _fb("double[]", s),
-                                 _fb("double[]", axes), ell, w.failed, w.w, w.n)
+    st = lib.drm_ellipsoid_batch(m, n, 1 if nb is None else nb, _fb("double[]", a), r, ps, pax, ell, w.failed, w.w,
+                                 w.n)
     failed = w.failed[0]
+    if nb is None:
+        s, axes = s.copy(), axes.copy()
     e = _ellipsoid(a.copy(), s, axes, ell, nb) if st == 0 else None
     _give_work(key, w)
     if st:
@@ -914,9 +965,14 @@ def _task_args(M, Jj, Jn, need_jn: bool = False):
     """(M, Jj, Jn or None, batch, n, m, k) checked for shapes (C checks values and M's symmetry)."""
     if need_jn and Jn is None:
         raise ValueError("Jn: the hand task's Jacobian is required")
-    Ma = _arr(M, "M")
-    Ja = _arr(Jj, "Jj")
-    Na = None if Jn is None else _arr(Jn, "Jn")
+    if (type(M) is _ND and type(Jj) is _ND and type(Jn) is _ND and M.dtype is _F64 and Jj.dtype is _F64
+            and Jn.dtype is _F64 and M.ndim == 2 and Jj.ndim == 2 and Jn.ndim == 2 and M.flags.c_contiguous
+            and Jj.flags.c_contiguous and Jn.flags.c_contiguous):
+        Ma, Ja, Na = M, Jj, Jn  # already what C reads (the common case)
+    else:
+        Ma = _arr(M, "M")
+        Ja = _arr(Jj, "Jj")
+        Na = None if Jn is None else _arr(Jn, "Jn")
     if Ma.ndim == 2 and Ja.ndim == 2 and (Na is None or Na.ndim == 2):
         nb = None
     else:
@@ -944,13 +1000,15 @@ def dme(M, Jj, rtol=DEFAULT_RTOL) -> Ellipsoid:
     r = _rtol_fast(rtol)
     p = min(m, n)
     L = _lead(nb)
-    E, s, axes = np.empty(L + (m, n)), np.empty(L + (p,)), np.empty(L + (m, p))
     key = ("dme", n, m)
     w = _take_work(key, lib.drm_dme_batch_work, n, m)
+    (E, s, axes), (pE, ps, pax) = _outs(w, nb, ((m, n), (p,), (m, p)))
     ell = _ell_out(nb, w)
-    st = lib.drm_dme_batch(n, m, 1 if nb is None else nb, _fb("double[]", Ma), _fb("double[]", Ja), r,
-                           _fb("double[]", E), _fb("double[]", s), _fb("double[]", axes), ell, w.failed, w.w, w.n)
+    st = lib.drm_dme_batch(n, m, 1 if nb is None else nb, _fb("double[]", Ma), _fb("double[]", Ja), r, pE, ps, pax,
+                           ell, w.failed, w.w, w.n)
     failed = w.failed[0]
+    if nb is None:
+        E, s, axes = E.copy(), s.copy(), axes.copy()
     e = _ellipsoid(E, s, axes, ell, nb) if st == 0 else None
     _give_work(key, w)
     if st:
@@ -973,15 +1031,16 @@ def rme(Jj, Jn, rtol=DEFAULT_RTOL) -> Ellipsoid:
     r = _rtol_fast(rtol)
     p = min(m, n)
     L = _lead(nb)
-    R, s, axes = np.empty(L + (m, n)), np.empty(L + (p,)), np.empty(L + (m, p))
     ranks = None if nb is None else np.empty(nb, dtype=np.intc)
     key = ("rme", n, m, k)
     w = _take_work(key, lib.drm_rme_batch_work, n, m, k)
+    (R, s, axes), (pR, ps, pax) = _outs(w, nb, ((m, n), (p,), (m, p)))
     ell = _ell_out(nb, w)
-    st = lib.drm_rme_batch(n, m, k, 1 if nb is None else nb, _fb("double[]", Ja), _fb("double[]", Na), r,
-                           _fb("double[]", R), _rank_ptr(nb, w, ranks), _fb("double[]", s), _fb("double[]", axes),
-                           ell, w.failed, w.w, w.n)
+    st = lib.drm_rme_batch(n, m, k, 1 if nb is None else nb, _fb("double[]", Ja), _fb("double[]", Na), r, pR,
+                           _rank_ptr(nb, w, ranks), ps, pax, ell, w.failed, w.w, w.n)
     failed = w.failed[0]
+    if nb is None:
+        R, s, axes = R.copy(), s.copy(), axes.copy()
     e = _ellipsoid(R, s, axes, ell, nb, None, w.rank[0] if nb is None else ranks) if st == 0 else None
     _give_work(key, w)
     if st:
@@ -999,7 +1058,6 @@ def drm(M, Jj, Jn, rtol=DEFAULT_RTOL, jdqd_j=None, jdqd_n=None, rnd=None) -> Ell
     r = _rtol_fast(rtol)
     p = min(m, n)
     L = _lead(nb)
-    A, s, axes = np.empty(L + (m, n)), np.empty(L + (p,)), np.empty(L + (m, p))
     if jdqd_j is None and jdqd_n is None and rnd is None:
         offset = None
         pj = pn = pr = po = ffi.NULL
@@ -1018,11 +1076,14 @@ def drm(M, Jj, Jn, rtol=DEFAULT_RTOL, jdqd_j=None, jdqd_n=None, rnd=None) -> Ell
     ranks = None if nb is None else np.empty(nb, dtype=np.intc)
     key = ("drm", n, m, k)
     w = _take_work(key, lib.drm_drm_batch_work, n, m, k)
+    (A, s, axes), (pA, ps, pax) = _outs(w, nb, ((m, n), (p,), (m, p)))
     ell = _ell_out(nb, w)
     st = lib.drm_drm_batch(n, m, k, 1 if nb is None else nb, _fb("double[]", Ma), _fb("double[]", Ja),
-                           _fb("double[]", Na), pj, pn, pr, r, _fb("double[]", A), po, _rank_ptr(nb, w, ranks),
-                           _fb("double[]", s), _fb("double[]", axes), ell, w.failed, w.w, w.n)
+                           _fb("double[]", Na), pj, pn, pr, r, pA, po, _rank_ptr(nb, w, ranks), ps, pax, ell,
+                           w.failed, w.w, w.n)
     failed = w.failed[0]
+    if nb is None:
+        A, s, axes = A.copy(), s.copy(), axes.copy()
     e = _ellipsoid(A, s, axes, ell, nb, offset, w.rank[0] if nb is None else ranks) if st == 0 else None
     _give_work(key, w)
     if st:
