@@ -12,7 +12,7 @@ GEN_SRC := $(foreach d,$(MODEL_DIRS),$(wildcard $(d)/*.c))
 INCLUDES := -Iruntime $(addprefix -I,$(MODEL_DIRS))
 TEST_BIN := runtime/tests/bin
 
-.PHONY: all setup develop bench-setup codegen sweep test pytest ctest ctest-sanitize cwarnings bench clean lib install ctest-threads fuzz fuzz-ci
+.PHONY: all setup develop bench-setup bench-python codegen sweep test pytest ctest ctest-sanitize cwarnings bench clean lib install ctest-threads fuzz fuzz-ci
 
 all: develop
 
@@ -73,7 +73,7 @@ ctest-valgrind: $(TEST_BIN)/test_runtime
 	valgrind --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect -q $(TEST_BIN)/test_runtime
 
 -include bench/bench.mk
-bench-humanoid bench-kernels bench-sweep bench-walker: bench-setup
+bench-humanoid bench-kernels bench-sweep bench-walker bench-python: bench-setup
 -include mk/lib.mk
 -include mk/fuzz.mk
 

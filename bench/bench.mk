@@ -57,9 +57,9 @@ BENCH_RT_OBJS := $(patsubst $(BENCH_PFX)%.c,$(BENCH_OBJDIR)/%.o,$(BENCH_RT_SRCS)
 BENCH_GEN_OBJS := $(patsubst $(BENCH_PFX)%.c,$(BENCH_OBJDIR)/%.o,$(BENCH_GEN_SRCS))
 BENCH_MAIN_OBJ := $(BENCH_OBJDIR)/bench_kernels.o
 
-.PHONY: bench bench-kernels bench-sweep bench-force bench-humanoid bench-humanoid-run bench-walker
+.PHONY: bench bench-kernels bench-sweep bench-force bench-humanoid bench-humanoid-run bench-walker bench-python
 
-bench: bench-humanoid bench-kernels bench-sweep bench-walker
+bench: bench-humanoid bench-kernels bench-sweep bench-walker bench-python
 
 # rewritten only when the list of models changes, so that bench_kernels.o is rebuilt then
 $(BENCH_STAMP): bench-force
@@ -211,5 +211,35 @@ $(BENCH_WALKER_BIN): $(BENCH_WALKER_OBJ) $(BENCH_RT_OBJS) $(BENCH_WALKER_GEN_OBJ
 bench-walker: $(BENCH_WALKER_BIN)
 	cd $(BENCH_ROOT) && $(PY) -m bench.bench_walker_mujoco --bin $(abspath $(BENCH_WALKER_BIN)) \
 	  --out $(abspath $(BENCH_DIR)/bin/walker.json) $(BENCH_WALKER_ARGS)
+
+# ---- bench-python: the Python API per call against Pinocchio's Python bindings and the bare C -----
+# bench/bin/bench_kernels_humanoid: bench_kernels.c with humanoid_r_toe compiled in (the C column);
+# bench/bench_python.py times ours (single and batched) and Pinocchio's, interleaved with runs of it.
+# Knob: BENCH_PYTHON_ARGS (e.g. --rounds 15 --ms 40 --batch 2000).
+BENCH_PYTHON_ARGS ?=
+BENCH_PYC_BIN := $(BENCH_DIR)/bin/bench_kernels_humanoid
+BENCH_PYC_OBJ := $(BENCH_OBJDIR)/bench_kernels_humanoid.o
+BENCH_PYC_GEN_SRCS := $(wildcard $(BENCH_PFX)generated/humanoid_r_toe/*.c)
+BENCH_PYC_GEN_HDRS := $(wildcard $(BENCH_PFX)generated/humanoid_r_toe/*.h)
+BENCH_PYC_GEN_OBJS := $(patsubst $(BENCH_PFX)%.c,$(BENCH_OBJDIR)/%.o,$(BENCH_PYC_GEN_SRCS))
+# objects that the rules above do not build already
+BENCH_PYC_OWN_OBJS := $(filter-out $(BENCH_GEN_OBJS) $(BENCH_HUM_OBJS) $(BENCH_WALKER_GEN_OBJS),$(BENCH_PYC_GEN_OBJS))
+
+$(BENCH_PYC_OBJ): $(BENCH_DIR)/bench_kernels.c $(wildcard $(BENCH_PFX)runtime/*.h)
+	@mkdir -p $(@D)
+	$(CC) $(BENCH_CFLAGS) -I$(BENCH_PFX)runtime '-DDRM_BENCH_MODELS=X(humanoid_r_toe)' -c $< -o $@
+
+ifneq ($(strip $(BENCH_PYC_OWN_OBJS)),)
+$(BENCH_PYC_OWN_OBJS): $(BENCH_OBJDIR)/%.o: $(BENCH_PFX)%.c $(wildcard $(BENCH_PFX)runtime/*.h) $(BENCH_PYC_GEN_HDRS)
+	@mkdir -p $(@D)
+	$(CC) $(BENCH_GEN_CFLAGS) -I$(BENCH_PFX)runtime -I$(dir $<) -c $< -o $@
+endif
+
+$(BENCH_PYC_BIN): $(BENCH_PYC_OBJ) $(BENCH_RT_OBJS) $(BENCH_PYC_GEN_OBJS)
+	$(CC) -o $@ $^ -lm
+
+bench-python: $(BENCH_PYC_BIN)
+	cd $(BENCH_ROOT) && $(PY) -m bench.bench_python --c-bin $(abspath $(BENCH_PYC_BIN)) \
+	  --out $(abspath $(BENCH_DIR)/bin/python.json) $(BENCH_PYTHON_ARGS)
 
 .DEFAULT_GOAL := $(BENCH_SAVED_DEFAULT_GOAL)
