@@ -385,8 +385,12 @@ class Model:
         self._s1 = (n,)
         self._kM, self._kh, self._kg = (self._kern.get(k) for k in (K.DRM_KERNEL_MASS_MATRIX, K.DRM_KERNEL_BIAS,
                                                                     K.DRM_KERNEL_GRAVITY))
-        self._jac = [_Kernel(self, K.DRM_KERNEL_JACOBIAN, i, [(6, n)]) for i in range(npt)]
-        self._jdqd = [_Kernel(self, K.DRM_KERNEL_JACOBIAN_DOT_QDOT, i, [(6, None)]) for i in range(npt)]
+        # per point; None where the table has no such kernel (a call then raises DrmError, as before)
+        self._jac = [self._point_kernel(K.DRM_KERNEL_JACOBIAN, i, [(6, n)]) for i in range(npt)]
+        self._jdqd = [self._point_kernel(K.DRM_KERNEL_JACOBIAN_DOT_QDOT, i, [(6, None)]) for i in range(npt)]
+
+    def _point_kernel(self, kind: int, point: int, shapes):
+        return _Kernel(self, kind, point, shapes) if lib.drm_find_kernel(self._m, kind, point) >= 0 else None
 
     def __repr__(self) -> str:
         return f"Model({self.name!r}, nv={self.nv}, points={self.points})"
@@ -429,6 +433,8 @@ class Model:
     def _run(self, kr: _Kernel, q, qd=None, out=None):
         """The kernel's outputs at q (and qd), single or batched, each shaped (rows, cols) (a
         vector: (rows,)), with a leading N for a batch; column-major results are transposed views."""
+        if kr is None:
+            raise DrmError(lib.DRM_ERR_NOT_FOUND, f"{self.name}: no such kernel")
         a, b, nb = self._inputs(q, qd, kr.n_in)
         count = 1 if nb is None else nb
         shapes = kr.shapes
@@ -505,6 +511,8 @@ class Model:
     def _fast(self, kr: _Kernel, a, b=None):
         """_run at one configuration without out=, for inputs already exact (C-contiguous float64
         (nv,)): C writes into the context's own buffers, the result is a copy of them."""
+        if kr is None:
+            raise DrmError(lib.DRM_ERR_NOT_FOUND, f"{self.name}: no such kernel")
         pool = self._pool
         try:
             ctx = pool.pop()
