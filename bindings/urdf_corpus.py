@@ -82,7 +82,6 @@ def compare(model, urdf, mimic: bool, rng, trials: int = 3) -> dict[str, float]:
     import pinocchio as pin
 
     pm = pin.buildModelFromUrdf(str(urdf), mimic=mimic)
-    pd = pm.createData()
     notes = model.manifest["notes"]["urdf"]
     orig_joint = {v: k for k, v in notes["names"]["joints"].items()}
     orig_link = {v: k for k, v in notes["names"]["links"].items()}
@@ -92,7 +91,7 @@ def compare(model, urdf, mimic: bool, rng, trials: int = 3) -> dict[str, float]:
     # Pinocchio's coordinates, each an affine function of ours: row iv of T and c
     T = np.zeros((pm.nv, model.nv))
     c = np.zeros(pm.nv)
-    joints, order = [], []
+    order = []
     for j in range(1, pm.njoints):
         jm = pm.joints[j]
         if jm.nv == 0:  # a mimic joint (mimic=True): no coordinate of its own
@@ -106,7 +105,6 @@ def compare(model, urdf, mimic: bool, rng, trials: int = 3) -> dict[str, float]:
             T[jm.idx_v, ours[src]], c[jm.idx_v] = mult, off
         else:
             raise AssertionError(f"Pinocchio's joint {name!r} is neither a coordinate nor a coupled mimic joint")
-        joints.append((jm.idx_q, jm.nq, jm.idx_v))
     if order != [orig_joint[n] for n in model.joint_names]:
         raise AssertionError(f"joint order differs from Pinocchio's: {[orig_joint[n] for n in model.joint_names]} "
                              f"vs {order}")
@@ -125,6 +123,23 @@ def compare(model, urdf, mimic: bool, rng, trials: int = 3) -> dict[str, float]:
         pm.armature = np.full(pm.nv, armature)
     else:
         arm = armature * np.eye(model.nv)
+    return errors(model, pm, frames, T, c, arm, rng, trials)
+
+
+def errors(model, pm, frames, T, c, arm, rng, trials: int, m_from_rnea: bool = False) -> dict[str, float]:
+    """The largest relative errors of ``model``'s kernels against Pinocchio's model ``pm`` at
+    ``trials`` random (q, qd) in [-1, 1]: Pinocchio's coordinates (in its v order) are
+    T q + c and its velocities T qd; M = T' M_pin T + arm, h = T' h_pin, g = T' g_pin,
+    J = J_pin T; J'q', the positions and the COM unprojected. ``frames``: Pinocchio's frame of each
+    of the model's points, in order; a continuous joint's angle maps to (cos, sin). With
+    ``m_from_rnea`` M is taken from RNEA's columns (Pinocchio 4.1's crba is wrong below a mimic
+    joint that has children). Keys M, h, g, P, J, Jdqd, com. Both oracles use it: ``compare`` and
+    bindings.urdf_reroot.compare_exported."""
+    import pinocchio as pin
+
+    joints = [(pm.joints[j].idx_q, pm.joints[j].nq, pm.joints[j].idx_v)
+              for j in range(1, pm.njoints) if pm.joints[j].nv > 0]
+    pd = pm.createData()
     err = {k: 0.0 for k in ("M", "h", "g", "P", "J", "Jdqd", "com")}
     for _ in range(trials):
         q = rng.uniform(-1.0, 1.0, model.nv)
@@ -136,9 +151,12 @@ def compare(model, urdf, mimic: bool, rng, trials: int = 3) -> dict[str, float]:
                 qp[iq], qp[iq + 1] = np.cos(qt[iv]), np.sin(qt[iv])
             else:
                 qp[iq] = qt[iv]
-        Mp = pin.crba(pm, pd, qp)
-        Mp = np.triu(Mp) + np.triu(Mp, 1).T
         gp = pin.computeGeneralizedGravity(pm, pd, qp)
+        if m_from_rnea:
+            Mp = np.column_stack([pin.rnea(pm, pd, qp, np.zeros(pm.nv), e) - gp for e in np.eye(pm.nv)])
+        else:
+            Mp = pin.crba(pm, pd, qp)
+            Mp = np.triu(Mp) + np.triu(Mp, 1).T
         hp = pin.rnea(pm, pd, qp, vt, np.zeros(pm.nv)) - gp
         err["M"] = max(err["M"], _rel(model.mass_matrix(q), T.T @ Mp @ T + arm))
         err["h"] = max(err["h"], _rel(model.bias(q, qd), T.T @ hp))
@@ -146,7 +164,7 @@ def compare(model, urdf, mimic: bool, rng, trials: int = 3) -> dict[str, float]:
         pin.forwardKinematics(pm, pd, qp, vt, np.zeros(pm.nv))
         pin.updateFramePlacements(pm, pd)
         P = model.point_positions(q)
-        Js = model.jacobians(q) if model.points else []
+        Js = model.jacobians(q) if len(frames) else []
         for i, fid in enumerate(frames):
             err["P"] = max(err["P"], _rel(P[i], pd.oMf[fid].translation))
             a = pin.getFrameClassicalAcceleration(pm, pd, fid, pin.LOCAL_WORLD_ALIGNED)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .urdf_corpus import _rel
+from .urdf_corpus import _rel, errors
 
 
 def _pin_q(pm, q_by_name: dict[str, float]):
@@ -83,39 +83,8 @@ def compare_exported(model, exported, mimic: bool, rng, trials: int = 3) -> dict
         pm.armature = np.full(pm.nv, armature)
     else:
         arm = armature * np.eye(model.nv)
-    pd = pm.createData()
-    err = {k: 0.0 for k in ("M", "h", "g", "P", "J", "Jdqd", "com")}
-    for _ in range(trials):
-        q = rng.uniform(-1.0, 1.0, model.nv)
-        qd = rng.uniform(-1.0, 1.0, model.nv)
-        Tm, c = T
-        qp = _pin_q(pm, dict(zip(names, Tm @ q + c)))
-        qdp = Tm @ qd
-        gt = pin.computeGeneralizedGravity(pm, pd, qp)
-        if pin_mimic:  # M's columns from RNEA: Pinocchio 4.1's crba is wrong below a mimic joint
-            Mp = np.column_stack([pin.rnea(pm, pd, qp, np.zeros(pm.nv), e) - gt for e in np.eye(pm.nv)])
-        else:
-            Mp = pin.crba(pm, pd, qp)
-            Mp = np.triu(Mp) + np.triu(Mp, 1).T
-        Mp = Tm.T @ Mp @ Tm + arm
-        hp = Tm.T @ (pin.rnea(pm, pd, qp, qdp, np.zeros(pm.nv)) - gt)
-        gp = Tm.T @ gt
-        err["M"] = max(err["M"], _rel(model.mass_matrix(q), Mp))
-        err["h"] = max(err["h"], _rel(model.bias(q, qd), hp))
-        err["g"] = max(err["g"], _rel(model.gravity(q), gp))
-        pin.forwardKinematics(pm, pd, qp, qdp, np.zeros(pm.nv))
-        pin.updateFramePlacements(pm, pd)
-        P = model.point_positions(q)
-        Js = model.jacobians(q) if frames else []
-        for i, fid in enumerate(frames):
-            err["P"] = max(err["P"], _rel(P[i], pd.oMf[fid].translation))
-            a = pin.getFrameClassicalAcceleration(pm, pd, fid, pin.LOCAL_WORLD_ALIGNED)
-            err["Jdqd"] = max(err["Jdqd"], _rel(model.jacobian_dot_qdot(q, qd, i), np.r_[a.linear, a.angular]))
-        for i, fid in enumerate(frames):
-            Jp = pin.computeFrameJacobian(pm, pd, qp, fid, pin.LOCAL_WORLD_ALIGNED) @ Tm
-            err["J"] = max(err["J"], _rel(model.jacobian(q, i), Jp), _rel(Js[i], Jp))
-        err["com"] = max(err["com"], _rel(model.com(q), pin.centerOfMass(pm, pd, qp)))
-    return err
+    # M from RNEA's columns where Pinocchio has mimic joints: its 4.1 crba is wrong below one
+    return errors(model, pm, frames, T[0], T[1], arm, rng, trials, m_from_rnea=pin_mimic)
 
 
 def tree_coupling(manifest: dict) -> tuple[np.ndarray, np.ndarray]:

@@ -106,3 +106,14 @@ def models():
 @pytest.fixture(scope="session", params=MODEL_NAMES)
 def model(request, models):
     return models[request.param]
+
+
+@pytest.fixture(scope="module")
+def robots():
+    """example-robot-data's robots/ folder (the URDF corpus), or the test is skipped."""
+    from bindings.urdf_corpus import robots_dir
+
+    d = robots_dir()
+    if d is None:
+        pytest.skip("example-robot-data is not installed (pip install example-robot-data)")
+    return d

@@ -21,6 +21,7 @@ import pytest
 from bindings import Model
 from bindings.sweep import __main__ as sweep
 from bindings.sweep import humanoid, manipulator, robot, walking
+from test_cli import one_line  # the one-line check of every CLI refusal
 
 ROOT = Path(__file__).resolve().parents[1]
 PROG = "python -m bindings.sweep"
@@ -33,13 +34,6 @@ def call(argv: list, capsys) -> tuple:
         rc = exc.code
     out, err = capsys.readouterr()
     return rc, out, err
-
-
-def one_line(err: str) -> str:
-    assert "Traceback" not in err, err
-    lines = [ln for ln in err.splitlines() if ln.strip()]
-    assert len(lines) == 1, err
-    return lines[0]
 
 
 # -- 1. bad options ---------------------------------------------------------------------------------

@@ -15,7 +15,7 @@ import pytest
 
 pin = pytest.importorskip("pinocchio", reason="Pinocchio (pip install pin) is the oracle")
 
-from bindings.urdf_corpus import compare, robots_dir  # noqa: E402
+from bindings.urdf_corpus import compare  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 TOL = 1e-9
@@ -27,14 +27,6 @@ CASES = {
     "panda_coupled": ("panda_description/urdf/panda.urdf", "coupled"),
     "panda_independent": ("panda_description/urdf/panda.urdf", "independent"),
 }
-
-
-@pytest.fixture(scope="module")
-def robots():
-    d = robots_dir()
-    if d is None:
-        pytest.skip("example-robot-data is not installed (pip install example-robot-data)")
-    return d
 
 
 @pytest.fixture(scope="module", autouse=True)

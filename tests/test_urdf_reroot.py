@@ -27,7 +27,6 @@ from codegen.urdf_read import UrdfError, read_urdf
 
 pin = pytest.importorskip("pinocchio", reason="Pinocchio (pip install pin) is the oracle")
 
-from bindings.urdf_corpus import robots_dir  # noqa: E402
 from bindings.urdf_reroot import compare_exported, relative_pose_errors  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -256,14 +255,6 @@ def test_the_oracles_see_a_wrong_frame(tmp_path):
 
 
 # -- example-robot-data --------------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def robots():
-    d = robots_dir()
-    if d is None:
-        pytest.skip("example-robot-data is not installed (pip install example-robot-data)")
-    return d
-
-
 CASES = {
     # robot file, new root, mimic mode
     "ur5_at_tool0": ("ur_description/urdf/ur5_robot.urdf", "tool0", "coupled"),
