@@ -44,6 +44,8 @@ KINDS = (
     "jacobians",
     "mass_bias_gravity",
     "contact_dynamics",
+    "mass_jacobians_dir",
+    "mass_jacobians_adj",
 )
 
 
@@ -135,7 +137,34 @@ def build_kernels(robot: Robot) -> list[Kernel]:
     # may leave it out to save compile time; drm_reconfiguration_map then calls M and J apart)
     if robot.notes.get("mass_jacobians_kernel", True):
         ks.append(Kernel("mass_jacobians", -1, fn("mass_jacobians", [q], ["q"], [M, J_all], ["M", "J"])))
+    # the measures' gradients (runtime/gradient.c), CasADi's forward and reverse modes on the same
+    # M and J: the directional derivatives dM[v] = sum_k v_k dM/dq_k and dJ[v] (dM/dq_k at v = e_k,
+    # no nv^3 tensor), and the adjoint g = d/dq (<Mbar, M> + <Jbar, J>), the whole gradient of a
+    # scalar of M and J in one call. A model may leave them out (notes["gradient_kernels"] False)
+    if robot.notes.get("gradient_kernels", True):
+        ks += gradient_kernels(m, q, M, J_all)
     return ks
+
+
+def gradient_kernels(m: str, q: ca.SX, M: ca.SX, J_all: ca.SX) -> list[Kernel]:
+    """The two derivative kernels of M(q) and J(q) (J_all: every point's 6-row Jacobian stacked)."""
+    nv = q.shape[0]
+    rows = J_all.shape[0]
+    v = ca.SX.sym("v", nv)
+    Mbar = ca.SX.sym("Mbar", nv, nv)
+    Jbar = ca.SX.sym("Jbar", rows, nv)
+    mv, jv = ca.vec(M), ca.vec(J_all)
+    dM = ca.reshape(ca.jtimes(mv, q, v), nv, nv)
+    dJ = ca.reshape(ca.jtimes(jv, q, v), rows, nv) if rows else ca.SX(0, nv)
+    both = ca.vertcat(mv, jv)
+    seed = ca.vertcat(ca.vec(Mbar), ca.vec(Jbar))
+    g = ca.jtimes(both, q, seed, True)
+    return [
+        Kernel("mass_jacobians_dir", -1, ca.Function(f"{m}_mass_jacobians_dir", [q, v], [ca.densify(dM), ca.densify(dJ)],
+                                                      ["q", "v"], ["dM", "dJ"])),
+        Kernel("mass_jacobians_adj", -1, ca.Function(f"{m}_mass_jacobians_adj", [q, Mbar, Jbar], [ca.densify(g)],
+                                                      ["q", "Mbar", "Jbar"], ["g"])),
+    ]
 
 
 def _source_digest() -> str:

@@ -296,6 +296,10 @@ def build(support: str = "right", variant: str = "toe", name: str | None = None)
         # no grid sweeps run on the humanoid: skip the sweeps' combined kernel, a third of the C
         "mass_jacobians_kernel": False,
     }
+    if variant != "toe":
+        # the gradient kernels (emit.gradient_kernels) add 40% to a humanoid's C: only the paper's
+        # toe-contact model, the one the null-space climb runs on, carries them
+        notes["gradient_kernels"] = False
     if variant == "extended":
         notes["walker"] = walker_table(support)
     return Robot(name, tuple(joints), tuple(link_list), tuple(_points(variant)), (0.0, 0.0, -9.81), notes)

@@ -7,7 +7,8 @@
  * with revolute coordinates in rad (a prismatic one, like the extended humanoid's base
  * translations, in m; the units below then read N for N m, kg m for kg m^2 and so on).
  *
- * Kernel inputs: in[0] = q (nv) [rad]; kernels marked (q, qd) also take in[1] = qd (nv) [rad/s].
+ * Kernel inputs: in[0] = q (nv) [rad]; kernels marked (q, qd) also take in[1] = qd (nv) [rad/s];
+ * MASS_JACOBIANS_DIR and MASS_JACOBIANS_ADJ take the other inputs their line below says.
  * Kernel outputs, out[i] for i in 0..n_out-1, each of exactly this many doubles:
  *   MASS_MATRIX            (q)     M  (nv x nv) joint-space inertia, symmetric positive definite
  *                                     [kg m^2]
@@ -36,6 +37,14 @@
  *                                     M, out[1] h, out[2] g as above, out[3] P (3 x nc) the positions of
  *                                     the table's nc contact points, out[4] J (3 nc x nv): rows 3i..3i+2
  *                                     their linear Jacobians; the kernel's `point` field holds nc
+ *   MASS_JACOBIANS_DIR     (q, v)     forward mode along a direction v (nv) [rad]: out[0] dM[v] (nv x nv)
+ *                                     = sum_k v_k dM/dq_k [kg m^2 per rad], out[1] dJ[v] (6 npoints x nv)
+ *                                     the same of MASS_JACOBIANS' J; v = e_k gives dM/dq_k and dJ/dq_k
+ *   MASS_JACOBIANS_ADJ     (q, Mbar, Jbar) reverse mode: in[1] Mbar (nv x nv), in[2] Jbar (6 npoints
+ *                                     x nv) any weights; out[0] g (nv), g_k = <Mbar, dM/dq_k> +
+ *                                     <Jbar, dJ/dq_k> (<X, Y> = sum of X_ab Y_ab): the gradient of a
+ *                                     scalar of M and J, given its partial derivatives, in one call.
+ *                                     Both are optional (a model's notes["gradient_kernels"])
  */
 #ifndef DRM_MODEL_H
 #define DRM_MODEL_H
@@ -67,7 +76,9 @@ enum drm_kernel_kind {
   DRM_KERNEL_MASS_JACOBIANS = 11,
   DRM_KERNEL_JACOBIANS = 12,
   DRM_KERNEL_MASS_BIAS_GRAVITY = 13,
-  DRM_KERNEL_CONTACT_DYNAMICS = 14
+  DRM_KERNEL_CONTACT_DYNAMICS = 14,
+  DRM_KERNEL_MASS_JACOBIANS_DIR = 15,
+  DRM_KERNEL_MASS_JACOBIANS_ADJ = 16
 };
 
 typedef struct drm_kernel {
@@ -75,7 +86,7 @@ typedef struct drm_kernel {
   int kind;            /* enum drm_kernel_kind */
   int point;           /* named point index for per-point kernels (JACOBIAN, JACOBIAN_DOT_QDOT); the number
                           of contact points for CONTACT_DYNAMICS; else -1 */
-  int n_in;            /* inputs: 1 (q) or 2 (q, qd), each (nv) */
+  int n_in;            /* inputs: 1 (q) or 2 (q, qd), each (nv); MASS_JACOBIANS_ADJ: 3, sized as below */
   int n_out;           /* outputs, sized as in the table above */
   drm_eval_fn eval;    /* CasADi's entry point; call it through drm_kernel_eval */
   drm_work_fn work;    /* CasADi's work-size query */
@@ -121,7 +132,7 @@ int drm_find_kernel(const drm_model *m, int kind, int point);
  * DRM_ERR_NOT_FOUND */
 int drm_find_point(const drm_model *m, const char *name);
 /* evaluate kernel k of model m with workspace wk (from drm_work_init for m): in[0..n_in) are the
- * inputs, (nv) each; out[0..n_out) the outputs, dense column-major, of exactly the sizes in the
+ * inputs, (nv) each (MASS_JACOBIANS_ADJ's as the table above says); out[0..n_out) the outputs, dense column-major, of exactly the sizes in the
  * table above (none may be NULL or overlap an input). Every input must be finite
  * (DRM_ERR_NONFINITE otherwise); every output is finite on DRM_OK: a kernel that yields Inf or NaN
  * from finite input (overflow, as with |qd| ~ 1e200) gives DRM_ERR_OVERFLOW. No allocation, no

@@ -111,8 +111,17 @@ static size_t out_count(const drm_model *m, const drm_kernel *kr, int i) {
   case DRM_KERNEL_MASS_BIAS_GRAVITY: return i == 0 ? nv * nv : i == 1 || i == 2 ? nv : 0;
   case DRM_KERNEL_CONTACT_DYNAMICS:
     return i == 0 ? nv * nv : i == 1 || i == 2 ? nv : i == 3 ? 3 * nc : i == 4 ? 3 * nc * nv : 0;
+  case DRM_KERNEL_MASS_JACOBIANS_DIR: return i == 0 ? nv * nv : i == 1 ? 6 * np * nv : 0;
+  case DRM_KERNEL_MASS_JACOBIANS_ADJ: return i == 0 ? nv : 0;
   default: return 0;
   }
+}
+
+/* the length of input i of kernel kr: (nv) but for the adjoint kernel's weights */
+static size_t in_count(const drm_model *m, const drm_kernel *kr, int i) {
+  size_t nv = (size_t)m->nv, np = (size_t)m->npoints;
+  if (kr->kind == DRM_KERNEL_MASS_JACOBIANS_ADJ) return i == 0 ? nv : i == 1 ? nv * nv : 6 * np * nv;
+  return nv;
 }
 
 int drm_kernel_eval(const drm_model *m, drm_work *wk, int k, const double *const *in, double *const *out) {
@@ -130,8 +139,7 @@ int drm_kernel_eval(const drm_model *m, drm_work *wk, int k, const double *const
     return DRM_ERR_NULL;
   for (i = 0; i < kr->n_in; ++i) {
     if (in[i] == NULL) return DRM_ERR_NULL;
-    /* every kernel input is a vector of nv */
-    if (!drm__all_finite((size_t)m->nv, in[i])) return DRM_ERR_NONFINITE;
+    if (!drm__all_finite(in_count(m, kr, (int)i), in[i])) return DRM_ERR_NONFINITE;
   }
   for (i = 0; i < kr->n_out; ++i)
     if (out[i] == NULL) return DRM_ERR_NULL;

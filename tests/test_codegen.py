@@ -114,6 +114,8 @@ def test_manifest_sanity(name):
         by_kind.setdefault(k["kind"], []).append(k)
     # every kind once, but for the optional sweeps' kernel a model may leave out
     optional = set() if robot.notes.get("mass_jacobians_kernel", True) else {"mass_jacobians"}
+    if not robot.notes.get("gradient_kernels", True):
+        optional |= {"mass_jacobians_dir", "mass_jacobians_adj"}
     if "walker" not in robot.notes:
         optional.add("contact_dynamics")  # a walker's kernel: models with a walker table only
     assert set(by_kind) == set(emit.KINDS) - optional
@@ -130,9 +132,13 @@ def test_manifest_sanity(name):
         k = next(k for k in by_kind[kind] if k["point"] == point)
         return [x["shape"] for x in k[io]]
 
-    for kind in by_kind:
+    for kind in set(by_kind) - {"mass_jacobians_adj"}:
         for point in sorted({k["point"] for k in by_kind[kind]}):
             assert shape(kind, "inputs", point) in ([[nv, 1]], [[nv, 1], [nv, 1]])
+    if "mass_jacobians_dir" in by_kind:
+        assert shape("mass_jacobians_dir", "outputs") == [[nv, nv], [6 * npoints, nv]]
+        assert shape("mass_jacobians_adj", "inputs") == [[nv, 1], [nv, nv], [6 * npoints, nv]]
+        assert shape("mass_jacobians_adj", "outputs") == [[nv, 1]]
     assert shape("mass_matrix", "outputs") == [[nv, nv]]
     assert shape("bias", "outputs") == [[nv, 1]]
     assert shape("gravity", "outputs") == [[nv, 1]]
@@ -167,6 +173,7 @@ def test_manipulator_manifests(name):
     # one kernel per kind (the sweeps' mass_jacobians included), the per-point kinds once per point
     assert "mass_jacobians" in {k["kind"] for k in man["kernels"]}
     assert len(man["kernels"]) == len(emit.KINDS) - 3 + 2 * 4  # no contact_dynamics: no walker table
+    assert {"mass_jacobians_dir", "mass_jacobians_adj"} <= {k["kind"] for k in man["kernels"]}
 
 
 # -- the compiled kernels against CasADi's own evaluation -------------------------------------------
@@ -225,8 +232,12 @@ def test_compiled_kernels_match_casadi(name):
         for k in kernels:
             f = k.function
             args = [q, qd][: f.n_in()]
+            flat = args
+            if k.kind == "mass_jacobians_adj":  # the weights: (nv x nv), (6 npoints x nv), column-major in C
+                args = [q] + [rng.standard_normal(f.size_in(i)) for i in (1, 2)]
+                flat = [a.ravel(order="F") for a in args]
             ref = [np.array(x) for x in f.call([ca.DM(a) for a in args])]
-            got = model._eval(emit.KINDS.index(k.kind), k.point, args, [r.shape for r in ref])
+            got = model._eval(emit.KINDS.index(k.kind), k.point, flat, [r.shape for r in ref])
             api = _public_api(model, k.kind, k.point, q, qd)
             for i, r in enumerate(ref):
                 tol = 1e-14 * max(1.0, np.abs(r).max())

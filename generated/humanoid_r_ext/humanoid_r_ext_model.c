@@ -201,7 +201,7 @@ const drm_model drm_model_humanoid_r_ext = {
   humanoid_r_ext_point_names,
   humanoid_r_ext_damping,
   humanoid_r_ext_kernels,
-  "cb2150249d07bf20cb91be89c5a957fb831c553286a157913018ac5d2ae15269",
+  "c50180307d305020c95635b720f3c01c116f8ac6fffcdce9a409a5433a831b97",
   humanoid_r_ext_lower,
   humanoid_r_ext_upper
 };

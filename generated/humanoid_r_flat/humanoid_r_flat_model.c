@@ -171,7 +171,7 @@ const drm_model drm_model_humanoid_r_flat = {
   humanoid_r_flat_point_names,
   humanoid_r_flat_damping,
   humanoid_r_flat_kernels,
-  "8ff191c490613079dbd7b565852372cfdc29f25bdd4e80eec5d2b91099bbd87a",
+  "84c213e595b43441eae8d8c8e4de4089f627b72107674ebde37e617a499bdc21",
   humanoid_r_flat_lower,
   humanoid_r_flat_upper
 };

@@ -165,13 +165,15 @@ static const drm_kernel humanoid_r_toe_kernels[] = {
   {"humanoid_r_toe_dynamics", DRM_KERNEL_DYNAMICS, -1, 2, 4, humanoid_r_toe_dynamics, humanoid_r_toe_dynamics_work},
   {"humanoid_r_toe_jacobians", DRM_KERNEL_JACOBIANS, -1, 1, 1, humanoid_r_toe_jacobians, humanoid_r_toe_jacobians_work},
   {"humanoid_r_toe_mass_bias_gravity", DRM_KERNEL_MASS_BIAS_GRAVITY, -1, 2, 3, humanoid_r_toe_mass_bias_gravity, humanoid_r_toe_mass_bias_gravity_work},
+  {"humanoid_r_toe_mass_jacobians_dir", DRM_KERNEL_MASS_JACOBIANS_DIR, -1, 2, 2, humanoid_r_toe_mass_jacobians_dir, humanoid_r_toe_mass_jacobians_dir_work},
+  {"humanoid_r_toe_mass_jacobians_adj", DRM_KERNEL_MASS_JACOBIANS_ADJ, -1, 3, 1, humanoid_r_toe_mass_jacobians_adj, humanoid_r_toe_mass_jacobians_adj_work},
 };
 
 const drm_model drm_model_humanoid_r_toe = {
   "humanoid_r_toe",
   18,
   21,
-  53,
+  55,
   63.59999999999998,
   {0.0, 0.0, -9.81},
   humanoid_r_toe_joint_names,

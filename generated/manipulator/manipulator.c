@@ -42,6 +42,8 @@ extern "C" {
 #define casadi_f18 CASADI_PREFIX(f18)
 #define casadi_f19 CASADI_PREFIX(f19)
 #define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f20 CASADI_PREFIX(f20)
+#define casadi_f21 CASADI_PREFIX(f21)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
@@ -4465,6 +4467,1140 @@ CASADI_SYMBOL_EXPORT int manipulator_mass_jacobians_work(casadi_int *sz_arg, cas
 CASADI_SYMBOL_EXPORT int manipulator_mass_jacobians_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* manipulator_mass_jacobians_dir:(q[4],v[4])->(dM[4x4],dJ[24x4]) */
+static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68;
+  a00=2.9999999999999999e-01;
+  a01=arg[0]? arg[0][0] : 0;
+  a02=sin(a01);
+  a03=(a00*a02);
+  a04=1.4999999999999999e-01;
+  a05=cos(a01);
+  a06=arg[1]? arg[1][0] : 0;
+  a05=(a05*a06);
+  a07=(a04*a05);
+  a03=(a03*a07);
+  a07=1.;
+  a08=cos(a01);
+  a08=(a07-a08);
+  a09=(a07-a08);
+  a10=(a00*a09);
+  a11=sin(a01);
+  a11=(a11*a06);
+  a12=(a04*a11);
+  a10=(a10*a12);
+  a03=(a03-a10);
+  a10=(a00*a02);
+  a12=arg[0]? arg[0][1] : 0;
+  a13=cos(a12);
+  a13=(a07-a13);
+  a14=(a07-a13);
+  a15=(a02*a14);
+  a08=(a07-a08);
+  a16=sin(a12);
+  a17=(a08*a16);
+  a15=(a15+a17);
+  a17=(a04*a15);
+  a17=(a10+a17);
+  a18=(2.*a17);
+  a19=(a00*a05);
+  a20=(a14*a05);
+  a21=sin(a12);
+  a22=arg[1]? arg[1][1] : 0;
+  a21=(a21*a22);
+  a23=(a02*a21);
+  a20=(a20-a23);
+  a23=cos(a12);
+  a23=(a23*a22);
+  a24=(a08*a23);
+  a25=(a16*a11);
+  a24=(a24-a25);
+  a20=(a20+a24);
+  a24=(a04*a20);
+  a24=(a19+a24);
+  a18=(a18*a24);
+  a25=(a00*a09);
+  a26=(a09*a14);
+  a27=(a02*a16);
+  a26=(a26-a27);
+  a27=(a04*a26);
+  a27=(a25+a27);
+  a28=(2.*a27);
+  a29=(a00*a11);
+  a30=(a14*a11);
+  a31=(a09*a21);
+  a30=(a30+a31);
+  a31=(a16*a05);
+  a32=(a02*a23);
+  a31=(a31+a32);
+  a30=(a30+a31);
+  a31=(a04*a30);
+  a31=(a29+a31);
+  a28=(a28*a31);
+  a18=(a18-a28);
+  a28=(a00*a15);
+  a28=(a10+a28);
+  a32=arg[0]? arg[0][2] : 0;
+  a33=cos(a32);
+  a33=(a07-a33);
+  a34=(a07-a33);
+  a35=(a15*a34);
+  a13=(a07-a13);
+  a36=(a08*a13);
+  a37=(a02*a16);
+  a36=(a36-a37);
+  a37=sin(a32);
+  a38=(a36*a37);
+  a35=(a35+a38);
+  a38=(a04*a35);
+  a38=(a28+a38);
+  a39=(2.*a38);
+  a40=(a00*a20);
+  a40=(a19+a40);
+  a41=(a34*a20);
+  a42=sin(a32);
+  a43=arg[1]? arg[1][2] : 0;
+  a42=(a42*a43);
+  a44=(a15*a42);
+  a41=(a41-a44);
+  a44=cos(a32);
+  a44=(a44*a43);
+  a45=(a36*a44);
+  a46=(a13*a11);
+  a47=(a08*a21);
+  a46=(a46+a47);
+  a47=(a16*a05);
+  a48=(a02*a23);
+  a47=(a47+a48);
+  a46=(a46+a47);
+  a47=(a37*a46);
+  a45=(a45-a47);
+  a41=(a41+a45);
+  a45=(a04*a41);
+  a45=(a40+a45);
+  a39=(a39*a45);
+  a47=(a00*a26);
+  a47=(a25+a47);
+  a48=(a26*a34);
+  a49=(a09*a16);
+  a50=(a02*a13);
+  a49=(a49+a50);
+  a50=(a49*a37);
+  a48=(a48-a50);
+  a50=(a04*a48);
+  a50=(a47+a50);
+  a51=(2.*a50);
+  a52=(a00*a30);
+  a52=(a29+a52);
+  a53=(a34*a30);
+  a54=(a26*a42);
+  a53=(a53+a54);
+  a23=(a09*a23);
+  a54=(a16*a11);
+  a23=(a23-a54);
+  a54=(a13*a05);
+  a21=(a02*a21);
+  a54=(a54-a21);
+  a23=(a23+a54);
+  a54=(a37*a23);
+  a21=(a49*a44);
+  a54=(a54+a21);
+  a53=(a53+a54);
+  a54=(a04*a53);
+  a54=(a52+a54);
+  a51=(a51*a54);
+  a39=(a39-a51);
+  a51=(a00*a35);
+  a51=(a28+a51);
+  a21=arg[0]? arg[0][3] : 0;
+  a55=cos(a21);
+  a55=(a07-a55);
+  a55=(a07-a55);
+  a56=(a35*a55);
+  a07=(a07-a33);
+  a33=(a36*a07);
+  a57=(a15*a37);
+  a33=(a33-a57);
+  a57=sin(a21);
+  a58=(a33*a57);
+  a56=(a56+a58);
+  a56=(a04*a56);
+  a58=(a51+a56);
+  a59=(2.*a58);
+  a60=(a00*a41);
+  a60=(a40+a60);
+  a41=(a55*a41);
+  a61=sin(a21);
+  a62=arg[1]? arg[1][3] : 0;
+  a61=(a61*a62);
+  a63=(a35*a61);
+  a41=(a41-a63);
+  a63=cos(a21);
+  a63=(a63*a62);
+  a64=(a33*a63);
+  a46=(a07*a46);
+  a65=(a36*a42);
+  a46=(a46+a65);
+  a20=(a37*a20);
+  a65=(a15*a44);
+  a20=(a20+a65);
+  a46=(a46+a20);
+  a46=(a57*a46);
+  a64=(a64-a46);
+  a41=(a41+a64);
+  a41=(a04*a41);
+  a64=(a60+a41);
+  a59=(a59*a64);
+  a46=(a00*a48);
+  a46=(a47+a46);
+  a20=(a48*a55);
+  a65=(a26*a37);
+  a66=(a49*a07);
+  a65=(a65+a66);
+  a66=(a65*a57);
+  a20=(a20-a66);
+  a20=(a04*a20);
+  a66=(a46+a20);
+  a67=(2.*a66);
+  a68=(a00*a53);
+  a68=(a52+a68);
+  a53=(a55*a53);
+  a61=(a48*a61);
+  a53=(a53+a61);
+  a44=(a26*a44);
+  a30=(a37*a30);
+  a44=(a44-a30);
+  a23=(a07*a23);
+  a42=(a49*a42);
+  a23=(a23-a42);
+  a44=(a44+a23);
+  a44=(a57*a44);
+  a63=(a65*a63);
+  a44=(a44+a63);
+  a53=(a53+a44);
+  a04=(a04*a53);
+  a53=(a68+a04);
+  a67=(a67*a53);
+  a59=(a59-a67);
+  a39=(a39+a59);
+  a18=(a18+a39);
+  a03=(a03+a18);
+  if (res[0]!=0) res[0][0]=a03;
+  a45=(a45+a64);
+  a24=(a24+a45);
+  a03=(a10*a24);
+  a38=(a38+a58);
+  a17=(a17+a38);
+  a67=(a17*a19);
+  a03=(a03+a67);
+  a54=(a54+a53);
+  a31=(a31+a54);
+  a67=(a25*a31);
+  a50=(a50+a66);
+  a27=(a27+a50);
+  a44=(a27*a29);
+  a67=(a67+a44);
+  a03=(a03-a67);
+  a18=(a18-a03);
+  if (res[0]!=0) res[0][1]=a18;
+  a03=(a28*a45);
+  a67=(a38*a40);
+  a03=(a03+a67);
+  a67=(a47*a54);
+  a44=(a50*a52);
+  a67=(a67+a44);
+  a03=(a03-a67);
+  a39=(a39-a03);
+  if (res[0]!=0) res[0][2]=a39;
+  a64=(a51*a64);
+  a58=(a58*a60);
+  a64=(a64+a58);
+  a53=(a46*a53);
+  a66=(a66*a68);
+  a53=(a53+a66);
+  a64=(a64-a53);
+  a59=(a59-a64);
+  if (res[0]!=0) res[0][3]=a59;
+  if (res[0]!=0) res[0][4]=a18;
+  a64=8.9999999999999991e-01;
+  a53=(a64*a02);
+  a53=(a53-a17);
+  a53=(a53*a19);
+  a05=(a64*a05);
+  a05=(a05-a24);
+  a05=(a10*a05);
+  a53=(a53+a05);
+  a11=(a64*a11);
+  a11=(a11-a31);
+  a11=(a25*a11);
+  a64=(a64*a09);
+  a27=(a27-a64);
+  a27=(a27*a29);
+  a11=(a11-a27);
+  a53=(a53-a11);
+  a18=(a18+a53);
+  if (res[0]!=0) res[0][5]=a18;
+  a18=(2.*a28);
+  a18=(a18-a38);
+  a38=(a18*a19);
+  a53=(2.*a40);
+  a53=(a53-a45);
+  a45=(a10*a53);
+  a38=(a38+a45);
+  a45=(2.*a52);
+  a45=(a45-a54);
+  a54=(a25*a45);
+  a11=(-a47);
+  a11=(2.*a11);
+  a11=(a11+a50);
+  a50=(a11*a29);
+  a54=(a54-a50);
+  a38=(a38-a54);
+  a38=(a39+a38);
+  if (res[0]!=0) res[0][6]=a38;
+  a19=(a56*a19);
+  a10=(a10*a41);
+  a19=(a19+a10);
+  a29=(a20*a29);
+  a25=(a25*a04);
+  a29=(a29+a25);
+  a19=(a19-a29);
+  a19=(a59-a19);
+  if (res[0]!=0) res[0][7]=a19;
+  if (res[0]!=0) res[0][8]=a39;
+  if (res[0]!=0) res[0][9]=a38;
+  a18=(a18*a40);
+  a53=(a28*a53);
+  a18=(a18+a53);
+  a45=(a47*a45);
+  a11=(a11*a52);
+  a45=(a45-a11);
+  a18=(a18-a45);
+  a39=(a39+a18);
+  if (res[0]!=0) res[0][10]=a39;
+  a40=(a56*a40);
+  a28=(a28*a41);
+  a40=(a40+a28);
+  a52=(a20*a52);
+  a47=(a47*a04);
+  a52=(a52+a47);
+  a40=(a40-a52);
+  a40=(a59-a40);
+  if (res[0]!=0) res[0][11]=a40;
+  if (res[0]!=0) res[0][12]=a59;
+  if (res[0]!=0) res[0][13]=a19;
+  if (res[0]!=0) res[0][14]=a40;
+  a56=(a56*a60);
+  a51=(a51*a41);
+  a56=(a56+a51);
+  a20=(a20*a68);
+  a46=(a46*a04);
+  a20=(a20+a46);
+  a56=(a56-a20);
+  a59=(a59-a56);
+  if (res[0]!=0) res[0][15]=a59;
+  a59=cos(a01);
+  a59=(a59*a06);
+  a56=(a00*a59);
+  a56=(-a56);
+  if (res[1]!=0) res[1][0]=a56;
+  a01=sin(a01);
+  a01=(a01*a06);
+  a06=(a00*a01);
+  a06=(-a06);
+  if (res[1]!=0) res[1][1]=a06;
+  a06=0.;
+  if (res[1]!=0) res[1][2]=a06;
+  if (res[1]!=0) res[1][3]=a06;
+  if (res[1]!=0) res[1][4]=a06;
+  if (res[1]!=0) res[1][5]=a06;
+  a56=(a00*a59);
+  a20=(a14*a59);
+  a46=sin(a12);
+  a46=(a46*a22);
+  a04=(a02*a46);
+  a20=(a20-a04);
+  a12=cos(a12);
+  a12=(a12*a22);
+  a22=(a08*a12);
+  a04=(a16*a01);
+  a22=(a22-a04);
+  a20=(a20+a22);
+  a22=(a00*a20);
+  a04=(a56+a22);
+  a04=(-a04);
+  if (res[1]!=0) res[1][6]=a04;
+  a04=(a00*a01);
+  a14=(a14*a01);
+  a68=(a09*a46);
+  a14=(a14+a68);
+  a68=(a16*a59);
+  a51=(a02*a12);
+  a68=(a68+a51);
+  a14=(a14+a68);
+  a68=(a00*a14);
+  a51=(a04+a68);
+  a51=(-a51);
+  if (res[1]!=0) res[1][7]=a51;
+  if (res[1]!=0) res[1][8]=a06;
+  if (res[1]!=0) res[1][9]=a06;
+  if (res[1]!=0) res[1][10]=a06;
+  if (res[1]!=0) res[1][11]=a06;
+  a51=(a00*a20);
+  a51=(a56+a51);
+  a41=(a34*a20);
+  a60=sin(a32);
+  a60=(a60*a43);
+  a40=(a15*a60);
+  a41=(a41-a40);
+  a32=cos(a32);
+  a32=(a32*a43);
+  a43=(a36*a32);
+  a40=(a13*a01);
+  a08=(a08*a46);
+  a40=(a40+a08);
+  a08=(a16*a59);
+  a19=(a02*a12);
+  a08=(a08+a19);
+  a40=(a40+a08);
+  a08=(a37*a40);
+  a43=(a43-a08);
+  a41=(a41+a43);
+  a43=(a00*a41);
+  a08=(a51+a43);
+  a19=(-a08);
+  if (res[1]!=0) res[1][12]=a19;
+  a19=(a00*a14);
+  a19=(a04+a19);
+  a34=(a34*a14);
+  a52=(a26*a60);
+  a34=(a34+a52);
+  a09=(a09*a12);
+  a16=(a16*a01);
+  a09=(a09-a16);
+  a13=(a13*a59);
+  a02=(a02*a46);
+  a13=(a13-a02);
+  a09=(a09+a13);
+  a13=(a37*a09);
+  a02=(a49*a32);
+  a13=(a13+a02);
+  a34=(a34+a13);
+  a13=(a00*a34);
+  a02=(a19+a13);
+  a46=(-a02);
+  if (res[1]!=0) res[1][13]=a46;
+  if (res[1]!=0) res[1][14]=a06;
+  if (res[1]!=0) res[1][15]=a06;
+  if (res[1]!=0) res[1][16]=a06;
+  if (res[1]!=0) res[1][17]=a06;
+  a46=(a00*a41);
+  a46=(a51+a46);
+  a41=(a55*a41);
+  a59=sin(a21);
+  a59=(a59*a62);
+  a35=(a35*a59);
+  a41=(a41-a35);
+  a21=cos(a21);
+  a21=(a21*a62);
+  a33=(a33*a21);
+  a40=(a07*a40);
+  a36=(a36*a60);
+  a40=(a40+a36);
+  a20=(a37*a20);
+  a15=(a15*a32);
+  a20=(a20+a15);
+  a40=(a40+a20);
+  a40=(a57*a40);
+  a33=(a33-a40);
+  a41=(a41+a33);
+  a41=(a00*a41);
+  a46=(a46+a41);
+  a33=(-a46);
+  if (res[1]!=0) res[1][18]=a33;
+  a33=(a00*a34);
+  a33=(a19+a33);
+  a55=(a55*a34);
+  a48=(a48*a59);
+  a55=(a55+a48);
+  a26=(a26*a32);
+  a37=(a37*a14);
+  a26=(a26-a37);
+  a07=(a07*a09);
+  a49=(a49*a60);
+  a07=(a07-a49);
+  a26=(a26+a07);
+  a57=(a57*a26);
+  a65=(a65*a21);
+  a57=(a57+a65);
+  a55=(a55+a57);
+  a00=(a00*a55);
+  a33=(a33+a00);
+  a55=(-a33);
+  if (res[1]!=0) res[1][19]=a55;
+  if (res[1]!=0) res[1][20]=a06;
+  if (res[1]!=0) res[1][21]=a06;
+  if (res[1]!=0) res[1][22]=a06;
+  if (res[1]!=0) res[1][23]=a06;
+  if (res[1]!=0) res[1][24]=a06;
+  if (res[1]!=0) res[1][25]=a06;
+  if (res[1]!=0) res[1][26]=a06;
+  if (res[1]!=0) res[1][27]=a06;
+  if (res[1]!=0) res[1][28]=a06;
+  if (res[1]!=0) res[1][29]=a06;
+  a22=(-a22);
+  if (res[1]!=0) res[1][30]=a22;
+  a68=(-a68);
+  if (res[1]!=0) res[1][31]=a68;
+  if (res[1]!=0) res[1][32]=a06;
+  if (res[1]!=0) res[1][33]=a06;
+  if (res[1]!=0) res[1][34]=a06;
+  if (res[1]!=0) res[1][35]=a06;
+  a08=(a08-a56);
+  a08=(-a08);
+  if (res[1]!=0) res[1][36]=a08;
+  a02=(a04-a02);
+  if (res[1]!=0) res[1][37]=a02;
+  if (res[1]!=0) res[1][38]=a06;
+  if (res[1]!=0) res[1][39]=a06;
+  if (res[1]!=0) res[1][40]=a06;
+  if (res[1]!=0) res[1][41]=a06;
+  a56=(a46-a56);
+  a56=(-a56);
+  if (res[1]!=0) res[1][42]=a56;
+  a04=(a04-a33);
+  if (res[1]!=0) res[1][43]=a04;
+  if (res[1]!=0) res[1][44]=a06;
+  if (res[1]!=0) res[1][45]=a06;
+  if (res[1]!=0) res[1][46]=a06;
+  if (res[1]!=0) res[1][47]=a06;
+  if (res[1]!=0) res[1][48]=a06;
+  if (res[1]!=0) res[1][49]=a06;
+  if (res[1]!=0) res[1][50]=a06;
+  if (res[1]!=0) res[1][51]=a06;
+  if (res[1]!=0) res[1][52]=a06;
+  if (res[1]!=0) res[1][53]=a06;
+  if (res[1]!=0) res[1][54]=a06;
+  if (res[1]!=0) res[1][55]=a06;
+  if (res[1]!=0) res[1][56]=a06;
+  if (res[1]!=0) res[1][57]=a06;
+  if (res[1]!=0) res[1][58]=a06;
+  if (res[1]!=0) res[1][59]=a06;
+  a43=(-a43);
+  if (res[1]!=0) res[1][60]=a43;
+  a13=(-a13);
+  if (res[1]!=0) res[1][61]=a13;
+  if (res[1]!=0) res[1][62]=a06;
+  if (res[1]!=0) res[1][63]=a06;
+  if (res[1]!=0) res[1][64]=a06;
+  if (res[1]!=0) res[1][65]=a06;
+  a46=(a46-a51);
+  a46=(-a46);
+  if (res[1]!=0) res[1][66]=a46;
+  a19=(a19-a33);
+  if (res[1]!=0) res[1][67]=a19;
+  if (res[1]!=0) res[1][68]=a06;
+  if (res[1]!=0) res[1][69]=a06;
+  if (res[1]!=0) res[1][70]=a06;
+  if (res[1]!=0) res[1][71]=a06;
+  if (res[1]!=0) res[1][72]=a06;
+  if (res[1]!=0) res[1][73]=a06;
+  if (res[1]!=0) res[1][74]=a06;
+  if (res[1]!=0) res[1][75]=a06;
+  if (res[1]!=0) res[1][76]=a06;
+  if (res[1]!=0) res[1][77]=a06;
+  if (res[1]!=0) res[1][78]=a06;
+  if (res[1]!=0) res[1][79]=a06;
+  if (res[1]!=0) res[1][80]=a06;
+  if (res[1]!=0) res[1][81]=a06;
+  if (res[1]!=0) res[1][82]=a06;
+  if (res[1]!=0) res[1][83]=a06;
+  if (res[1]!=0) res[1][84]=a06;
+  if (res[1]!=0) res[1][85]=a06;
+  if (res[1]!=0) res[1][86]=a06;
+  if (res[1]!=0) res[1][87]=a06;
+  if (res[1]!=0) res[1][88]=a06;
+  if (res[1]!=0) res[1][89]=a06;
+  a41=(-a41);
+  if (res[1]!=0) res[1][90]=a41;
+  a00=(-a00);
+  if (res[1]!=0) res[1][91]=a00;
+  if (res[1]!=0) res[1][92]=a06;
+  if (res[1]!=0) res[1][93]=a06;
+  if (res[1]!=0) res[1][94]=a06;
+  if (res[1]!=0) res[1][95]=a06;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_mass_jacobians_dir(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f20(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_mass_jacobians_dir_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void manipulator_mass_jacobians_dir_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void manipulator_mass_jacobians_dir_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void manipulator_mass_jacobians_dir_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int manipulator_mass_jacobians_dir_n_in(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_int manipulator_mass_jacobians_dir_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real manipulator_mass_jacobians_dir_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* manipulator_mass_jacobians_dir_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "v";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* manipulator_mass_jacobians_dir_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "dM";
+    case 1: return "dJ";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* manipulator_mass_jacobians_dir_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* manipulator_mass_jacobians_dir_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s7;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_mass_jacobians_dir_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_mass_jacobians_dir_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* manipulator_mass_jacobians_adj:(q[4],Mbar[4x4],Jbar[24x4])->(g[4]) */
+static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
+  casadi_real a72;
+  a00=arg[0]? arg[0][0] : 0;
+  a01=cos(a00);
+  a02=8.9999999999999991e-01;
+  a03=2.9999999999999999e-01;
+  a04=sin(a00);
+  a05=(a03*a04);
+  a06=arg[1]? arg[1][5] : 0;
+  a07=(a05*a06);
+  a08=(a02*a07);
+  a09=arg[2]? arg[2][0] : 0;
+  a09=(a03*a09);
+  a08=(a08-a09);
+  a09=arg[0]? arg[0][1] : 0;
+  a10=sin(a09);
+  a11=1.;
+  a12=arg[0]? arg[0][2] : 0;
+  a13=cos(a12);
+  a13=(a11-a13);
+  a14=(a11-a13);
+  a15=arg[0]? arg[0][3] : 0;
+  a16=sin(a15);
+  a17=1.4999999999999999e-01;
+  a18=cos(a09);
+  a18=(a11-a18);
+  a19=(a11-a18);
+  a20=(a04*a19);
+  a21=cos(a00);
+  a21=(a11-a21);
+  a22=(a11-a21);
+  a23=(a22*a10);
+  a20=(a20+a23);
+  a23=(a03*a20);
+  a23=(a05+a23);
+  a13=(a11-a13);
+  a24=(a20*a13);
+  a18=(a11-a18);
+  a25=(a22*a18);
+  a26=(a04*a10);
+  a25=(a25-a26);
+  a26=sin(a12);
+  a27=(a25*a26);
+  a24=(a24+a27);
+  a27=(a03*a24);
+  a27=(a23+a27);
+  a28=cos(a15);
+  a28=(a11-a28);
+  a28=(a11-a28);
+  a29=(a24*a28);
+  a30=(a25*a14);
+  a31=(a20*a26);
+  a30=(a30-a31);
+  a31=(a30*a16);
+  a29=(a29+a31);
+  a29=(a17*a29);
+  a31=(a27+a29);
+  a32=(2.*a31);
+  a33=arg[1]? arg[1][15] : 0;
+  a34=arg[1]? arg[1][12] : 0;
+  a34=(a33+a34);
+  a35=arg[1]? arg[1][14] : 0;
+  a36=arg[1]? arg[1][11] : 0;
+  a35=(a35+a36);
+  a34=(a34+a35);
+  a36=arg[1]? arg[1][13] : 0;
+  a37=arg[1]? arg[1][7] : 0;
+  a36=(a36+a37);
+  a34=(a34+a36);
+  a37=arg[1]? arg[1][3] : 0;
+  a34=(a34+a37);
+  a37=arg[1]? arg[1][10] : 0;
+  a38=arg[1]? arg[1][8] : 0;
+  a38=(a37+a38);
+  a39=arg[1]? arg[1][9] : 0;
+  a40=arg[1]? arg[1][6] : 0;
+  a39=(a39+a40);
+  a38=(a38+a39);
+  a40=arg[1]? arg[1][2] : 0;
+  a38=(a38+a40);
+  a40=arg[1]? arg[1][4] : 0;
+  a40=(a06+a40);
+  a41=arg[1]? arg[1][1] : 0;
+  a40=(a40+a41);
+  a41=arg[1]? arg[1][0] : 0;
+  a42=(a40+a41);
+  a43=(a38+a42);
+  a44=(a34+a43);
+  a32=(a32*a44);
+  a45=(a27*a34);
+  a46=(a23*a37);
+  a47=(a05*a39);
+  a46=(a46+a47);
+  a47=(a23*a38);
+  a47=(a46+a47);
+  a48=(a05*a40);
+  a07=(a07+a48);
+  a47=(a47+a07);
+  a45=(a45+a47);
+  a32=(a32-a45);
+  a27=(a27*a33);
+  a45=(a23*a35);
+  a27=(a27+a45);
+  a45=(a05*a36);
+  a27=(a27+a45);
+  a27=(a32-a27);
+  a27=(a17*a27);
+  a45=arg[2]? arg[2][90] : 0;
+  a48=arg[2]? arg[2][66] : 0;
+  a49=arg[2]? arg[2][42] : 0;
+  a50=(a48+a49);
+  a51=arg[2]? arg[2][18] : 0;
+  a50=(a50+a51);
+  a45=(a45+a50);
+  a45=(a03*a45);
+  a27=(a27-a45);
+  a45=(a16*a27);
+  a51=(a14*a45);
+  a52=(a28*a27);
+  a53=arg[2]? arg[2][60] : 0;
+  a54=arg[2]? arg[2][36] : 0;
+  a55=arg[2]? arg[2][12] : 0;
+  a55=(a54+a55);
+  a53=(a53+a55);
+  a53=(a03*a53);
+  a52=(a52-a53);
+  a53=(a29*a33);
+  a50=(a50+a53);
+  a53=(a31*a34);
+  a50=(a50+a53);
+  a32=(a32-a50);
+  a50=(a03*a32);
+  a52=(a52+a50);
+  a50=(a17*a24);
+  a50=(a23+a50);
+  a53=(2.*a50);
+  a53=(a53*a43);
+  a53=(a53-a47);
+  a47=(a17*a53);
+  a52=(a52+a47);
+  a47=(a26*a52);
+  a51=(a51+a47);
+  a47=(a10*a51);
+  a08=(a08-a47);
+  a47=arg[2]? arg[2][91] : 0;
+  a56=arg[2]? arg[2][67] : 0;
+  a57=arg[2]? arg[2][43] : 0;
+  a58=(a56+a57);
+  a59=arg[2]? arg[2][19] : 0;
+  a58=(a58+a59);
+  a47=(a47+a58);
+  a47=(a03*a47);
+  a11=(a11-a21);
+  a21=(a03*a11);
+  a59=(a11*a19);
+  a60=(a04*a10);
+  a59=(a59-a60);
+  a60=(a03*a59);
+  a60=(a21+a60);
+  a61=(a59*a13);
+  a62=(a11*a10);
+  a63=(a04*a18);
+  a62=(a62+a63);
+  a63=(a62*a26);
+  a61=(a61-a63);
+  a63=(a03*a61);
+  a63=(a60+a63);
+  a64=(a61*a28);
+  a65=(a59*a26);
+  a66=(a62*a14);
+  a65=(a65+a66);
+  a66=(a65*a16);
+  a64=(a64-a66);
+  a64=(a17*a64);
+  a66=(a63+a64);
+  a67=(2.*a66);
+  a67=(a67*a44);
+  a44=(a63*a34);
+  a68=(a60*a37);
+  a69=(a21*a39);
+  a68=(a68+a69);
+  a69=(a60*a38);
+  a69=(a68+a69);
+  a70=(a21*a06);
+  a71=(a21*a40);
+  a71=(a70+a71);
+  a69=(a69+a71);
+  a44=(a44+a69);
+  a67=(a67-a44);
+  a63=(a63*a33);
+  a44=(a60*a35);
+  a63=(a63+a44);
+  a44=(a21*a36);
+  a63=(a63+a44);
+  a63=(a67-a63);
+  a63=(a17*a63);
+  a47=(a47+a63);
+  a16=(a16*a47);
+  a14=(a14*a16);
+  a63=arg[2]? arg[2][61] : 0;
+  a44=arg[2]? arg[2][37] : 0;
+  a72=arg[2]? arg[2][13] : 0;
+  a72=(a44+a72);
+  a63=(a63+a72);
+  a63=(a03*a63);
+  a28=(a28*a47);
+  a63=(a63+a28);
+  a33=(a64*a33);
+  a58=(a58-a33);
+  a34=(a66*a34);
+  a58=(a58-a34);
+  a58=(a58+a67);
+  a67=(a03*a58);
+  a63=(a63+a67);
+  a67=(a17*a61);
+  a67=(a60+a67);
+  a34=(2.*a67);
+  a34=(a34*a43);
+  a34=(a34-a69);
+  a69=(a17*a34);
+  a63=(a63+a69);
+  a69=(a26*a63);
+  a14=(a14+a69);
+  a69=(a18*a14);
+  a08=(a08-a69);
+  a69=(a13*a52);
+  a43=arg[2]? arg[2][30] : 0;
+  a33=arg[2]? arg[2][6] : 0;
+  a43=(a43+a33);
+  a43=(a03*a43);
+  a28=(a26*a45);
+  a43=(a43+a28);
+  a69=(a69-a43);
+  a48=(a48-a55);
+  a55=(a29*a35);
+  a48=(a48-a55);
+  a23=(2.*a23);
+  a50=(a50+a31);
+  a23=(a23-a50);
+  a31=(a23*a37);
+  a48=(a48+a31);
+  a46=(2.*a46);
+  a48=(a48+a46);
+  a46=(a50*a38);
+  a48=(a48-a46);
+  a48=(a48+a32);
+  a48=(a48+a53);
+  a53=(a03*a48);
+  a69=(a69+a53);
+  a53=(a17*a20);
+  a05=(a05+a53);
+  a53=(2.*a05);
+  a53=(a53*a42);
+  a53=(a53-a07);
+  a07=(a17*a53);
+  a69=(a69+a07);
+  a07=(a19*a69);
+  a08=(a08+a07);
+  a49=(a49+a54);
+  a49=(a49-a33);
+  a29=(a29*a36);
+  a49=(a49-a29);
+  a23=(a23*a39);
+  a49=(a49+a23);
+  a23=(a02*a04);
+  a05=(a05+a50);
+  a23=(a23-a05);
+  a23=(a23*a06);
+  a49=(a49+a23);
+  a05=(a05*a40);
+  a49=(a49-a05);
+  a49=(a49+a48);
+  a49=(a49+a53);
+  a49=(a03*a49);
+  a08=(a08+a49);
+  a49=arg[2]? arg[2][31] : 0;
+  a53=arg[2]? arg[2][7] : 0;
+  a49=(a49+a53);
+  a49=(a03*a49);
+  a26=(a26*a16);
+  a49=(a49-a26);
+  a13=(a13*a63);
+  a49=(a49+a13);
+  a72=(a72-a56);
+  a35=(a64*a35);
+  a72=(a72-a35);
+  a60=(-a60);
+  a60=(2.*a60);
+  a67=(a67+a66);
+  a60=(a60+a67);
+  a37=(a60*a37);
+  a72=(a72-a37);
+  a68=(-a68);
+  a68=(2.*a68);
+  a72=(a72-a68);
+  a38=(a67*a38);
+  a72=(a72-a38);
+  a72=(a72+a58);
+  a72=(a72+a34);
+  a34=(a03*a72);
+  a49=(a49+a34);
+  a34=(a17*a59);
+  a21=(a21+a34);
+  a34=(2.*a21);
+  a34=(a34*a42);
+  a34=(a34-a71);
+  a71=(a17*a34);
+  a49=(a49+a71);
+  a71=(a10*a49);
+  a08=(a08-a71);
+  a71=(a03*a04);
+  a71=(a71*a41);
+  a71=(a17*a71);
+  a08=(a08+a71);
+  a01=(a01*a08);
+  a00=sin(a00);
+  a18=(a18*a51);
+  a08=(a10*a69);
+  a18=(a18+a08);
+  a08=arg[2]? arg[2][1] : 0;
+  a08=(a03*a08);
+  a70=(a02*a70);
+  a08=(a08+a70);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a19=(a19*a49);
+  a08=(a08+a19);
+  a57=(a57+a44);
+  a53=(a53-a57);
+  a64=(a64*a36);
+  a53=(a53-a64);
+  a60=(a60*a39);
+  a53=(a53-a60);
+  a21=(a21+a67);
+  a02=(a02*a11);
+  a02=(a21-a02);
+  a02=(a02*a06);
+  a53=(a53-a02);
+  a21=(a21*a40);
+  a53=(a53-a21);
+  a53=(a53+a72);
+  a53=(a53+a34);
+  a53=(a03*a53);
+  a08=(a08+a53);
+  a03=(a03*a11);
+  a03=(a03*a41);
+  a17=(a17*a03);
+  a08=(a08+a17);
+  a18=(a18+a08);
+  a00=(a00*a18);
+  a01=(a01-a00);
+  if (res[0]!=0) res[0][0]=a01;
+  a01=cos(a09);
+  a00=(a22*a69);
+  a18=(a04*a51);
+  a08=(a11*a14);
+  a18=(a18+a08);
+  a00=(a00-a18);
+  a18=(a04*a49);
+  a00=(a00-a18);
+  a01=(a01*a00);
+  a09=sin(a09);
+  a22=(a22*a51);
+  a14=(a04*a14);
+  a22=(a22-a14);
+  a04=(a04*a69);
+  a11=(a11*a49);
+  a04=(a04+a11);
+  a22=(a22+a04);
+  a09=(a09*a22);
+  a01=(a01-a09);
+  if (res[0]!=0) res[0][1]=a01;
+  a01=cos(a12);
+  a09=(a25*a52);
+  a22=(a20*a45);
+  a04=(a59*a16);
+  a22=(a22+a04);
+  a09=(a09-a22);
+  a22=(a62*a63);
+  a09=(a09-a22);
+  a01=(a01*a09);
+  a12=sin(a12);
+  a25=(a25*a45);
+  a62=(a62*a16);
+  a25=(a25-a62);
+  a20=(a20*a52);
+  a59=(a59*a63);
+  a20=(a20+a59);
+  a25=(a25+a20);
+  a12=(a12*a25);
+  a01=(a01-a12);
+  if (res[0]!=0) res[0][2]=a01;
+  a01=cos(a15);
+  a30=(a30*a27);
+  a65=(a65*a47);
+  a30=(a30-a65);
+  a01=(a01*a30);
+  a15=sin(a15);
+  a24=(a24*a27);
+  a61=(a61*a47);
+  a24=(a24+a61);
+  a15=(a15*a24);
+  a01=(a01-a15);
+  if (res[0]!=0) res[0][3]=a01;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_mass_jacobians_adj(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f21(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_mass_jacobians_adj_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void manipulator_mass_jacobians_adj_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void manipulator_mass_jacobians_adj_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void manipulator_mass_jacobians_adj_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int manipulator_mass_jacobians_adj_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int manipulator_mass_jacobians_adj_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real manipulator_mass_jacobians_adj_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* manipulator_mass_jacobians_adj_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "Mbar";
+    case 2: return "Jbar";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* manipulator_mass_jacobians_adj_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "g";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* manipulator_mass_jacobians_adj_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s7;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* manipulator_mass_jacobians_adj_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_mass_jacobians_adj_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_mass_jacobians_adj_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;

@@ -377,6 +377,42 @@ int manipulator_mass_jacobians_work_bytes(casadi_int *sz_arg, casadi_int* sz_res
 #define manipulator_mass_jacobians_SZ_RES 2
 #define manipulator_mass_jacobians_SZ_IW 0
 #define manipulator_mass_jacobians_SZ_W 0
+int manipulator_mass_jacobians_dir(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int manipulator_mass_jacobians_dir_checkout(void);
+void manipulator_mass_jacobians_dir_release(int mem);
+void manipulator_mass_jacobians_dir_incref(void);
+void manipulator_mass_jacobians_dir_decref(void);
+casadi_int manipulator_mass_jacobians_dir_n_in(void);
+casadi_int manipulator_mass_jacobians_dir_n_out(void);
+casadi_real manipulator_mass_jacobians_dir_default_in(casadi_int i);
+const char* manipulator_mass_jacobians_dir_name_in(casadi_int i);
+const char* manipulator_mass_jacobians_dir_name_out(casadi_int i);
+const casadi_int* manipulator_mass_jacobians_dir_sparsity_in(casadi_int i);
+const casadi_int* manipulator_mass_jacobians_dir_sparsity_out(casadi_int i);
+int manipulator_mass_jacobians_dir_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int manipulator_mass_jacobians_dir_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define manipulator_mass_jacobians_dir_SZ_ARG 2
+#define manipulator_mass_jacobians_dir_SZ_RES 2
+#define manipulator_mass_jacobians_dir_SZ_IW 0
+#define manipulator_mass_jacobians_dir_SZ_W 0
+int manipulator_mass_jacobians_adj(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);
+int manipulator_mass_jacobians_adj_checkout(void);
+void manipulator_mass_jacobians_adj_release(int mem);
+void manipulator_mass_jacobians_adj_incref(void);
+void manipulator_mass_jacobians_adj_decref(void);
+casadi_int manipulator_mass_jacobians_adj_n_in(void);
+casadi_int manipulator_mass_jacobians_adj_n_out(void);
+casadi_real manipulator_mass_jacobians_adj_default_in(casadi_int i);
+const char* manipulator_mass_jacobians_adj_name_in(casadi_int i);
+const char* manipulator_mass_jacobians_adj_name_out(casadi_int i);
+const casadi_int* manipulator_mass_jacobians_adj_sparsity_in(casadi_int i);
+const casadi_int* manipulator_mass_jacobians_adj_sparsity_out(casadi_int i);
+int manipulator_mass_jacobians_adj_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+int manipulator_mass_jacobians_adj_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
+#define manipulator_mass_jacobians_adj_SZ_ARG 3
+#define manipulator_mass_jacobians_adj_SZ_RES 1
+#define manipulator_mass_jacobians_adj_SZ_IW 0
+#define manipulator_mass_jacobians_adj_SZ_W 0
 void manipulator_casadi_version(int* major, int* minor, int* patch);
 int manipulator_casadi_int_size(void);
 int manipulator_casadi_real_size(void);

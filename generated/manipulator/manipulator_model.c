@@ -59,13 +59,15 @@ static const drm_kernel manipulator_kernels[] = {
   {"manipulator_jacobians", DRM_KERNEL_JACOBIANS, -1, 1, 1, manipulator_jacobians, manipulator_jacobians_work},
   {"manipulator_mass_bias_gravity", DRM_KERNEL_MASS_BIAS_GRAVITY, -1, 2, 3, manipulator_mass_bias_gravity, manipulator_mass_bias_gravity_work},
   {"manipulator_mass_jacobians", DRM_KERNEL_MASS_JACOBIANS, -1, 1, 2, manipulator_mass_jacobians, manipulator_mass_jacobians_work},
+  {"manipulator_mass_jacobians_dir", DRM_KERNEL_MASS_JACOBIANS_DIR, -1, 2, 2, manipulator_mass_jacobians_dir, manipulator_mass_jacobians_dir_work},
+  {"manipulator_mass_jacobians_adj", DRM_KERNEL_MASS_JACOBIANS_ADJ, -1, 3, 1, manipulator_mass_jacobians_adj, manipulator_mass_jacobians_adj_work},
 };
 
 const drm_model drm_model_manipulator = {
   "manipulator",
   4,
   4,
-  20,
+  22,
   4.0,
   {0.0, -9.81, 0.0},
   manipulator_joint_names,

@@ -42,6 +42,8 @@ extern "C" {
 #define casadi_f18 CASADI_PREFIX(f18)
 #define casadi_f19 CASADI_PREFIX(f19)
 #define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f20 CASADI_PREFIX(f20)
+#define casadi_f21 CASADI_PREFIX(f21)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
@@ -4456,6 +4458,1139 @@ CASADI_SYMBOL_EXPORT int manipulator_paper_mass_jacobians_work(casadi_int *sz_ar
 CASADI_SYMBOL_EXPORT int manipulator_paper_mass_jacobians_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* manipulator_paper_mass_jacobians_dir:(q[4],v[4])->(dM[4x4],dJ[24x4]) */
+static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  casadi_real a60, a61, a62, a63, a64, a65, a66, a67;
+  a00=5.9999999999999998e-01;
+  a01=arg[0]? arg[0][0] : 0;
+  a02=sin(a01);
+  a03=(a00*a02);
+  a04=2.9999999999999999e-01;
+  a05=cos(a01);
+  a06=arg[1]? arg[1][0] : 0;
+  a05=(a05*a06);
+  a07=(a04*a05);
+  a03=(a03*a07);
+  a07=1.;
+  a08=cos(a01);
+  a08=(a07-a08);
+  a09=(a07-a08);
+  a00=(a00*a09);
+  a10=sin(a01);
+  a10=(a10*a06);
+  a11=(a04*a10);
+  a00=(a00*a11);
+  a03=(a03-a00);
+  a00=(a04*a02);
+  a11=arg[0]? arg[0][1] : 0;
+  a12=cos(a11);
+  a12=(a07-a12);
+  a13=(a07-a12);
+  a14=(a02*a13);
+  a08=(a07-a08);
+  a15=sin(a11);
+  a16=(a08*a15);
+  a14=(a14+a16);
+  a16=(a04*a14);
+  a16=(a00+a16);
+  a17=(2.*a16);
+  a18=(a04*a05);
+  a19=(a13*a05);
+  a20=sin(a11);
+  a21=arg[1]? arg[1][1] : 0;
+  a20=(a20*a21);
+  a22=(a02*a20);
+  a19=(a19-a22);
+  a22=cos(a11);
+  a22=(a22*a21);
+  a23=(a08*a22);
+  a24=(a15*a10);
+  a23=(a23-a24);
+  a19=(a19+a23);
+  a23=(a04*a19);
+  a23=(a18+a23);
+  a17=(a17*a23);
+  a24=(a04*a09);
+  a25=(a09*a13);
+  a26=(a02*a15);
+  a25=(a25-a26);
+  a26=(a04*a25);
+  a26=(a24+a26);
+  a27=(2.*a26);
+  a28=(a04*a10);
+  a29=(a13*a10);
+  a30=(a09*a20);
+  a29=(a29+a30);
+  a30=(a15*a05);
+  a31=(a02*a22);
+  a30=(a30+a31);
+  a29=(a29+a30);
+  a30=(a04*a29);
+  a30=(a28+a30);
+  a27=(a27*a30);
+  a17=(a17-a27);
+  a27=(a04*a14);
+  a27=(a00+a27);
+  a31=arg[0]? arg[0][2] : 0;
+  a32=cos(a31);
+  a32=(a07-a32);
+  a33=(a07-a32);
+  a34=(a14*a33);
+  a12=(a07-a12);
+  a35=(a08*a12);
+  a36=(a02*a15);
+  a35=(a35-a36);
+  a36=sin(a31);
+  a37=(a35*a36);
+  a34=(a34+a37);
+  a37=(a04*a34);
+  a37=(a27+a37);
+  a38=(2.*a37);
+  a39=(a04*a19);
+  a39=(a18+a39);
+  a40=(a33*a19);
+  a41=sin(a31);
+  a42=arg[1]? arg[1][2] : 0;
+  a41=(a41*a42);
+  a43=(a14*a41);
+  a40=(a40-a43);
+  a43=cos(a31);
+  a43=(a43*a42);
+  a44=(a35*a43);
+  a45=(a12*a10);
+  a46=(a08*a20);
+  a45=(a45+a46);
+  a46=(a15*a05);
+  a47=(a02*a22);
+  a46=(a46+a47);
+  a45=(a45+a46);
+  a46=(a36*a45);
+  a44=(a44-a46);
+  a40=(a40+a44);
+  a44=(a04*a40);
+  a44=(a39+a44);
+  a38=(a38*a44);
+  a46=(a04*a25);
+  a46=(a24+a46);
+  a47=(a25*a33);
+  a48=(a09*a15);
+  a49=(a02*a12);
+  a48=(a48+a49);
+  a49=(a48*a36);
+  a47=(a47-a49);
+  a49=(a04*a47);
+  a49=(a46+a49);
+  a50=(2.*a49);
+  a51=(a04*a29);
+  a51=(a28+a51);
+  a52=(a33*a29);
+  a53=(a25*a41);
+  a52=(a52+a53);
+  a22=(a09*a22);
+  a53=(a15*a10);
+  a22=(a22-a53);
+  a53=(a12*a05);
+  a20=(a02*a20);
+  a53=(a53-a20);
+  a22=(a22+a53);
+  a53=(a36*a22);
+  a20=(a48*a43);
+  a53=(a53+a20);
+  a52=(a52+a53);
+  a53=(a04*a52);
+  a53=(a51+a53);
+  a50=(a50*a53);
+  a38=(a38-a50);
+  a50=(a04*a34);
+  a50=(a27+a50);
+  a20=arg[0]? arg[0][3] : 0;
+  a54=cos(a20);
+  a54=(a07-a54);
+  a54=(a07-a54);
+  a55=(a34*a54);
+  a07=(a07-a32);
+  a32=(a35*a07);
+  a56=(a14*a36);
+  a32=(a32-a56);
+  a56=sin(a20);
+  a57=(a32*a56);
+  a55=(a55+a57);
+  a55=(a04*a55);
+  a57=(a50+a55);
+  a58=(2.*a57);
+  a59=(a04*a40);
+  a59=(a39+a59);
+  a40=(a54*a40);
+  a60=sin(a20);
+  a61=arg[1]? arg[1][3] : 0;
+  a60=(a60*a61);
+  a62=(a34*a60);
+  a40=(a40-a62);
+  a62=cos(a20);
+  a62=(a62*a61);
+  a63=(a32*a62);
+  a45=(a07*a45);
+  a64=(a35*a41);
+  a45=(a45+a64);
+  a19=(a36*a19);
+  a64=(a14*a43);
+  a19=(a19+a64);
+  a45=(a45+a19);
+  a45=(a56*a45);
+  a63=(a63-a45);
+  a40=(a40+a63);
+  a40=(a04*a40);
+  a63=(a59+a40);
+  a58=(a58*a63);
+  a45=(a04*a47);
+  a45=(a46+a45);
+  a19=(a47*a54);
+  a64=(a25*a36);
+  a65=(a48*a07);
+  a64=(a64+a65);
+  a65=(a64*a56);
+  a19=(a19-a65);
+  a19=(a04*a19);
+  a65=(a45+a19);
+  a66=(2.*a65);
+  a67=(a04*a52);
+  a67=(a51+a67);
+  a52=(a54*a52);
+  a60=(a47*a60);
+  a52=(a52+a60);
+  a43=(a25*a43);
+  a29=(a36*a29);
+  a43=(a43-a29);
+  a22=(a07*a22);
+  a41=(a48*a41);
+  a22=(a22-a41);
+  a43=(a43+a22);
+  a43=(a56*a43);
+  a62=(a64*a62);
+  a43=(a43+a62);
+  a52=(a52+a43);
+  a52=(a04*a52);
+  a43=(a67+a52);
+  a66=(a66*a43);
+  a58=(a58-a66);
+  a38=(a38+a58);
+  a17=(a17+a38);
+  a03=(a03+a17);
+  if (res[0]!=0) res[0][0]=a03;
+  a44=(a44+a63);
+  a23=(a23+a44);
+  a03=(a00*a23);
+  a37=(a37+a57);
+  a16=(a16+a37);
+  a66=(a16*a18);
+  a03=(a03+a66);
+  a53=(a53+a43);
+  a30=(a30+a53);
+  a66=(a24*a30);
+  a49=(a49+a65);
+  a26=(a26+a49);
+  a62=(a26*a28);
+  a66=(a66+a62);
+  a03=(a03-a66);
+  a17=(a17-a03);
+  if (res[0]!=0) res[0][1]=a17;
+  a03=(a27*a44);
+  a66=(a37*a39);
+  a03=(a03+a66);
+  a66=(a46*a53);
+  a62=(a49*a51);
+  a66=(a66+a62);
+  a03=(a03-a66);
+  a38=(a38-a03);
+  if (res[0]!=0) res[0][2]=a38;
+  a63=(a50*a63);
+  a57=(a57*a59);
+  a63=(a63+a57);
+  a43=(a45*a43);
+  a65=(a65*a67);
+  a43=(a43+a65);
+  a63=(a63-a43);
+  a58=(a58-a63);
+  if (res[0]!=0) res[0][3]=a58;
+  if (res[0]!=0) res[0][4]=a17;
+  a63=8.9999999999999991e-01;
+  a43=(a63*a02);
+  a43=(a43-a16);
+  a43=(a43*a18);
+  a05=(a63*a05);
+  a05=(a05-a23);
+  a05=(a00*a05);
+  a43=(a43+a05);
+  a10=(a63*a10);
+  a10=(a10-a30);
+  a10=(a24*a10);
+  a63=(a63*a09);
+  a26=(a26-a63);
+  a26=(a26*a28);
+  a10=(a10-a26);
+  a43=(a43-a10);
+  a17=(a17+a43);
+  if (res[0]!=0) res[0][5]=a17;
+  a17=(2.*a27);
+  a17=(a17-a37);
+  a37=(a17*a18);
+  a43=(2.*a39);
+  a43=(a43-a44);
+  a44=(a00*a43);
+  a37=(a37+a44);
+  a44=(2.*a51);
+  a44=(a44-a53);
+  a53=(a24*a44);
+  a10=(-a46);
+  a10=(2.*a10);
+  a10=(a10+a49);
+  a49=(a10*a28);
+  a53=(a53-a49);
+  a37=(a37-a53);
+  a37=(a38+a37);
+  if (res[0]!=0) res[0][6]=a37;
+  a18=(a55*a18);
+  a00=(a00*a40);
+  a18=(a18+a00);
+  a28=(a19*a28);
+  a24=(a24*a52);
+  a28=(a28+a24);
+  a18=(a18-a28);
+  a18=(a58-a18);
+  if (res[0]!=0) res[0][7]=a18;
+  if (res[0]!=0) res[0][8]=a38;
+  if (res[0]!=0) res[0][9]=a37;
+  a17=(a17*a39);
+  a43=(a27*a43);
+  a17=(a17+a43);
+  a44=(a46*a44);
+  a10=(a10*a51);
+  a44=(a44-a10);
+  a17=(a17-a44);
+  a38=(a38+a17);
+  if (res[0]!=0) res[0][10]=a38;
+  a39=(a55*a39);
+  a27=(a27*a40);
+  a39=(a39+a27);
+  a51=(a19*a51);
+  a46=(a46*a52);
+  a51=(a51+a46);
+  a39=(a39-a51);
+  a39=(a58-a39);
+  if (res[0]!=0) res[0][11]=a39;
+  if (res[0]!=0) res[0][12]=a58;
+  if (res[0]!=0) res[0][13]=a18;
+  if (res[0]!=0) res[0][14]=a39;
+  a55=(a55*a59);
+  a50=(a50*a40);
+  a55=(a55+a50);
+  a19=(a19*a67);
+  a45=(a45*a52);
+  a19=(a19+a45);
+  a55=(a55-a19);
+  a58=(a58-a55);
+  if (res[0]!=0) res[0][15]=a58;
+  a58=cos(a01);
+  a58=(a58*a06);
+  a55=(a04*a58);
+  a55=(-a55);
+  if (res[1]!=0) res[1][0]=a55;
+  a01=sin(a01);
+  a01=(a01*a06);
+  a06=(a04*a01);
+  a06=(-a06);
+  if (res[1]!=0) res[1][1]=a06;
+  a06=0.;
+  if (res[1]!=0) res[1][2]=a06;
+  if (res[1]!=0) res[1][3]=a06;
+  if (res[1]!=0) res[1][4]=a06;
+  if (res[1]!=0) res[1][5]=a06;
+  a55=(a04*a58);
+  a19=(a13*a58);
+  a45=sin(a11);
+  a45=(a45*a21);
+  a52=(a02*a45);
+  a19=(a19-a52);
+  a11=cos(a11);
+  a11=(a11*a21);
+  a21=(a08*a11);
+  a52=(a15*a01);
+  a21=(a21-a52);
+  a19=(a19+a21);
+  a21=(a04*a19);
+  a52=(a55+a21);
+  a52=(-a52);
+  if (res[1]!=0) res[1][6]=a52;
+  a52=(a04*a01);
+  a13=(a13*a01);
+  a67=(a09*a45);
+  a13=(a13+a67);
+  a67=(a15*a58);
+  a50=(a02*a11);
+  a67=(a67+a50);
+  a13=(a13+a67);
+  a67=(a04*a13);
+  a50=(a52+a67);
+  a50=(-a50);
+  if (res[1]!=0) res[1][7]=a50;
+  if (res[1]!=0) res[1][8]=a06;
+  if (res[1]!=0) res[1][9]=a06;
+  if (res[1]!=0) res[1][10]=a06;
+  if (res[1]!=0) res[1][11]=a06;
+  a50=(a04*a19);
+  a50=(a55+a50);
+  a40=(a33*a19);
+  a59=sin(a31);
+  a59=(a59*a42);
+  a39=(a14*a59);
+  a40=(a40-a39);
+  a31=cos(a31);
+  a31=(a31*a42);
+  a42=(a35*a31);
+  a39=(a12*a01);
+  a08=(a08*a45);
+  a39=(a39+a08);
+  a08=(a15*a58);
+  a18=(a02*a11);
+  a08=(a08+a18);
+  a39=(a39+a08);
+  a08=(a36*a39);
+  a42=(a42-a08);
+  a40=(a40+a42);
+  a42=(a04*a40);
+  a08=(a50+a42);
+  a18=(-a08);
+  if (res[1]!=0) res[1][12]=a18;
+  a18=(a04*a13);
+  a18=(a52+a18);
+  a33=(a33*a13);
+  a51=(a25*a59);
+  a33=(a33+a51);
+  a09=(a09*a11);
+  a15=(a15*a01);
+  a09=(a09-a15);
+  a12=(a12*a58);
+  a02=(a02*a45);
+  a12=(a12-a02);
+  a09=(a09+a12);
+  a12=(a36*a09);
+  a02=(a48*a31);
+  a12=(a12+a02);
+  a33=(a33+a12);
+  a12=(a04*a33);
+  a02=(a18+a12);
+  a45=(-a02);
+  if (res[1]!=0) res[1][13]=a45;
+  if (res[1]!=0) res[1][14]=a06;
+  if (res[1]!=0) res[1][15]=a06;
+  if (res[1]!=0) res[1][16]=a06;
+  if (res[1]!=0) res[1][17]=a06;
+  a45=(a04*a40);
+  a45=(a50+a45);
+  a40=(a54*a40);
+  a58=sin(a20);
+  a58=(a58*a61);
+  a34=(a34*a58);
+  a40=(a40-a34);
+  a20=cos(a20);
+  a20=(a20*a61);
+  a32=(a32*a20);
+  a39=(a07*a39);
+  a35=(a35*a59);
+  a39=(a39+a35);
+  a19=(a36*a19);
+  a14=(a14*a31);
+  a19=(a19+a14);
+  a39=(a39+a19);
+  a39=(a56*a39);
+  a32=(a32-a39);
+  a40=(a40+a32);
+  a40=(a04*a40);
+  a45=(a45+a40);
+  a32=(-a45);
+  if (res[1]!=0) res[1][18]=a32;
+  a32=(a04*a33);
+  a32=(a18+a32);
+  a54=(a54*a33);
+  a47=(a47*a58);
+  a54=(a54+a47);
+  a25=(a25*a31);
+  a36=(a36*a13);
+  a25=(a25-a36);
+  a07=(a07*a09);
+  a48=(a48*a59);
+  a07=(a07-a48);
+  a25=(a25+a07);
+  a56=(a56*a25);
+  a64=(a64*a20);
+  a56=(a56+a64);
+  a54=(a54+a56);
+  a04=(a04*a54);
+  a32=(a32+a04);
+  a54=(-a32);
+  if (res[1]!=0) res[1][19]=a54;
+  if (res[1]!=0) res[1][20]=a06;
+  if (res[1]!=0) res[1][21]=a06;
+  if (res[1]!=0) res[1][22]=a06;
+  if (res[1]!=0) res[1][23]=a06;
+  if (res[1]!=0) res[1][24]=a06;
+  if (res[1]!=0) res[1][25]=a06;
+  if (res[1]!=0) res[1][26]=a06;
+  if (res[1]!=0) res[1][27]=a06;
+  if (res[1]!=0) res[1][28]=a06;
+  if (res[1]!=0) res[1][29]=a06;
+  a21=(-a21);
+  if (res[1]!=0) res[1][30]=a21;
+  a67=(-a67);
+  if (res[1]!=0) res[1][31]=a67;
+  if (res[1]!=0) res[1][32]=a06;
+  if (res[1]!=0) res[1][33]=a06;
+  if (res[1]!=0) res[1][34]=a06;
+  if (res[1]!=0) res[1][35]=a06;
+  a08=(a08-a55);
+  a08=(-a08);
+  if (res[1]!=0) res[1][36]=a08;
+  a02=(a52-a02);
+  if (res[1]!=0) res[1][37]=a02;
+  if (res[1]!=0) res[1][38]=a06;
+  if (res[1]!=0) res[1][39]=a06;
+  if (res[1]!=0) res[1][40]=a06;
+  if (res[1]!=0) res[1][41]=a06;
+  a55=(a45-a55);
+  a55=(-a55);
+  if (res[1]!=0) res[1][42]=a55;
+  a52=(a52-a32);
+  if (res[1]!=0) res[1][43]=a52;
+  if (res[1]!=0) res[1][44]=a06;
+  if (res[1]!=0) res[1][45]=a06;
+  if (res[1]!=0) res[1][46]=a06;
+  if (res[1]!=0) res[1][47]=a06;
+  if (res[1]!=0) res[1][48]=a06;
+  if (res[1]!=0) res[1][49]=a06;
+  if (res[1]!=0) res[1][50]=a06;
+  if (res[1]!=0) res[1][51]=a06;
+  if (res[1]!=0) res[1][52]=a06;
+  if (res[1]!=0) res[1][53]=a06;
+  if (res[1]!=0) res[1][54]=a06;
+  if (res[1]!=0) res[1][55]=a06;
+  if (res[1]!=0) res[1][56]=a06;
+  if (res[1]!=0) res[1][57]=a06;
+  if (res[1]!=0) res[1][58]=a06;
+  if (res[1]!=0) res[1][59]=a06;
+  a42=(-a42);
+  if (res[1]!=0) res[1][60]=a42;
+  a12=(-a12);
+  if (res[1]!=0) res[1][61]=a12;
+  if (res[1]!=0) res[1][62]=a06;
+  if (res[1]!=0) res[1][63]=a06;
+  if (res[1]!=0) res[1][64]=a06;
+  if (res[1]!=0) res[1][65]=a06;
+  a45=(a45-a50);
+  a45=(-a45);
+  if (res[1]!=0) res[1][66]=a45;
+  a18=(a18-a32);
+  if (res[1]!=0) res[1][67]=a18;
+  if (res[1]!=0) res[1][68]=a06;
+  if (res[1]!=0) res[1][69]=a06;
+  if (res[1]!=0) res[1][70]=a06;
+  if (res[1]!=0) res[1][71]=a06;
+  if (res[1]!=0) res[1][72]=a06;
+  if (res[1]!=0) res[1][73]=a06;
+  if (res[1]!=0) res[1][74]=a06;
+  if (res[1]!=0) res[1][75]=a06;
+  if (res[1]!=0) res[1][76]=a06;
+  if (res[1]!=0) res[1][77]=a06;
+  if (res[1]!=0) res[1][78]=a06;
+  if (res[1]!=0) res[1][79]=a06;
+  if (res[1]!=0) res[1][80]=a06;
+  if (res[1]!=0) res[1][81]=a06;
+  if (res[1]!=0) res[1][82]=a06;
+  if (res[1]!=0) res[1][83]=a06;
+  if (res[1]!=0) res[1][84]=a06;
+  if (res[1]!=0) res[1][85]=a06;
+  if (res[1]!=0) res[1][86]=a06;
+  if (res[1]!=0) res[1][87]=a06;
+  if (res[1]!=0) res[1][88]=a06;
+  if (res[1]!=0) res[1][89]=a06;
+  a40=(-a40);
+  if (res[1]!=0) res[1][90]=a40;
+  a04=(-a04);
+  if (res[1]!=0) res[1][91]=a04;
+  if (res[1]!=0) res[1][92]=a06;
+  if (res[1]!=0) res[1][93]=a06;
+  if (res[1]!=0) res[1][94]=a06;
+  if (res[1]!=0) res[1][95]=a06;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_paper_mass_jacobians_dir(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f20(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_paper_mass_jacobians_dir_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void manipulator_paper_mass_jacobians_dir_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void manipulator_paper_mass_jacobians_dir_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void manipulator_paper_mass_jacobians_dir_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int manipulator_paper_mass_jacobians_dir_n_in(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_int manipulator_paper_mass_jacobians_dir_n_out(void) { return 2;}
+
+CASADI_SYMBOL_EXPORT casadi_real manipulator_paper_mass_jacobians_dir_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* manipulator_paper_mass_jacobians_dir_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "v";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* manipulator_paper_mass_jacobians_dir_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "dM";
+    case 1: return "dJ";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* manipulator_paper_mass_jacobians_dir_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* manipulator_paper_mass_jacobians_dir_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s1;
+    case 1: return casadi_s7;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_paper_mass_jacobians_dir_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2;
+  if (sz_res) *sz_res = 2;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_paper_mass_jacobians_dir_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 2*sizeof(casadi_real*);
+  if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
+  if (sz_w) *sz_w = 0*sizeof(casadi_real);
+  return 0;
+}
+
+/* manipulator_paper_mass_jacobians_adj:(q[4],Mbar[4x4],Jbar[24x4])->(g[4]) */
+static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real a12, a13, a14, a15, a16, a17, a18, a19, a20, a21, a22, a23;
+  casadi_real a24, a25, a26, a27, a28, a29, a30, a31, a32, a33, a34, a35;
+  casadi_real a36, a37, a38, a39, a40, a41, a42, a43, a44, a45, a46, a47;
+  casadi_real a48, a49, a50, a51, a52, a53, a54, a55, a56, a57, a58, a59;
+  casadi_real a60, a61, a62, a63, a64, a65, a66, a67, a68, a69, a70, a71;
+  a00=arg[0]? arg[0][0] : 0;
+  a01=cos(a00);
+  a02=8.9999999999999991e-01;
+  a03=2.9999999999999999e-01;
+  a04=sin(a00);
+  a05=(a03*a04);
+  a06=arg[1]? arg[1][5] : 0;
+  a07=(a05*a06);
+  a08=(a02*a07);
+  a09=arg[2]? arg[2][0] : 0;
+  a09=(a03*a09);
+  a08=(a08-a09);
+  a09=arg[0]? arg[0][1] : 0;
+  a10=sin(a09);
+  a11=1.;
+  a12=arg[0]? arg[0][2] : 0;
+  a13=cos(a12);
+  a13=(a11-a13);
+  a14=(a11-a13);
+  a15=arg[0]? arg[0][3] : 0;
+  a16=sin(a15);
+  a17=cos(a09);
+  a17=(a11-a17);
+  a18=(a11-a17);
+  a19=(a04*a18);
+  a20=cos(a00);
+  a20=(a11-a20);
+  a21=(a11-a20);
+  a22=(a21*a10);
+  a19=(a19+a22);
+  a22=(a03*a19);
+  a22=(a05+a22);
+  a13=(a11-a13);
+  a23=(a19*a13);
+  a17=(a11-a17);
+  a24=(a21*a17);
+  a25=(a04*a10);
+  a24=(a24-a25);
+  a25=sin(a12);
+  a26=(a24*a25);
+  a23=(a23+a26);
+  a26=(a03*a23);
+  a26=(a22+a26);
+  a27=cos(a15);
+  a27=(a11-a27);
+  a27=(a11-a27);
+  a28=(a23*a27);
+  a29=(a24*a14);
+  a30=(a19*a25);
+  a29=(a29-a30);
+  a30=(a29*a16);
+  a28=(a28+a30);
+  a28=(a03*a28);
+  a30=(a26+a28);
+  a31=(2.*a30);
+  a32=arg[1]? arg[1][15] : 0;
+  a33=arg[1]? arg[1][12] : 0;
+  a33=(a32+a33);
+  a34=arg[1]? arg[1][14] : 0;
+  a35=arg[1]? arg[1][11] : 0;
+  a34=(a34+a35);
+  a33=(a33+a34);
+  a35=arg[1]? arg[1][13] : 0;
+  a36=arg[1]? arg[1][7] : 0;
+  a35=(a35+a36);
+  a33=(a33+a35);
+  a36=arg[1]? arg[1][3] : 0;
+  a33=(a33+a36);
+  a36=arg[1]? arg[1][10] : 0;
+  a37=arg[1]? arg[1][8] : 0;
+  a37=(a36+a37);
+  a38=arg[1]? arg[1][9] : 0;
+  a39=arg[1]? arg[1][6] : 0;
+  a38=(a38+a39);
+  a37=(a37+a38);
+  a39=arg[1]? arg[1][2] : 0;
+  a37=(a37+a39);
+  a39=arg[1]? arg[1][4] : 0;
+  a39=(a06+a39);
+  a40=arg[1]? arg[1][1] : 0;
+  a39=(a39+a40);
+  a40=arg[1]? arg[1][0] : 0;
+  a41=(a39+a40);
+  a42=(a37+a41);
+  a43=(a33+a42);
+  a31=(a31*a43);
+  a44=(a26*a33);
+  a45=(a22*a36);
+  a46=(a05*a38);
+  a45=(a45+a46);
+  a46=(a22*a37);
+  a46=(a45+a46);
+  a47=(a05*a39);
+  a07=(a07+a47);
+  a46=(a46+a07);
+  a44=(a44+a46);
+  a31=(a31-a44);
+  a26=(a26*a32);
+  a44=(a22*a34);
+  a26=(a26+a44);
+  a44=(a05*a35);
+  a26=(a26+a44);
+  a26=(a31-a26);
+  a26=(a03*a26);
+  a44=arg[2]? arg[2][90] : 0;
+  a47=arg[2]? arg[2][66] : 0;
+  a48=arg[2]? arg[2][42] : 0;
+  a49=(a47+a48);
+  a50=arg[2]? arg[2][18] : 0;
+  a49=(a49+a50);
+  a44=(a44+a49);
+  a44=(a03*a44);
+  a26=(a26-a44);
+  a44=(a16*a26);
+  a50=(a14*a44);
+  a51=(a27*a26);
+  a52=arg[2]? arg[2][60] : 0;
+  a53=arg[2]? arg[2][36] : 0;
+  a54=arg[2]? arg[2][12] : 0;
+  a54=(a53+a54);
+  a52=(a52+a54);
+  a52=(a03*a52);
+  a51=(a51-a52);
+  a52=(a28*a32);
+  a49=(a49+a52);
+  a52=(a30*a33);
+  a49=(a49+a52);
+  a31=(a31-a49);
+  a49=(a03*a31);
+  a51=(a51+a49);
+  a49=(a03*a23);
+  a49=(a22+a49);
+  a52=(2.*a49);
+  a52=(a52*a42);
+  a52=(a52-a46);
+  a46=(a03*a52);
+  a51=(a51+a46);
+  a46=(a25*a51);
+  a50=(a50+a46);
+  a46=(a10*a50);
+  a08=(a08-a46);
+  a46=arg[2]? arg[2][91] : 0;
+  a55=arg[2]? arg[2][67] : 0;
+  a56=arg[2]? arg[2][43] : 0;
+  a57=(a55+a56);
+  a58=arg[2]? arg[2][19] : 0;
+  a57=(a57+a58);
+  a46=(a46+a57);
+  a46=(a03*a46);
+  a11=(a11-a20);
+  a20=(a03*a11);
+  a58=(a11*a18);
+  a59=(a04*a10);
+  a58=(a58-a59);
+  a59=(a03*a58);
+  a59=(a20+a59);
+  a60=(a58*a13);
+  a61=(a11*a10);
+  a62=(a04*a17);
+  a61=(a61+a62);
+  a62=(a61*a25);
+  a60=(a60-a62);
+  a62=(a03*a60);
+  a62=(a59+a62);
+  a63=(a60*a27);
+  a64=(a58*a25);
+  a65=(a61*a14);
+  a64=(a64+a65);
+  a65=(a64*a16);
+  a63=(a63-a65);
+  a63=(a03*a63);
+  a65=(a62+a63);
+  a66=(2.*a65);
+  a66=(a66*a43);
+  a43=(a62*a33);
+  a67=(a59*a36);
+  a68=(a20*a38);
+  a67=(a67+a68);
+  a68=(a59*a37);
+  a68=(a67+a68);
+  a69=(a20*a06);
+  a70=(a20*a39);
+  a70=(a69+a70);
+  a68=(a68+a70);
+  a43=(a43+a68);
+  a66=(a66-a43);
+  a62=(a62*a32);
+  a43=(a59*a34);
+  a62=(a62+a43);
+  a43=(a20*a35);
+  a62=(a62+a43);
+  a62=(a66-a62);
+  a62=(a03*a62);
+  a46=(a46+a62);
+  a16=(a16*a46);
+  a14=(a14*a16);
+  a62=arg[2]? arg[2][61] : 0;
+  a43=arg[2]? arg[2][37] : 0;
+  a71=arg[2]? arg[2][13] : 0;
+  a71=(a43+a71);
+  a62=(a62+a71);
+  a62=(a03*a62);
+  a27=(a27*a46);
+  a62=(a62+a27);
+  a32=(a63*a32);
+  a57=(a57-a32);
+  a33=(a65*a33);
+  a57=(a57-a33);
+  a57=(a57+a66);
+  a66=(a03*a57);
+  a62=(a62+a66);
+  a66=(a03*a60);
+  a66=(a59+a66);
+  a33=(2.*a66);
+  a33=(a33*a42);
+  a33=(a33-a68);
+  a68=(a03*a33);
+  a62=(a62+a68);
+  a68=(a25*a62);
+  a14=(a14+a68);
+  a68=(a17*a14);
+  a08=(a08-a68);
+  a68=(a13*a51);
+  a42=arg[2]? arg[2][30] : 0;
+  a32=arg[2]? arg[2][6] : 0;
+  a42=(a42+a32);
+  a42=(a03*a42);
+  a27=(a25*a44);
+  a42=(a42+a27);
+  a68=(a68-a42);
+  a47=(a47-a54);
+  a54=(a28*a34);
+  a47=(a47-a54);
+  a22=(2.*a22);
+  a49=(a49+a30);
+  a22=(a22-a49);
+  a30=(a22*a36);
+  a47=(a47+a30);
+  a45=(2.*a45);
+  a47=(a47+a45);
+  a45=(a49*a37);
+  a47=(a47-a45);
+  a47=(a47+a31);
+  a47=(a47+a52);
+  a52=(a03*a47);
+  a68=(a68+a52);
+  a52=(a03*a19);
+  a05=(a05+a52);
+  a52=(2.*a05);
+  a52=(a52*a41);
+  a52=(a52-a07);
+  a07=(a03*a52);
+  a68=(a68+a07);
+  a07=(a18*a68);
+  a08=(a08+a07);
+  a48=(a48+a53);
+  a48=(a48-a32);
+  a28=(a28*a35);
+  a48=(a48-a28);
+  a22=(a22*a38);
+  a48=(a48+a22);
+  a22=(a02*a04);
+  a05=(a05+a49);
+  a22=(a22-a05);
+  a22=(a22*a06);
+  a48=(a48+a22);
+  a05=(a05*a39);
+  a48=(a48-a05);
+  a48=(a48+a47);
+  a48=(a48+a52);
+  a48=(a03*a48);
+  a08=(a08+a48);
+  a48=arg[2]? arg[2][31] : 0;
+  a52=arg[2]? arg[2][7] : 0;
+  a48=(a48+a52);
+  a48=(a03*a48);
+  a25=(a25*a16);
+  a48=(a48-a25);
+  a13=(a13*a62);
+  a48=(a48+a13);
+  a71=(a71-a55);
+  a34=(a63*a34);
+  a71=(a71-a34);
+  a59=(-a59);
+  a59=(2.*a59);
+  a66=(a66+a65);
+  a59=(a59+a66);
+  a36=(a59*a36);
+  a71=(a71-a36);
+  a67=(-a67);
+  a67=(2.*a67);
+  a71=(a71-a67);
+  a37=(a66*a37);
+  a71=(a71-a37);
+  a71=(a71+a57);
+  a71=(a71+a33);
+  a33=(a03*a71);
+  a48=(a48+a33);
+  a33=(a03*a58);
+  a20=(a20+a33);
+  a33=(2.*a20);
+  a33=(a33*a41);
+  a33=(a33-a70);
+  a70=(a03*a33);
+  a48=(a48+a70);
+  a70=(a10*a48);
+  a08=(a08-a70);
+  a70=5.9999999999999998e-01;
+  a41=(a70*a04);
+  a41=(a41*a40);
+  a41=(a03*a41);
+  a08=(a08+a41);
+  a01=(a01*a08);
+  a00=sin(a00);
+  a17=(a17*a50);
+  a08=(a10*a68);
+  a17=(a17+a08);
+  a08=arg[2]? arg[2][1] : 0;
+  a08=(a03*a08);
+  a69=(a02*a69);
+  a08=(a08+a69);
+  a10=(a10*a14);
+  a08=(a08-a10);
+  a18=(a18*a48);
+  a08=(a08+a18);
+  a56=(a56+a43);
+  a52=(a52-a56);
+  a63=(a63*a35);
+  a52=(a52-a63);
+  a59=(a59*a38);
+  a52=(a52-a59);
+  a20=(a20+a66);
+  a02=(a02*a11);
+  a02=(a20-a02);
+  a02=(a02*a06);
+  a52=(a52-a02);
+  a20=(a20*a39);
+  a52=(a52-a20);
+  a52=(a52+a71);
+  a52=(a52+a33);
+  a52=(a03*a52);
+  a08=(a08+a52);
+  a70=(a70*a11);
+  a70=(a70*a40);
+  a03=(a03*a70);
+  a08=(a08+a03);
+  a17=(a17+a08);
+  a00=(a00*a17);
+  a01=(a01-a00);
+  if (res[0]!=0) res[0][0]=a01;
+  a01=cos(a09);
+  a00=(a21*a68);
+  a17=(a04*a50);
+  a08=(a11*a14);
+  a17=(a17+a08);
+  a00=(a00-a17);
+  a17=(a04*a48);
+  a00=(a00-a17);
+  a01=(a01*a00);
+  a09=sin(a09);
+  a21=(a21*a50);
+  a14=(a04*a14);
+  a21=(a21-a14);
+  a04=(a04*a68);
+  a11=(a11*a48);
+  a04=(a04+a11);
+  a21=(a21+a04);
+  a09=(a09*a21);
+  a01=(a01-a09);
+  if (res[0]!=0) res[0][1]=a01;
+  a01=cos(a12);
+  a09=(a24*a51);
+  a21=(a19*a44);
+  a04=(a58*a16);
+  a21=(a21+a04);
+  a09=(a09-a21);
+  a21=(a61*a62);
+  a09=(a09-a21);
+  a01=(a01*a09);
+  a12=sin(a12);
+  a24=(a24*a44);
+  a61=(a61*a16);
+  a24=(a24-a61);
+  a19=(a19*a51);
+  a58=(a58*a62);
+  a19=(a19+a58);
+  a24=(a24+a19);
+  a12=(a12*a24);
+  a01=(a01-a12);
+  if (res[0]!=0) res[0][2]=a01;
+  a01=cos(a15);
+  a29=(a29*a26);
+  a64=(a64*a46);
+  a29=(a29-a64);
+  a01=(a01*a29);
+  a15=sin(a15);
+  a23=(a23*a26);
+  a60=(a60*a46);
+  a23=(a23+a60);
+  a15=(a15*a23);
+  a01=(a01-a15);
+  if (res[0]!=0) res[0][3]=a01;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_paper_mass_jacobians_adj(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+  return casadi_f21(arg, res, iw, w, mem);
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_paper_mass_jacobians_adj_checkout(void) {
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT void manipulator_paper_mass_jacobians_adj_release(int mem) {
+}
+
+CASADI_SYMBOL_EXPORT void manipulator_paper_mass_jacobians_adj_incref(void) {
+}
+
+CASADI_SYMBOL_EXPORT void manipulator_paper_mass_jacobians_adj_decref(void) {
+}
+
+CASADI_SYMBOL_EXPORT casadi_int manipulator_paper_mass_jacobians_adj_n_in(void) { return 3;}
+
+CASADI_SYMBOL_EXPORT casadi_int manipulator_paper_mass_jacobians_adj_n_out(void) { return 1;}
+
+CASADI_SYMBOL_EXPORT casadi_real manipulator_paper_mass_jacobians_adj_default_in(casadi_int i) {
+  switch (i) {
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* manipulator_paper_mass_jacobians_adj_name_in(casadi_int i) {
+  switch (i) {
+    case 0: return "q";
+    case 1: return "Mbar";
+    case 2: return "Jbar";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const char* manipulator_paper_mass_jacobians_adj_name_out(casadi_int i) {
+  switch (i) {
+    case 0: return "g";
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* manipulator_paper_mass_jacobians_adj_sparsity_in(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    case 1: return casadi_s1;
+    case 2: return casadi_s7;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT const casadi_int* manipulator_paper_mass_jacobians_adj_sparsity_out(casadi_int i) {
+  switch (i) {
+    case 0: return casadi_s0;
+    default: return 0;
+  }
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_paper_mass_jacobians_adj_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3;
+  if (sz_res) *sz_res = 1;
+  if (sz_iw) *sz_iw = 0;
+  if (sz_w) *sz_w = 0;
+  return 0;
+}
+
+CASADI_SYMBOL_EXPORT int manipulator_paper_mass_jacobians_adj_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+  if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
+  if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
   if (sz_w) *sz_w = 0*sizeof(casadi_real);
   return 0;
