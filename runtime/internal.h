@@ -22,4 +22,9 @@ int drm__jacobi(int r, int c, double *G, double *V);
 /* number of s[i] > rtol * s[0] in a descending spectrum s (p) */
 int drm__rank(int p, const double *s, double rtol);
 
+/* a map spec's points, row counts and rows in range for the model (measures.c) */
+struct drm_model;
+struct drm_map_spec;
+int drm__spec_ok(const struct drm_model *model, const struct drm_map_spec *s);
+
 #endif

@@ -22,6 +22,7 @@ const char *drm_status_message(int status) {
       "no such kernel or point in the model",
       "a result overflows the range of double",
       "a matrix that must be invertible is singular",
+      "a rank changes within rounding here: no gradient",
   };
   const int count = (int)(sizeof msg / sizeof msg[0]);
   /* compare before negating: -INT_MIN overflows */

@@ -361,7 +361,7 @@ int drm_drmsi(int count, const double *weights, const double *volumes, double *o
 
 /* ---- maps ---------------------------------------------------------------------------------- */
 
-static int spec_ok(const drm_model *model, const drm_map_spec *s) {
+int drm__spec_ok(const drm_model *model, const drm_map_spec *s) {
   int i;
   if (s->point_j < 0 || s->point_j >= model->npoints || s->point_n < 0 || s->point_n >= model->npoints) return 0;
   if (s->m < 1 || s->m > 6 || s->k < 1 || s->k > 6) return 0;
@@ -374,7 +374,7 @@ static int spec_ok(const drm_model *model, const drm_map_spec *s) {
 
 size_t drm_map_work(const drm_model *model, const drm_map_spec *spec) {
   int n, m, k;
-  if (model == NULL || spec == NULL || !drm__dim_ok(model->nv) || !spec_ok(model, spec)) return 0;
+  if (model == NULL || spec == NULL || !drm__dim_ok(model->nv) || !drm__spec_ok(model, spec)) return 0;
   n = model->nv;
   m = spec->m;
   k = spec->k;
@@ -408,7 +408,7 @@ int drm_reconfiguration_map(const drm_model *model, drm_work *wk, const drm_map_
   if (failed_at != NULL) *failed_at = -1;
   if (model == NULL || wk == NULL || spec == NULL || Q == NULL || drmm == NULL || rmm == NULL || work == NULL)
     return DRM_ERR_NULL;
-  if (!drm__dim_ok(model->nv) || !spec_ok(model, spec) || count < 0) return DRM_ERR_DIM;
+  if (!drm__dim_ok(model->nv) || !drm__spec_ok(model, spec) || count < 0) return DRM_ERR_DIM;
   if (!drm__rtol_ok(spec->rtol)) return DRM_ERR_DOMAIN;
   if (nwork < drm_map_work(model, spec)) return DRM_ERR_WORKSPACE;
   n = model->nv;
