@@ -522,3 +522,171 @@ def drmsi(weights, volumes) -> float:
     out = ffi.new("double *")
     _check(lib.drm_drmsi(len(va), _ptr(wa), _ptr(va), out), "drm_drmsi")
     return float(out[0])
+
+
+# == gradients of the measures and the null-space climb (issue 15) ===================================
+# Kept in one section at the end of the module: runtime/gradient.c and runtime/climb.c underneath.
+MEASURE_KINDS = {"dmm": 0, "rmm": 1, "drmm": 2}
+GRADIENT_METHODS = {"auto": 0, "reverse": 1, "forward": 2, "central": 3}
+
+
+def _choice(value, table: dict, name: str) -> int:
+    if not isinstance(value, str) or value not in table:
+        raise ValueError(f"{name}: expected one of {sorted(table)}, got {value!r}")
+    return table[value]
+
+
+def _map_spec(model: Model, point_j, point_n, rows_j, rows_n, rtol):
+    rj, rn = model._rows(rows_j), model._rows(rows_n)
+    for name, rows in (("rows_j", rj), ("rows_n", rn)):
+        if len(rows) > 6:
+            raise ValueError(f"{name}: at most 6 rows of a point's 6-row Jacobian, got {len(rows)}")
+    spec = ffi.new("drm_map_spec *")
+    spec.point_j, spec.point_n = model.point_index(point_j), model.point_index(point_n)
+    spec.m, spec.k = len(rj), len(rn)
+    for i, r in enumerate(rj):
+        spec.rows_j[i] = r
+    for i, r in enumerate(rn):
+        spec.rows_n[i] = r
+    spec.rtol = _rtol(rtol)
+    return spec
+
+
+@dataclass
+class Gradient:
+    """A measure and its gradient at one posture: ``grad`` (nv,) = d(measure)/dq [measure's units
+    per rad], ``grad_volume`` (nv,) the ellipsoid volume's, ``rank``, ``measure``, ``volume``."""
+
+    grad: np.ndarray
+    grad_volume: np.ndarray
+    rank: int
+    measure: float
+    volume: float
+
+
+def measure_gradient(model: Model, q, point_j, point_n, rows_j="xyz", rows_n="xyz", kind="drmm", method="auto",
+                     rtol=DEFAULT_RTOL) -> Gradient:
+    """The exact gradient along q (nv,) [rad] of ``point_j``'s DMM, RMM or DRMM (``kind``) under
+    the hand task on ``point_n`` (rows as ``Model.jacobian``; the DMM ignores the hand), by
+    drm_measure_gradient. ``method``: "auto" (the adjoint kernel where the model has it),
+    "reverse", "forward" (nv directional-derivative kernels) or "central" (central differences,
+    step 1e-6 rad: the oracle). Where a rank changes within rounding the gradient does not exist:
+    DrmError with status DRM_ERR_RANK_CHANGE."""
+    if not isinstance(model, Model):
+        raise ValueError(f"model: expected a bindings.Model, got {type(model).__name__}")
+    qa = model._q(q)
+    k = _choice(kind, MEASURE_KINDS, "kind")
+    meth = _choice(method, GRADIENT_METHODS, "method")
+    spec = _map_spec(model, point_j, point_n, rows_j, rows_n, rtol)
+    nw = lib.drm_gradient_work(model._m, spec)
+    work = _work(nw)
+    g, gv = np.zeros(model.nv), np.zeros(model.nv)
+    e = ffi.new("drm_ellipsoid *")
+    _check(lib.drm_measure_gradient(model._m, model._wk, spec, k, meth, _ptr(qa), _wptr(g), _wptr(gv), e,
+                                    _wptr(work), nw), "drm_measure_gradient")
+    return Gradient(g, gv, int(e.rank), float(e.measure), float(e.volume))
+
+
+def measure_adjoint(M, Jj, Jn=None, kind="drmm", rtol=DEFAULT_RTOL) -> dict:
+    """The measure's partial derivatives (drm_measure_adjoint): dw = <Mbar, dM> + <Jjbar, dJj> +
+    <Jnbar, dJn> for M (n, n) SPD (ignored by the RMM), Jj (m, n), Jn (k, n) (ignored by the DMM).
+    Returns Mbar (n, n), Jjbar (m, n), Jnbar (k, n) or None, rank, measure, volume."""
+    k_ = _choice(kind, MEASURE_KINDS, "kind")
+    Ma, Ja, Na = _task_shapes(M, Jj, Jn, need_jn=(kind != "dmm"))
+    m, n = Ja.shape
+    k = Na.shape[0] if Na is not None else 1
+    Mb, Jb, Nb = _out(n, n), _out(m, n), _out(k, n)
+    e = ffi.new("drm_ellipsoid *")
+    nw = lib.drm_measure_adjoint_work(n, m, k)
+    work = _work(nw)
+    _check(lib.drm_measure_adjoint(k_, n, m, k, _ptr(_fortran(Ma)), _ptr(_fortran(Ja)),
+                                   _ptr(_fortran(Na)) if Na is not None else ffi.NULL, _rtol(rtol), _wptr(Mb),
+                                   _wptr(Jb), _wptr(Nb), e, _wptr(work), nw), "drm_measure_adjoint")
+    return {"Mbar": _back(Mb), "Jjbar": _back(Jb), "Jnbar": _back(Nb) if kind != "dmm" else None,
+            "rank": int(e.rank), "measure": float(e.measure), "volume": float(e.volume)}
+
+
+Model.measure_gradient = measure_gradient
+
+
+@dataclass
+class Climb:
+    """A null-space climb (drm_climb): ``Q`` (steps + 1, nv) the postures, row 0 the start;
+    ``measure`` (steps + 1,) the measure at each; ``drift`` (steps + 1,) the held position rows'
+    largest distance from where they started [m]; ``steps``."""
+
+    Q: np.ndarray
+    measure: np.ndarray
+    drift: np.ndarray
+    steps: int
+
+
+def _held(model: Model, held) -> list[tuple[int, int]]:
+    """[(point, row), ...] from [(point, rows), ...] (rows as Model.jacobian's, e.g. "xyz")."""
+    if isinstance(held, tuple) and len(held) == 2 and not isinstance(held[0], tuple):
+        held = [held]
+    try:
+        pairs = list(held)
+    except TypeError:
+        raise ValueError(f"held: expected [(point, rows), ...], got {held!r}") from None
+    out = []
+    for item in pairs:
+        if not isinstance(item, (tuple, list)) or len(item) != 2:
+            raise ValueError(f"held: expected (point, rows) pairs, got {item!r}")
+        p = model.point_index(item[0])
+        out += [(p, r) for r in model._rows(item[1])]
+    if not 1 <= len(out) <= lib.DRM_CLIMB_MAX_HELD:
+        raise ValueError(f"held: 1..{lib.DRM_CLIMB_MAX_HELD} rows in all, got {len(out)}")
+    return out
+
+
+def _positive(x, name: str, allow_zero: bool = False) -> float:
+    if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name}: expected a number, got {x!r}")
+    v = float(x)
+    if not np.isfinite(v) or v < 0.0 or (v == 0.0 and not allow_zero):
+        raise ValueError(f"{name}: must be finite and {'>= 0' if allow_zero else '> 0'}, got {x!r}")
+    return v
+
+
+def climb(model: Model, q0, point_j, point_n, held=None, rows_j="xyz", rows_n="xyz", kind="drmm", gain=1.0,
+          max_step=0.02, min_step=1e-7, limit_margin=1e-3, iterations=500, rtol=DEFAULT_RTOL) -> Climb:
+    """Climb ``point_j``'s measure (``kind``, under the hand task on ``point_n``, rows as in
+    measure_gradient) from q0 (nv,) [rad, within the joint limits] by dq = gain (I - J_h+ J_h)
+    grad, J_h the rows ``held`` ([(point, rows), ...]; default: point_n's rows_n) kept still,
+    joint limits respected (drm_climb in runtime/climb.c; drm.h says what a step does). Steps
+    are capped at max_step [rad]; a step that lowers the measure is undone and the cap halved;
+    the climb stops below min_step [rad] or after ``iterations``."""
+    if not isinstance(model, Model):
+        raise ValueError(f"model: expected a bindings.Model, got {type(model).__name__}")
+    qa = model._q(q0, "q0")
+    k = _choice(kind, MEASURE_KINDS, "kind")
+    spec = _map_spec(model, point_j, point_n, rows_j, rows_n, rtol)
+    pairs = _held(model, held if held is not None else [(point_n, rows_n)])
+    if isinstance(iterations, bool) or not isinstance(iterations, (int, np.integer)) or not 0 <= iterations <= 10**7:
+        raise ValueError(f"iterations: expected an integer 0..10^7, got {iterations!r}")
+    p = ffi.new("drm_climb_params *")
+    p.kind, p.nheld = k, len(pairs)
+    for i, (pt, r) in enumerate(pairs):
+        p.held_point[i], p.held_row[i] = pt, r
+    p.gain = _positive(gain, "gain")
+    p.max_step = _positive(max_step, "max_step")
+    p.min_step = _positive(min_step, "min_step", allow_zero=True)
+    p.limit_margin = _positive(limit_margin, "limit_margin", allow_zero=True)
+    p.iterations = int(iterations)
+    lo = np.array([model._m.lower[i] for i in range(model.nv)])
+    hi = np.array([model._m.upper[i] for i in range(model.nv)])
+    if np.any(qa < lo) or np.any(qa > hi):
+        raise ValueError("q0: outside the joint limits")
+    n = int(iterations) + 1
+    Q, meas, drift = np.zeros((n, model.nv)), np.zeros(n), np.zeros(n)
+    steps = ffi.new("int *")
+    nw = lib.drm_climb_work(model._m, spec, p)
+    work = _work(nw)
+    _check(lib.drm_climb(model._m, model._wk, spec, p, _ptr(qa), _wptr(Q), _wptr(meas), _wptr(drift), steps,
+                         _wptr(work), nw), "drm_climb")
+    s = int(steps[0])
+    return Climb(Q[:s + 1].copy(), meas[:s + 1].copy(), drift[:s + 1].copy(), s)
+
+
+Model.climb = climb
