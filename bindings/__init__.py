@@ -17,3 +17,4 @@ from .api import (  # noqa: F401
     rme,
     svd,
 )
+from .api import Climb, Gradient, climb, measure_adjoint, measure_gradient  # noqa: F401  (issue 15)

@@ -37,6 +37,7 @@ from bindings import (
     drm,
     drmsi,
     ellipsoid_volume,
+    measure_adjoint,
     nullspace_projector,
     pinv,
     reach,
@@ -157,12 +158,30 @@ def _kernel_cases(model: Model) -> list[Case]:
 
         out.append(Case(f"{model.name}.reconfiguration_map", [Arg("Q", (False, True), empty_ok=True)],
                         lambda rng: {"Q": rng.uniform(0.3, 2.8, (5, nv))}, map_call, map_call))
+
+        def grad_call(q):
+            g = m.measure_gradient(q, "tip2", "tip4", "xy", "xy")
+            return (g.grad, g.grad_volume, g.measure, g.volume, float(g.rank))
+
+        def climb_call(q0):
+            c = m.climb(q0, "tip2", "tip4", rows_j="xy", rows_n="xy", iterations=5)
+            return (c.Q, c.measure, c.drift)
+
+        # postures where link 2's DRM keeps rank 2 (the gradient exists)
+        arm_q = lambda rng: {"q": np.array([-0.6, 1.2, -1.1, 1.0]) + rng.uniform(-0.05, 0.05, nv)}
+        out.append(Case(f"{model.name}.measure_gradient", [Arg("q", (True,))], arm_q, grad_call, grad_call))
+        out.append(Case(f"{model.name}.climb", [Arg("q0", (True,))], lambda rng: {"q0": arm_q(rng)["q"]},
+                        climb_call, climb_call))
     return out
 
 
 def _module_cases() -> list[Case]:
     def good_mat(rng, m=3, n=5):
         return rng.standard_normal((m, n))
+
+    def c_adj(M, Jj, Jn):
+        a = measure_adjoint(M, Jj, Jn)
+        return (a["Mbar"], a["Jjbar"], a["Jnbar"], a["measure"], a["volume"])
 
     def c_svd(A):
         U, s, V = svd(A)
@@ -243,6 +262,9 @@ def _module_cases() -> list[Case]:
         Case("ellipsoid_volume", [Arg("semi_axes", (False,), empty_ok=True)],
              lambda rng: {"semi_axes": rng.uniform(0.1, 2.0, 3)}, lambda semi_axes: (ellipsoid_volume(semi_axes),),
              r_volume),
+        Case("measure_adjoint", [Arg("M", (True, True)), Arg("Jj", (False, True)), Arg("Jn", (False, True))],
+             lambda rng: {"M": _spd(rng, 5), "Jj": rng.standard_normal((2, 5)), "Jn": rng.standard_normal((2, 5))},
+             c_adj, c_adj),
         Case("drmsi", [Arg("weights", (True,)), Arg("volumes", (True,))],
              lambda rng: {"weights": rng.uniform(0, 1, 4), "volumes": rng.uniform(0, 2, 4)},
              lambda weights, volumes: (drmsi(weights, volumes),),
@@ -400,7 +422,7 @@ def test_random_bad_calls(call):
 
 def test_every_public_function_is_covered():
     public = {n for n in bindings.__dict__ if not n.startswith("_") and callable(getattr(bindings, n))}
-    public -= {"DrmError", "Ellipsoid", "Model", "available_models"}  # types, and a query without arguments
+    public -= {"DrmError", "Ellipsoid", "Model", "available_models", "Gradient", "Climb"}  # types, and a query
     covered = {n.split(".")[-1] for n in CASES}
     assert public <= covered, f"no bad-input cases for {sorted(public - covered)}"
     methods = {n for n in dir(Model) if not n.startswith("_") and callable(getattr(Model, n))}
