@@ -50,7 +50,8 @@ ROWS_DEFAULT = "xyz"
 VIEWS = (("front", 1, 2, "y [m]", "z [m]"), ("side", 0, 2, "x [m]", "z [m]"), ("top", 0, 1, "x [m]", "y [m]"))
 # this study's own options (--hand, --link, --task-rows, --hand-rows, --rtol are shared: _common)
 OWN = (("model", "--model"), ("posture", "--posture"), ("samples", "--samples"), ("seed", "--seed"),
-       ("robot_opt", "--robot-opt"))
+       ("robot_opt", "--robot-opt"), ("climb", "--climb"), ("climb_steps", "--climb-steps"))
+CLIMB_STEPS = 400
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
@@ -67,6 +68,12 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
                    help="the seed of --samples (default 0)")
     g.add_argument("--robot-opt", choices=[o[1:] for o in OPTS], default=None,
                    help="the C compiler's optimisation for the model's library (default O2; O1 compiles faster)")
+    g.add_argument("--climb", action="store_const", const=True, default=None,
+                   help="from the posture (or the best sample), climb --link's DRMM by the exact gradient in "
+                        "the hand task's null space, the hand held still, joint limits respected "
+                        "(bindings.api.climb): writes climb.png, climb_before.png, climb_after.png, climb.npz")
+    g.add_argument("--climb-steps", type=_cli.integer(1, 100_000), default=None, metavar="N",
+                   help=f"the climb's iterations at most (default {CLIMB_STEPS})")
 
 
 def given(args) -> list[str]:
@@ -76,7 +83,7 @@ def given(args) -> list[str]:
 
 def own(args) -> argparse.Namespace:
     return with_defaults(args, task_rows=ROWS_DEFAULT, hand_rows=ROWS_DEFAULT, rtol=DEFAULT_RTOL, seed=0,
-                         robot_opt="O2", quiet=False)
+                         robot_opt="O2", quiet=False, climb=False, climb_steps=CLIMB_STEPS)
 
 
 # -- the model folder's joints and their ranges ------------------------------------------------------
@@ -450,11 +457,81 @@ def _study(d: Path, model: Model, a, compile_s: float) -> dict:
         summary["warnings"].append(f"{a.link}'s DRM is rank 0 at the posture: it cannot move without moving "
                                    f"{a.hand}'s task (or does not move at all)")
     draw(d / figure, title, man, model, q, res, a.hand, a.link, a.task_rows)
+    if a.climb:
+        files += _climb(d, summary, man, model, q, a)
     summary["figures"] = [f for f in files + [figure] if f.endswith(".png")]
     summary["files"] = ["summary.json"] + files + [figure]
     summary["seconds"] = time.perf_counter() - t0
     _io.write_json(d / "summary.json", summary)
     return summary
+
+
+def _climb(d: Path, summary: dict, man: dict, model: Model, q0: np.ndarray, a) -> list[str]:
+    """--climb: the null-space climb of --link's DRMM from q0 with the hand's task held; its
+    figures and summary entry; the files written."""
+    from ..api import DrmError, climb
+
+    # a start on a joint limit is fine; one a rounding outside it is put back
+    lo = np.array([model._m.lower[i] for i in range(model.nv)])
+    hi = np.array([model._m.upper[i] for i in range(model.nv)])
+    q0 = np.clip(q0, lo, hi)
+    t0 = time.perf_counter()
+    status = "ok"
+    try:
+        c = climb(model, q0, a.link, a.hand, rows_j=a.task_rows, rows_n=a.hand_rows, kind="drmm",
+                  iterations=a.climb_steps, rtol=a.rtol)
+    except DrmError as exc:  # a rank change on the way: report where it started instead
+        status = str(exc)
+        c = None
+    seconds = time.perf_counter() - t0
+    if c is None:
+        summary["warnings"].append(f"climb stopped at once: {status}")
+        summary["climb"] = {"status": status}
+        return []
+    qe = c.Q[-1]
+    before = measure(model, c.Q[0], a.hand, a.task_rows, a.hand_rows, a.rtol)
+    after = measure(model, qe, a.hand, a.task_rows, a.hand_rows, a.rtol)
+    P0, P1 = model.forward_kinematics(c.Q[0])[a.hand], model.forward_kinematics(qe)[a.hand]
+    at_limit = [n for n, x, l, h in zip(model.joint_names, qe, lo, hi) if x <= l + 1e-3 or x >= h - 1e-3]
+    summary["climb"] = {
+        "status": status, "method": "bindings.api.climb (runtime/climb.c): dq = k (I - J_h+ J_h) grad DRMM, "
+                                    "exact gradient (runtime/gradient.c), gain 1, steps <= 0.02 rad",
+        "held": f"{a.hand}, rows {' '.join(rows_list(a.hand_rows))}", "steps": int(c.steps),
+        "drmm_start": float(c.measure[0]), "drmm_end": float(c.measure[-1]),
+        "gain_percent": float(100 * (c.measure[-1] / c.measure[0] - 1)) if c.measure[0] > 0 else None,
+        "max_drift_m": float(c.drift.max()), "hand_moved_m": float(np.linalg.norm(P1 - P0)),
+        "q_start": c.Q[0].tolist(), "q_end": qe.tolist(), "joints_at_limit": at_limit, "seconds": seconds,
+    }
+    _io._atomic(d / "climb.npz", lambda fh: np.savez_compressed(fh, Q=c.Q, drmm=c.measure, drift=c.drift))
+    draw_climb(d / "climb.png", c, a.link, a.hand, model.name)
+    draw(d / "climb_before.png", f"{model.name}: the climb's start", man, model, c.Q[0], before, a.hand, a.link,
+         a.task_rows)
+    draw(d / "climb_after.png", f"{model.name}: after {c.steps} steps of the climb", man, model, qe, after, a.hand,
+         a.link, a.task_rows)
+    return ["climb.npz", "climb.png", "climb_before.png", "climb_after.png"]
+
+
+def draw_climb(path: Path, c, link: str, hand: str, name: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
+    it = np.arange(len(c.measure))
+    axes[0].plot(it, c.measure, color="tab:blue", lw=1.8)
+    axes[0].set_xlabel("iteration")
+    axes[0].set_ylabel(f"{link} DRMM")
+    axes[0].set_title(f"DRMM {c.measure[0]:.4g} -> {c.measure[-1]:.4g}", fontsize=10)
+    axes[1].semilogy(it, np.maximum(c.drift, 1e-17), color="tab:gray", lw=1.2)
+    axes[1].set_xlabel("iteration")
+    axes[1].set_ylabel(f"{hand}'s drift [m]")
+    axes[1].set_title("largest held-row distance from the start", fontsize=10)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.suptitle(f"{name}: climbing {link}'s DRMM in {hand}'s null space (exact gradient)", fontsize=10)
+    _io.save_figure(fig, path)
+    plt.close(fig)
 
 
 def _write_npz(path: Path, s: dict) -> None:
@@ -474,6 +551,10 @@ def _say(summary: dict, d: Path) -> None:
         e = summary["points"][summary["link"]][kind]
         print(f"  {summary['link']} {kind.upper():3s}: rank {e['rank']}, measure {e['measure']:.4g}, "
               f"volume {e['volume']:.4g}")
+    if "steps" in summary.get("climb", {}):
+        c = summary["climb"]
+        print(f"  climb: {summary['link']} DRMM {c['drmm_start']:.4g} -> {c['drmm_end']:.4g} in {c['steps']} steps, "
+              f"{summary['hand']} drift {c['max_drift_m']:.2g} m, at a limit: {', '.join(c['joints_at_limit']) or '-'}")
     for w in summary["warnings"]:
         print(f"  warning: {w}")
     print(f"  wrote {d}/")
