@@ -223,4 +223,30 @@ bench-walker: $(BENCH_WALKER_BIN)
 	cd $(BENCH_ROOT) && $(PY) -m bench.bench_walker_mujoco --bin $(abspath $(BENCH_WALKER_BIN)) \
 	  --out $(abspath $(BENCH_DIR)/bin/walker.json) $(BENCH_WALKER_ARGS)
 
+# `make bench-gradient` (part of `make bench`): bench/bin/gradient/bench_<m> (bench_gradient.c with
+# runtime/*.c and one model) times drm_measure_gradient's exact methods against its central
+# differences, interleaved, best of 9 rounds: on humanoid_r_toe (knee_s's DRMM under the head's
+# task) and on Panda (panda_link4's under panda_hand's), generated here by python -m codegen from
+# example-robot-data's panda.urdf (skipped, with the reason, when that package is missing).
+BENCH_GRAD_DIR := $(BENCH_DIR)/bin/gradient
+BENCH_GRAD_SRCS := $(BENCH_DIR)/bench_gradient.c $(BENCH_RT_SRCS) $(wildcard $(BENCH_PFX)runtime/*.h)
+.PHONY: bench-gradient
+bench: bench-gradient
+bench-gradient: $(BENCH_GRAD_DIR)/bench_humanoid_r_toe
+	$(BENCH_GRAD_DIR)/bench_humanoid_r_toe knee_s head xyz
+	@R=$$($(PY) -c "from bindings.urdf_corpus import robots_dir; print(robots_dir() or '')"); \
+	if test -z "$$R"; then echo "bench-gradient: example-robot-data is not installed: no Panda row"; exit 0; fi; \
+	$(PY) -m codegen --urdf $$R/panda_description/urdf/panda.urdf --out $(BENCH_GRAD_DIR)/panda >/dev/null && \
+	$(CC) $(BENCH_GEN_CFLAGS) -I$(BENCH_PFX)runtime -I$(BENCH_GRAD_DIR)/panda -DBENCH_HEADER='"panda_model.h"' \
+	  -DBENCH_TABLE=drm_model_panda $(BENCH_DIR)/bench_gradient.c $(BENCH_RT_SRCS) $(BENCH_GRAD_DIR)/panda/*.c -lm \
+	  -o $(BENCH_GRAD_DIR)/bench_panda && \
+	$(BENCH_GRAD_DIR)/bench_panda panda_link4 panda_hand xyz
+
+$(BENCH_GRAD_DIR)/bench_humanoid_r_toe: $(BENCH_GRAD_SRCS) $(wildcard $(BENCH_PFX)generated/humanoid_r_toe/*)
+	@mkdir -p $(@D)
+	$(CC) $(BENCH_GEN_CFLAGS) -I$(BENCH_PFX)runtime -I$(BENCH_PFX)generated/humanoid_r_toe \
+	  -DBENCH_HEADER='"humanoid_r_toe_model.h"' -DBENCH_TABLE=drm_model_humanoid_r_toe $(BENCH_DIR)/bench_gradient.c \
+	  $(BENCH_RT_SRCS) $(BENCH_PFX)generated/humanoid_r_toe/*.c -lm -o $@
+
 .DEFAULT_GOAL := $(BENCH_SAVED_DEFAULT_GOAL)
+
