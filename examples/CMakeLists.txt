@@ -27,6 +27,8 @@ endif()
 
 add_executable(nullspace_drmm nullspace_drmm.c)
 target_link_libraries(nullspace_drmm PRIVATE DrmKernels::drmkernels)
+add_executable(nullspace_drmm_exact nullspace_drmm_exact.c)
+target_link_libraries(nullspace_drmm_exact PRIVATE DrmKernels::drmkernels)
 
 add_executable(cxx_consumer cxx_consumer.cpp)
 target_link_libraries(cxx_consumer PRIVATE DrmKernels::drmkernels)

@@ -2,7 +2,7 @@
 # libdrmkernels (CMakeLists.txt here builds them with CMake's find_package).
 #
 #   make install PREFIX=/tmp/drm              (from the top of the repository)
-#   make -C examples PREFIX=/tmp/drm          builds visual_lifting and nullspace_drmm
+#   make -C examples PREFIX=/tmp/drm          builds visual_lifting, nullspace_drmm and nullspace_drmm_exact
 #   make -C examples PREFIX=/tmp/drm run      builds and runs both
 #
 # Linked statically ($(PREFIX)/lib/libdrmkernels.a), so they run without LD_LIBRARY_PATH and without
@@ -21,7 +21,7 @@ HUMANOID ?= $(notdir $(patsubst %/,%,$(dir $(firstword \
               $(shell grep -l '"name": "head"' /dev/null $(MANIFESTS) | xargs -r grep -l '"nv": 18,') \
               $(shell grep -l '"name": "head"' /dev/null $(MANIFESTS))))))
 
-BINS := nullspace_drmm $(if $(HUMANOID),visual_lifting)
+BINS := nullspace_drmm nullspace_drmm_exact $(if $(HUMANOID),visual_lifting)
 
 .PHONY: all run clean
 all: $(BINS)
@@ -32,11 +32,15 @@ endif
 nullspace_drmm: nullspace_drmm.c
 	$(CC) $(CFLAGS) $(DRM_CFLAGS) $< $(DRM_LIBS) -o $@
 
+nullspace_drmm_exact: nullspace_drmm_exact.c
+	$(CC) $(CFLAGS) $(DRM_CFLAGS) $< $(DRM_LIBS) -o $@
+
 visual_lifting: visual_lifting.c
 	$(CC) $(CFLAGS) -DDRM_EXAMPLE_MODEL=$(HUMANOID) $(DRM_CFLAGS) $< $(DRM_LIBS) -o $@
 
 run: all
 	./nullspace_drmm
+	./nullspace_drmm_exact
 	$(if $(HUMANOID),./visual_lifting)
 
 clean:

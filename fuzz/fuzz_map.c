@@ -1,4 +1,5 @@
-/* fuzz_map.c: drm_map_work and drm_reconfiguration_map over every generated model, with random
+/* fuzz_map.c: drm_map_work and drm_reconfiguration_map (and drm_gradient_work, drm_measure_gradient,
+ * drm_climb_work, drm_climb at the first configuration) over every generated model, with random
  * specs (points, row counts and rows out of range, bad rtol), configuration counts (0,
  * negative), NaN/Inf/huge configurations, NULL optional and required outputs and short
  * workspaces. Outputs are blocks of exactly the documented size. */
@@ -86,6 +87,59 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     } else if (!(opt & 16) && (failed < -1 || failed >= (count > 0 ? count : 1))) {
       FZ_FAIL("drm_reconfiguration_map: failed_at = %d of %d", failed, count);
     }
+  }
+  /* the gradient and the climb at the first configuration, with the same spec */
+  {
+    int kind = (int)(fz_u8(&f) % 4), method = (int)(fz_u8(&f) % 5), gshort = 0, cshort = 0, steps = -3;
+    int q_ok = count > 0 && !bad_q, lim_ok = 1;
+    size_t gneed = drm_gradient_work(m, &spec), gn = fz_nwork(&f, gneed, &gshort), cneed, cn;
+    double *g = fz_out((size_t)nv), *gv = fz_out((size_t)nv), *gw = fz_out(gn);
+    drm_climb_params cp;
+    drm_ellipsoid e;
+    if ((gneed == 0) != spec_bad) FZ_FAIL("drm_gradient_work = %zu, spec_bad %d", gneed, spec_bad);
+    if (q_ok) {
+      st = drm_measure_gradient(m, &wk, &spec, kind, method, Q, g, fz_u8(&f) & 1 ? NULL : gv, &e, gw, gn);
+      fz_expect_error("drm_measure_gradient", st,
+                      spec_bad || gshort || kind > 2 || method > 3 ||
+                          !(isfinite(spec.rtol) && spec.rtol >= 0.0 && spec.rtol < 1.0),
+                      "bad input");
+      if (st == DRM_OK) fz_expect_finite("drm_measure_gradient", "grad", (size_t)nv, g);
+    }
+    memset(&cp, 0, sizeof cp);
+    cp.kind = kind;
+    cp.nheld = (int)(fz_u8(&f) % 4);
+    for (i = 0; i < DRM_CLIMB_MAX_HELD; ++i) {
+      cp.held_point[i] = (int)(fz_u8(&f) % (uint8_t)(np + 1));
+      cp.held_row[i] = (int)(fz_u8(&f) % 7);
+    }
+    cp.gain = fz_chance(&f, 240) ? 1.0 : fz_double(&f);
+    cp.max_step = 0.02;
+    cp.min_step = 1e-3;
+    cp.limit_margin = 1e-3;
+    cp.iterations = (int)(fz_u8(&f) % 4);
+    cneed = drm_climb_work(m, &spec, &cp);
+    cn = fz_nwork(&f, cneed, &cshort);
+    if (q_ok) {
+      double *CQ = fz_out((size_t)nv * (size_t)(cp.iterations + 1)), *cm = fz_out((size_t)cp.iterations + 1);
+      double *cd = fz_out((size_t)cp.iterations + 1), *cw = fz_out(cn);
+      int held_bad = cp.nheld < 1 || kind > 2 || !(isfinite(cp.gain) && cp.gain > 0.0);
+      for (i = 0; i < cp.nheld; ++i)
+        if (cp.held_point[i] >= np || cp.held_row[i] > 5) held_bad = 1;
+      for (i = 0; i < nv; ++i)
+        if (!(Q[i] >= m->lower[i] && Q[i] <= m->upper[i])) lim_ok = 0;
+      st = drm_climb(m, &wk, &spec, &cp, Q, CQ, cm, fz_u8(&f) & 1 ? NULL : cd, &steps, cw, cn);
+      fz_expect_error("drm_climb", st,
+                      spec_bad || cshort || held_bad || !lim_ok ||
+                          !(isfinite(spec.rtol) && spec.rtol >= 0.0 && spec.rtol < 1.0),
+                      "bad input");
+      if (st == DRM_OK) {
+        if (steps < 0 || steps > cp.iterations) FZ_FAIL("drm_climb: steps %d of %d", steps, cp.iterations);
+        fz_expect_finite("drm_climb", "Q", (size_t)nv * (size_t)(steps + 1), CQ);
+        fz_expect_finite("drm_climb", "measure", (size_t)steps + 1, cm);
+      }
+      free(CQ), free(cm), free(cd), free(cw);
+    }
+    free(g), free(gv), free(gw);
   }
   free(Q), free(drmm), free(rmm), free(sv_drm), free(sv_rme), free(rank_drm), free(rank_rme), free(w), free(wkbuf);
   return 0;

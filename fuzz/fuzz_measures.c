@@ -1,5 +1,5 @@
 /* fuzz_measures.c: drm_dme_matrix, drm_rme_matrix, drm_drm_matrix (with and without the offset),
- * drm_ellipsoid_analyze, drm_ellipsoid_volume, drm_reach and drm_drmsi, with their *_work
+ * drm_ellipsoid_analyze, drm_ellipsoid_volume, drm_reach, drm_drmsi and drm_measure_adjoint, with their *_work
  * queries, under random dimensions, values, NULL pointers and short workspaces. The first byte
  * picks the function. */
 #include "fuzz_common.h"
@@ -88,6 +88,37 @@ static void fuzz_drm(fz *f) {
   free(M), free(Jj), free(Jn), free(aj), free(an), free(rnd), free(A), free(o), free(w);
 }
 
+static void fuzz_adjoint(fz *f) {
+  int n = fz_dim(f, 1, 8), m = fz_dim(f, 1, 6), k = fz_dim(f, 1, 6), bad = 0, short_ws = 0, st;
+  int kind = (int)(fz_u8(f) % 5) - 1, nulls = fz_u8(f) & 0x1f, dims_bad, needs_m, needs_n;
+  double rtol = fz_rtol(f);
+  size_t need = drm_measure_adjoint_work(n, m, k), nwork = fz_nwork(f, need, &short_ws);
+  double *M = inertia(f, n, &bad), *Jj = fz_doubles(f, fz_count2(m, n), &bad);
+  int bad_n = 0;
+  double *Jn = fz_doubles(f, fz_count2(k, n), &bad_n);
+  double *Mb = fz_out(fz_count2(n, n)), *Jb = fz_out(fz_count2(m, n)), *Nb = fz_out(fz_count2(k, n)), *w = fz_out(nwork);
+  drm_ellipsoid e;
+  dims_bad = !fz_dim_valid(n) || !fz_dim_valid(m) || !fz_dim_valid(k);
+  if ((need == 0) != dims_bad) FZ_FAIL("drm_measure_adjoint_work(%d, %d, %d) = %zu", n, m, k, need);
+  needs_m = kind != DRM_MEASURE_RMM;
+  needs_n = kind != DRM_MEASURE_DMM;
+  st = drm_measure_adjoint(kind, n, m, k, nulls == 1 ? NULL : M, nulls == 2 ? NULL : Jj, nulls == 3 ? NULL : Jn, rtol,
+                           nulls == 4 ? NULL : Mb, nulls == 5 ? NULL : Jb, nulls == 6 ? NULL : Nb,
+                           nulls == 7 ? NULL : &e, nulls == 8 ? NULL : w, nwork);
+  fz_expect_error("drm_measure_adjoint", st,
+                  dims_bad || (bad && needs_m) || (needs_n && bad_n) || short_ws || rtol_bad(rtol) || kind < 0 ||
+                      kind > 2 || (nulls == 1 && needs_m) || nulls == 2 || (nulls == 3 && needs_n) || nulls == 8,
+                  "bad input");
+  if (st == DRM_OK) {
+    if (nulls != 4) fz_expect_finite("drm_measure_adjoint", "Mbar", fz_count2(n, n), Mb);
+    if (nulls != 5) fz_expect_finite("drm_measure_adjoint", "Jjbar", fz_count2(m, n), Jb);
+    if (nulls != 6 && needs_n) fz_expect_finite("drm_measure_adjoint", "Jnbar", fz_count2(k, n), Nb);
+    if (nulls != 7 && (e.rank < 0 || e.rank > (m < n ? m : n) || !(e.measure >= 0.0) || !isfinite(e.measure)))
+      FZ_FAIL("drm_measure_adjoint: rank %d, measure %g", e.rank, e.measure);
+  }
+  free(M), free(Jj), free(Jn), free(Mb), free(Jb), free(Nb), free(w);
+}
+
 static void fuzz_analyze(fz *f) {
   int m = fz_dim(f, 1, 7), n = fz_dim(f, 1, 9), bad = 0, short_ws = 0, st, nulls, p;
   double rtol;
@@ -172,13 +203,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   fz f;
   f.p = data;
   f.n = size;
-  switch (fz_u8(&f) % 7) {
+  switch (fz_u8(&f) % 8) {
   case 0: fuzz_dme(&f); break;
   case 1: fuzz_rme(&f); break;
   case 2: fuzz_drm(&f); break;
   case 3: fuzz_analyze(&f); break;
   case 4: fuzz_volume(&f); break;
   case 5: fuzz_reach(&f); break;
+  case 6: fuzz_adjoint(&f); break;
   default: fuzz_drmsi(&f); break;
   }
   return 0;

@@ -211,6 +211,19 @@ def test_nullspace_drmm_climbs_with_the_hand_still(prefix, tmp_path):
     assert f"{e.measure:12.6f}".strip() == f"{drmm[0]:.6f}"
 
 
+def test_nullspace_drmm_exact_climbs_with_the_hand_still(prefix, tmp_path):
+    """The exact-gradient version: its gradient agrees with the differences, and it climbs."""
+    exe = tmp_path / "nullspace_drmm_exact"
+    _cc_static(prefix, EXAMPLES / "nullspace_drmm_exact.c", exe)
+    r = _run(exe)
+    assert r.returncode == 0, r.stdout + r.stderr
+    rows = _rows(r.stdout)
+    drmm = [d for _, d, _ in rows]
+    assert len(rows) >= 5 and all(b >= a for a, b in zip(drmm, drmm[1:])) and drmm[-1] > 1.5 * drmm[0]
+    assert max(drift for _, _, drift in rows) < 1e-6
+    assert "ok: DRMM rose" in r.stdout
+
+
 def test_nullspace_drmm_through_pkg_config(prefix, tmp_path):
     if shutil.which("pkg-config") is None:
         pytest.skip("no pkg-config")
