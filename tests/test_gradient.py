@@ -89,7 +89,12 @@ def panda(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def talos(tmp_path_factory):
-    # rooted at a foot (--root), as a humanoid stands on it
+    # rooted at a foot (--root), as a humanoid stands on it: 32 joints, 58 points, 8.7 MB of C that
+    # takes ~15 min to compile at -O1 here, once (bindings/_load.py caches it): opt-in
+    import os
+
+    if os.environ.get("DRM_TEST_TALOS") != "1":
+        pytest.skip("Talos rooted at its sole compiles for ~15 min: set DRM_TEST_TALOS=1")
     return _corpus_model(tmp_path_factory, "talos_data/robots/talos_reduced.urdf", "talos",
                          ["--root", "left_sole_link"])
 
@@ -197,7 +202,7 @@ def test_arm_gradient_matches_sympy(name, com):
         w, g = _closed_form_drmm_gradient(f, q)
         ex = measure_gradient(model, q, "tip2", "tip4", "xy", "xy", "drmm")
         assert ex.measure == pytest.approx(w, rel=1e-11)
-        assert rel(ex.grad, g) < 1e-9
+        assert rel(ex.grad, g) < 1e-12
 
 
 # -- directions the measure does not depend on -----------------------------------------------------
