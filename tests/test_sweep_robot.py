@@ -106,6 +106,8 @@ BAD = [
     # the robot's options without the robot study: refused, not ignored
     (["manipulator", "--model", "{toy}"], ["argument --model:", "robot study, which is not named"]),
     (["--samples", "10"], ["argument --samples:", "robot study, which is not named"]),
+    (["--climb"], ["argument --climb:", "robot study, which is not named"]),
+    (TH + ["--climb", "--climb-steps", "0"], ["argument --climb-steps:", "[1, 100000]"]),
     # the shared --hand and --link are checked against each named study's own points
     (["manipulator", "--hand", "tip"], ["argument --hand:", "unknown point 'tip' of the manipulator", "tip4"]),
     (["robot", "manipulator"] + TH[1:], ["argument --link:", "of the manipulator"]),
@@ -237,6 +239,23 @@ def test_the_default_posture_is_the_middle_of_the_limits(ur5, tmp_path, capsys):
     mid = [0.5 * (lims[j][0] + lims[j][1]) for j in m.joint_names]
     assert s["posture"]["q"] == pytest.approx(mid, abs=1e-12) and s["task_rows"] == "xz"
     assert len(s["points"]["wrist_1_link"]["drm"]["singular_values"]) == 2
+
+
+def test_climb_raises_the_links_drmm_with_the_hand_still(ur5, tmp_path, capsys):
+    folder, m = ur5
+    rc, out, err = call(["robot", "--model", str(folder), "--hand", "tool0", "--link", "wrist_1_link", "--climb", "--posture", "0.3,-1.0,1.2,-0.5,0.4,0.2",
+                         "--climb-steps", "60", "--robot-opt", "O1", "--quiet", "--out", str(tmp_path)], capsys)
+    assert rc == 0, err
+    d = tmp_path / "robot"
+    s = json.loads((d / "summary.json").read_text())
+    c = s["climb"]
+    assert c["status"] == "ok" and 1 <= c["steps"] <= 60
+    assert c["drmm_end"] > c["drmm_start"] and c["max_drift_m"] < 1e-9 and c["hand_moved_m"] < 1e-9
+    for f in ("climb.png", "climb_before.png", "climb_after.png", "climb.npz"):
+        assert (d / f).is_file() and f in s["files"]
+    z = np.load(d / "climb.npz")
+    assert z["Q"].shape == (c["steps"] + 1, m.nv) and np.all(np.diff(z["drmm"]) >= 0)
+    assert "climb: wrist_1_link DRMM" in out
 
 
 def test_samples_best_is_the_largest_and_reproducible(ur5, tmp_path, capsys):
