@@ -47,6 +47,8 @@ static size_t out_count(const drm_model *m, int kind, int i) {
   case DRM_KERNEL_DYNAMICS: return i == 0 ? nv * nv : (i == 1 || i == 2) ? nv : 6 * np * nv;
   case DRM_KERNEL_MASS_JACOBIANS: return i == 0 ? nv * nv : 6 * np * nv;
   case DRM_KERNEL_MASS_BIAS_GRAVITY: return i == 0 ? nv * nv : nv;
+  case DRM_KERNEL_MASS_JACOBIANS_DIR: return i == 0 ? nv * nv : 6 * np * nv;
+  case DRM_KERNEL_MASS_JACOBIANS_ADJ: return nv;
   default: return 0;
   }
 }
@@ -79,12 +81,24 @@ static void *run(void *arg) {
   for (c = 0; c < NCONF; ++c) {
     double *o = jb->out + (size_t)c * OUT_PER_CONF, *end = o + OUT_PER_CONF;
     double *M, *J2, *J4, *A, *R, *E, F2[6 * NV], F4[6 * NV], s[2];
-    const double *in[2];
+    const double *in[3];
     double *outs[4];
     drm_ellipsoid e;
     in[0] = jb->Q + (size_t)c * NV, in[1] = qd;
-    /* every kernel of the table, outputs packed one after another */
+    /* every kernel of the table, outputs packed one after another; the adjoint kernel's weights
+     * (Mbar (NV x NV), Jbar (6 npoints x NV)) are fixed numbers, the directional one's v is qd */
     for (k = 0; k < m->nkernels; ++k) {
+      double wts[NV * NV + 6 * 8 * NV];
+      if (m->kernels[k].kind == DRM_KERNEL_MASS_JACOBIANS_ADJ) {
+        if (m->npoints > 8) {
+          st = -102;
+          goto done;
+        }
+        for (i = 0; i < NV * NV + 6 * 8 * NV; ++i) wts[i] = 0.01 * (double)(i % 17) - 0.07;
+        in[1] = wts, in[2] = wts + NV * NV;
+      } else {
+        in[1] = qd;
+      }
       for (i = 0; i < m->kernels[k].n_out && i < 4; ++i) {
         outs[i] = o;
         o += out_count(m, m->kernels[k].kind, i);
