@@ -24,6 +24,7 @@ const char *drm_status_message(int status) {
       "a result overflows the range of double",
       "a matrix that must be invertible is singular",
       "an output overlaps an input or another output",
+      "a rank changes within rounding here: no gradient",
   };
   const int count = (int)(sizeof msg / sizeof msg[0]);
   /* compare before negating: -INT_MIN overflows */

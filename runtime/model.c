@@ -111,8 +111,17 @@ static size_t out_count(const drm_model *m, const drm_kernel *kr, int i) {
   case DRM_KERNEL_MASS_BIAS_GRAVITY: return i == 0 ? nv * nv : i == 1 || i == 2 ? nv : 0;
   case DRM_KERNEL_CONTACT_DYNAMICS:
     return i == 0 ? nv * nv : i == 1 || i == 2 ? nv : i == 3 ? 3 * nc : i == 4 ? 3 * nc * nv : 0;
+  case DRM_KERNEL_MASS_JACOBIANS_DIR: return i == 0 ? nv * nv : i == 1 ? 6 * np * nv : 0;
+  case DRM_KERNEL_MASS_JACOBIANS_ADJ: return i == 0 ? nv : 0;
   default: return 0;
   }
+}
+
+/* the length of input i of kernel kr: (nv) but for the adjoint kernel's weights */
+static size_t in_count(const drm_model *m, const drm_kernel *kr, int i) {
+  size_t nv = (size_t)m->nv, np = (size_t)m->npoints;
+  if (kr->kind == DRM_KERNEL_MASS_JACOBIANS_ADJ) return i == 0 ? nv : i == 1 ? nv * nv : 6 * np * nv;
+  return nv;
 }
 
 /* the checks of a kernel call that do not depend on the inputs' values; *a and *r: the kernel's
@@ -133,15 +142,14 @@ static int eval_setup(const drm_model *m, const drm_work *wk, int k, drm_int *a,
   return DRM_OK;
 }
 
-/* one evaluation of kernel kr at in[i] + c nv, into out[i] + c out_count(i); checked by eval_setup */
+/* one evaluation of kernel kr at in[i] + c in_count(i), into out[i] + c out_count(i); checked by
+ * eval_setup */
 static int eval_at(const drm_model *m, drm_work *wk, const drm_kernel *kr, drm_int a, drm_int r,
                    const double *const *in, double *const *out, size_t c) {
   drm_int i;
-  size_t nv = (size_t)m->nv;
-  /* every kernel input is a vector of nv */
   for (i = 0; i < kr->n_in; ++i)
-    if (!drm__all_finite(nv, in[i] + c * nv)) return DRM_ERR_NONFINITE;
-  for (i = 0; i < a; ++i) wk->arg[i] = i < kr->n_in ? in[i] + c * nv : NULL;
+    if (!drm__all_finite(in_count(m, kr, (int)i), in[i] + c * in_count(m, kr, (int)i))) return DRM_ERR_NONFINITE;
+  for (i = 0; i < a; ++i) wk->arg[i] = i < kr->n_in ? in[i] + c * in_count(m, kr, (int)i) : NULL;
   for (i = 0; i < r; ++i) wk->res[i] = i < kr->n_out ? out[i] + c * out_count(m, kr, (int)i) : NULL;
   if (kr->eval(wk->arg, wk->res, wk->iw, wk->w, 0) != 0) return DRM_ERR_KERNEL;
   /* finite q can still give Inf or NaN (sin of q1 + q2 when the sum overflows): say so */
@@ -171,14 +179,13 @@ int drm_kernel_eval_batch(const drm_model *m, drm_work *wk, int k, int count, co
                           double *const *out, int *failed_at) {
   const drm_kernel *kr;
   drm_int a, r, i, j;
-  size_t nv, c;
+  size_t c;
   int st;
   if (failed_at != NULL) *failed_at = -1;
   if (m == NULL || wk == NULL || in == NULL || out == NULL) return DRM_ERR_NULL;
   if ((st = eval_setup(m, wk, k, &a, &r)) != DRM_OK) return st;
   if (count < 0) return DRM_ERR_DIM;
   kr = &m->kernels[k];
-  nv = (size_t)m->nv;
   for (i = 0; i < kr->n_in; ++i)
     if (in[i] == NULL) return DRM_ERR_NULL;
   for (i = 0; i < kr->n_out; ++i) {
@@ -190,7 +197,8 @@ int drm_kernel_eval_batch(const drm_model *m, drm_work *wk, int k, int count, co
   for (i = 0; i < kr->n_out; ++i) {
     size_t ni = (size_t)count * out_count(m, kr, (int)i) * sizeof(double);
     for (j = 0; j < kr->n_in; ++j)
-      if (drm__overlap(out[i], ni, in[j], (size_t)count * nv * sizeof(double))) return DRM_ERR_OVERLAP;
+      if (drm__overlap(out[i], ni, in[j], (size_t)count * in_count(m, kr, (int)j) * sizeof(double)))
+        return DRM_ERR_OVERLAP;
     for (j = 0; j < i; ++j)
       if (drm__overlap(out[i], ni, out[j], (size_t)count * out_count(m, kr, (int)j) * sizeof(double)))
         return DRM_ERR_OVERLAP;
