@@ -49,8 +49,17 @@ static size_t out_size(const drm_model *m, int kind, int point, int i) {
   case DRM_KERNEL_MASS_BIAS_GRAVITY: return i == 0 ? nv * nv : i == 1 || i == 2 ? nv : 0;
   case DRM_KERNEL_CONTACT_DYNAMICS:
     return i == 0 ? nv * nv : i == 1 || i == 2 ? nv : i == 3 ? 3 * nc : i == 4 ? 3 * nc * nv : 0;
+  case DRM_KERNEL_MASS_JACOBIANS_DIR: return i == 0 ? nv * nv : i == 1 ? 6 * np * nv : 0;
+  case DRM_KERNEL_MASS_JACOBIANS_ADJ: return i == 0 ? nv : 0;
   default: return 0;
   }
+}
+
+/* the input sizes drm_model.h documents: (nv) each, but the adjoint kernel's weights */
+static size_t in_size(const drm_model *m, int kind, int i) {
+  size_t nv = (size_t)m->nv, np = (size_t)m->npoints;
+  if (kind == DRM_KERNEL_MASS_JACOBIANS_ADJ) return i == 0 ? nv : i == 1 ? nv * nv : 6 * np * nv;
+  return nv;
 }
 
 static void find_points(fz *f, const drm_model *m) {
@@ -115,7 +124,7 @@ static void eval_one(fz *f, const drm_model *m, drm_work *wk, int must_fail) {
   count = batch ? (int)(fz_u8(f) % 6) - 1 : 1;
   blocks = count > 0 ? (size_t)count : 0;
   for (i = 0; i < n_in; ++i) {
-    bufs_in[i] = fz_doubles(f, nv > 0 && nv <= DRM_MAX_DIM ? blocks * (size_t)nv : 0, &bad);
+    bufs_in[i] = fz_doubles(f, nv > 0 && nv <= DRM_MAX_DIM ? blocks * in_size(m, kind, i) : 0, &bad);
     in[i] = nulls == 8 + i ? NULL : bufs_in[i];
   }
   for (i = 0; i < n_out; ++i) {

@@ -142,7 +142,8 @@ int drm_kernel_eval(const drm_model *m, drm_work *wk, int k, const double *const
  * them (0 for a bad m, k or i, or a kind the runtime does not know) */
 size_t drm_kernel_out_count(const drm_model *m, int k, int i);
 /* drm_kernel_eval at count configurations (count >= 0; 0 does nothing), one loop, one wk:
- * in[i] (count x nv), row c = configuration c's input i: nv doubles at in[i] + c nv;
+ * in[i] (count x len), row c = configuration c's input i: len doubles at in[i] + c len, len = nv
+ * (MASS_JACOBIANS_ADJ's weights: nv nv and 6 npoints nv, as the table above says);
  * out[i] (count blocks of drm_kernel_out_count(m, k, i) doubles): block c, at
  *   out[i] + c drm_kernel_out_count(m, k, i), is configuration c's output i, laid out (dense,
  *   column-major) as drm_kernel_eval writes it.
