@@ -619,6 +619,10 @@ def read_urdf(
             "joint_types": {J[jn]: joints[jn].type for jn in movable},
             "bodies": {L[ln]: L[body[ln]] for ln in links if body[ln] != root},
             "world_frames": world_frames,
+            # each link fused into another body (a fixed joint's child): its frame in that body's
+            # frame, position [m] and rotation, as the URDF places it (its point is the origin)
+            "fused_frames": {L[ln]: {"xyz": list(in_body[ln].p), "R": in_body[ln].R.tolist()}
+                             for ln in links if body[ln] != root and body[ln] != ln},
         }
     }
     if reversed_joints:

@@ -128,3 +128,25 @@ def test_corpus_bad_options(tmp_path, capsys):
     with pytest.raises(SystemExit) as exc:
         C.main(["--out", str(tmp_path / "t.md"), "--jobs", "0"])
     assert exc.value.code == 2 and "argument --jobs" in capsys.readouterr().err
+
+
+def test_fused_frames_keep_their_orientation(robots):
+    """Every link fused into another body (UR5's fixed ee_link, tool0, base frames) is kept with
+    its pose in the body's frame: Pinocchio's placement of that link relative to its body's link
+    on the original file, at a random q, is the manifest's (xyz, R)."""
+    from codegen.urdf_read import read_urdf
+
+    urdf = robots / CASES["ur5"][0]
+    robot = read_urdf(urdf)
+    notes = robot.notes["urdf"]
+    fused = notes["fused_frames"]
+    assert len(fused) >= 2, fused
+    orig = {v: k for k, v in notes["names"]["links"].items()}
+    pm = pin.buildModelFromUrdf(str(urdf))
+    pd = pm.createData()
+    pin.framesForwardKinematics(pm, pd, np.random.default_rng(5).uniform(-1, 1, pm.nq))
+    for link, f in fused.items():
+        body = notes["bodies"][link]
+        X = pd.oMf[pm.getFrameId(orig[body], pin.BODY)].inverse() * pd.oMf[pm.getFrameId(orig[link], pin.BODY)]
+        assert np.allclose(X.translation, f["xyz"], atol=1e-12), link
+        assert np.allclose(X.rotation, np.asarray(f["R"]), atol=1e-12), link
