@@ -132,7 +132,7 @@ def serial(tmp_path_factory):
 
 
 REFUSED = [
-    (["humanoid", "--workers", "2"], ["argument --workers:", "humanoid study has no chunked form"]),
+    (["humanoid", "--resume", "--workers", "0"], ["argument --resume:", "nothing to resume"]),
     (["walking", "--workers", "2"], ["argument --workers:", "only as a grid", "--grid"]),
     (["manipulator", "--grid", "gain=1:2:1"], ["argument --grid:", "walking study, which is not named"]),
     (["manipulator", "--workers", "1", "--scheduler", "tcp://127.0.0.1:1"], ["argument --scheduler:", "not both"]),

@@ -15,7 +15,9 @@ staged folder). What is chunked:
   C files and headers), keyed by their SHA-256; each worker writes them once under its cache
   (bindings._load.cache_dir()/shipped/<sha>) and compiles them there once (bindings._load's
   content-keyed library cache), so workers need a C compiler but not the folder;
-- humanoid: not chunked (refused).
+- humanoid: its measures (bindings.sweep.humanoid.study_items: every posture in each contact
+  variant, then the crouch series) in their order, ``--chunk`` measures a chunk (default
+  HUMANOID_CHUNK); the summary and figures as the in-process study writes them, drawn at the end.
 """
 from __future__ import annotations
 
@@ -42,10 +44,12 @@ from ._common import with_defaults
 # and its rows cost about as much to move and write as to compute: it is bound by its data
 MANIPULATOR_CHUNK = 65536
 ROBOT_CHUNK = 65536
+# measures a chunk (a posture of the humanoid in one contact variant, ~0.46 ms): bench/README.md
+HUMANOID_CHUNK = 512
 WALKING_CHUNK = 1          # cells a chunk: one walk is 0.2 s (4 steps) .. minutes, above 20 x the overhead
 MAX_CHUNKS = 100_000
 MAX_CELLS = 1_000_000
-CHUNKED = ("manipulator", "walking", "robot")
+CHUNKED = ("manipulator", "humanoid", "walking", "robot")
 # the options that make a study run chunked, as their attributes and flags
 ENGAGE = (("workers", "--workers"), ("scheduler", "--scheduler"), ("resume", "--resume"), ("chunk", "--chunk"),
           ("grid", "--grid"))
@@ -301,6 +305,57 @@ def manipulator_chunk(model_name: str, lo: float, hi: float, step: float, start:
                          "sv_rme": r["sv_rme"], "rank_drm": r["rank_drm"], "rank_rme": r["rank_rme"]})
 
 
+# -- the humanoid's postures and crouch depths ---------------------------------------------------
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {k: _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    return obj
+
+
+def humanoid_chunk(items: list, rtol: float, scheme: str):
+    """A pyarrow Table, one row per item of bindings.sweep.humanoid.study_items(): ``drmsi``,
+    ``head_z`` and, for a posture, ``measure``: its whole measure() result as JSON (floats as
+    repr: they read back to the same bits; the figures need the DRM matrices and positions)."""
+    import json
+    import pyarrow as pa
+    from . import humanoid as Hs
+    models = {v: _builtin(m) for v, m in Hs.MODELS.items()}
+    drmsi, head, meas = [], [], []
+    for item in items:
+        r = Hs.measure_item(models, item, rtol, scheme)
+        if item[0] == "posture":
+            drmsi.append(r["drmsi"])
+            head.append(r["positions"][Hs.TASK_POINT][2])
+            meas.append(json.dumps(_jsonable(r), allow_nan=True))
+        else:
+            drmsi.append(r["drmsi"])
+            head.append(r["head_z"])
+            meas.append(None)
+    return pa.Table.from_arrays([pa.array([i[0] for i in items], type=pa.string()),
+                                 pa.array(drmsi, type=pa.float64()), pa.array(head, type=pa.float64()),
+                                 pa.array(meas, type=pa.string())], names=["kind", "drmsi", "head_z", "measure"])
+
+
+def humanoid_measured(tables: list) -> list:
+    """humanoid_chunk's tables, in order, as the list bindings.sweep.humanoid._study takes."""
+    import json
+    import pyarrow as pa
+    out = []
+    for row in pa.concat_tables(tables).to_pylist():
+        if row["kind"] == "posture":
+            r = json.loads(row["measure"])
+            for pt in r["points"].values():
+                pt["matrix"] = np.array(pt["matrix"], dtype=float)
+            out.append(r)
+        else:
+            out.append({"drmsi": row["drmsi"], "head_z": row["head_z"]})
+    return out
+
+
 # -- the robot samples -----------------------------------------------------------------------------
 def model_sources(folder) -> dict:
     """The files of a model folder a worker needs to build it: {name: bytes} and their hash."""
@@ -464,7 +519,35 @@ def plan_robot(args) -> Plan:
     return Plan("robot", R.KIND, inputs, tasks, derive, lambda inp: {"postures": [inp[0], inp[1]]})
 
 
-PLANS = {"manipulator": plan_manipulator, "walking": plan_walking, "robot": plan_robot}
+def plan_humanoid(args) -> Plan:
+    from . import humanoid as Hs
+    scheme, rtol, names, steps = Hs.options(args)
+    items = Hs.study_items(names, steps)
+    size = args.chunk or HUMANOID_CHUNK
+    inputs = {"postures": names, "crouch_steps": steps, "weights": scheme, "rtol": rtol,
+              "models": dict(Hs.MODELS), "chunk": size}
+    spans = _spans(len(items), size)
+    _check_chunks(len(spans))
+    tasks = [((s, e), humanoid_chunk, (items[s:e], rtol, scheme)) for s, e in spans]
+
+    def derive(folder: Path, tables: list, elapsed: float) -> dict:
+        models = {v: _builtin(m) for v, m in Hs.MODELS.items()}
+        summary = Hs._study(folder, models, names, scheme, rtol, steps, True, measured=humanoid_measured(tables))
+        summary["seconds"] = elapsed
+        _io.write_json(folder / "summary.json", summary)
+        Hs.report(summary, folder)
+        return summary
+    return Plan("humanoid", Hs.KIND, inputs, tasks, derive,
+                lambda inp: {"measures": [inp[0], inp[1]], "first": _item_text(items[inp[0]]),
+                             "last": _item_text(items[inp[1] - 1])})
+
+
+def _item_text(item) -> str:
+    kind, name, v, a = item
+    return f"{name} ({v})" if kind == "posture" else f"crouch {a!r} ({v})"
+
+
+PLANS = {"manipulator": plan_manipulator, "humanoid": plan_humanoid, "walking": plan_walking, "robot": plan_robot}
 
 
 def table_csv(t) -> str:

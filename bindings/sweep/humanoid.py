@@ -187,7 +187,11 @@ def draw_crouch(path: Path, series: dict, scheme: str) -> None:
 
 
 # -- the study --------------------------------------------------------------------------------------
-def run(out_dir: Path, args) -> dict:
+KIND = "python -m bindings.sweep humanoid"
+
+
+def options(args) -> tuple:
+    """(scheme, rtol, posture names, crouch steps) of the parsed options; ValueError for bad ones."""
     scheme = _opt(args, "humanoid_weights", "unit")
     weight(0, scheme)  # a clear error before any work
     rtol = float(_opt(args, "humanoid_rtol", DEFAULT_RTOL))
@@ -195,11 +199,22 @@ def run(out_dir: Path, args) -> dict:
     steps = int(_opt(args, "humanoid_crouch_steps", 16))
     if steps < 2:
         raise ValueError("--humanoid-crouch-steps: need at least 2")
+    return scheme, rtol, names, steps
+
+
+def run(out_dir: Path, args) -> dict:
+    scheme, rtol, names, steps = options(args)
     quiet = bool(getattr(args, "quiet", False))
     models = {v: Model(m) for v, m in MODELS.items()}
     d = Path(out_dir) / "humanoid"
-    with _io.staged_folder(d, "python -m bindings.sweep humanoid", LEGACY) as tmp:
+    with _io.staged_folder(d, KIND, LEGACY) as tmp:
         summary = _study(tmp, models, names, scheme, rtol, steps, quiet)
+    report(summary, d)
+    return summary
+
+
+def report(summary: dict, d: Path) -> None:
+    names, scheme = list(summary["postures"]), summary["weights"]
     print(f"humanoid ({len(names)} postures, weights {scheme}, {summary['seconds']:.2f} s):")
     for name, e in summary["postures"].items():
         parts = ", ".join(f"{v}: DRMSI {r['drmsi']:.4g}, knee rank {e['knee_s_rank'][v]}"
@@ -207,11 +222,44 @@ def run(out_dir: Path, args) -> dict:
         print(f"  {name:10s} {parts}")
     print(f"  paper's knee observation holds: {summary['paper_check']['holds']}")
     print(f"  wrote {d}/")
-    return summary
 
 
-def _study(d: Path, models: dict, names: list, scheme: str, rtol: float, steps: int, quiet: bool) -> dict:
-    """Every posture, the crouch series and their figures, written into ``d``; the summary."""
+def crouch_depths(steps: int) -> list:
+    return np.linspace(0.05, 0.6, steps).tolist()
+
+
+def study_items(names: list, steps: int) -> list:
+    """The study's measures in the order it makes them: (kind, posture, variant, crouch depth),
+    every posture in each contact variant that applies, then the crouch series (flat, then toe).
+    The chunked study (bindings.sweep._chunked) cuts this list into chunks."""
+    items = []
+    for name in names:
+        q = POSTURES[name][1]
+        for v in MODELS:
+            if v == "flat" and q[0] != 0.0:
+                continue  # heel off: only the toe contact applies
+            items.append(("posture", name, v, None))
+    for v in MODELS:
+        items += [("crouch", None, v, a) for a in crouch_depths(steps)]
+    return items
+
+
+def measure_item(models: dict, item: tuple, rtol: float, scheme: str) -> dict:
+    """One item of study_items(): a posture's full measure() result, or a crouch depth's DRMSI and
+    head height ({"drmsi", "head_z"}: all the series keeps)."""
+    kind, name, v, a = item
+    q = POSTURES[name][1] if kind == "posture" else crouch(a)
+    r = measure(models[v], q if v == "toe" else q[1:], rtol, scheme)
+    if kind == "posture":
+        return r
+    return {"drmsi": r["drmsi"], "head_z": r["positions"][TASK_POINT][2]}
+
+
+def _study(d: Path, models: dict, names: list, scheme: str, rtol: float, steps: int, quiet: bool,
+           measured: list | None = None) -> dict:
+    """Every posture, the crouch series and their figures, written into ``d``; the summary.
+    ``measured``: measure_item() of every study_items() entry, in order, computed elsewhere (the
+    chunked study); None: computed here."""
     t0 = time.perf_counter()
     summary = {
         "study": "humanoid",
@@ -229,39 +277,38 @@ def _study(d: Path, models: dict, names: list, scheme: str, rtol: float, steps: 
         "postures": {},
         "figures": [],
     }
-    work = sum(2 if POSTURES[n][1][0] == 0.0 else 1 for n in names) + 2 * steps
-    with progress(total=work, desc="humanoid DRM", unit="posture", disable=quiet) as bar:
-        for name in names:
-            desc, q = POSTURES[name]
-            results = {}
-            for v, m in models.items():
-                if v == "flat" and q[0] != 0.0:
-                    continue  # heel off: only the toe contact applies
-                qv = q if v == "toe" else q[1:]
-                results[v] = measure(m, qv, rtol, scheme)
+    items = study_items(names, steps)
+    if measured is None:  # in this process, one measure after another
+        measured = []
+        with progress(total=len(items), desc="humanoid DRM", unit="posture", disable=quiet) as bar:
+            for item in items:
+                measured.append(measure_item(models, item, rtol, scheme))
                 bar.update(1)
-            entry = {"description": desc, "q_deg": {f"q{i + 1}": float(np.rad2deg(x)) for i, x in enumerate(q)},
-                     "variants": {v: _public(r) for v, r in results.items()}}
-            entry["knee_s_rank"] = {v: r["points"]["knee_s"]["rank"] for v, r in results.items()}
-            summary["postures"][name] = entry
-            fig = f"posture_{name}.png"
-            draw_posture(d / fig, name, desc, results, scheme)
-            summary["figures"].append(fig)
-        # DRMSI against crouch depth
-        series = {"crouch_rad": np.linspace(0.05, 0.6, steps).tolist(), "flat": {}, "toe": {}}
-        for v, m in models.items():
-            vals, heads = [], []
-            for a in series["crouch_rad"]:
-                q = crouch(a)
-                qv = q if v == "toe" else q[1:]
-                r = measure(m, qv, rtol, scheme)
-                vals.append(r["drmsi"])
-                heads.append(r["positions"][TASK_POINT][2])
-                bar.update(1)
-            series[v] = {"drmsi": vals, "head_z": heads}
-        summary["crouch_series"] = series
-        draw_crouch(d / "drmsi_crouch.png", series, scheme)
-        summary["figures"].append("drmsi_crouch.png")
+    if len(measured) != len(items):
+        raise ValueError(f"humanoid: {len(measured)} measures for {len(items)} items")
+    posture_results: dict = {}
+    series = {"crouch_rad": crouch_depths(steps), "flat": {"drmsi": [], "head_z": []},
+              "toe": {"drmsi": [], "head_z": []}}
+    for (kind, name, v, _a), r in zip(items, measured):
+        if kind == "posture":
+            posture_results.setdefault(name, {})[v] = r
+        else:
+            series[v]["drmsi"].append(r["drmsi"])
+            series[v]["head_z"].append(r["head_z"])
+    for name in names:
+        desc, q = POSTURES[name]
+        results = posture_results[name]
+        entry = {"description": desc, "q_deg": {f"q{i + 1}": float(np.rad2deg(x)) for i, x in enumerate(q)},
+                 "variants": {v: _public(r) for v, r in results.items()}}
+        entry["knee_s_rank"] = {v: r["points"]["knee_s"]["rank"] for v, r in results.items()}
+        summary["postures"][name] = entry
+        fig = f"posture_{name}.png"
+        draw_posture(d / fig, name, desc, results, scheme)
+        summary["figures"].append(fig)
+    # DRMSI against crouch depth
+    summary["crouch_series"] = series
+    draw_crouch(d / "drmsi_crouch.png", series, scheme)
+    summary["figures"].append("drmsi_crouch.png")
     ks = [e["knee_s_rank"] for e in summary["postures"].values()]
     summary["paper_check"] = {
         "claim": "knee DRME: a line segment with the foot flat, an ellipse with the toe in contact",
