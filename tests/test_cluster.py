@@ -21,8 +21,9 @@ pytest.importorskip("distributed")
 
 from bindings.sweep.__main__ import main as sweep  # noqa: E402
 
-BIN = Path(sys.executable).parent
-DASK = str(BIN / "dask") if (BIN / "dask").exists() else "dask"
+# `python -m dask` on this interpreter, not the `dask` console script: a copied venv's scripts can
+# name another interpreter, whose workers would run other code (and fail the version check)
+DASK = [sys.executable, "-m", "dask"]
 WAIT_S = 180  # the longest any one step may take before the test fails (a loaded 2-core machine)
 # 10 short walks (4 steps each, ~0.3 s) and a 17 x 17 manipulator grid in 6 chunks
 GRID = "gain=900:1100:100,swap_rule=flat|strike,k_ankle=0|10"
@@ -73,7 +74,7 @@ class Cluster:
         return p
 
     def start(self) -> "Cluster":
-        self._spawn([DASK, "scheduler", "--host", "127.0.0.1", "--port", str(self.port), "--no-dashboard"],
+        self._spawn([*DASK, "scheduler", "--host", "127.0.0.1", "--port", str(self.port), "--no-dashboard"],
                     "scheduler.log")
         self.add_workers(2)
         return self
@@ -83,7 +84,7 @@ class Cluster:
             i = len(self.workers)
             d = self.tmp / f"worker{i}"
             d.mkdir()
-            self.workers.append(self._spawn([DASK, "worker", self.address, "--nthreads", "1", "--no-nanny",
+            self.workers.append(self._spawn([*DASK, "worker", self.address, "--nthreads", "1", "--no-nanny",
                                              "--no-dashboard", "--host", "127.0.0.1", "--name", f"w{i}",
                                              "--local-directory", str(d), "--death-timeout", "60"],
                                             f"worker{i}.log",
