@@ -62,7 +62,7 @@ class Runner:
     def describe(self) -> str:
         if self.scheduler:
             return f"the scheduler at {self.scheduler}"
-        return "in-process (serial)" if self.serial else f"a local Dask cluster of {self.workers} processes"
+        return "in this process (serial)" if self.serial else f"a local Dask cluster of {self.workers} processes"
 
     def __enter__(self):
         if self.serial:

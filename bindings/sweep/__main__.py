@@ -81,65 +81,98 @@ def main(argv=None) -> int:
         _chunked.validate(names, args)
     except _cli.OptionError as exc:
         ap.error(str(exc))
-    if _chunked.engaged(args):
-        return _run_chunked(names, folders_of(args.out, names), args, studies)
+    # which studies run chunked (bindings.sweep._chunked: on --workers N, the cores by default, or
+    # --scheduler) and which in this process, unchunked; every one that runs in-process says why
+    try:
+        modes = {name: _chunked.mode(name, args) for name in names}
+    except _cli.OptionError as exc:
+        ap.error(str(exc))
     folders = folders_of(args.out, names)
     for name in names:
         try:
             _io.check_out_folder(folders[name], f"{PROG} {name}", studies[name].LEGACY)
         except _io.OutputError as exc:
             ap.error(f"argument --out: {exc}")
+    from .. import _store
+    for name in names:
+        if args.resume and modes[name][0] and not (folders[name] / _store.MANIFEST).is_file():
+            ap.error(f"argument --resume: {folders[name]} holds no study store (no {_store.MANIFEST}): "
+                     "nothing to resume")
     started = _io.mark()
     status = 0
     done = []
-    for name in names:
-        try:
-            res = studies[name].run(args.out, args)
-        except (KeyboardInterrupt, ValueError, OSError, DrmError) as exc:
-            return _cli.run_failure(PROG, exc, folders[name], started, done, label=f"{name}: ")
-        done.append(folders[name])
-        # a simulation whose physical invariants fail is no result: say so, exit 3 (as bindings.walk)
-        if isinstance(res, dict) and res.get("invariants_all_ok") is False:
-            print(f"{PROG}: {name}: a physical invariant failed (see {folders[name]}/comparison.md): "
-                  "the results are not physical", file=sys.stderr)
-            status = _cli.EXIT_INVARIANT
+    runner = None
+    try:
+        for name in names:
+            chunked, note = modes[name]
+            if note and not args.quiet:
+                print(f"{name}: {note}", file=sys.stderr)
+            if chunked:
+                if runner is None:
+                    runner = _start_runner(args)
+                    if isinstance(runner, int):
+                        return runner
+                st = _run_chunked(name, folders[name], args, runner)
+                if st == cluster_exit_chunks():
+                    status = st
+                elif st:
+                    return st
+                done.append(folders[name])
+                continue
+            try:
+                res = studies[name].run(args.out, args)
+            except (KeyboardInterrupt, ValueError, OSError, DrmError) as exc:
+                return _cli.run_failure(PROG, exc, folders[name], started, done, label=f"{name}: ")
+            done.append(folders[name])
+            # a simulation whose physical invariants fail is no result: say so, exit 3 (as bindings.walk)
+            if isinstance(res, dict) and res.get("invariants_all_ok") is False:
+                print(f"{PROG}: {name}: a physical invariant failed (see {folders[name]}/comparison.md): "
+                      "the results are not physical", file=sys.stderr)
+                status = _cli.EXIT_INVARIANT
+    finally:
+        if runner is not None:
+            runner.__exit__(None, None, None)
     return status
+
+
+def cluster_exit_chunks() -> int:
+    from .. import cluster
+    return cluster.EXIT_CHUNKS
 
 
 def folders_of(out: Path, names) -> dict:
     return {name: out / name for name in names}
 
 
-def _run_chunked(names, folders, args, studies) -> int:
-    """The named studies chunked on one runner (a local Dask cluster, a scheduler, or in-process);
-    exit status EXIT_CHUNKS if a chunk failed (the others are kept), 2 and one line for a refused
-    folder or an unreachable scheduler, 130 on Ctrl-C (the finished chunks are kept)."""
-    from .. import _store, cluster
-    for name in names:
-        try:
-            _io.check_out_folder(folders[name], f"{PROG} {name}", studies[name].LEGACY)
-        except _io.OutputError as exc:
-            return _cli.fail(PROG, f"argument --out: {exc}")
-        if args.resume and not (folders[name] / _store.MANIFEST).is_file():  # before any cluster starts
-            return _cli.fail(PROG, f"argument --resume: {folders[name]} holds no study store (no {_store.MANIFEST}): "
-                                   "nothing to resume")
-    status = 0
-    name = names[0]
+def _start_runner(args):
+    """The runner of the chunked studies, started (a local cluster, a scheduler's client), or the
+    exit status 2 (one line) of a scheduler that cannot be reached, 130 on Ctrl-C."""
+    from .. import cluster
+    runner = _chunked.make_runner(args)
     try:
-        with _chunked.make_runner(args) as runner:
-            for name in names:
-                res = _chunked.run(name, args.out, args, runner)
-                if res.get("failed_chunks"):
-                    status = cluster.EXIT_CHUNKS
+        return runner.__enter__()
     except KeyboardInterrupt:
-        print(f"{PROG}: interrupted: the finished chunks are kept in {folders[name]}/chunks; run the same command "
+        print(f"{PROG}: interrupted while starting {runner.describe()}: nothing computed", file=sys.stderr)
+        return _cli.EXIT_INTERRUPTED
+    except cluster.ClusterError as exc:
+        return _cli.fail(PROG, f"argument --scheduler: {exc}" if args.scheduler else str(exc))
+
+
+def _run_chunked(name, folder, args, runner) -> int:
+    """One study chunked on ``runner``: 0, EXIT_CHUNKS if a chunk failed (the others are kept), 2
+    and one line for a refused store, 130 on Ctrl-C (the finished chunks are kept)."""
+    from .. import _store, cluster
+    try:
+        res = _chunked.run(name, args.out, args, runner)
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted: the finished chunks are kept in {folder}/chunks; run the same command "
               "with --resume to compute only the missing ones", file=sys.stderr)
         return _cli.EXIT_INTERRUPTED
     except (_store.StoreError, cluster.ClusterError) as exc:
         return _cli.fail(PROG, f"{name}: {exc}")
     except (ValueError, OSError, DrmError) as exc:
-        return _cli.run_failure(PROG, exc, folders[name], _io.mark(), label=f"{name}: ")
-    return status
+        return _cli.run_failure(PROG, exc, folder, _io.mark(), label=f"{name}: ")
+    return cluster.EXIT_CHUNKS if res.get("failed_chunks") else 0
 
 
 if __name__ == "__main__":

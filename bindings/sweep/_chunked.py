@@ -1,8 +1,12 @@
 """The studies cut into chunks, run by bindings.cluster and kept in a bindings._store folder.
 
-A study runs this way when ``--workers N``, ``--scheduler URL``, ``--resume``, ``--chunk`` or the
-walking study's ``--grid`` is given (without them every study runs as before, in-process, into a
-staged folder). What is chunked:
+By default every study whose work is more than one chunk runs this way on a local Dask cluster
+of N processes, N = the cores (``--workers N`` to choose, ``--workers 0`` serially in this
+process, ``--scheduler URL`` on an existing cluster); a study whose work is one chunk runs
+in-process, unchunked, as before, saying so on stderr (mode(): a cluster's start costs more than
+one chunk, and one chunk cannot use a second worker). Any chunking option (``--workers``,
+``--scheduler``, ``--resume``, ``--chunk``, the walking study's ``--grid``) makes every named
+study run chunked. What is chunked:
 
 - manipulator: the (q2, q4) grid in row-major order, ``--chunk`` postures a chunk (default
   MANIPULATOR_CHUNK); grid.csv, summary.json and the figures as the in-process study writes them;
@@ -50,6 +54,9 @@ WALKING_CHUNK = 1          # cells a chunk: one walk is 0.2 s (4 steps) .. minut
 MAX_CHUNKS = 100_000
 MAX_CELLS = 1_000_000
 CHUNKED = ("manipulator", "humanoid", "walking", "robot")
+UNITS = {"manipulator": "postures", "humanoid": "measures", "walking": "walks", "robot": "postures"}
+# a local Dask cluster's start and stop on this 2-core machine (bench/bench_cluster.py --start)
+CLUSTER_START_S = 3
 # the options that make a study run chunked, as their attributes and flags
 ENGAGE = (("workers", "--workers"), ("scheduler", "--scheduler"), ("resume", "--resume"), ("chunk", "--chunk"),
           ("grid", "--grid"))
@@ -58,8 +65,9 @@ ENGAGE = (("workers", "--workers"), ("scheduler", "--scheduler"), ("resume", "--
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     g = ap.add_argument_group("chunked runs on a Dask cluster (manipulator, walking --grid, robot --samples)")
     g.add_argument("--workers", type=_cli.integer(0, 1024), default=None, metavar="N",
-                   help="a local Dask cluster of N worker processes (default when chunked: the cores); "
-                        "0: the chunks run serially in this process")
+                   help="a local Dask cluster of N worker processes (default: the cores; a study whose work "
+                        "is one chunk then runs in this process, unchunked, saying so); 0: the chunks run "
+                        "serially in this process")
     g.add_argument("--scheduler", type=scheduler_address, default=None, metavar="tcp://HOST:PORT",
                    help="an existing dask.distributed scheduler (dask scheduler; dask worker tcp://HOST:PORT)")
     g.add_argument("--resume", action="store_true",
@@ -87,6 +95,29 @@ def engaged(args) -> list[str]:
         if v is not None and v is not False:
             out.append(flag)
     return out
+
+
+def mode(name: str, args) -> tuple[bool, str | None]:
+    """(whether the study ``name`` runs chunked, a note saying why not). With a chunking option
+    every named study runs chunked (validate() refused those that cannot). Without one (the
+    default: a local cluster of the cores) a study runs chunked when its work is more than one
+    chunk; one chunk cannot use a second worker, and starting the cluster costs more than the
+    chunk (CLUSTER_START_S, bench/README.md): that study runs in this process, unchunked (the same
+    numbers and files, bindings.sweep.<study>.run), and the note says so."""
+    if engaged(args):
+        return True, None
+    if name == "walking":
+        return False, ("the gain comparison runs in this process (a walk at each of the gains, unchunked); "
+                       "a grid of walks runs chunked: --grid \"gain=800:1200:50,...\"")
+    if name == "robot" and getattr(args, "samples", None) is None:
+        return False, "one posture (no --samples): runs in this process, unchunked"
+    plan = PLANS[name](args)
+    if len(plan.tasks) > 1:
+        return True, None
+    size = plan.inputs["chunk"]
+    return False, (f"its work is one chunk (at most {size} {UNITS[name]} a chunk): runs in this process, "
+                   f"unchunked; a local Dask cluster takes ~{CLUSTER_START_S:g} s to start, more than that chunk "
+                   "(bench/README.md); --workers N or --chunk runs it chunked anyway")
 
 
 def validate(names: list, args) -> None:
@@ -630,8 +661,8 @@ def run(name: str, out: Path, args, runner: cluster.Runner) -> dict:
     todo = [(k, fn, fargs) for k, _d, fn, fargs in keyed if k not in store.done]
     quiet = bool(getattr(args, "quiet", False))
     if not quiet:
-        cluster.say(f"{name}: {len(keyed)} chunks, {store.resumed} already in {folder}, {len(todo)} to compute on "
-                    f"{runner.describe()}")
+        cluster.say(f"{name}: {len(keyed)} chunks, {store.resumed} already in {folder}, {len(todo)} to compute "
+                    f"({runner.describe()})")
     failures = []
 
     def done(key, table):
