@@ -183,7 +183,14 @@ class Store:
 
     def tables(self) -> list:
         """Every chunk's table, in the study's chunk order (all must be done)."""
-        return [read_table(self.folder / CHUNKS / f"{k}.parquet") for k, _ in self.chunks]
+        out = []
+        for k, _ in self.chunks:
+            f = self.folder / CHUNKS / f"{k}.parquet"
+            if not f.is_file():
+                raise StoreError(f"the chunk {k} recorded as done is not in {self.folder / CHUNKS} (removed during "
+                                 "the run?): run the same command again to compute it")
+            out.append(read_table(f))
+        return out
 
     def finish(self, files: list, extra: dict | None = None) -> None:
         """The derived files are written: the manifest and the marker say the store is complete."""

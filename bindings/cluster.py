@@ -14,9 +14,16 @@ from __future__ import annotations
 import logging
 import os
 import sys
+import time
+from pathlib import Path
 
 from . import _store
 
+# tests only: a folder; every task, once computed, writes <folder>/<key>.<pid>.started and waits
+# (at most FAULT_HOLD_MAX_S) for <folder>/release before it returns, so a test can SIGKILL the
+# worker while it holds a computed chunk, deterministically (tests/test_cluster.py)
+FAULT_HOLD = "DRM_SWEEP_FAULT_HOLD"
+FAULT_HOLD_MAX_S = 120.0
 EXIT_CHUNKS = 4  # some chunks failed (the rest are in the store; a re-run computes only those)
 CONNECT_TIMEOUT_S = 30
 
@@ -29,13 +36,24 @@ class VersionMismatch(RuntimeError):
     pass
 
 
-def call(fn, version: str, *args):
+def call(fn, version: str, key: str, *args):
     """What a task runs on a worker: ``fn(*args)`` after checking the worker runs the same code."""
     mine = _store.code_version()
     if mine != version:
         raise VersionMismatch(f"this worker runs code version {mine}, the client {version}: install the same "
                               "version of drm-kernels on every worker")
-    return fn(*args)
+    res = fn(*args)
+    hold = os.environ.get(FAULT_HOLD)
+    if hold:
+        _fault_hold(Path(hold), key)
+    return res
+
+
+def _fault_hold(folder: Path, key: str) -> None:
+    (folder / f"{key}.{os.getpid()}.started").touch()
+    end = time.monotonic() + FAULT_HOLD_MAX_S
+    while not (folder / "release").exists() and time.monotonic() < end:
+        time.sleep(0.02)
 
 
 def default_workers() -> int:
@@ -104,7 +122,7 @@ class Runner:
             if self.serial:
                 for key, fn, args in tasks:
                     try:
-                        res = call(fn, version, *args)
+                        res = call(fn, version, key, *args)
                     except (KeyboardInterrupt, SystemExit, MemoryError):
                         raise
                     except Exception as exc:  # a chunk that raises is reported, the rest go on
@@ -114,7 +132,7 @@ class Runner:
                     bar.update(1)
                 return
             from distributed import as_completed
-            futures = [self.client.submit(call, fn, version, *args, key=key, pure=False, retries=0)
+            futures = [self.client.submit(call, fn, version, key, *args, key=key, pure=False, retries=0)
                        for key, fn, args in tasks]
             try:
                 for fut in as_completed(futures):

@@ -29,6 +29,8 @@ WAIT_S = 180  # the longest any one step may take before the test fails (a loade
 GRID = "gain=900:1100:100,swap_rule=flat|strike,k_ankle=0|10"
 WALK = ["walking", "--grid", GRID, "--walking-steps", "4", "--quiet"]
 MANIP = ["manipulator", "--step", "10", "--chunk", "50", "--quiet"]
+# 4 postures (7 measures) and a crouch series of 2 x 5 depths, 4 measures a chunk: 5 chunks
+HUMAN = ["humanoid", "--humanoid-crouch-steps", "5", "--chunk", "4", "--quiet"]
 
 
 def _free_port() -> int:
@@ -58,8 +60,9 @@ def _stop(p: subprocess.Popen) -> None:
 
 
 class Cluster:
-    def __init__(self, tmp: Path):
+    def __init__(self, tmp: Path, worker_env: dict | None = None):
         self.tmp = tmp
+        self.worker_env = worker_env or {}
         self.port = _free_port()
         self.address = f"tcp://127.0.0.1:{self.port}"
         self.procs: list = []
@@ -89,7 +92,8 @@ class Cluster:
                                              "--local-directory", str(d), "--death-timeout", "60"],
                                             f"worker{i}.log",
                                             # each worker its own library cache: what it compiles is its own
-                                            env=dict(os.environ, DRM_KERNELS_CACHE=str(d / "cache"))))
+                                            env=dict(os.environ, DRM_KERNELS_CACHE=str(d / "cache"),
+                                                     **self.worker_env)))
         self.wait_workers(sum(1 for w in self.workers if w.poll() is None))
 
     def client(self):
@@ -129,6 +133,8 @@ def serial(tmp_path_factory):
     assert sweep(WALK + ["--workers", "0", "--out", str(d)]) == 0
     assert sweep(MANIP + ["--workers", "0", "--out", str(d)]) == 0
     assert sweep(MANIP[:-3] + ["--quiet", "--out", str(d / "legacy")]) == 0  # the in-process study, unchunked
+    assert sweep(HUMAN + ["--workers", "0", "--out", str(d)]) == 0
+    assert sweep(HUMAN[:-3] + ["--quiet", "--out", str(d / "legacy")]) == 0
     return d
 
 
@@ -203,6 +209,29 @@ def test_manipulator_grid_on_the_cluster_is_the_serial_run(cluster, serial, tmp_
     # the unchunked in-process study wrote the same grid
     assert (tmp_path / "manipulator" / "grid.csv").read_bytes() == \
         (serial / "legacy" / "manipulator" / "grid.csv").read_bytes()
+
+
+HUMAN_FILES = ("posture_upright.png", "posture_crouched.png", "posture_midstance.png", "posture_toe_off.png",
+               "drmsi_crouch.png")
+
+
+def _summary(folder: Path) -> dict:
+    s = json.loads((folder / "humanoid" / "summary.json").read_text())
+    s.pop("seconds")  # the only number that is a time
+    return s
+
+
+def test_humanoid_on_the_cluster_is_the_serial_run(cluster, serial, tmp_path):
+    p = _client(HUMAN + ["--scheduler", cluster.address], tmp_path)
+    rc, _, err = _finish(p)
+    assert rc == 0, err
+    _same_as_serial(tmp_path, serial, "humanoid", HUMAN_FILES)
+    assert json.loads((tmp_path / "humanoid" / "manifest.json").read_text())["chunk_count"] == 5
+    # the same summary and figures as the serial run and as the in-process study, unchunked
+    for ref in (serial, serial / "legacy"):
+        assert _summary(tmp_path) == _summary(ref)
+        for f in HUMAN_FILES:
+            assert (tmp_path / "humanoid" / f).read_bytes() == (ref / "humanoid" / f).read_bytes(), f
 
 
 def test_a_chunk_that_raises_is_reported_and_the_rest_finishes(cluster, tmp_path):
@@ -307,3 +336,41 @@ def test_an_out_of_tree_model_reaches_workers_that_lack_its_folder(cluster, tmp_
     shipped = [w for w in cluster.tmp.glob("worker*/cache/shipped/*") if sha.startswith(w.name)]
     assert shipped and all((w / "manifest.json").is_file() for w in shipped)
     assert all(list(w.parent.parent.glob("ur5-*.so")) for w in shipped)  # compiled there, once
+
+
+def test_a_worker_killed_mid_chunk_of_the_manipulator_grid_loses_nothing(serial, tmp_path):
+    """A cluster of its own whose workers hold every computed chunk until the test releases them
+    (bindings.cluster.FAULT_HOLD): the worker holding the first chunk is SIGKILLed with its
+    result computed and not delivered; the scheduler runs that chunk again on the other worker.
+    Every (q2, q4) must then be in the store exactly once and every file equal the serial run's."""
+    hold = tmp_path / "hold"
+    hold.mkdir()
+    c = Cluster(tmp_path / "dask", worker_env={"DRM_SWEEP_FAULT_HOLD": str(hold)})
+    c.tmp.mkdir()
+    out = tmp_path / "out"
+    p = None
+    try:
+        c.start()
+        p = _client(MANIP + ["--scheduler", c.address], out)
+        first = _until(lambda: p.poll() is not None or sorted(hold.glob("*.started")), "a chunk held by a worker")
+        assert p.poll() is None, "the client finished before a worker could be killed"
+        key, pid = first[0].name.rsplit(".", 2)[:2]
+        os.kill(int(pid), signal.SIGKILL)
+        victim = next(w for w in c.workers if w.pid == int(pid))
+        victim.wait(30)
+        (hold / "release").touch()
+        rc, _, err = _finish(p)
+    finally:
+        (hold / "release").touch()
+        if p is not None:
+            _stop(p)
+        c.stop()
+    assert rc == 0, err
+    # the killed worker's chunk was computed again, by the other worker
+    runs = {f.name.rsplit(".", 2)[1] for f in hold.glob(f"{key}.*.started")}
+    assert pid in runs and len(runs) == 2, runs
+    _same_as_serial(out, serial, "manipulator", ("grid.csv", "maps.png", "peaks.png"))
+    import pyarrow as pa
+    t = pa.concat_tables([pq.read_table(f) for f in sorted((out / "manipulator" / "chunks").iterdir())])
+    cells = list(zip(t.column("q2_deg").to_pylist(), t.column("q4_deg").to_pylist()))
+    assert len(cells) == len(set(cells)) == 17 * 17  # every posture once
