@@ -1,13 +1,16 @@
 """The chunked runner's throughput against workers and its per-chunk overhead (issue 16).
 
     .venv/bin/python bench/bench_cluster.py [--reps 3] [--step 0.5] [--walk-cells 8] [--walk-steps 4]
+        [--humanoid-steps 1000] [--humanoid-chunks 64 256 512 2048]
 
 For the manipulator grid (--step over the default range) at several chunk sizes, and for a walking
 grid (one walk a chunk): the wall time of the chunks alone (bindings.cluster.Runner.run with every
 result written to a bindings._store folder: compute, transfer, Parquet and manifest; the cluster's
 start is not counted), best of --reps, on 0 (serial, in-process), 1 and 2 local Dask workers. The
 pure compute is the study's own loop in-process (manipulator: Model.reconfiguration_map over the
-whole grid; walking: the walks one after another). Reported: throughput, efficiency (speed-up over
+whole grid; walking: the walks one after another; humanoid: its measures one after another,
+bindings.sweep.humanoid.measure_item). Also the local cluster's start and stop (Runner's
+``with``), which a study whose work is one chunk does not pay (bindings.sweep._chunked.mode). Reported: throughput, efficiency (speed-up over
 1 worker / workers) and per-chunk overhead ((wall - pure) / chunks, and as a fraction of wall).
 """
 from __future__ import annotations
@@ -32,7 +35,8 @@ def _ns(**kw):
     ns = argparse.Namespace(link=None, hand=None, task_rows=None, hand_rows=None, rtol=None, range=(0.0, 180.0),
                             mass_model="rod", max_memory=1e4, quiet=True, workers=None, scheduler=None,
                             resume=False, grid=None, walking_steps=None, walking_max_time=None,
-                            walking_no_figures=True, walking_gains=None)
+                            walking_no_figures=True, walking_gains=None, humanoid_weights="unit",
+                            humanoid_rtol=1e-9, humanoid_postures=None, humanoid_crouch_steps=16)
     for k, v in kw.items():
         setattr(ns, k, v)
     return ns
@@ -78,6 +82,29 @@ def pure_walking(cells: list, steps: int, reps: int) -> float:
     return best
 
 
+def pure_humanoid(steps: int, reps: int) -> tuple[float, int]:
+    from bindings.sweep import humanoid as Hs
+    items = Hs.study_items(list(Hs.POSTURES), steps)
+    models = {v: _chunked._builtin(m) for v, m in Hs.MODELS.items()}
+    best = float("inf")
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        for it in items:
+            Hs.measure_item(models, it, 1e-9, "unit")
+        best = min(best, time.perf_counter() - t0)
+    return best, len(items)
+
+
+def start_stop(workers: int, reps: int) -> float:
+    best = float("inf")
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        with cluster.Runner(workers=workers, quiet=True):
+            pass
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--reps", type=int, default=3)
@@ -86,7 +113,14 @@ def main(argv=None) -> int:
     ap.add_argument("--walk-cells", type=int, default=8)
     ap.add_argument("--walk-steps", type=int, default=4)
     ap.add_argument("--workers", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--humanoid-steps", type=int, default=1000)
+    ap.add_argument("--humanoid-chunks", type=int, nargs="+", default=[64, 256, 512, 2048])
     a = ap.parse_args(argv)
+    for w in [w for w in a.workers if w]:
+        print(f"a local Dask cluster of {w} worker(s): start and stop {start_stop(w, a.reps):.2f} s (best of {a.reps})")
+    pure_h, nh = pure_humanoid(a.humanoid_steps, a.reps)
+    print(f"humanoid: {nh} measures (--humanoid-crouch-steps {a.humanoid_steps}), pure {pure_h:.3f} s "
+          f"({1e3 * pure_h / nh:.3f} ms a measure)")
     pure_m, n = pure_manipulator(a.step, a.reps)
     grid = f"gain=800:{800 + 50 * (a.walk_cells - 1)}:50"
     _axes, cells = _chunked.parse_grid(grid)
@@ -103,6 +137,9 @@ def main(argv=None) -> int:
             for c in a.chunks:
                 plan = _chunked.plan_manipulator(_ns(step=a.step, chunk=c))
                 rows.append(("manipulator", c, len(plan.tasks), n, pure_m, chunk_wall(plan, runner, a.reps), "postures/s"))
+            for c in a.humanoid_chunks:
+                plan = _chunked.plan_humanoid(_ns(chunk=c, humanoid_crouch_steps=a.humanoid_steps))
+                rows.append(("humanoid", c, len(plan.tasks), nh, pure_h, chunk_wall(plan, runner, a.reps), "measures/s"))
             plan = _chunked.plan_walking(_ns(grid=grid, walking_steps=a.walk_steps, chunk=1))
             rows.append(("walking", 1, len(plan.tasks), len(cells), pure_w, chunk_wall(plan, runner, a.reps), "walks/s"))
         for study, c, k, items, pure, wall, unit in rows:
