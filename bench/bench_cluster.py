@@ -42,9 +42,13 @@ def _ns(**kw):
     return ns
 
 
-def chunk_wall(plan, runner, reps: int) -> float:
-    best = float("inf")
+def chunk_wall(plan, runner, reps: int, pure=None) -> tuple[float, float]:
+    """(best wall of the chunks, best of ``pure()``), the two taken alternately, rep after rep, so
+    that a changing load on a shared machine hits both alike."""
+    best, best_pure = float("inf"), float("inf")
     for _ in range(reps):
+        if pure is not None:
+            best_pure = min(best_pure, pure())
         d = Path(tempfile.mkdtemp(prefix="bench-cluster-"))
         try:
             keyed = [(f"bench-{i:06d}-{time.monotonic_ns()}", fn, args) for i, (_inp, fn, args) in enumerate(plan.tasks)]
@@ -55,7 +59,7 @@ def chunk_wall(plan, runner, reps: int) -> float:
             best = min(best, time.perf_counter() - t0)
         finally:
             shutil.rmtree(d, ignore_errors=True)
-    return best
+    return best, best_pure
 
 
 def pure_manipulator(step: float, reps: int) -> tuple[float, int]:
@@ -119,39 +123,51 @@ def main(argv=None) -> int:
     for w in [w for w in a.workers if w]:
         print(f"a local Dask cluster of {w} worker(s): start and stop {start_stop(w, a.reps):.2f} s (best of {a.reps})")
     pure_h, nh = pure_humanoid(a.humanoid_steps, a.reps)
-    print(f"humanoid: {nh} measures (--humanoid-crouch-steps {a.humanoid_steps}), pure {pure_h:.3f} s "
-          f"({1e3 * pure_h / nh:.3f} ms a measure)")
     pure_m, n = pure_manipulator(a.step, a.reps)
     grid = f"gain=800:{800 + 50 * (a.walk_cells - 1)}:50"
     _axes, cells = _chunked.parse_grid(grid)
     pure_w = pure_walking(cells, a.walk_steps, a.reps)
+    pures = {"manipulator": lambda: pure_manipulator(a.step, 1)[0],
+             "humanoid": lambda: pure_humanoid(a.humanoid_steps, 1)[0],
+             "walking": lambda: pure_walking(cells, a.walk_steps, 1)}
+    print(f"humanoid: {nh} measures (--humanoid-crouch-steps {a.humanoid_steps}), pure {pure_h:.3f} s "
+          f"({1e3 * pure_h / nh:.3f} ms a measure)")
     print(f"manipulator grid: {n} postures, pure compute {pure_m:.3f} s ({1e6 * pure_m / n:.2f} us a posture); "
           f"walking grid {grid}: {len(cells)} walks of {a.walk_steps} steps, pure {pure_w:.3f} s "
           f"({pure_w / len(cells):.3f} s a walk); best of {a.reps}")
     print()
-    print("| study | chunk | chunks | workers | wall [s] | throughput | efficiency | overhead a chunk [ms] | overhead |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| study | chunk | chunks | workers | pure [s] | wall [s] | throughput | efficiency | overhead a chunk [ms] "
+          "| overhead |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for w in a.workers:
         with cluster.Runner(workers=w, quiet=True) as runner:
             rows = []
+            # the floor: 289 chunks of one posture each, whose compute is nothing
+            plan = _chunked.plan_manipulator(_ns(step=10.0, chunk=1))
+            rows.append(("floor (1 posture)", 1, len(plan.tasks), len(plan.tasks),
+                         *reversed(chunk_wall(plan, runner, a.reps, lambda: 0.0)), "chunks/s"))
             for c in a.chunks:
                 plan = _chunked.plan_manipulator(_ns(step=a.step, chunk=c))
-                rows.append(("manipulator", c, len(plan.tasks), n, pure_m, chunk_wall(plan, runner, a.reps), "postures/s"))
+                rows.append(("manipulator", c, len(plan.tasks), n,
+                             *reversed(chunk_wall(plan, runner, a.reps, pures["manipulator"])), "postures/s"))
             for c in a.humanoid_chunks:
                 plan = _chunked.plan_humanoid(_ns(chunk=c, humanoid_crouch_steps=a.humanoid_steps))
-                rows.append(("humanoid", c, len(plan.tasks), nh, pure_h, chunk_wall(plan, runner, a.reps), "measures/s"))
+                rows.append(("humanoid", c, len(plan.tasks), nh,
+                             *reversed(chunk_wall(plan, runner, a.reps, pures["humanoid"])), "measures/s"))
             plan = _chunked.plan_walking(_ns(grid=grid, walking_steps=a.walk_steps, chunk=1))
-            rows.append(("walking", 1, len(plan.tasks), len(cells), pure_w, chunk_wall(plan, runner, a.reps), "walks/s"))
+            rows.append(("walking", 1, len(plan.tasks), len(cells),
+                         *reversed(chunk_wall(plan, runner, a.reps, pures["walking"])), "walks/s"))
         for study, c, k, items, pure, wall, unit in rows:
             par = max(w, 1)
             eff = pure / (wall * par)
             over = (wall * par - pure) / k
-            print(f"| {study} | {c} | {k} | {w if w else '0 (serial)'} | {wall:.3f} | {items / wall:,.0f} {unit} | "
+            print(f"| {study} | {c} | {k} | {w if w else '0 (serial)'} | {pure:.3f} | {wall:.3f} | {items / wall:,.0f} {unit} | "
                   f"{100 * eff:.0f} % | {1e3 * over:.2f} | {100 * max(over * k, 0) / (wall * par):.1f} % |")
         sys.stdout.flush()
     print()
     print("efficiency: pure compute / (wall x workers) (the serial row: pure / wall); overhead a chunk: "
-          "(wall x workers - pure) / chunks, the worker-time each chunk costs beyond its compute")
+          "(wall x workers - pure) / chunks, the worker-time each chunk costs beyond its compute; overhead: "
+          "that over wall x workers. pure: best of the in-process loop, timed alternately with the chunks")
     return 0
 
 
