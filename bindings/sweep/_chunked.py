@@ -48,15 +48,17 @@ from ._common import with_defaults
 # and its rows cost about as much to move and write as to compute: it is bound by its data
 MANIPULATOR_CHUNK = 65536
 ROBOT_CHUNK = 65536
-# measures a chunk (a posture of the humanoid in one contact variant, ~0.46 ms): bench/README.md
-HUMANOID_CHUNK = 512
+# measures a chunk (a posture of the humanoid in one contact variant, ~0.3 ms): 1024 is ~0.3 s of
+# compute, 3 % overhead on one worker (a chunk's floor is 5-10 ms), 512 was 7 % (bench/README.md)
+HUMANOID_CHUNK = 1024
 WALKING_CHUNK = 1          # cells a chunk: one walk is 0.2 s (4 steps) .. minutes, above 20 x the overhead
 MAX_CHUNKS = 100_000
 MAX_CELLS = 1_000_000
 CHUNKED = ("manipulator", "humanoid", "walking", "robot")
 UNITS = {"manipulator": "postures", "humanoid": "measures", "walking": "walks", "robot": "postures"}
-# a local Dask cluster's start and stop on this 2-core machine (bench/bench_cluster.py --start)
-CLUSTER_START_S = 3
+# what a local Dask cluster adds to a one-chunk study on this 2-core machine: the default
+# manipulator 1.3 s -> 3.1 s, the default humanoid 4.2 s -> 7.5 s with --workers 2 (bench/README.md)
+CLUSTER_START_S = 2
 # the options that make a study run chunked, as their attributes and flags
 ENGAGE = (("workers", "--workers"), ("scheduler", "--scheduler"), ("resume", "--resume"), ("chunk", "--chunk"),
           ("grid", "--grid"))
@@ -116,8 +118,9 @@ def mode(name: str, args) -> tuple[bool, str | None]:
         return True, None
     size = plan.inputs["chunk"]
     return False, (f"its work is one chunk (at most {size} {UNITS[name]} a chunk): runs in this process, "
-                   f"unchunked; a local Dask cluster takes ~{CLUSTER_START_S:g} s to start, more than that chunk "
-                   "(bench/README.md); --workers N or --chunk runs it chunked anyway")
+                   f"unchunked: a local Dask cluster would add ~{CLUSTER_START_S:g} s (its start, the workers' imports; "
+                   "bench/README.md) and one chunk cannot use a second worker; --workers N or --chunk runs it "
+                   "chunked anyway")
 
 
 def validate(names: list, args) -> None:
