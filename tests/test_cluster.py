@@ -374,3 +374,55 @@ def test_a_worker_killed_mid_chunk_of_the_manipulator_grid_loses_nothing(serial,
     t = pa.concat_tables([pq.read_table(f) for f in sorted((out / "manipulator" / "chunks").iterdir())])
     cells = list(zip(t.column("q2_deg").to_pylist(), t.column("q4_deg").to_pylist()))
     assert len(cells) == len(set(cells)) == 17 * 17  # every posture once
+
+
+def test_the_humanoid_resumes_from_its_chunks(serial, tmp_path, capsys):
+    """In this process (--workers 0): two chunk files and the derived files removed, --resume
+    computes only those two chunks and derives the same summary and figures again."""
+    assert sweep(HUMAN + ["--workers", "0", "--out", str(tmp_path)]) == 0
+    d = tmp_path / "humanoid"
+    chunks = sorted((d / "chunks").glob("*.parquet"))
+    assert len(chunks) == 5
+    kept = {f.name: f.stat().st_mtime_ns for f in chunks[::2]}
+    for f in chunks[1::2] + [d / "summary.json", *[d / n for n in HUMAN_FILES]]:
+        f.unlink()
+    capsys.readouterr()
+    assert sweep([a for a in HUMAN if a != "--quiet"] + ["--workers", "0", "--resume", "--out", str(tmp_path)]) == 0
+    assert "5 chunks, 3 already in" in capsys.readouterr().err
+    assert all((d / "chunks" / k).stat().st_mtime_ns == v for k, v in kept.items())  # not computed again
+    _same_as_serial(tmp_path, serial, "humanoid", HUMAN_FILES)
+    assert _summary(tmp_path) == _summary(serial)
+
+
+def test_the_default_runs_a_one_chunk_study_in_process_and_says_so(tmp_path, capsys):
+    """No chunking option: a local cluster of the cores is the default, but the default humanoid
+    (39 measures, one chunk) runs unchunked in this process, and says so on stderr."""
+    assert sweep(["humanoid", "--humanoid-postures", "crouched", "--humanoid-crouch-steps", "2",
+                  "--out", str(tmp_path)]) == 0
+    err = capsys.readouterr().err
+    assert "humanoid: its work is one chunk" in err and "runs in this process, unchunked" in err, err
+    assert not (tmp_path / "humanoid" / "manifest.json").exists()  # the in-process study's folder
+    assert json.loads((tmp_path / "humanoid" / "summary.json").read_text())["postures"]["crouched"]
+
+
+def test_the_default_runner_is_a_local_cluster_of_the_cores():
+    """(no cluster started) more than one chunk and no option: chunked, on default_workers()
+    processes; --workers 0 is serial; a one-chunk study is not chunked and says why."""
+    from bindings import _cli, cluster as C
+    from bindings.sweep import _chunked, _common, humanoid, manipulator
+    ap = _cli.Parser(prog="t")
+    ap.add_argument("study", nargs="*")
+    ap.add_argument("--quiet", action="store_true")
+    _common.add_task_arguments(ap)
+    for mod in (manipulator, humanoid):
+        mod.add_arguments(ap)
+    _chunked.add_arguments(ap)
+    big = ap.parse_args(["manipulator", "--step", "0.5"])  # 128 881 postures: 2 chunks
+    assert _chunked.mode("manipulator", big) == (True, None)
+    r = _chunked.make_runner(big)
+    assert r.workers == C.default_workers() >= 1 and not r.serial
+    assert _chunked.make_runner(ap.parse_args(["manipulator", "--workers", "0"])).serial
+    small = ap.parse_args(["manipulator"])  # the paper's 32 041 postures: one chunk
+    chunked, note = _chunked.mode("manipulator", small)
+    assert not chunked and "one chunk" in note
+    assert _chunked.mode("humanoid", ap.parse_args(["humanoid", "--humanoid-crouch-steps", "600"]))[0]
