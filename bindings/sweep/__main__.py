@@ -10,6 +10,12 @@ one is one line on stderr and exit status 2. Each study folder is written as a t
 (``DIR/.<study>.tmp-<pid>-...``) and replaces ``DIR/<study>`` as a whole when the study is
 complete; Ctrl-C leaves the previous folder as it was (exit status 130). A walking run whose
 physical invariants fail exits with status 3.
+
+Studies whose work is more than one chunk run chunked (bindings.sweep._chunked) on a local Dask
+cluster of the cores by default (``--workers N``, ``--workers 0`` serially here, ``--scheduler
+tcp://HOST:PORT``): their folder is then a store of Parquet chunks, kept on Ctrl-C so that
+``--resume`` computes only the missing ones (exit status 4 if a chunk failed). A study whose work
+is one chunk runs in this process as described above, and says so on stderr.
 """
 from __future__ import annotations
 
@@ -18,7 +24,7 @@ import importlib
 import sys
 from pathlib import Path
 
-from .. import _cli, _io
+from .. import _cli, _io, _store, cluster
 from ..api import DrmError
 from ._common import add_task_arguments
 from . import _chunked
@@ -93,7 +99,6 @@ def main(argv=None) -> int:
             _io.check_out_folder(folders[name], f"{PROG} {name}", studies[name].LEGACY)
         except _io.OutputError as exc:
             ap.error(f"argument --out: {exc}")
-    from .. import _store
     for name in names:
         if args.resume and modes[name][0] and not (folders[name] / _store.MANIFEST).is_file():
             ap.error(f"argument --resume: {folders[name]} holds no study store (no {_store.MANIFEST}): "
@@ -109,11 +114,12 @@ def main(argv=None) -> int:
                 print(f"{name}: {note}", file=sys.stderr)
             if chunked:
                 if runner is None:
-                    runner = _start_runner(args)
-                    if isinstance(runner, int):
-                        return runner
+                    started_runner = _start_runner(args)
+                    if isinstance(started_runner, int):  # its one line is printed
+                        return started_runner
+                    runner = started_runner
                 st = _run_chunked(name, folders[name], args, runner)
-                if st == cluster_exit_chunks():
+                if st == cluster.EXIT_CHUNKS:
                     status = st
                 elif st:
                     return st
@@ -135,11 +141,6 @@ def main(argv=None) -> int:
     return status
 
 
-def cluster_exit_chunks() -> int:
-    from .. import cluster
-    return cluster.EXIT_CHUNKS
-
-
 def folders_of(out: Path, names) -> dict:
     return {name: out / name for name in names}
 
@@ -147,7 +148,6 @@ def folders_of(out: Path, names) -> dict:
 def _start_runner(args):
     """The runner of the chunked studies, started (a local cluster, a scheduler's client), or the
     exit status 2 (one line) of a scheduler that cannot be reached, 130 on Ctrl-C."""
-    from .. import cluster
     runner = _chunked.make_runner(args)
     try:
         return runner.__enter__()
@@ -161,7 +161,6 @@ def _start_runner(args):
 def _run_chunked(name, folder, args, runner) -> int:
     """One study chunked on ``runner``: 0, EXIT_CHUNKS if a chunk failed (the others are kept), 2
     and one line for a refused store, 130 on Ctrl-C (the finished chunks are kept)."""
-    from .. import _store, cluster
     try:
         res = _chunked.run(name, args.out, args, runner)
     except KeyboardInterrupt:
