@@ -112,6 +112,12 @@ rc=0; "$VPY" -m bindings.sweep walking --grid "gain=1000|1100" --walking-steps 2
     --out chunked >"$WORK/chunked.log" 2>&1 || rc=$?
 [ $rc -eq 0 ] || { tail -40 "$WORK/chunked.log" >&2; fail "python -m bindings.sweep walking --grid ... --workers 1 exited $rc"; }
 stamp "python -m bindings.sweep walking --grid (2 cells, a local Dask cluster) in $((SECONDS - t)) s"
+# the default runner from the wheel alone: more than one chunk and no option, a local cluster of the cores
+t=$SECONDS
+rc=0; "$VPY" -m bindings.sweep humanoid --humanoid-crouch-steps 1100 --humanoid-postures crouched --quiet \
+    --out default >"$WORK/default.log" 2>&1 || rc=$?
+[ $rc -eq 0 ] || { tail -40 "$WORK/default.log" >&2; fail "python -m bindings.sweep humanoid --humanoid-crouch-steps 1100 exited $rc"; }
+stamp "python -m bindings.sweep humanoid (3 chunks, the default local Dask cluster) in $((SECONDS - t)) s"
 
 # 5. what the README says they write; and every file each study's summary lists
 expect=(
@@ -121,6 +127,7 @@ expect=(
   out/walking/fig14_gains.png
   walk5/summary.json walk5/trajectory.npz walk5/walk.html
   chunked/walking/grid.parquet chunked/walking/grid.csv chunked/walking/manifest.json chunked/walking/grid.png
+  default/humanoid/manifest.json default/humanoid/summary.json default/humanoid/drmsi_crouch.png
 )
 for g in 1100 950 900; do expect+=("out/walking/gain_$g/summary.json" "out/walking/gain_$g/trajectory.npz"); done
 missing=()
