@@ -1,8 +1,12 @@
 """The studies cut into chunks, run by bindings.cluster and kept in a bindings._store folder.
 
-A study runs this way when ``--workers N``, ``--scheduler URL``, ``--resume``, ``--chunk`` or the
-walking study's ``--grid`` is given (without them every study runs as before, in-process, into a
-staged folder). What is chunked:
+By default every study whose work is more than one chunk runs this way on a local Dask cluster
+of N processes, N = the cores (``--workers N`` to choose, ``--workers 0`` serially in this
+process, ``--scheduler URL`` on an existing cluster); a study whose work is one chunk runs
+in-process, unchunked, as before, saying so on stderr (mode(): a cluster's start costs more than
+one chunk, and one chunk cannot use a second worker). Any chunking option (``--workers``,
+``--scheduler``, ``--resume``, ``--chunk``, the walking study's ``--grid``) makes every named
+study run chunked. What is chunked:
 
 - manipulator: the (q2, q4) grid in row-major order, ``--chunk`` postures a chunk (default
   MANIPULATOR_CHUNK); grid.csv, summary.json and the figures as the in-process study writes them;
@@ -15,7 +19,9 @@ staged folder). What is chunked:
   C files and headers), keyed by their SHA-256; each worker writes them once under its cache
   (bindings._load.cache_dir()/shipped/<sha>) and compiles them there once (bindings._load's
   content-keyed library cache), so workers need a C compiler but not the folder;
-- humanoid: not chunked (refused).
+- humanoid: its measures (bindings.sweep.humanoid.study_items: every posture in each contact
+  variant, then the crouch series) in their order, ``--chunk`` measures a chunk (default
+  HUMANOID_CHUNK); the summary and figures as the in-process study writes them, drawn at the end.
 """
 from __future__ import annotations
 
@@ -42,10 +48,17 @@ from ._common import with_defaults
 # and its rows cost about as much to move and write as to compute: it is bound by its data
 MANIPULATOR_CHUNK = 65536
 ROBOT_CHUNK = 65536
+# measures a chunk (a posture of the humanoid in one contact variant, ~0.3 ms): 1024 is ~0.3 s of
+# compute, 3 % overhead on one worker (a chunk's floor is 5-10 ms), 512 was 7 % (bench/README.md)
+HUMANOID_CHUNK = 1024
 WALKING_CHUNK = 1          # cells a chunk: one walk is 0.2 s (4 steps) .. minutes, above 20 x the overhead
 MAX_CHUNKS = 100_000
 MAX_CELLS = 1_000_000
-CHUNKED = ("manipulator", "walking", "robot")
+CHUNKED = ("manipulator", "humanoid", "walking", "robot")
+UNITS = {"manipulator": "postures", "humanoid": "measures", "walking": "walks", "robot": "postures"}
+# what a local Dask cluster adds to a one-chunk study on this 2-core machine: the default
+# manipulator 1.3 s -> 3.1 s, the default humanoid 4.2 s -> 7.5 s with --workers 2 (bench/README.md)
+CLUSTER_START_S = 2
 # the options that make a study run chunked, as their attributes and flags
 ENGAGE = (("workers", "--workers"), ("scheduler", "--scheduler"), ("resume", "--resume"), ("chunk", "--chunk"),
           ("grid", "--grid"))
@@ -54,8 +67,9 @@ ENGAGE = (("workers", "--workers"), ("scheduler", "--scheduler"), ("resume", "--
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     g = ap.add_argument_group("chunked runs on a Dask cluster (manipulator, walking --grid, robot --samples)")
     g.add_argument("--workers", type=_cli.integer(0, 1024), default=None, metavar="N",
-                   help="a local Dask cluster of N worker processes (default when chunked: the cores); "
-                        "0: the chunks run serially in this process")
+                   help="a local Dask cluster of N worker processes (default: the cores; a study whose work "
+                        "is one chunk then runs in this process, unchunked, saying so); 0: the chunks run "
+                        "serially in this process")
     g.add_argument("--scheduler", type=scheduler_address, default=None, metavar="tcp://HOST:PORT",
                    help="an existing dask.distributed scheduler (dask scheduler; dask worker tcp://HOST:PORT)")
     g.add_argument("--resume", action="store_true",
@@ -83,6 +97,30 @@ def engaged(args) -> list[str]:
         if v is not None and v is not False:
             out.append(flag)
     return out
+
+
+def mode(name: str, args) -> tuple[bool, str | None]:
+    """(whether the study ``name`` runs chunked, a note saying why not). With a chunking option
+    every named study runs chunked (validate() refused those that cannot). Without one (the
+    default: a local cluster of the cores) a study runs chunked when its work is more than one
+    chunk; one chunk cannot use a second worker, and starting the cluster costs more than the
+    chunk (CLUSTER_START_S, bench/README.md): that study runs in this process, unchunked (the same
+    numbers and files, bindings.sweep.<study>.run), and the note says so."""
+    if engaged(args):
+        return True, None
+    if name == "walking":
+        return False, ("the gain comparison runs in this process (a walk at each of the gains, unchunked); "
+                       "a grid of walks runs chunked: --grid \"gain=800:1200:50,...\"")
+    if name == "robot" and getattr(args, "samples", None) is None:
+        return False, "one posture (no --samples): runs in this process, unchunked"
+    plan = PLANS[name](args)
+    if len(plan.tasks) > 1:
+        return True, None
+    size = plan.inputs["chunk"]
+    return False, (f"its work is one chunk (at most {size} {UNITS[name]} a chunk): runs in this process, "
+                   f"unchunked: a local Dask cluster would add ~{CLUSTER_START_S:g} s (its start, the workers' imports; "
+                   "bench/README.md) and one chunk cannot use a second worker; --workers N or --chunk runs it "
+                   "chunked anyway")
 
 
 def validate(names: list, args) -> None:
@@ -301,6 +339,57 @@ def manipulator_chunk(model_name: str, lo: float, hi: float, step: float, start:
                          "sv_rme": r["sv_rme"], "rank_drm": r["rank_drm"], "rank_rme": r["rank_rme"]})
 
 
+# -- the humanoid's postures and crouch depths ---------------------------------------------------
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {k: _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    return obj
+
+
+def humanoid_chunk(items: list, rtol: float, scheme: str):
+    """A pyarrow Table, one row per item of bindings.sweep.humanoid.study_items(): ``drmsi``,
+    ``head_z`` and, for a posture, ``measure``: its whole measure() result as JSON (floats as
+    repr: they read back to the same bits; the figures need the DRM matrices and positions)."""
+    import json
+    import pyarrow as pa
+    from . import humanoid as Hs
+    models = {v: _builtin(m) for v, m in Hs.MODELS.items()}
+    drmsi, head, meas = [], [], []
+    for item in items:
+        r = Hs.measure_item(models, item, rtol, scheme)
+        if item[0] == "posture":
+            drmsi.append(r["drmsi"])
+            head.append(r["positions"][Hs.TASK_POINT][2])
+            meas.append(json.dumps(_jsonable(r), allow_nan=True))
+        else:
+            drmsi.append(r["drmsi"])
+            head.append(r["head_z"])
+            meas.append(None)
+    return pa.Table.from_arrays([pa.array([i[0] for i in items], type=pa.string()),
+                                 pa.array(drmsi, type=pa.float64()), pa.array(head, type=pa.float64()),
+                                 pa.array(meas, type=pa.string())], names=["kind", "drmsi", "head_z", "measure"])
+
+
+def humanoid_measured(tables: list) -> list:
+    """humanoid_chunk's tables, in order, as the list bindings.sweep.humanoid._study takes."""
+    import json
+    import pyarrow as pa
+    out = []
+    for row in pa.concat_tables(tables).to_pylist():
+        if row["kind"] == "posture":
+            r = json.loads(row["measure"])
+            for pt in r["points"].values():
+                pt["matrix"] = np.array(pt["matrix"], dtype=float)
+            out.append(r)
+        else:
+            out.append({"drmsi": row["drmsi"], "head_z": row["head_z"]})
+    return out
+
+
 # -- the robot samples -----------------------------------------------------------------------------
 def model_sources(folder) -> dict:
     """The files of a model folder a worker needs to build it: {name: bytes} and their hash."""
@@ -464,7 +553,35 @@ def plan_robot(args) -> Plan:
     return Plan("robot", R.KIND, inputs, tasks, derive, lambda inp: {"postures": [inp[0], inp[1]]})
 
 
-PLANS = {"manipulator": plan_manipulator, "walking": plan_walking, "robot": plan_robot}
+def plan_humanoid(args) -> Plan:
+    from . import humanoid as Hs
+    scheme, rtol, names, steps = Hs.options(args)
+    items = Hs.study_items(names, steps)
+    size = args.chunk or HUMANOID_CHUNK
+    inputs = {"postures": names, "crouch_steps": steps, "weights": scheme, "rtol": rtol,
+              "models": dict(Hs.MODELS), "chunk": size}
+    spans = _spans(len(items), size)
+    _check_chunks(len(spans))
+    tasks = [((s, e), humanoid_chunk, (items[s:e], rtol, scheme)) for s, e in spans]
+
+    def derive(folder: Path, tables: list, elapsed: float) -> dict:
+        models = {v: _builtin(m) for v, m in Hs.MODELS.items()}
+        summary = Hs._study(folder, models, names, scheme, rtol, steps, True, measured=humanoid_measured(tables))
+        summary["seconds"] = elapsed
+        _io.write_json(folder / "summary.json", summary)
+        Hs.report(summary, folder)
+        return summary
+    return Plan("humanoid", Hs.KIND, inputs, tasks, derive,
+                lambda inp: {"measures": [inp[0], inp[1]], "first": _item_text(items[inp[0]]),
+                             "last": _item_text(items[inp[1] - 1])})
+
+
+def _item_text(item) -> str:
+    kind, name, v, a = item
+    return f"{name} ({v})" if kind == "posture" else f"crouch {a!r} ({v})"
+
+
+PLANS = {"manipulator": plan_manipulator, "humanoid": plan_humanoid, "walking": plan_walking, "robot": plan_robot}
 
 
 def table_csv(t) -> str:
@@ -547,8 +664,8 @@ def run(name: str, out: Path, args, runner: cluster.Runner) -> dict:
     todo = [(k, fn, fargs) for k, _d, fn, fargs in keyed if k not in store.done]
     quiet = bool(getattr(args, "quiet", False))
     if not quiet:
-        cluster.say(f"{name}: {len(keyed)} chunks, {store.resumed} already in {folder}, {len(todo)} to compute on "
-                    f"{runner.describe()}")
+        cluster.say(f"{name}: {len(keyed)} chunks, {store.resumed} already in {folder}, {len(todo)} to compute "
+                    f"({runner.describe()})")
     failures = []
 
     def done(key, table):
