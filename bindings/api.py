@@ -221,6 +221,32 @@ def _give_work(key, w: _Scratch) -> None:
     _WORK[key].append(w)
 
 
+class _Plan:
+    """One module function's single problem at input shapes that passed every shape check once (in
+    the general path): the C dimensions and a pool of scratches whose output buffers and pointers
+    are made, so a later call with exact inputs (C-contiguous float64 ndarrays of those shapes)
+    skips the shape logic. Values (finiteness, M's symmetry) are still checked in C every call."""
+
+    __slots__ = ("size_fn", "dims", "oshapes", "pool")
+
+    def __init__(self, size_fn, dims, oshapes):
+        self.size_fn, self.dims, self.oshapes, self.pool = size_fn, dims, oshapes, []
+
+    def new(self) -> _Scratch:
+        w = _Scratch(self.size_fn(*self.dims))  # nonzero: the general path sized it already
+        _outs(w, None, self.oshapes)
+        return w
+
+
+# (function, input shapes...) -> _Plan; filled by each function's general path on success
+_PLANS: dict = {}
+
+
+def _plan(key, size_fn, dims, oshapes) -> None:
+    if key not in _PLANS and len(_PLANS) < 1024:
+        _PLANS[key] = _Plan(size_fn, dims, oshapes)
+
+
 def _dp(a):
     return ffi.from_buffer("double[]", a)
 
@@ -846,6 +872,24 @@ def _nonempty(name, m, n):
 def svd(A):
     """Thin SVD by one-sided Jacobi: (U (m, p), s (p,), V (n, p)) with A = U diag(s) V^T;
     A (N, m, n) gives each with a leading N."""
+    if type(A) is _ND:
+        plan = _PLANS.get(("svd", A.shape))
+        if plan is not None and A.dtype is _F64 and A.flags.c_contiguous:
+            pool = plan.pool
+            try:
+                w = pool.pop()
+            except IndexError:
+                w = plan.new()
+            m, n = plan.dims
+            pU, ps, pV = w.ptrs
+            st = lib.drm_svd_batch(m, n, 1, _fb("double[]", A), pU, ps, pV, w.failed, w.w, w.n)
+            if st:
+                pool.append(w)
+                _status(st, "drm_svd_batch", (("A", A),), -1, None)
+            U, s, V = w.bufs
+            r = U.copy(), s.copy(), V.copy()
+            pool.append(w)
+            return r
     a, nb, m, n = _mat2(A, "A")
     _nonempty("A", m, n)
     p = min(m, n)
@@ -859,12 +903,30 @@ def svd(A):
     _give_work(key, w)
     if st:
         _status(st, "drm_svd_batch", (("A", a),), failed, nb)
+    if nb is None:
+        _plan(("svd", a.shape), lib.drm_svd_batch_work, (m, n), ((m, p), (p,), (n, p)))
     return U, s, V
 
 
 def pinv(A, rtol=DEFAULT_RTOL, out=None):
     """(A+ (n, m), rank) with singular values <= rtol * s_max treated as zero; A (N, m, n) gives
     (N, n, m) and ranks (N,). ``out``: an array for A+ (float64, A+'s shape, writable, C-contiguous)."""
+    if out is None and type(A) is _ND and type(rtol) is float:
+        plan = _PLANS.get(("pinv", A.shape))
+        if plan is not None and A.dtype is _F64 and A.flags.c_contiguous and 0.0 <= rtol < 1.0:
+            pool = plan.pool
+            try:
+                w = pool.pop()
+            except IndexError:
+                w = plan.new()
+            m, n = plan.dims
+            Ap = np.empty((n, m))
+            st = lib.drm_pinv_batch(m, n, 1, _fb("double[]", A), rtol, _fb("double[]", Ap), w.rank, w.failed, w.w, w.n)
+            rank = w.rank[0]
+            pool.append(w)
+            if st:
+                _status(st, "drm_pinv_batch", (("A", A),), -1, None)
+            return Ap, rank
     a, nb, m, n = _mat2(A, "A")
     _nonempty("A", m, n)
     r = _rtol_fast(rtol)
@@ -878,11 +940,30 @@ def pinv(A, rtol=DEFAULT_RTOL, out=None):
     _give_work(key, w)
     if st:
         _status(st, "drm_pinv_batch", (("A", a),), failed, nb)
+    if nb is None:
+        _plan(("pinv", a.shape), lib.drm_pinv_batch_work, (m, n), ())
     return Ap, (int(rank) if nb is None else ranks)
 
 
 def nullspace_projector(B, rtol=DEFAULT_RTOL, out=None):
     """(I - B+ B (n, n), rank of B); B (N, k, n) gives (N, n, n) and ranks (N,). ``out``: as pinv's."""
+    if out is None and type(B) is _ND and type(rtol) is float:
+        plan = _PLANS.get(("proj", B.shape))
+        if plan is not None and B.dtype is _F64 and B.flags.c_contiguous and 0.0 <= rtol < 1.0:
+            pool = plan.pool
+            try:
+                w = pool.pop()
+            except IndexError:
+                w = plan.new()
+            k, n = plan.dims
+            P = np.empty((n, n))
+            st = lib.drm_nullspace_projector_batch(k, n, 1, _fb("double[]", B), rtol, _fb("double[]", P), w.rank,
+                                                   w.failed, w.w, w.n)
+            rank = w.rank[0]
+            pool.append(w)
+            if st:
+                _status(st, "drm_nullspace_projector_batch", (("B", B),), -1, None)
+            return P, rank
     b, nb, k, n = _mat2(B, "B")
     _nonempty("B", k, n)
     r = _rtol_fast(rtol)
@@ -896,6 +977,8 @@ def nullspace_projector(B, rtol=DEFAULT_RTOL, out=None):
     _give_work(key, w)
     if st:
         _status(st, "drm_nullspace_projector_batch", (("B", b),), failed, nb)
+    if nb is None:
+        _plan(("proj", b.shape), lib.drm_nullspace_projector_batch_work, (k, n), ())
     return P, (int(rank) if nb is None else ranks)
 
 
@@ -951,6 +1034,25 @@ def _ellipsoid(A, s, axes, ell, nb, offset=None, task=None) -> Ellipsoid:
 def analyze(A, rtol=DEFAULT_RTOL) -> Ellipsoid:
     """Singular values, principal axes, rank, measure and volume of a measure's matrix A (m, n),
     or of each of A (N, m, n)."""
+    if type(A) is _ND and type(rtol) is float:
+        plan = _PLANS.get(("ell", A.shape))
+        if plan is not None and A.dtype is _F64 and A.flags.c_contiguous and 0.0 <= rtol < 1.0:
+            pool = plan.pool
+            try:
+                w = pool.pop()
+            except IndexError:
+                w = plan.new()
+            m, n = plan.dims
+            ps, pax = w.ptrs
+            ell = w.ell
+            st = lib.drm_ellipsoid_batch(m, n, 1, _fb("double[]", A), rtol, ps, pax, ell, w.failed, w.w, w.n)
+            if st:
+                pool.append(w)
+                _status(st, "drm_ellipsoid_batch", (("A", A),), -1, None)
+            s, axes = w.bufs
+            e = Ellipsoid(A.copy(), s.copy(), axes.copy(), ell.rank, ell.measure, ell.volume)
+            pool.append(w)
+            return e
     a, nb, m, n = _mat2(A, "A")
     _nonempty("A", m, n)
     r = _rtol_fast(rtol)
@@ -968,6 +1070,8 @@ def analyze(A, rtol=DEFAULT_RTOL) -> Ellipsoid:
     _give_work(key, w)
     if st:
         _status(st, "drm_ellipsoid_batch", (("A", a),), failed, nb)
+    if nb is None:
+        _plan(("ell", a.shape), lib.drm_ellipsoid_batch_work, (m, n), ((p,), (m, p)))
     return e
 
 
@@ -1006,6 +1110,27 @@ def _task_args(M, Jj, Jn, need_jn: bool = False):
 def dme(M, Jj, rtol=DEFAULT_RTOL) -> Ellipsoid:
     """Dynamic manipulability, eq. (8): matrix J_j M^-1; M (n, n) SPD, Jj (m, n); or batches
     M (N, n, n), Jj (N, m, n)."""
+    if type(M) is _ND and type(Jj) is _ND and type(rtol) is float:
+        plan = _PLANS.get(("dme", M.shape, Jj.shape))
+        if (plan is not None and M.dtype is _F64 and Jj.dtype is _F64 and M.flags.c_contiguous
+                and Jj.flags.c_contiguous and 0.0 <= rtol < 1.0):
+            pool = plan.pool
+            try:
+                w = pool.pop()
+            except IndexError:
+                w = plan.new()
+            n, m = plan.dims
+            pE, ps, pax = w.ptrs
+            ell = w.ell
+            st = lib.drm_dme_batch(n, m, 1, _fb("double[]", M), _fb("double[]", Jj), rtol, pE, ps, pax, ell, w.failed,
+                                   w.w, w.n)
+            if st:
+                pool.append(w)
+                _status(st, "drm_dme_batch", (("M", M), ("Jj", Jj)), -1, None)
+            E, s, axes = w.bufs
+            e = Ellipsoid(E.copy(), s.copy(), axes.copy(), ell.rank, ell.measure, ell.volume)
+            pool.append(w)
+            return e
     Ma, Ja, _, nb, n, m, _k = _task_args(M, Jj, None)
     r = _rtol_fast(rtol)
     p = min(m, n)
@@ -1022,12 +1147,35 @@ def dme(M, Jj, rtol=DEFAULT_RTOL) -> Ellipsoid:
     _give_work(key, w)
     if st:
         _status(st, "drm_dme_batch", (("M", Ma), ("Jj", Ja)), failed, nb)
+    if nb is None:
+        _plan(("dme", Ma.shape, Ja.shape), lib.drm_dme_batch_work, (n, m), ((m, n), (p,), (m, p)))
     return e
 
 
 def rme(Jj, Jn, rtol=DEFAULT_RTOL) -> Ellipsoid:
     """Reconfiguration manipulability: matrix J_j (I - J_n+ J_n); Jj (m, n), Jn (k, n); or
     batches (N, m, n), (N, k, n)."""
+    if type(Jj) is _ND and type(Jn) is _ND and type(rtol) is float:
+        plan = _PLANS.get(("rme", Jj.shape, Jn.shape))
+        if (plan is not None and Jj.dtype is _F64 and Jn.dtype is _F64 and Jj.flags.c_contiguous
+                and Jn.flags.c_contiguous and 0.0 <= rtol < 1.0):
+            pool = plan.pool
+            try:
+                w = pool.pop()
+            except IndexError:
+                w = plan.new()
+            n, m, k = plan.dims
+            pR, ps, pax = w.ptrs
+            ell = w.ell
+            st = lib.drm_rme_batch(n, m, k, 1, _fb("double[]", Jj), _fb("double[]", Jn), rtol, pR, w.rank, ps, pax,
+                                   ell, w.failed, w.w, w.n)
+            if st:
+                pool.append(w)
+                _status(st, "drm_rme_batch", (("Jj", Jj), ("Jn", Jn)), -1, None)
+            R, s, axes = w.bufs
+            e = Ellipsoid(R.copy(), s.copy(), axes.copy(), ell.rank, ell.measure, ell.volume, None, w.rank[0])
+            pool.append(w)
+            return e
     Ja = _arr(Jj, "Jj")
     Na = _arr(Jn, "Jn")
     nb = None if Ja.ndim == 2 and Na.ndim == 2 else _batch_of((Ja, Na), ("Jj", "Jn"), (2, 2))
@@ -1053,6 +1201,8 @@ def rme(Jj, Jn, rtol=DEFAULT_RTOL) -> Ellipsoid:
     _give_work(key, w)
     if st:
         _status(st, "drm_rme_batch", (("Jj", Ja), ("Jn", Na)), failed, nb)
+    if nb is None:
+        _plan(("rme", Ja.shape, Na.shape), lib.drm_rme_batch_work, (n, m, k), ((m, n), (p,), (m, p)))
     return e
 
 
@@ -1062,6 +1212,29 @@ def drm(M, Jj, Jn, rtol=DEFAULT_RTOL, jdqd_j=None, jdqd_n=None, rnd=None) -> Ell
     M (n, n) SPD; Jj (m, n) the measured link's task Jacobian; Jn (k, n) the hand's. Give all of
     jdqd_j (m,) = J_j' q', jdqd_n (k,) = J_n' q' and rnd (k,) = the hand's desired acceleration to
     get eq. (13)'s offset o, with r_j'' = o + A_j l1. Batches: every argument with a leading N."""
+    if (type(M) is _ND and type(Jj) is _ND and type(Jn) is _ND and type(rtol) is float and jdqd_j is None
+            and jdqd_n is None and rnd is None):
+        plan = _PLANS.get(("drm", M.shape, Jj.shape, Jn.shape))
+        if (plan is not None and M.dtype is _F64 and Jj.dtype is _F64 and Jn.dtype is _F64 and M.flags.c_contiguous
+                and Jj.flags.c_contiguous and Jn.flags.c_contiguous and 0.0 <= rtol < 1.0):
+            pool = plan.pool
+            try:
+                w = pool.pop()
+            except IndexError:
+                w = plan.new()
+            n, m, k = plan.dims
+            pA, ps, pax = w.ptrs
+            ell = w.ell
+            nul = ffi.NULL
+            st = lib.drm_drm_batch(n, m, k, 1, _fb("double[]", M), _fb("double[]", Jj), _fb("double[]", Jn), nul, nul,
+                                   nul, rtol, pA, nul, w.rank, ps, pax, ell, w.failed, w.w, w.n)
+            if st:
+                pool.append(w)
+                _status(st, "drm_drm_batch", (("M", M), ("Jj", Jj), ("Jn", Jn)), -1, None)
+            A, s, axes = w.bufs
+            e = Ellipsoid(A.copy(), s.copy(), axes.copy(), ell.rank, ell.measure, ell.volume, None, w.rank[0])
+            pool.append(w)
+            return e
     Ma, Ja, Na, nb, n, m, k = _task_args(M, Jj, Jn, need_jn=True)
     r = _rtol_fast(rtol)
     p = min(m, n)
@@ -1096,6 +1269,8 @@ def drm(M, Jj, Jn, rtol=DEFAULT_RTOL, jdqd_j=None, jdqd_n=None, rnd=None) -> Ell
     _give_work(key, w)
     if st:
         _status(st, "drm_drm_batch", named, failed, nb)
+    if nb is None:
+        _plan(("drm", Ma.shape, Ja.shape, Na.shape), lib.drm_drm_batch_work, (n, m, k), ((m, n), (p,), (m, p)))
     return e
 
 

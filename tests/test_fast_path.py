@@ -1,0 +1,208 @@
+"""The single-call fast paths of bindings.api (issue 17): a call whose inputs are already what C
+reads (C-contiguous float64 ndarrays of shapes that passed the checks once) skips the general
+path's argument handling. Each test first makes the fast path live (one good call), then feeds it
+what its guards must send back to the general path or refuse: another dtype, a non-contiguous
+view, an ndarray subclass, NaN (named), a bad rtol. Removing any one guard fails a test here."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import bindings.api as api
+from bindings import Model, analyze, dme, drm, nullspace_projector, pinv, rme, svd
+
+HUMANOID = "humanoid_r_toe"
+
+
+class Sub(np.ndarray):
+    """An ndarray subclass: the fast paths take exact ndarrays only."""
+
+
+@pytest.fixture(scope="module")
+def problem():
+    m = Model(HUMANOID)
+    q = np.random.default_rng(3).uniform(-0.6, 0.6, m.nv)
+    M = np.ascontiguousarray(m.mass_matrix(q))
+    Jj = np.ascontiguousarray(m.jacobian(q, "knee_s", "xyz"))
+    Jn = np.ascontiguousarray(m.jacobian(q, "head", "xyz"))
+    return M, Jj, Jn
+
+
+# name -> (call, the arguments' names in order)
+MEASURES = {
+    "svd": (lambda M, Jj, Jn, **kw: svd(Jj), ("A",)),
+    "pinv": (lambda M, Jj, Jn, **kw: pinv(Jn, **kw), ("A",)),
+    "nullspace_projector": (lambda M, Jj, Jn, **kw: nullspace_projector(Jn, **kw), ("B",)),
+    "analyze": (lambda M, Jj, Jn, **kw: analyze(Jj, **kw), ("A",)),
+    "dme": (lambda M, Jj, Jn, **kw: dme(M, Jj, **kw), ("M", "Jj")),
+    "rme": (lambda M, Jj, Jn, **kw: rme(Jj, Jn, **kw), ("Jj", "Jn")),
+    "drm": (lambda M, Jj, Jn, **kw: drm(M, Jj, Jn, **kw), ("M", "Jj", "Jn")),
+}
+ROLE = {"svd": {"A": 1}, "pinv": {"A": 2}, "nullspace_projector": {"B": 2}, "analyze": {"A": 1},
+        "dme": {"M": 0, "Jj": 1}, "rme": {"Jj": 1, "Jn": 2}, "drm": {"M": 0, "Jj": 1, "Jn": 2}}
+
+
+def _flat(r):
+    """Every array of a result (a tuple or an Ellipsoid) in order, and its scalars."""
+    if isinstance(r, tuple):
+        return [np.asarray(x) for x in r]
+    return [r.matrix, r.singular_values, r.axes, np.asarray(r.rank), np.asarray(r.measure), np.asarray(r.volume),
+            np.asarray(-1 if r.task_rank is None else r.task_rank)]
+
+
+def _same(a, b):
+    fa, fb = _flat(a), _flat(b)
+    assert len(fa) == len(fb)
+    for x, y in zip(fa, fb):
+        assert x.shape == y.shape and np.array_equal(x, y)
+
+
+def _plan_key(name, args):
+    return [k for k in api._PLANS if k[0] == {"nullspace_projector": "proj", "analyze": "ell"}.get(name, name)]
+
+
+@pytest.mark.parametrize("name", sorted(MEASURES))
+def test_measure_fast_path_guards(problem, name):
+    call, names = MEASURES[name]
+    args = list(problem)
+    ref = call(*args)
+    call(*args)  # the plan exists now: this call took the fast path
+    assert _plan_key(name, args), "no fast-path plan was made"
+    _same(call(*args), ref)
+    for arg in names:
+        i = ROLE[name][arg]
+        # another layout: a Fortran-ordered copy of the same values, same shape (C must not read it raw)
+        bad = list(args)
+        bad[i] = np.asfortranarray(args[i])
+        if not bad[i].flags.c_contiguous:
+            _same(call(*bad), ref)
+        # a subclass: the general path's answer, the same values
+        bad = list(args)
+        bad[i] = args[i].view(Sub)
+        _same(call(*bad), ref)
+        # float32 of the same shape: refused, named (C would read half the bytes as doubles)
+        bad = list(args)
+        bad[i] = args[i].astype(np.float32)
+        with pytest.raises(ValueError, match=rf"^{arg}: expected dtype float64"):
+            call(*bad)
+        # big-endian float64: another dtype object, refused as well
+        bad = list(args)
+        bad[i] = args[i].astype(">f8")
+        with pytest.raises(ValueError, match=rf"^{arg}: expected dtype float64"):
+            call(*bad)
+        # NaN and Inf: found in C, named here
+        for v in (np.nan, np.inf):
+            bad = list(args)
+            bad[i] = args[i].copy()
+            bad[i][-1, -1] = v
+            with pytest.raises(ValueError, match=rf"^{arg}: must be finite"):
+                call(*bad)
+        # another shape: the general path's shape check
+        bad = list(args)
+        bad[i] = np.ascontiguousarray(args[i][:, :-1])
+        if len(names) > 1:
+            with pytest.raises(ValueError):
+                call(*bad)
+        else:  # a smaller matrix is another problem: its own plan, the general path's answer
+            sub = list(bad)
+            sub[i] = bad[i].view(Sub)
+            _same(call(*bad), call(*sub))
+            _same(call(*bad), call(*sub))
+    if name != "svd":
+        for r in (float("nan"), 1.5, -0.1, 1.0):
+            with pytest.raises(ValueError, match="^rtol:"):
+                call(*args, rtol=r)
+    _same(call(*args), ref)
+
+
+def test_fast_dme_drm_asymmetric_m_named(problem):
+    M, Jj, Jn = problem
+    dme(M, Jj), drm(M, Jj, Jn)
+    A = M.copy()
+    A[0, 1] += 1.0
+    with pytest.raises(ValueError, match="^M: must be symmetric"):
+        dme(A, Jj)
+    with pytest.raises(ValueError, match="^M: must be symmetric"):
+        drm(A, Jj, Jn)
+
+
+def test_fast_results_are_fresh(problem):
+    """The fast path returns copies, not the scratch it shares with the next call."""
+    M, Jj, Jn = problem
+    e1 = drm(M, Jj, Jn)
+    keep = e1.matrix.copy(), e1.singular_values.copy(), e1.axes.copy()
+    drm(M, 2.0 * Jj, Jn)
+    for x, y in zip((e1.matrix, e1.singular_values, e1.axes), keep):
+        assert np.array_equal(x, y)
+    U, s, V = svd(Jj)
+    U2, s2, V2 = svd(2.0 * Jj)
+    assert not np.shares_memory(U, U2) and not np.shares_memory(s, s2) and not np.shares_memory(V, V2)
+    P1, _ = pinv(Jn)
+    P2, _ = pinv(Jn)
+    assert not np.shares_memory(P1, P2)
+
+
+# -- the kernels' single-call path ------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def hum():
+    return Model(HUMANOID)
+
+
+def _kernels(m):
+    return {
+        "mass_matrix": lambda q, qd: m.mass_matrix(q),
+        "bias": lambda q, qd: m.bias(q, qd),
+        "gravity": lambda q, qd: m.gravity(q),
+        "jacobian": lambda q, qd: m.jacobian(q, "head"),
+        "jacobian_rows": lambda q, qd: m.jacobian(q, "head", "xz"),
+        "jacobians": lambda q, qd: m.jacobians(q),
+        "jacobian_dot_qdot": lambda q, qd: m.jacobian_dot_qdot(q, qd, "toe_f"),
+        "point_positions": lambda q, qd: m.point_positions(q),
+        "com": lambda q, qd: m.com(q),
+        "com_jacobian": lambda q, qd: m.com_jacobian(q),
+        "com_jacobian_dot_qdot": lambda q, qd: m.com_jacobian_dot_qdot(q, qd),
+        "dynamics": lambda q, qd: m.dynamics(q, qd),
+    }
+
+
+def _t(r):
+    return list(r) if isinstance(r, tuple) else [r]
+
+
+@pytest.mark.parametrize("name", sorted(_kernels(Model("manipulator"))))
+def test_kernel_fast_path_guards(hum, name):
+    f = _kernels(hum)[name]
+    rng = np.random.default_rng(5)
+    q, qd = rng.uniform(-1, 1, hum.nv), rng.uniform(-1, 1, hum.nv)
+    ref = _t(f(q, qd))
+    ref2 = _t(f(2 * q, qd))
+    for a, b in zip(ref, ref2):
+        assert not np.shares_memory(a, b)  # fresh results, not the context's buffers
+    for a, b in zip(ref, _t(f(q, qd))):
+        assert np.array_equal(a, b)
+    # a strided q (every other element of a longer array): the same values
+    wide = np.zeros(2 * hum.nv)
+    wide[::2] = q
+    for a, b in zip(ref, _t(f(wide[::2], qd))):
+        assert np.array_equal(a, b)
+    for a, b in zip(ref, _t(f(q.view(Sub), qd))):
+        assert np.array_equal(np.asarray(a), np.asarray(b))
+    with pytest.raises(ValueError, match="^q: expected dtype float64"):
+        f(q.astype(np.float32), qd)
+    with pytest.raises(ValueError, match="^q: expected dtype float64"):
+        f(q.astype(">f8"), qd)
+    with pytest.raises(ValueError, match="^q: expected shape"):
+        f(q[:-1].copy(), qd)
+    for v in (np.nan, np.inf, -np.inf):
+        bad = q.copy()
+        bad[4] = v
+        with pytest.raises(ValueError, match="^q: must be finite"):
+            f(bad, qd)
+    if name in ("bias", "jacobian_dot_qdot", "com_jacobian_dot_qdot", "dynamics"):
+        with pytest.raises(ValueError, match="^qd: expected dtype float64"):
+            f(q, qd.astype(np.float32))
+        with pytest.raises(ValueError, match="^qd: must be finite"):
+            f(q, np.full(hum.nv, np.nan))
+        wide[::2] = qd
+        for a, b in zip(ref, _t(f(q, wide[::2]))):
+            assert np.array_equal(a, b)
