@@ -303,10 +303,14 @@ def available_models() -> list[str]:
     )
 
 
+_FRESH = 1024
+_ev1 = lib.drm_kernel_eval
+
+
 class _Kernel:
     """One kernel of a model: its index, inputs and each output's (rows, cols) (cols None: a vector)."""
 
-    __slots__ = ("k", "n_in", "shapes", "label", "store", "transposed")
+    __slots__ = ("k", "n_in", "shapes", "label", "store", "transposed", "stores", "fresh")
 
     def __init__(self, model, kind: int, point: int, shapes):
         k = lib.drm_find_kernel(model._m, kind, point)
@@ -320,6 +324,10 @@ class _Kernel:
         r, c = shapes[0]
         self.store = (r,) if c is None else (c, r)
         self.transposed = c is not None
+        self.stores = [(r,) if c is None else (c, r) for r, c in shapes]
+        # the single call's outputs above _FRESH doubles: C writes straight into a new array (a copy
+        # out of the context's buffer costs more there: 1.27 us against 0.36 for the dynamics' J)
+        self.fresh = [r * (c or 1) > _FRESH for r, c in shapes]
         for i, (r, c) in enumerate(shapes):
             if lib.drm_kernel_out_count(model._m, k, i) != r * (c or 1):
                 raise DrmError(lib.DRM_ERR_KERNEL, f"{self.label}: output {i} size")
@@ -345,8 +353,8 @@ class _Context:
     def slot(self, kr):
         """One configuration's output buffers of kernel kr, owned by this context, and the pointer
         array to them (the single-call fast path writes there, then copies out)."""
-        bufs = [np.empty((r,) if c is None else (c, r)) for r, c in kr.shapes]
-        keep = [_fb("double[]", b) for b in bufs]
+        bufs = [None if f else np.empty(st) for st, f in zip(kr.stores, kr.fresh)]
+        keep = [ffi.NULL if b is None else _fb("double[]", b) for b in bufs]
         ptrs = ffi.new("double *[]", keep)
         self.slots[kr.k] = sl = (bufs, ptrs, keep)
         return sl
@@ -540,7 +548,9 @@ class Model:
 
     def _fast(self, kr: _Kernel, a, b=None):
         """_run at one configuration without out=, for inputs already exact (C-contiguous float64
-        (nv,)): C writes into the context's own buffers, the result is a copy of them."""
+        (nv,)): C writes into the context's own buffers (the result is a copy of them), or, for a
+        large output, straight into the new result (drm_kernel_eval: these outputs overlap
+        nothing, they are ours)."""
         if kr is None:
             raise DrmError(lib.DRM_ERR_NOT_FOUND, f"{self.name}: no such kernel")
         pool = self._pool
@@ -548,25 +558,46 @@ class Model:
             ctx = pool.pop()
         except IndexError:
             ctx = _Context(self)
-        sl = ctx.slots.get(kr.k) or ctx.slot(kr)
+        bufs, ptrs, _ = ctx.slots.get(kr.k) or ctx.slot(kr)
         ins = ctx.ins
-        pa = _fb("double[]", a)
-        ins[0] = pa
+        ins[0] = pa = _fb("double[]", a)  # noqa: F841 (pa keeps the pointer valid through the call)
         if b is not None:
-            pb = _fb("double[]", b)
-            ins[1] = pb
-        s = _eval_batch(self._m, ctx.wk, kr.k, 1, ins, sl[1], ctx.failed)
+            ins[1] = pb = _fb("double[]", b)  # noqa: F841
+        fresh = kr.fresh
+        if len(fresh) == 1:
+            if fresh[0]:
+                r = np.empty(kr.store)
+                ptrs[0] = pr = _fb("double[]", r)  # noqa: F841
+                s = _ev1(self._m, ctx.wk, kr.k, ins, ptrs)
+            else:
+                s = _ev1(self._m, ctx.wk, kr.k, ins, ptrs)
+                r = bufs[0].copy()
+            pool.append(ctx)
+            if s:
+                self._raise(s, kr.label, (("q", a), ("qd", b)), -1)
+            return r.T if kr.transposed else r
+        new, keep = [], []
+        for i, f in enumerate(fresh):
+            if f:
+                x = np.empty(kr.stores[i])
+                keep.append(x)
+                new.append(_fb("double[]", x))
+                ptrs[i] = new[-1]
+        s = _ev1(self._m, ctx.wk, kr.k, ins, ptrs)
         if s:
             pool.append(ctx)
             self._raise(s, kr.label, (("q", a), ("qd", b)), -1)
-        bufs = sl[0]
-        if len(bufs) == 1:
-            r = bufs[0].copy()
-            pool.append(ctx)
-            return r.T if kr.transposed else r
-        rs = [x.copy() for x in bufs]
+        rs = []
+        j = 0
+        for x, f, (_, c) in zip(bufs, fresh, kr.shapes):
+            if f:
+                x = keep[j]
+                j += 1
+            else:
+                x = x.copy()
+            rs.append(x if c is None else x.T)
         pool.append(ctx)
-        return tuple(r.T if c is not None else r for r, (_, c) in zip(rs, kr.shapes))
+        return tuple(rs)
 
     @staticmethod
     def _raise(st, where, named, failed):
