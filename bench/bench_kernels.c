@@ -119,6 +119,7 @@ struct ctx {
   int point_j, point_n, rows_j[6], rows_n[6];
   double rtol;
   double *qs, *qds;        /* NQ x nv each */
+  double *wM, *wJ;         /* MASS_JACOBIANS_ADJ's weight inputs: nv nv and 6 npoints nv */
   double *out[8];          /* kernel outputs, each of out_len */
   size_t out_len;
   double *M, *Jj, *Jn, *A; /* NQ copies each: n*n, m*n, k*n, m*n */
@@ -145,9 +146,11 @@ static int loop_kernel_eval(struct ctx *c, long n) {
   const drm_kernel *kr = &c->model->kernels[c->k];
   for (i = 0; i < n; ++i) {
     int j = (int)(i % NQ), st;
-    const double *in[2];
+    const double *in[3];
     in[0] = c->qs + (size_t)j * c->n;
-    in[1] = c->qds + (size_t)j * c->n;
+    /* every input is (nv) but the adjoint kernel's weights (drm_model.h's table) */
+    in[1] = kr->kind == DRM_KERNEL_MASS_JACOBIANS_ADJ ? c->wM : c->qds + (size_t)j * c->n;
+    in[2] = c->wJ;
     st = drm_kernel_eval(c->model, &c->wk, c->k, in, c->out);
     if (st != DRM_OK) return st;
     acc += c->out[kr->n_out - 1][j % 2];
@@ -168,7 +171,8 @@ static int loop_kernel_direct(struct ctx *c, long n) {
   for (i = 0; i < n; ++i) {
     int j = (int)(i % NQ);
     c->wk.arg[0] = c->qs + (size_t)j * c->n;
-    if (kr->n_in > 1) c->wk.arg[1] = c->qds + (size_t)j * c->n;
+    if (kr->n_in > 1) c->wk.arg[1] = kr->kind == DRM_KERNEL_MASS_JACOBIANS_ADJ ? c->wM : c->qds + (size_t)j * c->n;
+    if (kr->n_in > 2) c->wk.arg[2] = c->wJ;
     if (kr->eval(c->wk.arg, c->wk.res, c->wk.iw, c->wk.w, 0) != 0) return DRM_ERR_KERNEL;
     acc += c->out[kr->n_out - 1][j % 2];
   }
@@ -460,6 +464,14 @@ int main(int argc, char **argv) {
   }
   c.out_len = 6 * (size_t)(mdl->npoints > 0 ? mdl->npoints : 1) * c.n + 12 * (size_t)c.n + NN(&c) + 64;
   for (i = 0; i < 8; ++i) c.out[i] = (double *)xcalloc(c.out_len);
+  c.wM = (double *)xcalloc(NN(&c));
+  c.wJ = (double *)xcalloc(6 * (size_t)(mdl->npoints > 0 ? mdl->npoints : 1) * c.n);
+  {
+    unsigned long ws = 7UL;
+    size_t t;
+    for (t = 0; t < NN(&c); ++t) c.wM[t] = uniform(&ws, -1.0, 1.0);
+    for (t = 0; t < 6 * (size_t)(mdl->npoints > 0 ? mdl->npoints : 1) * c.n; ++t) c.wJ[t] = uniform(&ws, -1.0, 1.0);
+  }
 
   /* the measures' inputs at every configuration, from the model's own kernels */
   c.M = (double *)xcalloc((size_t)NQ * NN(&c));
@@ -579,6 +591,8 @@ int main(int argc, char **argv) {
   for (i = 0; i < 8; ++i) free(c.out[i]);
   free(c.qs);
   free(c.qds);
+  free(c.wM);
+  free(c.wJ);
   free(c.M);
   free(c.Jj);
   free(c.Jn);
