@@ -560,14 +560,17 @@ class Model:
             ctx = _Context(self)
         bufs, ptrs, _ = ctx.slots.get(kr.k) or ctx.slot(kr)
         ins = ctx.ins
-        ins[0] = pa = _fb("double[]", a)  # noqa: F841 (pa keeps the pointer valid through the call)
+        pa = _fb("double[]", a)  # held: the pointer stays valid through the call
+        ins[0] = pa
         if b is not None:
-            ins[1] = pb = _fb("double[]", b)  # noqa: F841
+            pb = _fb("double[]", b)
+            ins[1] = pb
         fresh = kr.fresh
         if len(fresh) == 1:
             if fresh[0]:
                 r = np.empty(kr.store)
-                ptrs[0] = pr = _fb("double[]", r)  # noqa: F841
+                pr = _fb("double[]", r)
+                ptrs[0] = pr
                 s = _ev1(self._m, ctx.wk, kr.k, ins, ptrs)
             else:
                 s = _ev1(self._m, ctx.wk, kr.k, ins, ptrs)
@@ -711,8 +714,23 @@ class Model:
         the selected rows' shape."""
         i = self._point_ix.get(point) if type(point) is str else None
         kr = self._jac[self.point_index(point) if i is None else i]
-        if out is None and type(q) is _ND and q.dtype is _F64 and q.shape == self._s1 and q.flags.c_contiguous:
-            J = self._fast(kr, q)
+        if (out is None and kr is not None and not kr.fresh[0] and type(q) is _ND and q.dtype is _F64
+                and q.shape == self._s1 and q.flags.c_contiguous):
+            # _fast inlined (the call against Pinocchio's computeFrameJacobian): one (6 x nv) output
+            pool = self._pool
+            try:
+                ctx = pool.pop()
+            except IndexError:
+                ctx = _Context(self)
+            sl = ctx.slots.get(kr.k) or ctx.slot(kr)
+            ins = ctx.ins
+            pa = _fb("double[]", q)  # held: the pointer stays valid through the call
+            ins[0] = pa
+            s = _ev1(self._m, ctx.wk, kr.k, ins, sl[1])
+            J = sl[0][0].copy().T
+            pool.append(ctx)
+            if s:
+                self._raise(s, kr.label, (("q", q),), -1)
             return J if rows is None else J[self._row_index(rows)]
         if rows is None:
             return self._run(kr, q, None, out)
