@@ -325,8 +325,9 @@ class _Kernel:
         self.store = (r,) if c is None else (c, r)
         self.transposed = c is not None
         self.stores = [(r,) if c is None else (c, r) for r, c in shapes]
-        # the single call's outputs above _FRESH doubles: C writes straight into a new array (a copy
-        # out of the context's buffer costs more there: 1.27 us against 0.36 for the dynamics' J)
+        # the single call's outputs above _FRESH doubles: C writes straight into a new array instead
+        # of the context's buffer and a copy (for the dynamics' 18 KB J, 0.45 us against 0.38-0.79
+        # for the copy, within noise of each other: bench/python_floor.py); small ones are copied
         self.fresh = [r * (c or 1) > _FRESH for r, c in shapes]
         for i, (r, c) in enumerate(shapes):
             if lib.drm_kernel_out_count(model._m, k, i) != r * (c or 1):
@@ -816,7 +817,12 @@ class Model:
             M, h, g, _ = self._run(self._kernel(lib.DRM_KERNEL_DYNAMICS), q, qd, out[:3] + (flat,))
             return M, h, g, Jo
         kr = self._kernel(lib.DRM_KERNEL_DYNAMICS)
-        M, h, g, J = self._fast(kr, q, qd) if _exact(q, self._s1) and _exact(qd, self._s1) else self._run(kr, q, qd)
+        s1 = self._s1
+        if (type(q) is _ND and type(qd) is _ND and q.dtype is _F64 and qd.dtype is _F64 and q.shape == s1
+                and qd.shape == s1 and q.flags.c_contiguous and qd.flags.c_contiguous):
+            M, h, g, J = self._fast(kr, q, qd)
+        else:
+            M, h, g, J = self._run(kr, q, qd)
         return M, h, g, J.reshape(J.shape[:-2] + (npt, 6, n))
 
     def reconfiguration_map(self, Q, point_j, point_n, rows_j="xy", rows_n="xy", rtol=DEFAULT_RTOL) -> dict:
