@@ -479,6 +479,7 @@ class Model:
         elif out is not None and (not isinstance(out, tuple) or len(out) != len(shapes)):
             raise ValueError(f"out: expected a tuple of {len(shapes)} arrays")
         results, stores, copies = [], [], []
+        chk = None
         for i, (r, c) in enumerate(shapes):
             name = "out" if single else f"out[{i}]"
             # C writes column-major (r x c) blocks: C-order (c, r) storage, its transpose the result
@@ -489,8 +490,10 @@ class Model:
                 res = st if c is None else (st.T if nb is None else st.transpose(0, 2, 1))
             else:
                 # the caller's arrays too: a strided one was copied, but an out over it is still refused
-                o = _check_out(o, shape, name, (a, b, q if isinstance(q, _ND) else None,
-                                                qd if isinstance(qd, _ND) else None))
+                if chk is None:
+                    # the arrays C reads, and the caller's own where a strided one was copied
+                    chk = (a, b) + tuple(x for x in (q, qd) if isinstance(x, _ND) and x is not a and x is not b)
+                o = _check_out(o, shape, name, chk)
                 st = o if c is None else (o.T if nb is None else o.transpose(0, 2, 1))
                 res = o
                 if not st.flags.c_contiguous:
