@@ -5,9 +5,11 @@ Every array argument is checked before a pointer crosses into C: it must be a re
 and finite. Non-contiguous arrays are copied. A violation raises ``ValueError`` naming the
 argument; a C status other than DRM_OK raises ``DrmError`` carrying the C message.
 
-Matrices are returned with numpy's usual indexing; the model kernels' column-major outputs come
-back as transposed views of what C wrote (no copy), the measures' as C-order arrays (their batch
-functions in C read and write row-major). Every kernel method and the measures dme, rme, drm,
+Matrices are returned with numpy's usual indexing. A single configuration's kernel outputs come
+back C-ordered (so M and J go on into dme/rme/drm without another copy), but for large ones (the
+dynamics' and jacobians' 6 npoints x nv J) and batches, which are transposed views of the
+column-major blocks C wrote; the measures' as C-order arrays (their batch functions in C read and
+write row-major). Every kernel method and the measures dme, rme, drm,
 analyze, svd, pinv and nullspace_projector also take a batch: a leading axis N on every array
 argument, evaluated in one C loop (cffi API mode calls C with the GIL released, so threads can run
 batches in parallel). Finiteness is checked in C, where the data is read anyway; a NaN or Inf
@@ -550,11 +552,12 @@ class Model:
         _check(st, f"{self.name}: {ffi.string(self._m.kernels[k].name).decode()}")
         return [o.T.copy() if o.ndim == 2 else o for o in outs]
 
-    def _fast(self, kr: _Kernel, a, b=None):
+    def _fast(self, kr: _Kernel, a, b=None, raw=False):
         """_run at one configuration without out=, for inputs already exact (C-contiguous float64
         (nv,)): C writes into the context's own buffers (the result is a copy of them), or, for a
         large output, straight into the new result (drm_kernel_eval: these outputs overlap
-        nothing, they are ours)."""
+        nothing, they are ours). ``raw``: a one-output kernel's C-order storage (c, r) as it is
+        (point_positions' (npoints, 3))."""
         if kr is None:
             raise DrmError(lib.DRM_ERR_NOT_FOUND, f"{self.name}: no such kernel")
         pool = self._pool
@@ -576,13 +579,17 @@ class Model:
                 pr = _fb("double[]", r)
                 ptrs[0] = pr
                 s = _ev1(self._m, ctx.wk, kr.k, ins, ptrs)
+                if kr.transposed and not raw:
+                    r = r.T
             else:
                 s = _ev1(self._m, ctx.wk, kr.k, ins, ptrs)
-                r = bufs[0].copy()
+                # a C-order copy (0.03-0.08 us dearer than a copy and a transposed view, measured):
+                # M and J then go into dme/rme/drm and their fast path as they are
+                r = bufs[0].T.copy() if kr.transposed and not raw else bufs[0].copy()
             pool.append(ctx)
             if s:
                 self._raise(s, kr.label, (("q", a), ("qd", b)), -1)
-            return r.T if kr.transposed else r
+            return r
         new, keep = [], []
         for i, f in enumerate(fresh):
             if f:
@@ -598,11 +605,11 @@ class Model:
         j = 0
         for x, f, (_, c) in zip(bufs, fresh, kr.shapes):
             if f:
-                x = keep[j]
+                x = keep[j].T if c is not None else keep[j]
                 j += 1
             else:
-                x = x.copy()
-            rs.append(x if c is None else x.T)
+                x = x.T.copy() if c is not None else x.copy()
+            rs.append(x)
         pool.append(ctx)
         return tuple(rs)
 
@@ -647,7 +654,7 @@ class Model:
         kr = self._kernel(lib.DRM_KERNEL_POINT_POSITIONS)
         if out is None:
             if _exact(q, self._s1):
-                return self._fast(kr, q).T
+                return self._fast(kr, q, raw=True)
             return self._run(kr, q).swapaxes(-1, -2)
         if not isinstance(out, np.ndarray):
             raise ValueError(f"out: expected a numpy array, got {type(out).__name__}")
@@ -731,7 +738,7 @@ class Model:
             pa = _fb("double[]", q)  # held: the pointer stays valid through the call
             ins[0] = pa
             s = _ev1(self._m, ctx.wk, kr.k, ins, sl[1])
-            J = sl[0][0].copy().T
+            J = sl[0][0].T.copy()  # C order, as _fast's
             pool.append(ctx)
             if s:
                 self._raise(s, kr.label, (("q", q),), -1)

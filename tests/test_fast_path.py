@@ -206,3 +206,14 @@ def test_kernel_fast_path_guards(hum, name):
         wide[::2] = qd
         for a, b in zip(ref, _t(f(q, wide[::2]))):
             assert np.array_equal(a, b)
+
+
+def test_single_results_are_c_ordered(hum):
+    """M and J of one configuration come back C-ordered: they enter the measures' fast path as they
+    are (a transposed view would be copied there first)."""
+    q = np.linspace(-0.5, 0.5, hum.nv)
+    M, J, Jr = hum.mass_matrix(q), hum.jacobian(q, "head"), hum.jacobian(q, "knee_s", "xyz")
+    for x in (M, J, Jr, hum.com_jacobian(q), hum.point_positions(q), hum.dynamics(q, q)[0]):
+        assert x.flags.c_contiguous
+    _same(drm(M, Jr, J[:3]), drm(M.view(Sub), Jr, J[:3]))
+    assert hum.point_positions(q).shape == (len(hum.points), 3)
