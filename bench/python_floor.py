@@ -97,7 +97,7 @@ def main(argv=None) -> int:
 
     print("drm(M, J_knee, J_head): 3 inputs, 3 outputs (3x18, 3, 3x3), the Ellipsoid record")
     B.drm(M, Jj, Jn)
-    plan = api._PLANS[("drm", M.shape, Jj.shape, Jn.shape)]
+    plan = api._P_DRM[(M.shape, Jj.shape, Jn.shape)]
     w = plan.new()
     pM, pJ, pN = fb("double[]", M), fb("double[]", Jj), fb("double[]", Jn)
     nul = ffi.NULL
@@ -110,7 +110,7 @@ def main(argv=None) -> int:
         lambda: (type(M) is api._ND and type(Jj) is api._ND and type(Jn) is api._ND and M.dtype is api._F64
                  and Jj.dtype is api._F64 and Jn.dtype is api._F64 and M.flags.c_contiguous
                  and Jj.flags.c_contiguous and Jn.flags.c_contiguous and 0.0 <= 1e-9 < 1.0)))
-    row("the plan's lookup by the three shapes", t(lambda: api._PLANS.get(("drm", M.shape, Jj.shape, Jn.shape))))
+    row("the plan's lookup by the three shapes", t(lambda: api._P_DRM.get((M.shape, Jj.shape, Jn.shape))))
     row("three ffi.from_buffer", t(lambda: (fb("double[]", M), fb("double[]", Jj), fb("double[]", Jn))))
     A, s, ax = w.bufs
     row("three copies of the outputs", t(lambda: (A.copy(), s.copy(), ax.copy())))

@@ -240,13 +240,16 @@ class _Plan:
         return w
 
 
-# (function, input shapes...) -> _Plan; filled by each function's general path on success
-_PLANS: dict = {}
+# function -> {input shapes: _Plan}, filled by each function's general path on success; keyed by
+# the shapes alone (one array's shape, or a tuple of them): a key with the function's name in it
+# cost 0.17 us more a lookup (measured)
+_PLANS: dict = {f: {} for f in ("svd", "pinv", "proj", "ell", "dme", "rme", "drm")}
+_P_SVD, _P_PINV, _P_PROJ, _P_ELL, _P_DME, _P_RME, _P_DRM = _PLANS.values()
 
 
-def _plan(key, size_fn, dims, oshapes) -> None:
-    if key not in _PLANS and len(_PLANS) < 1024:
-        _PLANS[key] = _Plan(size_fn, dims, oshapes)
+def _plan(table: dict, key, size_fn, dims, oshapes) -> None:
+    if key not in table and len(table) < 1024:
+        table[key] = _Plan(size_fn, dims, oshapes)
 
 
 def _dp(a):
@@ -938,7 +941,7 @@ def svd(A):
     """Thin SVD by one-sided Jacobi: (U (m, p), s (p,), V (n, p)) with A = U diag(s) V^T;
     A (N, m, n) gives each with a leading N."""
     if type(A) is _ND:
-        plan = _PLANS.get(("svd", A.shape))
+        plan = _P_SVD.get(A.shape)
         if plan is not None and A.dtype is _F64 and A.flags.c_contiguous:
             pool = plan.pool
             try:
@@ -969,7 +972,7 @@ def svd(A):
     if st:
         _status(st, "drm_svd_batch", (("A", a),), failed, nb)
     if nb is None:
-        _plan(("svd", a.shape), lib.drm_svd_batch_work, (m, n), ((m, p), (p,), (n, p)))
+        _plan(_P_SVD, a.shape, lib.drm_svd_batch_work, (m, n), ((m, p), (p,), (n, p)))
     return U, s, V
 
 
@@ -977,7 +980,7 @@ def pinv(A, rtol=DEFAULT_RTOL, out=None):
     """(A+ (n, m), rank) with singular values <= rtol * s_max treated as zero; A (N, m, n) gives
     (N, n, m) and ranks (N,). ``out``: an array for A+ (float64, A+'s shape, writable, C-contiguous)."""
     if out is None and type(A) is _ND and type(rtol) is float:
-        plan = _PLANS.get(("pinv", A.shape))
+        plan = _P_PINV.get(A.shape)
         if plan is not None and A.dtype is _F64 and A.flags.c_contiguous and 0.0 <= rtol < 1.0:
             pool = plan.pool
             try:
@@ -1006,14 +1009,14 @@ def pinv(A, rtol=DEFAULT_RTOL, out=None):
     if st:
         _status(st, "drm_pinv_batch", (("A", a),), failed, nb)
     if nb is None:
-        _plan(("pinv", a.shape), lib.drm_pinv_batch_work, (m, n), ())
+        _plan(_P_PINV, a.shape, lib.drm_pinv_batch_work, (m, n), ())
     return Ap, (int(rank) if nb is None else ranks)
 
 
 def nullspace_projector(B, rtol=DEFAULT_RTOL, out=None):
     """(I - B+ B (n, n), rank of B); B (N, k, n) gives (N, n, n) and ranks (N,). ``out``: as pinv's."""
     if out is None and type(B) is _ND and type(rtol) is float:
-        plan = _PLANS.get(("proj", B.shape))
+        plan = _P_PROJ.get(B.shape)
         if plan is not None and B.dtype is _F64 and B.flags.c_contiguous and 0.0 <= rtol < 1.0:
             pool = plan.pool
             try:
@@ -1043,7 +1046,7 @@ def nullspace_projector(B, rtol=DEFAULT_RTOL, out=None):
     if st:
         _status(st, "drm_nullspace_projector_batch", (("B", b),), failed, nb)
     if nb is None:
-        _plan(("proj", b.shape), lib.drm_nullspace_projector_batch_work, (k, n), ())
+        _plan(_P_PROJ, b.shape, lib.drm_nullspace_projector_batch_work, (k, n), ())
     return P, (int(rank) if nb is None else ranks)
 
 
@@ -1100,7 +1103,7 @@ def analyze(A, rtol=DEFAULT_RTOL) -> Ellipsoid:
     """Singular values, principal axes, rank, measure and volume of a measure's matrix A (m, n),
     or of each of A (N, m, n)."""
     if type(A) is _ND and type(rtol) is float:
-        plan = _PLANS.get(("ell", A.shape))
+        plan = _P_ELL.get(A.shape)
         if plan is not None and A.dtype is _F64 and A.flags.c_contiguous and 0.0 <= rtol < 1.0:
             pool = plan.pool
             try:
@@ -1136,7 +1139,7 @@ def analyze(A, rtol=DEFAULT_RTOL) -> Ellipsoid:
     if st:
         _status(st, "drm_ellipsoid_batch", (("A", a),), failed, nb)
     if nb is None:
-        _plan(("ell", a.shape), lib.drm_ellipsoid_batch_work, (m, n), ((p,), (m, p)))
+        _plan(_P_ELL, a.shape, lib.drm_ellipsoid_batch_work, (m, n), ((p,), (m, p)))
     return e
 
 
@@ -1176,7 +1179,7 @@ def dme(M, Jj, rtol=DEFAULT_RTOL) -> Ellipsoid:
     """Dynamic manipulability, eq. (8): matrix J_j M^-1; M (n, n) SPD, Jj (m, n); or batches
     M (N, n, n), Jj (N, m, n)."""
     if type(M) is _ND and type(Jj) is _ND and type(rtol) is float:
-        plan = _PLANS.get(("dme", M.shape, Jj.shape))
+        plan = _P_DME.get((M.shape, Jj.shape))
         if (plan is not None and M.dtype is _F64 and Jj.dtype is _F64 and M.flags.c_contiguous
                 and Jj.flags.c_contiguous and 0.0 <= rtol < 1.0):
             pool = plan.pool
@@ -1213,7 +1216,7 @@ def dme(M, Jj, rtol=DEFAULT_RTOL) -> Ellipsoid:
     if st:
         _status(st, "drm_dme_batch", (("M", Ma), ("Jj", Ja)), failed, nb)
     if nb is None:
-        _plan(("dme", Ma.shape, Ja.shape), lib.drm_dme_batch_work, (n, m), ((m, n), (p,), (m, p)))
+        _plan(_P_DME, (Ma.shape, Ja.shape), lib.drm_dme_batch_work, (n, m), ((m, n), (p,), (m, p)))
     return e
 
 
@@ -1221,7 +1224,7 @@ def rme(Jj, Jn, rtol=DEFAULT_RTOL) -> Ellipsoid:
     """Reconfiguration manipulability: matrix J_j (I - J_n+ J_n); Jj (m, n), Jn (k, n); or
     batches (N, m, n), (N, k, n)."""
     if type(Jj) is _ND and type(Jn) is _ND and type(rtol) is float:
-        plan = _PLANS.get(("rme", Jj.shape, Jn.shape))
+        plan = _P_RME.get((Jj.shape, Jn.shape))
         if (plan is not None and Jj.dtype is _F64 and Jn.dtype is _F64 and Jj.flags.c_contiguous
                 and Jn.flags.c_contiguous and 0.0 <= rtol < 1.0):
             pool = plan.pool
@@ -1267,7 +1270,7 @@ def rme(Jj, Jn, rtol=DEFAULT_RTOL) -> Ellipsoid:
     if st:
         _status(st, "drm_rme_batch", (("Jj", Ja), ("Jn", Na)), failed, nb)
     if nb is None:
-        _plan(("rme", Ja.shape, Na.shape), lib.drm_rme_batch_work, (n, m, k), ((m, n), (p,), (m, p)))
+        _plan(_P_RME, (Ja.shape, Na.shape), lib.drm_rme_batch_work, (n, m, k), ((m, n), (p,), (m, p)))
     return e
 
 
@@ -1279,7 +1282,7 @@ def drm(M, Jj, Jn, rtol=DEFAULT_RTOL, jdqd_j=None, jdqd_n=None, rnd=None) -> Ell
     get eq. (13)'s offset o, with r_j'' = o + A_j l1. Batches: every argument with a leading N."""
     if (type(M) is _ND and type(Jj) is _ND and type(Jn) is _ND and type(rtol) is float and jdqd_j is None
             and jdqd_n is None and rnd is None):
-        plan = _PLANS.get(("drm", M.shape, Jj.shape, Jn.shape))
+        plan = _P_DRM.get((M.shape, Jj.shape, Jn.shape))
         if (plan is not None and M.dtype is _F64 and Jj.dtype is _F64 and Jn.dtype is _F64 and M.flags.c_contiguous
                 and Jj.flags.c_contiguous and Jn.flags.c_contiguous and 0.0 <= rtol < 1.0):
             pool = plan.pool
@@ -1335,7 +1338,7 @@ def drm(M, Jj, Jn, rtol=DEFAULT_RTOL, jdqd_j=None, jdqd_n=None, rnd=None) -> Ell
     if st:
         _status(st, "drm_drm_batch", named, failed, nb)
     if nb is None:
-        _plan(("drm", Ma.shape, Ja.shape, Na.shape), lib.drm_drm_batch_work, (n, m, k), ((m, n), (p,), (m, p)))
+        _plan(_P_DRM, (Ma.shape, Ja.shape, Na.shape), lib.drm_drm_batch_work, (n, m, k), ((m, n), (p,), (m, p)))
     return e
 
 

@@ -58,7 +58,7 @@ def _same(a, b):
 
 
 def _plan_key(name, args):
-    return [k for k in api._PLANS if k[0] == {"nullspace_projector": "proj", "analyze": "ell"}.get(name, name)]
+    return list(api._PLANS[{"nullspace_projector": "proj", "analyze": "ell"}.get(name, name)])
 
 
 @pytest.mark.parametrize("name", sorted(MEASURES))
