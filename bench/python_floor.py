@@ -1,5 +1,6 @@
 """Where a single call's time goes (issue 17): each piece of the fast paths of Model.jacobian,
-Model.dynamics and drm, timed alone, against the whole call and Pinocchio's computeFrameJacobian.
+Model.dynamics and drm, timed alone, against the whole call and Pinocchio's computeFrameJacobian;
+and a batched call's fixed cost against the bare C loop (the last rows: ratio ours / C).
 
     .venv/bin/python -m bench.python_floor [--rounds 9] [--number 20000]
 
@@ -117,6 +118,24 @@ def main(argv=None) -> int:
     ell = w.ell
     row("the Ellipsoid record (rank, measure, volume read from C)", t(
         lambda: api.Ellipsoid(A, s, ax, ell.rank, ell.measure, ell.volume, None, w.rank[0])))
+
+    print("batched calls: the fixed cost of one call against the C loop (jacobian_dot_qdot of the last point, "
+          "the smallest kernel; J of the head)")
+    last = m.points[-1]
+    kd, kj = m._jdqd[m.points.index(last)], m._jac[m.points.index("head")]
+    for N in (1, 1000, 10000):
+        Q, QD = rng.uniform(-0.6, 0.6, (N, m.nv)), rng.uniform(-1.0, 1.0, (N, m.nv))
+        D, J = m.jacobian_dot_qdot(Q, QD, last), m.jacobian(Q, "head")
+        pin_ = ffi.new("double *[2]", [fb("double[]", Q), fb("double[]", QD)])
+        pD, pJ = ffi.new("double *[1]", [fb("double[]", D)]), ffi.new("double *[1]", [fb("double[]", J.transpose(0, 2, 1))])
+        failed = ffi.new("int *")
+        num = max(1, a.number // 10 // N)
+        for what, kr, po, ours in (("jacobian_dot_qdot", kd, pD, lambda: m.jacobian_dot_qdot(Q, QD, last, out=D)),
+                                   ("jacobian(head)", kj, pJ, lambda: m.jacobian(Q, "head", out=J))):
+            c = t(lambda: lib.drm_kernel_eval_batch(m._m, ctx.wk, kr.k, N, pin_, po, failed), num)
+            o = t(ours, num)
+            row(f"N {N:5d} {what}: ours (out=) {o:8.1f} us, C batch {c:8.1f} us", o / c,
+                f"ours - C = {o - c:.1f} us a call")
     return 0
 
 
