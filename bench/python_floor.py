@@ -61,7 +61,7 @@ def main(argv=None) -> int:
         pm = pin.buildModelFromUrdf(str(ROOT / "generated" / "humanoid_r_toe" / "humanoid_r_toe.urdf"))
         pd = pm.createData()
         fid = pm.getFrameId(pm.frames[-1].name)
-        row("Pinocchio computeFrameJacobian (LOCAL_WORLD_ALIGNED), whole", t(
+        row("Pinocchio computeFrameJacobian (LWA, the URDF's last frame), whole", t(
             lambda: pin.computeFrameJacobian(pm, pd, q, fid, pin.LOCAL_WORLD_ALIGNED)))
     except ImportError:
         pass
