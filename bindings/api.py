@@ -5,9 +5,11 @@ Every array argument is checked before a pointer crosses into C: it must be a re
 and finite. Non-contiguous arrays are copied. A violation raises ``ValueError`` naming the
 argument; a C status other than DRM_OK raises ``DrmError`` carrying the C message.
 
-Matrices are returned with numpy's usual indexing; the model kernels' column-major outputs come
-back as transposed views of what C wrote (no copy), the measures' as C-order arrays (their batch
-functions in C read and write row-major). Every kernel method and the measures dme, rme, drm,
+Matrices are returned with numpy's usual indexing. A single configuration's kernel outputs come
+back C-ordered (so M and J go on into dme/rme/drm without another copy), but for large ones (the
+dynamics' and jacobians' 6 npoints x nv J) and batches, which are transposed views of the
+column-major blocks C wrote; the measures' as C-order arrays (their batch functions in C read and
+write row-major). Every kernel method and the measures dme, rme, drm,
 analyze, svd, pinv and nullspace_projector also take a batch: a leading axis N on every array
 argument, evaluated in one C loop (cffi API mode calls C with the GIL released, so threads can run
 batches in parallel). Finiteness is checked in C, where the data is read anyway; a NaN or Inf
@@ -221,6 +223,35 @@ def _give_work(key, w: _Scratch) -> None:
     _WORK[key].append(w)
 
 
+class _Plan:
+    """One module function's single problem at input shapes that passed every shape check once (in
+    the general path): the C dimensions and a pool of scratches whose output buffers and pointers
+    are made, so a later call with exact inputs (C-contiguous float64 ndarrays of those shapes)
+    skips the shape logic. Values (finiteness, M's symmetry) are still checked in C every call."""
+
+    __slots__ = ("size_fn", "dims", "oshapes", "pool")
+
+    def __init__(self, size_fn, dims, oshapes):
+        self.size_fn, self.dims, self.oshapes, self.pool = size_fn, dims, oshapes, []
+
+    def new(self) -> _Scratch:
+        w = _Scratch(self.size_fn(*self.dims))  # nonzero: the general path sized it already
+        _outs(w, None, self.oshapes)
+        return w
+
+
+# function -> {input shapes: _Plan}, filled by each function's general path on success; keyed by
+# the shapes alone (one array's shape, or a tuple of them): a key with the function's name in it
+# cost 0.17 us more a lookup (measured)
+_PLANS: dict = {f: {} for f in ("svd", "pinv", "proj", "ell", "dme", "rme", "drm")}
+_P_SVD, _P_PINV, _P_PROJ, _P_ELL, _P_DME, _P_RME, _P_DRM = _PLANS.values()
+
+
+def _plan(table: dict, key, size_fn, dims, oshapes) -> None:
+    if key not in table and len(table) < 1024:
+        table[key] = _Plan(size_fn, dims, oshapes)
+
+
 def _dp(a):
     return ffi.from_buffer("double[]", a)
 
@@ -277,10 +308,14 @@ def available_models() -> list[str]:
     )
 
 
+_FRESH = 1024
+_ev1 = lib.drm_kernel_eval
+
+
 class _Kernel:
     """One kernel of a model: its index, inputs and each output's (rows, cols) (cols None: a vector)."""
 
-    __slots__ = ("k", "n_in", "shapes", "label", "store", "transposed")
+    __slots__ = ("k", "n_in", "shapes", "label", "store", "transposed", "stores", "fresh")
 
     def __init__(self, model, kind: int, point: int, shapes):
         k = lib.drm_find_kernel(model._m, kind, point)
@@ -294,6 +329,11 @@ class _Kernel:
         r, c = shapes[0]
         self.store = (r,) if c is None else (c, r)
         self.transposed = c is not None
+        self.stores = [(r,) if c is None else (c, r) for r, c in shapes]
+        # the single call's outputs above _FRESH doubles: C writes straight into a new array instead
+        # of the context's buffer and a copy (for the dynamics' 18 KB J, 0.45 us against 0.38-0.79
+        # for the copy, within noise of each other: bench/python_floor.py); small ones are copied
+        self.fresh = [r * (c or 1) > _FRESH for r, c in shapes]
         for i, (r, c) in enumerate(shapes):
             if lib.drm_kernel_out_count(model._m, k, i) != r * (c or 1):
                 raise DrmError(lib.DRM_ERR_KERNEL, f"{self.label}: output {i} size")
@@ -319,8 +359,8 @@ class _Context:
     def slot(self, kr):
         """One configuration's output buffers of kernel kr, owned by this context, and the pointer
         array to them (the single-call fast path writes there, then copies out)."""
-        bufs = [np.empty((r,) if c is None else (c, r)) for r, c in kr.shapes]
-        keep = [_fb("double[]", b) for b in bufs]
+        bufs = [None if f else np.empty(st) for st, f in zip(kr.stores, kr.fresh)]
+        keep = [ffi.NULL if b is None else _fb("double[]", b) for b in bufs]
         ptrs = ffi.new("double *[]", keep)
         self.slots[kr.k] = sl = (bufs, ptrs, keep)
         return sl
@@ -444,6 +484,7 @@ class Model:
         elif out is not None and (not isinstance(out, tuple) or len(out) != len(shapes)):
             raise ValueError(f"out: expected a tuple of {len(shapes)} arrays")
         results, stores, copies = [], [], []
+        chk = None
         for i, (r, c) in enumerate(shapes):
             name = "out" if single else f"out[{i}]"
             # C writes column-major (r x c) blocks: C-order (c, r) storage, its transpose the result
@@ -454,8 +495,10 @@ class Model:
                 res = st if c is None else (st.T if nb is None else st.transpose(0, 2, 1))
             else:
                 # the caller's arrays too: a strided one was copied, but an out over it is still refused
-                o = _check_out(o, shape, name, (a, b, q if isinstance(q, _ND) else None,
-                                                qd if isinstance(qd, _ND) else None))
+                if chk is None:
+                    # the arrays C reads, and the caller's own where a strided one was copied
+                    chk = (a, b) + tuple(x for x in (q, qd) if isinstance(x, _ND) and x is not a and x is not b)
+                o = _check_out(o, shape, name, chk)
                 st = o if c is None else (o.T if nb is None else o.transpose(0, 2, 1))
                 res = o
                 if not st.flags.c_contiguous:
@@ -512,9 +555,12 @@ class Model:
         _check(st, f"{self.name}: {ffi.string(self._m.kernels[k].name).decode()}")
         return [o.T.copy() if o.ndim == 2 else o for o in outs]
 
-    def _fast(self, kr: _Kernel, a, b=None):
+    def _fast(self, kr: _Kernel, a, b=None, raw=False):
         """_run at one configuration without out=, for inputs already exact (C-contiguous float64
-        (nv,)): C writes into the context's own buffers, the result is a copy of them."""
+        (nv,)): C writes into the context's own buffers (the result is a copy of them), or, for a
+        large output, straight into the new result (drm_kernel_eval: these outputs overlap
+        nothing, they are ours). ``raw``: a one-output kernel's C-order storage (c, r) as it is
+        (point_positions' (npoints, 3))."""
         if kr is None:
             raise DrmError(lib.DRM_ERR_NOT_FOUND, f"{self.name}: no such kernel")
         pool = self._pool
@@ -522,25 +568,53 @@ class Model:
             ctx = pool.pop()
         except IndexError:
             ctx = _Context(self)
-        sl = ctx.slots.get(kr.k) or ctx.slot(kr)
+        bufs, ptrs, _ = ctx.slots.get(kr.k) or ctx.slot(kr)
         ins = ctx.ins
-        pa = _fb("double[]", a)
+        pa = _fb("double[]", a)  # held: the pointer stays valid through the call
         ins[0] = pa
         if b is not None:
             pb = _fb("double[]", b)
             ins[1] = pb
-        s = _eval_batch(self._m, ctx.wk, kr.k, 1, ins, sl[1], ctx.failed)
+        fresh = kr.fresh
+        if len(fresh) == 1:
+            if fresh[0]:
+                r = np.empty(kr.store)
+                pr = _fb("double[]", r)
+                ptrs[0] = pr
+                s = _ev1(self._m, ctx.wk, kr.k, ins, ptrs)
+                if kr.transposed and not raw:
+                    r = r.T
+            else:
+                s = _ev1(self._m, ctx.wk, kr.k, ins, ptrs)
+                # a C-order copy (0.03-0.08 us dearer than a copy and a transposed view, measured):
+                # M and J then go into dme/rme/drm and their fast path as they are
+                r = bufs[0].T.copy() if kr.transposed and not raw else bufs[0].copy()
+            pool.append(ctx)
+            if s:
+                self._raise(s, kr.label, (("q", a), ("qd", b)), -1)
+            return r
+        new, keep = [], []
+        for i, f in enumerate(fresh):
+            if f:
+                x = np.empty(kr.stores[i])
+                keep.append(x)
+                new.append(_fb("double[]", x))
+                ptrs[i] = new[-1]
+        s = _ev1(self._m, ctx.wk, kr.k, ins, ptrs)
         if s:
             pool.append(ctx)
             self._raise(s, kr.label, (("q", a), ("qd", b)), -1)
-        bufs = sl[0]
-        if len(bufs) == 1:
-            r = bufs[0].copy()
-            pool.append(ctx)
-            return r.T if kr.transposed else r
-        rs = [x.copy() for x in bufs]
+        rs = []
+        j = 0
+        for x, f, (_, c) in zip(bufs, fresh, kr.shapes):
+            if f:
+                x = keep[j].T if c is not None else keep[j]
+                j += 1
+            else:
+                x = x.T.copy() if c is not None else x.copy()
+            rs.append(x)
         pool.append(ctx)
-        return tuple(r.T if c is not None else r for r, (_, c) in zip(rs, kr.shapes))
+        return tuple(rs)
 
     @staticmethod
     def _raise(st, where, named, failed):
@@ -583,7 +657,7 @@ class Model:
         kr = self._kernel(lib.DRM_KERNEL_POINT_POSITIONS)
         if out is None:
             if _exact(q, self._s1):
-                return self._fast(kr, q).T
+                return self._fast(kr, q, raw=True)
             return self._run(kr, q).swapaxes(-1, -2)
         if not isinstance(out, np.ndarray):
             raise ValueError(f"out: expected a numpy array, got {type(out).__name__}")
@@ -654,8 +728,23 @@ class Model:
         the selected rows' shape."""
         i = self._point_ix.get(point) if type(point) is str else None
         kr = self._jac[self.point_index(point) if i is None else i]
-        if out is None and type(q) is _ND and q.dtype is _F64 and q.shape == self._s1 and q.flags.c_contiguous:
-            J = self._fast(kr, q)
+        if (out is None and kr is not None and not kr.fresh[0] and type(q) is _ND and q.dtype is _F64
+                and q.shape == self._s1 and q.flags.c_contiguous):
+            # _fast inlined (the call against Pinocchio's computeFrameJacobian): one (6 x nv) output
+            pool = self._pool
+            try:
+                ctx = pool.pop()
+            except IndexError:
+                ctx = _Context(self)
+            sl = ctx.slots.get(kr.k) or ctx.slot(kr)
+            ins = ctx.ins
+            pa = _fb("double[]", q)  # held: the pointer stays valid through the call
+            ins[0] = pa
+            s = _ev1(self._m, ctx.wk, kr.k, ins, sl[1])
+            J = sl[0][0].T.copy()  # C order, as _fast's
+            pool.append(ctx)
+            if s:
+                self._raise(s, kr.label, (("q", q),), -1)
             return J if rows is None else J[self._row_index(rows)]
         if rows is None:
             return self._run(kr, q, None, out)
@@ -741,7 +830,12 @@ class Model:
             M, h, g, _ = self._run(self._kernel(lib.DRM_KERNEL_DYNAMICS), q, qd, out[:3] + (flat,))
             return M, h, g, Jo
         kr = self._kernel(lib.DRM_KERNEL_DYNAMICS)
-        M, h, g, J = self._fast(kr, q, qd) if _exact(q, self._s1) and _exact(qd, self._s1) else self._run(kr, q, qd)
+        s1 = self._s1
+        if (type(q) is _ND and type(qd) is _ND and q.dtype is _F64 and qd.dtype is _F64 and q.shape == s1
+                and qd.shape == s1 and q.flags.c_contiguous and qd.flags.c_contiguous):
+            M, h, g, J = self._fast(kr, q, qd)
+        else:
+            M, h, g, J = self._run(kr, q, qd)
         return M, h, g, J.reshape(J.shape[:-2] + (npt, 6, n))
 
     def reconfiguration_map(self, Q, point_j, point_n, rows_j="xy", rows_n="xy", rtol=DEFAULT_RTOL) -> dict:
@@ -846,6 +940,24 @@ def _nonempty(name, m, n):
 def svd(A):
     """Thin SVD by one-sided Jacobi: (U (m, p), s (p,), V (n, p)) with A = U diag(s) V^T;
     A (N, m, n) gives each with a leading N."""
+    if type(A) is _ND:
+        plan = _P_SVD.get(A.shape)
+        if plan is not None and A.dtype is _F64 and A.flags.c_contiguous:
+            pool = plan.pool
+            try:
+                w = pool.pop()
+            except IndexError:
+                w = plan.new()
+            m, n = plan.dims
+            pU, ps, pV = w.ptrs
+            st = lib.drm_svd_batch(m, n, 1, _fb("double[]", A), pU, ps, pV, w.failed, w.w, w.n)
+            if st:
+                pool.append(w)
+                _status(st, "drm_svd_batch", (("A", A),), -1, None)
+            U, s, V = w.bufs
+            r = U.copy(), s.copy(), V.copy()
+            pool.append(w)
+            return r
     a, nb, m, n = _mat2(A, "A")
     _nonempty("A", m, n)
     p = min(m, n)
@@ -859,12 +971,30 @@ def svd(A):
     _give_work(key, w)
     if st:
         _status(st, "drm_svd_batch", (("A", a),), failed, nb)
+    if nb is None:
+        _plan(_P_SVD, a.shape, lib.drm_svd_batch_work, (m, n), ((m, p), (p,), (n, p)))
     return U, s, V
 
 
 def pinv(A, rtol=DEFAULT_RTOL, out=None):
     """(A+ (n, m), rank) with singular values <= rtol * s_max treated as zero; A (N, m, n) gives
     (N, n, m) and ranks (N,). ``out``: an array for A+ (float64, A+'s shape, writable, C-contiguous)."""
+    if out is None and type(A) is _ND and type(rtol) is float:
+        plan = _P_PINV.get(A.shape)
+        if plan is not None and A.dtype is _F64 and A.flags.c_contiguous and 0.0 <= rtol < 1.0:
+            pool = plan.pool
+            try:
+                w = pool.pop()
+            except IndexError:
+                w = plan.new()
+            m, n = plan.dims
+            Ap = np.empty((n, m))
+            st = lib.drm_pinv_batch(m, n, 1, _fb("double[]", A), rtol, _fb("double[]", Ap), w.rank, w.failed, w.w, w.n)
+            rank = w.rank[0]
+            pool.append(w)
+            if st:
+                _status(st, "drm_pinv_batch", (("A", A),), -1, None)
+            return Ap, rank
     a, nb, m, n = _mat2(A, "A")
     _nonempty("A", m, n)
     r = _rtol_fast(rtol)
@@ -878,11 +1008,30 @@ def pinv(A, rtol=DEFAULT_RTOL, out=None):
     _give_work(key, w)
     if st:
         _status(st, "drm_pinv_batch", (("A", a),), failed, nb)
+    if nb is None:
+        _plan(_P_PINV, a.shape, lib.drm_pinv_batch_work, (m, n), ())
     return Ap, (int(rank) if nb is None else ranks)
 
 
 def nullspace_projector(B, rtol=DEFAULT_RTOL, out=None):
     """(I - B+ B (n, n), rank of B); B (N, k, n) gives (N, n, n) and ranks (N,). ``out``: as pinv's."""
+    if out is None and type(B) is _ND and type(rtol) is float:
+        plan = _P_PROJ.get(B.shape)
+        if plan is not None and B.dtype is _F64 and B.flags.c_contiguous and 0.0 <= rtol < 1.0:
+            pool = plan.pool
+            try:
+                w = pool.pop()
+            except IndexError:
+                w = plan.new()
+            k, n = plan.dims
+            P = np.empty((n, n))
+            st = lib.drm_nullspace_projector_batch(k, n, 1, _fb("double[]", B), rtol, _fb("double[]", P), w.rank,
+                                                   w.failed, w.w, w.n)
+            rank = w.rank[0]
+            pool.append(w)
+            if st:
+                _status(st, "drm_nullspace_projector_batch", (("B", B),), -1, None)
+            return P, rank
     b, nb, k, n = _mat2(B, "B")
     _nonempty("B", k, n)
     r = _rtol_fast(rtol)
@@ -896,6 +1045,8 @@ def nullspace_projector(B, rtol=DEFAULT_RTOL, out=None):
     _give_work(key, w)
     if st:
         _status(st, "drm_nullspace_projector_batch", (("B", b),), failed, nb)
+    if nb is None:
+        _plan(_P_PROJ, b.shape, lib.drm_nullspace_projector_batch_work, (k, n), ())
     return P, (int(rank) if nb is None else ranks)
 
 
@@ -951,6 +1102,25 @@ def _ellipsoid(A, s, axes, ell, nb, offset=None, task=None) -> Ellipsoid:
 def analyze(A, rtol=DEFAULT_RTOL) -> Ellipsoid:
     """Singular values, principal axes, rank, measure and volume of a measure's matrix A (m, n),
     or of each of A (N, m, n)."""
+    if type(A) is _ND and type(rtol) is float:
+        plan = _P_ELL.get(A.shape)
+        if plan is not None and A.dtype is _F64 and A.flags.c_contiguous and 0.0 <= rtol < 1.0:
+            pool = plan.pool
+            try:
+                w = pool.pop()
+            except IndexError:
+                w = plan.new()
+            m, n = plan.dims
+            ps, pax = w.ptrs
+            ell = w.ell
+            st = lib.drm_ellipsoid_batch(m, n, 1, _fb("double[]", A), rtol, ps, pax, ell, w.failed, w.w, w.n)
+            if st:
+                pool.append(w)
+                _status(st, "drm_ellipsoid_batch", (("A", A),), -1, None)
+            s, axes = w.bufs
+            e = Ellipsoid(A.copy(), s.copy(), axes.copy(), ell.rank, ell.measure, ell.volume)
+            pool.append(w)
+            return e
     a, nb, m, n = _mat2(A, "A")
     _nonempty("A", m, n)
     r = _rtol_fast(rtol)
@@ -968,6 +1138,8 @@ def analyze(A, rtol=DEFAULT_RTOL) -> Ellipsoid:
     _give_work(key, w)
     if st:
         _status(st, "drm_ellipsoid_batch", (("A", a),), failed, nb)
+    if nb is None:
+        _plan(_P_ELL, a.shape, lib.drm_ellipsoid_batch_work, (m, n), ((p,), (m, p)))
     return e
 
 
@@ -1006,6 +1178,27 @@ def _task_args(M, Jj, Jn, need_jn: bool = False):
 def dme(M, Jj, rtol=DEFAULT_RTOL) -> Ellipsoid:
     """Dynamic manipulability, eq. (8): matrix J_j M^-1; M (n, n) SPD, Jj (m, n); or batches
     M (N, n, n), Jj (N, m, n)."""
+    if type(M) is _ND and type(Jj) is _ND and type(rtol) is float:
+        plan = _P_DME.get((M.shape, Jj.shape))
+        if (plan is not None and M.dtype is _F64 and Jj.dtype is _F64 and M.flags.c_contiguous
+                and Jj.flags.c_contiguous and 0.0 <= rtol < 1.0):
+            pool = plan.pool
+            try:
+                w = pool.pop()
+            except IndexError:
+                w = plan.new()
+            n, m = plan.dims
+            pE, ps, pax = w.ptrs
+            ell = w.ell
+            st = lib.drm_dme_batch(n, m, 1, _fb("double[]", M), _fb("double[]", Jj), rtol, pE, ps, pax, ell, w.failed,
+                                   w.w, w.n)
+            if st:
+                pool.append(w)
+                _status(st, "drm_dme_batch", (("M", M), ("Jj", Jj)), -1, None)
+            E, s, axes = w.bufs
+            e = Ellipsoid(E.copy(), s.copy(), axes.copy(), ell.rank, ell.measure, ell.volume)
+            pool.append(w)
+            return e
     Ma, Ja, _, nb, n, m, _k = _task_args(M, Jj, None)
     r = _rtol_fast(rtol)
     p = min(m, n)
@@ -1022,12 +1215,35 @@ def dme(M, Jj, rtol=DEFAULT_RTOL) -> Ellipsoid:
     _give_work(key, w)
     if st:
         _status(st, "drm_dme_batch", (("M", Ma), ("Jj", Ja)), failed, nb)
+    if nb is None:
+        _plan(_P_DME, (Ma.shape, Ja.shape), lib.drm_dme_batch_work, (n, m), ((m, n), (p,), (m, p)))
     return e
 
 
 def rme(Jj, Jn, rtol=DEFAULT_RTOL) -> Ellipsoid:
     """Reconfiguration manipulability: matrix J_j (I - J_n+ J_n); Jj (m, n), Jn (k, n); or
     batches (N, m, n), (N, k, n)."""
+    if type(Jj) is _ND and type(Jn) is _ND and type(rtol) is float:
+        plan = _P_RME.get((Jj.shape, Jn.shape))
+        if (plan is not None and Jj.dtype is _F64 and Jn.dtype is _F64 and Jj.flags.c_contiguous
+                and Jn.flags.c_contiguous and 0.0 <= rtol < 1.0):
+            pool = plan.pool
+            try:
+                w = pool.pop()
+            except IndexError:
+                w = plan.new()
+            n, m, k = plan.dims
+            pR, ps, pax = w.ptrs
+            ell = w.ell
+            st = lib.drm_rme_batch(n, m, k, 1, _fb("double[]", Jj), _fb("double[]", Jn), rtol, pR, w.rank, ps, pax,
+                                   ell, w.failed, w.w, w.n)
+            if st:
+                pool.append(w)
+                _status(st, "drm_rme_batch", (("Jj", Jj), ("Jn", Jn)), -1, None)
+            R, s, axes = w.bufs
+            e = Ellipsoid(R.copy(), s.copy(), axes.copy(), ell.rank, ell.measure, ell.volume, None, w.rank[0])
+            pool.append(w)
+            return e
     Ja = _arr(Jj, "Jj")
     Na = _arr(Jn, "Jn")
     nb = None if Ja.ndim == 2 and Na.ndim == 2 else _batch_of((Ja, Na), ("Jj", "Jn"), (2, 2))
@@ -1053,6 +1269,8 @@ def rme(Jj, Jn, rtol=DEFAULT_RTOL) -> Ellipsoid:
     _give_work(key, w)
     if st:
         _status(st, "drm_rme_batch", (("Jj", Ja), ("Jn", Na)), failed, nb)
+    if nb is None:
+        _plan(_P_RME, (Ja.shape, Na.shape), lib.drm_rme_batch_work, (n, m, k), ((m, n), (p,), (m, p)))
     return e
 
 
@@ -1062,6 +1280,29 @@ def drm(M, Jj, Jn, rtol=DEFAULT_RTOL, jdqd_j=None, jdqd_n=None, rnd=None) -> Ell
     M (n, n) SPD; Jj (m, n) the measured link's task Jacobian; Jn (k, n) the hand's. Give all of
     jdqd_j (m,) = J_j' q', jdqd_n (k,) = J_n' q' and rnd (k,) = the hand's desired acceleration to
     get eq. (13)'s offset o, with r_j'' = o + A_j l1. Batches: every argument with a leading N."""
+    if (type(M) is _ND and type(Jj) is _ND and type(Jn) is _ND and type(rtol) is float and jdqd_j is None
+            and jdqd_n is None and rnd is None):
+        plan = _P_DRM.get((M.shape, Jj.shape, Jn.shape))
+        if (plan is not None and M.dtype is _F64 and Jj.dtype is _F64 and Jn.dtype is _F64 and M.flags.c_contiguous
+                and Jj.flags.c_contiguous and Jn.flags.c_contiguous and 0.0 <= rtol < 1.0):
+            pool = plan.pool
+            try:
+                w = pool.pop()
+            except IndexError:
+                w = plan.new()
+            n, m, k = plan.dims
+            pA, ps, pax = w.ptrs
+            ell = w.ell
+            nul = ffi.NULL
+            st = lib.drm_drm_batch(n, m, k, 1, _fb("double[]", M), _fb("double[]", Jj), _fb("double[]", Jn), nul, nul,
+                                   nul, rtol, pA, nul, w.rank, ps, pax, ell, w.failed, w.w, w.n)
+            if st:
+                pool.append(w)
+                _status(st, "drm_drm_batch", (("M", M), ("Jj", Jj), ("Jn", Jn)), -1, None)
+            A, s, axes = w.bufs
+            e = Ellipsoid(A.copy(), s.copy(), axes.copy(), ell.rank, ell.measure, ell.volume, None, w.rank[0])
+            pool.append(w)
+            return e
     Ma, Ja, Na, nb, n, m, k = _task_args(M, Jj, Jn, need_jn=True)
     r = _rtol_fast(rtol)
     p = min(m, n)
@@ -1096,6 +1337,8 @@ def drm(M, Jj, Jn, rtol=DEFAULT_RTOL, jdqd_j=None, jdqd_n=None, rnd=None) -> Ell
     _give_work(key, w)
     if st:
         _status(st, "drm_drm_batch", named, failed, nb)
+    if nb is None:
+        _plan(_P_DRM, (Ma.shape, Ja.shape, Na.shape), lib.drm_drm_batch_work, (n, m, k), ((m, n), (p,), (m, p)))
     return e
 
 
