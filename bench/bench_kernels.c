@@ -120,6 +120,7 @@ struct ctx {
   double rtol;
   double *qs, *qds;        /* NQ x nv each */
   double *out[8];          /* kernel outputs, each of out_len */
+  double *wts;             /* out_len weights: the adjoint kernel's inputs 1 and 2 */
   size_t out_len;
   double *M, *Jj, *Jn, *A; /* NQ copies each: n*n, m*n, k*n, m*n */
   double *jdj, *jdn, *rnd; /* NQ x m, NQ x k, NQ x k */
@@ -145,9 +146,12 @@ static int loop_kernel_eval(struct ctx *c, long n) {
   const drm_kernel *kr = &c->model->kernels[c->k];
   for (i = 0; i < n; ++i) {
     int j = (int)(i % NQ), st;
-    const double *in[2];
+    const double *in[3];
     in[0] = c->qs + (size_t)j * c->n;
     in[1] = c->qds + (size_t)j * c->n;
+    in[2] = c->wts;
+    /* the adjoint kernel's inputs 1 and 2 are weights of M's (nv x nv) and J's (6 np x nv) size */
+    if (kr->kind == DRM_KERNEL_MASS_JACOBIANS_ADJ) in[1] = c->wts;
     st = drm_kernel_eval(c->model, &c->wk, c->k, in, c->out);
     if (st != DRM_OK) return st;
     acc += c->out[kr->n_out - 1][j % 2];
@@ -168,7 +172,8 @@ static int loop_kernel_direct(struct ctx *c, long n) {
   for (i = 0; i < n; ++i) {
     int j = (int)(i % NQ);
     c->wk.arg[0] = c->qs + (size_t)j * c->n;
-    if (kr->n_in > 1) c->wk.arg[1] = c->qds + (size_t)j * c->n;
+    if (kr->n_in > 1) c->wk.arg[1] = kr->kind == DRM_KERNEL_MASS_JACOBIANS_ADJ ? c->wts : c->qds + (size_t)j * c->n;
+    if (kr->n_in > 2) c->wk.arg[2] = c->wts;
     if (kr->eval(c->wk.arg, c->wk.res, c->wk.iw, c->wk.w, 0) != 0) return DRM_ERR_KERNEL;
     acc += c->out[kr->n_out - 1][j % 2];
   }
@@ -460,6 +465,8 @@ int main(int argc, char **argv) {
   }
   c.out_len = 6 * (size_t)(mdl->npoints > 0 ? mdl->npoints : 1) * c.n + 12 * (size_t)c.n + NN(&c) + 64;
   for (i = 0; i < 8; ++i) c.out[i] = (double *)xcalloc(c.out_len);
+  c.wts = (double *)xcalloc(c.out_len);
+  for (i = 0; i < (int)c.out_len; ++i) c.wts[i] = uniform(&rng, -1.0, 1.0);
 
   /* the measures' inputs at every configuration, from the model's own kernels */
   c.M = (double *)xcalloc((size_t)NQ * NN(&c));
