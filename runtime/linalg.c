@@ -64,21 +64,34 @@ int drm__lu_solve(int n, double *A, double *x) {
   return DRM_OK;
 }
 
+/* the exact test, one entry at a time: the slow path of drm__all_finite */
+static int all_finite_scan(size_t count, const double *x) {
+  size_t i;
+  for (i = 0; i < count; ++i)
+    if (!(x[i] - x[i] == 0.0)) return 0;
+  return 1;
+}
+
 int drm__all_finite(size_t count, const double *x) {
-  /* x - x is +0 for a finite x and NaN for Inf or NaN, and a NaN survives every sum that follows:
-   * four sums without a branch per entry, about three times as fast as an isfinite test each
-   * (M, 441 entries, is checked at every kernel call). Exact in IEEE arithmetic: not for
-   * -ffast-math, which no build here uses. */
-  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  /* a sum that meets an Inf or a NaN is Inf or NaN: so a finite plain sum proves every entry
+   * finite, at one add per entry and no branch. Sixteen sums (eight SSE2 pairs, or four AVX
+   * quads) so that the adds do not wait on each other: a kernel's outputs (the humanoid's 21
+   * Jacobians are 2268 doubles) are checked at every call. A sum that overflows or meets a
+   * non-finite entry is no proof either way; the exact scan then decides. Exact in IEEE
+   * arithmetic: not for -ffast-math, which no build here uses. */
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0, s4 = 0.0, s5 = 0.0, s6 = 0.0, s7 = 0.0;
+  double s8 = 0.0, s9 = 0.0, s10 = 0.0, s11 = 0.0, s12 = 0.0, s13 = 0.0, s14 = 0.0, s15 = 0.0, t;
   size_t i = 0;
-  for (; i + 4 <= count; i += 4) {
-    s0 += x[i] - x[i];
-    s1 += x[i + 1] - x[i + 1];
-    s2 += x[i + 2] - x[i + 2];
-    s3 += x[i + 3] - x[i + 3];
+  for (; i + 16 <= count; i += 16) {
+    s0 += x[i], s1 += x[i + 1], s2 += x[i + 2], s3 += x[i + 3];
+    s4 += x[i + 4], s5 += x[i + 5], s6 += x[i + 6], s7 += x[i + 7];
+    s8 += x[i + 8], s9 += x[i + 9], s10 += x[i + 10], s11 += x[i + 11];
+    s12 += x[i + 12], s13 += x[i + 13], s14 += x[i + 14], s15 += x[i + 15];
   }
-  for (; i < count; ++i) s0 += x[i] - x[i];
-  return s0 + s1 + s2 + s3 == 0.0;
+  for (; i < count; ++i) s0 += x[i];
+  t = (((s0 + s8) + (s1 + s9)) + ((s2 + s10) + (s3 + s11))) + (((s4 + s12) + (s5 + s13)) + ((s6 + s14) + (s7 + s15)));
+  if (t - t == 0.0) return 1;
+  return all_finite_scan(count, x);
 }
 
 /* Euclidean norm without overflow or underflow of the squares */

@@ -1,6 +1,7 @@
 /* test_runtime.c: cmocka unit tests of the C runtime, with no Python anywhere.
  * Oracles: algebraic identities (reconstruction, orthonormality, Moore-Penrose), closed forms
  * of the planar arm, and the status of every bad input. */
+#include <float.h>
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -13,6 +14,7 @@
 #include <cmocka.h>
 
 #include "drm.h"
+#include "internal.h"
 #include "manipulator_model.h"
 #include "manipulator_paper_model.h"
 #if defined(__has_include)
@@ -431,6 +433,89 @@ static void test_work_init_any_alignment(void **state) {
   wk.sz_arg = 0;
   assert_int_equal(drm_kernel_eval(m, &wk, k, in, out), DRM_ERR_WORKSPACE);
   free(block);
+}
+
+/* the finiteness check behind every DRM_OK: one Inf or NaN anywhere in a vector of any length
+ * (the 16-wide sums, their tail, both) is caught; all-finite vectors whose sums overflow
+ * (DBL_MAX everywhere) are still finite */
+static void test_all_finite_every_position(void **state) {
+  double x[70] = {0.0}, bad[3] = {NAN, INFINITY, -INFINITY};
+  size_t n, p;
+  int b;
+  (void)state;
+  for (n = 0; n <= 70; ++n) {
+    for (p = 0; p < n; ++p) x[p] = (double)p - 3.5;
+    assert_true(drm__all_finite(n, x));
+    for (p = 0; p < n; ++p) x[p] = p % 2 ? DBL_MAX : -DBL_MAX;
+    assert_true(drm__all_finite(n, x));
+    for (p = 0; p < n; ++p) x[p] = DBL_MAX;
+    assert_true(drm__all_finite(n, x));
+    for (p = 0; p < n; ++p)
+      for (b = 0; b < 3; ++b) {
+        size_t r;
+        for (r = 0; r < n; ++r) x[r] = r % 3 ? DBL_MAX : 1.0;
+        x[p] = bad[b];
+        assert_false(drm__all_finite(n, x));
+      }
+  }
+  /* +Inf and -Inf in two sums, which meet as NaN, and both signs in one */
+  for (p = 0; p < 40; ++p) x[p] = 0.5;
+  x[3] = INFINITY, x[19] = -INFINITY;
+  assert_false(drm__all_finite(40, x));
+}
+
+/* a kernel that writes one non-finite entry into a real kernel's outputs, where the test says */
+static drm_eval_fn poison_eval_real;
+static int poison_out = -1; /* which output, -1: none */
+static size_t poison_at;
+static double poison_value;
+static int poison_eval(const double **arg, double **res, drm_int *iw, double *w, int mem) {
+  int st = poison_eval_real(arg, res, iw, w, mem);
+  if (st == 0 && poison_out >= 0) res[poison_out][poison_at] = poison_value;
+  return st;
+}
+
+/* DRM_OK promises finite outputs: an Inf or NaN at the first, a middle or the last entry of any
+ * output of the combined kernel (M, h, g, every J) is DRM_ERR_OVERFLOW, for the single and the
+ * batched call */
+static void test_kernel_eval_catches_nonfinite_outputs(void **state) {
+  const drm_model *m0 = drm_model_manipulator_get();
+  drm_model m = *m0;
+  drm_kernel kernels[64];
+  drm_work wk;
+  void *buf;
+  double q[4] = {0.3, -0.7, 1.1, 0.4}, qd[4] = {0.2, 0.1, -0.3, 0.5}, bad[3] = {NAN, INFINITY, -INFINITY};
+  double M[16], h[4], g[4], J[6 * 4 * 4];
+  double *out[4];
+  const double *in[2];
+  int k, o, b, p, failed;
+  (void)state;
+  assert_true(m0->nkernels <= 64);
+  memcpy(kernels, m0->kernels, sizeof(drm_kernel) * (size_t)m0->nkernels);
+  m.kernels = kernels;
+  k = drm_find_kernel(&m, DRM_KERNEL_DYNAMICS, -1);
+  assert_true(k >= 0);
+  poison_eval_real = kernels[k].eval;
+  kernels[k].eval = poison_eval;
+  buf = work_for(&m, &wk);
+  in[0] = q, in[1] = qd;
+  out[0] = M, out[1] = h, out[2] = g, out[3] = J;
+  poison_out = -1;
+  assert_int_equal(drm_kernel_eval(&m, &wk, k, in, out), DRM_OK);
+  for (o = 0; o < 4; ++o) {
+    size_t len = drm_kernel_out_count(&m, k, o), at[3];
+    assert_true(len > 2);
+    at[0] = 0, at[1] = len / 2, at[2] = len - 1;
+    for (p = 0; p < 3; ++p)
+      for (b = 0; b < 3; ++b) {
+        poison_out = o, poison_at = at[p], poison_value = bad[b];
+        assert_int_equal(drm_kernel_eval(&m, &wk, k, in, out), DRM_ERR_OVERFLOW);
+        assert_int_equal(drm_kernel_eval_batch(&m, &wk, k, 1, in, out, &failed), DRM_ERR_OVERFLOW);
+        assert_int_equal(failed, 0);
+      }
+  }
+  poison_out = -1;
+  free(buf);
 }
 
 /* finite inputs whose results do not fit a double get DRM_ERR_OVERFLOW, never Inf or NaN with
@@ -1229,6 +1314,8 @@ static void test_measure_batches_equal_single_calls(void **state) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_status_messages),
+      cmocka_unit_test(test_all_finite_every_position),
+      cmocka_unit_test(test_kernel_eval_catches_nonfinite_outputs),
       cmocka_unit_test(test_kernel_batch_equals_single_calls),
       cmocka_unit_test(test_measure_batches_equal_single_calls),
       cmocka_unit_test(test_cholesky),
