@@ -210,19 +210,30 @@ int drm_cholesky(int n, const double *A, double *L) {
   return drm__cholesky(n, A, L);
 }
 
+#define RECIP_MAX_N 64
+
 int drm__cholesky_solve(int n, const double *L, int nrhs, double *B) {
-  int i, j, c;
+  int i, j, c, recip = n <= RECIP_MAX_N;
+  /* one division per pivot for the whole solve, then products: a division costs several
+   * multiplications' time, and the 4-link map solves four right-hand sides per posture. Only
+   * for pivots in [2^-500, 2^500], where 1 / d and v / d cannot overflow apart */
+  double inv[RECIP_MAX_N];
+  for (i = 0; i < n && recip; ++i) {
+    double d = L[i + (size_t)i * n];
+    if (!(fabs(d) >= 0x1p-500 && fabs(d) <= 0x1p500)) recip = 0;
+    else inv[i] = 1.0 / d;
+  }
   for (c = 0; c < nrhs; ++c) {
     double *b = B + (size_t)c * n;
     for (i = 0; i < n; ++i) {
       double v = b[i];
       for (j = 0; j < i; ++j) v -= L[i + (size_t)j * n] * b[j];
-      b[i] = v / L[i + (size_t)i * n];
+      b[i] = recip ? v * inv[i] : v / L[i + (size_t)i * n];
     }
     for (i = n - 1; i >= 0; --i) {
       double v = b[i];
       for (j = i + 1; j < n; ++j) v -= L[j + (size_t)i * n] * b[j];
-      b[i] = v / L[i + (size_t)i * n];
+      b[i] = recip ? v * inv[i] : v / L[i + (size_t)i * n];
     }
   }
   if (!drm__all_finite((size_t)n * (size_t)nrhs, B)) return DRM_ERR_OVERFLOW;
