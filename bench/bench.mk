@@ -61,9 +61,9 @@ BENCH_RT_OBJS := $(patsubst $(BENCH_PFX)%.c,$(BENCH_OBJDIR)/%.o,$(BENCH_RT_SRCS)
 BENCH_GEN_OBJS := $(patsubst $(BENCH_PFX)%.c,$(BENCH_OBJDIR)/%.o,$(BENCH_GEN_SRCS))
 BENCH_MAIN_OBJ := $(BENCH_OBJDIR)/bench_kernels.o
 
-.PHONY: bench bench-kernels bench-sweep bench-force bench-humanoid bench-humanoid-run bench-walker bench-profile bench-python
+.PHONY: bench bench-kernels bench-sweep bench-force bench-humanoid bench-humanoid-run bench-scaling bench-scaling-run bench-walker bench-profile bench-python
 
-bench: bench-humanoid bench-kernels bench-profile bench-sweep bench-walker bench-python
+bench: bench-humanoid bench-scaling bench-kernels bench-profile bench-sweep bench-walker bench-python
 
 # rewritten only when the list of models changes, so that bench_kernels.o is rebuilt then
 $(BENCH_STAMP): bench-force
@@ -200,6 +200,24 @@ endif
 
 $(BENCH_PIN_BIN): $(BENCH_PIN_OBJ) $(BENCH_PIN_REG_OBJ) $(BENCH_RT_OBJS) $(BENCH_HUM_OBJS)
 	$(CXX) -o $@ $^ $(BENCH_PIN_LIBS)
+
+# ---- bench-scaling: ns against nv for robots across sizes, ours and Pinocchio's (issue 14) -------
+# bench/bench_scaling.py generates the out-of-tree robots under bench/bin/scaling/ (once: a cache),
+# compiles each model once, links them with bench_pinocchio's Pinocchio object, prints the table
+# and writes bench/bin/scaling.png. The first run compiles iCub's and Talos' C (MBs: minutes).
+# Knob: BENCH_SCALING_ARGS (e.g. --robots double_pendulum,ur5,panda --reps 9 --ms 10).
+BENCH_SCALING_ARGS ?=
+bench-scaling:
+	@prefix='$(BENCH_PIN_PREFIX)'; \
+	if [ -z "$$prefix" ] || [ ! -d "$$prefix" ]; then \
+	  echo "bench-scaling: skipped: no cmeel prefix (the pin wheel's) for $(PY)"; exit 0; fi; \
+	for f in $(BENCH_PIN_NEEDS); do [ -f "$$prefix/$$f" ] && continue; \
+	  echo "bench-scaling: skipped: Pinocchio's C++ API needs $$prefix/$$f (see bench-humanoid)"; exit 0; done; \
+	$(MAKE) --no-print-directory -f $(BENCH_DIR)/bench.mk bench-scaling-run BENCH_PIN_PREFIX="$$prefix"
+
+bench-scaling-run: $(BENCH_PIN_OBJ) $(BENCH_RT_OBJS)
+	cd $(BENCH_ROOT) && $(PY) -m bench.bench_scaling --pin-obj $(abspath $(BENCH_PIN_OBJ)) \
+	  --rt-objs "$(abspath $(BENCH_RT_OBJS))" --pin-libs "$(BENCH_PIN_LIBS)" --cxx $(CXX) --cc $(CC) $(BENCH_SCALING_ARGS)
 
 # ---- bench-walker: runtime/walker.c's speed, and one step against MuJoCo's mj_step -------------
 BENCH_WALKER_ARGS ?=

@@ -213,7 +213,7 @@ void run_once(Timed &t) {
 
 void usage(FILE *f) {
   fprintf(f,
-          "usage: bench_pinocchio MODEL --urdf FILE --points FILE [--reps N] [--ms T] [--tol X] [--check-only]\n"
+          "usage: bench_pinocchio MODEL --urdf FILE --points FILE [--reps N] [--ms T] [--tol X] [--check-only] [--tsv]\n"
           "       bench_pinocchio --list\n"
           "  points file: one line per named point, 'name link x y z' (generated/<MODEL>/manifest.json's points)\n"
           "models linked in:");
@@ -243,7 +243,7 @@ int main(int argc, char **argv) {
   const char *model_name = NULL, *urdf = NULL, *points_path = NULL;
   int reps = 15;
   double target_ms = 10.0, tol = 1e-9;
-  bool check_only = false;
+  bool check_only = false, tsv = false;
   for (int i = 1; i < argc; ++i) {
     if (strcmp(argv[i], "--list") == 0) {
       for (const bench_model_entry *e = bench_pin_models; e->name != NULL; ++e) printf("%s\n", e->name);
@@ -261,6 +261,8 @@ int main(int argc, char **argv) {
       target_ms = atof(argv[++i]);
     } else if (strcmp(argv[i], "--tol") == 0 && i + 1 < argc) {
       tol = atof(argv[++i]);
+    } else if (strcmp(argv[i], "--tsv") == 0) {
+      tsv = true;
     } else if (strcmp(argv[i], "--check-only") == 0) {
       check_only = true;
     } else if (argv[i][0] != '-' && model_name == NULL) {
@@ -684,6 +686,15 @@ int main(int argc, char **argv) {
       printf("  %-9s Pin.  %-52s %10.1f %10.1f\n", "", t.label.c_str(), t.median(), t.min());
   }
   printf("  (sink %g)\n", bench_sink);
+  /* --tsv: one line per row for bench_scaling.py: model, nv, points, quantity, ours, Pinocchio's
+   * fastest, ours through drm_kernel_eval (0 if not timed), each a median in ns */
+  for (const Row &r : rows) {
+    if (!tsv) break;
+    double p = r.pin[0].median();
+    for (const Timed &t : r.pin) p = std::min(p, t.median());
+    printf("tsv\t%s\t%d\t%d\t%s\t%.1f\t%.1f\t%.1f\n", mdl->name, nv, np, r.quantity.c_str(), r.ours.median(), p,
+           r.ours_eval.loop ? r.ours_eval.median() : 0.0);
+  }
   printf("\n  goals (each of M, h, g, all J at most 0.3x Pinocchio; combined at most 600 ns): %s\n",
          all_met ? "met" : "NOT met");
   return 0;

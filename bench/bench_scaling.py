@@ -1,0 +1,218 @@
+"""bench_scaling.py: ns per call against nv, ours and Pinocchio's, for robots across sizes (issue 14).
+
+    python -m bench.bench_scaling --pin-obj OBJ --rt-objs "OBJ ..." --pin-libs "FLAGS" [--robots a,b]
+        [--reps 7] [--ms 5] [--out bench/bin/scaling.png] [--cxx c++] [--cc cc]
+
+`make bench-scaling` (part of `make bench`) passes the objects and flags bench/bench.mk builds for
+bench_pinocchio. For every robot this
+
+1. generates its C out of tree when it has no folder yet (`python -m codegen --urdf FILE --out
+   bench/bin/scaling/<robot>`, the URDF from example-robot-data; the in-tree `manipulator` and
+   `humanoid_r_toe` are used as they are), a cache: delete the folder to regenerate;
+2. compiles its C once at bench_kernels' flags (`cc -O2`) into bench/bin/scaling/obj/, and
+   records the wall time of each compile and the size of the C (bench/bin/scaling/compile.json:
+   a cached object keeps the time of the compile that made it);
+3. links bench/bin/bench_pinocchio_scaling: bench_pinocchio's Pinocchio object, a registry of these
+   models, the runtime;
+4. runs it once per robot (`--tsv`), the check against Pinocchio first (exit 1 if it fails), and
+   reads its medians: M, h, g, all J (the `jacobians` kernel) and the combined `dynamics` call,
+   ours (the CasADi function) and Pinocchio's fastest way, plus ours through `drm_kernel_eval`.
+
+It prints the table nv against ns, marks the issue's goals per row (each of M, h, g, all J
+<= 0.3x Pinocchio, combined <= 0.5x; the checked call within 10 % of the direct one) and writes
+the plot (ns against nv, log-log, ours solid, Pinocchio dashed). Every timing run is one process;
+the two sides are interleaved inside it, so the ratios of a row come from one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import sysconfig
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+SCALING = ROOT / "bench" / "bin" / "scaling"
+ERD = Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
+
+# name -> (URDF under example-robot-data's robots/ and codegen options) or None: in generated/
+ROBOTS: dict[str, tuple[str, list[str]] | None] = {
+    "double_pendulum": ("double_pendulum_description/urdf/double_pendulum.urdf", []),
+    # (the 4-link arm is left out: its gravity is in its plane, and bench_pinocchio keeps Pinocchio's
+    # default -z gravity, so g cannot be compared; the double pendulum covers that size)
+    "ur5": ("ur_description/urdf/ur5_robot.urdf", []),
+    "panda": ("panda_description/urdf/panda.urdf", ["--mimic", "independent"]),  # its second finger
+    "humanoid_r_toe": None,
+    "icub": ("icub_description/robots/icub_reduced.urdf", []),
+    # bench_pinocchio loads URDFs without mimic: the 12 mimic joints are free coordinates there
+    "talos": ("talos_data/robots/talos_full_v2.urdf", ["--mimic", "independent"]),
+}
+QUANTITIES = ["M", "h", "g", "all J", "combined"]
+CFLAGS = ["-O2", "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Wno-unused-parameter"]
+
+
+def model_dir(name: str) -> Path:
+    return ROOT / "generated" / name if ROBOTS[name] is None else SCALING / name
+
+
+def ensure_generated(name: str) -> None:
+    spec = ROBOTS[name]
+    d = model_dir(name)
+    if spec is None or (d / "manifest.json").exists():
+        return
+    urdf, opts = spec
+    t0 = time.monotonic()
+    subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(ERD / urdf), "--name", name, *opts,
+                    "--out", str(d)], check=True, cwd=ROOT)
+    print(f"  generated {name} in {time.monotonic() - t0:.1f} s")
+
+
+def write_points(name: str) -> Path:
+    d = model_dir(name)
+    pts = json.loads((d / "manifest.json").read_text())["points"]
+    path = SCALING / f"{name}.points"
+    path.write_text("".join(f"{p['name']} {p['link']} {' '.join(repr(float(x)) for x in p['offset'])}\n"
+                            for p in pts))
+    return path
+
+
+def compile_model(name: str, cc: str, record: dict) -> list[Path]:
+    d = model_dir(name)
+    objs = []
+    for src in sorted(d.glob("*.c")):
+        obj = SCALING / "obj" / f"{src.stem}.o"
+        objs.append(obj)
+        key = str(src.relative_to(ROOT))
+        if obj.exists() and obj.stat().st_mtime >= src.stat().st_mtime:
+            record.setdefault(key, {"seconds": None, "bytes": src.stat().st_size, "flags": None})
+            continue
+        obj.parent.mkdir(parents=True, exist_ok=True)
+        t0 = time.monotonic()
+        subprocess.run([cc, *CFLAGS, f"-I{ROOT / 'runtime'}", f"-I{d}", "-c", str(src), "-o", str(obj)], check=True)
+        record[key] = {"seconds": round(time.monotonic() - t0, 2), "bytes": src.stat().st_size,
+                       "flags": " ".join([cc, *CFLAGS])}
+        print(f"  compiled {key} ({src.stat().st_size / 1e6:.2f} MB) in {record[key]['seconds']} s")
+    return objs
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--pin-obj", required=True, help="bench_pinocchio's Pinocchio object (bench.mk builds it)")
+    ap.add_argument("--rt-objs", required=True, help="the runtime's objects, space-separated")
+    ap.add_argument("--pin-libs", required=True, help="Pinocchio's link flags")
+    ap.add_argument("--robots", default=",".join(ROBOTS), help=f"comma-separated subset of {','.join(ROBOTS)}")
+    ap.add_argument("--reps", type=int, default=7)
+    ap.add_argument("--ms", type=float, default=5.0)
+    ap.add_argument("--cxx", default=os.environ.get("CXX", "c++"))
+    ap.add_argument("--cc", default=os.environ.get("CC", "cc"))
+    ap.add_argument("--out", default=str(ROOT / "bench" / "bin" / "scaling.png"))
+    args = ap.parse_args(argv)
+    names = [n for n in args.robots.split(",") if n]
+    for n in names:
+        if n not in ROBOTS:
+            print(f"bench_scaling: unknown robot {n!r} (known: {', '.join(ROBOTS)})", file=sys.stderr)
+            return 2
+    SCALING.mkdir(parents=True, exist_ok=True)
+    rec_path = SCALING / "compile.json"
+    record = json.loads(rec_path.read_text()) if rec_path.exists() else {}
+    objs: list[Path] = []
+    for n in names:
+        ensure_generated(n)
+        write_points(n)
+        objs += compile_model(n, args.cc, record)
+    rec_path.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
+
+    # the registry of these models: bench_pinocchio.cpp with BENCH_PIN_REGISTRY
+    reg = SCALING / "obj" / "registry.o"
+    models = " ".join(f"X({n})" for n in names)
+    subprocess.run([args.cxx, "-O2", "-std=c++17", f"-I{ROOT / 'runtime'}", "-DBENCH_PIN_REGISTRY",
+                    f"-DDRM_BENCH_MODELS={models}", "-c", str(ROOT / "bench" / "bench_pinocchio.cpp"), "-o", str(reg)],
+                   check=True)
+    exe = ROOT / "bench" / "bin" / "bench_pinocchio_scaling"
+    subprocess.run([args.cxx, "-o", str(exe), args.pin_obj, str(reg), *args.rt_objs.split(), *map(str, objs),
+                    *args.pin_libs.split()], check=True)
+
+    rows: dict[str, dict] = {}
+    for n in names:
+        d = model_dir(n)
+        urdf = d / f"{n}.urdf"
+        p = subprocess.run([str(exe), n, "--urdf", str(urdf), "--points", str(SCALING / f"{n}.points"),
+                            "--reps", str(args.reps), "--ms", str(args.ms), "--tsv"],
+                           capture_output=True, text=True)
+        if p.returncode != 0:
+            print(p.stdout + p.stderr)
+            print(f"bench_scaling: bench_pinocchio failed on {n}", file=sys.stderr)
+            return 1
+        for line in p.stdout.splitlines():
+            if line.startswith("tsv\t"):
+                _, name, nv, np_, q, ours, pin, chk = line.split("\t")
+                r = rows.setdefault(name, {"nv": int(nv), "points": int(np_), "kernels": {}})
+                r["kernels"][q] = {"ours": float(ours), "pin": float(pin), "checked": float(chk)}
+        csize = sum(f.stat().st_size for f in d.glob("*.c"))
+        rows[n]["c_bytes"] = csize
+        secs = [record.get(str(f.relative_to(ROOT)), {}).get("seconds") for f in d.glob("*.c")]
+        rows[n]["compile_s"] = None if None in secs else round(sum(secs), 1)
+
+    print("\nbench_scaling: ns per call against nv (median of interleaved reps, one process per robot); "
+          "ours = the CasADi function, Pin. = Pinocchio's fastest way (bench_pinocchio's table)")
+    hdr = f"  {'robot':<16} {'nv':>3} {'pts':>4} " + " ".join(f"{q + ' ours':>12} {'Pin.':>8} {'ratio':>6}"
+                                                              for q in QUANTITIES)
+    print(hdr + f" {'C MB':>6} {'cc s':>6}  goal (a)")
+    all_a = True
+    for n in names:
+        r = rows[n]
+        k = r["kernels"]
+        cells, met = [], True
+        for q in QUANTITIES:
+            o, pn = k[q]["ours"], k[q]["pin"]
+            ratio = o / pn
+            met = met and ratio <= (0.5 if q == "combined" else 0.3)
+            cells.append(f"{o:12.1f} {pn:8.1f} {ratio:6.3f}")
+        all_a = all_a and met
+        print(f"  {n:<16} {r['nv']:>3} {r['points']:>4} " + " ".join(cells) +
+              f" {r['c_bytes'] / 1e6:6.2f} {'?' if r['compile_s'] is None else r['compile_s']:>6}  {'met' if met else 'MISSED'}")
+    print("\n  the checked call (drm_kernel_eval) against the direct one, goal (d): within 10 %")
+    all_d = True
+    for n in names:
+        k = rows[n]["kernels"]
+        parts = []
+        for q in ("all J", "combined"):
+            o, c = k[q]["ours"], k[q]["checked"]
+            parts.append(f"{q}: {c:.1f} vs {o:.1f} ns ({c / o - 1:+.0%})")
+            all_d = all_d and c <= 1.1 * o
+        print(f"  {n:<16} " + "; ".join(parts))
+    print(f"\n  goal (a), every robot: {'met' if all_a else 'MISSED'}; goal (d) on these kernels: "
+          f"{'met' if all_d else 'MISSED'}")
+    (SCALING / "scaling.json").write_text(json.dumps(rows, indent=1) + "\n")
+
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("bench_scaling: matplotlib missing: no plot")
+        return 0
+    fig, ax = plt.subplots(figsize=(7, 5))
+    nvs = [rows[n]["nv"] for n in names]
+    for i, q in enumerate(QUANTITIES):
+        col = f"C{i}"
+        ax.plot(nvs, [rows[n]["kernels"][q]["ours"] for n in names], "o-", color=col, label=f"{q} ours")
+        ax.plot(nvs, [rows[n]["kernels"][q]["pin"] for n in names], "s--", color=col, label=f"{q} Pinocchio")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("nv")
+    ax.set_ylabel("ns per call")
+    ax.set_title("generated C (solid) vs Pinocchio C++ (dashed)")
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(args.out, dpi=120)
+    print(f"  plot: {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
