@@ -535,6 +535,10 @@ int main(int argc, char **argv) {
     return acc;                                   \
   }
   auto hg_direct = [&](const double *q, const double *qd) { return ch(q, qd) | cg(q, qd); };
+  /* what a controller's cycle costs without the combined kernel: its four parts one after another
+   * at each configuration (each part timed in its own loop keeps only its own code in the
+   * instruction cache, which a cycle that calls all four does not) */
+  auto parts_direct = [&](const double *q, const double *qd) { return cM(q, qd) | ch(q, qd) | cg(q, qd) | cJA(q, qd); };
 
   /* rows of the table: our kernel(s), and Pinocchio's ways to the same quantities (the fastest counts) */
   struct Row {
@@ -542,7 +546,7 @@ int main(int argc, char **argv) {
     Timed ours, ours_eval;
     std::vector<Timed> pin;
     bool goal_ratio; /* at most 0.3x Pinocchio */
-    bool goal_abs;   /* at most 600 ns */
+    bool goal_abs;   /* at most 800 ns, and below the parts called in sequence (issue 14) */
   };
   std::vector<Row> rows;
   char lbl[160];
@@ -615,6 +619,18 @@ int main(int argc, char **argv) {
   }
   {
     Row r;
+    r.quantity = "parts";
+    r.ours_what = "M, h, g, all J in sequence";
+    r.ours = Timed{"mass_matrix, bias, gravity, jacobians one after another", OURS_LOOP(parts_direct, aJ)};
+    r.ours_eval = Timed{"", Loop()};
+    snprintf(lbl, sizeof lbl, "crba + nle + g + computeJointJacobians + %d frames", np);
+    r.pin.push_back(Timed{lbl, PIN_LOOP(comb_separate(j), PJ[np - 1].data())});
+    r.goal_ratio = false; /* information: what "combined" is compared with */
+    r.goal_abs = false;
+    rows.push_back(r);
+  }
+  {
+    Row r;
     r.quantity = "combined";
     r.ours_what = "dynamics (M, h, g, all J)";
     r.ours = Timed{"dynamics", OURS_LOOP(cD, dJ)};
@@ -669,9 +685,13 @@ int main(int argc, char **argv) {
       met = ratio <= 0.3 ? "yes" : "no";
       all_met = all_met && ratio <= 0.3;
     } else if (r.goal_abs) {
-      goal = "<= 600 ns";
-      met = o <= 600.0 ? "yes" : "no";
-      all_met = all_met && o <= 600.0;
+      double parts = 0.0;
+      for (const Row &x : rows)
+        if (x.quantity == "parts") parts = x.ours.median();
+      const bool ok = o <= 800.0 && o < parts;
+      goal = "<= 800 ns, < parts";
+      met = ok ? "yes" : "no";
+      all_met = all_met && ok;
     }
     printf("  %-9s %-27s %10.1f %10.1f %8.3f  %-18s %-5s %s\n", r.quantity.c_str(), r.ours_what.c_str(), o, p, ratio,
            goal.c_str(), met.c_str(), r.pin[best].label.c_str());
@@ -695,7 +715,8 @@ int main(int argc, char **argv) {
     printf("tsv\t%s\t%d\t%d\t%s\t%.1f\t%.1f\t%.1f\n", mdl->name, nv, np, r.quantity.c_str(), r.ours.median(), p,
            r.ours_eval.loop ? r.ours_eval.median() : 0.0);
   }
-  printf("\n  goals (each of M, h, g, all J at most 0.3x Pinocchio; combined at most 600 ns): %s\n",
+  printf("\n  goals (each of M, h, g, all J at most 0.3x Pinocchio; combined at most 800 ns and below its parts in "
+         "sequence): %s\n",
          all_met ? "met" : "NOT met");
   return 0;
 }

@@ -187,6 +187,15 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  {n:<16} " + "; ".join(parts))
     print(f"\n  goal (a), every robot: {'met' if all_a else 'MISSED'}; goal (d) on these kernels: "
           f"{'met' if all_d else 'MISSED'}")
+    # goal (b): the paper humanoid's combined call <= 800 ns and below its four parts called one
+    # after another at each configuration (bench_pinocchio's "parts" row)
+    for n in names:
+        k = rows[n]["kernels"]
+        if n.startswith("humanoid") and "parts" in k:
+            c, s = k["combined"]["ours"], k["parts"]["ours"]
+            print(f"  goal (b), {n}: dynamics {c:.1f} ns, its parts in sequence {s:.1f} ns: "
+                  f"{'met' if c <= 800.0 and c < s else 'MISSED'} (<= 800 ns: {'yes' if c <= 800.0 else 'no'}; "
+                  f"below the parts: {'yes' if c < s else 'no'})")
     (SCALING / "scaling.json").write_text(json.dumps(rows, indent=1) + "\n")
 
     try:
