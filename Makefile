@@ -27,7 +27,7 @@ $(SETUP_STAMP):
 # the cffi extension, rebuilt (no network) whenever a C source or header changes
 EXT := bindings/_drm.abi3.so
 develop: setup $(EXT)
-$(EXT): $(RUNTIME_SRC) $(GEN_SRC) $(wildcard runtime/*.h) $(wildcard generated/*/*.h) bindings/_build.py setup.py | setup
+$(EXT): $(RUNTIME_SRC) $(GEN_SRC) $(wildcard runtime/*.h) $(wildcard generated/*/*.h) bindings/_build.py bindings/_fastcall.c setup.py | setup
 	$(PY) -m pip install -q --no-build-isolation --no-deps -e .
 	@touch $@
 

@@ -1,15 +1,36 @@
-"""The cffi extension is declared here: setuptools reads ``cffi_modules`` only from setup().
+"""The two extensions are declared here: setuptools reads ``cffi_modules`` only from setup().
 
-cffi builds ``bindings._drm`` against the stable ABI (it sets ``py_limited_api`` on the
-extension and its C defines ``Py_LIMITED_API``), so one wheel serves every CPython from
-``requires-python``'s floor on: the wheel's tag says so (cp310-abi3, not cp311-cp311).
-tests/test_packaging.py checks that this tag and ``requires-python`` name the same version.
+- ``bindings._drm`` (cffi, API mode, out of line; bindings/_build.py): the runtime and every
+  generated model, the general path of bindings.api.
+- ``bindings._fastcall`` (bindings/_fastcall.c, CPython's C API): the compiled single calls of
+  bindings.api, with their own copy of the runtime's sources (not the generated models: a model's
+  table reaches it as an address).
+
+Both are built against the stable ABI (cffi sets ``py_limited_api`` and defines ``Py_LIMITED_API``;
+_fastcall.c defines Py_LIMITED_API 0x030B0000, 3.11: Py_buffer's first stable version), so one
+wheel serves every CPython from ``requires-python``'s floor on: the wheel's tag says so
+(cp311-abi3). tests/test_packaging.py checks that this tag, the C file's Py_LIMITED_API and
+``requires-python`` name the same version.
 """
-from setuptools import setup
+from pathlib import Path
 
-LIMITED_API = "cp310"  # = requires-python's floor (pyproject.toml)
+from setuptools import Extension, setup
+
+LIMITED_API = "cp311"  # = requires-python's floor (pyproject.toml) = _fastcall.c's Py_LIMITED_API
+
+RUNTIME = sorted(str(p.as_posix()) for p in Path("runtime").glob("*.c"))
 
 setup(
     cffi_modules=["bindings/_build.py:ffibuilder"],
+    ext_modules=[
+        Extension(
+            "bindings._fastcall",
+            sources=["bindings/_fastcall.c", *RUNTIME],
+            depends=sorted(str(p.as_posix()) for p in Path("runtime").glob("*.h")),
+            include_dirs=["runtime"],
+            py_limited_api=True,
+            extra_compile_args=["-std=c99", "-O2"],
+        )
+    ],
     options={"bdist_wheel": {"py_limited_api": LIMITED_API}},
 )

@@ -6,10 +6,12 @@ and finite. Non-contiguous arrays are copied. A violation raises ``ValueError`` 
 argument; a C status other than DRM_OK raises ``DrmError`` carrying the C message.
 
 Matrices are returned with numpy's usual indexing. A single configuration's kernel outputs come
-back C-ordered (so M and J go on into dme/rme/drm without another copy), but for large ones (the
-dynamics' and jacobians' 6 npoints x nv J) and batches, which are transposed views of the
-column-major blocks C wrote; the measures' as C-order arrays (their batch functions in C read and
-write row-major). Every kernel method and the measures dme, rme, drm,
+back C-ordered (so M and J go on into dme/rme/drm without another copy); a batch's are transposed
+views of the column-major blocks C wrote; the measures' are C-order arrays (their batch functions
+in C read and write row-major). A single call whose arrays are already what C reads (numpy.ndarray,
+float64, C-contiguous, the right shapes) goes through a compiled entry point (bindings._fastcall,
+about 0.2-0.3 us of overhead instead of cffi's microsecond); any other call, and any call C
+refuses, takes the general path below, which converts, checks and names the argument. Every kernel method and the measures dme, rme, drm,
 analyze, svd, pinv and nullspace_projector also take a batch: a leading axis N on every array
 argument, evaluated in one C loop (cffi API mode calls C with the GIL released, so threads can run
 batches in parallel). Finiteness is checked in C, where the data is read anyway; a NaN or Inf
@@ -22,6 +24,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from . import _fastcall
 from ._drm import ffi, lib
 
 DEFAULT_RTOL = 1e-9
@@ -223,33 +226,9 @@ def _give_work(key, w: _Scratch) -> None:
     _WORK[key].append(w)
 
 
-class _Plan:
-    """One module function's single problem at input shapes that passed every shape check once (in
-    the general path): the C dimensions and a pool of scratches whose output buffers and pointers
-    are made, so a later call with exact inputs (C-contiguous float64 ndarrays of those shapes)
-    skips the shape logic. Values (finiteness, M's symmetry) are still checked in C every call."""
-
-    __slots__ = ("size_fn", "dims", "oshapes", "pool")
-
-    def __init__(self, size_fn, dims, oshapes):
-        self.size_fn, self.dims, self.oshapes, self.pool = size_fn, dims, oshapes, []
-
-    def new(self) -> _Scratch:
-        w = _Scratch(self.size_fn(*self.dims))  # nonzero: the general path sized it already
-        _outs(w, None, self.oshapes)
-        return w
-
-
-# function -> {input shapes: _Plan}, filled by each function's general path on success; keyed by
-# the shapes alone (one array's shape, or a tuple of them): a key with the function's name in it
-# cost 0.17 us more a lookup (measured)
-_PLANS: dict = {f: {} for f in ("svd", "pinv", "proj", "ell", "dme", "rme", "drm")}
-_P_SVD, _P_PINV, _P_PROJ, _P_ELL, _P_DME, _P_RME, _P_DRM = _PLANS.values()
-
-
-def _plan(table: dict, key, size_fn, dims, oshapes) -> None:
-    if key not in table and len(table) < 1024:
-        table[key] = _Plan(size_fn, dims, oshapes)
+# the measures' compiled single calls (bindings._fastcall): None means the general path
+_fc_svd, _fc_pinv, _fc_proj, _fc_ellipsoid = _fastcall.svd, _fastcall.pinv, _fastcall.proj, _fastcall.ellipsoid
+_fc_dme, _fc_rme, _fc_drm = _fastcall.dme, _fastcall.rme, _fastcall.drm
 
 
 def _dp(a):
@@ -308,16 +287,17 @@ def available_models() -> list[str]:
     )
 
 
-_FRESH = 1024
-_ev1 = lib.drm_kernel_eval
+def _none(*args):
+    """The compiled call of a kernel the table lacks: always the general path (which raises)."""
+    return None
 
 
 class _Kernel:
     """One kernel of a model: its index, inputs and each output's (rows, cols) (cols None: a vector)."""
 
-    __slots__ = ("k", "n_in", "shapes", "label", "store", "transposed", "stores", "fresh")
+    __slots__ = ("k", "n_in", "shapes", "label", "run")
 
-    def __init__(self, model, kind: int, point: int, shapes):
+    def __init__(self, model, kind: int, point: int, shapes, results=None, raw=False):
         k = lib.drm_find_kernel(model._m, kind, point)
         if k < 0:
             raise DrmError(k, f"{model.name}: kernel kind {kind}")
@@ -325,24 +305,21 @@ class _Kernel:
         self.n_in = int(model._m.kernels[k].n_in)
         self.shapes = shapes
         self.label = f"{model.name}: {ffi.string(model._m.kernels[k].name).decode()}"
-        # one configuration's first output as C writes it (column-major: the C-order transpose)
-        r, c = shapes[0]
-        self.store = (r,) if c is None else (c, r)
-        self.transposed = c is not None
-        self.stores = [(r,) if c is None else (c, r) for r, c in shapes]
-        # the single call's outputs above _FRESH doubles: C writes straight into a new array instead
-        # of the context's buffer and a copy (for the dynamics' 18 KB J, 0.45 us against 0.38-0.79
-        # for the copy, within noise of each other: bench/python_floor.py); small ones are copied
-        self.fresh = [r * (c or 1) > _FRESH for r, c in shapes]
+        # the compiled single call (bindings._fastcall): output i is C's column-major (r x c) block,
+        # returned as an array of shape results[i] (default (r, c), or (r,) for a vector) holding
+        # its C-order transpose, or (a vector, or ``raw``: point_positions' (npoints, 3)) the block
+        results = results or [(r,) if c is None else (r, c) for r, c in shapes]
+        spec = tuple((r, c or 0, tuple(res), c is not None and not raw) for (r, c), res in zip(shapes, results))
         for i, (r, c) in enumerate(shapes):
             if lib.drm_kernel_out_count(model._m, k, i) != r * (c or 1):
                 raise DrmError(lib.DRM_ERR_KERNEL, f"{self.label}: output {i} size")
+        self.run = model._fm.kernel(k, spec).run
 
 
 class _Context:
     """A workspace and the pointer arrays of one kernel call: one per concurrent caller."""
 
-    __slots__ = ("buf", "wk", "ins", "outs", "failed", "slots")
+    __slots__ = ("buf", "wk", "ins", "outs", "failed")
 
     def __init__(self, model):
         nbytes = lib.drm_work_size(model._m)
@@ -354,16 +331,6 @@ class _Context:
         self.ins = ffi.new("double *[2]")
         self.outs = ffi.new("double *[8]")
         self.failed = ffi.new("int *")
-        self.slots = {}
-
-    def slot(self, kr):
-        """One configuration's output buffers of kernel kr, owned by this context, and the pointer
-        array to them (the single-call fast path writes there, then copies out)."""
-        bufs = [None if f else np.empty(st) for st, f in zip(kr.stores, kr.fresh)]
-        keep = [ffi.NULL if b is None else _fb("double[]", b) for b in bufs]
-        ptrs = ffi.new("double *[]", keep)
-        self.slots[kr.k] = sl = (bufs, ptrs, keep)
-        return sl
 
 
 class Model:
@@ -402,6 +369,9 @@ class Model:
         self.name = name
         self._m = table
         self._pool = [_Context(self)]
+        # the compiled single calls' workspace (their own: they run with the GIL held, one at a time);
+        # it keeps the table, and a loaded model's library, alive while a compiled call may use them
+        self._fm = _fastcall.Model(int(ffi.cast("uintptr_t", table)), (table, getattr(self, "_library", None)))
         self.nv = int(self._m.nv)
         self.points = [ffi.string(self._m.point_names[i]).decode() for i in range(self._m.npoints)]
         self._point_ix = {p: i for i, p in enumerate(self.points)}
@@ -421,13 +391,23 @@ class Model:
             (K.DRM_KERNEL_DYNAMICS, [(n, n), (n, None), (n, None), (6 * npt, n)]),
         ):
             if lib.drm_find_kernel(self._m, kind, -1) >= 0:
-                self._kern[kind] = _Kernel(self, kind, -1, shapes)
+                # the compiled call's results: point_positions as C wrote it ((npoints, 3) in C
+                # order), the Jacobians as (npoints, 6, nv)
+                res = {K.DRM_KERNEL_JACOBIANS: [(npt, 6, n)], K.DRM_KERNEL_POINT_POSITIONS: [(npt, 3)],
+                       K.DRM_KERNEL_DYNAMICS: [(n, n), (n,), (n,), (npt, 6, n)]}.get(kind)
+                self._kern[kind] = _Kernel(self, kind, -1, shapes, res, raw=kind == K.DRM_KERNEL_POINT_POSITIONS)
         self._s1 = (n,)
         self._kM, self._kh, self._kg = (self._kern.get(k) for k in (K.DRM_KERNEL_MASS_MATRIX, K.DRM_KERNEL_BIAS,
                                                                     K.DRM_KERNEL_GRAVITY))
         # per point; None where the table has no such kernel (a call then raises DrmError, as before)
         self._jac = [self._point_kernel(K.DRM_KERNEL_JACOBIAN, i, [(6, n)]) for i in range(npt)]
         self._jdqd = [self._point_kernel(K.DRM_KERNEL_JACOBIAN_DOT_QDOT, i, [(6, None)]) for i in range(npt)]
+        # the compiled single calls, by kind and by point name (None: the general path, which raises)
+        self._f = {kind: kr.run for kind, kr in self._kern.items()}
+        self._fM, self._fh, self._fg = (self._f.get(k, _none) for k in (K.DRM_KERNEL_MASS_MATRIX, K.DRM_KERNEL_BIAS,
+                                                                       K.DRM_KERNEL_GRAVITY))
+        self._fjac = {p: kr.run for p, kr in zip(self.points, self._jac) if kr is not None}
+        self._fjdqd = {p: kr.run for p, kr in zip(self.points, self._jdqd) if kr is not None}
 
     def _point_kernel(self, kind: int, point: int, shapes):
         return _Kernel(self, kind, point, shapes) if lib.drm_find_kernel(self._m, kind, point) >= 0 else None
@@ -555,67 +535,6 @@ class Model:
         _check(st, f"{self.name}: {ffi.string(self._m.kernels[k].name).decode()}")
         return [o.T.copy() if o.ndim == 2 else o for o in outs]
 
-    def _fast(self, kr: _Kernel, a, b=None, raw=False):
-        """_run at one configuration without out=, for inputs already exact (C-contiguous float64
-        (nv,)): C writes into the context's own buffers (the result is a copy of them), or, for a
-        large output, straight into the new result (drm_kernel_eval: these outputs overlap
-        nothing, they are ours). ``raw``: a one-output kernel's C-order storage (c, r) as it is
-        (point_positions' (npoints, 3))."""
-        if kr is None:
-            raise DrmError(lib.DRM_ERR_NOT_FOUND, f"{self.name}: no such kernel")
-        pool = self._pool
-        try:
-            ctx = pool.pop()
-        except IndexError:
-            ctx = _Context(self)
-        bufs, ptrs, _ = ctx.slots.get(kr.k) or ctx.slot(kr)
-        ins = ctx.ins
-        pa = _fb("double[]", a)  # held: the pointer stays valid through the call
-        ins[0] = pa
-        if b is not None:
-            pb = _fb("double[]", b)
-            ins[1] = pb
-        fresh = kr.fresh
-        if len(fresh) == 1:
-            if fresh[0]:
-                r = np.empty(kr.store)
-                pr = _fb("double[]", r)
-                ptrs[0] = pr
-                s = _ev1(self._m, ctx.wk, kr.k, ins, ptrs)
-                if kr.transposed and not raw:
-                    r = r.T
-            else:
-                s = _ev1(self._m, ctx.wk, kr.k, ins, ptrs)
-                # a C-order copy (0.03-0.08 us dearer than a copy and a transposed view, measured):
-                # M and J then go into dme/rme/drm and their fast path as they are
-                r = bufs[0].T.copy() if kr.transposed and not raw else bufs[0].copy()
-            pool.append(ctx)
-            if s:
-                self._raise(s, kr.label, (("q", a), ("qd", b)), -1)
-            return r
-        new, keep = [], []
-        for i, f in enumerate(fresh):
-            if f:
-                x = np.empty(kr.stores[i])
-                keep.append(x)
-                new.append(_fb("double[]", x))
-                ptrs[i] = new[-1]
-        s = _ev1(self._m, ctx.wk, kr.k, ins, ptrs)
-        if s:
-            pool.append(ctx)
-            self._raise(s, kr.label, (("q", a), ("qd", b)), -1)
-        rs = []
-        j = 0
-        for x, f, (_, c) in zip(bufs, fresh, kr.shapes):
-            if f:
-                x = keep[j].T if c is not None else keep[j]
-                j += 1
-            else:
-                x = x.T.copy() if c is not None else x.copy()
-            rs.append(x)
-        pool.append(ctx)
-        return tuple(rs)
-
     @staticmethod
     def _raise(st, where, named, failed):
         if st == lib.DRM_ERR_NONFINITE:
@@ -625,24 +544,30 @@ class Model:
         at = f" at batch item {failed}" if failed >= 0 else ""
         raise DrmError(st, where + at)
 
-    # the single-configuration fast path: exact inputs, no out (anything else: _eval, which checks)
+    # each method first tries its compiled single call (exact inputs, no out): None sends it on to
+    # the general path, _run, which converts, checks and raises
     def mass_matrix(self, q, out=None) -> np.ndarray:
         """M(q): (nv, nv) joint-space inertia [kg m^2]; Q (N, nv) -> (N, nv, nv)."""
-        if out is None and type(q) is _ND and q.dtype is _F64 and q.shape == self._s1 and q.flags.c_contiguous:
-            return self._fast(self._kM, q)
+        if out is None:
+            r = self._fM(q)
+            if r is not None:
+                return r
         return self._run(self._kM, q, None, out)
 
     def bias(self, q, qd, out=None) -> np.ndarray:
         """h(q, q'): (nv,) Coriolis and centrifugal forces; (N, nv) for a batch."""
-        if (out is None and type(q) is _ND and type(qd) is _ND and q.dtype is _F64 and qd.dtype is _F64
-                and q.shape == self._s1 and qd.shape == self._s1 and q.flags.c_contiguous and qd.flags.c_contiguous):
-            return self._fast(self._kh, q, qd)
+        if out is None:
+            r = self._fh(q, qd)
+            if r is not None:
+                return r
         return self._run(self._kh, q, qd, out)
 
     def gravity(self, q, out=None) -> np.ndarray:
         """g(q): (nv,) gravity forces (M q'' + h + g + D q' = tau); (N, nv) for a batch."""
-        if out is None and type(q) is _ND and q.dtype is _F64 and q.shape == self._s1 and q.flags.c_contiguous:
-            return self._fast(self._kg, q)
+        if out is None:
+            r = self._fg(q)
+            if r is not None:
+                return r
         return self._run(self._kg, q, None, out)
 
     def forward_kinematics(self, q) -> dict[str, np.ndarray]:
@@ -656,8 +581,9 @@ class Model:
         # C's column-major (3 x npoints) is the C-order (npoints, 3) result: no transpose
         kr = self._kernel(lib.DRM_KERNEL_POINT_POSITIONS)
         if out is None:
-            if _exact(q, self._s1):
-                return self._fast(kr, q, raw=True)
+            r = kr.run(q)
+            if r is not None:
+                return r
             return self._run(kr, q).swapaxes(-1, -2)
         if not isinstance(out, np.ndarray):
             raise ValueError(f"out: expected a numpy array, got {type(out).__name__}")
@@ -726,26 +652,14 @@ class Model:
         """J of a named point: (6, nv) rows [vx vy vz wx wy wz] in world-aligned axes at the point,
         or only ``rows`` (e.g. "xy" or [0, 1]); (N, 6, nv) for a batch. With ``rows``, ``out`` has
         the selected rows' shape."""
+        if out is None and type(point) is str:
+            f = self._fjac.get(point)
+            if f is not None:
+                J = f(q)
+                if J is not None:
+                    return J if rows is None else J[self._row_index(rows)]
         i = self._point_ix.get(point) if type(point) is str else None
         kr = self._jac[self.point_index(point) if i is None else i]
-        if (out is None and kr is not None and not kr.fresh[0] and type(q) is _ND and q.dtype is _F64
-                and q.shape == self._s1 and q.flags.c_contiguous):
-            # _fast inlined (the call against Pinocchio's computeFrameJacobian): one (6 x nv) output
-            pool = self._pool
-            try:
-                ctx = pool.pop()
-            except IndexError:
-                ctx = _Context(self)
-            sl = ctx.slots.get(kr.k) or ctx.slot(kr)
-            ins = ctx.ins
-            pa = _fb("double[]", q)  # held: the pointer stays valid through the call
-            ins[0] = pa
-            s = _ev1(self._m, ctx.wk, kr.k, ins, sl[1])
-            J = sl[0][0].T.copy()  # C order, as _fast's
-            pool.append(ctx)
-            if s:
-                self._raise(s, kr.label, (("q", q),), -1)
-            return J if rows is None else J[self._row_index(rows)]
         if rows is None:
             return self._run(kr, q, None, out)
         ix = self._row_index(rows)
@@ -761,8 +675,10 @@ class Model:
         (N, npoints, 6, nv) for a batch."""
         n, npt = self.nv, len(self.points)
         kr = self._kernel(lib.DRM_KERNEL_JACOBIANS)
-        if out is None and _exact(q, self._s1):
-            return self._fast(kr, q).reshape(npt, 6, n)
+        if out is None:
+            J = kr.run(q)
+            if J is not None:
+                return J
         if out is not None:
             J = self.jacobians(q)
             o = _check_out(out, J.shape, "out", (np.asarray(q),))
@@ -777,12 +693,14 @@ class Model:
 
     def jacobian_dot_qdot(self, q, qd, point, rows=None, out=None) -> np.ndarray:
         """J'(q, q') q' of a named point (6,), or only ``rows``; (N, 6) for a batch."""
+        if out is None and type(point) is str:
+            f = self._fjdqd.get(point)
+            if f is not None:
+                a = f(q, qd)
+                if a is not None:
+                    return a if rows is None else a[self._row_index(rows)]
         i = self._point_ix.get(point) if type(point) is str else None
         kr = self._jdqd[self.point_index(point) if i is None else i]
-        if (out is None and type(q) is _ND and type(qd) is _ND and q.dtype is _F64 and qd.dtype is _F64
-                and q.shape == self._s1 and qd.shape == self._s1 and q.flags.c_contiguous and qd.flags.c_contiguous):
-            a = self._fast(kr, q, qd)
-            return a if rows is None else a[self._row_index(rows)]
         if rows is None:
             return self._run(kr, q, qd, out)
         a = self._run(kr, q, qd)[..., self._row_index(rows)]
@@ -795,22 +713,28 @@ class Model:
     def com(self, q, out=None) -> np.ndarray:
         """Whole-body centre of mass (3,) [m], world; (N, 3) for a batch."""
         kr = self._kernel(lib.DRM_KERNEL_COM)
-        if out is None and _exact(q, self._s1):
-            return self._fast(kr, q)
+        if out is None:
+            r = kr.run(q)
+            if r is not None:
+                return r
         return self._run(kr, q, None, out)
 
     def com_jacobian(self, q, out=None) -> np.ndarray:
         """dc/dq (3, nv); (N, 3, nv) for a batch."""
         kr = self._kernel(lib.DRM_KERNEL_COM_JACOBIAN)
-        if out is None and _exact(q, self._s1):
-            return self._fast(kr, q)
+        if out is None:
+            r = kr.run(q)
+            if r is not None:
+                return r
         return self._run(kr, q, None, out)
 
     def com_jacobian_dot_qdot(self, q, qd, out=None) -> np.ndarray:
         """Jc' q' (3,); (N, 3) for a batch."""
         kr = self._kernel(lib.DRM_KERNEL_COM_JACOBIAN_DOT_QDOT)
-        if out is None and _exact(q, self._s1) and _exact(qd, self._s1):
-            return self._fast(kr, q, qd)
+        if out is None:
+            r = kr.run(q, qd)
+            if r is not None:
+                return r
         return self._run(kr, q, qd, out)
 
     def dynamics(self, q, qd, out=None):
@@ -830,12 +754,10 @@ class Model:
             M, h, g, _ = self._run(self._kernel(lib.DRM_KERNEL_DYNAMICS), q, qd, out[:3] + (flat,))
             return M, h, g, Jo
         kr = self._kernel(lib.DRM_KERNEL_DYNAMICS)
-        s1 = self._s1
-        if (type(q) is _ND and type(qd) is _ND and q.dtype is _F64 and qd.dtype is _F64 and q.shape == s1
-                and qd.shape == s1 and q.flags.c_contiguous and qd.flags.c_contiguous):
-            M, h, g, J = self._fast(kr, q, qd)
-        else:
-            M, h, g, J = self._run(kr, q, qd)
+        r = kr.run(q, qd)
+        if r is not None:
+            return r
+        M, h, g, J = self._run(kr, q, qd)
         return M, h, g, J.reshape(J.shape[:-2] + (npt, 6, n))
 
     def reconfiguration_map(self, Q, point_j, point_n, rows_j="xy", rows_n="xy", rtol=DEFAULT_RTOL) -> dict:
@@ -940,24 +862,9 @@ def _nonempty(name, m, n):
 def svd(A):
     """Thin SVD by one-sided Jacobi: (U (m, p), s (p,), V (n, p)) with A = U diag(s) V^T;
     A (N, m, n) gives each with a leading N."""
-    if type(A) is _ND:
-        plan = _P_SVD.get(A.shape)
-        if plan is not None and A.dtype is _F64 and A.flags.c_contiguous:
-            pool = plan.pool
-            try:
-                w = pool.pop()
-            except IndexError:
-                w = plan.new()
-            m, n = plan.dims
-            pU, ps, pV = w.ptrs
-            st = lib.drm_svd_batch(m, n, 1, _fb("double[]", A), pU, ps, pV, w.failed, w.w, w.n)
-            if st:
-                pool.append(w)
-                _status(st, "drm_svd_batch", (("A", A),), -1, None)
-            U, s, V = w.bufs
-            r = U.copy(), s.copy(), V.copy()
-            pool.append(w)
-            return r
+    r = _fc_svd(A)
+    if r is not None:
+        return r
     a, nb, m, n = _mat2(A, "A")
     _nonempty("A", m, n)
     p = min(m, n)
@@ -971,8 +878,6 @@ def svd(A):
     _give_work(key, w)
     if st:
         _status(st, "drm_svd_batch", (("A", a),), failed, nb)
-    if nb is None:
-        _plan(_P_SVD, a.shape, lib.drm_svd_batch_work, (m, n), ((m, p), (p,), (n, p)))
     return U, s, V
 
 
@@ -982,22 +887,10 @@ def svd(A):
 def pinv(A, rtol=DEFAULT_RTOL, out=None):
     """(A+ (n, m), rank) with singular values <= rtol * s_max treated as zero; A (N, m, n) gives
     (N, n, m) and ranks (N,). ``out``: an array for A+ (float64, A+'s shape, writable, C-contiguous)."""
-    if out is None and type(A) is _ND and type(rtol) is float:
-        plan = _P_PINV.get(A.shape)
-        if plan is not None and A.dtype is _F64 and A.flags.c_contiguous and 0.0 <= rtol < 1.0:
-            pool = plan.pool
-            try:
-                w = pool.pop()
-            except IndexError:
-                w = plan.new()
-            m, n = plan.dims
-            Ap = np.empty((n, m))
-            st = lib.drm_pinv_batch(m, n, 1, _fb("double[]", A), rtol, _fb("double[]", Ap), w.rank, w.failed, w.w, w.n)
-            rank = w.rank[0]
-            pool.append(w)
-            if st:
-                _status(st, "drm_pinv_batch", (("A", A),), -1, None)
-            return Ap, rank
+    if out is None:
+        r = _fc_pinv(A, rtol)
+        if r is not None:
+            return r
     a, nb, m, n = _mat2(A, "A")
     _nonempty("A", m, n)
     r = _rtol_fast(rtol)
@@ -1011,30 +904,15 @@ def pinv(A, rtol=DEFAULT_RTOL, out=None):
     _give_work(key, w)
     if st:
         _status(st, "drm_pinv_batch", (("A", a),), failed, nb)
-    if nb is None:
-        _plan(_P_PINV, a.shape, lib.drm_pinv_batch_work, (m, n), ())
     return Ap, (int(rank) if nb is None else ranks)
 
 
 def nullspace_projector(B, rtol=DEFAULT_RTOL, out=None):
     """(I - B+ B (n, n), rank of B); B (N, k, n) gives (N, n, n) and ranks (N,). ``out``: as pinv's."""
-    if out is None and type(B) is _ND and type(rtol) is float:
-        plan = _P_PROJ.get(B.shape)
-        if plan is not None and B.dtype is _F64 and B.flags.c_contiguous and 0.0 <= rtol < 1.0:
-            pool = plan.pool
-            try:
-                w = pool.pop()
-            except IndexError:
-                w = plan.new()
-            k, n = plan.dims
-            P = np.empty((n, n))
-            st = lib.drm_nullspace_projector_batch(k, n, 1, _fb("double[]", B), rtol, _fb("double[]", P), w.rank,
-                                                   w.failed, w.w, w.n)
-            rank = w.rank[0]
-            pool.append(w)
-            if st:
-                _status(st, "drm_nullspace_projector_batch", (("B", B),), -1, None)
-            return P, rank
+    if out is None:
+        r = _fc_proj(B, rtol)
+        if r is not None:
+            return r
     b, nb, k, n = _mat2(B, "B")
     _nonempty("B", k, n)
     r = _rtol_fast(rtol)
@@ -1048,8 +926,6 @@ def nullspace_projector(B, rtol=DEFAULT_RTOL, out=None):
     _give_work(key, w)
     if st:
         _status(st, "drm_nullspace_projector_batch", (("B", b),), failed, nb)
-    if nb is None:
-        _plan(_P_PROJ, b.shape, lib.drm_nullspace_projector_batch_work, (k, n), ())
     return P, (int(rank) if nb is None else ranks)
 
 
@@ -1105,25 +981,9 @@ def _ellipsoid(A, s, axes, ell, nb, offset=None, task=None) -> Ellipsoid:
 def analyze(A, rtol=DEFAULT_RTOL) -> Ellipsoid:
     """Singular values, principal axes, rank, measure and volume of a measure's matrix A (m, n),
     or of each of A (N, m, n)."""
-    if type(A) is _ND and type(rtol) is float:
-        plan = _P_ELL.get(A.shape)
-        if plan is not None and A.dtype is _F64 and A.flags.c_contiguous and 0.0 <= rtol < 1.0:
-            pool = plan.pool
-            try:
-                w = pool.pop()
-            except IndexError:
-                w = plan.new()
-            m, n = plan.dims
-            ps, pax = w.ptrs
-            ell = w.ell
-            st = lib.drm_ellipsoid_batch(m, n, 1, _fb("double[]", A), rtol, ps, pax, ell, w.failed, w.w, w.n)
-            if st:
-                pool.append(w)
-                _status(st, "drm_ellipsoid_batch", (("A", A),), -1, None)
-            s, axes = w.bufs
-            e = Ellipsoid(A.copy(), s.copy(), axes.copy(), ell.rank, ell.measure, ell.volume)
-            pool.append(w)
-            return e
+    r = _fc_ellipsoid(A, rtol)
+    if r is not None:
+        return Ellipsoid(*r)
     a, nb, m, n = _mat2(A, "A")
     _nonempty("A", m, n)
     r = _rtol_fast(rtol)
@@ -1141,8 +1001,6 @@ def analyze(A, rtol=DEFAULT_RTOL) -> Ellipsoid:
     _give_work(key, w)
     if st:
         _status(st, "drm_ellipsoid_batch", (("A", a),), failed, nb)
-    if nb is None:
-        _plan(_P_ELL, a.shape, lib.drm_ellipsoid_batch_work, (m, n), ((p,), (m, p)))
     return e
 
 
@@ -1181,27 +1039,9 @@ def _task_args(M, Jj, Jn, need_jn: bool = False):
 def dme(M, Jj, rtol=DEFAULT_RTOL) -> Ellipsoid:
     """Dynamic manipulability, eq. (8): matrix J_j M^-1; M (n, n) SPD, Jj (m, n); or batches
     M (N, n, n), Jj (N, m, n)."""
-    if type(M) is _ND and type(Jj) is _ND and type(rtol) is float:
-        plan = _P_DME.get((M.shape, Jj.shape))
-        if (plan is not None and M.dtype is _F64 and Jj.dtype is _F64 and M.flags.c_contiguous
-                and Jj.flags.c_contiguous and 0.0 <= rtol < 1.0):
-            pool = plan.pool
-            try:
-                w = pool.pop()
-            except IndexError:
-                w = plan.new()
-            n, m = plan.dims
-            pE, ps, pax = w.ptrs
-            ell = w.ell
-            st = lib.drm_dme_batch(n, m, 1, _fb("double[]", M), _fb("double[]", Jj), rtol, pE, ps, pax, ell, w.failed,
-                                   w.w, w.n)
-            if st:
-                pool.append(w)
-                _status(st, "drm_dme_batch", (("M", M), ("Jj", Jj)), -1, None)
-            E, s, axes = w.bufs
-            e = Ellipsoid(E.copy(), s.copy(), axes.copy(), ell.rank, ell.measure, ell.volume)
-            pool.append(w)
-            return e
+    r = _fc_dme(M, Jj, rtol)
+    if r is not None:
+        return Ellipsoid(*r)
     Ma, Ja, _, nb, n, m, _k = _task_args(M, Jj, None)
     r = _rtol_fast(rtol)
     p = min(m, n)
@@ -1218,35 +1058,15 @@ def dme(M, Jj, rtol=DEFAULT_RTOL) -> Ellipsoid:
     _give_work(key, w)
     if st:
         _status(st, "drm_dme_batch", (("M", Ma), ("Jj", Ja)), failed, nb)
-    if nb is None:
-        _plan(_P_DME, (Ma.shape, Ja.shape), lib.drm_dme_batch_work, (n, m), ((m, n), (p,), (m, p)))
     return e
 
 
 def rme(Jj, Jn, rtol=DEFAULT_RTOL) -> Ellipsoid:
     """Reconfiguration manipulability: matrix J_j (I - J_n+ J_n); Jj (m, n), Jn (k, n); or
     batches (N, m, n), (N, k, n)."""
-    if type(Jj) is _ND and type(Jn) is _ND and type(rtol) is float:
-        plan = _P_RME.get((Jj.shape, Jn.shape))
-        if (plan is not None and Jj.dtype is _F64 and Jn.dtype is _F64 and Jj.flags.c_contiguous
-                and Jn.flags.c_contiguous and 0.0 <= rtol < 1.0):
-            pool = plan.pool
-            try:
-                w = pool.pop()
-            except IndexError:
-                w = plan.new()
-            n, m, k = plan.dims
-            pR, ps, pax = w.ptrs
-            ell = w.ell
-            st = lib.drm_rme_batch(n, m, k, 1, _fb("double[]", Jj), _fb("double[]", Jn), rtol, pR, w.rank, ps, pax,
-                                   ell, w.failed, w.w, w.n)
-            if st:
-                pool.append(w)
-                _status(st, "drm_rme_batch", (("Jj", Jj), ("Jn", Jn)), -1, None)
-            R, s, axes = w.bufs
-            e = Ellipsoid(R.copy(), s.copy(), axes.copy(), ell.rank, ell.measure, ell.volume, None, w.rank[0])
-            pool.append(w)
-            return e
+    r = _fc_rme(Jj, Jn, rtol)
+    if r is not None:
+        return Ellipsoid(*r)
     Ja = _arr(Jj, "Jj")
     Na = _arr(Jn, "Jn")
     nb = None if Ja.ndim == 2 and Na.ndim == 2 else _batch_of((Ja, Na), ("Jj", "Jn"), (2, 2))
@@ -1272,8 +1092,6 @@ def rme(Jj, Jn, rtol=DEFAULT_RTOL) -> Ellipsoid:
     _give_work(key, w)
     if st:
         _status(st, "drm_rme_batch", (("Jj", Ja), ("Jn", Na)), failed, nb)
-    if nb is None:
-        _plan(_P_RME, (Ja.shape, Na.shape), lib.drm_rme_batch_work, (n, m, k), ((m, n), (p,), (m, p)))
     return e
 
 
@@ -1283,29 +1101,10 @@ def drm(M, Jj, Jn, rtol=DEFAULT_RTOL, jdqd_j=None, jdqd_n=None, rnd=None) -> Ell
     M (n, n) SPD; Jj (m, n) the measured link's task Jacobian; Jn (k, n) the hand's. Give all of
     jdqd_j (m,) = J_j' q', jdqd_n (k,) = J_n' q' and rnd (k,) = the hand's desired acceleration to
     get eq. (13)'s offset o, with r_j'' = o + A_j l1. Batches: every argument with a leading N."""
-    if (type(M) is _ND and type(Jj) is _ND and type(Jn) is _ND and type(rtol) is float and jdqd_j is None
-            and jdqd_n is None and rnd is None):
-        plan = _P_DRM.get((M.shape, Jj.shape, Jn.shape))
-        if (plan is not None and M.dtype is _F64 and Jj.dtype is _F64 and Jn.dtype is _F64 and M.flags.c_contiguous
-                and Jj.flags.c_contiguous and Jn.flags.c_contiguous and 0.0 <= rtol < 1.0):
-            pool = plan.pool
-            try:
-                w = pool.pop()
-            except IndexError:
-                w = plan.new()
-            n, m, k = plan.dims
-            pA, ps, pax = w.ptrs
-            ell = w.ell
-            nul = ffi.NULL
-            st = lib.drm_drm_batch(n, m, k, 1, _fb("double[]", M), _fb("double[]", Jj), _fb("double[]", Jn), nul, nul,
-                                   nul, rtol, pA, nul, w.rank, ps, pax, ell, w.failed, w.w, w.n)
-            if st:
-                pool.append(w)
-                _status(st, "drm_drm_batch", (("M", M), ("Jj", Jj), ("Jn", Jn)), -1, None)
-            A, s, axes = w.bufs
-            e = Ellipsoid(A.copy(), s.copy(), axes.copy(), ell.rank, ell.measure, ell.volume, None, w.rank[0])
-            pool.append(w)
-            return e
+    if jdqd_j is None and jdqd_n is None and rnd is None:
+        r = _fc_drm(M, Jj, Jn, rtol)
+        if r is not None:
+            return Ellipsoid(*r)
     Ma, Ja, Na, nb, n, m, k = _task_args(M, Jj, Jn, need_jn=True)
     r = _rtol_fast(rtol)
     p = min(m, n)
@@ -1340,8 +1139,6 @@ def drm(M, Jj, Jn, rtol=DEFAULT_RTOL, jdqd_j=None, jdqd_n=None, rnd=None) -> Ell
     _give_work(key, w)
     if st:
         _status(st, "drm_drm_batch", named, failed, nb)
-    if nb is None:
-        _plan(_P_DRM, (Ma.shape, Ja.shape, Na.shape), lib.drm_drm_batch_work, (n, m, k), ((m, n), (p,), (m, p)))
     return e
 
 

@@ -64,12 +64,15 @@ with zipfile.ZipFile(whl) as z:
     wheel_meta = next(z.read(n).decode() for n in names if n.endswith(".dist-info/WHEEL"))
 missing = [f for f in want if f not in names]
 so = [n for n in names if n.startswith("bindings/_drm")]
+fast = [n for n in names if n.startswith("bindings/_fastcall")]
 tags = [l.split(":", 1)[1].strip() for l in wheel_meta.splitlines() if l.startswith("Tag:")]
 bad = []
 if missing:
     bad.append(f"modules missing: {missing}")
 if not (len(so) == 1 and so[0].endswith(".abi3.so")):
     bad.append(f"the extension is not one bindings/_drm*.abi3.so: {so}")
+if not (len(fast) == 1 and fast[0].endswith(".abi3.so")):
+    bad.append(f"the compiled single calls are not one bindings/_fastcall*.abi3.so: {fast}")
 if not tags or not all("-abi3-" in t for t in tags):
     bad.append(f"WHEEL tags {tags}: not abi3")
 for b in bad:
@@ -90,12 +93,13 @@ unset PYTHONPATH
 "$VPY" - "$WORK/venv" <<'EOF' || fail "bindings is not imported from the fresh venv"
 import sys
 from pathlib import Path
-import bindings, bindings._drm
+import bindings, bindings._drm, bindings._fastcall
 venv = Path(sys.argv[1]).resolve()
-so = Path(bindings._drm.__file__).resolve()
-print(f"wheel_smoke: bindings._drm from {so}")
-assert venv in so.parents, f"bindings._drm comes from {so}, not from {venv}"
-assert so.name.endswith(".abi3.so"), f"{so.name}: not the stable-ABI build"
+for mod in (bindings._drm, bindings._fastcall):
+    so = Path(mod.__file__).resolve()
+    print(f"wheel_smoke: {mod.__name__} from {so}")
+    assert venv in so.parents, f"{mod.__name__} comes from {so}, not from {venv}"
+    assert so.name.endswith(".abi3.so"), f"{so.name}: not the stable-ABI build"
 EOF
 
 t=$SECONDS

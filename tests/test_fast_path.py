@@ -1,8 +1,10 @@
-"""The single-call fast paths of bindings.api (issue 17): a call whose inputs are already what C
-reads (C-contiguous float64 ndarrays of shapes that passed the checks once) skips the general
-path's argument handling. Each test first makes the fast path live (one good call), then feeds it
-what its guards must send back to the general path or refuse: another dtype, a non-contiguous
-view, an ndarray subclass, NaN (named), a bad rtol. Removing any one guard fails a test here."""
+"""The compiled single calls of bindings.api (bindings._fastcall, issue 17): a call whose inputs
+are already what C reads (C-contiguous float64 ndarrays of the right shapes) goes straight to C;
+anything else must come back None, so that the general path converts, checks and names the
+argument. Each test checks that exact inputs take the compiled call, then feeds it what its guards
+must send back: another dtype, another byte order, a non-contiguous view, an ndarray subclass, NaN
+or Inf (found in C), a bad rtol, another shape; and the public function's answer (the same values,
+or the named error). Removing any one guard fails a test here."""
 from __future__ import annotations
 
 import numpy as np
@@ -57,17 +59,27 @@ def _same(a, b):
         assert x.shape == y.shape and np.array_equal(x, y)
 
 
-def _plan_key(name, args):
-    return list(api._PLANS[{"nullspace_projector": "proj", "analyze": "ell"}.get(name, name)])
+FC = api._fastcall
+R = api.DEFAULT_RTOL
+# name -> the compiled call the public function tries first, on the same arguments
+COMPILED = {
+    "svd": lambda M, Jj, Jn, rtol=R: FC.svd(Jj),
+    "pinv": lambda M, Jj, Jn, rtol=R: FC.pinv(Jn, rtol),
+    "nullspace_projector": lambda M, Jj, Jn, rtol=R: FC.proj(Jn, rtol),
+    "analyze": lambda M, Jj, Jn, rtol=R: FC.ellipsoid(Jj, rtol),
+    "dme": lambda M, Jj, Jn, rtol=R: FC.dme(M, Jj, rtol),
+    "rme": lambda M, Jj, Jn, rtol=R: FC.rme(Jj, Jn, rtol),
+    "drm": lambda M, Jj, Jn, rtol=R: FC.drm(M, Jj, Jn, rtol),
+}
 
 
 @pytest.mark.parametrize("name", sorted(MEASURES))
 def test_measure_fast_path_guards(problem, name):
     call, names = MEASURES[name]
     args = list(problem)
+    fast = COMPILED[name]
     ref = call(*args)
-    call(*args)  # the plan exists now: this call took the fast path
-    assert _plan_key(name, args), "no fast-path plan was made"
+    assert fast(*args) is not None, "exact inputs did not take the compiled call"
     _same(call(*args), ref)
     for arg in names:
         i = ROLE[name][arg]
@@ -75,19 +87,35 @@ def test_measure_fast_path_guards(problem, name):
         bad = list(args)
         bad[i] = np.asfortranarray(args[i])
         if not bad[i].flags.c_contiguous:
+            assert fast(*bad) is None
             _same(call(*bad), ref)
+        # a strided view of the same values
+        bad = list(args)
+        wide = np.zeros((args[i].shape[0], 2 * args[i].shape[1]))
+        wide[:, ::2] = args[i]
+        bad[i] = wide[:, ::2]
+        assert fast(*bad) is None
+        _same(call(*bad), ref)
         # a subclass: the general path's answer, the same values
         bad = list(args)
         bad[i] = args[i].view(Sub)
+        assert fast(*bad) is None
+        _same(call(*bad), ref)
+        # a list of lists: converted by the general path
+        bad = list(args)
+        bad[i] = args[i].tolist()
+        assert fast(*bad) is None
         _same(call(*bad), ref)
         # float32 of the same shape: refused, named (C would read half the bytes as doubles)
         bad = list(args)
         bad[i] = args[i].astype(np.float32)
+        assert fast(*bad) is None
         with pytest.raises(ValueError, match=rf"^{arg}: expected dtype float64"):
             call(*bad)
         # big-endian float64: another dtype object, refused as well
         bad = list(args)
         bad[i] = args[i].astype(">f8")
+        assert fast(*bad) is None
         with pytest.raises(ValueError, match=rf"^{arg}: expected dtype float64"):
             call(*bad)
         # NaN and Inf: found in C, named here
@@ -95,6 +123,7 @@ def test_measure_fast_path_guards(problem, name):
             bad = list(args)
             bad[i] = args[i].copy()
             bad[i][-1, -1] = v
+            assert fast(*bad) is None
             with pytest.raises(ValueError, match=rf"^{arg}: must be finite"):
                 call(*bad)
         # another shape: the general path's shape check
@@ -110,8 +139,12 @@ def test_measure_fast_path_guards(problem, name):
             _same(call(*bad), call(*sub))
     if name != "svd":
         for r in (float("nan"), 1.5, -0.1, 1.0):
+            assert fast(*args, rtol=r) is None
             with pytest.raises(ValueError, match="^rtol:"):
                 call(*args, rtol=r)
+        # an int rtol: the general path converts it (the compiled call takes floats only)
+        assert fast(*args, rtol=0) is None
+        _same(call(*args, rtol=0), call(*args, rtol=0.0))
     _same(call(*args), ref)
 
 
