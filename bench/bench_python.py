@@ -286,7 +286,11 @@ def main(argv=None) -> int:
             for tab, fn in ((batched, fbat), (batched_out, outb.get(name)), (cbatch, cb.get(name))):
                 if fn is None:
                     continue
-                reps = max(1, int(target / 4e-3))
+                # as many calls as fill --ms (a fixed 5 timed a 35 us batch for 0.2 ms: its first,
+                # colder call was a fifth of the figure)
+                t0 = time.perf_counter()
+                fn()
+                reps = max(5, int(target / max(time.perf_counter() - t0, 1e-7)))
                 t0 = time.perf_counter()
                 for _ in range(reps):
                     fn()

@@ -118,15 +118,50 @@ static void transpose(double *dst, const double *src, Py_ssize_t r, Py_ssize_t c
     for (b = 0; b < c; ++b) dst[a * c + b] = src[b * r + a];
 }
 
+static void release(Py_buffer *v, int n)
+{
+  while (n-- > 0) PyBuffer_Release(&v[n]);
+}
+
+static void decref(PyObject **r, int n)
+{
+  while (n-- > 0) Py_DECREF(r[n]);
+}
+
 /* ---- a model and its kernels ------------------------------------------------------------------ */
+
+/* the batched calls' workspaces: they release the GIL, so each concurrent one needs its own */
+#define POOL 16
 
 typedef struct {
   PyObject_HEAD
   const drm_model *m;
-  drm_work wk;
+  drm_work wk; /* the single calls' (they hold the GIL) */
   void *buf;
   PyObject *owner; /* keeps the table's memory (and a loaded library) alive */
+  size_t nbytes;
+  int nfree, nmade;
+  drm_work pool[POOL];
+  void *pool_buf[POOL];
+  int free_ix[POOL];
 } FModel;
+
+/* a free batch workspace's index (made on first use), or -1: all POOL in use, or no memory */
+static int pool_take(FModel *fm)
+{
+  int i;
+  if (fm->nfree > 0) return fm->free_ix[--fm->nfree];
+  if (fm->nmade == POOL) return -1;
+  i = fm->nmade;
+  if ((fm->pool_buf[i] = PyMem_Malloc(fm->nbytes)) == NULL) return -1;
+  if (drm_work_init(&fm->pool[i], fm->m, fm->pool_buf[i], fm->nbytes) != DRM_OK) {
+    PyMem_Free(fm->pool_buf[i]);
+    fm->pool_buf[i] = NULL;
+    return -1;
+  }
+  fm->nmade++;
+  return i;
+}
 
 #define MAX_OUT 8
 
@@ -148,6 +183,8 @@ static void FModel_dealloc(PyObject *self)
 {
   FModel *fm = (FModel *)self;
   PyTypeObject *tp = Py_TYPE(self);
+  int i;
+  for (i = 0; i < fm->nmade; ++i) PyMem_Free(fm->pool_buf[i]);
   PyMem_Free(fm->buf);
   Py_XDECREF(fm->owner);
   PyObject_Free(self);
@@ -170,9 +207,10 @@ static PyObject *FModel_new(PyTypeObject *tp, PyObject *args, PyObject *kw)
   if (fm == NULL) return NULL;
   fm->m = (const drm_model *)(uintptr_t)addr;
   fm->buf = NULL;
+  fm->nfree = fm->nmade = 0;
   Py_INCREF(owner);
   fm->owner = owner;
-  n = drm_work_size(fm->m);
+  fm->nbytes = n = drm_work_size(fm->m);
   if (n == 0 || (fm->buf = PyMem_Malloc(n)) == NULL || drm_work_init(&fm->wk, fm->m, fm->buf, n) != DRM_OK) {
     Py_DECREF(fm);
     PyErr_SetString(PyExc_RuntimeError, "_fastcall.Model: the table's workspace");
@@ -299,12 +337,76 @@ fail:
   return NULL;
 }
 
+/* kernel.batch(Q[, QD]): Q (N x nv), N >= 1, exact as run's inputs; C's storage of each output
+ * (N x rows) for a vector, (N x cols x rows) in C order (N column-major blocks) for a matrix, as a
+ * tuple, with the GIL released around the C loop; or None (the general path) */
+static PyObject *FKernel_batch(PyObject *self, PyObject *const *argv, Py_ssize_t argc)
+{
+  FKernel *kr = (FKernel *)self;
+  FModel *fm = kr->fm;
+  Py_buffer in[2], out[MAX_OUT];
+  PyObject *res[MAX_OUT], *ret;
+  const double *pin[2];
+  double *pout[MAX_OUT];
+  Py_ssize_t count = -1;
+  int i, nin = 0, nout = 0, st, w, failed;
+  if (argc != kr->n_in) Py_RETURN_NONE;
+  for (; nin < argc; ++nin) {
+    Py_ssize_t shape[2];
+    shape[0] = count;
+    shape[1] = kr->nv;
+    if (!take(argv[nin], &in[nin], 2, shape)) goto fallback;
+    count = shape[0];
+    pin[nin] = (const double *)in[nin].buf;
+  }
+  nin = (int)argc;
+  if (count < 1 || count > INT32_MAX) goto fallback;
+  for (; nout < kr->n_out; ++nout) {
+    PyObject *args = kr->cols[nout] ? Py_BuildValue("((nnn))", count, kr->cols[nout], kr->rows[nout])
+                                    : Py_BuildValue("((nn))", count, kr->rows[nout]);
+    res[nout] = args == NULL ? NULL : fresh(args, &out[nout]);
+    Py_XDECREF(args);
+    if (res[nout] == NULL) goto fail;
+    pout[nout] = (double *)out[nout].buf;
+  }
+  if ((w = pool_take(fm)) < 0) {
+    st = -1;
+  } else {
+    Py_BEGIN_ALLOW_THREADS
+    st = drm_kernel_eval_batch(fm->m, &fm->pool[w], kr->k, (int)count, pin, pout, &failed);
+    Py_END_ALLOW_THREADS
+    fm->free_ix[fm->nfree++] = w;
+  }
+  release(out, nout);
+  release(in, nin);
+  if (st != DRM_OK) {
+    decref(res, nout);
+    Py_RETURN_NONE;
+  }
+  if ((ret = PyTuple_New(nout)) == NULL) {
+    decref(res, nout);
+    return NULL;
+  }
+  for (i = 0; i < nout; ++i) PyTuple_SetItem(ret, i, res[i]); /* steals the reference */
+  return ret;
+fallback:
+  release(in, nin);
+  Py_RETURN_NONE;
+fail:
+  release(out, nout);
+  decref(res, nout);
+  release(in, nin);
+  return NULL;
+}
+
 static PyMethodDef FModel_methods[] = {
     {"kernel", FModel_kernel, METH_VARARGS, "kernel(k, outs) -> the compiled single call of kernel k"},
     {NULL, NULL, 0, NULL}};
 static PyMethodDef FKernel_methods[] = {
     {"run", (PyCFunction)(void (*)(void))FKernel_run, METH_FASTCALL,
      "run(q[, qd]) -> the outputs at one configuration, or None (take the general path)"},
+    {"batch", (PyCFunction)(void (*)(void))FKernel_batch, METH_FASTCALL,
+     "batch(Q[, QD]) -> C's storage of each output at N configurations, or None"},
     {NULL, NULL, 0, NULL}};
 
 static PyType_Slot FModel_slots[] = {{Py_tp_new, (void *)FModel_new},
@@ -341,16 +443,6 @@ static int take_rtol(PyObject *o, double *rtol)
   if (!PyFloat_CheckExact(o)) return 0;
   *rtol = PyFloat_AsDouble(o);
   return *rtol >= 0.0 && *rtol < 1.0;
-}
-
-static void release(Py_buffer *v, int n)
-{
-  while (n-- > 0) PyBuffer_Release(&v[n]);
-}
-
-static void decref(PyObject **r, int n)
-{
-  while (n-- > 0) Py_DECREF(r[n]);
 }
 
 /* n new arrays of shapes sh[i] (1-D when sh[i][1] < 0) and their views; 0, nothing left, an

@@ -295,7 +295,7 @@ def _none(*args):
 class _Kernel:
     """One kernel of a model: its index, inputs and each output's (rows, cols) (cols None: a vector)."""
 
-    __slots__ = ("k", "n_in", "shapes", "label", "run")
+    __slots__ = ("k", "n_in", "shapes", "label", "run", "batch")
 
     def __init__(self, model, kind: int, point: int, shapes, results=None, raw=False):
         k = lib.drm_find_kernel(model._m, kind, point)
@@ -313,7 +313,8 @@ class _Kernel:
         for i, (r, c) in enumerate(shapes):
             if lib.drm_kernel_out_count(model._m, k, i) != r * (c or 1):
                 raise DrmError(lib.DRM_ERR_KERNEL, f"{self.label}: output {i} size")
-        self.run = model._fm.kernel(k, spec).run
+        fk = model._fm.kernel(k, spec)
+        self.run, self.batch = fk.run, fk.batch
 
 
 class _Context:
@@ -455,6 +456,13 @@ class Model:
         vector: (rows,)), with a leading N for a batch; column-major results are transposed views."""
         if kr is None:
             raise DrmError(lib.DRM_ERR_NOT_FOUND, f"{self.name}: no such kernel")
+        if out is None:
+            # the compiled batch (exact (N, nv) inputs, N >= 1; the GIL released around its C loop):
+            # C's storage of each output, made the views below make
+            st = kr.batch(q) if kr.n_in == 1 else kr.batch(q, qd)
+            if st is not None:
+                res = [x if c is None else x.transpose(0, 2, 1) for x, (_, c) in zip(st, kr.shapes)]
+                return res[0] if len(res) == 1 else tuple(res)
         a, b, nb = self._inputs(q, qd, kr.n_in)
         count = 1 if nb is None else nb
         shapes = kr.shapes
@@ -510,6 +518,9 @@ class Model:
             self._raise(st, kr.label, (("q", a), ("qd", b)), failed if nb is not None else -1)
         for o, res in copies:
             o[...] = res
+        if nb is None and out is None:
+            # one configuration's results in C order, as the compiled single call returns them
+            results = [np.ascontiguousarray(r) for r in results]
         return results[0] if single else tuple(results)
 
     def _eval(self, kind: int, point: int, inputs: list, shapes: list) -> list:
@@ -584,7 +595,8 @@ class Model:
             r = kr.run(q)
             if r is not None:
                 return r
-            return self._run(kr, q).swapaxes(-1, -2)
+            P = self._run(kr, q).swapaxes(-1, -2)
+            return P if P.ndim == 3 else np.ascontiguousarray(P)
         if not isinstance(out, np.ndarray):
             raise ValueError(f"out: expected a numpy array, got {type(out).__name__}")
         self._run(kr, q, None, out.swapaxes(-1, -2))

@@ -53,6 +53,7 @@ def _agree(f, args):
     assert len(a[1]) == len(b[1])
     for x, y in zip(a[1], b[1]):
         assert x.shape == y.shape and x.dtype == y.dtype and np.array_equal(x, y, equal_nan=True)
+        assert x.strides == y.strides  # the same layout: C order, or the same transposed views
         assert type(x) is np.ndarray
 
 
@@ -161,3 +162,28 @@ def test_the_transpose_at_every_small_shape(r, c, seed):
     X = np.random.default_rng(seed).standard_normal((c, r))
     T = api._fastcall._transpose(X)
     assert T.shape == (r, c) and T.flags.c_contiguous and np.array_equal(T, X.T)
+
+
+@SETTINGS
+@given(data=st.data(), which=st.integers(0, 1), N=st.integers(0, 4))
+def test_batched_kernels_agree(models, data, which, N):
+    """The compiled batch (N exact configurations, the GIL released) against the general path."""
+    m = models[which]
+    Q = data.draw(arrays((N, m.nv)))
+    QD = data.draw(arrays((N, m.nv)))
+    p = m.points[data.draw(st.integers(0, len(m.points) - 1))]
+    for f in (m.mass_matrix, m.gravity, m.point_positions, m.com_jacobian, m.jacobians, m.link_poses,
+              lambda Q: m.jacobian(Q, p, "xz")):
+        _agree(f, [Q])
+    for f in (m.bias, m.dynamics, lambda Q, QD: m.jacobian_dot_qdot(Q, QD, p)):
+        _agree(f, [Q, QD])
+
+
+def test_batched_results_are_the_general_paths_views():
+    """A compiled batch returns what the general path returns: the same values, shapes and strides
+    (matrices as transposed views of C's column-major blocks)."""
+    m = Model("humanoid_r_toe")
+    Q = np.random.default_rng(2).uniform(-0.5, 0.5, (5, m.nv))
+    assert m._kM.batch(Q) is not None  # the compiled batch takes exact inputs
+    for a, b in zip(_flat(m.dynamics(Q, Q)), _flat(m.dynamics(Q.view(Sub), Q.view(Sub)))):
+        assert a.shape == b.shape and a.strides == b.strides and np.array_equal(a, b)
