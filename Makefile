@@ -12,7 +12,7 @@ GEN_SRC := $(foreach d,$(MODEL_DIRS),$(wildcard $(d)/*.c))
 INCLUDES := -Iruntime $(addprefix -I,$(MODEL_DIRS))
 TEST_BIN := runtime/tests/bin
 
-.PHONY: all setup develop bench-setup bench-python codegen sweep test pytest ctest ctest-sanitize cwarnings bench clean lib install ctest-threads fuzz fuzz-ci
+.PHONY: all setup develop bench-setup bench-python codegen sweep test pytest ctest ctest-sanitize pytest-sanitize cwarnings bench clean lib install ctest-threads fuzz fuzz-ci
 
 all: develop
 
@@ -68,6 +68,23 @@ ctest: $(TEST_BIN)/test_runtime
 
 ctest-sanitize: $(TEST_BIN)/test_runtime_san
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 $(TEST_BIN)/test_runtime_san
+
+# the compiled calls (bindings/_fastcall.c) under ASan + UBSan: the extension rebuilt with the
+# sanitizers into build/asan/bindings, beside copies of the package's Python and of the cffi
+# extension; the tests that drive it run from there (so that copy is what imports), the sanitizers'
+# runtimes preloaded into the interpreter (leaks off: CPython's own allocations are not ours); gcc
+SAN_PKG := build/asan
+SAN_TESTS := test_fastcall.py test_fast_path.py test_batch.py test_bad_inputs.py
+pytest-sanitize: develop
+	rm -rf $(SAN_PKG) && mkdir -p $(SAN_PKG)/bindings
+	cp -r bindings/*.py bindings/sweep bindings/_drm.abi3.so $(SAN_PKG)/bindings/
+	gcc -std=c99 -O1 -g $(SAN) -Wall -Wextra -Werror -shared -fPIC -Iruntime \
+	  -I"$$($(PY) -c 'import sysconfig; print(sysconfig.get_paths()["include"])')" \
+	  bindings/_fastcall.c $(RUNTIME_SRC) -o $(SAN_PKG)/bindings/_fastcall.abi3.so -lm
+	cd $(SAN_PKG) && export ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	  LD_PRELOAD="$$(gcc -print-file-name=libasan.so) $$(gcc -print-file-name=libubsan.so)" && \
+	  $(abspath $(PY)) -c 'import bindings._fastcall as f, sys; sys.exit(0 if "/$(SAN_PKG)/" in f.__file__ else f"not the sanitized build: {f.__file__}")' && \
+	  $(abspath $(PY)) -m pytest -q -p no:cacheprovider $(addprefix $(CURDIR)/tests/,$(SAN_TESTS))
 
 ctest-valgrind: $(TEST_BIN)/test_runtime
 	valgrind --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect -q $(TEST_BIN)/test_runtime

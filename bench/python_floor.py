@@ -121,11 +121,14 @@ def main(argv=None) -> int:
         pD, pJ = ffi.new("double *[1]", [fb("double[]", D)]), ffi.new("double *[1]", [fb("double[]", J.transpose(0, 2, 1))])
         failed = ffi.new("int *")
         num = max(1, a.number // 10 // N)
-        for what, kr, po, ours in (("jacobian_dot_qdot", kd, pD, lambda: m.jacobian_dot_qdot(Q, QD, last, out=D)),
-                                   ("jacobian(head)", kj, pJ, lambda: m.jacobian(Q, "head", out=J))):
+        for what, how, kr, po, ours in (
+                ("jacobian_dot_qdot", "compiled", kd, pD, lambda: m.jacobian_dot_qdot(Q, QD, last)),
+                ("jacobian_dot_qdot", "out=, general", kd, pD, lambda: m.jacobian_dot_qdot(Q, QD, last, out=D)),
+                ("jacobian(head)", "compiled", kj, pJ, lambda: m.jacobian(Q, "head")),
+                ("jacobian(head)", "out=, general", kj, pJ, lambda: m.jacobian(Q, "head", out=J))):
             c = t(lambda: lib.drm_kernel_eval_batch(m._m, ctx.wk, kr.k, N, pin_, po, failed), num)
             o = t(ours, num)
-            row(f"N {N:5d} {what}: ours (out=) {o:8.1f} us, C batch {c:8.1f} us", o / c,
+            row(f"N {N:5d} {what} ({how}): ours {o:8.1f} us, C batch {c:8.1f} us", o / c,
                 f"ours - C = {o - c:.1f} us a call")
     return 0
 

@@ -343,8 +343,10 @@ class Model:
     (a tuple of them for ``dynamics``) of the result's shape to write into, e.g. a previous result:
     float64, writable, sharing no memory with the inputs; it is returned.
 
-    Thread safety: a call takes a workspace from the Model's pool (making one when every one is in
-    use), so threads may call one Model at once, batched or not."""
+    Thread safety: threads may call one Model at once, batched or not. The general path takes a
+    workspace from the Model's pool (making one when every one is in use); a compiled single call
+    (bindings._fastcall) holds the GIL throughout, on the Model's one workspace for them; a
+    compiled batch releases the GIL around its C loop, on a pooled workspace of its own."""
 
     def __init__(self, name: str):
         if not isinstance(name, str) or name not in available_models():
