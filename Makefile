@@ -4,6 +4,9 @@ CC      ?= cc
 STRICT  := -std=c99 -Wall -Wextra -Werror -pedantic
 # CasADi's emitted kernels leave iw, w and mem unused: the only warning relaxed, and only there
 GENFLAGS := $(STRICT) -Wno-unused-parameter
+# the compiled Python calls: CPython's type slots are void pointers to functions, which ISO C
+# (-pedantic) forbids and every CPython extension does; everything else as strict
+FASTFLAGS := -std=c99 -Wall -Wextra -Werror
 SAN     := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
 
 MODEL_DIRS := $(patsubst %/manifest.json,%,$(wildcard generated/*/manifest.json))
@@ -52,7 +55,9 @@ cwarnings:
 	  command -v $$cc >/dev/null || { echo "cwarnings: $$cc not found" >&2; exit 1; }; \
 	  for f in $(RUNTIME_SRC) runtime/tests/test_runtime.c; do $$cc $(STRICT) $(INCLUDES) -fsyntax-only $$f || exit 1; done; \
 	  for f in $(GEN_SRC); do $$cc $(GENFLAGS) $(INCLUDES) -fsyntax-only $$f || exit 1; done; \
-	done; echo "cwarnings: gcc and clang clean at $(STRICT)"
+	  $$cc $(FASTFLAGS) -Iruntime -I"$$($(PY) -c 'import sysconfig; print(sysconfig.get_paths()["include"])')" \
+	    -fsyntax-only bindings/_fastcall.c || exit 1; \
+	done; echo "cwarnings: gcc and clang clean at $(STRICT) (bindings/_fastcall.c at $(FASTFLAGS))"
 
 $(TEST_BIN)/test_runtime: runtime/tests/test_runtime.c $(RUNTIME_SRC) $(GEN_SRC) $(wildcard runtime/*.h)
 	@mkdir -p $(TEST_BIN)
@@ -78,7 +83,7 @@ SAN_TESTS := test_fastcall.py test_fast_path.py test_batch.py test_bad_inputs.py
 pytest-sanitize: develop
 	rm -rf $(SAN_PKG) && mkdir -p $(SAN_PKG)/bindings
 	cp -r bindings/*.py bindings/sweep bindings/_drm.abi3.so $(SAN_PKG)/bindings/
-	gcc -std=c99 -O1 -g $(SAN) -Wall -Wextra -Werror -shared -fPIC -Iruntime \
+	gcc $(FASTFLAGS) -O1 -g $(SAN) -shared -fPIC -Iruntime \
 	  -I"$$($(PY) -c 'import sysconfig; print(sysconfig.get_paths()["include"])')" \
 	  bindings/_fastcall.c $(RUNTIME_SRC) -o $(SAN_PKG)/bindings/_fastcall.abi3.so -lm
 	cd $(SAN_PKG) && export ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \

@@ -74,8 +74,10 @@ def arrays(draw, shape):
         w = np.zeros(shape[:-1] + (2 * shape[-1],))
         w[..., ::2] = x
         x = w[..., ::2]
-    elif kind in ("f4", ">f8", "i8"):
+    elif kind in ("f4", ">f8"):
         x = x.astype(kind)
+    elif kind == "i8":  # an int array cannot hold the NaN
+        x = np.nan_to_num(x, posinf=1.0, neginf=-1.0).astype(kind)
     elif kind == "readonly":
         x.setflags(write=False)
     return x
