@@ -1,0 +1,155 @@
+"""The robot's constants as a C table for runtime/tree.c's looped CRBA and RNEA (issue 14, part 2).
+
+``python -m codegen.tree MODEL --out DIR`` (a built-in model) or ``python -m codegen.tree --urdf FILE
+--out DIR [--name NAME] [--mimic independent] [--root LINK] [--armature VALUE]`` writes
+``DIR/<m>_tree.c`` and ``DIR/<m>_tree.h``: a ``drm_tree`` (runtime/tree.h) holding every joint's
+parent, kind, axis, fixed placement and its child link's inertial data, read from the same
+``Robot`` the kernels are traced from (codegen/dynamics.py), with the same folded constants
+(``rpy_matrix``'s exact zeros and ones). No code but the table: the loops are runtime/tree.c's,
+so the C written here grows linearly with nv. No timestamps or paths: the bytes are a function of
+the description alone.
+
+Not part of ``make codegen``'s output (generated/ is unchanged): a standalone piece, measured
+against the straight-line kernels in bench/README.md ("the looped CRBA and RNEA").
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .dynamics import rpy_matrix
+from .robot import Robot
+
+# runtime/tree.h's enum drm_tree_joint
+KINDS = {"x": 0, "y": 1, "z": 2, "-x": 3, "-y": 4, "-z": 5, "revolute": 6, "prismatic": 7}
+_UNIT = {(1.0, 0.0, 0.0): "x", (0.0, 1.0, 0.0): "y", (0.0, 0.0, 1.0): "z",
+         (-1.0, 0.0, 0.0): "-x", (0.0, -1.0, 0.0): "-y", (0.0, 0.0, -1.0): "-z"}
+
+
+def joint_kind(joint) -> int:
+    """The drm_tree_joint of a joint: the axis-aligned revolute kinds where the axis is exactly +-x, +-y or +-z."""
+    if joint.type == "prismatic":
+        return KINDS["prismatic"]
+    return KINDS[_UNIT.get(tuple(float(a) for a in joint.axis), "revolute")]
+
+
+def _doubles(xs) -> str:
+    return ", ".join(repr(float(x)) for x in xs)
+
+
+def tree_source(robot: Robot) -> tuple[str, str]:
+    """(C source, header) of the robot's drm_tree table; a robot with mimic joints is refused
+    (ValueError): the looped algorithms take every joint as a coordinate."""
+    if robot.mimic:
+        raise ValueError(f"{robot.name}: mimic joints ({', '.join(mm.joint for mm in robot.mimic)}) have no tree "
+                         "table; generate with --mimic independent")
+    m = robot.name
+    nv = robot.nv
+    links = robot.links_by_joint
+    rows = {"parent": [], "kind": [], "placed": [], "axis": [], "rot": [], "xyz": [], "mass": [], "com": [],
+            "inertia": []}
+    for i, (j, link) in enumerate(zip(robot.joints, links)):
+        R = rpy_matrix(j.rpy)
+        I = np.asarray(link.inertia, dtype=float)
+        rows["parent"].append(f"  {robot.parent_index(i)}, /* {j.name} */")
+        rows["kind"].append(f"  {joint_kind(j)},")
+        rows["placed"].append(f"  {0 if np.array_equal(R, np.eye(3)) else 1},")
+        rows["axis"].append(f"  {_doubles(j.axis)},")
+        rows["rot"].append(f"  {_doubles(R.T.reshape(-1))},")  # column-major
+        rows["xyz"].append(f"  {_doubles(j.xyz)},")
+        rows["mass"].append(f"  {float(link.mass)!r}, /* {link.name} */")
+        rows["com"].append(f"  {_doubles(link.com)},")
+        rows["inertia"].append(f"  {_doubles([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]])},")
+    width = {"parent": 1, "kind": 1, "placed": 1, "axis": 3, "rot": 9, "xyz": 3, "mass": 1, "com": 3, "inertia": 6}
+    src = [
+        f"/* The {m} tree table (runtime/tree.h), written by codegen/tree.py: do not edit. */",
+        f'#include "{m}_tree.h"',
+        "",
+    ]
+    for key, lines in rows.items():
+        ctype = "int" if key in ("parent", "kind", "placed") else "double"
+        src += [f"static const {ctype} {m}_tree_{key}[{width[key] * nv}] = {{", *lines, "};", ""]
+    src += [
+        f"const drm_tree drm_tree_{m} = {{",
+        f'  "{m}",',
+        f"  {nv},",
+        *[f"  {m}_tree_{key}," for key in rows],
+        f"  {float(robot.armature)!r},",
+        f"  {{{_doubles(robot.gravity)}}}",
+        "};",
+        "",
+        f"const drm_tree *drm_tree_{m}_get(void) {{ return &drm_tree_{m}; }}",
+        "",
+    ]
+    guard = f"DRM_TREE_{m.upper()}_H"
+    hdr = [
+        f"/* The {m} tree table, written by codegen/tree.py: do not edit. */",
+        f"#ifndef {guard}",
+        f"#define {guard}",
+        '#include "tree.h"',
+        "#ifdef __cplusplus",
+        'extern "C" {',
+        "#endif",
+        f"/* nv = {nv} */",
+        f"extern const drm_tree drm_tree_{m};",
+        "/* cffi-begin */",
+        f"const drm_tree *drm_tree_{m}_get(void);",
+        "/* cffi-end */",
+        "#ifdef __cplusplus",
+        "}",
+        "#endif",
+        "#endif",
+        "",
+    ]
+    return "\n".join(src), "\n".join(hdr)
+
+
+def write_tree(robot: Robot, out_dir) -> Path:
+    """Write ``<out_dir>/<m>_tree.c`` and ``_tree.h``; returns the .c's path."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    src, hdr = tree_source(robot)
+    (out / f"{robot.name}_tree.c").write_text(src)
+    (out / f"{robot.name}_tree.h").write_text(hdr)
+    return out / f"{robot.name}_tree.c"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m codegen.tree", description=__doc__.split("\n\n")[0])
+    ap.add_argument("model", nargs="?", help="a built-in model (codegen/models.py)")
+    ap.add_argument("--urdf", metavar="FILE", help="read the robot from this URDF instead")
+    ap.add_argument("--out", required=True, help="output folder")
+    ap.add_argument("--name", help="the URDF model's name")
+    ap.add_argument("--mimic", choices=("coupled", "independent", "refuse"), default="coupled")
+    ap.add_argument("--root", metavar="LINK")
+    ap.add_argument("--armature", type=float, default=0.0)
+    args = ap.parse_args(argv)
+    if (args.model is None) == (args.urdf is None):
+        ap.error("give one built-in MODEL or --urdf FILE")
+    try:
+        if args.urdf is not None:
+            from .urdf_read import UrdfError, read_urdf
+
+            try:
+                robot = read_urdf(args.urdf, name=args.name, mimic=args.mimic, armature=args.armature, root=args.root)
+            except UrdfError as exc:
+                raise ValueError(str(exc)) from exc
+        else:
+            from .models import MODELS
+
+            if args.model not in MODELS:
+                ap.error(f"unknown model {args.model!r}; choose from {sorted(MODELS)}")
+            robot = MODELS[args.model]()
+        path = write_tree(robot, args.out)
+    except ValueError as exc:
+        print(f"python -m codegen.tree: error: {exc}", file=sys.stderr)
+        return 2
+    print(f"{robot.name}: nv = {robot.nv}; wrote {path}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

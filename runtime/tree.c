@@ -1,0 +1,320 @@
+/* tree.c: CRBA and RNEA as loops over a drm_tree table (tree.h). */
+#include "tree.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "drm.h"
+
+/* doubles per joint in the work array, by part */
+enum {
+  W_R = 9,     /* link rotation, column-major */
+  W_P = 3,     /* link frame origin */
+  W_S = 6,     /* motion subspace (s_w, s_v) */
+  W_BODY = 10, /* the link's inertia at the world origin: m, h = m c (3), I_O (xx yy zz xy xz yz) */
+  W_COMP = 10, /* the subtree's, the same layout */
+  W_VEL = 6,   /* spatial velocity (w, v) */
+  W_ACC = 6,   /* spatial acceleration (alpha, a) */
+  W_FORCE = 6, /* spatial force (n, f) */
+  W_JOINT = W_R + W_P + W_S + W_BODY + W_COMP + W_VEL + W_ACC + W_FORCE
+};
+
+/* the work array carved into its parts */
+typedef struct {
+  double *R, *p, *S, *body, *comp, *vel, *acc, *force;
+} tree_work;
+
+static tree_work carve(double *w, int nv) {
+  tree_work k;
+  const size_t n = (size_t)nv;
+  k.R = w;
+  k.p = k.R + W_R * n;
+  k.S = k.p + W_P * n;
+  k.body = k.S + W_S * n;
+  k.comp = k.body + W_BODY * n;
+  k.vel = k.comp + W_COMP * n;
+  k.acc = k.vel + W_VEL * n;
+  k.force = k.acc + W_ACC * n;
+  return k;
+}
+
+int drm_tree_check(const drm_tree *t) {
+  if (t == NULL || t->parent == NULL || t->kind == NULL || t->placed == NULL || t->axis == NULL || t->rot == NULL ||
+      t->xyz == NULL || t->mass == NULL || t->com == NULL || t->inertia == NULL)
+    return DRM_ERR_NULL;
+  if (t->nv < 1 || t->nv > DRM_MAX_DIM) return DRM_ERR_DIM;
+  for (int i = 0; i < t->nv; ++i) {
+    if (t->parent[i] < -1 || t->parent[i] >= i) return DRM_ERR_DIM;
+    if (t->kind[i] < DRM_TREE_REVOLUTE_X || t->kind[i] > DRM_TREE_PRISMATIC) return DRM_ERR_DIM;
+  }
+  return DRM_OK;
+}
+
+size_t drm_tree_work_size(const drm_tree *t) {
+  if (t == NULL || t->nv < 1) return 0;
+  return (size_t)W_JOINT * (size_t)t->nv;
+}
+
+static int check_call(const drm_tree *t, const void *a, const void *b, const double *work, size_t nwork) {
+  if (t == NULL || a == NULL || b == NULL || work == NULL) return DRM_ERR_NULL;
+  if (t->nv < 1 || t->nv > DRM_MAX_DIM) return DRM_ERR_DIM;
+  if (nwork < drm_tree_work_size(t)) return DRM_ERR_WORKSPACE;
+  return DRM_OK;
+}
+
+/* ---- 3-vectors and 3 x 3 matrices (column-major) ---- */
+static void cross(const double *a, const double *b, double *out) {
+  out[0] = a[1] * b[2] - a[2] * b[1];
+  out[1] = a[2] * b[0] - a[0] * b[2];
+  out[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static double dot(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+/* out = A x */
+static void mat_vec(const double *A, const double *x, double *out) {
+  for (int r = 0; r < 3; ++r) out[r] = A[r] * x[0] + A[r + 3] * x[1] + A[r + 6] * x[2];
+}
+
+/* out = A B */
+static void mat_mat(const double *A, const double *B, double *out) {
+  for (int c = 0; c < 3; ++c) mat_vec(A, B + 3 * c, out + 3 * c);
+}
+
+/* ---- forward kinematics: every link's rotation, origin and motion subspace ---- */
+static void kinematics(const drm_tree *t, const double *q, tree_work *k) {
+  const double eye[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  for (int i = 0; i < t->nv; ++i) {
+    const int par = t->parent[i];
+    const double *Rp = par < 0 ? eye : k->R + W_R * par;
+    double *R = k->R + W_R * i, *p = k->p + W_P * i, *S = k->S + W_S * i;
+    double Rj[9], z[3];
+    /* the joint frame: the parent's moved by the fixed placement */
+    if (par < 0) {
+      memcpy(p, t->xyz + 3 * i, sizeof(double) * 3);
+    } else {
+      mat_vec(Rp, t->xyz + 3 * i, p);
+      for (int r = 0; r < 3; ++r) p[r] += k->p[W_P * par + r];
+    }
+    if (t->placed[i])
+      mat_mat(Rp, t->rot + 9 * i, Rj);
+    else
+      memcpy(Rj, Rp, sizeof Rj);
+    /* the child frame: the joint frame moved by q_i; the axis-aligned rotations touch two columns */
+    const int kind = t->kind[i];
+    if (kind == DRM_TREE_PRISMATIC) {
+      memcpy(R, Rj, sizeof Rj);
+      mat_vec(Rj, t->axis + 3 * i, z);
+      for (int r = 0; r < 3; ++r) p[r] += z[r] * q[i];
+    } else if (kind == DRM_TREE_REVOLUTE) {
+      const double *a = t->axis + 3 * i;
+      const double s = sin(q[i]), c1 = 1.0 - cos(q[i]);
+      /* Rodrigues: I + s K + (1 - cos) K^2, K the cross-product matrix of a */
+      const double K[9] = {0, a[2], -a[1], -a[2], 0, a[0], a[1], -a[0], 0};
+      double K2[9], Rq[9];
+      mat_mat(K, K, K2);
+      for (int e = 0; e < 9; ++e) Rq[e] = eye[e] + s * K[e] + c1 * K2[e];
+      mat_mat(Rj, Rq, R);
+      mat_vec(Rj, a, z);
+    } else {
+      /* columns (u, v) of Rj turn in their plane; column w is the axis (about -e_w: by -q) */
+      const int w = kind % 3, u = (w + 1) % 3, v = (w + 2) % 3;
+      const double sign = kind < 3 ? 1.0 : -1.0;
+      const double s = sign * sin(q[i]), c = cos(q[i]);
+      for (int r = 0; r < 3; ++r) {
+        R[3 * u + r] = c * Rj[3 * u + r] + s * Rj[3 * v + r];
+        R[3 * v + r] = c * Rj[3 * v + r] - s * Rj[3 * u + r];
+        R[3 * w + r] = Rj[3 * w + r];
+        z[r] = sign * Rj[3 * w + r];
+      }
+    }
+    if (kind == DRM_TREE_PRISMATIC) {
+      S[0] = S[1] = S[2] = 0.0;
+      memcpy(S + 3, z, sizeof z);
+    } else {
+      memcpy(S, z, sizeof z);
+      cross(p, z, S + 3);
+    }
+  }
+}
+
+/* every link's spatial inertia at the world origin: m, h = m c, I_O = R Ic R' + m (|c|^2 - c c') */
+static void body_inertias(const drm_tree *t, tree_work *k) {
+  for (int i = 0; i < t->nv; ++i) {
+    const double *R = k->R + W_R * i, *I = t->inertia + 6 * i;
+    const double m = t->mass[i];
+    double *b = k->body + W_BODY * i;
+    double c[3], A[9];
+    mat_vec(R, t->com + 3 * i, c);
+    for (int r = 0; r < 3; ++r) c[r] += k->p[W_P * i + r];
+    /* Ic as a full matrix, then A = R Ic */
+    const double Ic[9] = {I[0], I[3], I[4], I[3], I[1], I[5], I[4], I[5], I[2]};
+    mat_mat(R, Ic, A);
+    /* the upper triangle of A R' */
+    const int rs[6] = {0, 1, 2, 0, 0, 1}, cs[6] = {0, 1, 2, 1, 2, 2};
+    const double cc = dot(c, c);
+    b[0] = m;
+    for (int r = 0; r < 3; ++r) b[1 + r] = m * c[r];
+    for (int e = 0; e < 6; ++e) {
+      const int r = rs[e], s = cs[e];
+      double v = A[r] * R[s] + A[r + 3] * R[s + 3] + A[r + 6] * R[s + 6];
+      v += m * ((r == s ? cc : 0.0) - c[r] * c[s]);
+      b[4 + e] = v;
+    }
+  }
+}
+
+/* (n, f) = the inertia b applied to the motion (w, v): n = I_O w + h x v, f = m v - h x w */
+static void apply_inertia(const double *b, const double *w, const double *v, double *n, double *f) {
+  const double *h = b + 1, *I = b + 4;
+  double hv[3], hw[3];
+  cross(h, v, hv);
+  cross(h, w, hw);
+  n[0] = I[0] * w[0] + I[3] * w[1] + I[4] * w[2] + hv[0];
+  n[1] = I[3] * w[0] + I[1] * w[1] + I[5] * w[2] + hv[1];
+  n[2] = I[4] * w[0] + I[5] * w[1] + I[2] * w[2] + hv[2];
+  for (int r = 0; r < 3; ++r) f[r] = b[0] * v[r] - hw[r];
+}
+
+/* ---- CRBA ---- */
+static void crba(const drm_tree *t, tree_work *k, double *M) {
+  const int nv = t->nv;
+  memset(M, 0, sizeof(double) * (size_t)nv * (size_t)nv);
+  memcpy(k->comp, k->body, sizeof(double) * W_BODY * (size_t)nv);
+  for (int i = nv - 1; i >= 0; --i) {
+    /* joint i's subtree is complete: its children have larger indices */
+    const double *S = k->S + W_S * i;
+    double *ci = k->comp + W_COMP * i;
+    double F[6];
+    apply_inertia(ci, S, S + 3, F, F + 3);
+    M[i + i * nv] = dot(S, F) + dot(S + 3, F + 3) + t->armature;
+    for (int j = t->parent[i]; j >= 0; j = t->parent[j]) {
+      const double *Sj = k->S + W_S * j;
+      const double mij = dot(Sj, F) + dot(Sj + 3, F + 3);
+      M[i + j * nv] = mij;
+      M[j + i * nv] = mij;
+    }
+    const int par = t->parent[i];
+    if (par >= 0)
+      for (int e = 0; e < W_COMP; ++e) k->comp[W_COMP * par + e] += ci[e];
+  }
+}
+
+/* ---- RNEA without gravity, q'' = 0: h ---- */
+static void rnea_bias(const drm_tree *t, tree_work *k, const double *qd, double *h) {
+  const int nv = t->nv;
+  for (int i = 0; i < nv; ++i) {
+    const int par = t->parent[i];
+    const double *S = k->S + W_S * i;
+    double *V = k->vel + W_VEL * i, *A = k->acc + W_ACC * i;
+    if (par < 0) {
+      /* the world is at rest: S' = 0 */
+      for (int e = 0; e < 6; ++e) {
+        V[e] = S[e] * qd[i];
+        A[e] = 0.0;
+      }
+    } else {
+      const double *Vp = k->vel + W_VEL * par, *Ap = k->acc + W_ACC * par;
+      double a[3], b[3], c[3];
+      /* S' q' = the parent's velocity (motion-)crossed with S q' */
+      cross(Vp, S, a);
+      cross(Vp, S + 3, b);
+      cross(Vp + 3, S, c);
+      for (int r = 0; r < 3; ++r) {
+        V[r] = Vp[r] + S[r] * qd[i];
+        V[3 + r] = Vp[3 + r] + S[3 + r] * qd[i];
+        A[r] = Ap[r] + a[r] * qd[i];
+        A[3 + r] = Ap[3 + r] + (b[r] + c[r]) * qd[i];
+      }
+    }
+    /* the link's force: I a + v x* (I v) */
+    const double *b = k->body + W_BODY * i;
+    double *F = k->force + W_FORCE * i;
+    double L[3], P[3], x1[3], x2[3], x3[3];
+    apply_inertia(b, A, A + 3, F, F + 3);
+    apply_inertia(b, V, V + 3, L, P);
+    cross(V, L, x1);
+    cross(V + 3, P, x2);
+    cross(V, P, x3);
+    for (int r = 0; r < 3; ++r) {
+      F[r] += x1[r] + x2[r];
+      F[3 + r] += x3[r];
+    }
+  }
+  for (int i = nv - 1; i >= 0; --i) {
+    const double *S = k->S + W_S * i, *F = k->force + W_FORCE * i;
+    h[i] = dot(S, F) + dot(S + 3, F + 3);
+    const int par = t->parent[i];
+    if (par >= 0)
+      for (int e = 0; e < 6; ++e) k->force[W_FORCE * par + e] += F[e];
+  }
+}
+
+/* ---- gravity: at q' = 0 the links' only acceleration is the base's -gravity, so a subtree's force
+ * needs its mass and first moment alone: (h x (-gravity), -m gravity) ---- */
+static void rnea_gravity(const drm_tree *t, tree_work *k, double *g) {
+  const int nv = t->nv;
+  const double *grav = t->gravity;
+  for (int i = 0; i < nv; ++i) {
+    const double *R = k->R + W_R * i, *p = k->p + W_P * i;
+    const double m = t->mass[i];
+    double *ci = k->comp + W_COMP * i, c[3];
+    mat_vec(R, t->com + 3 * i, c);
+    ci[0] = m;
+    for (int r = 0; r < 3; ++r) ci[1 + r] = m * (p[r] + c[r]);
+  }
+  for (int i = nv - 1; i >= 0; --i) {
+    const double *S = k->S + W_S * i, *ci = k->comp + W_COMP * i;
+    double n[3];
+    cross(grav, ci + 1, n); /* h x (-gravity) */
+    g[i] = dot(S, n) - ci[0] * dot(S + 3, grav);
+    const int par = t->parent[i];
+    if (par >= 0)
+      for (int e = 0; e < 4; ++e) k->comp[W_COMP * par + e] += ci[e];
+  }
+}
+
+int drm_tree_mass_matrix(const drm_tree *t, const double *q, double *M, double *work, size_t nwork) {
+  const int st = check_call(t, q, M, work, nwork);
+  if (st != DRM_OK) return st;
+  tree_work k = carve(work, t->nv);
+  kinematics(t, q, &k);
+  body_inertias(t, &k);
+  crba(t, &k, M);
+  return DRM_OK;
+}
+
+int drm_tree_bias(const drm_tree *t, const double *q, const double *qd, double *h, double *work, size_t nwork) {
+  int st = check_call(t, q, h, work, nwork);
+  if (st == DRM_OK && qd == NULL) st = DRM_ERR_NULL;
+  if (st != DRM_OK) return st;
+  tree_work k = carve(work, t->nv);
+  kinematics(t, q, &k);
+  body_inertias(t, &k);
+  rnea_bias(t, &k, qd, h);
+  return DRM_OK;
+}
+
+int drm_tree_gravity(const drm_tree *t, const double *q, double *g, double *work, size_t nwork) {
+  const int st = check_call(t, q, g, work, nwork);
+  if (st != DRM_OK) return st;
+  tree_work k = carve(work, t->nv);
+  kinematics(t, q, &k);
+  rnea_gravity(t, &k, g);
+  return DRM_OK;
+}
+
+int drm_tree_mass_bias_gravity(const drm_tree *t, const double *q, const double *qd, double *M, double *h,
+                               double *g, double *work, size_t nwork) {
+  int st = check_call(t, q, M, work, nwork);
+  if (st == DRM_OK && (qd == NULL || h == NULL || g == NULL)) st = DRM_ERR_NULL;
+  if (st != DRM_OK) return st;
+  tree_work k = carve(work, t->nv);
+  kinematics(t, q, &k);
+  body_inertias(t, &k);
+  rnea_bias(t, &k, qd, h);
+  crba(t, &k, M);
+  /* last: it overwrites the composite inertias' first four entries */
+  rnea_gravity(t, &k, g);
+  return DRM_OK;
+}

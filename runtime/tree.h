@@ -1,0 +1,87 @@
+/* tree.h: the rigid-body tree as a constant table, and CRBA (M) and RNEA (h, g) as loops over it
+ * (issue 14, part 2: code whose size does not grow with nv).
+ *
+ * The straight-line kernels of drm_model.h are CasADi's trace of these same recursions, every
+ * entry of M and h written out (code growing about as nv^2). Here the recursion stays in the C: one
+ * loop over the joints, the robot's constants read from a drm_tree table that codegen writes
+ * (codegen/tree.py, `python -m codegen.tree`), never restated by hand. Conventions are those of
+ * codegen/dynamics.py, so the outputs are the kernels' to rounding:
+ * - world-aligned spatial algebra, vectors taken at the world origin, angular part first; joint
+ *   i's motion subspace is S_i = (z_i, o_i x z_i) (revolute, axis z_i through o_i) or (0, z_i)
+ *   (prismatic);
+ * - joint i's child frame is its parent's composed with the fixed placement (translation xyz, then
+ *   rotation rot), then the joint's motion (a rotation of q_i about axis, or a translation of q_i
+ *   along it);
+ * - M(q) q'' + h(q, q') + g(q) + D q' = tau, with the armature added to M's diagonal; damping D is
+ *   not in any of these (drm_model's damping table holds it).
+ * Trees only: a robot with mimic joints has no table (codegen refuses it).
+ *
+ * Layout: matrices dense and column-major (element (i, j) of M is M[i + j nv]); rotations too
+ * (rot[9 i + r + 3 c] is row r, column c of joint i's placement rotation). Units SI.
+ * Memory: the caller owns it. drm_tree_work_size(t) doubles of work go with every call; no
+ * malloc, no globals, the table is only read, so any number of threads may share one table.
+ * Status: DRM_OK (0) or a negative drm_status (drm.h): DRM_ERR_NULL for a NULL pointer,
+ * DRM_ERR_DIM for a table that is not a tree in topological order (drm_tree_check), or nv outside
+ * 1..DRM_MAX_DIM, DRM_ERR_WORKSPACE for nwork < drm_tree_work_size(t). Inputs are not checked
+ * for finiteness: these are the bare loops, the counterpart of a kernel called through its
+ * pointer, not of drm_kernel_eval. */
+#ifndef DRM_TREE_H
+#define DRM_TREE_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* cffi-begin */
+/* joint kinds: a revolute joint about +x, +y, +z, -x, -y or -z of its joint frame (the sparse
+ * rotations: two columns turn), about any other unit axis, or a prismatic joint along its axis */
+enum drm_tree_joint {
+  DRM_TREE_REVOLUTE_X = 0,
+  DRM_TREE_REVOLUTE_Y = 1,
+  DRM_TREE_REVOLUTE_Z = 2,
+  DRM_TREE_REVOLUTE_NEG_X = 3,
+  DRM_TREE_REVOLUTE_NEG_Y = 4,
+  DRM_TREE_REVOLUTE_NEG_Z = 5,
+  DRM_TREE_REVOLUTE = 6,
+  DRM_TREE_PRISMATIC = 7
+};
+
+typedef struct drm_tree {
+  const char *name;
+  int nv;                /* joints = bodies = coordinates */
+  const int *parent;     /* (nv) joint i's parent joint, -1 = the world; parent[i] < i */
+  const int *kind;       /* (nv) enum drm_tree_joint */
+  const int *placed;     /* (nv) 1 if rot is not the identity (0 skips the product) */
+  const double *axis;    /* (3 x nv) unit joint axis in the joint frame */
+  const double *rot;     /* (9 x nv) placement rotation, parent link -> joint frame, column-major */
+  const double *xyz;     /* (3 x nv) placement translation in the parent link's frame [m] */
+  const double *mass;    /* (nv) child link masses [kg] */
+  const double *com;     /* (3 x nv) centres of mass in the link frame [m] */
+  const double *inertia; /* (6 x nv) rotational inertia about the COM, link frame: xx yy zz xy xz yz [kg m^2] */
+  double armature;       /* added to every diagonal entry of M [kg m^2, or kg] */
+  double gravity[3];     /* world frame [m/s^2] */
+} drm_tree;
+
+/* 0 (DRM_OK) if t is a table these functions can use (a tree in topological order, known kinds,
+ * nv in 1..DRM_MAX_DIM), else DRM_ERR_NULL or DRM_ERR_DIM */
+int drm_tree_check(const drm_tree *t);
+/* doubles of work every call below needs (0 if t is NULL or has nv < 1) */
+size_t drm_tree_work_size(const drm_tree *t);
+/* q: (nv) in [rad or m]; M: (nv x nv) out, column-major, both triangles [kg m^2] */
+int drm_tree_mass_matrix(const drm_tree *t, const double *q, double *M, double *work, size_t nwork);
+/* q, qd: (nv) in; h: (nv) out, Coriolis and centrifugal forces [N m] */
+int drm_tree_bias(const drm_tree *t, const double *q, const double *qd, double *h, double *work, size_t nwork);
+/* q: (nv) in; g: (nv) out, gravity forces [N m] */
+int drm_tree_gravity(const drm_tree *t, const double *q, double *g, double *work, size_t nwork);
+/* the three at one state, sharing the kinematics and the links' world inertias: M (nv x nv), h,
+ * g (nv) out, each the doubles of its own call above */
+int drm_tree_mass_bias_gravity(const drm_tree *t, const double *q, const double *qd, double *M, double *h,
+                               double *g, double *work, size_t nwork);
+/* cffi-end */
+
+#ifdef __cplusplus
+}
+#endif
+#endif
