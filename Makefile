@@ -73,7 +73,7 @@ ctest-valgrind: $(TEST_BIN)/test_runtime
 	valgrind --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect -q $(TEST_BIN)/test_runtime
 
 -include bench/bench.mk
-bench-humanoid bench-scaling bench-kernels bench-profile bench-sweep bench-walker bench-python bench-gradient: bench-setup
+bench-humanoid bench-scaling bench-kernels bench-profile bench-sweep bench-walker bench-python bench-gradient bench-tree: bench-setup
 .PHONY: bench-cluster
 -include mk/lib.mk
 -include mk/fuzz.mk

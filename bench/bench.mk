@@ -61,6 +61,8 @@ BENCH_RT_OBJS := $(patsubst $(BENCH_PFX)%.c,$(BENCH_OBJDIR)/%.o,$(BENCH_RT_SRCS)
 BENCH_GEN_OBJS := $(patsubst $(BENCH_PFX)%.c,$(BENCH_OBJDIR)/%.o,$(BENCH_GEN_SRCS))
 BENCH_MAIN_OBJ := $(BENCH_OBJDIR)/bench_kernels.o
 
+
+.PHONY: bench-tree bench-tree-run
 .PHONY: bench bench-kernels bench-sweep bench-force bench-humanoid bench-humanoid-run bench-scaling bench-scaling-run bench-walker bench-profile bench-python
 
 bench: bench-humanoid bench-scaling bench-kernels bench-profile bench-sweep bench-walker bench-python
@@ -218,6 +220,28 @@ bench-scaling:
 bench-scaling-run: $(BENCH_PIN_OBJ) $(BENCH_RT_OBJS)
 	cd $(BENCH_ROOT) && $(PY) -m bench.bench_scaling --pin-obj $(abspath $(BENCH_PIN_OBJ)) \
 	  --rt-objs "$(abspath $(BENCH_RT_OBJS))" --pin-libs "$(BENCH_PIN_LIBS)" --cxx $(CXX) --cc $(CC) $(BENCH_SCALING_ARGS)
+
+# ---- bench-tree: runtime/tree.c's looped CRBA and RNEA against the straight-line kernels and Pinocchio --
+# bench/bench_tree.py writes each robot's tree table (codegen/tree.py) under bench/bin/tree/, links
+# the straight-line models that bench-scaling's cache holds (bench/bin/scaling/obj/) and times all
+# three, interleaved. Not part of `make bench`. Knob: BENCH_TREE_ARGS (e.g. --robots ur5,panda --reps 9).
+BENCH_TREE_ARGS ?=
+BENCH_TREE_OBJ := $(BENCH_OBJDIR)/bench_tree.o
+$(BENCH_TREE_OBJ): $(BENCH_DIR)/bench_tree.cpp $(wildcard $(BENCH_PFX)runtime/*.h) $(BENCH_PIN_FLAGSTAMP)
+	@mkdir -p $(@D)
+	$(CXX) $(BENCH_PIN_CXXFLAGS) $(BENCH_PIN_DEFS) $(BENCH_PIN_INCS) -c $< -o $@
+
+bench-tree:
+	@prefix='$(BENCH_PIN_PREFIX)'; \
+	if [ -z "$$prefix" ] || [ ! -d "$$prefix" ]; then \
+	  echo "bench-tree: skipped: no cmeel prefix (the pin wheel's) for $(PY)"; exit 0; fi; \
+	for f in $(BENCH_PIN_NEEDS); do [ -f "$$prefix/$$f" ] && continue; \
+	  echo "bench-tree: skipped: Pinocchio's C++ API needs $$prefix/$$f (see bench-humanoid)"; exit 0; done; \
+	$(MAKE) --no-print-directory -f $(BENCH_DIR)/bench.mk bench-tree-run BENCH_PIN_PREFIX="$$prefix"
+
+bench-tree-run: $(BENCH_TREE_OBJ) $(BENCH_RT_OBJS)
+	cd $(BENCH_ROOT) && $(PY) -m bench.bench_tree --pin-obj $(abspath $(BENCH_TREE_OBJ)) \
+	  --rt-objs "$(abspath $(BENCH_RT_OBJS))" --pin-libs "$(BENCH_PIN_LIBS)" --cxx $(CXX) --cc $(CC) $(BENCH_TREE_ARGS)
 
 # ---- bench-walker: runtime/walker.c's speed, and one step against MuJoCo's mj_step -------------
 BENCH_WALKER_ARGS ?=

@@ -63,21 +63,21 @@ static int check_call(const drm_tree *t, const void *a, const void *b, const dou
 }
 
 /* ---- 3-vectors and 3 x 3 matrices (column-major) ---- */
-static void cross(const double *a, const double *b, double *out) {
+static inline void cross(const double *a, const double *b, double *out) {
   out[0] = a[1] * b[2] - a[2] * b[1];
   out[1] = a[2] * b[0] - a[0] * b[2];
   out[2] = a[0] * b[1] - a[1] * b[0];
 }
 
-static double dot(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+static inline double dot(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 /* out = A x */
-static void mat_vec(const double *A, const double *x, double *out) {
+static inline void mat_vec(const double *A, const double *x, double *out) {
   for (int r = 0; r < 3; ++r) out[r] = A[r] * x[0] + A[r + 3] * x[1] + A[r + 6] * x[2];
 }
 
 /* out = A B */
-static void mat_mat(const double *A, const double *B, double *out) {
+static inline void mat_mat(const double *A, const double *B, double *out) {
   for (int c = 0; c < 3; ++c) mat_vec(A, B + 3 * c, out + 3 * c);
 }
 
@@ -121,11 +121,13 @@ static void kinematics(const drm_tree *t, const double *q, tree_work *k) {
       const int w = kind % 3, u = (w + 1) % 3, v = (w + 2) % 3;
       const double sign = kind < 3 ? 1.0 : -1.0;
       const double s = sign * sin(q[i]), c = cos(q[i]);
+      const double *ju = Rj + 3 * u, *jv = Rj + 3 * v, *jw = Rj + 3 * w;
+      double *ru = R + 3 * u, *rv = R + 3 * v, *rw = R + 3 * w;
       for (int r = 0; r < 3; ++r) {
-        R[3 * u + r] = c * Rj[3 * u + r] + s * Rj[3 * v + r];
-        R[3 * v + r] = c * Rj[3 * v + r] - s * Rj[3 * u + r];
-        R[3 * w + r] = Rj[3 * w + r];
-        z[r] = sign * Rj[3 * w + r];
+        ru[r] = c * ju[r] + s * jv[r];
+        rv[r] = c * jv[r] - s * ju[r];
+        rw[r] = jw[r];
+        z[r] = sign * jw[r];
       }
     }
     if (kind == DRM_TREE_PRISMATIC) {
@@ -141,31 +143,39 @@ static void kinematics(const drm_tree *t, const double *q, tree_work *k) {
 /* every link's spatial inertia at the world origin: m, h = m c, I_O = R Ic R' + m (|c|^2 - c c') */
 static void body_inertias(const drm_tree *t, tree_work *k) {
   for (int i = 0; i < t->nv; ++i) {
-    const double *R = k->R + W_R * i, *I = t->inertia + 6 * i;
+    const double *R = k->R + W_R * i, *I = t->inertia + 6 * i, *p = k->p + W_P * i;
     const double m = t->mass[i];
     double *b = k->body + W_BODY * i;
-    double c[3], A[9];
+    double c[3];
     mat_vec(R, t->com + 3 * i, c);
-    for (int r = 0; r < 3; ++r) c[r] += k->p[W_P * i + r];
-    /* Ic as a full matrix, then A = R Ic */
-    const double Ic[9] = {I[0], I[3], I[4], I[3], I[1], I[5], I[4], I[5], I[2]};
-    mat_mat(R, Ic, A);
-    /* the upper triangle of A R' */
-    const int rs[6] = {0, 1, 2, 0, 0, 1}, cs[6] = {0, 1, 2, 1, 2, 2};
+    c[0] += p[0];
+    c[1] += p[1];
+    c[2] += p[2];
+    /* A = R Ic, column by column (Ic symmetric: xx yy zz xy xz yz) */
+    const double ic0[3] = {I[0], I[3], I[4]}, ic1[3] = {I[3], I[1], I[5]}, ic2[3] = {I[4], I[5], I[2]};
+    double A0[3], A1[3], A2[3];
+    mat_vec(R, ic0, A0);
+    mat_vec(R, ic1, A1);
+    mat_vec(R, ic2, A2);
+    /* (A R')(r, s) = A0[r] R[s] + A1[r] R[s + 3] + A2[r] R[s + 6] */
+#define ARt(r, s) (A0[r] * R[s] + A1[r] * R[(s) + 3] + A2[r] * R[(s) + 6])
     const double cc = dot(c, c);
     b[0] = m;
-    for (int r = 0; r < 3; ++r) b[1 + r] = m * c[r];
-    for (int e = 0; e < 6; ++e) {
-      const int r = rs[e], s = cs[e];
-      double v = A[r] * R[s] + A[r + 3] * R[s + 3] + A[r + 6] * R[s + 6];
-      v += m * ((r == s ? cc : 0.0) - c[r] * c[s]);
-      b[4 + e] = v;
-    }
+    b[1] = m * c[0];
+    b[2] = m * c[1];
+    b[3] = m * c[2];
+    b[4] = ARt(0, 0) + m * (cc - c[0] * c[0]);
+    b[5] = ARt(1, 1) + m * (cc - c[1] * c[1]);
+    b[6] = ARt(2, 2) + m * (cc - c[2] * c[2]);
+    b[7] = ARt(0, 1) - m * c[0] * c[1];
+    b[8] = ARt(0, 2) - m * c[0] * c[2];
+    b[9] = ARt(1, 2) - m * c[1] * c[2];
+#undef ARt
   }
 }
 
 /* (n, f) = the inertia b applied to the motion (w, v): n = I_O w + h x v, f = m v - h x w */
-static void apply_inertia(const double *b, const double *w, const double *v, double *n, double *f) {
+static inline void apply_inertia(const double *b, const double *w, const double *v, double *n, double *f) {
   const double *h = b + 1, *I = b + 4;
   double hv[3], hw[3];
   cross(h, v, hv);
