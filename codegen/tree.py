@@ -5,7 +5,10 @@
 ``DIR/<m>_tree.c`` and ``DIR/<m>_tree.h``: a ``drm_tree`` (runtime/tree.h) holding every joint's
 parent, kind, axis, fixed placement and its child link's inertial data, read from the same
 ``Robot`` the kernels are traced from (codegen/dynamics.py), with the same folded constants
-(``rpy_matrix``'s exact zeros and ones). No code but the table: the loops are runtime/tree.c's,
+(``rpy_matrix``'s exact zeros and ones). A revolute joint about an axis other than +-x, +-y, +-z has
+its link frame turned so that the axis is +z (``_axis_frame``; the link's and its children's
+constants are re-expressed in the turned frame): the C then turns two columns of a rotation,
+never a general Rodrigues product. No code but the table: the loops are runtime/tree.c's,
 so the C written here grows linearly with nv. No timestamps or paths: the bytes are a function of
 the description alone.
 
@@ -36,32 +39,65 @@ def joint_kind(joint) -> int:
     return KINDS[_UNIT.get(tuple(float(a) for a in joint.axis), "revolute")]
 
 
+def _axis_frame(joint) -> np.ndarray:
+    """A rotation A with A e_z = the joint's axis for a revolute joint about a general axis (its link
+    frame is then turned by A, so that the C turns two columns instead of a Rodrigues product), else
+    the identity (the axis-aligned kinds and prismatic joints keep their frames)."""
+    if joint_kind(joint) != KINDS["revolute"]:
+        return np.eye(3)
+    z = np.asarray(joint.axis, dtype=float)
+    # x: the unit vector most nearly perpendicular to z among e_x, e_y, e_z, made perpendicular
+    e = np.eye(3)[int(np.argmin(np.abs(z)))]
+    x = e - z * float(z @ e)
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(z, x), z])
+
+
+def _clean(R: np.ndarray) -> np.ndarray:
+    """rpy_matrix's exact zeros and ones, for a product of rotations"""
+    R = R.copy()
+    R[np.abs(R) < 1e-15] = 0.0
+    R[np.abs(R - 1.0) < 1e-15] = 1.0
+    R[np.abs(R + 1.0) < 1e-15] = -1.0
+    return R
+
+
 def _doubles(xs) -> str:
     return ", ".join(repr(float(x)) for x in xs)
 
 
-def tree_source(robot: Robot) -> tuple[str, str]:
+def tree_source(robot: Robot, turn_axes: bool = True) -> tuple[str, str]:
     """(C source, header) of the robot's drm_tree table; a robot with mimic joints is refused
-    (ValueError): the looped algorithms take every joint as a coordinate."""
+    (ValueError): the looped algorithms take every joint as a coordinate. ``turn_axes`` False keeps
+    every link frame as described (general axes then take the C's Rodrigues path)."""
     if robot.mimic:
         raise ValueError(f"{robot.name}: mimic joints ({', '.join(mm.joint for mm in robot.mimic)}) have no tree "
                          "table; generate with --mimic independent")
     m = robot.name
     nv = robot.nv
     links = robot.links_by_joint
+    frames = [_axis_frame(j) if turn_axes else np.eye(3) for j in robot.joints]
     rows = {"parent": [], "kind": [], "placed": [], "axis": [], "rot": [], "xyz": [], "mass": [], "com": [],
             "inertia": []}
     for i, (j, link) in enumerate(zip(robot.joints, links)):
-        R = rpy_matrix(j.rpy)
-        I = np.asarray(link.inertia, dtype=float)
-        rows["parent"].append(f"  {robot.parent_index(i)}, /* {j.name} */")
-        rows["kind"].append(f"  {joint_kind(j)},")
+        par = robot.parent_index(i)
+        # the link frames turned by A (a general revolute axis onto +z): constants re-expressed in them
+        Ap, Ai = (np.eye(3) if par < 0 else frames[par]), frames[i]
+        R = _clean(Ap.T @ rpy_matrix(j.rpy) @ Ai)
+        I = Ai.T @ np.asarray(link.inertia, dtype=float) @ Ai
+        I = (I + I.T) / 2
+        kind = joint_kind(j)
+        axis = j.axis
+        if turn_axes and kind == KINDS["revolute"]:
+            kind, axis = KINDS["z"], (0.0, 0.0, 1.0)
+        rows["parent"].append(f"  {par}, /* {j.name} */")
+        rows["kind"].append(f"  {kind},")
         rows["placed"].append(f"  {0 if np.array_equal(R, np.eye(3)) else 1},")
-        rows["axis"].append(f"  {_doubles(j.axis)},")
+        rows["axis"].append(f"  {_doubles(axis)},")
         rows["rot"].append(f"  {_doubles(R.T.reshape(-1))},")  # column-major
-        rows["xyz"].append(f"  {_doubles(j.xyz)},")
+        rows["xyz"].append(f"  {_doubles(Ap.T @ np.asarray(j.xyz))},")
         rows["mass"].append(f"  {float(link.mass)!r}, /* {link.name} */")
-        rows["com"].append(f"  {_doubles(link.com)},")
+        rows["com"].append(f"  {_doubles(Ai.T @ np.asarray(link.com))},")
         rows["inertia"].append(f"  {_doubles([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]])},")
     width = {"parent": 1, "kind": 1, "placed": 1, "axis": 3, "rot": 9, "xyz": 3, "mass": 1, "com": 3, "inertia": 6}
     src = [
@@ -107,11 +143,11 @@ def tree_source(robot: Robot) -> tuple[str, str]:
     return "\n".join(src), "\n".join(hdr)
 
 
-def write_tree(robot: Robot, out_dir) -> Path:
+def write_tree(robot: Robot, out_dir, turn_axes: bool = True) -> Path:
     """Write ``<out_dir>/<m>_tree.c`` and ``_tree.h``; returns the .c's path."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    src, hdr = tree_source(robot)
+    src, hdr = tree_source(robot, turn_axes)
     (out / f"{robot.name}_tree.c").write_text(src)
     (out / f"{robot.name}_tree.h").write_text(hdr)
     return out / f"{robot.name}_tree.c"

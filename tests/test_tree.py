@@ -25,6 +25,10 @@ from codegen.models import MODELS
 ROOT = Path(__file__).resolve().parent.parent
 TOL = 1e-12
 BUILTIN = ("humanoid_r_toe", "manipulator")
+# a made-up tree that takes every path of tree.c: general axes (turned onto +z by codegen, and, in
+# "twisted_raw", kept: the Rodrigues path), prismatic joints on general axes, rpy placements,
+# branches, full inertias off the COM, armature
+SYNTHETIC = ("twisted", "twisted_raw")
 URDFS = {
     "ur5": ("ur_description/urdf/ur5_robot.urdf", []),
     "panda": ("panda_description/urdf/panda.urdf", ["--mimic", "independent"]),
@@ -92,6 +96,34 @@ def private_cache(tmp_path_factory):
     mp.undo()
 
 
+def twisted(name: str):
+    from codegen.robot import Joint, Link, Point, Robot
+
+    def unit(v):
+        v = np.asarray(v, dtype=float)
+        return tuple(v / np.linalg.norm(v))
+
+    def inertia(a, b, c, rpy):
+        from codegen.dynamics import rpy_matrix
+
+        R = rpy_matrix(rpy)
+        return tuple(map(tuple, R @ np.diag([a, b, c]) @ R.T))
+
+    joints = [
+        Joint("j0", None, "l0", axis=unit([0.3, -0.5, 0.8]), xyz=(0.1, -0.2, 0.3), rpy=(0.2, -0.4, 0.7)),
+        Joint("j1", "l0", "l1", type="prismatic", axis=unit([1, 2, -2]), xyz=(0.0, 0.25, 0.1), rpy=(0.0, 0.5, 0.0)),
+        Joint("j2", "l1", "l2", axis=(0.0, -1.0, 0.0), xyz=(0.3, 0.0, 0.0)),
+        Joint("j3", "l1", "l3", axis=unit([-0.2, 0.1, 0.9]), xyz=(-0.1, 0.2, 0.05), rpy=(1.1, 0.3, -0.6)),
+        Joint("j4", "l3", "l4", axis=(1.0, 0.0, 0.0), xyz=(0.0, 0.0, 0.4), rpy=(0.0, 0.0, 1.5707963267948966)),
+        Joint("j5", "l4", "l5", axis=unit([0.0, 0.6, -0.8]), xyz=(0.05, 0.05, 0.2)),
+    ]
+    links = [Link(f"l{k}", 1.0 + 0.3 * k, com=(0.05 * k, -0.02, 0.1), inertia=inertia(0.02 + 0.004 * k, 0.03, 0.025,
+                                                                                       (0.3 * k, 0.1, -0.2)))
+             for k in range(6)]
+    return Robot(name, tuple(joints), tuple(links), (Point("tip", "l5", (0.0, 0.0, 0.1)),), armature=0.05,
+                 notes={"mass_jacobians_kernel": False, "gradient_kernels": False})
+
+
 @pytest.fixture(scope="module")
 def models(tmp_path_factory, private_cache):
     """name -> (straight-line Model, exported URDF, Robot) for every robot, and the tree library."""
@@ -105,6 +137,14 @@ def models(tmp_path_factory, private_cache):
         robot = MODELS[n]()
         ctree.write_tree(robot, folder)
         out[n] = (Model(n), ROOT / "generated" / n / f"{n}.urdf", robot)
+    from codegen import emit
+
+    for n in SYNTHETIC:
+        robot = twisted(n)
+        d = folder / n
+        emit.generate(robot, d, flat=True)
+        ctree.write_tree(robot, folder, turn_axes=(n == "twisted"))
+        out[n] = (Model.load(d, opt="-O1"), d / f"{n}.urdf", robot)
     erd = robots_dir()
     if erd is not None:
         for n, (rel, opts) in URDFS.items():
@@ -117,7 +157,7 @@ def models(tmp_path_factory, private_cache):
     return out, TreeLib(folder, sorted(out))
 
 
-ALL = [*BUILTIN, *URDFS]
+ALL = [*BUILTIN, *SYNTHETIC, *URDFS]
 
 
 def _states(nv, seed, k=5):
@@ -150,6 +190,7 @@ def test_tree_equals_pinocchio(models, name):
     pm = pin.buildModelFromUrdf(str(urdf))
     assert list(pm.names)[1:] == [j.name for j in robot.joints] and pm.nq == pm.nv == robot.nv
     pm.gravity.linear = np.array(robot.gravity)
+    pm.armature = np.full(pm.nv, robot.armature)
     pm0 = pm.copy()
     pm0.gravity.linear = np.zeros(3)
     pd, pd0 = pm.createData(), pm0.createData()
@@ -161,7 +202,7 @@ def test_tree_equals_pinocchio(models, name):
         assert _rel(lib.g(name, q), pin.computeGeneralizedGravity(pm, pd, q)) <= TOL
 
 
-@pytest.mark.parametrize("name", BUILTIN)
+@pytest.mark.parametrize("name", [*BUILTIN, *SYNTHETIC])
 def test_combined_call_is_its_parts(models, name):
     """drm_tree_mass_bias_gravity gives the doubles of the three calls."""
     _, lib = models
@@ -218,6 +259,15 @@ def test_mimic_is_refused(robots):
     coupled = read_urdf(robots / URDFS["panda"][0])
     with pytest.raises(ValueError, match="mimic"):
         ctree.tree_source(coupled)
+
+
+def test_turned_frames_leave_no_general_axis():
+    src, _ = ctree.tree_source(twisted("t"))
+    kinds = src.split("t_tree_kind[6] = {")[1].split("};")[0].split()
+    assert [int(k.rstrip(",")) for k in kinds] == [2, 7, 4, 2, 0, 2]
+    raw, _ = ctree.tree_source(twisted("t"), turn_axes=False)
+    kinds = raw.split("t_tree_kind[6] = {")[1].split("};")[0].split()
+    assert [int(k.rstrip(",")) for k in kinds] == [6, 7, 4, 6, 0, 6]
 
 
 def test_joint_kinds():
