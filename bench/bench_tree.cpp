@@ -14,7 +14,9 @@
  * (default 1e-12). Then the timing, as bench_pinocchio.cpp times (its calibration and median of
  * interleaved repetitions, the order reversed on odd ones; inputs cycle through 16 configurations
  * drawn as bench_kernels.c draws them). Ours are called bare: the tree functions directly, the
- * kernels through the table's pointer (bench_pinocchio's "direct" column). */
+ * kernels through the table's pointer (bench_pinocchio's "direct" column). The "hybrid" column is
+ * codegen/tree.py's straight-line bodies function (the links' S and world inertias, constants
+ * folded, code linear in nv) followed by tree.c's recursive halves (drm_tree_*_bodies). */
 #include <time.h>
 
 #include <algorithm>
@@ -37,6 +39,8 @@ struct bench_tree_entry {
   const char *name;
   const drm_model *(*model)(void); /* NULL: no straight-line kernels linked in */
   const drm_tree *(*tree)(void);
+  drm_eval_fn bodies; /* codegen/tree.py's <m>_tree_bodies: S (6 x nv), B (10 x nv) from q */
+  drm_work_fn bodies_work;
 };
 /* bench_tree.py's registry, terminated by {NULL, NULL, NULL} */
 extern "C" const bench_tree_entry bench_tree_models[];
@@ -204,6 +208,48 @@ int main(int argc, char **argv) {
   const size_t nw = drm_tree_work_size(tr);
   std::vector<double> tw(nw), tM(NN), th(nv), tg(nv), cM(NN), ch(nv), cg(nv);
 
+  /* the hybrid: the straight-line bodies function, then the C's recursive halves */
+  std::vector<double> hS(6 * (size_t)nv), hB(10 * (size_t)nv), yM(NN), yh(nv), yg(nv);
+  std::vector<const double *> b_arg;
+  std::vector<double *> b_res;
+  std::vector<drm_int> b_iw;
+  std::vector<double> b_w;
+  {
+    drm_int a = 0, r = 0, siw = 0, sw = 0;
+    if (ent->bodies_work(&a, &r, &siw, &sw) != 0 || a < 1 || r < 2) {
+      fprintf(stderr, "bench_tree: the bodies function's work query failed\n");
+      return 1;
+    }
+    b_arg.assign((size_t)a, nullptr);
+    b_res.assign((size_t)r, nullptr);
+    b_res[0] = hS.data();
+    b_res[1] = hB.data();
+    b_iw.resize((size_t)siw + 1);
+    b_w.resize((size_t)sw + 1);
+  }
+  auto bodies = [&](const double *q) {
+    b_arg[0] = q;
+    return ent->bodies(b_arg.data(), b_res.data(), b_iw.data(), b_w.data(), 0);
+  };
+  auto hyb_M = [&](const double *q) {
+    const int st = bodies(q); /* first: the halves read its outputs */
+    return st | drm_tree_mass_matrix_bodies(tr, hS.data(), hB.data(), yM.data(), tw.data(), nw);
+  };
+  auto hyb_h = [&](const double *q, const double *qd) {
+    const int st = bodies(q);
+    return st | drm_tree_bias_bodies(tr, hS.data(), hB.data(), qd, yh.data(), tw.data(), nw);
+  };
+  auto hyb_g = [&](const double *q) {
+    const int st = bodies(q);
+    return st | drm_tree_gravity_bodies(tr, hS.data(), hB.data(), yg.data(), tw.data(), nw);
+  };
+  auto hyb_mbg = [&](const double *q, const double *qd) {
+    int st = bodies(q);
+    st |= drm_tree_mass_matrix_bodies(tr, hS.data(), hB.data(), yM.data(), tw.data(), nw);
+    st |= drm_tree_bias_bodies(tr, hS.data(), hB.data(), qd, yh.data(), tw.data(), nw);
+    return st | drm_tree_gravity_bodies(tr, hS.data(), hB.data(), yg.data(), tw.data(), nw);
+  };
+
   /* the straight-line kernels, when linked in */
   std::vector<unsigned char> wbuf;
   drm_work wk;
@@ -224,7 +270,7 @@ int main(int argc, char **argv) {
   }
 
   /* ---- the check ---- */
-  double e_pin[4] = {0, 0, 0, 0}, e_sl[3] = {0, 0, 0};
+  double e_pin[4] = {0, 0, 0, 0}, e_sl[3] = {0, 0, 0}, e_hyb = 0.0;
   for (int j = 0; j < NQ; ++j) {
     const double *q = &qs[(size_t)j * nv], *qd = &qds[(size_t)j * nv];
     if (drm_tree_mass_matrix(tr, q, tM.data(), tw.data(), nw) || drm_tree_bias(tr, q, qd, th.data(), tw.data(), nw) ||
@@ -233,6 +279,12 @@ int main(int argc, char **argv) {
       fprintf(stderr, "bench_tree: a tree call failed\n");
       return 1;
     }
+    if (hyb_mbg(q, qd) != 0) {
+      fprintf(stderr, "bench_tree: the hybrid failed\n");
+      return 1;
+    }
+    e_hyb = std::max({e_hyb, rel_err(yM.data(), tM.data(), NN), rel_err(yh.data(), th.data(), nv),
+                      rel_err(yg.data(), tg.data(), nv)});
     Eigen::MatrixXd M = pinocchio::crba(model, data, Q[j]);
     M.triangularView<Eigen::StrictlyLower>() = M.transpose().triangularView<Eigen::StrictlyLower>();
     const Eigen::VectorXd h = pinocchio::nonLinearEffects(model0, data0, Q[j], V[j]);
@@ -259,7 +311,8 @@ int main(int argc, char **argv) {
     printf("  tree vs straight-line kernels: M %.2e, h %.2e, g %.2e\n", e_sl[0], e_sl[1], e_sl[2]);
   else
     printf("  (no straight-line kernels linked in for %s)\n", name);
-  bool pass = true;
+  printf("  hybrid (bodies function + recursive halves) vs tree: M, h, g %.2e\n", e_hyb);
+  bool pass = e_hyb <= tol;
   for (double e : e_pin) pass = pass && e <= tol;
   for (double e : e_sl) pass = pass && e <= tol;
   if (!pass) {
@@ -285,29 +338,33 @@ int main(int argc, char **argv) {
   }
   struct Row {
     std::string quantity;
-    Timed tree, straight;
+    Timed tree, hybrid, straight;
     std::vector<Timed> pin;
   };
   std::vector<Row> rows(4);
   rows[0].quantity = "M";
   rows[0].tree = Timed{"drm_tree_mass_matrix", LOOP(drm_tree_mass_matrix(tr, q, tM.data(), W, nw), tM), 1, {}};
+  rows[0].hybrid = Timed{"bodies + drm_tree_mass_matrix_bodies", LOOP(hyb_M(q), yM), 1, {}};
   if (mdl) rows[0].straight = Timed{"mass_matrix kernel", LOOP(kM(q, qd), sM), 1, {}};
   rows[0].pin.push_back(Timed{"crba LOCAL", LOOP((pinocchio::crba(model, data, Q[j]), 0), data.M.data()), 1, {}});
   rows[0].pin.push_back(Timed{"crba WORLD",
                               LOOP((pinocchio::crba(model, data, Q[j], pinocchio::Convention::WORLD), 0), data.M.data()), 1, {}});
   rows[1].quantity = "h";
   rows[1].tree = Timed{"drm_tree_bias", LOOP(drm_tree_bias(tr, q, qd, th.data(), W, nw), th), 1, {}};
+  rows[1].hybrid = Timed{"bodies + drm_tree_bias_bodies", LOOP(hyb_h(q, qd), yh), 1, {}};
   if (mdl) rows[1].straight = Timed{"bias kernel", LOOP(kh(q, qd), sh), 1, {}};
   rows[1].pin.push_back(Timed{"nonLinearEffects, zero-gravity model",
                               LOOP((pinocchio::nonLinearEffects(model0, data0, Q[j], V[j]), 0), data0.nle.data()), 1, {}});
   rows[2].quantity = "g";
   rows[2].tree = Timed{"drm_tree_gravity", LOOP(drm_tree_gravity(tr, q, tg.data(), W, nw), tg), 1, {}};
+  rows[2].hybrid = Timed{"bodies + drm_tree_gravity_bodies", LOOP(hyb_g(q), yg), 1, {}};
   if (mdl) rows[2].straight = Timed{"gravity kernel", LOOP(kg(q, qd), sg), 1, {}};
   rows[2].pin.push_back(Timed{"computeGeneralizedGravity",
                               LOOP((pinocchio::computeGeneralizedGravity(model, data, Q[j]), 0), data.g.data()), 1, {}});
   rows[3].quantity = "M+h+g";
   rows[3].tree = Timed{"drm_tree_mass_bias_gravity",
                        LOOP(drm_tree_mass_bias_gravity(tr, q, qd, cM.data(), ch.data(), cg.data(), W, nw), cg), 1, {}};
+  rows[3].hybrid = Timed{"bodies + the three halves", LOOP(hyb_mbg(q, qd), yg), 1, {}};
   if (mdl) rows[3].straight = Timed{"mass_bias_gravity kernel", LOOP(kmbg(q, qd), bg), 1, {}};
   rows[3].pin.push_back(Timed{"crba + nonLinearEffects(zero g) + computeGeneralizedGravity",
                               LOOP((pinocchio::crba(model, data, Q[j]), pinocchio::nonLinearEffects(model0, data0, Q[j], V[j]),
@@ -318,6 +375,7 @@ int main(int argc, char **argv) {
   std::vector<Timed *> all;
   for (Row &r : rows) {
     all.push_back(&r.tree);
+    all.push_back(&r.hybrid);
     if (r.straight.loop) all.push_back(&r.straight);
     for (Timed &t : r.pin) all.push_back(&t);
   }
@@ -333,17 +391,19 @@ int main(int argc, char **argv) {
     return 1;
   }
   printf("\n  ns per call, median (min) of %d interleaved reps of ~%g ms loops\n", reps, target_ms);
-  printf("  %-6s %18s %18s %18s %9s %9s\n", "", "tree", "straight-line", "Pinocchio", "tree/Pin", "tree/SL");
+  printf("  %-6s %18s %18s %18s %18s %9s %9s %9s\n", "", "tree", "hybrid", "straight-line", "Pinocchio", "tree/Pin",
+         "tree/SL", "hyb/Pin");
   for (const Row &r : rows) {
     size_t best = 0;
     for (size_t i = 1; i < r.pin.size(); ++i)
       if (r.pin[i].median() < r.pin[best].median()) best = i;
     const double t = r.tree.median(), p = r.pin[best].median();
     const double s = r.straight.loop ? r.straight.median() : NAN;
-    printf("  %-6s %9.1f (%6.1f) %9.1f (%6.1f) %9.1f (%6.1f) %9.3f %9.3f   Pin.: %s\n", r.quantity.c_str(), t,
-           r.tree.min(), s, r.straight.loop ? r.straight.min() : NAN, p, r.pin[best].min(), t / p, t / s,
-           r.pin[best].label.c_str());
-    if (tsv) printf("tsv\t%s\t%d\t%s\t%.1f\t%.1f\t%.1f\n", name, nv, r.quantity.c_str(), t, s, p);
+    const double y = r.hybrid.median();
+    printf("  %-6s %9.1f (%6.1f) %9.1f (%6.1f) %9.1f (%6.1f) %9.1f (%6.1f) %9.3f %9.3f %9.3f   Pin.: %s\n",
+           r.quantity.c_str(), t, r.tree.min(), y, r.hybrid.min(), s, r.straight.loop ? r.straight.min() : NAN, p,
+           r.pin[best].min(), t / p, t / s, y / p, r.pin[best].label.c_str());
+    if (tsv) printf("tsv\t%s\t%d\t%s\t%.1f\t%.1f\t%.1f\t%.1f\n", name, nv, r.quantity.c_str(), t, s, p, y);
   }
   printf("  (sink %g)\n", bench_sink);
   return 0;

@@ -7,10 +7,11 @@ across robot sizes (issue 14, part 2).
 `make bench-tree` passes the objects and flags bench/bench.mk builds. For every robot (bench_scaling's
 list: double pendulum, UR5, Panda, the paper humanoid, iCub reduced, Talos) this
 
-1. writes its tree table (codegen/tree.py) into bench/bin/tree/<robot>/ from the same description
-   as its straight-line C (bench_scaling's options: Panda's and Talos's mimic joints independent);
-2. compiles runtime/tree.c and the table at `cc -O2` (wall time and sizes, each run; no cache: they
-   take well under a second);
+1. writes its tree table and its bodies function (codegen/tree.py) into bench/bin/tree/<robot>/
+   from the same description as its straight-line C (bench_scaling's options: Panda's and Talos's
+   mimic joints independent);
+2. compiles runtime/tree.c, the table and the bodies function at `cc -O2` (wall time and sizes, each
+   run; no cache);
 3. for the robots in --straight (default: those whose straight-line object is in bench_scaling's
    cache, bench/bin/scaling/obj/), links the straight-line model too (compiling it if its object is
    missing: iCub's takes ~20 min, Talos's 9 MB more; leave them out of --straight to skip);
@@ -92,18 +93,28 @@ def main(argv: list[str] | None = None) -> int:
     for n in names:
         d = TREE / n
         t0 = time.monotonic()
-        from codegen.tree import write_tree
+        from codegen.tree import write_bodies, write_tree
 
-        src = write_tree(robot_of(n), d)
+        robot = robot_of(n)
+        src = write_tree(robot, d)
         gen_s = time.monotonic() - t0
+        t0 = time.monotonic()
+        bsrc = write_bodies(robot, d)
+        bgen_s = time.monotonic() - t0
+        bobj = d / f"{n}_tree_bodies.o"
+        t0 = time.monotonic()
+        subprocess.run([*flags, f"-I{d}", "-c", str(bsrc), "-o", str(bobj)], check=True)
+        bcc_s = time.monotonic() - t0
         obj = d / f"{n}_tree.o"
         t0 = time.monotonic()
         subprocess.run([*flags, f"-I{ROOT / 'runtime'}", f"-I{d}", "-c", str(src), "-o", str(obj)], check=True)
         info[n] = {"table_c_bytes": src.stat().st_size, "table_cc_s": round(time.monotonic() - t0, 2),
                    "table_gen_s": round(gen_s, 2), "table_text_bytes": _text_bytes(obj),
                    "table_data_bytes": int(subprocess.run(["size", str(obj)], capture_output=True, text=True,
-                                                          check=True).stdout.splitlines()[1].split()[1])}
-        objs.append(obj)
+                                                          check=True).stdout.splitlines()[1].split()[1]),
+                   "bodies_c_bytes": bsrc.stat().st_size, "bodies_gen_s": round(bgen_s, 2),
+                   "bodies_cc_s": round(bcc_s, 2), "bodies_text_bytes": _text_bytes(bobj)}
+        objs += [obj, bobj]
         if n in straight:
             bs.ensure_generated(n)
             objs += bs.compile_model(n, args.cc, record)
@@ -122,16 +133,19 @@ def main(argv: list[str] | None = None) -> int:
     reg_c = TREE / "registry.c"
     lines = ['#include "drm.h"', '#include "tree.h"', "",
              "struct bench_tree_entry { const char *name; const drm_model *(*model)(void); "
-             "const drm_tree *(*tree)(void); };"]
+             "const drm_tree *(*tree)(void); drm_eval_fn bodies; drm_work_fn bodies_work; };"]
     for n in names:
         lines.append(f"const drm_tree *drm_tree_{n}_get(void);")
+        lines.append(f"int {n}_tree_bodies(const double **arg, double **res, drm_int *iw, double *w, int mem);")
+        lines.append(f"int {n}_tree_bodies_work(drm_int *sz_arg, drm_int *sz_res, drm_int *sz_iw, drm_int *sz_w);")
         if n in straight:
             lines.append(f"const drm_model *drm_model_{n}_get(void);")
     lines.append("extern const struct bench_tree_entry bench_tree_models[];")
     lines.append("const struct bench_tree_entry bench_tree_models[] = {")
     for n in names:
-        lines.append(f'  {{"{n}", {f"drm_model_{n}_get" if n in straight else "0"}, drm_tree_{n}_get}},')
-    lines += ["  {0, 0, 0}", "};", ""]
+        lines.append(f'  {{"{n}", {f"drm_model_{n}_get" if n in straight else "0"}, drm_tree_{n}_get, '
+                     f'{n}_tree_bodies, {n}_tree_bodies_work}},')
+    lines += ["  {0, 0, 0, 0, 0}", "};", ""]
     reg_c.write_text("\n".join(lines))
     reg = TREE / "registry.o"
     subprocess.run([*flags, f"-I{ROOT / 'runtime'}", "-c", str(reg_c), "-o", str(reg)], check=True)
@@ -152,27 +166,28 @@ def main(argv: list[str] | None = None) -> int:
         r = rows.setdefault(n, {"kernels": {}, **info[n]})
         for line in p.stdout.splitlines():
             if line.startswith("tsv\t"):
-                _, _, nv, q, tree, sl, pin = line.split("\t")
+                _, _, nv, q, tree, sl, pin, hyb = line.split("\t")
                 r["nv"] = int(nv)
-                r["kernels"][q] = {"tree": float(tree), "straight": float(sl), "pin": float(pin)}
+                r["kernels"][q] = {"tree": float(tree), "straight": float(sl), "pin": float(pin), "hybrid": float(hyb)}
 
     print(f"\nbench_tree: ns per call (median of {args.reps} interleaved reps), tree = runtime/tree.c's loops, "
           "SL = the straight-line kernel, Pin. = Pinocchio's fastest way")
     print(f"  loops (runtime/tree.c): {loops['c_bytes']} bytes of C, .text {loops['text_bytes']} bytes, "
           f"cc -O2 {loops['seconds']} s")
-    hdr = f"  {'robot':<16} {'nv':>3} " + " ".join(f"{q + ' tree':>11} {'SL':>8} {'Pin.':>8} {'t/SL':>6} {'t/Pin':>6}"
-                                                    for q in QUANTITIES)
-    print(hdr + f" {'table B':>8} {'table s':>7} {'SL MB':>6} {'SL s':>6}")
+    hdr = f"  {'robot':<16} {'nv':>3} " + " ".join(f"{q + ' tree':>11} {'hyb':>8} {'SL':>8} {'Pin.':>8} {'t/SL':>6} "
+                                                    f"{'t/Pin':>6} {'y/Pin':>6}" for q in QUANTITIES)
+    print(hdr + f" {'table B':>8} {'table s':>7} {'bodies B':>9} {'bodies s':>8} {'SL MB':>6} {'SL s':>6}")
     for n in names:
         r = rows[n]
         cells = []
         for q in QUANTITIES:
             k = r["kernels"][q]
-            cells.append(f"{k['tree']:11.1f} {k['straight']:8.1f} {k['pin']:8.1f} {k['tree'] / k['straight']:6.3f} "
-                         f"{k['tree'] / k['pin']:6.3f}")
+            cells.append(f"{k['tree']:11.1f} {k['hybrid']:8.1f} {k['straight']:8.1f} {k['pin']:8.1f} "
+                         f"{k['tree'] / k['straight']:6.3f} {k['tree'] / k['pin']:6.3f} {k['hybrid'] / k['pin']:6.3f}")
         slb = "?" if r["straight_c_bytes"] is None else f"{r['straight_c_bytes'] / 1e6:.2f}"
         print(f"  {n:<16} {r['nv']:>3} " + " ".join(cells) +
-              f" {r['table_c_bytes']:>8} {r['table_cc_s']:>7} {slb:>6} {str(r['straight_cc_s']):>6}")
+              f" {r['table_c_bytes']:>8} {r['table_cc_s']:>7} {r['bodies_c_bytes']:>9} {r['bodies_cc_s']:>8} {slb:>6} "
+              f"{str(r['straight_cc_s']):>6}")
     (TREE / "tree.json").write_text(json.dumps({"loops": loops, "robots": rows}, indent=1) + "\n")
     return 0
 

@@ -186,8 +186,26 @@ static inline void apply_inertia(const double *b, const double *w, const double 
   for (int r = 0; r < 3; ++r) f[r] = b[0] * v[r] - hw[r];
 }
 
+/* the recursive half's inputs (the links' motion subspaces S, 6 x nv, and inertias at the world
+ * origin, 10 x nv) and its scratch */
+typedef struct {
+  const double *S, *body;
+  double *comp, *vel, *acc, *force;
+} tree_dyn;
+
+static tree_dyn dyn_of(const tree_work *k) {
+  tree_dyn d;
+  d.S = k->S;
+  d.body = k->body;
+  d.comp = k->comp;
+  d.vel = k->vel;
+  d.acc = k->acc;
+  d.force = k->force;
+  return d;
+}
+
 /* ---- CRBA ---- */
-static void crba(const drm_tree *t, tree_work *k, double *M) {
+static void crba(const drm_tree *t, const tree_dyn *k, double *M) {
   const int nv = t->nv;
   memset(M, 0, sizeof(double) * (size_t)nv * (size_t)nv);
   memcpy(k->comp, k->body, sizeof(double) * W_BODY * (size_t)nv);
@@ -211,7 +229,7 @@ static void crba(const drm_tree *t, tree_work *k, double *M) {
 }
 
 /* ---- RNEA without gravity, q'' = 0: h ---- */
-static void rnea_bias(const drm_tree *t, tree_work *k, const double *qd, double *h) {
+static void rnea_bias(const drm_tree *t, const tree_dyn *k, const double *qd, double *h) {
   const int nv = t->nv;
   for (int i = 0; i < nv; ++i) {
     const int par = t->parent[i];
@@ -261,26 +279,30 @@ static void rnea_bias(const drm_tree *t, tree_work *k, const double *qd, double 
 }
 
 /* ---- gravity: at q' = 0 the links' only acceleration is the base's -gravity, so a subtree's force
- * needs its mass and first moment alone: (h x (-gravity), -m gravity) ---- */
-static void rnea_gravity(const drm_tree *t, tree_work *k, double *g) {
-  const int nv = t->nv;
+ * needs its mass and first moment alone: (h x (-gravity), -m gravity). comp's first four entries
+ * per joint hold each link's m and m c on entry; they are summed into subtrees here ---- */
+static void gravity_backward(const drm_tree *t, const double *Sall, double *comp, double *g) {
   const double *grav = t->gravity;
-  for (int i = 0; i < nv; ++i) {
+  for (int i = t->nv - 1; i >= 0; --i) {
+    const double *S = Sall + W_S * i, *ci = comp + W_COMP * i;
+    double n[3];
+    cross(grav, ci + 1, n); /* h x (-gravity) */
+    g[i] = dot(S, n) - ci[0] * dot(S + 3, grav);
+    const int par = t->parent[i];
+    if (par >= 0)
+      for (int e = 0; e < 4; ++e) comp[W_COMP * par + e] += ci[e];
+  }
+}
+
+/* each link's m and m c from the kinematics alone (no inertia rotated) */
+static void link_moments(const drm_tree *t, const tree_work *k) {
+  for (int i = 0; i < t->nv; ++i) {
     const double *R = k->R + W_R * i, *p = k->p + W_P * i;
     const double m = t->mass[i];
     double *ci = k->comp + W_COMP * i, c[3];
     mat_vec(R, t->com + 3 * i, c);
     ci[0] = m;
     for (int r = 0; r < 3; ++r) ci[1 + r] = m * (p[r] + c[r]);
-  }
-  for (int i = nv - 1; i >= 0; --i) {
-    const double *S = k->S + W_S * i, *ci = k->comp + W_COMP * i;
-    double n[3];
-    cross(grav, ci + 1, n); /* h x (-gravity) */
-    g[i] = dot(S, n) - ci[0] * dot(S + 3, grav);
-    const int par = t->parent[i];
-    if (par >= 0)
-      for (int e = 0; e < 4; ++e) k->comp[W_COMP * par + e] += ci[e];
   }
 }
 
@@ -290,7 +312,8 @@ int drm_tree_mass_matrix(const drm_tree *t, const double *q, double *M, double *
   tree_work k = carve(work, t->nv);
   kinematics(t, q, &k);
   body_inertias(t, &k);
-  crba(t, &k, M);
+  const tree_dyn d = dyn_of(&k);
+  crba(t, &d, M);
   return DRM_OK;
 }
 
@@ -301,7 +324,8 @@ int drm_tree_bias(const drm_tree *t, const double *q, const double *qd, double *
   tree_work k = carve(work, t->nv);
   kinematics(t, q, &k);
   body_inertias(t, &k);
-  rnea_bias(t, &k, qd, h);
+  const tree_dyn d = dyn_of(&k);
+  rnea_bias(t, &d, qd, h);
   return DRM_OK;
 }
 
@@ -310,7 +334,8 @@ int drm_tree_gravity(const drm_tree *t, const double *q, double *g, double *work
   if (st != DRM_OK) return st;
   tree_work k = carve(work, t->nv);
   kinematics(t, q, &k);
-  rnea_gravity(t, &k, g);
+  link_moments(t, &k);
+  gravity_backward(t, k.S, k.comp, g);
   return DRM_OK;
 }
 
@@ -322,9 +347,55 @@ int drm_tree_mass_bias_gravity(const drm_tree *t, const double *q, const double 
   tree_work k = carve(work, t->nv);
   kinematics(t, q, &k);
   body_inertias(t, &k);
-  rnea_bias(t, &k, qd, h);
-  crba(t, &k, M);
-  /* last: it overwrites the composite inertias' first four entries */
-  rnea_gravity(t, &k, g);
+  const tree_dyn d = dyn_of(&k);
+  rnea_bias(t, &d, qd, h);
+  crba(t, &d, M);
+  /* last: it overwrites the composite inertias */
+  link_moments(t, &k);
+  gravity_backward(t, k.S, k.comp, g);
+  return DRM_OK;
+}
+
+/* ---- the recursive halves alone, from S and the link inertias computed elsewhere ---- */
+static int check_bodies(const drm_tree *t, const double *S, const double *B, const void *out, const double *work,
+                        size_t nwork) {
+  if (S == NULL || B == NULL) return DRM_ERR_NULL;
+  return check_call(t, out, out, work, nwork);
+}
+
+static tree_dyn dyn_bodies(const drm_tree *t, const double *S, const double *B, double *work) {
+  tree_work k = carve(work, t->nv);
+  tree_dyn d = dyn_of(&k);
+  d.S = S;
+  d.body = B;
+  return d;
+}
+
+int drm_tree_mass_matrix_bodies(const drm_tree *t, const double *S, const double *B, double *M, double *work,
+                                size_t nwork) {
+  const int st = check_bodies(t, S, B, M, work, nwork);
+  if (st != DRM_OK) return st;
+  const tree_dyn d = dyn_bodies(t, S, B, work);
+  crba(t, &d, M);
+  return DRM_OK;
+}
+
+int drm_tree_bias_bodies(const drm_tree *t, const double *S, const double *B, const double *qd, double *h,
+                         double *work, size_t nwork) {
+  int st = check_bodies(t, S, B, h, work, nwork);
+  if (st == DRM_OK && qd == NULL) st = DRM_ERR_NULL;
+  if (st != DRM_OK) return st;
+  const tree_dyn d = dyn_bodies(t, S, B, work);
+  rnea_bias(t, &d, qd, h);
+  return DRM_OK;
+}
+
+int drm_tree_gravity_bodies(const drm_tree *t, const double *S, const double *B, double *g, double *work,
+                            size_t nwork) {
+  const int st = check_bodies(t, S, B, g, work, nwork);
+  if (st != DRM_OK) return st;
+  const tree_dyn d = dyn_bodies(t, S, B, work);
+  for (int i = 0; i < t->nv; ++i) memcpy(d.comp + W_COMP * i, B + W_BODY * i, sizeof(double) * 4);
+  gravity_backward(t, S, d.comp, g);
   return DRM_OK;
 }

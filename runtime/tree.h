@@ -79,6 +79,18 @@ int drm_tree_gravity(const drm_tree *t, const double *q, double *g, double *work
  * g (nv) out, each the doubles of its own call above */
 int drm_tree_mass_bias_gravity(const drm_tree *t, const double *q, const double *qd, double *M, double *h,
                                double *g, double *work, size_t nwork);
+/* The recursive halves alone, for a caller that computes the links' world quantities itself (e.g.
+ * codegen/tree.py's per-robot bodies function, straight-line code with the constants folded):
+ * S: (6 x nv) in, column i = joint i's motion subspace (s_w; s_v) in world axes at the world origin;
+ * B: (10 x nv) in, column i = its child link's inertia at the world origin: m [kg], h = m c (3)
+ * [kg m], I_O about the origin (xx yy zz xy xz yz) [kg m^2]. Same outputs and work as above; g
+ * reads B's first four rows only. */
+int drm_tree_mass_matrix_bodies(const drm_tree *t, const double *S, const double *B, double *M, double *work,
+                                size_t nwork);
+int drm_tree_bias_bodies(const drm_tree *t, const double *S, const double *B, const double *qd, double *h,
+                         double *work, size_t nwork);
+int drm_tree_gravity_bodies(const drm_tree *t, const double *S, const double *B, double *g, double *work,
+                            size_t nwork);
 /* cffi-end */
 
 #ifdef __cplusplus

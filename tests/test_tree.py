@@ -83,6 +83,20 @@ class TreeLib:
     def g(self, name, q):
         return self._call(self.lib.drm_tree_gravity, name, [q], lambda n: [(n,)])[0]
 
+    def bodies(self, name, S, B, qd):
+        """M, h, g from the recursive halves, given S (6 x nv) and B (10 x nv)"""
+        nv = self.trees[name].nv
+        S, B = (np.asfortranarray(x, dtype=np.float64) for x in (S, B))
+        assert S.shape == (6, nv) and B.shape == (10, nv)
+        qd = np.ascontiguousarray(qd, dtype=np.float64)
+        M, h, g = np.full(nv * nv, np.nan), np.full(nv, np.nan), np.full(nv, np.nan)
+        t, (pS, pB, pqd, pM, ph, pg), work, nw = self._args(name, S, B, qd, M, h, g)
+        pw = self.ffi.cast("double *", work.ctypes.data)
+        assert self.lib.drm_tree_mass_matrix_bodies(t, pS, pB, pM, pw, nw) == 0
+        assert self.lib.drm_tree_bias_bodies(t, pS, pB, pqd, ph, pw, nw) == 0
+        assert self.lib.drm_tree_gravity_bodies(t, pS, pB, pg, pw, nw) == 0
+        return M.reshape(nv, nv, order="F"), h, g
+
     def mbg(self, name, q, qd):
         M, h, g = self._call(self.lib.drm_tree_mass_bias_gravity, name, [q, qd], lambda n: [(n * n,), (n,), (n,)])
         return M.reshape(len(q), len(q), order="F"), h, g
@@ -202,6 +216,23 @@ def test_tree_equals_pinocchio(models, name):
         assert _rel(lib.g(name, q), pin.computeGeneralizedGravity(pm, pd, q)) <= TOL
 
 
+@pytest.mark.parametrize("name", ALL)
+def test_bodies_function_and_the_halves(models, name):
+    """codegen/tree.py's bodies function (evaluated by CasADi) into the C's recursive halves gives the
+    kernels' M, h and g."""
+    table, lib = models
+    if name not in table:
+        pytest.skip("example-robot-data is not installed")
+    model, _, robot = table[name]
+    f = ctree.bodies_function(robot)
+    for q, qd in _states(robot.nv, 4, 3):
+        S, B = (np.asarray(x) for x in f(q))
+        M, h, g = lib.bodies(name, S, B, qd)
+        assert _rel(M, model.mass_matrix(q)) <= TOL
+        assert _rel(h, model.bias(q, qd)) <= TOL
+        assert _rel(g, model.gravity(q)) <= TOL
+
+
 @pytest.mark.parametrize("name", [*BUILTIN, *SYNTHETIC])
 def test_combined_call_is_its_parts(models, name):
     """drm_tree_mass_bias_gravity gives the doubles of the three calls."""
@@ -251,6 +282,10 @@ def test_table_is_deterministic(tmp_path):
     for f in ("humanoid_r_toe_tree.c", "humanoid_r_toe_tree.h"):
         assert (a / f).read_bytes() == (b / f).read_bytes()
     assert str(tmp_path) not in (a / "humanoid_r_toe_tree.c").read_text()
+    ctree.write_bodies(robot, a)
+    ctree.write_bodies(robot, b)
+    for f in ("humanoid_r_toe_tree_bodies.c", "humanoid_r_toe_tree_bodies.h"):
+        assert (a / f).read_bytes() == (b / f).read_bytes()
 
 
 def test_mimic_is_refused(robots):
