@@ -65,7 +65,7 @@ BENCH_MAIN_OBJ := $(BENCH_OBJDIR)/bench_kernels.o
 .PHONY: bench-tree bench-tree-run
 .PHONY: bench bench-kernels bench-sweep bench-force bench-humanoid bench-humanoid-run bench-scaling bench-scaling-run bench-walker bench-profile bench-python
 
-bench: bench-humanoid bench-scaling bench-kernels bench-profile bench-sweep bench-walker bench-python
+bench: bench-humanoid bench-scaling bench-tree bench-kernels bench-profile bench-sweep bench-walker bench-python
 
 # rewritten only when the list of models changes, so that bench_kernels.o is rebuilt then
 $(BENCH_STAMP): bench-force
