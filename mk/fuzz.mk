@@ -1,6 +1,6 @@
 # mk/fuzz.mk: libFuzzer harnesses for every public C entry point (included by the Makefile).
 #
-#   make fuzz         every harness for FUZZ_SECONDS (default 60 s each: 5 min in all)
+#   make fuzz         every harness for FUZZ_SECONDS (default 60 s each: 6 min in all)
 #   make fuzz-ci      every harness for 12 s (about a minute in all): what CI runs
 #   make fuzz-corpus  replay the committed seed corpus only (seconds)
 #
@@ -14,7 +14,7 @@ FUZZ_SECONDS ?= 60
 FUZZ_DIR     := build/fuzz
 FUZZ_FLAGS   := -std=c99 -g -O1 -fno-omit-frame-pointer -fsanitize=fuzzer,address,undefined \
                 -fno-sanitize-recover=all -Wall -Wextra -pedantic
-FUZZ_HARNESSES := fuzz_linalg fuzz_measures fuzz_model fuzz_map fuzz_walker
+FUZZ_HARNESSES := fuzz_linalg fuzz_measures fuzz_tree fuzz_model fuzz_map fuzz_walker
 FUZZ_BINS    := $(addprefix $(FUZZ_DIR)/,$(FUZZ_HARNESSES))
 FUZZ_OPTS    := -timeout=10 -rss_limit_mb=2048 -max_len=4096 -print_final_stats=1
 
@@ -36,7 +36,7 @@ $(FUZZ_DIR)/fuzz_models.h: FORCE
 
 FUZZ_DEPS := fuzz/fuzz_common.h $(RUNTIME_SRC) $(wildcard runtime/*.h)
 
-$(FUZZ_DIR)/fuzz_linalg $(FUZZ_DIR)/fuzz_measures: $(FUZZ_DIR)/%: fuzz/%.c $(FUZZ_DEPS)
+$(FUZZ_DIR)/fuzz_linalg $(FUZZ_DIR)/fuzz_measures $(FUZZ_DIR)/fuzz_tree: $(FUZZ_DIR)/%: fuzz/%.c $(FUZZ_DEPS)
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(FUZZ_FLAGS) -Iruntime $< $(RUNTIME_SRC) -lm -o $@
 

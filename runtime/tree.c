@@ -57,7 +57,10 @@ size_t drm_tree_work_size(const drm_tree *t) {
 
 static int check_call(const drm_tree *t, const void *a, const void *b, const double *work, size_t nwork) {
   if (t == NULL || a == NULL || b == NULL || work == NULL) return DRM_ERR_NULL;
-  if (t->nv < 1 || t->nv > DRM_MAX_DIM) return DRM_ERR_DIM;
+  /* the whole table, every call: a parent at or after its child would send the loops up a cycle
+   * for ever (fuzz_tree found it); O(nv), against the call's O(nv depth) */
+  const int st = drm_tree_check(t);
+  if (st != DRM_OK) return st;
   if (nwork < drm_tree_work_size(t)) return DRM_ERR_WORKSPACE;
   return DRM_OK;
 }

@@ -269,6 +269,13 @@ def test_status_codes(models):
     assert L.drm_tree_check(bad) == 0
     parent[1] = 1
     assert L.drm_tree_check(bad) == -2  # DRM_ERR_DIM
+    # and every call refuses it (before fuzz_tree found it they did not check the order: CRBA
+    # followed parent[1] = 1 for ever)
+    h, g = ffi.new("double[]", nv), ffi.new("double[]", nv)
+    assert L.drm_tree_mass_matrix(bad, q, M, w, nw) == -2
+    assert L.drm_tree_bias(bad, q, q, h, w, nw) == -2
+    assert L.drm_tree_gravity(bad, q, g, w, nw) == -2
+    assert L.drm_tree_mass_bias_gravity(bad, q, q, M, h, g, w, nw) == -2
     parent[1] = t.parent[1]
     kind[0] = 8
     assert L.drm_tree_check(bad) == -2
