@@ -121,12 +121,9 @@ def _matrix(a, name: str) -> np.ndarray:
 _F64 = np.dtype(np.float64)
 _ND = np.ndarray
 _fb = ffi.from_buffer
-_eval_batch = lib.drm_kernel_eval_batch
 
 
-def _exact(x, shape) -> bool:
-    """x is already what C reads: a C-contiguous float64 ndarray of this shape."""
-    return type(x) is _ND and x.dtype is _F64 and x.shape == shape and x.flags.c_contiguous
+
 _ELL = np.dtype([("rank", np.intc), ("measure", np.float64), ("volume", np.float64)], align=True)
 if _ELL.itemsize != ffi.sizeof("drm_ellipsoid"):
     raise ImportError("drm_ellipsoid's layout is not the numpy dtype's")
@@ -399,7 +396,6 @@ class Model:
                 res = {K.DRM_KERNEL_JACOBIANS: [(npt, 6, n)], K.DRM_KERNEL_POINT_POSITIONS: [(npt, 3)],
                        K.DRM_KERNEL_DYNAMICS: [(n, n), (n,), (n,), (npt, 6, n)]}.get(kind)
                 self._kern[kind] = _Kernel(self, kind, -1, shapes, res, raw=kind == K.DRM_KERNEL_POINT_POSITIONS)
-        self._s1 = (n,)
         self._kM, self._kh, self._kg = (self._kern.get(k) for k in (K.DRM_KERNEL_MASS_MATRIX, K.DRM_KERNEL_BIAS,
                                                                     K.DRM_KERNEL_GRAVITY))
         # per point; None where the table has no such kernel (a call then raises DrmError, as before)
