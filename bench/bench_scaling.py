@@ -60,15 +60,38 @@ def model_dir(name: str) -> Path:
 
 
 def ensure_generated(name: str) -> None:
+    """(Re)generate the robot's folder with codegen's defaults (``--kernels auto``: the looped kernels
+    from nv 24 on) into a temporary folder, and copy over only the files whose bytes changed (and
+    drop those codegen no longer writes), so that compile_model's time stamps recompile only what
+    changed: a robot whose description and codegen are unchanged compiles nothing."""
+    import filecmp
+    import shutil
+    import tempfile
+
     spec = ROBOTS[name]
     d = model_dir(name)
-    if spec is None or (d / "manifest.json").exists():
+    if spec is None:
         return
     urdf, opts = spec
     t0 = time.monotonic()
-    subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(ERD / urdf), "--name", name, *opts,
-                    "--out", str(d)], check=True, cwd=ROOT)
-    print(f"  generated {name} in {time.monotonic() - t0:.1f} s")
+    with tempfile.TemporaryDirectory() as tmp:
+        subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(ERD / urdf), "--name", name, *opts,
+                        "--out", tmp], check=True, cwd=ROOT, capture_output=True)
+        d.mkdir(parents=True, exist_ok=True)
+        new = {p.name for p in Path(tmp).iterdir()}
+        changed = [f for f in sorted(new) if not (d / f).exists() or not filecmp.cmp(Path(tmp) / f, d / f, shallow=False)]
+        for f in changed:
+            shutil.copyfile(Path(tmp) / f, d / f)
+        for old in sorted(p for p in d.iterdir() if p.name not in new):
+            old.unlink()
+    if changed:
+        print(f"  generated {name} ({kernel_code(name)} kernels) in {time.monotonic() - t0:.1f} s: "
+              f"{len(changed)} files changed")
+
+
+def kernel_code(name: str) -> str:
+    """"straight" or "loops": what codegen wrote for the robot (its manifest)"""
+    return json.loads((model_dir(name) / "manifest.json").read_text()).get("kernel_code", "straight")
 
 
 def write_points(name: str) -> Path:
@@ -154,6 +177,7 @@ def main(argv: list[str] | None = None) -> int:
                 r["kernels"][q] = {"ours": float(ours), "pin": float(pin), "checked": float(chk)}
         csize = sum(f.stat().st_size for f in d.glob("*.c"))
         rows[n]["c_bytes"] = csize
+        rows[n]["code"] = kernel_code(n)
         secs = [record.get(str(f.relative_to(ROOT)), {}).get("seconds") for f in d.glob("*.c")]
         rows[n]["compile_s"] = None if None in secs else round(sum(secs), 1)
 
@@ -161,7 +185,7 @@ def main(argv: list[str] | None = None) -> int:
           "ours = the CasADi function, Pin. = Pinocchio's fastest way (bench_pinocchio's table)")
     hdr = f"  {'robot':<16} {'nv':>3} {'pts':>4} " + " ".join(f"{q + ' ours':>12} {'Pin.':>8} {'ratio':>6}"
                                                               for q in QUANTITIES)
-    print(hdr + f" {'C MB':>6} {'cc s':>6}  goal (a)")
+    print(hdr + f" {'C MB':>6} {'cc s':>6} {'kernels':>8}  goal (a)")
     all_a = True
     for n in names:
         r = rows[n]
@@ -174,7 +198,8 @@ def main(argv: list[str] | None = None) -> int:
             cells.append(f"{o:12.1f} {pn:8.1f} {ratio:6.3f}")
         all_a = all_a and met
         print(f"  {n:<16} {r['nv']:>3} {r['points']:>4} " + " ".join(cells) +
-              f" {r['c_bytes'] / 1e6:6.2f} {'?' if r['compile_s'] is None else r['compile_s']:>6}  {'met' if met else 'MISSED'}")
+              f" {r['c_bytes'] / 1e6:6.2f} {'?' if r['compile_s'] is None else r['compile_s']:>6} {r['code']:>8}"
+              f"  {'met' if met else 'MISSED'}")
     print("\n  the checked call (drm_kernel_eval) against the direct one, goal (d): within 10 %")
     all_d = True
     for n in names:
@@ -196,6 +221,15 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  goal (b), {n}: dynamics {c:.1f} ns, its parts in sequence {s:.1f} ns: "
                   f"{'met' if c <= 800.0 and c < s else 'MISSED'} (<= 800 ns: {'yes' if c <= 800.0 else 'no'}; "
                   f"below the parts: {'yes' if c < s else 'no'})")
+    # goal (c): Talos's C <= 1.5 MB and its compile <= 15 s at the default flags (the sum of its
+    # files' compiles at CFLAGS, one after another; runtime/tree.c, 15 kB shared by every looped
+    # model, is part of the runtime's objects)
+    if "talos" in rows:
+        r = rows["talos"]
+        mb, cs = r["c_bytes"] / 1e6, r["compile_s"]
+        ok = mb <= 1.5 and cs is not None and cs <= 15.0
+        print(f"  goal (c), talos ({r['code']} kernels): C {mb:.2f} MB, compile {'?' if cs is None else cs} s: "
+              f"{'met' if ok else 'MISSED'}")
     (SCALING / "scaling.json").write_text(json.dumps(rows, indent=1) + "\n")
 
     try:

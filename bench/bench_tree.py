@@ -78,6 +78,14 @@ def main(argv: list[str] | None = None) -> int:
         straight = [n for n in names if (bs.SCALING / "obj" / f"{n}.o").exists()]
     else:
         straight = [n for n in args.straight.split(",") if n]
+    # bench_scaling's folder of a robot holds what codegen's defaults write: from nv 24 on that is the
+    # looped kernels themselves (their own drm_tree table, which would clash with the one written
+    # here), so those robots have no straight-line column
+    for n in list(straight):
+        bs.ensure_generated(n)
+        if bs.kernel_code(n) != "straight":
+            print(f"bench_tree: {n}: codegen writes looped kernels for it; no straight-line column", file=sys.stderr)
+            straight.remove(n)
     TREE.mkdir(parents=True, exist_ok=True)
     flags = [args.cc, *bs.CFLAGS]
 
@@ -116,7 +124,6 @@ def main(argv: list[str] | None = None) -> int:
                    "bodies_cc_s": round(bcc_s, 2), "bodies_text_bytes": _text_bytes(bobj)}
         objs += [obj, bobj]
         if n in straight:
-            bs.ensure_generated(n)
             objs += bs.compile_model(n, args.cc, record)
             md = bs.model_dir(n)
             info[n]["straight_c_bytes"] = sum(f.stat().st_size for f in md.glob("*.c"))

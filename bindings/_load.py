@@ -78,7 +78,16 @@ def library(folder: str | os.PathLike, opt: str = DEFAULT_OPT) -> tuple[Path, di
     m = man["model"]
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", m):
         raise LoadError(f"{d}/manifest.json: model name {m!r} is not a C identifier")
-    files = [d / f"{m}.c", d / f"{m}_model.c", d / f"{m}.h", d / f"{m}_model.h", RUNTIME / "drm_model.h"]
+    sources = [d / f"{m}.c", d / f"{m}_model.c"]
+    headers = [d / f"{m}.h", d / f"{m}_model.h", RUNTIME / "drm_model.h"]
+    if man.get("kernel_code", "straight") == "loops":
+        # looped kernels: the table, the wrappers and the loops themselves (a copy of runtime/tree.c per
+        # library; RTLD_LOCAL keeps it to this model)
+        sources += [d / f"{m}_tree.c", d / f"{m}_loops.c", RUNTIME / "tree.c"]
+        headers += [d / f"{m}_tree.h", d / f"{m}_loops.h", RUNTIME / "tree.h", RUNTIME / "drm.h"]
+    elif man.get("kernel_code", "straight") != "straight":
+        raise LoadError(f"{d}/manifest.json: unknown kernel_code {man['kernel_code']!r}")
+    files = sources + headers
     for f in files:
         if not f.is_file():
             raise LoadError(f"{f}: missing")
@@ -100,7 +109,7 @@ def library(folder: str | os.PathLike, opt: str = DEFAULT_OPT) -> tuple[Path, di
     cache.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{m}-", suffix=".so", dir=cache)
     os.close(fd)
-    cmd = cc + flags + ["-I", str(RUNTIME), "-I", str(d), str(d / f"{m}.c"), str(d / f"{m}_model.c"), "-o", tmp, "-lm"]
+    cmd = cc + flags + ["-I", str(RUNTIME), "-I", str(d), *map(str, sources), "-o", tmp, "-lm"]
     res = subprocess.run(cmd, capture_output=True, text=True)
     if res.returncode != 0:
         os.unlink(tmp)

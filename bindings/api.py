@@ -1248,6 +1248,10 @@ def measure_gradient(model: Model, q, point_j, point_n, rows_j="xyz", rows_n="xy
                                       _wptr(work), nw)
     finally:
         model._pool.append(ctx)
+    if st == lib.DRM_ERR_NOT_FOUND and method != "central":  # the points were found by _map_spec
+        raise DrmError(st, f"measure_gradient: {model.name} has no gradient kernels for method={method!r} "
+                           "(a model generated with --kernels loops, or without them): method='central' "
+                           "differentiates numerically, or regenerate it with --kernels straight")
     _check(st, "drm_measure_gradient")
     return Gradient(g, gv, int(e.rank), float(e.measure), float(e.volume))
 

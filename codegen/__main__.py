@@ -51,8 +51,16 @@ def _urdf(args, ap) -> int:
             return 2
     for w in caught:
         print(f"python -m codegen: warning: {w.message}", file=sys.stderr)
-    path = emit.generate(robot, args.out, flat=True)
-    print(f"{robot.name}: nv = {robot.nv}, {len(robot.points)} points; wrote {path} in "
+    code = emit.kernel_code(robot, args.kernels)
+    if args.kernels == "auto" and code == "straight" and robot.nv >= emit.AUTO_LOOPS_NV:
+        print(f"python -m codegen: note: {robot.name} has {len(robot.mimic)} mimic joints, so its kernels are "
+              "straight-line (the loops take --mimic independent)", file=sys.stderr)
+    try:
+        path = emit.generate(robot, args.out, flat=True, code=code)
+    except ValueError as exc:
+        print(f"python -m codegen: error: {exc}", file=sys.stderr)
+        return 2
+    print(f"{robot.name}: nv = {robot.nv}, {len(robot.points)} points, {code} kernels; wrote {path} in "
           f"{time.perf_counter() - t0:.1f} s", file=sys.stderr)
     return 0
 
@@ -73,6 +81,10 @@ def main(argv=None) -> int:
                     "path to it are reversed (docs/urdf.md, Re-rooting)")
     ap.add_argument("--armature", type=float, default=0.0, metavar="VALUE",
                     help="added to M's diagonal [kg m^2 or kg]: needed when a coordinate moves no mass")
+    ap.add_argument("--kernels", choices=emit.CODES, default="auto",
+                    help="with --urdf: M, h, g and the Jacobians as CasADi's straight-line C, as loops over "
+                    f"a written table (runtime/tree.c; no gradient kernels), or auto (default: loops from "
+                    f"nv {emit.AUTO_LOOPS_NV} on, without mimic joints)")
     args = ap.parse_args(argv)
     if args.urdf is not None:
         return _urdf(args, ap)
@@ -83,7 +95,7 @@ def main(argv=None) -> int:
             ap.error(f"unknown model {name!r}; choose from {sorted(MODELS)}")
     for name in names:
         t0 = time.perf_counter()
-        path = emit.generate(MODELS[name](), out)
+        path = emit.generate(MODELS[name](), out, code=args.kernels)
         print(f"{name}: wrote {path} in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
     return 0
 

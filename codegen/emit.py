@@ -56,12 +56,18 @@ class Kernel:
     function: ca.Function
 
 
-def build_kernels(robot: Robot) -> list[Kernel]:
-    """CasADi Functions of every kernel of ``robot``, dense in and out."""
+def build_kernels(robot: Robot, loops: bool = False) -> list[Kernel]:
+    """CasADi Functions of every kernel of ``robot``, dense in and out. With ``loops``, M, h, g, the
+    point Jacobians, their J' q' and the kernels that combine them are runtime/tree.c's loops instead
+    (codegen/tree.py's LoopFunction: nothing traced, code linear in nv), only the kinematic kernels
+    (point positions, link poses, COM and its Jacobians: code linear in nv) are traced, and there
+    are no gradient kernels."""
     nv = robot.nv
     m = robot.name
     q = ca.SX.sym("q", nv)
     qd = ca.SX.sym("qd", nv)
+    if loops:
+        return _loop_kernels(robot, q, qd)
     if robot.mimic:
         # the tree's joints move as T q + c: trace the tree, then M = T' M_tree T, h = T' h_tree,
         # g = T' g_tree, J = J_tree T (the coupling is linear, so J' q' is the tree's at T q')
@@ -144,6 +150,32 @@ def build_kernels(robot: Robot) -> list[Kernel]:
     if robot.notes.get("gradient_kernels", True):
         ks += gradient_kernels(m, q, M, J_all)
     return ks
+
+
+def _loop_kernels(robot: Robot, q: ca.SX, qd: ca.SX) -> list[Kernel]:
+    from .tree import loop_functions
+
+    if "walker" in robot.notes:
+        raise ValueError(f"{robot.name}: a walker model's contact kernel is straight-line; generate it with --kernels straight")
+    looped = loop_functions(robot)
+    m = robot.name
+    kin = dyn.forward_kinematics(robot, q)
+    P = ca.horzcat(*[kin.point_position(p.name) for p in robot.points]) if robot.points else ca.SX(3, 0)
+    poses = ca.horzcat(*[ca.vertcat(kin.p[k], ca.reshape(kin.R[k], 9, 1)) for k in range(robot.nv)])
+
+    def fn(name, ins, in_names, outs, out_names):
+        return ca.Function(f"{m}_{name}", ins, [ca.densify(o) for o in outs], in_names, out_names)
+
+    traced = [
+        Kernel("point_positions", -1, fn("point_positions", [q], ["q"], [P], ["P"])),
+        Kernel("link_poses", -1, fn("link_poses", [q], ["q"], [poses], ["poses"])),
+        Kernel("com", -1, fn("com", [q], ["q"], [dyn.com_position(kin)], ["c"])),
+        Kernel("com_jacobian", -1, fn("com_jacobian", [q], ["q"], [dyn.com_jacobian(kin)], ["J"])),
+        Kernel("com_jacobian_dot_qdot", -1,
+               fn("com_jacobian_dot_qdot", [q, qd], ["q", "qd"], [dyn.com_jacobian_dot_qdot(kin, qd)], ["a"])),
+    ]
+    # build_kernels' order: M, h, g, the kinematic kernels, then the rest
+    return [Kernel(*x) for x in looped[:3]] + traced + [Kernel(*x) for x in looped[3:]]
 
 
 def gradient_kernels(m: str, q: ca.SX, M: ca.SX, J_all: ca.SX) -> list[Kernel]:
@@ -241,13 +273,14 @@ def _c_limit(v: float) -> str:
     return repr(float(v))
 
 
-def _model_table(robot: Robot, kernels: list[Kernel], digest: str) -> str:
+def _model_table(robot: Robot, kernels: list[Kernel], digest: str, loops: bool = False) -> str:
     m = robot.name
     lines = [
         f"/* The {m} model table, written by codegen/emit.py: do not edit. */",
         "#include <math.h>",
         f'#include "{m}_model.h"',
         f'#include "{m}.h"',
+        *([f'#include "{m}_loops.h"'] if loops else []),
         "",
         f"static const char *const {m}_point_names[] = {{",
     ]
@@ -387,22 +420,59 @@ def _walker_files(robot: Robot) -> tuple[str, str]:
     return "\n".join(src), "\n".join(hdr)
 
 
-def generate(robot: Robot, out_dir: str | os.PathLike, flat: bool = False) -> Path:
+# code="auto" takes the loops from this many coordinates on: a setting, from bench/README.md's
+# "Issue 14, part 2" (straight-line 1.9-5.2x faster up to nv 18, the loops 0.59-0.67x its M and h at
+# iCub's nv 29, iCub's straight-line C 7.35 MB and a 21 min compile); no robot between was measured
+CODES = ("straight", "loops", "auto")
+AUTO_LOOPS_NV = 24
+
+
+def kernel_code(robot: Robot, code: str) -> str:
+    """"straight" or "loops" for ``code`` (CODES); "auto" takes the loops from AUTO_LOOPS_NV
+    coordinates on, for robots the loops take (no mimic joints, no walker table)."""
+    if code not in CODES:
+        raise ValueError(f"kernels: expected one of {CODES}, got {code!r}")
+    if code != "auto":
+        return code
+    if robot.nv < AUTO_LOOPS_NV or robot.mimic or "walker" in robot.notes:
+        return "straight"
+    return "loops"
+
+
+def generate(robot: Robot, out_dir: str | os.PathLike, flat: bool = False, code: str = "straight") -> Path:
     """Write the model's C, header, table and manifest into ``out_dir/<name>/`` (into ``out_dir``
-    itself when ``flat``: an out-of-tree model, python -m codegen --urdf); returns it."""
+    itself when ``flat``: an out-of-tree model, python -m codegen --urdf); returns it. ``code``:
+    "straight" (every kernel CasADi's straight-line C), "loops" (M, h, g, the Jacobians and their
+    combinations runtime/tree.c's loops over a written table: ``<m>_tree.c`` and ``<m>_loops.c``
+    beside the rest, no gradient kernels) or "auto" (kernel_code)."""
     m = robot.name
     target = Path(out_dir) if flat else Path(out_dir) / m
-    kernels = build_kernels(robot)
+    loops = kernel_code(robot, code) == "loops"
+    kernels = build_kernels(robot, loops=loops)
     man = manifest(robot, kernels)
+    if loops:
+        man["kernel_code"] = "loops"
+    traced = [k for k in kernels if isinstance(k.function, ca.Function)]
     with tempfile.TemporaryDirectory() as tmp:
         cg = ca.CodeGenerator(f"{m}.c", {"with_header": True, "casadi_real": "double"})
-        for k in kernels:
+        for k in traced:
             cg.add(k.function)
         cg.generate(tmp + os.sep)
         target.mkdir(parents=True, exist_ok=True)
         for name in (f"{m}.c", f"{m}.h"):
             shutil.copyfile(Path(tmp) / name, target / name)
-    (target / f"{m}_model.c").write_text(_model_table(robot, kernels, man["description_sha256"]))
+    if loops:
+        from .tree import loops_source, tree_source
+
+        for suffix, (src, hdr) in (("tree", tree_source(robot)),
+                                   ("loops", loops_source(robot, [k.function for k in kernels if not isinstance(k.function, ca.Function)]))):
+            (target / f"{m}_{suffix}.c").write_text(src)
+            (target / f"{m}_{suffix}.h").write_text(hdr)
+    else:
+        for suffix in ("tree", "loops"):  # a folder regenerated straight keeps no stale loops
+            for ext in (".c", ".h"):
+                (target / f"{m}_{suffix}{ext}").unlink(missing_ok=True)
+    (target / f"{m}_model.c").write_text(_model_table(robot, kernels, man["description_sha256"], loops))
     (target / f"{m}_model.h").write_text(_model_header(robot))
     if "walker" in robot.notes:
         wsrc, whdr = _walker_files(robot)

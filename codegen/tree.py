@@ -108,6 +108,14 @@ def tree_source(robot: Robot, turn_axes: bool = True) -> tuple[str, str]:
     for key, lines in rows.items():
         ctype = "int" if key in ("parent", "kind", "placed") else "double"
         src += [f"static const {ctype} {m}_tree_{key}[{width[key] * nv}] = {{", *lines, "};", ""]
+    # the named points on their links, offsets re-expressed in the turned frames
+    npts = len(robot.points)
+    plink = [robot.joint_of(p.link) for p in robot.points]
+    src += [f"static const int {m}_tree_point_link[{max(npts, 1)}] = {{",
+            *([f"  {k}, /* {p.name} */" for k, p in zip(plink, robot.points)] or ["  -1"]), "};", ""]
+    src += [f"static const double {m}_tree_point_offset[{max(3 * npts, 1)}] = {{",
+            *([f"  {_doubles(frames[k].T @ np.asarray(p.offset, dtype=float))},"
+               for k, p in zip(plink, robot.points)] or ["  0.0"]), "};", ""]
     src += [
         f"const drm_tree drm_tree_{m} = {{",
         f'  "{m}",',
@@ -118,6 +126,8 @@ def tree_source(robot: Robot, turn_axes: bool = True) -> tuple[str, str]:
         "};",
         "",
         f"const drm_tree *drm_tree_{m}_get(void) {{ return &drm_tree_{m}; }}",
+        "",
+        f"const drm_tree_points drm_tree_points_{m} = {{{npts}, {m}_tree_point_link, {m}_tree_point_offset}};",
         "",
     ]
     guard = f"DRM_TREE_{m.upper()}_H"
@@ -131,6 +141,8 @@ def tree_source(robot: Robot, turn_axes: bool = True) -> tuple[str, str]:
         "#endif",
         f"/* nv = {nv} */",
         f"extern const drm_tree drm_tree_{m};",
+        f"/* points: {', '.join(p.name for p in robot.points)} */",
+        f"extern const drm_tree_points drm_tree_points_{m};",
         "/* cffi-begin */",
         f"const drm_tree *drm_tree_{m}_get(void);",
         "/* cffi-end */",
@@ -151,6 +163,131 @@ def write_tree(robot: Robot, out_dir, turn_axes: bool = True) -> Path:
     (out / f"{robot.name}_tree.c").write_text(src)
     (out / f"{robot.name}_tree.h").write_text(hdr)
     return out / f"{robot.name}_tree.c"
+
+
+class LoopFunction:
+    """What codegen/emit.py reads of a kernel's CasADi Function (its name, inputs and outputs with
+    their dense shapes), for a kernel that runtime/tree.c's loops compute instead: nothing is traced,
+    ``call`` is the C expression of its body (``arg``, ``res``, ``w`` and ``nw`` in scope)."""
+
+    def __init__(self, name, ins, outs, call):
+        self._name, self._ins, self._outs, self.call = name, ins, outs, call
+
+    def name(self):
+        return self._name
+
+    def n_in(self):
+        return len(self._ins)
+
+    def n_out(self):
+        return len(self._outs)
+
+    def name_in(self, i):
+        return self._ins[i][0]
+
+    def name_out(self, i):
+        return self._outs[i][0]
+
+    def sparsity_in(self, i):
+        import casadi as ca
+
+        return ca.Sparsity.dense(*self._ins[i][1])
+
+    def sparsity_out(self, i):
+        import casadi as ca
+
+        return ca.Sparsity.dense(*self._outs[i][1])
+
+
+def loop_functions(robot: Robot) -> list[tuple[str, int, LoopFunction]]:
+    """(kind, point, function) of every kernel the loops compute, in codegen/emit.py's order: M, h, g,
+    each point's J and J' q', and the combined DYNAMICS, JACOBIANS, MASS_BIAS_GRAVITY and
+    MASS_JACOBIANS (the gradient kernels are not among them: a looped model has none)."""
+    if robot.mimic:
+        raise ValueError(f"{robot.name}: mimic joints ({', '.join(mm.joint for mm in robot.mimic)}) have no looped "
+                         "kernels; generate with --mimic independent or --kernels straight")
+    m, nv, npts = robot.name, robot.nv, len(robot.points)
+    T, P = f"&drm_tree_{m}", f"&drm_tree_points_{m}"
+    q, qd = ("q", (nv, 1)), ("qd", (nv, 1))
+    Mo, ho, go, Jo = ("M", (nv, nv)), ("h", (nv, 1)), ("g", (nv, 1)), ("J", (6 * npts, nv))
+
+    def f(name, ins, outs, call):
+        return LoopFunction(f"{m}_{name}", ins, outs, call)
+
+    out = [
+        ("mass_matrix", -1, f("mass_matrix", [q], [Mo], f"drm_tree_mass_matrix({T}, arg[0], res[0], w, nw)")),
+        ("bias", -1, f("bias", [q, qd], [ho], f"drm_tree_bias({T}, arg[0], arg[1], res[0], w, nw)")),
+        ("gravity", -1, f("gravity", [q], [go], f"drm_tree_gravity({T}, arg[0], res[0], w, nw)")),
+    ]
+    for i, p in enumerate(robot.points):
+        out.append(("jacobian", i, f(f"jac_{p.name}", [q], [("J", (6, nv))],
+                                     f"drm_tree_jacobian({T}, {P}, {i}, arg[0], res[0], w, nw)")))
+    for i, p in enumerate(robot.points):
+        out.append(("jacobian_dot_qdot", i, f(f"jdqd_{p.name}", [q, qd], [("a", (6, 1))],
+                                              f"drm_tree_jacobian_dot_qdot({T}, {P}, {i}, arg[0], arg[1], res[0], w, nw)")))
+    out += [
+        ("dynamics", -1, f("dynamics", [q, qd], [Mo, ho, go, Jo],
+                           f"drm_tree_dynamics({T}, {P}, arg[0], arg[1], res[0], res[1], res[2], res[3], w, nw)")),
+        ("jacobians", -1, f("jacobians", [q], [Jo], f"drm_tree_jacobians({T}, {P}, arg[0], res[0], w, nw)")),
+        ("mass_bias_gravity", -1, f("mass_bias_gravity", [q, qd], [Mo, ho, go],
+                                    f"drm_tree_mass_bias_gravity({T}, arg[0], arg[1], res[0], res[1], res[2], w, nw)")),
+        ("mass_jacobians", -1, f("mass_jacobians", [q], [Mo, Jo],
+                                 f"drm_tree_mass_jacobians({T}, {P}, arg[0], res[0], res[1], w, nw)")),
+    ]
+    return out
+
+
+def loops_source(robot: Robot, functions: list[LoopFunction]) -> tuple[str, str]:
+    """(C source, header) of ``<m>_loops``: each looped kernel behind CasADi's calling convention
+    (drm_model.h's drm_eval_fn and drm_work_fn), so that the model table points at it as at any
+    kernel. Returns 0, or 1 when the loops refuse (drm_kernel_eval then says DRM_ERR_KERNEL)."""
+    m = robot.name
+    src = [
+        f"/* The {m} looped kernels (runtime/tree.c behind CasADi's calling convention), written by",
+        " * codegen/tree.py: do not edit. */",
+        f'#include "{m}_loops.h"',
+        f'#include "{m}_tree.h"',
+        "",
+    ]
+    hdr_lines = []
+    for fn in functions:
+        n = fn.name()
+        src += [
+            f"int {n}(const double **arg, double **res, drm_int *iw, double *w, int mem) {{",
+            "  const size_t nw = drm_tree_work_size(&drm_tree_" + m + ");",
+            "  (void)iw;",
+            "  (void)mem;",
+            f"  return {fn.call} == 0 ? 0 : 1;",
+            "}",
+            "",
+            f"int {n}_work(drm_int *sz_arg, drm_int *sz_res, drm_int *sz_iw, drm_int *sz_w) {{",
+            f"  if (sz_arg) *sz_arg = {fn.n_in()};",
+            f"  if (sz_res) *sz_res = {fn.n_out()};",
+            "  if (sz_iw) *sz_iw = 0;",
+            f"  if (sz_w) *sz_w = (drm_int)drm_tree_work_size(&drm_tree_{m});",
+            "  return 0;",
+            "}",
+            "",
+        ]
+        hdr_lines += [f"int {n}(const double **arg, double **res, drm_int *iw, double *w, int mem);",
+                      f"int {n}_work(drm_int *sz_arg, drm_int *sz_res, drm_int *sz_iw, drm_int *sz_w);"]
+    guard = f"DRM_LOOPS_{m.upper()}_H"
+    hdr = [
+        f"/* The {m} looped kernels, written by codegen/tree.py: do not edit. */",
+        f"#ifndef {guard}",
+        f"#define {guard}",
+        '#include "drm_model.h"',
+        "#ifdef __cplusplus",
+        'extern "C" {',
+        "#endif",
+        *hdr_lines,
+        "#ifdef __cplusplus",
+        "}",
+        "#endif",
+        "#endif",
+        "",
+    ]
+    return "\n".join(src), "\n".join(hdr)
 
 
 def bodies_function(robot: Robot):

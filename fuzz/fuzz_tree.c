@@ -5,11 +5,15 @@
  * Beyond fuzz_common.h's checks: a table drm_tree_check refuses is refused by every call; a table
  * this harness knows to be bad (nv out of range, a parent not before its child, an unknown kind)
  * is refused by drm_tree_check; a short workspace never gives DRM_OK; with tame inputs (finite,
- * |x| <= 1e3) a DRM_OK output is finite, and the combined call gives its parts' bits. */
+ * |x| <= 1e3) a DRM_OK output is finite, and the combined call gives its parts' bits. The point
+ * calls (drm_tree_points_check, the Jacobians, J' q', MASS_JACOBIANS and DYNAMICS) on point tables
+ * from the input too (point links in and out of range, NULL arrays): the same refusals, finite
+ * outputs on tame inputs, and each combined call the same bits as the calls it combines. */
 #include "fuzz_common.h"
 #include "tree.h"
 
 #define MAX_NV 12
+#define MAX_PTS 4
 
 static double tame(fz *f, int *wild) {
   double v = fz_double(f);
@@ -128,6 +132,82 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     if (!wild && sM == DRM_OK) fz_expect_finite("drm_tree_mass_matrix_bodies", "M", nn, M);
     if (!wild && sh == DRM_OK) fz_expect_finite("drm_tree_bias_bodies", "h", (size_t)n, h);
     if (!wild && sg == DRM_OK) fz_expect_finite("drm_tree_gravity_bodies", "g", (size_t)n, g);
+  }
+  {
+    /* the named points */
+    drm_tree_points pts;
+    int plink[MAX_PTS], np, pbad = 0, fail, sJ, sMJ, sD, sall;
+    uint8_t c = fz_u8(&f);
+    double *off, *J, *J1, *a, *MJ, *JM, *JD;
+    size_t rows, nn = (size_t)n * (size_t)n;
+    np = c < 250 ? c % (MAX_PTS + 1) : 0;
+    if (c >= 250) pbad = 1; /* below: a NULL array or a negative count */
+    for (i = 0; i < MAX_PTS; ++i) {
+      uint8_t l = fz_u8(&f);
+      plink[i] = l < 240 ? (int)(l % (uint8_t)(n + 1)) - 1 : (l % 2 ? n : -2);
+      if (i < np && (plink[i] < -1 || plink[i] >= n)) pbad = 1;
+    }
+    off = tame_block(&f, 3 * MAX_PTS, &wild);
+    pts.npoints = np;
+    pts.link = plink;
+    pts.offset = off;
+    if (c >= 250) {
+      if (c % 2) pts.npoints = -1;
+      else {
+        pts.npoints = 1;
+        pts.link = NULL;
+      }
+    }
+    rows = 6 * (size_t)np;
+    J = fz_out(rows * (size_t)n + 1);
+    J1 = fz_out(6 * (size_t)n);
+    a = fz_out(6);
+    MJ = fz_out(nn);
+    JM = fz_out(rows * (size_t)n + 1);
+    JD = fz_out(rows * (size_t)n + 1);
+    st = drm_tree_points_check(&t, &pts);
+    fz_expect_error("drm_tree_points_check", st, bad || pbad, bad ? "a bad table" : "a bad point table");
+    if (drm_tree_points_check(&t, NULL) == DRM_OK) FZ_FAIL("drm_tree_points_check(t, NULL) returned DRM_OK");
+    fail = bad || pbad || short_ws;
+    sJ = drm_tree_jacobians(&t, &pts, q, J, work, nwork);
+    fz_expect_error("drm_tree_jacobians", sJ, fail, "a bad table, point table or workspace");
+    if (!wild && sJ == DRM_OK) fz_expect_finite("drm_tree_jacobians", "J", rows * (size_t)n, J);
+    for (i = 0; i < np; ++i) {
+      int s1 = drm_tree_jacobian(&t, &pts, i, q, J1, work, nwork), s2, r, col;
+      fz_expect_error("drm_tree_jacobian", s1, fail, "a bad table, point table or workspace");
+      if (s1 == DRM_OK && sJ == DRM_OK)
+        for (col = 0; col < n; ++col)
+          for (r = 0; r < 6; ++r)
+            if (memcmp(&J1[r + 6 * col], &J[6 * i + r + rows * col], sizeof(double)))
+              FZ_FAIL("drm_tree_jacobian differs from drm_tree_jacobians' rows (point %d)", i);
+      s2 = drm_tree_jacobian_dot_qdot(&t, &pts, i, q, qd, a, work, nwork);
+      fz_expect_error("drm_tree_jacobian_dot_qdot", s2, fail, "a bad table, point table or workspace");
+      if (!wild && s2 == DRM_OK) fz_expect_finite("drm_tree_jacobian_dot_qdot", "a", 6, a);
+    }
+    if (!fail && (drm_tree_jacobian(&t, &pts, np, q, J1, work, nwork) == DRM_OK ||
+                  drm_tree_jacobian(&t, &pts, -1, q, J1, work, nwork) == DRM_OK ||
+                  drm_tree_jacobian_dot_qdot(&t, &pts, np, q, qd, a, work, nwork) == DRM_OK ||
+                  drm_tree_jacobian_dot_qdot(&t, &pts, 0, q, NULL, a, work, nwork) == DRM_OK))
+      FZ_FAIL("a point call returned DRM_OK for a point out of range or a NULL qd");
+    sMJ = drm_tree_mass_jacobians(&t, &pts, q, MJ, JM, work, nwork);
+    fz_expect_error("drm_tree_mass_jacobians", sMJ, fail, "a bad table, point table or workspace");
+    sD = drm_tree_dynamics(&t, &pts, q, qd, M2, h2, g2, JD, work, nwork);
+    fz_expect_error("drm_tree_dynamics", sD, fail, "a bad table, point table or workspace");
+    sall = drm_tree_mass_bias_gravity(&t, q, qd, M, h, g, work, nwork);
+    if (!wild && sD == DRM_OK) {
+      fz_expect_finite("drm_tree_dynamics", "M", nn, M2);
+      fz_expect_finite("drm_tree_dynamics", "J", rows * (size_t)n, JD);
+    }
+    if (sMJ == DRM_OK && sJ == DRM_OK && sD == DRM_OK && sall == DRM_OK &&
+        (memcmp(JM, J, rows * (size_t)n * sizeof(double)) || memcmp(JD, J, rows * (size_t)n * sizeof(double)) ||
+         memcmp(MJ, M, nn * sizeof(double)) || memcmp(M2, M, nn * sizeof(double)) ||
+         memcmp(h2, h, (size_t)n * sizeof(double)) || memcmp(g2, g, (size_t)n * sizeof(double))))
+      FZ_FAIL("drm_tree_dynamics or drm_tree_mass_jacobians differs from the calls it combines (nv %d)", nv);
+    if (!fail && (drm_tree_dynamics(&t, &pts, q, qd, M2, h2, g2, NULL, work, nwork) == DRM_OK ||
+                  drm_tree_mass_jacobians(&t, &pts, q, MJ, NULL, work, nwork) == DRM_OK ||
+                  drm_tree_jacobians(&t, NULL, q, J, work, nwork) == DRM_OK))
+      FZ_FAIL("a point call returned DRM_OK with a NULL pointer");
+    free(off), free(J), free(J1), free(a), free(MJ), free(JM), free(JD);
   }
   free(axis), free(rot), free(xyz), free(mass), free(com), free(inertia), free(work);
   free(q), free(qd), free(S), free(B), free(M), free(h), free(g), free(M2), free(h2), free(g2);

@@ -85,9 +85,9 @@ static inline void mat_mat(const double *A, const double *B, double *out) {
 }
 
 /* ---- forward kinematics: every link's rotation, origin and motion subspace ---- */
-static void kinematics(const drm_tree *t, const double *q, tree_work *k) {
+static void kinematics_upto(const drm_tree *t, const double *q, tree_work *k, int n) {
   const double eye[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  for (int i = 0; i < t->nv; ++i) {
+  for (int i = 0; i < n; ++i) {
     const int par = t->parent[i];
     const double *Rp = par < 0 ? eye : k->R + W_R * par;
     double *R = k->R + W_R * i, *p = k->p + W_P * i, *S = k->S + W_S * i;
@@ -142,6 +142,9 @@ static void kinematics(const drm_tree *t, const double *q, tree_work *k) {
     }
   }
 }
+
+/* every joint's: the Jacobians of a point on link n - 1 need only joints 0..n-1 (parents come first) */
+static void kinematics(const drm_tree *t, const double *q, tree_work *k) { kinematics_upto(t, q, k, t->nv); }
 
 /* every link's spatial inertia at the world origin: m, h = m c, I_O = R Ic R' + m (|c|^2 - c c') */
 static void body_inertias(const drm_tree *t, tree_work *k) {
@@ -309,6 +312,17 @@ static void link_moments(const drm_tree *t, const tree_work *k) {
   }
 }
 
+/* M, h and g from the kinematics in k, sharing the links' world inertias */
+static void mass_bias_gravity(const drm_tree *t, tree_work *k, const double *qd, double *M, double *h, double *g) {
+  body_inertias(t, k);
+  const tree_dyn d = dyn_of(k);
+  rnea_bias(t, &d, qd, h);
+  crba(t, &d, M);
+  /* last: it overwrites the composite inertias */
+  link_moments(t, k);
+  gravity_backward(t, k->S, k->comp, g);
+}
+
 int drm_tree_mass_matrix(const drm_tree *t, const double *q, double *M, double *work, size_t nwork) {
   const int st = check_call(t, q, M, work, nwork);
   if (st != DRM_OK) return st;
@@ -349,13 +363,7 @@ int drm_tree_mass_bias_gravity(const drm_tree *t, const double *q, const double 
   if (st != DRM_OK) return st;
   tree_work k = carve(work, t->nv);
   kinematics(t, q, &k);
-  body_inertias(t, &k);
-  const tree_dyn d = dyn_of(&k);
-  rnea_bias(t, &d, qd, h);
-  crba(t, &d, M);
-  /* last: it overwrites the composite inertias */
-  link_moments(t, &k);
-  gravity_backward(t, k.S, k.comp, g);
+  mass_bias_gravity(t, &k, qd, M, h, g);
   return DRM_OK;
 }
 
@@ -400,5 +408,153 @@ int drm_tree_gravity_bodies(const drm_tree *t, const double *S, const double *B,
   const tree_dyn d = dyn_bodies(t, S, B, work);
   for (int i = 0; i < t->nv; ++i) memcpy(d.comp + W_COMP * i, B + W_BODY * i, sizeof(double) * 4);
   gravity_backward(t, S, d.comp, g);
+  return DRM_OK;
+}
+
+/* ---- the named points: Jacobians and J' q' (the same kinematics, nothing traced) ---- */
+int drm_tree_points_check(const drm_tree *t, const drm_tree_points *pts) {
+  const int st = drm_tree_check(t);
+  if (st != DRM_OK) return st;
+  if (pts == NULL) return DRM_ERR_NULL;
+  if (pts->npoints < 0 || pts->npoints > DRM_TREE_MAX_POINTS) return DRM_ERR_DIM;
+  if (pts->npoints == 0) return DRM_OK;
+  if (pts->link == NULL || pts->offset == NULL) return DRM_ERR_NULL;
+  for (int i = 0; i < pts->npoints; ++i)
+    if (pts->link[i] < -1 || pts->link[i] >= t->nv) return DRM_ERR_DIM;
+  return DRM_OK;
+}
+
+static int check_points(const drm_tree *t, const drm_tree_points *pts, int point, const void *a, const void *b,
+                        const double *work, size_t nwork) {
+  const int st = check_call(t, a, b, work, nwork);
+  if (st != DRM_OK) return st;
+  const int sp = drm_tree_points_check(t, pts);
+  if (sp != DRM_OK) return sp;
+  if (point < -1 || point >= pts->npoints) return DRM_ERR_DIM;
+  return DRM_OK;
+}
+
+/* world position of a point at offset o in link l's frame (l >= 0) */
+static void point_world(const tree_work *k, int l, const double *o, double *x) {
+  mat_vec(k->R + W_R * l, o, x);
+  for (int r = 0; r < 3; ++r) x[r] += k->p[W_P * l + r];
+}
+
+/* point `i`'s 6 rows of J into J (leading dimension ld, nv columns, the rows from J[0]): on its
+ * link's path column j is (s_v + s_w x x; s_w) (a prismatic joint's s_w is 0), elsewhere 0 */
+static void point_columns(const drm_tree *t, const drm_tree_points *pts, int i, const tree_work *k, double *J,
+                          size_t ld) {
+  for (int j = 0; j < t->nv; ++j)
+    for (int r = 0; r < 6; ++r) J[r + ld * (size_t)j] = 0.0;
+  const int l = pts->link[i];
+  if (l < 0) return; /* the base does not move */
+  double x[3];
+  point_world(k, l, pts->offset + 3 * i, x);
+  for (int j = l; j >= 0; j = t->parent[j]) {
+    const double *S = k->S + W_S * j;
+    double *c = J + ld * (size_t)j, wx[3];
+    cross(S, x, wx);
+    for (int r = 0; r < 3; ++r) {
+      c[r] = S[3 + r] + wx[r];
+      c[3 + r] = S[r];
+    }
+  }
+}
+
+int drm_tree_jacobians(const drm_tree *t, const drm_tree_points *pts, const double *q, double *J, double *work,
+                       size_t nwork) {
+  const int st = check_points(t, pts, -1, q, J, work, nwork);
+  if (st != DRM_OK) return st;
+  tree_work k = carve(work, t->nv);
+  kinematics(t, q, &k);
+  for (int i = 0; i < pts->npoints; ++i) point_columns(t, pts, i, &k, J + 6 * i, 6 * (size_t)pts->npoints);
+  return DRM_OK;
+}
+
+int drm_tree_jacobian(const drm_tree *t, const drm_tree_points *pts, int point, const double *q, double *J,
+                      double *work, size_t nwork) {
+  int st = check_points(t, pts, point, q, J, work, nwork);
+  if (st == DRM_OK && point < 0) st = DRM_ERR_DIM;
+  if (st != DRM_OK) return st;
+  tree_work k = carve(work, t->nv);
+  kinematics_upto(t, q, &k, pts->link[point] + 1);
+  point_columns(t, pts, point, &k, J, 6);
+  return DRM_OK;
+}
+
+int drm_tree_jacobian_dot_qdot(const drm_tree *t, const drm_tree_points *pts, int point, const double *q,
+                               const double *qd, double *a, double *work, size_t nwork) {
+  int st = check_points(t, pts, point, q, a, work, nwork);
+  if (st == DRM_OK && qd == NULL) st = DRM_ERR_NULL;
+  if (st == DRM_OK && point < 0) st = DRM_ERR_DIM;
+  if (st != DRM_OK) return st;
+  const int l = pts->link[point];
+  for (int r = 0; r < 6; ++r) a[r] = 0.0;
+  if (l < 0) return DRM_OK;
+  tree_work k = carve(work, t->nv);
+  kinematics_upto(t, q, &k, l + 1);
+  /* the links' spatial velocities (w, v) and their accelerations at q'' = 0, S' q' = v_parent x S q',
+   * as rnea_bias's forward pass, for joints 0..l */
+  for (int i = 0; i <= l; ++i) {
+    const int par = t->parent[i];
+    const double *S = k.S + W_S * i;
+    double *V = k.vel + W_VEL * i, *A = k.acc + W_ACC * i;
+    if (par < 0) {
+      for (int e = 0; e < 6; ++e) {
+        V[e] = S[e] * qd[i];
+        A[e] = 0.0;
+      }
+      continue;
+    }
+    const double *Vp = k.vel + W_VEL * par, *Ap = k.acc + W_ACC * par;
+    double x1[3], x2[3], x3[3];
+    cross(Vp, S, x1);
+    cross(Vp, S + 3, x2);
+    cross(Vp + 3, S, x3);
+    for (int r = 0; r < 3; ++r) {
+      V[r] = Vp[r] + S[r] * qd[i];
+      V[3 + r] = Vp[3 + r] + S[3 + r] * qd[i];
+      A[r] = Ap[r] + x1[r] * qd[i];
+      A[3 + r] = Ap[3 + r] + (x2[r] + x3[r]) * qd[i];
+    }
+  }
+  /* the point's classical acceleration: a_o + alpha x x + w x (v_o + w x x) */
+  const double *V = k.vel + W_VEL * l, *A = k.acc + W_ACC * l;
+  double x[3], wx[3], vx[3], ax[3], wvx[3];
+  point_world(&k, l, pts->offset + 3 * point, x);
+  cross(V, x, wx);
+  for (int r = 0; r < 3; ++r) vx[r] = V[3 + r] + wx[r];
+  cross(A, x, ax);
+  cross(V, vx, wvx);
+  for (int r = 0; r < 3; ++r) {
+    a[r] = A[3 + r] + ax[r] + wvx[r];
+    a[3 + r] = A[r];
+  }
+  return DRM_OK;
+}
+
+int drm_tree_mass_jacobians(const drm_tree *t, const drm_tree_points *pts, const double *q, double *M, double *J,
+                            double *work, size_t nwork) {
+  int st = check_points(t, pts, -1, q, M, work, nwork);
+  if (st == DRM_OK && J == NULL) st = DRM_ERR_NULL;
+  if (st != DRM_OK) return st;
+  tree_work k = carve(work, t->nv);
+  kinematics(t, q, &k);
+  for (int i = 0; i < pts->npoints; ++i) point_columns(t, pts, i, &k, J + 6 * i, 6 * (size_t)pts->npoints);
+  body_inertias(t, &k);
+  const tree_dyn d = dyn_of(&k);
+  crba(t, &d, M);
+  return DRM_OK;
+}
+
+int drm_tree_dynamics(const drm_tree *t, const drm_tree_points *pts, const double *q, const double *qd, double *M,
+                      double *h, double *g, double *J, double *work, size_t nwork) {
+  int st = check_points(t, pts, -1, q, M, work, nwork);
+  if (st == DRM_OK && (qd == NULL || h == NULL || g == NULL || J == NULL)) st = DRM_ERR_NULL;
+  if (st != DRM_OK) return st;
+  tree_work k = carve(work, t->nv);
+  kinematics(t, q, &k);
+  for (int i = 0; i < pts->npoints; ++i) point_columns(t, pts, i, &k, J + 6 * i, 6 * (size_t)pts->npoints);
+  mass_bias_gravity(t, &k, qd, M, h, g);
   return DRM_OK;
 }

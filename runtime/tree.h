@@ -91,6 +91,38 @@ int drm_tree_bias_bodies(const drm_tree *t, const double *S, const double *B, co
                          double *work, size_t nwork);
 int drm_tree_gravity_bodies(const drm_tree *t, const double *S, const double *B, double *g, double *work,
                             size_t nwork);
+/* Named points, for the Jacobians: point i sits on joint link[i]'s child link (-1: the base,
+ * which never moves) at offset[3 i .. 3 i + 2] in that link's frame, the table's (codegen/tree.py
+ * turns a link's frame onto a general joint axis and re-expresses the offset in it) [m]. */
+#define DRM_TREE_MAX_POINTS 65536
+typedef struct drm_tree_points {
+  int npoints;           /* 0..DRM_TREE_MAX_POINTS */
+  const int *link;       /* (npoints) -1..nv-1 */
+  const double *offset;  /* (3 x npoints) [m] */
+} drm_tree_points;
+
+/* 0 (DRM_OK) if p is a point table for tree t (drm_tree_check(t) too), else DRM_ERR_NULL or DRM_ERR_DIM */
+int drm_tree_points_check(const drm_tree *t, const drm_tree_points *p);
+/* J: (6 npoints x nv) out, every point's Jacobian stacked (drm_model.h's JACOBIANS): rows 6i..6i+2
+ * point i's linear velocity [m/s per rad/s], rows 6i+3..6i+5 its link's angular velocity, world axes
+ * at the point; the kinematics once for every point */
+int drm_tree_jacobians(const drm_tree *t, const drm_tree_points *p, const double *q, double *J, double *work,
+                       size_t nwork);
+/* one point's (point in 0..npoints-1) J: (6 x nv) out, the same rows; the kinematics of the joints
+ * up to its link only */
+int drm_tree_jacobian(const drm_tree *t, const drm_tree_points *p, int point, const double *q, double *J,
+                      double *work, size_t nwork);
+/* one point's J' q': a (6) out, its classical acceleration at q'' = 0 [m/s^2] then its link's angular
+ * acceleration [rad/s^2] */
+int drm_tree_jacobian_dot_qdot(const drm_tree *t, const drm_tree_points *p, int point, const double *q,
+                               const double *qd, double *a, double *work, size_t nwork);
+/* M (nv x nv) and J (6 npoints x nv) at one q (drm_model.h's MASS_JACOBIANS), one kinematics */
+int drm_tree_mass_jacobians(const drm_tree *t, const drm_tree_points *p, const double *q, double *M, double *J,
+                            double *work, size_t nwork);
+/* M, h, g and J at one state (drm_model.h's DYNAMICS), one kinematics; M, h, g the same doubles as
+ * drm_tree_mass_bias_gravity's, J as drm_tree_jacobians' */
+int drm_tree_dynamics(const drm_tree *t, const drm_tree_points *p, const double *q, const double *qd, double *M,
+                      double *h, double *g, double *J, double *work, size_t nwork);
 /* cffi-end */
 
 #ifdef __cplusplus
