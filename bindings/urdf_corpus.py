@@ -251,7 +251,7 @@ def _row(urdf: Path, base: Path, opts: list, opt: str) -> dict:
         except Exception as exc:  # noqa: BLE001 -- an order mismatch or a Pinocchio error: a row
             return {"robot": key, "failed": f"comparison: {str(exc)[:200]}"}
     row = {"robot": key, "nv": model.nv, "points": len(model.points), "gen": t_gen, "bytes": cbytes,
-           "cc": t_cc, "err": err, "note": note}
+           "cc": t_cc, "err": err, "note": note, "kernels": model.manifest.get("kernel_code", "straight")}
     if pose is not None:
         row["pose"] = pose
     return row
@@ -366,7 +366,8 @@ def main(argv=None) -> int:
 
 def _summary(r: dict) -> str:
     if "err" in r:
-        return f"nv {r['nv']}, {r['points']} points, max error {max(r['err'].values()):.2g}"
+        return (f"nv {r['nv']}, {r['points']} points, {r.get('kernels', 'straight')} kernels, "
+                f"max error {max(r['err'].values()):.2g}")
     return r.get("refused") or r.get("skip") or "FAILED: " + r["failed"]
 
 
@@ -381,20 +382,21 @@ def _write(args, rows: list, total: int) -> None:
         f" (3 random q in [-1, 1]^nv; errors max |a - b| / max(max |b|, 1)); "
         f"{sum(r.get('skip') != 'not run (--skip)' for r in rows)} of {total} rows run.",
         "",
-        "| robot (and codegen options) | nv | points | codegen s | C bytes | compile s (" + args.opt + ") | max error "
-        "(M, h, g, P, J, J'q', COM) | note |",
-        "|---|---|---|---|---|---|---|---|",
+        "| robot (and codegen options) | nv | points | kernels | codegen s | C bytes | compile s (" + args.opt + ") | "
+        "max error (M, h, g, P, J, J'q', COM) | note |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         if "err" in r:
             worst = max(r["err"].values())
             each = ", ".join(f"{r['err'][k]:.0e}" for k in keys)
-            out.append(f"| {r['robot']} | {r['nv']} | {r['points']} | {r['gen']:.1f} | {r['bytes']} | "
+            out.append(f"| {r['robot']} | {r['nv']} | {r['points']} | {r.get('kernels', 'straight')} | {r['gen']:.1f} | "
+                       f"{r['bytes']} | "
                        f"{r['cc']:.1f} | {worst:.1e} ({each}) | {r.get('note', '')} |")
         elif "failed" in r:
-            out.append(f"| {r['robot']} | | | | | | | **FAILED**: {r['failed']} |")
+            out.append(f"| {r['robot']} | | | | | | | | **FAILED**: {r['failed']} |")
         else:
-            out.append(f"| {r['robot']} | | | | | | | {r.get('refused') or r.get('skip')} |")
+            out.append(f"| {r['robot']} | | | | | | | | {r.get('refused') or r.get('skip')} |")
     Path(args.out).write_text("\n".join(out) + "\n")
 
 

@@ -52,9 +52,6 @@ def _urdf(args, ap) -> int:
     for w in caught:
         print(f"python -m codegen: warning: {w.message}", file=sys.stderr)
     code = emit.kernel_code(robot, args.kernels)
-    if args.kernels == "auto" and code == "straight" and robot.nv >= emit.AUTO_LOOPS_NV:
-        print(f"python -m codegen: note: {robot.name} has {len(robot.mimic)} mimic joints, so its kernels are "
-              "straight-line (the loops take --mimic independent)", file=sys.stderr)
     try:
         path = emit.generate(robot, args.out, flat=True, code=code)
     except ValueError as exc:
@@ -84,7 +81,7 @@ def main(argv=None) -> int:
     ap.add_argument("--kernels", choices=emit.CODES, default="auto",
                     help="with --urdf: M, h, g and the Jacobians as CasADi's straight-line C, as loops over "
                     f"a written table (runtime/tree.c; no gradient kernels), or auto (default: loops from "
-                    f"nv {emit.AUTO_LOOPS_NV} on, without mimic joints)")
+                    f"nv {emit.AUTO_LOOPS_NV} on)")
     args = ap.parse_args(argv)
     if args.urdf is not None:
         return _urdf(args, ap)

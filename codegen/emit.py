@@ -68,25 +68,13 @@ def build_kernels(robot: Robot, loops: bool = False) -> list[Kernel]:
     qd = ca.SX.sym("qd", nv)
     if loops:
         return _loop_kernels(robot, q, qd)
-    if robot.mimic:
-        # the tree's joints move as T q + c: trace the tree, then M = T' M_tree T, h = T' h_tree,
-        # g = T' g_tree, J = J_tree T (the coupling is linear, so J' q' is the tree's at T q')
-        Tn, cn = robot.coupling()
-        T = ca.DM(Tn)
-        kin = dyn.forward_kinematics(robot.tree(), ca.mtimes(T, q) + ca.DM(cn))
-        qd_tree = ca.mtimes(T, qd)
-        coords = [robot.joints.index(j) for j in robot.coordinates]
-    else:
-        T, kin, qd_tree, coords = None, dyn.forward_kinematics(robot, q), qd, range(nv)
+    T, kin, qd_tree, coords, cols = _kinematics(robot, q, qd)
 
     def fn(name, ins, in_names, outs, out_names):
         return ca.Function(f"{m}_{name}", ins, [ca.densify(o) for o in outs], in_names, out_names)
 
     def gen(x):  # tree forces -> generalized forces
         return x if T is None else ca.mtimes(T.T, x)
-
-    def cols(x):  # d/d(tree joints) -> d/dq
-        return x if T is None else ca.mtimes(x, T)
 
     M = dyn.crba(kin)
     if T is not None:
@@ -152,6 +140,20 @@ def build_kernels(robot: Robot, loops: bool = False) -> list[Kernel]:
     return ks
 
 
+def _kinematics(robot: Robot, q: ca.SX, qd: ca.SX):
+    """(T, kin, qd_tree, coords, cols): the traced kinematics of the tree at q. For a robot with mimic
+    joints the tree's joints move as T q + c: the tree is traced there, and M = T' M_tree T,
+    h = T' h_tree, g = T' g_tree, J = J_tree T = cols(J_tree) (the coupling is linear, so J' q' is
+    the tree's at T q'); coords are the coordinates' joints among the tree's. T is None without
+    mimic joints."""
+    if robot.mimic:
+        Tn, cn = robot.coupling()
+        T = ca.DM(Tn)
+        kin = dyn.forward_kinematics(robot.tree(), ca.mtimes(T, q) + ca.DM(cn))
+        return T, kin, ca.mtimes(T, qd), [robot.joints.index(j) for j in robot.coordinates], lambda x: ca.mtimes(x, T)
+    return None, dyn.forward_kinematics(robot, q), qd, range(robot.nv), lambda x: x
+
+
 def _loop_kernels(robot: Robot, q: ca.SX, qd: ca.SX) -> list[Kernel]:
     from .tree import loop_functions
 
@@ -159,9 +161,9 @@ def _loop_kernels(robot: Robot, q: ca.SX, qd: ca.SX) -> list[Kernel]:
         raise ValueError(f"{robot.name}: a walker model's contact kernel is straight-line; generate it with --kernels straight")
     looped = loop_functions(robot)
     m = robot.name
-    kin = dyn.forward_kinematics(robot, q)
+    _, kin, qd_tree, coords, cols = _kinematics(robot, q, qd)
     P = ca.horzcat(*[kin.point_position(p.name) for p in robot.points]) if robot.points else ca.SX(3, 0)
-    poses = ca.horzcat(*[ca.vertcat(kin.p[k], ca.reshape(kin.R[k], 9, 1)) for k in range(robot.nv)])
+    poses = ca.horzcat(*[ca.vertcat(kin.p[k], ca.reshape(kin.R[k], 9, 1)) for k in coords])
 
     def fn(name, ins, in_names, outs, out_names):
         return ca.Function(f"{m}_{name}", ins, [ca.densify(o) for o in outs], in_names, out_names)
@@ -170,9 +172,9 @@ def _loop_kernels(robot: Robot, q: ca.SX, qd: ca.SX) -> list[Kernel]:
         Kernel("point_positions", -1, fn("point_positions", [q], ["q"], [P], ["P"])),
         Kernel("link_poses", -1, fn("link_poses", [q], ["q"], [poses], ["poses"])),
         Kernel("com", -1, fn("com", [q], ["q"], [dyn.com_position(kin)], ["c"])),
-        Kernel("com_jacobian", -1, fn("com_jacobian", [q], ["q"], [dyn.com_jacobian(kin)], ["J"])),
+        Kernel("com_jacobian", -1, fn("com_jacobian", [q], ["q"], [cols(dyn.com_jacobian(kin))], ["J"])),
         Kernel("com_jacobian_dot_qdot", -1,
-               fn("com_jacobian_dot_qdot", [q, qd], ["q", "qd"], [dyn.com_jacobian_dot_qdot(kin, qd)], ["a"])),
+               fn("com_jacobian_dot_qdot", [q, qd], ["q", "qd"], [dyn.com_jacobian_dot_qdot(kin, qd_tree)], ["a"])),
     ]
     # build_kernels' order: M, h, g, the kinematic kernels, then the rest
     return [Kernel(*x) for x in looped[:3]] + traced + [Kernel(*x) for x in looped[3:]]
@@ -429,12 +431,12 @@ AUTO_LOOPS_NV = 24
 
 def kernel_code(robot: Robot, code: str) -> str:
     """"straight" or "loops" for ``code`` (CODES); "auto" takes the loops from AUTO_LOOPS_NV
-    coordinates on, for robots the loops take (no mimic joints, no walker table)."""
+    coordinates on, for robots the loops take (no walker table)."""
     if code not in CODES:
         raise ValueError(f"kernels: expected one of {CODES}, got {code!r}")
     if code != "auto":
         return code
-    if robot.nv < AUTO_LOOPS_NV or robot.mimic or "walker" in robot.notes:
+    if robot.nv < AUTO_LOOPS_NV or "walker" in robot.notes:
         return "straight"
     return "loops"
 
@@ -464,7 +466,7 @@ def generate(robot: Robot, out_dir: str | os.PathLike, flat: bool = False, code:
     if loops:
         from .tree import loops_source, tree_source
 
-        for suffix, (src, hdr) in (("tree", tree_source(robot)),
+        for suffix, (src, hdr) in (("tree", tree_source(robot, coupled=True)),
                                    ("loops", loops_source(robot, [k.function for k in kernels if not isinstance(k.function, ca.Function)]))):
             (target / f"{m}_{suffix}.c").write_text(src)
             (target / f"{m}_{suffix}.h").write_text(hdr)

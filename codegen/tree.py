@@ -66,13 +66,31 @@ def _doubles(xs) -> str:
     return ", ".join(repr(float(x)) for x in xs)
 
 
-def tree_source(robot: Robot, turn_axes: bool = True) -> tuple[str, str]:
+def coupling_arrays(robot: Robot) -> tuple[list[int], list[float], list[float]]:
+    """(source, multiplier, offset) of runtime/tree.h's drm_tree_coupling: robot.coupling()'s T and
+    c, one nonzero per row of T (each tree joint follows one coordinate)."""
+    T, c = robot.coupling()
+    source, mult = [], []
+    for j, row in enumerate(T):
+        nz = np.flatnonzero(row)
+        if len(nz) != 1:
+            raise ValueError(f"{robot.name}: tree joint {robot.joints[j].name} follows {len(nz)} coordinates")
+        source.append(int(nz[0]))
+        mult.append(float(row[nz[0]]))
+    return source, mult, [float(x) for x in c]
+
+
+def tree_source(robot: Robot, turn_axes: bool = True, coupled: bool = False) -> tuple[str, str]:
     """(C source, header) of the robot's drm_tree table; a robot with mimic joints is refused
-    (ValueError): the looped algorithms take every joint as a coordinate. ``turn_axes`` False keeps
-    every link frame as described (general axes then take the C's Rodrigues path)."""
-    if robot.mimic:
+    (ValueError) unless ``coupled``: its table is then the tree's (every joint, armature 0) plus a
+    ``drm_tree_coupling`` ``drm_tree_coupling_<m>`` (the armature on the coordinates). ``turn_axes``
+    False keeps every link frame as described (general axes then take the C's Rodrigues path)."""
+    if robot.mimic and not coupled:
         raise ValueError(f"{robot.name}: mimic joints ({', '.join(mm.joint for mm in robot.mimic)}) have no tree "
                          "table; generate with --mimic independent")
+    full = robot
+    if robot.mimic:
+        robot = robot.tree()  # every joint a coordinate, armature 0
     m = robot.name
     nv = robot.nv
     links = robot.links_by_joint
@@ -130,6 +148,18 @@ def tree_source(robot: Robot, turn_axes: bool = True) -> tuple[str, str]:
         f"const drm_tree_points drm_tree_points_{m} = {{{npts}, {m}_tree_point_link, {m}_tree_point_offset}};",
         "",
     ]
+    if full.mimic:
+        source, mult, off = coupling_arrays(full)
+        src += [
+            f"/* the {full.nv} coordinates: tree joint j = multiplier[j] q[source[j]] + offset[j] */",
+            f"static const int {m}_tree_source[{nv}] = {{{', '.join(map(str, source))}}};",
+            f"static const double {m}_tree_multiplier[{nv}] = {{{_doubles(mult)}}};",
+            f"static const double {m}_tree_offset[{nv}] = {{{_doubles(off)}}};",
+            "",
+            f"const drm_tree_coupling drm_tree_coupling_{m} = {{{full.nv}, {m}_tree_source, {m}_tree_multiplier, "
+            f"{m}_tree_offset, {float(full.armature)!r}}};",
+            "",
+        ]
     guard = f"DRM_TREE_{m.upper()}_H"
     hdr = [
         f"/* The {m} tree table, written by codegen/tree.py: do not edit. */",
@@ -143,6 +173,8 @@ def tree_source(robot: Robot, turn_axes: bool = True) -> tuple[str, str]:
         f"extern const drm_tree drm_tree_{m};",
         f"/* points: {', '.join(p.name for p in robot.points)} */",
         f"extern const drm_tree_points drm_tree_points_{m};",
+        *([f"/* coordinates: nv = {full.nv} */", f"extern const drm_tree_coupling drm_tree_coupling_{m};"]
+          if full.mimic else []),
         "/* cffi-begin */",
         f"const drm_tree *drm_tree_{m}_get(void);",
         "/* cffi-end */",
@@ -202,38 +234,26 @@ class LoopFunction:
 def loop_functions(robot: Robot) -> list[tuple[str, int, LoopFunction]]:
     """(kind, point, function) of every kernel the loops compute, in codegen/emit.py's order: M, h, g,
     each point's J and J' q', and the combined DYNAMICS, JACOBIANS, MASS_BIAS_GRAVITY and
-    MASS_JACOBIANS (the gradient kernels are not among them: a looped model has none)."""
-    if robot.mimic:
-        raise ValueError(f"{robot.name}: mimic joints ({', '.join(mm.joint for mm in robot.mimic)}) have no looped "
-                         "kernels; generate with --mimic independent or --kernels straight")
+    MASS_JACOBIANS (the gradient kernels are not among them: a looped model has none). Each is one
+    call of runtime/tree.c's drm_tree_kernel, on the coupled coordinates of a robot with mimic
+    joints."""
     m, nv, npts = robot.name, robot.nv, len(robot.points)
-    T, P = f"&drm_tree_{m}", f"&drm_tree_points_{m}"
+    C = f"&drm_tree_coupling_{m}" if robot.mimic else "NULL"
     q, qd = ("q", (nv, 1)), ("qd", (nv, 1))
     Mo, ho, go, Jo = ("M", (nv, nv)), ("h", (nv, 1)), ("g", (nv, 1)), ("J", (6 * npts, nv))
 
-    def f(name, ins, outs, call):
-        return LoopFunction(f"{m}_{name}", ins, outs, call)
+    def f(name, kind, point, ins, outs):
+        call = (f"drm_tree_kernel(&drm_tree_{m}, &drm_tree_points_{m}, {C}, DRM_KERNEL_{kind.upper()}, {point}, "
+                "arg, res, w, nw)")
+        return (kind, point, LoopFunction(f"{m}_{name}", ins, outs, call))
 
-    out = [
-        ("mass_matrix", -1, f("mass_matrix", [q], [Mo], f"drm_tree_mass_matrix({T}, arg[0], res[0], w, nw)")),
-        ("bias", -1, f("bias", [q, qd], [ho], f"drm_tree_bias({T}, arg[0], arg[1], res[0], w, nw)")),
-        ("gravity", -1, f("gravity", [q], [go], f"drm_tree_gravity({T}, arg[0], res[0], w, nw)")),
-    ]
-    for i, p in enumerate(robot.points):
-        out.append(("jacobian", i, f(f"jac_{p.name}", [q], [("J", (6, nv))],
-                                     f"drm_tree_jacobian({T}, {P}, {i}, arg[0], res[0], w, nw)")))
-    for i, p in enumerate(robot.points):
-        out.append(("jacobian_dot_qdot", i, f(f"jdqd_{p.name}", [q, qd], [("a", (6, 1))],
-                                              f"drm_tree_jacobian_dot_qdot({T}, {P}, {i}, arg[0], arg[1], res[0], w, nw)")))
-    out += [
-        ("dynamics", -1, f("dynamics", [q, qd], [Mo, ho, go, Jo],
-                           f"drm_tree_dynamics({T}, {P}, arg[0], arg[1], res[0], res[1], res[2], res[3], w, nw)")),
-        ("jacobians", -1, f("jacobians", [q], [Jo], f"drm_tree_jacobians({T}, {P}, arg[0], res[0], w, nw)")),
-        ("mass_bias_gravity", -1, f("mass_bias_gravity", [q, qd], [Mo, ho, go],
-                                    f"drm_tree_mass_bias_gravity({T}, arg[0], arg[1], res[0], res[1], res[2], w, nw)")),
-        ("mass_jacobians", -1, f("mass_jacobians", [q], [Mo, Jo],
-                                 f"drm_tree_mass_jacobians({T}, {P}, arg[0], res[0], res[1], w, nw)")),
-    ]
+    out = [f("mass_matrix", "mass_matrix", -1, [q], [Mo]), f("bias", "bias", -1, [q, qd], [ho]),
+           f("gravity", "gravity", -1, [q], [go])]
+    out += [f(f"jac_{p.name}", "jacobian", i, [q], [("J", (6, nv))]) for i, p in enumerate(robot.points)]
+    out += [f(f"jdqd_{p.name}", "jacobian_dot_qdot", i, [q, qd], [("a", (6, 1))]) for i, p in enumerate(robot.points)]
+    out += [f("dynamics", "dynamics", -1, [q, qd], [Mo, ho, go, Jo]), f("jacobians", "jacobians", -1, [q], [Jo]),
+            f("mass_bias_gravity", "mass_bias_gravity", -1, [q, qd], [Mo, ho, go]),
+            f("mass_jacobians", "mass_jacobians", -1, [q], [Mo, Jo])]
     return out
 
 
@@ -242,6 +262,7 @@ def loops_source(robot: Robot, functions: list[LoopFunction]) -> tuple[str, str]
     (drm_model.h's drm_eval_fn and drm_work_fn), so that the model table points at it as at any
     kernel. Returns 0, or 1 when the loops refuse (drm_kernel_eval then says DRM_ERR_KERNEL)."""
     m = robot.name
+    C = f"&drm_tree_coupling_{m}" if robot.mimic else "NULL"
     src = [
         f"/* The {m} looped kernels (runtime/tree.c behind CasADi's calling convention), written by",
         " * codegen/tree.py: do not edit. */",
@@ -254,7 +275,7 @@ def loops_source(robot: Robot, functions: list[LoopFunction]) -> tuple[str, str]
         n = fn.name()
         src += [
             f"int {n}(const double **arg, double **res, drm_int *iw, double *w, int mem) {{",
-            "  const size_t nw = drm_tree_work_size(&drm_tree_" + m + ");",
+            f"  const size_t nw = drm_tree_kernel_work_size(&drm_tree_{m}, &drm_tree_points_{m}, {C});",
             "  (void)iw;",
             "  (void)mem;",
             f"  return {fn.call} == 0 ? 0 : 1;",
@@ -264,7 +285,7 @@ def loops_source(robot: Robot, functions: list[LoopFunction]) -> tuple[str, str]
             f"  if (sz_arg) *sz_arg = {fn.n_in()};",
             f"  if (sz_res) *sz_res = {fn.n_out()};",
             "  if (sz_iw) *sz_iw = 0;",
-            f"  if (sz_w) *sz_w = (drm_int)drm_tree_work_size(&drm_tree_{m});",
+            f"  if (sz_w) *sz_w = (drm_int)drm_tree_kernel_work_size(&drm_tree_{m}, &drm_tree_points_{m}, {C});",
             "  return 0;",
             "}",
             "",

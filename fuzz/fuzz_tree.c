@@ -8,7 +8,10 @@
  * |x| <= 1e3) a DRM_OK output is finite, and the combined call gives its parts' bits. The point
  * calls (drm_tree_points_check, the Jacobians, J' q', MASS_JACOBIANS and DYNAMICS) on point tables
  * from the input too (point links in and out of range, NULL arrays): the same refusals, finite
- * outputs on tame inputs, and each combined call the same bits as the calls it combines. */
+ * outputs on tame inputs, and each combined call the same bits as the calls it combines. And
+ * drm_tree_kernel, every kind, uncoupled and on a coupling from the input (sources in and out of
+ * range): the same refusals, finite outputs on tame inputs, and with the identity coupling the
+ * same values as uncoupled. */
 #include "fuzz_common.h"
 #include "tree.h"
 
@@ -26,6 +29,21 @@ static double *tame_block(fz *f, size_t count, int *wild) {
   double *x = fz_out(count);
   for (i = 0; i < count; ++i) x[i] = tame(f, wild);
   return x;
+}
+
+/* drm_model.h's output sizes of a kind for v coordinates and rows Jacobian rows; the outputs' count */
+static int kernel_sizes(int kind, size_t v, size_t rows, size_t *sz) {
+  switch (kind) {
+  case DRM_KERNEL_MASS_MATRIX: sz[0] = v * v; return 1;
+  case DRM_KERNEL_BIAS: case DRM_KERNEL_GRAVITY: sz[0] = v; return 1;
+  case DRM_KERNEL_JACOBIAN: sz[0] = 6 * v; return 1;
+  case DRM_KERNEL_JACOBIAN_DOT_QDOT: sz[0] = 6; return 1;
+  case DRM_KERNEL_JACOBIANS: sz[0] = rows * v; return 1;
+  case DRM_KERNEL_MASS_JACOBIANS: sz[0] = v * v, sz[1] = rows * v; return 2;
+  case DRM_KERNEL_MASS_BIAS_GRAVITY: sz[0] = v * v, sz[1] = sz[2] = v; return 3;
+  case DRM_KERNEL_DYNAMICS: sz[0] = v * v, sz[1] = sz[2] = v, sz[3] = rows * v; return 4;
+  default: sz[0] = 0; return 1;
+  }
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
@@ -207,6 +225,77 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
                   drm_tree_mass_jacobians(&t, &pts, q, MJ, NULL, work, nwork) == DRM_OK ||
                   drm_tree_jacobians(&t, NULL, q, J, work, nwork) == DRM_OK))
       FZ_FAIL("a point call returned DRM_OK with a NULL pointer");
+    {
+      /* drm_tree_kernel: every kind, uncoupled, on the identity coupling and on one from the input */
+      static const int kinds[] = {DRM_KERNEL_MASS_MATRIX, DRM_KERNEL_BIAS, DRM_KERNEL_GRAVITY, DRM_KERNEL_JACOBIAN,
+                                  DRM_KERNEL_JACOBIAN_DOT_QDOT, DRM_KERNEL_JACOBIANS, DRM_KERNEL_MASS_JACOBIANS,
+                                  DRM_KERNEL_MASS_BIAS_GRAVITY, DRM_KERNEL_DYNAMICS, DRM_KERNEL_COM};
+      int src_id[MAX_NV], src_in[MAX_NV], nvc, cbad = 0, k, o;
+      double one[MAX_NV], zero[MAX_NV], *mult = tame_block(&f, MAX_NV, &wild), *offs = tame_block(&f, MAX_NV, &wild);
+      drm_tree_coupling cid, cin;
+      size_t kw_id, kw_in, kw_none, knw;
+      uint8_t cc = fz_u8(&f);
+      nvc = 1 + cc % (uint8_t)n;
+      for (i = 0; i < n; ++i) {
+        uint8_t b = fz_u8(&f);
+        src_id[i] = i, one[i] = 1.0, zero[i] = 0.0;
+        src_in[i] = b < 240 ? b % nvc : (b % 2 ? nvc : -1);
+        if (src_in[i] < 0 || src_in[i] >= nvc) cbad = 1;
+      }
+      cid.nv = n, cid.source = src_id, cid.multiplier = one, cid.offset = zero, cid.armature = 0.0;
+      cin.nv = nvc, cin.source = src_in, cin.multiplier = mult, cin.offset = offs, cin.armature = tame(&f, &wild);
+      if (cc >= 252) cbad = 1, cin.nv = cc % 2 ? n + 1 : 0;
+      kw_none = drm_tree_kernel_work_size(&t, &pts, NULL);
+      kw_id = drm_tree_kernel_work_size(&t, &pts, &cid);
+      kw_in = drm_tree_kernel_work_size(&t, &pts, &cin);
+      if (!bad && !pbad && (kw_none != drm_tree_work_size(&t) || kw_id <= kw_none || kw_in != kw_id))
+        FZ_FAIL("drm_tree_kernel_work_size: %zu %zu %zu for work %zu", kw_none, kw_id, kw_in, drm_tree_work_size(&t));
+      knw = kw_id > nwork ? kw_id : nwork;
+      if (knw > ((size_t)1 << 22)) knw = 0;
+      {
+        double *kwork = fz_out(knw + 1), *o1[4], *o2[4], *o3[4];
+        const double *in[2] = {q, qd};
+        size_t sz[4];
+        for (o = 0; o < 4; ++o) {
+          o1[o] = fz_out(rows * (size_t)n + nn + 6 * (size_t)n + 6);
+          o2[o] = fz_out(rows * (size_t)n + nn + 6 * (size_t)n + 6);
+          o3[o] = fz_out(rows * (size_t)n + nn + 6 * (size_t)n + 6);
+        }
+        for (k = 0; k < (int)(sizeof kinds / sizeof kinds[0]); ++k) {
+          const int kind = kinds[k], point = np > 0 ? (int)(cc % (uint8_t)np) : 0;
+          const int per_point = kind == DRM_KERNEL_JACOBIAN || kind == DRM_KERNEL_JACOBIAN_DOT_QDOT;
+          const int known = kind != DRM_KERNEL_COM && !(per_point && np == 0);
+          int nout, s1, s2, s3;
+          const int kfail = bad || pbad || !known;
+          nout = kernel_sizes(kind, (size_t)n, rows, sz);
+          s1 = drm_tree_kernel(&t, &pts, NULL, kind, point, in, o1, kwork, knw);
+          s2 = drm_tree_kernel(&t, &pts, &cid, kind, point, in, o2, kwork, knw);
+          s3 = drm_tree_kernel(&t, &pts, &cin, kind, point, in, o3, kwork, knw);
+          fz_expect_error("drm_tree_kernel (uncoupled)", s1, kfail || knw < kw_none, "a bad table or kind");
+          fz_expect_error("drm_tree_kernel (identity)", s2, kfail || knw < kw_id, "a bad table or kind");
+          fz_expect_error("drm_tree_kernel (coupled)", s3, kfail || cbad || knw < kw_id, "a bad coupling");
+          if (!wild && s1 == DRM_OK && s2 == DRM_OK)
+            for (o = 0; o < nout; ++o) {
+              size_t e;
+              for (e = 0; e < sz[o]; ++e)
+                if (o1[o][e] != o2[o][e])
+                  FZ_FAIL("drm_tree_kernel kind %d: the identity coupling differs from none (output %d, entry %zu)",
+                          kind, o, e);
+            }
+          if (!wild && s3 == DRM_OK) {
+            size_t szc[4];
+            kernel_sizes(kind, (size_t)cin.nv, rows, szc);
+            for (o = 0; o < nout; ++o) fz_expect_finite("drm_tree_kernel (coupled)", "out", szc[o], o3[o]);
+          }
+        }
+        if (!bad && !pbad && (drm_tree_kernel(&t, &pts, NULL, DRM_KERNEL_MASS_MATRIX, -1, NULL, o1, kwork, knw) == DRM_OK ||
+                              drm_tree_kernel(&t, &pts, &cid, DRM_KERNEL_MASS_MATRIX, -1, in, o1, kwork, kw_id - 1) == DRM_OK))
+          FZ_FAIL("drm_tree_kernel returned DRM_OK with NULL inputs or a short workspace");
+        for (o = 0; o < 4; ++o) free(o1[o]), free(o2[o]), free(o3[o]);
+        free(kwork);
+      }
+      free(mult), free(offs);
+    }
     free(off), free(J), free(J1), free(a), free(MJ), free(JM), free(JD);
   }
   free(axis), free(rot), free(xyz), free(mass), free(com), free(inertia), free(work);

@@ -558,3 +558,154 @@ int drm_tree_dynamics(const drm_tree *t, const drm_tree_points *pts, const doubl
   mass_bias_gravity(t, &k, qd, M, h, g);
   return DRM_OK;
 }
+
+/* ---- one kernel of drm_model.h's kinds, on coupled coordinates (URDF mimic joints) or the tree's ---- */
+int drm_tree_coupling_check(const drm_tree *t, const drm_tree_coupling *c) {
+  const int st = drm_tree_check(t);
+  if (st != DRM_OK) return st;
+  if (c == NULL || c->source == NULL || c->multiplier == NULL || c->offset == NULL) return DRM_ERR_NULL;
+  if (c->nv < 1 || c->nv > t->nv) return DRM_ERR_DIM;
+  for (int j = 0; j < t->nv; ++j)
+    if (c->source[j] < 0 || c->source[j] >= c->nv) return DRM_ERR_DIM;
+  return DRM_OK;
+}
+
+/* the coupled call's scratch before the tree's own work: q and qd of the tree, and its outputs */
+static size_t coupled_head(const drm_tree *t, const drm_tree_points *p) {
+  const size_t n = (size_t)t->nv, np = (size_t)(p->npoints > 1 ? p->npoints : 1);
+  return 2 * n + n * n + 2 * n + 6 * np * n + 6;
+}
+
+size_t drm_tree_kernel_work_size(const drm_tree *t, const drm_tree_points *p, const drm_tree_coupling *c) {
+  if (drm_tree_points_check(t, p) != DRM_OK) return 0;
+  return drm_tree_work_size(t) + (c == NULL ? 0 : coupled_head(t, p));
+}
+
+static int kernel_outputs(int kind) {
+  switch (kind) {
+  case DRM_KERNEL_MASS_MATRIX: case DRM_KERNEL_BIAS: case DRM_KERNEL_GRAVITY: case DRM_KERNEL_JACOBIAN:
+  case DRM_KERNEL_JACOBIAN_DOT_QDOT: case DRM_KERNEL_JACOBIANS: return 1;
+  case DRM_KERNEL_MASS_JACOBIANS: return 2;
+  case DRM_KERNEL_MASS_BIAS_GRAVITY: return 3;
+  case DRM_KERNEL_DYNAMICS: return 4;
+  default: return 0;
+  }
+}
+
+static int kernel_has_qd(int kind) {
+  return kind == DRM_KERNEL_BIAS || kind == DRM_KERNEL_JACOBIAN_DOT_QDOT || kind == DRM_KERNEL_DYNAMICS ||
+         kind == DRM_KERNEL_MASS_BIAS_GRAVITY;
+}
+
+/* the tree's call itself: in/out in the tree's joints */
+static int tree_kernel(const drm_tree *t, const drm_tree_points *p, int kind, int point, const double *q,
+                       const double *qd, double *const *out, double *work, size_t nwork) {
+  switch (kind) {
+  case DRM_KERNEL_MASS_MATRIX: return drm_tree_mass_matrix(t, q, out[0], work, nwork);
+  case DRM_KERNEL_BIAS: return drm_tree_bias(t, q, qd, out[0], work, nwork);
+  case DRM_KERNEL_GRAVITY: return drm_tree_gravity(t, q, out[0], work, nwork);
+  case DRM_KERNEL_JACOBIAN: return drm_tree_jacobian(t, p, point, q, out[0], work, nwork);
+  case DRM_KERNEL_JACOBIAN_DOT_QDOT: return drm_tree_jacobian_dot_qdot(t, p, point, q, qd, out[0], work, nwork);
+  case DRM_KERNEL_JACOBIANS: return drm_tree_jacobians(t, p, q, out[0], work, nwork);
+  case DRM_KERNEL_MASS_JACOBIANS: return drm_tree_mass_jacobians(t, p, q, out[0], out[1], work, nwork);
+  case DRM_KERNEL_MASS_BIAS_GRAVITY:
+    return drm_tree_mass_bias_gravity(t, q, qd, out[0], out[1], out[2], work, nwork);
+  case DRM_KERNEL_DYNAMICS: return drm_tree_dynamics(t, p, q, qd, out[0], out[1], out[2], out[3], work, nwork);
+  default: return DRM_ERR_NOT_FOUND;
+  }
+}
+
+/* M = T' Mt T + armature I, symmetric by construction (the upper triangle summed, then mirrored) */
+static void couple_mass(const drm_tree *t, const drm_tree_coupling *c, const double *Mt, double *M) {
+  const int n = t->nv, v = c->nv;
+  memset(M, 0, sizeof(double) * (size_t)v * (size_t)v);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      int a = c->source[i], b = c->source[j];
+      if (a > b) continue; /* the lower triangle: mirrored below */
+      if (a == b && i > j) continue; /* a diagonal entry's pairs (i, j) and (j, i): both counted once each */
+      const double x = c->multiplier[i] * c->multiplier[j] * Mt[i + (size_t)n * j];
+      M[a + (size_t)v * b] += (a == b && i != j) ? 2.0 * x : x;
+    }
+  for (int b = 0; b < v; ++b) {
+    M[b + (size_t)v * b] += c->armature;
+    for (int a = 0; a < b; ++a) M[b + (size_t)v * a] = M[a + (size_t)v * b];
+  }
+}
+
+/* f = T' ft (generalized forces) */
+static void couple_force(const drm_tree *t, const drm_tree_coupling *c, const double *ft, double *f) {
+  memset(f, 0, sizeof(double) * (size_t)c->nv);
+  for (int j = 0; j < t->nv; ++j) f[c->source[j]] += c->multiplier[j] * ft[j];
+}
+
+/* J = Jt T, rows rows each */
+static void couple_columns(const drm_tree *t, const drm_tree_coupling *c, size_t rows, const double *Jt, double *J) {
+  memset(J, 0, sizeof(double) * rows * (size_t)c->nv);
+  for (int j = 0; j < t->nv; ++j) {
+    double *col = J + rows * (size_t)c->source[j];
+    const double *src = Jt + rows * (size_t)j, m = c->multiplier[j];
+    for (size_t r = 0; r < rows; ++r) col[r] += m * src[r];
+  }
+}
+
+int drm_tree_kernel(const drm_tree *t, const drm_tree_points *p, const drm_tree_coupling *c, int kind, int point,
+                    const double *const *in, double *const *out, double *work, size_t nwork) {
+  const int nout = kernel_outputs(kind);
+  int st = drm_tree_points_check(t, p);
+  if (st != DRM_OK) return st;
+  if (nout == 0) return DRM_ERR_NOT_FOUND;
+  if (in == NULL || out == NULL || work == NULL || in[0] == NULL || (kernel_has_qd(kind) && in[1] == NULL))
+    return DRM_ERR_NULL;
+  for (int k = 0; k < nout; ++k)
+    if (out[k] == NULL) return DRM_ERR_NULL;
+  const double *qd = kernel_has_qd(kind) ? in[1] : NULL;
+  if (c == NULL) return tree_kernel(t, p, kind, point, in[0], qd, out, work, nwork);
+  st = drm_tree_coupling_check(t, c);
+  if (st != DRM_OK) return st;
+  if (nwork < drm_tree_kernel_work_size(t, p, c)) return DRM_ERR_WORKSPACE;
+  const size_t n = (size_t)t->nv, np = (size_t)p->npoints;
+  double *qt = work, *qdt = qt + n, *Mt = qdt + n, *ht = Mt + n * n, *gt = ht + n, *Jt = gt + n;
+  double *at = Jt + 6 * (np > 1 ? np : 1) * n, *tw = at + 6;
+  for (size_t j = 0; j < n; ++j) {
+    qt[j] = c->multiplier[j] * in[0][c->source[j]] + c->offset[j];
+    qdt[j] = qd == NULL ? 0.0 : c->multiplier[j] * qd[c->source[j]];
+  }
+  double *tout[4];
+  switch (kind) {
+  case DRM_KERNEL_MASS_MATRIX: tout[0] = Mt; break;
+  case DRM_KERNEL_BIAS: tout[0] = ht; break;
+  case DRM_KERNEL_GRAVITY: tout[0] = gt; break;
+  case DRM_KERNEL_JACOBIAN: case DRM_KERNEL_JACOBIANS: tout[0] = Jt; break;
+  case DRM_KERNEL_JACOBIAN_DOT_QDOT: tout[0] = out[0]; break; /* J' q' is the tree's at (T q + c, T q') */
+  case DRM_KERNEL_MASS_JACOBIANS: tout[0] = Mt, tout[1] = Jt; break;
+  case DRM_KERNEL_MASS_BIAS_GRAVITY: tout[0] = Mt, tout[1] = ht, tout[2] = gt; break;
+  default: tout[0] = Mt, tout[1] = ht, tout[2] = gt, tout[3] = Jt; break; /* DYNAMICS */
+  }
+  st = tree_kernel(t, p, kind, point, qt, qdt, tout, tw, nwork - (size_t)(tw - work));
+  if (st != DRM_OK) return st;
+  switch (kind) {
+  case DRM_KERNEL_MASS_MATRIX: couple_mass(t, c, Mt, out[0]); break;
+  case DRM_KERNEL_BIAS: couple_force(t, c, ht, out[0]); break;
+  case DRM_KERNEL_GRAVITY: couple_force(t, c, gt, out[0]); break;
+  case DRM_KERNEL_JACOBIAN: couple_columns(t, c, 6, Jt, out[0]); break;
+  case DRM_KERNEL_JACOBIANS: couple_columns(t, c, 6 * np, Jt, out[0]); break;
+  case DRM_KERNEL_JACOBIAN_DOT_QDOT: break;
+  case DRM_KERNEL_MASS_JACOBIANS:
+    couple_mass(t, c, Mt, out[0]);
+    couple_columns(t, c, 6 * np, Jt, out[1]);
+    break;
+  case DRM_KERNEL_MASS_BIAS_GRAVITY:
+    couple_mass(t, c, Mt, out[0]);
+    couple_force(t, c, ht, out[1]);
+    couple_force(t, c, gt, out[2]);
+    break;
+  default:
+    couple_mass(t, c, Mt, out[0]);
+    couple_force(t, c, ht, out[1]);
+    couple_force(t, c, gt, out[2]);
+    couple_columns(t, c, 6 * np, Jt, out[3]);
+    break;
+  }
+  return DRM_OK;
+}

@@ -123,6 +123,32 @@ int drm_tree_mass_jacobians(const drm_tree *t, const drm_tree_points *p, const d
  * drm_tree_mass_bias_gravity's, J as drm_tree_jacobians' */
 int drm_tree_dynamics(const drm_tree *t, const drm_tree_points *p, const double *q, const double *qd, double *M,
                       double *h, double *g, double *J, double *work, size_t nwork);
+/* Coupled coordinates (URDF mimic joints): the tree's joint j moves as
+ * q_tree[j] = multiplier[j] q[source[j]] + offset[j] for the nv coordinates q (each tree joint
+ * follows one coordinate; an ordinary joint has multiplier 1, offset 0). The coupled kernels are
+ * M = T' M_tree T + armature I, h = T' h_tree, g = T' g_tree, J = J_tree T, and J' q' the tree's at
+ * (T q + offset, T q'), with T the (t->nv x nv) matrix of the multipliers: codegen/emit.py's
+ * straight-line kernels of a mimic robot, term for term. The table's own armature must then be 0. */
+typedef struct drm_tree_coupling {
+  int nv;                   /* coordinates, 1..t->nv */
+  const int *source;        /* (t->nv) 0..nv-1 */
+  const double *multiplier; /* (t->nv) */
+  const double *offset;     /* (t->nv) [rad or m] */
+  double armature;          /* added to the coupled M's diagonal [kg m^2, or kg] */
+} drm_tree_coupling;
+
+/* 0 (DRM_OK) if c is a coupling of tree t (drm_tree_check(t) too), else DRM_ERR_NULL or DRM_ERR_DIM */
+int drm_tree_coupling_check(const drm_tree *t, const drm_tree_coupling *c);
+/* doubles of work drm_tree_kernel needs (0 for a table or point table the checks refuse) */
+size_t drm_tree_kernel_work_size(const drm_tree *t, const drm_tree_points *p, const drm_tree_coupling *c);
+/* one kernel of drm_model.h's kinds as the loops compute it, with drm_model.h's inputs and outputs:
+ * kind DRM_KERNEL_MASS_MATRIX, _BIAS, _GRAVITY, _JACOBIAN (point 0..npoints-1), _JACOBIAN_DOT_QDOT
+ * (point), _JACOBIANS, _MASS_JACOBIANS, _MASS_BIAS_GRAVITY or _DYNAMICS (any other:
+ * DRM_ERR_NOT_FOUND); in[0] q, in[1] qd where the kind takes it, out[0..] as drm_model.h's table,
+ * sized by the coordinates (c->nv; t->nv when c is NULL, the coordinates being the tree's
+ * joints). What codegen/tree.py's kernel wrappers call. */
+int drm_tree_kernel(const drm_tree *t, const drm_tree_points *p, const drm_tree_coupling *c, int kind, int point,
+                    const double *const *in, double *const *out, double *work, size_t nwork);
 /* cffi-end */
 
 #ifdef __cplusplus

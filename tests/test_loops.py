@@ -5,10 +5,12 @@ point Jacobians, J' q' and their combined kernels are runtime/tree.c's loops ove
 Oracles: every kernel of the looped model against the straight-line model of the same robot (a
 different code path: CasADi's trace of codegen/dynamics.py) at random states, to 1e-12 relative,
 for the 4-link arm, the paper humanoid, a made-up tree with general and prismatic axes (turned
-link frames, so the point offsets are re-expressed), UR5 and Panda; and the looped UR5 and Panda
-against Pinocchio on the original URDF files (bindings.urdf_corpus.compare). The corpus oracle
-(tests/test_urdf_corpus.py, .ci/run) compares every robot that codegen's "auto" gives loops (nv >= 24,
-no mimic joints: iCub, G1, Romeo small, Centauro, TIAGo, ...) with Pinocchio as well.
+link frames, so the point offsets are re-expressed), UR5, Panda with its finger independent and
+Panda with its finger coupled and the made-up tree with a joint that mimics its grandparent's
+(mimic joints: the loops on the tree, projected onto the coordinates); and the looped UR5 and both Pandas against Pinocchio on the original URDF files
+(bindings.urdf_corpus.compare, the coupled one with Pinocchio's own mimic=True model). The corpus
+oracle (tests/test_urdf_corpus.py, .ci/run) compares every robot that codegen's "auto" gives loops
+(nv >= 24: iCub, G1, Romeo, Centauro, Talos, TIAGo, ...) with Pinocchio as well.
 
 Also: the choice "auto" makes, the CLI's refusals, reproducible bytes, a folder regenerated
 straight, the loader's refusal of an unknown kernel code, and the gradient's message on a looped
@@ -27,10 +29,14 @@ from codegen import emit
 from codegen.models import MODELS
 from codegen.robot import Point, Robot
 
-from test_tree import URDFS, twisted
+from test_tree import URDFS as TREE_URDFS
+from test_tree import twisted
 
 ROOT = Path(__file__).resolve().parent.parent
 TOL = 1e-12
+# robot -> (URDF under example-robot-data's robots/, codegen options, Pinocchio's mimic reading)
+URDFS = {n: (rel, opts, False) for n, (rel, opts) in TREE_URDFS.items()}
+URDFS["panda_coupled"] = (TREE_URDFS["panda"][0], [], True)
 
 
 def _rel(a, b) -> float:
@@ -49,6 +55,16 @@ def pointed(name: str) -> Robot:
     return Robot(r.name, r.joints, r.links, pts, r.gravity, r.notes, armature=r.armature)
 
 
+def pointed_mimic(name: str) -> Robot:
+    """``pointed`` with j5 following j3 (q5 = -0.7 q3 + 0.3, in j3's subtree: M's cross terms between
+    the two are not zero) and an armature, which the coupled M takes on its coordinates"""
+    from codegen.robot import Mimic
+
+    r = pointed(name)
+    return Robot(r.name, r.joints, r.links, r.points, r.gravity, r.notes, armature=0.02,
+                 mimic=(Mimic("j5", "j3", -0.7, 0.3),))
+
+
 @pytest.fixture(scope="module")
 def cache(tmp_path_factory):
     mp = pytest.MonkeyPatch()
@@ -63,7 +79,7 @@ def _urdf_robot(name):
     erd = robots_dir()
     if erd is None:
         pytest.skip("example-robot-data is not installed")
-    rel, opts = URDFS[name]
+    rel, opts, _ = URDFS[name]
     return erd / rel, opts
 
 
@@ -89,7 +105,7 @@ def pairs(tmp_path_factory, cache):
                                 "--kernels", code, "--out", str(d / code)], cwd=ROOT, check=True, capture_output=True)
             made[name] = (Model.load(d / "loops", opt="-O1"), Model.load(d / "straight", opt="-O1"))
         else:
-            robot = pointed(name)
+            robot = {"pointed": pointed, "pointed_mimic": pointed_mimic}[name](name)
             for code in ("loops", "straight"):
                 emit.generate(robot, d / code, flat=True, code=code)
             made[name] = (Model.load(d / "loops", opt="-O1"), Model.load(d / "straight", opt="-O1"))
@@ -98,7 +114,7 @@ def pairs(tmp_path_factory, cache):
     return get
 
 
-ROBOTS = ["manipulator", "humanoid_r_toe", "pointed", "ur5", "panda"]
+ROBOTS = ["manipulator", "humanoid_r_toe", "pointed", "pointed_mimic", "ur5", "panda", "panda_coupled"]
 
 
 @pytest.mark.parametrize("name", ROBOTS)
@@ -150,14 +166,15 @@ def test_looped_measures_and_batches_equal_the_straight_line_ones(pairs, name):
     assert _rel(loop.jacobians(Q), straight.jacobians(Q)) <= TOL
 
 
-@pytest.mark.parametrize("name", ["ur5", "panda"])
+@pytest.mark.parametrize("name", ["ur5", "panda", "panda_coupled"])
 def test_looped_kernels_equal_pinocchio_on_the_original_urdf(pairs, name):
     pytest.importorskip("pinocchio", reason="Pinocchio (pip install pin) is the oracle")
     from bindings.urdf_corpus import compare
 
     loop, _ = pairs(name)
     urdf, _ = _urdf_robot(name)
-    err = compare(loop, urdf, mimic=False, rng=np.random.default_rng(11), trials=5)
+    assert bool(loop.manifest.get("mimic")) == URDFS[name][2]
+    err = compare(loop, urdf, mimic=URDFS[name][2], rng=np.random.default_rng(11), trials=5)
     assert max(err.values()) <= TOL, err
 
 
@@ -201,17 +218,14 @@ def test_cli_auto_loops_and_mimic_refusal(tmp_path):
     assert not any(k["kind"].startswith("mass_jacobians_") for k in man["kernels"])
     m = man["model"]
     assert (tmp_path / "icub" / f"{m}_tree.c").is_file() and (tmp_path / "icub" / f"{m}_loops.c").is_file()
-    # Panda's finger is a mimic joint: loops refused with the way out, no traceback
-    panda = str(erd / URDFS["panda"][0])
-    res = run("--urdf", panda, "--kernels", "loops", "--out", str(tmp_path / "panda"))
-    assert res.returncode == 2
-    assert "--mimic independent" in res.stderr and "Traceback" not in res.stderr
-    res = run("--urdf", panda, "--kernels", "fast", "--out", str(tmp_path / "panda"))
-    assert res.returncode == 2 and "--kernels" in res.stderr and "Traceback" not in res.stderr
-    # Talos (nv 32 with its 12 mimic joints coupled): auto stays straight-line and says why
+    # Talos (nv 32, its 12 mimic joints coupled): loops too, on the tree, projected
     res = run("--urdf", str(erd / "talos_data/robots/talos_full_v2.urdf"), "--out", str(tmp_path / "talos"))
     assert res.returncode == 0, res.stderr
-    assert "mimic joints, so its kernels are straight-line" in res.stderr
+    man = json.loads((tmp_path / "talos" / "manifest.json").read_text())
+    assert man["kernel_code"] == "loops" and man["nv"] == 32 and len(man["mimic"]) == 12
+    assert "drm_tree_coupling_" in (tmp_path / "talos" / f"{man['model']}_tree.c").read_text()
+    res = run("--urdf", str(erd / URDFS["panda"][0]), "--kernels", "fast", "--out", str(tmp_path / "panda"))
+    assert res.returncode == 2 and "--kernels" in res.stderr and "Traceback" not in res.stderr
 
 
 def test_looped_generation_is_reproducible(tmp_path):
