@@ -59,9 +59,9 @@ class Kernel:
 def build_kernels(robot: Robot, loops: bool = False) -> list[Kernel]:
     """CasADi Functions of every kernel of ``robot``, dense in and out. With ``loops``, M, h, g, the
     point Jacobians, their J' q' and the kernels that combine them are runtime/tree.c's loops instead
-    (codegen/tree.py's LoopFunction: nothing traced, code linear in nv), only the kinematic kernels
-    (point positions, link poses, COM and its Jacobians: code linear in nv) are traced, and there
-    are no gradient kernels."""
+    (codegen/tree.py's LoopFunction: nothing traced, code linear in nv), only g and the kinematic
+    kernels (point positions, link poses, COM and its Jacobians: code linear in nv) are traced, and
+    there are no gradient kernels."""
     nv = robot.nv
     m = robot.name
     q = ca.SX.sym("q", nv)
@@ -161,7 +161,10 @@ def _loop_kernels(robot: Robot, q: ca.SX, qd: ca.SX) -> list[Kernel]:
         raise ValueError(f"{robot.name}: a walker model's contact kernel is straight-line; generate it with --kernels straight")
     looped = loop_functions(robot)
     m = robot.name
-    _, kin, qd_tree, coords, cols = _kinematics(robot, q, qd)
+    T, kin, qd_tree, coords, cols = _kinematics(robot, q, qd)
+    g = dyn.gravity_forces(kin)
+    if T is not None:
+        g = ca.mtimes(T.T, g)
     P = ca.horzcat(*[kin.point_position(p.name) for p in robot.points]) if robot.points else ca.SX(3, 0)
     poses = ca.horzcat(*[ca.vertcat(kin.p[k], ca.reshape(kin.R[k], 9, 1)) for k in coords])
 
@@ -169,6 +172,7 @@ def _loop_kernels(robot: Robot, q: ca.SX, qd: ca.SX) -> list[Kernel]:
         return ca.Function(f"{m}_{name}", ins, [ca.densify(o) for o in outs], in_names, out_names)
 
     traced = [
+        Kernel("gravity", -1, fn("gravity", [q], ["q"], [g], ["g"])),
         Kernel("point_positions", -1, fn("point_positions", [q], ["q"], [P], ["P"])),
         Kernel("link_poses", -1, fn("link_poses", [q], ["q"], [poses], ["poses"])),
         Kernel("com", -1, fn("com", [q], ["q"], [dyn.com_position(kin)], ["c"])),
@@ -177,7 +181,7 @@ def _loop_kernels(robot: Robot, q: ca.SX, qd: ca.SX) -> list[Kernel]:
                fn("com_jacobian_dot_qdot", [q, qd], ["q", "qd"], [dyn.com_jacobian_dot_qdot(kin, qd_tree)], ["a"])),
     ]
     # build_kernels' order: M, h, g, the kinematic kernels, then the rest
-    return [Kernel(*x) for x in looped[:3]] + traced + [Kernel(*x) for x in looped[3:]]
+    return [Kernel(*x) for x in looped[:2]] + traced + [Kernel(*x) for x in looped[2:]]
 
 
 def gradient_kernels(m: str, q: ca.SX, M: ca.SX, J_all: ca.SX) -> list[Kernel]:

@@ -232,9 +232,10 @@ class LoopFunction:
 
 
 def loop_functions(robot: Robot) -> list[tuple[str, int, LoopFunction]]:
-    """(kind, point, function) of every kernel the loops compute, in codegen/emit.py's order: M, h, g,
+    """(kind, point, function) of every kernel the loops compute, in codegen/emit.py's order: M, h,
     each point's J and J' q', and the combined DYNAMICS, JACOBIANS, MASS_BIAS_GRAVITY and
-    MASS_JACOBIANS (the gradient kernels are not among them: a looped model has none). Each is one
+    MASS_JACOBIANS (not g alone: its straight-line kernel is O(nv) code and about 2x faster than the
+    loop at every size measured, bench/README.md; the gradient kernels are not among them either). Each is one
     call of runtime/tree.c's drm_tree_kernel, on the coupled coordinates of a robot with mimic
     joints."""
     m, nv, npts = robot.name, robot.nv, len(robot.points)
@@ -247,8 +248,7 @@ def loop_functions(robot: Robot) -> list[tuple[str, int, LoopFunction]]:
                 "arg, res, w, nw)")
         return (kind, point, LoopFunction(f"{m}_{name}", ins, outs, call))
 
-    out = [f("mass_matrix", "mass_matrix", -1, [q], [Mo]), f("bias", "bias", -1, [q, qd], [ho]),
-           f("gravity", "gravity", -1, [q], [go])]
+    out = [f("mass_matrix", "mass_matrix", -1, [q], [Mo]), f("bias", "bias", -1, [q, qd], [ho])]
     out += [f(f"jac_{p.name}", "jacobian", i, [q], [("J", (6, nv))]) for i, p in enumerate(robot.points)]
     out += [f(f"jdqd_{p.name}", "jacobian_dot_qdot", i, [q, qd], [("a", (6, 1))]) for i, p in enumerate(robot.points)]
     out += [f("dynamics", "dynamics", -1, [q, qd], [Mo, ho, go, Jo]), f("jacobians", "jacobians", -1, [q], [Jo]),

@@ -441,11 +441,10 @@ static void point_world(const tree_work *k, int l, const double *o, double *x) {
 }
 
 /* point `i`'s 6 rows of J into J (leading dimension ld, nv columns, the rows from J[0]): on its
- * link's path column j is (s_v + s_w x x; s_w) (a prismatic joint's s_w is 0), elsewhere 0 */
+ * link's path column j is (s_v + s_w x x; s_w) (a prismatic joint's s_w is 0), elsewhere 0, which
+ * the caller has written */
 static void point_columns(const drm_tree *t, const drm_tree_points *pts, int i, const tree_work *k, double *J,
                           size_t ld) {
-  for (int j = 0; j < t->nv; ++j)
-    for (int r = 0; r < 6; ++r) J[r + ld * (size_t)j] = 0.0;
   const int l = pts->link[i];
   if (l < 0) return; /* the base does not move */
   double x[3];
@@ -461,13 +460,20 @@ static void point_columns(const drm_tree *t, const drm_tree_points *pts, int i, 
   }
 }
 
+/* every point's J, (6 npoints x nv) */
+static void all_columns(const drm_tree *t, const drm_tree_points *pts, const tree_work *k, double *J) {
+  const size_t rows = 6 * (size_t)pts->npoints;
+  memset(J, 0, sizeof(double) * rows * (size_t)t->nv);
+  for (int i = 0; i < pts->npoints; ++i) point_columns(t, pts, i, k, J + 6 * i, rows);
+}
+
 int drm_tree_jacobians(const drm_tree *t, const drm_tree_points *pts, const double *q, double *J, double *work,
                        size_t nwork) {
   const int st = check_points(t, pts, -1, q, J, work, nwork);
   if (st != DRM_OK) return st;
   tree_work k = carve(work, t->nv);
   kinematics(t, q, &k);
-  for (int i = 0; i < pts->npoints; ++i) point_columns(t, pts, i, &k, J + 6 * i, 6 * (size_t)pts->npoints);
+  all_columns(t, pts, &k, J);
   return DRM_OK;
 }
 
@@ -478,6 +484,7 @@ int drm_tree_jacobian(const drm_tree *t, const drm_tree_points *pts, int point, 
   if (st != DRM_OK) return st;
   tree_work k = carve(work, t->nv);
   kinematics_upto(t, q, &k, pts->link[point] + 1);
+  memset(J, 0, sizeof(double) * 6 * (size_t)t->nv);
   point_columns(t, pts, point, &k, J, 6);
   return DRM_OK;
 }
@@ -540,7 +547,7 @@ int drm_tree_mass_jacobians(const drm_tree *t, const drm_tree_points *pts, const
   if (st != DRM_OK) return st;
   tree_work k = carve(work, t->nv);
   kinematics(t, q, &k);
-  for (int i = 0; i < pts->npoints; ++i) point_columns(t, pts, i, &k, J + 6 * i, 6 * (size_t)pts->npoints);
+  all_columns(t, pts, &k, J);
   body_inertias(t, &k);
   const tree_dyn d = dyn_of(&k);
   crba(t, &d, M);
@@ -554,7 +561,7 @@ int drm_tree_dynamics(const drm_tree *t, const drm_tree_points *pts, const doubl
   if (st != DRM_OK) return st;
   tree_work k = carve(work, t->nv);
   kinematics(t, q, &k);
-  for (int i = 0; i < pts->npoints; ++i) point_columns(t, pts, i, &k, J + 6 * i, 6 * (size_t)pts->npoints);
+  all_columns(t, pts, &k, J);
   mass_bias_gravity(t, &k, qd, M, h, g);
   return DRM_OK;
 }
@@ -652,14 +659,14 @@ static void couple_columns(const drm_tree *t, const drm_tree_coupling *c, size_t
 int drm_tree_kernel(const drm_tree *t, const drm_tree_points *p, const drm_tree_coupling *c, int kind, int point,
                     const double *const *in, double *const *out, double *work, size_t nwork) {
   const int nout = kernel_outputs(kind);
-  int st = drm_tree_points_check(t, p);
-  if (st != DRM_OK) return st;
-  if (nout == 0) return DRM_ERR_NOT_FOUND;
   if (in == NULL || out == NULL || work == NULL || in[0] == NULL || (kernel_has_qd(kind) && in[1] == NULL))
     return DRM_ERR_NULL;
   for (int k = 0; k < nout; ++k)
     if (out[k] == NULL) return DRM_ERR_NULL;
   const double *qd = kernel_has_qd(kind) ? in[1] : NULL;
+  int st = drm_tree_points_check(t, p);
+  if (st != DRM_OK) return st;
+  if (nout == 0) return DRM_ERR_NOT_FOUND;
   if (c == NULL) return tree_kernel(t, p, kind, point, in[0], qd, out, work, nwork);
   st = drm_tree_coupling_check(t, c);
   if (st != DRM_OK) return st;
