@@ -1249,9 +1249,10 @@ def measure_gradient(model: Model, q, point_j, point_n, rows_j="xyz", rows_n="xy
     finally:
         model._pool.append(ctx)
     if st == lib.DRM_ERR_NOT_FOUND and method != "central":  # the points were found by _map_spec
-        raise DrmError(st, f"measure_gradient: {model.name} has no gradient kernels for method={method!r} "
-                           "(a model generated with --kernels loops, or without them): method='central' "
-                           "differentiates numerically, or regenerate it with --kernels straight")
+        raise DrmError(st, f"measure_gradient: {model.name} has no gradient kernel for method={method!r} "
+                           "(a looped model, python -m codegen --kernels loops, has the forward mode only; a "
+                           "model without gradient kernels has neither): method='central' differentiates "
+                           "numerically, or regenerate it with --kernels straight")
     _check(st, "drm_measure_gradient")
     return Gradient(g, gv, int(e.rank), float(e.measure), float(e.volume))
 

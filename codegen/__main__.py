@@ -80,7 +80,7 @@ def main(argv=None) -> int:
                     help="added to M's diagonal [kg m^2 or kg]: needed when a coordinate moves no mass")
     ap.add_argument("--kernels", choices=emit.CODES, default="auto",
                     help="with --urdf: M, h, g and the Jacobians as CasADi's straight-line C, as loops over "
-                    f"a written table (runtime/tree.c; no gradient kernels), or auto (default: loops from "
+                    f"a written table (runtime/tree.c; the gradients in forward mode), or auto (default: loops from "
                     f"nv {emit.AUTO_LOOPS_NV} on)")
     args = ap.parse_args(argv)
     if args.urdf is not None:

@@ -61,7 +61,7 @@ def build_kernels(robot: Robot, loops: bool = False) -> list[Kernel]:
     point Jacobians, their J' q' and the kernels that combine them are runtime/tree.c's loops instead
     (codegen/tree.py's LoopFunction: nothing traced, code linear in nv), only g and the kinematic
     kernels (point positions, link poses, COM and its Jacobians: code linear in nv) are traced, and
-    there are no gradient kernels."""
+    the gradient's kernel is the looped MASS_JACOBIANS_DIR (no MASS_JACOBIANS_ADJ)."""
     nv = robot.nv
     m = robot.name
     q = ca.SX.sym("q", nv)
@@ -450,7 +450,7 @@ def generate(robot: Robot, out_dir: str | os.PathLike, flat: bool = False, code:
     itself when ``flat``: an out-of-tree model, python -m codegen --urdf); returns it. ``code``:
     "straight" (every kernel CasADi's straight-line C), "loops" (M, h, g, the Jacobians and their
     combinations runtime/tree.c's loops over a written table: ``<m>_tree.c`` and ``<m>_loops.c``
-    beside the rest, no gradient kernels) or "auto" (kernel_code)."""
+    beside the rest; the gradient's forward mode only) or "auto" (kernel_code)."""
     m = robot.name
     target = Path(out_dir) if flat else Path(out_dir) / m
     loops = kernel_code(robot, code) == "loops"

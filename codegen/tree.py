@@ -234,8 +234,9 @@ class LoopFunction:
 def loop_functions(robot: Robot) -> list[tuple[str, int, LoopFunction]]:
     """(kind, point, function) of every kernel the loops compute, in codegen/emit.py's order: M, h,
     each point's J and J' q', and the combined DYNAMICS, JACOBIANS, MASS_BIAS_GRAVITY and
-    MASS_JACOBIANS (not g alone: its straight-line kernel is O(nv) code and about 2x faster than the
-    loop at every size measured, bench/README.md; the gradient kernels are not among them either). Each is one
+    MASS_JACOBIANS, and MASS_JACOBIANS_DIR unless notes["gradient_kernels"] is False (not g alone:
+    its straight-line kernel is O(nv) code and about 2x faster than the loop at every size
+    measured, bench/README.md; and no MASS_JACOBIANS_ADJ: the gradient takes the forward mode). Each is one
     call of runtime/tree.c's drm_tree_kernel, on the coupled coordinates of a robot with mimic
     joints."""
     m, nv, npts = robot.name, robot.nv, len(robot.points)
@@ -254,6 +255,10 @@ def loop_functions(robot: Robot) -> list[tuple[str, int, LoopFunction]]:
     out += [f("dynamics", "dynamics", -1, [q, qd], [Mo, ho, go, Jo]), f("jacobians", "jacobians", -1, [q], [Jo]),
             f("mass_bias_gravity", "mass_bias_gravity", -1, [q, qd], [Mo, ho, go]),
             f("mass_jacobians", "mass_jacobians", -1, [q], [Mo, Jo])]
+    # the measures' exact gradients (runtime/gradient.c) take the forward mode: nv directional calls
+    if robot.notes.get("gradient_kernels", True):
+        out.append(f("mass_jacobians_dir", "mass_jacobians_dir", -1, [q, ("v", (nv, 1))],
+                     [("dM", (nv, nv)), ("dJ", (6 * npts, nv))]))
     return out
 
 

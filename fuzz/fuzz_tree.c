@@ -9,7 +9,7 @@
  * calls (drm_tree_points_check, the Jacobians, J' q', MASS_JACOBIANS and DYNAMICS) on point tables
  * from the input too (point links in and out of range, NULL arrays): the same refusals, finite
  * outputs on tame inputs, and each combined call the same bits as the calls it combines. And
- * drm_tree_kernel, every kind, uncoupled and on a coupling from the input (sources in and out of
+ * drm_tree_kernel, every kind (MASS_JACOBIANS_DIR with qd as the direction), uncoupled and on a coupling from the input (sources in and out of
  * range): the same refusals, finite outputs on tame inputs, and with the identity coupling the
  * same values as uncoupled. */
 #include "fuzz_common.h"
@@ -39,7 +39,7 @@ static int kernel_sizes(int kind, size_t v, size_t rows, size_t *sz) {
   case DRM_KERNEL_JACOBIAN: sz[0] = 6 * v; return 1;
   case DRM_KERNEL_JACOBIAN_DOT_QDOT: sz[0] = 6; return 1;
   case DRM_KERNEL_JACOBIANS: sz[0] = rows * v; return 1;
-  case DRM_KERNEL_MASS_JACOBIANS: sz[0] = v * v, sz[1] = rows * v; return 2;
+  case DRM_KERNEL_MASS_JACOBIANS: case DRM_KERNEL_MASS_JACOBIANS_DIR: sz[0] = v * v, sz[1] = rows * v; return 2;
   case DRM_KERNEL_MASS_BIAS_GRAVITY: sz[0] = v * v, sz[1] = sz[2] = v; return 3;
   case DRM_KERNEL_DYNAMICS: sz[0] = v * v, sz[1] = sz[2] = v, sz[3] = rows * v; return 4;
   default: sz[0] = 0; return 1;
@@ -229,7 +229,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
       /* drm_tree_kernel: every kind, uncoupled, on the identity coupling and on one from the input */
       static const int kinds[] = {DRM_KERNEL_MASS_MATRIX, DRM_KERNEL_BIAS, DRM_KERNEL_GRAVITY, DRM_KERNEL_JACOBIAN,
                                   DRM_KERNEL_JACOBIAN_DOT_QDOT, DRM_KERNEL_JACOBIANS, DRM_KERNEL_MASS_JACOBIANS,
-                                  DRM_KERNEL_MASS_BIAS_GRAVITY, DRM_KERNEL_DYNAMICS, DRM_KERNEL_COM};
+                                  DRM_KERNEL_MASS_BIAS_GRAVITY, DRM_KERNEL_DYNAMICS, DRM_KERNEL_MASS_JACOBIANS_DIR,
+                                  DRM_KERNEL_COM};
       int src_id[MAX_NV], src_in[MAX_NV], nvc, cbad = 0, k, o;
       double one[MAX_NV], zero[MAX_NV], *mult = tame_block(&f, MAX_NV, &wild), *offs = tame_block(&f, MAX_NV, &wild);
       drm_tree_coupling cid, cin;

@@ -16,12 +16,13 @@ enum {
   W_VEL = 6,   /* spatial velocity (w, v) */
   W_ACC = 6,   /* spatial acceleration (alpha, a) */
   W_FORCE = 6, /* spatial force (n, f) */
-  W_JOINT = W_R + W_P + W_S + W_BODY + W_COMP + W_VEL + W_ACC + W_FORCE
+  W_DCOMP = 10, /* the subtree inertia's derivative along a direction (drm_tree_mass_jacobians_dir) */
+  W_JOINT = W_R + W_P + W_S + W_BODY + W_COMP + W_VEL + W_ACC + W_FORCE + W_DCOMP
 };
 
 /* the work array carved into its parts */
 typedef struct {
-  double *R, *p, *S, *body, *comp, *vel, *acc, *force;
+  double *R, *p, *S, *body, *comp, *vel, *acc, *force, *dcomp;
 } tree_work;
 
 static tree_work carve(double *w, int nv) {
@@ -35,6 +36,7 @@ static tree_work carve(double *w, int nv) {
   k.vel = k.comp + W_COMP * n;
   k.acc = k.vel + W_VEL * n;
   k.force = k.acc + W_ACC * n;
+  k.dcomp = k.force + W_FORCE * n;
   return k;
 }
 
@@ -566,6 +568,116 @@ int drm_tree_dynamics(const drm_tree *t, const drm_tree_points *pts, const doubl
   return DRM_OK;
 }
 
+/* ---- derivatives along a direction v: dM[v] = sum_k v_k dM/dq_k and dJ[v] (MASS_JACOBIANS_DIR) ----
+ * Moving q along v, link i moves with the spatial velocity V_i = sum over its path of S_j v_j, so
+ * what is fixed to it changes as: S_i' = V_i x S_i (motion cross product); its inertia at the origin
+ * (m, h, I_O)' = (0, m u + w x h, [w]x I_O - I_O [w]x + 2 (h.u) 1 - u h' - h u') with V_i = (w, u);
+ * a point x on it, x' = u + w x x. CRBA's M_ij = S_j . (Ic_i S_i) and the Jacobian's columns
+ * (s_v + s_w x x; s_w) are differentiated term by term. */
+
+/* (w, u) x (a, b) for motion vectors: (w x a, w x b + u x a) */
+static void motion_cross(const double *V, const double *S, double *out) {
+  double x[3];
+  cross(V, S, out);
+  cross(V, S + 3, out + 3);
+  cross(V + 3, S, x);
+  for (int r = 0; r < 3; ++r) out[3 + r] += x[r];
+}
+
+/* the derivative of inertia b (m, h, I_O: xx yy zz xy xz yz) of a body moving with V = (w, u) */
+static void inertia_rate(const double *b, const double *V, double *db) {
+  const double m = b[0], *h = b + 1, *I = b + 4, *w = V, *u = V + 3;
+  /* I_O as a full matrix, row-major (symmetric) */
+  const double A[9] = {I[0], I[3], I[4], I[3], I[1], I[5], I[4], I[5], I[2]};
+  double WA[9], hu = dot(h, u), wh[3];
+  /* ([w]x A)(r, c) = (w x A_col c)(r) */
+  for (int c = 0; c < 3; ++c) {
+    const double col[3] = {A[c], A[3 + c], A[6 + c]};
+    double x[3];
+    cross(w, col, x);
+    for (int r = 0; r < 3; ++r) WA[3 * r + c] = x[r];
+  }
+  /* [w]x A - A [w]x = WA + WA' (A symmetric, [w]x skew) */
+#define DI(r, c) (WA[3 * (r) + (c)] + WA[3 * (c) + (r)] - u[r] * h[c] - h[r] * u[c] + ((r) == (c) ? 2.0 * hu : 0.0))
+  cross(w, h, wh);
+  db[0] = 0.0;
+  for (int r = 0; r < 3; ++r) db[1 + r] = m * u[r] + wh[r];
+  db[4] = DI(0, 0);
+  db[5] = DI(1, 1);
+  db[6] = DI(2, 2);
+  db[7] = DI(0, 1);
+  db[8] = DI(0, 2);
+  db[9] = DI(1, 2);
+#undef DI
+}
+
+int drm_tree_mass_jacobians_dir(const drm_tree *t, const drm_tree_points *pts, const double *q, const double *v,
+                                double *dM, double *dJ, double *work, size_t nwork) {
+  int st = check_points(t, pts, -1, q, dM, work, nwork);
+  if (st == DRM_OK && (v == NULL || dJ == NULL)) st = DRM_ERR_NULL;
+  if (st != DRM_OK) return st;
+  const int nv = t->nv;
+  tree_work k = carve(work, nv);
+  kinematics(t, q, &k);
+  body_inertias(t, &k);
+  /* the links' velocities along v (vel) and their subspaces' rates (acc) */
+  for (int i = 0; i < nv; ++i) {
+    const int par = t->parent[i];
+    const double *S = k.S + W_S * i;
+    double *V = k.vel + W_VEL * i;
+    for (int e = 0; e < 6; ++e) V[e] = (par < 0 ? 0.0 : k.vel[W_VEL * par + e]) + S[e] * v[i];
+    motion_cross(V, S, k.acc + W_ACC * i);
+  }
+  /* composite inertias and their rates, leaves first */
+  memcpy(k.comp, k.body, sizeof(double) * W_BODY * (size_t)nv);
+  for (int i = 0; i < nv; ++i) inertia_rate(k.body + W_BODY * i, k.vel + W_VEL * i, k.dcomp + W_DCOMP * i);
+  memset(dM, 0, sizeof(double) * (size_t)nv * (size_t)nv);
+  for (int i = nv - 1; i >= 0; --i) {
+    const double *S = k.S + W_S * i, *dS = k.acc + W_ACC * i, *ci = k.comp + W_COMP * i, *dci = k.dcomp + W_DCOMP * i;
+    double F[6], dF[6], a[6], b[6];
+    apply_inertia(ci, S, S + 3, F, F + 3);
+    apply_inertia(dci, S, S + 3, a, a + 3);
+    apply_inertia(ci, dS, dS + 3, b, b + 3);
+    for (int e = 0; e < 6; ++e) dF[e] = a[e] + b[e];
+    dM[i + i * nv] = dot(dS, F) + dot(dS + 3, F + 3) + dot(S, dF) + dot(S + 3, dF + 3);
+    for (int j = t->parent[i]; j >= 0; j = t->parent[j]) {
+      const double *Sj = k.S + W_S * j, *dSj = k.acc + W_ACC * j;
+      const double x = dot(dSj, F) + dot(dSj + 3, F + 3) + dot(Sj, dF) + dot(Sj + 3, dF + 3);
+      dM[i + j * nv] = x;
+      dM[j + i * nv] = x;
+    }
+    const int par = t->parent[i];
+    if (par >= 0)
+      for (int e = 0; e < W_COMP; ++e) {
+        k.comp[W_COMP * par + e] += ci[e];
+        k.dcomp[W_DCOMP * par + e] += dci[e];
+      }
+  }
+  /* the Jacobians' rates: column j on point i's path, (s_v' + s_w' x x + s_w x x'; s_w') */
+  const size_t rows = 6 * (size_t)pts->npoints;
+  memset(dJ, 0, sizeof(double) * rows * (size_t)nv);
+  for (int i = 0; i < pts->npoints; ++i) {
+    const int l = pts->link[i];
+    if (l < 0) continue;
+    const double *Vl = k.vel + W_VEL * l;
+    double x[3], xd[3], wx[3];
+    point_world(&k, l, pts->offset + 3 * i, x);
+    cross(Vl, x, wx);
+    for (int r = 0; r < 3; ++r) xd[r] = Vl[3 + r] + wx[r];
+    for (int j = l; j >= 0; j = t->parent[j]) {
+      const double *S = k.S + W_S * j, *dS = k.acc + W_ACC * j;
+      double *c = dJ + 6 * (size_t)i + rows * (size_t)j, a[3], b[3];
+      cross(dS, x, a);
+      cross(S, xd, b);
+      for (int r = 0; r < 3; ++r) {
+        c[r] = dS[3 + r] + a[r] + b[r];
+        c[3 + r] = dS[r];
+      }
+    }
+  }
+  return DRM_OK;
+}
+
 /* ---- one kernel of drm_model.h's kinds, on coupled coordinates (URDF mimic joints) or the tree's ---- */
 int drm_tree_coupling_check(const drm_tree *t, const drm_tree_coupling *c) {
   const int st = drm_tree_check(t);
@@ -592,7 +704,7 @@ static int kernel_outputs(int kind) {
   switch (kind) {
   case DRM_KERNEL_MASS_MATRIX: case DRM_KERNEL_BIAS: case DRM_KERNEL_GRAVITY: case DRM_KERNEL_JACOBIAN:
   case DRM_KERNEL_JACOBIAN_DOT_QDOT: case DRM_KERNEL_JACOBIANS: return 1;
-  case DRM_KERNEL_MASS_JACOBIANS: return 2;
+  case DRM_KERNEL_MASS_JACOBIANS: case DRM_KERNEL_MASS_JACOBIANS_DIR: return 2;
   case DRM_KERNEL_MASS_BIAS_GRAVITY: return 3;
   case DRM_KERNEL_DYNAMICS: return 4;
   default: return 0;
@@ -601,7 +713,7 @@ static int kernel_outputs(int kind) {
 
 static int kernel_has_qd(int kind) {
   return kind == DRM_KERNEL_BIAS || kind == DRM_KERNEL_JACOBIAN_DOT_QDOT || kind == DRM_KERNEL_DYNAMICS ||
-         kind == DRM_KERNEL_MASS_BIAS_GRAVITY;
+         kind == DRM_KERNEL_MASS_BIAS_GRAVITY || kind == DRM_KERNEL_MASS_JACOBIANS_DIR;
 }
 
 /* the tree's call itself: in/out in the tree's joints */
@@ -615,6 +727,7 @@ static int tree_kernel(const drm_tree *t, const drm_tree_points *p, int kind, in
   case DRM_KERNEL_JACOBIAN_DOT_QDOT: return drm_tree_jacobian_dot_qdot(t, p, point, q, qd, out[0], work, nwork);
   case DRM_KERNEL_JACOBIANS: return drm_tree_jacobians(t, p, q, out[0], work, nwork);
   case DRM_KERNEL_MASS_JACOBIANS: return drm_tree_mass_jacobians(t, p, q, out[0], out[1], work, nwork);
+  case DRM_KERNEL_MASS_JACOBIANS_DIR: return drm_tree_mass_jacobians_dir(t, p, q, qd, out[0], out[1], work, nwork);
   case DRM_KERNEL_MASS_BIAS_GRAVITY:
     return drm_tree_mass_bias_gravity(t, q, qd, out[0], out[1], out[2], work, nwork);
   case DRM_KERNEL_DYNAMICS: return drm_tree_dynamics(t, p, q, qd, out[0], out[1], out[2], out[3], work, nwork);
@@ -622,8 +735,9 @@ static int tree_kernel(const drm_tree *t, const drm_tree_points *p, int kind, in
   }
 }
 
-/* M = T' Mt T + armature I, symmetric by construction (the upper triangle summed, then mirrored) */
-static void couple_mass(const drm_tree *t, const drm_tree_coupling *c, const double *Mt, double *M) {
+/* M = T' Mt T + armature I (dM = T' dMt T: armature 0), symmetric by construction (the upper
+ * triangle summed, then mirrored) */
+static void couple_mass(const drm_tree *t, const drm_tree_coupling *c, const double *Mt, double armature, double *M) {
   const int n = t->nv, v = c->nv;
   memset(M, 0, sizeof(double) * (size_t)v * (size_t)v);
   for (int j = 0; j < n; ++j)
@@ -635,7 +749,7 @@ static void couple_mass(const drm_tree *t, const drm_tree_coupling *c, const dou
       M[a + (size_t)v * b] += (a == b && i != j) ? 2.0 * x : x;
     }
   for (int b = 0; b < v; ++b) {
-    M[b + (size_t)v * b] += c->armature;
+    M[b + (size_t)v * b] += armature;
     for (int a = 0; a < b; ++a) M[b + (size_t)v * a] = M[a + (size_t)v * b];
   }
 }
@@ -685,30 +799,34 @@ int drm_tree_kernel(const drm_tree *t, const drm_tree_points *p, const drm_tree_
   case DRM_KERNEL_GRAVITY: tout[0] = gt; break;
   case DRM_KERNEL_JACOBIAN: case DRM_KERNEL_JACOBIANS: tout[0] = Jt; break;
   case DRM_KERNEL_JACOBIAN_DOT_QDOT: tout[0] = out[0]; break; /* J' q' is the tree's at (T q + c, T q') */
-  case DRM_KERNEL_MASS_JACOBIANS: tout[0] = Mt, tout[1] = Jt; break;
+  case DRM_KERNEL_MASS_JACOBIANS: case DRM_KERNEL_MASS_JACOBIANS_DIR: tout[0] = Mt, tout[1] = Jt; break;
   case DRM_KERNEL_MASS_BIAS_GRAVITY: tout[0] = Mt, tout[1] = ht, tout[2] = gt; break;
   default: tout[0] = Mt, tout[1] = ht, tout[2] = gt, tout[3] = Jt; break; /* DYNAMICS */
   }
   st = tree_kernel(t, p, kind, point, qt, qdt, tout, tw, nwork - (size_t)(tw - work));
   if (st != DRM_OK) return st;
   switch (kind) {
-  case DRM_KERNEL_MASS_MATRIX: couple_mass(t, c, Mt, out[0]); break;
+  case DRM_KERNEL_MASS_MATRIX: couple_mass(t, c, Mt, c->armature, out[0]); break;
   case DRM_KERNEL_BIAS: couple_force(t, c, ht, out[0]); break;
   case DRM_KERNEL_GRAVITY: couple_force(t, c, gt, out[0]); break;
   case DRM_KERNEL_JACOBIAN: couple_columns(t, c, 6, Jt, out[0]); break;
   case DRM_KERNEL_JACOBIANS: couple_columns(t, c, 6 * np, Jt, out[0]); break;
   case DRM_KERNEL_JACOBIAN_DOT_QDOT: break;
   case DRM_KERNEL_MASS_JACOBIANS:
-    couple_mass(t, c, Mt, out[0]);
+    couple_mass(t, c, Mt, c->armature, out[0]);
+    couple_columns(t, c, 6 * np, Jt, out[1]);
+    break;
+  case DRM_KERNEL_MASS_JACOBIANS_DIR:
+    couple_mass(t, c, Mt, 0.0, out[0]);
     couple_columns(t, c, 6 * np, Jt, out[1]);
     break;
   case DRM_KERNEL_MASS_BIAS_GRAVITY:
-    couple_mass(t, c, Mt, out[0]);
+    couple_mass(t, c, Mt, c->armature, out[0]);
     couple_force(t, c, ht, out[1]);
     couple_force(t, c, gt, out[2]);
     break;
   default:
-    couple_mass(t, c, Mt, out[0]);
+    couple_mass(t, c, Mt, c->armature, out[0]);
     couple_force(t, c, ht, out[1]);
     couple_force(t, c, gt, out[2]);
     couple_columns(t, c, 6 * np, Jt, out[3]);

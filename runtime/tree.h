@@ -123,6 +123,11 @@ int drm_tree_mass_jacobians(const drm_tree *t, const drm_tree_points *p, const d
  * drm_tree_mass_bias_gravity's, J as drm_tree_jacobians' */
 int drm_tree_dynamics(const drm_tree *t, const drm_tree_points *p, const double *q, const double *qd, double *M,
                       double *h, double *g, double *J, double *work, size_t nwork);
+/* the derivatives of M and J along a direction v (nv) [rad] (drm_model.h's MASS_JACOBIANS_DIR):
+ * dM (nv x nv) = sum_k v_k dM/dq_k [kg m^2 per rad], dJ (6 npoints x nv) the same of
+ * drm_tree_jacobians' J; v = e_k gives dM/dq_k and dJ/dq_k */
+int drm_tree_mass_jacobians_dir(const drm_tree *t, const drm_tree_points *p, const double *q, const double *v,
+                                double *dM, double *dJ, double *work, size_t nwork);
 /* Coupled coordinates (URDF mimic joints): the tree's joint j moves as
  * q_tree[j] = multiplier[j] q[source[j]] + offset[j] for the nv coordinates q (each tree joint
  * follows one coordinate; an ordinary joint has multiplier 1, offset 0). The coupled kernels are
@@ -143,8 +148,8 @@ int drm_tree_coupling_check(const drm_tree *t, const drm_tree_coupling *c);
 size_t drm_tree_kernel_work_size(const drm_tree *t, const drm_tree_points *p, const drm_tree_coupling *c);
 /* one kernel of drm_model.h's kinds as the loops compute it, with drm_model.h's inputs and outputs:
  * kind DRM_KERNEL_MASS_MATRIX, _BIAS, _GRAVITY, _JACOBIAN (point 0..npoints-1), _JACOBIAN_DOT_QDOT
- * (point), _JACOBIANS, _MASS_JACOBIANS, _MASS_BIAS_GRAVITY or _DYNAMICS (any other:
- * DRM_ERR_NOT_FOUND); in[0] q, in[1] qd where the kind takes it, out[0..] as drm_model.h's table,
+ * (point), _JACOBIANS, _MASS_JACOBIANS, _MASS_BIAS_GRAVITY, _DYNAMICS or _MASS_JACOBIANS_DIR (any
+ * other: DRM_ERR_NOT_FOUND); in[0] q, in[1] qd (v for _MASS_JACOBIANS_DIR) where the kind takes it, out[0..] as drm_model.h's table,
  * sized by the coordinates (c->nv; t->nv when c is NULL, the coordinates being the tree's
  * joints). What codegen/tree.py's kernel wrappers call. */
 int drm_tree_kernel(const drm_tree *t, const drm_tree_points *p, const drm_tree_coupling *c, int kind, int point,

@@ -88,12 +88,9 @@ def panda(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def talos(tmp_path_factory):
-    # rooted at a foot (--root), as a humanoid stands on it: 32 joints, 58 points, 8.7 MB of C that
-    # takes ~15 min to compile at -O1 here, once (bindings/_load.py caches it): opt-in
-    import os
-
-    if os.environ.get("DRM_TEST_TALOS") != "1":
-        pytest.skip("Talos rooted at its sole compiles for ~15 min: set DRM_TEST_TALOS=1")
+    # rooted at a foot (--root), as a humanoid stands on it: 32 joints, 58 points. Its straight-line
+    # C (8.7 MB) took ~15 min to compile at -O1 and was opt-in; codegen's default now gives it the
+    # looped kernels (nv >= 24), seconds to compile, whose exact gradient is the forward mode
     return _corpus_model(tmp_path_factory, "talos_data/robots/talos_reduced.urdf", "talos",
                          ["--root", "left_sole_link"])
 
@@ -114,10 +111,13 @@ def _get(request, name):
 def test_gradient_matches_richardson_differences(request, case, kind):
     name, pj, pn, rows = case
     model = _get(request, name)
+    # the adjoint where the model has it (a looped model, Talos here, has the forward mode only)
+    exact = "reverse" if lib.drm_find_kernel(model._m, lib.DRM_KERNEL_MASS_JACOBIANS_ADJ, -1) >= 0 else "forward"
+    assert exact == "reverse" or model.manifest["kernel_code"] == "loops"
     checked = 0
     for q in postures(model, 3, seed=7):
         try:
-            ex = measure_gradient(model, q, pj, pn, rows, rows, kind, "reverse")
+            ex = measure_gradient(model, q, pj, pn, rows, rows, kind, exact)
         except DrmError as e:  # a rank change within rounding: no gradient to compare
             assert e.status == lib.DRM_ERR_RANK_CHANGE
             continue

@@ -52,7 +52,7 @@ def pointed(name: str) -> Robot:
     pts = (Point("tip", "l5", (0.0, 0.0, 0.1)), Point("on_l0", "l0", (0.2, -0.1, 0.05)),
            Point("on_l1", "l1", (0.0, 0.3, -0.2)), Point("on_l2", "l2", (0.1, 0.1, 0.1)),
            Point("on_l3", "l3", (-0.3, 0.05, 0.2)))
-    return Robot(r.name, r.joints, r.links, pts, r.gravity, r.notes, armature=r.armature)
+    return Robot(r.name, r.joints, r.links, pts, r.gravity, {}, armature=r.armature)  # every kernel
 
 
 def pointed_mimic(name: str) -> Robot:
@@ -215,7 +215,8 @@ def test_cli_auto_loops_and_mimic_refusal(tmp_path):
     assert "loops kernels" in res.stderr
     man = json.loads((tmp_path / "icub" / "manifest.json").read_text())
     assert man["kernel_code"] == "loops"
-    assert not any(k["kind"].startswith("mass_jacobians_") for k in man["kernels"])
+    kinds = {k["kind"] for k in man["kernels"]}
+    assert "mass_jacobians_dir" in kinds and "mass_jacobians_adj" not in kinds
     m = man["model"]
     assert (tmp_path / "icub" / f"{m}_tree.c").is_file() and (tmp_path / "icub" / f"{m}_loops.c").is_file()
     # Talos (nv 32, its 12 mimic joints coupled): loops too, on the tree, projected
@@ -261,14 +262,51 @@ def test_loader_refuses_an_unknown_kernel_code(tmp_path, cache):
         Model.load(tmp_path, opt="-O0")
 
 
+def _dir(model, q, v):
+    """(dM, dJ) of the model's MASS_JACOBIANS_DIR kernel through drm_kernel_eval"""
+    from bindings._drm import ffi, lib
+
+    k = lib.drm_find_kernel(model._m, lib.DRM_KERNEL_MASS_JACOBIANS_DIR, -1)
+    assert k >= 0, f"{model.name}: no MASS_JACOBIANS_DIR kernel"
+    nbytes = lib.drm_work_size(model._m)
+    buf, wk = ffi.new("char[]", nbytes), ffi.new("drm_work *")
+    assert lib.drm_work_init(wk, model._m, buf, nbytes) == 0
+    n, rows = model.nv, 6 * len(model.points)
+    q, v = (np.ascontiguousarray(x, dtype=np.float64) for x in (q, v))
+    dM, dJ = np.full(n * n, np.nan), np.full(rows * n, np.nan)
+    ptr = lambda a: ffi.cast("double *", a.ctypes.data)
+    assert lib.drm_kernel_eval(model._m, wk, k, ffi.new("double *[2]", [ptr(q), ptr(v)]),
+                               ffi.new("double *[2]", [ptr(dM), ptr(dJ)])) == 0
+    return dM.reshape(n, n, order="F"), dJ.reshape(rows, n, order="F")
+
+
+@pytest.mark.parametrize("name", ["pointed", "pointed_mimic", "ur5", "panda_coupled", "humanoid_r_toe"])
+def test_looped_directional_derivatives_equal_the_straight_line_ones(pairs, name):
+    """MASS_JACOBIANS_DIR: the loops' dM[v], dJ[v] against CasADi's forward mode of the traced M, J"""
+    loop, straight = pairs(name)
+    if "gradient_kernels" in loop.manifest["notes"] and not loop.manifest["notes"]["gradient_kernels"]:
+        pytest.skip("a model without gradient kernels")
+    rng = np.random.default_rng(5)
+    for _ in range(4):
+        q, v = rng.uniform(-np.pi, np.pi, loop.nv), rng.uniform(-1.0, 1.0, loop.nv)
+        (dMl, dJl), (dMs, dJs) = _dir(loop, q, v), _dir(straight, q, v)
+        assert _rel(dMl, dMs) <= TOL and _rel(dJl, dJs) <= TOL, (name, _rel(dMl, dMs), _rel(dJl, dJs))
+        assert np.array_equal(dMl, dMl.T)
+
+
 def test_gradient_of_a_looped_model(pairs):
     from bindings.api import DrmError, measure_gradient
 
     loop, straight = pairs("ur5")
     q = np.array([0.3, -0.8, 1.1, -0.4, 0.6, 0.2])
     pj, pn = loop.points[-1], loop.points[-3]
-    with pytest.raises(DrmError, match="no gradient kernels for method='auto'.*method='central'"):
-        measure_gradient(loop, q, pj, pn)
-    a = measure_gradient(loop, q, pj, pn, method="central")
-    b = measure_gradient(straight, q, pj, pn, method="auto")
-    assert np.allclose(a.grad, b.grad, rtol=1e-5, atol=1e-8 * max(1.0, float(np.max(np.abs(b.grad)))))
+    # the forward mode (auto takes it: there is no adjoint kernel) against the straight-line
+    # model's adjoint, and against central differences
+    a = measure_gradient(loop, q, pj, pn)
+    b = measure_gradient(straight, q, pj, pn, method="reverse")
+    c = measure_gradient(loop, q, pj, pn, method="central")
+    scale = max(1.0, float(np.max(np.abs(b.grad))))
+    assert np.max(np.abs(a.grad - b.grad)) <= 1e-9 * scale
+    assert np.max(np.abs(c.grad - b.grad)) <= 1e-5 * scale
+    with pytest.raises(DrmError, match="no gradient kernel for method='reverse'.*method='central'"):
+        measure_gradient(loop, q, pj, pn, method="reverse")
