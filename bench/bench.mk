@@ -204,9 +204,9 @@ $(BENCH_PIN_BIN): $(BENCH_PIN_OBJ) $(BENCH_PIN_REG_OBJ) $(BENCH_RT_OBJS) $(BENCH
 	$(CXX) -o $@ $^ $(BENCH_PIN_LIBS)
 
 # ---- bench-scaling: ns against nv for robots across sizes, ours and Pinocchio's (issue 14) -------
-# bench/bench_scaling.py generates the out-of-tree robots under bench/bin/scaling/ (once: a cache),
-# compiles each model once, links them with bench_pinocchio's Pinocchio object, prints the table
-# and writes bench/bin/scaling.png. The first run compiles iCub's and Talos' C (MBs: minutes).
+# bench/bench_scaling.py generates the out-of-tree robots under bench/bin/scaling/ (codegen's
+# defaults: iCub and Talos looped), compiles what changed, links them with bench_pinocchio's
+# Pinocchio object, prints the table and writes bench/bin/scaling.png.
 # Knob: BENCH_SCALING_ARGS (e.g. --robots double_pendulum,ur5,panda --reps 9 --ms 10).
 BENCH_SCALING_ARGS ?=
 bench-scaling:

@@ -132,7 +132,8 @@ def main(argv: list[str] | None = None) -> int:
         else:
             md = bs.model_dir(n)
             info[n]["straight_c_bytes"] = (sum(f.stat().st_size for f in md.glob("*.c"))
-                                           if md.exists() else None)
+                                           if (md / "manifest.json").exists() and bs.kernel_code(n) == "straight"
+                                           else None)
             info[n]["straight_cc_s"] = None
     (bs.SCALING / "compile.json").write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
 

@@ -80,6 +80,13 @@ def coupling_arrays(robot: Robot) -> tuple[list[int], list[float], list[float]]:
     return source, mult, [float(x) for x in c]
 
 
+def _c_header(title: str, guard: str, include: str, lines: list[str]) -> list[str]:
+    """A generated header's lines: the comment, the include guard, one include, C++ linkage."""
+    return [f"/* {title}, written by codegen/tree.py: do not edit. */", f"#ifndef {guard}", f"#define {guard}",
+            f'#include "{include}"', "#ifdef __cplusplus", 'extern "C" {', "#endif", *lines,
+            "#ifdef __cplusplus", "}", "#endif", "#endif", ""]
+
+
 def tree_source(robot: Robot, turn_axes: bool = True, coupled: bool = False) -> tuple[str, str]:
     """(C source, header) of the robot's drm_tree table; a robot with mimic joints is refused
     (ValueError) unless ``coupled``: its table is then the tree's (every joint, armature 0) plus a
@@ -160,15 +167,7 @@ def tree_source(robot: Robot, turn_axes: bool = True, coupled: bool = False) -> 
             f"{m}_tree_offset, {float(full.armature)!r}}};",
             "",
         ]
-    guard = f"DRM_TREE_{m.upper()}_H"
-    hdr = [
-        f"/* The {m} tree table, written by codegen/tree.py: do not edit. */",
-        f"#ifndef {guard}",
-        f"#define {guard}",
-        '#include "tree.h"',
-        "#ifdef __cplusplus",
-        'extern "C" {',
-        "#endif",
+    hdr = _c_header(f"The {m} tree table", f"DRM_TREE_{m.upper()}_H", "tree.h", [
         f"/* nv = {nv} */",
         f"extern const drm_tree drm_tree_{m};",
         f"/* points: {', '.join(p.name for p in robot.points)} */",
@@ -178,12 +177,7 @@ def tree_source(robot: Robot, turn_axes: bool = True, coupled: bool = False) -> 
         "/* cffi-begin */",
         f"const drm_tree *drm_tree_{m}_get(void);",
         "/* cffi-end */",
-        "#ifdef __cplusplus",
-        "}",
-        "#endif",
-        "#endif",
-        "",
-    ]
+    ])
     return "\n".join(src), "\n".join(hdr)
 
 
@@ -297,22 +291,7 @@ def loops_source(robot: Robot, functions: list[LoopFunction]) -> tuple[str, str]
         ]
         hdr_lines += [f"int {n}(const double **arg, double **res, drm_int *iw, double *w, int mem);",
                       f"int {n}_work(drm_int *sz_arg, drm_int *sz_res, drm_int *sz_iw, drm_int *sz_w);"]
-    guard = f"DRM_LOOPS_{m.upper()}_H"
-    hdr = [
-        f"/* The {m} looped kernels, written by codegen/tree.py: do not edit. */",
-        f"#ifndef {guard}",
-        f"#define {guard}",
-        '#include "drm_model.h"',
-        "#ifdef __cplusplus",
-        'extern "C" {',
-        "#endif",
-        *hdr_lines,
-        "#ifdef __cplusplus",
-        "}",
-        "#endif",
-        "#endif",
-        "",
-    ]
+    hdr = _c_header(f"The {m} looped kernels", f"DRM_LOOPS_{m.upper()}_H", "drm_model.h", hdr_lines)
     return "\n".join(src), "\n".join(hdr)
 
 

@@ -236,33 +236,39 @@ static void crba(const drm_tree *t, const tree_dyn *k, double *M) {
   }
 }
 
+/* link i's spatial velocity V_i = V_parent + S_i q'_i and its acceleration at q'' = 0,
+ * A_i = A_parent + S_i' q'_i with S_i' q'_i = V_parent x S_i q'_i (motion cross product; the world
+ * is at rest), into vel and acc, from its parent's (already there: parents come first) */
+static void velocity_step(const drm_tree *t, const double *Sall, double *vel, double *acc, const double *qd, int i) {
+  const int par = t->parent[i];
+  const double *S = Sall + W_S * i;
+  double *V = vel + W_VEL * i, *A = acc + W_ACC * i;
+  if (par < 0) {
+    for (int e = 0; e < 6; ++e) {
+      V[e] = S[e] * qd[i];
+      A[e] = 0.0;
+    }
+    return;
+  }
+  const double *Vp = vel + W_VEL * par, *Ap = acc + W_ACC * par;
+  double a[3], b[3], c[3];
+  cross(Vp, S, a);
+  cross(Vp, S + 3, b);
+  cross(Vp + 3, S, c);
+  for (int r = 0; r < 3; ++r) {
+    V[r] = Vp[r] + S[r] * qd[i];
+    V[3 + r] = Vp[3 + r] + S[3 + r] * qd[i];
+    A[r] = Ap[r] + a[r] * qd[i];
+    A[3 + r] = Ap[3 + r] + (b[r] + c[r]) * qd[i];
+  }
+}
+
 /* ---- RNEA without gravity, q'' = 0: h ---- */
 static void rnea_bias(const drm_tree *t, const tree_dyn *k, const double *qd, double *h) {
   const int nv = t->nv;
   for (int i = 0; i < nv; ++i) {
-    const int par = t->parent[i];
-    const double *S = k->S + W_S * i;
     double *V = k->vel + W_VEL * i, *A = k->acc + W_ACC * i;
-    if (par < 0) {
-      /* the world is at rest: S' = 0 */
-      for (int e = 0; e < 6; ++e) {
-        V[e] = S[e] * qd[i];
-        A[e] = 0.0;
-      }
-    } else {
-      const double *Vp = k->vel + W_VEL * par, *Ap = k->acc + W_ACC * par;
-      double a[3], b[3], c[3];
-      /* S' q' = the parent's velocity (motion-)crossed with S q' */
-      cross(Vp, S, a);
-      cross(Vp, S + 3, b);
-      cross(Vp + 3, S, c);
-      for (int r = 0; r < 3; ++r) {
-        V[r] = Vp[r] + S[r] * qd[i];
-        V[3 + r] = Vp[3 + r] + S[3 + r] * qd[i];
-        A[r] = Ap[r] + a[r] * qd[i];
-        A[3 + r] = Ap[3 + r] + (b[r] + c[r]) * qd[i];
-      }
-    }
+    velocity_step(t, k->S, k->vel, k->acc, qd, i);
     /* the link's force: I a + v x* (I v) */
     const double *b = k->body + W_BODY * i;
     double *F = k->force + W_FORCE * i;
@@ -504,29 +510,7 @@ int drm_tree_jacobian_dot_qdot(const drm_tree *t, const drm_tree_points *pts, in
   kinematics_upto(t, q, &k, l + 1);
   /* the links' spatial velocities (w, v) and their accelerations at q'' = 0, S' q' = v_parent x S q',
    * as rnea_bias's forward pass, for joints 0..l */
-  for (int i = 0; i <= l; ++i) {
-    const int par = t->parent[i];
-    const double *S = k.S + W_S * i;
-    double *V = k.vel + W_VEL * i, *A = k.acc + W_ACC * i;
-    if (par < 0) {
-      for (int e = 0; e < 6; ++e) {
-        V[e] = S[e] * qd[i];
-        A[e] = 0.0;
-      }
-      continue;
-    }
-    const double *Vp = k.vel + W_VEL * par, *Ap = k.acc + W_ACC * par;
-    double x1[3], x2[3], x3[3];
-    cross(Vp, S, x1);
-    cross(Vp, S + 3, x2);
-    cross(Vp + 3, S, x3);
-    for (int r = 0; r < 3; ++r) {
-      V[r] = Vp[r] + S[r] * qd[i];
-      V[3 + r] = Vp[3 + r] + S[3 + r] * qd[i];
-      A[r] = Ap[r] + x1[r] * qd[i];
-      A[3 + r] = Ap[3 + r] + (x2[r] + x3[r]) * qd[i];
-    }
-  }
+  for (int i = 0; i <= l; ++i) velocity_step(t, k.S, k.vel, k.acc, qd, i);
   /* the point's classical acceleration: a_o + alpha x x + w x (v_o + w x x) */
   const double *V = k.vel + W_VEL * l, *A = k.acc + W_ACC * l;
   double x[3], wx[3], vx[3], ax[3], wvx[3];

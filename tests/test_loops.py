@@ -30,6 +30,7 @@ from codegen.models import MODELS
 from codegen.robot import Point, Robot
 
 from test_tree import URDFS as TREE_URDFS
+from test_tree import private_cache as cache  # noqa: F401 -- a fixture: the models' own cache
 from test_tree import twisted
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -63,14 +64,6 @@ def pointed_mimic(name: str) -> Robot:
     r = pointed(name)
     return Robot(r.name, r.joints, r.links, r.points, r.gravity, r.notes, armature=0.02,
                  mimic=(Mimic("j5", "j3", -0.7, 0.3),))
-
-
-@pytest.fixture(scope="module")
-def cache(tmp_path_factory):
-    mp = pytest.MonkeyPatch()
-    mp.setenv("DRM_KERNELS_CACHE", str(tmp_path_factory.mktemp("drm-cache")))
-    yield
-    mp.undo()
 
 
 def _urdf_robot(name):
