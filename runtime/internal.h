@@ -4,6 +4,8 @@
 
 #include <stddef.h>
 
+#include "drm_model.h"
+
 int drm__dim_ok(int d);
 int drm__all_finite(size_t count, const double *x);
 int drm__rtol_ok(double rtol);
@@ -21,6 +23,8 @@ double drm__norm2(int n, const double *x);
 /* one-sided Jacobi on G (r x c, column-major) in place: on DRM_OK its columns are orthogonal and
  * their norms are G's singular values; the rotations are accumulated in V (c x c) if not NULL */
 int drm__jacobi(int r, int c, double *G, double *V);
+/* drm__jacobi's limit on sweeps (map_fixed.c's copy of it keeps the same) */
+#define DRM__JACOBI_MAX_SWEEPS 80
 /* number of s[i] > rtol * s[0] in a descending spectrum s (p) */
 int drm__rank(int p, const double *s, double rtol);
 
@@ -28,5 +32,29 @@ int drm__rank(int p, const double *s, double rtol);
 struct drm_model;
 struct drm_map_spec;
 int drm__spec_ok(const struct drm_model *model, const struct drm_map_spec *s);
+
+/* the map's measures at one configuration (measures.c), from M (n x n), Jj^T (n x m) and
+ * Jn^T (n x k), all column-major: rmm, rank_rme, sv_rme (p = min(m, n)), then drmm, rank_drm,
+ * sv_drm, each written as soon as it is known (ranks and sv may be NULL), as the map writes
+ * configuration c. No input checks: the map checked the sizes and rtol, and its kernels' outputs
+ * are finite. general = 1 takes the general path for every shape; general = 0 the fixed-size one
+ * where the shape has it (drm__map_point_fixed), which gives the same doubles and statuses.
+ * work: drm__map_point_work(n, m, k) doubles. */
+size_t drm__map_point_work(int n, int m, int k);
+int drm__map_point(int n, int m, int k, const double *M, const double *JjT, const double *JnT, double rtol,
+                   int general, double *rmm, int *rank_rme, double *sv_rme, double *drmm, int *rank_drm,
+                   double *sv_drm, double *work);
+/* the shape the fixed-size path covers, and that path (map_fixed.c): n = 4, m = k = 2 */
+#define DRM__MAP_FIXED_SHAPE(n, m, k) ((n) == 4 && (m) == 2 && (k) == 2)
+int drm__map_point_fixed(const double *M, const double *JjT, const double *JnT, double rtol, double *rmm,
+                         int *rank_rme, double *sv_rme, double *drmm, int *rank_drm, double *sv_drm);
+
+/* drm_kernel_eval in two halves for loops (model.c): the checks that do not depend on the
+ * inputs' values, once (a, r: out, the kernel's sz_arg and sz_res), then one evaluation per call,
+ * which still checks its inputs and outputs (DRM_ERR_NONFINITE, DRM_ERR_KERNEL, DRM_ERR_OVERFLOW as
+ * drm_kernel_eval). in and out: as for drm_kernel_eval, non-NULL. */
+int drm__kernel_prepare(const drm_model *m, const drm_work *wk, int k, drm_int *a, drm_int *r);
+int drm__kernel_run(const drm_model *m, drm_work *wk, int k, drm_int a, drm_int r, const double *const *in,
+                    double *const *out);
 
 #endif

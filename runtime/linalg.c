@@ -7,8 +7,6 @@
 #include "drm.h"
 #include "internal.h"
 
-#define JACOBI_MAX_SWEEPS 80
-
 const char *drm_status_message(int status) {
   static const char *const msg[] = {
       "ok",
@@ -278,7 +276,7 @@ int drm__jacobi(int r, int c, double *G, double *V) {
     memset(V, 0, sizeof(double) * (size_t)c * (size_t)c);
     for (i = 0; i < c; ++i) V[i + (size_t)i * c] = 1.0;
   }
-  for (sweep = 0; sweep < JACOBI_MAX_SWEEPS; ++sweep) {
+  for (sweep = 0; sweep < DRM__JACOBI_MAX_SWEEPS; ++sweep) {
     int rotated = 0;
     for (p = 0; p < c - 1; ++p) {
       for (q = p + 1; q < c; ++q) {

@@ -372,15 +372,20 @@ int drm__spec_ok(const drm_model *model, const drm_map_spec *s) {
   return 1;
 }
 
+size_t drm__map_point_work(int n, int m, int k) {
+  /* L, Xj, Xn, Y, T, G */
+  return (size_t)n * n + 3 * (size_t)n * m + 2 * (size_t)n * k;
+}
+
 size_t drm_map_work(const drm_model *model, const drm_map_spec *spec) {
   int n, m, k;
   if (model == NULL || spec == NULL || !drm__dim_ok(model->nv) || !drm__spec_ok(model, spec)) return 0;
   n = model->nv;
   m = spec->m;
   k = spec->k;
-  /* M, L, J (6 npoints x n), Jj^T, Jn^T, Xj, Xn, Y, T, G */
-  return 2 * (size_t)n * n + 6 * (size_t)model->npoints * n + 2 * (size_t)n * m + 2 * (size_t)n * k +
-         (size_t)n * k + 2 * (size_t)n * m + 6;
+  /* M, J (6 npoints x n), Jj^T, Jn^T, then drm__map_point's L, Xj, Xn, Y, T, G */
+  return (size_t)n * n + 6 * (size_t)model->npoints * n + (size_t)n * m + (size_t)n * k +
+         drm__map_point_work(n, m, k) + 6;
 }
 
 /* singular values at the projection's rounding level are zero (as denoise() makes them) */
@@ -399,11 +404,40 @@ static double measure_of(int p, const double *s, double rtol, int *rank) {
   return r == 0 ? 0.0 : w;
 }
 
+int drm__map_point(int n, int m, int k, const double *M, const double *JjT, const double *JnT, double rtol,
+                   int general, double *rmm, int *rank_rme, double *sv_rme, double *drmm, int *rank_drm,
+                   double *sv_drm, double *work) {
+  int p = m < n ? m : n, r, st;
+  double s[6], *L = work, *Xj = L + (size_t)n * n, *Xn = Xj + (size_t)n * m, *Y = Xn + (size_t)n * k;
+  double *T = Y + (size_t)n * k, *G = T + (size_t)n * m;
+  if (!general && DRM__MAP_FIXED_SHAPE(n, m, k))
+    return drm__map_point_fixed(M, JjT, JnT, rtol, rmm, rank_rme, sv_rme, drmm, rank_drm, sv_drm);
+  /* RME: R^T = Jj^T - W W^T Jj^T */
+  memcpy(Y, JnT, sizeof(double) * (size_t)n * k);
+  if ((st = project_out(n, m, k, Y, JjT, rtol, T, NULL)) != DRM_OK) return st;
+  if ((st = singular_values(n, m, T, s, G)) != DRM_OK) return st;
+  drop_noise(p, s, noise_floor(n, m, JjT));
+  *rmm = measure_of(p, s, rtol, &r);
+  if (rank_rme != NULL) *rank_rme = r;
+  if (sv_rme != NULL) memcpy(sv_rme, s, sizeof(double) * (size_t)p);
+  /* DRM: A^T = (I - B+ B) M^-1 Jj^T */
+  /* the kernel's outputs need no finiteness pass: drm__cholesky refuses a non-finite pivot */
+  if ((st = drm__cholesky(n, M, L)) != DRM_OK) return st;
+  if ((st = drm_core(n, m, k, L, JjT, JnT, rtol, Xj, Xn, T, NULL, 1)) != DRM_OK) return st;
+  if ((st = singular_values(n, m, T, s, G)) != DRM_OK) return st;
+  drop_noise(p, s, noise_floor(n, m, Xj));
+  *drmm = measure_of(p, s, rtol, &r);
+  if (rank_drm != NULL) *rank_drm = r;
+  if (sv_drm != NULL) memcpy(sv_drm, s, sizeof(double) * (size_t)p);
+  return DRM_OK;
+}
+
 int drm_reconfiguration_map(const drm_model *model, drm_work *wk, const drm_map_spec *spec, int count,
                             const double *Q, double *drmm, double *rmm, int *rank_drm, int *rank_rme,
                             double *sv_drm, double *sv_rme, int *failed_at, double *work, size_t nwork) {
   int n, m, k, p, c, i, j, kMJ, kM, kJj, kJn, st = DRM_OK;
-  double *M, *L, *J, *JjT, *JnT, *Xj, *Xn, *Y, *T, *G, s[6];
+  drm_int aMJ = 0, rMJ = 0, aM = 0, rM = 0, aJj = 0, rJj = 0, aJn = 0, rJn = 0;
+  double *M, *J, *JjT, *JnT, *pw;
   size_t rowsJ;
   if (failed_at != NULL) *failed_at = -1;
   if (model == NULL || wk == NULL || spec == NULL || Q == NULL || drmm == NULL || rmm == NULL || work == NULL)
@@ -423,24 +457,30 @@ int drm_reconfiguration_map(const drm_model *model, drm_work *wk, const drm_map_
   kJn = drm_find_kernel(model, DRM_KERNEL_JACOBIAN, spec->point_n);
   if (kMJ < 0 && (kM < 0 || kJj < 0 || kJn < 0)) return DRM_ERR_NOT_FOUND;
   M = work;
-  L = M + (size_t)n * n;
-  J = L + (size_t)n * n;
+  J = M + (size_t)n * n;
   JjT = J + rowsJ * n;
   JnT = JjT + (size_t)n * m;
-  Xj = JnT + (size_t)n * k;
-  Xn = Xj + (size_t)n * m;
-  Y = Xn + (size_t)n * k;
-  T = Y + (size_t)n * k;
-  G = T + (size_t)n * m;
+  pw = JnT + (size_t)n * k;
+  /* the checks of a kernel call that do not depend on q, once for the whole map (the first
+   * configuration's status, as a call per configuration would give) */
+  if (count > 0) {
+    if (kMJ >= 0) st = drm__kernel_prepare(model, wk, kMJ, &aMJ, &rMJ);
+    else if ((st = drm__kernel_prepare(model, wk, kM, &aM, &rM)) == DRM_OK &&
+             (st = drm__kernel_prepare(model, wk, kJj, &aJj, &rJj)) == DRM_OK)
+      st = drm__kernel_prepare(model, wk, kJn, &aJn, &rJn);
+    if (st != DRM_OK) {
+      if (failed_at != NULL) *failed_at = 0;
+      return st;
+    }
+  }
   for (c = 0; c < count; ++c) {
     const double *in[1];
     double *out[2];
-    int r;
     in[0] = Q + (size_t)c * n;
     out[0] = M;
     if (kMJ >= 0) {
       out[1] = J;
-      if ((st = drm_kernel_eval(model, wk, kMJ, in, out)) != DRM_OK) break;
+      if ((st = drm__kernel_run(model, wk, kMJ, aMJ, rMJ, in, out)) != DRM_OK) break;
       /* the task rows of the two points' Jacobians, transposed: column i of JjT is row i of J_j */
       for (j = 0; j < n; ++j) {
         const double *col = J + rowsJ * j;
@@ -449,32 +489,19 @@ int drm_reconfiguration_map(const drm_model *model, drm_work *wk, const drm_map_
       }
     } else {
       /* J holds one point's 6 x n Jacobian at a time */
-      if ((st = drm_kernel_eval(model, wk, kM, in, out)) != DRM_OK) break;
+      if ((st = drm__kernel_run(model, wk, kM, aM, rM, in, out)) != DRM_OK) break;
       out[0] = J;
-      if ((st = drm_kernel_eval(model, wk, kJj, in, out)) != DRM_OK) break;
+      if ((st = drm__kernel_run(model, wk, kJj, aJj, rJj, in, out)) != DRM_OK) break;
       for (j = 0; j < n; ++j)
         for (i = 0; i < m; ++i) JjT[j + (size_t)i * n] = J[6 * (size_t)j + spec->rows_j[i]];
-      if ((st = drm_kernel_eval(model, wk, kJn, in, out)) != DRM_OK) break;
+      if ((st = drm__kernel_run(model, wk, kJn, aJn, rJn, in, out)) != DRM_OK) break;
       for (j = 0; j < n; ++j)
         for (i = 0; i < k; ++i) JnT[j + (size_t)i * n] = J[6 * (size_t)j + spec->rows_n[i]];
     }
-    /* RME: R^T = Jj^T - W W^T Jj^T */
-    memcpy(Y, JnT, sizeof(double) * (size_t)n * k);
-    if ((st = project_out(n, m, k, Y, JjT, spec->rtol, T, NULL)) != DRM_OK) break;
-    if ((st = singular_values(n, m, T, s, G)) != DRM_OK) break;
-    drop_noise(p, s, noise_floor(n, m, JjT));
-    rmm[c] = measure_of(p, s, spec->rtol, &r);
-    if (rank_rme != NULL) rank_rme[c] = r;
-    if (sv_rme != NULL) memcpy(sv_rme + (size_t)c * p, s, sizeof(double) * (size_t)p);
-    /* DRM: A^T = (I - B+ B) M^-1 Jj^T */
-    /* the kernel's outputs need no finiteness pass: drm__cholesky refuses a non-finite pivot */
-    if ((st = drm__cholesky(n, M, L)) != DRM_OK) break;
-    if ((st = drm_core(n, m, k, L, JjT, JnT, spec->rtol, Xj, Xn, T, NULL, 1)) != DRM_OK) break;
-    if ((st = singular_values(n, m, T, s, G)) != DRM_OK) break;
-    drop_noise(p, s, noise_floor(n, m, Xj));
-    drmm[c] = measure_of(p, s, spec->rtol, &r);
-    if (rank_drm != NULL) rank_drm[c] = r;
-    if (sv_drm != NULL) memcpy(sv_drm + (size_t)c * p, s, sizeof(double) * (size_t)p);
+    st = drm__map_point(n, m, k, M, JjT, JnT, spec->rtol, 0, rmm + c, rank_rme != NULL ? rank_rme + c : NULL,
+                        sv_rme != NULL ? sv_rme + (size_t)c * p : NULL, drmm + c,
+                        rank_drm != NULL ? rank_drm + c : NULL, sv_drm != NULL ? sv_drm + (size_t)c * p : NULL, pw);
+    if (st != DRM_OK) break;
   }
   if (st != DRM_OK && failed_at != NULL) *failed_at = c;
   return st;

@@ -170,6 +170,16 @@ int drm_kernel_eval(const drm_model *m, drm_work *wk, int k, const double *const
   return eval_at(m, wk, &m->kernels[k], a, r, in, out, 0);
 }
 
+int drm__kernel_prepare(const drm_model *m, const drm_work *wk, int k, drm_int *a, drm_int *r) {
+  if (m == NULL || wk == NULL) return DRM_ERR_NULL;
+  return eval_setup(m, wk, k, a, r);
+}
+
+int drm__kernel_run(const drm_model *m, drm_work *wk, int k, drm_int a, drm_int r, const double *const *in,
+                    double *const *out) {
+  return eval_at(m, wk, &m->kernels[k], a, r, in, out, 0);
+}
+
 size_t drm_kernel_out_count(const drm_model *m, int k, int i) {
   if (m == NULL || !model_ok(m) || k < 0 || k >= m->nkernels || i < 0 || i >= m->kernels[k].n_out) return 0;
   return out_count(m, &m->kernels[k], i);

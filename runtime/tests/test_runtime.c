@@ -333,6 +333,111 @@ static void test_map_finds_the_paper_peaks(void **state) {
   }
 }
 
+/* drm__map_point's fixed-size path (map_fixed.c) against its general path on the same matrices:
+ * the same status and the same doubles bit for bit (the outputs compared as bytes, sentinels
+ * included, so a value one path writes and the other does not also fails). The arm's kernels at
+ * random and at singular and near-singular postures, then made-up matrices: every scale from
+ * 2^-700 to 2^700, hand tasks of rank 1 within 1e-17 .. 1e-6, measured rows in the hand's span,
+ * zero and tiny columns, ill-conditioned, non-SPD and tiny-pivot mass matrices, three rtols. */
+struct map_point_out {
+  double rmm, drmm, sv_rme[2], sv_drm[2];
+  int rank_rme, rank_drm, st;
+};
+
+static void map_point_both(const double *M, const double *JjT, const double *JnT, double rtol, int *nok) {
+  struct map_point_out o[2];
+  double w[64];
+  int g;
+  assert_true(drm__map_point_work(4, 2, 2) <= 64);
+  for (g = 0; g < 2; ++g) {
+    memset(&o[g], 0, sizeof o[g]);
+    o[g].rmm = o[g].drmm = o[g].sv_rme[0] = o[g].sv_rme[1] = o[g].sv_drm[0] = o[g].sv_drm[1] = -7.0;
+    o[g].rank_rme = o[g].rank_drm = -7;
+    o[g].st = drm__map_point(4, 2, 2, M, JjT, JnT, rtol, g, &o[g].rmm, &o[g].rank_rme, o[g].sv_rme, &o[g].drmm,
+                             &o[g].rank_drm, o[g].sv_drm, w);
+  }
+  if (memcmp(&o[0], &o[1], sizeof o[0]) != 0)
+    fail_msg("fixed path: st %d rmm %.17g drmm %.17g sv %.17g %.17g; general: st %d rmm %.17g drmm %.17g sv %.17g "
+             "%.17g (rtol %g)",
+             o[0].st, o[0].rmm, o[0].drmm, o[0].sv_drm[0], o[0].sv_drm[1], o[1].st, o[1].rmm, o[1].drmm,
+             o[1].sv_drm[0], o[1].sv_drm[1], rtol);
+  if (o[0].st == DRM_OK) ++*nok;
+}
+
+static void test_map_fixed_path_equals_general(void **state) {
+  const drm_model *m = drm_model_manipulator_get();
+  const double rtols[3] = {1e-9, 0.0, 0.5};
+  const double sing[8] = {0.0, 1e-300, -1e-200, 1e-17, 1e-12, -1e-8, 1e-4, PI};
+  drm_work wk;
+  void *buf = work_for(m, &wk);
+  uint64_t seed = 20261216;
+  double M[16], J[96], JjT[8], JnT[8], A[16], q[4];
+  const double *in[1];
+  double *out[2];
+  int k = drm_find_kernel(m, DRM_KERNEL_MASS_JACOBIANS, -1), c, i, j, t, nok = 0, ncase = 0;
+  (void)state;
+  assert_true(k >= 0);
+  in[0] = q;
+  out[0] = M;
+  out[1] = J;
+  /* the arm: random postures, then the paper's family with q2 and q4 at and near 0 and pi */
+  for (c = 0; c < 4000 + 64; ++c) {
+    if (c < 4000) {
+      fill_random(&seed, 4, q);
+      for (i = 0; i < 4; ++i) q[i] *= PI;
+    } else {
+      double q2 = sing[(c - 4000) % 8], q4 = sing[(c - 4000) / 8];
+      q[0] = -q2 / 2.0, q[1] = q2, q[2] = -(q2 + q4) / 2.0, q[3] = q4;
+    }
+    assert_int_equal(drm_kernel_eval(m, &wk, k, in, out), DRM_OK);
+    for (j = 0; j < 4; ++j)
+      for (i = 0; i < 2; ++i) JjT[j + 4 * i] = J[24 * j + 6 + i], JnT[j + 4 * i] = J[24 * j + 18 + i];
+    for (t = 0; t < 3; ++t, ++ncase) map_point_both(M, JjT, JnT, rtols[t], &nok);
+  }
+  /* made-up matrices */
+  for (c = 0; c < 20000; ++c) {
+    int kind = c % 10;
+    double sj = ldexp(1.0, (int)(lcg_state_next(&seed) * 700.0)), sm = ldexp(1.0, (int)(lcg_state_next(&seed) * 600.0));
+    double eps = pow(10.0, -6.0 - 11.0 * fabs(lcg_state_next(&seed)));
+    fill_random(&seed, 16, A);
+    fill_random(&seed, 8, JjT);
+    fill_random(&seed, 8, JnT);
+    /* M = A A^T + a little of the identity */
+    for (j = 0; j < 4; ++j)
+      for (i = 0; i < 4; ++i) {
+        double v = i == j ? 1e-3 : 0.0;
+        int p;
+        for (p = 0; p < 4; ++p) v += A[i + 4 * p] * A[j + 4 * p];
+        M[i + 4 * j] = v;
+      }
+    if (kind == 1) /* the hand task of rank 1 within eps */
+      for (i = 0; i < 4; ++i) JnT[4 + i] = 0.7 * JnT[i] + eps * JnT[4 + i];
+    if (kind == 2) /* a measured row in the hand's span, the other nearly */
+      for (i = 0; i < 4; ++i) JjT[i] = 2.0 * JnT[i] - JnT[4 + i], JjT[4 + i] = JnT[i] + eps * JjT[4 + i];
+    if (kind == 3) /* a zero and a tiny column */
+      for (i = 0; i < 4; ++i) JnT[i] = 0.0, JjT[4 + i] *= 1e-300;
+    if (kind == 4) /* both hand rows zero */
+      for (i = 0; i < 8; ++i) JnT[i] = 0.0;
+    if (kind == 5) /* M ill-conditioned: a near-null direction */
+      for (j = 0; j < 4; ++j)
+        for (i = 0; i < 4; ++i) M[i + 4 * j] = A[i] * A[j] + (i == j ? eps : 0.0);
+    if (kind == 6) /* M not SPD */
+      M[5] = -fabs(M[5]);
+    if (kind == 7) /* measured rows equal to the hand's */
+      for (i = 0; i < 8; ++i) JjT[i] = JnT[i];
+    if (kind == 8) { /* pivots below 2^-500: the solve's division path */
+      sm = 0x1p-1010;
+      if (c % 20 == 8) sm = 0x1p1010;
+    }
+    for (i = 0; i < 16; ++i) M[i] *= sm;
+    for (i = 0; i < 8; ++i) JjT[i] *= sj, JnT[i] *= (kind == 9 ? 1.0 / sj : sj);
+    for (t = 0; t < 3; ++t, ++ncase) map_point_both(M, JjT, JnT, rtols[t], &nok);
+  }
+  /* most cases must get through to the measures */
+  assert_true(nok > ncase / 2);
+  free(buf);
+}
+
 static void test_volumes_reach_drmsi(void **state) {
   double s[3] = {2.0, 0.5, 0.25}, v, A[4] = {1, 0, 0, 2}, d[2] = {0.6, 0.8}, r, wts[2] = {1, 10}, vols[2] = {3, 4};
   (void)state;
@@ -1325,6 +1430,7 @@ int main(void) {
       cmocka_unit_test(test_dynamics_basic_properties),
       cmocka_unit_test(test_drm_null_space_property),
       cmocka_unit_test(test_map_finds_the_paper_peaks),
+      cmocka_unit_test(test_map_fixed_path_equals_general),
       cmocka_unit_test(test_volumes_reach_drmsi),
       cmocka_unit_test(test_cholesky_solve_refuses_bad_factors),
       cmocka_unit_test(test_work_size_refuses_absurd_tables),
