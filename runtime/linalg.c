@@ -87,6 +87,8 @@ int drm__all_finite(size_t count, const double *x) {
     s12 += x[i + 12], s13 += x[i + 13], s14 += x[i + 14], s15 += x[i + 15];
   }
   for (; i < count; ++i) s0 += x[i];
+  /* fewer than sixteen: only s0 took any (a kernel's q, the map's 4 x 2 solves) */
+  if (count < 16) return s0 - s0 == 0.0 ? 1 : all_finite_scan(count, x);
   t = (((s0 + s8) + (s1 + s9)) + ((s2 + s10) + (s3 + s11))) + (((s4 + s12) + (s5 + s13)) + ((s6 + s14) + (s7 + s15)));
   if (t - t == 0.0) return 1;
   return all_finite_scan(count, x);

@@ -17,126 +17,147 @@
 #include "drm.h"
 #include "internal.h"
 
-/* drm__norm2(4, x) */
-static double norm4(const double *x) {
-  double acc = 0.0;
-  acc += x[0] * x[0];
-  acc += x[1] * x[1];
-  acc += x[2] * x[2];
-  acc += x[3] * x[3];
+/* drm__norm2(4, x): the general loop's sum from +0.0, whose first add is exact (a square is
+ * never -0) */
+static double norm4(double x0, double x1, double x2, double x3) {
+  double acc = x0 * x0 + x1 * x1 + x2 * x2 + x3 * x3;
+  double x[4];
   if (acc > 1e-290 && acc < 1e290) return sqrt(acc);
+  x[0] = x0, x[1] = x1, x[2] = x2, x[3] = x3;
   return drm__norm2(4, x);
 }
 
 /* drm__norm2(8, x) */
 static double norm8(const double *x) {
-  double acc = 0.0;
-  int i;
-  for (i = 0; i < 8; ++i) acc += x[i] * x[i];
+  double acc = x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3] + x[4] * x[4] + x[5] * x[5] + x[6] * x[6] +
+               x[7] * x[7];
   if (acc > 1e-290 && acc < 1e290) return sqrt(acc);
   return drm__norm2(8, x);
 }
 
 /* the dot product of two 4-vectors, summed as the general loops sum it (from +0.0, ascending) */
 static double dot4(const double *a, const double *b) {
-  double d = 0.0;
-  d += a[0] * b[0];
-  d += a[1] * b[1];
-  d += a[2] * b[2];
-  d += a[3] * b[3];
-  return d;
+  return 0.0 + a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3];
 }
 
-/* drm__jacobi(4, 2, g, NULL): one column pair, so a sweep is one rotation or the end */
-static int jacobi42(double *g) {
-  const double tol = 4.0 * DBL_EPSILON;
-  double amax = 0.0, scale = 1.0;
-  int i, e2, sweep, st = DRM_ERR_NO_CONVERGENCE;
-  for (i = 0; i < 8; ++i)
-    if (fabs(g[i]) > amax) amax = fabs(g[i]);
+/* the larger of two finite doubles, as drm__jacobi's scan keeps it */
+static double max2(double a, double b) { return b > a ? b : a; }
+
+/* drm__jacobi(4, 2, g, NULL) in three parts, so that two independent matrices can be rotated
+ * side by side (their dependency chains of square roots and divisions then overlap in the
+ * processor instead of waiting on each other): jac_begin scales, jac_sweep makes one sweep (one
+ * column pair: one rotation, or the finding that there is none to make, returned as 1), jac_end
+ * unscales. The scan for the largest entry takes the maxima in another order: the same value
+ * for the finite entries the map feeds it (the kernel's checked outputs, finite solves, their
+ * projections). */
+typedef struct {
+  double a0, a1, a2, a3, b0, b1, b2, b3, scale;
+} jac42;
+
+static void jac_begin(jac42 *j, const double *g) {
+  double amax;
+  int e2;
+  j->a0 = g[0], j->a1 = g[1], j->a2 = g[2], j->a3 = g[3], j->b0 = g[4], j->b1 = g[5], j->b2 = g[6], j->b3 = g[7];
+  j->scale = 1.0;
+  amax = max2(max2(max2(fabs(g[0]), fabs(g[1])), max2(fabs(g[2]), fabs(g[3]))),
+              max2(max2(fabs(g[4]), fabs(g[5])), max2(fabs(g[6]), fabs(g[7]))));
   if (amax > 0.0 && (amax < 0x1p-400 || amax > 0x1p400)) {
+    double sc;
     (void)frexp(amax, &e2);
-    scale = ldexp(1.0, -e2);
-    for (i = 0; i < 8; ++i) g[i] *= scale;
+    sc = j->scale = ldexp(1.0, -e2);
+    j->a0 *= sc, j->a1 *= sc, j->a2 *= sc, j->a3 *= sc;
+    j->b0 *= sc, j->b1 *= sc, j->b2 *= sc, j->b3 *= sc;
   }
-  for (sweep = 0; sweep < DRM__JACOBI_MAX_SWEEPS; ++sweep) {
-    double alpha = 0.0, beta = 0.0, gamma = 0.0, zeta, t, cs, sn;
-    for (i = 0; i < 4; ++i) {
-      alpha += g[i] * g[i];
-      beta += g[4 + i] * g[4 + i];
-      gamma += g[i] * g[4 + i];
-    }
-    if (alpha == 0.0 || beta == 0.0 || fabs(gamma) <= tol * sqrt(alpha) * sqrt(beta)) {
-      st = DRM_OK;
-      break;
-    }
-    zeta = (beta - alpha) / (2.0 * gamma);
-    t = fabs(zeta) > 1e150 ? 0.5 / zeta : (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
-    cs = 1.0 / sqrt(1.0 + t * t);
-    sn = cs * t;
-    for (i = 0; i < 4; ++i) {
-      double a = g[i], b = g[4 + i];
-      g[i] = cs * a - sn * b;
-      g[4 + i] = sn * a + cs * b;
-    }
-  }
-  if (scale != 1.0)
-    for (i = 0; i < 8; ++i) g[i] /= scale;
-  return st;
 }
 
-/* project_out(4, 2, 2, Y, X, rtol, T, NULL): T = X - Q Q^T X, Q a basis of Y's numerical column
- * space (Y destroyed), with the general path's re-orthogonalisation and rank rule */
-static int project_out42(double *Y, const double *X, double rtol, double *T) {
+static int jac_sweep(jac42 *j) {
+  const double tol = 4.0 * DBL_EPSILON;
+  double a0 = j->a0, a1 = j->a1, a2 = j->a2, a3 = j->a3, b0 = j->b0, b1 = j->b1, b2 = j->b2, b3 = j->b3;
+  double alpha = a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3, beta = b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3;
+  double gamma = 0.0 + a0 * b0 + a1 * b1 + a2 * b2 + a3 * b3, zeta, t, cs, sn;
+  if (alpha == 0.0 || beta == 0.0 || fabs(gamma) <= tol * sqrt(alpha) * sqrt(beta)) return 1;
+  zeta = (beta - alpha) / (2.0 * gamma);
+  t = fabs(zeta) > 1e150 ? 0.5 / zeta : (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
+  cs = 1.0 / sqrt(1.0 + t * t);
+  sn = cs * t;
+  j->a0 = cs * a0 - sn * b0, j->b0 = sn * a0 + cs * b0;
+  j->a1 = cs * a1 - sn * b1, j->b1 = sn * a1 + cs * b1;
+  j->a2 = cs * a2 - sn * b2, j->b2 = sn * a2 + cs * b2;
+  j->a3 = cs * a3 - sn * b3, j->b3 = sn * a3 + cs * b3;
+  return 0;
+}
+
+static void jac_end(const jac42 *j, double *g) {
+  double sc = j->scale;
+  g[0] = j->a0, g[1] = j->a1, g[2] = j->a2, g[3] = j->a3, g[4] = j->b0, g[5] = j->b1, g[6] = j->b2, g[7] = j->b3;
+  if (sc != 1.0) {
+    int i;
+    for (i = 0; i < 8; ++i) g[i] /= sc;
+  }
+}
+
+/* drm__jacobi(4, 2, ., NULL) on g and, if with_h, on h, side by side: each matrix gets exactly
+ * the sweeps it would get alone, and its own status */
+static void jacobi42_two(double *g, double *h, int with_h, int *st_g, int *st_h) {
+  jac42 x, y;
+  int dx = 0, dy = !with_h, sweep;
+  jac_begin(&x, g);
+  if (with_h) jac_begin(&y, h);
+  for (sweep = 0; sweep < DRM__JACOBI_MAX_SWEEPS && !(dx && dy); ++sweep) {
+    if (!dx) dx = jac_sweep(&x);
+    if (!dy) dy = jac_sweep(&y);
+  }
+  *st_g = dx ? DRM_OK : DRM_ERR_NO_CONVERGENCE;
+  jac_end(&x, g);
+  if (with_h) {
+    *st_h = dy ? DRM_OK : DRM_ERR_NO_CONVERGENCE;
+    jac_end(&y, h);
+  }
+}
+
+/* project_out(4, 2, 2, Y, X, rtol, T, NULL) after its Jacobi on Y: T = X - Q Q^T X, Q a basis of
+ * Y's numerical column space (Y destroyed), with the general path's re-orthogonalisation and
+ * rank rule */
+static void project_rest42(double *Y, const double *X, double rtol, double *T) {
   double n0, n1, smax = 0.0, q[8];
-  int i, j, r = 0, st;
-  if ((st = jacobi42(Y)) != DRM_OK) return st;
-  n0 = norm4(Y);
-  n1 = norm4(Y + 4);
+  int r = 0;
+  n0 = norm4(Y[0], Y[1], Y[2], Y[3]);
+  n1 = norm4(Y[4], Y[5], Y[6], Y[7]);
   if (n0 > smax) smax = n0;
   if (n1 > smax) smax = n1;
   /* column 0 has nothing kept before it: its norm is n0 again */
   if (n0 > 0.0 && n0 > rtol * smax) {
-    for (i = 0; i < 4; ++i) q[i] = Y[i] / n0;
+    double d;
+    q[0] = Y[0] / n0, q[1] = Y[1] / n0, q[2] = Y[2] / n0, q[3] = Y[3] / n0;
     r = 1;
-  }
-  if (r == 1) {
-    double d = dot4(q, Y + 4);
-    for (i = 0; i < 4; ++i) Y[4 + i] -= d * q[i];
-    n1 = norm4(Y + 4);
+    d = dot4(q, Y + 4);
+    Y[4] -= d * q[0], Y[5] -= d * q[1], Y[6] -= d * q[2], Y[7] -= d * q[3];
+    n1 = norm4(Y[4], Y[5], Y[6], Y[7]);
   }
   if (n1 > 0.0 && n1 > rtol * smax) {
-    for (i = 0; i < 4; ++i) q[4 * r + i] = Y[4 + i] / n1;
+    double *qr = q + 4 * r;
+    qr[0] = Y[4] / n1, qr[1] = Y[5] / n1, qr[2] = Y[6] / n1, qr[3] = Y[7] / n1;
     ++r;
   }
-  for (j = 0; j < 2; ++j) {
-    const double *x = X + 4 * j;
-    double *t = T + 4 * j;
-    for (i = 0; i < 4; ++i) t[i] = x[i];
-    if (r >= 1) {
-      double d = dot4(q, x);
-      for (i = 0; i < 4; ++i) t[i] -= d * q[i];
-    }
-    if (r == 2) {
-      double d = dot4(q + 4, x);
-      for (i = 0; i < 4; ++i) t[i] -= d * q[4 + i];
-    }
+  T[0] = X[0], T[1] = X[1], T[2] = X[2], T[3] = X[3], T[4] = X[4], T[5] = X[5], T[6] = X[6], T[7] = X[7];
+  if (r >= 1) {
+    double d0 = dot4(q, X), d1 = dot4(q, X + 4);
+    T[0] -= d0 * q[0], T[1] -= d0 * q[1], T[2] -= d0 * q[2], T[3] -= d0 * q[3];
+    T[4] -= d1 * q[0], T[5] -= d1 * q[1], T[6] -= d1 * q[2], T[7] -= d1 * q[3];
   }
-  return DRM_OK;
+  if (r == 2) {
+    double d0 = dot4(q + 4, X), d1 = dot4(q + 4, X + 4);
+    T[0] -= d0 * q[4], T[1] -= d0 * q[5], T[2] -= d0 * q[6], T[3] -= d0 * q[7];
+    T[4] -= d1 * q[4], T[5] -= d1 * q[5], T[6] -= d1 * q[6], T[7] -= d1 * q[7];
+  }
 }
 
-/* singular_values(4, 2, T, s, G): descending */
-static int singular_values42(const double *T, double *s) {
-  double g[8], a, b;
-  int i, st;
-  for (i = 0; i < 8; ++i) g[i] = T[i];
-  if ((st = jacobi42(g)) != DRM_OK) return st;
-  a = norm4(g);
-  b = norm4(g + 4);
+/* singular_values(4, 2, T, s, G) after its Jacobi on T: the column norms, descending */
+static void singular_rest42(const double *T, double *s) {
+  double a = norm4(T[0], T[1], T[2], T[3]), b = norm4(T[4], T[5], T[6], T[7]);
   /* the selection sort moves the second only when strictly larger */
   s[0] = b > a ? b : a;
   s[1] = b > a ? a : b;
-  return DRM_OK;
 }
 
 /* drop_noise(2, s, floor) then measure_of(2, s, rtol, rank) */
@@ -222,24 +243,36 @@ static int cholesky_solve42(const double *L, double *B) {
 
 int drm__map_point_fixed(const double *M, const double *JjT, const double *JnT, double rtol, double *rmm,
                          int *rank_rme, double *sv_rme, double *drmm, int *rank_drm, double *sv_drm) {
-  double Y[8], T[8], L[16], Xj[8], Xn[8], s[2];
-  int i, r, st;
-  /* RME: R^T = Jj^T - W W^T Jj^T */
-  for (i = 0; i < 8; ++i) Y[i] = JnT[i];
-  if ((st = project_out42(Y, JjT, rtol, T)) != DRM_OK) return st;
-  if ((st = singular_values42(T, s)) != DRM_OK) return st;
-  *rmm = measure42(s, 6.0 * DBL_EPSILON * norm8(JjT), rtol, &r);
-  if (rank_rme != NULL) *rank_rme = r;
-  if (sv_rme != NULL) sv_rme[0] = s[0], sv_rme[1] = s[1];
-  /* DRM: A^T = (I - B+ B) M^-1 Jj^T */
-  if ((st = cholesky4(M, L)) != DRM_OK) return st;
-  for (i = 0; i < 8; ++i) Xj[i] = JjT[i], Xn[i] = JnT[i];
-  if ((st = cholesky_solve42(L, Xj)) != DRM_OK) return st;
-  if ((st = cholesky_solve42(L, Xn)) != DRM_OK) return st;
-  if ((st = project_out42(Xn, Xj, rtol, T)) != DRM_OK) return st;
-  if ((st = singular_values42(T, s)) != DRM_OK) return st;
-  *drmm = measure42(s, 6.0 * DBL_EPSILON * norm8(Xj), rtol, &r);
-  if (rank_drm != NULL) *rank_drm = r;
-  if (sv_drm != NULL) sv_drm[0] = s[0], sv_drm[1] = s[1];
+  double Y[8], Tr[8], Td[8], L[16], Xj[8], Xn[8], sr[2], sd[2], wr, wd;
+  int i, rr, rd, st_r = DRM_OK, st_d, st = DRM_OK;
+  /* the general path's steps, RME then DRM:
+   *   RME: Jacobi on Jn^T, project Jj^T, Jacobi on that, its norms;
+   *   DRM: Cholesky, two solves, Jacobi on M^-1 Jn^T, project M^-1 Jj^T, Jacobi on that, norms;
+   * here the two chains run side by side (the RME's first Jacobi beside the DRM's, the second
+   * beside the second), and the statuses and outputs come out in the general path's order:
+   * an RME failure first, with nothing written; then the RME's outputs; then a DRM failure. */
+  for (i = 0; i < 8; ++i) Y[i] = JnT[i], Xj[i] = JjT[i], Xn[i] = JnT[i];
+  st_d = cholesky4(M, L);
+  if (st_d == DRM_OK) st_d = cholesky_solve42(L, Xj);
+  if (st_d == DRM_OK) st_d = cholesky_solve42(L, Xn);
+  jacobi42_two(Y, Xn, st_d == DRM_OK, &st_r, &st);
+  if (st_r != DRM_OK) return st_r;
+  if (st_d == DRM_OK) st_d = st;
+  project_rest42(Y, JjT, rtol, Tr);
+  if (st_d == DRM_OK) project_rest42(Xn, Xj, rtol, Td);
+  jacobi42_two(Tr, Td, st_d == DRM_OK, &st_r, &st);
+  if (st_r != DRM_OK) return st_r;
+  if (st_d == DRM_OK) st_d = st;
+  singular_rest42(Tr, sr);
+  wr = measure42(sr, 6.0 * DBL_EPSILON * norm8(JjT), rtol, &rr);
+  *rmm = wr;
+  if (rank_rme != NULL) *rank_rme = rr;
+  if (sv_rme != NULL) sv_rme[0] = sr[0], sv_rme[1] = sr[1];
+  if (st_d != DRM_OK) return st_d;
+  singular_rest42(Td, sd);
+  wd = measure42(sd, 6.0 * DBL_EPSILON * norm8(Xj), rtol, &rd);
+  *drmm = wd;
+  if (rank_drm != NULL) *rank_drm = rd;
+  if (sv_drm != NULL) sv_drm[0] = sd[0], sv_drm[1] = sd[1];
   return DRM_OK;
 }

@@ -435,7 +435,8 @@ int drm__map_point(int n, int m, int k, const double *M, const double *JjT, cons
 int drm_reconfiguration_map(const drm_model *model, drm_work *wk, const drm_map_spec *spec, int count,
                             const double *Q, double *drmm, double *rmm, int *rank_drm, int *rank_rme,
                             double *sv_drm, double *sv_rme, int *failed_at, double *work, size_t nwork) {
-  int n, m, k, p, c, i, j, kMJ, kM, kJj, kJn, st = DRM_OK;
+  int n, m, k, p, c, i, j, kMJ, kM, kJj, kJn, st = DRM_OK, fixed;
+  size_t oj0, oj1, on0, on1;
   drm_int aMJ = 0, rMJ = 0, aM = 0, rM = 0, aJj = 0, rJj = 0, aJn = 0, rJn = 0;
   double *M, *J, *JjT, *JnT, *pw;
   size_t rowsJ;
@@ -461,6 +462,12 @@ int drm_reconfiguration_map(const drm_model *model, drm_work *wk, const drm_map_
   JjT = J + rowsJ * n;
   JnT = JjT + (size_t)n * m;
   pw = JnT + (size_t)n * k;
+  /* the fixed-size path's offsets of the task rows in a column of J */
+  fixed = DRM__MAP_FIXED_SHAPE(n, m, k);
+  oj0 = 6 * (size_t)spec->point_j + (size_t)spec->rows_j[0];
+  oj1 = 6 * (size_t)spec->point_j + (size_t)spec->rows_j[1];
+  on0 = 6 * (size_t)spec->point_n + (size_t)spec->rows_n[0];
+  on1 = 6 * (size_t)spec->point_n + (size_t)spec->rows_n[1];
   /* the checks of a kernel call that do not depend on q, once for the whole map (the first
    * configuration's status, as a call per configuration would give) */
   if (count > 0) {
@@ -481,6 +488,18 @@ int drm_reconfiguration_map(const drm_model *model, drm_work *wk, const drm_map_
     if (kMJ >= 0) {
       out[1] = J;
       if ((st = drm__kernel_run(model, wk, kMJ, aMJ, rMJ, in, out)) != DRM_OK) break;
+      if (fixed) {
+        /* the same copies as below, the offsets known */
+        for (j = 0; j < 4; ++j) {
+          const double *col = J + rowsJ * j;
+          JjT[j] = col[oj0], JjT[4 + j] = col[oj1], JnT[j] = col[on0], JnT[4 + j] = col[on1];
+        }
+        st = drm__map_point_fixed(M, JjT, JnT, spec->rtol, rmm + c, rank_rme != NULL ? rank_rme + c : NULL,
+                                  sv_rme != NULL ? sv_rme + 2 * (size_t)c : NULL, drmm + c,
+                                  rank_drm != NULL ? rank_drm + c : NULL, sv_drm != NULL ? sv_drm + 2 * (size_t)c : NULL);
+        if (st != DRM_OK) break;
+        continue;
+      }
       /* the task rows of the two points' Jacobians, transposed: column i of JjT is row i of J_j */
       for (j = 0; j < n; ++j) {
         const double *col = J + rowsJ * j;
