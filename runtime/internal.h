@@ -48,6 +48,13 @@ int drm__map_point(int n, int m, int k, const double *M, const double *JjT, cons
 #define DRM__MAP_FIXED_SHAPE(n, m, k) ((n) == 4 && (m) == 2 && (k) == 2)
 int drm__map_point_fixed(const double *M, const double *JjT, const double *JnT, double rtol, double *rmm,
                          int *rank_rme, double *sv_rme, double *drmm, int *rank_drm, double *sv_drm);
+/* drm_reconfiguration_map's loop for that shape with the combined kernel kMJ (prepared: a, r),
+ * two configurations at a time; the arguments as the map's (checked by it), work: at least
+ * 2 (16 + 24 npoints + 16) doubles. Returns the first failure's status and sets *at to its
+ * configuration (to count on success): the same outputs, statuses and *at as the general loop. */
+int drm__map_fixed(const drm_model *model, drm_work *wk, const struct drm_map_spec *spec, int kMJ, drm_int a,
+                   drm_int r, int count, const double *Q, double *drmm, double *rmm, int *rank_drm, int *rank_rme,
+                   double *sv_drm, double *sv_rme, double *work, int *at);
 
 /* drm_kernel_eval in two halves for loops (model.c): the checks that do not depend on the
  * inputs' values, once (a, r: out, the kernel's sz_arg and sz_res), then one evaluation per call,

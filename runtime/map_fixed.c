@@ -96,22 +96,18 @@ static void jac_end(const jac42 *j, double *g) {
   }
 }
 
-/* drm__jacobi(4, 2, ., NULL) on g and, if with_h, on h, side by side: each matrix gets exactly
- * the sweeps it would get alone, and its own status */
-static void jacobi42_two(double *g, double *h, int with_h, int *st_g, int *st_h) {
-  jac42 x, y;
-  int dx = 0, dy = !with_h, sweep;
-  jac_begin(&x, g);
-  if (with_h) jac_begin(&y, h);
-  for (sweep = 0; sweep < DRM__JACOBI_MAX_SWEEPS && !(dx && dy); ++sweep) {
-    if (!dx) dx = jac_sweep(&x);
-    if (!dy) dy = jac_sweep(&y);
-  }
-  *st_g = dx ? DRM_OK : DRM_ERR_NO_CONVERGENCE;
-  jac_end(&x, g);
-  if (with_h) {
-    *st_h = dy ? DRM_OK : DRM_ERR_NO_CONVERGENCE;
-    jac_end(&y, h);
+/* drm__jacobi(4, 2, ., NULL) on count (<= 4) independent matrices g[i] side by side: each gets
+ * exactly the sweeps it would get alone, and its own status st[i] */
+static void jacobi42_many(int count, double *const *g, int *st) {
+  jac42 x[4];
+  int done[4], i, left = count, sweep;
+  for (i = 0; i < count; ++i) jac_begin(&x[i], g[i]), done[i] = 0;
+  for (sweep = 0; sweep < DRM__JACOBI_MAX_SWEEPS && left > 0; ++sweep)
+    for (i = 0; i < count; ++i)
+      if (!done[i] && jac_sweep(&x[i])) done[i] = 1, --left;
+  for (i = 0; i < count; ++i) {
+    st[i] = done[i] ? DRM_OK : DRM_ERR_NO_CONVERGENCE;
+    jac_end(&x[i], g[i]);
   }
 }
 
@@ -241,38 +237,136 @@ static int cholesky_solve42(const double *L, double *B) {
   return drm__all_finite(8, B) ? DRM_OK : DRM_ERR_OVERFLOW;
 }
 
+/* one configuration's problem and results: the general path's steps, RME then DRM,
+ *   RME: Jacobi on Jn^T, project Jj^T, Jacobi on that, its norms;
+ *   DRM: Cholesky, two solves, Jacobi on M^-1 Jn^T, project M^-1 Jj^T, Jacobi on that, norms;
+ * run for one or two configurations at a time with every Jacobi of a stage side by side (the RME's
+ * first beside the DRM's, and beside the other configuration's): a configuration's time is the
+ * latency of its square roots and divisions (each rotation chains three of each), and
+ * independent chains overlap in the processor where one chain would wait */
+typedef struct {
+  const double *M, *JjT, *JnT;
+  double Y[8], Tr[8], Td[8], L[16], Xj[8], Xn[8], sr[2], sd[2], rmm, drmm;
+  int st_r, st_d, rank_rme, rank_drm;
+} lane;
+
+static void lanes_run(int nl, lane *ln, double rtol) {
+  double *g[4];
+  int st[4], l, i, c;
+  for (l = 0; l < nl; ++l) {
+    lane *x = &ln[l];
+    for (i = 0; i < 8; ++i) x->Y[i] = x->JnT[i], x->Xj[i] = x->JjT[i], x->Xn[i] = x->JnT[i];
+    x->st_r = DRM_OK;
+    x->st_d = cholesky4(x->M, x->L);
+    if (x->st_d == DRM_OK) x->st_d = cholesky_solve42(x->L, x->Xj);
+    if (x->st_d == DRM_OK) x->st_d = cholesky_solve42(x->L, x->Xn);
+  }
+  /* the first Jacobis: Jn^T's, and M^-1 Jn^T's where the DRM got that far */
+  for (l = c = 0; l < nl; ++l) {
+    g[c++] = ln[l].Y;
+    if (ln[l].st_d == DRM_OK) g[c++] = ln[l].Xn;
+  }
+  jacobi42_many(c, g, st);
+  for (l = c = 0; l < nl; ++l) {
+    lane *x = &ln[l];
+    x->st_r = st[c++];
+    if (x->st_d == DRM_OK) x->st_d = st[c++];
+    if (x->st_r == DRM_OK) project_rest42(x->Y, x->JjT, rtol, x->Tr);
+    if (x->st_r == DRM_OK && x->st_d == DRM_OK) project_rest42(x->Xn, x->Xj, rtol, x->Td);
+  }
+  /* the second: the projections' */
+  for (l = c = 0; l < nl; ++l) {
+    if (ln[l].st_r != DRM_OK) continue;
+    g[c++] = ln[l].Tr;
+    if (ln[l].st_d == DRM_OK) g[c++] = ln[l].Td;
+  }
+  jacobi42_many(c, g, st);
+  for (l = c = 0; l < nl; ++l) {
+    lane *x = &ln[l];
+    if (x->st_r != DRM_OK) continue;
+    x->st_r = st[c++];
+    if (x->st_d == DRM_OK) x->st_d = st[c++];
+    if (x->st_r != DRM_OK) continue;
+    singular_rest42(x->Tr, x->sr);
+    x->rmm = measure42(x->sr, 6.0 * DBL_EPSILON * norm8(x->JjT), rtol, &x->rank_rme);
+    if (x->st_d != DRM_OK) continue;
+    singular_rest42(x->Td, x->sd);
+    x->drmm = measure42(x->sd, 6.0 * DBL_EPSILON * norm8(x->Xj), rtol, &x->rank_drm);
+  }
+}
+
+/* a lane's results into configuration c's outputs, in the general path's order: an RME failure
+ * first, with nothing written; then the RME's outputs; then a DRM failure */
+static int lane_write(const lane *x, size_t c, double *drmm, double *rmm, int *rank_drm, int *rank_rme,
+                      double *sv_drm, double *sv_rme) {
+  if (x->st_r != DRM_OK) return x->st_r;
+  rmm[c] = x->rmm;
+  if (rank_rme != NULL) rank_rme[c] = x->rank_rme;
+  if (sv_rme != NULL) sv_rme[2 * c] = x->sr[0], sv_rme[2 * c + 1] = x->sr[1];
+  if (x->st_d != DRM_OK) return x->st_d;
+  drmm[c] = x->drmm;
+  if (rank_drm != NULL) rank_drm[c] = x->rank_drm;
+  if (sv_drm != NULL) sv_drm[2 * c] = x->sd[0], sv_drm[2 * c + 1] = x->sd[1];
+  return DRM_OK;
+}
+
 int drm__map_point_fixed(const double *M, const double *JjT, const double *JnT, double rtol, double *rmm,
                          int *rank_rme, double *sv_rme, double *drmm, int *rank_drm, double *sv_drm) {
-  double Y[8], Tr[8], Td[8], L[16], Xj[8], Xn[8], sr[2], sd[2], wr, wd;
-  int i, rr, rd, st_r = DRM_OK, st_d, st = DRM_OK;
-  /* the general path's steps, RME then DRM:
-   *   RME: Jacobi on Jn^T, project Jj^T, Jacobi on that, its norms;
-   *   DRM: Cholesky, two solves, Jacobi on M^-1 Jn^T, project M^-1 Jj^T, Jacobi on that, norms;
-   * here the two chains run side by side (the RME's first Jacobi beside the DRM's, the second
-   * beside the second), and the statuses and outputs come out in the general path's order:
-   * an RME failure first, with nothing written; then the RME's outputs; then a DRM failure. */
-  for (i = 0; i < 8; ++i) Y[i] = JnT[i], Xj[i] = JjT[i], Xn[i] = JnT[i];
-  st_d = cholesky4(M, L);
-  if (st_d == DRM_OK) st_d = cholesky_solve42(L, Xj);
-  if (st_d == DRM_OK) st_d = cholesky_solve42(L, Xn);
-  jacobi42_two(Y, Xn, st_d == DRM_OK, &st_r, &st);
-  if (st_r != DRM_OK) return st_r;
-  if (st_d == DRM_OK) st_d = st;
-  project_rest42(Y, JjT, rtol, Tr);
-  if (st_d == DRM_OK) project_rest42(Xn, Xj, rtol, Td);
-  jacobi42_two(Tr, Td, st_d == DRM_OK, &st_r, &st);
-  if (st_r != DRM_OK) return st_r;
-  if (st_d == DRM_OK) st_d = st;
-  singular_rest42(Tr, sr);
-  wr = measure42(sr, 6.0 * DBL_EPSILON * norm8(JjT), rtol, &rr);
-  *rmm = wr;
-  if (rank_rme != NULL) *rank_rme = rr;
-  if (sv_rme != NULL) sv_rme[0] = sr[0], sv_rme[1] = sr[1];
-  if (st_d != DRM_OK) return st_d;
-  singular_rest42(Td, sd);
-  wd = measure42(sd, 6.0 * DBL_EPSILON * norm8(Xj), rtol, &rd);
-  *drmm = wd;
-  if (rank_drm != NULL) *rank_drm = rd;
-  if (sv_drm != NULL) sv_drm[0] = sd[0], sv_drm[1] = sd[1];
-  return DRM_OK;
+  lane x;
+  x.M = M, x.JjT = JjT, x.JnT = JnT;
+  lanes_run(1, &x, rtol);
+  return lane_write(&x, 0, drmm, rmm, rank_drm, rank_rme, sv_drm, sv_rme);
+}
+
+/* the task rows of the two points' Jacobians, transposed (as drm_reconfiguration_map copies them) */
+static void task_rows(const double *J, size_t rowsJ, const size_t *off, double *JjT, double *JnT) {
+  int j;
+  for (j = 0; j < 4; ++j) {
+    const double *col = J + rowsJ * (size_t)j;
+    JjT[j] = col[off[0]], JjT[4 + j] = col[off[1]], JnT[j] = col[off[2]], JnT[4 + j] = col[off[3]];
+  }
+}
+
+int drm__map_fixed(const drm_model *model, drm_work *wk, const drm_map_spec *spec, int kMJ, drm_int a, drm_int r,
+                   int count, const double *Q, double *drmm, double *rmm, int *rank_drm, int *rank_rme,
+                   double *sv_drm, double *sv_rme, double *work, int *at) {
+  /* work: M, J, Jj^T, Jn^T of the first configuration of a pair, then the second's */
+  size_t rowsJ = 6 * (size_t)model->npoints, block = 16 + rowsJ * 4 + 16, off[4];
+  double *M[2], *J[2], *JjT[2], *JnT[2];
+  lane ln[2];
+  int c = 0, l, st = DRM_OK;
+  off[0] = 6 * (size_t)spec->point_j + (size_t)spec->rows_j[0];
+  off[1] = 6 * (size_t)spec->point_j + (size_t)spec->rows_j[1];
+  off[2] = 6 * (size_t)spec->point_n + (size_t)spec->rows_n[0];
+  off[3] = 6 * (size_t)spec->point_n + (size_t)spec->rows_n[1];
+  for (l = 0; l < 2; ++l) {
+    M[l] = work + l * block;
+    J[l] = M[l] + 16;
+    JjT[l] = J[l] + rowsJ * 4;
+    JnT[l] = JjT[l] + 8;
+    ln[l].M = M[l], ln[l].JjT = JjT[l], ln[l].JnT = JnT[l];
+  }
+  while (c < count) {
+    /* the kernel at c, and at c + 1 if there is one; after a failure at c + 1, c alone, and the
+     * next round fails at c + 1 again (the kernel is a function of q) */
+    int nl = 1;
+    const double *in[1];
+    double *out[2];
+    for (l = 0; l < 2 && c + l < count; ++l) {
+      in[0] = Q + 4 * (size_t)(c + l);
+      out[0] = M[l];
+      out[1] = J[l];
+      st = drm__kernel_run(model, wk, kMJ, a, r, in, out);
+      if (st != DRM_OK) break;
+      task_rows(J[l], rowsJ, off, JjT[l], JnT[l]);
+      nl = l + 1;
+    }
+    if (l == 0) break; /* the kernel failed at c */
+    lanes_run(nl, ln, spec->rtol);
+    for (l = 0; l < nl; ++l, ++c)
+      if ((st = lane_write(&ln[l], (size_t)c, drmm, rmm, rank_drm, rank_rme, sv_drm, sv_rme)) != DRM_OK) break;
+    if (st != DRM_OK) break;
+  }
+  *at = c;
+  return st;
 }

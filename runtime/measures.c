@@ -383,8 +383,9 @@ size_t drm_map_work(const drm_model *model, const drm_map_spec *spec) {
   n = model->nv;
   m = spec->m;
   k = spec->k;
-  /* M, J (6 npoints x n), Jj^T, Jn^T, then drm__map_point's L, Xj, Xn, Y, T, G */
-  return (size_t)n * n + 6 * (size_t)model->npoints * n + (size_t)n * m + (size_t)n * k +
+  /* M, J (6 npoints x n), Jj^T, Jn^T, then drm__map_point's L, Xj, Xn, Y, T, G; or (the
+   * fixed-size path) M, J, Jj^T, Jn^T of two configurations */
+  return 2 * ((size_t)n * n + 6 * (size_t)model->npoints * n + (size_t)n * m + (size_t)n * k) +
          drm__map_point_work(n, m, k) + 6;
 }
 
@@ -435,8 +436,7 @@ int drm__map_point(int n, int m, int k, const double *M, const double *JjT, cons
 int drm_reconfiguration_map(const drm_model *model, drm_work *wk, const drm_map_spec *spec, int count,
                             const double *Q, double *drmm, double *rmm, int *rank_drm, int *rank_rme,
                             double *sv_drm, double *sv_rme, int *failed_at, double *work, size_t nwork) {
-  int n, m, k, p, c, i, j, kMJ, kM, kJj, kJn, st = DRM_OK, fixed;
-  size_t oj0, oj1, on0, on1;
+  int n, m, k, p, c, i, j, kMJ, kM, kJj, kJn, st = DRM_OK;
   drm_int aMJ = 0, rMJ = 0, aM = 0, rM = 0, aJj = 0, rJj = 0, aJn = 0, rJn = 0;
   double *M, *J, *JjT, *JnT, *pw;
   size_t rowsJ;
@@ -462,12 +462,6 @@ int drm_reconfiguration_map(const drm_model *model, drm_work *wk, const drm_map_
   JjT = J + rowsJ * n;
   JnT = JjT + (size_t)n * m;
   pw = JnT + (size_t)n * k;
-  /* the fixed-size path's offsets of the task rows in a column of J */
-  fixed = DRM__MAP_FIXED_SHAPE(n, m, k);
-  oj0 = 6 * (size_t)spec->point_j + (size_t)spec->rows_j[0];
-  oj1 = 6 * (size_t)spec->point_j + (size_t)spec->rows_j[1];
-  on0 = 6 * (size_t)spec->point_n + (size_t)spec->rows_n[0];
-  on1 = 6 * (size_t)spec->point_n + (size_t)spec->rows_n[1];
   /* the checks of a kernel call that do not depend on q, once for the whole map (the first
    * configuration's status, as a call per configuration would give) */
   if (count > 0) {
@@ -480,6 +474,13 @@ int drm_reconfiguration_map(const drm_model *model, drm_work *wk, const drm_map_
       return st;
     }
   }
+  /* the 4-link arm's shape: two configurations at a time in fixed-size code (map_fixed.c) */
+  if (kMJ >= 0 && DRM__MAP_FIXED_SHAPE(n, m, k)) {
+    st = drm__map_fixed(model, wk, spec, kMJ, aMJ, rMJ, count, Q, drmm, rmm, rank_drm, rank_rme, sv_drm, sv_rme,
+                        work, &c);
+    if (st != DRM_OK && failed_at != NULL) *failed_at = c;
+    return st;
+  }
   for (c = 0; c < count; ++c) {
     const double *in[1];
     double *out[2];
@@ -488,18 +489,6 @@ int drm_reconfiguration_map(const drm_model *model, drm_work *wk, const drm_map_
     if (kMJ >= 0) {
       out[1] = J;
       if ((st = drm__kernel_run(model, wk, kMJ, aMJ, rMJ, in, out)) != DRM_OK) break;
-      if (fixed) {
-        /* the same copies as below, the offsets known */
-        for (j = 0; j < 4; ++j) {
-          const double *col = J + rowsJ * j;
-          JjT[j] = col[oj0], JjT[4 + j] = col[oj1], JnT[j] = col[on0], JnT[4 + j] = col[on1];
-        }
-        st = drm__map_point_fixed(M, JjT, JnT, spec->rtol, rmm + c, rank_rme != NULL ? rank_rme + c : NULL,
-                                  sv_rme != NULL ? sv_rme + 2 * (size_t)c : NULL, drmm + c,
-                                  rank_drm != NULL ? rank_drm + c : NULL, sv_drm != NULL ? sv_drm + 2 * (size_t)c : NULL);
-        if (st != DRM_OK) break;
-        continue;
-      }
       /* the task rows of the two points' Jacobians, transposed: column i of JjT is row i of J_j */
       for (j = 0; j < n; ++j) {
         const double *col = J + rowsJ * j;

@@ -438,6 +438,99 @@ static void test_map_fixed_path_equals_general(void **state) {
   free(buf);
 }
 
+/* the map's loop for the fixed shape (drm__map_fixed: two configurations at a time) against the
+ * general loop on the same problem: the hand's z row asked for too (k = 3: the general path) is
+ * exactly zero for the planar arm, and a zero column changes nothing in the general path's
+ * arithmetic. Every output byte for byte, sentinels included; odd and even counts; a NaN
+ * configuration and a NaN kernel output (the first or the second of a pair, the last one) stop
+ * both loops at the same place with the same status and the same outputs before it. */
+static drm_eval_fn flag_eval_real;
+static double flag_q0; /* a configuration whose q0 is this gets a NaN output */
+static int flag_out;
+static size_t flag_at;
+static int flag_eval(const double **arg, double **res, drm_int *iw, double *w, int mem) {
+  int st = flag_eval_real(arg, res, iw, w, mem);
+  if (st == 0 && arg[0][0] == flag_q0) res[flag_out][flag_at] = NAN;
+  return st;
+}
+
+static void test_map_fixed_loop_equals_general(void **state) {
+  const drm_model *m0 = drm_model_manipulator_paper_get();
+  drm_model model = *m0, *m = &model;
+  drm_kernel kernels[64];
+  const double sing[8] = {0.0, 1e-300, -1e-200, 1e-17, 1e-12, -1e-8, 1e-4, PI};
+  enum { COUNT = 2064 };
+  drm_work wk;
+  void *buf = work_for(m0, &wk);
+  drm_map_spec spec;
+  uint64_t seed = 17;
+  double *Q = malloc(sizeof(double) * 4 * COUNT), *w, *o[2][4];
+  int *ri[2][2], c, g, i, trial, failed[2], st[2];
+  size_t nw;
+  (void)state;
+  /* the combined kernel, with a NaN output where the test says */
+  assert_true(m0->nkernels <= 64);
+  memcpy(kernels, m0->kernels, sizeof(drm_kernel) * (size_t)m0->nkernels);
+  model.kernels = kernels;
+  c = drm_find_kernel(m, DRM_KERNEL_MASS_JACOBIANS, -1);
+  assert_true(c >= 0);
+  flag_eval_real = kernels[c].eval;
+  kernels[c].eval = flag_eval;
+  memset(&spec, 0, sizeof spec);
+  spec.point_j = 1, spec.point_n = 3, spec.m = 2, spec.rtol = 1e-9;
+  spec.rows_j[1] = spec.rows_n[1] = 1, spec.rows_n[2] = 2;
+  spec.k = 3;
+  nw = drm_map_work(m, &spec);
+  spec.k = 2;
+  assert_true(drm_map_work(m, &spec) <= nw);
+  w = malloc(sizeof(double) * nw);
+  for (g = 0; g < 2; ++g) {
+    for (i = 0; i < 4; ++i) o[g][i] = malloc(sizeof(double) * 2 * COUNT);
+    ri[g][0] = malloc(sizeof(int) * COUNT), ri[g][1] = malloc(sizeof(int) * COUNT);
+  }
+  for (c = 0; c < COUNT; ++c) {
+    double *q = Q + 4 * c;
+    if (c < 2000) {
+      fill_random(&seed, 4, q);
+      for (i = 0; i < 4; ++i) q[i] *= PI;
+    } else {
+      double q2 = sing[(c - 2000) % 8], q4 = sing[(c - 2000) / 8];
+      q[0] = -q2 / 2.0, q[1] = q2, q[2] = -(q2 + q4) / 2.0, q[3] = q4;
+    }
+  }
+  for (trial = 0; trial < 8; ++trial) {
+    int count = trial == 1 ? COUNT - 1 : trial == 2 ? 1 : COUNT;
+    int bad = trial == 3 ? 1001 : trial == 4 ? 1000 : trial == 5 ? 333 : trial == 6 ? 334 : trial == 7 ? COUNT - 1 : 0;
+    double keep = Q[4 * bad + 2], keep0 = Q[4 * bad];
+    if (trial == 3 || trial == 4) Q[4 * bad + 2] = NAN;
+    /* a NaN in the kernel's outputs at configuration bad: in a row of J the map does not read, in M */
+    flag_q0 = NAN; /* equal to no q0 */
+    if (trial >= 5) flag_q0 = Q[4 * bad] = 0.123456789;
+    flag_out = trial == 6 ? 0 : 1, flag_at = trial == 6 ? 5 : 5 + 24 * 3;
+    for (g = 0; g < 2; ++g) {
+      spec.k = g ? 3 : 2;
+      for (i = 0; i < 4; ++i) memset(o[g][i], 0x5a, sizeof(double) * 2 * COUNT);
+      memset(ri[g][0], 0x5a, sizeof(int) * COUNT), memset(ri[g][1], 0x5a, sizeof(int) * COUNT);
+      failed[g] = -7;
+      st[g] = drm_reconfiguration_map(m, &wk, &spec, count, Q, o[g][0], o[g][1], ri[g][0], ri[g][1], o[g][2], o[g][3],
+                                      &failed[g], w, nw);
+    }
+    assert_int_equal(st[0], st[1]);
+    assert_int_equal(failed[0], failed[1]);
+    assert_int_equal(st[0], trial < 3 ? DRM_OK : trial >= 5 ? DRM_ERR_OVERFLOW : DRM_ERR_NONFINITE);
+    if (trial >= 3) assert_int_equal(failed[0], bad);
+    for (i = 0; i < 4; ++i) assert_memory_equal(o[0][i], o[1][i], sizeof(double) * 2 * COUNT);
+    assert_memory_equal(ri[0][0], ri[1][0], sizeof(int) * COUNT);
+    assert_memory_equal(ri[0][1], ri[1][1], sizeof(int) * COUNT);
+    Q[4 * bad + 2] = keep, Q[4 * bad] = keep0;
+  }
+  for (g = 0; g < 2; ++g) {
+    for (i = 0; i < 4; ++i) free(o[g][i]);
+    free(ri[g][0]), free(ri[g][1]);
+  }
+  free(Q), free(w), free(buf);
+}
+
 static void test_volumes_reach_drmsi(void **state) {
   double s[3] = {2.0, 0.5, 0.25}, v, A[4] = {1, 0, 0, 2}, d[2] = {0.6, 0.8}, r, wts[2] = {1, 10}, vols[2] = {3, 4};
   (void)state;
@@ -1431,6 +1524,7 @@ int main(void) {
       cmocka_unit_test(test_drm_null_space_property),
       cmocka_unit_test(test_map_finds_the_paper_peaks),
       cmocka_unit_test(test_map_fixed_path_equals_general),
+      cmocka_unit_test(test_map_fixed_loop_equals_general),
       cmocka_unit_test(test_volumes_reach_drmsi),
       cmocka_unit_test(test_cholesky_solve_refuses_bad_factors),
       cmocka_unit_test(test_work_size_refuses_absurd_tables),
