@@ -1,9 +1,11 @@
 /* fuzz_measures.c: drm_dme_matrix, drm_rme_matrix, drm_drm_matrix (with and without the offset),
  * drm_ellipsoid_analyze, drm_ellipsoid_volume, drm_reach, drm_drmsi and drm_measure_adjoint, with
  * their *_work queries, and the batches (drm_*_batch: svd, pinv, nullspace_projector, ellipsoid,
- * dme, rme, drm), under random dimensions, values, NULL pointers and short workspaces. The first byte
- * picks the function. */
+ * dme, rme, drm), under random dimensions, values, NULL pointers and short workspaces; and the map's
+ * per-configuration measures (internal: drm__map_point), whose fixed-size path must give the general
+ * path's status and doubles bit for bit. The first byte picks the function. */
 #include "fuzz_common.h"
+#include "internal.h"
 
 /* an SPD-ish M often enough that the measures get past the Cholesky factorisation */
 static double *inertia(fz *f, int n, int *bad) {
@@ -292,12 +294,51 @@ static void fuzz_batch(fz *f) {
   free(rank), free(e);
 }
 
+/* drm__map_point (the map's measures at one configuration: finite M, Jj^T, Jn^T and a good rtol,
+ * as the map feeds it) on the fixed path's shape, fixed path against general path: the same
+ * status, and every output byte the same (outputs poisoned with NaN first) */
+static void fuzz_map_point(fz *f) {
+  int bad = 0, g, i, st[2], rank[2][2];
+  double *M = inertia(f, 4, &bad), *Jj = fz_doubles(f, 8, NULL), *Jn = fz_doubles(f, 8, NULL), rtol = fz_rtol(f);
+  double out[2][6], w[64];
+  /* the map's inputs are finite: a NaN or Inf read becomes a finite value */
+  for (i = 0; i < 16; ++i)
+    if (!isfinite(M[i])) M[i] = i % 5 == 0 ? 16.0 : 0.25;
+  for (i = 0; i < 8; ++i) {
+    if (!isfinite(Jj[i])) Jj[i] = -1.5;
+    if (!isfinite(Jn[i])) Jn[i] = 0.75;
+  }
+  if (rtol_bad(rtol)) rtol = 1e-9;
+  if (fz_chance(f, 64)) /* a hand task of rank one, or a measured row in the hand's span */
+    for (i = 0; i < 4; ++i) (fz_chance(f, 128) ? Jn : Jj)[4 + i] = Jn[i] * 0.5;
+  if (drm__map_point_work(4, 2, 2) <= 64) {
+    for (g = 0; g < 2; ++g) {
+      for (i = 0; i < 6; ++i) out[g][i] = NAN;
+      rank[g][0] = rank[g][1] = -7;
+      st[g] = drm__map_point(4, 2, 2, M, Jj, Jn, rtol, g, &out[g][0], &rank[g][0], &out[g][1], &out[g][3],
+                             &rank[g][1], &out[g][4], w);
+      fz_status_known("drm__map_point", st[g]);
+    }
+    if (st[0] != st[1] || memcmp(out[0], out[1], sizeof out[0]) != 0 || memcmp(rank[0], rank[1], sizeof rank[0]) != 0)
+      FZ_FAIL("drm__map_point: fixed path st %d rmm %.17g drmm %.17g, general st %d rmm %.17g drmm %.17g", st[0],
+              out[0][0], out[0][3], st[1], out[1][0], out[1][3]);
+  }
+  free(M), free(Jj), free(Jn);
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   fz f;
+  uint8_t pick;
   f.p = data;
   f.n = size;
-  switch (fz_u8(&f) % 9) {
+  /* 255 (added last, so that the committed seeds keep their meaning but two): drm__map_point */
+  pick = fz_u8(&f);
+  if (pick == 255) {
+    fuzz_map_point(&f);
+    return 0;
+  }
+  switch (pick % 9) {
   case 0: fuzz_dme(&f); break;
   case 1: fuzz_rme(&f); break;
   case 2: fuzz_drm(&f); break;
