@@ -45,12 +45,15 @@ int drm__map_point(int n, int m, int k, const double *M, const double *JjT, cons
                    int general, double *rmm, int *rank_rme, double *sv_rme, double *drmm, int *rank_drm,
                    double *sv_drm, double *work);
 /* the shape the fixed-size path covers, and that path (map_fixed.c): n = 4, m = k = 2 */
+/* configurations the fixed-size loop takes at a time (C driver, 179 x 179 grid, best of 20: 1
+ * 345 ns per configuration, 2 307, 3 and 4 304: two hide most of the latency) */
+#define DRM__MAP_LANES 2
 #define DRM__MAP_FIXED_SHAPE(n, m, k) ((n) == 4 && (m) == 2 && (k) == 2)
 int drm__map_point_fixed(const double *M, const double *JjT, const double *JnT, double rtol, double *rmm,
                          int *rank_rme, double *sv_rme, double *drmm, int *rank_drm, double *sv_drm);
 /* drm_reconfiguration_map's loop for that shape with the combined kernel kMJ (prepared: a, r),
  * two configurations at a time; the arguments as the map's (checked by it), work: at least
- * 2 (16 + 24 npoints + 16) doubles. Returns the first failure's status and sets *at to its
+ * DRM__MAP_LANES (16 + 24 npoints + 16) doubles. Returns the first failure's status and sets *at to its
  * configuration (to count on success): the same outputs, statuses and *at as the general loop. */
 int drm__map_fixed(const drm_model *model, drm_work *wk, const struct drm_map_spec *spec, int kMJ, drm_int a,
                    drm_int r, int count, const double *Q, double *drmm, double *rmm, int *rank_drm, int *rank_rme,

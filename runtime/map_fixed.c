@@ -96,11 +96,11 @@ static void jac_end(const jac42 *j, double *g) {
   }
 }
 
-/* drm__jacobi(4, 2, ., NULL) on count (<= 4) independent matrices g[i] side by side: each gets
+/* drm__jacobi(4, 2, ., NULL) on count (<= 2 DRM__MAP_LANES) independent matrices g[i] side by side: each gets
  * exactly the sweeps it would get alone, and its own status st[i] */
 static void jacobi42_many(int count, double *const *g, int *st) {
-  jac42 x[4];
-  int done[4], i, left = count, sweep;
+  jac42 x[2 * DRM__MAP_LANES];
+  int done[2 * DRM__MAP_LANES], i, left = count, sweep;
   for (i = 0; i < count; ++i) jac_begin(&x[i], g[i]), done[i] = 0;
   for (sweep = 0; sweep < DRM__JACOBI_MAX_SWEEPS && left > 0; ++sweep)
     for (i = 0; i < count; ++i)
@@ -203,21 +203,27 @@ static int cholesky4(const double *M, double *L) {
   return DRM_OK;
 }
 
-/* drm__cholesky_solve(4, L, 2, B) on B (4 x 2) */
-static int cholesky_solve42(const double *L, double *B) {
-  double i0, i1, i2, i3;
-  int c, i;
+/* drm__cholesky_solve(4, L, 2, .) on Bj (4 x 2), then on Bn (4 x 2): the same reciprocals for
+ * both (the general function computes them again, to the same doubles), the status of the
+ * first that fails */
+static int cholesky_solve42_two(const double *L, double *Bj, double *Bn) {
+  double i0, i1, i2, i3, *B[2];
+  int c, i, st;
+  B[0] = Bj, B[1] = Bn;
   for (i = 0; i < 4; ++i) {
     double d = L[5 * i];
     /* the general function's division path */
-    if (!(fabs(d) >= 0x1p-500 && fabs(d) <= 0x1p500)) return drm__cholesky_solve(4, L, 2, B);
+    if (!(fabs(d) >= 0x1p-500 && fabs(d) <= 0x1p500)) {
+      if ((st = drm__cholesky_solve(4, L, 2, Bj)) != DRM_OK) return st;
+      return drm__cholesky_solve(4, L, 2, Bn);
+    }
   }
   i0 = 1.0 / L[0];
   i1 = 1.0 / L[5];
   i2 = 1.0 / L[10];
   i3 = 1.0 / L[15];
-  for (c = 0; c < 2; ++c) {
-    double *b = B + 4 * c, b0, b1, b2, b3;
+  for (c = 0; c < 4; ++c) {
+    double *b = B[c / 2] + 4 * (c % 2), b0, b1, b2, b3;
     b0 = b[0] * i0;
     b1 = (b[1] - L[1] * b0) * i1;
     b2 = ((b[2] - L[2] * b0) - L[6] * b1) * i2;
@@ -228,19 +234,19 @@ static int cholesky_solve42(const double *L, double *B) {
     b0 = (((b0 - L[1] * b1) - L[2] * b2) - L[3] * b3) * i0;
     b[0] = b0, b[1] = b1, b[2] = b2, b[3] = b3;
   }
-  /* a sum of finite doubles that is finite proves them finite (drm__all_finite's test) */
-  {
-    double s = 0.0;
-    for (i = 0; i < 8; ++i) s += B[i];
-    if (s - s == 0.0) return DRM_OK;
+  /* each block finite, as drm__all_finite decides it: a finite sum proves its terms finite */
+  for (c = 0; c < 2; ++c) {
+    const double *x = B[c];
+    double sum = x[0] + x[1] + x[2] + x[3] + x[4] + x[5] + x[6] + x[7];
+    if (!(sum - sum == 0.0) && !drm__all_finite(8, x)) return DRM_ERR_OVERFLOW;
   }
-  return drm__all_finite(8, B) ? DRM_OK : DRM_ERR_OVERFLOW;
+  return DRM_OK;
 }
 
 /* one configuration's problem and results: the general path's steps, RME then DRM,
  *   RME: Jacobi on Jn^T, project Jj^T, Jacobi on that, its norms;
  *   DRM: Cholesky, two solves, Jacobi on M^-1 Jn^T, project M^-1 Jj^T, Jacobi on that, norms;
- * run for one or two configurations at a time with every Jacobi of a stage side by side (the RME's
+ * run for up to DRM__MAP_LANES configurations at a time with every Jacobi of a stage side by side (the RME's
  * first beside the DRM's, and beside the other configuration's): a configuration's time is the
  * latency of its square roots and divisions (each rotation chains three of each), and
  * independent chains overlap in the processor where one chain would wait */
@@ -251,15 +257,14 @@ typedef struct {
 } lane;
 
 static void lanes_run(int nl, lane *ln, double rtol) {
-  double *g[4];
-  int st[4], l, i, c;
+  double *g[2 * DRM__MAP_LANES];
+  int st[2 * DRM__MAP_LANES], l, i, c;
   for (l = 0; l < nl; ++l) {
     lane *x = &ln[l];
     for (i = 0; i < 8; ++i) x->Y[i] = x->JnT[i], x->Xj[i] = x->JjT[i], x->Xn[i] = x->JnT[i];
     x->st_r = DRM_OK;
     x->st_d = cholesky4(x->M, x->L);
-    if (x->st_d == DRM_OK) x->st_d = cholesky_solve42(x->L, x->Xj);
-    if (x->st_d == DRM_OK) x->st_d = cholesky_solve42(x->L, x->Xn);
+    if (x->st_d == DRM_OK) x->st_d = cholesky_solve42_two(x->L, x->Xj, x->Xn);
   }
   /* the first Jacobis: Jn^T's, and M^-1 Jn^T's where the DRM got that far */
   for (l = c = 0; l < nl; ++l) {
@@ -330,16 +335,16 @@ static void task_rows(const double *J, size_t rowsJ, const size_t *off, double *
 int drm__map_fixed(const drm_model *model, drm_work *wk, const drm_map_spec *spec, int kMJ, drm_int a, drm_int r,
                    int count, const double *Q, double *drmm, double *rmm, int *rank_drm, int *rank_rme,
                    double *sv_drm, double *sv_rme, double *work, int *at) {
-  /* work: M, J, Jj^T, Jn^T of the first configuration of a pair, then the second's */
+  /* work: M, J, Jj^T, Jn^T of each configuration of a round */
   size_t rowsJ = 6 * (size_t)model->npoints, block = 16 + rowsJ * 4 + 16, off[4];
-  double *M[2], *J[2], *JjT[2], *JnT[2];
-  lane ln[2];
+  double *M[DRM__MAP_LANES], *J[DRM__MAP_LANES], *JjT[DRM__MAP_LANES], *JnT[DRM__MAP_LANES];
+  lane ln[DRM__MAP_LANES];
   int c = 0, l, st = DRM_OK;
   off[0] = 6 * (size_t)spec->point_j + (size_t)spec->rows_j[0];
   off[1] = 6 * (size_t)spec->point_j + (size_t)spec->rows_j[1];
   off[2] = 6 * (size_t)spec->point_n + (size_t)spec->rows_n[0];
   off[3] = 6 * (size_t)spec->point_n + (size_t)spec->rows_n[1];
-  for (l = 0; l < 2; ++l) {
+  for (l = 0; l < DRM__MAP_LANES; ++l) {
     M[l] = work + l * block;
     J[l] = M[l] + 16;
     JjT[l] = J[l] + rowsJ * 4;
@@ -347,12 +352,13 @@ int drm__map_fixed(const drm_model *model, drm_work *wk, const drm_map_spec *spe
     ln[l].M = M[l], ln[l].JjT = JjT[l], ln[l].JnT = JnT[l];
   }
   while (c < count) {
-    /* the kernel at c, and at c + 1 if there is one; after a failure at c + 1, c alone, and the
-     * next round fails at c + 1 again (the kernel is a function of q) */
+    /* the kernel at c, c + 1, ... while there are configurations and it succeeds; after a failure
+     * at c + l, the l before it alone, and the next round fails at c + l again (the kernel is a
+     * function of q) */
     int nl = 1;
     const double *in[1];
     double *out[2];
-    for (l = 0; l < 2 && c + l < count; ++l) {
+    for (l = 0; l < DRM__MAP_LANES && c + l < count; ++l) {
       in[0] = Q + 4 * (size_t)(c + l);
       out[0] = M[l];
       out[1] = J[l];

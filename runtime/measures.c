@@ -385,7 +385,7 @@ size_t drm_map_work(const drm_model *model, const drm_map_spec *spec) {
   k = spec->k;
   /* M, J (6 npoints x n), Jj^T, Jn^T, then drm__map_point's L, Xj, Xn, Y, T, G; or (the
    * fixed-size path) M, J, Jj^T, Jn^T of two configurations */
-  return 2 * ((size_t)n * n + 6 * (size_t)model->npoints * n + (size_t)n * m + (size_t)n * k) +
+  return DRM__MAP_LANES * ((size_t)n * n + 6 * (size_t)model->npoints * n + (size_t)n * m + (size_t)n * k) +
          drm__map_point_work(n, m, k) + 6;
 }
 
