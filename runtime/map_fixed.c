@@ -19,12 +19,17 @@
 
 /* drm__norm2(4, x): the general loop's sum from +0.0, whose first add is exact (a square is
  * never -0) */
-static double norm4(double x0, double x1, double x2, double x3) {
-  double acc = x0 * x0 + x1 * x1 + x2 * x2 + x3 * x3;
-  double x[4];
+static double norm4(const double *x) {
+  double acc = x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3];
   if (acc > 1e-290 && acc < 1e290) return sqrt(acc);
-  x[0] = x0, x[1] = x1, x[2] = x2, x[3] = x3;
   return drm__norm2(4, x);
+}
+
+/* the same, given the sum of squares when a Jacobi's last sweep computed it (sum >= 0: the same
+ * expression on the same doubles), else -1 */
+static double norm4_of(double sum, const double *x) {
+  if (sum > 1e-290 && sum < 1e290) return sqrt(sum);
+  return sum < 0.0 ? norm4(x) : drm__norm2(4, x);
 }
 
 /* drm__norm2(8, x) */
@@ -51,7 +56,7 @@ static double max2(double a, double b) { return b > a ? b : a; }
  * for the finite entries the map feeds it (the kernel's checked outputs, finite solves, their
  * projections). */
 typedef struct {
-  double a0, a1, a2, a3, b0, b1, b2, b3, scale;
+  double a0, a1, a2, a3, b0, b1, b2, b3, scale, alpha, beta;
 } jac42;
 
 static void jac_begin(jac42 *j, const double *g) {
@@ -75,6 +80,7 @@ static int jac_sweep(jac42 *j) {
   double a0 = j->a0, a1 = j->a1, a2 = j->a2, a3 = j->a3, b0 = j->b0, b1 = j->b1, b2 = j->b2, b3 = j->b3;
   double alpha = a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3, beta = b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3;
   double gamma = 0.0 + a0 * b0 + a1 * b1 + a2 * b2 + a3 * b3, zeta, t, cs, sn;
+  j->alpha = alpha, j->beta = beta;
   if (alpha == 0.0 || beta == 0.0 || fabs(gamma) <= tol * sqrt(alpha) * sqrt(beta)) return 1;
   zeta = (beta - alpha) / (2.0 * gamma);
   t = fabs(zeta) > 1e150 ? 0.5 / zeta : (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
@@ -96,9 +102,11 @@ static void jac_end(const jac42 *j, double *g) {
   }
 }
 
-/* drm__jacobi(4, 2, ., NULL) on count (<= 2 DRM__MAP_LANES) independent matrices g[i] side by side: each gets
- * exactly the sweeps it would get alone, and its own status st[i] */
-static void jacobi42_many(int count, double *const *g, int *st) {
+/* drm__jacobi(4, 2, ., NULL) on count (<= 2 DRM__MAP_LANES) independent matrices g[i] side by
+ * side: each gets exactly the sweeps it would get alone, and its own status st[i]; sums[2 i],
+ * sums[2 i + 1]: its columns' sums of squares as its last sweep found them (the columns it
+ * returns) where it was not scaled, else -1 */
+static void jacobi42_many(int count, double *const *g, int *st, double *sums) {
   jac42 x[2 * DRM__MAP_LANES];
   int done[2 * DRM__MAP_LANES], i, left = count, sweep;
   for (i = 0; i < count; ++i) jac_begin(&x[i], g[i]), done[i] = 0;
@@ -107,6 +115,8 @@ static void jacobi42_many(int count, double *const *g, int *st) {
       if (!done[i] && jac_sweep(&x[i])) done[i] = 1, --left;
   for (i = 0; i < count; ++i) {
     st[i] = done[i] ? DRM_OK : DRM_ERR_NO_CONVERGENCE;
+    sums[2 * i] = x[i].scale == 1.0 ? x[i].alpha : -1.0;
+    sums[2 * i + 1] = x[i].scale == 1.0 ? x[i].beta : -1.0;
     jac_end(&x[i], g[i]);
   }
 }
@@ -114,11 +124,11 @@ static void jacobi42_many(int count, double *const *g, int *st) {
 /* project_out(4, 2, 2, Y, X, rtol, T, NULL) after its Jacobi on Y: T = X - Q Q^T X, Q a basis of
  * Y's numerical column space (Y destroyed), with the general path's re-orthogonalisation and
  * rank rule */
-static void project_rest42(double *Y, const double *X, double rtol, double *T) {
+static void project_rest42(double *Y, const double *X, double rtol, double *T, const double *sums) {
   double n0, n1, smax = 0.0, q[8];
   int r = 0;
-  n0 = norm4(Y[0], Y[1], Y[2], Y[3]);
-  n1 = norm4(Y[4], Y[5], Y[6], Y[7]);
+  n0 = norm4_of(sums[0], Y);
+  n1 = norm4_of(sums[1], Y + 4);
   if (n0 > smax) smax = n0;
   if (n1 > smax) smax = n1;
   /* column 0 has nothing kept before it: its norm is n0 again */
@@ -128,7 +138,7 @@ static void project_rest42(double *Y, const double *X, double rtol, double *T) {
     r = 1;
     d = dot4(q, Y + 4);
     Y[4] -= d * q[0], Y[5] -= d * q[1], Y[6] -= d * q[2], Y[7] -= d * q[3];
-    n1 = norm4(Y[4], Y[5], Y[6], Y[7]);
+    n1 = norm4(Y + 4);
   }
   if (n1 > 0.0 && n1 > rtol * smax) {
     double *qr = q + 4 * r;
@@ -149,8 +159,8 @@ static void project_rest42(double *Y, const double *X, double rtol, double *T) {
 }
 
 /* singular_values(4, 2, T, s, G) after its Jacobi on T: the column norms, descending */
-static void singular_rest42(const double *T, double *s) {
-  double a = norm4(T[0], T[1], T[2], T[3]), b = norm4(T[4], T[5], T[6], T[7]);
+static void singular_rest42(const double *T, double *s, const double *sums) {
+  double a = norm4_of(sums[0], T), b = norm4_of(sums[1], T + 4);
   /* the selection sort moves the second only when strictly larger */
   s[0] = b > a ? b : a;
   s[1] = b > a ? a : b;
@@ -257,7 +267,7 @@ typedef struct {
 } lane;
 
 static void lanes_run(int nl, lane *ln, double rtol) {
-  double *g[2 * DRM__MAP_LANES];
+  double *g[2 * DRM__MAP_LANES], sums[4 * DRM__MAP_LANES];
   int st[2 * DRM__MAP_LANES], l, i, c;
   for (l = 0; l < nl; ++l) {
     lane *x = &ln[l];
@@ -271,13 +281,14 @@ static void lanes_run(int nl, lane *ln, double rtol) {
     g[c++] = ln[l].Y;
     if (ln[l].st_d == DRM_OK) g[c++] = ln[l].Xn;
   }
-  jacobi42_many(c, g, st);
+  jacobi42_many(c, g, st, sums);
   for (l = c = 0; l < nl; ++l) {
     lane *x = &ln[l];
-    x->st_r = st[c++];
+    int cr = c++, cd = c;
+    x->st_r = st[cr];
     if (x->st_d == DRM_OK) x->st_d = st[c++];
-    if (x->st_r == DRM_OK) project_rest42(x->Y, x->JjT, rtol, x->Tr);
-    if (x->st_r == DRM_OK && x->st_d == DRM_OK) project_rest42(x->Xn, x->Xj, rtol, x->Td);
+    if (x->st_r == DRM_OK) project_rest42(x->Y, x->JjT, rtol, x->Tr, sums + 2 * cr);
+    if (x->st_r == DRM_OK && x->st_d == DRM_OK) project_rest42(x->Xn, x->Xj, rtol, x->Td, sums + 2 * cd);
   }
   /* the second: the projections' */
   for (l = c = 0; l < nl; ++l) {
@@ -285,17 +296,19 @@ static void lanes_run(int nl, lane *ln, double rtol) {
     g[c++] = ln[l].Tr;
     if (ln[l].st_d == DRM_OK) g[c++] = ln[l].Td;
   }
-  jacobi42_many(c, g, st);
+  jacobi42_many(c, g, st, sums);
   for (l = c = 0; l < nl; ++l) {
     lane *x = &ln[l];
+    int cr, cd;
     if (x->st_r != DRM_OK) continue;
-    x->st_r = st[c++];
+    cr = c++, cd = c;
+    x->st_r = st[cr];
     if (x->st_d == DRM_OK) x->st_d = st[c++];
     if (x->st_r != DRM_OK) continue;
-    singular_rest42(x->Tr, x->sr);
+    singular_rest42(x->Tr, x->sr, sums + 2 * cr);
     x->rmm = measure42(x->sr, 6.0 * DBL_EPSILON * norm8(x->JjT), rtol, &x->rank_rme);
     if (x->st_d != DRM_OK) continue;
-    singular_rest42(x->Td, x->sd);
+    singular_rest42(x->Td, x->sd, sums + 2 * cd);
     x->drmm = measure42(x->sd, 6.0 * DBL_EPSILON * norm8(x->Xj), rtol, &x->rank_drm);
   }
 }
