@@ -267,8 +267,9 @@ typedef struct {
 } lane;
 
 static void lanes_run(int nl, lane *ln, double rtol) {
-  double *g[2 * DRM__MAP_LANES], sums[4 * DRM__MAP_LANES];
-  int st[2 * DRM__MAP_LANES], l, i, c;
+  /* initialised for gcc -O1 -fsanitize=address, which cannot see that c entries are set */
+  double *g[2 * DRM__MAP_LANES] = {NULL}, sums[4 * DRM__MAP_LANES] = {0.0};
+  int st[2 * DRM__MAP_LANES] = {0}, l, i, c;
   for (l = 0; l < nl; ++l) {
     lane *x = &ln[l];
     for (i = 0; i < 8; ++i) x->Y[i] = x->JnT[i], x->Xj[i] = x->JjT[i], x->Xn[i] = x->JnT[i];
