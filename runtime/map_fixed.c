@@ -1,16 +1,24 @@
-/* map_fixed.c: drm_reconfiguration_map's measures at one configuration for one shape, nv = 4 with
- * two task rows on each point (the 4-link arm's x-y maps: bench_manipulator, the paper's figures),
- * in fixed-size code.
+/* map_fixed.c: drm_reconfiguration_map for one shape, nv = 4 with two task rows on each point and
+ * the combined mass_jacobians kernel (the 4-link arm's x-y maps: bench_manipulator, the paper's
+ * figures), in fixed-size code.
  *
  * Every step of the general path (measures.c: project_out, singular_values, noise_floor, drop_noise,
  * measure_of; linalg.c: drm__cholesky, drm__cholesky_solve, drm__jacobi, drm__norm2) is written out
  * with its sizes known: the same operations on the same doubles in the same order, so the same
- * results bit for bit, statuses included (runtime/tests/test_runtime.c, fuzz_measures and
- * tests/test_map.py compare the two paths for equality). What goes is what the sizes make
- * redundant: the loops' bounds and index arithmetic, the calls between the steps, the copies into
- * workspace, the pair loops of a two-column Jacobi sweep. The rare branches (squares out of range
- * in a norm, pivots outside [2^-500, 2^500]) call the general functions, which take them the same
- * way. Any change to those functions' arithmetic must be made here too: the tests fail otherwise. */
+ * results bit for bit, statuses and the outputs written before a failure included
+ * (runtime/tests/test_runtime.c, fuzz_measures and tests/test_map.py compare the two paths for
+ * equality). Three places reach the same doubles by a shorter way, each said where it is: the
+ * order of the largest-entry scan, the reciprocals the two solves share, the norms taken from a
+ * Jacobi's last sums of squares. What goes is what the sizes make redundant: the loops' bounds and
+ * index arithmetic, the calls and copies between the steps, the pair loops of a two-column Jacobi
+ * sweep. The rare branches (squares out of range in a norm, pivots outside [2^-500, 2^500]) call the
+ * general functions. Any change to those functions' arithmetic must be made here too: the tests
+ * fail otherwise.
+ *
+ * The loop (drm__map_fixed) takes DRM__MAP_LANES configurations a round and runs each stage's
+ * Jacobi SVDs side by side: every rotation chains square roots and divisions, and independent
+ * chains overlap in the processor (bench/README.md, issue 14 (e): 473 ns a configuration with one
+ * chain at a time, 356 with a configuration's two side by side, 307 with two configurations'). */
 #include <float.h>
 #include <math.h>
 
