@@ -7,8 +7,6 @@
 #include "drm.h"
 #include "internal.h"
 
-#define JACOBI_MAX_SWEEPS 80
-
 const char *drm_status_message(int status) {
   static const char *const msg[] = {
       "ok",
@@ -89,6 +87,8 @@ int drm__all_finite(size_t count, const double *x) {
     s12 += x[i + 12], s13 += x[i + 13], s14 += x[i + 14], s15 += x[i + 15];
   }
   for (; i < count; ++i) s0 += x[i];
+  /* fewer than sixteen: only s0 took any (a kernel's q, the map's 4 x 2 solves) */
+  if (count < 16) return s0 - s0 == 0.0 ? 1 : all_finite_scan(count, x);
   t = (((s0 + s8) + (s1 + s9)) + ((s2 + s10) + (s3 + s11))) + (((s4 + s12) + (s5 + s13)) + ((s6 + s14) + (s7 + s15)));
   if (t - t == 0.0) return 1;
   return all_finite_scan(count, x);
@@ -278,7 +278,7 @@ int drm__jacobi(int r, int c, double *G, double *V) {
     memset(V, 0, sizeof(double) * (size_t)c * (size_t)c);
     for (i = 0; i < c; ++i) V[i + (size_t)i * c] = 1.0;
   }
-  for (sweep = 0; sweep < JACOBI_MAX_SWEEPS; ++sweep) {
+  for (sweep = 0; sweep < DRM__JACOBI_MAX_SWEEPS; ++sweep) {
     int rotated = 0;
     for (p = 0; p < c - 1; ++p) {
       for (q = p + 1; q < c; ++q) {
