@@ -329,9 +329,10 @@ def test_corpus_rooted_row(robots, tmp_path):
     assert res.returncode == 0, res.stderr
     (row,) = [ln for ln in out.read_text().splitlines() if "--root link2 |" in ln]
     cells = [c.strip() for c in row.split("|")]
-    assert cells[2] == "2" and float(cells[7].split()[0]) <= TOL
-    assert "relative link poses vs the original" in cells[8] and float(cells[8].split()[-1]) <= POSE_TOL
-    assert float(cells[8].split()[-1]) > 0.0  # a pose error was computed, not left at a default
+    # | robot | nv | points | kernels | codegen s | C bytes | compile s | max error | note |
+    assert cells[2] == "2" and cells[4] == "straight" and float(cells[8].split()[0]) <= TOL
+    assert "relative link poses vs the original" in cells[9] and float(cells[9].split()[-1]) <= POSE_TOL
+    assert float(cells[9].split()[-1]) > 0.0  # a pose error was computed, not left at a default
     for bad, needle in (("nope", "expected FILE=LINK"), ("nope.urdf=x", "no file 'nope.urdf'")):
         res = subprocess.run(cmd + ["--rooted", bad], cwd=ROOT, capture_output=True, text=True)
         assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1, res.stderr
