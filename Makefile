@@ -15,7 +15,7 @@ GEN_SRC := $(foreach d,$(MODEL_DIRS),$(wildcard $(d)/*.c))
 INCLUDES := -Iruntime $(addprefix -I,$(MODEL_DIRS))
 TEST_BIN := runtime/tests/bin
 
-.PHONY: all setup develop bench-setup bench-python codegen sweep test pytest ctest ctest-sanitize pytest-sanitize cwarnings bench clean lib install ctest-threads fuzz fuzz-ci
+.PHONY: all setup develop bench-setup bench-python codegen sweep test pytest ctest ctest-nosimd ctest-sanitize pytest-sanitize cwarnings bench clean lib install ctest-threads fuzz fuzz-ci
 
 all: develop
 
@@ -44,7 +44,7 @@ codegen:
 sweep: develop
 	$(PY) -m bindings.sweep $(ARGS)
 
-test: develop cwarnings ctest ctest-threads pytest
+test: develop cwarnings ctest ctest-nosimd ctest-threads pytest
 
 pytest:
 	$(PY) -m pytest -q tests
@@ -70,6 +70,13 @@ $(TEST_BIN)/test_runtime_san: runtime/tests/test_runtime.c $(RUNTIME_SRC) $(GEN_
 
 ctest: $(TEST_BIN)/test_runtime
 	$(TEST_BIN)/test_runtime
+# the runtime without its SSE2 path (DRM_NO_SIMD: what a processor without SSE2 or a compiler
+# without GCC's vector types builds), so that the scalar path keeps its tests where SSE2 is there
+$(TEST_BIN)/test_runtime_nosimd: runtime/tests/test_runtime.c $(RUNTIME_SRC) $(GEN_SRC) $(wildcard runtime/*.h)
+	@mkdir -p $(TEST_BIN)
+	$(CC) $(GENFLAGS) -O2 -g -DDRM_NO_SIMD $(INCLUDES) $(RUNTIME_SRC) $(GEN_SRC) runtime/tests/test_runtime.c -lcmocka -lm -o $@
+ctest-nosimd: $(TEST_BIN)/test_runtime_nosimd
+	$(TEST_BIN)/test_runtime_nosimd
 
 ctest-sanitize: $(TEST_BIN)/test_runtime_san
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 $(TEST_BIN)/test_runtime_san

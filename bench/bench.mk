@@ -97,6 +97,19 @@ bench-kernels: $(BENCH_BIN)
 bench-sweep:
 	cd $(BENCH_ROOT) && $(PY) -m bench.bench_manipulator $(BENCH_PY_ARGS)
 
+# the 4-link map's C loop alone (no Python, no numpy; not part of `make bench`, whose sweep row
+# times the same loop end to end against numpy): bench/bin/bench_map [runs]; for profiling,
+# `valgrind --tool=callgrind bench/bin/bench_map 3`
+BENCH_MAP_BIN := $(BENCH_DIR)/bin/bench_map
+$(BENCH_MAP_BIN): $(BENCH_DIR)/bench_map.c $(BENCH_RT_SRCS) $(wildcard $(BENCH_PFX)runtime/*.h) \
+		$(wildcard $(BENCH_PFX)generated/manipulator/*.c) $(wildcard $(BENCH_PFX)generated/manipulator/*.h)
+	@mkdir -p $(@D)
+	$(CC) $(BENCH_GEN_CFLAGS) -D_POSIX_C_SOURCE=199309L -I$(BENCH_PFX)runtime -I$(BENCH_PFX)generated/manipulator \
+	  $(BENCH_RT_SRCS) $(wildcard $(BENCH_PFX)generated/manipulator/*.c) $< -lm -o $@
+bench-map: $(BENCH_MAP_BIN)
+	$(BENCH_MAP_BIN) $(BENCH_MAP_ARGS)
+.PHONY: bench-map
+
 # the chunked runner (issue 16): throughput on 0, 1 and 2 local Dask workers, per-chunk overhead
 # (bench/README.md, "bench_cluster.py"); not part of `make bench` (it starts clusters)
 bench-cluster: develop

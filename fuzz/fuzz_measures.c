@@ -294,6 +294,43 @@ static void fuzz_batch(fz *f) {
   free(rank), free(e);
 }
 
+/* the problem in the pairs the map's loop runs (drm__map_pair_fixed: packed where both halves
+ * are regular, else scalar): beside itself, and before and after a regular partner (an arm
+ * posture's M and rows); each half must give what the general path gives for it alone */
+static void map_pairs(const double *M, const double *Jj, const double *Jn, double rtol, const double *want,
+                      const int *want_rank, int want_st) {
+  static const double M2[16] = {2.5, 0.75, 0.25, 0.0625, 0.75, 1.5, 0.5, 0.125, 0.25, 0.5, 1.0, 0.25,
+                                0.0625, 0.125, 0.25, 0.5};
+  static const double Jj2[8] = {-0.3, -0.1, 0.2, 0.05, 0.6, 0.4, 0.1, -0.2};
+  static const double Jn2[8] = {-0.5, -0.4, -0.2, -0.1, 0.9, 0.6, 0.4, 0.2};
+  double out2[6], w[64], rmm[2], drmm[2], svr[4], svd[4];
+  int rank2[2], st2, order, l, rr[2], rd[2], st[2];
+  for (l = 0; l < 6; ++l) out2[l] = NAN;
+  rank2[0] = rank2[1] = -7;
+  st2 = drm__map_point(4, 2, 2, M2, Jj2, Jn2, rtol, 1, &out2[0], &rank2[0], &out2[1], &out2[3], &rank2[1], &out2[4], w);
+  for (order = 0; order < 3; ++order) {
+    const double *Ms[2], *Js[2], *Ns[2];
+    for (l = 0; l < 2; ++l) {
+      int mine = order == 0 || (order == 1) == (l == 0);
+      Ms[l] = mine ? M : M2, Js[l] = mine ? Jj : Jj2, Ns[l] = mine ? Jn : Jn2;
+      rmm[l] = drmm[l] = svr[2 * l] = svr[2 * l + 1] = svd[2 * l] = svd[2 * l + 1] = NAN;
+      rr[l] = rd[l] = -7;
+    }
+    (void)drm__map_pair_fixed(Ms, Js, Ns, rtol, rmm, rr, svr, drmm, rd, svd, st);
+    for (l = 0; l < 2; ++l) {
+      int mine = order == 0 || (order == 1) == (l == 0);
+      const double *o = mine ? want : out2;
+      const int *r = mine ? want_rank : rank2;
+      double got[6];
+      got[0] = rmm[l], got[1] = svr[2 * l], got[2] = svr[2 * l + 1], got[3] = drmm[l], got[4] = svd[2 * l];
+      got[5] = svd[2 * l + 1];
+      if (st[l] != (mine ? want_st : st2) || memcmp(got, o, sizeof got) != 0 || rr[l] != r[0] || rd[l] != r[1])
+        FZ_FAIL("drm__map_pair_fixed (order %d) half %d: st %d rmm %.17g drmm %.17g, general st %d rmm %.17g drmm %.17g",
+                order, l, st[l], got[0], got[3], mine ? want_st : st2, o[0], o[3]);
+    }
+  }
+}
+
 /* drm__map_point (the map's measures at one configuration: finite M, Jj^T, Jn^T and a good rtol,
  * as the map feeds it) on the fixed path's shape, fixed path against general path: the same
  * status, and every output byte the same (outputs poisoned with NaN first) */
@@ -322,6 +359,7 @@ static void fuzz_map_point(fz *f) {
     if (st[0] != st[1] || memcmp(out[0], out[1], sizeof out[0]) != 0 || memcmp(rank[0], rank[1], sizeof rank[0]) != 0)
       FZ_FAIL("drm__map_point: fixed path st %d rmm %.17g drmm %.17g, general st %d rmm %.17g drmm %.17g", st[0],
               out[0][0], out[0][3], st[1], out[1][0], out[1][3]);
+    map_pairs(M, Jj, Jn, rtol, out[1], rank[1], st[1]);
   }
   free(M), free(Jj), free(Jn);
 }

@@ -46,11 +46,28 @@ int drm__map_point(int n, int m, int k, const double *M, const double *JjT, cons
                    double *sv_drm, double *work);
 /* the shape the fixed-size path covers, and that path (map_fixed.c): n = 4, m = k = 2 */
 /* configurations the fixed-size loop takes at a time (C driver, 179 x 179 grid, best of 20: 1
- * 345 ns per configuration, 2 307, 3 and 4 304: two hide most of the latency) */
+ * 345 ns per configuration, 2 307, 3 and 4 304: two hide most of the latency, before the packed
+ * path); the packed path (DRM__MAP_SSE2) takes exactly two, so it needs 2 here */
 #define DRM__MAP_LANES 2
 #define DRM__MAP_FIXED_SHAPE(n, m, k) ((n) == 4 && (m) == 2 && (k) == 2)
 int drm__map_point_fixed(const double *M, const double *JjT, const double *JnT, double rtol, double *rmm,
                          int *rank_rme, double *sv_rme, double *drmm, int *rank_drm, double *sv_drm);
+/* 1 where drm__map_fixed runs two configurations' common case packed into SSE2 registers
+ * (map_fixed.c, lanes_run2): x86-64 (every such processor has SSE2) with GCC or Clang, whose vector
+ * types take C's operators. Elsewhere, or with DRM_NO_SIMD defined, every pair takes the scalar
+ * steps: the same doubles either way, and the tests build both (make ctest-nosimd). */
+#if defined(__SSE2__) && defined(__GNUC__) && !defined(DRM_NO_SIMD)
+#define DRM__MAP_SSE2 1
+#else
+#define DRM__MAP_SSE2 0
+#endif
+/* two problems of that shape as drm__map_fixed's loop takes a pair (for the tests): M[l], JjT[l],
+ * JnT[l] (4 x 4, 4 x 2, 4 x 2), the outputs at index l (sv_*: 2 l, 2 l + 1) as lane l's
+ * configuration writes them, st[l] its status. Returns 1 where the pair took the packed path
+ * (lanes_run2), 0 where the scalar one. */
+int drm__map_pair_fixed(const double *const *M, const double *const *JjT, const double *const *JnT, double rtol,
+                        double *rmm, int *rank_rme, double *sv_rme, double *drmm, int *rank_drm, double *sv_drm,
+                        int *st);
 /* drm_reconfiguration_map's loop for that shape with the combined kernel kMJ (prepared: a, r),
  * two configurations at a time; the arguments as the map's (checked by it), work: at least
  * DRM__MAP_LANES (16 + 24 npoints + 16) doubles. Returns the first failure's status and sets *at to its

@@ -18,12 +18,21 @@
  * The loop (drm__map_fixed) takes DRM__MAP_LANES configurations a round and runs each stage's
  * Jacobi SVDs side by side: every rotation chains square roots and divisions, and independent
  * chains overlap in the processor (bench/README.md, issue 14 (e): 473 ns a configuration with one
- * chain at a time, 356 with a configuration's two side by side, 307 with two configurations'). */
+ * chain at a time, 356 with a configuration's two side by side, 307 with two configurations').
+ * At that point the loop ran over four instructions a cycle (callgrind: about 4 350 a
+ * configuration), so what was left to take was instructions: with SSE2, a pair of configurations
+ * whose every step takes its common branch runs packed, one configuration in each half of a
+ * register (lanes_run2), and any other pair takes the scalar steps; the kernel is called without
+ * the per-call work a general call repeats (kernel_mj). */
 #include <float.h>
 #include <math.h>
 
 #include "drm.h"
 #include "internal.h"
+
+#if DRM__MAP_SSE2
+#include <emmintrin.h>
+#endif
 
 /* drm__norm2(4, x): the general loop's sum from +0.0, whose first add is exact (a square is
  * never -0) */
@@ -56,58 +65,48 @@ static double dot4(const double *a, const double *b) {
 /* the larger of two finite doubles, as drm__jacobi's scan keeps it */
 static double max2(double a, double b) { return b > a ? b : a; }
 
-/* drm__jacobi(4, 2, g, NULL) in three parts, so that two independent matrices can be rotated
- * side by side (their dependency chains of square roots and divisions then overlap in the
- * processor instead of waiting on each other): jac_begin scales, jac_sweep makes one sweep (one
- * column pair: one rotation, or the finding that there is none to make, returned as 1), jac_end
- * unscales. The scan for the largest entry takes the maxima in another order: the same value
+/* drm__jacobi(4, 2, g, NULL) in three parts, so that independent matrices can be rotated side by
+ * side (their dependency chains of square roots and divisions then overlap in the processor
+ * instead of waiting on each other): jac_begin scales, jac_sweep makes one sweep (one column pair:
+ * one rotation, or the finding that there is none to make, returned as 1), jac_end unscales, all
+ * in place in g. The scan for the largest entry takes the maxima in another order: the same value
  * for the finite entries the map feeds it (the kernel's checked outputs, finite solves, their
- * projections). */
-typedef struct {
-  double a0, a1, a2, a3, b0, b1, b2, b3, scale, alpha, beta;
-} jac42;
-
-static void jac_begin(jac42 *j, const double *g) {
-  double amax;
-  int e2;
-  j->a0 = g[0], j->a1 = g[1], j->a2 = g[2], j->a3 = g[3], j->b0 = g[4], j->b1 = g[5], j->b2 = g[6], j->b3 = g[7];
-  j->scale = 1.0;
+ * projections). Returns the scale (1 where none was needed). */
+static double jac_begin(double *g) {
+  double amax, sc;
+  int e2, i;
   amax = max2(max2(max2(fabs(g[0]), fabs(g[1])), max2(fabs(g[2]), fabs(g[3]))),
               max2(max2(fabs(g[4]), fabs(g[5])), max2(fabs(g[6]), fabs(g[7]))));
-  if (amax > 0.0 && (amax < 0x1p-400 || amax > 0x1p400)) {
-    double sc;
-    (void)frexp(amax, &e2);
-    sc = j->scale = ldexp(1.0, -e2);
-    j->a0 *= sc, j->a1 *= sc, j->a2 *= sc, j->a3 *= sc;
-    j->b0 *= sc, j->b1 *= sc, j->b2 *= sc, j->b3 *= sc;
-  }
+  if (!(amax > 0.0 && (amax < 0x1p-400 || amax > 0x1p400))) return 1.0;
+  (void)frexp(amax, &e2);
+  sc = ldexp(1.0, -e2);
+  for (i = 0; i < 8; ++i) g[i] *= sc;
+  return sc;
 }
 
-static int jac_sweep(jac42 *j) {
+/* one sweep; ab: the columns' sums of squares as it found them */
+static int jac_sweep(double *g, double *ab) {
   const double tol = 4.0 * DBL_EPSILON;
-  double a0 = j->a0, a1 = j->a1, a2 = j->a2, a3 = j->a3, b0 = j->b0, b1 = j->b1, b2 = j->b2, b3 = j->b3;
+  double a0 = g[0], a1 = g[1], a2 = g[2], a3 = g[3], b0 = g[4], b1 = g[5], b2 = g[6], b3 = g[7];
   double alpha = a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3, beta = b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3;
   double gamma = 0.0 + a0 * b0 + a1 * b1 + a2 * b2 + a3 * b3, zeta, t, cs, sn;
-  j->alpha = alpha, j->beta = beta;
+  ab[0] = alpha, ab[1] = beta;
   if (alpha == 0.0 || beta == 0.0 || fabs(gamma) <= tol * sqrt(alpha) * sqrt(beta)) return 1;
   zeta = (beta - alpha) / (2.0 * gamma);
   t = fabs(zeta) > 1e150 ? 0.5 / zeta : (zeta >= 0.0 ? 1.0 : -1.0) / (fabs(zeta) + sqrt(1.0 + zeta * zeta));
   cs = 1.0 / sqrt(1.0 + t * t);
   sn = cs * t;
-  j->a0 = cs * a0 - sn * b0, j->b0 = sn * a0 + cs * b0;
-  j->a1 = cs * a1 - sn * b1, j->b1 = sn * a1 + cs * b1;
-  j->a2 = cs * a2 - sn * b2, j->b2 = sn * a2 + cs * b2;
-  j->a3 = cs * a3 - sn * b3, j->b3 = sn * a3 + cs * b3;
+  g[0] = cs * a0 - sn * b0, g[4] = sn * a0 + cs * b0;
+  g[1] = cs * a1 - sn * b1, g[5] = sn * a1 + cs * b1;
+  g[2] = cs * a2 - sn * b2, g[6] = sn * a2 + cs * b2;
+  g[3] = cs * a3 - sn * b3, g[7] = sn * a3 + cs * b3;
   return 0;
 }
 
-static void jac_end(const jac42 *j, double *g) {
-  double sc = j->scale;
-  g[0] = j->a0, g[1] = j->a1, g[2] = j->a2, g[3] = j->a3, g[4] = j->b0, g[5] = j->b1, g[6] = j->b2, g[7] = j->b3;
-  if (sc != 1.0) {
-    int i;
+static void jac_end(double sc, double *g) {
+  int i;
+  if (sc != 1.0)
     for (i = 0; i < 8; ++i) g[i] /= sc;
-  }
 }
 
 /* drm__jacobi(4, 2, ., NULL) on count (<= 2 DRM__MAP_LANES) independent matrices g[i] side by
@@ -115,17 +114,16 @@ static void jac_end(const jac42 *j, double *g) {
  * sums[2 i + 1]: its columns' sums of squares as its last sweep found them (the columns it
  * returns) where it was not scaled, else -1 */
 static void jacobi42_many(int count, double *const *g, int *st, double *sums) {
-  jac42 x[2 * DRM__MAP_LANES];
+  double sc[2 * DRM__MAP_LANES];
   int done[2 * DRM__MAP_LANES], i, left = count, sweep;
-  for (i = 0; i < count; ++i) jac_begin(&x[i], g[i]), done[i] = 0;
+  for (i = 0; i < count; ++i) sc[i] = jac_begin(g[i]), done[i] = 0;
   for (sweep = 0; sweep < DRM__JACOBI_MAX_SWEEPS && left > 0; ++sweep)
     for (i = 0; i < count; ++i)
-      if (!done[i] && jac_sweep(&x[i])) done[i] = 1, --left;
+      if (!done[i] && jac_sweep(g[i], sums + 2 * i)) done[i] = 1, --left;
   for (i = 0; i < count; ++i) {
     st[i] = done[i] ? DRM_OK : DRM_ERR_NO_CONVERGENCE;
-    sums[2 * i] = x[i].scale == 1.0 ? x[i].alpha : -1.0;
-    sums[2 * i + 1] = x[i].scale == 1.0 ? x[i].beta : -1.0;
-    jac_end(&x[i], g[i]);
+    if (sc[i] != 1.0) sums[2 * i] = sums[2 * i + 1] = -1.0;
+    jac_end(sc[i], g[i]);
   }
 }
 
@@ -322,6 +320,215 @@ static void lanes_run(int nl, lane *ln, double rtol) {
   }
 }
 
+#if DRM__MAP_SSE2
+/* lanes_run(2, ln, rtol) in the common case, the two configurations packed into the halves of
+ * SSE2 registers: each half does the scalar steps' operations on its own doubles, in their order
+ * (IEEE add, subtract, multiply, divide and square root round the same packed or not), so each
+ * half's results are the scalar path's bit for bit. The common case is where every step takes
+ * its usual branch in both: the Cholesky pivots accepted and inside the solves' range, finite
+ * solves, no Jacobi needing its scaling, every Jacobi converged, both projections of full rank,
+ * every sum of squares inside the norms' range. Anything else, in either half, returns 0 with
+ * nothing written, and the caller runs the scalar steps for the pair. The time this saves is
+ * instructions: the map ran at over four a cycle (bench/README.md, issue 14 (e)). */
+typedef __m128d v2;
+
+static v2 v2set(double lo, double hi) { return _mm_set_pd(hi, lo); }
+static v2 v2c(double x) { return _mm_set1_pd(x); }
+static v2 v2abs(v2 x) { return _mm_andnot_pd(_mm_set1_pd(-0.0), x); }
+/* m ? x : y in each half (m: all ones or all zeros in each) */
+static v2 v2sel(v2 m, v2 x, v2 y) { return _mm_or_pd(_mm_and_pd(m, x), _mm_andnot_pd(m, y)); }
+/* both halves true */
+static int v2all(v2 m) { return _mm_movemask_pd(m) == 3; }
+/* inside (lo, hi), exclusive, in both halves */
+static int v2inside(v2 x, double lo, double hi) {
+  return v2all(_mm_and_pd(_mm_cmpgt_pd(x, v2c(lo)), _mm_cmplt_pd(x, v2c(hi))));
+}
+static v2 v2sum4sq(const v2 *x) { return x[0] * x[0] + x[1] * x[1] + x[2] * x[2] + x[3] * x[3]; }
+static v2 v2dot4(const v2 *a, const v2 *b) { return v2c(0.0) + a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]; }
+
+/* a 4 x 2 matrix of each configuration, columns a and b (jac_sweep's names) */
+typedef struct {
+  v2 a[4], b[4];
+} m42;
+
+static void m42_load(m42 *x, const double *g0, const double *g1) {
+  int i;
+  for (i = 0; i < 4; ++i) x->a[i] = v2set(g0[i], g1[i]), x->b[i] = v2set(g0[4 + i], g1[4 + i]);
+}
+
+/* jac_begin's test that no scaling is needed, in both halves */
+static int m42_unscaled(const m42 *x) {
+  v2 amax = v2abs(x->a[0]);
+  int i;
+  for (i = 1; i < 4; ++i) amax = _mm_max_pd(amax, v2abs(x->a[i]));
+  for (i = 0; i < 4; ++i) amax = _mm_max_pd(amax, v2abs(x->b[i]));
+  /* scaled where amax > 0 and outside [2^-400, 2^400]: unscaled where amax == 0 or inside */
+  return v2all(_mm_or_pd(_mm_cmpeq_pd(amax, v2c(0.0)),
+                         _mm_and_pd(_mm_cmpge_pd(amax, v2c(0x1p-400)), _mm_cmple_pd(amax, v2c(0x1p400)))));
+}
+
+/* jac_sweep in both halves: the halves that found nothing to rotate (bit i: half i) keep their
+ * columns (and would find nothing again on the same doubles, so a half that is done stays done
+ * while the other rotates on); ab[0], ab[1]: the sums of squares it found */
+static int m42_sweep(m42 *j, v2 *ab) {
+  const v2 one = v2c(1.0), zero = v2c(0.0);
+  v2 alpha = v2sum4sq(j->a), beta = v2sum4sq(j->b), gamma = v2dot4(j->a, j->b), conv, zeta, az, big, t, cs, sn;
+  int i, bits;
+  ab[0] = alpha, ab[1] = beta;
+  conv = _mm_or_pd(_mm_or_pd(_mm_cmpeq_pd(alpha, zero), _mm_cmpeq_pd(beta, zero)),
+                   _mm_cmple_pd(v2abs(gamma), v2c(4.0 * DBL_EPSILON) * _mm_sqrt_pd(alpha) * _mm_sqrt_pd(beta)));
+  bits = _mm_movemask_pd(conv);
+  if (bits == 3) return 3;
+  /* a finished half divides by 1, not its gamma (perhaps 0): its results are not kept */
+  zeta = (beta - alpha) / (v2c(2.0) * v2sel(conv, one, gamma));
+  az = v2abs(zeta);
+  big = _mm_cmpgt_pd(az, v2c(1e150));
+  /* jac_sweep's two ways to t, as one division: 0.5 / zeta or sign(zeta) / (|zeta| + sqrt(1 + zeta^2)) */
+  t = v2sel(big, v2c(0.5), v2sel(_mm_cmpge_pd(zeta, zero), one, v2c(-1.0))) /
+      v2sel(big, zeta, az + _mm_sqrt_pd(one + zeta * zeta));
+  cs = one / _mm_sqrt_pd(one + t * t);
+  sn = cs * t;
+  for (i = 0; i < 4; ++i) {
+    v2 a = j->a[i], b = j->b[i];
+    j->a[i] = cs * a - sn * b, j->b[i] = sn * a + cs * b;
+    if (bits != 0) j->a[i] = v2sel(conv, a, j->a[i]), j->b[i] = v2sel(conv, b, j->b[i]);
+  }
+  return bits;
+}
+
+/* two packed Jacobis side by side (jacobi42_many's overlap): 1 when all four converged */
+static int m42_jacobi2(m42 *x, m42 *y, v2 *abx, v2 *aby) {
+  int sweep, dx = 0, dy = 0;
+  for (sweep = 0; sweep < DRM__JACOBI_MAX_SWEEPS && (dx != 3 || dy != 3); ++sweep) {
+    if (dx != 3) dx = m42_sweep(x, abx);
+    if (dy != 3) dy = m42_sweep(y, aby);
+  }
+  return dx == 3 && dy == 3;
+}
+
+/* norm4_of(sum, .) where the sums lie inside its range; 0 otherwise */
+static int v2norm_of(v2 sum, v2 *n) {
+  if (!v2inside(sum, 1e-290, 1e290)) return 0;
+  *n = _mm_sqrt_pd(sum);
+  return 1;
+}
+
+/* project_rest42 where the rank is 2 in both halves: T = X - q0 q0^T X - q1 q1^T X */
+static int m42_project(m42 *Y, const m42 *X, double rtol, m42 *T, const v2 *sums) {
+  v2 n0, n1, smax, lim, d, d0, d1, q0[4], q1[4];
+  int i;
+  if (!v2norm_of(sums[0], &n0) || !v2norm_of(sums[1], &n1)) return 0;
+  smax = _mm_max_pd(n0, n1);
+  lim = v2c(rtol) * smax;
+  if (!v2all(_mm_and_pd(_mm_cmpgt_pd(n0, v2c(0.0)), _mm_cmpgt_pd(n0, lim)))) return 0;
+  for (i = 0; i < 4; ++i) q0[i] = Y->a[i] / n0;
+  d = v2dot4(q0, Y->b);
+  for (i = 0; i < 4; ++i) Y->b[i] = Y->b[i] - d * q0[i];
+  if (!v2norm_of(v2sum4sq(Y->b), &n1)) return 0;
+  if (!v2all(_mm_and_pd(_mm_cmpgt_pd(n1, v2c(0.0)), _mm_cmpgt_pd(n1, lim)))) return 0;
+  for (i = 0; i < 4; ++i) q1[i] = Y->b[i] / n1;
+  d0 = v2dot4(q0, X->a), d1 = v2dot4(q0, X->b);
+  for (i = 0; i < 4; ++i) T->a[i] = X->a[i] - d0 * q0[i], T->b[i] = X->b[i] - d1 * q0[i];
+  d0 = v2dot4(q1, X->a), d1 = v2dot4(q1, X->b);
+  for (i = 0; i < 4; ++i) T->a[i] = T->a[i] - d0 * q1[i], T->b[i] = T->b[i] - d1 * q1[i];
+  return 1;
+}
+
+/* cholesky4's pivot test, accepted in both halves */
+static int v2pivot_ok(v2 d, v2 Mjj) {
+  return v2all(_mm_and_pd(_mm_cmpgt_pd(d, v2c(64.0 * DBL_EPSILON) * v2abs(Mjj)), _mm_cmpeq_pd(d - d, v2c(0.0))));
+}
+
+/* norm8 of the matrix's entries where its sum of squares lies in range; 0 otherwise */
+static int m42_norm8(const m42 *x, v2 *n) {
+  v2 acc = x->a[0] * x->a[0] + x->a[1] * x->a[1] + x->a[2] * x->a[2] + x->a[3] * x->a[3] + x->b[0] * x->b[0] +
+           x->b[1] * x->b[1] + x->b[2] * x->b[2] + x->b[3] * x->b[3];
+  return v2norm_of(acc, n);
+}
+
+static double v2lo(v2 x) { return _mm_cvtsd_f64(x); }
+static double v2hi(v2 x) { return _mm_cvtsd_f64(_mm_unpackhi_pd(x, x)); }
+
+static int lanes_run2(lane *ln, double rtol) {
+  const double *M0 = ln[0].M, *M1 = ln[1].M;
+  m42 Jj, Jn, Y, Xj, Xn, Tr, Td;
+  v2 L[16], d, inv[4], abY[2], abX[2], abr[2], abd[2], a, b, sr[2], sd[2], nJ, nX;
+  int i, c;
+  m42_load(&Jj, ln[0].JjT, ln[1].JjT);
+  m42_load(&Jn, ln[0].JnT, ln[1].JnT);
+  /* cholesky4 */
+#define MM(i) v2set(M0[i], M1[i])
+  d = MM(0);
+  if (!v2pivot_ok(d, MM(0))) return 0;
+  d = _mm_sqrt_pd(d);
+  L[0] = d, L[1] = MM(1) / d, L[2] = MM(2) / d, L[3] = MM(3) / d;
+  d = MM(5);
+  d = d - L[1] * L[1];
+  if (!v2pivot_ok(d, MM(5))) return 0;
+  d = _mm_sqrt_pd(d);
+  L[5] = d, L[6] = (MM(6) - L[2] * L[1]) / d, L[7] = (MM(7) - L[3] * L[1]) / d;
+  d = MM(10);
+  d = d - L[2] * L[2];
+  d = d - L[6] * L[6];
+  if (!v2pivot_ok(d, MM(10))) return 0;
+  d = _mm_sqrt_pd(d);
+  L[10] = d, L[11] = ((MM(11) - L[3] * L[2]) - L[7] * L[6]) / d;
+  d = MM(15);
+  d = d - L[3] * L[3];
+  d = d - L[7] * L[7];
+  d = d - L[11] * L[11];
+  if (!v2pivot_ok(d, MM(15))) return 0;
+  L[15] = _mm_sqrt_pd(d);
+#undef MM
+  /* cholesky_solve42_two: pivots inside the division range, then the four columns */
+  for (i = 0; i < 4; ++i) {
+    v2 p = v2abs(L[5 * i]);
+    if (!v2all(_mm_and_pd(_mm_cmpge_pd(p, v2c(0x1p-500)), _mm_cmple_pd(p, v2c(0x1p500))))) return 0;
+    inv[i] = v2c(1.0) / L[5 * i];
+  }
+  Xj = Jj, Xn = Jn;
+  for (c = 0; c < 4; ++c) {
+    v2 *bb = c == 0 ? Xj.a : c == 1 ? Xj.b : c == 2 ? Xn.a : Xn.b, b0, b1, b2, b3;
+    b0 = bb[0] * inv[0];
+    b1 = (bb[1] - L[1] * b0) * inv[1];
+    b2 = ((bb[2] - L[2] * b0) - L[6] * b1) * inv[2];
+    b3 = (((bb[3] - L[3] * b0) - L[7] * b1) - L[11] * b2) * inv[3];
+    b3 = b3 * inv[3];
+    b2 = (b2 - L[11] * b3) * inv[2];
+    b1 = ((b1 - L[6] * b2) - L[7] * b3) * inv[1];
+    b0 = (((b0 - L[1] * b1) - L[2] * b2) - L[3] * b3) * inv[0];
+    bb[0] = b0, bb[1] = b1, bb[2] = b2, bb[3] = b3;
+  }
+  /* each block finite as the scalar path's sum decides it (a sum that is not finite: scalar) */
+  a = Xj.a[0] + Xj.a[1] + Xj.a[2] + Xj.a[3] + Xj.b[0] + Xj.b[1] + Xj.b[2] + Xj.b[3];
+  b = Xn.a[0] + Xn.a[1] + Xn.a[2] + Xn.a[3] + Xn.b[0] + Xn.b[1] + Xn.b[2] + Xn.b[3];
+  if (!v2all(_mm_and_pd(_mm_cmpeq_pd(a - a, v2c(0.0)), _mm_cmpeq_pd(b - b, v2c(0.0))))) return 0;
+  /* the first Jacobis (Jn^T's, M^-1 Jn^T's), the projections, the second */
+  Y = Jn;
+  if (!m42_unscaled(&Y) || !m42_unscaled(&Xn) || !m42_jacobi2(&Y, &Xn, abY, abX)) return 0;
+  if (!m42_project(&Y, &Jj, rtol, &Tr, abY) || !m42_project(&Xn, &Xj, rtol, &Td, abX)) return 0;
+  if (!m42_unscaled(&Tr) || !m42_unscaled(&Td) || !m42_jacobi2(&Tr, &Td, abr, abd)) return 0;
+  /* singular_rest42 */
+  if (!v2norm_of(abr[0], &a) || !v2norm_of(abr[1], &b)) return 0;
+  d = _mm_cmpgt_pd(b, a);
+  sr[0] = v2sel(d, b, a), sr[1] = v2sel(d, a, b);
+  if (!v2norm_of(abd[0], &a) || !v2norm_of(abd[1], &b)) return 0;
+  d = _mm_cmpgt_pd(b, a);
+  sd[0] = v2sel(d, b, a), sd[1] = v2sel(d, a, b);
+  /* the noise floors: norm8 of Jj^T and of M^-1 Jj^T */
+  if (!m42_norm8(&Jj, &nJ) || !m42_norm8(&Xj, &nX)) return 0;
+  /* measure42 in each configuration */
+  ln[0].sr[0] = v2lo(sr[0]), ln[0].sr[1] = v2lo(sr[1]), ln[1].sr[0] = v2hi(sr[0]), ln[1].sr[1] = v2hi(sr[1]);
+  ln[0].sd[0] = v2lo(sd[0]), ln[0].sd[1] = v2lo(sd[1]), ln[1].sd[0] = v2hi(sd[0]), ln[1].sd[1] = v2hi(sd[1]);
+  ln[0].rmm = measure42(ln[0].sr, 6.0 * DBL_EPSILON * v2lo(nJ), rtol, &ln[0].rank_rme);
+  ln[1].rmm = measure42(ln[1].sr, 6.0 * DBL_EPSILON * v2hi(nJ), rtol, &ln[1].rank_rme);
+  ln[0].drmm = measure42(ln[0].sd, 6.0 * DBL_EPSILON * v2lo(nX), rtol, &ln[0].rank_drm);
+  ln[1].drmm = measure42(ln[1].sd, 6.0 * DBL_EPSILON * v2hi(nX), rtol, &ln[1].rank_drm);
+  ln[0].st_r = ln[0].st_d = ln[1].st_r = ln[1].st_d = DRM_OK;
+  return 1;
+}
+#endif
+
 /* a lane's results into configuration c's outputs, in the general path's order: an RME failure
  * first, with nothing written; then the RME's outputs; then a DRM failure */
 static int lane_write(const lane *x, size_t c, double *drmm, double *rmm, int *rank_drm, int *rank_rme,
@@ -345,6 +552,20 @@ int drm__map_point_fixed(const double *M, const double *JjT, const double *JnT, 
   return lane_write(&x, 0, drmm, rmm, rank_drm, rank_rme, sv_drm, sv_rme);
 }
 
+int drm__map_pair_fixed(const double *const *M, const double *const *JjT, const double *const *JnT, double rtol,
+                        double *rmm, int *rank_rme, double *sv_rme, double *drmm, int *rank_drm, double *sv_drm,
+                        int *st) {
+  lane x[2];
+  int l, packed = 0;
+  for (l = 0; l < 2; ++l) x[l].M = M[l], x[l].JjT = JjT[l], x[l].JnT = JnT[l];
+#if DRM__MAP_SSE2
+  packed = lanes_run2(x, rtol);
+#endif
+  if (!packed) lanes_run(2, x, rtol);
+  for (l = 0; l < 2; ++l) st[l] = lane_write(&x[l], (size_t)l, drmm, rmm, rank_drm, rank_rme, sv_drm, sv_rme);
+  return packed;
+}
+
 /* the task rows of the two points' Jacobians, transposed (as drm_reconfiguration_map copies them) */
 static void task_rows(const double *J, size_t rowsJ, const size_t *off, double *JjT, double *JnT) {
   int j;
@@ -352,6 +573,24 @@ static void task_rows(const double *J, size_t rowsJ, const size_t *off, double *
     const double *col = J + rowsJ * (size_t)j;
     JjT[j] = col[off[0]], JjT[4 + j] = col[off[1]], JnT[j] = col[off[2]], JnT[4 + j] = col[off[3]];
   }
+}
+
+/* drm__kernel_run(model, wk, kMJ, a, r, {q}, {M, J}), prepared by the map: q checked, the kernel's
+ * status, the outputs checked, in that order and with its statuses. What the call would work out
+ * again at every configuration is not: the kernel's sizes (q: 4; M then J: nout doubles, which the
+ * work block lays back to back, so one pass checks both) */
+static int kernel_mj(const drm_kernel *kr, drm_work *wk, drm_int a, drm_int r, const double *q, double *M, double *J,
+                     size_t nout) {
+  drm_int i;
+  double s = ((q[0] + q[1]) + q[2]) + q[3];
+  /* drm__all_finite(4, q): a finite sum proves its terms finite */
+  if (!(s - s == 0.0) && !drm__all_finite(4, q)) return DRM_ERR_NONFINITE;
+  wk->arg[0] = q;
+  for (i = 1; i < a; ++i) wk->arg[i] = NULL;
+  wk->res[0] = M, wk->res[1] = J;
+  for (i = 2; i < r; ++i) wk->res[i] = NULL;
+  if (kr->eval(wk->arg, wk->res, wk->iw, wk->w, 0) != 0) return DRM_ERR_KERNEL;
+  return drm__all_finite(nout, M) ? DRM_OK : DRM_ERR_OVERFLOW;
 }
 
 int drm__map_fixed(const drm_model *model, drm_work *wk, const drm_map_spec *spec, int kMJ, drm_int a, drm_int r,
@@ -378,19 +617,17 @@ int drm__map_fixed(const drm_model *model, drm_work *wk, const drm_map_spec *spe
      * at c + l, the l before it alone, and the next round fails at c + l again (the kernel is a
      * function of q) */
     int nl = 1;
-    const double *in[1];
-    double *out[2];
     for (l = 0; l < DRM__MAP_LANES && c + l < count; ++l) {
-      in[0] = Q + 4 * (size_t)(c + l);
-      out[0] = M[l];
-      out[1] = J[l];
-      st = drm__kernel_run(model, wk, kMJ, a, r, in, out);
+      st = kernel_mj(&model->kernels[kMJ], wk, a, r, Q + 4 * (size_t)(c + l), M[l], J[l], 16 + rowsJ * 4);
       if (st != DRM_OK) break;
       task_rows(J[l], rowsJ, off, JjT[l], JnT[l]);
       nl = l + 1;
     }
     if (l == 0) break; /* the kernel failed at c */
-    lanes_run(nl, ln, spec->rtol);
+#if DRM__MAP_SSE2
+    if (nl != 2 || !lanes_run2(ln, spec->rtol))
+#endif
+      lanes_run(nl, ln, spec->rtol);
     for (l = 0; l < nl; ++l, ++c)
       if ((st = lane_write(&ln[l], (size_t)c, drmm, rmm, rank_drm, rank_rme, sv_drm, sv_rme)) != DRM_OK) break;
     if (st != DRM_OK) break;

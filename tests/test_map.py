@@ -63,3 +63,17 @@ def test_fixed_path_equals_general_path(name, Q, rtol):
     general = m.reconfiguration_map(Q, "tip2", "tip4", "xy", [0, 1, 2], rtol)
     for key in fixed:
         np.testing.assert_array_equal(fixed[key], general[key], err_msg=key)
+
+
+@pytest.mark.parametrize("name", ["manipulator", "manipulator_paper"])
+def test_fixed_path_equals_general_path_on_the_paper_grid(name):
+    # the figures' grid (bench_manipulator's, 1-degree steps: 32 041 postures), where the fixed path
+    # runs two configurations packed into SSE2 registers wherever both take the common branches
+    vals = np.radians(np.arange(1.0, 180.0))
+    q2, q4 = (a.ravel() for a in np.meshgrid(vals, vals, indexing="ij"))
+    Q = np.stack([-q2 / 2.0, q2, -(q2 + q4) / 2.0, q4], axis=1)
+    m = Model(name)
+    fixed = m.reconfiguration_map(Q, "tip2", "tip4", "xy", "xy", 1e-9)
+    general = m.reconfiguration_map(Q, "tip2", "tip4", "xy", [0, 1, 2], 1e-9)
+    for key in fixed:
+        np.testing.assert_array_equal(fixed[key], general[key], err_msg=key)

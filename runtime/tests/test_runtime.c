@@ -344,7 +344,55 @@ struct map_point_out {
   int rank_rme, rank_drm, st;
 };
 
-static void map_point_both(const double *M, const double *JjT, const double *JnT, double rtol, int *nok) {
+/* the previous problem at each of the tests' rtols, paired with the next (drm__map_pair_fixed):
+ * each half of a pair must give what the general path gave for it alone, whichever path the pair
+ * takes and whatever its partner is */
+static struct {
+  double M[16], JjT[8], JnT[8];
+  struct map_point_out o;
+  int have;
+} map_prev[3];
+static int map_npacked, map_npairs;
+
+static void map_pair_check(int t, const double *M, const double *JjT, const double *JnT, double rtol,
+                           const struct map_point_out *general) {
+  int order, l;
+  if (map_prev[t].have)
+    for (order = 0; order < 2; ++order) {
+      const double *Ms[2], *Js[2], *Ns[2];
+      const struct map_point_out *want[2];
+      struct map_point_out got[2];
+      double rmm[2], drmm[2], svr[4], svd[4];
+      int rr[2], rd[2], st[2];
+      for (l = 0; l < 2; ++l) {
+        int prev = (l == 0) == (order == 0);
+        Ms[l] = prev ? map_prev[t].M : M, Js[l] = prev ? map_prev[t].JjT : JjT, Ns[l] = prev ? map_prev[t].JnT : JnT;
+        want[l] = prev ? &map_prev[t].o : general;
+        rmm[l] = drmm[l] = svr[2 * l] = svr[2 * l + 1] = svd[2 * l] = svd[2 * l + 1] = -7.0;
+        rr[l] = rd[l] = -7;
+      }
+      map_npacked += drm__map_pair_fixed(Ms, Js, Ns, rtol, rmm, rr, svr, drmm, rd, svd, st);
+      ++map_npairs;
+      for (l = 0; l < 2; ++l) {
+        memset(&got[l], 0, sizeof got[l]);
+        got[l].rmm = rmm[l], got[l].drmm = drmm[l], got[l].sv_rme[0] = svr[2 * l], got[l].sv_rme[1] = svr[2 * l + 1];
+        got[l].sv_drm[0] = svd[2 * l], got[l].sv_drm[1] = svd[2 * l + 1];
+        got[l].rank_rme = rr[l], got[l].rank_drm = rd[l], got[l].st = st[l];
+        if (memcmp(&got[l], want[l], sizeof got[l]) != 0)
+          fail_msg("pair half %d: st %d rmm %.17g drmm %.17g sv %.17g %.17g; general: st %d rmm %.17g drmm %.17g sv "
+                   "%.17g %.17g (rtol %g)",
+                   l, got[l].st, got[l].rmm, got[l].drmm, got[l].sv_drm[0], got[l].sv_drm[1], want[l]->st,
+                   want[l]->rmm, want[l]->drmm, want[l]->sv_drm[0], want[l]->sv_drm[1], rtol);
+      }
+    }
+  memcpy(map_prev[t].M, M, sizeof map_prev[t].M);
+  memcpy(map_prev[t].JjT, JjT, sizeof map_prev[t].JjT);
+  memcpy(map_prev[t].JnT, JnT, sizeof map_prev[t].JnT);
+  map_prev[t].o = *general;
+  map_prev[t].have = 1;
+}
+
+static void map_point_both(const double *M, const double *JjT, const double *JnT, double rtol, int t, int *nok) {
   struct map_point_out o[2];
   double w[64];
   int g;
@@ -362,6 +410,7 @@ static void map_point_both(const double *M, const double *JjT, const double *JnT
              o[0].st, o[0].rmm, o[0].drmm, o[0].sv_drm[0], o[0].sv_drm[1], o[1].st, o[1].rmm, o[1].drmm,
              o[1].sv_drm[0], o[1].sv_drm[1], rtol);
   if (o[0].st == DRM_OK) ++*nok;
+  map_pair_check(t, M, JjT, JnT, rtol, &o[1]);
 }
 
 static void test_map_fixed_path_equals_general(void **state) {
@@ -392,7 +441,7 @@ static void test_map_fixed_path_equals_general(void **state) {
     assert_int_equal(drm_kernel_eval(m, &wk, k, in, out), DRM_OK);
     for (j = 0; j < 4; ++j)
       for (i = 0; i < 2; ++i) JjT[j + 4 * i] = J[24 * j + 6 + i], JnT[j + 4 * i] = J[24 * j + 18 + i];
-    for (t = 0; t < 3; ++t, ++ncase) map_point_both(M, JjT, JnT, rtols[t], &nok);
+    for (t = 0; t < 3; ++t, ++ncase) map_point_both(M, JjT, JnT, rtols[t], t, &nok);
   }
   /* made-up matrices */
   for (c = 0; c < 20000; ++c) {
@@ -431,10 +480,15 @@ static void test_map_fixed_path_equals_general(void **state) {
     }
     for (i = 0; i < 16; ++i) M[i] *= sm;
     for (i = 0; i < 8; ++i) JjT[i] *= sj, JnT[i] *= (kind == 9 ? 1.0 / sj : sj);
-    for (t = 0; t < 3; ++t, ++ncase) map_point_both(M, JjT, JnT, rtols[t], &nok);
+    for (t = 0; t < 3; ++t, ++ncase) map_point_both(M, JjT, JnT, rtols[t], t, &nok);
   }
-  /* most cases must get through to the measures */
+  /* most cases must get through to the measures; the pairs take both paths where there are two */
   assert_true(nok > ncase / 2);
+  if (DRM__MAP_SSE2)
+    assert_true(map_npacked > map_npairs / 10 && map_npacked < map_npairs);
+  else
+    assert_int_equal(map_npacked, 0);
+  print_message("map pairs: %d of %d packed\n", map_npacked, map_npairs);
   free(buf);
 }
 
