@@ -53,7 +53,9 @@ ROBOTS: dict[str, tuple[str, list[str]] | None] = {
 }
 QUANTITIES = ["M", "h", "g", "all J", "combined"]
 CFLAGS = ["-O2", "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Wno-unused-parameter"]
-
+# where a missed goal's measurement says why the generated code cannot meet it and what would
+WHY = ("why it cannot be met this way, and what would: bench/README.md, "
+       "\"Issue 14, part 3: the goals, measured\" and \"Issue 14, part 4\"")
 
 def model_dir(name: str) -> Path:
     return ROOT / "generated" / name if ROBOTS[name] is None else SCALING / name
@@ -212,6 +214,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  {n:<16} " + "; ".join(parts))
     print(f"\n  goal (a), every robot: {'met' if all_a else 'MISSED'}; goal (d) on these kernels: "
           f"{'met' if all_d else 'MISSED'}")
+    if not (all_a and all_d):
+        print(f"  {WHY}")
     # goal (b): the paper humanoid's combined call <= 800 ns and below its four parts called one
     # after another at each configuration (bench_pinocchio's "parts" row)
     for n in names:
@@ -221,6 +225,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  goal (b), {n}: dynamics {c:.1f} ns, its parts in sequence {s:.1f} ns: "
                   f"{'met' if c <= 800.0 and c < s else 'MISSED'} (<= 800 ns: {'yes' if c <= 800.0 else 'no'}; "
                   f"below the parts: {'yes' if c < s else 'no'})")
+            if not (c <= 800.0 and c < s):
+                print(f"  {WHY}")
     # goal (c): Talos's C <= 1.5 MB and its compile <= 15 s at the default flags (the sum of its
     # files' compiles at CFLAGS, one after another; runtime/tree.c, 15 kB shared by every looped
     # model, is part of the runtime's objects)
