@@ -12,9 +12,27 @@ wheel serves every CPython from ``requires-python``'s floor on: the wheel's tag 
 (cp311-abi3). tests/test_packaging.py checks that this tag, the C file's Py_LIMITED_API and
 ``requires-python`` name the same version.
 """
+import shutil
 from pathlib import Path
 
 from setuptools import Extension, setup
+from setuptools.command.build_py import build_py
+
+# what bindings._load compiles an out-of-tree model against (its table's layout, and the looped
+# kernels' runtime/tree.c), copied into the wheel as bindings/_runtime/: an installed package has no
+# checkout's runtime/ beside it. The sdist has them (they are the extensions' sources and depends).
+LOADER_RUNTIME = ["drm_model.h", "drm.h", "tree.h", "tree.c"]
+
+
+class build_py_with_runtime(build_py):
+    def run(self):
+        super().run()
+        if self.editable_mode:  # an editable install reads runtime/ in the checkout
+            return
+        out = Path(self.build_lib) / "bindings" / "_runtime"
+        out.mkdir(parents=True, exist_ok=True)
+        for name in LOADER_RUNTIME:
+            shutil.copyfile(Path("runtime") / name, out / name)
 
 LIMITED_API = "cp311"  # = requires-python's floor (pyproject.toml) = _fastcall.c's Py_LIMITED_API
 
@@ -32,5 +50,6 @@ setup(
             extra_compile_args=["-std=c99", "-O2"],
         )
     ],
+    cmdclass={"build_py": build_py_with_runtime},
     options={"bdist_wheel": {"py_limited_api": LIMITED_API}},
 )

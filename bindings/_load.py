@@ -29,7 +29,17 @@ from pathlib import Path
 
 from cffi import FFI
 
-RUNTIME = Path(__file__).resolve().parent.parent / "runtime"
+def _runtime_dir() -> Path:
+    """The runtime's headers (and tree.c) that a model is compiled against: bindings/_runtime/ in an
+    installed wheel (setup.py copies them there), runtime/ beside the package in a checkout."""
+    here = Path(__file__).resolve().parent
+    for d in (here / "_runtime", here.parent / "runtime"):
+        if (d / "drm_model.h").is_file():
+            return d
+    return here.parent / "runtime"  # neither: library() then names the missing file
+
+
+RUNTIME = _runtime_dir()
 # the runtime's flags (bindings/_build.py), position-independent for a shared library
 CFLAGS = ["-std=c99", "-Wno-unused-parameter", "-fPIC", "-shared"]
 DEFAULT_OPT = "-O2"

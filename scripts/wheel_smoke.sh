@@ -123,6 +123,27 @@ rc=0; "$VPY" -m bindings.sweep humanoid --humanoid-crouch-steps 1100 --humanoid-
 [ $rc -eq 0 ] || { tail -40 "$WORK/default.log" >&2; fail "python -m bindings.sweep humanoid --humanoid-crouch-steps 1100 exited $rc"; }
 stamp "python -m bindings.sweep humanoid (3 chunks, the default local Dask cluster) in $((SECONDS - t)) s"
 
+# out-of-tree models from the wheel alone: a looped UR5 folder written by the checkout's codegen
+# (the fresh venv has no CasADi), compiled and loaded by the installed package against the runtime
+# headers and tree.c the wheel ships (bindings/_runtime), and the robot study run on it; its M
+# must be the checkout's to the last bit (same sources, same flags)
+ERD=$(cd "$ROOT" && "$PY" -c 'from bindings.urdf_corpus import robots_dir; print(robots_dir() or "")' 2>/dev/null || true)
+if [ -n "$ERD" ] && (cd "$ROOT" && "$PY" -c 'import casadi') >/dev/null 2>&1; then
+  t=$SECONDS
+  (cd "$ROOT" && "$PY" -m codegen --urdf "$ERD/ur_description/urdf/ur5_robot.urdf" --kernels loops \
+      --out "$WORK/run/ur5") >"$WORK/codegen.log" 2>&1 || { cat "$WORK/codegen.log" >&2; fail "python -m codegen --urdf ur5"; }
+  M00='import sys, numpy as np; from bindings import Model; m = Model.load(sys.argv[1]); print(repr(float(m.mass_matrix(np.full(m.nv, 0.3))[0, 0])))'
+  want=$(cd "$ROOT" && DRM_KERNELS_CACHE="$WORK/cache-checkout" "$PY" -c "$M00" "$WORK/run/ur5") || fail "Model.load in the checkout"
+  got=$(DRM_KERNELS_CACHE="$WORK/cache-wheel" "$VPY" -c "$M00" ur5 2>"$WORK/load.log") || { cat "$WORK/load.log" >&2; fail "Model.load of an out-of-tree model from the wheel"; }
+  [ "$got" = "$want" ] || fail "Model.load from the wheel: M[0, 0] = $got, the checkout's $want"
+  rc=0; DRM_KERNELS_CACHE="$WORK/cache-wheel" "$VPY" -m bindings.sweep robot --model ur5 --hand tool0 --link wrist_2_link \
+      --samples 500 --quiet --out robot >"$WORK/robot.log" 2>&1 || rc=$?
+  [ $rc -eq 0 ] || { tail -40 "$WORK/robot.log" >&2; fail "python -m bindings.sweep robot --model ur5 exited $rc"; }
+  stamp "an out-of-tree looped UR5 loaded from the wheel (M[0, 0] = $got, as the checkout's) and its robot study in $((SECONDS - t)) s"
+else
+  fail "the out-of-tree model check needs CasADi and example-robot-data in $PY (./scripts/setup.sh installs them)"
+fi
+
 # 5. what the README says they write; and every file each study's summary lists
 expect=(
   out/manipulator/grid.csv out/manipulator/summary.json out/manipulator/maps.png out/manipulator/peaks.png
@@ -132,6 +153,7 @@ expect=(
   walk5/summary.json walk5/trajectory.npz walk5/walk.html
   chunked/walking/grid.parquet chunked/walking/grid.csv chunked/walking/manifest.json chunked/walking/grid.png
   default/humanoid/manifest.json default/humanoid/summary.json default/humanoid/drmsi_crouch.png
+  robot/robot/summary.json robot/robot/samples.npz
 )
 for g in 1100 950 900; do expect+=("out/walking/gain_$g/summary.json" "out/walking/gain_$g/trajectory.npz"); done
 missing=()
