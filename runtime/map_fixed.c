@@ -446,6 +446,15 @@ static int m42_norm8(const m42 *x, v2 *n) {
   return v2norm_of(acc, n);
 }
 
+/* singular_rest42 where both sums of squares lie in the norms' range: the column norms, descending */
+static int v2singular(const v2 *ab, v2 *s) {
+  v2 a, b, d;
+  if (!v2norm_of(ab[0], &a) || !v2norm_of(ab[1], &b)) return 0;
+  d = _mm_cmpgt_pd(b, a);
+  s[0] = v2sel(d, b, a), s[1] = v2sel(d, a, b);
+  return 1;
+}
+
 static double v2lo(v2 x) { return _mm_cvtsd_f64(x); }
 static double v2hi(v2 x) { return _mm_cvtsd_f64(_mm_unpackhi_pd(x, x)); }
 
@@ -509,12 +518,7 @@ static int lanes_run2(lane *ln, double rtol) {
   if (!m42_project(&Y, &Jj, rtol, &Tr, abY) || !m42_project(&Xn, &Xj, rtol, &Td, abX)) return 0;
   if (!m42_unscaled(&Tr) || !m42_unscaled(&Td) || !m42_jacobi2(&Tr, &Td, abr, abd)) return 0;
   /* singular_rest42 */
-  if (!v2norm_of(abr[0], &a) || !v2norm_of(abr[1], &b)) return 0;
-  d = _mm_cmpgt_pd(b, a);
-  sr[0] = v2sel(d, b, a), sr[1] = v2sel(d, a, b);
-  if (!v2norm_of(abd[0], &a) || !v2norm_of(abd[1], &b)) return 0;
-  d = _mm_cmpgt_pd(b, a);
-  sd[0] = v2sel(d, b, a), sd[1] = v2sel(d, a, b);
+  if (!v2singular(abr, sr) || !v2singular(abd, sd)) return 0;
   /* the noise floors: norm8 of Jj^T and of M^-1 Jj^T */
   if (!m42_norm8(&Jj, &nJ) || !m42_norm8(&Xj, &nX)) return 0;
   /* measure42 in each configuration */

@@ -448,6 +448,26 @@ static void point_world(const tree_work *k, int l, const double *o, double *x) {
   for (int r = 0; r < 3; ++r) x[r] += k->p[W_P * l + r];
 }
 
+/* (u + w x x + w2 x y; w) for A = (w, u) and B = (w2, .): a point's acceleration (A a link's
+ * acceleration, B its velocity, y the point's velocity), or a Jacobian column's derivative (A = S',
+ * B = S, y = x') */
+static void six_at(const double *A, const double *x, const double *B, const double *y, double *c) {
+  double a[3], b[3];
+  cross(A, x, a);
+  cross(B, y, b);
+  for (int r = 0; r < 3; ++r) {
+    c[r] = A[3 + r] + a[r] + b[r];
+    c[3 + r] = A[r];
+  }
+}
+
+/* the velocity of the world point x on a link moving with the spatial velocity V = (w, v): v + w x x */
+static void point_velocity(const double *V, const double *x, double *xd) {
+  double wx[3];
+  cross(V, x, wx);
+  for (int r = 0; r < 3; ++r) xd[r] = V[3 + r] + wx[r];
+}
+
 /* point `i`'s 6 rows of J into J (leading dimension ld, nv columns, the rows from J[0]): on its
  * link's path column j is (s_v + s_w x x; s_w) (a prismatic joint's s_w is 0), elsewhere 0, which
  * the caller has written */
@@ -513,16 +533,10 @@ int drm_tree_jacobian_dot_qdot(const drm_tree *t, const drm_tree_points *pts, in
   for (int i = 0; i <= l; ++i) velocity_step(t, k.S, k.vel, k.acc, qd, i);
   /* the point's classical acceleration: a_o + alpha x x + w x (v_o + w x x) */
   const double *V = k.vel + W_VEL * l, *A = k.acc + W_ACC * l;
-  double x[3], wx[3], vx[3], ax[3], wvx[3];
+  double x[3], vx[3];
   point_world(&k, l, pts->offset + 3 * point, x);
-  cross(V, x, wx);
-  for (int r = 0; r < 3; ++r) vx[r] = V[3 + r] + wx[r];
-  cross(A, x, ax);
-  cross(V, vx, wvx);
-  for (int r = 0; r < 3; ++r) {
-    a[r] = A[3 + r] + ax[r] + wvx[r];
-    a[3 + r] = A[r];
-  }
+  point_velocity(V, x, vx);
+  six_at(A, x, V, vx, a);
   return DRM_OK;
 }
 
@@ -644,19 +658,11 @@ int drm_tree_mass_jacobians_dir(const drm_tree *t, const drm_tree_points *pts, c
     const int l = pts->link[i];
     if (l < 0) continue;
     const double *Vl = k.vel + W_VEL * l;
-    double x[3], xd[3], wx[3];
+    double x[3], xd[3];
     point_world(&k, l, pts->offset + 3 * i, x);
-    cross(Vl, x, wx);
-    for (int r = 0; r < 3; ++r) xd[r] = Vl[3 + r] + wx[r];
+    point_velocity(Vl, x, xd);
     for (int j = l; j >= 0; j = t->parent[j]) {
-      const double *S = k.S + W_S * j, *dS = k.acc + W_ACC * j;
-      double *c = dJ + 6 * (size_t)i + rows * (size_t)j, a[3], b[3];
-      cross(dS, x, a);
-      cross(S, xd, b);
-      for (int r = 0; r < 3; ++r) {
-        c[r] = dS[3 + r] + a[r] + b[r];
-        c[3 + r] = dS[r];
-      }
+      six_at(k.acc + W_ACC * j, x, k.S + W_S * j, xd, dJ + 6 * (size_t)i + rows * (size_t)j);
     }
   }
   return DRM_OK;
