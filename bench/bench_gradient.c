@@ -1,6 +1,6 @@
 /* bench_gradient.c: the exact gradient of a point's DRMM (drm_measure_gradient, REVERSE: one
  * adjoint kernel call; FORWARD: nv directional-derivative calls) against central differences
- * (CENTRAL: 2 nv measures, each a kernel call, drm_drm_matrix and drm_ellipsoid_analyze), timed
+ * (CENTRAL: 2 nv measures, each a kernel call, drm_drme_matrix and drm_ellipsoid_analyze), timed
  * interleaved in one run, best of `rounds` rounds of at least `ms` milliseconds each.
  *
  *   bench_gradient POINT_J POINT_N [ROWS [ROUNDS [MS]]]     (ROWS e.g. xyz; default 9 rounds, 20 ms)
@@ -32,9 +32,9 @@ int main(int argc, char **argv) {
   int rounds = argc > 4 ? atoi(argv[4]) : 9, r, i, meth, st;
   double ms = argc > 5 ? atof(argv[5]) : 20.0, best[4] = {1e30, 1e30, 1e30, 1e30}, *q, *g[4], *work, err = 0.0, gmax = 0.0;
   drm_map_spec spec;
-  drm_work wk;
-  size_t nbytes, nwork;
-  void *buf;
+  drm_data wk;
+  size_t ndata, nwork;
+  double *buf;
   unsigned long seed = 12345u;
   static const char *const names[4] = {"", "reverse (adjoint kernel)", "forward (nv directional)", "central differences"};
   if (argc < 3) {
@@ -51,13 +51,13 @@ int main(int argc, char **argv) {
   }
   for (i = 0; i < spec.m; ++i) spec.rows_j[i] = spec.rows_n[i] = row_of(rows[i]);
   spec.rtol = 1e-9;
-  nbytes = drm_work_size(m);
-  buf = malloc(nbytes);
-  nwork = drm_gradient_work(m, &spec);
+  ndata = drm_data_work_size(m);
+  buf = malloc(ndata * sizeof(double));
+  nwork = drm_gradient_work_size(m, &spec);
   work = malloc(nwork * sizeof(double));
   q = malloc((size_t)m->nv * sizeof(double));
   for (meth = 0; meth < 4; ++meth) g[meth] = malloc((size_t)m->nv * sizeof(double));
-  if (buf == NULL || work == NULL || q == NULL || drm_work_init(&wk, m, buf, nbytes) != DRM_OK) return 1;
+  if (buf == NULL || work == NULL || q == NULL || drm_data_init(&wk, m, buf, ndata) != DRM_OK) return 1;
   for (i = 0; i < m->nv; ++i) {
     double lo = isfinite(m->lower[i]) ? m->lower[i] : -0.5, hi = isfinite(m->upper[i]) ? m->upper[i] : 0.5, u;
     seed = seed * 6364136223846793005ul + 1442695040888963407ul;

@@ -113,7 +113,7 @@ static timing time_loop(bench_loop fn, struct ctx *c, int reps, double target_ns
 
 struct ctx {
   const drm_model *model;
-  drm_work wk;
+  drm_data wk;
   int k; /* kernel index for the kernel loops */
   int n, m, kk, p; /* nv, measured rows, hand rows, min(m, n) */
   int point_j, point_n, rows_j[6], rows_n[6];
@@ -278,7 +278,7 @@ static int loop_drm(struct ctx *c, long n) {
   double acc = 0.0;
   for (i = 0; i < n; ++i) {
     int j = (int)(i % NQ), rank = 0;
-    int st = drm_drm_matrix(c->n, c->m, c->kk, c->M + j * NN(c), c->Jj + j * MN(c), c->Jn + j * KN(c), NULL, NULL,
+    int st = drm_drme_matrix(c->n, c->m, c->kk, c->M + j * NN(c), c->Jj + j * MN(c), c->Jn + j * KN(c), NULL, NULL,
                             NULL, c->rtol, c->res, NULL, &rank, c->work, c->nwork);
     if (st != DRM_OK) return st;
     acc += c->res[0];
@@ -292,7 +292,7 @@ static int loop_drm_offset(struct ctx *c, long n) {
   double acc = 0.0, offset[6];
   for (i = 0; i < n; ++i) {
     int j = (int)(i % NQ), rank = 0;
-    int st = drm_drm_matrix(c->n, c->m, c->kk, c->M + j * NN(c), c->Jj + j * MN(c), c->Jn + j * KN(c),
+    int st = drm_drme_matrix(c->n, c->m, c->kk, c->M + j * NN(c), c->Jj + j * MN(c), c->Jn + j * KN(c),
                             c->jdj + (size_t)j * c->m, c->jdn + (size_t)j * c->kk, c->rnd + (size_t)j * c->kk,
                             c->rtol, c->res, offset, &rank, c->work, c->nwork);
     if (st != DRM_OK) return st;
@@ -386,8 +386,8 @@ int main(int argc, char **argv) {
   double target_ms = 10.0;
   const drm_model *mdl = NULL;
   struct ctx c;
-  size_t nbytes, maxdim;
-  void *wbuf;
+  size_t ndata, maxdim;
+  double *wbuf;
   unsigned long rng = 12345UL;
   char label[160];
 
@@ -448,9 +448,9 @@ int main(int argc, char **argv) {
     return 2;
   }
 
-  nbytes = drm_work_size(mdl);
-  wbuf = malloc(nbytes ? nbytes : 1);
-  if (nbytes == 0 || wbuf == NULL || drm_work_init(&c.wk, mdl, wbuf, nbytes) != DRM_OK) {
+  ndata = drm_data_work_size(mdl);
+  wbuf = malloc((ndata ? ndata : 1) * sizeof(double));
+  if (ndata == 0 || wbuf == NULL || drm_data_init(&c.wk, mdl, wbuf, ndata) != DRM_OK) {
     fprintf(stderr, "bench_kernels: cannot set up the model's workspace\n");
     return 1;
   }
@@ -494,10 +494,10 @@ int main(int argc, char **argv) {
   memcpy(c.spec.rows_n, c.rows_n, sizeof c.rows_n);
   c.spec.rtol = c.rtol;
   c.map_out = (double *)xcalloc(2 * NQ);
-  c.nwork = drm_map_work(mdl, &c.spec);
-  if (drm_svd_work(c.n, c.n) > c.nwork) c.nwork = drm_svd_work(c.n, c.n);
-  if (drm_pinv_work(c.kk, c.n) > c.nwork) c.nwork = drm_pinv_work(c.kk, c.n);
-  if (drm_dme_work(c.n, c.m) > c.nwork) c.nwork = drm_dme_work(c.n, c.m);
+  c.nwork = drm_map_work_size(mdl, &c.spec);
+  if (drm_svd_work_size(c.n, c.n) > c.nwork) c.nwork = drm_svd_work_size(c.n, c.n);
+  if (drm_pinv_work_size(c.kk, c.n) > c.nwork) c.nwork = drm_pinv_work_size(c.kk, c.n);
+  if (drm_dme_work_size(c.n, c.m) > c.nwork) c.nwork = drm_dme_work_size(c.n, c.m);
   c.work = (double *)xcalloc(c.nwork);
   {
     int kM = drm_find_kernel(mdl, DRM_KERNEL_MASS_MATRIX, -1);
@@ -537,10 +537,10 @@ int main(int argc, char **argv) {
         fprintf(stderr, "bench_kernels: a kernel failed while preparing inputs\n");
         return 1;
       }
-      st = drm_drm_matrix(c.n, c.m, c.kk, c.M + j * NN(&c), c.Jj + j * MN(&c), c.Jn + j * KN(&c), NULL, NULL, NULL,
+      st = drm_drme_matrix(c.n, c.m, c.kk, c.M + j * NN(&c), c.Jj + j * MN(&c), c.Jn + j * KN(&c), NULL, NULL, NULL,
                           c.rtol, c.A + j * MN(&c), NULL, NULL, c.work, c.nwork);
       if (st != DRM_OK) {
-        fprintf(stderr, "bench_kernels: drm_drm_matrix failed while preparing inputs: %s\n", drm_status_message(st));
+        fprintf(stderr, "bench_kernels: drm_drme_matrix failed while preparing inputs: %s\n", drm_status_message(st));
         return 1;
       }
     }
@@ -581,8 +581,8 @@ int main(int argc, char **argv) {
     report(label, time_loop(loop_projector, &c, reps, T, 1.0));
     report("drm_dme_matrix", time_loop(loop_dme, &c, reps, T, 1.0));
     report("drm_rme_matrix", time_loop(loop_rme, &c, reps, T, 1.0));
-    report("drm_drm_matrix", time_loop(loop_drm, &c, reps, T, 1.0));
-    report("drm_drm_matrix with the offset of eq. (13)", time_loop(loop_drm_offset, &c, reps, T, 1.0));
+    report("drm_drme_matrix", time_loop(loop_drm, &c, reps, T, 1.0));
+    report("drm_drme_matrix with the offset of eq. (13)", time_loop(loop_drm_offset, &c, reps, T, 1.0));
     sprintf(label, "drm_ellipsoid_analyze %dx%d (A_j)", c.m, c.n);
     report(label, time_loop(loop_analyze, &c, reps, T, 1.0));
     report("drm_reconfiguration_map, per configuration", time_loop(loop_map, &c, reps, T, (double)NQ));

@@ -30,9 +30,9 @@ int main(int argc, char **argv) {
   int reps = argc > 1 ? atoi(argv[1]) : 41, i, j, failed = -1, st;
   double *Q = malloc(sizeof(double) * 4 * COUNT), *out = malloc(sizeof(double) * 6 * COUNT), *t, *w, sum = 0.0;
   int *ranks = malloc(sizeof(int) * 2 * COUNT);
-  size_t nwk = drm_work_size(m), nw;
-  void *buf = malloc(nwk);
-  drm_work wk;
+  size_t nwk = drm_data_work_size(m), nw;
+  double *buf = malloc(nwk * sizeof(double));
+  drm_data wk;
   drm_map_spec spec;
   if (reps < 1 || reps > 100000) {
     fprintf(stderr, "usage: bench_map [runs, 1..100000]\n");
@@ -40,7 +40,7 @@ int main(int argc, char **argv) {
   }
   t = malloc(sizeof(double) * (size_t)reps);
   if (Q == NULL || out == NULL || ranks == NULL || buf == NULL || t == NULL ||
-      drm_work_init(&wk, m, buf, nwk) != DRM_OK) {
+      drm_data_init(&wk, m, buf, nwk) != DRM_OK) {
     fprintf(stderr, "bench_map: out of memory or no workspace\n");
     return 1;
   }
@@ -55,7 +55,7 @@ int main(int argc, char **argv) {
   spec.m = spec.k = 2;
   spec.rows_j[1] = spec.rows_n[1] = 1;
   spec.rtol = 1e-9;
-  nw = drm_map_work(m, &spec);
+  nw = drm_map_work_size(m, &spec);
   w = malloc(sizeof(double) * nw);
   if (w == NULL) return 1;
   for (i = 0; i < reps; ++i) {

@@ -127,7 +127,7 @@ struct Direct {
   drm_int *iw = nullptr;
   double *w = nullptr;
   int n_in = 0;
-  bool setup(const drm_model *m, drm_work *wk, int k, std::vector<double *> outs) {
+  bool setup(const drm_model *m, drm_data *wk, int k, std::vector<double *> outs) {
     if (k < 0 || k >= m->nkernels) return false;
     const drm_kernel &kr = m->kernels[k];
     drm_int a = 0, r = 0, siw = 0, sw = 0;
@@ -152,7 +152,7 @@ struct Direct {
 /* the same kernel through the runtime's checked call */
 struct Checked {
   const drm_model *m = nullptr;
-  drm_work *wk = nullptr;
+  drm_data *wk = nullptr;
   int k = -1;
   std::vector<double *> out;
   int operator()(const double *q, const double *qd) {
@@ -347,10 +347,10 @@ int main(int argc, char **argv) {
   }
 
   /* ---- our kernels ---- */
-  size_t nbytes = drm_work_size(mdl);
-  std::vector<unsigned char> wbuf(nbytes ? nbytes : 1);
-  drm_work wk;
-  if (nbytes == 0 || drm_work_init(&wk, mdl, wbuf.data(), nbytes) != DRM_OK) {
+  size_t ndata = drm_data_work_size(mdl);
+  std::vector<double> wbuf(ndata ? ndata : 1);
+  drm_data wk;
+  if (ndata == 0 || drm_data_init(&wk, mdl, wbuf.data(), ndata) != DRM_OK) {
     fprintf(stderr, "bench_pinocchio: cannot set up the model's workspace\n");
     return 1;
   }

@@ -14,9 +14,9 @@ and against the bare C, at the paper humanoid's sizes (humanoid_r_toe, nv 18).
 - "C" for the kernels is bench/bench_kernels.c's loop (compiled with the humanoid, `make
   bench-python` builds it) calling drm_kernel_eval, the checked call the batched path runs per
   configuration; its "direct" column (the CasADi function alone) is printed too. For the measures,
-  whose C time depends on the values (Jacobi sweeps), it is the C batch function (drm_drm_batch,
+  whose C time depends on the values (Jacobi sweeps), it is the C batch function (drm_drme_batch,
   ...) per problem on the same distribution of inputs as ours.
-- "C batch" is the C batch function itself (drm_kernel_eval_batch, drm_drm_batch, ...) over
+- "C batch" is the C batch function itself (drm_kernel_eval_batch, drm_drme_batch, ...) over
   --batch configurations in one cffi call, into preallocated outputs: the bare C loop of a batch.
 
 Every figure is the best (and median) over --rounds rounds; a round times every item once, ours
@@ -137,9 +137,9 @@ def main(argv=None) -> int:
                                   lambda: m.com_jacobian_dot_qdot(Q, QD), [K + "com_jacobian_dot_qdot"]),
         "dynamics": (lambda q, qd: m.dynamics(q, qd), pqd, lambda: m.dynamics(Q, QD), [K + "dynamics"]),
         "drm(M, J_knee, J_head)": (lambda M, J1, J2: B.drm(M, J1, J2), list(zip(Ms_c, Jj, Jn)),
-                                   lambda: B.drm(MB, JjB, JnB), ["drm_drm_matrix", "drm_ellipsoid_analyze 3x18 (A_j)"]),
+                                   lambda: B.drm(MB, JjB, JnB), ["drm_drme_matrix", "drm_ellipsoid_analyze 3x18 (A_j)"]),
         "drm, M as mass_matrix returns it": (lambda M, J1, J2: B.drm(M, J1, J2), list(zip(Ms, Jj, Jn)), None,
-                                             ["drm_drm_matrix", "drm_ellipsoid_analyze 3x18 (A_j)"]),
+                                             ["drm_drme_matrix", "drm_ellipsoid_analyze 3x18 (A_j)"]),
         "dme(M, J_knee)": (lambda M, J1: B.dme(M, J1), list(zip(Ms_c, Jj)), lambda: B.dme(MB, JjB),
                            ["drm_dme_matrix", "drm_ellipsoid_analyze 3x18 (A_j)"]),
         "rme(J_knee, J_head)": (lambda J1, J2: B.rme(J1, J2), list(zip(Jj, Jn)), lambda: B.rme(JjB, JnB),
@@ -191,22 +191,22 @@ def main(argv=None) -> int:
         "com_jacobian": c_kernel(m._kern[lib.DRM_KERNEL_COM_JACOBIAN], False),
         "com_jacobian_dot_qdot": c_kernel(m._kern[lib.DRM_KERNEL_COM_JACOBIAN_DOT_QDOT], True),
         "dynamics": c_kernel(m._kern[lib.DRM_KERNEL_DYNAMICS], True),
-        "drm(M, J_knee, J_head)": c_measure(lib.drm_drm_batch, ("drm", nv, 3, 3), lib.drm_drm_batch_work, (nv, 3, 3),
+        "drm(M, J_knee, J_head)": c_measure(lib.drm_drme_batch, ("drm", nv, 3, 3), lib.drm_drme_batch_work_size, (nv, 3, 3),
                                             [nv, 3, 3, N, MB, JjB, JnB, ffi.NULL, ffi.NULL, ffi.NULL, 1e-9,
                                              E((N, 3, nv)), ffi.NULL, rk, E((N, 3)), E((N, 3, 3)), "ell"]),
-        "dme(M, J_knee)": c_measure(lib.drm_dme_batch, ("dme", nv, 3), lib.drm_dme_batch_work, (nv, 3),
+        "dme(M, J_knee)": c_measure(lib.drm_dme_batch, ("dme", nv, 3), lib.drm_dme_batch_work_size, (nv, 3),
                                     [nv, 3, N, MB, JjB, 1e-9, E((N, 3, nv)), E((N, 3)), E((N, 3, 3)), "ell"]),
-        "rme(J_knee, J_head)": c_measure(lib.drm_rme_batch, ("rme", nv, 3, 3), lib.drm_rme_batch_work, (nv, 3, 3),
+        "rme(J_knee, J_head)": c_measure(lib.drm_rme_batch, ("rme", nv, 3, 3), lib.drm_rme_batch_work_size, (nv, 3, 3),
                                          [nv, 3, 3, N, JjB, JnB, 1e-9, E((N, 3, nv)), rk, E((N, 3)), E((N, 3, 3)),
                                           "ell"]),
-        "analyze(3x18)": c_measure(lib.drm_ellipsoid_batch, ("ell", 3, nv), lib.drm_ellipsoid_batch_work, (3, nv),
+        "analyze(3x18)": c_measure(lib.drm_ellipsoid_batch, ("ell", 3, nv), lib.drm_ellipsoid_batch_work_size, (3, nv),
                                    [3, nv, N, JjB, 1e-9, E((N, 3)), E((N, 3, 3)), "ell"]),
-        "svd(3x18)": c_measure(lib.drm_svd_batch, ("svd", 3, nv), lib.drm_svd_batch_work, (3, nv),
+        "svd(3x18)": c_measure(lib.drm_svd_batch, ("svd", 3, nv), lib.drm_svd_batch_work_size, (3, nv),
                                [3, nv, N, JjB, E((N, 3, 3)), E((N, 3)), E((N, nv, 3))]),
-        "pinv(3x18)": c_measure(lib.drm_pinv_batch, ("pinv", 3, nv), lib.drm_pinv_batch_work, (3, nv),
+        "pinv(3x18)": c_measure(lib.drm_pinv_batch, ("pinv", 3, nv), lib.drm_pinv_batch_work_size, (3, nv),
                                 [3, nv, N, JnB, 1e-9, E((N, nv, 3)), rk]),
         "nullspace_projector(3x18)": c_measure(lib.drm_nullspace_projector_batch, ("proj", 3, nv),
-                                               lib.drm_nullspace_projector_batch_work, (3, nv),
+                                               lib.drm_nullspace_projector_batch_work_size, (3, nv),
                                                [3, nv, N, JnB, 1e-9, E((N, nv, nv)), rk]),
     }
     # ours batched into reused buffers (out=): the kernels

@@ -115,7 +115,7 @@ struct Direct {
   drm_int *iw = nullptr;
   double *w = nullptr;
   int n_in = 0;
-  bool setup(const drm_model *m, drm_work *wk, int k, std::vector<double *> outs) {
+  bool setup(const drm_model *m, drm_data *wk, int k, std::vector<double *> outs) {
     if (k < 0 || k >= m->nkernels) return false;
     const drm_kernel &kr = m->kernels[k];
     drm_int a = 0, r = 0, siw = 0, sw = 0;
@@ -251,14 +251,14 @@ int main(int argc, char **argv) {
   };
 
   /* the straight-line kernels, when linked in */
-  std::vector<unsigned char> wbuf;
-  drm_work wk;
+  std::vector<double> wbuf;
+  drm_data wk;
   Direct kM, kh, kg, kmbg;
   std::vector<double> sM(NN), sh(nv), sg(nv), bM(NN), bh(nv), bg(nv);
   if (mdl != NULL) {
-    size_t nbytes = drm_work_size(mdl);
-    wbuf.resize(nbytes ? nbytes : 1);
-    bool ok = nbytes > 0 && drm_work_init(&wk, mdl, wbuf.data(), nbytes) == DRM_OK;
+    size_t ndata = drm_data_work_size(mdl);
+    wbuf.resize(ndata ? ndata : 1);
+    bool ok = ndata > 0 && drm_data_init(&wk, mdl, wbuf.data(), ndata) == DRM_OK;
     ok = ok && kM.setup(mdl, &wk, drm_find_kernel(mdl, DRM_KERNEL_MASS_MATRIX, -1), {sM.data()}) &&
          kh.setup(mdl, &wk, drm_find_kernel(mdl, DRM_KERNEL_BIAS, -1), {sh.data()}) &&
          kg.setup(mdl, &wk, drm_find_kernel(mdl, DRM_KERNEL_GRAVITY, -1), {sg.data()}) &&

@@ -100,12 +100,12 @@ static void die(const char *msg, const char *arg) {
   exit(2);
 }
 
-static drm_walker *make(void **buf, const drm_walker_params *p) {
+static drm_walker *make(double **buf, const drm_walker_params *p) {
   const drm_walker_model *wm = &drm_walker_model_humanoid_r_ext;
-  size_t nb = drm_walker_size(wm);
+  size_t nb = drm_walker_work_size(wm);
   drm_walker *w = NULL;
   int st;
-  *buf = malloc(nb);
+  *buf = malloc(nb * sizeof(double));
   if (!*buf) die("out of memory", NULL);
   st = drm_walker_init(*buf, nb, wm, p, &w);
   if (st != DRM_OK) die("drm_walker_init: ", drm_status_message(st));
@@ -119,7 +119,7 @@ static void reset(drm_walker *w, const cfg *c) {
 
 static void scenario(const cfg *c) {
   double rate[MAX_REPS], per[MAX_REPS], t_sim = 0.0;
-  void *buf;
+  double *buf;
   drm_walker *w = make(&buf, &c->p);
   drm_walker_state s;
   int r, steps = 0, fell = 0;
@@ -152,7 +152,7 @@ static void scenario(const cfg *c) {
 
 static void step(const cfg *c) {
   double ns[MAX_REPS], tau[NVMAX], h = c->p.dt_control / (double)c->p.substeps;
-  void *buf;
+  double *buf;
   drm_walker *w = make(&buf, &c->p);
   drm_walker_state s;
   int r, i, nv = drm_walker_model_humanoid_r_ext.model->nv;
@@ -197,7 +197,7 @@ static void gains(const cfg *c) {
     t_sim = 0.0;
     for (g = 0; g < c->ngains; ++g) {
       drm_walker_params p = c->p;
-      void *buf;
+      double *buf;
       drm_walker *w;
       drm_walker_state s;
       double tmax = 3.0 * c->gain_steps + 5.0;

@@ -30,7 +30,7 @@ static size_t out_bound(const drm_model *m, const drm_kernel *k) {
   return n * n + 6 * (np + nc) * n + 12 * n + 6;
 }
 
-static int run(const drm_model *m, drm_work *wk, int k, long reps, int checked, const double *const *in,
+static int run(const drm_model *m, drm_data *wk, int k, long reps, int checked, const double *const *in,
                double *sink) {
   const drm_kernel *kn = &m->kernels[k];
   double *outs[8] = {0};
@@ -66,11 +66,11 @@ int main(int argc, char **argv) {
     fprintf(stderr, "profile_kernels: kernel index 0..%d or all, and N >= 0\n", m->nkernels - 1);
     return 2;
   }
-  size_t nbytes = drm_work_size(m);
-  void *buf = malloc(nbytes);
+  size_t ndata = drm_data_work_size(m);
+  double *buf = malloc(ndata * sizeof(double));
   double *q = malloc(2 * (size_t)m->nv * sizeof *q);
-  drm_work wk;
-  if (!buf || !q || drm_work_init(&wk, m, buf, nbytes) != DRM_OK) return 1;
+  drm_data wk;
+  if (!buf || !q || drm_data_init(&wk, m, buf, ndata) != DRM_OK) return 1;
   unsigned long s = 12345;
   for (int i = 0; i < 2 * m->nv; i++) {
     s = s * 6364136223846793005UL + 1442695040888963407UL;

@@ -95,7 +95,7 @@ def main(argv=None) -> int:
 
     print("drm(M, J_knee, J_head): 3 inputs, 3 outputs (3x18, 3, 3x3), the Ellipsoid record")
     B.drm(M, Jj, Jn)
-    nw = lib.drm_drm_batch_work(18, 3, 3)
+    nw = lib.drm_drme_batch_work_size(18, 3, 3)
     w = ffi.new("double[]", nw)
     pM, pJj, pN = fb("double[]", M), fb("double[]", Jj), fb("double[]", Jn)
     A, s_, ax = np.empty((3, 18)), np.empty(3), np.empty((3, 3))
@@ -104,7 +104,7 @@ def main(argv=None) -> int:
     nul = ffi.NULL
     row("the whole call", t(lambda: B.drm(M, Jj, Jn), n))
     row("the compiled call alone", t(lambda: FC.drm(M, Jj, Jn, 1e-9), n))
-    row("C through cffi, pointers made (drm_drm_batch, count 1)", t(lambda: lib.drm_drm_batch(
+    row("C through cffi, pointers made (drm_drme_batch, count 1)", t(lambda: lib.drm_drme_batch(
         18, 3, 3, 1, pM, pJj, pN, nul, nul, nul, 1e-9, pA, nul, rank, ps, pax, ell, nul, w, nw), n))
     r = FC.drm(M, Jj, Jn, 1e-9)
     row("the Ellipsoid record from the compiled call's fields", t(lambda: api.Ellipsoid(*r)))

@@ -136,13 +136,13 @@ static void decref(PyObject **r, int n)
 typedef struct {
   PyObject_HEAD
   const drm_model *m;
-  drm_work wk; /* the single calls' (they hold the GIL) */
-  void *buf;
+  drm_data wk; /* the single calls' (they hold the GIL) */
+  double *buf;
   PyObject *owner; /* keeps the table's memory (and a loaded library) alive */
-  size_t nbytes;
+  size_t nwork;    /* doubles of each data buffer */
   int nfree, nmade;
-  drm_work pool[POOL];
-  void *pool_buf[POOL];
+  drm_data pool[POOL];
+  double *pool_buf[POOL];
   int free_ix[POOL];
 } FModel;
 
@@ -153,8 +153,8 @@ static int pool_take(FModel *fm)
   if (fm->nfree > 0) return fm->free_ix[--fm->nfree];
   if (fm->nmade == POOL) return -1;
   i = fm->nmade;
-  if ((fm->pool_buf[i] = PyMem_Malloc(fm->nbytes)) == NULL) return -1;
-  if (drm_work_init(&fm->pool[i], fm->m, fm->pool_buf[i], fm->nbytes) != DRM_OK) {
+  if ((fm->pool_buf[i] = PyMem_Malloc(fm->nwork * sizeof(double))) == NULL) return -1;
+  if (drm_data_init(&fm->pool[i], fm->m, fm->pool_buf[i], fm->nwork) != DRM_OK) {
     PyMem_Free(fm->pool_buf[i]);
     fm->pool_buf[i] = NULL;
     return -1;
@@ -210,8 +210,8 @@ static PyObject *FModel_new(PyTypeObject *tp, PyObject *args, PyObject *kw)
   fm->nfree = fm->nmade = 0;
   Py_INCREF(owner);
   fm->owner = owner;
-  fm->nbytes = n = drm_work_size(fm->m);
-  if (n == 0 || (fm->buf = PyMem_Malloc(n)) == NULL || drm_work_init(&fm->wk, fm->m, fm->buf, n) != DRM_OK) {
+  fm->nwork = n = drm_data_work_size(fm->m);
+  if (n == 0 || (fm->buf = PyMem_Malloc(n * sizeof(double))) == NULL || drm_data_init(&fm->wk, fm->m, fm->buf, n) != DRM_OK) {
     Py_DECREF(fm);
     PyErr_SetString(PyExc_RuntimeError, "_fastcall.Model: the table's workspace");
     return NULL;
@@ -524,7 +524,7 @@ static PyObject *f_svd(PyObject *mod, PyObject *const *argv, Py_ssize_t argc)
     const Py_ssize_t sh[3][2] = {{m, p}, {p, -1}, {n, p}};
     ARRAYS_OR_RETURN(3, sh);
   }
-  WORK_OR_RETURN(drm_svd_batch_work((int)m, (int)n), 3);
+  WORK_OR_RETURN(drm_svd_batch_work_size((int)m, (int)n), 3);
   st = drm_svd_batch((int)m, (int)n, 1, in[0].buf, out[0].buf, out[1].buf, out[2].buf, NULL, mwork, mwork_n);
   RETURN_RESULTS(st, 3, "(NNN)", res[0], res[1], res[2]);
 }
@@ -546,7 +546,7 @@ static PyObject *f_pinv(PyObject *mod, PyObject *const *argv, Py_ssize_t argc)
     const Py_ssize_t sh[1][2] = {{n, m}};
     ARRAYS_OR_RETURN(1, sh);
   }
-  WORK_OR_RETURN(drm_pinv_batch_work((int)m, (int)n), 1);
+  WORK_OR_RETURN(drm_pinv_batch_work_size((int)m, (int)n), 1);
   st = drm_pinv_batch((int)m, (int)n, 1, in[0].buf, rtol, out[0].buf, &rank, NULL, mwork, mwork_n);
   RETURN_RESULTS(st, 1, "(Ni)", res[0], rank);
 }
@@ -568,7 +568,7 @@ static PyObject *f_proj(PyObject *mod, PyObject *const *argv, Py_ssize_t argc)
     const Py_ssize_t sh[1][2] = {{n, n}};
     ARRAYS_OR_RETURN(1, sh);
   }
-  WORK_OR_RETURN(drm_nullspace_projector_batch_work((int)k, (int)n), 1);
+  WORK_OR_RETURN(drm_nullspace_projector_batch_work_size((int)k, (int)n), 1);
   st = drm_nullspace_projector_batch((int)k, (int)n, 1, in[0].buf, rtol, out[0].buf, &rank, NULL, mwork, mwork_n);
   RETURN_RESULTS(st, 1, "(Ni)", res[0], rank);
 }
@@ -592,7 +592,7 @@ static PyObject *f_ellipsoid(PyObject *mod, PyObject *const *argv, Py_ssize_t ar
     const Py_ssize_t sh[3][2] = {{m, n}, {p, -1}, {m, p}};
     ARRAYS_OR_RETURN(3, sh);
   }
-  WORK_OR_RETURN(drm_ellipsoid_batch_work((int)m, (int)n), 3);
+  WORK_OR_RETURN(drm_ellipsoid_batch_work_size((int)m, (int)n), 3);
   memcpy(out[0].buf, in[0].buf, (size_t)(m * n) * sizeof(double));
   st = drm_ellipsoid_batch((int)m, (int)n, 1, in[0].buf, rtol, out[1].buf, out[2].buf, &e, NULL, mwork, mwork_n);
   RETURN_RESULTS(st, 3, "(NNNiddOO)", res[0], res[1], res[2], e.rank, e.measure, e.volume, Py_None, Py_None);
@@ -619,7 +619,7 @@ static PyObject *f_dme(PyObject *mod, PyObject *const *argv, Py_ssize_t argc)
     const Py_ssize_t sh[3][2] = {{m, n}, {p, -1}, {m, p}};
     ARRAYS_OR_RETURN(3, sh);
   }
-  WORK_OR_RETURN(drm_dme_batch_work((int)n, (int)m), 3);
+  WORK_OR_RETURN(drm_dme_batch_work_size((int)n, (int)m), 3);
   st = drm_dme_batch((int)n, (int)m, 1, in[0].buf, in[1].buf, rtol, out[0].buf, out[1].buf, out[2].buf, &e, NULL,
                      mwork, mwork_n);
   RETURN_RESULTS(st, 3, "(NNNiddOO)", res[0], res[1], res[2], e.rank, e.measure, e.volume, Py_None, Py_None);
@@ -646,7 +646,7 @@ static PyObject *f_rme(PyObject *mod, PyObject *const *argv, Py_ssize_t argc)
     const Py_ssize_t sh[3][2] = {{m, n}, {p, -1}, {m, p}};
     ARRAYS_OR_RETURN(3, sh);
   }
-  WORK_OR_RETURN(drm_rme_batch_work((int)n, (int)m, (int)k), 3);
+  WORK_OR_RETURN(drm_rme_batch_work_size((int)n, (int)m, (int)k), 3);
   st = drm_rme_batch((int)n, (int)m, (int)k, 1, in[0].buf, in[1].buf, rtol, out[0].buf, &rank_n, out[1].buf,
                      out[2].buf, &e, NULL, mwork, mwork_n);
   RETURN_RESULTS(st, 3, "(NNNiddOi)", res[0], res[1], res[2], e.rank, e.measure, e.volume, Py_None, rank_n);
@@ -675,8 +675,8 @@ static PyObject *f_drm(PyObject *mod, PyObject *const *argv, Py_ssize_t argc)
     const Py_ssize_t sh[3][2] = {{m, n}, {p, -1}, {m, p}};
     ARRAYS_OR_RETURN(3, sh);
   }
-  WORK_OR_RETURN(drm_drm_batch_work((int)n, (int)m, (int)k), 3);
-  st = drm_drm_batch((int)n, (int)m, (int)k, 1, in[0].buf, in[1].buf, in[2].buf, NULL, NULL, NULL, rtol, out[0].buf,
+  WORK_OR_RETURN(drm_drme_batch_work_size((int)n, (int)m, (int)k), 3);
+  st = drm_drme_batch((int)n, (int)m, (int)k, 1, in[0].buf, in[1].buf, in[2].buf, NULL, NULL, NULL, rtol, out[0].buf,
                      NULL, &rank_b, out[1].buf, out[2].buf, &e, NULL, mwork, mwork_n);
   RETURN_RESULTS(st, 3, "(NNNiddOi)", res[0], res[1], res[2], e.rank, e.measure, e.volume, Py_None, rank_b);
 }

@@ -3,7 +3,7 @@ into a shared library (once per content, cached) and its ``drm_model`` table han
 of the built-in extension (``bindings._drm``).
 
 Only the model's two C files are compiled: a ``drm_model`` table carries its kernels as function
-pointers, so the extension's ``drm_work_size``, ``drm_kernel_eval``, ``drm_reconfiguration_map``
+pointers, so the extension's ``drm_data_work_size``, ``drm_kernel_eval``, ``drm_reconfiguration_map``
 and the rest evaluate a table from any library, as long as it was compiled against the same
 runtime/drm_model.h (part of the cache key). The library is built by calling the C compiler
 (``$CC``, default ``cc``) and opened with an ABI-mode ``cffi.FFI().dlopen`` (RTLD_LOCAL: two

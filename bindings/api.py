@@ -320,12 +320,12 @@ class _Context:
     __slots__ = ("buf", "wk", "ins", "outs", "failed")
 
     def __init__(self, model):
-        nbytes = lib.drm_work_size(model._m)
-        if nbytes == 0:
+        n = lib.drm_data_work_size(model._m)
+        if n == 0:
             raise DrmError(lib.DRM_ERR_KERNEL, f"{model.name}: work size")
-        self.buf = ffi.new("char[]", nbytes)
-        self.wk = ffi.new("drm_work *")
-        _check(lib.drm_work_init(self.wk, model._m, self.buf, nbytes), f"{model.name}: drm_work_init")
+        self.buf = ffi.new("double[]", n)
+        self.wk = ffi.new("drm_data *")
+        _check(lib.drm_data_init(self.wk, model._m, self.buf, n), f"{model.name}: drm_data_init")
         self.ins = ffi.new("double *[2]")
         self.outs = ffi.new("double *[8]")
         self.failed = ffi.new("int *")
@@ -799,7 +799,7 @@ class Model:
             "sv_drm": np.zeros((count, p)),
             "sv_rme": np.zeros((count, p)),
         }
-        nwork = lib.drm_map_work(self._m, spec)
+        nwork = lib.drm_map_work_size(self._m, spec)
         work = _work(nwork)
         failed = ffi.new("int *")
         Qc = np.ascontiguousarray(Qa)  # row c = configuration c = column c of the (nv x count) C matrix
@@ -856,7 +856,7 @@ def _status(st, fn: str, named, failed: int, nb):
     f = failed if nb is not None else -1
     if st == lib.DRM_ERR_NONFINITE:
         raise _finite_error(named, f, fn)
-    if st == lib.DRM_ERR_DOMAIN and fn in ("drm_dme_batch", "drm_drm_batch"):
+    if st == lib.DRM_ERR_DOMAIN and fn in ("drm_dme_batch", "drm_drme_batch"):
         at = f" (batch item {failed})" if f >= 0 else ""
         raise ValueError(f"M: must be symmetric (to 1e-12 of its largest entry){at}")
     if st == lib.DRM_ERR_OVERLAP:
@@ -879,7 +879,7 @@ def svd(A):
     _nonempty("A", m, n)
     p = min(m, n)
     key = ("svd", m, n)
-    w = _take_work(key, lib.drm_svd_batch_work, m, n)
+    w = _take_work(key, lib.drm_svd_batch_work_size, m, n)
     (U, s, V), (pU, ps, pV) = _outs(w, nb, ((m, p), (p,), (n, p)))
     st = lib.drm_svd_batch(m, n, 1 if nb is None else nb, _fb("double[]", a), pU, ps, pV, w.failed, w.w, w.n)
     failed = w.failed[0]
@@ -907,7 +907,7 @@ def pinv(A, rtol=DEFAULT_RTOL, out=None):
     Ap = np.empty(_lead(nb) + (n, m)) if out is None else _check_out_c(out, _lead(nb) + (n, m), a)
     ranks = None if nb is None else np.empty(nb, dtype=np.intc)
     key = ("pinv", m, n)
-    w = _take_work(key, lib.drm_pinv_batch_work, m, n)
+    w = _take_work(key, lib.drm_pinv_batch_work_size, m, n)
     st = lib.drm_pinv_batch(m, n, 1 if nb is None else nb, _fb("double[]", a), r, _fb("double[]", Ap),
                             w.rank if nb is None else _fb("int[]", ranks), w.failed, w.w, w.n)
     failed, rank = w.failed[0], w.rank[0]
@@ -929,7 +929,7 @@ def nullspace_projector(B, rtol=DEFAULT_RTOL, out=None):
     P = np.empty(_lead(nb) + (n, n)) if out is None else _check_out_c(out, _lead(nb) + (n, n), b)
     ranks = None if nb is None else np.empty(nb, dtype=np.intc)
     key = ("proj", k, n)
-    w = _take_work(key, lib.drm_nullspace_projector_batch_work, k, n)
+    w = _take_work(key, lib.drm_nullspace_projector_batch_work_size, k, n)
     st = lib.drm_nullspace_projector_batch(k, n, 1 if nb is None else nb, _fb("double[]", b), r, _fb("double[]", P),
                                            w.rank if nb is None else _fb("int[]", ranks), w.failed, w.w, w.n)
     failed, rank = w.failed[0], w.rank[0]
@@ -999,7 +999,7 @@ def analyze(A, rtol=DEFAULT_RTOL) -> Ellipsoid:
     r = _rtol_fast(rtol)
     p = min(m, n)
     key = ("ell", m, n)
-    w = _take_work(key, lib.drm_ellipsoid_batch_work, m, n)
+    w = _take_work(key, lib.drm_ellipsoid_batch_work_size, m, n)
     (s, axes), (ps, pax) = _outs(w, nb, ((p,), (m, p)))
     ell = _ell_out(nb, w)
     st = lib.drm_ellipsoid_batch(m, n, 1 if nb is None else nb, _fb("double[]", a), r, ps, pax, ell, w.failed, w.w,
@@ -1056,7 +1056,7 @@ def dme(M, Jj, rtol=DEFAULT_RTOL) -> Ellipsoid:
     r = _rtol_fast(rtol)
     p = min(m, n)
     key = ("dme", n, m)
-    w = _take_work(key, lib.drm_dme_batch_work, n, m)
+    w = _take_work(key, lib.drm_dme_batch_work_size, n, m)
     (E, s, axes), (pE, ps, pax) = _outs(w, nb, ((m, n), (p,), (m, p)))
     ell = _ell_out(nb, w)
     st = lib.drm_dme_batch(n, m, 1 if nb is None else nb, _fb("double[]", Ma), _fb("double[]", Ja), r, pE, ps, pax,
@@ -1090,7 +1090,7 @@ def rme(Jj, Jn, rtol=DEFAULT_RTOL) -> Ellipsoid:
     p = min(m, n)
     ranks = None if nb is None else np.empty(nb, dtype=np.intc)
     key = ("rme", n, m, k)
-    w = _take_work(key, lib.drm_rme_batch_work, n, m, k)
+    w = _take_work(key, lib.drm_rme_batch_work_size, n, m, k)
     (R, s, axes), (pR, ps, pax) = _outs(w, nb, ((m, n), (p,), (m, p)))
     ell = _ell_out(nb, w)
     st = lib.drm_rme_batch(n, m, k, 1 if nb is None else nb, _fb("double[]", Ja), _fb("double[]", Na), r, pR,
@@ -1136,10 +1136,10 @@ def drm(M, Jj, Jn, rtol=DEFAULT_RTOL, jdqd_j=None, jdqd_n=None, rnd=None) -> Ell
         pj, pn, pr, po = _fb("double[]", aj), _fb("double[]", an), _fb("double[]", ar), _fb("double[]", offset)
     ranks = None if nb is None else np.empty(nb, dtype=np.intc)
     key = ("drm", n, m, k)
-    w = _take_work(key, lib.drm_drm_batch_work, n, m, k)
+    w = _take_work(key, lib.drm_drme_batch_work_size, n, m, k)
     (A, s, axes), (pA, ps, pax) = _outs(w, nb, ((m, n), (p,), (m, p)))
     ell = _ell_out(nb, w)
-    st = lib.drm_drm_batch(n, m, k, 1 if nb is None else nb, _fb("double[]", Ma), _fb("double[]", Ja),
+    st = lib.drm_drme_batch(n, m, k, 1 if nb is None else nb, _fb("double[]", Ma), _fb("double[]", Ja),
                            _fb("double[]", Na), pj, pn, pr, r, pA, po, _rank_ptr(nb, w, ranks), ps, pax, ell,
                            w.failed, w.w, w.n)
     failed = w.failed[0]
@@ -1148,7 +1148,7 @@ def drm(M, Jj, Jn, rtol=DEFAULT_RTOL, jdqd_j=None, jdqd_n=None, rnd=None) -> Ell
     e = _ellipsoid(A, s, axes, ell, nb, offset, w.rank[0] if nb is None else ranks) if st == 0 else None
     _give_work(key, w)
     if st:
-        _status(st, "drm_drm_batch", named, failed, nb)
+        _status(st, "drm_drme_batch", named, failed, nb)
     return e
 
 
@@ -1238,7 +1238,7 @@ def measure_gradient(model: Model, q, point_j, point_n, rows_j="xyz", rows_n="xy
     k = _choice(kind, MEASURE_KINDS, "kind")
     meth = _choice(method, GRADIENT_METHODS, "method")
     spec = _map_spec(model, point_j, point_n, rows_j, rows_n, rtol)
-    nw = lib.drm_gradient_work(model._m, spec)
+    nw = lib.drm_gradient_work_size(model._m, spec)
     work = _work(nw)
     g, gv = np.zeros(model.nv), np.zeros(model.nv)
     e = ffi.new("drm_ellipsoid *")
@@ -1290,7 +1290,7 @@ def measure_adjoint(M, Jj, Jn=None, kind="drmm", rtol=DEFAULT_RTOL) -> dict:
     k = Na.shape[0] if Na is not None else 1
     Mb, Jb, Nb = _out(n, n), _out(m, n), _out(k, n)
     e = ffi.new("drm_ellipsoid *")
-    nw = lib.drm_measure_adjoint_work(n, m, k)
+    nw = lib.drm_measure_adjoint_work_size(n, m, k)
     work = _work(nw)
     _check(lib.drm_measure_adjoint(k_, n, m, k, _ptr(_fortran(Ma)), _ptr(_fortran(Ja)),
                                    _ptr(_fortran(Na)) if Na is not None else ffi.NULL, _rtol(rtol), _wptr(Mb),
@@ -1374,7 +1374,7 @@ def climb(model: Model, q0, point_j, point_n, held=None, rows_j="xyz", rows_n="x
     n = int(iterations) + 1
     Q, meas, drift = np.zeros((n, model.nv)), np.zeros(n), np.zeros(n)
     steps = ffi.new("int *")
-    nw = lib.drm_climb_work(model._m, spec, p)
+    nw = lib.drm_climb_work_size(model._m, spec, p)
     work = _work(nw)
     ctx = model._pool.pop() if model._pool else _Context(model)
     try:

@@ -211,10 +211,10 @@ class Walker:
             if not self.params.lower[i] < self.params.upper[i]:
                 raise ValueError(f"lower, upper: the range of {NAMES[i]} is empty "
                                  f"({self.params.lower[i]!r} >= {self.params.upper[i]!r})")
-        n = lib.drm_walker_size(_WM)
+        n = lib.drm_walker_work_size(_WM)
         if n == 0:
-            raise DrmError(lib.DRM_ERR_DIM, "drm_walker_size")
-        self._buf = ffi.new("char[]", n)
+            raise DrmError(lib.DRM_ERR_DIM, "drm_walker_work_size")
+        self._buf = ffi.new("double[]", n)
         out = ffi.new("drm_walker **")
         _check(lib.drm_walker_init(self._buf, n, _WM, self.params, out), "drm_walker_init")
         self.w = out[0]

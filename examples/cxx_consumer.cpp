@@ -49,10 +49,10 @@ int main() {
   const int kJ4 = drm_find_kernel(model, DRM_KERNEL_JACOBIAN, tip4);
   if (kM < 0 || kJ2 < 0 || kJ4 < 0) return fail("kernels", DRM_ERR_NOT_FOUND);
 
-  std::vector<unsigned char> buf(drm_work_size(model));
-  drm_work wk;
-  int st = drm_work_init(&wk, model, buf.data(), buf.size());
-  if (st != DRM_OK) return fail("drm_work_init", st);
+  std::vector<double> buf(drm_data_work_size(model));
+  drm_data wk;
+  int st = drm_data_init(&wk, model, buf.data(), buf.size());
+  if (st != DRM_OK) return fail("drm_data_init", st);
 
   std::vector<double> M(nv * nv), F(6 * nv), J2(2 * nv), J4(2 * nv), A(2 * nv), s(2);
   const double *in[1] = {q};
@@ -64,12 +64,12 @@ int main() {
   if ((st = drm_kernel_eval(model, &wk, kJ4, in, out)) != DRM_OK) return fail("jacobian tip4", st);
   xy_rows(nv, F, J4);
 
-  const size_t nwork_drm = drm_drm_work(nv, 2, 2), nwork_ell = drm_ellipsoid_work(2, nv);
+  const size_t nwork_drm = drm_drme_work_size(nv, 2, 2), nwork_ell = drm_ellipsoid_work_size(2, nv);
   std::vector<double> work(nwork_drm > nwork_ell ? nwork_drm : nwork_ell);
   const double rtol = 1e-9;
-  st = drm_drm_matrix(nv, 2, 2, M.data(), J2.data(), J4.data(), nullptr, nullptr, nullptr, rtol, A.data(), nullptr,
+  st = drm_drme_matrix(nv, 2, 2, M.data(), J2.data(), J4.data(), nullptr, nullptr, nullptr, rtol, A.data(), nullptr,
                       nullptr, work.data(), work.size());
-  if (st != DRM_OK) return fail("drm_drm_matrix", st);
+  if (st != DRM_OK) return fail("drm_drme_matrix", st);
   drm_ellipsoid e;
   st = drm_ellipsoid_analyze(2, nv, A.data(), rtol, s.data(), nullptr, &e, work.data(), work.size());
   if (st != DRM_OK) return fail("drm_ellipsoid_analyze", st);

@@ -11,7 +11,7 @@
  *   q'     = q + dq
  *   q_next = q' + J4^+(q') (x0 - x4(q'))  a first-order correction of the hand's drift
  * where DRMM(q) = the product of the nonzero singular values of A_2 = J2 M^-1 (I - B^+ B),
- * B = J4 M^-1 (drm_drm_matrix + drm_ellipsoid_analyze), J2, J4 the (2 x 4) x y rows of the tips'
+ * B = J4 M^-1 (drm_drme_matrix + drm_ellipsoid_analyze), J2, J4 the (2 x 4) x y rows of the tips'
  * Jacobians, M (4 x 4) the inertia matrix. Every 25 steps it prints DRMM and the hand's drift
  * |x4(q) - x0|; it exits nonzero unless DRMM rose and the drift stayed below 1e-6 m throughout.
  *
@@ -36,7 +36,7 @@ static const drm_model *const model = &drm_model_manipulator;
 
 /* everything one evaluation needs: kernel indices, workspace, scratch */
 typedef struct arm {
-  drm_work wk;
+  drm_data wk;
   int kM, kJ2, kJ4, kP, tip4;
   double *work;
   size_t nwork;
@@ -86,7 +86,7 @@ static int drmm(arm *a, const double *q, double *value) {
   if ((st = drm_kernel_eval(model, &a->wk, a->kM, in, out)) != DRM_OK) return st;
   if ((st = task_jacobian(a, a->kJ2, q, J2)) != DRM_OK) return st;
   if ((st = task_jacobian(a, a->kJ4, q, J4)) != DRM_OK) return st;
-  st = drm_drm_matrix(NV, 2, 2, M, J2, J4, NULL, NULL, NULL, RTOL, A, NULL, NULL, a->work, a->nwork);
+  st = drm_drme_matrix(NV, 2, 2, M, J2, J4, NULL, NULL, NULL, RTOL, A, NULL, NULL, a->work, a->nwork);
   if (st != DRM_OK) return st;
   if ((st = drm_ellipsoid_analyze(2, NV, A, RTOL, s, NULL, &e, a->work, a->nwork)) != DRM_OK) return st;
   *value = e.measure;
@@ -101,8 +101,8 @@ int main(void) {
   const double deg = 3.14159265358979323846 / 180.0;
   double q[NV] = {-30.0 * deg, 60.0 * deg, -60.0 * deg, 60.0 * deg};
   double x0[2], x[2], d0 = 0.0, d = 0.0, max_drift = 0.0, cap = MAX_STEP;
-  size_t need[4], nbytes;
-  void *wbuf;
+  size_t need[4], ndata;
+  double *wbuf;
   int i, j, st, step, tip2;
 
   tip2 = drm_find_point(model, "tip2");
@@ -114,15 +114,15 @@ int main(void) {
   a.kJ4 = drm_find_kernel(model, DRM_KERNEL_JACOBIAN, a.tip4);
   a.kP = drm_find_kernel(model, DRM_KERNEL_POINT_POSITIONS, -1);
   if (a.kM < 0 || a.kJ2 < 0 || a.kJ4 < 0 || a.kP < 0) return fail("kernels", DRM_ERR_NOT_FOUND);
-  nbytes = drm_work_size(model);
-  wbuf = malloc(nbytes);
+  ndata = drm_data_work_size(model);
+  wbuf = malloc(ndata * sizeof(double));
   if (wbuf == NULL) return fail("malloc", 0);
-  if ((st = drm_work_init(&a.wk, model, wbuf, nbytes)) != DRM_OK) return fail("drm_work_init", st);
+  if ((st = drm_data_init(&a.wk, model, wbuf, ndata)) != DRM_OK) return fail("drm_data_init", st);
   /* one scratch buffer, as long as the longest of the calls' work queries */
-  need[0] = drm_drm_work(NV, 2, 2);
-  need[1] = drm_ellipsoid_work(2, NV);
-  need[2] = drm_pinv_work(2, NV);
-  need[3] = drm_nullspace_projector_work(2, NV);
+  need[0] = drm_drme_work_size(NV, 2, 2);
+  need[1] = drm_ellipsoid_work_size(2, NV);
+  need[2] = drm_pinv_work_size(2, NV);
+  need[3] = drm_nullspace_projector_work_size(2, NV);
   a.nwork = 0;
   for (i = 0; i < 4; ++i)
     if (need[i] > a.nwork) a.nwork = need[i];

@@ -36,9 +36,9 @@ int main(void) {
   drm_map_spec spec;
   drm_climb_params p;
   drm_ellipsoid e;
-  drm_work wk;
-  size_t nbytes, nwork, ng;
-  void *wbuf;
+  drm_data wk;
+  size_t ndata, nwork, ng;
+  double *wbuf;
   int i, st, steps;
 
   memset(&spec, 0, sizeof spec);
@@ -61,15 +61,15 @@ int main(void) {
   p.limit_margin = 0.0;
   p.iterations = STEPS;
 
-  nbytes = drm_work_size(model);
-  ng = drm_gradient_work(model, &spec);
-  nwork = drm_climb_work(model, &spec, &p);
+  ndata = drm_data_work_size(model);
+  ng = drm_gradient_work_size(model, &spec);
+  nwork = drm_climb_work_size(model, &spec, &p);
   if (ng > nwork) nwork = ng;
-  wbuf = malloc(nbytes);
+  wbuf = malloc(ndata * sizeof(double));
   work = malloc(nwork * sizeof(double));
   Q = malloc((size_t)NV * (STEPS + 1) * sizeof(double));
   if (wbuf == NULL || work == NULL || Q == NULL) return fail("malloc", 0);
-  if ((st = drm_work_init(&wk, model, wbuf, nbytes)) != DRM_OK) return fail("drm_work_init", st);
+  if ((st = drm_data_init(&wk, model, wbuf, ndata)) != DRM_OK) return fail("drm_data_init", st);
 
   /* the exact gradient against the central differences, at the start */
   st = drm_measure_gradient(model, &wk, &spec, DRM_MEASURE_DRMM, DRM_GRADIENT_AUTO, q0, g, NULL, &e, work, nwork);

@@ -61,9 +61,9 @@ int main(void) {
   int nv = m->nv, head, kP, kJ, st, c, i, j;
   double *q, *P, *J, *tau, pd[3], up[3], gnorm, tau_norm_max = 0.0;
   long long *cost, t0, total;
-  size_t nbytes;
-  void *buf;
-  drm_work wk;
+  size_t ndata;
+  double *buf;
+  drm_data wk;
   const double *in[1];
   double *out[1];
 
@@ -74,15 +74,15 @@ int main(void) {
   if (kP < 0) return fail("point positions kernel", kP);
   kJ = drm_find_kernel(m, DRM_KERNEL_JACOBIAN, head);
   if (kJ < 0) return fail("head Jacobian kernel", kJ);
-  nbytes = drm_work_size(m);
-  buf = malloc(nbytes);
+  ndata = drm_data_work_size(m);
+  buf = malloc(ndata * sizeof(double));
   q = calloc((size_t)nv, sizeof *q);
   P = calloc(3 * (size_t)m->npoints, sizeof *P); /* 3 x npoints, column-major */
   J = calloc(6 * (size_t)nv, sizeof *J);         /* 6 x nv, column-major: J[r + 6 j] */
   tau = calloc((size_t)nv, sizeof *tau);
   cost = calloc(CYCLES, sizeof *cost);
   if (buf == NULL || q == NULL || P == NULL || J == NULL || tau == NULL || cost == NULL) return fail("malloc", 0);
-  if ((st = drm_work_init(&wk, m, buf, nbytes)) != DRM_OK) return fail("drm_work_init", st);
+  if ((st = drm_data_init(&wk, m, buf, ndata)) != DRM_OK) return fail("drm_data_init", st);
 
   /* the target: 5 cm above the head at the initial posture q = 0, "above" against gravity */
   gnorm = sqrt(m->gravity[0] * m->gravity[0] + m->gravity[1] * m->gravity[1] + m->gravity[2] * m->gravity[2]);

@@ -5,7 +5,7 @@
  * subnormals), and the checks every harness makes of every call:
  *   - the status is DRM_OK or one of enum drm_status (every bad input gets a status code);
  *   - an input holding NaN or Inf, a dimension out of range, a NULL required pointer or a
- *     workspace shorter than the *_work() query never gives DRM_OK;
+ *     workspace shorter than the *_work_size() query never gives DRM_OK;
  *   - on DRM_OK every output is finite.
  * Buffers are heap blocks of exactly the size the header promises, so ASan sees any overrun.
  * Exhausted input reads as zeros, so every byte string is a valid test case. */

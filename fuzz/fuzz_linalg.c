@@ -85,8 +85,8 @@ static void fuzz_svd(fz *f) {
   dims(f, &m, &n, DRM_MAX_DIM);
   nulls = fz_u8(f);
   p = (fz_dim_valid(m) && fz_dim_valid(n)) ? (m < n ? m : n) : 0;
-  need = drm_svd_work(m, n);
-  if ((need == 0) != (p == 0)) FZ_FAIL("drm_svd_work(%d, %d) = %zu", m, n, need);
+  need = drm_svd_work_size(m, n);
+  if ((need == 0) != (p == 0)) FZ_FAIL("drm_svd_work_size(%d, %d) = %zu", m, n, need);
   nwork = fz_nwork(f, need, &short_ws);
   A = fz_doubles(f, fz_count2(m, n), &bad);
   U = fz_out(p ? (size_t)m * p : 0);
@@ -116,7 +116,7 @@ static void fuzz_pinv(fz *f) {
   nulls = fz_u8(f);
   rtol = fz_rtol(f);
   p = (fz_dim_valid(m) && fz_dim_valid(n)) ? (m < n ? m : n) : 0;
-  need = drm_pinv_work(m, n);
+  need = drm_pinv_work_size(m, n);
   nwork = fz_nwork(f, need, &short_ws);
   A = fz_doubles(f, fz_count2(m, n), &bad);
   X = fz_out(fz_count2(n, m));
@@ -142,7 +142,7 @@ static void fuzz_projector(fz *f) {
   nulls = fz_u8(f);
   rtol = fz_rtol(f);
   p = (fz_dim_valid(k) && fz_dim_valid(n)) ? (k < n ? k : n) : 0;
-  need = drm_nullspace_projector_work(k, n);
+  need = drm_nullspace_projector_work_size(k, n);
   nwork = fz_nwork(f, need, &short_ws);
   B = fz_doubles(f, fz_count2(k, n), &bad);
   P = fz_out(fz_count2(n, n));

@@ -1,5 +1,5 @@
-/* fuzz_map.c: drm_map_work and drm_reconfiguration_map (and drm_gradient_work, drm_measure_gradient,
- * drm_climb_work, drm_climb at the first configuration) over every generated model, with random
+/* fuzz_map.c: drm_map_work_size and drm_reconfiguration_map (and drm_gradient_work_size, drm_measure_gradient,
+ * drm_climb_work_size, drm_climb at the first configuration) over every generated model, with random
  * specs (points, row counts and rows out of range, bad rtol), configuration counts (0,
  * negative), NaN/Inf/huge configurations, NULL optional and required outputs and short
  * workspaces. Outputs are blocks of exactly the documented size. */
@@ -14,8 +14,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   fz f;
   const drm_model *m;
   drm_map_spec spec;
-  drm_work wk;
-  void *wkbuf;
+  drm_data wk;
+  double *wkbuf;
   int i, st, nv, np, count, p, spec_bad = 0, bad_q = 0, short_ws = 0, nulls, failed = -7;
   size_t need, nwork, q_count;
   double *Q, *drmm, *rmm, *sv_drm, *sv_rme, *w;
@@ -46,11 +46,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   count = (int)(fz_u8(&f) % 6) - 1;
   if (fz_chance(&f, 4)) count = (int)fz_u32(&f) | (int)0x80000000; /* negative */
   nulls = fz_u8(&f) & 0x1f;
-  need = drm_map_work(nulls == 1 ? NULL : m, nulls == 2 ? NULL : &spec);
+  need = drm_map_work_size(nulls == 1 ? NULL : m, nulls == 2 ? NULL : &spec);
   if (nulls == 1 || nulls == 2 || spec_bad) {
-    if (need != 0) FZ_FAIL("drm_map_work = %zu for a bad spec", need);
+    if (need != 0) FZ_FAIL("drm_map_work_size = %zu for a bad spec", need);
   } else if (need == 0) {
-    FZ_FAIL("drm_map_work = 0 for a good spec");
+    FZ_FAIL("drm_map_work_size = 0 for a good spec");
   }
   nwork = fz_nwork(&f, need, &short_ws);
   q_count = count > 0 ? (size_t)count : 0;
@@ -65,9 +65,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   rank_drm = (int *)malloc(q_count * sizeof(int) + 1);
   rank_rme = (int *)malloc(q_count * sizeof(int) + 1);
   w = fz_out(nwork);
-  wkbuf = malloc(drm_work_size(m));
+  wkbuf = malloc(drm_data_work_size(m) * sizeof(double));
   if (rank_drm == NULL || rank_rme == NULL || wkbuf == NULL) abort();
-  if (drm_work_init(&wk, m, wkbuf, drm_work_size(m)) != DRM_OK) FZ_FAIL("drm_work_init");
+  if (drm_data_init(&wk, m, wkbuf, drm_data_work_size(m)) != DRM_OK) FZ_FAIL("drm_data_init");
   {
     uint8_t opt = fz_u8(&f);
     st = drm_reconfiguration_map(nulls == 1 ? NULL : m, nulls == 3 ? NULL : &wk, nulls == 2 ? NULL : &spec, count,
@@ -92,11 +92,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   {
     int kind = (int)(fz_u8(&f) % 4), method = (int)(fz_u8(&f) % 5), gshort = 0, cshort = 0, steps = -3;
     int q_ok = count > 0 && !bad_q, lim_ok = 1;
-    size_t gneed = drm_gradient_work(m, &spec), gn = fz_nwork(&f, gneed, &gshort), cneed, cn;
+    size_t gneed = drm_gradient_work_size(m, &spec), gn = fz_nwork(&f, gneed, &gshort), cneed, cn;
     double *g = fz_out((size_t)nv), *gv = fz_out((size_t)nv), *gw = fz_out(gn);
     drm_climb_params cp;
     drm_ellipsoid e;
-    if ((gneed == 0) != spec_bad) FZ_FAIL("drm_gradient_work = %zu, spec_bad %d", gneed, spec_bad);
+    if ((gneed == 0) != spec_bad) FZ_FAIL("drm_gradient_work_size = %zu, spec_bad %d", gneed, spec_bad);
     if (q_ok) {
       st = drm_measure_gradient(m, &wk, &spec, kind, method, Q, g, fz_u8(&f) & 1 ? NULL : gv, &e, gw, gn);
       fz_expect_error("drm_measure_gradient", st,
@@ -117,7 +117,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     cp.min_step = 1e-3;
     cp.limit_margin = 1e-3;
     cp.iterations = (int)(fz_u8(&f) % 4);
-    cneed = drm_climb_work(m, &spec, &cp);
+    cneed = drm_climb_work_size(m, &spec, &cp);
     cn = fz_nwork(&f, cneed, &cshort);
     if (q_ok) {
       double *CQ = fz_out((size_t)nv * (size_t)(cp.iterations + 1)), *cm = fz_out((size_t)cp.iterations + 1);

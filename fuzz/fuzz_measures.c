@@ -1,6 +1,6 @@
-/* fuzz_measures.c: drm_dme_matrix, drm_rme_matrix, drm_drm_matrix (with and without the offset),
+/* fuzz_measures.c: drm_dme_matrix, drm_rme_matrix, drm_drme_matrix (with and without the offset),
  * drm_ellipsoid_analyze, drm_ellipsoid_volume, drm_reach, drm_drmsi and drm_measure_adjoint, with
- * their *_work queries, and the batches (drm_*_batch: svd, pinv, nullspace_projector, ellipsoid,
+ * their *_work_size queries, and the batches (drm_*_batch: svd, pinv, nullspace_projector, ellipsoid,
  * dme, rme, drm), under random dimensions, values, NULL pointers and short workspaces; and the map's
  * per-configuration measures (internal: drm__map_point), whose fixed-size path must give the general
  * path's status and doubles bit for bit. The first byte picks the function. */
@@ -28,11 +28,11 @@ static int rtol_bad(double rtol) { return !(isfinite(rtol) && rtol >= 0.0 && rto
 
 static void fuzz_dme(fz *f) {
   int n = fz_dim(f, 1, 8), m = fz_dim(f, 1, 6), bad = 0, short_ws = 0, nulls = fz_u8(f) & 0x1f, st;
-  size_t need = drm_dme_work(n, m), nwork = fz_nwork(f, need, &short_ws);
+  size_t need = drm_dme_work_size(n, m), nwork = fz_nwork(f, need, &short_ws);
   double *M = inertia(f, n, &bad), *J = fz_doubles(f, fz_count2(m, n), &bad), *E = fz_out(fz_count2(m, n));
   double *w = fz_out(nwork);
   int dims_bad = !fz_dim_valid(n) || !fz_dim_valid(m);
-  if ((need == 0) != dims_bad) FZ_FAIL("drm_dme_work(%d, %d) = %zu", n, m, need);
+  if ((need == 0) != dims_bad) FZ_FAIL("drm_dme_work_size(%d, %d) = %zu", n, m, need);
   st = drm_dme_matrix(n, m, nulls == 1 ? NULL : M, nulls == 2 ? NULL : J, nulls == 3 ? NULL : E,
                       nulls == 4 ? NULL : w, nwork);
   fz_expect_error("drm_dme_matrix", st, dims_bad || bad || short_ws || (nulls >= 1 && nulls <= 4), "bad input");
@@ -44,11 +44,11 @@ static void fuzz_rme(fz *f) {
   int n = fz_dim(f, 1, 8), m = fz_dim(f, 1, 6), k = fz_dim(f, 1, 6), bad = 0, short_ws = 0, st, rank = -5;
   int nulls = fz_u8(f) & 0x1f;
   double rtol = fz_rtol(f);
-  size_t need = drm_rme_work(n, m, k), nwork = fz_nwork(f, need, &short_ws);
+  size_t need = drm_rme_work_size(n, m, k), nwork = fz_nwork(f, need, &short_ws);
   double *Jj = fz_doubles(f, fz_count2(m, n), &bad), *Jn = fz_doubles(f, fz_count2(k, n), &bad);
   double *R = fz_out(fz_count2(m, n)), *w = fz_out(nwork);
   int dims_bad = !fz_dim_valid(n) || !fz_dim_valid(m) || !fz_dim_valid(k);
-  if ((need == 0) != dims_bad) FZ_FAIL("drm_rme_work(%d, %d, %d) = %zu", n, m, k, need);
+  if ((need == 0) != dims_bad) FZ_FAIL("drm_rme_work_size(%d, %d, %d) = %zu", n, m, k, need);
   st = drm_rme_matrix(n, m, k, nulls == 1 ? NULL : Jj, nulls == 2 ? NULL : Jn, rtol, nulls == 3 ? NULL : R,
                       nulls == 4 ? NULL : &rank, nulls == 5 ? NULL : w, nwork);
   fz_expect_error("drm_rme_matrix", st,
@@ -66,7 +66,7 @@ static void fuzz_drm(fz *f) {
   int n = fz_dim(f, 1, 8), m = fz_dim(f, 1, 6), k = fz_dim(f, 1, 6), bad = 0, bad_off = 0, short_ws = 0, st;
   int rank = -5, nulls = fz_u8(f) & 0x1f, want_offset = fz_chance(f, 128);
   double rtol = fz_rtol(f);
-  size_t need = drm_drm_work(n, m, k), nwork = fz_nwork(f, need, &short_ws);
+  size_t need = drm_drme_work_size(n, m, k), nwork = fz_nwork(f, need, &short_ws);
   size_t mm = fz_dim_valid(m) ? (size_t)m : 0, kk = fz_dim_valid(k) ? (size_t)k : 0;
   double *M = inertia(f, n, &bad), *Jj = fz_doubles(f, fz_count2(m, n), &bad);
   double *Jn = fz_doubles(f, fz_count2(k, n), &bad);
@@ -74,19 +74,19 @@ static void fuzz_drm(fz *f) {
   double *A = fz_out(fz_count2(m, n)), *o = fz_out(mm), *w = fz_out(nwork);
   int dims_bad = !fz_dim_valid(n) || !fz_dim_valid(m) || !fz_dim_valid(k);
   int null_extra = want_offset && (nulls == 7 || nulls == 8 || nulls == 9);
-  if ((need == 0) != dims_bad) FZ_FAIL("drm_drm_work(%d, %d, %d) = %zu", n, m, k, need);
-  st = drm_drm_matrix(n, m, k, nulls == 1 ? NULL : M, nulls == 2 ? NULL : Jj, nulls == 3 ? NULL : Jn,
+  if ((need == 0) != dims_bad) FZ_FAIL("drm_drme_work_size(%d, %d, %d) = %zu", n, m, k, need);
+  st = drm_drme_matrix(n, m, k, nulls == 1 ? NULL : M, nulls == 2 ? NULL : Jj, nulls == 3 ? NULL : Jn,
                       nulls == 7 ? NULL : aj, nulls == 8 ? NULL : an, nulls == 9 ? NULL : rnd, rtol,
                       nulls == 4 ? NULL : A, want_offset ? o : NULL, nulls == 5 ? NULL : &rank,
                       nulls == 6 ? NULL : w, nwork);
-  fz_expect_error("drm_drm_matrix", st,
+  fz_expect_error("drm_drme_matrix", st,
                   dims_bad || bad || short_ws || rtol_bad(rtol) || (want_offset && bad_off) || null_extra ||
                       nulls == 1 || nulls == 2 || nulls == 3 || nulls == 4 || nulls == 6,
                   "bad input");
   if (st == DRM_OK) {
-    fz_expect_finite("drm_drm_matrix", "A", fz_count2(m, n), A);
-    if (want_offset) fz_expect_finite("drm_drm_matrix", "offset", mm, o);
-    if (nulls != 5 && (rank < 0 || rank > (k < n ? k : n))) FZ_FAIL("drm_drm_matrix: rank %d", rank);
+    fz_expect_finite("drm_drme_matrix", "A", fz_count2(m, n), A);
+    if (want_offset) fz_expect_finite("drm_drme_matrix", "offset", mm, o);
+    if (nulls != 5 && (rank < 0 || rank > (k < n ? k : n))) FZ_FAIL("drm_drme_matrix: rank %d", rank);
   }
   free(M), free(Jj), free(Jn), free(aj), free(an), free(rnd), free(A), free(o), free(w);
 }
@@ -95,14 +95,14 @@ static void fuzz_adjoint(fz *f) {
   int n = fz_dim(f, 1, 8), m = fz_dim(f, 1, 6), k = fz_dim(f, 1, 6), bad = 0, short_ws = 0, st;
   int kind = (int)(fz_u8(f) % 5) - 1, nulls = fz_u8(f) & 0x1f, dims_bad, needs_m, needs_n;
   double rtol = fz_rtol(f);
-  size_t need = drm_measure_adjoint_work(n, m, k), nwork = fz_nwork(f, need, &short_ws);
+  size_t need = drm_measure_adjoint_work_size(n, m, k), nwork = fz_nwork(f, need, &short_ws);
   double *M = inertia(f, n, &bad), *Jj = fz_doubles(f, fz_count2(m, n), &bad);
   int bad_n = 0;
   double *Jn = fz_doubles(f, fz_count2(k, n), &bad_n);
   double *Mb = fz_out(fz_count2(n, n)), *Jb = fz_out(fz_count2(m, n)), *Nb = fz_out(fz_count2(k, n)), *w = fz_out(nwork);
   drm_ellipsoid e;
   dims_bad = !fz_dim_valid(n) || !fz_dim_valid(m) || !fz_dim_valid(k);
-  if ((need == 0) != dims_bad) FZ_FAIL("drm_measure_adjoint_work(%d, %d, %d) = %zu", n, m, k, need);
+  if ((need == 0) != dims_bad) FZ_FAIL("drm_measure_adjoint_work_size(%d, %d, %d) = %zu", n, m, k, need);
   needs_m = kind != DRM_MEASURE_RMM;
   needs_n = kind != DRM_MEASURE_DMM;
   st = drm_measure_adjoint(kind, n, m, k, nulls == 1 ? NULL : M, nulls == 2 ? NULL : Jj, nulls == 3 ? NULL : Jn, rtol,
@@ -132,7 +132,7 @@ static void fuzz_analyze(fz *f) {
   nulls = fz_u8(f) & 0x1f;
   rtol = fz_rtol(f);
   p = (fz_dim_valid(m) && fz_dim_valid(n)) ? (m < n ? m : n) : 0;
-  need = drm_ellipsoid_work(m, n);
+  need = drm_ellipsoid_work_size(m, n);
   nwork = fz_nwork(f, need, &short_ws);
   A = fz_doubles(f, fz_count2(m, n), &bad);
   s = fz_out((size_t)p);
@@ -140,7 +140,7 @@ static void fuzz_analyze(fz *f) {
   w = fz_out(nwork);
   e.rank = -5;
   e.measure = e.volume = NAN;
-  if ((need == 0) != (p == 0)) FZ_FAIL("drm_ellipsoid_work(%d, %d) = %zu", m, n, need);
+  if ((need == 0) != (p == 0)) FZ_FAIL("drm_ellipsoid_work_size(%d, %d) = %zu", m, n, need);
   st = drm_ellipsoid_analyze(m, n, nulls == 1 ? NULL : A, rtol, nulls == 2 ? NULL : s, nulls == 3 ? NULL : axes,
                              nulls == 4 ? NULL : &e, nulls == 5 ? NULL : w, nwork);
   fz_expect_error("drm_ellipsoid_analyze", st,
@@ -234,13 +234,13 @@ static void fuzz_batch(fz *f) {
   if (rank == NULL || e == NULL) abort();
   for (i = 0; i < (int)cnt; ++i) rank[i] = 0;
   switch (op) {
-  case 0: need = drm_svd_batch_work(m, n); break;
-  case 1: need = drm_pinv_batch_work(m, n); break;
-  case 2: need = drm_nullspace_projector_batch_work(m, n); break;
-  case 3: need = drm_ellipsoid_batch_work(m, n); break;
-  case 4: need = drm_dme_batch_work(n, m); break;
-  case 5: need = drm_rme_batch_work(n, m, k); break;
-  default: need = drm_drm_batch_work(n, m, k); break;
+  case 0: need = drm_svd_batch_work_size(m, n); break;
+  case 1: need = drm_pinv_batch_work_size(m, n); break;
+  case 2: need = drm_nullspace_projector_batch_work_size(m, n); break;
+  case 3: need = drm_ellipsoid_batch_work_size(m, n); break;
+  case 4: need = drm_dme_batch_work_size(n, m); break;
+  case 5: need = drm_rme_batch_work_size(n, m, k); break;
+  default: need = drm_drme_batch_work_size(n, m, k); break;
   }
   if ((need == 0) != (dims_bad != 0)) FZ_FAIL("batch %d: work(%d, %d, %d) = %zu", op, n, m, k, need);
   nwork = fz_nwork(f, need, &short_ws);
@@ -274,7 +274,7 @@ static void fuzz_batch(fz *f) {
       must |= nulls == 6;
       break;
     default:
-      st = drm_drm_batch(n, m, k, count, A1, nulls == 6 ? NULL : Jj, Jn, aj, an, nulls == 7 ? NULL : rnd, rtol, O,
+      st = drm_drme_batch(n, m, k, count, A1, nulls == 6 ? NULL : Jj, Jn, aj, an, nulls == 7 ? NULL : rnd, rtol, O,
                          want_offset ? off : NULL, rank, s, axes, e, &failed, W, nwork);
       must |= nulls == 6 || (want_offset && (nulls == 7 || (bad_off && cnt > 0)));
       break;
@@ -348,7 +348,7 @@ static void fuzz_map_point(fz *f) {
   if (rtol_bad(rtol)) rtol = 1e-9;
   if (fz_chance(f, 64)) /* a hand task of rank one, or a measured row in the hand's span */
     for (i = 0; i < 4; ++i) (fz_chance(f, 128) ? Jn : Jj)[4 + i] = Jn[i] * 0.5;
-  if (drm__map_point_work(4, 2, 2) <= 64) {
+  if (drm__map_point_work_size(4, 2, 2) <= 64) {
     for (g = 0; g < 2; ++g) {
       for (i = 0; i < 6; ++i) out[g][i] = NAN;
       rank[g][0] = rank[g][1] = -7;

@@ -1,7 +1,7 @@
-/* fuzz_model.c: the model-table calls, drm_work_size, drm_work_init, drm_find_kernel,
+/* fuzz_model.c: the model-table calls, drm_data_work_size, drm_data_init, drm_find_kernel,
  * drm_find_point and drm_kernel_eval, on every generated model and on damaged copies of their
  * tables (dimensions out of range, missing kernels, NULL or failing kernel functions, absurd
- * work sizes), with short or misaligned work buffers, damaged drm_work structs, NULL pointers
+ * work sizes), with short or misaligned work buffers, damaged drm_data structs, NULL pointers
  * and NaN/Inf inputs. fuzz_models.h (written by mk/fuzz.mk) lists the generated models. */
 #include "fuzz_common.h"
 #include "fuzz_models.h"
@@ -91,7 +91,7 @@ static void find_points(fz *f, const drm_model *m) {
   }
 }
 
-static void eval_one(fz *f, const drm_model *m, drm_work *wk, int must_fail) {
+static void eval_one(fz *f, const drm_model *m, drm_data *wk, int must_fail) {
   int k, st, i, bad = 0, nulls = fz_u8(f) & 0x3f, kind = -1, n_in = 0, n_out = 0, nv = m->nv;
   const double *in[8];
   double *out[8];
@@ -172,9 +172,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   drm_model copy;
   drm_kernel kernels[64];
   const drm_model *m;
-  drm_work wk;
-  size_t need, nbytes;
-  unsigned char *block;
+  drm_data wk;
+  size_t need, nwork;
+  double *block;
   int off, st, short_ws = 0, bad_model = 0, damage, calls, nulls;
   f.p = data;
   f.n = size;
@@ -204,16 +204,16 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     }
   }
   m = &copy;
-  need = drm_work_size(m);
-  if (bad_model && need != 0) FZ_FAIL("drm_work_size of a damaged table = %zu", need);
-  if (!bad_model && need == 0) FZ_FAIL("drm_work_size = 0 for a good table");
-  nbytes = fz_nwork(&f, need, &short_ws);
-  off = fz_u8(&f) % 16;
-  block = (unsigned char *)malloc((size_t)off + nbytes + 1);
+  need = drm_data_work_size(m);
+  if (bad_model && need != 0) FZ_FAIL("drm_data_work_size of a damaged table = %zu", need);
+  if (!bad_model && need == 0) FZ_FAIL("drm_data_work_size = 0 for a good table");
+  nwork = fz_nwork(&f, need, &short_ws);
+  off = fz_u8(&f) % 4; /* any double's address, not only a 16-byte aligned one */
+  block = (double *)malloc(((size_t)off + nwork + 1) * sizeof(double));
   if (block == NULL) abort();
   nulls = fz_u8(&f) & 0x1f;
-  st = drm_work_init(nulls == 1 ? NULL : &wk, nulls == 2 ? NULL : m, nulls == 3 ? NULL : block + off, nbytes);
-  fz_expect_error("drm_work_init", st, bad_model || short_ws || (nulls >= 1 && nulls <= 3), "bad input");
+  st = drm_data_init(nulls == 1 ? NULL : &wk, nulls == 2 ? NULL : m, nulls == 3 ? NULL : block + off, nwork);
+  fz_expect_error("drm_data_init", st, bad_model || short_ws || (nulls >= 1 && nulls <= 3), "bad input");
   if (bad_model == 0) find_points(&f, m);
   if (copy.npoints > 0 && fz_chance(&f, 4)) { /* a table without its names */
     copy.point_names = NULL;

@@ -1,5 +1,5 @@
-/* fuzz_walker.c: the walking humanoid's calls (walker.h): drm_walker_size on damaged tables,
- * drm_walker_init with damaged parameters, short or misaligned buffers; drm_walker_reset with bad
+/* fuzz_walker.c: the walking humanoid's calls (walker.h): drm_walker_work_size on damaged tables,
+ * drm_walker_init with damaged parameters, short buffers at any double's address; drm_walker_reset with bad
  * sides and NaN states; then drm_walker_step, drm_walker_integrate, drm_walker_points,
  * drm_walker_swap_map, drm_walker_get_state on random postures, and drm_walker_contact_law on
  * random problems. The walker tables are the generated ones (fuzz_models.h). */
@@ -107,8 +107,8 @@ static void run(fz *f, const drm_walker_model *wm) {
   drm_walker *w = NULL;
   drm_walker_state s;
   drm_walker_model broken;
-  size_t need, nbytes;
-  unsigned char *block;
+  size_t need, nwork;
+  double *block;
   const drm_walker_model *use = wm;
   double q[DRM_WALKER_MAX_NV], qd[DRM_WALKER_MAX_NV], tau[DRM_WALKER_MAX_NV], qn[DRM_WALKER_MAX_NV],
       qdn[DRM_WALKER_MAX_NV], *P;
@@ -125,14 +125,14 @@ static void run(fz *f, const drm_walker_model *wm) {
     default: broken.swap_link = nv; break;
     }
     use = &broken;
-    if (drm_walker_size(use) != 0) FZ_FAIL("drm_walker_size accepted a damaged table");
+    if (drm_walker_work_size(use) != 0) FZ_FAIL("drm_walker_work_size accepted a damaged table");
   }
-  need = drm_walker_size(use);
-  nbytes = fz_nwork(f, need, &short_ws);
-  off = fz_u8(f) % 16;
-  block = (unsigned char *)malloc((size_t)off + nbytes + 1);
+  need = drm_walker_work_size(use);
+  nwork = fz_nwork(f, need, &short_ws);
+  off = fz_u8(f) % 4; /* any double's address, not only a 16-byte aligned one */
+  block = (double *)malloc(((size_t)off + nwork + 1) * sizeof(double));
   if (block == NULL) abort();
-  st = drm_walker_init(nulls == 1 ? NULL : block + off, nbytes, nulls == 2 ? NULL : use, nulls == 3 ? NULL : &p,
+  st = drm_walker_init(nulls == 1 ? NULL : block + off, nwork, nulls == 2 ? NULL : use, nulls == 3 ? NULL : &p,
                        nulls == 4 ? NULL : &w);
   fz_expect_error("drm_walker_init", st,
                   need == 0 || short_ws || (nulls >= 1 && nulls <= 4) || params_bad(&p, nv), "bad input");

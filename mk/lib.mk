@@ -202,7 +202,7 @@ uninstall:
 
 # an install before the rename wrote libdrm.{a,so,so.0,so.0.1.0}, drm.pc, include/drm/ and
 # share/drm/: names that are libdrm's and Linux's too, so a file goes only when it is provably
-# this library's (the symbol drm_drm_matrix in a binary, a symlink to the old libdrm.so.0.1.0,
+# this library's (the symbol drm_drme_matrix in a binary, a symlink to the old libdrm.so.0.1.0,
 # drm.h's 'manipulability measures' or the .pc's description, a manifest of one of our models).
 # $(call LIB_OLD_FILES,cmd): a shell list that runs cmd on each such file
 OLD_INC := $(DESTDIR)$(PREFIX)/include/drm
@@ -212,7 +212,7 @@ LIB_OLD_FILES = \
   if [ -f "$(OLD_INC)/drm.h" ] && grep -q 'manipulability measures' "$(OLD_INC)/drm.h"; then \
     for h in $(notdir $(LIB_HEADERS)); do [ ! -f "$(OLD_INC)/$$h" ] || $(1) "$(OLD_INC)/$$h"; done; fi; \
   for f in libdrm.a $(OLD_SO); do \
-    [ ! -f "$(LIB_LIB)/$$f" ] || ! grep -q drm_drm_matrix "$(LIB_LIB)/$$f" || $(1) "$(LIB_LIB)/$$f"; done; \
+    [ ! -f "$(LIB_LIB)/$$f" ] || ! grep -q drm_drme_matrix "$(LIB_LIB)/$$f" || $(1) "$(LIB_LIB)/$$f"; done; \
   for f in libdrm.so libdrm.so.$(LIB_SOMAJOR); do \
     [ "$$(readlink "$(LIB_LIB)/$$f")" != $(OLD_SO) ] || $(1) "$(LIB_LIB)/$$f"; done; \
   [ ! -f "$(LIB_LIB)/pkgconfig/drm.pc" ] || \

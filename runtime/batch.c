@@ -61,10 +61,10 @@ static int symmetric(int n, const double *M) {
 
 /* ---- linear algebra ------------------------------------------------------------------------ */
 
-size_t drm_svd_batch_work(int m, int n) {
+size_t drm_svd_batch_work_size(int m, int n) {
   size_t p = (size_t)(m < n ? m : n);
   if (!drm__dim_ok(m) || !drm__dim_ok(n)) return 0;
-  return (size_t)m * n + (size_t)m * p + (size_t)n * p + drm_svd_work(m, n);
+  return (size_t)m * n + (size_t)m * p + (size_t)n * p + drm_svd_work_size(m, n);
 }
 
 int drm_svd_batch(int m, int n, int count, const double *A, double *U, double *s, double *V, int *failed_at,
@@ -77,7 +77,7 @@ int drm_svd_batch(int m, int n, int count, const double *A, double *U, double *s
   if (failed_at != NULL) *failed_at = -1;
   if (A == NULL || U == NULL || s == NULL || V == NULL || work == NULL) return DRM_ERR_NULL;
   if (!drm__dim_ok(m) || !drm__dim_ok(n) || count < 0) return DRM_ERR_DIM;
-  if (nwork < drm_svd_batch_work(m, n)) return DRM_ERR_WORKSPACE;
+  if (nwork < drm_svd_batch_work_size(m, n)) return DRM_ERR_WORKSPACE;
   p = m < n ? m : n;
   mn = (size_t)m * n;
   mp = (size_t)m * p;
@@ -103,9 +103,9 @@ int drm_svd_batch(int m, int n, int count, const double *A, double *U, double *s
   return DRM_OK;
 }
 
-size_t drm_pinv_batch_work(int m, int n) {
+size_t drm_pinv_batch_work_size(int m, int n) {
   if (!drm__dim_ok(m) || !drm__dim_ok(n)) return 0;
-  return 2 * (size_t)m * n + drm_pinv_work(m, n);
+  return 2 * (size_t)m * n + drm_pinv_work_size(m, n);
 }
 
 int drm_pinv_batch(int m, int n, int count, const double *A, double rtol, double *Aplus, int *rank, int *failed_at,
@@ -119,7 +119,7 @@ int drm_pinv_batch(int m, int n, int count, const double *A, double rtol, double
   if (A == NULL || Aplus == NULL || work == NULL) return DRM_ERR_NULL;
   if (!drm__dim_ok(m) || !drm__dim_ok(n) || count < 0) return DRM_ERR_DIM;
   if (!drm__rtol_ok(rtol)) return DRM_ERR_DOMAIN;
-  if (nwork < drm_pinv_batch_work(m, n)) return DRM_ERR_WORKSPACE;
+  if (nwork < drm_pinv_batch_work_size(m, n)) return DRM_ERR_WORKSPACE;
   mn = (size_t)m * n;
   buf[0] = Aplus, nb[0] = count * mn * DBL_BYTES;
   buf[1] = rank, nb[1] = (size_t)count * sizeof(int);
@@ -139,9 +139,9 @@ int drm_pinv_batch(int m, int n, int count, const double *A, double rtol, double
   return DRM_OK;
 }
 
-size_t drm_nullspace_projector_batch_work(int k, int n) {
+size_t drm_nullspace_projector_batch_work_size(int k, int n) {
   if (!drm__dim_ok(k) || !drm__dim_ok(n)) return 0;
-  return (size_t)k * n + (size_t)n * n + drm_nullspace_projector_work(k, n);
+  return (size_t)k * n + (size_t)n * n + drm_nullspace_projector_work_size(k, n);
 }
 
 int drm_nullspace_projector_batch(int k, int n, int count, const double *Bm, double rtol, double *P, int *rank,
@@ -155,7 +155,7 @@ int drm_nullspace_projector_batch(int k, int n, int count, const double *Bm, dou
   if (Bm == NULL || P == NULL || work == NULL) return DRM_ERR_NULL;
   if (!drm__dim_ok(k) || !drm__dim_ok(n) || count < 0) return DRM_ERR_DIM;
   if (!drm__rtol_ok(rtol)) return DRM_ERR_DOMAIN;
-  if (nwork < drm_nullspace_projector_batch_work(k, n)) return DRM_ERR_WORKSPACE;
+  if (nwork < drm_nullspace_projector_batch_work_size(k, n)) return DRM_ERR_WORKSPACE;
   kn = (size_t)k * n;
   nn = (size_t)n * n;
   buf[0] = P, nb[0] = count * nn * DBL_BYTES;
@@ -178,10 +178,10 @@ int drm_nullspace_projector_batch(int k, int n, int count, const double *Bm, dou
 
 /* ---- ellipsoids and the measures ----------------------------------------------------------- */
 
-size_t drm_ellipsoid_batch_work(int m, int n) {
+size_t drm_ellipsoid_batch_work_size(int m, int n) {
   size_t p = (size_t)(m < n ? m : n);
   if (!drm__dim_ok(m) || !drm__dim_ok(n)) return 0;
-  return (size_t)m * n + (size_t)m * p + drm_ellipsoid_work(m, n);
+  return (size_t)m * n + (size_t)m * p + drm_ellipsoid_work_size(m, n);
 }
 
 /* the ellipsoid of the column-major Ac (m x n) into problem c's s, axes (row-major), out */
@@ -205,7 +205,7 @@ int drm_ellipsoid_batch(int m, int n, int count, const double *A, double rtol, d
   if (A == NULL || s == NULL || work == NULL) return DRM_ERR_NULL;
   if (!drm__dim_ok(m) || !drm__dim_ok(n) || count < 0) return DRM_ERR_DIM;
   if (!drm__rtol_ok(rtol)) return DRM_ERR_DOMAIN;
-  if (nwork < drm_ellipsoid_batch_work(m, n)) return DRM_ERR_WORKSPACE;
+  if (nwork < drm_ellipsoid_batch_work_size(m, n)) return DRM_ERR_WORKSPACE;
   p = m < n ? m : n;
   mn = (size_t)m * n;
   buf[0] = s, nb[0] = (size_t)count * p * DBL_BYTES;
@@ -230,14 +230,14 @@ int drm_ellipsoid_batch(int m, int n, int count, const double *A, double rtol, d
 /* the scratch of a measure's batch: M, Jj, Jn and the matrix, column-major, then the larger of
  * the matrix function's work and the analysis' */
 static size_t measure_work(int n, int m, int k, size_t fn_work) {
-  size_t an = drm_ellipsoid_batch_work(m, n);
+  size_t an = drm_ellipsoid_batch_work_size(m, n);
   if (fn_work == 0 || an == 0) return 0;
   return (size_t)n * n + (size_t)m * n + (size_t)k * n + (size_t)m * n + (fn_work > an ? fn_work : an);
 }
 
-size_t drm_dme_batch_work(int n, int m) {
+size_t drm_dme_batch_work_size(int n, int m) {
   if (!drm__dim_ok(n) || !drm__dim_ok(m)) return 0;
-  return measure_work(n, m, 0, drm_dme_work(n, m));
+  return measure_work(n, m, 0, drm_dme_work_size(n, m));
 }
 
 int drm_dme_batch(int n, int m, int count, const double *M, const double *Jj, double rtol, double *E, double *s,
@@ -251,7 +251,7 @@ int drm_dme_batch(int n, int m, int count, const double *M, const double *Jj, do
   if (M == NULL || Jj == NULL || E == NULL || s == NULL || work == NULL) return DRM_ERR_NULL;
   if (!drm__dim_ok(n) || !drm__dim_ok(m) || count < 0) return DRM_ERR_DIM;
   if (!drm__rtol_ok(rtol)) return DRM_ERR_DOMAIN;
-  if (nwork < drm_dme_batch_work(n, m)) return DRM_ERR_WORKSPACE;
+  if (nwork < drm_dme_batch_work_size(n, m)) return DRM_ERR_WORKSPACE;
   p = m < n ? m : n;
   nn = (size_t)n * n;
   mn = (size_t)m * n;
@@ -285,9 +285,9 @@ int drm_dme_batch(int n, int m, int count, const double *M, const double *Jj, do
   return DRM_OK;
 }
 
-size_t drm_rme_batch_work(int n, int m, int k) {
+size_t drm_rme_batch_work_size(int n, int m, int k) {
   if (!drm__dim_ok(n) || !drm__dim_ok(m) || !drm__dim_ok(k)) return 0;
-  return measure_work(n, m, k, drm_rme_work(n, m, k));
+  return measure_work(n, m, k, drm_rme_work_size(n, m, k));
 }
 
 int drm_rme_batch(int n, int m, int k, int count, const double *Jj, const double *Jn, double rtol, double *R,
@@ -302,7 +302,7 @@ int drm_rme_batch(int n, int m, int k, int count, const double *Jj, const double
   if (Jj == NULL || Jn == NULL || R == NULL || s == NULL || work == NULL) return DRM_ERR_NULL;
   if (!drm__dim_ok(n) || !drm__dim_ok(m) || !drm__dim_ok(k) || count < 0) return DRM_ERR_DIM;
   if (!drm__rtol_ok(rtol)) return DRM_ERR_DOMAIN;
-  if (nwork < drm_rme_batch_work(n, m, k)) return DRM_ERR_WORKSPACE;
+  if (nwork < drm_rme_batch_work_size(n, m, k)) return DRM_ERR_WORKSPACE;
   p = m < n ? m : n;
   mn = (size_t)m * n;
   kn = (size_t)k * n;
@@ -333,12 +333,12 @@ int drm_rme_batch(int n, int m, int k, int count, const double *Jj, const double
   return DRM_OK;
 }
 
-size_t drm_drm_batch_work(int n, int m, int k) {
+size_t drm_drme_batch_work_size(int n, int m, int k) {
   if (!drm__dim_ok(n) || !drm__dim_ok(m) || !drm__dim_ok(k)) return 0;
-  return measure_work(n, m, k, drm_drm_work(n, m, k));
+  return measure_work(n, m, k, drm_drme_work_size(n, m, k));
 }
 
-int drm_drm_batch(int n, int m, int k, int count, const double *M, const double *Jj, const double *Jn,
+int drm_drme_batch(int n, int m, int k, int count, const double *M, const double *Jj, const double *Jn,
                   const double *jdqd_j, const double *jdqd_n, const double *rnd, double rtol, double *A,
                   double *offset, int *rank_b, double *s, double *axes, drm_ellipsoid *out, int *failed_at,
                   double *work, size_t nwork) {
@@ -352,7 +352,7 @@ int drm_drm_batch(int n, int m, int k, int count, const double *M, const double 
   if (offset != NULL && (jdqd_j == NULL || jdqd_n == NULL || rnd == NULL)) return DRM_ERR_NULL;
   if (!drm__dim_ok(n) || !drm__dim_ok(m) || !drm__dim_ok(k) || count < 0) return DRM_ERR_DIM;
   if (!drm__rtol_ok(rtol)) return DRM_ERR_DOMAIN;
-  if (nwork < drm_drm_batch_work(n, m, k)) return DRM_ERR_WORKSPACE;
+  if (nwork < drm_drme_batch_work_size(n, m, k)) return DRM_ERR_WORKSPACE;
   p = m < n ? m : n;
   nn = (size_t)n * n;
   mn = (size_t)m * n;
@@ -385,7 +385,7 @@ int drm_drm_batch(int n, int m, int k, int count, const double *M, const double 
       from_rows(n, n, Mi, Mc);
       from_rows(m, n, Jj + c * mn, Jc);
       from_rows(k, n, Jn + c * kn, Nc);
-      st = drm_drm_matrix(n, m, k, Mc, Jc, Nc, offset != NULL ? jdqd_j + (size_t)c * m : NULL,
+      st = drm_drme_matrix(n, m, k, Mc, Jc, Nc, offset != NULL ? jdqd_j + (size_t)c * m : NULL,
                           offset != NULL ? jdqd_n + (size_t)c * k : NULL, offset != NULL ? rnd + (size_t)c * k : NULL,
                           rtol, Ac, offset != NULL ? offset + (size_t)c * m : NULL,
                           rank_b != NULL ? rank_b + c : NULL, w, nwork - (size_t)(w - work));

@@ -24,20 +24,20 @@ static int params_ok(const drm_model *model, const drm_climb_params *p) {
 
 static size_t max2(size_t a, size_t b) { return a > b ? a : b; }
 
-size_t drm_climb_work(const drm_model *model, const drm_map_spec *spec, const drm_climb_params *params) {
+size_t drm_climb_work_size(const drm_model *model, const drm_map_spec *spec, const drm_climb_params *params) {
   size_t n, nh, g;
-  if (params == NULL || (g = drm_gradient_work(model, spec)) == 0 || !params_ok(model, params)) return 0;
+  if (params == NULL || (g = drm_gradient_work_size(model, spec)) == 0 || !params_ok(model, params)) return 0;
   n = (size_t)model->nv;
   nh = (size_t)params->nheld;
   /* the gradient's; J (6 npoints x n), Jh, Jd, Pn, Jd+, P (3 x npoints), x0, x, e; g, g1, dq, q, q1,
    * free; the projector's or the pseudo-inverse's */
   return g + 6 * (size_t)model->npoints * n + 2 * nh * n + n * n + n * nh + 3 * (size_t)model->npoints + 3 * nh +
-         6 * n + max2(drm_nullspace_projector_work((int)nh, (int)n), drm_pinv_work((int)nh, (int)n));
+         6 * n + max2(drm_nullspace_projector_work_size((int)nh, (int)n), drm_pinv_work_size((int)nh, (int)n));
 }
 
 typedef struct climb_ws {
   const drm_model *model;
-  drm_work *wk;
+  drm_data *wk;
   const drm_climb_params *p;
   int kJ, kP;
   double *J, *Jh, *Jd, *Pn, *Jp, *P, *x, *free;
@@ -78,7 +78,7 @@ static int held_positions(climb_ws *c, const double *q, double *x) {
 
 static double clampd(double v, double lo, double hi) { return v < lo ? lo : v > hi ? hi : v; }
 
-int drm_climb(const drm_model *model, drm_work *wk, const drm_map_spec *spec, const drm_climb_params *params,
+int drm_climb(const drm_model *model, drm_data *wk, const drm_map_spec *spec, const drm_climb_params *params,
               const double *q0, double *Q, double *measure, double *drift, int *steps, double *work, size_t nwork) {
   climb_ws c;
   int n, nh, i, j, it, st, round;
@@ -91,7 +91,7 @@ int drm_climb(const drm_model *model, drm_work *wk, const drm_map_spec *spec, co
     return DRM_ERR_NULL;
   if (!drm__dim_ok(model->nv) || !drm__spec_ok(model, spec)) return DRM_ERR_DIM;
   if (!drm__rtol_ok(spec->rtol) || !params_ok(model, params)) return DRM_ERR_DOMAIN;
-  if (nwork < drm_climb_work(model, spec, params)) return DRM_ERR_WORKSPACE;
+  if (nwork < drm_climb_work_size(model, spec, params)) return DRM_ERR_WORKSPACE;
   n = model->nv;
   nh = params->nheld;
   if (!drm__all_finite((size_t)n, q0)) return DRM_ERR_NONFINITE;
@@ -104,7 +104,7 @@ int drm_climb(const drm_model *model, drm_work *wk, const drm_map_spec *spec, co
   c.kJ = drm_find_kernel(model, DRM_KERNEL_JACOBIANS, -1);
   c.kP = drm_find_kernel(model, DRM_KERNEL_POINT_POSITIONS, -1);
   if (c.kJ < 0 || c.kP < 0) return DRM_ERR_NOT_FOUND;
-  ngw = drm_gradient_work(model, spec);
+  ngw = drm_gradient_work_size(model, spec);
   gw = work;
   c.J = gw + ngw;
   c.Jh = c.J + 6 * (size_t)model->npoints * n;

@@ -6,7 +6,7 @@
  *   each argument as (rows x columns). Inputs are const and only read; outputs must not overlap
  *   inputs or each other unless a function says so (only drm_cholesky's L may alias A).
  * - workspace: the caller owns all memory. A function that needs scratch takes `work`, `nwork`
- *   (a length in doubles, any alignment of double), and has a companion `*_work(dims)` that
+ *   (a length in doubles, any alignment of double), and has a companion `*_work_size(dims)` that
  *   returns how many doubles it needs (0 for dimensions out of range). The sizes depend only on
  *   the dimensions: query them once at set-up and size static buffers from them; none of the
  *   queries taking dimensions exceeds 4 (n + m + k)^2 doubles (a test holds them to it). A shorter `nwork` gives DRM_ERR_WORKSPACE; work's contents on entry
@@ -93,42 +93,42 @@ int drm_cholesky(int n, const double *A, double *L);
  * nrhs in 1..DRM_MAX_DIM. */
 int drm_cholesky_solve(int n, const double *L, int nrhs, double *B);
 
-/* thin SVD A = U diag(s) V^T by one-sided Jacobi, p = min(m, n); work: drm_svd_work(m, n).
+/* thin SVD A = U diag(s) V^T by one-sided Jacobi, p = min(m, n); work: drm_svd_work_size(m, n).
  * A: (m x n) in; U: (m x p) out; s: (p) out, descending, >= 0; V: (n x p) out. U and V have
  * orthonormal columns, also where s is zero. A is scaled by a power of two first, so any finite A
  * works; DRM_ERR_NO_CONVERGENCE if the sweeps do not settle (not seen in practice). */
-size_t drm_svd_work(int m, int n);
+size_t drm_svd_work_size(int m, int n);
 int drm_svd(int m, int n, const double *A, double *U, double *s, double *V, double *work, size_t nwork);
 
-/* Moore-Penrose pseudo-inverse with an explicit rank tolerance; work: drm_pinv_work(m, n).
+/* Moore-Penrose pseudo-inverse with an explicit rank tolerance; work: drm_pinv_work_size(m, n).
  * A: (m x n) in; Aplus: (n x m) out, in the reciprocal units of A; rank: out (0..min(m, n)), may
  * be NULL. */
-size_t drm_pinv_work(int m, int n);
+size_t drm_pinv_work_size(int m, int n);
 int drm_pinv(int m, int n, const double *A, double rtol, double *Aplus, int *rank, double *work, size_t nwork);
 
 /* P = I_n - B^+ B, the orthogonal projector onto the null space of B (dimensionless,
- * symmetric); work: drm_nullspace_projector_work(k, n).
+ * symmetric); work: drm_nullspace_projector_work_size(k, n).
  * B: (k x n) in; P: (n x n) out; rank: out, rank of B (0..min(k, n)), may be NULL. */
-size_t drm_nullspace_projector_work(int k, int n);
+size_t drm_nullspace_projector_work_size(int k, int n);
 int drm_nullspace_projector(int k, int n, const double *B, double rtol, double *P, int *rank, double *work,
                             size_t nwork);
 
 /* ---- the measures' matrices ---------------------------------------------------------------- */
 
-/* DME, eq. (8): E = J_j M^-1; work: drm_dme_work(n, m).
+/* DME, eq. (8): E = J_j M^-1; work: drm_dme_work_size(n, m).
  * M: (n x n) SPD [kg m^2] (lower triangle read); Jj: (m x n) [m/rad]; E: (m x n) out
  * [m/s^2 per N m]. Not SPD: DRM_ERR_NOT_SPD. */
-size_t drm_dme_work(int n, int m);
+size_t drm_dme_work_size(int n, int m);
 int drm_dme_matrix(int n, int m, const double *M, const double *Jj, double *E, double *work, size_t nwork);
 
-/* RME: R = J_j (I - J_n^+ J_n); work: drm_rme_work(n, m, k).
+/* RME: R = J_j (I - J_n^+ J_n); work: drm_rme_work_size(n, m, k).
  * Jj: (m x n), Jn: (k x n) the measured and the hand task's Jacobians [m/rad], same frame;
  * R: (m x n) out [m/rad]; rank_n: out, rank of J_n (0..min(k, n)), may be NULL. */
-size_t drm_rme_work(int n, int m, int k);
+size_t drm_rme_work_size(int n, int m, int k);
 int drm_rme_matrix(int n, int m, int k, const double *Jj, const double *Jn, double rtol, double *R, int *rank_n,
                    double *work, size_t nwork);
 
-/* DRM, eq. (15): A = J_j M^-1 (I - B^+ B) with B = J_n M^-1; work: drm_drm_work(n, m, k).
+/* DRM, eq. (15): A = J_j M^-1 (I - B^+ B) with B = J_n M^-1; work: drm_drme_work_size(n, m, k).
  * M: (n x n) SPD [kg m^2] (lower triangle read); Jj: (m x n), Jn: (k x n) the measured and the
  * hand task's Jacobians [m/rad], same frame; A: (m x n) out [m/s^2 per N m]: link j's
  * acceleration per unit of the null-space torque l1 [N m]; rank_b: out, rank of B, may be NULL.
@@ -140,8 +140,8 @@ int drm_rme_matrix(int n, int m, int k, const double *Jj, const double *Jn, doub
  * A's singular directions at the projection's rounding level, (n + m) eps ||J_j M^-1||_F, are
  * removed: at a posture where link j cannot move without moving the hand, A is exactly zero
  * (rank 0) rather than rounding noise. drm_rme_matrix does the same with ||J_j||_F. */
-size_t drm_drm_work(int n, int m, int k);
-int drm_drm_matrix(int n, int m, int k, const double *M, const double *Jj, const double *Jn, const double *jdqd_j,
+size_t drm_drme_work_size(int n, int m, int k);
+int drm_drme_matrix(int n, int m, int k, const double *M, const double *Jj, const double *Jn, const double *jdqd_j,
                    const double *jdqd_n, const double *rnd, double rtol, double *A, double *offset, int *rank_b,
                    double *work, size_t nwork);
 
@@ -154,12 +154,12 @@ typedef struct drm_ellipsoid {
                      4/3 pi s1 s2 s3, ...; 0 if r = 0 */
 } drm_ellipsoid;
 
-/* the ellipsoid of a measure's matrix; work: drm_ellipsoid_work(m, n).
+/* the ellipsoid of a measure's matrix; work: drm_ellipsoid_work_size(m, n).
  * A: (m x n) in, the measure's matrix (E, R or A_j); s: (p = min(m, n)) out, singular values,
  * descending, in A's units; axes: (m x p) out, unit principal axes in the frame of A's rows (U's
  * columns; the semi-axes are s_i axes_i), may be NULL; out: rank, measure, volume, may be NULL.
  * A measure or volume too large for a double gives DRM_ERR_OVERFLOW. */
-size_t drm_ellipsoid_work(int m, int n);
+size_t drm_ellipsoid_work_size(int m, int n);
 int drm_ellipsoid_analyze(int m, int n, const double *A, double rtol, double *s, double *axes, drm_ellipsoid *out,
                           double *work, size_t nwork);
 
@@ -190,9 +190,9 @@ typedef struct drm_map_spec {
 } drm_map_spec;
 
 /* the DRM and RME of point_j under the hand task on point_n at count configurations, in one
- * loop over the model's kernels. model: a generated table; wk: from drm_work_init for that model
+ * loop over the model's kernels. model: a generated table; wk: from drm_data_init for that model
  * (one per thread); spec: as above (a point, row count or row out of range: DRM_ERR_DIM; a bad
- * rtol: DRM_ERR_DOMAIN); work: drm_map_work(model, spec) doubles (0 for a bad spec).
+ * rtol: DRM_ERR_DOMAIN); work: drm_map_work_size(model, spec) doubles (0 for a bad spec).
  * Q: (nv x count) in, column c = configuration c [rad]; count >= 0. Per configuration c, writes
  *   drmm[c], rmm[c] (count): DRMM [(m/s^2 per N m)^r] and RMM [(m/rad)^r] of point_j;
  *   rank_drm[c], rank_rme[c] (count, may be NULL): their ranks r;
@@ -200,8 +200,8 @@ typedef struct drm_map_spec {
  * A failure at any configuration stops the map and returns its status, with *failed_at (may be
  * NULL) set to that configuration (-1 on success or an error before the first one); the
  * configurations before it are written. */
-size_t drm_map_work(const drm_model *model, const drm_map_spec *spec);
-int drm_reconfiguration_map(const drm_model *model, drm_work *wk, const drm_map_spec *spec, int count,
+size_t drm_map_work_size(const drm_model *model, const drm_map_spec *spec);
+int drm_reconfiguration_map(const drm_model *model, drm_data *wk, const drm_map_spec *spec, int count,
                             const double *Q, double *drmm, double *rmm, int *rank_drm, int *rank_rme,
                             double *sv_drm, double *sv_rme, int *failed_at, double *work, size_t nwork);
 /* ---- batches: count problems of one size in one loop, row-major ---------------------------- */
@@ -210,47 +210,47 @@ int drm_reconfiguration_map(const drm_model *model, drm_work *wk, const drm_map_
  * following problem c-1's without gaps, and is the function it names applied to each problem in
  * turn (the same arithmetic: the same bits). Unlike the rest of this header, every matrix here is
  * dense and ROW-major (C order, as numpy holds it): element (i, j) of problem t's (r x c)
- * matrix X is X[t r c + i c + j]; shapes below are one problem's. work: *_batch_work(dims) doubles,
+ * matrix X is X[t r c + i c + j]; shapes below are one problem's. work: *_batch_work_size(dims) doubles,
  * shared by all the problems. Every required pointer must be non-NULL, also for count = 0. No
  * output may overlap an input or another output over its whole batch: DRM_ERR_OVERLAP. A failure
  * at problem c stops the loop and returns its status with *failed_at (may be NULL) = c (-1 on
  * success or an error before the first problem); the problems before it are written. */
 
 /* drm_svd: A (m x n) in; U (m x p), s (p), V (n x p) out, p = min(m, n) */
-size_t drm_svd_batch_work(int m, int n);
+size_t drm_svd_batch_work_size(int m, int n);
 int drm_svd_batch(int m, int n, int count, const double *A, double *U, double *s, double *V, int *failed_at,
                   double *work, size_t nwork);
 /* drm_pinv: A (m x n) in; Aplus (n x m) out; rank (count ints) out, may be NULL */
-size_t drm_pinv_batch_work(int m, int n);
+size_t drm_pinv_batch_work_size(int m, int n);
 int drm_pinv_batch(int m, int n, int count, const double *A, double rtol, double *Aplus, int *rank, int *failed_at,
                    double *work, size_t nwork);
 /* drm_nullspace_projector: B (k x n) in; P (n x n) out; rank (count ints) out, may be NULL */
-size_t drm_nullspace_projector_batch_work(int k, int n);
+size_t drm_nullspace_projector_batch_work_size(int k, int n);
 int drm_nullspace_projector_batch(int k, int n, int count, const double *B, double rtol, double *P, int *rank,
                                   int *failed_at, double *work, size_t nwork);
 /* drm_ellipsoid_analyze: A (m x n) in; s (p) out; axes (m x p) out, may be NULL; out (count
  * structs), may be NULL */
-size_t drm_ellipsoid_batch_work(int m, int n);
+size_t drm_ellipsoid_batch_work_size(int m, int n);
 int drm_ellipsoid_batch(int m, int n, int count, const double *A, double rtol, double *s, double *axes,
                         drm_ellipsoid *out, int *failed_at, double *work, size_t nwork);
 /* drm_dme_matrix, then drm_ellipsoid_analyze of its E: M (n x n) SPD, in, which must also be
  * symmetric to 1e-12 of its largest entry (DRM_ERR_DOMAIN otherwise: drm_dme_matrix reads one
  * triangle, a batch refuses an M that is another matrix); Jj (m x n) in; E (m x n) out; s (p),
  * axes (m x p, may be NULL), out (may be NULL): E's ellipsoid, p = min(m, n) */
-size_t drm_dme_batch_work(int n, int m);
+size_t drm_dme_batch_work_size(int n, int m);
 int drm_dme_batch(int n, int m, int count, const double *M, const double *Jj, double rtol, double *E, double *s,
                   double *axes, drm_ellipsoid *out, int *failed_at, double *work, size_t nwork);
 /* drm_rme_matrix, then the ellipsoid of its R: Jj (m x n), Jn (k x n) in; R (m x n) out;
  * rank_n (count ints, may be NULL); s, axes, out as drm_dme_batch */
-size_t drm_rme_batch_work(int n, int m, int k);
+size_t drm_rme_batch_work_size(int n, int m, int k);
 int drm_rme_batch(int n, int m, int k, int count, const double *Jj, const double *Jn, double rtol, double *R,
                   int *rank_n, double *s, double *axes, drm_ellipsoid *out, int *failed_at, double *work,
                   size_t nwork);
-/* drm_drm_matrix, then the ellipsoid of its A: M (n x n) as drm_dme_batch, Jj (m x n), Jn (k x n)
+/* drm_drme_matrix, then the ellipsoid of its A: M (n x n) as drm_dme_batch, Jj (m x n), Jn (k x n)
  * in; jdqd_j (m), jdqd_n (k), rnd (k) in, read only when offset (m, out) is not NULL; A (m x n)
  * out; rank_b (count ints, may be NULL); s, axes, out as drm_dme_batch */
-size_t drm_drm_batch_work(int n, int m, int k);
-int drm_drm_batch(int n, int m, int k, int count, const double *M, const double *Jj, const double *Jn,
+size_t drm_drme_batch_work_size(int n, int m, int k);
+int drm_drme_batch(int n, int m, int k, int count, const double *M, const double *Jj, const double *Jn,
                   const double *jdqd_j, const double *jdqd_n, const double *rnd, double rtol, double *A,
                   double *offset, int *rank_b, double *s, double *axes, drm_ellipsoid *out, int *failed_at,
                   double *work, size_t nwork);
@@ -274,8 +274,8 @@ enum drm_measure_kind { DRM_MEASURE_DMM = 0, DRM_MEASURE_RMM = 1, DRM_MEASURE_DR
  * partial is 0. The gradient exists where the ranks are locally constant: a singular value of the
  * measure's matrix, or of the hand task's B (J_n for the RMM), within a factor 4 of its rank
  * threshold max(rtol s_1, the projection's rounding level) gives DRM_ERR_RANK_CHANGE.
- * work: drm_measure_adjoint_work(n, m, k) doubles. */
-size_t drm_measure_adjoint_work(int n, int m, int k);
+ * work: drm_measure_adjoint_work_size(n, m, k) doubles. */
+size_t drm_measure_adjoint_work_size(int n, int m, int k);
 int drm_measure_adjoint(int kind, int n, int m, int k, const double *M, const double *Jj, const double *Jn,
                         double rtol, double *Mbar, double *Jjbar, double *Jnbar, drm_ellipsoid *out, double *work,
                         size_t nwork);
@@ -295,9 +295,9 @@ enum drm_gradient_method {
  * be NULL. kind: enum drm_measure_kind, method: enum drm_gradient_method (DRM_ERR_DOMAIN
  * otherwise; DRM_ERR_NOT_FOUND if the model lacks the kernel it needs). Status as
  * drm_measure_adjoint (DRM_ERR_RANK_CHANGE where the gradient does not exist; the CENTRAL method
- * does not check this). work: drm_gradient_work(model, spec) doubles (0 for a bad spec). */
-size_t drm_gradient_work(const drm_model *model, const drm_map_spec *spec);
-int drm_measure_gradient(const drm_model *model, drm_work *wk, const drm_map_spec *spec, int kind, int method,
+ * does not check this). work: drm_gradient_work_size(model, spec) doubles (0 for a bad spec). */
+size_t drm_gradient_work_size(const drm_model *model, const drm_map_spec *spec);
+int drm_measure_gradient(const drm_model *model, drm_data *wk, const drm_map_spec *spec, int kind, int method,
                          const double *q, double *grad, double *grad_volume, drm_ellipsoid *out, double *work,
                          size_t nwork);
 /* ---- the null-space climb (runtime/climb.c) -------------------------------------------------- */
@@ -330,9 +330,9 @@ typedef struct drm_climb_params {
  * drift (iterations + 1) out: w there and the largest |x0 - x_p| of the held position rows [m]
  * (drift may be NULL); steps: out, the steps done (columns 0..steps are written). A status from
  * the gradient (DRM_ERR_RANK_CHANGE, ...) stops the climb and is returned, with steps and the
- * columns before it written. work: drm_climb_work(model, spec, params) doubles. */
-size_t drm_climb_work(const drm_model *model, const drm_map_spec *spec, const drm_climb_params *params);
-int drm_climb(const drm_model *model, drm_work *wk, const drm_map_spec *spec, const drm_climb_params *params,
+ * columns before it written. work: drm_climb_work_size(model, spec, params) doubles. */
+size_t drm_climb_work_size(const drm_model *model, const drm_map_spec *spec, const drm_climb_params *params);
+int drm_climb(const drm_model *model, drm_data *wk, const drm_map_spec *spec, const drm_climb_params *params,
               const double *q0, double *Q, double *measure, double *drift, int *steps, double *work, size_t nwork);
 /* cffi-end */
 

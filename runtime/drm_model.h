@@ -108,36 +108,36 @@ typedef struct drm_model {
   const double *upper;             /* nv, upper; -HUGE_VAL / HUGE_VAL on an unlimited side */
 } drm_model;
 
-/* pointers carved from one caller-owned buffer of drm_work_size(m) bytes; enough for any kernel
- * of model m. Fill it with drm_work_init, never by hand. One per thread: kernels write their
- * scratch into it. */
-typedef struct drm_work {
+/* a model's mutable data: pointers carved from one caller-owned work buffer of
+ * drm_data_work_size(m) doubles, enough for any kernel of model m. Fill it with drm_data_init,
+ * never by hand. One per thread: kernels write their scratch into it. */
+typedef struct drm_data {
   const double **arg;
   double **res;
   drm_int *iw;
   double *w;
   size_t sz_arg, sz_res, sz_iw, sz_w;
-} drm_work;
+} drm_data;
 
-/* bytes of buffer drm_work_init needs for model m, alignment slack included (0 if m or one of
+/* doubles of work drm_data_init needs for model m, alignment slack included (0 if m or one of
  * its kernels is invalid); constant for a model: query it once at set-up */
-size_t drm_work_size(const drm_model *m);
-/* carve buf (nbytes, any alignment; it must outlive wk) into wk; DRM_ERR_WORKSPACE if nbytes
- * is short, DRM_ERR_DIM or DRM_ERR_KERNEL for a broken table */
-int drm_work_init(drm_work *wk, const drm_model *m, void *buf, size_t nbytes);
+size_t drm_data_work_size(const drm_model *m);
+/* carve work (nwork doubles; it must outlive wk) into wk; DRM_ERR_WORKSPACE if nwork is short,
+ * DRM_ERR_DIM or DRM_ERR_KERNEL for a broken table */
+int drm_data_init(drm_data *wk, const drm_model *m, double *work, size_t nwork);
 /* index of the kernel of this kind (and point, 0..npoints-1, for per-point kinds; else pass -1),
  * or a negative status (DRM_ERR_NOT_FOUND); constant for a model: look it up once at set-up */
 int drm_find_kernel(const drm_model *m, int kind, int point);
 /* index (0..npoints-1) of the point named `name` (NUL-terminated, exact match), or
  * DRM_ERR_NOT_FOUND */
 int drm_find_point(const drm_model *m, const char *name);
-/* evaluate kernel k of model m with workspace wk (from drm_work_init for m): in[0..n_in) are the
+/* evaluate kernel k of model m with workspace wk (from drm_data_init for m): in[0..n_in) are the
  * inputs, (nv) each (MASS_JACOBIANS_ADJ's as the table above says); out[0..n_out) the outputs, dense column-major, of exactly the sizes in the
  * table above (none may be NULL or overlap an input). Every input must be finite
  * (DRM_ERR_NONFINITE otherwise); every output is finite on DRM_OK: a kernel that yields Inf or NaN
  * from finite input (overflow, as with |qd| ~ 1e200) gives DRM_ERR_OVERFLOW. No allocation, no
  * globals: safe to call from several threads, each with its own wk and outputs. */
-int drm_kernel_eval(const drm_model *m, drm_work *wk, int k, const double *const *in, double *const *out);
+int drm_kernel_eval(const drm_model *m, drm_data *wk, int k, const double *const *in, double *const *out);
 /* doubles of output i (0..n_out-1) of kernel k at one configuration, as the table above gives
  * them (0 for a bad m, k or i, or a kind the runtime does not know) */
 size_t drm_kernel_out_count(const drm_model *m, int k, int i);
@@ -152,7 +152,7 @@ size_t drm_kernel_out_count(const drm_model *m, int k, int i);
  * input, overflow) stops the loop and returns its status with *failed_at (may be NULL) set to it
  * (-1 on success or an error before the first configuration); the blocks before it are written.
  * Thread safety as drm_kernel_eval: one wk per concurrent caller. */
-int drm_kernel_eval_batch(const drm_model *m, drm_work *wk, int k, int count, const double *const *in,
+int drm_kernel_eval_batch(const drm_model *m, drm_data *wk, int k, int count, const double *const *in,
                           double *const *out, int *failed_at);
 /* cffi-end */
 

@@ -53,7 +53,7 @@ static int banded_rank(int p, const double *s, double t) {
 
 static size_t max2(size_t a, size_t b) { return a > b ? a : b; }
 
-size_t drm_measure_adjoint_work(int n, int m, int k) {
+size_t drm_measure_adjoint_work_size(int n, int m, int k) {
   size_t nn, pm, pk;
   if (!drm__dim_ok(n) || !drm__dim_ok(m) || !drm__dim_ok(k)) return 0;
   nn = (size_t)n * n;
@@ -63,7 +63,7 @@ size_t drm_measure_adjoint_work(int n, int m, int k) {
   return nn + (size_t)n * (size_t)(m > k ? m : k) + (size_t)m * n + (size_t)k * n + (size_t)k * pk + pk +
          (size_t)n * pk + (size_t)n * k + nn + (size_t)m * n + (size_t)m * pm + pm + (size_t)n * pm +
          2 * (size_t)m * n + nn + 2 * (size_t)k * m + (size_t)m * n + (size_t)k * n + nn +
-         max2(drm_svd_work(k, n), drm_svd_work(m, n));
+         max2(drm_svd_work_size(k, n), drm_svd_work_size(m, n));
 }
 
 int drm_measure_adjoint(int kind, int n, int m, int k, const double *M, const double *Jj, const double *Jn,
@@ -80,7 +80,7 @@ int drm_measure_adjoint(int kind, int n, int m, int k, const double *M, const do
   if ((dyn && M == NULL) || (proj && Jn == NULL)) return DRM_ERR_NULL;
   if (!drm__dim_ok(n) || !drm__dim_ok(m) || !drm__dim_ok(k)) return DRM_ERR_DIM;
   if (!drm__rtol_ok(rtol)) return DRM_ERR_DOMAIN;
-  if (nwork < drm_measure_adjoint_work(n, m, k)) return DRM_ERR_WORKSPACE;
+  if (nwork < drm_measure_adjoint_work_size(n, m, k)) return DRM_ERR_WORKSPACE;
   if ((dyn && !drm__all_finite((size_t)n * n, M)) || !drm__all_finite((size_t)m * n, Jj) ||
       (proj && !drm__all_finite((size_t)k * n, Jn)))
     return DRM_ERR_NONFINITE;
@@ -119,7 +119,7 @@ int drm_measure_adjoint(int kind, int n, int m, int k, const double *M, const do
     memcpy(F, Jj, sizeof(double) * (size_t)m * n);
     memcpy(G, Jn, sizeof(double) * (size_t)k * n);
   }
-  /* the projection's rounding level, below which drm_drm_matrix and drm_rme_matrix drop directions */
+  /* the projection's rounding level, below which drm_drme_matrix and drm_rme_matrix drop directions */
   if (proj) floor = (double)(n + m) * DBL_EPSILON * drm__norm2(m * n, F);
 
   /* P = I - G+ G from G's SVD, G+ = Vb_r diag(1 / sb) Ub_r^T; its rank as project_out decides it */
@@ -213,7 +213,7 @@ int drm_measure_adjoint(int kind, int n, int m, int k, const double *M, const do
 
 /* ---- the gradient along q ------------------------------------------------------------------- */
 
-size_t drm_gradient_work(const drm_model *model, const drm_map_spec *spec) {
+size_t drm_gradient_work_size(const drm_model *model, const drm_map_spec *spec) {
   int n, m, k;
   size_t nn, rows, meas;
   if (model == NULL || spec == NULL || !drm__dim_ok(model->nv) || !drm__spec_ok(model, spec)) return 0;
@@ -222,14 +222,14 @@ size_t drm_gradient_work(const drm_model *model, const drm_map_spec *spec) {
   k = spec->k;
   nn = (size_t)n * n;
   rows = 6 * (size_t)model->npoints;
-  meas = max2(max2(drm_drm_work(n, m, k), drm_rme_work(n, m, k)), max2(drm_dme_work(n, m), drm_ellipsoid_work(m, n)));
+  meas = max2(max2(drm_drme_work_size(n, m, k), drm_rme_work_size(n, m, k)), max2(drm_dme_work_size(n, m), drm_ellipsoid_work_size(m, n)));
   /* M, Mbar, dM; J, Jbar, dJ; Jj, Jn, Jjbar, Jnbar; v, qh; the measure's matrix, its singular values */
   return 3 * nn + 3 * rows * n + 2 * (size_t)m * n + 2 * (size_t)k * n + 2 * (size_t)n + (size_t)m * n + 6 +
-         max2(drm_measure_adjoint_work(n, m, k), meas);
+         max2(drm_measure_adjoint_work_size(n, m, k), meas);
 }
 
 /* M (n x n) and every point's J (6 npoints x n) at q: the combined kernel where there is one */
-static int mass_jacobians(const drm_model *model, drm_work *wk, const double *q, double *M, double *J) {
+static int mass_jacobians(const drm_model *model, drm_data *wk, const double *q, double *M, double *J) {
   const double *in[1];
   double *out[2];
   int kMJ = drm_find_kernel(model, DRM_KERNEL_MASS_JACOBIANS, -1), st;
@@ -257,7 +257,7 @@ static void task_rows(const drm_model *model, const drm_map_spec *spec, const do
 }
 
 /* the measure alone at q, as a user of the public calls computes it (the CENTRAL method's) */
-static int measure_at(const drm_model *model, drm_work *wk, const drm_map_spec *spec, int kind, const double *q,
+static int measure_at(const drm_model *model, drm_data *wk, const drm_map_spec *spec, int kind, const double *q,
                       double *M, double *J, double *Jj, double *Jn, double *X, double *s, drm_ellipsoid *e,
                       double *work, size_t nwork) {
   int n = model->nv, m = spec->m, k = spec->k, st;
@@ -268,12 +268,12 @@ static int measure_at(const drm_model *model, drm_work *wk, const drm_map_spec *
   else if (kind == DRM_MEASURE_RMM)
     st = drm_rme_matrix(n, m, k, Jj, Jn, spec->rtol, X, NULL, work, nwork);
   else
-    st = drm_drm_matrix(n, m, k, M, Jj, Jn, NULL, NULL, NULL, spec->rtol, X, NULL, NULL, work, nwork);
+    st = drm_drme_matrix(n, m, k, M, Jj, Jn, NULL, NULL, NULL, spec->rtol, X, NULL, NULL, work, nwork);
   if (st != DRM_OK) return st;
   return drm_ellipsoid_analyze(m, n, X, spec->rtol, s, NULL, e, work, nwork);
 }
 
-int drm_measure_gradient(const drm_model *model, drm_work *wk, const drm_map_spec *spec, int kind, int method,
+int drm_measure_gradient(const drm_model *model, drm_data *wk, const drm_map_spec *spec, int kind, int method,
                          const double *q, double *grad, double *grad_volume, drm_ellipsoid *out, double *work,
                          size_t nwork) {
   int n, m, k, i, c, st, kAdj, kDir;
@@ -286,7 +286,7 @@ int drm_measure_gradient(const drm_model *model, drm_work *wk, const drm_map_spe
   if (kind != DRM_MEASURE_DMM && kind != DRM_MEASURE_RMM && kind != DRM_MEASURE_DRMM) return DRM_ERR_DOMAIN;
   if (method < DRM_GRADIENT_AUTO || method > DRM_GRADIENT_CENTRAL) return DRM_ERR_DOMAIN;
   if (!drm__rtol_ok(spec->rtol)) return DRM_ERR_DOMAIN;
-  if (nwork < drm_gradient_work(model, spec)) return DRM_ERR_WORKSPACE;
+  if (nwork < drm_gradient_work_size(model, spec)) return DRM_ERR_WORKSPACE;
   n = model->nv;
   m = spec->m;
   k = spec->k;

@@ -39,8 +39,8 @@ int drm__spec_ok(const struct drm_model *model, const struct drm_map_spec *s);
  * configuration c. No input checks: the map checked the sizes and rtol, and its kernels' outputs
  * are finite. general = 1 takes the general path for every shape; general = 0 the fixed-size one
  * where the shape has it (drm__map_point_fixed), which gives the same doubles and statuses.
- * work: drm__map_point_work(n, m, k) doubles. */
-size_t drm__map_point_work(int n, int m, int k);
+ * work: drm__map_point_work_size(n, m, k) doubles. */
+size_t drm__map_point_work_size(int n, int m, int k);
 int drm__map_point(int n, int m, int k, const double *M, const double *JjT, const double *JnT, double rtol,
                    int general, double *rmm, int *rank_rme, double *sv_rme, double *drmm, int *rank_drm,
                    double *sv_drm, double *work);
@@ -72,7 +72,7 @@ int drm__map_pair_fixed(const double *const *M, const double *const *JjT, const 
  * two configurations at a time; the arguments as the map's (checked by it), work: at least
  * DRM__MAP_LANES (16 + 24 npoints + 16) doubles. Returns the first failure's status and sets *at to its
  * configuration (to count on success): the same outputs, statuses and *at as the general loop. */
-int drm__map_fixed(const drm_model *model, drm_work *wk, const struct drm_map_spec *spec, int kMJ, drm_int a,
+int drm__map_fixed(const drm_model *model, drm_data *wk, const struct drm_map_spec *spec, int kMJ, drm_int a,
                    drm_int r, int count, const double *Q, double *drmm, double *rmm, int *rank_drm, int *rank_rme,
                    double *sv_drm, double *sv_rme, double *work, int *at);
 
@@ -80,8 +80,8 @@ int drm__map_fixed(const drm_model *model, drm_work *wk, const struct drm_map_sp
  * inputs' values, once (a, r: out, the kernel's sz_arg and sz_res), then one evaluation per call,
  * which still checks its inputs and outputs (DRM_ERR_NONFINITE, DRM_ERR_KERNEL, DRM_ERR_OVERFLOW as
  * drm_kernel_eval). in and out: as for drm_kernel_eval, non-NULL. */
-int drm__kernel_prepare(const drm_model *m, const drm_work *wk, int k, drm_int *a, drm_int *r);
-int drm__kernel_run(const drm_model *m, drm_work *wk, int k, drm_int a, drm_int r, const double *const *in,
+int drm__kernel_prepare(const drm_model *m, const drm_data *wk, int k, drm_int *a, drm_int *r);
+int drm__kernel_run(const drm_model *m, drm_data *wk, int k, drm_int a, drm_int r, const double *const *in,
                     double *const *out);
 
 #endif

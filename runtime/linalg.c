@@ -381,7 +381,7 @@ static void swap_cols(int r, double *X, int a, int b) {
   }
 }
 
-size_t drm_svd_work(int m, int n) {
+size_t drm_svd_work_size(int m, int n) {
   size_t lo = (size_t)(m < n ? m : n), hi = (size_t)(m < n ? n : m);
   if (!drm__dim_ok(m) || !drm__dim_ok(n)) return 0;
   return hi * lo + lo * lo;
@@ -393,7 +393,7 @@ int drm_svd(int m, int n, const double *A, double *U, double *s, double *V, doub
   double *G, *W, amax = 0.0;
   if (A == NULL || U == NULL || s == NULL || V == NULL || work == NULL) return DRM_ERR_NULL;
   if (!drm__dim_ok(m) || !drm__dim_ok(n)) return DRM_ERR_DIM;
-  if (nwork < drm_svd_work(m, n)) return DRM_ERR_WORKSPACE;
+  if (nwork < drm_svd_work_size(m, n)) return DRM_ERR_WORKSPACE;
   if (!drm__all_finite((size_t)m * (size_t)n, A)) return DRM_ERR_NONFINITE;
   p = m < n ? m : n;
   G = work;
@@ -445,10 +445,10 @@ int drm__rank(int p, const double *s, double rtol) {
   return r;
 }
 
-size_t drm_pinv_work(int m, int n) {
+size_t drm_pinv_work_size(int m, int n) {
   size_t p = (size_t)(m < n ? m : n);
   if (!drm__dim_ok(m) || !drm__dim_ok(n)) return 0;
-  return (size_t)m * p + p + (size_t)n * p + drm_svd_work(m, n);
+  return (size_t)m * p + p + (size_t)n * p + drm_svd_work_size(m, n);
 }
 
 int drm_pinv(int m, int n, const double *A, double rtol, double *Aplus, int *rank, double *work, size_t nwork) {
@@ -457,7 +457,7 @@ int drm_pinv(int m, int n, const double *A, double rtol, double *Aplus, int *ran
   if (A == NULL || Aplus == NULL || work == NULL) return DRM_ERR_NULL;
   if (!drm__dim_ok(m) || !drm__dim_ok(n)) return DRM_ERR_DIM;
   if (!drm__rtol_ok(rtol)) return DRM_ERR_DOMAIN;
-  if (nwork < drm_pinv_work(m, n)) return DRM_ERR_WORKSPACE;
+  if (nwork < drm_pinv_work_size(m, n)) return DRM_ERR_WORKSPACE;
   p = m < n ? m : n;
   U = work;
   s = U + (size_t)m * p;
@@ -479,7 +479,7 @@ int drm_pinv(int m, int n, const double *A, double rtol, double *Aplus, int *ran
   return DRM_OK;
 }
 
-size_t drm_nullspace_projector_work(int k, int n) { return drm_pinv_work(k, n); }
+size_t drm_nullspace_projector_work_size(int k, int n) { return drm_pinv_work_size(k, n); }
 
 int drm_nullspace_projector(int k, int n, const double *B, double rtol, double *P, int *rank, double *work,
                             size_t nwork) {
@@ -488,7 +488,7 @@ int drm_nullspace_projector(int k, int n, const double *B, double rtol, double *
   if (B == NULL || P == NULL || work == NULL) return DRM_ERR_NULL;
   if (!drm__dim_ok(k) || !drm__dim_ok(n)) return DRM_ERR_DIM;
   if (!drm__rtol_ok(rtol)) return DRM_ERR_DOMAIN;
-  if (nwork < drm_nullspace_projector_work(k, n)) return DRM_ERR_WORKSPACE;
+  if (nwork < drm_nullspace_projector_work_size(k, n)) return DRM_ERR_WORKSPACE;
   p = k < n ? k : n;
   U = work;
   s = U + (size_t)k * p;

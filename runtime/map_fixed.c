@@ -583,7 +583,7 @@ static void task_rows(const double *J, size_t rowsJ, const size_t *off, double *
  * status, the outputs checked, in that order and with its statuses. What the call would work out
  * again at every configuration is not: the kernel's sizes (q: 4; M then J: nout doubles, which the
  * work block lays back to back, so one pass checks both) */
-static int kernel_mj(const drm_kernel *kr, drm_work *wk, drm_int a, drm_int r, const double *q, double *M, double *J,
+static int kernel_mj(const drm_kernel *kr, drm_data *wk, drm_int a, drm_int r, const double *q, double *M, double *J,
                      size_t nout) {
   drm_int i;
   double s = ((q[0] + q[1]) + q[2]) + q[3];
@@ -597,7 +597,7 @@ static int kernel_mj(const drm_kernel *kr, drm_work *wk, drm_int a, drm_int r, c
   return drm__all_finite(nout, M) ? DRM_OK : DRM_ERR_OVERFLOW;
 }
 
-int drm__map_fixed(const drm_model *model, drm_work *wk, const drm_map_spec *spec, int kMJ, drm_int a, drm_int r,
+int drm__map_fixed(const drm_model *model, drm_data *wk, const drm_map_spec *spec, int kMJ, drm_int a, drm_int r,
                    int count, const double *Q, double *drmm, double *rmm, int *rank_drm, int *rank_rme,
                    double *sv_drm, double *sv_rme, double *work, int *at) {
   /* work: M, J, Jj^T, Jn^T of each configuration of a round */

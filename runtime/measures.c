@@ -36,7 +36,7 @@ static void transpose(int c, int r, const double *X, double *C) {
     for (i = 0; i < r; ++i) C[i + (size_t)j * r] = X[j + (size_t)i * c];
 }
 
-size_t drm_dme_work(int n, int m) {
+size_t drm_dme_work_size(int n, int m) {
   if (!drm__dim_ok(n) || !drm__dim_ok(m)) return 0;
   return (size_t)n * n + (size_t)n * m;
 }
@@ -46,7 +46,7 @@ int drm_dme_matrix(int n, int m, const double *M, const double *Jj, double *E, d
   int st;
   if (M == NULL || Jj == NULL || E == NULL || work == NULL) return DRM_ERR_NULL;
   if (!drm__dim_ok(n) || !drm__dim_ok(m)) return DRM_ERR_DIM;
-  if (nwork < drm_dme_work(n, m)) return DRM_ERR_WORKSPACE;
+  if (nwork < drm_dme_work_size(n, m)) return DRM_ERR_WORKSPACE;
   if (!drm__all_finite((size_t)n * n, M) || !drm__all_finite((size_t)m * n, Jj)) return DRM_ERR_NONFINITE;
   L = work;
   X = L + (size_t)n * n;
@@ -109,7 +109,7 @@ static double noise_floor(int n, int m, const double *X) {
 
 static size_t denoise_work(int n, int m) {
   size_t p = (size_t)(m < n ? m : n);
-  return (size_t)n * p + p + (size_t)m * p + drm_svd_work(n, m);
+  return (size_t)n * p + p + (size_t)m * p + drm_svd_work_size(n, m);
 }
 
 /* drop T's (n x m) singular directions at or below floor: T = sum over s_i > floor of s_i u_i v_i^T */
@@ -151,7 +151,7 @@ static int singular_values(int n, int m, const double *T, double *s, double *G) 
   return DRM_OK;
 }
 
-size_t drm_rme_work(int n, int m, int k) {
+size_t drm_rme_work_size(int n, int m, int k) {
   if (!drm__dim_ok(n) || !drm__dim_ok(m) || !drm__dim_ok(k)) return 0;
   return (size_t)n * k + 2 * (size_t)n * m + denoise_work(n, m);
 }
@@ -163,7 +163,7 @@ int drm_rme_matrix(int n, int m, int k, const double *Jj, const double *Jn, doub
   if (Jj == NULL || Jn == NULL || R == NULL || work == NULL) return DRM_ERR_NULL;
   if (!drm__dim_ok(n) || !drm__dim_ok(m) || !drm__dim_ok(k)) return DRM_ERR_DIM;
   if (!drm__rtol_ok(rtol)) return DRM_ERR_DOMAIN;
-  if (nwork < drm_rme_work(n, m, k)) return DRM_ERR_WORKSPACE;
+  if (nwork < drm_rme_work_size(n, m, k)) return DRM_ERR_WORKSPACE;
   if (!drm__all_finite((size_t)m * n, Jj) || !drm__all_finite((size_t)k * n, Jn)) return DRM_ERR_NONFINITE;
   Y = work;
   X = Y + (size_t)n * k;
@@ -179,14 +179,14 @@ int drm_rme_matrix(int n, int m, int k, const double *Jj, const double *Jn, doub
   return DRM_OK;
 }
 
-size_t drm_drm_work(int n, int m, int k) {
+size_t drm_drme_work_size(int n, int m, int k) {
   size_t nn;
   if (!drm__dim_ok(n) || !drm__dim_ok(m) || !drm__dim_ok(k)) return 0;
   nn = (size_t)n * n;
   /* L, M^-1 Jj^T, M^-1 Jn^T, A^T; then the denoising's scratch, or for the offset B, B+, y, z and
    * pinv's scratch */
   {
-    size_t offset_part = 2 * (size_t)n * k + (size_t)n + k + drm_pinv_work(k, n), dn = denoise_work(n, m);
+    size_t offset_part = 2 * (size_t)n * k + (size_t)n + k + drm_pinv_work_size(k, n), dn = denoise_work(n, m);
     return nn + 2 * (size_t)n * m + (size_t)n * k + (offset_part > dn ? offset_part : dn);
   }
 }
@@ -209,7 +209,7 @@ static int drm_core(int n, int m, int k, const double *L, const double *Jj, cons
   return project_out(n, m, k, Xn, Xj, rtol, At, rank_b);
 }
 
-int drm_drm_matrix(int n, int m, int k, const double *M, const double *Jj, const double *Jn, const double *jdqd_j,
+int drm_drme_matrix(int n, int m, int k, const double *M, const double *Jj, const double *Jn, const double *jdqd_j,
                    const double *jdqd_n, const double *rnd, double rtol, double *A, double *offset, int *rank_b,
                    double *work, size_t nwork) {
   double *L, *Xj, *Xn, *At;
@@ -218,7 +218,7 @@ int drm_drm_matrix(int n, int m, int k, const double *M, const double *Jj, const
   if (offset != NULL && (jdqd_j == NULL || jdqd_n == NULL || rnd == NULL)) return DRM_ERR_NULL;
   if (!drm__dim_ok(n) || !drm__dim_ok(m) || !drm__dim_ok(k)) return DRM_ERR_DIM;
   if (!drm__rtol_ok(rtol)) return DRM_ERR_DOMAIN;
-  if (nwork < drm_drm_work(n, m, k)) return DRM_ERR_WORKSPACE;
+  if (nwork < drm_drme_work_size(n, m, k)) return DRM_ERR_WORKSPACE;
   if (!drm__all_finite((size_t)n * n, M) || !drm__all_finite((size_t)m * n, Jj) ||
       !drm__all_finite((size_t)k * n, Jn))
     return DRM_ERR_NONFINITE;
@@ -291,10 +291,10 @@ int drm_ellipsoid_volume(int r, const double *s, double *volume) {
   return DRM_OK;
 }
 
-size_t drm_ellipsoid_work(int m, int n) {
+size_t drm_ellipsoid_work_size(int m, int n) {
   size_t p = (size_t)(m < n ? m : n);
   if (!drm__dim_ok(m) || !drm__dim_ok(n)) return 0;
-  return (size_t)m * p + (size_t)n * p + drm_svd_work(m, n);
+  return (size_t)m * p + (size_t)n * p + drm_svd_work_size(m, n);
 }
 
 int drm_ellipsoid_analyze(int m, int n, const double *A, double rtol, double *s, double *axes, drm_ellipsoid *out,
@@ -304,7 +304,7 @@ int drm_ellipsoid_analyze(int m, int n, const double *A, double rtol, double *s,
   if (A == NULL || s == NULL || work == NULL) return DRM_ERR_NULL;
   if (!drm__dim_ok(m) || !drm__dim_ok(n)) return DRM_ERR_DIM;
   if (!drm__rtol_ok(rtol)) return DRM_ERR_DOMAIN;
-  if (nwork < drm_ellipsoid_work(m, n)) return DRM_ERR_WORKSPACE;
+  if (nwork < drm_ellipsoid_work_size(m, n)) return DRM_ERR_WORKSPACE;
   p = m < n ? m : n;
   U = work;
   V = U + (size_t)m * p;
@@ -372,12 +372,12 @@ int drm__spec_ok(const drm_model *model, const drm_map_spec *s) {
   return 1;
 }
 
-size_t drm__map_point_work(int n, int m, int k) {
+size_t drm__map_point_work_size(int n, int m, int k) {
   /* L, Xj, Xn, Y, T, G */
   return (size_t)n * n + 3 * (size_t)n * m + 2 * (size_t)n * k;
 }
 
-size_t drm_map_work(const drm_model *model, const drm_map_spec *spec) {
+size_t drm_map_work_size(const drm_model *model, const drm_map_spec *spec) {
   int n, m, k;
   if (model == NULL || spec == NULL || !drm__dim_ok(model->nv) || !drm__spec_ok(model, spec)) return 0;
   n = model->nv;
@@ -386,7 +386,7 @@ size_t drm_map_work(const drm_model *model, const drm_map_spec *spec) {
   /* M, J (6 npoints x n), Jj^T, Jn^T, then drm__map_point's L, Xj, Xn, Y, T, G; or (the
    * fixed-size path) M, J, Jj^T, Jn^T of two configurations */
   return DRM__MAP_LANES * ((size_t)n * n + 6 * (size_t)model->npoints * n + (size_t)n * m + (size_t)n * k) +
-         drm__map_point_work(n, m, k) + 6;
+         drm__map_point_work_size(n, m, k) + 6;
 }
 
 /* singular values at the projection's rounding level are zero (as denoise() makes them) */
@@ -433,7 +433,7 @@ int drm__map_point(int n, int m, int k, const double *M, const double *JjT, cons
   return DRM_OK;
 }
 
-int drm_reconfiguration_map(const drm_model *model, drm_work *wk, const drm_map_spec *spec, int count,
+int drm_reconfiguration_map(const drm_model *model, drm_data *wk, const drm_map_spec *spec, int count,
                             const double *Q, double *drmm, double *rmm, int *rank_drm, int *rank_rme,
                             double *sv_drm, double *sv_rme, int *failed_at, double *work, size_t nwork) {
   int n, m, k, p, c, i, j, kMJ, kM, kJj, kJn, st = DRM_OK;
@@ -445,7 +445,7 @@ int drm_reconfiguration_map(const drm_model *model, drm_work *wk, const drm_map_
     return DRM_ERR_NULL;
   if (!drm__dim_ok(model->nv) || !drm__spec_ok(model, spec) || count < 0) return DRM_ERR_DIM;
   if (!drm__rtol_ok(spec->rtol)) return DRM_ERR_DOMAIN;
-  if (nwork < drm_map_work(model, spec)) return DRM_ERR_WORKSPACE;
+  if (nwork < drm_map_work_size(model, spec)) return DRM_ERR_WORKSPACE;
   n = model->nv;
   m = spec->m;
   k = spec->k;

@@ -37,24 +37,28 @@ static int max_work(const drm_model *m, size_t *arg, size_t *res, size_t *iw, si
   return DRM_OK;
 }
 
-size_t drm_work_size(const drm_model *m) {
-  size_t a, r, i, w;
-  if (!model_ok(m) || max_work(m, &a, &r, &i, &w) != DRM_OK) return 0;
+/* the buffer's bytes: the four blocks, each rounded up to ALIGN, and ALIGN of slack for the start */
+static size_t data_bytes(size_t a, size_t r, size_t i, size_t w) {
   return ALIGN + round_up(a * sizeof(double *)) + round_up(r * sizeof(double *)) + round_up(i * sizeof(drm_int)) +
          round_up(w * sizeof(double)) + ALIGN;
 }
 
-int drm_work_init(drm_work *wk, const drm_model *m, void *buf, size_t nbytes) {
-  size_t a, r, i, w, need;
+size_t drm_data_work_size(const drm_model *m) {
+  size_t a, r, i, w;
+  if (!model_ok(m) || max_work(m, &a, &r, &i, &w) != DRM_OK) return 0;
+  return (data_bytes(a, r, i, w) + sizeof(double) - 1u) / sizeof(double);
+}
+
+int drm_data_init(drm_data *wk, const drm_model *m, double *work, size_t nwork) {
+  size_t a, r, i, w;
   unsigned char *p;
   int st;
-  if (wk == NULL || m == NULL || buf == NULL) return DRM_ERR_NULL;
+  if (wk == NULL || m == NULL || work == NULL) return DRM_ERR_NULL;
   if (!model_ok(m)) return DRM_ERR_DIM;
   st = max_work(m, &a, &r, &i, &w);
   if (st != DRM_OK) return st;
-  need = drm_work_size(m);
-  if (nbytes < need) return DRM_ERR_WORKSPACE;
-  p = (unsigned char *)buf;
+  if (nwork < drm_data_work_size(m)) return DRM_ERR_WORKSPACE;
+  p = (unsigned char *)work;
   p += (ALIGN - ((uintptr_t)p % ALIGN)) % ALIGN;
   wk->arg = (const double **)(void *)p;
   p += round_up(a * sizeof(double *));
@@ -126,7 +130,7 @@ static size_t in_count(const drm_model *m, const drm_kernel *kr, int i) {
 
 /* the checks of a kernel call that do not depend on the inputs' values; *a and *r: the kernel's
  * sz_arg and sz_res */
-static int eval_setup(const drm_model *m, const drm_work *wk, int k, drm_int *a, drm_int *r) {
+static int eval_setup(const drm_model *m, const drm_data *wk, int k, drm_int *a, drm_int *r) {
   const drm_kernel *kr;
   drm_int iw = 0, w = 0;
   if (!model_ok(m)) return DRM_ERR_DIM;
@@ -144,7 +148,7 @@ static int eval_setup(const drm_model *m, const drm_work *wk, int k, drm_int *a,
 
 /* one evaluation of kernel kr at in[i] + c in_count(i), into out[i] + c out_count(i); checked by
  * eval_setup */
-static int eval_at(const drm_model *m, drm_work *wk, const drm_kernel *kr, drm_int a, drm_int r,
+static int eval_at(const drm_model *m, drm_data *wk, const drm_kernel *kr, drm_int a, drm_int r,
                    const double *const *in, double *const *out, size_t c) {
   drm_int i;
   for (i = 0; i < kr->n_in; ++i)
@@ -158,7 +162,7 @@ static int eval_at(const drm_model *m, drm_work *wk, const drm_kernel *kr, drm_i
   return DRM_OK;
 }
 
-int drm_kernel_eval(const drm_model *m, drm_work *wk, int k, const double *const *in, double *const *out) {
+int drm_kernel_eval(const drm_model *m, drm_data *wk, int k, const double *const *in, double *const *out) {
   drm_int a, r, i;
   int st;
   if (m == NULL || wk == NULL || in == NULL || out == NULL) return DRM_ERR_NULL;
@@ -170,12 +174,12 @@ int drm_kernel_eval(const drm_model *m, drm_work *wk, int k, const double *const
   return eval_at(m, wk, &m->kernels[k], a, r, in, out, 0);
 }
 
-int drm__kernel_prepare(const drm_model *m, const drm_work *wk, int k, drm_int *a, drm_int *r) {
+int drm__kernel_prepare(const drm_model *m, const drm_data *wk, int k, drm_int *a, drm_int *r) {
   if (m == NULL || wk == NULL) return DRM_ERR_NULL;
   return eval_setup(m, wk, k, a, r);
 }
 
-int drm__kernel_run(const drm_model *m, drm_work *wk, int k, drm_int a, drm_int r, const double *const *in,
+int drm__kernel_run(const drm_model *m, drm_data *wk, int k, drm_int a, drm_int r, const double *const *in,
                     double *const *out) {
   return eval_at(m, wk, &m->kernels[k], a, r, in, out, 0);
 }
@@ -185,7 +189,7 @@ size_t drm_kernel_out_count(const drm_model *m, int k, int i) {
   return out_count(m, &m->kernels[k], i);
 }
 
-int drm_kernel_eval_batch(const drm_model *m, drm_work *wk, int k, int count, const double *const *in,
+int drm_kernel_eval_batch(const drm_model *m, drm_data *wk, int k, int count, const double *const *in,
                           double *const *out, int *failed_at) {
   const drm_kernel *kr;
   drm_int a, r, i, j;

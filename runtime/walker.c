@@ -92,12 +92,12 @@ static size_t body_size(const drm_model *m) {
   return align_up(sizeof(drm_walker)) + align_up(sizeof(double) * 3u * np) + align_up(sizeof(double) * 12u * nv);
 }
 
-size_t drm_walker_size(const drm_walker_model *wm) {
+size_t drm_walker_work_size(const drm_walker_model *wm) {
   size_t wk;
   if (!table_ok(wm)) return 0;
-  wk = drm_work_size(wm->model);
+  wk = drm_data_work_size(wm->model);
   if (wk == 0) return 0;
-  return 16u + body_size(wm->model) + wk;
+  return (16u + body_size(wm->model) + sizeof(double) - 1u) / sizeof(double) + wk;
 }
 
 static int params_ok(const drm_walker_params *p, int nv) {
@@ -121,21 +121,21 @@ static int params_ok(const drm_walker_params *p, int nv) {
          isfinite(p->ankle_rest) && isfinite(p->k_trunk) && p->k_trunk >= 0.0 && p->fault >= DRM_WALKER_FAULT_NONE && p->fault <= DRM_WALKER_FAULT_PULL;
 }
 
-int drm_walker_init(void *buf, size_t nbytes, const drm_walker_model *wm, const drm_walker_params *p,
+int drm_walker_init(double *work, size_t nwork, const drm_walker_model *wm, const drm_walker_params *p,
                     drm_walker **out) {
   uintptr_t a;
   drm_walker *w;
   const drm_model *m;
   char *base;
-  size_t need, np, nv;
+  size_t need, np, nv, used;
   int st;
-  if (!buf || !wm || !p || !out) return DRM_ERR_NULL;
-  need = drm_walker_size(wm);
+  if (!work || !wm || !p || !out) return DRM_ERR_NULL;
+  need = drm_walker_work_size(wm);
   if (need == 0) return DRM_ERR_DIM;
-  if (nbytes < need) return DRM_ERR_WORKSPACE;
+  if (nwork < need) return DRM_ERR_WORKSPACE;
   m = wm->model;
   if (!params_ok(p, m->nv)) return DRM_ERR_DOMAIN;
-  a = ((uintptr_t)buf + 15u) & ~(uintptr_t)15u;
+  a = ((uintptr_t)work + 15u) & ~(uintptr_t)15u;
   w = (drm_walker *)a;
   memset(w, 0, sizeof *w);
   base = (char *)w + align_up(sizeof(drm_walker));
@@ -153,7 +153,9 @@ int drm_walker_init(void *buf, size_t nbytes, const drm_walker_model *wm, const 
   w->h = p->dt_control / (double)p->substeps;
   w->knee_s = wm->swap_source[wm->knee_f];
   w->ankle_s = wm->swap_source[wm->ankle_f];
-  st = drm_work_init(&w->wk, m, base, nbytes - (size_t)(base - (char *)buf));
+  /* the kernels' data after the walker's own part, on the next double */
+  used = ((size_t)(base - (char *)work) + sizeof(double) - 1u) / sizeof(double);
+  st = drm_data_init(&w->wk, m, work + used, nwork - used);
   if (st != DRM_OK) return st;
   w->k_mhg = drm_find_kernel(m, DRM_KERNEL_MASS_BIAS_GRAVITY, -1);
   w->k_P = drm_find_kernel(m, DRM_KERNEL_POINT_POSITIONS, -1);

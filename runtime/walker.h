@@ -19,7 +19,7 @@
  * physical moves. Left support is the mirror image: the state always lives in the right-support
  * model's coordinates of the "model world", the true world reflected in y when side == 1.
  *
- * Caller-owned memory: drm_walker_size(wm) bytes, carved by drm_walker_init. No malloc, no globals,
+ * Caller-owned memory: drm_walker_work_size(wm) doubles, carved by drm_walker_init. No malloc, no globals,
  * no printing. Statuses are enum drm_status (drm.h); a fall is not an error: it is reported in
  * drm_walker_state.fell / fall_reason.
  */
@@ -218,10 +218,10 @@ typedef struct drm_walker drm_walker;
 /* the paper's parameters (K_p = diag(20, 290, 1100), 3 ms, mu 0.7, ...), the model's joint ranges,
  * and this project's choices where the paper is silent (docs/walker.md) */
 void drm_walker_default_params(const drm_walker_model *wm, drm_walker_params *p);
-/* bytes drm_walker_init needs for wm (0 if wm is not a valid walker table) */
-size_t drm_walker_size(const drm_walker_model *wm);
-/* carve buf (nbytes, any alignment) into a walker on wm with params p; *out points into buf */
-int drm_walker_init(void *buf, size_t nbytes, const drm_walker_model *wm, const drm_walker_params *p,
+/* doubles of work drm_walker_init needs for wm (0 if wm is not a valid walker table) */
+size_t drm_walker_work_size(const drm_walker_model *wm);
+/* carve work (nwork doubles) into a walker on wm with params p; *out points into work */
+int drm_walker_init(double *work, size_t nwork, const drm_walker_model *wm, const drm_walker_params *p,
                     drm_walker **out);
 /* start at q (nv), qd (nv), supported by side (0 right, 1 left; q in the model world), t = t1 = 0;
  * DRM_ERR_DOMAIN if a foot contact point is more than 1 mm below the floor */

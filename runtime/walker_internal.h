@@ -53,7 +53,7 @@ struct drm_walker {
   const drm_model *m;
   drm_walker_params p;
   drm_walker_state s;
-  drm_work wk;
+  drm_data wk;
   int nv, np, nc;
   int k_mhg, k_step, k_P, k_com, k_poses, k_Jhead, k_Jswap;
   int knee_s, ankle_s; /* the supporting leg's knee and ankle: the floating ones' swap sources */

@@ -261,9 +261,9 @@ def _dir(model, q, v):
 
     k = lib.drm_find_kernel(model._m, lib.DRM_KERNEL_MASS_JACOBIANS_DIR, -1)
     assert k >= 0, f"{model.name}: no MASS_JACOBIANS_DIR kernel"
-    nbytes = lib.drm_work_size(model._m)
-    buf, wk = ffi.new("char[]", nbytes), ffi.new("drm_work *")
-    assert lib.drm_work_init(wk, model._m, buf, nbytes) == 0
+    n = lib.drm_data_work_size(model._m)
+    buf, wk = ffi.new("double[]", n), ffi.new("drm_data *")
+    assert lib.drm_data_init(wk, model._m, buf, n) == 0
     n, rows = model.nv, 6 * len(model.points)
     q, v = (np.ascontiguousarray(x, dtype=np.float64) for x in (q, v))
     dM, dJ = np.full(n * n, np.nan), np.full(rows * n, np.nan)

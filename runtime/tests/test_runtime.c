@@ -98,7 +98,7 @@ static void test_cholesky(void **state) {
 
 static void check_svd(int m, int n, const double *A) {
   int p = m < n ? m : n, i, j;
-  size_t nw = drm_svd_work(m, n);
+  size_t nw = drm_svd_work_size(m, n);
   double *U = malloc(sizeof(double) * (size_t)m * p), *s = malloc(sizeof(double) * p);
   double *V = malloc(sizeof(double) * (size_t)n * p), *w = malloc(sizeof(double) * nw);
   double *US = malloc(sizeof(double) * (size_t)m * p), *R = malloc(sizeof(double) * (size_t)m * n);
@@ -144,7 +144,7 @@ static void test_pinv_moore_penrose(void **state) {
   (void)state;
   fill_random(&seed, (size_t)m * n, A);
   for (j = 0; j < n; ++j) A[3 + j * m] = A[0 + j * m] + A[1 + j * m]; /* rank 3 */
-  assert_true(drm_pinv_work(m, n) <= sizeof w / sizeof w[0]);
+  assert_true(drm_pinv_work_size(m, n) <= sizeof w / sizeof w[0]);
   assert_int_equal(drm_pinv(m, n, A, 1e-10, X, &rank, w, sizeof w / sizeof w[0]), DRM_OK);
   assert_int_equal(rank, 3);
   mm(m, n, m, A, X, AX);
@@ -162,18 +162,18 @@ static void test_pinv_moore_penrose(void **state) {
 }
 
 /* one workspace for a model, freed by the caller */
-static void *work_for(const drm_model *m, drm_work *wk) {
-  size_t nb = drm_work_size(m);
-  void *buf = malloc(nb);
+static double *work_for(const drm_model *m, drm_data *wk) {
+  size_t nb = drm_data_work_size(m);
+  double *buf = malloc(nb * sizeof(double));
   assert_non_null(buf);
-  assert_int_equal(drm_work_init(wk, m, buf, nb), DRM_OK);
+  assert_int_equal(drm_data_init(wk, m, buf, nb), DRM_OK);
   return buf;
 }
 
 static void test_kernels_against_closed_form(void **state) {
   const drm_model *m = drm_model_manipulator_get();
-  drm_work wk;
-  void *buf = work_for(m, &wk);
+  drm_data wk;
+  double *buf = work_for(m, &wk);
   double q[4] = {0.3, -0.7, 1.1, 0.4}, P[12], th = 0.0, x = 0.0, y = 0.0;
   const double *in[1];
   double *out[1];
@@ -199,15 +199,15 @@ static void test_kernels_against_closed_form(void **state) {
   assert_int_equal(drm_kernel_eval(m, NULL, k, in, out), DRM_ERR_NULL);
   q[2] = INFINITY;
   assert_int_equal(drm_kernel_eval(m, &wk, k, in, out), DRM_ERR_NONFINITE);
-  assert_int_equal(drm_work_init(&wk, m, buf, 1), DRM_ERR_WORKSPACE);
+  assert_int_equal(drm_data_init(&wk, m, buf, 1), DRM_ERR_WORKSPACE);
   free(buf);
 }
 
 /* M symmetric and positive definite, and h(q, 0) = 0 (the Python oracles check the rest) */
 static void test_dynamics_basic_properties(void **state) {
   const drm_model *m = drm_model_manipulator_paper_get();
-  drm_work wk;
-  void *buf = work_for(m, &wk);
+  drm_data wk;
+  double *buf = work_for(m, &wk);
   double q[4] = {0.1, 0.9, -0.4, 1.3}, qd[4] = {0}, M[16], L[16], h[4];
   const double *in2[2];
   double *out[1];
@@ -229,8 +229,8 @@ static void test_dynamics_basic_properties(void **state) {
 /* A_j's defining property: B (I - B+ B) = 0, so J_n M^-1 A-direction torques leave the hand */
 static void test_drm_null_space_property(void **state) {
   const drm_model *m = drm_model_manipulator_get();
-  drm_work wk;
-  void *buf = work_for(m, &wk);
+  drm_data wk;
+  double *buf = work_for(m, &wk);
   double q[4] = {-1.0, 2.0, -1.9, 1.8}, M[16], F2[24], F4[24], J2[8], J4[8], A[8], R[8], Mi[16], L[16];
   double B[8], P[16], BP[8], w[2048];
   const double *in[1];
@@ -253,8 +253,8 @@ static void test_drm_null_space_property(void **state) {
     }
   /* link 2's tip does not depend on joints 3 and 4 (the paper's zero block) */
   for (i = 0; i < 6; ++i) assert_true(F2[i + 6 * 2] == 0.0 && F2[i + 6 * 3] == 0.0);
-  assert_true(drm_drm_work(4, 2, 2) <= 2048);
-  assert_int_equal(drm_drm_matrix(4, 2, 2, M, J2, J4, NULL, NULL, NULL, 1e-9, A, NULL, &rb, w, 2048), DRM_OK);
+  assert_true(drm_drme_work_size(4, 2, 2) <= 2048);
+  assert_int_equal(drm_drme_matrix(4, 2, 2, M, J2, J4, NULL, NULL, NULL, 1e-9, A, NULL, &rb, w, 2048), DRM_OK);
   assert_int_equal(rb, 2);
   /* B = J4 M^-1 through an explicit inverse, an independent route */
   assert_int_equal(drm_cholesky(4, M, L), DRM_OK);
@@ -271,10 +271,10 @@ static void test_drm_null_space_property(void **state) {
   assert_true(fabs(e.measure - s[0] * s[1]) < 1e-15 * e.measure + 1e-300);
   assert_true(fabs(e.volume - PI * s[0] * s[1]) < 1e-12 * e.volume);
   /* short workspace, bad tolerance, non-SPD M */
-  assert_int_equal(drm_drm_matrix(4, 2, 2, M, J2, J4, NULL, NULL, NULL, 1e-9, A, NULL, &rb, w, 3), DRM_ERR_WORKSPACE);
-  assert_int_equal(drm_drm_matrix(4, 2, 2, M, J2, J4, NULL, NULL, NULL, -1.0, A, NULL, &rb, w, 2048), DRM_ERR_DOMAIN);
+  assert_int_equal(drm_drme_matrix(4, 2, 2, M, J2, J4, NULL, NULL, NULL, 1e-9, A, NULL, &rb, w, 3), DRM_ERR_WORKSPACE);
+  assert_int_equal(drm_drme_matrix(4, 2, 2, M, J2, J4, NULL, NULL, NULL, -1.0, A, NULL, &rb, w, 2048), DRM_ERR_DOMAIN);
   M[0] = -1.0;
-  assert_int_equal(drm_drm_matrix(4, 2, 2, M, J2, J4, NULL, NULL, NULL, 1e-9, A, NULL, &rb, w, 2048), DRM_ERR_NOT_SPD);
+  assert_int_equal(drm_drme_matrix(4, 2, 2, M, J2, J4, NULL, NULL, NULL, 1e-9, A, NULL, &rb, w, 2048), DRM_ERR_NOT_SPD);
   free(buf);
 }
 
@@ -286,8 +286,8 @@ static void test_map_finds_the_paper_peaks(void **state) {
   models[1] = drm_model_manipulator_paper_get();
   for (which = 0; which < 2; ++which) {
     const drm_model *m = models[which];
-    drm_work wk;
-    void *buf = work_for(m, &wk);
+    drm_data wk;
+    double *buf = work_for(m, &wk);
     drm_map_spec spec;
     int count = 179 * 179, a, b, c, best_d = 0, best_r = 0, failed;
     double *Q = malloc(sizeof(double) * 4 * (size_t)count), *drmm = malloc(sizeof(double) * count);
@@ -300,7 +300,7 @@ static void test_map_finds_the_paper_peaks(void **state) {
     spec.rows_j[0] = spec.rows_n[0] = 0;
     spec.rows_j[1] = spec.rows_n[1] = 1;
     spec.rtol = 1e-9;
-    nw = drm_map_work(m, &spec);
+    nw = drm_map_work_size(m, &spec);
     w = malloc(sizeof(double) * nw);
     for (a = 0; a < 179; ++a)
       for (b = 0; b < 179; ++b) {
@@ -328,7 +328,7 @@ static void test_map_finds_the_paper_peaks(void **state) {
                      DRM_ERR_NONFINITE);
     assert_int_equal(failed, 100);
     spec.rows_j[0] = 6;
-    assert_int_equal(drm_map_work(m, &spec), 0);
+    assert_int_equal(drm_map_work_size(m, &spec), 0);
     free(Q), free(drmm), free(rmm), free(w), free(buf);
   }
 }
@@ -396,7 +396,7 @@ static void map_point_both(const double *M, const double *JjT, const double *JnT
   struct map_point_out o[2];
   double w[64];
   int g;
-  assert_true(drm__map_point_work(4, 2, 2) <= 64);
+  assert_true(drm__map_point_work_size(4, 2, 2) <= 64);
   for (g = 0; g < 2; ++g) {
     memset(&o[g], 0, sizeof o[g]);
     o[g].rmm = o[g].drmm = o[g].sv_rme[0] = o[g].sv_rme[1] = o[g].sv_drm[0] = o[g].sv_drm[1] = -7.0;
@@ -417,8 +417,8 @@ static void test_map_fixed_path_equals_general(void **state) {
   const drm_model *m = drm_model_manipulator_get();
   const double rtols[3] = {1e-9, 0.0, 0.5};
   const double sing[8] = {0.0, 1e-300, -1e-200, 1e-17, 1e-12, -1e-8, 1e-4, PI};
-  drm_work wk;
-  void *buf = work_for(m, &wk);
+  drm_data wk;
+  double *buf = work_for(m, &wk);
   uint64_t seed = 20261216;
   double M[16], J[96], JjT[8], JnT[8], A[16], q[4];
   const double *in[1];
@@ -514,8 +514,8 @@ static void test_map_fixed_loop_equals_general(void **state) {
   drm_kernel kernels[64];
   const double sing[8] = {0.0, 1e-300, -1e-200, 1e-17, 1e-12, -1e-8, 1e-4, PI};
   enum { COUNT = 2064 };
-  drm_work wk;
-  void *buf = work_for(m0, &wk);
+  drm_data wk;
+  double *buf = work_for(m0, &wk);
   drm_map_spec spec;
   uint64_t seed = 17;
   double *Q = malloc(sizeof(double) * 4 * COUNT), *w, *o[2][4];
@@ -534,9 +534,9 @@ static void test_map_fixed_loop_equals_general(void **state) {
   spec.point_j = 1, spec.point_n = 3, spec.m = 2, spec.rtol = 1e-9;
   spec.rows_j[1] = spec.rows_n[1] = 1, spec.rows_n[2] = 2;
   spec.k = 3;
-  nw = drm_map_work(m, &spec);
+  nw = drm_map_work_size(m, &spec);
   spec.k = 2;
-  assert_true(drm_map_work(m, &spec) <= nw);
+  assert_true(drm_map_work_size(m, &spec) <= nw);
   w = malloc(sizeof(double) * nw);
   for (g = 0; g < 2; ++g) {
     for (i = 0; i < 4; ++i) o[g][i] = malloc(sizeof(double) * 2 * COUNT);
@@ -627,7 +627,7 @@ static void test_cholesky_solve_refuses_bad_factors(void **state) {
   assert_int_equal(drm_cholesky_solve(2, NULL, 1, B), DRM_ERR_NULL);
 }
 
-/* a table whose kernel claims absurd work sizes (fuzz_model: drm_work_size wrapped around to 48
+/* a table whose kernel claims absurd work sizes (fuzz_model: the work size wrapped around to 48
  * bytes, and the evaluation would have written past them) */
 static int absurd_work(drm_int *a, drm_int *r, drm_int *iw, drm_int *w) {
   *a = (drm_int)1 << 61, *r = 1, *iw = 0, *w = (drm_int)1 << 62;
@@ -638,50 +638,50 @@ static void test_work_size_refuses_absurd_tables(void **state) {
   const drm_model *m = drm_model_manipulator_get();
   drm_kernel kernels[64];
   drm_model copy = *m;
-  drm_work wk;
+  drm_data wk;
   double buf[64];
   (void)state;
   assert_true(m->nkernels <= 64);
   memcpy(kernels, m->kernels, sizeof(drm_kernel) * (size_t)m->nkernels);
   kernels[2].work = absurd_work;
   copy.kernels = kernels;
-  assert_int_equal(drm_work_size(&copy), 0);
-  assert_int_equal(drm_work_init(&wk, &copy, buf, sizeof buf), DRM_ERR_KERNEL);
+  assert_int_equal(drm_data_work_size(&copy), 0);
+  assert_int_equal(drm_data_init(&wk, &copy, buf, 64), DRM_ERR_KERNEL);
   kernels[2].work = m->kernels[2].work;
   kernels[2].eval = NULL;
-  assert_int_equal(drm_work_size(&copy), 0);
+  assert_int_equal(drm_data_work_size(&copy), 0);
   copy.kernels = m->kernels;
   copy.nv = DRM_MAX_DIM + 1;
-  assert_int_equal(drm_work_size(&copy), 0);
-  assert_int_equal(drm_work_init(&wk, &copy, buf, sizeof buf), DRM_ERR_DIM);
+  assert_int_equal(drm_data_work_size(&copy), 0);
+  assert_int_equal(drm_data_init(&wk, &copy, buf, 64), DRM_ERR_DIM);
   copy.nv = m->nv;
   copy.point_names = NULL;
   assert_int_equal(drm_find_point(&copy, "tip1"), DRM_ERR_DIM);
   assert_int_equal(drm_find_point(m, NULL), DRM_ERR_NULL);
 }
 
-/* the workspace may start at any address; exactly drm_work_size bytes are enough */
+/* the work may start at any double's address; exactly drm_data_work_size doubles are enough */
 static void test_work_init_any_alignment(void **state) {
   const drm_model *m = drm_model_manipulator_get();
-  size_t nb = drm_work_size(m);
-  unsigned char *block = malloc(nb + 16);
+  size_t nb = drm_data_work_size(m);
+  double *block = malloc((nb + 4) * sizeof(double));
   double q[4] = {0.1, 0.2, 0.3, 0.4}, M[16], ref[16];
   const double *in[1];
   double *out[1];
-  drm_work wk;
+  drm_data wk;
   int off, k = drm_find_kernel(m, DRM_KERNEL_MASS_MATRIX, -1);
   (void)state;
   assert_non_null(block);
   in[0] = q;
-  for (off = 0; off < 16; ++off) {
-    assert_int_equal(drm_work_init(&wk, m, block + off, nb), DRM_OK);
-    assert_int_equal(drm_work_init(&wk, m, block + off, nb - 1), DRM_ERR_WORKSPACE);
-    assert_int_equal(drm_work_init(&wk, m, block + off, nb), DRM_OK);
+  for (off = 0; off < 4; ++off) {
+    assert_int_equal(drm_data_init(&wk, m, block + off, nb), DRM_OK);
+    assert_int_equal(drm_data_init(&wk, m, block + off, nb - 1), DRM_ERR_WORKSPACE);
+    assert_int_equal(drm_data_init(&wk, m, block + off, nb), DRM_OK);
     out[0] = off == 0 ? ref : M;
     assert_int_equal(drm_kernel_eval(m, &wk, k, in, out), DRM_OK);
     if (off > 0) assert_memory_equal(M, ref, sizeof M);
   }
-  /* a drm_work claiming less than a kernel needs */
+  /* a drm_data claiming less than a kernel needs */
   wk.sz_arg = 0;
   assert_int_equal(drm_kernel_eval(m, &wk, k, in, out), DRM_ERR_WORKSPACE);
   free(block);
@@ -734,8 +734,8 @@ static void test_kernel_eval_catches_nonfinite_outputs(void **state) {
   const drm_model *m0 = drm_model_manipulator_get();
   drm_model m = *m0;
   drm_kernel kernels[64];
-  drm_work wk;
-  void *buf;
+  drm_data wk;
+  double *buf;
   double q[4] = {0.3, -0.7, 1.1, 0.4}, qd[4] = {0.2, 0.1, -0.3, 0.5}, bad[3] = {NAN, INFINITY, -INFINITY};
   double M[16], h[4], g[4], J[6 * 4 * 4];
   double *out[4];
@@ -775,8 +775,8 @@ static void test_kernel_eval_catches_nonfinite_outputs(void **state) {
  * semi-axes (1e308, 2.8, 0) gave NaN with DRM_OK) */
 static void test_overflow_is_a_status(void **state) {
   const drm_model *m = drm_model_manipulator_get();
-  drm_work wk;
-  void *buf = work_for(m, &wk);
+  drm_data wk;
+  double *buf = work_for(m, &wk);
   double s3[3] = {1e308, 2.8, 0.0}, v, big[3] = {1e300, 1e300, 1e300}, ones[DRM_MAX_DIM];
   double A[6] = {3.0, 0.0, 0.0, 0.0, 4.0, 0.0}, As[6], U[6], s[2], V[4], X[6], w[64], r;
   double full[4] = {1.5e308, 1.5e308, 1.5e308, 1.5e308}, sub[1] = {1e-310}, row[2] = {1e300, 1e300}, d1[1] = {1.0};
@@ -822,7 +822,7 @@ static void test_measures_refuse_bad_arguments(void **state) {
   double M[9] = {2, 0, 0, 0, 2, 0, 0, 0, 2}, J[6] = {1, 0, 0, 1, 1, 1}, Jn[3] = {1, 0, 1}, out[9], w[512], o[2];
   /* every entry set: a finiteness check may read all of a vector, past a NaN */
   double v[2] = {0.0, 0.0};
-  size_t nd = drm_dme_work(3, 2), nr = drm_rme_work(3, 2, 1), nm = drm_drm_work(3, 2, 1), ne = drm_ellipsoid_work(2, 3);
+  size_t nd = drm_dme_work_size(3, 2), nr = drm_rme_work_size(3, 2, 1), nm = drm_drme_work_size(3, 2, 1), ne = drm_ellipsoid_work_size(2, 3);
   drm_ellipsoid e;
   int dims[3] = {0, -1, DRM_MAX_DIM + 1}, i;
   (void)state;
@@ -834,25 +834,25 @@ static void test_measures_refuse_bad_arguments(void **state) {
   assert_int_equal(drm_rme_matrix(3, 2, 1, J, Jn, 1e-9, out, NULL, w, nr - 1), DRM_ERR_WORKSPACE);
   assert_int_equal(drm_rme_matrix(3, 2, 1, J, NULL, 1e-9, out, NULL, w, nr), DRM_ERR_NULL);
   assert_int_equal(drm_rme_matrix(3, 2, 1, J, Jn, -1.0, out, NULL, w, nr), DRM_ERR_DOMAIN);
-  assert_int_equal(drm_drm_matrix(3, 2, 1, M, J, Jn, NULL, NULL, NULL, 1e-9, out, NULL, NULL, w, nm), DRM_OK);
-  assert_int_equal(drm_drm_matrix(3, 2, 1, M, J, Jn, NULL, NULL, NULL, 1e-9, out, NULL, NULL, w, nm - 1),
+  assert_int_equal(drm_drme_matrix(3, 2, 1, M, J, Jn, NULL, NULL, NULL, 1e-9, out, NULL, NULL, w, nm), DRM_OK);
+  assert_int_equal(drm_drme_matrix(3, 2, 1, M, J, Jn, NULL, NULL, NULL, 1e-9, out, NULL, NULL, w, nm - 1),
                    DRM_ERR_WORKSPACE);
   /* the offset needs its three vectors */
-  assert_int_equal(drm_drm_matrix(3, 2, 1, M, J, Jn, v, NULL, v, 1e-9, out, o, NULL, w, nm), DRM_ERR_NULL);
+  assert_int_equal(drm_drme_matrix(3, 2, 1, M, J, Jn, v, NULL, v, 1e-9, out, o, NULL, w, nm), DRM_ERR_NULL);
   v[0] = NAN;
-  assert_int_equal(drm_drm_matrix(3, 2, 1, M, J, Jn, v, v, v, 1e-9, out, o, NULL, w, nm), DRM_ERR_NONFINITE);
+  assert_int_equal(drm_drme_matrix(3, 2, 1, M, J, Jn, v, v, v, 1e-9, out, o, NULL, w, nm), DRM_ERR_NONFINITE);
   assert_int_equal(drm_ellipsoid_analyze(2, 3, J, 1e-9, v, NULL, &e, w, ne - 1), DRM_ERR_WORKSPACE);
   assert_int_equal(drm_ellipsoid_analyze(2, 3, J, 1e-9, NULL, NULL, &e, w, ne), DRM_ERR_NULL);
   assert_int_equal(drm_ellipsoid_volume(-1, v, o), DRM_ERR_DIM);
   assert_int_equal(drm_ellipsoid_volume(2, NULL, o), DRM_ERR_NULL);
   for (i = 0; i < 3; ++i) {
     int d = dims[i];
-    assert_int_equal(drm_dme_work(d, 2), 0);
-    assert_int_equal(drm_drm_work(3, d, 1), 0);
-    assert_int_equal(drm_svd_work(2, d), 0);
+    assert_int_equal(drm_dme_work_size(d, 2), 0);
+    assert_int_equal(drm_drme_work_size(3, d, 1), 0);
+    assert_int_equal(drm_svd_work_size(2, d), 0);
     assert_int_equal(drm_dme_matrix(d, 2, M, J, out, w, 512), DRM_ERR_DIM);
     assert_int_equal(drm_rme_matrix(3, 2, d, J, Jn, 1e-9, out, NULL, w, 512), DRM_ERR_DIM);
-    assert_int_equal(drm_drm_matrix(3, d, 1, M, J, Jn, NULL, NULL, NULL, 1e-9, out, NULL, NULL, w, 512), DRM_ERR_DIM);
+    assert_int_equal(drm_drme_matrix(3, d, 1, M, J, Jn, NULL, NULL, NULL, 1e-9, out, NULL, NULL, w, 512), DRM_ERR_DIM);
     assert_int_equal(drm_ellipsoid_analyze(d, 3, J, 1e-9, v, NULL, &e, w, 512), DRM_ERR_DIM);
     assert_int_equal(drm_reach(2, d, J, v, o), DRM_ERR_DIM);
     assert_int_equal(drm_drmsi(d, v, v, o), DRM_ERR_DIM);
@@ -883,7 +883,7 @@ static void test_dme_rme_offset_definitions(void **state) {
     for (j = 0; j < 3; ++j) c += (J[i + 2 * j] - R[i + 2 * j]) * Jn[j] / nn;
     for (j = 0; j < 3; ++j) assert_true(fabs(J[i + 2 * j] - R[i + 2 * j] - c * Jn[j]) < TOL);
   }
-  assert_int_equal(drm_drm_matrix(3, 2, 1, M, J, Jn, aj, an, rnd, 1e-9, A, o, &rank, w, 512), DRM_OK);
+  assert_int_equal(drm_drme_matrix(3, 2, 1, M, J, Jn, aj, an, rnd, 1e-9, A, o, &rank, w, 512), DRM_OK);
   /* B = Jn M^-1 (1 x 3), B+ = B^T / |B|^2 */
   assert_int_equal(drm_cholesky(3, M, L), DRM_OK);
   memcpy(X, Jn, sizeof X);
@@ -911,7 +911,7 @@ static void test_projection_with_tiny_rows(void **state) {
   assert_int_equal(drm_rme_matrix(1, 1, 2, Jj, Jn, 0.0, R, &rank, w, 64), DRM_OK);
   assert_int_equal(rank, 1);
   assert_true(fabs(R[0]) < TOL);
-  assert_int_equal(drm_drm_matrix(1, 1, 2, M, Jj, Jn, NULL, NULL, NULL, 0.0, A, NULL, &rank, w, 64), DRM_OK);
+  assert_int_equal(drm_drme_matrix(1, 1, 2, M, Jj, Jn, NULL, NULL, NULL, 0.0, A, NULL, &rank, w, 64), DRM_OK);
   assert_int_equal(rank, 1);
   assert_true(fabs(A[0]) < TOL);
   /* rows (1, 0, 0) and (1e-300, 0, 0) in R^3: one direction; R = (0, 2, 3) */
@@ -925,7 +925,7 @@ static void test_projection_with_tiny_rows(void **state) {
  * minutes) */
 static void test_svd_of_a_large_zero_matrix(void **state) {
   const int n = 256;
-  size_t nw = drm_svd_work(n, n);
+  size_t nw = drm_svd_work_size(n, n);
   double *A = calloc((size_t)n * n, sizeof(double)), *U = malloc(sizeof(double) * (size_t)n * n);
   double *V = malloc(sizeof(double) * (size_t)n * n), *s = malloc(sizeof(double) * n), *w = malloc(sizeof(double) * nw);
   clock_t t0 = clock();
@@ -946,14 +946,14 @@ static void test_svd_of_a_large_zero_matrix(void **state) {
 #ifdef HAVE_WALKER
 /* a walker on the generated table, at bindings/walk.py's initial_posture() (right foot flat, a
  * crouch, the floating leg behind with its foot in the air) */
-static drm_walker *walker_at_start(void **buf, const drm_walker_params *p) {
+static drm_walker *walker_at_start(double **buf, const drm_walker_params *p) {
   const drm_walker_model *wm = &drm_walker_model_humanoid_r_ext;
   drm_walker_params d;
   drm_walker *w = NULL;
   double q[DRM_WALKER_MAX_NV] = {0}, qd[DRM_WALKER_MAX_NV] = {0};
-  size_t nb = drm_walker_size(wm);
+  size_t nb = drm_walker_work_size(wm);
   assert_true(nb > 0);
-  *buf = malloc(nb);
+  *buf = malloc(nb * sizeof(double));
   assert_non_null(*buf);
   if (!p) {
     drm_walker_default_params(wm, &d);
@@ -968,7 +968,7 @@ static drm_walker *walker_at_start(void **buf, const drm_walker_params *p) {
 
 /* the swap map reads qd only to copy it: an Inf rate came back in qdn with DRM_OK once */
 static void test_walker_swap_map_refuses_nonfinite_rates(void **state) {
-  void *buf;
+  double *buf;
   drm_walker *w = walker_at_start(&buf, NULL);
   double q[DRM_WALKER_MAX_NV] = {0}, qd[DRM_WALKER_MAX_NV] = {0}, qn[DRM_WALKER_MAX_NV], qdn[DRM_WALKER_MAX_NV];
   (void)state;
@@ -986,16 +986,16 @@ static void test_walker_swap_map_refuses_nonfinite_rates(void **state) {
 static void test_walker_swap_map_moves_nothing(void **state) {
   const drm_walker_model *wm = &drm_walker_model_humanoid_r_ext;
   const drm_model *m = wm->model;
-  void *buf, *wbuf;
+  double *buf, *wbuf;
   drm_walker *w = walker_at_start(&buf, NULL);
-  drm_work wk;
-  size_t nw = drm_work_size(m);
+  drm_data wk;
+  size_t nw = drm_data_work_size(m);
   int kP = drm_find_kernel(m, DRM_KERNEL_POINT_POSITIONS, -1), trial, i, k, nv = m->nv;
   uint64_t seed = 11;
   (void)state;
-  wbuf = malloc(nw);
+  wbuf = malloc(nw * sizeof(double));
   assert_non_null(wbuf);
-  assert_int_equal(drm_work_init(&wk, m, wbuf, nw), DRM_OK);
+  assert_int_equal(drm_data_init(&wk, m, wbuf, nw), DRM_OK);
   for (trial = 0; trial < 20; ++trial) {
     double q[DRM_WALKER_MAX_NV], qd[DRM_WALKER_MAX_NV], qn[DRM_WALKER_MAX_NV], qdn[DRM_WALKER_MAX_NV];
     double q2[DRM_WALKER_MAX_NV], qd2[DRM_WALKER_MAX_NV], Pa[3 * 32], Pb[3 * 32];
@@ -1082,7 +1082,7 @@ static void test_walker_contact_law(void **state) {
 static void test_walker_drop_and_rerun(void **state) {
   const drm_walker_model *wm = &drm_walker_model_humanoid_r_ext;
   drm_walker_params p;
-  void *b1, *b2;
+  double *b1, *b2;
   drm_walker *w1, *w2;
   drm_walker_state s1, s2;
   double q[DRM_WALKER_MAX_NV] = {0}, qd[DRM_WALKER_MAX_NV] = {0}, tau[DRM_WALKER_MAX_NV] = {0};
@@ -1119,12 +1119,12 @@ static void test_walker_refuses_bad_arguments(void **state) {
   const drm_walker_model *wm = &drm_walker_model_humanoid_r_ext;
   drm_walker_params p;
   drm_walker *w = NULL;
-  size_t nb = drm_walker_size(wm);
-  void *buf = malloc(nb);
+  size_t nb = drm_walker_work_size(wm);
+  double *buf = malloc(nb * sizeof(double));
   double q[DRM_WALKER_MAX_NV] = {0}, qd[DRM_WALKER_MAX_NV] = {0};
   (void)state;
   assert_non_null(buf);
-  assert_int_equal(drm_walker_size(NULL), 0);
+  assert_int_equal(drm_walker_work_size(NULL), 0);
   drm_walker_default_params(wm, &p);
   assert_int_equal(drm_walker_init(buf, nb - 1, wm, &p, &w), DRM_ERR_WORKSPACE);
   p.dt_control = 1e-300;
@@ -1170,7 +1170,7 @@ static double measure_of_matrices(int kind, int n, int m, int k, const double *M
   if (kind == DRM_MEASURE_DMM) assert_int_equal(drm_dme_matrix(n, m, M, Jj, A, work, nwork), DRM_OK);
   if (kind == DRM_MEASURE_RMM) assert_int_equal(drm_rme_matrix(n, m, k, Jj, Jn, 1e-9, A, NULL, work, nwork), DRM_OK);
   if (kind == DRM_MEASURE_DRMM)
-    assert_int_equal(drm_drm_matrix(n, m, k, M, Jj, Jn, NULL, NULL, NULL, 1e-9, A, NULL, NULL, work, nwork), DRM_OK);
+    assert_int_equal(drm_drme_matrix(n, m, k, M, Jj, Jn, NULL, NULL, NULL, 1e-9, A, NULL, NULL, work, nwork), DRM_OK);
   assert_int_equal(drm_ellipsoid_analyze(m, n, A, 1e-9, s, NULL, &e, work, nwork), DRM_OK);
   return e.measure;
 }
@@ -1179,7 +1179,7 @@ static void test_adjoint_is_the_derivative(void **state) {
   enum { N = 6, MM = 3, K = 2 };
   double R[N * N], M[N * N], Jj[MM * N], Jn[K * N], dM[N * N], dJj[MM * N], dJn[K * N], Mb[N * N], Jjb[MM * N],
       Jnb[K * N], Mp[N * N], Jjp[MM * N], Jnp[K * N], *work;
-  size_t nwork = drm_measure_adjoint_work(N, MM, K), nw2 = drm_drm_work(N, MM, K) + drm_ellipsoid_work(MM, N);
+  size_t nwork = drm_measure_adjoint_work_size(N, MM, K), nw2 = drm_drme_work_size(N, MM, K) + drm_ellipsoid_work_size(MM, N);
   uint64_t seed = 99;
   int kind, i, j, p;
   (void)state;
@@ -1229,15 +1229,15 @@ static void test_adjoint_is_the_derivative(void **state) {
 static void test_gradient_methods_agree(void **state) {
   const drm_model *m = &drm_model_manipulator;
   drm_map_spec sp = arm_spec(m);
-  drm_work wk;
-  size_t nb = drm_work_size(m), nwork = drm_gradient_work(m, &sp);
-  void *buf = malloc(nb);
+  drm_data wk;
+  size_t nb = drm_data_work_size(m), nwork = drm_gradient_work_size(m, &sp);
+  double *buf = malloc(nb * sizeof(double));
   double *work = malloc(nwork * sizeof(double)), q[4] = {-0.6, 1.2, -1.1, 1.0}, g[4][4], gv[4];
   int kind, meth, i;
   (void)state;
   assert_non_null(buf);
   assert_non_null(work);
-  assert_int_equal(drm_work_init(&wk, m, buf, nb), DRM_OK);
+  assert_int_equal(drm_data_init(&wk, m, buf, nb), DRM_OK);
   for (kind = DRM_MEASURE_DMM; kind <= DRM_MEASURE_DRMM; ++kind) {
     drm_ellipsoid e;
     double scale = 0.0;
@@ -1258,9 +1258,9 @@ static void test_gradient_methods_agree(void **state) {
 static void test_gradient_refuses_bad_arguments(void **state) {
   const drm_model *m = &drm_model_manipulator;
   drm_map_spec sp = arm_spec(m), bad;
-  drm_work wk;
-  size_t nb = drm_work_size(m), nwork = drm_gradient_work(m, &sp), na = drm_measure_adjoint_work(4, 2, 2);
-  void *buf = malloc(nb);
+  drm_data wk;
+  size_t nb = drm_data_work_size(m), nwork = drm_gradient_work_size(m, &sp), na = drm_measure_adjoint_work_size(4, 2, 2);
+  double *buf = malloc(nb * sizeof(double));
   double *work = malloc((nwork > na ? nwork : na) * sizeof(double)), q[4] = {-0.6, 1.2, -1.1, 1.0}, g[4];
   double M[16], J[6 * 4 * 4], Jj[8], Jn[8], A[8], s[2], *out[2];
   const double *in[1];
@@ -1269,7 +1269,7 @@ static void test_gradient_refuses_bad_arguments(void **state) {
   (void)state;
   assert_non_null(buf);
   assert_non_null(work);
-  assert_int_equal(drm_work_init(&wk, m, buf, nb), DRM_OK);
+  assert_int_equal(drm_data_init(&wk, m, buf, nb), DRM_OK);
   assert_int_equal(drm_measure_gradient(NULL, &wk, &sp, 2, 0, q, g, NULL, NULL, work, nwork), DRM_ERR_NULL);
   assert_int_equal(drm_measure_gradient(m, &wk, &sp, 2, 0, q, NULL, NULL, NULL, work, nwork), DRM_ERR_NULL);
   assert_int_equal(drm_measure_gradient(m, &wk, &sp, 3, 0, q, g, NULL, NULL, work, nwork), DRM_ERR_DOMAIN);
@@ -1277,7 +1277,7 @@ static void test_gradient_refuses_bad_arguments(void **state) {
   assert_int_equal(drm_measure_gradient(m, &wk, &sp, 2, 0, q, g, NULL, NULL, work, nwork - 1), DRM_ERR_WORKSPACE);
   bad = sp;
   bad.point_j = 9;
-  assert_int_equal(drm_gradient_work(m, &bad), 0);
+  assert_int_equal(drm_gradient_work_size(m, &bad), 0);
   assert_int_equal(drm_measure_gradient(m, &wk, &bad, 2, 0, q, g, NULL, NULL, work, nwork), DRM_ERR_DIM);
   bad = sp;
   bad.rtol = 1.0;
@@ -1295,7 +1295,7 @@ static void test_gradient_refuses_bad_arguments(void **state) {
       Jj[i + 2 * j] = J[6 * sp.point_j + i + 24 * j];
       Jn[i + 2 * j] = J[6 * sp.point_n + i + 24 * j];
     }
-  assert_int_equal(drm_drm_matrix(4, 2, 2, M, Jj, Jn, NULL, NULL, NULL, 1e-9, A, NULL, NULL, work, na), DRM_OK);
+  assert_int_equal(drm_drme_matrix(4, 2, 2, M, Jj, Jn, NULL, NULL, NULL, 1e-9, A, NULL, NULL, work, na), DRM_OK);
   assert_int_equal(drm_ellipsoid_analyze(2, 4, A, 1e-9, s, NULL, NULL, work, na), DRM_OK);
   assert_int_equal(drm_measure_adjoint(2, 4, 2, 2, M, Jj, Jn, s[1] / s[0], NULL, NULL, NULL, &e, work, na),
                    DRM_ERR_RANK_CHANGE);
@@ -1324,10 +1324,10 @@ static void test_climb_reaches_the_grid_peak(void **state) {
   const drm_model *m = &drm_model_manipulator;
   drm_map_spec sp = arm_spec(m);
   drm_climb_params p;
-  drm_work wk;
+  drm_data wk;
   enum { IT = 2000 };
-  size_t nb = drm_work_size(m), nwork;
-  void *buf = malloc(nb);
+  size_t nb = drm_data_work_size(m), nwork;
+  double *buf = malloc(nb * sizeof(double));
   double q0[4] = {-PI / 4, PI / 2, -PI / 2, PI / 2}, *Q = malloc(4 * (IT + 1) * sizeof(double)), meas[IT + 1],
          drift[IT + 1], *work, *qe;
   int steps, i;
@@ -1344,12 +1344,12 @@ static void test_climb_reaches_the_grid_peak(void **state) {
   p.min_step = 1e-7;
   p.limit_margin = 1e-3;
   p.iterations = IT;
-  nwork = drm_climb_work(m, &sp, &p);
+  nwork = drm_climb_work_size(m, &sp, &p);
   work = malloc(nwork * sizeof(double));
   assert_non_null(buf);
   assert_non_null(work);
   assert_non_null(Q);
-  assert_int_equal(drm_work_init(&wk, m, buf, nb), DRM_OK);
+  assert_int_equal(drm_data_init(&wk, m, buf, nb), DRM_OK);
   assert_int_equal(drm_climb(m, &wk, &sp, &p, q0, Q, meas, drift, &steps, work, nwork), DRM_OK);
   assert_true(steps > 10 && steps < IT);
   for (i = 1; i <= steps; ++i) assert_true(meas[i] >= meas[i - 1] && drift[i] < 1e-12);
@@ -1361,7 +1361,7 @@ static void test_climb_reaches_the_grid_peak(void **state) {
   assert_int_equal(drm_climb(m, &wk, &sp, &p, q0, Q, meas, drift, &steps, work, nwork - 1), DRM_ERR_WORKSPACE);
   assert_int_equal(steps, -1);
   p.gain = -1.0;
-  assert_int_equal(drm_climb_work(m, &sp, &p), 0);
+  assert_int_equal(drm_climb_work_size(m, &sp, &p), 0);
   assert_int_equal(drm_climb(m, &wk, &sp, &p, q0, Q, meas, drift, &steps, work, nwork), DRM_ERR_DOMAIN);
   p.gain = 1.0;
   p.held_row[1] = 6;
@@ -1383,15 +1383,15 @@ static void test_workspace_bound(void **state) {
     for (m = 1; m <= 12; ++m)
       for (k = 1; k <= 12; ++k) {
         size_t bound = 4 * (size_t)(n + m + k) * (size_t)(n + m + k);
-        assert_true(drm_svd_work(m, n) <= bound && drm_svd_work(n, m) <= bound);
-        assert_true(drm_pinv_work(m, n) <= bound && drm_pinv_work(k, n) <= bound);
-        assert_true(drm_nullspace_projector_work(k, n) <= bound);
-        assert_true(drm_dme_work(n, m) <= bound && drm_rme_work(n, m, k) <= bound);
-        assert_true(drm_drm_work(n, m, k) <= bound && drm_ellipsoid_work(m, n) <= bound);
-        assert_true(drm_measure_adjoint_work(n, m, k) <= bound);
+        assert_true(drm_svd_work_size(m, n) <= bound && drm_svd_work_size(n, m) <= bound);
+        assert_true(drm_pinv_work_size(m, n) <= bound && drm_pinv_work_size(k, n) <= bound);
+        assert_true(drm_nullspace_projector_work_size(k, n) <= bound);
+        assert_true(drm_dme_work_size(n, m) <= bound && drm_rme_work_size(n, m, k) <= bound);
+        assert_true(drm_drme_work_size(n, m, k) <= bound && drm_ellipsoid_work_size(m, n) <= bound);
+        assert_true(drm_measure_adjoint_work_size(n, m, k) <= bound);
       }
-  assert_true(drm_drm_work(DRM_MAX_DIM, 6, 6) <= 4 * (size_t)(DRM_MAX_DIM + 12) * (DRM_MAX_DIM + 12));
-  assert_true(drm_svd_work(DRM_MAX_DIM, DRM_MAX_DIM) <= 4 * (size_t)(2 * DRM_MAX_DIM) * (2 * DRM_MAX_DIM));
+  assert_true(drm_drme_work_size(DRM_MAX_DIM, 6, 6) <= 4 * (size_t)(DRM_MAX_DIM + 12) * (DRM_MAX_DIM + 12));
+  assert_true(drm_svd_work_size(DRM_MAX_DIM, DRM_MAX_DIM) <= 4 * (size_t)(2 * DRM_MAX_DIM) * (2 * DRM_MAX_DIM));
 }
 
 
@@ -1403,14 +1403,14 @@ static void test_kernel_batch_equals_single_calls(void **state) {
   enum { COUNT = 5 };
   int kinds[3] = {DRM_KERNEL_MASS_MATRIX, DRM_KERNEL_DYNAMICS, DRM_KERNEL_JACOBIAN_DOT_QDOT};
   int points[3] = {-1, -1, 1}, t, i, c, failed;
-  size_t nbytes = drm_work_size(m);
-  void *buf = malloc(nbytes);
-  drm_work wk;
+  size_t nb = drm_data_work_size(m);
+  double *buf = malloc(nb * sizeof(double));
+  drm_data wk;
   uint64_t seed = 7;
   double Q[COUNT * 4], QD[COUNT * 4];
   (void)state;
   assert_non_null(buf);
-  assert_int_equal(drm_work_init(&wk, m, buf, nbytes), DRM_OK);
+  assert_int_equal(drm_data_init(&wk, m, buf, nb), DRM_OK);
   fill_random(&seed, COUNT * 4, Q);
   fill_random(&seed, COUNT * 4, QD);
   for (t = 0; t < 3; ++t) {
@@ -1491,7 +1491,7 @@ static void test_measure_batches_equal_single_calls(void **state) {
   double *w, *w1;
   int rank[COUNT], rank1, c, failed, i, j;
   drm_ellipsoid e[COUNT], e1;
-  size_t nw = drm_drm_batch_work(N, M, K), nw1 = drm_drm_work(N, M, K) + drm_ellipsoid_work(M, N);
+  size_t nw = drm_drme_batch_work_size(N, M, K), nw1 = drm_drme_work_size(N, M, K) + drm_ellipsoid_work_size(M, N);
   uint64_t seed = 11;
   (void)state;
   assert_true(nw > 0);
@@ -1510,14 +1510,14 @@ static void test_measure_batches_equal_single_calls(void **state) {
         Mm[c * N * N + i * N + j] = v;
       }
   }
-  assert_int_equal(drm_drm_batch(N, M, K, COUNT, Mm, Jj, Jn, NULL, NULL, NULL, 1e-9, A, NULL, rank, s, ax, e,
+  assert_int_equal(drm_drme_batch(N, M, K, COUNT, Mm, Jj, Jn, NULL, NULL, NULL, 1e-9, A, NULL, rank, s, ax, e,
                                  &failed, w, nw), DRM_OK);
   assert_int_equal(failed, -1);
   for (c = 0; c < COUNT; ++c) {
     colmajor(N, N, Mm + c * N * N, Mc);
     colmajor(M, N, Jj + c * M * N, Jc);
     colmajor(K, N, Jn + c * K * N, Nc);
-    assert_int_equal(drm_drm_matrix(N, M, K, Mc, Jc, Nc, NULL, NULL, NULL, 1e-9, Ac, NULL, &rank1, w1, nw1), DRM_OK);
+    assert_int_equal(drm_drme_matrix(N, M, K, Mc, Jc, Nc, NULL, NULL, NULL, 1e-9, Ac, NULL, &rank1, w1, nw1), DRM_OK);
     assert_int_equal(drm_ellipsoid_analyze(M, N, Ac, 1e-9, s1, ax1, &e1, w1, nw1), DRM_OK);
     colmajor(N, M, Ac, rowA); /* column-major (M x N) read as row-major (N x M): its transpose */
     for (i = 0; i < M; ++i)
@@ -1530,30 +1530,30 @@ static void test_measure_batches_equal_single_calls(void **state) {
     assert_memory_equal(&e[c].measure, &e1.measure, sizeof(double));
   }
   /* the SVD batch, the same way */
-  nw = drm_svd_batch_work(M, N);
-  assert_true(nw <= drm_drm_batch_work(N, M, K));
+  nw = drm_svd_batch_work_size(M, N);
+  assert_true(nw <= drm_drme_batch_work_size(N, M, K));
   assert_int_equal(drm_svd_batch(M, N, COUNT, Jj, U, s, V, &failed, w, nw), DRM_OK);
   for (c = 0; c < COUNT; ++c) {
     colmajor(M, N, Jj + c * M * N, Jc);
-    assert_int_equal(drm_svd(M, N, Jc, U1, s1, V1, w1, drm_svd_work(M, N)), DRM_OK);
+    assert_int_equal(drm_svd(M, N, Jc, U1, s1, V1, w1, drm_svd_work_size(M, N)), DRM_OK);
     assert_memory_equal(s + c * M, s1, sizeof s1);
     for (i = 0; i < N; ++i)
       for (j = 0; j < M; ++j) assert_memory_equal(&V[c * N * M + i * M + j], &V1[i + j * N], sizeof(double));
   }
   /* an asymmetric M, a NaN, an output over an input, a short workspace, count 0 and -1 */
-  nw = drm_drm_batch_work(N, M, K);
+  nw = drm_drme_batch_work_size(N, M, K);
   Mm[N * N + 1] += 1e-6;
-  assert_int_equal(drm_dme_batch(N, M, COUNT, Mm, Jj, 1e-9, A, s, ax, e, &failed, w, drm_dme_batch_work(N, M)),
+  assert_int_equal(drm_dme_batch(N, M, COUNT, Mm, Jj, 1e-9, A, s, ax, e, &failed, w, drm_dme_batch_work_size(N, M)),
                    DRM_ERR_DOMAIN);
   assert_int_equal(failed, 1);
   Mm[N * N + 1] -= 1e-6;
   Jn[2 * K * N] = INFINITY;
-  assert_int_equal(drm_drm_batch(N, M, K, COUNT, Mm, Jj, Jn, NULL, NULL, NULL, 1e-9, A, NULL, rank, s, ax, e,
+  assert_int_equal(drm_drme_batch(N, M, K, COUNT, Mm, Jj, Jn, NULL, NULL, NULL, 1e-9, A, NULL, rank, s, ax, e,
                                  &failed, w, nw), DRM_ERR_NONFINITE);
   assert_int_equal(failed, 2);
-  assert_int_equal(drm_drm_batch(N, M, K, COUNT, Mm, Jj, Jn, NULL, NULL, NULL, 1e-9, Jj + 1, NULL, rank, s, ax, e,
+  assert_int_equal(drm_drme_batch(N, M, K, COUNT, Mm, Jj, Jn, NULL, NULL, NULL, 1e-9, Jj + 1, NULL, rank, s, ax, e,
                                  &failed, w, nw), DRM_ERR_OVERLAP);
-  assert_int_equal(drm_drm_batch(N, M, K, COUNT, Mm, Jj, Jn, NULL, NULL, NULL, 1e-9, A, NULL, rank, s, ax, e,
+  assert_int_equal(drm_drme_batch(N, M, K, COUNT, Mm, Jj, Jn, NULL, NULL, NULL, 1e-9, A, NULL, rank, s, ax, e,
                                  &failed, w, nw - 1), DRM_ERR_WORKSPACE);
   assert_int_equal(drm_rme_batch(N, M, K, 0, Jj, Jn, 1e-9, A, rank, s, ax, e, &failed, w, nw), DRM_OK);
   assert_int_equal(drm_pinv_batch(M, N, -1, Jj, 1e-9, A, rank, &failed, w, nw), DRM_ERR_DIM);

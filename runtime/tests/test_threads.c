@@ -1,4 +1,4 @@
-/* test_threads.c: one model evaluated from several threads at once, each with its own drm_work,
+/* test_threads.c: one model evaluated from several threads at once, each with its own drm_data,
  * workspace and outputs, gives results bit-identical to a serial run. The runtime keeps no
  * globals and the tables are read-only, so nothing may differ; run under -fsanitize=thread
  * (make ctest-tsan) it also shows there is no data race.
@@ -56,9 +56,9 @@ static size_t out_count(const drm_model *m, int kind, int i) {
 static void *run(void *arg) {
   job *jb = (job *)arg;
   const drm_model *m = jb->m;
-  size_t nbytes = drm_work_size(m), nwork;
-  void *buf = malloc(nbytes);
-  drm_work wk;
+  size_t ndata = drm_data_work_size(m), nwork;
+  double *buf = malloc(ndata * sizeof(double));
+  drm_data wk;
   drm_map_spec spec;
   double *work, qd[NV] = {0.3, -0.2, 0.5, 0.1};
   int c, k, i, j, st = DRM_OK, tip2 = drm_find_point(m, "tip2"), tip4 = drm_find_point(m, "tip4");
@@ -66,18 +66,18 @@ static void *run(void *arg) {
   spec.point_j = tip2, spec.point_n = tip4, spec.m = 2, spec.k = 2;
   spec.rows_j[0] = spec.rows_n[0] = 0, spec.rows_j[1] = spec.rows_n[1] = 1;
   spec.rtol = 1e-9;
-  nwork = drm_map_work(m, &spec);
-  if (drm_drm_work(NV, 2, 2) > nwork) nwork = drm_drm_work(NV, 2, 2);
-  if (drm_rme_work(NV, 2, 2) > nwork) nwork = drm_rme_work(NV, 2, 2);
-  if (drm_dme_work(NV, 2) > nwork) nwork = drm_dme_work(NV, 2);
-  if (drm_ellipsoid_work(2, NV) > nwork) nwork = drm_ellipsoid_work(2, NV);
+  nwork = drm_map_work_size(m, &spec);
+  if (drm_drme_work_size(NV, 2, 2) > nwork) nwork = drm_drme_work_size(NV, 2, 2);
+  if (drm_rme_work_size(NV, 2, 2) > nwork) nwork = drm_rme_work_size(NV, 2, 2);
+  if (drm_dme_work_size(NV, 2) > nwork) nwork = drm_dme_work_size(NV, 2);
+  if (drm_ellipsoid_work_size(2, NV) > nwork) nwork = drm_ellipsoid_work_size(2, NV);
   work = malloc(nwork * sizeof(double));
   memset(jb->out, 0, out_len() * sizeof(double));
   if (buf == NULL || work == NULL || tip2 < 0 || tip4 < 0 || m->nv != NV) {
     st = -100;
     goto done;
   }
-  if ((st = drm_work_init(&wk, m, buf, nbytes)) != DRM_OK) goto done;
+  if ((st = drm_data_init(&wk, m, buf, ndata)) != DRM_OK) goto done;
   for (c = 0; c < NCONF; ++c) {
     double *o = jb->out + (size_t)c * OUT_PER_CONF, *end = o + OUT_PER_CONF;
     double *M, *J2, *J4, *A, *R, *E, F2[6 * NV], F4[6 * NV], s[2];
@@ -121,7 +121,7 @@ static void *run(void *arg) {
       J2[2 * j] = F2[6 * j], J2[2 * j + 1] = F2[6 * j + 1];
       J4[2 * j] = F4[6 * j], J4[2 * j + 1] = F4[6 * j + 1];
     }
-    if ((st = drm_drm_matrix(NV, 2, 2, M, J2, J4, NULL, NULL, NULL, 1e-9, A, NULL, NULL, work, nwork)) != DRM_OK)
+    if ((st = drm_drme_matrix(NV, 2, 2, M, J2, J4, NULL, NULL, NULL, 1e-9, A, NULL, NULL, work, nwork)) != DRM_OK)
       goto done;
     if ((st = drm_rme_matrix(NV, 2, 2, J2, J4, 1e-9, R, NULL, work, nwork)) != DRM_OK) goto done;
     if ((st = drm_dme_matrix(NV, 2, M, J2, E, work, nwork)) != DRM_OK) goto done;
