@@ -28,9 +28,9 @@ $(SETUP_STAMP):
 	touch $@
 
 # the cffi extension, rebuilt (no network) whenever a C source or header changes
-EXT := bindings/_drm.abi3.so
+EXT := bindings/core/_drm.abi3.so
 develop: setup $(EXT)
-$(EXT): $(RUNTIME_SRC) $(GEN_SRC) $(wildcard runtime/*.h) $(wildcard generated/*/*.h) bindings/_build.py bindings/_fastcall.c setup.py | setup
+$(EXT): $(RUNTIME_SRC) $(GEN_SRC) $(wildcard runtime/*.h) $(wildcard generated/*/*.h) bindings/core/_build.py bindings/core/_fastcall.c setup.py | setup
 	$(PY) -m pip install -q --no-build-isolation --no-deps -e .
 	@touch $@
 
@@ -56,8 +56,8 @@ cwarnings:
 	  for f in $(RUNTIME_SRC) runtime/tests/test_runtime.c; do $$cc $(STRICT) $(INCLUDES) -fsyntax-only $$f || exit 1; done; \
 	  for f in $(GEN_SRC); do $$cc $(GENFLAGS) $(INCLUDES) -fsyntax-only $$f || exit 1; done; \
 	  $$cc $(FASTFLAGS) -Iruntime -I"$$($(PY) -c 'import sysconfig; print(sysconfig.get_paths()["include"])')" \
-	    -fsyntax-only bindings/_fastcall.c || exit 1; \
-	done; echo "cwarnings: gcc and clang clean at $(STRICT) (bindings/_fastcall.c at $(FASTFLAGS))"
+	    -fsyntax-only bindings/core/_fastcall.c || exit 1; \
+	done; echo "cwarnings: gcc and clang clean at $(STRICT) (bindings/core/_fastcall.c at $(FASTFLAGS))"
 
 $(TEST_BIN)/test_runtime: runtime/tests/test_runtime.c $(RUNTIME_SRC) $(GEN_SRC) $(wildcard runtime/*.h)
 	@mkdir -p $(TEST_BIN)
@@ -81,21 +81,21 @@ ctest-nosimd: $(TEST_BIN)/test_runtime_nosimd
 ctest-sanitize: $(TEST_BIN)/test_runtime_san
 	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 $(TEST_BIN)/test_runtime_san
 
-# the compiled calls (bindings/_fastcall.c) under ASan + UBSan: the extension rebuilt with the
+# the compiled calls (bindings/core/_fastcall.c) under ASan + UBSan: the extension rebuilt with the
 # sanitizers into build/asan/bindings, beside copies of the package's Python and of the cffi
 # extension; the tests that drive it run from there (so that copy is what imports), the sanitizers'
 # runtimes preloaded into the interpreter (leaks off: CPython's own allocations are not ours); gcc
 SAN_PKG := build/asan
 SAN_TESTS := test_fastcall.py test_fast_path.py test_batch.py test_bad_inputs.py
 pytest-sanitize: develop
-	rm -rf $(SAN_PKG) && mkdir -p $(SAN_PKG)/bindings
-	cp -r bindings/*.py bindings/sweep bindings/_drm.abi3.so $(SAN_PKG)/bindings/
+	rm -rf $(SAN_PKG) && mkdir -p $(SAN_PKG)
+	cp -r bindings $(SAN_PKG)/ && rm -f $(SAN_PKG)/bindings/core/_fastcall*.so
 	gcc $(FASTFLAGS) -O1 -g $(SAN) -shared -fPIC -Iruntime \
 	  -I"$$($(PY) -c 'import sysconfig; print(sysconfig.get_paths()["include"])')" \
-	  bindings/_fastcall.c $(RUNTIME_SRC) -o $(SAN_PKG)/bindings/_fastcall.abi3.so -lm
+	  bindings/core/_fastcall.c $(RUNTIME_SRC) -o $(SAN_PKG)/bindings/core/_fastcall.abi3.so -lm
 	cd $(SAN_PKG) && export ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  LD_PRELOAD="$$(gcc -print-file-name=libasan.so) $$(gcc -print-file-name=libubsan.so)" && \
-	  $(abspath $(PY)) -c 'import bindings._fastcall as f, sys; sys.exit(0 if "/$(SAN_PKG)/" in f.__file__ else f"not the sanitized build: {f.__file__}")' && \
+	  $(abspath $(PY)) -c 'import bindings.core._fastcall as f, sys; sys.exit(0 if "/$(SAN_PKG)/" in f.__file__ else f"not the sanitized build: {f.__file__}")' && \
 	  $(abspath $(PY)) -m pytest -q -p no:cacheprovider $(addprefix $(CURDIR)/tests/,$(SAN_TESTS))
 
 ctest-valgrind: $(TEST_BIN)/test_runtime
@@ -108,4 +108,4 @@ bench-humanoid bench-scaling bench-kernels bench-profile bench-sweep bench-walke
 -include mk/fuzz.mk
 
 clean:
-	rm -rf $(TEST_BIN) build bindings/_drm.c bindings/*.so
+	rm -rf $(TEST_BIN) build bindings/core/_drm.c bindings/core/*.so

@@ -1,9 +1,9 @@
 """The two extensions are declared here: setuptools reads ``cffi_modules`` only from setup().
 
-- ``bindings._drm`` (cffi, API mode, out of line; bindings/_build.py): the runtime and every
-  generated model, the general path of bindings.api.
-- ``bindings._fastcall`` (bindings/_fastcall.c, CPython's C API): the compiled single calls of
-  bindings.api, with their own copy of the runtime's sources (not the generated models: a model's
+- ``bindings.core._drm`` (cffi, API mode, out of line; bindings/core/_build.py): the runtime and
+  every generated model, the general path of bindings.core.
+- ``bindings.core._fastcall`` (bindings/core/_fastcall.c, CPython's C API): the compiled single
+  calls of bindings.core, with their own copy of the runtime's sources (not the generated models: a model's
   table reaches it as an address).
 
 Both are built against the stable ABI (cffi sets ``py_limited_api`` and defines ``Py_LIMITED_API``;
@@ -18,8 +18,8 @@ from pathlib import Path
 from setuptools import Extension, setup
 from setuptools.command.build_py import build_py
 
-# what bindings._load compiles an out-of-tree model against (its table's layout, and the looped
-# kernels' runtime/tree.c), copied into the wheel as bindings/_runtime/: an installed package has no
+# what bindings.core.folder compiles an out-of-tree model against (its table's layout, and the looped
+# kernels' runtime/tree.c), copied into the wheel as bindings/core/_runtime/: an installed package has no
 # checkout's runtime/ beside it. The sdist has them (they are the extensions' sources and depends).
 LOADER_RUNTIME = ["drm_model.h", "drm.h", "tree.h", "tree.c"]
 
@@ -29,7 +29,7 @@ class build_py_with_runtime(build_py):
         super().run()
         if self.editable_mode:  # an editable install reads runtime/ in the checkout
             return
-        out = Path(self.build_lib) / "bindings" / "_runtime"
+        out = Path(self.build_lib) / "bindings" / "core" / "_runtime"
         out.mkdir(parents=True, exist_ok=True)
         for name in LOADER_RUNTIME:
             shutil.copyfile(Path("runtime") / name, out / name)
@@ -39,11 +39,11 @@ LIMITED_API = "cp311"  # = requires-python's floor (pyproject.toml) = _fastcall.
 RUNTIME = sorted(str(p.as_posix()) for p in Path("runtime").glob("*.c"))
 
 setup(
-    cffi_modules=["bindings/_build.py:ffibuilder"],
+    cffi_modules=["bindings/core/_build.py:ffibuilder"],
     ext_modules=[
         Extension(
-            "bindings._fastcall",
-            sources=["bindings/_fastcall.c", *RUNTIME],
+            "bindings.core._fastcall",
+            sources=["bindings/core/_fastcall.c", *RUNTIME],
             depends=sorted(str(p.as_posix()) for p in Path("runtime").glob("*.h")),
             include_dirs=["runtime"],
             py_limited_api=True,

@@ -324,7 +324,7 @@ BENCH_GRAD_SRCS := $(BENCH_DIR)/bench_gradient.c $(BENCH_RT_SRCS) $(wildcard $(B
 bench: bench-gradient
 bench-gradient: $(BENCH_GRAD_DIR)/bench_humanoid_r_toe
 	$(BENCH_GRAD_DIR)/bench_humanoid_r_toe knee_s head xyz
-	@R=$$($(PY) -c "from bindings.urdf_corpus import robots_dir; print(robots_dir() or '')"); \
+	@R=$$(PYTHONPATH=tests $(PY) -c "from oracles.pinocchio import robots_dir; print(robots_dir() or '')"); \
 	if test -z "$$R"; then echo "bench-gradient: example-robot-data is not installed: no Panda row"; exit 0; fi; \
 	$(PY) -m codegen --urdf $$R/panda_description/urdf/panda.urdf --out $(BENCH_GRAD_DIR)/panda >/dev/null && \
 	$(CC) $(BENCH_GEN_CFLAGS) -I$(BENCH_PFX)runtime -I$(BENCH_GRAD_DIR)/panda -DBENCH_HEADER='"panda_model.h"' \

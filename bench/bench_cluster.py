@@ -4,13 +4,13 @@
         [--humanoid-steps 1000] [--humanoid-chunks 64 256 512 2048]
 
 For the manipulator grid (--step over the default range) at several chunk sizes, and for a walking
-grid (one walk a chunk): the wall time of the chunks alone (bindings.cluster.Runner.run with every
-result written to a bindings._store folder: compute, transfer, Parquet and manifest; the cluster's
+grid (one walk a chunk): the wall time of the chunks alone (bindings.runner.cluster.Runner.run with every
+result written to a bindings.runner.store folder: compute, transfer, Parquet and manifest; the cluster's
 start is not counted), best of --reps, on 0 (serial, in-process), 1 and 2 local Dask workers. The
 pure compute is the study's own loop in-process (manipulator: Model.reconfiguration_map over the
 whole grid; walking: the walks one after another; humanoid: its measures one after another,
 bindings.sweep.humanoid.measure_item). Also the local cluster's start and stop (Runner's
-``with``), which a study whose work is one chunk does not pay (bindings.sweep._chunked.mode). Reported: throughput, efficiency (speed-up over
+``with``), which a study whose work is one chunk does not pay (bindings.sweep.chunked.mode). Reported: throughput, efficiency (speed-up over
 1 worker / workers) and per-chunk overhead ((wall - pure) / chunks, and as a fraction of wall).
 """
 from __future__ import annotations
@@ -27,7 +27,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from bindings import _store, cluster  # noqa: E402
-from bindings.api import Model  # noqa: E402
+from bindings.core import Model  # noqa: E402
 from bindings.sweep import _chunked, manipulator as M  # noqa: E402
 
 

@@ -153,7 +153,7 @@ def main(argv=None) -> int:
     }
     # the bare C loop of a batch: one cffi call of the C batch function on prebuilt pointers into
     # preallocated outputs (no Python per configuration, no allocation)
-    from bindings._drm import ffi, lib
+    from bindings.core._drm import ffi, lib
 
     fb = ffi.from_buffer
     keep = []
@@ -168,7 +168,7 @@ def main(argv=None) -> int:
         return lambda: lib.drm_kernel_eval_batch(m._m, ctx.wk, kr.k, a.batch, pin_, pout, failed)
 
     def c_measure(fn, key, size_fn, dims, args):
-        import bindings.api as api
+        import bindings.core as api
 
         w = api._take_work(key, size_fn, *dims)
         ell = ffi.new("drm_ellipsoid[]", a.batch)

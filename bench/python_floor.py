@@ -1,5 +1,5 @@
 """Where a single call's time goes (issue 17): each piece of the compiled single calls
-(bindings._fastcall) of Model.jacobian, Model.dynamics and drm, timed alone, against the whole call,
+(bindings.core._fastcall) of Model.jacobian, Model.dynamics and drm, timed alone, against the whole call,
 the C call and Pinocchio's computeFrameJacobian;
 and a batched call's fixed cost against the bare C loop (the last rows: ratio ours / C).
 
@@ -30,8 +30,8 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     sys.path.insert(0, str(ROOT))
     import bindings as B
-    import bindings.api as api
-    from bindings._drm import ffi, lib
+    import bindings.core as api
+    from bindings.core._drm import ffi, lib
 
     m = B.Model("humanoid_r_toe")
     rng = np.random.default_rng(0)
@@ -73,7 +73,7 @@ def main(argv=None) -> int:
     outJ = np.empty((18, 6))
     ins = ffi.new("double *[2]", [fb("double[]", q), fb("double[]", qd)])
     pJ = ffi.new("double *[1]", [fb("double[]", outJ)])
-    row("the compiled call alone (bindings._fastcall)", t(lambda: m._fjac["head"](q)))
+    row("the compiled call alone (bindings.core._fastcall)", t(lambda: m._fjac["head"](q)))
     row("a Python call with jacobian's signature, doing nothing", t(lambda: nothing(m, q, "head")))
     row("C through cffi, pointers made (drm_kernel_eval)", t(lambda: lib.drm_kernel_eval(m._m, ctx.wk, kJ.k, ins, pJ)))
     row("numpy.empty((6, 18)): the result array", t(lambda: e((6, 18))))

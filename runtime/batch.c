@@ -48,7 +48,7 @@ static void set_failed(int *failed_at, int c) {
   if (failed_at != NULL) *failed_at = c;
 }
 
-/* M (n x n, row-major): symmetric to 1e-12 of its largest entry, as bindings/api.py promised */
+/* M (n x n, row-major): symmetric to 1e-12 of its largest entry, as bindings/core/model.py promised */
 static int symmetric(int n, const double *M) {
   int i, j;
   double amax = 0.0;

@@ -63,16 +63,16 @@ with zipfile.ZipFile(whl) as z:
     names = set(z.namelist())
     wheel_meta = next(z.read(n).decode() for n in names if n.endswith(".dist-info/WHEEL"))
 missing = [f for f in want if f not in names]
-so = [n for n in names if n.startswith("bindings/_drm")]
-fast = [n for n in names if n.startswith("bindings/_fastcall")]
+so = [n for n in names if n.startswith("bindings/core/_drm")]
+fast = [n for n in names if n.startswith("bindings/core/_fastcall")]
 tags = [l.split(":", 1)[1].strip() for l in wheel_meta.splitlines() if l.startswith("Tag:")]
 bad = []
 if missing:
     bad.append(f"modules missing: {missing}")
 if not (len(so) == 1 and so[0].endswith(".abi3.so")):
-    bad.append(f"the extension is not one bindings/_drm*.abi3.so: {so}")
+    bad.append(f"the extension is not one bindings/core/_drm*.abi3.so: {so}")
 if not (len(fast) == 1 and fast[0].endswith(".abi3.so")):
-    bad.append(f"the compiled single calls are not one bindings/_fastcall*.abi3.so: {fast}")
+    bad.append(f"the compiled single calls are not one bindings/core/_fastcall*.abi3.so: {fast}")
 if not tags or not all("-abi3-" in t for t in tags):
     bad.append(f"WHEEL tags {tags}: not abi3")
 for b in bad:
@@ -93,9 +93,9 @@ unset PYTHONPATH
 "$VPY" - "$WORK/venv" <<'EOF' || fail "bindings is not imported from the fresh venv"
 import sys
 from pathlib import Path
-import bindings, bindings._drm, bindings._fastcall
+import bindings, bindings.core._drm, bindings.core._fastcall
 venv = Path(sys.argv[1]).resolve()
-for mod in (bindings._drm, bindings._fastcall):
+for mod in (bindings.core._drm, bindings.core._fastcall):
     so = Path(mod.__file__).resolve()
     print(f"wheel_smoke: {mod.__name__} from {so}")
     assert venv in so.parents, f"{mod.__name__} comes from {so}, not from {venv}"
@@ -125,9 +125,9 @@ stamp "python -m bindings.sweep humanoid (3 chunks, the default local Dask clust
 
 # out-of-tree models from the wheel alone: a looped UR5 folder written by the checkout's codegen
 # (the fresh venv has no CasADi), compiled and loaded by the installed package against the runtime
-# headers and tree.c the wheel ships (bindings/_runtime), and the robot study run on it; its M
+# headers and tree.c the wheel ships (bindings/core/_runtime), and the robot study run on it; its M
 # must be the checkout's to the last bit (same sources, same flags)
-ERD=$(cd "$ROOT" && "$PY" -c 'from bindings.urdf_corpus import robots_dir; print(robots_dir() or "")' 2>/dev/null || true)
+ERD=$(cd "$ROOT" && PYTHONPATH=tests "$PY" -c 'from oracles.pinocchio import robots_dir; print(robots_dir() or "")' 2>/dev/null || true)
 if [ -n "$ERD" ] && (cd "$ROOT" && "$PY" -c 'import casadi') >/dev/null 2>&1; then
   t=$SECONDS
   (cd "$ROOT" && "$PY" -m codegen --urdf "$ERD/ur_description/urdf/ur5_robot.urdf" --kernels loops \

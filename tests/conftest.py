@@ -111,7 +111,7 @@ def model(request, models):
 @pytest.fixture(scope="module")
 def robots():
     """example-robot-data's robots/ folder (the URDF corpus), or the test is skipped."""
-    from bindings.urdf_corpus import robots_dir
+    from oracles.pinocchio import robots_dir
 
     d = robots_dir()
     if d is None:

@@ -432,7 +432,7 @@ def test_random_bad_calls(call):
 
 def test_every_public_function_is_covered():
     public = {n for n in bindings.__dict__ if not n.startswith("_") and callable(getattr(bindings, n))}
-    public -= {"DrmError", "Ellipsoid", "Model", "available_models", "Gradient", "Climb"}  # types, and a query
+    public -= {"DrmError", "LoadError", "Ellipsoid", "Model", "available_models", "Gradient", "Climb"}  # types, and a query
     covered = {n.split(".")[-1] for n in CASES}
     assert public <= covered, f"no bad-input cases for {sorted(public - covered)}"
     methods = {n for n in dir(Model) if not n.startswith("_") and callable(getattr(Model, n))}
@@ -545,7 +545,8 @@ def test_reference_values_survive_extreme_scales():
 
 
 # -- the walker (bindings.walk): every argument checked before C sees it -----------------------------
-walk = pytest.importorskip("bindings.walk")
+walk = pytest.importorskip("bindings.humanoid.walker")
+from bindings.humanoid import gait  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -604,7 +605,7 @@ def test_walker_refuses_bad_parameters(kw, name):
                                      ({"crouch": math.nan}, "crouch"), ({"lean_rate": 100.0}, "lean_rate")])
 def test_walk_run_refuses_bad_arguments(kw, name):
     with pytest.raises(ValueError, match=name):
-        walk.run(progress=False, **kw)
+        gait.run(progress=False, **kw)
 
 
 # the command lines (bindings.walk's among them): tests/test_cli.py

@@ -185,8 +185,8 @@ def test_measure_batches_of_none():
 
 
 def test_the_humanoid_measure_is_the_per_point_calls(hum):
-    """bindings.humanoid.measure (batched) against the single-call loop it replaced."""
-    from bindings import humanoid as HM
+    """bindings.humanoid.measures.measure (batched) against the single-call loop it replaced."""
+    from bindings.humanoid import measures as HM
 
     q = HM.H.crouch(0.3, 0.1, "toe")
     res = HM.measure(hum, q, 1e-9, "unit")
@@ -256,7 +256,7 @@ def test_two_threads_on_the_measures():
 
 @pytest.mark.parametrize("which", ["toe", "flat"])
 def test_drmsi_many_is_measure_by_measure(which):
-    from bindings import humanoid as HM
+    from bindings.humanoid import measures as HM
 
     model = HM.support_model(which)
     rng = np.random.default_rng(17)
@@ -270,16 +270,16 @@ def test_drmsi_many_is_measure_by_measure(which):
 
 
 def test_gait_drmsi_is_gait_measure_by_gait_measure():
-    from bindings import humanoid as HM
-    from bindings import walk
+    from bindings.humanoid import measures as HM
+    from bindings.humanoid import gait, walker as walk
 
     rng = np.random.default_rng(3)
     phases = np.array([p for p in walk.PHASES][:4] * 2)
     q0 = np.zeros(walk.ext_model().nv)
     Q = q0 + rng.uniform(-0.2, 0.2, (len(phases), q0.size))
-    got = walk.gait_drmsi(Q, phases, weights="both")
+    got = gait.gait_drmsi(Q, phases, weights="both")
     for i in range(len(Q)):
-        r = walk.gait_measure(Q[i], phases[i])
+        r = gait.gait_measure(Q[i], phases[i])
         if r is None:
             assert np.all(np.isnan(got[i]))
         else:

@@ -20,7 +20,11 @@ from pathlib import Path
 
 import pytest
 
-from bindings import _io, walk, walk_search
+from bindings.cli import output as _io
+from bindings import walk, walk_search
+from bindings.figures import walk as walk_figs
+from bindings.humanoid import gait
+from bindings.humanoid import search as search_lib
 from bindings.sweep import __main__ as sweep
 from bindings.sweep import humanoid, manipulator, walking
 
@@ -331,25 +335,25 @@ WALKING = ["walking", "--quiet", "--walking-steps", "2", "--walking-no-figures",
 
 
 def test_walking_interrupted_keeps_the_old_folder_and_its_gain_folders(tmp_path, capsys, monkeypatch):
-    real_run = walk.run
+    real_run = gait.run
     monkeypatch.setattr(walk, "run", lambda **kw: real_run(**dict(kw, drmsi_every=0)))  # fast: no DRMSI
     assert call("sweep", WALKING + ["--walking-gains", "1100", "--out", str(tmp_path)], capsys)[0] == 0
     d = tmp_path / "walking"
     assert {p.name for p in d.iterdir()} == {"gain_1100", "comparison.json", "comparison.md", _io.MARKER}
     before = snapshot(tmp_path)
-    real_write = walk.write_run
+    real_write = walk_figs.write_run
     seen = []
 
     def write_then_interrupt(out, res, **kw):
         seen.append(real_write(out, res, **kw))  # gain_950/ is complete inside the new run's folder
         if len(seen) == 2:
             raise KeyboardInterrupt
-    monkeypatch.setattr(walk, "write_run", write_then_interrupt)
+    monkeypatch.setattr(walking, "write_run", write_then_interrupt)
     rc, _, err = call("sweep", WALKING + ["--walking-gains", "950", "900", "--out", str(tmp_path)], capsys)
     assert rc == 130 and f"interrupted: nothing written to {d}" in one_line(err)
     assert len(seen) == 2 and snapshot(tmp_path) == before and not leftovers(tmp_path)
     # a complete re-run: no gain folder of the old run survives
-    monkeypatch.setattr(walk, "write_run", real_write)
+    monkeypatch.setattr(walking, "write_run", real_write)
     assert call("sweep", WALKING + ["--walking-gains", "950", "--out", str(tmp_path)], capsys)[0] == 0
     assert {p.name for p in d.iterdir()} == {"gain_950", "comparison.json", "comparison.md", _io.MARKER}
     assert json.loads((d / "gain_950" / "summary.json").read_text())["kp"][2] == 950
@@ -362,20 +366,20 @@ def test_walk_interrupted_keeps_the_old_folder_and_a_rerun_replaces_it(tmp_path,
     assert call("walk", FAST_WALK + ["--out", str(out)], capsys)[0] == 0
     (out / "fig11_states.png").write_bytes(b"a figure of an older run")
     before = snapshot(tmp_path)
-    real = _io._atomic
+    real = _io.atomic_write
 
     def interrupt_at_the_trajectory(path, write):
         if Path(path).name == "trajectory.npz":  # summary.json of the new run is written by now
             assert (Path(path).parent / "summary.json").exists()
             raise KeyboardInterrupt
         return real(path, write)
-    monkeypatch.setattr(_io, "_atomic", interrupt_at_the_trajectory)
+    monkeypatch.setattr(_io, "atomic_write", interrupt_at_the_trajectory)
     rc, _, err = call("walk", FAST_WALK + ["--gain", "950", "--out", str(out)], capsys)
     assert rc == 130
     assert one_line(err) == (f"python -m bindings.walk: interrupted: nothing written to {out} (the previous "
                              "contents, if any, are intact)")
     assert snapshot(tmp_path) == before and not leftovers(tmp_path)
-    monkeypatch.setattr(_io, "_atomic", real)
+    monkeypatch.setattr(_io, "atomic_write", real)
     rc, stdout, _ = call("walk", FAST_WALK + ["--gain", "950", "--out", str(out)], capsys)
     assert rc == 0 and f"wrote 2 files under {out}" in stdout
     assert {p.name for p in out.iterdir()} == {"summary.json", "trajectory.npz", _io.MARKER}
@@ -396,7 +400,7 @@ def test_walk_refuses_a_folder_of_another_kind_of_run(tmp_path, capsys):
     d = tmp_path / "s"
     d.mkdir()
     (d / "search.csv").write_text("trial\n")
-    _io.write_json(d / _io.MARKER, {"kind": walk_search.SEARCH_KIND})
+    _io.write_json(d / _io.MARKER, {"kind": search_lib.SEARCH_KIND})
     before = snapshot(tmp_path)
     rc, _, err = call("walk", FAST_WALK + ["--out", str(d)], capsys)
     assert rc == 2 and "another kind of run (python -m bindings.walk_search)" in one_line(err)
@@ -483,7 +487,7 @@ def test_a_missing_study_module_is_an_error_not_a_skip(monkeypatch, capsys):
 def test_a_c_error_in_a_study_is_one_line(tmp_path, capsys, monkeypatch):
     """A C status other than DRM_OK raised while a study runs (DrmError, not a ValueError) is one
     line and exit 2, the previous folder kept, like any other failure of a run."""
-    from bindings.api import DrmError
+    from bindings import DrmError
 
     def fails(*a, **k):
         raise DrmError(-3, "drm_svd")

@@ -314,7 +314,7 @@ def test_an_out_of_tree_model_reaches_workers_that_lack_its_folder(cluster, tmp_
     sources by content hash, compile them once, and the samples equal the unchunked study's."""
     pytest.importorskip("casadi", reason="python -m codegen needs CasADi")
     import numpy as np
-    from bindings.urdf_corpus import robots_dir
+    from oracles.pinocchio import robots_dir
     d = robots_dir()
     if d is None:
         pytest.skip("example-robot-data is not installed")
@@ -340,7 +340,7 @@ def test_an_out_of_tree_model_reaches_workers_that_lack_its_folder(cluster, tmp_
 
 def test_a_worker_killed_mid_chunk_of_the_manipulator_grid_loses_nothing(serial, tmp_path):
     """A cluster of its own whose workers hold every computed chunk until the test releases them
-    (bindings.cluster.FAULT_HOLD): the worker holding the first chunk is SIGKILLed with its
+    (bindings.runner.cluster.FAULT_HOLD): the worker holding the first chunk is SIGKILLed with its
     result computed and not delivered; the scheduler runs that chunk again on the other worker.
     Every (q2, q4) must then be in the store exactly once and every file equal the serial run's."""
     hold = tmp_path / "hold"
@@ -408,8 +408,9 @@ def test_the_default_runs_a_one_chunk_study_in_process_and_says_so(tmp_path, cap
 def test_the_default_runner_is_a_local_cluster_of_the_cores():
     """(no cluster started) more than one chunk and no option: chunked, on default_workers()
     processes; --workers 0 is serial; a one-chunk study is not chunked and says why."""
-    from bindings import _cli, cluster as C
-    from bindings.sweep import _chunked, _common, humanoid, manipulator
+    from bindings.cli import options as _cli
+    from bindings.runner import cluster as C
+    from bindings.sweep import chunked as _chunked, common as _common, humanoid, manipulator
     ap = _cli.Parser(prog="t")
     ap.add_argument("study", nargs="*")
     ap.add_argument("--quiet", action="store_true")

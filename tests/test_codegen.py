@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from bindings import Model
-from bindings._drm import ffi
+from bindings.core._drm import ffi
 from codegen import emit, manipulator_model
 from codegen.models import MODELS
 from codegen.robot import Joint, Link, Point, Robot, box_inertia, rod_inertia

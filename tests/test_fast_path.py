@@ -1,4 +1,4 @@
-"""The compiled single calls of bindings.api (bindings._fastcall, issue 17): a call whose inputs
+"""The compiled single calls of bindings.core (bindings.core._fastcall, issue 17): a call whose inputs
 are already what C reads (C-contiguous float64 ndarrays of the right shapes) goes straight to C;
 anything else must come back None, so that the general path converts, checks and names the
 argument. Each test checks that exact inputs take the compiled call, then feeds it what its guards
@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import bindings.api as api
+import bindings.core as api
 from bindings import Model, analyze, dme, drm, nullspace_projector, pinv, rme, svd
 
 HUMANOID = "humanoid_r_toe"

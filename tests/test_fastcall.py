@@ -1,4 +1,4 @@
-"""bindings._fastcall against the general path, as a property (issue 17).
+"""bindings.core._fastcall against the general path, as a property (issue 17).
 
 The compiled single calls must give bit for bit what the general (cffi) path gives, or decline
 (None) so that the general path answers: for any array a caller may pass, of any shape, dtype,
@@ -14,7 +14,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import bindings.api as api
+import bindings.core as api
 from bindings import Model, analyze, dme, drm, nullspace_projector, pinv, rme, svd
 
 

@@ -20,7 +20,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from bindings import DrmError, Model, dme, drm, measure_adjoint, measure_gradient, rme
-from bindings.api import lib
+from bindings.core._drm import lib
 
 DEG = np.pi / 180
 KINDS = ("dmm", "rmm", "drmm")
@@ -69,7 +69,7 @@ def postures(model, count, seed, shrink=0.8):
 
 # -- the models -------------------------------------------------------------------------------------
 def _corpus_model(tmp_path_factory, urdf: str, name: str, extra=()):
-    from bindings.urdf_corpus import robots_dir
+    from oracles.pinocchio import robots_dir
 
     base = robots_dir()
     if base is None or not (base / urdf).exists():

@@ -8,7 +8,7 @@ for the 4-link arm, the paper humanoid, a made-up tree with general and prismati
 link frames, so the point offsets are re-expressed), UR5, Panda with its finger independent and
 Panda with its finger coupled and the made-up tree with a joint that mimics its grandparent's
 (mimic joints: the loops on the tree, projected onto the coordinates); and the looped UR5 and both Pandas against Pinocchio on the original URDF files
-(bindings.urdf_corpus.compare, the coupled one with Pinocchio's own mimic=True model). The corpus
+(oracles.corpus.compare, the coupled one with Pinocchio's own mimic=True model). The corpus
 oracle (tests/test_urdf_corpus.py, .ci/run) compares every robot that codegen's "auto" gives loops
 (nv >= 24: iCub, G1, Romeo, Centauro, Talos, TIAGo, ...) with Pinocchio as well.
 
@@ -67,7 +67,7 @@ def pointed_mimic(name: str) -> Robot:
 
 
 def _urdf_robot(name):
-    from bindings.urdf_corpus import robots_dir
+    from oracles.pinocchio import robots_dir
 
     erd = robots_dir()
     if erd is None:
@@ -162,7 +162,7 @@ def test_looped_measures_and_batches_equal_the_straight_line_ones(pairs, name):
 @pytest.mark.parametrize("name", ["ur5", "panda", "panda_coupled"])
 def test_looped_kernels_equal_pinocchio_on_the_original_urdf(pairs, name):
     pytest.importorskip("pinocchio", reason="Pinocchio (pip install pin) is the oracle")
-    from bindings.urdf_corpus import compare
+    from oracles.pinocchio import compare
 
     loop, _ = pairs(name)
     urdf, _ = _urdf_robot(name)
@@ -196,7 +196,7 @@ def test_auto_takes_the_loops_for_large_trees_only():
 
 
 def test_cli_auto_loops_and_mimic_refusal(tmp_path):
-    from bindings.urdf_corpus import robots_dir
+    from oracles.pinocchio import robots_dir
 
     erd = robots_dir()
     if erd is None:
@@ -242,7 +242,7 @@ def test_regenerated_straight_leaves_no_loops(tmp_path, cache):
 
 def test_loader_refuses_an_unknown_kernel_code(tmp_path, cache):
     from bindings import Model
-    from bindings._load import LoadError
+    from bindings.core.folder import LoadError
 
     emit.generate(pointed("pointed"), tmp_path, flat=True, code="loops")
     man = json.loads((tmp_path / "manifest.json").read_text())
@@ -257,7 +257,7 @@ def test_loader_refuses_an_unknown_kernel_code(tmp_path, cache):
 
 def _dir(model, q, v):
     """(dM, dJ) of the model's MASS_JACOBIANS_DIR kernel through drm_kernel_eval"""
-    from bindings._drm import ffi, lib
+    from bindings.core._drm import ffi, lib
 
     k = lib.drm_find_kernel(model._m, lib.DRM_KERNEL_MASS_JACOBIANS_DIR, -1)
     assert k >= 0, f"{model.name}: no MASS_JACOBIANS_DIR kernel"
@@ -288,7 +288,7 @@ def test_looped_directional_derivatives_equal_the_straight_line_ones(pairs, name
 
 
 def test_gradient_of_a_looped_model(pairs):
-    from bindings.api import DrmError, measure_gradient
+    from bindings import DrmError, measure_gradient
 
     loop, straight = pairs("ur5")
     q = np.array([0.3, -0.8, 1.1, -0.4, 0.6, 0.2])

@@ -230,18 +230,18 @@ def test_the_wheel_tag_is_abi3_from_requires_pythons_floor():
     assert tag[0] == f"cp3{floor}", (f"setup.py tags the wheel {tag[0]}-abi3 but requires-python's floor is "
                                      f"3.{floor}: make them the same version")
     # the compiled single calls are written for that version's limited API: the same version again
-    lim = re.search(r"#define\s+Py_LIMITED_API\s+0x03([0-9A-Fa-f]{2})0000", (ROOT / "bindings" / "_fastcall.c").read_text())
-    assert lim, "bindings/_fastcall.c: no #define Py_LIMITED_API 0x03NN0000"
-    assert int(lim.group(1), 16) == floor, (f"bindings/_fastcall.c targets the limited API of 3.{int(lim.group(1), 16)} "
+    lim = re.search(r"#define\s+Py_LIMITED_API\s+0x03([0-9A-Fa-f]{2})0000", (ROOT / "bindings" / "core" / "_fastcall.c").read_text())
+    assert lim, "bindings/core/_fastcall.c: no #define Py_LIMITED_API 0x03NN0000"
+    assert int(lim.group(1), 16) == floor, (f"bindings/core/_fastcall.c targets the limited API of 3.{int(lim.group(1), 16)} "
                                             f"but requires-python's floor is 3.{floor}")
 
 
 def test_the_extension_is_built_for_the_stable_abi():
     # the abi3 tag is only true if the extensions are: cffi builds _drm with py_limited_api, setup.py
     # builds _fastcall with it (and _fastcall.c defines Py_LIMITED_API)
-    import bindings._drm
-    import bindings._fastcall
+    import bindings.core._drm
+    import bindings.core._fastcall
 
-    for mod in (bindings._drm, bindings._fastcall):
+    for mod in (bindings.core._drm, bindings.core._fastcall):
         name = Path(mod.__file__).name
         assert ".abi3." in name, f"{mod.__name__} is {name}, not a stable-ABI (.abi3.so) build"

@@ -127,7 +127,7 @@ def test_postures_that_are_accepted(toy, tmp_path):
     q = robot.parse_posture("-0.5,12", man)
     assert q.tolist() == [-0.5, 12.0]
     assert robot.parse_posture(str(tmp_path / "q.json"), man).tolist() == [0.5, 7.0]
-    ap = sweep._cli.Parser(prog="x")
+    ap = sweep.options.Parser(prog="x")
     ap.add_argument("--posture")
     assert ap.parse_args(["--posture", "-0.5,12"]).posture == "-0.5,12"
     lo, hi = robot.sampling_box(man)
@@ -150,7 +150,7 @@ def ur5(tmp_path_factory):
     """UR5's folder (codegen), and its Model compiled at -O1 into a private cache (the study's
     --robot-opt O1 then reuses the library)."""
     pytest.importorskip("casadi", reason="python -m codegen needs CasADi")
-    from bindings.urdf_corpus import robots_dir
+    from oracles.pinocchio import robots_dir
 
     d = robots_dir()
     if d is None:

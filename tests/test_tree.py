@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from cffi import FFI
 
-from bindings._build import cdef_of
+from bindings.core._build import cdef_of
 from codegen import tree as ctree
 from codegen.models import MODELS
 
@@ -142,7 +142,7 @@ def twisted(name: str):
 def models(tmp_path_factory, private_cache):
     """name -> (straight-line Model, exported URDF, Robot) for every robot, and the tree library."""
     from bindings import Model
-    from bindings.urdf_corpus import robots_dir
+    from oracles.pinocchio import robots_dir
     from codegen.urdf_read import read_urdf
 
     folder = tmp_path_factory.mktemp("tree")

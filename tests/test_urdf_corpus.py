@@ -15,7 +15,7 @@ import pytest
 
 pin = pytest.importorskip("pinocchio", reason="Pinocchio (pip install pin) is the oracle")
 
-from bindings.urdf_corpus import compare  # noqa: E402
+from oracles.pinocchio import compare  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 TOL = 1e-9
@@ -69,7 +69,7 @@ def test_mimic_changes_the_model(robots, tmp_path):
 
 
 def test_load_uses_the_cache(robots, tmp_path):
-    from bindings._load import library
+    from bindings.core.folder import library
 
     out = tmp_path / "dp"
     subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(robots / CASES["double_pendulum"][0]),
@@ -102,10 +102,10 @@ def test_projected_oracle(robots, tmp_path):
 
 
 def test_corpus_check_passes_and_fails(robots, tmp_path, monkeypatch):
-    """``python -m bindings.urdf_corpus --check`` (the CI's whole-corpus step) on the double
+    """``python -m oracles.corpus --check`` (the CI's whole-corpus step) on the double
     pendulum files: status 0 while every row is within TOL; status 1 with the row named when a
     comparison is off (here a compare made to report 1.0) or when codegen crashes."""
-    from bindings import urdf_corpus as C
+    from oracles import corpus as C
 
     out = tmp_path / "t.md"
     assert C.main(["--out", str(out), "--opt=-O0", "--only", "double_pendulum", "--jobs", "2", "--check"]) == 0
@@ -123,7 +123,7 @@ def test_corpus_check_passes_and_fails(robots, tmp_path, monkeypatch):
 
 
 def test_corpus_bad_options(tmp_path, capsys):
-    from bindings import urdf_corpus as C
+    from oracles import corpus as C
 
     with pytest.raises(SystemExit) as exc:
         C.main(["--out", str(tmp_path / "t.md"), "--jobs", "0"])

@@ -47,7 +47,7 @@ def test_load_evaluates_like_the_description(folder):
 
 def test_load_errors(folder, tmp_path):
     from bindings import Model
-    from bindings._load import LoadError
+    from bindings.core.folder import LoadError
 
     _, out = folder
     with pytest.raises(LoadError, match="not a folder"):

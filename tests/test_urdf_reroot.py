@@ -27,7 +27,7 @@ from codegen.urdf_read import UrdfError, read_urdf
 
 pin = pytest.importorskip("pinocchio", reason="Pinocchio (pip install pin) is the oracle")
 
-from bindings.urdf_reroot import compare_exported, relative_pose_errors  # noqa: E402
+from oracles.reroot import compare_exported, relative_pose_errors  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 TOL = 1e-9  # the corpus' bound on the kernels
@@ -320,11 +320,11 @@ def test_cli_and_compiled_kernels(robots, tmp_path, private_cache):
 
 
 def test_corpus_rooted_row(robots, tmp_path):
-    """``python -m bindings.urdf_corpus --rooted FILE=LINK``: a row of the re-rooted model, its
+    """``python -m oracles.corpus --rooted FILE=LINK``: a row of the re-rooted model, its
     pose error in the note; a bad spec is one line and exit status 2."""
     out = tmp_path / "rows.md"
-    cmd = [sys.executable, "-m", "bindings.urdf_corpus", "--out", str(out), "--only", "no file matches this"]
-    res = subprocess.run(cmd + ["--rooted", f"{CASES['double_pendulum_at_link2'][0]}=link2"], cwd=ROOT,
+    cmd = [sys.executable, "-m", "oracles.corpus", "--out", str(out), "--only", "no file matches this"]
+    res = subprocess.run(cmd + ["--rooted", f"{CASES['double_pendulum_at_link2'][0]}=link2"], cwd=ROOT / "tests",
                          capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
     (row,) = [ln for ln in out.read_text().splitlines() if "--root link2 |" in ln]
@@ -334,7 +334,7 @@ def test_corpus_rooted_row(robots, tmp_path):
     assert "relative link poses vs the original" in cells[9] and float(cells[9].split()[-1]) <= POSE_TOL
     assert float(cells[9].split()[-1]) > 0.0  # a pose error was computed, not left at a default
     for bad, needle in (("nope", "expected FILE=LINK"), ("nope.urdf=x", "no file 'nope.urdf'")):
-        res = subprocess.run(cmd + ["--rooted", bad], cwd=ROOT, capture_output=True, text=True)
+        res = subprocess.run(cmd + ["--rooted", bad], cwd=ROOT / "tests", capture_output=True, text=True)
         assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1, res.stderr
         assert "argument --rooted" in res.stderr and needle in res.stderr
 

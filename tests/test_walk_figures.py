@@ -1,5 +1,5 @@
-"""bindings/walk_figures.py: the walking figures and animation are written from a short real run
-(bindings.walk.run, gain 950, a few steps), from runs that fall before their first step, with no
+"""bindings/figures/walk.py: the walking figures and animation are written from a short real run
+(bindings.gait.run, gain 950, a few steps), from runs that fall before their first step, with no
 DRMSI samples and with an empty trajectory; the DRMEs are placed in the true world correctly."""
 from __future__ import annotations
 
@@ -10,9 +10,10 @@ import re
 import numpy as np
 import pytest
 
-walk = pytest.importorskip("bindings.walk")
-from bindings import walk_figures as W  # noqa: E402
-from bindings.api import DEFAULT_RTOL, Model, drm  # noqa: E402
+walk = pytest.importorskip("bindings.humanoid.walker")
+from bindings.humanoid import gait  # noqa: E402
+from bindings.figures import walk as W  # noqa: E402
+from bindings import DEFAULT_RTOL, Model, drm  # noqa: E402
 
 PNGS = ["fig11_states.png", "fig12_neck_3d.png", "fig13_neck_planes.png", "fig14_filmstrip.png",
         "fig15_drmsi.png", "fig16_drmsi_step.png"]
@@ -23,7 +24,7 @@ FAST = dict(anim_frames=6, film_frames=4, dpi=50, anim_dpi=50)  # keep the suite
 
 @pytest.fixture(scope="module")
 def run950():
-    r = walk.run(gain=950, steps=6, max_time=6.0, progress=False)
+    r = gait.run(gain=950, steps=6, max_time=6.0, progress=False)
     return r["trajectory"], r["summary"]
 
 
@@ -149,7 +150,7 @@ def test_model_frame_points_land_on_recorded_world_points(run950):
             for i in rows[[0, len(rows) // 2, -1]]:
                 q = traj["q"][i]
                 r = W.measure_row(q, ph)
-                which = walk.drm_model_for(ph)
+                which = gait.drm_model_for(ph)
                 common = [n for n in names if n in r["positions"]]
                 assert len(common) >= 20
                 for n in common:
@@ -299,7 +300,7 @@ def test_missing_data_is_drawn_with_a_note(run950, tmp_path):
 
 
 def test_write_comparison(run950, tmp_path):
-    low = walk.run(gain=300, steps=3, max_time=3.5, progress=False)  # collapses within ~1 s
+    low = gait.run(gain=300, steps=3, max_time=3.5, progress=False)  # collapses within ~1 s
     assert low["summary"]["fell"]
     traj, summary = run950
     nod = dict(traj, drmsi_t=np.zeros(0), drmsi=np.zeros(0))
@@ -328,7 +329,7 @@ def test_no_pyplot_figures_left_open(run950, tmp_path):
 def test_event_names_come_from_the_c_enum():
     """Every event the figures style is one the C logs (walk.EVENTS, read from walker.h) or one
     events() derives; the derived ones are produced from C events."""
-    from bindings import walk
+    from bindings.humanoid import gait, walker as walk
     known = set(walk.EVENTS.values()) | set(W.DERIVED_EVENTS)
     assert set(W.EVENT_STYLE) <= known, set(W.EVENT_STYLE) - known
     seq = [{"event": "touchdown", "arg": "heel_f", "t": 0.1}, {"event": "release", "arg": "toe_f", "t": 0.2},
@@ -338,11 +339,11 @@ def test_event_names_come_from_the_c_enum():
 
 
 def test_the_library_never_imports_a_study():
-    """bindings.walk, bindings.walk_figures and bindings.humanoid are library modules: the studies
-    (bindings.sweep.*) import them, never the other way round."""
+    """bindings.humanoid and bindings.figures are libraries: the studies (bindings.sweep.*) import
+    them, never the other way round."""
     import subprocess
     import sys
-    code = ("import sys, bindings.walk, bindings.walk_figures, bindings.humanoid; "
+    code = ("import sys, bindings.humanoid.walker, bindings.humanoid.gait, bindings.figures.walk; "
             "bad = sorted(m for m in sys.modules if m.startswith('bindings.sweep')); "
             "print(bad); raise SystemExit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)

@@ -3,7 +3,7 @@
 The invariants (docs/walker.md, "Invariants") are checked on the runs the project reports (the
 default walk at the paper's three gains) and shown to fail on deliberately broken simulators
 (params.fault). The oracles are the model's own kernels (M, the COM, point positions and
-Jacobians: bindings.api.Model), numpy and finite differences in h, never the walker's own code."""
+Jacobians: bindings.Model), numpy and finite differences in h, never the walker's own code."""
 from __future__ import annotations
 
 import math
@@ -13,9 +13,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-walk = pytest.importorskip("bindings.walk")
-from bindings.api import Model  # noqa: E402
-from bindings._drm import ffi, lib  # noqa: E402
+walk = pytest.importorskip("bindings.humanoid.walker")
+from bindings.humanoid import gait  # noqa: E402
+from bindings import walk as walk_cli  # noqa: E402
+from bindings import Model  # noqa: E402
+from bindings.core._drm import ffi, lib  # noqa: E402
 
 M_EXT = Model(walk.MODEL)
 NV = walk.NV
@@ -57,7 +59,7 @@ def test_swap_moves_no_point_and_keeps_the_energy():
 def test_the_old_level_snap_is_caught():
     """The swap_snap fault levels the new root (ry = tz = 0) as the old walker did: the
     continuity check must see it (the invariant test can fail)."""
-    r = walk.run(steps=3, max_time=10, progress=False, drmsi_every=0, fault="swap_snap")
+    r = gait.run(steps=3, max_time=10, progress=False, drmsi_every=0, fault="swap_snap")
     inv = r["summary"]["invariants"]
     assert r["summary"]["steps"] >= 1
     assert not inv["swap_position_jump_m"]["ok"] and not inv["all_ok"]
@@ -68,8 +70,8 @@ def test_the_old_level_snap_is_caught():
 def test_a_missing_floor_for_the_swing_foot_is_caught():
     """With the floating foot's floor switched off (fault no_swing_floor) it sinks: the floor
     invariant fails, while the same start with the floor passes it."""
-    bad = walk.run(steps=2, max_time=3, progress=False, drmsi_every=0, fault="no_swing_floor")
-    good = walk.run(steps=2, max_time=3, progress=False, drmsi_every=0)
+    bad = gait.run(steps=2, max_time=3, progress=False, drmsi_every=0, fault="no_swing_floor")
+    good = gait.run(steps=2, max_time=3, progress=False, drmsi_every=0)
     assert not bad["summary"]["invariants"]["floor_min_z_m"]["ok"]
     assert bad["summary"]["invariants"]["floor_min_z_m"]["value"] < -0.01
     assert good["summary"]["invariants"]["floor_min_z_m"]["ok"]
@@ -78,7 +80,7 @@ def test_a_missing_floor_for_the_swing_foot_is_caught():
 def test_pulling_contacts_are_caught():
     """Bilateral contacts (fault pull) pull at some point of a walk: the impulse-sign invariant
     fails; the real law never gives a negative normal impulse."""
-    bad = walk.run(steps=3, max_time=5, progress=False, drmsi_every=0, fault="pull")
+    bad = gait.run(steps=3, max_time=5, progress=False, drmsi_every=0, fault="pull")
     assert not bad["summary"]["invariants"]["min_normal_impulse_Ns"]["ok"]
     assert bad["summary"]["invariants"]["min_normal_impulse_Ns"]["value"] < 0
 
@@ -107,8 +109,8 @@ def test_stops_are_hard():
     """Lifted hard (K_z = 3000) the knees straighten onto their stops (no hyperextension): the
     stop holds to far better than a degree; with the stops off the same walk takes the knees past
     it (the stop is what holds them). The default gait never reaches a stop."""
-    on = walk.run(gain=3000, steps=4, max_time=4, progress=False, drmsi_every=0)
-    off = walk.run(gain=3000, steps=4, max_time=4, progress=False, drmsi_every=0, limits=0)
+    on = gait.run(gain=3000, steps=4, max_time=4, progress=False, drmsi_every=0)
+    off = gait.run(gain=3000, steps=4, max_time=4, progress=False, drmsi_every=0, limits=0)
     assert any(e["event"] == "stop" for e in on["summary"]["state_sequence"])
     assert on["summary"]["invariants"]["max_stop_overrun_rad"]["value"] < 1e-9
     q3 = np.concatenate([off["trajectory"]["q"][:, walk.IDX["q3"]], off["trajectory"]["q"][:, walk.IDX["q6"]]])
@@ -215,7 +217,7 @@ def test_energy_ledger_closes_at_first_order():
 def reported():
     """the default walk at the paper's three gains, as the walking study runs it: 200 steps each
     (the same runs as `python -m bindings.sweep walking`, without the DRMSI sampling; ~12 s)"""
-    return {g: walk.run(gain=g, steps=200, progress=False, drmsi_every=0) for g in GAINS}
+    return {g: gait.run(gain=g, steps=200, progress=False, drmsi_every=0) for g in GAINS}
 
 
 def test_reported_runs_meet_every_invariant(reported):
@@ -240,8 +242,8 @@ def test_reported_runs_have_real_double_support(reported):
 
 
 def test_rerun_is_bit_identical():
-    a = walk.run(steps=3, max_time=4, progress=False, drmsi_every=0)
-    b = walk.run(steps=3, max_time=4, progress=False, drmsi_every=0)
+    a = gait.run(steps=3, max_time=4, progress=False, drmsi_every=0)
+    b = gait.run(steps=3, max_time=4, progress=False, drmsi_every=0)
     for k in ("q", "qd", "force", "energy"):
         assert np.array_equal(a["trajectory"][k], b["trajectory"][k]), k
 
@@ -339,7 +341,7 @@ def test_step_target_leads_the_head_by_target_lead():
         np.testing.assert_allclose(s["tau"], tau, rtol=0, atol=1e-9)
 
 
-_WM_ACT = walk._WM.actuated
+_WM_ACT = walk.TABLE.actuated
 
 
 def test_a_step_depends_only_on_the_state_after_its_swap():
@@ -357,7 +359,7 @@ def test_a_step_depends_only_on_the_state_after_its_swap():
 
 # -- the study and the CLI ---------------------------------------------------------------------------
 def test_walk_cli_writes_its_files_and_reports_the_invariants(tmp_path, capsys):
-    rc = walk.main(["--steps", "4", "--out", str(tmp_path), "--no-figures", "--no-progress", "--drmsi-every", "20"])
+    rc = walk_cli.main(["--steps", "4", "--out", str(tmp_path), "--no-figures", "--no-progress", "--drmsi-every", "20"])
     out = capsys.readouterr().out
     assert rc == 0 and "invariants: all met" in out
     import json
@@ -372,7 +374,7 @@ def test_walk_cli_writes_its_files_and_reports_the_invariants(tmp_path, capsys):
 
 
 def test_walk_cli_exits_3_when_an_invariant_fails(tmp_path, capsys):
-    rc = walk.main(["--steps", "2", "--max-time", "3", "--out", str(tmp_path), "--no-figures", "--no-progress",
+    rc = walk_cli.main(["--steps", "2", "--max-time", "3", "--out", str(tmp_path), "--no-figures", "--no-progress",
                     "--drmsi-every", "0", "--fault", "no_swing_floor"])
     assert rc == 3 and "FAILED: floor_min_z_m" in capsys.readouterr().out
 
@@ -380,8 +382,8 @@ def test_walk_cli_exits_3_when_an_invariant_fails(tmp_path, capsys):
 def test_bounded_recording_keeps_the_results():
     """max_records bounds the recording (every other period dropped when full, the interval
     doubling); steps, stride and the sections come from the exact swap states, so they stay."""
-    a = walk.run(steps=4, max_time=6, progress=False, drmsi_every=0)
-    b = walk.run(steps=4, max_time=6, progress=False, drmsi_every=0, max_records=64)
+    a = gait.run(steps=4, max_time=6, progress=False, drmsi_every=0)
+    b = gait.run(steps=4, max_time=6, progress=False, drmsi_every=0, max_records=64)
     for k in ("steps", "stride_m", "speed_kmh", "limit_cycle_residual", "t_end"):
         assert a["summary"][k] == b["summary"][k], k
     assert len(b["trajectory"]["t"]) <= 64 + 8
@@ -404,8 +406,8 @@ def test_sweep_walking_writes_the_gain_table(tmp_path):
 
 def test_sweep_walking_exits_3_when_an_invariant_fails(tmp_path, monkeypatch, capsys):
     from bindings.sweep import __main__ as sweep
-    real = walk.run
-    monkeypatch.setattr(walk, "run", lambda **kw: real(fault="no_swing_floor", **kw))
+    real = gait.run
+    monkeypatch.setattr(gait, "run", lambda **kw: real(fault="no_swing_floor", **kw))
     rc = sweep.main(["walking", "--out", str(tmp_path), "--quiet", "--walking-steps", "2", "--walking-no-figures",
                      "--walking-gains", "1100", "--walking-max-time", "3"])
     assert rc == 3 and "invariant failed" in capsys.readouterr().err
@@ -413,14 +415,14 @@ def test_sweep_walking_exits_3_when_an_invariant_fails(tmp_path, monkeypatch, ca
 
 
 def test_gait_drmsi_matches_the_humanoid_study():
-    """gait_drmsi's two weightings equal bindings.humanoid.measure's own DRMSI with each
+    """gait_drmsi's two weightings equal bindings.humanoid.measures.measure's own DRMSI with each
     scheme (flat model with the foot flat, toe model with the heel off), NaN elsewhere."""
-    from bindings import humanoid as HS
+    from bindings.humanoid import measures as HS
     rng = np.random.default_rng(5)
     Q = np.array([walk.initial_posture(c) for c in (0.1, 0.3, 0.2)])
     Q[:, walk.IDX["q1"]:] += 0.05 * rng.standard_normal((3, 18))
     phases = np.array([lib.DRM_WALKER_FLAT, lib.DRM_WALKER_TOE, lib.DRM_WALKER_HEEL])
-    both = walk.gait_drmsi(Q, phases, weights="both")
+    both = gait.gait_drmsi(Q, phases, weights="both")
     flat, toe = Model("humanoid_r_flat"), Model("humanoid_r_toe")
     q1 = walk.IDX["q1"]
     for k, sc in enumerate(("unit", "hundredfold")):
@@ -429,4 +431,4 @@ def test_gait_drmsi_matches_the_humanoid_study():
         np.testing.assert_allclose(both[:2, k], ref, rtol=1e-12)
         assert np.isnan(both[2, k])
     with pytest.raises(ValueError):
-        walk.gait_drmsi(Q, phases, weights="tenfold")
+        gait.gait_drmsi(Q, phases, weights="tenfold")

@@ -11,7 +11,7 @@ one is one line on stderr and exit status 2. Each study folder is written as a t
 complete; Ctrl-C leaves the previous folder as it was (exit status 130). A walking run whose
 physical invariants fail exits with status 3.
 
-Studies whose work is more than one chunk run chunked (bindings.sweep._chunked) on a local Dask
+Studies whose work is more than one chunk run chunked (bindings.sweep.chunked) on a local Dask
 cluster of the cores by default (``--workers N``, ``--workers 0`` serially here, ``--scheduler
 tcp://HOST:PORT``): their folder is then a store of Parquet chunks, kept on Ctrl-C so that
 ``--resume`` computes only the missing ones (exit status 4 if a chunk failed). A study whose work
@@ -24,10 +24,12 @@ import importlib
 import sys
 from pathlib import Path
 
-from .. import _cli, _io, _store, cluster
-from ..api import DrmError
-from ._common import add_task_arguments
-from . import _chunked
+from ..cli import options, output
+from ..core import DrmError
+from ..runner import cluster
+from ..runner import store as _store
+from . import chunked as _chunked
+from .common import add_task_arguments
 
 # studies in the order they run; every one must be importable (an installation that lost one is
 # broken, and says so, rather than running the others and exiting 0)
@@ -48,7 +50,7 @@ def main(argv=None) -> int:
         print(f"{PROG}: error: the study module {exc.name} cannot be imported ({exc}): the installation is "
               "incomplete", file=sys.stderr)
         return 2
-    ap = _cli.Parser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = options.Parser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("study", nargs="*",
                     help=f"studies to run, from {', '.join(studies)} (default: {', '.join(DEFAULT)}; "
                          "robot runs only when named: it needs --model)")
@@ -77,33 +79,33 @@ def main(argv=None) -> int:
     for name in names:
         try:
             warnings = studies[name].validate(args)
-        except _cli.OptionError as exc:
+        except options.OptionError as exc:
             ap.error(str(exc))
-        except ValueError as exc:  # a check of bindings.api's, in a study's own words
+        except ValueError as exc:  # a check of bindings.core's, in a study's own words
             ap.error(f"{name}: {exc}")
         for w in warnings:
-            _cli.warn(PROG, w)
-    try:  # --workers, --scheduler, --grid...: chunked runs (bindings.sweep._chunked), refused where they do not apply
+            options.warn(PROG, w)
+    try:  # --workers, --scheduler, --grid...: chunked runs (bindings.sweep.chunked), refused where they do not apply
         _chunked.validate(names, args)
-    except _cli.OptionError as exc:
+    except options.OptionError as exc:
         ap.error(str(exc))
-    # which studies run chunked (bindings.sweep._chunked: on --workers N, the cores by default, or
+    # which studies run chunked (bindings.sweep.chunked: on --workers N, the cores by default, or
     # --scheduler) and which in this process, unchunked; every one that runs in-process says why
     try:
         modes = {name: _chunked.mode(name, args) for name in names}
-    except _cli.OptionError as exc:
+    except options.OptionError as exc:
         ap.error(str(exc))
     folders = folders_of(args.out, names)
     for name in names:
         try:
-            _io.check_out_folder(folders[name], f"{PROG} {name}", studies[name].LEGACY)
-        except _io.OutputError as exc:
+            output.check_out_folder(folders[name], f"{PROG} {name}", studies[name].LEGACY)
+        except output.OutputError as exc:
             ap.error(f"argument --out: {exc}")
     for name in names:
         if args.resume and modes[name][0] and not (folders[name] / _store.MANIFEST).is_file():
             ap.error(f"argument --resume: {folders[name]} holds no study store (no {_store.MANIFEST}): "
                      "nothing to resume")
-    started = _io.mark()
+    started = output.mark()
     status = 0
     done = []
     runner = None
@@ -128,13 +130,13 @@ def main(argv=None) -> int:
             try:
                 res = studies[name].run(args.out, args)
             except (KeyboardInterrupt, ValueError, OSError, DrmError) as exc:
-                return _cli.run_failure(PROG, exc, folders[name], started, done, label=f"{name}: ")
+                return options.run_failure(PROG, exc, folders[name], started, done, label=f"{name}: ")
             done.append(folders[name])
             # a simulation whose physical invariants fail is no result: say so, exit 3 (as bindings.walk)
             if isinstance(res, dict) and res.get("invariants_all_ok") is False:
                 print(f"{PROG}: {name}: a physical invariant failed (see {folders[name]}/comparison.md): "
                       "the results are not physical", file=sys.stderr)
-                status = _cli.EXIT_INVARIANT
+                status = options.EXIT_INVARIANT
     finally:
         if runner is not None:
             runner.__exit__(None, None, None)
@@ -153,9 +155,9 @@ def _start_runner(args):
         return runner.__enter__()
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted while starting {runner.describe()}: nothing computed", file=sys.stderr)
-        return _cli.EXIT_INTERRUPTED
+        return options.EXIT_INTERRUPTED
     except cluster.ClusterError as exc:
-        return _cli.fail(PROG, f"argument --scheduler: {exc}" if args.scheduler else str(exc))
+        return options.fail(PROG, f"argument --scheduler: {exc}" if args.scheduler else str(exc))
 
 
 def _run_chunked(name, folder, args, runner) -> int:
@@ -166,11 +168,11 @@ def _run_chunked(name, folder, args, runner) -> int:
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted: the finished chunks are kept in {folder}/chunks; run the same command "
               "with --resume to compute only the missing ones", file=sys.stderr)
-        return _cli.EXIT_INTERRUPTED
+        return options.EXIT_INTERRUPTED
     except (_store.StoreError, cluster.ClusterError) as exc:
-        return _cli.fail(PROG, f"{name}: {exc}")
+        return options.fail(PROG, f"{name}: {exc}")
     except (ValueError, OSError, DrmError) as exc:
-        return _cli.run_failure(PROG, exc, folder, _io.mark(), label=f"{name}: ")
+        return options.run_failure(PROG, exc, folder, output.mark(), label=f"{name}: ")
     return cluster.EXIT_CHUNKS if res.get("failed_chunks") else 0
 
 

@@ -27,12 +27,12 @@ import numpy as np
 
 from codegen import humanoid_model as H
 
-from .. import _cli, _io
-from ..api import DEFAULT_RTOL, Model
-# the measures live in the library (bindings/humanoid.py); the study draws and tabulates them
-from ..humanoid import (DRAW_MAX, MODELS, RANK_COLOR, SEGMENTS, TASK_POINT, WEIGHTS, draw_scale, measure,
-                        projected_ellipse, weight)
-from ._common import progress
+from ..cli import options, output
+from ..core import DEFAULT_RTOL, Model
+from ..figures.drawing import DRAW_MAX, RANK_COLOR, SEGMENTS, draw_scale, projected_ellipse
+# the measures live in the library (bindings/humanoid/measures.py); the study draws and tabulates them
+from ..humanoid.measures import MODELS, TASK_POINT, WEIGHTS, measure, weight
+from ..cli.progress import progress
 
 def _q(**kw) -> np.ndarray:
     """A right-support posture in toe coordinates q1..q18 [rad] from keyword angles."""
@@ -75,9 +75,9 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
                    help="DRMSI weights a_j: unit (a_j = 1, default) or hundredfold (a_j = 100^rank_j)")
     g.add_argument("--humanoid-postures", nargs="+", choices=sorted(POSTURES), default=None,
                    metavar="NAME", help=f"postures to draw (default all: {', '.join(POSTURES)})")
-    g.add_argument("--humanoid-rtol", type=_cli.finite_float(0.0, 1.0, hi_open=True), default=DEFAULT_RTOL,
+    g.add_argument("--humanoid-rtol", type=options.finite_float(0.0, 1.0, hi_open=True), default=DEFAULT_RTOL,
                    help="rank tolerance of the DRM, in [0, 1) (default 1e-9)")
-    g.add_argument("--humanoid-crouch-steps", type=_cli.integer(2, MAX_CROUCH_STEPS), default=16,
+    g.add_argument("--humanoid-crouch-steps", type=options.integer(2, MAX_CROUCH_STEPS), default=16,
                    help=f"crouch depths in the DRMSI series, 2..{MAX_CROUCH_STEPS} (default 16)")
 
 
@@ -85,7 +85,7 @@ def validate(args) -> list[str]:
     """The checks of the options beyond each one's own, before any work (OptionError); no warnings."""
     names = _opt(args, "humanoid_postures", None)
     if names:
-        _cli.unique("--humanoid-postures", names, "posture", key=str)
+        options.unique("--humanoid-postures", names, "posture", key=str)
     return []
 
 
@@ -159,7 +159,7 @@ def draw_posture(path: Path, name: str, desc: str, results: dict, scheme: str) -
                  f"drawn size {DRAW_MAX} m x (s1 / {s_max:.3g} m/s^2 per N m)^(1/3)\n"
                  f"red = segment (rank 1), orange = ellipse (rank 2), blue = ellipsoid (rank 3); "
                  f"DRMSI weights: {scheme}", fontsize=10)
-    _io.save_figure(fig, path)
+    output.save_figure(fig, path)
     plt.close(fig)
 
 
@@ -182,7 +182,7 @@ def draw_crouch(path: Path, series: dict, scheme: str) -> None:
     ax[1].set_ylabel("head height [m]")
     ax[1].grid(alpha=0.3)
     fig.suptitle("DRMSI against crouch depth (trunk upright, arms hanging)", fontsize=10)
-    _io.save_figure(fig, path)
+    output.save_figure(fig, path)
     plt.close(fig)
 
 
@@ -190,7 +190,7 @@ def draw_crouch(path: Path, series: dict, scheme: str) -> None:
 KIND = "python -m bindings.sweep humanoid"
 
 
-def options(args) -> tuple:
+def study_options(args) -> tuple:
     """(scheme, rtol, posture names, crouch steps) of the parsed options; ValueError for bad ones."""
     scheme = _opt(args, "humanoid_weights", "unit")
     weight(0, scheme)  # a clear error before any work
@@ -203,11 +203,11 @@ def options(args) -> tuple:
 
 
 def run(out_dir: Path, args) -> dict:
-    scheme, rtol, names, steps = options(args)
+    scheme, rtol, names, steps = study_options(args)
     quiet = bool(getattr(args, "quiet", False))
     models = {v: Model(m) for v, m in MODELS.items()}
     d = Path(out_dir) / "humanoid"
-    with _io.staged_folder(d, KIND, LEGACY) as tmp:
+    with output.staged_folder(d, KIND, LEGACY) as tmp:
         summary = _study(tmp, models, names, scheme, rtol, steps, quiet)
     report(summary, d)
     return summary
@@ -231,7 +231,7 @@ def crouch_depths(steps: int) -> list:
 def study_items(names: list, steps: int) -> list:
     """The study's measures in the order it makes them: (kind, posture, variant, crouch depth),
     every posture in each contact variant that applies, then the crouch series (flat, then toe).
-    The chunked study (bindings.sweep._chunked) cuts this list into chunks."""
+    The chunked study (bindings.sweep.chunked) cuts this list into chunks."""
     items = []
     for name in names:
         q = POSTURES[name][1]
@@ -319,5 +319,5 @@ def _study(d: Path, models: dict, names: list, scheme: str, rtol: float, steps: 
     }
     summary["seconds"] = time.perf_counter() - t0
     summary["files"] = ["summary.json"] + summary["figures"]
-    _io.write_json(d / "summary.json", summary)
+    output.write_json(d / "summary.json", summary)
     return summary

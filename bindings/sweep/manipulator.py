@@ -15,9 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import _cli, _io
-from ..api import DEFAULT_RTOL, Model, drm, rme
-from ._common import progress, rows_list as _rows_list, with_defaults
+from ..cli import options, output
+from ..core import DEFAULT_RTOL, Model, drm, rme
+from ..cli.progress import progress
+from .common import rows_list as _rows_list, with_defaults
 
 MASS_MODELS = {"rod": "manipulator", "paper": "manipulator_paper"}
 CHUNK = 4096
@@ -32,14 +33,14 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     """The manipulator's own options; --link, --hand, --task-rows, --hand-rows and --rtol are shared
     with the robot study (_common.add_task_arguments), with this study's defaults (own())."""
     g = ap.add_argument_group("manipulator")
-    g.add_argument("--step", type=_cli.finite_float(0.0, 360.0, lo_open=True), default=1.0,
+    g.add_argument("--step", type=options.finite_float(0.0, 360.0, lo_open=True), default=1.0,
                    help="grid step [deg], in (0, 360] (default 1)")
-    g.add_argument("--range", nargs=2, type=_cli.finite_float(-360.0, 360.0), default=(0.0, 180.0),
+    g.add_argument("--range", nargs=2, type=options.finite_float(-360.0, 360.0), default=(0.0, 180.0),
                    metavar=("LO", "HI"),
                    help="open range of q2 and q4 [deg], in [-360, 360] (default 0 180: 1..179 at 1-deg steps)")
     g.add_argument("--mass-model", choices=sorted(MASS_MODELS), default="rod",
                    help="rod: uniform rods (default); paper: COM at the distal joint, rod inertia")
-    g.add_argument("--max-memory", type=_cli.finite_float(0.0, 1e4, lo_open=True), default=MAX_MEMORY_GB,
+    g.add_argument("--max-memory", type=options.finite_float(0.0, 1e4, lo_open=True), default=MAX_MEMORY_GB,
                    metavar="GB", help=f"refuse grids estimated to need more memory [GB] (default {MAX_MEMORY_GB:g})")
 
 
@@ -113,22 +114,22 @@ def validate(args) -> list[str]:
     args = own(args)
     for opt, name in (("--link", args.link), ("--hand", args.hand)):
         if name not in POINTS:
-            raise _cli.OptionError(opt, f"unknown point {name!r} of the manipulator; choose from {', '.join(POINTS)}")
+            raise options.OptionError(opt, f"unknown point {name!r} of the manipulator; choose from {', '.join(POINTS)}")
     lo, hi = args.range
     if not lo < hi:
-        raise _cli.OptionError("--range", f"LO must be below HI, got {lo:g} {hi:g}")
+        raise options.OptionError("--range", f"LO must be below HI, got {lo:g} {hi:g}")
     n = axis_count(lo, hi, args.step)
     if n < 1:
-        raise _cli.OptionError("--step", f"--step {args.step:g} leaves no grid point strictly inside --range "
+        raise options.OptionError("--step", f"--step {args.step:g} leaves no grid point strictly inside --range "
                                          f"{lo:g} {hi:g} (the range is open): use a step below {hi - lo:g}")
     p = min(len(_rows_list(args.task_rows)), len(POINTS))
     need = float(n) ** 2 * bytes_per_posture(p)
     budget = args.max_memory * 1e9
     if need > budget:
-        raise _cli.OptionError("--step", f"--step {args.step:g} over --range {lo:g} {hi:g} gives {_cli.count(n)} x "
-                                         f"{_cli.count(n)} = {_cli.count(n * n)} postures (~{_cli.size(need)} at "
+        raise options.OptionError("--step", f"--step {args.step:g} over --range {lo:g} {hi:g} gives {options.count(n)} x "
+                                         f"{options.count(n)} = {options.count(n * n)} postures (~{options.size(need)} at "
                                          f"~{bytes_per_posture(p)} B each); the limit is --max-memory "
-                                         f"{args.max_memory:g} GB ({_cli.count(budget // bytes_per_posture(p))} "
+                                         f"{args.max_memory:g} GB ({options.count(budget // bytes_per_posture(p))} "
                                          "postures): use a larger --step or a smaller --range")
     return degenerate(Model(MASS_MODELS[args.mass_model]), args)
 
@@ -176,7 +177,7 @@ def write_grid_csv(path: Path, res: dict) -> None:
         row += [_fmt(v) for v in res["sv_drm"][c]] + [_fmt(v) for v in res["sv_rme"][c]]
         row += [str(int(res["rank_drm"][c])), str(int(res["rank_rme"][c]))]
         buf.write(",".join(row) + "\n")
-    _io.write_text(path, buf.getvalue())
+    output.write_text(path, buf.getvalue())
 
 
 def _ellipse_points(E, scale: float, n: int = 120) -> np.ndarray:
@@ -215,7 +216,7 @@ def draw_figures(out_dir: Path, model: Model, axis: np.ndarray, res: dict, summa
                      (", identically 0" if pk is None else ""))
         fig.colorbar(im, ax=ax, shrink=0.85)
     fig.suptitle(f"hand task: {args.hand} ({args.hand_rows}); measured: {args.link} ({args.task_rows})")
-    _io.save_figure(fig, out_dir / "maps.png")
+    output.save_figure(fig, out_dir / "maps.png")
     written.append("maps.png")
     plt.close(fig)
 
@@ -248,7 +249,7 @@ def draw_figures(out_dir: Path, model: Model, axis: np.ndarray, res: dict, summa
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         ax.grid(alpha=0.3)
-    _io.save_figure(fig, out_dir / "peaks.png")
+    output.save_figure(fig, out_dir / "peaks.png")
     written.append("peaks.png")
     plt.close(fig)
     return written
@@ -271,7 +272,7 @@ def run(out: Path, args) -> dict:
     res = compute(model, axis, args, show_progress=not getattr(args, "quiet", False))
     elapsed = time.perf_counter() - t0
     d = Path(out) / "manipulator"
-    with _io.staged_folder(d, "python -m bindings.sweep manipulator", LEGACY) as tmp:
+    with output.staged_folder(d, "python -m bindings.sweep manipulator", LEGACY) as tmp:
         summary = write_outputs(tmp, model, axis, res, args, warnings, elapsed)
     report(summary, d)
     return summary
@@ -279,7 +280,7 @@ def run(out: Path, args) -> dict:
 
 def write_outputs(folder: Path, model: Model, axis: np.ndarray, res: dict, args, warnings, elapsed: float) -> dict:
     """grid.csv, the figures and summary.json of the computed grid ``res`` into ``folder`` (the
-    staged folder of run(), or a chunked store's folder: bindings.sweep._chunked); the summary."""
+    staged folder of run(), or a chunked store's folder: bindings.sweep.chunked); the summary."""
     drmm_pk, drmm_val, _ = _peak(res["drmm"], res)
     rmm_pk, rmm_val, _ = _peak(res["rmm"], res)
     summary = {
@@ -307,7 +308,7 @@ def write_outputs(folder: Path, model: Model, axis: np.ndarray, res: dict, args,
     write_grid_csv(folder / "grid.csv", res)
     summary["figures"] = draw_figures(folder, model, axis, res, summary, args)
     summary["files"] = ["grid.csv", "summary.json"] + summary["figures"]
-    _io.write_json(folder / "summary.json", summary)
+    output.write_json(folder / "summary.json", summary)
     return summary
 
 

@@ -36,11 +36,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import _cli, _io
-from .._load import LoadError, OPTS, read_manifest
-from ..api import DEFAULT_RTOL, Model, dme, drm, rme
-from ..humanoid import DRAW_MAX, RANK_COLOR, draw_scale, projected_ellipse
-from ._common import progress, rows_list, with_defaults
+from ..cli import options, output
+from ..core import DEFAULT_RTOL, Model, dme, drm, rme
+from ..core.folder import OPTS, LoadError, read_manifest
+from ..figures.drawing import DRAW_MAX, RANK_COLOR, draw_scale, projected_ellipse
+from ..cli.progress import progress
+from .common import rows_list, with_defaults
 
 KIND = "python -m bindings.sweep robot"
 LEGACY = ()  # no run wrote this folder before the folder marker
@@ -62,17 +63,17 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
                    help="the posture: nv comma-separated values [rad; m for a prismatic coordinate] in the "
                         "model's joint order, or a .npy or .json file holding them (default: the middle of "
                         "each joint's limits, 0 for an unlimited joint)")
-    g.add_argument("--samples", type=_cli.integer(1, MAX_SAMPLES), default=None, metavar="N",
+    g.add_argument("--samples", type=options.integer(1, MAX_SAMPLES), default=None, metavar="N",
                    help=f"instead of one posture: N random postures, uniform in the joint limits, 1..{MAX_SAMPLES}")
-    g.add_argument("--seed", type=_cli.integer(0), default=None,
+    g.add_argument("--seed", type=options.integer(0), default=None,
                    help="the seed of --samples (default 0)")
     g.add_argument("--robot-opt", choices=[o[1:] for o in OPTS], default=None,
                    help="the C compiler's optimisation for the model's library (default O2; O1 compiles faster)")
     g.add_argument("--climb", action="store_const", const=True, default=None,
                    help="from the posture (or the best sample), climb --link's DRMM by the exact gradient in "
                         "the hand task's null space, the hand held still, joint limits respected "
-                        "(bindings.api.climb): writes climb.png, climb_before.png, climb_after.png, climb.npz")
-    g.add_argument("--climb-steps", type=_cli.integer(1, 100_000), default=None, metavar="N",
+                        "(bindings.core.climb): writes climb.png, climb_before.png, climb_after.png, climb.npz")
+    g.add_argument("--climb-steps", type=options.integer(1, 100_000), default=None, metavar="N",
                    help=f"the climb's iterations at most (default {CLIMB_STEPS})")
 
 
@@ -126,36 +127,36 @@ def parse_posture(text: str, man: dict) -> np.ndarray:
                 raw = json.loads(path.read_text())
                 if isinstance(raw, dict):
                     if "q" not in raw:
-                        raise _cli.OptionError("--posture", f"{text}: a JSON object needs the key \"q\" (a list of "
+                        raise options.OptionError("--posture", f"{text}: a JSON object needs the key \"q\" (a list of "
                                                             f"{nv} numbers)")
                     raw = raw["q"]
         except OSError as exc:
-            raise _cli.OptionError("--posture", f"cannot read {text}: {exc.strerror or exc}") from None
+            raise options.OptionError("--posture", f"cannot read {text}: {exc.strerror or exc}") from None
         except ValueError as exc:  # not JSON, not a .npy
-            raise _cli.OptionError("--posture", f"{text}: not a posture file ({exc})") from None
+            raise options.OptionError("--posture", f"{text}: not a posture file ({exc})") from None
         try:
             q = np.asarray(raw, dtype=np.float64)
         except (TypeError, ValueError):
-            raise _cli.OptionError("--posture", f"{text}: expected {nv} numbers") from None
+            raise options.OptionError("--posture", f"{text}: expected {nv} numbers") from None
         if q.ndim != 1:
-            raise _cli.OptionError("--posture", f"{text}: expected a list of {nv} numbers, got shape {q.shape}")
+            raise options.OptionError("--posture", f"{text}: expected a list of {nv} numbers, got shape {q.shape}")
     else:
         parts = [p.strip() for p in text.split(",")]
         try:
             q = np.array([float(p) for p in parts])
         except ValueError:
-            raise _cli.OptionError("--posture", f"expected {nv} comma-separated numbers or a .npy/.json file, "
+            raise options.OptionError("--posture", f"expected {nv} comma-separated numbers or a .npy/.json file, "
                                                 f"got {text!r}") from None
     if q.shape != (nv,):
-        raise _cli.OptionError("--posture", f"expected {nv} values (the coordinates of {man['model']}: "
+        raise options.OptionError("--posture", f"expected {nv} values (the coordinates of {man['model']}: "
                                             f"{', '.join(names)}), got {q.size}")
     bad = [names[i] for i in range(nv) if not math.isfinite(q[i])]
     if bad:
-        raise _cli.OptionError("--posture", f"must be finite: {bad[0]} is {q[names.index(bad[0])]!r}")
+        raise options.OptionError("--posture", f"must be finite: {bad[0]} is {q[names.index(bad[0])]!r}")
     lo, hi = sampling_box(man)
     for i, lim in enumerate(_limited(man)):
         if lim and not (lo[i] <= q[i] <= hi[i]):
-            raise _cli.OptionError("--posture", f"{names[i]} = {q[i]:g} is outside its limits "
+            raise options.OptionError("--posture", f"{names[i]} = {q[i]:g} is outside its limits "
                                                 f"[{lo[i]:g}, {hi[i]:g}]")
     return q
 
@@ -164,7 +165,7 @@ def validate(args) -> list[str]:
     """Every check before any work (no compile): OptionError naming the option, or the warnings."""
     a = own(args)
     if a.model is None:
-        raise _cli.OptionError("--model", "the robot study needs --model DIR, a folder written by "
+        raise options.OptionError("--model", "the robot study needs --model DIR, a folder written by "
                                           "python -m codegen --urdf FILE --out DIR")
     try:
         _, man = read_manifest(a.model)
@@ -172,23 +173,23 @@ def validate(args) -> list[str]:
         for j in man["joints"]:  # a joint without a name is a broken folder: say so here, not mid-run
             j["name"]
     except LoadError as exc:
-        raise _cli.OptionError("--model", str(exc)) from None
+        raise options.OptionError("--model", str(exc)) from None
     except (KeyError, TypeError) as exc:
-        raise _cli.OptionError("--model", f"{a.model}/manifest.json: no points or joints ({exc})") from None
+        raise options.OptionError("--model", f"{a.model}/manifest.json: no points or joints ({exc})") from None
     if len(man["joints"]) != man["nv"]:
-        raise _cli.OptionError("--model", f"{a.model}/manifest.json: {len(man['joints'])} joints for nv = {man['nv']}")
+        raise options.OptionError("--model", f"{a.model}/manifest.json: {len(man['joints'])} joints for nv = {man['nv']}")
     for opt, name in (("--hand", a.hand), ("--link", a.link)):
         if name is None:
-            raise _cli.OptionError(opt, f"the robot study needs {opt} POINT; the points of {man['model']} are "
+            raise options.OptionError(opt, f"the robot study needs {opt} POINT; the points of {man['model']} are "
                                         f"{', '.join(points)}")
         if name not in points:
-            raise _cli.OptionError(opt, f"unknown point {name!r} of {man['model']}; its points are "
+            raise options.OptionError(opt, f"unknown point {name!r} of {man['model']}; its points are "
                                         f"{', '.join(points)}")
     if a.link == a.hand:
-        raise _cli.OptionError("--link", f"{a.link} is also --hand: the measured point must differ from the hand "
+        raise options.OptionError("--link", f"{a.link} is also --hand: the measured point must differ from the hand "
                                          "(its DRM would be 0 by construction)")
     if a.posture is not None and a.samples is not None:
-        raise _cli.OptionError("--posture", "give --posture or --samples, not both")
+        raise options.OptionError("--posture", "give --posture or --samples, not both")
     if a.posture is not None:
         parse_posture(a.posture, man)
     warnings = []
@@ -343,7 +344,7 @@ def draw(path: Path, title: str, man: dict, model: Model, q: np.ndarray, res: di
                  f"rank {d['rank']}, DRMM {d['measure']:.4g}\nexact shapes, drawn size {size:.3g} m x (s1 / "
                  f"{s_max:.3g})^(1/3); red = segment (rank 1), orange = ellipse (2), blue = ellipsoid (3); "
                  f"the base (triangle) at the origin", fontsize=10)
-    _io.save_figure(fig, path)
+    output.save_figure(fig, path)
     plt.close(fig)
 
 
@@ -364,7 +365,7 @@ def draw_samples(path: Path, s: dict, best: int, link: str, hand: str, seed: int
         ax.grid(alpha=0.3)
     fig.suptitle(f"{link}'s DRMM and RMM with {hand}'s task as the prior task over {len(s['drmm'])} postures "
                  f"uniform in the joint limits (seed {seed})", fontsize=10)
-    _io.save_figure(fig, path)
+    output.save_figure(fig, path)
     plt.close(fig)
 
 
@@ -380,7 +381,7 @@ def run(out_dir: Path, args) -> dict:
     model = Model.load(a.model, opt="-" + a.robot_opt)
     compile_s = time.perf_counter() - t0
     d = Path(out_dir) / "robot"
-    with _io.staged_folder(d, KIND, LEGACY) as tmp:
+    with output.staged_folder(d, KIND, LEGACY) as tmp:
         summary = _study(tmp, model, a, compile_s)
     _say(summary, d)
     return summary
@@ -388,7 +389,7 @@ def run(out_dir: Path, args) -> dict:
 
 def _study(d: Path, model: Model, a, compile_s: float, samples: dict | None = None) -> dict:
     """The study into ``d``; ``samples``: sample()'s result computed elsewhere (the chunked runner,
-    bindings.sweep._chunked), else computed here."""
+    bindings.sweep.chunked), else computed here."""
     man = model.manifest
     if model.joint_names != [j["name"] for j in man["joints"]]:
         raise ValueError(f"--model: {a.model}: the compiled joints differ from manifest.json")
@@ -465,14 +466,14 @@ def _study(d: Path, model: Model, a, compile_s: float, samples: dict | None = No
     summary["figures"] = [f for f in files + [figure] if f.endswith(".png")]
     summary["files"] = ["summary.json"] + files + [figure]
     summary["seconds"] = time.perf_counter() - t0
-    _io.write_json(d / "summary.json", summary)
+    output.write_json(d / "summary.json", summary)
     return summary
 
 
 def _climb(d: Path, summary: dict, man: dict, model: Model, q0: np.ndarray, a) -> list[str]:
     """--climb: the null-space climb of --link's DRMM from q0 with the hand's task held; its
     figures and summary entry; the files written."""
-    from ..api import DrmError, climb
+    from ..core import DrmError, climb
 
     # a start on a joint limit is fine; one a rounding outside it is put back
     lo = np.array([model._m.lower[i] for i in range(model.nv)])
@@ -497,7 +498,7 @@ def _climb(d: Path, summary: dict, man: dict, model: Model, q0: np.ndarray, a) -
     P0, P1 = model.forward_kinematics(c.Q[0])[a.hand], model.forward_kinematics(qe)[a.hand]
     at_limit = [n for n, x, l, h in zip(model.joint_names, qe, lo, hi) if x <= l + 1e-3 or x >= h - 1e-3]
     summary["climb"] = {
-        "status": status, "method": "bindings.api.climb (runtime/climb.c): dq = k (I - J_h+ J_h) grad DRMM, "
+        "status": status, "method": "bindings.core.climb (runtime/climb.c): dq = k (I - J_h+ J_h) grad DRMM, "
                                     "exact gradient (runtime/gradient.c), gain 1, steps <= 0.02 rad",
         "held": f"{a.hand}, rows {' '.join(rows_list(a.hand_rows))}", "steps": int(c.steps),
         "drmm_start": float(c.measure[0]), "drmm_end": float(c.measure[-1]),
@@ -505,7 +506,7 @@ def _climb(d: Path, summary: dict, man: dict, model: Model, q0: np.ndarray, a) -
         "max_drift_m": float(c.drift.max()), "hand_moved_m": float(np.linalg.norm(P1 - P0)),
         "q_start": c.Q[0].tolist(), "q_end": qe.tolist(), "joints_at_limit": at_limit, "seconds": seconds,
     }
-    _io._atomic(d / "climb.npz", lambda fh: np.savez_compressed(fh, Q=c.Q, drmm=c.measure, drift=c.drift))
+    output.atomic_write(d / "climb.npz", lambda fh: np.savez_compressed(fh, Q=c.Q, drmm=c.measure, drift=c.drift))
     draw_climb(d / "climb.png", c, a.link, a.hand, model.name)
     draw(d / "climb_before.png", f"{model.name}: the climb's start", man, model, c.Q[0], before, a.hand, a.link,
          a.task_rows)
@@ -533,13 +534,13 @@ def draw_climb(path: Path, c, link: str, hand: str, name: str) -> None:
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.suptitle(f"{name}: climbing {link}'s DRMM in {hand}'s null space (exact gradient)", fontsize=10)
-    _io.save_figure(fig, path)
+    output.save_figure(fig, path)
     plt.close(fig)
 
 
 def _write_npz(path: Path, s: dict) -> None:
     keys = ("Q", "drmm", "rmm", "rank_drm", "rank_rme", "sv_drm", "sv_rme")
-    _io._atomic(path, lambda fh: np.savez_compressed(fh, **{k: s[k] for k in keys}))
+    output.atomic_write(path, lambda fh: np.savez_compressed(fh, **{k: s[k] for k in keys}))
 
 
 def _say(summary: dict, d: Path) -> None:

@@ -4,7 +4,7 @@ lifting controller with K_p = diag(20, 290, G) for the lifting gains G = 1100, 9
 For every gain it runs runtime/walker.c through bindings.walk (the same run as
 ``python -m bindings.walk --gain G``), samples the DRMSI along the gait, and writes under
 ``<out>/walking/``: ``gain_<G>/`` (summary.json, trajectory.npz and the per-run figures of
-bindings.walk_figures), ``comparison.json`` and ``comparison.md`` (one row per gain: steps, fall,
+bindings.figures.walk), ``comparison.json`` and ``comparison.md`` (one row per gain: steps, fall,
 stride, speed, mean head height, mean supporting-knee angle, DRMSI mean, over the whole run and over
 the window [0, t] that every run covers before any falls) and the comparison
 figures ``drmsi_gains.png`` and ``neck_gains.png``. A fall is a result, reported with its time and
@@ -18,9 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import _cli, _io
-from .. import walk
-from ._common import progress
+from ..cli import options, output
+from ..figures.walk import write_comparison, write_run
+from ..humanoid import gait, walker
+from ..cli.progress import progress
 
 GAINS = (1100.0, 950.0, 900.0)
 PAPER = {"stride_m": 0.43, "speed_kmh": 2.15, "limit_cycle_step": 21}
@@ -31,13 +32,13 @@ LEGACY = ("comparison.json", "comparison.md")  # what a run wrote before the fol
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     g = ap.add_argument_group("walking")
-    g.add_argument("--walking-gains", type=_cli.finite_float(0.0, walk.MAX_GAIN), nargs="+", default=None,
-                   metavar="G", help=f"lifting gains K_z to compare, each once, in [0, {_cli.num(walk.MAX_GAIN)}] "
+    g.add_argument("--walking-gains", type=options.finite_float(0.0, walker.MAX_GAIN), nargs="+", default=None,
+                   metavar="G", help=f"lifting gains K_z to compare, each once, in [0, {options.num(walker.MAX_GAIN)}] "
                                      "(default 1100 950 900)")
-    g.add_argument("--walking-steps", type=_cli.integer(1, walk.MAX_STEPS), default=200,
-                   help=f"support swaps per run, 1..{walk.MAX_STEPS} (default 200)")
-    g.add_argument("--walking-max-time", type=_cli.finite_float(0.0, walk.MAX_TIME, lo_open=True), default=None,
-                   help=f"simulated seconds per run at most, in (0, {_cli.num(walk.MAX_TIME)}] "
+    g.add_argument("--walking-steps", type=options.integer(1, walker.MAX_STEPS), default=200,
+                   help=f"support swaps per run, 1..{walker.MAX_STEPS} (default 200)")
+    g.add_argument("--walking-max-time", type=options.finite_float(0.0, walker.MAX_TIME, lo_open=True), default=None,
+                   help=f"simulated seconds per run at most, in (0, {options.num(walker.MAX_TIME)}] "
                         "(default 3 s per step + 5 s)")
     g.add_argument("--walking-no-figures", action="store_true", help="numbers only (no figures, no animation)")
 
@@ -45,7 +46,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
 def validate(args) -> list[str]:
     """The checks of the options beyond each one's own, before any work (OptionError); no warnings."""
     gains = _opt(args, "walking_gains", GAINS)
-    _cli.unique("--walking-gains", gains, "gain", why=" (each writes gain_<G>/)")
+    options.unique("--walking-gains", gains, "gain", why=" (each writes gain_<G>/)")
     return []
 
 
@@ -59,7 +60,7 @@ def _posture_stats(traj: dict) -> dict:
     if len(traj["t"]) == 0:
         return {"head_z_mean_m": None, "knee_s_mean_rad": None}
     return {"head_z_mean_m": float(np.mean(traj["head"][:, 2])),
-            "knee_s_mean_rad": float(np.mean(traj["q"][:, walk.IDX["q3"]]))}
+            "knee_s_mean_rad": float(np.mean(traj["q"][:, walker.IDX["q3"]]))}
 
 
 def _window_stats(traj: dict, t_end: float) -> dict:
@@ -74,7 +75,7 @@ def _window_stats(traj: dict, t_end: float) -> dict:
     return {"drmsi_mean_common": float(np.nanmean(traj["drmsi"][md])) if np.any(md) else None,
             "drmsi_hundredfold_mean_common": float(np.nanmean(hf[md])) if np.any(md) and len(hf) == len(md) else None,
             "head_z_mean_common_m": float(np.mean(traj["head"][m, 2])),
-            "knee_s_mean_common_rad": float(np.mean(traj["q"][m, walk.IDX["q3"]]))}
+            "knee_s_mean_common_rad": float(np.mean(traj["q"][m, walker.IDX["q3"]]))}
 
 
 def _row(gain: float, s: dict, traj: dict) -> dict:
@@ -165,7 +166,7 @@ def run(out_dir: Path, args) -> dict:
     figures = not bool(getattr(args, "walking_no_figures", False))
     quiet = bool(getattr(args, "quiet", False))
     d = Path(out_dir) / "walking"
-    with _io.staged_folder(d, "python -m bindings.sweep walking", LEGACY) as tmp:
+    with output.staged_folder(d, "python -m bindings.sweep walking", LEGACY) as tmp:
         out, rows = _study(tmp, gains, steps, max_time, figures, quiet)
     if not quiet:
         print(_table(rows))
@@ -180,10 +181,10 @@ def _study(d: Path, gains: list, steps: int, max_time, figures: bool, quiet: boo
     with progress(total=len(gains), desc="walking gains", unit="gain", disable=quiet) as bar:
         for g in gains:
             t1 = time.perf_counter()
-            res = walk.run(gain=g, steps=steps, max_time=max_time, progress=not quiet)
+            res = gait.run(gain=g, steps=steps, max_time=max_time, progress=not quiet)
             sim_wall += time.perf_counter() - t1
             s, traj = res["summary"], res["trajectory"]
-            walk.write_run(d / f"gain_{g:g}", res, figures=figures, progress=not quiet)
+            write_run(d / f"gain_{g:g}", res, figures=figures, progress=not quiet)
             rows.append(_row(g, s, traj))
             runs[f"{g:g}"] = (traj, s)
             bar.update(1)
@@ -193,8 +194,7 @@ def _study(d: Path, gains: list, steps: int, max_time, figures: bool, quiet: boo
         r.update(_window_stats(traj, common))
     written = []
     if figures:
-        from .. import walk_figures
-        written = [str(Path(p).relative_to(d)) for p in walk_figures.write_comparison(d, runs)]
+        written = [str(Path(p).relative_to(d)) for p in write_comparison(d, runs)]
     out = {"study": "walking", "gains": gains, "steps_requested": steps, "rows": rows,
            "invariants_all_ok": all(r["invariants_ok"] for r in rows),
            "crouch_increases_as_gain_drops": _crouch_ordered(rows),
@@ -204,6 +204,6 @@ def _study(d: Path, gains: list, steps: int, max_time, figures: bool, quiet: boo
            "drmsi_hundredfold_decreases_with_gain_common_window": drmsi_ordered(rows, "drmsi_hundredfold_mean_common"),
            "common_window_s": common, "paper": PAPER,
            "wall_s": time.perf_counter() - t0, "simulate_and_sample_wall_s": sim_wall, "figures": written}
-    _io.write_json(d / "comparison.json", out)
-    _io.write_text(d / "comparison.md", _table(rows))
+    output.write_json(d / "comparison.json", out)
+    output.write_text(d / "comparison.md", _table(rows))
     return out, rows

@@ -12,7 +12,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 
-def _atomic(path: Path, write) -> Path:
+def atomic_write(path: Path, write) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
@@ -34,7 +34,7 @@ def _atomic(path: Path, write) -> Path:
 
 
 def write_text(path, text: str) -> Path:
-    return _atomic(path, lambda fh: fh.write(text.encode()))
+    return atomic_write(path, lambda fh: fh.write(text.encode()))
 
 
 def write_json(path, obj) -> Path:
@@ -44,7 +44,7 @@ def write_json(path, obj) -> Path:
 def save_figure(fig, path, **kwargs) -> Path:
     kwargs.setdefault("dpi", 120)
     kwargs.setdefault("bbox_inches", "tight")
-    return _atomic(path, lambda fh: fig.savefig(fh, format=Path(path).suffix.lstrip("."), **kwargs))
+    return atomic_write(path, lambda fh: fig.savefig(fh, format=Path(path).suffix.lstrip("."), **kwargs))
 
 
 # -- one run, one folder ------------------------------------------------------------------------------

@@ -1,5 +1,5 @@
 """The oracles of a re-rooted URDF model (``python -m codegen --urdf FILE --root LINK``,
-docs/urdf.md, "Re-rooting"), used by tests/test_urdf_reroot.py and ``python -m bindings.urdf_corpus
+docs/urdf.md, "Re-rooting"), used by tests/test_urdf_reroot.py and ``python -m oracles.corpus
 --rooted FILE=LINK``:
 
 - ``compare_exported``: the kernels against Pinocchio on the model's own exported URDF
@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .urdf_corpus import _rel, errors
+from .pinocchio import errors, rel as _rel
 
 
 def _pin_q(pm, q_by_name: dict[str, float]):

@@ -1,4 +1,4 @@
-"""cffi API-mode, out-of-line build of ``bindings._drm``: the runtime plus every generated model.
+"""cffi API-mode, out-of-line build of ``bindings.core._drm``: the runtime plus every generated model.
 
 The cdef is read from the real headers (the part between ``cffi-begin`` and ``cffi-end``
 markers), never copied by hand. setup.py names this file in ``cffi_modules``.
@@ -10,7 +10,7 @@ from pathlib import Path
 
 from cffi import FFI
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 RUNTIME = ROOT / "runtime"
 GENERATED = ROOT / "generated"
 
@@ -58,7 +58,7 @@ def make_builder() -> FFI:
     for d in models:
         depends += sorted(str(p.relative_to(ROOT)) for p in [*d.glob("*.h"), d / "manifest.json"])
     ffi.set_source(
-        "bindings._drm",
+        "bindings.core._drm",
         includes,
         sources=sources,
         depends=depends,

@@ -1,8 +1,7 @@
 """The paper's humanoid measured: the DRM ellipsoid (DRME) of every link with the head position as
-the prior task, at one posture of a fixed-base support model, and the DRMSI over the links (eq. 24);
-plus the geometry the figures draw them with. A library module: bindings.sweep.humanoid (the
-posture study), bindings.walk (the gait's DRMSI) and bindings.walk_figures import it, never the
-other way round.
+the prior task, at one posture of a fixed-base support model, and the DRMSI over the links (eq. 24).
+The posture study (bindings.sweep.humanoid), the gait's DRMSI (bindings.humanoid.gait) and the
+figures read it.
 
 With B = J_h M^-1 (J_h: the head point's position Jacobian, 3 x n) and, for each measured point j,
 A_j = J_j M^-1 (I - B+ B) (J_j: the point's position Jacobian): the DRME's singular values, rank,
@@ -16,7 +15,7 @@ import numpy as np
 
 from codegen import humanoid_model as H
 
-from .api import DEFAULT_RTOL, Model, drm
+from ..core import DEFAULT_RTOL, Model, drm
 
 MODELS = {"flat": "humanoid_r_flat", "toe": "humanoid_r_toe"}
 TASK_POINT = "head"
@@ -46,7 +45,6 @@ HEAD_LENGTH = H.TABLE_I["head"][0]
 
 
 WEIGHTS = ("unit", "hundredfold")
-RANK_COLOR = {0: "0.5", 1: "tab:red", 2: "tab:orange", 3: "tab:blue"}
 
 
 
@@ -198,38 +196,3 @@ def measure(model: Model, q: np.ndarray, rtol: float, scheme: str) -> dict:
                          "volume": out[p]["volume"], "drmm": out[p]["drmm"]}
     return {"nv": model.nv, "task_rank": int(task_rank), "points": out, "links": links, "drmsi": drmsi(links, scheme),
             "positions": {k: v.tolist() for k, v in ev.P.items()}}
-
-
-# -- drawing geometry -------------------------------------------------------------------------------
-SEGMENTS = (
-    ("toe_s", "ball_s"), ("ball_s", "heel_s"), ("heel_s", "ankle_s"), ("ankle_s", "ball_s"),
-    ("ankle_s", "knee_s"), ("knee_s", "hip_s"), ("hip_s", "hip_f"),
-    ("hip_f", "knee_f"), ("knee_f", "ankle_f"), ("ankle_f", "heel_f"), ("heel_f", "ball_f"),
-    ("ball_f", "ankle_f"), ("ball_f", "toe_f"),
-    ("pelvis", "lumbar"), ("lumbar", "thorax"), ("thorax", "neck"), ("neck", "head_top"),
-    ("shoulder_s", "shoulder_f"), ("shoulder_s", "elbow_s"), ("elbow_s", "wrist_s"), ("wrist_s", "hand_tip_s"),
-    ("shoulder_f", "elbow_f"), ("elbow_f", "wrist_f"), ("wrist_f", "hand_tip_f"),
-)
-
-
-DRAW_MAX = 0.12  # [m] drawn length of the largest semi-axis in a figure
-DRAW_POWER = 1.0 / 3.0  # drawn size ~ s1^(1/3): the arms' DRMEs are ~100x the trunk's
-
-
-def draw_scale(s1: float, s_max: float) -> float:
-    """Factor applied to a DRME whose largest semi-axis is s1: its shape is exact, its drawn size
-    DRAW_MAX (s1 / s_max)^DRAW_POWER, so small and large ellipsoids are both visible."""
-    if s1 <= 0.0:
-        return 0.0
-    return DRAW_MAX * (s1 / s_max) ** DRAW_POWER / s1
-
-
-def projected_ellipse(A: np.ndarray, i: int, j: int, scale: float, n: int = 72) -> np.ndarray:
-    """Boundary of the projection of {A l : |l| <= 1} on world axes (i, j), scaled: (n, 2)."""
-    Ap = A[[i, j]]
-    G = Ap @ Ap.T
-    lam, U = np.linalg.eigh(G)
-    lam = np.clip(lam, 0.0, None)
-    t = np.linspace(0.0, 2 * np.pi, n)
-    circle = np.stack([np.cos(t), np.sin(t)])
-    return scale * (U @ (np.sqrt(lam)[:, None] * circle)).T

@@ -1,16 +1,16 @@
-/* bindings._fastcall: compiled single-call entry points of bindings.api (issue 17).
+/* bindings.core._fastcall: compiled single-call entry points of bindings.core.
  *
  * cffi's generic call costs about a microsecond a call (converting each argument, one
  * ffi.from_buffer per array, copying results out of pooled buffers): more than a 0.1 us Jacobian
  * kernel itself. These functions do the same work in C for the common case only: inputs that are
  * exactly numpy.ndarray, float64 in native byte order, C-contiguous, of the expected shapes. For
- * anything else, and for any status but DRM_OK, they return None and bindings.api takes its
+ * anything else, and for any status but DRM_OK, they return None and bindings.core takes its
  * general path, which converts, checks and raises the named error. So a None here is never an
- * error and an error message is never written here: there is one source of them, api.py.
+ * error and an error message is never written here: there is one source of them, the Python side.
  *
  * Built against the stable ABI of CPython 3.11 (Py_LIMITED_API, the first with Py_buffer in it),
  * with its own copy of the runtime (runtime/ *.c: a few hundred kB): a model table (data and
- * function pointers into bindings._drm or a Model.load library) arrives as an address from cffi.
+ * function pointers into bindings.core._drm or a Model.load library) arrives as an address from cffi.
  *
  * Thread safety: nothing here releases the GIL, so at most one thread is inside this module at a
  * time and one workspace per model (and one for the measures) serves every caller. No Python code
@@ -415,8 +415,8 @@ static PyType_Slot FModel_slots[] = {{Py_tp_new, (void *)FModel_new},
                                      {0, NULL}};
 static PyType_Slot FKernel_slots[] = {
     {Py_tp_dealloc, (void *)FKernel_dealloc}, {Py_tp_methods, FKernel_methods}, {0, NULL}};
-static PyType_Spec FModel_spec = {"bindings._fastcall.Model", sizeof(FModel), 0, Py_TPFLAGS_DEFAULT, FModel_slots};
-static PyType_Spec FKernel_spec = {"bindings._fastcall.Kernel", sizeof(FKernel), 0, Py_TPFLAGS_DEFAULT,
+static PyType_Spec FModel_spec = {"bindings.core._fastcall.Model", sizeof(FModel), 0, Py_TPFLAGS_DEFAULT, FModel_slots};
+static PyType_Spec FKernel_spec = {"bindings.core._fastcall.Kernel", sizeof(FKernel), 0, Py_TPFLAGS_DEFAULT,
                                    FKernel_slots};
 
 /* ---- the measures ------------------------------------------------------------------------------- */
@@ -727,8 +727,8 @@ static void module_free(void *mod)
 }
 
 static struct PyModuleDef module_def = {
-    PyModuleDef_HEAD_INIT, "bindings._fastcall",
-    "Compiled single-call entry points of bindings.api (see _fastcall.c); None means: take the general path.",
+    PyModuleDef_HEAD_INIT, "bindings.core._fastcall",
+    "Compiled single-call entry points of bindings.core (see _fastcall.c); None means: take the general path.",
     -1, module_methods, NULL, NULL, NULL, module_free};
 
 PyMODINIT_FUNC PyInit__fastcall(void)

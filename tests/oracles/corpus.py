@@ -1,6 +1,6 @@
 """The URDF corpus oracle: generated kernels against Pinocchio on the original URDF files.
 
-``python -m bindings.urdf_corpus --out docs/robots.md [--opt=-O1] [--only SUBSTRING] [--jobs N] [--check]
+``PYTHONPATH=tests python -m oracles.corpus --out docs/robots.md [--opt=-O1] [--only SUBSTRING] [--jobs N] [--check]
 [--rooted FILE=LINK ...]``: for every
 URDF of example-robot-data that Pinocchio loads, ``python -m codegen --urdf FILE --out TMP``,
 ``Model.load(TMP)``, and the largest relative error (max |a - b| / max(max |b|, 1)) of M, h, g,
@@ -18,7 +18,7 @@ each row's random q are seeded by the row itself, so ``--jobs`` changes nothing 
 A row whose options hold ``--root LINK`` (``VARIANTS``: Talos, iCub and Romeo on a sole; or
 ``--rooted FILE=LINK``) is FILE re-rooted at LINK: its kernels are compared with Pinocchio on the
 exported URDF, and its links' relative poses with Pinocchio on the original file
-(bindings/urdf_reroot.py); the note gives the pose error, which the check bounds too.
+(oracles/reroot.py); the note gives the pose error, which the check bounds too.
 
 ``--check`` (what .ci/run uses) exits with status 1 if any row fails: an error above ``TOL``, a
 comparison that cannot be made, a compile that fails, or codegen stopping any other way than by a
@@ -41,139 +41,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ._cli import Parser
+from bindings.cli.options import Parser
 
-ROOT = Path(__file__).resolve().parent.parent
+from .pinocchio import compare, robots_dir
 
-
-def robots_dir() -> Path | None:
-    """example-robot-data's robots/ folder, or None when the package is missing."""
-    import sysconfig
-
-    for key in ("purelib", "platlib"):
-        d = Path(sysconfig.get_paths()[key]) / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
-        if d.is_dir():
-            return d
-    return None
-
-
-def _rel(a, b) -> float:
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    if a.shape != b.shape:
-        raise AssertionError(f"shapes differ: {a.shape} vs {b.shape}")
-    if a.size == 0:
-        return 0.0
-    return float(np.max(np.abs(a - b)) / max(float(np.max(np.abs(b))), 1.0))
-
-
-def compare(model, urdf, mimic: bool, rng, trials: int = 3) -> dict[str, float]:
-    """Largest relative errors of ``model`` (bindings.Model loaded from ``urdf``'s folder) against
-    Pinocchio on ``urdf``: keys M, h, g, P, J, Jdqd, com. Raises AssertionError if the joint
-    order differs from Pinocchio's.
-
-    ``mimic`` is how Pinocchio reads the file: True, ``buildModelFromUrdf(path, mimic=True)``, the
-    oracle of coupled mimic joints (same coordinates as ours); False, Pinocchio's default, where a
-    mimic joint is a coordinate of its own. A model with coupled mimic joints compared with
-    ``mimic=False`` is compared through the couplings the manifest states: Pinocchio's tree at
-    q_tree = T q + c, v_tree = T qd, and M = T' M_tree T, h = T' h_tree, g = T' g_tree, J = J_tree T
-    (J'q' and the COM unprojected). That is the oracle where Pinocchio 4.1's ``mimic=True``
-    refuses a file (``talos_full_v2``: a finger mimics a sibling joint that comes later in its
-    depth-first order)."""
-    import pinocchio as pin
-
-    pm = pin.buildModelFromUrdf(str(urdf), mimic=mimic)
-    notes = model.manifest["notes"]["urdf"]
-    orig_joint = {v: k for k, v in notes["names"]["joints"].items()}
-    orig_link = {v: k for k, v in notes["names"]["links"].items()}
-    ours = {orig_joint[n]: i for i, n in enumerate(model.joint_names)}
-    couplings = {orig_joint[c["joint"]]: (orig_joint[c["source"]], c["multiplier"], c["offset"])
-                 for c in model.manifest.get("mimic", [])}
-    # Pinocchio's coordinates, each an affine function of ours: row iv of T and c
-    T = np.zeros((pm.nv, model.nv))
-    c = np.zeros(pm.nv)
-    order = []
-    for j in range(1, pm.njoints):
-        jm = pm.joints[j]
-        if jm.nv == 0:  # a mimic joint (mimic=True): no coordinate of its own
-            continue
-        name = pm.names[j]
-        if name in ours:
-            T[jm.idx_v, ours[name]] = 1.0
-            order.append(name)
-        elif name in couplings:
-            src, mult, off = couplings[name]
-            T[jm.idx_v, ours[src]], c[jm.idx_v] = mult, off
-        else:
-            raise AssertionError(f"Pinocchio's joint {name!r} is neither a coordinate nor a coupled mimic joint")
-    if order != [orig_joint[n] for n in model.joint_names]:
-        raise AssertionError(f"joint order differs from Pinocchio's: {[orig_joint[n] for n in model.joint_names]} "
-                             f"vs {order}")
-    frames = []
-    for p in model.points:
-        name = orig_link.get(p, p)
-        # a link's frame is a BODY frame (a joint may share its name: ANYmal C's LF_HFE)
-        if not pm.existFrame(name, pin.BODY):
-            raise AssertionError(f"Pinocchio has no body frame {name!r}")
-        frames.append(pm.getFrameId(name, pin.BODY))
-    # our armature is on our coordinates: Pinocchio's where the coordinates are the same, else
-    # added after the projection
-    armature = model.manifest.get("armature", 0.0)
-    arm = 0.0
-    if pm.nv == model.nv:
-        pm.armature = np.full(pm.nv, armature)
-    else:
-        arm = armature * np.eye(model.nv)
-    return errors(model, pm, frames, T, c, arm, rng, trials)
-
-
-def errors(model, pm, frames, T, c, arm, rng, trials: int, m_from_rnea: bool = False) -> dict[str, float]:
-    """The largest relative errors of ``model``'s kernels against Pinocchio's model ``pm`` at
-    ``trials`` random (q, qd) in [-1, 1]: Pinocchio's coordinates (in its v order) are
-    T q + c and its velocities T qd; M = T' M_pin T + arm, h = T' h_pin, g = T' g_pin,
-    J = J_pin T; J'q', the positions and the COM unprojected. ``frames``: Pinocchio's frame of each
-    of the model's points, in order; a continuous joint's angle maps to (cos, sin). With
-    ``m_from_rnea`` M is taken from RNEA's columns (Pinocchio 4.1's crba is wrong below a mimic
-    joint that has children). Keys M, h, g, P, J, Jdqd, com. Both oracles use it: ``compare`` and
-    bindings.urdf_reroot.compare_exported."""
-    import pinocchio as pin
-
-    joints = [(pm.joints[j].idx_q, pm.joints[j].nq, pm.joints[j].idx_v)
-              for j in range(1, pm.njoints) if pm.joints[j].nv > 0]
-    pd = pm.createData()
-    err = {k: 0.0 for k in ("M", "h", "g", "P", "J", "Jdqd", "com")}
-    for _ in range(trials):
-        q = rng.uniform(-1.0, 1.0, model.nv)
-        qd = rng.uniform(-1.0, 1.0, model.nv)
-        qt, vt = T @ q + c, T @ qd
-        qp = np.zeros(pm.nq)
-        for iq, nq, iv in joints:
-            if nq == 2:  # continuous: (cos, sin)
-                qp[iq], qp[iq + 1] = np.cos(qt[iv]), np.sin(qt[iv])
-            else:
-                qp[iq] = qt[iv]
-        gp = pin.computeGeneralizedGravity(pm, pd, qp)
-        if m_from_rnea:
-            Mp = np.column_stack([pin.rnea(pm, pd, qp, np.zeros(pm.nv), e) - gp for e in np.eye(pm.nv)])
-        else:
-            Mp = pin.crba(pm, pd, qp)
-            Mp = np.triu(Mp) + np.triu(Mp, 1).T
-        hp = pin.rnea(pm, pd, qp, vt, np.zeros(pm.nv)) - gp
-        err["M"] = max(err["M"], _rel(model.mass_matrix(q), T.T @ Mp @ T + arm))
-        err["h"] = max(err["h"], _rel(model.bias(q, qd), T.T @ hp))
-        err["g"] = max(err["g"], _rel(model.gravity(q), T.T @ gp))
-        pin.forwardKinematics(pm, pd, qp, vt, np.zeros(pm.nv))
-        pin.updateFramePlacements(pm, pd)
-        P = model.point_positions(q)
-        Js = model.jacobians(q) if len(frames) else []
-        for i, fid in enumerate(frames):
-            err["P"] = max(err["P"], _rel(P[i], pd.oMf[fid].translation))
-            a = pin.getFrameClassicalAcceleration(pm, pd, fid, pin.LOCAL_WORLD_ALIGNED)
-            err["Jdqd"] = max(err["Jdqd"], _rel(model.jacobian_dot_qdot(q, qd, i), np.r_[a.linear, a.angular]))
-        for i, fid in enumerate(frames):
-            Jp = pin.computeFrameJacobian(pm, pd, qp, fid, pin.LOCAL_WORLD_ALIGNED) @ T
-            err["J"] = max(err["J"], _rel(model.jacobian(q, i), Jp), _rel(Js[i], Jp))
-        err["com"] = max(err["com"], _rel(model.com(q), pin.centerOfMass(pm, pd, qp)))
-    return err
+ROOT = Path(__file__).resolve().parents[2]
 
 
 # extra rows: a file read with options other than the defaults (each list is codegen's options)
@@ -240,7 +112,7 @@ def _row(urdf: Path, base: Path, opts: list, opt: str) -> dict:
         pose = None
         try:
             if "--root" in opts:
-                from .urdf_reroot import compare_exported, relative_pose_errors
+                from .reroot import compare_exported, relative_pose_errors
 
                 exported = Path(tmp) / f"{model.name}.urdf"
                 err = compare_exported(model, exported, True, rng)
@@ -277,7 +149,7 @@ def _rooted(spec: str) -> tuple[str, str]:
 
 
 def main(argv=None) -> int:
-    ap = Parser(prog="python -m bindings.urdf_corpus", description=__doc__,
+    ap = Parser(prog="PYTHONPATH=tests python -m oracles.corpus", description=__doc__,
                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", required=True, help="markdown file to write")
     ap.add_argument("--opt", default="-O1", choices=("-O0", "-O1", "-O2", "-O3", "-Os"),
@@ -299,7 +171,7 @@ def main(argv=None) -> int:
         ap.error(f"argument --jobs: must be >= 1, got {args.jobs}")
     base = robots_dir()
     if base is None:
-        print("python -m bindings.urdf_corpus: error: example-robot-data is not installed "
+        print("PYTHONPATH=tests python -m oracles.corpus: error: example-robot-data is not installed "
               "(pip install example-robot-data)", file=sys.stderr)
         return 2
     for path, _ in args.rooted:
@@ -346,7 +218,7 @@ def main(argv=None) -> int:
                 _write(args, [rows[k] for k, _, _ in todo if k in rows], len(todo))
         _write(args, [rows[k] for k, _, _ in todo], len(todo))
     except KeyboardInterrupt:
-        print("python -m bindings.urdf_corpus: interrupted; the rows finished are in " + args.out +
+        print("PYTHONPATH=tests python -m oracles.corpus: interrupted; the rows finished are in " + args.out +
               (f" and {args.rows}" if args.rows else ""), file=sys.stderr)
         return 130
     finally:
@@ -354,9 +226,9 @@ def main(argv=None) -> int:
     if args.check:
         bad = [(k, _bad(rows[k], TOL)) for k, _, _ in todo if _bad(rows[k], TOL)]
         for k, why in bad:
-            print(f"python -m bindings.urdf_corpus: FAILED {k}: {why}", file=sys.stderr)
+            print(f"PYTHONPATH=tests python -m oracles.corpus: FAILED {k}: {why}", file=sys.stderr)
         counts = {kind: sum(kind in r for r in rows.values()) for kind in ("err", "refused", "skip", "failed")}
-        print(f"python -m bindings.urdf_corpus: {counts['err']} compared (worst "
+        print(f"PYTHONPATH=tests python -m oracles.corpus: {counts['err']} compared (worst "
               f"{max((max(r['err'].values()) for r in rows.values() if 'err' in r), default=0):.2g}), "
               f"{counts['refused']} refused by the reader, {counts['skip']} not run, {len(bad)} failed; "
               f"{time.perf_counter() - t_start:.0f} s", file=sys.stderr)
@@ -378,7 +250,7 @@ def _write(args, rows: list, total: int) -> None:
              f"{' --rows ' + Path(args.rows).name if args.rows else ''}"
              f"{''.join(f' --rooted {p}={k}' for p, k in args.rooted)}")
     out = [
-        f"Measured {datetime.date.today().isoformat()} with `python -m bindings.urdf_corpus --out {args.out}{flags}`"
+        f"Measured {datetime.date.today().isoformat()} with `PYTHONPATH=tests python -m oracles.corpus --out {args.out}{flags}`"
         f" (3 random q in [-1, 1]^nv; errors max |a - b| / max(max |b|, 1)); "
         f"{sum(r.get('skip') != 'not run (--skip)' for r in rows)} of {total} rows run.",
         "",

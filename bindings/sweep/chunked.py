@@ -1,4 +1,4 @@
-"""The studies cut into chunks, run by bindings.cluster and kept in a bindings._store folder.
+"""The studies cut into chunks, run by bindings.runner.cluster and kept in a bindings.runner.store folder.
 
 By default every study whose work is more than one chunk runs this way on a local Dask cluster
 of N processes, N = the cores (``--workers N`` to choose, ``--workers 0`` serially in this
@@ -10,14 +10,14 @@ study run chunked. What is chunked:
 
 - manipulator: the (q2, q4) grid in row-major order, ``--chunk`` postures a chunk (default
   MANIPULATOR_CHUNK); grid.csv, summary.json and the figures as the in-process study writes them;
-- walking ``--grid "NAME=LO:HI:STEP,NAME=A|B|C,..."``: one walk (bindings.walk.run) per cell of
+- walking ``--grid "NAME=LO:HI:STEP,NAME=A|B|C,..."``: one walk (bindings.gait.run) per cell of
   the product of the values, ``--chunk`` cells a chunk (default 1); grid.csv, grid.parquet,
   summary.json, grid.png;
 - robot ``--samples N``: the postures of the in-process study (the same random stream: each
   chunk advances the generator to its first posture), ``--chunk`` postures a chunk; the same
   outputs. The model folder reaches the workers as its generated sources (the manifest and the two
   C files and headers), keyed by their SHA-256; each worker writes them once under its cache
-  (bindings._load.cache_dir()/shipped/<sha>) and compiles them there once (bindings._load's
+  (bindings.core.folder.cache_dir()/shipped/<sha>) and compiles them there once (bindings.core.folder's
   content-keyed library cache), so workers need a C compiler but not the folder;
 - humanoid: its measures (bindings.sweep.humanoid.study_items: every posture in each contact
   variant, then the crouch series) in their order, ``--chunk`` measures a chunk (default
@@ -39,8 +39,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import _cli, _io, _store, cluster
-from ._common import with_defaults
+from ..cli import options, output
+from ..runner import cluster
+from ..runner import store as _store
+from .common import with_defaults
 
 # postures a chunk, chosen by bench/bench_cluster.py (bench/README.md): a chunk costs ~10 ms on the
 # client (transfer, Parquet, manifest) whatever its size, so it should compute for >= 0.2 s to keep
@@ -66,7 +68,7 @@ ENGAGE = (("workers", "--workers"), ("scheduler", "--scheduler"), ("resume", "--
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
     g = ap.add_argument_group("chunked runs on a Dask cluster (manipulator, walking --grid, robot --samples)")
-    g.add_argument("--workers", type=_cli.integer(0, 1024), default=None, metavar="N",
+    g.add_argument("--workers", type=options.integer(0, 1024), default=None, metavar="N",
                    help="a local Dask cluster of N worker processes (default: the cores; a study whose work "
                         "is one chunk then runs in this process, unchunked, saying so); 0: the chunks run "
                         "serially in this process")
@@ -75,7 +77,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     g.add_argument("--resume", action="store_true",
                    help="resume the store in DIR/<study> (a client killed mid-run): refused unless it holds "
                         "a run of the same inputs and code")
-    g.add_argument("--chunk", type=_cli.integer(1, 10_000_000), default=None, metavar="N",
+    g.add_argument("--chunk", type=options.integer(1, 10_000_000), default=None, metavar="N",
                    help=f"postures (manipulator, robot; default {MANIPULATOR_CHUNK}) or walking cells "
                         f"(default {WALKING_CHUNK}) a chunk")
     g.add_argument("--grid", default=None, metavar="SPEC",
@@ -129,59 +131,59 @@ def validate(names: list, args) -> None:
     if not given:
         return
     if args.workers is not None and args.scheduler is not None:
-        raise _cli.OptionError("--scheduler", "give --workers or --scheduler, not both")
+        raise options.OptionError("--scheduler", "give --workers or --scheduler, not both")
     if args.grid is not None and "walking" not in names:
-        raise _cli.OptionError("--grid", "an option of the walking study, which is not named "
+        raise options.OptionError("--grid", "an option of the walking study, which is not named "
                                          "(run it with python -m bindings.sweep walking --grid ...)")
     for name in names:
         if name not in CHUNKED:
-            raise _cli.OptionError(given[0], f"the {name} study has no chunked form (only {', '.join(CHUNKED)}): "
+            raise options.OptionError(given[0], f"the {name} study has no chunked form (only {', '.join(CHUNKED)}): "
                                              f"run it without {' '.join(given)}")
     if "walking" in names:
         if args.grid is None:
-            raise _cli.OptionError(given[0], "the walking study runs chunked only as a grid: give --grid "
+            raise options.OptionError(given[0], "the walking study runs chunked only as a grid: give --grid "
                                              "\"NAME=LO:HI:STEP,...\" (or run it without "
                                              f"{' '.join(given)})")
         if getattr(args, "walking_gains", None) is not None:
-            raise _cli.OptionError("--walking-gains", "not with --grid (give the gains in the grid: gain=A|B|C)")
+            raise options.OptionError("--walking-gains", "not with --grid (give the gains in the grid: gain=A|B|C)")
         cells = parse_grid(args.grid)[1]
         if len(cells) > MAX_CELLS:
-            raise _cli.OptionError("--grid", f"{_cli.count(len(cells))} cells; at most {_cli.count(MAX_CELLS)}")
+            raise options.OptionError("--grid", f"{options.count(len(cells))} cells; at most {options.count(MAX_CELLS)}")
     if "robot" in names and getattr(args, "samples", None) is None:
-        raise _cli.OptionError(given[0], "the robot study runs chunked only with --samples N")
+        raise options.OptionError(given[0], "the robot study runs chunked only with --samples N")
 
 
 # -- the walking grid ------------------------------------------------------------------------------
 def _grid_names() -> dict:
     """name -> (kind, checker) of the walker parameters a grid may vary."""
-    from .. import walk
-    names = {"gain": ("real", lambda x: walk._in_range("gain", x, 0.0, walk.MAX_GAIN, False, False))}
+    from ..humanoid import walker
+    names = {"gain": ("real", lambda x: walker.in_range("gain", x, 0.0, walker.MAX_GAIN, False, False))}
     for n in ("crouch", "hip_f", "knee_f"):
-        names[n] = ("real", functools.partial(lambda n, x: walk._in_range(n, x, *walk.INITIAL_RANGE, False, False), n))
-    names["lean_rate"] = ("real", lambda x: walk._in_range("lean_rate", x, *walk.LEAN_RATE_RANGE, False, False))
-    names["toe_min"] = ("real", lambda x: walk._in_range("toe_min", x, -math.pi, 0.0, False, True))
-    for n, spec in walk.PARAM_SPEC.items():
+        names[n] = ("real", functools.partial(lambda n, x: walker.in_range(n, x, *walker.INITIAL_RANGE, False, False), n))
+    names["lean_rate"] = ("real", lambda x: walker.in_range("lean_rate", x, *walker.LEAN_RATE_RANGE, False, False))
+    names["toe_min"] = ("real", lambda x: walker.in_range("toe_min", x, -math.pi, 0.0, False, True))
+    for n, spec in walker.PARAM_SPEC.items():
         if spec[0] in ("real", "int", "bool", "choice"):
-            names[n] = (spec[0], functools.partial(walk.check_param, n))
+            names[n] = (spec[0], functools.partial(walker.check_param, n))
     return names
 
 
 def _values(name: str, kind: str, text: str) -> list:
     if ":" in text:
         if kind in ("choice", "bool"):
-            raise _cli.OptionError("--grid", f"{name}: a list A|B|C, not a range (it takes {kind} values)")
+            raise options.OptionError("--grid", f"{name}: a list A|B|C, not a range (it takes {kind} values)")
         parts = text.split(":")
         if len(parts) != 3:
-            raise _cli.OptionError("--grid", f"{name}={text}: a range is LO:HI:STEP")
+            raise options.OptionError("--grid", f"{name}={text}: a range is LO:HI:STEP")
         try:
             lo, hi, step = (float(p) for p in parts)
         except ValueError:
-            raise _cli.OptionError("--grid", f"{name}={text}: LO, HI and STEP must be numbers") from None
+            raise options.OptionError("--grid", f"{name}={text}: LO, HI and STEP must be numbers") from None
         if not all(map(math.isfinite, (lo, hi, step))) or step <= 0 or hi < lo:
-            raise _cli.OptionError("--grid", f"{name}={text}: need finite LO <= HI and STEP > 0")
+            raise options.OptionError("--grid", f"{name}={text}: need finite LO <= HI and STEP > 0")
         n = int(math.floor((hi - lo) / step + 1e-9)) + 1
         if n > MAX_CELLS:
-            raise _cli.OptionError("--grid", f"{name}={text}: {_cli.count(n)} values; at most {_cli.count(MAX_CELLS)}")
+            raise options.OptionError("--grid", f"{name}={text}: {options.count(n)} values; at most {options.count(MAX_CELLS)}")
         vals = [round(lo + i * step, 12) for i in range(n)]
         if kind == "int":
             vals = [int(round(v)) for v in vals]
@@ -195,7 +197,7 @@ def _values(name: str, kind: str, text: str) -> list:
         try:
             x = float(item)
         except ValueError:
-            raise _cli.OptionError("--grid", f"{name}: {item!r} is not a number") from None
+            raise options.OptionError("--grid", f"{name}: {item!r} is not a number") from None
         out.append(int(x) if kind in ("int", "bool") and x == int(x) else x)
     return out
 
@@ -208,24 +210,24 @@ def parse_grid(text: str) -> tuple[tuple, list]:
     axes = []
     for part in [p.strip() for p in text.split(",") if p.strip()]:
         if "=" not in part:
-            raise _cli.OptionError("--grid", f"{part!r}: expected NAME=LO:HI:STEP or NAME=A|B|C")
+            raise options.OptionError("--grid", f"{part!r}: expected NAME=LO:HI:STEP or NAME=A|B|C")
         name, vals = (s.strip() for s in part.split("=", 1))
         if name not in known:
-            raise _cli.OptionError("--grid", f"unknown walker parameter {name!r}; choose from {', '.join(sorted(known))}")
+            raise options.OptionError("--grid", f"unknown walker parameter {name!r}; choose from {', '.join(sorted(known))}")
         if any(name == a for a, _ in axes):
-            raise _cli.OptionError("--grid", f"{name} is given twice: each parameter once")
+            raise options.OptionError("--grid", f"{name} is given twice: each parameter once")
         kind, check = known[name]
         values = _values(name, kind, vals)
         if not values or len(set(map(str, values))) != len(values):
-            raise _cli.OptionError("--grid", f"{name}: each value once")
+            raise options.OptionError("--grid", f"{name}: each value once")
         for v in values:
             try:
                 check(v)
             except ValueError as exc:
-                raise _cli.OptionError("--grid", str(exc)) from None
+                raise options.OptionError("--grid", str(exc)) from None
         axes.append((name, tuple(values)))
     if not axes:
-        raise _cli.OptionError("--grid", "no parameter: expected NAME=LO:HI:STEP,...")
+        raise options.OptionError("--grid", "no parameter: expected NAME=LO:HI:STEP,...")
     cells = [dict(zip([a for a, _ in axes], combo)) for combo in itertools.product(*[v for _, v in axes])]
     return tuple(axes), cells
 
@@ -242,18 +244,18 @@ WALK_COLUMNS = (("steps", "int64"), ("fell", "bool"), ("fall_t_s", "float64"), (
 
 def walking_cell(cell: dict, steps: int, max_time) -> dict:
     """One walk at the cell's parameters (the walking study's run: DRMSI every 10 records)."""
-    from .. import walk
+    from ..humanoid import gait, walker
     from .walking import _row
     kw = dict(cell)
     gain = float(kw.pop("gain", 1100.0))
     if "toe_min" in kw:
         t = kw.pop("toe_min")
         kw["lower"] = {"q1": t, "q8": t}
-    res = walk.run(gain=gain, steps=steps, max_time=max_time, progress=False, **kw)
+    res = gait.run(gain=gain, steps=steps, max_time=max_time, progress=False, **kw)
     s, traj = res["summary"], res["trajectory"]
     r = _row(gain, s, traj)
     swap_q = traj["swap_q"]
-    r["distance_m"] = float(swap_q[-1, walk.ROOT[0]] - swap_q[0, walk.ROOT[0]]) if len(swap_q) > 1 else 0.0
+    r["distance_m"] = float(swap_q[-1, walker.ROOT[0]] - swap_q[0, walker.ROOT[0]]) if len(swap_q) > 1 else 0.0
     fall = r.pop("fall")
     r["fall_t_s"] = fall["t"] if fall else None
     r["fall_state"] = fall["state"] if fall else None
@@ -290,7 +292,7 @@ def walking_chunk(axes: tuple, cells: list, steps: int, max_time) -> "object":
 # -- the manipulator grid --------------------------------------------------------------------------
 @functools.lru_cache(maxsize=4)
 def _builtin(name: str):
-    from ..api import Model
+    from ..core import Model
     return Model(name)
 
 
@@ -393,7 +395,7 @@ def humanoid_measured(tables: list) -> list:
 # -- the robot samples -----------------------------------------------------------------------------
 def model_sources(folder) -> dict:
     """The files of a model folder a worker needs to build it: {name: bytes} and their hash."""
-    from .._load import read_manifest
+    from ..core.folder import read_manifest
     d, man = read_manifest(folder)
     m = man["model"]
     files = {name: (d / name).read_bytes() for name in
@@ -409,9 +411,9 @@ _LOADED: dict = {}
 
 def shipped_model(sources: dict, opt: str):
     """The Model of shipped sources, on a worker: written once to the cache under their hash (a
-    temporary folder renamed into place), compiled once (bindings._load), kept for the process."""
-    from .._load import cache_dir
-    from ..api import Model
+    temporary folder renamed into place), compiled once (bindings.core.folder), kept for the process."""
+    from ..core.folder import cache_dir
+    from ..core import Model
     key = (sources["sha256"], opt)
     if key not in _LOADED:
         d = cache_dir() / "shipped" / sources["sha256"][:32]
@@ -456,7 +458,7 @@ def _spans(total: int, size: int) -> list:
 
 def _check_chunks(count: int, opt: str = "--chunk") -> None:
     if count > MAX_CHUNKS:
-        raise _cli.OptionError(opt, f"{_cli.count(count)} chunks; at most {_cli.count(MAX_CHUNKS)}: use a larger --chunk")
+        raise options.OptionError(opt, f"{options.count(count)} chunks; at most {options.count(MAX_CHUNKS)}: use a larger --chunk")
 
 
 def plan_manipulator(args) -> Plan:
@@ -484,7 +486,7 @@ def plan_manipulator(args) -> Plan:
 
 
 def plan_walking(args) -> Plan:
-    from .. import walk
+    from ..humanoid import walker
     axes, cells = parse_grid(args.grid)
     steps = int(getattr(args, "walking_steps", None) or 200)
     max_time = getattr(args, "walking_max_time", None)
@@ -498,8 +500,8 @@ def plan_walking(args) -> Plan:
     def derive(folder: Path, tables: list, elapsed: float) -> dict:
         import pyarrow as pa
         t = pa.concat_tables(tables)
-        _io._atomic(folder / "grid.parquet", lambda fh: fh.write(_store.table_bytes(t)))
-        _io.write_text(folder / "grid.csv", table_csv(t))
+        output.atomic_write(folder / "grid.parquet", lambda fh: fh.write(_store.table_bytes(t)))
+        output.write_text(folder / "grid.csv", table_csv(t))
         rows = t.to_pylist()
         written = ["grid.csv", "grid.parquet"]
         if figures:
@@ -510,9 +512,9 @@ def plan_walking(args) -> Plan:
                    "grid_order": [n for n, _ in axes], "cells": len(rows), "steps_requested": steps,
                    "max_time_s": max_time, "walked_without_fall_invariants_met": len(walked),
                    "invariants_failed_cells": sum(1 for r in rows if not r["invariants_ok"]),
-                   "best_by_distance": best, "compute_wall_s": elapsed, "model": walk.MODEL,
+                   "best_by_distance": best, "compute_wall_s": elapsed, "model": walker.MODEL,
                    "files": ["grid.csv", "grid.parquet", "summary.json"] + written[2:]}
-        _io.write_json(folder / "summary.json", summary)
+        output.write_json(folder / "summary.json", summary)
         print(f"walking grid ({len(rows)} cells of {', '.join(n for n, _ in axes)}; {steps} steps asked): "
               f"{len(walked)} walked without a fall with every invariant met; wrote {folder}/")
         return summary
@@ -522,11 +524,11 @@ def plan_walking(args) -> Plan:
 
 def plan_robot(args) -> Plan:
     from . import robot as R
-    from ..api import Model
+    from ..core import Model
     R.validate(args)
     a = R.own(args)
     src = model_sources(a.model)
-    from .._load import read_manifest
+    from ..core.folder import read_manifest
     _, man = read_manifest(a.model)
     lo, hi = R.sampling_box(man)
     size = args.chunk or ROBOT_CHUNK
@@ -546,8 +548,8 @@ def plan_robot(args) -> Plan:
         model = Model.load(a.model, opt=opt)
         summary = R._study(folder, model, a, time.perf_counter() - t0, samples=s)
         summary["samples"]["method"] = (f"Model.reconfiguration_map in chunks of {size} postures "
-                                        "(bindings.sweep._chunked; seconds: the chunks' wall time)")
-        _io.write_json(folder / "summary.json", summary)
+                                        "(bindings.sweep.chunked; seconds: the chunks' wall time)")
+        output.write_json(folder / "summary.json", summary)
         R._say(summary, folder)
         return summary
     return Plan("robot", R.KIND, inputs, tasks, derive, lambda inp: {"postures": [inp[0], inp[1]]})
@@ -555,7 +557,7 @@ def plan_robot(args) -> Plan:
 
 def plan_humanoid(args) -> Plan:
     from . import humanoid as Hs
-    scheme, rtol, names, steps = Hs.options(args)
+    scheme, rtol, names, steps = Hs.study_options(args)
     items = Hs.study_items(names, steps)
     size = args.chunk or HUMANOID_CHUNK
     inputs = {"postures": names, "crouch_steps": steps, "weights": scheme, "rtol": rtol,
@@ -568,7 +570,7 @@ def plan_humanoid(args) -> Plan:
         models = {v: _builtin(m) for v, m in Hs.MODELS.items()}
         summary = Hs._study(folder, models, names, scheme, rtol, steps, True, measured=humanoid_measured(tables))
         summary["seconds"] = elapsed
-        _io.write_json(folder / "summary.json", summary)
+        output.write_json(folder / "summary.json", summary)
         Hs.report(summary, folder)
         return summary
     return Plan("humanoid", Hs.KIND, inputs, tasks, derive,
@@ -639,7 +641,7 @@ def walking_figure(folder: Path, axes: tuple, rows: list) -> list:
             extra = f" (mean over {', '.join(names[2:])})" if len(names) > 2 else ""
             ax.set_title(label + extra, fontsize=10)
     fig.suptitle(f"walking grid: {len(rows)} cells", fontsize=10)
-    _io.save_figure(fig, folder / "grid.png")
+    output.save_figure(fig, folder / "grid.png")
     plt.close(fig)
     return ["grid.png"]
 
@@ -650,7 +652,7 @@ class Outcome(dict):
 
 
 def run(name: str, out: Path, args, runner: cluster.Runner) -> dict:
-    """The study ``name`` chunked into ``out/<name>`` (a bindings._store folder). Returns the
+    """The study ``name`` chunked into ``out/<name>`` (a bindings.runner.store folder). Returns the
     summary, with ``failed_chunks`` (a count) when some chunks failed (then nothing is derived)."""
     plan = PLANS[name](args)
     folder = Path(out) / name

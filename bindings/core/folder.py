@@ -1,6 +1,6 @@
 """Out-of-tree models: a folder written by ``python -m codegen --urdf FILE --out DIR`` compiled
 into a shared library (once per content, cached) and its ``drm_model`` table handed to the runtime
-of the built-in extension (``bindings._drm``).
+of the built-in extension (``bindings.core._drm``).
 
 Only the model's two C files are compiled: a ``drm_model`` table carries its kernels as function
 pointers, so the extension's ``drm_data_work_size``, ``drm_kernel_eval``, ``drm_reconfiguration_map``
@@ -30,17 +30,18 @@ from pathlib import Path
 from cffi import FFI
 
 def _runtime_dir() -> Path:
-    """The runtime's headers (and tree.c) that a model is compiled against: bindings/_runtime/ in an
-    installed wheel (setup.py copies them there), runtime/ beside the package in a checkout."""
+    """The runtime's headers (and tree.c) that a model is compiled against: bindings/core/_runtime/ in an
+    installed wheel (setup.py copies them there), runtime/ of the checkout otherwise."""
     here = Path(__file__).resolve().parent
-    for d in (here / "_runtime", here.parent / "runtime"):
+    checkout = here.parents[1] / "runtime"
+    for d in (here / "_runtime", checkout):
         if (d / "drm_model.h").is_file():
             return d
-    return here.parent / "runtime"  # neither: library() then names the missing file
+    return checkout  # neither: library() then names the missing file
 
 
 RUNTIME = _runtime_dir()
-# the runtime's flags (bindings/_build.py), position-independent for a shared library
+# the runtime's flags (bindings/core/_build.py), position-independent for a shared library
 CFLAGS = ["-std=c99", "-Wno-unused-parameter", "-fPIC", "-shared"]
 DEFAULT_OPT = "-O2"
 

@@ -106,7 +106,7 @@ ROW_NAMES = ("x", "y", "z", "wx", "wy", "wz")
 
 
 def task_rows(text: str) -> str:
-    """An argparse ``type=``: rows of a point's 6-row Jacobian as bindings.api takes them in a
+    """An argparse ``type=``: rows of a point's 6-row Jacobian as bindings.core takes them in a
     string: one of x y z wx wy wz, or letters of x y z each at most once (``xy``, ``xyz``)."""
     if text in ROW_NAMES:
         return text
@@ -175,15 +175,15 @@ def write_error(prog: str, folder: Path, exc: OSError) -> int:
 
 def run_failure(prog: str, exc: BaseException, folder: Path, started, done=(), label: str = "") -> int:
     """The one line and exit status for an exception that ended a run writing ``folder`` (begun at
-    ``started``, bindings._io.mark(); ``done``: folders the run completed before): Ctrl-C 130, the
+    ``started``, bindings.cli.output.mark(); ``done``: folders the run completed before): Ctrl-C 130, the
     folder changed under the run or an unwritable output 2, any other ValueError 2 (its message,
     after ``label``), a C status (DrmError) 2. Anything else is re-raised: it is a bug, not a
     user's error."""
-    from . import _io
-    from .api import DrmError
+    from ..core import DrmError
+    from . import output
     if isinstance(exc, KeyboardInterrupt):
-        return interrupted(prog, [folder], list(done) + ([folder] if _io.committed(folder, started) else []))
-    if isinstance(exc, _io.OutputError):
+        return interrupted(prog, [folder], list(done) + ([folder] if output.committed(folder, started) else []))
+    if isinstance(exc, output.OutputError):
         return fail(prog, f"argument --out: {exc}")
     if isinstance(exc, OSError):
         return write_error(prog, folder, exc)

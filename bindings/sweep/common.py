@@ -1,21 +1,12 @@
-"""Shared pieces of the studies: the progress bar and the task options that the manipulator and
-robot studies share (``--hand``, ``--link``, ``--task-rows``, ``--hand-rows``, ``--rtol``; each
-study resolves its own defaults and checks the points against its own model)."""
+"""The task options that the manipulator and robot studies share (``--hand``, ``--link``,
+``--task-rows``, ``--hand-rows``, ``--rtol``; each study resolves its own defaults and checks the
+points against its own model)."""
 from __future__ import annotations
 
 import argparse
-import sys
 
-from tqdm import tqdm
-
-from .. import _cli
-from ..api import DEFAULT_RTOL
-
-
-def progress(total: int, desc: str, unit: str = "it", disable: bool = False):
-    """A progress bar on stderr (hidden when stderr is not a terminal and the job is short)."""
-    return tqdm(total=total, desc=desc, unit=unit, disable=disable, file=sys.stderr, leave=False,
-                mininterval=0.5, dynamic_ncols=True)
+from ..cli import options
+from ..core import DEFAULT_RTOL
 
 
 def add_task_arguments(ap: argparse.ArgumentParser) -> None:
@@ -26,12 +17,12 @@ def add_task_arguments(ap: argparse.ArgumentParser) -> None:
     g.add_argument("--link", default=None, metavar="POINT",
                    help="the measured point: manipulator: tip1..tip4 (default tip2: link 2's tip); "
                         "robot: a point of --model (required)")
-    g.add_argument("--task-rows", type=_cli.task_rows, default=None,
+    g.add_argument("--task-rows", type=options.task_rows, default=None,
                    help="rows of the measured point's task: x, y, z, wx, wy, wz, each once "
                         "(default xy for manipulator, xyz for robot)")
-    g.add_argument("--hand-rows", type=_cli.task_rows, default=None,
+    g.add_argument("--hand-rows", type=options.task_rows, default=None,
                    help="rows of the hand task (default xy for manipulator, xyz for robot)")
-    g.add_argument("--rtol", type=_cli.finite_float(0.0, 1.0, hi_open=True), default=DEFAULT_RTOL,
+    g.add_argument("--rtol", type=options.finite_float(0.0, 1.0, hi_open=True), default=DEFAULT_RTOL,
                    help="rank tolerance, in [0, 1) (default 1e-9)")
 
 
@@ -46,7 +37,7 @@ def with_defaults(args, **defaults) -> argparse.Namespace:
 
 
 def rows_list(rows: str) -> list[str]:
-    """'xyz' -> ['x', 'y', 'z'], 'wx' -> ['wx']: the rows as bindings.api names them."""
+    """'xyz' -> ['x', 'y', 'z'], 'wx' -> ['wx']: the rows as bindings.core names them."""
     out, i = [], 0
     while i < len(rows):
         n = 2 if rows[i] == "w" else 1

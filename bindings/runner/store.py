@@ -4,7 +4,7 @@
                                  row count and the SHA-256 of its file; failed chunks with the error
     DIR/chunks/<key>.parquet     one file per finished chunk, written atomically (a temporary name
                                  renamed into place), so a file that exists is complete
-    DIR/.drm-run.json            the folder marker (bindings._io.MARKER): ``"complete": false``
+    DIR/.drm-run.json            the folder marker (bindings.cli.output.MARKER): ``"complete": false``
                                  while chunks are missing
 
 A chunk's key is ``<study>-<index>-<hash>``, the hash taken over the study's inputs, the code
@@ -27,7 +27,7 @@ import shutil
 import time
 from pathlib import Path
 
-from . import _io
+from ..cli import output
 
 MANIFEST = "manifest.json"
 CHUNKS = "chunks"
@@ -119,7 +119,7 @@ class Store:
                              f"(study key {man.get('study_key')}, this run's {self.key}): run without --resume "
                              "to replace it")
         if not same and self.folder.exists():
-            # a previous output of this kind of run (bindings._io.check_out_folder said so): replaced
+            # a previous output of this kind of run (bindings.cli.output.check_out_folder said so): replaced
             aside = self.folder.parent / f".{self.folder.name}.old-{os.getpid()}-store"
             os.rename(self.folder, aside)
             shutil.rmtree(aside, ignore_errors=True)
@@ -141,7 +141,7 @@ class Store:
                         continue
                     self.done[key] = {"sha256": sha, "rows": rows}
         self.resumed = len(self.done)
-        _io.write_json(self.folder / _io.MARKER, {"kind": self.kind, "complete": False, "store": True})
+        output.write_json(self.folder / output.MARKER, {"kind": self.kind, "complete": False, "store": True})
         self.write_manifest()
         return self.resumed
 
@@ -155,7 +155,7 @@ class Store:
         if key in self.done:
             return
         data = table_bytes(table)
-        _io._atomic(self.folder / CHUNKS / f"{key}.parquet", lambda fh: fh.write(data))
+        output.atomic_write(self.folder / CHUNKS / f"{key}.parquet", lambda fh: fh.write(data))
         self.done[key] = {"sha256": hashlib.sha256(data).hexdigest(), "rows": table.num_rows}
         self.failed.pop(key, None)
         # the manifest is rewritten at most once a second (it grows with the chunks); a chunk file
@@ -178,7 +178,7 @@ class Store:
                           for k, e in sorted(self.failed.items())}}
         if extra:
             man.update(extra)
-        _io.write_json(self.folder / MANIFEST, man)
+        output.write_json(self.folder / MANIFEST, man)
         self._written = time.monotonic()
 
     def tables(self) -> list:
@@ -196,4 +196,4 @@ class Store:
         """The derived files are written: the manifest and the marker say the store is complete."""
         self.write_manifest(complete=True, extra=extra)
         listed = sorted(set(files) | {MANIFEST} | {f"{CHUNKS}/{k}.parquet" for k, _ in self.chunks})
-        _io.write_json(self.folder / _io.MARKER, {"kind": self.kind, "complete": True, "store": True, "files": listed})
+        output.write_json(self.folder / output.MARKER, {"kind": self.kind, "complete": True, "store": True, "files": listed})

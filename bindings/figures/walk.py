@@ -27,7 +27,7 @@ Figs. 11-16 (Kobayashi et al., Section V), and a comparison across lifting gains
     A film strip (paper Fig. 14): stick figures at ~10 instants over the step of Fig. 11, side
     view (x-z) above and front view (y-z) below, each with the DRM ellipsoids (DRMEs) of its links
     drawn at the links' points, projected on the view's plane. Shapes are exact; sizes are scaled
-    as in bindings/humanoid.py (drawn length DRAW_MAX (s1 / s_max)^(1/3)); colour = rank
+    as in bindings/humanoid/measures.py (drawn length DRAW_MAX (s1 / s_max)^(1/3)); colour = rank
     (red segment, orange ellipse, blue ellipsoid).
 ``fig15_drmsi.png``
     DRMSI (eq. 24, unit weights, head position as the prior task) against time, the contact state
@@ -51,7 +51,7 @@ Figs. 11-16 (Kobayashi et al., Section V), and a comparison across lifting gains
 crouched) and ``fig14_gains.png`` (paper Fig. 14 (a)-(c): each gain's last complete step with its
 DRMEs, one row a gain, one drawing scale).
 
-From saved files: ``python -m bindings.walk_figures RUN_DIR [OUT_DIR]`` (RUN_DIR written by
+From saved files: ``python -m bindings.figures.walk RUN_DIR [OUT_DIR]`` (RUN_DIR written by
 ``python -m bindings.walk --out RUN_DIR``).
 
 A figure whose data are missing (a run that fell before its first step, no DRMSI samples, an empty
@@ -82,11 +82,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from . import _io  # noqa: E402
-from . import humanoid as HM  # noqa: E402
-from ._drm import lib  # noqa: E402
-
-from . import walk as W  # noqa: E402
+from ..cli import output  # noqa: E402
+from ..core._drm import lib  # noqa: E402
+from ..humanoid import gait  # noqa: E402
+from ..humanoid import measures as HM  # noqa: E402
+from ..humanoid import walker as W  # noqa: E402
+from . import drawing  # noqa: E402
 
 # contact-state labels (bindings.walk.state_label): the supporting foot's phase, "+DS" in double
 # support, "+SLIP" while a loaded supporting contact slides; their index is STATE_NAMES'
@@ -108,7 +109,7 @@ FILM_POINTS = tuple(p for _, p in HM.LINK_TIPS.values())
 ANIM_POINTS = ("knee_s", "hip_s", "thorax", "neck", "knee_f", "ankle_f")
 EXTRA_POINTS = ("hand_tip_s", "hand_tip_f", "head_top")  # drawing-only points from measure()
 MIRROR = np.array([1.0, -1.0, 1.0])
-ROOT_ORIGIN = np.array([W._WM.root_origin[i] for i in range(3)])
+ROOT_ORIGIN = np.array([W.TABLE.root_origin[i] for i in range(3)])
 HTML_LIMIT_MB = 15.0
 
 
@@ -149,7 +150,7 @@ def matrix_to_world(A, side: int, q_ext=None, which: str = "toe") -> np.ndarray:
 def measure_row(q_ext, phase: int) -> Optional[dict]:
     """bindings.walk.gait_measure: the DRM of every link at one walker state, on the model the
     phase calls for (None on the heel alone or in the air); unit weights."""
-    return W.gait_measure(q_ext, phase)
+    return gait.gait_measure(q_ext, phase)
 
 
 def frame_geometry(traj: dict, i: int, points=FILM_POINTS) -> dict:
@@ -171,7 +172,7 @@ def frame_geometry(traj: dict, i: int, points=FILM_POINTS) -> dict:
     if r is None:
         out["error"] = f"no DRM in {W.PHASES[phase]} (the paper's DRM needs the foot flat or the toe on the ground)"
         return out
-    which = W.drm_model_for(phase)
+    which = gait.drm_model_for(phase)
     for n in EXTRA_POINTS:
         if n in r["positions"]:
             P[n] = model_to_world(r["positions"][n], q, side, which)
@@ -287,7 +288,7 @@ def _note3d(ax, text: str) -> None:
 
 
 def _save(fig, path: Path, written: list, dpi: int = 120) -> None:
-    _io.save_figure(fig, path, dpi=dpi)
+    output.save_figure(fig, path, dpi=dpi)
     plt.close(fig)
     written.append(Path(path))
 
@@ -508,7 +509,7 @@ def fig_neck_planes(path: Path, traj: dict, summary: dict, written: list, dpi: i
 
 # -- stick figures and DRMEs ------------------------------------------------------------------------
 def _segments(P: dict):
-    for a, b in HM.SEGMENTS:
+    for a, b in drawing.SEGMENTS:
         if a in P and b in P:
             yield a, b
 
@@ -528,8 +529,8 @@ def draw_figure(ax, geo: dict, i: int, j: int, s_max: float, points=None, lw: fl
     for p, e in geo["ell"].items():
         if points is not None and p not in points:
             continue
-        polys.append(HM.projected_ellipse(e["A"], i, j, HM.draw_scale(e["s1"], s_max)) + e["c"][[i, j]])
-        colors.append(HM.RANK_COLOR[min(e["rank"], 3)])
+        polys.append(drawing.projected_ellipse(e["A"], i, j, drawing.draw_scale(e["s1"], s_max)) + e["c"][[i, j]])
+        colors.append(drawing.RANK_COLOR[min(e["rank"], 3)])
         centres.append(e["c"][[i, j]])
     if polys:
         ax.add_collection(PolyCollection(polys, facecolors=[to_rgba(c, 0.25) for c in colors], edgecolors="none",
@@ -599,7 +600,7 @@ def fig_filmstrip(path: Path, traj: dict, summary: dict, written: list, frames: 
     fig.suptitle((f"NOTE: {'; '.join(notes)}\n" if notes and len(rows) else "") +
                  f"Walking with DRMEs (paper Fig. 14): {label}, t = {t0:.3f}-{t1:.3f} s; {_title_run(summary)}\n"
                  f"DRMEs of the links' points with the head position (green) as the prior task, projected on each "
-                 f"view; exact shapes, drawn size {HM.DRAW_MAX} m x (s1 / {s_max:.3g})^(1/3);\n"
+                 f"view; exact shapes, drawn size {drawing.DRAW_MAX} m x (s1 / {s_max:.3g})^(1/3);\n"
                  f"red = segment (rank 1), orange = ellipse (rank 2), blue = ellipsoid (rank 3)", fontsize=9)
     _save(fig, path, written, dpi)
 
@@ -777,7 +778,7 @@ def _build_animation(traj: dict, summary: dict, rows: np.ndarray, progress: bool
         ax.set_xlabel(xl)
         ax.set_ylabel("z [m]")
         ax.set_title(title, fontsize=9)
-    segs = list(HM.SEGMENTS)
+    segs = list(drawing.SEGMENTS)
     views = ((a_s, 0, 2), (a_f, 1, 2))
     art = {}  # view axis -> its moving artists
     for ax, _, _ in views:
@@ -817,8 +818,8 @@ def _build_animation(traj: dict, summary: dict, rows: np.ndarray, progress: bool
                     f.set_xy(np.full((1, 2), np.nan))
                     rim.set_data([], [])
                     continue
-                pts = HM.projected_ellipse(e["A"], i, j, HM.draw_scale(e["s1"], s_max), n=48) + e["c"][[i, j]]
-                c = HM.RANK_COLOR[min(e["rank"], 3)]
+                pts = drawing.projected_ellipse(e["A"], i, j, drawing.draw_scale(e["s1"], s_max), n=48) + e["c"][[i, j]]
+                c = drawing.RANK_COLOR[min(e["rank"], 3)]
                 f.set_xy(pts)
                 f.set_color(c)
                 rim.set_data(pts[:, 0], pts[:, 1])
@@ -885,7 +886,7 @@ def write_animation(out_dir: Path, traj: dict, summary: dict, progress: bool = F
     title = f"Walking humanoid with DRMEs: {_title_run(summary)}"
     if not len(rows):
         body = "<p><b>empty trajectory: nothing to animate.</b></p>" + (f"<p>{fn}</p>" if fn else "")
-        _io.write_text(out_dir / "walk.html", _html_page(title, body, [], 100.0))
+        output.write_text(out_dir / "walk.html", _html_page(title, body, [], 100.0))
         return [out_dir / "walk.html"]
     fig, update, moving, geos = _build_animation(traj, summary, rows, progress, dpi)
     try:
@@ -904,17 +905,17 @@ def write_animation(out_dir: Path, traj: dict, summary: dict, progress: bool = F
             f"<p>t = {t[rows[0]]:.3f}-{t[rows[-1]]:.3f} s, {len(rows)} frames, one every "
             f"{interval_ms / 1000:.3f} s (played in real time at speed 1). Side view (x-z) and front view (y-z), "
             f"true world coordinates. DRMEs of {', '.join(ANIM_POINTS)} with the head position as the prior "
-            f"task: exact shapes, drawn size {HM.DRAW_MAX} m x (s1 / s_max)^(1/3); red = segment (rank 1), "
+            f"task: exact shapes, drawn size {drawing.DRAW_MAX} m x (s1 / s_max)^(1/3); red = segment (rank 1), "
             f"orange = ellipse (rank 2), blue = ellipsoid (rank 3).</p>"
             + (f"<p><b>{fn}</b></p>" if fn else "")
             + (f"<p>DRM not evaluable at {n_err} frames (stick figure only).</p>" if n_err else ""))
-    written = [_io.write_text(out_dir / "walk.html", _html_page(title, body, data, interval_ms))]
+    written = [output.write_text(out_dir / "walk.html", _html_page(title, body, data, interval_ms))]
     if gif:
         gpath = out_dir / "walk.gif"
 
         def save(fh):
             imgs[0].save(fh, format="GIF", save_all=True, append_images=imgs[1:], duration=int(interval_ms), loop=0)
-        written.append(_io._atomic(gpath, save))
+        written.append(output.atomic_write(gpath, save))
     return written
 
 
@@ -1156,10 +1157,26 @@ def fig_filmstrip_gains(path: Path, runs: dict, written: list, frames: int = 6, 
         elif not complete:
             _note(axes[r][0], "no complete step: instants over the whole run", "top")
     fig.suptitle("Walking with DRMEs for the lifting gains (paper Fig. 14 (a)-(c)): the last complete step of each "
-                 f"run, side view;\nexact shapes, drawn size {HM.DRAW_MAX} m x (s1 / {s_max:.3g})^(1/3), one scale for "
+                 f"run, side view;\nexact shapes, drawn size {drawing.DRAW_MAX} m x (s1 / {s_max:.3g})^(1/3), one scale for "
                  "all; red = segment, orange = ellipse, blue = ellipsoid", fontsize=9)
     fig.tight_layout(rect=(0, 0, 1, 0.93))
     _save(fig, path, written, dpi)
+
+
+WALK_LEGACY = ("summary.json", "trajectory.npz")  # what a run wrote before the folder marker
+
+
+def write_run(out: Path, res: dict, figures: bool = True, progress: bool = False) -> list:
+    """DIR/summary.json, DIR/trajectory.npz and (figures=True) the figures and animation below,
+    written into a temporary sibling of DIR that replaces DIR when complete (cli.output.staged_folder:
+    an interrupted write leaves the old DIR as it was). Returns the paths under DIR."""
+    out = Path(out)
+    with output.staged_folder(out, "python -m bindings.walk", WALK_LEGACY) as tmp:
+        written = [output.write_json(tmp / "summary.json", res["summary"])]
+        written.append(output.atomic_write(tmp / "trajectory.npz", lambda f: np.savez_compressed(f, **res["trajectory"])))
+        if figures:
+            written += write_figures(tmp, res["trajectory"], res["summary"], progress=progress)
+    return [out / Path(p).relative_to(tmp) for p in written]
 
 
 def load_run(run_dir: Path) -> tuple[dict, dict]:
@@ -1172,9 +1189,9 @@ def load_run(run_dir: Path) -> tuple[dict, dict]:
 
 
 def main(argv=None) -> int:
-    """python -m bindings.walk_figures RUN_DIR [OUT_DIR]: the figures of a saved run."""
+    """python -m bindings.figures.walk RUN_DIR [OUT_DIR]: the figures of a saved run."""
     import argparse
-    ap = argparse.ArgumentParser(prog="python -m bindings.walk_figures", description=main.__doc__)
+    ap = argparse.ArgumentParser(prog="python -m bindings.figures.walk", description=main.__doc__)
     ap.add_argument("run_dir", type=Path, help="a directory with trajectory.npz and summary.json")
     ap.add_argument("out_dir", type=Path, nargs="?", default=None, help="default: RUN_DIR/figures")
     ap.add_argument("--frames", type=int, default=150, help="animation frames (default 150)")

@@ -1,13 +1,13 @@
 """The study runner: chunks of a study computed in-process (``--workers 0``), on a local Dask
 cluster of N processes (``--workers N``) or on an existing dask.distributed scheduler
 (``--scheduler tcp://HOST:PORT``), each finished chunk handed to the client, which writes it to the
-study's store (bindings._store) once.
+study's store (bindings.runner.store) once.
 
 Faults: a worker that dies mid-chunk loses nothing: the scheduler gives its tasks to another
 worker (a task that kills ``distributed.scheduler.allowed-failures`` + 1 workers, 4 by default,
 fails as KilledWorker and is reported as a failed chunk); a chunk whose task raises is reported
 with its key and inputs, the other chunks go on, and the command exits with EXIT_CHUNKS. Every
-task checks that the worker's code version is the client's (bindings._store.code_version()).
+task checks that the worker's code version is the client's (bindings.runner.store.code_version()).
 """
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ import sys
 import time
 from pathlib import Path
 
-from . import _store
+from . import store as _store
 
 # tests only: a folder; every task, once computed, writes <folder>/<key>.<pid>.started and waits
 # (at most FAULT_HOLD_MAX_S) for <folder>/release before it returns, so a test can SIGKILL the
@@ -116,7 +116,7 @@ class Runner:
         """``tasks``: [(key, fn, args)]; ``done(key, result)`` for each finished one (in the order
         they finish), ``failed(key, exc)`` for each that raised. fn must be importable by name on
         the workers (a module-level function of bindings)."""
-        from .sweep._common import progress
+        from ..cli.progress import progress
         version = _store.code_version()
         with progress(total=len(tasks), desc=desc, unit="chunk", disable=self.quiet) as bar:
             if self.serial:

@@ -1,0 +1,289 @@
+"""One walk of the paper's humanoid: the simulation run to a number of steps, its records, the
+limit-cycle test, the contact-state statistics, the invariants and the gait's DRMSI, as the summary
+and trajectory that bindings.figures.walk draws (docs/walker.md, "Outputs")."""
+from __future__ import annotations
+
+import math
+import sys
+from typing import Optional
+
+import numpy as np
+
+from ..core import DEFAULT_RTOL
+from . import measures as HM
+from .walker import (CONTACTS, EVENTS, IDX, LEAN_RATE_RANGE, MAX_GAIN, MAX_RECORDS, MAX_STEPS, MAX_TIME, NAMES, NV,
+                     PHASES, ROOT, Walker, in_range, number, params_dict, section_residual, support_bits, initial_posture,
+                     invariants, poincare_limit_cycle, poincare_section, state_label, waist_pitch)
+
+def drm_model_for(phase: int) -> Optional[str]:
+    """The fixed-base model the paper's DRM uses in a support phase: the foot-flat model (17 DOF,
+    q2..q18) with the foot flat, the toe model (18 DOF, q1..q18) with the heel off; none on the
+    heel alone or with the supporting foot off the ground (docs/walker.md, "DRMSI")."""
+    return {"FLAT": "flat", "TOE": "toe"}.get(PHASES.get(int(phase)))
+
+
+def gait_measure(q_ext, phase: int, scheme: str = "unit") -> Optional[dict]:
+    """bindings.humanoid.measure_support() at one walker state (model-world right-support
+    coordinates) with the model drm_model_for(phase) names; None where it names none. Left support
+    is the mirror image of right support and has the same measures, so the right-support models
+    serve both."""
+    which = drm_model_for(phase)
+    if which is None:
+        return None
+    q1 = IDX["q1"]
+    return HM.measure_support(which, np.asarray(q_ext, dtype=float)[q1:q1 + 18], DEFAULT_RTOL, scheme)
+
+
+def gait_drmsi(Q: np.ndarray, phases: np.ndarray, progress: bool = False, weights: str = "unit") -> np.ndarray:
+    """DRMSI (eq. 24, head position as the prior task) at walker states Q (N x nv) in phases
+    (gait_measure: the foot-flat model in FLAT, the toe model in TOE, NaN elsewhere).
+    ``weights``: the a_j of bindings.humanoid.measures (``unit``, or ``hundredfold`` = 100^rank_j: the
+    paper's singular values scaled by 100), or ``both``: an (N, 2) array, unit then hundredfold,
+    from one evaluation."""
+    schemes = ("unit", "hundredfold") if weights == "both" else (weights,)
+    for sc in schemes:
+        HM.weight(0, sc)  # an unknown scheme fails here, before any work
+    Q = np.asarray(Q, dtype=float)
+    out = np.full((len(Q), len(schemes)), np.nan)
+    which = np.array([drm_model_for(p) or "" for p in phases]) if len(Q) else np.zeros(0, dtype=str)
+    q1 = IDX["q1"]
+    groups = [(w, np.flatnonzero(which == w)) for w in ("flat", "toe")]
+    bar = None
+    if progress:
+        try:
+            from tqdm import tqdm
+            bar = tqdm(total=sum(len(ix) for _, ix in groups), desc="DRMSI", unit="posture", file=sys.stderr)
+        except Exception:
+            pass
+    # each support model's postures in batches (HM.drmsi_many: the numbers gait_measure gives one by one)
+    for w, ix in groups:
+        q18 = Q[ix, q1:q1 + 18]
+        qv = q18[:, 1:] if w == "flat" else q18
+        for c0 in range(0, len(ix), 256):
+            out[ix[c0:c0 + 256]] = HM.drmsi_many(HM.support_model(w), qv[c0:c0 + 256], DEFAULT_RTOL, schemes)
+            if bar is not None:
+                bar.update(len(ix[c0:c0 + 256]))
+    if bar is not None:
+        bar.close()
+    return out if weights == "both" else out[:, 0]
+
+
+class _Recorder:
+    """Per control period records, at most max_records of them: when full, every other one is
+    dropped and the interval doubles (memory stays bounded however long the run)."""
+
+    def __init__(self, every: int, max_records: int):
+        self.every, self.max = every, max_records
+        self.rows: dict = {}
+        self.k = 0
+
+    def due(self) -> bool:
+        return self.k % self.every == 0
+
+    def add(self, row: dict):
+        for key, v in row.items():
+            self.rows.setdefault(key, []).append(v)
+        if len(self.rows["t"]) >= self.max:
+            for key in self.rows:
+                self.rows[key] = self.rows[key][::2]
+            self.every *= 2
+
+    def arrays(self) -> dict:
+        return {k: np.array(v) for k, v in self.rows.items()}
+
+
+def _labels(phase, ds, slip_support) -> list:
+    return [state_label(p, d, s) for p, d, s in zip(phase, ds, slip_support)]
+
+
+def contact_state_stats(t: np.ndarray, labels: list, swaps: list) -> dict:
+    """Time spent in each contact state (total and as a fraction), and the typical sequence of
+    states within a step (between two swaps: the most frequent one)."""
+    if len(t) < 2:
+        return {"durations_s": {}, "fractions": {}, "step_sequences": {}}
+    dt = np.diff(t, prepend=t[0])
+    dur: dict = {}
+    for lab, d in zip(labels, dt):
+        dur[lab] = dur.get(lab, 0.0) + float(d)
+    total = sum(dur.values()) or 1.0
+    seqs: dict = {}
+    bounds = [s for s in swaps]
+    for a, b in zip(bounds, bounds[1:]):
+        idx = [i for i in range(len(t)) if a < t[i] <= b]
+        seq = []
+        for i in idx:
+            if not seq or seq[-1] != labels[i]:
+                seq.append(labels[i])
+        key = " -> ".join(seq)
+        seqs[key] = seqs.get(key, 0) + 1
+    top = dict(sorted(seqs.items(), key=lambda kv: -kv[1])[:5])
+    return {"durations_s": dur, "fractions": {k: v / total for k, v in dur.items()}, "step_sequences": top}
+
+
+# the start (docs/walker.md, "Start"): a setting from the search, like the parameters' defaults
+START = {"crouch": 0.21, "hip_f": -0.20, "knee_f": 0.72, "lean_rate": 0.0}
+
+
+def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None, progress: bool = True,
+        crouch: float = START["crouch"], hip_f: float = START["hip_f"], knee_f: float = START["knee_f"],
+        lean_rate: float = START["lean_rate"],
+        record_every: int = 1, drmsi_every: int = 10, max_records: int = MAX_RECORDS, **params) -> dict:
+    """One walk: reset at initial_posture(crouch, hip_f, knee_f) with the supporting ankle turning
+    at -lean_rate (the body leaning forward about it), step until ``steps`` swaps, a fall or
+    ``max_time``; returns {"summary": ..., "trajectory": ...} (docs/walker.md, "Outputs")."""
+    g = number("gain", gain)
+    in_range("gain", g, 0.0, MAX_GAIN, False, False)
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or not 1 <= steps <= MAX_STEPS:
+        raise ValueError(f"steps: expected an integer in [1, {MAX_STEPS}], got {steps!r}")
+    for name, v in (("record_every", record_every), ("max_records", max_records)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+            raise ValueError(f"{name}: expected an integer >= 1, got {v!r}")
+    if isinstance(drmsi_every, bool) or not isinstance(drmsi_every, (int, np.integer)) or drmsi_every < 0:
+        raise ValueError(f"drmsi_every: expected an integer >= 0, got {drmsi_every!r}")
+    lr = number("lean_rate", lean_rate)
+    in_range("lean_rate", lr, *LEAN_RATE_RANGE, False, False)
+    kp = params.pop("kp", None) or [20.0, 290.0, g]
+    w = Walker(kp=kp, **params)
+    if max_time is None:
+        max_time = 3.0 * steps + 5.0
+    mt = number("max_time", max_time)
+    in_range("max_time", mt, 0.0, MAX_TIME, True, False)
+    q0 = initial_posture(crouch, hip_f, knee_f)
+    qd0 = np.zeros(NV)
+    qd0[IDX["q2"]] = -lr
+    w.reset(q0, qd0)
+    head0 = w.world_points()["head"]
+    if "head_x0" not in params:  # the clock target starts at the head
+        p2 = dict(params, kp=kp, head_x0=float(head0[0]))
+        w = Walker(**p2)
+        w.reset(q0, qd0)
+    dt = w.params.dt_control
+    nper = int(math.ceil(mt / dt)) + steps + 1
+    rec = _Recorder(record_every, max_records)
+    seq, swap_t, swap_states, sections, swap_x = [], [], [], [], []
+    bar = None
+    if progress:
+        try:
+            from tqdm import tqdm
+            bar = tqdm(total=steps, unit="step", file=sys.stderr)
+        except Exception:  # tqdm missing: run quietly
+            bar = None
+    prev_side = 0
+    min_z = math.inf
+    try:
+        for k in range(nper):
+            w.step()
+            s = w.state()
+            for name, t, arg in s["events"]:
+                if len(seq) < 4000:
+                    seq.append({"t": t, "event": name, "arg": CONTACTS[arg] if name in ("touchdown", "release", "slip",
+                                                                                        "stick") else
+                                (NAMES[arg] if name in ("stop", "stop_off") else arg)})
+            swapped = any(e[0] == "swap" for e in s["events"])
+            if swapped:
+                swap_t.append(s["t1"])
+                swap_states.append((s["q_pre_swap"], s["qd_pre_swap"], prev_side, s["q_swap"], s["qd_swap"],
+                                    s["side"]))
+                sections.append(poincare_section(s["q_swap"], s["qd_swap"]))
+                swap_x.append(float(s["q_swap"][ROOT[0]]))
+                if bar is not None:
+                    bar.update(1)
+            prev_side = s["side"]
+            min_z = min(min_z, s["period_min_foot_z"])
+            rec.k = k
+            if rec.due() or s["fell"] or swapped:
+                P = w.world_points()
+                sup_slip = bool(support_bits(s["slip_mask"]))
+                rec.add({"t": s["t"], "q": s["q"], "qd": s["qd"], "side": s["side"], "phase": s["phase"],
+                         "ds": s["double_support"], "slip": int(sup_slip), "contact_mask": s["contact_mask"],
+                         "load_mask": s["load_mask"], "slip_mask": s["slip_mask"], "force": s["force"],
+                         "tau": s["tau"], "energy": s["energy"], "work_tau": s["work_tau"],
+                         "work_damp": s["work_damp"], "work_contact": s["work_contact"],
+                         "min_foot_z": s["period_min_foot_z"], "head": P["head"], "neck": P["neck"],
+                         "points": np.array([P[n] for n in w.points])})
+            if s["fell"] or s["steps"] >= steps or s["t"] >= mt - 1e-12:
+                break
+    finally:
+        if bar is not None:
+            bar.close()
+    s = w.state()
+    P = w.world_points()
+    traj = rec.arrays()
+    traj["point_names"] = np.array(w.points)
+    traj["contact_names"] = np.array(CONTACTS)
+    traj["waist_pitch"] = waist_pitch(traj["q"]) if len(traj.get("t", [])) else np.zeros(0)
+    traj["swap_t"] = np.array(swap_t)
+    traj["swap_q"] = np.array([x[3] for x in swap_states]).reshape(-1, NV)
+    traj["swap_qd"] = np.array([x[4] for x in swap_states]).reshape(-1, NV)
+    stride = speed = step_time = step_time_sd = None
+    if len(swap_t) >= 2:
+        d = np.diff(swap_x)
+        stride = float(np.mean(d))
+        speed = float((swap_x[-1] - swap_x[0]) / (swap_t[-1] - swap_t[0]) * 3.6)
+        st_ = np.diff(swap_t)
+        step_time, step_time_sd = float(np.mean(st_)), float(np.std(st_))
+    lc_step, lc_period = poincare_limit_cycle(sections, 1e-3), 1
+    if lc_step is None:
+        lc_step, lc_period = poincare_limit_cycle(sections, 1e-3, period=2), 2
+    if lc_step is None:
+        lc_period = None
+    t = traj.get("t", np.zeros(0))
+    labels = _labels(traj.get("phase", []), traj.get("ds", []), traj.get("slip", []))
+    inv = invariants(s, swap_states, min_z)
+    ds_frac = float(np.mean(traj["ds"])) if len(t) else None
+    summary = {
+        "steps": int(s["steps"]),
+        "fell": s["fell"],
+        "fall": ({"t": s["fall_t"], "state": PHASES[s["fall_phase"]], "reason": EVENTS.get(s["fall_reason"])}
+                 if s["fell"] else None),
+        "stride_m": stride,
+        "stride_note": "forward travel of the supporting toe link per support swap (one step)",
+        "speed_kmh": speed,
+        "step_time_s": step_time,
+        "step_time_sd_s": step_time_sd,
+        "limit_cycle_step": lc_step,
+        "limit_cycle_period": lc_period,
+        "limit_cycle_test": ("max-norm difference < 1e-3 between post-swap states (q, q' without tx and the waist's "
+                             "free angle) 1 step apart (period 1), else 2 steps apart (period 2), from that step on"),
+        "limit_cycle_residual": section_residual(sections, 1),
+        "limit_cycle_residual_period_2": section_residual(sections, 2),
+        "contact_states": contact_state_stats(t, labels, swap_t),
+        "double_support_fraction": ds_frac,
+        "flight_time_s": s["flight_time"],
+        "state_sequence": seq,
+        "invariants": inv,
+        "solver": {k: s[k] for k in ("solver_iter_max", "solver_unconverged", "solver_relaxed", "solver_restarts",
+                                     "solver_local_fail", "solver_change_max")},
+        "energy_ledger_J": {k: s[k] for k in ("energy", "energy0", "work_tau", "work_damp", "work_contact",
+                                               "work_stab")},
+        "waist_pitch_range_rad": ([float(np.min(traj["waist_pitch"])), float(np.max(traj["waist_pitch"]))]
+                                  if len(t) else None),
+        "t_end": s["t"],
+        "head_end": P["head"].tolist(),
+        "head_z_mean_m": float(np.mean(traj["head"][:, 2])) if len(t) else None,
+        "knee_s_mean_rad": float(np.mean(traj["q"][:, IDX["q3"]])) if len(t) else None,
+        "drmsi_mean": None,
+        "drmsi_hundredfold_mean": None,
+        "record_every_final": rec.every,
+        "kp": list(kp),
+        "params": params_dict(w.params),
+        "initial": {"crouch": crouch, "hip_f": hip_f, "knee_f": knee_f, "lean_rate": lr},
+    }
+    if drmsi_every > 0 and len(t):
+        idx = np.arange(0, len(t), drmsi_every)
+        traj["drmsi_t"] = t[idx]
+        both = gait_drmsi(traj["q"][idx], traj["phase"][idx], progress=progress, weights="both")
+        traj["drmsi"], traj["drmsi_hundredfold"] = both[:, 0], both[:, 1]
+        ok = np.isfinite(both[:, 0])
+        if np.any(ok):
+            summary["drmsi_mean"] = float(np.mean(both[ok, 0]))
+            summary["drmsi_hundredfold_mean"] = float(np.mean(both[ok, 1]))
+        summary["drmsi_evaluated_fraction"] = float(np.mean(ok))
+        summary["drmsi_sample_period_s"] = float(drmsi_every * dt * rec.every)
+    else:
+        traj["drmsi_t"] = np.zeros(0)
+        traj["drmsi"] = np.zeros(0)
+        traj["drmsi_hundredfold"] = np.zeros(0)
+    return {"summary": summary, "trajectory": traj}
+
+

@@ -1,0 +1,448 @@
+"""The paper's walking humanoid as the C walker sees it (runtime/walker.c, generated walker table of
+humanoid_r_ext): the table's names and indices, the parameters and their checks, the Walker with
+its caller-owned buffer, and the physical invariants of a run (docs/walker.md, "Invariants")."""
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+import numpy as np
+
+from ..core import DrmError, Model
+from ..core._drm import ffi, lib
+from ..core.arrays import as_input
+from ..core.errors import check
+
+MODEL = "humanoid_r_ext"
+TABLE = getattr(lib, f"drm_walker_model_{MODEL}_get")()
+NV = int(TABLE.model.nv)
+NAMES = [ffi.string(TABLE.model.joint_names[i]).decode() for i in range(NV)]
+IDX = {n: i for i, n in enumerate(NAMES)}
+POINTS = [ffi.string(TABLE.model.point_names[i]).decode() for i in range(TABLE.model.npoints)]
+CONTACTS = [POINTS[TABLE.contact_point[c]] for c in range(TABLE.ncontacts)]
+CONTACT_FOOT = [int(TABLE.contact_foot[c]) for c in range(TABLE.ncontacts)]
+CONTACT_PART = [int(TABLE.contact_part[c]) for c in range(TABLE.ncontacts)]
+ROOT = [int(TABLE.root[i]) for i in range(4)]
+
+
+def _enum(name: str, prefix: str, lower: bool = True) -> dict:
+    """The values of walker.h's ``enum name`` by value -> its members' names with the prefix
+    dropped (lower case unless told): read from the C declarations cffi parsed, never restated."""
+    return {int(v): (k[len(prefix):].lower() if lower else k[len(prefix):])
+            for k, v in ffi.typeof(f"enum {name}").relements.items()}
+
+
+PHASES = _enum("drm_walker_phase", "DRM_WALKER_", lower=False)  # {0: "FLAT", 1: "TOE", 2: "HEEL", 3: "AIR"}
+EVENTS = _enum("drm_walker_event", "DRM_WALKER_EV_")
+SWAP_RULES = {v: k for k, v in _enum("drm_walker_swap_rule", "DRM_WALKER_SWAP_").items()}
+TARGETS = {v: k for k, v in _enum("drm_walker_target", "DRM_WALKER_TARGET_").items()}
+FAULTS = {v: k for k, v in _enum("drm_walker_fault", "DRM_WALKER_FAULT_").items()}
+MAX_STEPS = 100_000
+# the ranges run() checks (the CLI refuses anything else before it starts)
+MAX_GAIN = 1e6
+MAX_TIME = 1e6
+INITIAL_RANGE = (-math.pi, math.pi)  # initial_posture's crouch, hip_f, knee_f [rad]
+LEAN_RATE_RANGE = (-10.0, 10.0)
+MAX_RECORDS = 200_000  # control periods kept in memory at most: beyond, every other one is dropped
+
+# parameter -> (kind, lower, upper, lower open, upper open): the checks drm_walker_init makes, said
+# here with the parameter's name
+_REAL = (-math.inf, math.inf, True, True)
+PARAM_SPEC = {
+    "kp": ("vec3",) + _REAL,
+    "amp_f5": ("real",) + _REAL, "amp_w11": ("real",) + _REAL,
+    "period": ("real", 0.0, math.inf, True, True),
+    "mu": ("real", 0.0, math.inf, False, True),
+    "dt_control": ("real", 1e-6, 1.0, False, False),
+    "substeps": ("int", 1, 10000, False, False),
+    "v_d": ("real",) + _REAL, "head_x0": ("real",) + _REAL, "head_z": ("real",) + _REAL,
+    "head_y": ("real",) + _REAL, "head_min_z": ("real",) + _REAL,
+    "target_mode": ("choice", TARGETS), "target_lead": ("real",) + _REAL,
+    "resync_at_swap": ("bool",), "swap_rule": ("choice", SWAP_RULES), "limits": ("bool",),
+    "lower": ("limits",), "upper": ("limits",),
+    "erp": ("real", 0.0, 1.0, False, True),
+    "solver_tol": ("real", 0.0, math.inf, True, True),
+    "solver_iter": ("int", 1, 1_000_000, False, False),
+    "solver_reg": ("real", 0.0, 1.0, False, True),
+    "amp_f6": ("real",) + _REAL, "period_f6": ("real", 0.0, math.inf, True, True),
+    "phase_f6": ("real",) + _REAL, "amp_f7": ("real",) + _REAL, "phase_f7": ("real",) + _REAL,
+    "k_ankle": ("real", 0.0, math.inf, False, True), "ankle_rest": ("real",) + _REAL,
+    "k_trunk": ("real", 0.0, math.inf, False, True), "fault": ("choice", FAULTS),
+}
+
+
+def number(name: str, v) -> float:
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name}: expected a number, got {v!r}")
+    return float(v)
+
+
+def in_range(name: str, x: float, lo, hi, lo_open, hi_open) -> None:
+    ok = math.isfinite(x) and (x > lo if lo_open else x >= lo) and (x < hi if hi_open else x <= hi)
+    if not ok:
+        lb = "(" if lo_open else "["
+        rb = ")" if hi_open else "]"
+        raise ValueError(f"{name}: must be finite and in {lb}{lo:g}, {hi:g}{rb}, got {x!r}")
+
+
+def check_param(name: str, value):
+    """The value drm_walker_params takes for ``name``, or ValueError naming it."""
+    if name not in PARAM_SPEC:
+        raise ValueError(f"unknown walker parameter {name!r}; known: {sorted(PARAM_SPEC)}")
+    spec = PARAM_SPEC[name]
+    kind = spec[0]
+    if kind == "vec3":
+        try:
+            vals = [number(f"{name}[{i}]", x) for i, x in enumerate(value)]
+        except TypeError:
+            raise ValueError(f"{name}: expected 3 numbers, got {value!r}") from None
+        if len(vals) != 3:
+            raise ValueError(f"{name}: expected 3 numbers, got {len(vals)}")
+        for i, x in enumerate(vals):
+            in_range(f"{name}[{i}]", x, *spec[1:])
+        return vals
+    if kind == "real":
+        x = number(name, value)
+        in_range(name, x, *spec[1:])
+        return x
+    if kind == "int":
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+            raise ValueError(f"{name}: expected an integer, got {value!r}")
+        in_range(name, float(value), *spec[1:])
+        return int(value)
+    if kind == "bool":
+        if value in (0, 1, True, False) and not isinstance(value, float):
+            return int(bool(value))
+        raise ValueError(f"{name}: expected 0 or 1 (or a bool), got {value!r}")
+    if kind == "choice":
+        choices = spec[1]
+        if isinstance(value, str) and value in choices:
+            return choices[value]
+        if isinstance(value, (int, np.integer)) and not isinstance(value, bool) and int(value) in choices.values():
+            return int(value)
+        raise ValueError(f"{name}: expected one of {sorted(choices)}, got {value!r}")
+    if kind == "limits":
+        # a dict {joint name: value} (the rest as the model has them) or an (nv,) array
+        if isinstance(value, dict):
+            out = {}
+            for k, v in value.items():
+                if k not in IDX:
+                    raise ValueError(f"{name}: unknown coordinate {k!r}; coordinates are {NAMES}")
+                x = number(f"{name}[{k}]", v)
+                if math.isnan(x):
+                    raise ValueError(f"{name}[{k}]: must not be NaN")
+                out[IDX[k]] = x
+            return out
+        arr = as_input(value, name, (NV,), finite=False)
+        if np.any(np.isnan(arr)):
+            raise ValueError(f"{name}: must not hold NaN (use +-inf for no limit)")
+        return dict(enumerate(arr.tolist()))
+    raise AssertionError(kind)
+
+
+def default_params() -> dict:
+    """The C defaults (drm_walker_default_params), as a dict of Python values."""
+    p = ffi.new("drm_walker_params *")
+    lib.drm_walker_default_params(TABLE, p)
+    return params_dict(p)
+
+
+def params_dict(p) -> dict:
+    out = {}
+    for k, spec in PARAM_SPEC.items():
+        if spec[0] == "vec3":
+            out[k] = list(getattr(p, k))
+        elif spec[0] == "limits":
+            out[k] = {NAMES[i]: float(getattr(p, k)[i]) for i in range(NV)}
+        else:
+            out[k] = getattr(p, k)
+    return out
+
+
+def initial_posture(crouch: float = 0.21, hip_f: float = -0.20, knee_f: float = 0.72) -> np.ndarray:
+    """The start: right foot flat, a crouch with a level pelvis (q2 = -a, q3 = 2a, q4 = a), the
+    floating (left) leg behind (hip q5 < 0, knee q6 > 0) with its foot off the ground, trunk, arms
+    and head upright, at rest: the posture just after toe-off of the rear leg."""
+    q = np.zeros(NV)
+    for name, v in (("crouch", crouch), ("hip_f", hip_f), ("knee_f", knee_f)):
+        x = number(name, v)
+        in_range(name, x, *INITIAL_RANGE, False, False)
+    q[IDX["q2"]], q[IDX["q3"]], q[IDX["q4"]] = -crouch, 2 * crouch, crouch
+    q[IDX["q5"]], q[IDX["q6"]] = hip_f, knee_f
+    return q
+
+
+_STATE_SCALARS = ("t", "t1", "x_s", "side", "steps", "phase", "double_support", "contact_mask", "load_mask",
+                  "slip_mask", "fall_reason", "fall_t", "fall_phase", "energy", "energy0", "work_tau",
+                  "work_damp", "work_contact", "work_stab", "max_step_contact_work", "min_normal_impulse",
+                  "max_friction_ratio", "min_foot_z", "period_min_foot_z", "max_stop_overrun", "solver_iter_max",
+                  "solver_unconverged", "solver_relaxed", "solver_restarts", "solver_local_fail",
+                  "solver_change_max", "flight_time")
+_STATE_VECTORS = ("q", "qd", "stop_torque", "tau", "q_swap", "qd_swap", "q_pre_swap", "qd_pre_swap")
+
+
+class Walker:
+    """A C walker with its caller-owned buffer (kept alive by this object); every argument is
+    checked here, before any pointer crosses into C."""
+
+    def __init__(self, **params):
+        self.params = ffi.new("drm_walker_params *")
+        lib.drm_walker_default_params(TABLE, self.params)
+        for k, v in params.items():
+            x = check_param(k, v)
+            if k == "kp":
+                for i in range(3):
+                    self.params.kp[i] = x[i]
+            elif k in ("lower", "upper"):
+                for i, val in x.items():
+                    getattr(self.params, k)[i] = val
+            else:
+                setattr(self.params, k, x)
+        for i in range(NV):
+            if not self.params.lower[i] < self.params.upper[i]:
+                raise ValueError(f"lower, upper: the range of {NAMES[i]} is empty "
+                                 f"({self.params.lower[i]!r} >= {self.params.upper[i]!r})")
+        n = lib.drm_walker_work_size(TABLE)
+        if n == 0:
+            raise DrmError(lib.DRM_ERR_DIM, "drm_walker_work_size")
+        self._buf = ffi.new("double[]", n)
+        out = ffi.new("drm_walker **")
+        check(lib.drm_walker_init(self._buf, n, TABLE, self.params, out), "drm_walker_init")
+        self.w = out[0]
+        self._st = ffi.new("drm_walker_state *")
+        self.npoints = int(TABLE.model.npoints)
+        self.points = list(POINTS)
+        self._P = np.zeros((self.npoints, 3))
+
+    def reset(self, q, qd=None, side: int = 0):
+        """Start at q (nv), qd (nv, default zero) on support side 0 (right) or 1 (left)."""
+        q = as_input(q, "q", (NV,))
+        qd = np.zeros(NV) if qd is None else as_input(qd, "qd", (NV,))
+        if isinstance(side, bool) or side not in (0, 1):
+            raise ValueError(f"side: expected 0 (right) or 1 (left), got {side!r}")
+        st = lib.drm_walker_reset(self.w, ffi.from_buffer("double[]", q), ffi.from_buffer("double[]", qd), int(side))
+        if st == lib.DRM_ERR_DOMAIN:
+            raise ValueError("q: a foot contact point is more than 1 mm below the floor")
+        check(st, "drm_walker_reset")
+
+    def step(self):
+        check(lib.drm_walker_step(self.w), "drm_walker_step")
+
+    def integrate(self, tau, duration: float, nsteps: int):
+        """nsteps time steps over duration [s] with the fixed torque tau (nv), no controller, no swap."""
+        tau = as_input(tau, "tau", (NV,))
+        d = number("duration", duration)
+        in_range("duration", d, 0.0, 1e3, True, False)
+        if isinstance(nsteps, bool) or not isinstance(nsteps, (int, np.integer)) or not 1 <= nsteps <= 10**7:
+            raise ValueError(f"nsteps: expected an integer in [1, 1e7], got {nsteps!r}")
+        check(lib.drm_walker_integrate(self.w, ffi.from_buffer("double[]", tau), d, int(nsteps)),
+               "drm_walker_integrate")
+
+    def swap_map(self, q, qd):
+        q = as_input(q, "q", (NV,))
+        qd = as_input(qd, "qd", (NV,))
+        qn, qdn = np.zeros(NV), np.zeros(NV)
+        check(lib.drm_walker_swap_map(self.w, ffi.from_buffer("double[]", q), ffi.from_buffer("double[]", qd),
+                                       ffi.from_buffer("double[]", qn), ffi.from_buffer("double[]", qdn)),
+               "drm_walker_swap_map")
+        return qn, qdn
+
+    def state(self) -> dict:
+        """The state after the last call, copied into numpy arrays and Python numbers."""
+        check(lib.drm_walker_get_state(self.w, self._st), "drm_walker_get_state")
+        s = self._st
+        nc = len(CONTACTS)
+        buf = lambda a, n: np.frombuffer(ffi.buffer(a), dtype=np.float64)[:n].copy()
+        out = {k: getattr(s, k) for k in _STATE_SCALARS}
+        for k in _STATE_VECTORS:
+            out[k] = buf(getattr(s, k), NV)
+        out["force"] = np.frombuffer(ffi.buffer(s.force), dtype=np.float64).reshape(-1, 3)[:nc].copy()
+        out["slip_velocity"] = np.frombuffer(ffi.buffer(s.slip_velocity), dtype=np.float64).reshape(-1, 2)[:nc].copy()
+        out["fell"] = bool(s.fell)
+        out["events"] = [(EVENTS.get(s.ev_kind[i], str(s.ev_kind[i])), s.ev_t[i], s.ev_arg[i]) for i in range(s.n_ev)]
+        out["events_lost"] = s.ev_lost
+        return out
+
+    def world_points(self) -> dict:
+        check(lib.drm_walker_points(self.w, ffi.from_buffer("double[]", self._P)), "drm_walker_points")
+        return dict(zip(self.points, self._P.copy()))
+
+
+def state_label(phase: int, ds: int, slipping: bool) -> str:
+    """The contact state of the support: FLAT, TOE, HEEL or AIR, '+DS' in double support, '+SLIP'
+    while a loaded support contact slides."""
+    return PHASES[int(phase)] + ("+DS" if ds else "") + ("+SLIP" if slipping else "")
+
+
+# the paper's state numerals (Fig. 10/11) for the labels above: docs/walker.md says how they map
+PAPER_STATE = {"FLAT": "II", "TOE": "III", "FLAT+SLIP": "IV", "TOE+SLIP": "IV'", "HEEL": "V", "HEEL+SLIP": "V'",
+               "FLAT+DS": "VII", "TOE+DS": "VI", "HEEL+DS": "VI'", "FLAT+DS+SLIP": "VII'", "TOE+DS+SLIP": "VI+slip",
+               "HEEL+DS+SLIP": "VI'+slip", "AIR": "air", "AIR+DS": "VI'", "AIR+DS+SLIP": "VI'+slip"}
+
+
+def support_bits(mask: int, foot: int = 0) -> int:
+    return sum(1 << c for c in range(len(CONTACTS)) if mask & (1 << c) and CONTACT_FOOT[c] == foot)
+
+
+# The waist link (link 4) turns about the hip axis, which the stance hip q4, the floating hip q5 and
+# the trunk pitch q9 share: q -> q + d * WAIST_MODE turns that link alone and changes nothing else
+# (M, h, g, every named point and Jacobian are invariant: tests/test_walker.py checks it), so the
+# waist's angle is a cyclic coordinate and drifts freely along a gait.
+WAIST_MODE = np.zeros(NV)
+WAIST_MODE[[IDX["q4"], IDX["q5"]]] = 1.0
+WAIST_MODE[IDX["q9"]] = -1.0
+_NOT_WAIST = [i for i in range(NV) if i not in (IDX["q4"], IDX["q5"], IDX["q9"])]
+
+
+def waist_pitch(q, wrap: bool = True) -> np.ndarray:
+    """The waist link's (the pelvis bar's) world pitch about +y: the root pitch plus the supporting
+    chain's pitch joints up to the hip, each with its axis' sign (q1..q3 turn about -y, q4 about
+    +y), wrapped to (-pi, pi] unless ``wrap`` is False. WAIST_MODE turns it and nothing else."""
+    q = np.asarray(q, dtype=float)
+    a = q[..., ROOT[3]] - q[..., IDX["q1"]] - q[..., IDX["q2"]] - q[..., IDX["q3"]] + q[..., IDX["q4"]]
+    return np.angle(np.exp(1j * a)) if wrap else a
+
+
+def poincare_section(q, qd) -> np.ndarray:
+    """The Poincare section's coordinates of a post-swap state: q and q' without the two
+    symmetries of the dynamics, the forward position tx and the waist's angle (q4, q5, q9 replaced
+    by q4 + q9 and q5 + q9, which WAIST_MODE leaves unchanged)."""
+    def reduce(v):
+        v = np.asarray(v, dtype=np.float64)
+        return np.concatenate([v[_NOT_WAIST], [v[IDX["q4"]] + v[IDX["q9"]], v[IDX["q5"]] + v[IDX["q9"]]]])
+    return np.concatenate([reduce(q)[1:], reduce(qd)])
+
+
+def _section_gaps(sections: list, period: int) -> np.ndarray:
+    """max-norm differences between post-swap sections `period` steps apart (one per pair)"""
+    X = np.array(sections)
+    return np.max(np.abs(X[period:] - X[:-period]), axis=1)
+
+
+def poincare_limit_cycle(sections: list, tol: float, period: int = 1) -> Optional[int]:
+    """The first step k from which every later Poincare section (poincare_section of the state
+    just after each support swap) stays within tol (max-norm) of the one `period` steps later:
+    period 1, a gait whose left and right steps are mirror images; period 2, a gait cycle of a left
+    and a right step that differ (in the model world, which mirrors every other step). None if
+    never (or fewer than 4 comparisons after it)."""
+    if period < 1:
+        raise ValueError("period: need >= 1")
+    if len(sections) < 4 + period:
+        return None
+    d = _section_gaps(sections, period)
+    for k in range(len(d) - 3):
+        if np.all(d[k:] < tol):
+            return k + 1
+    return None
+
+
+def section_residual(sections: list, period: int) -> Optional[float]:
+    """max-norm difference between post-swap sections `period` steps apart over the last 5 steps"""
+    if len(sections) < 5 + period:
+        return None
+    return float(np.max(_section_gaps(sections[-(5 + period):], period)))
+
+
+# -- invariants ---------------------------------------------------------------------------------------
+# the limits a reported run must meet (docs/walker.md, "Invariants"); none is a tuning knob
+FLOOR_TOL = 1e-3          # no foot point below z = -1 mm
+SWAP_POS_TOL = 1e-9       # every point's position [m] and velocity [m/s] continuous across a swap
+SWAP_ENERGY_TOL = 1e-9    # mechanical energy across a swap [J]
+IMPACT_TOL = 1e-9         # a step's impulses add no kinetic energy against the free step [J]
+PULL_TOL = 0.0            # normal impulses never negative [N s]
+STOP_TOL = math.radians(1.0)  # a joint at most 1 degree past its stop
+FRICTION_TOL = 1e-9       # |p_t| <= mu p_n (relative)
+
+def _role_swap(n: str) -> str:
+    if n.endswith("_s"):
+        return n[:-2] + "_f"
+    if n.endswith("_f"):
+        return n[:-2] + "_s"
+    return n
+
+
+_MODEL_CACHE: dict = {}
+
+
+def ext_model() -> Model:
+    """The walker's model (humanoid_r_ext) as a bindings.core.Model, loaded once per process."""
+    if "ext" not in _MODEL_CACHE:
+        _MODEL_CACHE["ext"] = Model(MODEL)
+    return _MODEL_CACHE["ext"]
+
+
+def spring_energy(q, params: Optional[dict] = None) -> float:
+    """The passive springs' energy (the ankles' return springs and the trunk pitch spring,
+    docs/walker.md) for walker parameters ``params`` (default_params() if None)."""
+    p = default_params() if params is None else params
+    q = np.asarray(q, dtype=float)
+    ankles = (int(TABLE.ankle_f), int(TABLE.swap_source[TABLE.ankle_f]))
+    e = sum(0.5 * p["k_ankle"] * (q[j] - p["ankle_rest"]) ** 2 for j in ankles)
+    return float(e + 0.5 * p["k_trunk"] * q[int(TABLE.trunk_pitch)] ** 2)
+
+
+def mechanical_energy(q, qd, params: Optional[dict] = None) -> float:
+    """Kinetic + gravitational + the springs' energy of a state, from the model's own kernels (M
+    and the COM) and the spring constants: an oracle independent of the walker's code."""
+    m = ext_model()
+    return float(0.5 * qd @ m.mass_matrix(q) @ qd - m.total_mass * (m.gravity_vector @ m.com(q))
+                 + spring_energy(q, params))
+
+
+def true_world_kinematics(q, qd, side: int):
+    """Every named point's true-world position and velocity (npoints, 3) from the model's kernels,
+    the model world mirrored back when side == 1."""
+    m = ext_model()
+    P = m.point_positions(q)
+    V = (m.jacobians(q) @ qd)[:, :3]
+    if side:
+        P, V = P * [1, -1, 1], V * [1, -1, 1]
+    return P, V
+
+
+def swap_continuity(q_pre, qd_pre, side_pre, q_post, qd_post, side_post) -> dict:
+    """How far the support swap moved anything: every named point's world position and velocity
+    and the mechanical energy, before against after (names trade roles, _s <-> _f), from the
+    model's kernels, not from the walker's swap map."""
+    Pa, Va = true_world_kinematics(q_pre, qd_pre, side_pre)
+    Pb, Vb = true_world_kinematics(q_post, qd_post, side_post)
+    perm = [POINTS.index(_role_swap(n)) for n in POINTS]
+    return {"position_m": float(np.max(np.abs(Pa - Pb[perm]))),
+            "velocity_mps": float(np.max(np.abs(Va - Vb[perm]))),
+            "energy_J": abs(mechanical_energy(q_pre, qd_pre) - mechanical_energy(q_post, qd_post))}
+
+
+def invariants(final: dict, swaps: list, min_foot_z: float) -> dict:
+    """The physical invariants of a run (docs/walker.md, "Invariants"), each {value, limit, ok}:
+    from the C's running extremes over every time step (floor, impulses, impacts, stops, friction)
+    and from the model's kernels at every swap (continuity)."""
+    def item(value, limit, ok):
+        return {"value": value, "limit": limit, "ok": bool(ok)}
+    cont = [swap_continuity(*s) for s in swaps]
+    worst = {k: max([c[k] for c in cont], default=0.0) for k in ("position_m", "velocity_mps", "energy_J")}
+    led = final["energy"] - final["energy0"] - (final["work_tau"] - final["work_damp"] + final["work_contact"])
+    flows = abs(final["work_tau"]) + abs(final["work_damp"]) + abs(final["work_contact"])
+    out = {
+        "floor_min_z_m": item(min_foot_z, -FLOOR_TOL, min_foot_z >= -FLOOR_TOL),
+        "swap_position_jump_m": item(worst["position_m"], SWAP_POS_TOL, worst["position_m"] <= SWAP_POS_TOL),
+        "swap_velocity_jump_mps": item(worst["velocity_mps"], SWAP_POS_TOL, worst["velocity_mps"] <= SWAP_POS_TOL),
+        "swap_energy_jump_J": item(worst["energy_J"], SWAP_ENERGY_TOL, worst["energy_J"] <= SWAP_ENERGY_TOL),
+        "impact_max_energy_added_J": item(final["max_step_contact_work"], IMPACT_TOL,
+                                          final["max_step_contact_work"] <= IMPACT_TOL),
+        "min_normal_impulse_Ns": item(final["min_normal_impulse"], PULL_TOL,
+                                      final["min_normal_impulse"] >= -PULL_TOL or
+                                      final["min_normal_impulse"] == math.inf),
+        "max_stop_overrun_rad": item(final["max_stop_overrun"], STOP_TOL, final["max_stop_overrun"] <= STOP_TOL),
+        "max_friction_ratio": item(final["max_friction_ratio"], 1.0 + FRICTION_TOL,
+                                   final["max_friction_ratio"] <= 1.0 + FRICTION_TOL),
+        # first order in h: reported with the flows it closes against, tested for convergence
+        "ledger_residual_J": item(led, None, True),
+        "ledger_flows_J": item(flows, None, True),
+        "penetration_correction_J": item(final["work_stab"], None, True),
+        "solver_unconverged_steps": item(final["solver_unconverged"], 0, final["solver_unconverged"] == 0),
+        "solver_relaxed_steps": item(final["solver_relaxed"], None, True),
+    }
+    out["all_ok"] = all(v["ok"] for v in out.values() if isinstance(v, dict))
+    return out
+
+
