@@ -253,7 +253,7 @@ def test_no_traceback_reaches_the_terminal(tmp_path):
 ])
 def test_an_identically_zero_measure_is_said(argv, why, draw, tmp_path, capsys, monkeypatch):
     if not draw:
-        monkeypatch.setattr(manipulator, "draw_figures", lambda *a, **k: [])
+        monkeypatch.setattr(manipulator.figures, "draw", lambda *a, **k: [])
     rc, out, err = call("sweep", ["manipulator", "--step", "30", "--quiet", "--out", str(tmp_path)] + argv, capsys)
     line = one_line(err)
     assert rc == 0 and line.startswith("python -m bindings.sweep: warning: ") and why in line, line
@@ -263,7 +263,7 @@ def test_an_identically_zero_measure_is_said(argv, why, draw, tmp_path, capsys, 
 
 
 def test_a_nonzero_measure_has_no_warning(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(manipulator, "draw_figures", lambda *a, **k: [])
+    monkeypatch.setattr(manipulator.figures, "draw", lambda *a, **k: [])
     rc, out, err = call("sweep", ["manipulator", "--step", "30", "--quiet", "--out", str(tmp_path)], capsys)
     assert rc == 0 and err == "" and "DRMM peak at" in out
     assert json.loads((tmp_path / "manipulator" / "summary.json").read_text())["warnings"] == []
@@ -275,19 +275,19 @@ def test_manipulator_interrupted_keeps_the_old_folder_and_a_rerun_replaces_it(tm
     assert call("sweep", ["manipulator", "--step", "30", "--quiet", "--out", str(tmp_path)], capsys)[0] == 0
     (d / "stale.png").write_bytes(b"from an older run")
     before = snapshot(tmp_path)
-    real = manipulator.draw_figures
+    real = manipulator.figures.draw
 
     def interrupted(out_dir, *a, **k):
         real(out_dir, *a, **k)  # grid.csv and the figures of the new run are written, summary.json is not
         assert (out_dir / "grid.csv").exists() and out_dir != d
         raise KeyboardInterrupt
-    monkeypatch.setattr(manipulator, "draw_figures", interrupted)
+    monkeypatch.setattr(manipulator.figures, "draw", interrupted)
     rc, _, err = call("sweep", ["manipulator", "--step", "45", "--quiet", "--out", str(tmp_path)], capsys)
     assert rc == 130
     assert one_line(err) == (f"python -m bindings.sweep: interrupted: nothing written to {d} (the previous "
                              "contents, if any, are intact)")
     assert snapshot(tmp_path) == before and not leftovers(tmp_path)
-    monkeypatch.setattr(manipulator, "draw_figures", real)
+    monkeypatch.setattr(manipulator.figures, "draw", real)
     assert call("sweep", ["manipulator", "--step", "45", "--quiet", "--out", str(tmp_path)], capsys)[0] == 0
     files = {p.name for p in d.iterdir()}
     assert files == {"grid.csv", "summary.json", "maps.png", "peaks.png", _io.MARKER}  # stale.png is gone
@@ -299,7 +299,7 @@ def test_manipulator_interrupted_keeps_the_old_folder_and_a_rerun_replaces_it(tm
 
 
 def test_a_full_disk_mid_run_keeps_the_old_folder(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(manipulator, "draw_figures", lambda *a, **k: [])
+    monkeypatch.setattr(manipulator.figures, "draw", lambda *a, **k: [])
     assert call("sweep", ["manipulator", "--step", "30", "--quiet", "--out", str(tmp_path)], capsys)[0] == 0
     before = snapshot(tmp_path)
 
@@ -324,7 +324,7 @@ def test_humanoid_interrupted_keeps_the_old_folder(tmp_path, capsys, monkeypatch
     def draw(path, *a, **k):
         path.write_bytes(b"new")
         raise KeyboardInterrupt
-    monkeypatch.setattr(humanoid, "draw_posture", draw)
+    monkeypatch.setattr(humanoid.figures, "draw_posture", draw)
     rc, _, err = call("sweep", ["humanoid", "--humanoid-postures", "crouched", "--humanoid-crouch-steps", "2",
                                 "--quiet", "--out", str(tmp_path)], capsys)
     assert rc == 130 and "interrupted: nothing written to" in one_line(err)
@@ -491,7 +491,7 @@ def test_a_c_error_in_a_study_is_one_line(tmp_path, capsys, monkeypatch):
 
     def fails(*a, **k):
         raise DrmError(-3, "drm_svd")
-    monkeypatch.setattr(manipulator, "draw_figures", fails)
+    monkeypatch.setattr(manipulator.figures, "draw", fails)
     rc, _, err = call("sweep", ["manipulator", "--step", "45", "--quiet", "--out", str(tmp_path)], capsys)
     assert rc == 2 and "drm_svd" in one_line(err)
     assert not leftovers(tmp_path) and not (tmp_path / "manipulator").exists()

@@ -415,15 +415,17 @@ def test_the_default_runner_is_a_local_cluster_of_the_cores():
     ap.add_argument("study", nargs="*")
     ap.add_argument("--quiet", action="store_true")
     _common.add_task_arguments(ap)
-    for mod in (manipulator, humanoid):
+    studies = {"manipulator": manipulator, "humanoid": humanoid}
+    for mod in studies.values():
         mod.add_arguments(ap)
-    _chunked.add_arguments(ap)
+    _chunked.add_arguments(ap, studies)
     big = ap.parse_args(["manipulator", "--step", "0.5"])  # 128 881 postures: 2 chunks
-    assert _chunked.mode("manipulator", big) == (True, None)
+    assert _chunked.mode("manipulator", manipulator, big, studies) == (True, None)
     r = _chunked.make_runner(big)
     assert r.workers == C.default_workers() >= 1 and not r.serial
     assert _chunked.make_runner(ap.parse_args(["manipulator", "--workers", "0"])).serial
     small = ap.parse_args(["manipulator"])  # the paper's 32 041 postures: one chunk
-    chunked, note = _chunked.mode("manipulator", small)
+    chunked, note = _chunked.mode("manipulator", manipulator, small, studies)
     assert not chunked and "one chunk" in note
-    assert _chunked.mode("humanoid", ap.parse_args(["humanoid", "--humanoid-crouch-steps", "600"]))[0]
+    assert _chunked.mode("humanoid", humanoid, ap.parse_args(["humanoid", "--humanoid-crouch-steps", "600"]),
+                         studies)[0]

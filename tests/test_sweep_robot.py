@@ -286,7 +286,7 @@ def test_samples_best_is_the_largest_and_reproducible(ur5, tmp_path, capsys):
 def test_skeleton_follows_the_tree(ur5):
     _, m = ur5
     q = np.array(Q_UR5)
-    nodes, segs = robot.skeleton(m.manifest, m.points, m.point_positions(q), m.link_poses(q))
+    nodes, segs = robot.figures.skeleton(m.manifest, m.points, m.point_positions(q), m.link_poses(q))
     # one segment per joint (root -> shoulder ... -> wrist_3) and one per point off its body's origin
     assert len(segs) == m.nv + 2
     assert segs[0] == ("(root)", "body:shoulder_link")

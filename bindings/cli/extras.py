@@ -19,20 +19,20 @@ def missing(extra: str) -> list[str]:
     return [m for m in EXTRAS[extra] if importlib.util.find_spec(m) is None]
 
 
-def message(extra: str, what: str) -> str:
-    """``what`` needs the extra: the line that says which and how to install it ('' if nothing is
-    missing)."""
+def message(extra: str, what: str = "") -> str:
+    """The line that says ``what`` (the whole command if empty) needs ``extra`` and how to install
+    it; '' if nothing of it is missing."""
     gone = missing(extra)
     if not gone:
         return ""
-    return (f"{what} needs the {extra} extra ({', '.join(gone)} missing): "
+    return (f"{what + ' ' if what else ''}needs the {extra} extra ({', '.join(gone)} missing): "
             f"pip install 'drm-kernels[{extra}]'")
 
 
 def require(extra: str, prog: str, what: str = "") -> int:
     """0 if ``extra`` is installed; else its one line on stderr (``prog: error: ...``) and exit
     status 2."""
-    msg = message(extra, what or prog)
+    msg = message(extra, what)
     if not msg:
         return 0
     print(f"{prog}: error: {msg}", file=sys.stderr)

@@ -119,6 +119,16 @@ def task_rows(text: str) -> str:
     return text
 
 
+def rows_list(rows: str) -> list[str]:
+    """'xyz' -> ['x', 'y', 'z'], 'wx' -> ['wx']: the rows as bindings.core names them."""
+    out, i = [], 0
+    while i < len(rows):
+        n = 2 if rows[i] == "w" else 1
+        out.append(rows[i:i + n])
+        i += n
+    return out
+
+
 def unique(option: str, values, what: str = "value", key=num, why: str = "") -> None:
     """OptionError if two of ``values`` are the same (compared as ``key`` shows them)."""
     seen = {}

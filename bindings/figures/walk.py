@@ -1179,6 +1179,46 @@ def write_run(out: Path, res: dict, figures: bool = True, progress: bool = False
     return [out / Path(p).relative_to(tmp) for p in written]
 
 
+def grid_figure(folder: Path, axes: tuple, rows: list) -> list:
+    """grid.png: steps walked and distance over the grid (a heatmap over the first two parameters,
+    averaged over the others; a line over a single one)."""
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4.4), layout="constrained")
+    names = [n for n, _ in axes]
+    for ax, key, label in ((axs[0], "steps", "steps walked"), (axs[1], "distance_m", "distance [m]")):
+        if len(axes) == 1:
+            xs = list(axes[0][1])
+            ys = [r[key] for r in rows]
+            numeric = not any(isinstance(x, str) for x in xs)
+            ax.plot(xs if numeric else range(len(xs)), ys, "o-")
+            if not numeric:
+                ax.set_xticks(range(len(xs)), xs)
+            ax.set_xlabel(names[0])
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+        else:
+            (n0, v0), (n1, v1) = axes[0], axes[1]
+            acc = np.zeros((len(v0), len(v1)))
+            cnt = np.zeros_like(acc)
+            i0 = {str(v): i for i, v in enumerate(v0)}
+            i1 = {str(v): i for i, v in enumerate(v1)}
+            for r in rows:
+                i, j = i0[str(r[n0])], i1[str(r[n1])]
+                acc[i, j] += r[key] or 0.0
+                cnt[i, j] += 1
+            im = ax.imshow((acc / np.maximum(cnt, 1)).T, origin="lower", aspect="auto", cmap="viridis")
+            ax.set_xticks(range(len(v0)), [f"{v:g}" if not isinstance(v, str) else v for v in v0], rotation=90)
+            ax.set_yticks(range(len(v1)), [f"{v:g}" if not isinstance(v, str) else v for v in v1])
+            ax.set_xlabel(n0)
+            ax.set_ylabel(n1)
+            fig.colorbar(im, ax=ax, shrink=0.85)
+            extra = f" (mean over {', '.join(names[2:])})" if len(names) > 2 else ""
+            ax.set_title(label + extra, fontsize=10)
+    fig.suptitle(f"walking grid: {len(rows)} cells", fontsize=10)
+    output.save_figure(fig, folder / "grid.png")
+    plt.close(fig)
+    return ["grid.png"]
+
+
 def load_run(run_dir: Path) -> tuple[dict, dict]:
     """(traj, summary) from a directory written by ``python -m bindings.walk --out DIR``."""
     import json

@@ -41,11 +41,11 @@ class StoreError(ValueError):
 
 @functools.lru_cache(maxsize=None)
 def code_version() -> str:
-    """SHA-256 (first 16 hex digits) of what computes a chunk: the Python sources of ``bindings``
-    (and bindings.sweep) and the compiled extension. Every worker computes its own and a chunk
-    run by a worker whose code differs from the client's fails, saying so."""
-    root = Path(__file__).resolve().parent
-    files = sorted(list(root.glob("*.py")) + list((root / "sweep").glob("*.py")) + list(root.glob("_drm*.so")))
+    """SHA-256 (first 16 hex digits) of what computes a chunk: every Python source of ``bindings``
+    and the compiled extensions. Every worker computes its own and a chunk run by a worker whose
+    code differs from the client's fails, saying so."""
+    root = Path(__file__).resolve().parents[1]
+    files = sorted(list(root.rglob("*.py")) + list((root / "core").glob("_*.so")))
     h = hashlib.sha256()
     for f in files:
         h.update(str(f.relative_to(root)).encode() + b"\0")

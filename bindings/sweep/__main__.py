@@ -24,7 +24,7 @@ import importlib
 import sys
 from pathlib import Path
 
-from ..cli import options, output
+from ..cli import extras, options, output
 from ..core import DrmError
 from ..runner import cluster
 from ..runner import store as _store
@@ -44,6 +44,8 @@ def _available() -> dict:
 
 
 def main(argv=None) -> int:
+    if extras.require("studies", PROG):  # every study draws its figures (and shows its progress)
+        return extras.EXIT_MISSING
     try:
         studies = _available()
     except ModuleNotFoundError as exc:
@@ -60,7 +62,7 @@ def main(argv=None) -> int:
     add_task_arguments(ap)
     for mod in studies.values():
         mod.add_arguments(ap)
-    _chunked.add_arguments(ap)
+    _chunked.add_arguments(ap, studies)
     args = ap.parse_args(argv)
     names = args.study or [n for n in DEFAULT if n in studies]
     unknown = [n for n in names if n not in studies]
@@ -86,15 +88,18 @@ def main(argv=None) -> int:
         for w in warnings:
             options.warn(PROG, w)
     try:  # --workers, --scheduler, --grid...: chunked runs (bindings.sweep.chunked), refused where they do not apply
-        _chunked.validate(names, args)
+        _chunked.validate(names, args, studies)
     except options.OptionError as exc:
         ap.error(str(exc))
     # which studies run chunked (bindings.sweep.chunked: on --workers N, the cores by default, or
     # --scheduler) and which in this process, unchunked; every one that runs in-process says why
     try:
-        modes = {name: _chunked.mode(name, args) for name in names}
+        modes = {name: _chunked.mode(name, studies[name], args, studies) for name in names}
     except options.OptionError as exc:
         ap.error(str(exc))
+    if any(chunked for chunked, _ in modes.values()) and \
+            extras.require("cluster", PROG, "a chunked run (" + ", ".join(n for n in names if modes[n][0]) + ")"):
+        return extras.EXIT_MISSING
     folders = folders_of(args.out, names)
     for name in names:
         try:
@@ -120,7 +125,7 @@ def main(argv=None) -> int:
                     if isinstance(started_runner, int):  # its one line is printed
                         return started_runner
                     runner = started_runner
-                st = _run_chunked(name, folders[name], args, runner)
+                st = _run_chunked(name, studies[name], folders[name], args, runner)
                 if st == cluster.EXIT_CHUNKS:
                     status = st
                 elif st:
@@ -160,11 +165,11 @@ def _start_runner(args):
         return options.fail(PROG, f"argument --scheduler: {exc}" if args.scheduler else str(exc))
 
 
-def _run_chunked(name, folder, args, runner) -> int:
+def _run_chunked(name, mod, folder, args, runner) -> int:
     """One study chunked on ``runner``: 0, EXIT_CHUNKS if a chunk failed (the others are kept), 2
     and one line for a refused store, 130 on Ctrl-C (the finished chunks are kept)."""
     try:
-        res = _chunked.run(name, args.out, args, runner)
+        res = _chunked.run(name, mod, args.out, args, runner)
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted: the finished chunks are kept in {folder}/chunks; run the same command "
               "with --resume to compute only the missing ones", file=sys.stderr)

@@ -34,13 +34,3 @@ def with_defaults(args, **defaults) -> argparse.Namespace:
         if getattr(ns, k, None) is None:
             setattr(ns, k, v)
     return ns
-
-
-def rows_list(rows: str) -> list[str]:
-    """'xyz' -> ['x', 'y', 'z'], 'wx' -> ['wx']: the rows as bindings.core names them."""
-    out, i = [], 0
-    while i < len(rows):
-        n = 2 if rows[i] == "w" else 1
-        out.append(rows[i:i + n])
-        i += n
-    return out

@@ -29,10 +29,11 @@ from codegen import humanoid_model as H
 
 from ..cli import options, output
 from ..core import DEFAULT_RTOL, Model
-from ..figures.drawing import DRAW_MAX, RANK_COLOR, SEGMENTS, draw_scale, projected_ellipse
+from ..figures import humanoid as figures
 # the measures live in the library (bindings/humanoid/measures.py); the study draws and tabulates them
 from ..humanoid.measures import MODELS, TASK_POINT, WEIGHTS, measure, weight
 from ..cli.progress import progress
+from . import chunked
 
 def _q(**kw) -> np.ndarray:
     """A right-support posture in toe coordinates q1..q18 [rad] from keyword angles."""
@@ -62,11 +63,13 @@ POSTURES = {
                 _q(q1=-0.3, q2=0.2, q3=0.2, q4=0.1, q5=0.4, q6=0.15, q7=-0.15, q12=0.3, q15=-0.3)),
 }
 
-VIEWS = (("front", 1, 2, "y [m]", "z [m]"), ("side", 0, 2, "x [m]", "z [m]"), ("top", 0, 1, "x [m]", "y [m]"))
-
 
 LEGACY = ("summary.json", "drmsi_crouch.png")  # what a run wrote before the folder marker
 MAX_CROUCH_STEPS = 10_000
+# measures a chunk of a chunked run (a posture in one contact variant each): a setting
+# (bench/README.md, bench-cluster), long enough that a chunk's fixed cost stays a few percent
+CHUNK = 1024
+UNIT = "measures"
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
@@ -98,92 +101,6 @@ def _public(res: dict) -> dict:
     """The JSON-able part of one measure() result."""
     pts = {p: {k: v for k, v in d.items() if k != "matrix"} for p, d in res["points"].items()}
     return {k: (pts if k == "points" else v) for k, v in res.items() if k != "positions"}
-
-
-# -- drawing ----------------------------------------------------------------------------------------
-def _ground_foot(P: dict, nv: int) -> dict:
-    """World points of the supporting foot that are not moving points of the model."""
-    ball = np.array(H.ball_position("right"))
-    extra = {"ball_s": ball, "toe_s": ball + np.array([H.TOE_LENGTH, 0.0, 0.0])}
-    if nv == 17:
-        extra["heel_s"] = ball - np.array([H.HEEL_BACK + H.BALL_FORWARD, 0.0, 0.0])
-    return {k: v for k, v in extra.items() if k not in P}
-
-
-def draw_posture(path: Path, name: str, desc: str, results: dict, scheme: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    variants = list(results)
-    s_max = max((d["singular_values"][0] for r in results.values() for d in r["points"].values() if d["rank"]),
-                default=1.0)
-    fig, axes = plt.subplots(len(variants), 3, figsize=(13, 1.0 + 5.0 * len(variants)), squeeze=False,
-                             layout="constrained", gridspec_kw={"width_ratios": [1.0, 1.0, 1.2]})
-    for row, v in enumerate(variants):
-        r = results[v]
-        P = {k: np.asarray(x) for k, x in r["positions"].items()}
-        P.update(_ground_foot(P, r["nv"]))
-        for col, (view, i, j, xl, yl) in enumerate(VIEWS):
-            ax = axes[row][col]
-            ax.axhline(0.0, color="0.6", lw=0.8) if view != "top" else None
-            for a, b in SEGMENTS:
-                if a in P and b in P:
-                    ax.plot([P[a][i], P[b][i]], [P[a][j], P[b][j]], "-", color="0.25", lw=2.2,
-                            solid_capstyle="round")
-            h = P[TASK_POINT]
-            ax.plot(h[i], h[j], "s", color="tab:green", ms=7, zorder=5)
-            for p, d in r["points"].items():
-                c = P[p]
-                scale = draw_scale(d["singular_values"][0] if d["rank"] else 0.0, s_max)
-                pts = projected_ellipse(d["matrix"], i, j, scale) + c[[i, j]]
-                color = RANK_COLOR[min(d["rank"], 3)]
-                ax.fill(pts[:, 0], pts[:, 1], color=color, alpha=0.25, lw=0)
-                ax.plot(pts[:, 0], pts[:, 1], color=color, lw=1.0)
-                ax.plot(c[i], c[j], "o", color="k", ms=2.5)
-            ax.set_aspect("equal")
-            xs = [p[i] for p in P.values()]
-            ax.set_xlim(min(xs) - 0.2, max(xs) + 0.2)
-            if view != "top":
-                ax.set_ylim(-0.15, 1.8)
-            ax.grid(alpha=0.25)
-            ax.set_xlabel(xl)
-            ax.set_ylabel(yl)
-            ax.set_title(f"{v} ({r['nv']} DOF), {view} view" + (f", DRMSI {r['drmsi']:.4g}" if col == 0 else ""),
-                         fontsize=10)
-        knee = r["points"]["knee_s"]
-        axes[row][1].annotate(f"supporting knee: rank {knee['rank']}", xy=(0.03, 0.95), va="top",
-                              xycoords="axes fraction", fontsize=9, color=RANK_COLOR[min(knee["rank"], 3)])
-    fig.suptitle(f"{name}: {desc}\nDRMEs with the head position (green) as the prior task; exact shapes, "
-                 f"drawn size {DRAW_MAX} m x (s1 / {s_max:.3g} m/s^2 per N m)^(1/3)\n"
-                 f"red = segment (rank 1), orange = ellipse (rank 2), blue = ellipsoid (rank 3); "
-                 f"DRMSI weights: {scheme}", fontsize=10)
-    output.save_figure(fig, path)
-    plt.close(fig)
-
-
-def draw_crouch(path: Path, series: dict, scheme: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
-    a = np.array(series["crouch_rad"])
-    for v in ("flat", "toe"):
-        ax[0].plot(np.rad2deg(a), series[v]["drmsi"], "-o", ms=3, label=f"{v}")
-        ax[1].plot(np.rad2deg(a), series[v]["head_z"], "-", label=f"{v}")
-    ax[0].set_xlabel("crouch depth a [deg] (shanks forward a, thighs back a)")
-    ax[0].set_ylabel(f"DRMSI ({scheme} weights)")
-    ax[0].legend()
-    ax[0].grid(alpha=0.3)
-    ax[1].set_xlabel("crouch depth a [deg]")
-    ax[1].set_ylabel("head height [m]")
-    ax[1].grid(alpha=0.3)
-    fig.suptitle("DRMSI against crouch depth (trunk upright, arms hanging)", fontsize=10)
-    output.save_figure(fig, path)
-    plt.close(fig)
 
 
 # -- the study --------------------------------------------------------------------------------------
@@ -231,7 +148,7 @@ def crouch_depths(steps: int) -> list:
 def study_items(names: list, steps: int) -> list:
     """The study's measures in the order it makes them: (kind, posture, variant, crouch depth),
     every posture in each contact variant that applies, then the crouch series (flat, then toe).
-    The chunked study (bindings.sweep.chunked) cuts this list into chunks."""
+    The chunked study (plan()) cuts this list into chunks."""
     items = []
     for name in names:
         q = POSTURES[name][1]
@@ -303,11 +220,11 @@ def _study(d: Path, models: dict, names: list, scheme: str, rtol: float, steps: 
         entry["knee_s_rank"] = {v: r["points"]["knee_s"]["rank"] for v, r in results.items()}
         summary["postures"][name] = entry
         fig = f"posture_{name}.png"
-        draw_posture(d / fig, name, desc, results, scheme)
+        figures.draw_posture(d / fig, name, desc, results, scheme)
         summary["figures"].append(fig)
     # DRMSI against crouch depth
     summary["crouch_series"] = series
-    draw_crouch(d / "drmsi_crouch.png", series, scheme)
+    figures.draw_crouch(d / "drmsi_crouch.png", series, scheme)
     summary["figures"].append("drmsi_crouch.png")
     ks = [e["knee_s_rank"] for e in summary["postures"].values()]
     summary["paper_check"] = {
@@ -321,3 +238,87 @@ def _study(d: Path, models: dict, names: list, scheme: str, rtol: float, steps: 
     summary["files"] = ["summary.json"] + summary["figures"]
     output.write_json(d / "summary.json", summary)
     return summary
+
+
+# -- the chunked run: study_items() in order, CHUNK measures a chunk --------------------------------
+def in_process(args) -> None:
+    """The study runs chunked whenever it is more than one chunk."""
+    return None
+
+
+def chunked_checks(args, given) -> None:
+    """Every option of this study also applies to its chunked run."""
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {k: _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    return obj
+
+
+def chunk(items: list, rtol: float, scheme: str):
+    """A pyarrow Table, one row per item of study_items(): ``drmsi``, ``head_z`` and, for a
+    posture, ``measure``: its whole measure() result as JSON (floats as repr: they read back to the
+    same bits; the figures need the DRM matrices and positions)."""
+    import json
+    import pyarrow as pa
+    models = {v: chunked.builtin(m) for v, m in MODELS.items()}
+    drmsi, head, meas = [], [], []
+    for item in items:
+        r = measure_item(models, item, rtol, scheme)
+        if item[0] == "posture":
+            drmsi.append(r["drmsi"])
+            head.append(r["positions"][TASK_POINT][2])
+            meas.append(json.dumps(_jsonable(r), allow_nan=True))
+        else:
+            drmsi.append(r["drmsi"])
+            head.append(r["head_z"])
+            meas.append(None)
+    return pa.Table.from_arrays([pa.array([i[0] for i in items], type=pa.string()),
+                                 pa.array(drmsi, type=pa.float64()), pa.array(head, type=pa.float64()),
+                                 pa.array(meas, type=pa.string())], names=["kind", "drmsi", "head_z", "measure"])
+
+
+def measures_of(tables: list) -> list:
+    """chunk()'s tables, in order, as the list _study takes."""
+    import json
+    import pyarrow as pa
+    out = []
+    for row in pa.concat_tables(tables).to_pylist():
+        if row["kind"] == "posture":
+            r = json.loads(row["measure"])
+            for pt in r["points"].values():
+                pt["matrix"] = np.array(pt["matrix"], dtype=float)
+            out.append(r)
+        else:
+            out.append({"drmsi": row["drmsi"], "head_z": row["head_z"]})
+    return out
+
+
+def _item_text(item) -> str:
+    kind, name, v, a = item
+    return f"{name} ({v})" if kind == "posture" else f"crouch {a!r} ({v})"
+
+
+def plan(args) -> chunked.Plan:
+    scheme, rtol, names, steps = study_options(args)
+    items = study_items(names, steps)
+    size = args.chunk or CHUNK
+    inputs = {"postures": names, "crouch_steps": steps, "weights": scheme, "rtol": rtol,
+              "models": dict(MODELS), "chunk": size}
+    tasks = [((s, e), chunk, (items[s:e], rtol, scheme)) for s, e in chunked.spans(len(items), size)]
+
+    def derive(folder: Path, tables: list, elapsed: float) -> dict:
+        models = {v: chunked.builtin(m) for v, m in MODELS.items()}
+        summary = _study(folder, models, names, scheme, rtol, steps, True, measured=measures_of(tables))
+        summary["seconds"] = elapsed
+        output.write_json(folder / "summary.json", summary)
+        report(summary, folder)
+        return summary
+    return chunked.Plan("humanoid", KIND, inputs, tasks, derive,
+                        lambda inp: {"measures": [inp[0], inp[1]], "first": _item_text(items[inp[0]]),
+                                     "last": _item_text(items[inp[1] - 1])})

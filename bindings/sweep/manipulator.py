@@ -16,12 +16,21 @@ from pathlib import Path
 import numpy as np
 
 from ..cli import options, output
-from ..core import DEFAULT_RTOL, Model, drm, rme
+from ..core import DEFAULT_RTOL, Model
+from ..figures import manipulator as figures
 from ..cli.progress import progress
-from .common import rows_list as _rows_list, with_defaults
+from . import chunked
+from ..cli.options import rows_list as _rows_list
+from .common import with_defaults
 
 MASS_MODELS = {"rod": "manipulator", "paper": "manipulator_paper"}
-CHUNK = 4096
+BATCH = 4096  # postures a C call of the in-process run (the progress bar's step)
+# postures a chunk of a chunked run: a setting (bench/README.md, bench-cluster): long enough that a
+# chunk's fixed cost on the client stays small, though the arm's rows cost about as much to move and
+# write as to compute
+CHUNK = 65536
+UNIT = "postures"
+KIND = "python -m bindings.sweep manipulator"
 
 
 POINTS = Model("manipulator").points  # the same points in both mass models
@@ -144,10 +153,10 @@ def compute(model: Model, axis: np.ndarray, args, show_progress: bool = True) ->
     Q = postures(G2.ravel(), G4.ravel())
     parts = []
     with progress(total=len(Q), desc="manipulator grid", unit="cfg", disable=not show_progress) as bar:
-        for start in range(0, len(Q), CHUNK):
-            parts.append(model.reconfiguration_map(Q[start:start + CHUNK], args.link, args.hand,
+        for start in range(0, len(Q), BATCH):
+            parts.append(model.reconfiguration_map(Q[start:start + BATCH], args.link, args.hand,
                                                    args.task_rows, args.hand_rows, args.rtol))
-            bar.update(min(CHUNK, len(Q) - start))
+            bar.update(min(BATCH, len(Q) - start))
     out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     out["q2_deg"], out["q4_deg"], out["Q"] = G2.ravel(), G4.ravel(), Q
     return out
@@ -180,81 +189,6 @@ def write_grid_csv(path: Path, res: dict) -> None:
     output.write_text(path, buf.getvalue())
 
 
-def _ellipse_points(E, scale: float, n: int = 120) -> np.ndarray:
-    """Boundary of the (x, y) ellipse {E.matrix l : |l| <= 1}, scaled, as (n, 2)."""
-    t = np.linspace(0, 2 * np.pi, n)
-    s = E.singular_values
-    U = E.axes
-    pts = np.zeros((n, 2))
-    for i in range(min(E.rank, 2)):
-        pts += np.outer((np.cos(t) if i == 0 else np.sin(t)) * s[i], U[:2, i])
-    return scale * pts
-
-
-def draw_figures(out_dir: Path, model: Model, axis: np.ndarray, res: dict, summary: dict, args) -> list[str]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    n = len(axis)
-    written = []
-    extent = [axis[0], axis[-1], axis[0], axis[-1]]
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6))
-    for ax, key, title in ((axes[0], "drmm", "DRMM"), (axes[1], "rmm", "RMM")):
-        grid = res[key].reshape(n, n)
-        im = ax.imshow(grid.T, origin="lower", extent=extent, aspect="equal", cmap="viridis")
-        pk = summary[f"{key}_peak_deg"]
-        if pk is not None:
-            ax.plot(pk[0], pk[1], "r+", ms=14, mew=2)
-            right = pk[0] > 0.5 * (axis[0] + axis[-1])
-            ax.annotate(f"peak ({pk[0]:g}, {pk[1]:g})", (pk[0], pk[1]), xytext=(-8 if right else 8, 8),
-                        textcoords="offset points", color="w", ha="right" if right else "left")
-        ax.set_xlabel("q2 [deg]")
-        ax.set_ylabel("q4 [deg]")
-        ax.set_title(f"{args.link} {title} ({args.mass_model} mass model)" +
-                     (", identically 0" if pk is None else ""))
-        fig.colorbar(im, ax=ax, shrink=0.85)
-    fig.suptitle(f"hand task: {args.hand} ({args.hand_rows}); measured: {args.link} ({args.task_rows})")
-    output.save_figure(fig, out_dir / "maps.png")
-    written.append("maps.png")
-    plt.close(fig)
-
-    # Fig. 6: the arm at each peak with its DRME and RME at the measured point
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6))
-    for ax, key, label in ((axes[0], "drmm", "DRME"), (axes[1], "rmm", "RME")):
-        if summary[f"{key}_peak_deg"] is None:
-            ax.text(0.5, 0.5, f"{key.upper()} is identically 0: no peak", ha="center", va="center",
-                    transform=ax.transAxes)
-            ax.set_axis_off()
-            continue
-        q2, q4 = summary[f"{key}_peak_deg"]
-        q = postures(np.array(q2), np.array(q4))
-        P = model.point_positions(q)
-        chain = np.vstack([[0.0, 0.0, 0.0], P])
-        ax.plot(chain[:, 0], chain[:, 1], "-o", color="0.2", lw=3, ms=5)
-        ax.axhline(0.0, color="0.7", lw=0.8, ls="--")
-        Jj = model.jacobian(q, args.link, args.task_rows)
-        Jn = model.jacobian(q, args.hand, args.hand_rows)
-        E = drm(model.mass_matrix(q), Jj, Jn, args.rtol) if key == "drmm" else rme(Jj, Jn, args.rtol)
-        if Jj.shape[0] >= 2 and set(args.task_rows) >= {"x", "y"} and args.task_rows[:2] == "xy":
-            s_max = max(E.singular_values[0], 1e-300)
-            scale = 0.15 / s_max
-            pts = _ellipse_points(E, scale) + P[model.point_index(args.link), :2]
-            ax.fill(pts[:, 0], pts[:, 1], alpha=0.35, color="tab:red" if key == "drmm" else "tab:blue")
-            ax.plot(pts[:, 0], pts[:, 1], color="tab:red" if key == "drmm" else "tab:blue")
-            ax.set_title(f"({'a' if key == 'drmm' else 'b'}) {label} at the {key.upper()} peak "
-                         f"q2={q2:g}, q4={q4:g} (scaled)")
-        ax.set_aspect("equal")
-        ax.set_xlabel("x [m]")
-        ax.set_ylabel("y [m]")
-        ax.grid(alpha=0.3)
-    output.save_figure(fig, out_dir / "peaks.png")
-    written.append("peaks.png")
-    plt.close(fig)
-    return written
-
-
 def _say_peak(link: str, name: str, pk, val: float) -> str:
     if pk is None:
         return f"  {link} {name} is 0 at every posture of the grid: no peak (see the warning)"
@@ -272,7 +206,7 @@ def run(out: Path, args) -> dict:
     res = compute(model, axis, args, show_progress=not getattr(args, "quiet", False))
     elapsed = time.perf_counter() - t0
     d = Path(out) / "manipulator"
-    with output.staged_folder(d, "python -m bindings.sweep manipulator", LEGACY) as tmp:
+    with output.staged_folder(d, KIND, LEGACY) as tmp:
         summary = write_outputs(tmp, model, axis, res, args, warnings, elapsed)
     report(summary, d)
     return summary
@@ -280,7 +214,7 @@ def run(out: Path, args) -> dict:
 
 def write_outputs(folder: Path, model: Model, axis: np.ndarray, res: dict, args, warnings, elapsed: float) -> dict:
     """grid.csv, the figures and summary.json of the computed grid ``res`` into ``folder`` (the
-    staged folder of run(), or a chunked store's folder: bindings.sweep.chunked); the summary."""
+    staged folder of run(), or a chunked store's folder: plan()); the summary."""
     drmm_pk, drmm_val, _ = _peak(res["drmm"], res)
     rmm_pk, rmm_val, _ = _peak(res["rmm"], res)
     summary = {
@@ -306,7 +240,9 @@ def write_outputs(folder: Path, model: Model, axis: np.ndarray, res: dict, args,
         "seconds": elapsed,
     }
     write_grid_csv(folder / "grid.csv", res)
-    summary["figures"] = draw_figures(folder, model, axis, res, summary, args)
+    peaks = {k: None if summary[f"{k}_peak_deg"] is None else postures(*map(np.array, summary[f"{k}_peak_deg"]))
+             for k in ("drmm", "rmm")}
+    summary["figures"] = figures.draw(folder, model, axis, res, summary, args, peaks)
     summary["files"] = ["grid.csv", "summary.json"] + summary["figures"]
     output.write_json(folder / "summary.json", summary)
     return summary
@@ -318,3 +254,46 @@ def report(summary: dict, d: Path) -> None:
     print(_say_peak(summary["measured_point"], "DRMM", summary["drmm_peak_deg"], summary["drmm_peak_value"]))
     print(_say_peak(summary["measured_point"], "RMM", summary["rmm_peak_deg"], summary["rmm_peak_value"]))
     print(f"  wrote {d}/")
+
+
+# -- the chunked run: the grid in row-major order, CHUNK postures a chunk ----------------------------
+def in_process(args) -> None:
+    """The grid runs chunked whenever it is more than one chunk."""
+    return None
+
+
+def chunked_checks(args, given) -> None:
+    """Every option of this study also applies to its chunked run."""
+
+
+def chunk(model_name: str, lo: float, hi: float, step: float, start: int, stop: int, link: str, hand: str,
+          task_rows: str, hand_rows: str, rtol: float):
+    """Postures start..stop of the grid (row-major) and their measures, as a pyarrow Table."""
+    axis = grid_axis(lo, hi, step)
+    n = len(axis)
+    idx = np.arange(start, stop)
+    q2, q4 = axis[idx // n], axis[idx % n]
+    r = chunked.builtin(model_name).reconfiguration_map(postures(q2, q4), link, hand, task_rows, hand_rows, rtol)
+    return chunked.arrays_table({"q2_deg": q2, "q4_deg": q4, "drmm": r["drmm"], "rmm": r["rmm"],
+                                 "sv_drm": r["sv_drm"], "sv_rme": r["sv_rme"], "rank_drm": r["rank_drm"],
+                                 "rank_rme": r["rank_rme"]})
+
+
+def plan(args) -> chunked.Plan:
+    a = own(args)
+    warnings = validate(a)
+    axis = grid_axis(a.range[0], a.range[1], a.step)
+    size = args.chunk or CHUNK
+    model = MASS_MODELS[a.mass_model]
+    inputs = {"model": model, "range": list(a.range), "step": a.step, "link": a.link, "hand": a.hand,
+              "task_rows": a.task_rows, "hand_rows": a.hand_rows, "rtol": a.rtol, "chunk": size}
+    tasks = [((s, e), chunk, (model, a.range[0], a.range[1], a.step, s, e, a.link, a.hand, a.task_rows,
+                              a.hand_rows, a.rtol)) for s, e in chunked.spans(len(axis) ** 2, size)]
+
+    def derive(folder: Path, tables: list, elapsed: float) -> dict:
+        res = chunked.table_arrays(tables)
+        res["Q"] = postures(res["q2_deg"], res["q4_deg"])
+        summary = write_outputs(folder, chunked.builtin(model), axis, res, a, warnings, elapsed)
+        report(summary, folder)
+        return summary
+    return chunked.Plan("manipulator", KIND, inputs, tasks, derive, lambda inp: {"postures": [inp[0], inp[1]]})

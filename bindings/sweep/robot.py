@@ -29,8 +29,11 @@ drawn as posture.png is) and ``samples.npz`` (every posture and its values); no 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
+import os
+import tempfile
 import time
 from pathlib import Path
 
@@ -38,17 +41,22 @@ import numpy as np
 
 from ..cli import options, output
 from ..core import DEFAULT_RTOL, Model, dme, drm, rme
-from ..core.folder import OPTS, LoadError, read_manifest
-from ..figures.drawing import DRAW_MAX, RANK_COLOR, draw_scale, projected_ellipse
+from ..core.folder import OPTS, LoadError, cache_dir, read_manifest
+from ..figures import robot as figures
 from ..cli.progress import progress
-from .common import rows_list, with_defaults
+from ..cli.options import rows_list
+from . import chunked
+from .common import with_defaults
 
 KIND = "python -m bindings.sweep robot"
 LEGACY = ()  # no run wrote this folder before the folder marker
 MAX_SAMPLES = 1_000_000  # ~8 nv bytes a posture held at once (Q), plus the values
-CHUNK = 4096
+BATCH = 4096  # postures a C call of the in-process run (the progress bar's step)
+# postures a chunk of a chunked run: a setting (bench/README.md, bench-cluster), long enough that a
+# chunk's fixed cost on the client stays a few percent
+CHUNK = 65536
+UNIT = "postures"
 ROWS_DEFAULT = "xyz"
-VIEWS = (("front", 1, 2, "y [m]", "z [m]"), ("side", 0, 2, "x [m]", "z [m]"), ("top", 0, 1, "x [m]", "y [m]"))
 # this study's own options (--hand, --link, --task-rows, --hand-rows, --rtol are shared: _common)
 OWN = (("model", "--model"), ("posture", "--posture"), ("samples", "--samples"), ("seed", "--seed"),
        ("robot_opt", "--robot-opt"), ("climb", "--climb"), ("climb_steps", "--climb-steps"))
@@ -239,9 +247,9 @@ def sample(model: Model, count: int, seed: int, lo: np.ndarray, hi: np.ndarray, 
     parts = []
     t0 = time.perf_counter()
     with progress(total=count, desc="robot samples", unit="posture", disable=quiet) as bar:
-        for s in range(0, count, CHUNK):
-            parts.append(model.reconfiguration_map(Q[s:s + CHUNK], link, hand, task_rows, hand_rows, rtol))
-            bar.update(min(CHUNK, count - s))
+        for s in range(0, count, BATCH):
+            parts.append(model.reconfiguration_map(Q[s:s + BATCH], link, hand, task_rows, hand_rows, rtol))
+            bar.update(min(BATCH, count - s))
     seconds = time.perf_counter() - t0
     out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     out["Q"], out["seconds"] = Q, seconds
@@ -253,120 +261,6 @@ def _stats(v: np.ndarray) -> dict:
     return {"min": float(v.min()), "max": float(v.max()), "mean": float(v.mean()), "std": float(v.std()),
             "p05": float(qs[0]), "p25": float(qs[1]), "median": float(qs[2]), "p75": float(qs[3]),
             "p95": float(qs[4]), "zero_count": int(np.count_nonzero(v == 0.0))}
-
-
-# -- drawing -----------------------------------------------------------------------------------------
-def skeleton(man: dict, model_points: list, P: np.ndarray, T: np.ndarray) -> tuple[dict, list]:
-    """(nodes: name -> world position, segments: (a, b) pairs) of the robot at one posture: the root
-    at the world origin, each body at its origin, a segment per joint of the kinematic tree (parent
-    body -> child body) and one from each body to each of its points that is off its origin."""
-    pos = {p: P[i] for i, p in enumerate(model_points)}
-    body_origin = {}
-    for pt in man["points"]:
-        if not any(pt["offset"]) and pt["link"] not in body_origin:
-            body_origin[pt["link"]] = pos[pt["name"]]
-    for i, j in enumerate(man["joints"]):
-        body_origin.setdefault(j["child"], T[i, :3, 3])
-    nodes = {"(root)": np.zeros(3)}
-    nodes.update({f"body:{b}": x for b, x in body_origin.items()})
-    nodes.update(pos)
-    segs = []
-    for j in man.get("tree_joints") or man["joints"]:
-        a = "(root)" if j["parent"] is None else f"body:{j['parent']}"
-        b = f"body:{j['child']}"
-        if a in nodes and b in nodes:
-            segs.append((a, b))
-    for pt in man["points"]:
-        if any(pt["offset"]) and f"body:{pt['link']}" in nodes:
-            segs.append((f"body:{pt['link']}", pt["name"]))
-    return nodes, segs
-
-
-def _position_rows(A: np.ndarray, task_rows: str) -> np.ndarray | None:
-    """A (m, n) as its x, y, z rows in world order (3, n) (a missing position row is 0: the drawn
-    shape is flat along it); None if the task has no position row."""
-    names = rows_list(task_rows)
-    out = np.zeros((3, A.shape[1]))
-    found = False
-    for r, name in enumerate(names):
-        if name in ("x", "y", "z"):
-            out["xyz".index(name)] = A[r]
-            found = True
-    return out if found else None
-
-
-def draw(path: Path, title: str, man: dict, model: Model, q: np.ndarray, res: dict, hand: str, link: str,
-         task_rows: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    P = np.array([res["points"][p]["position"] for p in model.points])
-    nodes, segs = skeleton(man, model.points, P, model.link_poses(q))
-    xyz = np.array(list(nodes.values()))
-    span = float(max(np.ptp(xyz, axis=0).max(), 0.1))
-    size = 0.12 * span  # drawn length of the largest semi-axis [m]
-    centre, half = 0.5 * (xyz.min(axis=0) + xyz.max(axis=0)), 0.5 * span + 1.2 * size
-    pts = res["points"]
-    s_max = max((d["drm"]["singular_values"][0] for d in pts.values() if d["drm"]["rank"]), default=1.0)
-    fig, axes = plt.subplots(1, 3, figsize=(14, 5.4), layout="constrained")
-    for ax, (view, i, j, xl, yl) in zip(axes, VIEWS):
-        for a, b in segs:
-            ax.plot([nodes[a][i], nodes[b][i]], [nodes[a][j], nodes[b][j]], "-", color="0.25", lw=2.2,
-                    solid_capstyle="round")
-        ax.plot(0.0, 0.0, "k^", ms=8, zorder=4)
-        for p, d in pts.items():
-            c = np.asarray(d["position"])
-            r = d["drm"]["rank"]
-            A3 = _position_rows(res["matrices"][p], task_rows)
-            if r and A3 is not None:
-                scale = draw_scale(d["drm"]["singular_values"][0], s_max) * size / DRAW_MAX
-                e = projected_ellipse(A3, i, j, scale) + c[[i, j]]
-                color = RANK_COLOR[min(r, 3)]
-                ax.fill(e[:, 0], e[:, 1], color=color, alpha=0.22 if p != link else 0.45, lw=0)
-                ax.plot(e[:, 0], e[:, 1], color=color, lw=1.0 if p != link else 2.0)
-            ax.plot(c[i], c[j], "o", color="k", ms=2.5, zorder=5)
-        h, lk = np.asarray(pts[hand]["position"]), np.asarray(pts[link]["position"])
-        ax.plot(h[i], h[j], "s", color="tab:green", ms=8, zorder=6)
-        ax.plot(lk[i], lk[j], "o", mfc="none", mec="m", ms=11, mew=2, zorder=6)
-        ax.annotate(hand, (h[i], h[j]), xytext=(6, 6), textcoords="offset points", color="tab:green", fontsize=8)
-        ax.annotate(link, (lk[i], lk[j]), xytext=(6, -12), textcoords="offset points", color="m", fontsize=8)
-        ax.set_xlim(centre[i] - half, centre[i] + half)  # one scale in every view
-        ax.set_ylim(centre[j] - half, centre[j] + half)
-        ax.set_aspect("equal")
-        ax.grid(alpha=0.25)
-        ax.set_xlabel(xl)
-        ax.set_ylabel(yl)
-        ax.set_title(f"{view} view", fontsize=10)
-    d = pts[link]["drm"]
-    fig.suptitle(f"{title}\nDRMEs with {hand}'s task (green square) as the prior task; {link} (magenta ring): "
-                 f"rank {d['rank']}, DRMM {d['measure']:.4g}\nexact shapes, drawn size {size:.3g} m x (s1 / "
-                 f"{s_max:.3g})^(1/3); red = segment (rank 1), orange = ellipse (2), blue = ellipsoid (3); "
-                 f"the base (triangle) at the origin", fontsize=10)
-    output.save_figure(fig, path)
-    plt.close(fig)
-
-
-def draw_samples(path: Path, s: dict, best: int, link: str, hand: str, seed: int) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
-    for ax, key, name in ((axes[0], "drmm", "DRMM"), (axes[1], "rmm", "RMM")):
-        v = s[key]
-        ax.hist(v, bins=60, color="tab:blue" if key == "drmm" else "tab:gray", alpha=0.85)
-        ax.axvline(v[best], color="tab:red", lw=1.5, label=f"best DRMM's posture: {v[best]:.4g}")
-        ax.set_xlabel(f"{link} {name}")
-        ax.set_ylabel("postures")
-        ax.legend(fontsize=8)
-        ax.grid(alpha=0.3)
-    fig.suptitle(f"{link}'s DRMM and RMM with {hand}'s task as the prior task over {len(s['drmm'])} postures "
-                 f"uniform in the joint limits (seed {seed})", fontsize=10)
-    output.save_figure(fig, path)
-    plt.close(fig)
 
 
 # -- the study ---------------------------------------------------------------------------------------
@@ -388,8 +282,8 @@ def run(out_dir: Path, args) -> dict:
 
 
 def _study(d: Path, model: Model, a, compile_s: float, samples: dict | None = None) -> dict:
-    """The study into ``d``; ``samples``: sample()'s result computed elsewhere (the chunked runner,
-    bindings.sweep.chunked), else computed here."""
+    """The study into ``d``; ``samples``: sample()'s result computed elsewhere (the chunked run,
+    plan()), else computed here."""
     man = model.manifest
     if model.joint_names != [j["name"] for j in man["joints"]]:
         raise ValueError(f"--model: {a.model}: the compiled joints differ from manifest.json")
@@ -426,7 +320,7 @@ def _study(d: Path, model: Model, a, compile_s: float, samples: dict | None = No
         summary["samples"] = {
             "count": int(a.samples), "seed": int(a.seed),
             "distribution": "uniform in ranges, numpy.random.default_rng(seed).random((count, nv))",
-            "method": f"Model.reconfiguration_map (one C loop per chunk of {CHUNK} postures)",
+            "method": f"Model.reconfiguration_map (one C loop per chunk of {BATCH} postures)",
             "seconds": s["seconds"], "seconds_per_posture": s["seconds"] / a.samples,
             "drmm": _stats(s["drmm"]), "rmm": _stats(s["rmm"]),
             "rank_drm_counts": {str(r): int(c) for r, c in zip(*np.unique(s["rank_drm"], return_counts=True))},
@@ -438,7 +332,7 @@ def _study(d: Path, model: Model, a, compile_s: float, samples: dict | None = No
                                        "(the one drawn is the first)")
         summary["posture"] = {"source": f"the best of {a.samples} samples (seed {a.seed})", "q": q.tolist()}
         _write_npz(d / "samples.npz", s)
-        draw_samples(d / "samples.png", s, best, a.link, a.hand, a.seed)
+        figures.draw_samples(d / "samples.png", s, best, a.link, a.hand, a.seed)
         figure, title = "best.png", f"{model.name}: the best of {a.samples} postures (seed {a.seed})"
         files = ["samples.npz", "samples.png"]
     else:
@@ -460,7 +354,7 @@ def _study(d: Path, model: Model, a, compile_s: float, samples: dict | None = No
     if res["points"][a.link]["drm"]["rank"] == 0:
         summary["warnings"].append(f"{a.link}'s DRM is rank 0 at the posture: it cannot move without moving "
                                    f"{a.hand}'s task (or does not move at all)")
-    draw(d / figure, title, man, model, q, res, a.hand, a.link, a.task_rows)
+    figures.draw(d / figure, title, man, model, q, res, a.hand, a.link, a.task_rows)
     if a.climb:
         files += _climb(d, summary, man, model, q, a)
     summary["figures"] = [f for f in files + [figure] if f.endswith(".png")]
@@ -507,35 +401,12 @@ def _climb(d: Path, summary: dict, man: dict, model: Model, q0: np.ndarray, a) -
         "q_start": c.Q[0].tolist(), "q_end": qe.tolist(), "joints_at_limit": at_limit, "seconds": seconds,
     }
     output.atomic_write(d / "climb.npz", lambda fh: np.savez_compressed(fh, Q=c.Q, drmm=c.measure, drift=c.drift))
-    draw_climb(d / "climb.png", c, a.link, a.hand, model.name)
-    draw(d / "climb_before.png", f"{model.name}: the climb's start", man, model, c.Q[0], before, a.hand, a.link,
+    figures.draw_climb(d / "climb.png", c, a.link, a.hand, model.name)
+    figures.draw(d / "climb_before.png", f"{model.name}: the climb's start", man, model, c.Q[0], before, a.hand, a.link,
          a.task_rows)
-    draw(d / "climb_after.png", f"{model.name}: after {c.steps} steps of the climb", man, model, qe, after, a.hand,
+    figures.draw(d / "climb_after.png", f"{model.name}: after {c.steps} steps of the climb", man, model, qe, after, a.hand,
          a.link, a.task_rows)
     return ["climb.npz", "climb.png", "climb_before.png", "climb_after.png"]
-
-
-def draw_climb(path: Path, c, link: str, hand: str, name: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
-    it = np.arange(len(c.measure))
-    axes[0].plot(it, c.measure, color="tab:blue", lw=1.8)
-    axes[0].set_xlabel("iteration")
-    axes[0].set_ylabel(f"{link} DRMM")
-    axes[0].set_title(f"DRMM {c.measure[0]:.4g} -> {c.measure[-1]:.4g}", fontsize=10)
-    axes[1].semilogy(it, np.maximum(c.drift, 1e-17), color="tab:gray", lw=1.2)
-    axes[1].set_xlabel("iteration")
-    axes[1].set_ylabel(f"{hand}'s drift [m]")
-    axes[1].set_title("largest held-row distance from the start", fontsize=10)
-    for ax in axes:
-        ax.grid(alpha=0.3)
-    fig.suptitle(f"{name}: climbing {link}'s DRMM in {hand}'s null space (exact gradient)", fontsize=10)
-    output.save_figure(fig, path)
-    plt.close(fig)
 
 
 def _write_npz(path: Path, s: dict) -> None:
@@ -562,3 +433,93 @@ def _say(summary: dict, d: Path) -> None:
     for w in summary["warnings"]:
         print(f"  warning: {w}")
     print(f"  wrote {d}/")
+
+
+# -- the chunked run: --samples postures, CHUNK a chunk, the model shipped to the workers ----------
+def in_process(args) -> str | None:
+    """One posture (no --samples) runs here; samples run chunked when they are more than one chunk."""
+    return None if getattr(args, "samples", None) is not None else \
+        "one posture (no --samples): runs in this process, unchunked"
+
+
+def chunked_checks(args, given) -> None:
+    """OptionError where a chunked run refuses the options: it needs --samples."""
+    if getattr(args, "samples", None) is None:
+        raise options.OptionError(given[0], "the robot study runs chunked only with --samples N")
+
+
+def model_sources(folder) -> dict:
+    """The files of a model folder a worker needs to build it: {name: bytes} and their hash."""
+    d, man = read_manifest(folder)
+    m = man["model"]
+    files = {name: (d / name).read_bytes() for name in
+             ("manifest.json", f"{m}.c", f"{m}_model.c", f"{m}.h", f"{m}_model.h")}
+    h = hashlib.sha256()
+    for k in sorted(files):
+        h.update(k.encode() + b"\0" + files[k] + b"\0")
+    return {"sha256": h.hexdigest(), "files": files}
+
+
+_LOADED: dict = {}
+
+
+def shipped_model(sources: dict, opt: str):
+    """The Model of shipped sources, on a worker: written once to the cache under their hash (a
+    temporary folder renamed into place), compiled once (bindings.core.folder), kept for the process."""
+    key = (sources["sha256"], opt)
+    if key not in _LOADED:
+        d = cache_dir() / "shipped" / sources["sha256"][:32]
+        if not (d / "manifest.json").is_file():
+            d.parent.mkdir(parents=True, exist_ok=True)
+            tmp = Path(tempfile.mkdtemp(prefix=".ship-", dir=d.parent))
+            for name, data in sources["files"].items():
+                (tmp / name).write_bytes(data)
+            try:
+                os.rename(tmp, d)
+            except OSError:  # another process of this machine was first: the same files
+                import shutil
+                shutil.rmtree(tmp, ignore_errors=True)
+        _LOADED[key] = Model.load(d, opt=opt)
+    return _LOADED[key]
+
+
+def chunk(sources: dict, opt: str, seed: int, lo, hi, start: int, stop: int, link: str, hand: str,
+                task_rows: str, hand_rows: str, rtol: float):
+    """Postures start..stop of the study's stream (default_rng(seed).random((count, nv)), one
+    64-bit draw a value: the generator is advanced start * nv draws) and their measures."""
+    model = shipped_model(sources, opt)
+    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    rng = np.random.default_rng(seed)
+    rng.bit_generator.advance(start * model.nv)
+    Q = lo + (hi - lo) * rng.random((stop - start, model.nv))
+    r = model.reconfiguration_map(Q, link, hand, task_rows, hand_rows, rtol)
+    return chunked.arrays_table({"Q": Q, "drmm": r["drmm"], "rmm": r["rmm"], "rank_drm": r["rank_drm"],
+                                 "rank_rme": r["rank_rme"], "sv_drm": r["sv_drm"], "sv_rme": r["sv_rme"]})
+
+
+def plan(args) -> chunked.Plan:
+    validate(args)
+    a = own(args)
+    src = model_sources(a.model)
+    _, man = read_manifest(a.model)
+    lo, hi = sampling_box(man)
+    size = args.chunk or CHUNK
+    opt = "-" + a.robot_opt
+    inputs = {"model_sources_sha256": src["sha256"], "samples": a.samples, "seed": a.seed, "link": a.link,
+              "hand": a.hand, "task_rows": a.task_rows, "hand_rows": a.hand_rows, "rtol": a.rtol, "opt": opt,
+              "chunk": size}
+    tasks = [((s, e), chunk, (src, opt, a.seed, lo.tolist(), hi.tolist(), s, e, a.link, a.hand, a.task_rows,
+                              a.hand_rows, a.rtol)) for s, e in chunked.spans(a.samples, size)]
+
+    def derive(folder: Path, tables: list, elapsed: float) -> dict:
+        s = chunked.table_arrays(tables)
+        s["seconds"] = elapsed
+        t0 = time.perf_counter()
+        model = Model.load(a.model, opt=opt)
+        summary = _study(folder, model, a, time.perf_counter() - t0, samples=s)
+        summary["samples"]["method"] = (f"Model.reconfiguration_map in chunks of {size} postures "
+                                        "(bindings.sweep.robot.plan; seconds: the chunks' wall time)")
+        output.write_json(folder / "summary.json", summary)
+        _say(summary, folder)
+        return summary
+    return chunked.Plan("robot", KIND, inputs, tasks, derive, lambda inp: {"postures": [inp[0], inp[1]]})

@@ -13,21 +13,31 @@ state, not an error. docs/walker.md says what this model does with the paper's n
 from __future__ import annotations
 
 import argparse
+import functools
+import itertools
+import math
 import time
 from pathlib import Path
 
 import numpy as np
 
 from ..cli import options, output
-from ..figures.walk import write_comparison, write_run
-from ..humanoid import gait, walker
 from ..cli.progress import progress
+from ..figures.walk import grid_figure, write_comparison, write_run
+from ..humanoid import gait, walker
+from ..runner.store import table_bytes
+from . import chunked
 
 GAINS = (1100.0, 950.0, 900.0)
 PAPER = {"stride_m": 0.43, "speed_kmh": 2.15, "limit_cycle_step": 21}
 
 
 LEGACY = ("comparison.json", "comparison.md")  # what a run wrote before the folder marker
+KIND = "python -m bindings.sweep walking"
+CHUNK = 1  # walking cells a chunk: one walk is long against a chunk's fixed cost (bench/README.md)
+UNIT = "walks"
+MAX_CELLS = 1_000_000
+ENGAGE = (("grid", "--grid"),)  # the option that asks for a chunked run: the grid
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
@@ -41,6 +51,9 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
                    help=f"simulated seconds per run at most, in (0, {options.num(walker.MAX_TIME)}] "
                         "(default 3 s per step + 5 s)")
     g.add_argument("--walking-no-figures", action="store_true", help="numbers only (no figures, no animation)")
+    g.add_argument("--grid", default=None, metavar="SPEC",
+                   help="a grid over walker parameters instead of the gain comparison, run chunked, e.g. "
+                        "\"gain=800:1200:50,swap_rule=flat|strike\" (LO:HI:STEP includes HI; A|B|C a list)")
 
 
 def validate(args) -> list[str]:
@@ -166,7 +179,7 @@ def run(out_dir: Path, args) -> dict:
     figures = not bool(getattr(args, "walking_no_figures", False))
     quiet = bool(getattr(args, "quiet", False))
     d = Path(out_dir) / "walking"
-    with output.staged_folder(d, "python -m bindings.sweep walking", LEGACY) as tmp:
+    with output.staged_folder(d, KIND, LEGACY) as tmp:
         out, rows = _study(tmp, gains, steps, max_time, figures, quiet)
     if not quiet:
         print(_table(rows))
@@ -207,3 +220,188 @@ def _study(d: Path, gains: list, steps: int, max_time, figures: bool, quiet: boo
     output.write_json(d / "comparison.json", out)
     output.write_text(d / "comparison.md", _table(rows))
     return out, rows
+
+
+# -- the chunked run: a grid of walks (--grid), CHUNK cells a chunk --------------------------------
+def in_process(args) -> str:
+    """Without --grid (the only way to run this study chunked) the gain comparison runs here."""
+    return ("the gain comparison runs in this process (a walk at each of the gains, unchunked); "
+            "a grid of walks runs chunked: --grid \"gain=800:1200:50,...\"")
+
+
+def chunked_checks(args, given) -> None:
+    """OptionError where a chunked run refuses the options: it needs --grid, which replaces the gains."""
+    if args.grid is None:
+        raise options.OptionError(given[0], "the walking study runs chunked only as a grid: give --grid "
+                                            "\"NAME=LO:HI:STEP,...\" (or run it without "
+                                            f"{' '.join(given)})")
+    if getattr(args, "walking_gains", None) is not None:
+        raise options.OptionError("--walking-gains", "not with --grid (give the gains in the grid: gain=A|B|C)")
+    cells = parse_grid(args.grid)[1]
+    if len(cells) > MAX_CELLS:
+        raise options.OptionError("--grid", f"{options.count(len(cells))} cells; at most {options.count(MAX_CELLS)}")
+
+
+def _grid_names() -> dict:
+    """name -> (kind, checker) of the walker parameters a grid may vary."""
+    names = {"gain": ("real", lambda x: walker.in_range("gain", x, 0.0, walker.MAX_GAIN, False, False))}
+    for n in ("crouch", "hip_f", "knee_f"):
+        names[n] = ("real", functools.partial(lambda n, x: walker.in_range(n, x, *walker.INITIAL_RANGE, False, False), n))
+    names["lean_rate"] = ("real", lambda x: walker.in_range("lean_rate", x, *walker.LEAN_RATE_RANGE, False, False))
+    names["toe_min"] = ("real", lambda x: walker.in_range("toe_min", x, -math.pi, 0.0, False, True))
+    for n, spec in walker.PARAM_SPEC.items():
+        if spec[0] in ("real", "int", "bool", "choice"):
+            names[n] = (spec[0], functools.partial(walker.check_param, n))
+    return names
+
+
+def _values(name: str, kind: str, text: str) -> list:
+    if ":" in text:
+        if kind in ("choice", "bool"):
+            raise options.OptionError("--grid", f"{name}: a list A|B|C, not a range (it takes {kind} values)")
+        parts = text.split(":")
+        if len(parts) != 3:
+            raise options.OptionError("--grid", f"{name}={text}: a range is LO:HI:STEP")
+        try:
+            lo, hi, step = (float(p) for p in parts)
+        except ValueError:
+            raise options.OptionError("--grid", f"{name}={text}: LO, HI and STEP must be numbers") from None
+        if not all(map(math.isfinite, (lo, hi, step))) or step <= 0 or hi < lo:
+            raise options.OptionError("--grid", f"{name}={text}: need finite LO <= HI and STEP > 0")
+        n = int(math.floor((hi - lo) / step + 1e-9)) + 1
+        if n > MAX_CELLS:
+            raise options.OptionError("--grid", f"{name}={text}: {options.count(n)} values; at most {options.count(MAX_CELLS)}")
+        vals = [round(lo + i * step, 12) for i in range(n)]
+        if kind == "int":
+            vals = [int(round(v)) for v in vals]
+        return vals
+    out = []
+    for item in text.split("|"):
+        item = item.strip()
+        if kind == "choice":
+            out.append(item)
+            continue
+        try:
+            x = float(item)
+        except ValueError:
+            raise options.OptionError("--grid", f"{name}: {item!r} is not a number") from None
+        out.append(int(x) if kind in ("int", "bool") and x == int(x) else x)
+    return out
+
+
+@functools.lru_cache(maxsize=64)
+def parse_grid(text: str) -> tuple[tuple, list]:
+    """``"gain=800:1200:50,swap_rule=flat|strike"`` -> (((name, values), ...), cells): the cells
+    are the product of the values, the first parameter varying slowest. OptionError("--grid")."""
+    known = _grid_names()
+    axes = []
+    for part in [p.strip() for p in text.split(",") if p.strip()]:
+        if "=" not in part:
+            raise options.OptionError("--grid", f"{part!r}: expected NAME=LO:HI:STEP or NAME=A|B|C")
+        name, vals = (s.strip() for s in part.split("=", 1))
+        if name not in known:
+            raise options.OptionError("--grid", f"unknown walker parameter {name!r}; choose from {', '.join(sorted(known))}")
+        if any(name == a for a, _ in axes):
+            raise options.OptionError("--grid", f"{name} is given twice: each parameter once")
+        kind, check = known[name]
+        values = _values(name, kind, vals)
+        if not values or len(set(map(str, values))) != len(values):
+            raise options.OptionError("--grid", f"{name}: each value once")
+        for v in values:
+            try:
+                check(v)
+            except ValueError as exc:
+                raise options.OptionError("--grid", str(exc)) from None
+        axes.append((name, tuple(values)))
+    if not axes:
+        raise options.OptionError("--grid", "no parameter: expected NAME=LO:HI:STEP,...")
+    cells = [dict(zip([a for a, _ in axes], combo)) for combo in itertools.product(*[v for _, v in axes])]
+    return tuple(axes), cells
+
+
+# the columns of a walking cell's row (_row, flattened for a table)
+WALK_COLUMNS = (("steps", "int64"), ("fell", "bool"), ("fall_t_s", "float64"), ("fall_state", "string"),
+                ("fall_reason", "string"), ("t_end_s", "float64"), ("stride_m", "float64"), ("speed_kmh", "float64"),
+                ("step_time_s", "float64"), ("double_support_fraction", "float64"), ("limit_cycle_step", "int64"),
+                ("limit_cycle_period", "int64"), ("limit_cycle_residual", "float64"), ("drmsi_mean", "float64"),
+                ("drmsi_hundredfold_mean", "float64"), ("head_z_mean_m", "float64"), ("knee_s_mean_rad", "float64"),
+                ("distance_m", "float64"), ("invariants_ok", "bool"), ("invariants_failed", "string"),
+                ("step_sequence", "string"))
+
+
+def walk_cell(cell: dict, steps: int, max_time) -> dict:
+    """One walk at the cell's parameters (the walking study's run: DRMSI every 10 records)."""
+    kw = dict(cell)
+    gain = float(kw.pop("gain", 1100.0))
+    if "toe_min" in kw:
+        t = kw.pop("toe_min")
+        kw["lower"] = {"q1": t, "q8": t}
+    res = gait.run(gain=gain, steps=steps, max_time=max_time, progress=False, **kw)
+    s, traj = res["summary"], res["trajectory"]
+    r = _row(gain, s, traj)
+    swap_q = traj["swap_q"]
+    r["distance_m"] = float(swap_q[-1, walker.ROOT[0]] - swap_q[0, walker.ROOT[0]]) if len(swap_q) > 1 else 0.0
+    fall = r.pop("fall")
+    r["fall_t_s"] = fall["t"] if fall else None
+    r["fall_state"] = fall["state"] if fall else None
+    r["fall_reason"] = fall["reason"] if fall else None
+    r["invariants_failed"] = " ".join(r["invariants_failed"] or [])
+    return r
+
+
+def _param_type(axes) -> dict:
+    import pyarrow as pa
+    out = {}
+    for name, values in axes:
+        out[name] = pa.string() if any(isinstance(v, str) for v in values) else \
+            (pa.int64() if all(isinstance(v, int) for v in values) else pa.float64())
+    return out
+
+
+def chunk(axes: tuple, cells: list, steps: int, max_time) -> "object":
+    """A pyarrow Table: one row per cell, its parameters then WALK_COLUMNS."""
+    import pyarrow as pa
+    rows = [walk_cell(c, steps, max_time) for c in cells]
+    types = _param_type(axes)
+    cols, fields = {}, []
+    for name, _ in axes:
+        cols[name] = pa.array([c[name] for c in cells], type=types[name])
+        fields.append(pa.field(name, types[name]))
+    for name, t in WALK_COLUMNS:
+        typ = {"int64": pa.int64(), "bool": pa.bool_(), "float64": pa.float64(), "string": pa.string()}[t]
+        cols[name] = pa.array([r.get(name) for r in rows], type=typ)
+        fields.append(pa.field(name, typ))
+    return pa.Table.from_arrays(list(cols.values()), schema=pa.schema(fields))
+
+
+def plan(args) -> chunked.Plan:
+    axes, cells = parse_grid(args.grid)
+    steps = int(getattr(args, "walking_steps", None) or 200)
+    max_time = getattr(args, "walking_max_time", None)
+    figures = not getattr(args, "walking_no_figures", False)
+    size = args.chunk or CHUNK
+    inputs = {"grid": [[n, list(v)] for n, v in axes], "steps": steps, "max_time": max_time, "chunk": size}
+    tasks = [((s, e), chunk, (axes, cells[s:e], steps, max_time)) for s, e in chunked.spans(len(cells), size)]
+
+    def derive(folder: Path, tables: list, elapsed: float) -> dict:
+        import pyarrow as pa
+        t = pa.concat_tables(tables)
+        output.atomic_write(folder / "grid.parquet", lambda fh: fh.write(table_bytes(t)))
+        output.write_text(folder / "grid.csv", chunked.table_csv(t))
+        rows = t.to_pylist()
+        written = ["grid.csv", "grid.parquet"]
+        if figures:
+            written += grid_figure(folder, axes, rows)
+        walked = [r for r in rows if not r["fell"] and r["invariants_ok"]]
+        best = max(rows, key=lambda r: (not r["fell"] and r["invariants_ok"], r["distance_m"]))
+        summary = {"study": "walking", "mode": "grid", "grid": {n: list(v) for n, v in axes},
+                   "grid_order": [n for n, _ in axes], "cells": len(rows), "steps_requested": steps,
+                   "max_time_s": max_time, "walked_without_fall_invariants_met": len(walked),
+                   "invariants_failed_cells": sum(1 for r in rows if not r["invariants_ok"]),
+                   "best_by_distance": best, "compute_wall_s": elapsed, "model": walker.MODEL,
+                   "files": ["grid.csv", "grid.parquet", "summary.json"] + written[2:]}
+        output.write_json(folder / "summary.json", summary)
+        print(f"walking grid ({len(rows)} cells of {', '.join(n for n, _ in axes)}; {steps} steps asked): "
+              f"{len(walked)} walked without a fall with every invariant met; wrote {folder}/")
+        return summary
+    return chunked.Plan("walking", KIND, inputs, tasks, derive, lambda inp: {"cells": cells[inp[0]:inp[1]]})
