@@ -15,6 +15,7 @@ from .core import (
     DrmError,
     Ellipsoid,
     Gradient,
+    InertiaError,
     LoadError,
     Model,
     analyze,
@@ -35,7 +36,7 @@ from .core import (
 )
 
 __all__ = [
-    "DEFAULT_RTOL", "Climb", "DrmError", "Ellipsoid", "Gradient", "LoadError", "Model", "analyze",
+    "DEFAULT_RTOL", "Climb", "DrmError", "Ellipsoid", "Gradient", "InertiaError", "LoadError", "Model", "analyze",
     "available_models", "cholesky", "climb", "dme", "drm", "drmsi", "ellipsoid_volume", "measure_adjoint",
     "measure_gradient", "nullspace_projector", "pinv", "reach", "rme", "svd",
 ]

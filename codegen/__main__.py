@@ -6,12 +6,14 @@ a URDF (codegen/urdf_read.py, docs/urdf.md), written into DIR itself."""
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import sys
 import time
 import warnings
 
-from . import emit
 from .models import MODELS
+
+PROG = "python -m codegen"
 
 
 def _point(spec: str) -> tuple[str, str, tuple[float, float, float]]:
@@ -33,7 +35,7 @@ def _point(spec: str) -> tuple[str, str, tuple[float, float, float]]:
     return name, link, offset
 
 
-def _urdf(args, ap) -> int:
+def _urdf(args, ap, emit) -> int:
     from .urdf_read import UrdfError, read_urdf
 
     if args.models:
@@ -47,23 +49,34 @@ def _urdf(args, ap) -> int:
             robot = read_urdf(args.urdf, name=args.name, points=args.point, mimic=args.mimic,
                               armature=args.armature, root=args.root)
         except (UrdfError, ValueError) as exc:
-            print(f"python -m codegen: error: {exc}", file=sys.stderr)
+            print(f"{PROG}: error: {exc}", file=sys.stderr)
             return 2
     for w in caught:
-        print(f"python -m codegen: warning: {w.message}", file=sys.stderr)
+        print(f"{PROG}: warning: {w.message}", file=sys.stderr)
     code = emit.kernel_code(robot, args.kernels)
     try:
         path = emit.generate(robot, args.out, flat=True, code=code)
     except ValueError as exc:
-        print(f"python -m codegen: error: {exc}", file=sys.stderr)
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     print(f"{robot.name}: nv = {robot.nv}, {len(robot.points)} points, {code} kernels; wrote {path} in "
           f"{time.perf_counter() - t0:.1f} s", file=sys.stderr)
+    singular = robot.singular_mass_matrix()
+    if singular:
+        print(f"{PROG}: note: M is singular: coordinates {', '.join(singular['coordinates'])} move no mass and no "
+              "inertia; Model.load(DIR) gives this folder's kinematics, Jacobians, J'q' and RME, and refuses M, h, "
+              "g, the DME and the DRM (--armature VALUE makes M definite)", file=sys.stderr)
     return 0
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m codegen", description=__doc__,
+    if importlib.util.find_spec("casadi") is None:  # emit traces the kernels with CasADi
+        print(f"{PROG}: error: needs the codegen extra (casadi missing): pip install 'drm-kernels[codegen]'",
+              file=sys.stderr)
+        return 2
+    from . import emit
+
+    ap = argparse.ArgumentParser(prog=PROG, description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("models", nargs="*", help=f"models to generate (default: all of {sorted(MODELS)})")
     ap.add_argument("--out", default=None, help="output folder (default: generated)")
@@ -77,14 +90,14 @@ def main(argv=None) -> int:
                     help="the link welded to the world (default: the URDF's root); the joints on the "
                     "path to it are reversed (docs/urdf.md, Re-rooting)")
     ap.add_argument("--armature", type=float, default=0.0, metavar="VALUE",
-                    help="added to M's diagonal [kg m^2 or kg]: needed when a coordinate moves no mass")
+                    help="added to M's diagonal [kg m^2 or kg]: makes M definite where a coordinate moves no mass")
     ap.add_argument("--kernels", choices=emit.CODES, default="auto",
                     help="with --urdf: M, h, g and the Jacobians as CasADi's straight-line C, as loops over "
                     f"a written table (runtime/tree.c; the gradients in forward mode), or auto (default: loops from "
                     f"nv {emit.AUTO_LOOPS_NV} on)")
     args = ap.parse_args(argv)
     if args.urdf is not None:
-        return _urdf(args, ap)
+        return _urdf(args, ap, emit)
     out = "generated" if args.out is None else args.out
     names = args.models or list(MODELS)
     for name in names:

@@ -263,6 +263,9 @@ def manifest(robot: Robot, kernels: list[Kernel]) -> dict:
         ]
     if robot.armature:
         out["armature"] = robot.armature
+    singular = robot.singular_mass_matrix()
+    if singular:  # M, h, g and the dynamic measures of this model are refused (bindings.core.model)
+        out["singular_mass_matrix"] = singular
     return out
 
 

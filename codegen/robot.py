@@ -259,6 +259,19 @@ class Robot:
                 loaded[par] = True
         return [j.name for j in self.coordinates if not any(loaded[i] for i in moved[j.name])]
 
+    def singular_mass_matrix(self) -> Optional[dict]:
+        """None when M is positive definite; else why it is singular: {"coordinates": those that
+        move no mass and no inertia, "bodies": the moving bodies without inertia}. An armature
+        (added to M's diagonal) makes M definite again, so a robot with one is never singular."""
+        if self.armature:
+            return None
+        dead = self.massless_coordinates()
+        if not dead:
+            return None
+        bodies = [link.name for link in self.tree().links_by_joint
+                  if link.mass == 0 and not np.any(np.asarray(link.inertia))]
+        return {"coordinates": dead, "bodies": bodies}
+
     def link(self, name: str) -> Link:
         for link in self.links:
             if link.name == name:

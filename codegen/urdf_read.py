@@ -25,8 +25,11 @@
   another) gets ``_2``, ``_3``, ... The manifest keeps the original names.
 - Axes are normalised; inertias are taken as written wherever Pinocchio takes them (a warning
   names a body whose inertia is physically doubtful, with tolerances relative to its scale).
-- A coordinate that moves no mass and no inertia makes M singular: refused, naming the
-  coordinates, unless an armature (added to M's diagonal) is given.
+- A coordinate that moves no mass and no inertia (a kinematics-only URDF, a link without
+  ``<inertial>``) makes M singular: the robot is read (its kinematics, Jacobians, J'q' and the
+  RME need no mass; ``Robot.singular_mass_matrix()`` says which coordinates and bodies), and M,
+  h, g, the DME and the DRM are refused where they are asked for, unless an armature (added to
+  M's diagonal) is given.
 
 The XML is read with the standard library's expat parser rather than ``xml.etree``: ElementTree
 does not keep line numbers, and every error here names the line of the element at fault.
@@ -653,11 +656,4 @@ def read_urdf(
         raise UrdfError(f"{source}: {exc}") from None
     if robot.nv == 0:
         raise UrdfError(f"{source}: no movable joint (nothing to generate)")
-    if not armature:
-        dead = robot.massless_coordinates()
-        if dead:
-            raise UrdfError(
-                f"{source}: M is singular: coordinates {', '.join(dead)} move no mass and no inertia "
-                "(give an armature, e.g. --armature 1e-6, to regularise M)"
-            )
     return robot

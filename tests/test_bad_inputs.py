@@ -432,7 +432,7 @@ def test_random_bad_calls(call):
 
 def test_every_public_function_is_covered():
     public = {n for n in bindings.__dict__ if not n.startswith("_") and callable(getattr(bindings, n))}
-    public -= {"DrmError", "LoadError", "Ellipsoid", "Model", "available_models", "Gradient", "Climb"}  # types, and a query
+    public -= {"DrmError", "InertiaError", "LoadError", "Ellipsoid", "Model", "available_models", "Gradient", "Climb"}  # types, and a query
     covered = {n.split(".")[-1] for n in CASES}
     assert public <= covered, f"no bad-input cases for {sorted(public - covered)}"
     methods = {n for n in dir(Model) if not n.startswith("_") and callable(getattr(Model, n))}

@@ -262,8 +262,14 @@ def massless_parts():
             joint("j2", "a", "ghost")]
 
 
-def test_massless_coordinate_refused():
-    refused(urdf(*massless_parts()), "M is singular", "coordinates j2", "--armature")
+def test_a_massless_coordinate_is_read_and_said():
+    """A coordinate that moves no mass is read (its kinematics need none); the Robot says M is
+    singular there, naming the coordinate and the body without inertia, and an armature makes it
+    definite."""
+    r = read_urdf(text=urdf(*massless_parts()))
+    assert r.nv == 2 and r.singular_mass_matrix() == {"coordinates": ["j2"], "bodies": ["ghost"]}
+    assert emit.manifest(r, emit.build_kernels(r))["singular_mass_matrix"] == r.singular_mass_matrix()
+    assert read_urdf(text=urdf(*massless_parts()), armature=1e-6).singular_mass_matrix() is None
 
 
 def test_armature_regularises():
@@ -320,5 +326,5 @@ def test_a_coordinate_moving_mass_only_through_its_mimic_is_not_massless():
     # j1's own link is massless, but the mimic joint on a separate branch moves a mass with it
     parts = [link("base"), link("ghost", m=0.0, i=0.0), link("heavy"),
              joint("j1", "base", "ghost"), joint("j2", "base", "heavy", extra='<mimic joint="j1"/>')]
-    assert read_urdf(text=urdf(*parts)).nv == 1
-    refused(urdf(*parts[:-1], joint("j2", "base", "heavy")), "coordinates j1")
+    assert read_urdf(text=urdf(*parts)).singular_mass_matrix() is None
+    assert read_urdf(text=urdf(*parts[:-1], joint("j2", "base", "heavy"))).singular_mass_matrix()["coordinates"] == ["j1"]

@@ -45,6 +45,8 @@ def measure_gradient(model, q, point_j, point_n, rows_j="xyz", rows_n="xyz", kin
     _require_model(model)
     qa = as_input(q, "q", (model.nv,))
     k = choice(kind, MEASURE_KINDS, "kind")
+    if kind != "rmm":  # the DMM and the DRMM need M
+        model._need_mass()
     meth = choice(method, GRADIENT_METHODS, "method")
     spec = map_spec(model, point_j, point_n, rows_j, rows_n, rtol)
     nw = lib.drm_gradient_work_size(model._m, spec)
@@ -154,6 +156,8 @@ def climb(model, q0, point_j, point_n, held=None, rows_j="xyz", rows_n="xyz", ki
     _require_model(model)
     qa = as_input(q0, "q0", (model.nv,))
     k = choice(kind, MEASURE_KINDS, "kind")
+    if kind != "rmm":
+        model._need_mass()
     spec = map_spec(model, point_j, point_n, rows_j, rows_n, rtol)
     pairs = _held(model, held if held is not None else [(point_n, rows_n)])
     if isinstance(iterations, bool) or not isinstance(iterations, (int, np.integer)) or not 0 <= iterations <= 10**7:

@@ -16,7 +16,7 @@ from ._drm import ffi, lib
 from . import gradient
 from .arrays import (DEFAULT_RTOL, ND, as_array, as_input, check_out, dptr, finite_error, map_spec, matrix2d, ptr,
                      task_rows, view_as, work_buffer, wptr)
-from .errors import DrmError, check
+from .errors import DrmError, InertiaError, check
 
 
 
@@ -55,6 +55,15 @@ class _Kernel:
                 raise DrmError(lib.DRM_ERR_KERNEL, f"{self.label}: output {i} size")
         fk = model._fm.kernel(k, spec)
         self.run, self.batch = fk.run, fk.batch
+
+
+class _Refused:
+    """A kernel of the table that the Model refuses to run (M of a model without inertia), and why."""
+
+    __slots__ = ("error",)
+
+    def __init__(self, error: Exception):
+        self.error = error
 
 
 class _Context:
@@ -105,10 +114,12 @@ class Model:
         self = cls.__new__(cls)
         self._library = keep  # the table's code lives there: keep it loaded while the Model lives
         self.manifest = man
-        self._setup(man["model"], table)
+        self._setup(man["model"], table, man.get("singular_mass_matrix"))
         return self
 
-    def _setup(self, name: str, table) -> None:
+    def _setup(self, name: str, table, singular: dict | None = None) -> None:
+        """The Model of a model table; ``singular``: codegen.robot.Robot.singular_mass_matrix() of
+        its description (None: M is definite)."""
         self.name = name
         self._m = table
         self._pool = [_Context(self)]
@@ -139,17 +150,42 @@ class Model:
                 res = {K.DRM_KERNEL_JACOBIANS: [(npt, 6, n)], K.DRM_KERNEL_POINT_POSITIONS: [(npt, 3)],
                        K.DRM_KERNEL_DYNAMICS: [(n, n), (n,), (n,), (npt, 6, n)]}.get(kind)
                 self._kern[kind] = _Kernel(self, kind, -1, shapes, res, raw=kind == K.DRM_KERNEL_POINT_POSITIONS)
+        self._refuse_without_mass(singular)
         self._kM, self._kh, self._kg = (self._kern.get(k) for k in (K.DRM_KERNEL_MASS_MATRIX, K.DRM_KERNEL_BIAS,
                                                                     K.DRM_KERNEL_GRAVITY))
         # per point; None where the table has no such kernel (a call then raises DrmError, as before)
         self._jac = [self._point_kernel(K.DRM_KERNEL_JACOBIAN, i, [(6, n)]) for i in range(npt)]
         self._jdqd = [self._point_kernel(K.DRM_KERNEL_JACOBIAN_DOT_QDOT, i, [(6, None)]) for i in range(npt)]
         # the compiled single calls, by kind and by point name (None: the general path, which raises)
-        self._f = {kind: kr.run for kind, kr in self._kern.items()}
+        self._f = {kind: kr.run for kind, kr in self._kern.items() if type(kr) is _Kernel}
         self._fM, self._fh, self._fg = (self._f.get(k, _none) for k in (K.DRM_KERNEL_MASS_MATRIX, K.DRM_KERNEL_BIAS,
                                                                        K.DRM_KERNEL_GRAVITY))
         self._fjac = {p: kr.run for p, kr in zip(self.points, self._jac) if kr is not None}
         self._fjdqd = {p: kr.run for p, kr in zip(self.points, self._jdqd) if kr is not None}
+
+    def _refuse_without_mass(self, singular: dict | None) -> None:
+        """A model whose M is singular (bodies without inertia, no armature) refuses M, h, g and the
+        combined dynamics (and so the DME and the DRM); a model without any mass its centre of mass
+        too. Its kernels stay in the table: the refusal is the Model's, with the reason."""
+        K = lib
+        self.singular_mass_matrix = singular
+        refused = {}
+        if singular:
+            err = InertiaError(self.name, singular)
+            refused.update(dict.fromkeys((K.DRM_KERNEL_MASS_MATRIX, K.DRM_KERNEL_BIAS, K.DRM_KERNEL_GRAVITY,
+                                          K.DRM_KERNEL_DYNAMICS), err))
+        if self.total_mass == 0.0:
+            err = InertiaError(self.name, singular, com=True)
+            refused.update(dict.fromkeys((K.DRM_KERNEL_COM, K.DRM_KERNEL_COM_JACOBIAN,
+                                          K.DRM_KERNEL_COM_JACOBIAN_DOT_QDOT), err))
+        for kind, err in refused.items():
+            if kind in self._kern:
+                self._kern[kind] = _Refused(err)
+
+    def _need_mass(self) -> None:
+        """InertiaError if this model refuses M (the maps and the dynamic measures' gradients need it)."""
+        if self.singular_mass_matrix:
+            raise InertiaError(self.name, self.singular_mass_matrix)
 
     def _data(self) -> "_Context":
         """A kernel data context from the pool (a new one when every one is in use); the caller
@@ -178,8 +214,10 @@ class Model:
 
     def _kernel(self, kind: int) -> _Kernel:
         kr = self._kern.get(kind)
-        if kr is None:
-            raise DrmError(lib.DRM_ERR_NOT_FOUND, f"{self.name}: kernel kind {kind}")
+        if type(kr) is not _Kernel:
+            if kr is None:
+                raise DrmError(lib.DRM_ERR_NOT_FOUND, f"{self.name}: kernel kind {kind}")
+            raise kr.error
         return kr
 
     def _inputs(self, q, qd, n_in: int):
@@ -203,8 +241,10 @@ class Model:
     def _run(self, kr: _Kernel, q, qd=None, out=None):
         """The kernel's outputs at q (and qd), single or batched, each shaped (rows, cols) (a
         vector: (rows,)), with a leading N for a batch; column-major results are transposed views."""
-        if kr is None:
-            raise DrmError(lib.DRM_ERR_NOT_FOUND, f"{self.name}: no such kernel")
+        if type(kr) is not _Kernel:
+            if kr is None:
+                raise DrmError(lib.DRM_ERR_NOT_FOUND, f"{self.name}: no such kernel")
+            raise kr.error
         if out is None:
             # the compiled batch (exact (N, nv) inputs, N >= 1; the GIL released around its C loop):
             # C's storage of each output, made the views below make
@@ -495,6 +535,7 @@ class Model:
         """DRMM and RMM of ``point_j`` under the hand task on ``point_n`` at every row of Q
         (count, nv), computed in one C loop. Returns arrays drmm, rmm (count,), rank_drm, rank_rme
         (count,) and sv_drm, sv_rme (count, min(m, nv))."""
+        self._need_mass()
         Qa = matrix2d(Q, "Q")
         if Qa.shape[1] != self.nv:
             raise ValueError(f"Q: expected shape (count, {self.nv}), got {Qa.shape}")

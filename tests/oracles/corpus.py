@@ -50,8 +50,8 @@ ROOT = Path(__file__).resolve().parents[2]
 
 # extra rows: a file read with options other than the defaults (each list is codegen's options)
 VARIANTS = {
-    # M is singular without an armature (the hands' coordinates move nothing): refused by default,
-    # compared with one
+    # M is singular without an armature (the hands' coordinates move nothing): its M, h and g are
+    # refused by default (the row checks the refusal), compared with one
     "romeo_description/urdf/romeo.urdf": [["--armature", "1e-6"]],
     "romeo_description/urdf/romeo_laas_small.urdf": [["--armature", "1e-6"]],
 }

@@ -100,7 +100,10 @@ def errors(model, pm, frames, T, c, arm, rng, trials: int, m_from_rnea: bool = F
 
     joints = [(pm.joints[j].idx_q, pm.joints[j].nq, pm.joints[j].idx_v)
               for j in range(1, pm.njoints) if pm.joints[j].nv > 0]
+    from bindings import InertiaError
+
     pd = pm.createData()
+    singular = model.singular_mass_matrix
     err = {k: 0.0 for k in ("M", "h", "g", "P", "J", "Jdqd", "com")}
     for _ in range(trials):
         q = rng.uniform(-1.0, 1.0, model.nv)
@@ -119,9 +122,18 @@ def errors(model, pm, frames, T, c, arm, rng, trials: int, m_from_rnea: bool = F
             Mp = pin.crba(pm, pd, qp)
             Mp = np.triu(Mp) + np.triu(Mp, 1).T
         hp = pin.rnea(pm, pd, qp, vt, np.zeros(pm.nv)) - gp
-        err["M"] = max(err["M"], rel(model.mass_matrix(q), T.T @ Mp @ T + arm))
-        err["h"] = max(err["h"], rel(model.bias(q, qd), T.T @ hp))
-        err["g"] = max(err["g"], rel(model.gravity(q), T.T @ gp))
+        if singular:  # M is refused, as it must be: Pinocchio's is as singular
+            assert np.linalg.matrix_rank(T.T @ Mp @ T + arm) < model.nv, "a refused M that Pinocchio finds definite"
+            for call in (lambda: model.mass_matrix(q), lambda: model.bias(q, qd), lambda: model.gravity(q)):
+                try:
+                    call()
+                except InertiaError:
+                    continue
+                raise AssertionError(f"{model.name}: M is singular but a dynamics kernel was not refused")
+        else:
+            err["M"] = max(err["M"], rel(model.mass_matrix(q), T.T @ Mp @ T + arm))
+            err["h"] = max(err["h"], rel(model.bias(q, qd), T.T @ hp))
+            err["g"] = max(err["g"], rel(model.gravity(q), T.T @ gp))
         pin.forwardKinematics(pm, pd, qp, vt, np.zeros(pm.nv))
         pin.updateFramePlacements(pm, pd)
         P = model.point_positions(q)
@@ -133,5 +145,6 @@ def errors(model, pm, frames, T, c, arm, rng, trials: int, m_from_rnea: bool = F
         for i, fid in enumerate(frames):
             Jp = pin.computeFrameJacobian(pm, pd, qp, fid, pin.LOCAL_WORLD_ALIGNED) @ T
             err["J"] = max(err["J"], rel(model.jacobian(q, i), Jp), rel(Js[i], Jp))
-        err["com"] = max(err["com"], rel(model.com(q), pin.centerOfMass(pm, pd, qp)))
+        if model.total_mass > 0:
+            err["com"] = max(err["com"], rel(model.com(q), pin.centerOfMass(pm, pd, qp)))
     return err
