@@ -15,7 +15,9 @@
 #include <string.h>
 #include <time.h>
 
-#include "drm.h"
+#include "gradient.h"
+#include "map.h"
+#include "measures.h"
 #include BENCH_HEADER
 
 static double now(void) {

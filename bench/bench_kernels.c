@@ -23,7 +23,10 @@
 #include <string.h>
 #include <time.h>
 
-#include "drm.h"
+#include "drm_model.h"
+#include "linalg.h"
+#include "map.h"
+#include "measures.h"
 
 #ifndef DRM_BENCH_MODELS
 #define DRM_BENCH_MODELS X(manipulator)

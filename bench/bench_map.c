@@ -9,7 +9,7 @@
 #include <string.h>
 #include <time.h>
 
-#include "drm.h"
+#include "map.h"
 #include "manipulator_model.h"
 
 static double now(void) {

@@ -35,7 +35,7 @@
 #include <cstddef>
 #include <cstdio>
 
-#include "drm.h"
+#include "drm_model.h"
 
 struct bench_model_entry {
   const char *name;

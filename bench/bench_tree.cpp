@@ -29,7 +29,7 @@
 #include <utility>
 #include <vector>
 
-#include "drm.h"
+#include "drm_model.h"
 #include "tree.h"
 #include "pinocchio/parsers/urdf.hpp"
 #include "pinocchio/algorithm/crba.hpp"

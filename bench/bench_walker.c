@@ -24,7 +24,6 @@
 #include <string.h>
 #include <time.h>
 
-#include "drm.h"
 #include "humanoid_r_ext_walker.h"
 #include "walker.h"
 

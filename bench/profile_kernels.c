@@ -14,7 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "drm.h"
+#include "drm_model.h"
 
 #ifndef DRM_PROFILE_MODEL
 #error "define DRM_PROFILE_MODEL=<model name>"

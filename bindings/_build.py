@@ -37,7 +37,10 @@ def make_builder() -> FFI:
     if not models:
         raise RuntimeError(f"no generated models under {GENERATED}: run `make codegen`")
     ffi = FFI()
-    text = cdef_of(RUNTIME / "drm_model.h") + cdef_of(RUNTIME / "drm.h") + cdef_of(RUNTIME / "walker.h")
+    # every public header's block, each after the headers whose types it uses
+    runtime_headers = ["status.h", "drm_model.h", "linalg.h", "measures.h", "map.h", "gradient.h", "climb.h",
+                       "tree.h", "walker.h"]
+    text = "".join(cdef_of(RUNTIME / h) for h in runtime_headers)
     headers = []
     for d in models:
         headers.append(f"{d.name}_model.h")

@@ -13,9 +13,10 @@
 #include <cstdio>
 #include <vector>
 
+/* the umbrella, every header of the library (the walker and the tree loops too, unused here):
+ * to show all of them are C++-clean */
 #include <drmkernels/drm.h>
 #include <drmkernels/manipulator_model.h>
-#include <drmkernels/walker.h> /* not used: included to show it is C++-clean too */
 
 namespace {
 

@@ -21,8 +21,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include <drmkernels/drm.h>
+#include <drmkernels/linalg.h>
 #include <drmkernels/manipulator_model.h>
+#include <drmkernels/measures.h>
 
 #define NV 4
 #define STEPS 300

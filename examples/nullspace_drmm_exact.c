@@ -16,7 +16,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include <drmkernels/drm.h>
+#include <drmkernels/climb.h>
+#include <drmkernels/gradient.h>
 #include <drmkernels/manipulator_model.h>
 
 #define NV 4

@@ -21,7 +21,7 @@
 #include <string.h>
 #include <time.h>
 
-#include <drmkernels/drm.h>
+#include <drmkernels/drm_model.h>
 
 #ifndef DRM_EXAMPLE_MODEL
 #define DRM_EXAMPLE_MODEL humanoid_r_toe

@@ -21,7 +21,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "drm.h"
+#include "status.h"
 
 typedef struct fz {
   const uint8_t *p;

@@ -2,6 +2,7 @@
  * and drm_status_message under random dimensions, values, NULL pointers and short workspaces.
  * The first byte picks the function. */
 #include "fuzz_common.h"
+#include "linalg.h"
 
 /* dimensions: small mostly; sometimes one side long (up to DRM_MAX_DIM) and the other tiny, so
  * the boundary is reached without an O(n^3) call per input */

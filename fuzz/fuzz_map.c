@@ -3,8 +3,11 @@
  * specs (points, row counts and rows out of range, bad rtol), configuration counts (0,
  * negative), NaN/Inf/huge configurations, NULL optional and required outputs and short
  * workspaces. Outputs are blocks of exactly the documented size. */
+#include "climb.h"
 #include "fuzz_common.h"
 #include "fuzz_models.h"
+#include "gradient.h"
+#include "map.h"
 
 static const drm_model *const MODELS[] = {FUZZ_MODELS};
 #define NMODELS ((int)(sizeof MODELS / sizeof MODELS[0]))

@@ -5,7 +5,10 @@
  * per-configuration measures (internal: drm__map_point), whose fixed-size path must give the general
  * path's status and doubles bit for bit. The first byte picks the function. */
 #include "fuzz_common.h"
+#include "gradient.h"
 #include "internal.h"
+#include "linalg.h"
+#include "measures.h"
 
 /* an SPD-ish M often enough that the measures get past the Cholesky factorisation */
 static double *inertia(fz *f, int n, int *bad) {
@@ -202,7 +205,7 @@ static void fuzz_drmsi(fz *f) {
 }
 
 
-/* the batches (drm.h, "batches"): one of the seven, count -1..3 problems of random dimensions */
+/* the batches (status.h, "batches"): one of the seven, count -1..3 problems of random dimensions */
 static void fuzz_batch(fz *f) {
   int op = fz_u8(f) % 7, n = fz_dim(f, 1, 7), m = fz_dim(f, 1, 5), k = fz_dim(f, 1, 5);
   int count = (int)(fz_u8(f) % 5) - 1, bad = 0, bad_off = 0, short_ws = 0, nulls = fz_u8(f) & 0x1f, st, c;

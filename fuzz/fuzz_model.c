@@ -3,6 +3,7 @@
  * tables (dimensions out of range, missing kernels, NULL or failing kernel functions, absurd
  * work sizes), with short or misaligned work buffers, damaged drm_data structs, NULL pointers
  * and NaN/Inf inputs. fuzz_models.h (written by mk/fuzz.mk) lists the generated models. */
+#include "drm_model.h"
 #include "fuzz_common.h"
 #include "fuzz_models.h"
 

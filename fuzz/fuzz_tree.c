@@ -12,6 +12,7 @@
  * drm_tree_kernel, every kind (MASS_JACOBIANS_DIR with qd as the direction), uncoupled and on a coupling from the input (sources in and out of
  * range): the same refusals, finite outputs on tame inputs, and with the identity coupling the
  * same values as uncoupled. */
+#include "drm_model.h"
 #include "fuzz_common.h"
 #include "tree.h"
 

@@ -4,6 +4,7 @@
 #                                 + every generated model with a manifest.json), position-independent
 #   make install PREFIX=/opt/drm  under PREFIX (default /usr/local; DESTDIR is honoured):
 #                                   include/drmkernels/         public headers: #include <drmkernels/drm.h>
+#                                                               (all of them), or a part: linalg.h, ...
 #                                   lib/libdrmkernels.a, lib/libdrmkernels.so -> .so.0 -> .so.0.1.0
 #                                   lib/pkgconfig/drmkernels.pc pkg-config module drmkernels
 #                                   lib/cmake/DrmKernels/       find_package(DrmKernels CONFIG)
@@ -38,7 +39,8 @@ LIB_RUNTIME_OBJ := $(patsubst %.c,$(LIB_OBJDIR)/%.o,$(RUNTIME_SRC))
 LIB_GEN_OBJ     := $(patsubst %.c,$(LIB_OBJDIR)/%.o,$(GEN_SRC))
 LIB_OBJ         := $(LIB_RUNTIME_OBJ) $(LIB_GEN_OBJ)
 LIB_MODELS      := $(notdir $(MODEL_DIRS))
-# every public runtime header (drm.h, drm_model.h, walker.h, ...; not the internal ones), each
+# every public runtime header (the umbrella drm.h and the parts it includes: status.h, drm_model.h,
+# linalg.h, measures.h, map.h, gradient.h, climb.h, tree.h, walker.h; not the internal ones), each
 # model's two and the walker tables'
 LIB_HEADERS     := $(filter-out runtime/internal.h runtime/walker_internal.h,$(wildcard runtime/*.h)) \
                    $(foreach d,$(MODEL_DIRS),$(d)/$(notdir $(d)).h $(d)/$(notdir $(d))_model.h) \
@@ -208,9 +210,13 @@ uninstall:
 OLD_INC := $(DESTDIR)$(PREFIX)/include/drm
 OLD_SHARE := $(DESTDIR)$(PREFIX)/share/drm
 OLD_SO  := libdrm.so.$(LIB_VERSION)
+# the headers such an install wrote: the runtime's drm.h, drm_model.h and walker.h and the models';
+# the parts split out of drm.h later (map.h, status.h, ...) never went to include/drm/, so a file
+# of that name there is someone else's
+OLD_HEADERS := drm.h drm_model.h walker.h $(notdir $(filter-out runtime/%,$(LIB_HEADERS)))
 LIB_OLD_FILES = \
   if [ -f "$(OLD_INC)/drm.h" ] && grep -q 'manipulability measures' "$(OLD_INC)/drm.h"; then \
-    for h in $(notdir $(LIB_HEADERS)); do [ ! -f "$(OLD_INC)/$$h" ] || $(1) "$(OLD_INC)/$$h"; done; fi; \
+    for h in $(OLD_HEADERS); do [ ! -f "$(OLD_INC)/$$h" ] || $(1) "$(OLD_INC)/$$h"; done; fi; \
   for f in libdrm.a $(OLD_SO); do \
     [ ! -f "$(LIB_LIB)/$$f" ] || ! grep -q drm_drme_matrix "$(LIB_LIB)/$$f" || $(1) "$(LIB_LIB)/$$f"; done; \
   for f in libdrm.so libdrm.so.$(LIB_SOMAJOR); do \

@@ -1,11 +1,12 @@
 /* batch.c: the linear algebra and the measures over a batch of count problems of one size, in
- * one loop, on row-major (C-order) matrices as numpy holds them (drm.h, "batches"). Each
+ * one loop, on row-major (C-order) matrices as numpy holds them (status.h, "batches"). Each
  * problem is transposed into column-major scratch, solved by the column-major function, and its
  * results transposed back: the same arithmetic, so the same bits, as one call of that function. */
 #include <math.h>
 #include <string.h>
 
-#include "drm.h"
+#include "linalg.h"
+#include "measures.h"
 #include "internal.h"
 
 /* dst (r x c, column-major) = src (r x c, row-major) */

@@ -1,9 +1,12 @@
 /* climb.c: a kinematic null-space controller that climbs a measure's exact gradient (gradient.c)
- * while holding a task still, with the joint limits respected. drm.h says what a step does. */
+ * while holding a task still, with the joint limits respected. climb.h says what a step does. */
 #include <math.h>
 #include <string.h>
 
-#include "drm.h"
+#include "climb.h"
+#include "gradient.h"
+#include "linalg.h"
+#include "map.h"
 #include "internal.h"
 
 #define MAX_ITERATIONS 10000000

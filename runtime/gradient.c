@@ -1,6 +1,6 @@
 /* gradient.c: the gradients of the measures (DMM, RMM, DRMM) and of their ellipsoids' volumes,
  * with respect to the measures' matrices' inputs M, J_j, J_n (drm_measure_adjoint) and to the
- * configuration q (drm_measure_gradient). Notation as in drm.h.
+ * configuration q (drm_measure_gradient). Notation as in status.h and measures.h.
  *
  * With X = F P the measure's matrix (F = J_j M^-1 or J_j; P = I - G^+ G, G = J_n M^-1 or J_n; P = I
  * for the DMM), w = prod_{i<r} s_i(X) and Xbar = dw/dX = w (X_r^+)^T = sum_i (w / s_i) u_i v_i^T:
@@ -10,7 +10,10 @@
 #include <math.h>
 #include <string.h>
 
-#include "drm.h"
+#include "gradient.h"
+#include "linalg.h"
+#include "map.h"
+#include "measures.h"
 #include "internal.h"
 
 /* a singular value within this factor of its rank threshold makes the rank ambiguous */

@@ -4,7 +4,7 @@
 #include <stdint.h>
 #include <string.h>
 
-#include "drm.h"
+#include "linalg.h"
 #include "internal.h"
 
 const char *drm_status_message(int status) {

@@ -27,7 +27,8 @@
 #include <float.h>
 #include <math.h>
 
-#include "drm.h"
+#include "map.h"
+#include "status.h"
 #include "internal.h"
 
 #if DRM__MAP_SSE2

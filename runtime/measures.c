@@ -1,10 +1,12 @@
 /* measures.c: the matrices of the DME, RME and DRM, their ellipsoids, and maps over many
- * configurations. Notation as in drm.h and the paper's eqs. (8)-(24). */
+ * configurations. Notation as in status.h and the paper's eqs. (8)-(24). */
 #include <float.h>
 #include <math.h>
 #include <string.h>
 
-#include "drm.h"
+#include "linalg.h"
+#include "map.h"
+#include "measures.h"
 #include "internal.h"
 
 #define M_PI_VALUE 3.14159265358979323846

@@ -2,7 +2,8 @@
 #include <stdint.h>
 #include <string.h>
 
-#include "drm.h"
+#include "drm_model.h"
+#include "status.h"
 #include "internal.h"
 
 #define ALIGN 16u

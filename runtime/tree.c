@@ -4,7 +4,8 @@
 #include <math.h>
 #include <string.h>
 
-#include "drm.h"
+#include "drm_model.h"
+#include "status.h"
 
 /* doubles per joint in the work array, by part */
 enum {

@@ -20,7 +20,7 @@
  * model's coordinates of the "model world", the true world reflected in y when side == 1.
  *
  * Caller-owned memory: drm_walker_work_size(wm) doubles, carved by drm_walker_init. No malloc, no globals,
- * no printing. Statuses are enum drm_status (drm.h); a fall is not an error: it is reported in
+ * no printing. Statuses are enum drm_status (status.h); a fall is not an error: it is reported in
  * drm_walker_state.fell / fall_reason.
  */
 #ifndef DRM_WALKER_H
@@ -28,7 +28,8 @@
 
 #include <stddef.h>
 
-#include "drm.h"
+#include "drm_model.h"
+#include "status.h"
 
 #ifdef __cplusplus
 extern "C" {

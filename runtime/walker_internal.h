@@ -4,7 +4,6 @@
 #ifndef DRM_WALKER_INTERNAL_H
 #define DRM_WALKER_INTERNAL_H
 
-#include "drm.h"
 #include "walker.h"
 
 #define WNV DRM_WALKER_MAX_NV
