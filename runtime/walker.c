@@ -1,6 +1,6 @@
-/* walker.c: the walker's public API (walker.h), its parameters and the paper's controller
- * (eqs. 25-27). The time step is walker_step.c, the contact problem walker_contact.c; docs/walker.md
- * explains the formulation and every choice. */
+/* walker.c: the walker's public API (walker.h) and its parameters. The time step is
+ * walker_step.c, the controller walker_control.c, the contact problem walker_contact.c
+ * (walker_internal.h draws their calls); docs/walker.md explains the formulation and every choice. */
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
@@ -172,53 +172,6 @@ int drm_walker_init(double *work, size_t nwork, const drm_walker_model *wm, cons
   return DRM_OK;
 }
 
-static int eval1(drm_walker *w, int k, const double *q, double *out0) {
-  const double *in[1];
-  double *out[1];
-  in[0] = q;
-  out[0] = out0;
-  return drm_kernel_eval(w->m, &w->wk, k, in, out);
-}
-
-/* x_s: the head's x now (true world: the mirror keeps x), the step target's base */
-int walker__mark_head(drm_walker *w) {
-  int st = eval1(w, w->k_P, w->s.q, w->P);
-  if (st != DRM_OK) return st;
-  w->s.x_s = w->P[0 + 3 * w->wm->head_point];
-  return DRM_OK;
-}
-
-/* the controller, sampled at the current state: tau = J_h^T K_p dp (eq. 25) on the actuated
- * coordinates, + tau_f5 (eq. 26) + tau_w11 (eq. 27), + the swing-knee candidate */
-int walker__control(drm_walker *w) {
-  const drm_walker_model *wm = w->wm;
-  drm_walker_state *s = &w->s;
-  double dp[3], ph;
-  int i, st, hp = wm->head_point;
-  if ((st = eval1(w, w->k_P, s->q, w->P)) != DRM_OK) return st;
-  if ((st = eval1(w, w->k_Jhead, s->q, w->J6)) != DRM_OK) return st;
-  if (w->p.target_mode == DRM_WALKER_TARGET_STEP)
-    dp[0] = s->x_s + w->p.target_lead + w->p.v_d * (s->t - s->t1) - w->P[0 + 3 * hp];
-  else
-    dp[0] = w->p.head_x0 + w->p.v_d * s->t - w->P[0 + 3 * hp];
-  dp[1] = (s->side ? -w->p.head_y : w->p.head_y) - w->P[1 + 3 * hp];
-  dp[2] = w->p.head_z - w->P[2 + 3 * hp];
-  for (i = 0; i < w->nv; ++i)
-    s->tau[i] = wm->actuated[i] ? w->J6[0 + i * 6] * w->p.kp[0] * dp[0] + w->J6[1 + i * 6] * w->p.kp[1] * dp[1] +
-                                      w->J6[2 + i * 6] * w->p.kp[2] * dp[2]
-                                : 0.0;
-  ph = 2.0 * PI_ * (s->t - s->t1) / w->p.period;
-  s->tau[wm->hip_f] += w->p.amp_f5 * cos(ph);
-  /* +50 sin on right support; on left support -50 sin in left coordinates, which the mirror
-   * (S = -1 on the roll joint) turns into +50 sin in the model world's right coordinates */
-  s->tau[wm->waist_roll] += w->p.amp_w11 * sin(ph);
-  if (w->p.amp_f6 != 0.0)
-    s->tau[wm->knee_f] += w->p.amp_f6 * cos(2.0 * PI_ * (s->t - s->t1) / w->p.period_f6 + w->p.phase_f6);
-  if (w->p.amp_f7 != 0.0)
-    s->tau[wm->ankle_f] += w->p.amp_f7 * cos(2.0 * PI_ * (s->t - s->t1) / w->p.period_f6 + w->p.phase_f7);
-  return DRM_OK;
-}
-
 static void reset_stats(drm_walker_state *s) {
   s->max_step_contact_work = -HUGE_VAL;
   s->min_normal_impulse = HUGE_VAL;
@@ -235,7 +188,7 @@ int drm_walker_reset(drm_walker *w, const double *q, const double *qd, int side)
   nv = w->nv;
   if (!drm__all_finite((size_t)nv, q) || !drm__all_finite((size_t)nv, qd)) return DRM_ERR_NONFINITE;
   /* a foot below the floor is no state to start from */
-  if ((st = eval1(w, w->k_P, q, w->P)) != DRM_OK) return st;
+  if ((st = walker__eval1(w, w->k_P, q, w->P)) != DRM_OK) return st;
   for (i = 0; i < w->nc; ++i)
     if (w->P[2 + 3 * w->wm->contact_point[i]] < -1e-3) return DRM_ERR_DOMAIN;
   memset(&w->s, 0, sizeof w->s);
@@ -316,58 +269,16 @@ int drm_walker_get_state(const drm_walker *w, drm_walker_state *out) {
 int drm_walker_points(drm_walker *w, double *P) {
   int st, k;
   if (!w || !P) return DRM_ERR_NULL;
-  if ((st = eval1(w, w->k_P, w->s.q, w->P)) != DRM_OK) return st;
+  if ((st = walker__eval1(w, w->k_P, w->s.q, w->P)) != DRM_OK) return st;
   memcpy(P, w->P, sizeof(double) * 3u * (size_t)w->np);
   if (w->s.side)
     for (k = 0; k < w->np; ++k) P[1 + 3 * k] = -P[1 + 3 * k];
   return DRM_OK;
 }
 
-/* the relabelling: the floating toe link becomes the root. Joint coordinates trade roles
- * (swap_source), the new root pose is that link's pose in the other side's model, and the mirror
- * S takes the whole state into the right-support model of the reflected world. */
 int drm_walker_swap_map(drm_walker *w, const double *q, const double *qd, double *qn, double *qdn) {
-  const drm_walker_model *wm;
-  const double *R, *J = NULL;
-  double origin[3];
-  int i, r, st, nv;
   if (!w || !q || !qd || !qn || !qdn) return DRM_ERR_NULL;
-  wm = w->wm;
-  nv = w->nv;
-  if (!drm__all_finite((size_t)nv, q) || !drm__all_finite((size_t)nv, qd)) return DRM_ERR_NONFINITE;
-  if ((st = eval1(w, w->k_P, q, w->P)) != DRM_OK) return st;
-  if ((st = eval1(w, w->k_poses, q, w->poses)) != DRM_OK) return st;
-  if ((st = eval1(w, w->k_Jswap, q, w->J6)) != DRM_OK) return st;
-  J = w->J6;
-  R = w->poses + 12 * wm->swap_link + 3; /* its rotation, column-major */
-  /* the floating toe link only pitches (every leg joint is a pitch joint) */
-  if (!(fabs(R[4] - 1.0) < 1e-9)) return DRM_ERR_DOMAIN;
-  for (i = 0; i < nv; ++i) {
-    qn[i] = wm->swap_source[i] >= 0 ? q[wm->swap_source[i]] : 0.0;
-    qdn[i] = wm->swap_source[i] >= 0 ? qd[wm->swap_source[i]] : 0.0;
-  }
-  /* the other side's model has its root origin at the reflection of this one's */
-  origin[0] = wm->root_origin[0];
-  origin[1] = -wm->root_origin[1];
-  origin[2] = wm->root_origin[2];
-  for (r = 0; r < 3; ++r) {
-    double v = 0.0;
-    for (i = 0; i < nv; ++i) v += J[r + 6 * i] * qd[i];
-    qn[wm->root[r]] = w->P[r + 3 * wm->swap_point] - origin[r];
-    qdn[wm->root[r]] = v;
-  }
-  {
-    double wy = 0.0;
-    for (i = 0; i < nv; ++i) wy += J[4 + 6 * i] * qd[i];
-    qn[wm->root[3]] = atan2(R[6], R[0]); /* R = Ry(th): R(0,2) = sin th, R(0,0) = cos th */
-    qdn[wm->root[3]] = wy;
-  }
-  for (i = 0; i < nv; ++i) {
-    qn[i] *= wm->swap_sign[i];
-    qdn[i] *= wm->swap_sign[i];
-  }
-  /* finite rates can still give an infinite root rate (|qd| ~ 1e300) */
-  return drm__all_finite((size_t)nv, qn) && drm__all_finite((size_t)nv, qdn) ? DRM_OK : DRM_ERR_OVERFLOW;
+  return walker__swap_map(w, q, qd, qn, qdn);
 }
 
 int drm_walker_contact_law(int k, const double *W, const double *b, double mu, double *p) {

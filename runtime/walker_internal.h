@@ -1,6 +1,19 @@
-/* walker_internal.h: the walker's private state and the calls its three files share
- * (walker.c: the public API and the controller; walker_step.c: one time step, the ledger, the
- * contact states and the swap; walker_contact.c: the contact problem). Not part of the API. */
+/* walker_internal.h: the walker's private state and the calls its files share. Not part of the
+ * API. The files, and whom each calls: the calls go one way (no file calls one that calls it
+ * back), so each file reads with only those below it in mind.
+ *
+ *   walker.c          the public API (walker.h), the parameters and their checks
+ *                       -> walker_step.c, walker_control.c, walker_contact.c (contact law only)
+ *   walker_step.c     one time step, the energy ledger, the contact states and events, the support
+ *                     swap and its relabelling (walker__swap_map)
+ *                       -> walker_control.c (x_s after a swap), walker_contact.c
+ *   walker_control.c  the paper's controller (eqs. 25-27) and the step target's base x_s
+ *                       -> none of them
+ *   walker_contact.c  the contact problem: its rows, the Delassus matrix, Gauss-Seidel, one
+ *                     group's exact law
+ *                       -> none of them
+ *
+ * walker__eval1 below is inline, so that it ties no two of them together. */
 #ifndef DRM_WALKER_INTERNAL_H
 #define DRM_WALKER_INTERNAL_H
 
@@ -87,6 +100,15 @@ void walker__apply_impulses(drm_walker *w, double *v);
  * normals; W at leading dimension ld): 1, or 0 if none was found (p = 0 then) */
 int walker__group(int k, const double *W, int ld, const double *b, double mu, double *p);
 
+/* one input, one output of kernel k at q: the calls that need no qd */
+static inline int walker__eval1(drm_walker *w, int k, const double *q, double *out0) {
+  const double *in[1];
+  double *out[1];
+  in[0] = q;
+  out[0] = out0;
+  return drm_kernel_eval(w->m, &w->wk, k, in, out);
+}
+
 /* walker_step.c */
 int walker__eval_state(drm_walker *w, const double *q, const double *qd); /* M, h, g, Pc, Jc at (q, qd) */
 int walker__step(drm_walker *w, int swaps);  /* one time step; swaps: 1 to apply the swap rule */
@@ -94,9 +116,11 @@ int walker__refresh(drm_walker *w);          /* energy and the period's statisti
 double walker__energy(drm_walker *w, const double *q, const double *qd, int *st);
 void walker__log(drm_walker *w, int kind, int arg);
 void walker__fall(drm_walker *w, int reason);
+/* drm_walker_swap_map without its NULL checks (walker.h says what it does) */
+int walker__swap_map(drm_walker *w, const double *q, const double *qd, double *qn, double *qdn);
 
-/* walker.c */
-int walker__control(drm_walker *w); /* sample the controller at the current state into s.tau */
-int walker__mark_head(drm_walker *w);
+/* walker_control.c */
+int walker__control(drm_walker *w);   /* sample the controller at the current state into s.tau */
+int walker__mark_head(drm_walker *w); /* s.x_s = the head's x now */
 
 #endif

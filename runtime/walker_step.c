@@ -1,5 +1,6 @@
 /* walker_step.c: one time step of the walker (docs/walker.md, "Time step"), its energy ledger, the
- * contact states and events it reads off the impulses, and the support swap. */
+ * contact states and events it reads off the impulses, and the support swap with its relabelling
+ * (walker__swap_map, which drm_walker_swap_map exposes). */
 #include <math.h>
 #include <string.h>
 
@@ -129,13 +130,59 @@ static int classify(const drm_walker *w, unsigned touch) {
   return DRM_WALKER_AIR;
 }
 
+/* the relabelling: the floating toe link becomes the root. Joint coordinates trade roles
+ * (swap_source), the new root pose is that link's pose in the other side's model, and the mirror
+ * S takes the whole state into the right-support model of the reflected world. */
+int walker__swap_map(drm_walker *w, const double *q, const double *qd, double *qn, double *qdn) {
+  const drm_walker_model *wm;
+  const double *R, *J = NULL;
+  double origin[3];
+  int i, r, st, nv;
+  wm = w->wm;
+  nv = w->nv;
+  if (!drm__all_finite((size_t)nv, q) || !drm__all_finite((size_t)nv, qd)) return DRM_ERR_NONFINITE;
+  if ((st = walker__eval1(w, w->k_P, q, w->P)) != DRM_OK) return st;
+  if ((st = walker__eval1(w, w->k_poses, q, w->poses)) != DRM_OK) return st;
+  if ((st = walker__eval1(w, w->k_Jswap, q, w->J6)) != DRM_OK) return st;
+  J = w->J6;
+  R = w->poses + 12 * wm->swap_link + 3; /* its rotation, column-major */
+  /* the floating toe link only pitches (every leg joint is a pitch joint) */
+  if (!(fabs(R[4] - 1.0) < 1e-9)) return DRM_ERR_DOMAIN;
+  for (i = 0; i < nv; ++i) {
+    qn[i] = wm->swap_source[i] >= 0 ? q[wm->swap_source[i]] : 0.0;
+    qdn[i] = wm->swap_source[i] >= 0 ? qd[wm->swap_source[i]] : 0.0;
+  }
+  /* the other side's model has its root origin at the reflection of this one's */
+  origin[0] = wm->root_origin[0];
+  origin[1] = -wm->root_origin[1];
+  origin[2] = wm->root_origin[2];
+  for (r = 0; r < 3; ++r) {
+    double v = 0.0;
+    for (i = 0; i < nv; ++i) v += J[r + 6 * i] * qd[i];
+    qn[wm->root[r]] = w->P[r + 3 * wm->swap_point] - origin[r];
+    qdn[wm->root[r]] = v;
+  }
+  {
+    double wy = 0.0;
+    for (i = 0; i < nv; ++i) wy += J[4 + 6 * i] * qd[i];
+    qn[wm->root[3]] = atan2(R[6], R[0]); /* R = Ry(th): R(0,2) = sin th, R(0,0) = cos th */
+    qdn[wm->root[3]] = wy;
+  }
+  for (i = 0; i < nv; ++i) {
+    qn[i] *= wm->swap_sign[i];
+    qdn[i] *= wm->swap_sign[i];
+  }
+  /* finite rates can still give an infinite root rate (|qd| ~ 1e300) */
+  return drm__all_finite((size_t)nv, qn) && drm__all_finite((size_t)nv, qdn) ? DRM_OK : DRM_ERR_OVERFLOW;
+}
+
 static int do_swap(drm_walker *w) {
   drm_walker_state *s = &w->s;
   double qn[WNV], qdn[WNV];
   int st, nv = w->nv;
   memcpy(s->q_pre_swap, s->q, sizeof(double) * (size_t)nv);
   memcpy(s->qd_pre_swap, s->qd, sizeof(double) * (size_t)nv);
-  if ((st = drm_walker_swap_map(w, s->q, s->qd, qn, qdn)) != DRM_OK) return st;
+  if ((st = walker__swap_map(w, s->q, s->qd, qn, qdn)) != DRM_OK) return st;
   if (w->p.fault == DRM_WALKER_FAULT_SWAP_SNAP) {
     /* the old model's level snap: the new root put on the floor, flat */
     qn[w->wm->root[2]] = qn[w->wm->root[3]] = 0.0;
