@@ -14,8 +14,9 @@ RUNTIME_SRC := $(wildcard runtime/*.c)
 GEN_SRC := $(foreach d,$(MODEL_DIRS),$(wildcard $(d)/*.c))
 INCLUDES := -Iruntime $(addprefix -I,$(MODEL_DIRS))
 TEST_BIN := runtime/tests/bin
+COMMA := ,
 
-.PHONY: all setup develop bench-setup bench-python codegen sweep test pytest ctest ctest-nosimd ctest-sanitize pytest-sanitize cwarnings bench clean lib install ctest-threads fuzz fuzz-ci
+.PHONY: all setup develop bench-setup bench-python codegen sweep test pytest ctest ctest-nosimd ctest-sanitize ctest-valgrind pytest-sanitize cwarnings bench clean lib install ctest-threads fuzz fuzz-ci
 
 all: develop
 
@@ -49,37 +50,83 @@ test: develop cwarnings ctest ctest-nosimd ctest-threads pytest
 pytest:
 	$(PY) -m pytest -q tests
 
-# every C file, runtime and generated, compiled warning-free by gcc and by clang
+# every C file, runtime, tests and generated, compiled warning-free by gcc and by clang, and every
+# runtime header alone (each includes what it needs)
 cwarnings:
 	@for cc in gcc clang; do \
 	  command -v $$cc >/dev/null || { echo "cwarnings: $$cc not found" >&2; exit 1; }; \
-	  for f in $(RUNTIME_SRC) runtime/tests/test_runtime.c; do $$cc $(STRICT) $(INCLUDES) -fsyntax-only $$f || exit 1; done; \
+	  for f in $(RUNTIME_SRC) $(CTEST_SRC) runtime/tests/test_threads.c; do \
+	    $$cc $(STRICT) $(INCLUDES) -fsyntax-only $$f || exit 1; done; \
+	  for h in $(wildcard runtime/*.h); do \
+	    echo "#include \"$$h\"" | $$cc $(STRICT) -Iruntime -x c -fsyntax-only - || exit 1; done; \
 	  for f in $(GEN_SRC); do $$cc $(GENFLAGS) $(INCLUDES) -fsyntax-only $$f || exit 1; done; \
 	  $$cc $(FASTFLAGS) -Iruntime -I"$$($(PY) -c 'import sysconfig; print(sysconfig.get_paths()["include"])')" \
 	    -fsyntax-only bindings/_fastcall.c || exit 1; \
 	done; echo "cwarnings: gcc and clang clean at $(STRICT) (bindings/_fastcall.c at $(FASTFLAGS))"
 
-$(TEST_BIN)/test_runtime: runtime/tests/test_runtime.c $(RUNTIME_SRC) $(GEN_SRC) $(wildcard runtime/*.h)
-	@mkdir -p $(TEST_BIN)
-	$(CC) $(STRICT) -O2 -g $(INCLUDES) -c runtime/tests/test_runtime.c -o $(TEST_BIN)/test_runtime.o
-	$(CC) $(GENFLAGS) -O2 -g $(INCLUDES) $(RUNTIME_SRC) $(GEN_SRC) $(TEST_BIN)/test_runtime.o -lcmocka -lm -o $@
+# ---- the C tests: one cmocka program per runtime source, runtime/tests/test_<source>.c -----------
+# Each variant (optimised, scalar-only, sanitized) compiles the runtime once into an archive of its
+# own, the generated models once per set of flags, and links every test program against them. The
+# trees are per compiler (bin/<variant>-<cc>/), so `CC=clang make ctest-sanitize` after gcc's run
+# builds and runs clang's, never gcc's left over.
+CTEST_SRC := $(filter-out runtime/tests/test_threads.c,$(wildcard runtime/tests/test_*.c))
+CTESTS    := $(notdir $(CTEST_SRC:.c=))
+CTEST_CC  := $(notdir $(firstword $(CC)))
+CTEST_HDR := $(wildcard runtime/*.h) $(wildcard runtime/tests/*.h) $(wildcard generated/*/*.h)
 
-$(TEST_BIN)/test_runtime_san: runtime/tests/test_runtime.c $(RUNTIME_SRC) $(GEN_SRC) $(wildcard runtime/*.h)
-	@mkdir -p $(TEST_BIN)
-	$(CC) $(GENFLAGS) -O1 -g $(SAN) $(INCLUDES) $(RUNTIME_SRC) $(GEN_SRC) runtime/tests/test_runtime.c -lcmocka -lm -o $@
+# the generated models at one set of flags, in folder $(1)
+define CTEST_GEN
+$(1)/%.o: generated/%.c $(wildcard runtime/*.h) $(wildcard generated/*/*.h)
+	@mkdir -p $$(@D)
+	$$(CC) $(GENFLAGS) $(2) $(INCLUDES) -c $$< -o $$@
+endef
+CTEST_GEN_O2  := $(TEST_BIN)/gen-o2-$(CTEST_CC)
+CTEST_GEN_SAN := $(TEST_BIN)/gen-san-$(CTEST_CC)
+$(eval $(call CTEST_GEN,$(CTEST_GEN_O2),-O2 -g))
+$(eval $(call CTEST_GEN,$(CTEST_GEN_SAN),-O1 -g $(SAN)))
 
-ctest: $(TEST_BIN)/test_runtime
-	$(TEST_BIN)/test_runtime
+# variant $(1): compile flags $(2), its generated models' folder $(3); defines CTEST_BINS_$(1)
+define CTEST_VARIANT
+CTEST_DIR_$(1)  := $(TEST_BIN)/$(1)-$(CTEST_CC)
+CTEST_LIB_$(1)  := $$(CTEST_DIR_$(1))/libruntime.a
+CTEST_BINS_$(1) := $$(addprefix $$(CTEST_DIR_$(1))/,$(CTESTS))
+$$(CTEST_DIR_$(1))/obj/runtime/%.o: runtime/%.c $(wildcard runtime/*.h)
+	@mkdir -p $$(@D)
+	$$(CC) $(GENFLAGS) $(2) $(INCLUDES) -c $$< -o $$@
+$$(CTEST_DIR_$(1))/obj/tests/%.o: runtime/tests/%.c $(CTEST_HDR)
+	@mkdir -p $$(@D)
+	$$(CC) $(STRICT) $(2) $(INCLUDES) -c $$< -o $$@
+$$(CTEST_LIB_$(1)): $$(patsubst runtime/%.c,$$(CTEST_DIR_$(1))/obj/runtime/%.o,$(RUNTIME_SRC)) \
+                    $$(patsubst generated/%.c,$(3)/%.o,$(GEN_SRC))
+	rm -f $$@
+	ar rcs $$@ $$^
+$$(CTEST_DIR_$(1))/test_%: $$(CTEST_DIR_$(1))/obj/tests/test_%.o $$(CTEST_LIB_$(1))
+	$$(CC) $(2) $$^ -lcmocka -lm -o $$@
+endef
+$(eval $(call CTEST_VARIANT,o2,-O2 -g,$(CTEST_GEN_O2)))
 # the runtime without its SSE2 path (DRM_NO_SIMD: what a processor without SSE2 or a compiler
-# without GCC's vector types builds), so that the scalar path keeps its tests where SSE2 is there
-$(TEST_BIN)/test_runtime_nosimd: runtime/tests/test_runtime.c $(RUNTIME_SRC) $(GEN_SRC) $(wildcard runtime/*.h)
-	@mkdir -p $(TEST_BIN)
-	$(CC) $(GENFLAGS) -O2 -g -DDRM_NO_SIMD $(INCLUDES) $(RUNTIME_SRC) $(GEN_SRC) runtime/tests/test_runtime.c -lcmocka -lm -o $@
-ctest-nosimd: $(TEST_BIN)/test_runtime_nosimd
-	$(TEST_BIN)/test_runtime_nosimd
+# without GCC's vector types builds), so that the scalar path keeps its tests where SSE2 is there;
+# the generated models do not read DRM_NO_SIMD, so they are the optimised variant's
+$(eval $(call CTEST_VARIANT,nosimd,-O2 -g -DDRM_NO_SIMD,$(CTEST_GEN_O2)))
+$(eval $(call CTEST_VARIANT,san,-O1 -g $(SAN),$(CTEST_GEN_SAN)))
+# the test programs' objects are intermediate to make: kept, so that a relink recompiles nothing
+.SECONDARY: $(foreach v,o2 nosimd san,$(patsubst %,$(CTEST_DIR_$(v))/obj/tests/%.o,$(CTESTS)))
 
-ctest-sanitize: $(TEST_BIN)/test_runtime_san
-	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 $(TEST_BIN)/test_runtime_san
+# $(call ctest_run,programs,wrapper,name): run every program (under the wrapper, if any); fail
+# after all of them have run if any failed, naming those
+define ctest_run
+	@failed=; for t in $(1); do echo "== $$t"; $(2) $$t || failed="$$failed $$(basename $$t)"; done; \
+	if [ -n "$$failed" ]; then echo "$(3): FAILED:$$failed" >&2; exit 1; fi; \
+	echo "$(3): all $(words $(1)) test programs passed"
+endef
+
+ctest: $(CTEST_BINS_o2)
+	$(call ctest_run,$(CTEST_BINS_o2),,ctest)
+ctest-nosimd: $(CTEST_BINS_nosimd)
+	$(call ctest_run,$(CTEST_BINS_nosimd),,ctest-nosimd)
+
+ctest-sanitize: $(CTEST_BINS_san)
+	$(call ctest_run,$(CTEST_BINS_san),ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1,ctest-sanitize)
 
 # the compiled calls (bindings/_fastcall.c) under ASan + UBSan: the extension rebuilt with the
 # sanitizers into build/asan/bindings, beside copies of the package's Python and of the cffi
@@ -98,8 +145,8 @@ pytest-sanitize: develop
 	  $(abspath $(PY)) -c 'import bindings._fastcall as f, sys; sys.exit(0 if "/$(SAN_PKG)/" in f.__file__ else f"not the sanitized build: {f.__file__}")' && \
 	  $(abspath $(PY)) -m pytest -q -p no:cacheprovider $(addprefix $(CURDIR)/tests/,$(SAN_TESTS))
 
-ctest-valgrind: $(TEST_BIN)/test_runtime
-	valgrind --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect -q $(TEST_BIN)/test_runtime
+ctest-valgrind: $(CTEST_BINS_o2)
+	$(call ctest_run,$(CTEST_BINS_o2),valgrind --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite$(COMMA)indirect -q,ctest-valgrind)
 
 -include bench/bench.mk
 bench-humanoid bench-scaling bench-kernels bench-profile bench-sweep bench-walker bench-python bench-gradient bench-tree: bench-setup

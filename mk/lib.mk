@@ -239,17 +239,21 @@ THREADS_INC  := -Iruntime -Igenerated/manipulator -Igenerated/manipulator_paper
 THREADS_DEPS := runtime/tests/test_threads.c $(RUNTIME_SRC) $(THREADS_GEN) $(wildcard runtime/*.h)
 TSAN := -fsanitize=thread -fno-omit-frame-pointer
 
-$(TEST_BIN)/test_threads: $(THREADS_DEPS)
-	@mkdir -p $(TEST_BIN)
-	$(CC) $(STRICT) -O2 -g -pthread $(THREADS_INC) -c runtime/tests/test_threads.c -o $(TEST_BIN)/test_threads.o
-	$(CC) $(GENFLAGS) -O2 -g -pthread $(THREADS_INC) $(RUNTIME_SRC) $(THREADS_GEN) $(TEST_BIN)/test_threads.o -lm -o $@
+# per compiler, as the cmocka tests (the Makefile's CTEST_CC): clang's run never reuses gcc's build
+THREADS_BIN  := $(TEST_BIN)/threads-$(CTEST_CC)/test_threads
+THREADS_TSAN := $(TEST_BIN)/tsan-$(CTEST_CC)/test_threads
 
-$(TEST_BIN)/test_threads_tsan: $(THREADS_DEPS)
-	@mkdir -p $(TEST_BIN)
+$(THREADS_BIN): $(THREADS_DEPS)
+	@mkdir -p $(@D)
+	$(CC) $(STRICT) -O2 -g -pthread $(THREADS_INC) -c runtime/tests/test_threads.c -o $@.o
+	$(CC) $(GENFLAGS) -O2 -g -pthread $(THREADS_INC) $(RUNTIME_SRC) $(THREADS_GEN) $@.o -lm -o $@
+
+$(THREADS_TSAN): $(THREADS_DEPS)
+	@mkdir -p $(@D)
 	$(CC) $(GENFLAGS) -O1 -g -pthread $(TSAN) $(THREADS_INC) $(RUNTIME_SRC) $(THREADS_GEN) runtime/tests/test_threads.c -lm -o $@
 
-ctest-threads: $(TEST_BIN)/test_threads
-	$(TEST_BIN)/test_threads
+ctest-threads: $(THREADS_BIN)
+	$(THREADS_BIN)
 
-ctest-tsan: $(TEST_BIN)/test_threads_tsan
-	TSAN_OPTIONS=halt_on_error=1 $(TEST_BIN)/test_threads_tsan
+ctest-tsan: $(THREADS_TSAN)
+	TSAN_OPTIONS=halt_on_error=1 $(THREADS_TSAN)
