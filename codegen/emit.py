@@ -354,6 +354,13 @@ def _model_header(robot: Robot) -> str:
     )
 
 
+# runtime/walker.h's drm_walker_defaults, its fields in their order: a walker table's "defaults"
+# must name each once (a field left out would be a silent 0)
+WALKER_DEFAULTS = ("kp", "amp_f5", "amp_w11", "period", "mu", "dt_control", "v_d", "head_x0", "head_z", "head_y",
+                   "head_min_z", "target_mode", "target_lead", "resync_at_swap", "swap_rule", "amp_f6", "period_f6",
+                   "phase_f6", "amp_f7", "phase_f7", "k_ankle", "ankle_rest", "k_trunk")
+
+
 def _walker_files(robot: Robot) -> tuple[str, str]:
     """The walker table (runtime/walker.h's drm_walker_model) of a model whose description has
     ``notes["walker"]`` (codegen/humanoid_model.walker_table): names resolved to indices here."""
@@ -370,6 +377,37 @@ def _walker_files(robot: Robot) -> tuple[str, str]:
     nc = len(wt["contacts"])
     ints = lambda xs: ", ".join(str(int(x)) for x in xs)
     dbls = lambda xs: ", ".join(repr(float(x)) for x in xs)
+    # the start: q0 = the sum over the named values of value x factor, a coordinate's terms added in
+    # the names' order onto 0.0 (so a coordinate no value sets stays +0.0)
+    start = wt["start"]
+    ns = len(start)
+    factor = [[0.0] * robot.nv for _ in start]
+    for j, s in enumerate(start):
+        for coord, f in s["factors"].items():
+            if coord not in ci:
+                raise ValueError(f"{m}: the walker's start value {s['name']!r} sets {coord!r}, not a coordinate")
+            factor[j][ci[coord]] = float(f)
+    q0 = [0.0] * robot.nv
+    for j, s in enumerate(start):
+        for i in range(robot.nv):
+            if factor[j][i] != 0.0:
+                q0[i] += factor[j][i] * float(s["value"])
+    d = wt["defaults"]
+    if sorted(d) != sorted(WALKER_DEFAULTS):
+        raise ValueError(f"{m}: the walker's defaults must be exactly {WALKER_DEFAULTS}, got {tuple(d)}")
+    enum = {"target_mode": "DRM_WALKER_TARGET_", "swap_rule": "DRM_WALKER_SWAP_"}
+
+    def field(k: str, v) -> str:
+        if k in enum:
+            return enum[k] + str(v).upper()
+        if isinstance(v, bool):
+            return str(int(v))
+        if isinstance(v, (list, tuple)):
+            return "{" + dbls(v) + "}"
+        return repr(float(v))
+
+    defaults = [f"    .{k} = {field(k, d[k])}," for k in WALKER_DEFAULTS]
+    names = ", ".join(f'"{s["name"]}"' for s in start)
     src = [
         f"/* The {m} walker table, written by codegen/emit.py from codegen/humanoid_model.py's",
         " * walker_table(): do not edit. */",
@@ -382,27 +420,40 @@ def _walker_files(robot: Robot) -> tuple[str, str]:
         f"static const int {m}_contact_foot[{nc}] = {{{ints(c['foot'] for c in wt['contacts'])}}};",
         f"static const int {m}_contact_part[{nc}] = {{{ints(c['part'] for c in wt['contacts'])}}};",
         f"static const int {m}_actuated[{robot.nv}] = {{{ints(wt['actuated'])}}};",
+        f"static const char *const {m}_start_name[{ns}] = {{{names}}};",
+        f"static const double {m}_start_value[{ns}] = {{{dbls(s['value'] for s in start)}}};",
+        f"/* ({robot.nv} x {ns}), column-major: column j = the factors of start value j */",
+        f"static const double {m}_start_factor[{robot.nv * ns}] = {{{dbls(x for col in factor for x in col)}}};",
+        f"static const double {m}_q0[{robot.nv}] = {{{dbls(q0)}}};",
         "",
         f"const drm_walker_model drm_walker_model_{m} = {{",
-        f"  &drm_model_{m},",
-        f"  {{{ints(ci[n] for n in wt['root'])}}},",
-        f"  {{{dbls(wt['root_origin'])}}},",
-        f"  {m}_swap_source,",
-        f"  {m}_swap_sign,",
-        f"  {pi[wt['swap_point']]},",
-        f"  {ci[wt['swap_link']]},",
-        f"  {nc},",
-        f"  {m}_contact_point,",
-        f"  {m}_contact_foot,",
-        f"  {m}_contact_part,",
-        f"  {m}_actuated,",
-        f"  {pi[wt['head_point']]},",
-        f"  {pi[wt['neck_point']]},",
-        f"  {ci[wt['hip_f']]},",
-        f"  {ci[wt['knee_f']]},",
-        f"  {ci[wt['ankle_f']]},",
-        f"  {ci[wt['waist_roll']]},",
-        f"  {ci[wt['trunk_pitch']]}",
+        f"  .model = &drm_model_{m},",
+        f"  .root = {{{ints(ci[n] for n in wt['root'])}}},",
+        f"  .root_origin = {{{dbls(wt['root_origin'])}}},",
+        f"  .swap_source = {m}_swap_source,",
+        f"  .swap_sign = {m}_swap_sign,",
+        f"  .swap_point = {pi[wt['swap_point']]},",
+        f"  .swap_link = {ci[wt['swap_link']]},",
+        f"  .ncontacts = {nc},",
+        f"  .contact_point = {m}_contact_point,",
+        f"  .contact_foot = {m}_contact_foot,",
+        f"  .contact_part = {m}_contact_part,",
+        f"  .actuated = {m}_actuated,",
+        f"  .head_point = {pi[wt['head_point']]},",
+        f"  .neck_point = {pi[wt['neck_point']]},",
+        f"  .hip_f = {ci[wt['hip_f']]},",
+        f"  .knee_f = {ci[wt['knee_f']]},",
+        f"  .ankle_f = {ci[wt['ankle_f']]},",
+        f"  .waist_roll = {ci[wt['waist_roll']]},",
+        f"  .trunk_pitch = {ci[wt['trunk_pitch']]},",
+        "  .defaults = {",
+        *defaults,
+        "  },",
+        f"  .nstart = {ns},",
+        f"  .start_name = {m}_start_name,",
+        f"  .start_value = {m}_start_value,",
+        f"  .start_factor = {m}_start_factor,",
+        f"  .q0 = {m}_q0,",
         "};",
         "",
         f"const drm_walker_model *drm_walker_model_{m}_get(void) {{ return &drm_walker_model_{m}; }}",

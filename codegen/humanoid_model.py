@@ -48,6 +48,8 @@ moving links only: 63.8 kg (extended), 63.6 kg (toe: without the supporting toe 
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .robot import Joint, Link, Point, Robot, box_inertia
@@ -91,6 +93,44 @@ HEAD_POINT = 0.12  # the "head" point: the head's centre (its COM), 0.12 m above
 TOE_RANGE = (-0.54, 0.5)
 KNEE_RANGE = (0.0, 2.5)
 JOINT_RANGES = {"q1": TOE_RANGE, "q8": TOE_RANGE, "q3": KNEE_RANGE, "q6": KNEE_RANGE}
+
+# -- the walker's defaults (runtime/walker.h's drm_walker_defaults, emitted into the walker table;
+# drm_walker_default_params copies them): the paper's controller (Section IV, eqs. 25-27) and, where
+# the paper is silent, this project's settings (docs/walker.md, "Controller": rounded from a search)
+WALK_KP = (20.0, 290.0, 1100.0)  # K_p = diag(kx, ky, kz) on the head's position error [N/m] (eq. 25)
+WALK_AMP_F5 = 20.0  # tau_f5's amplitude on the floating hip [N m] (eq. 26)
+WALK_AMP_W11 = 50.0  # tau_w11's amplitude on the waist roll [N m] (eq. 27; its sign is the side's)
+WALK_PERIOD = 1.85  # the period of tau_f5 and tau_w11 [s] (eqs. 26-27)
+WALK_MU = 0.7  # Coulomb friction, static = kinetic (the paper's; docs/walker.md, "Contact")
+WALK_DT_CONTROL = 3e-3  # the zero-order-hold control period [s] (the paper's 3 ms sampling)
+WALK_V_D = 0.62  # the head target's forward speed [m/s] ("Controller": a setting, not a result)
+WALK_HEAD_X0 = 0.0  # the clock target's x at t = 0, true world [m]: the origin, under the pelvis
+WALK_HEAD_Y = 0.0  # the head target's y, true world [m]: the mid-sagittal plane (y_d = 0)
+WALK_HEAD_Z = 2.16  # the head target's height [m]: above the head, so the target lifts ("visual lifting")
+WALK_HEAD_MIN_Z = 1.0  # a head below this is a fall [m]: nothing but the feet touches the floor ("Not done")
+WALK_TARGET = "step"  # x_d restarts at each swap, like eqs. (26)-(27) ("Controller": the head target)
+WALK_TARGET_LEAD = 0.70  # the step target's lead over the head at each swap [m] ("Controller")
+WALK_RESYNC_AT_SWAP = True  # a control period ends at a swap: a step depends only on the state after it
+WALK_SWAP_RULE = "flat"  # the support passes when the landing foot is flat ("The support swap")
+# the added swing-foot clearance ("Controller", "Added mechanisms"): the swing knee's and ankle's
+# torques, phased like eq. (26) and with its period, and the passive ankle and trunk springs
+WALK_AMP_F6 = 25.2  # the swing knee's torque amplitude [N m]
+WALK_PERIOD_F6 = WALK_PERIOD  # the swing torques' period [s]: eq. (26)'s
+WALK_PHASE_F6 = 0.48  # the swing knee's phase [rad]
+WALK_AMP_F7 = 23.5  # the swing ankle's torque amplitude [N m]
+WALK_PHASE_F7 = math.pi  # the swing ankle's phase [rad]: against the knee's cosine
+WALK_K_ANKLE = 44.0  # the ankles' return spring [N m/rad]
+WALK_ANKLE_REST = -0.07  # the ankles' spring rest angle [rad]
+WALK_K_TRUNK = 117.0  # the trunk pitch joint's spring [N m/rad]
+# the start ("Controller": a setting, at rest, right foot flat): a crouch a with a level pelvis
+# (q2 = -a, q3 = 2a, q4 = a), the floating leg behind (hip q5, knee q6), its foot off the ground:
+# the posture just after the rear leg's toe-off. Each named value, and the coordinates it sets
+# with their factors (q0 = the sum of value x factor)
+WALK_START = {
+    "crouch": (0.21, {"q2": -1.0, "q3": 2.0, "q4": 1.0}),
+    "hip_f": (-0.20, {"q5": 1.0}),
+    "knee_f": (0.72, {"q6": 1.0}),
+}
 
 # box cross-sections (depth x, width y) of the links whose length is along z
 SECTION = {
@@ -318,7 +358,9 @@ def walker_table(support: str = "right") -> dict:
       mirrored;
     - the contact points of both feet (heel, ball, toe tip), the actuated coordinates (not the
       root, not the passive toe joints), and the points and joints the controller reads or
-      drives (eqs. 25-27)."""
+      drives (eqs. 25-27);
+    - ``defaults``: the controller's and the contacts' settings (walker_defaults), and ``start``,
+      the start posture's named values with the coordinates each sets (WALK_START)."""
     coords = coordinates("extended")
     ix = {n: i for i, n in enumerate(coords)}
     perm = swap_permutation()
@@ -342,6 +384,22 @@ def walker_table(support: str = "right") -> dict:
         "ankle_f": "q7",
         "waist_roll": "q11",
         "trunk_pitch": "q9",
+        "defaults": walker_defaults(),
+        "start": [{"name": n, "value": v, "factors": dict(f)} for n, (v, f) in WALK_START.items()],
+    }
+
+
+def walker_defaults() -> dict:
+    """The walker table's ``defaults`` (runtime/walker.h's drm_walker_defaults, in its field order):
+    the WALK_* settings above, the enums by their members' names (DRM_WALKER_TARGET_<x>,
+    DRM_WALKER_SWAP_<x>)."""
+    return {
+        "kp": list(WALK_KP), "amp_f5": WALK_AMP_F5, "amp_w11": WALK_AMP_W11, "period": WALK_PERIOD,
+        "mu": WALK_MU, "dt_control": WALK_DT_CONTROL, "v_d": WALK_V_D, "head_x0": WALK_HEAD_X0,
+        "head_z": WALK_HEAD_Z, "head_y": WALK_HEAD_Y, "head_min_z": WALK_HEAD_MIN_Z, "target_mode": WALK_TARGET,
+        "target_lead": WALK_TARGET_LEAD, "resync_at_swap": WALK_RESYNC_AT_SWAP, "swap_rule": WALK_SWAP_RULE,
+        "amp_f6": WALK_AMP_F6, "period_f6": WALK_PERIOD_F6, "phase_f6": WALK_PHASE_F6, "amp_f7": WALK_AMP_F7,
+        "phase_f7": WALK_PHASE_F7, "k_ankle": WALK_K_ANKLE, "ankle_rest": WALK_ANKLE_REST, "k_trunk": WALK_K_TRUNK,
     }
 
 

@@ -2,36 +2,55 @@
  * walker_step.c, the controller walker_control.c, the contact problem walker_contact.c
  * (walker_internal.h draws their calls); docs/walker.md explains the formulation and every choice. */
 #include <math.h>
+#include <stddef.h>
 #include <stdint.h>
 #include <string.h>
 
 #include "internal.h"
 #include "walker_internal.h"
 
-#define PI_ 3.14159265358979323846
+/* the integrator's own settings, not any robot's: time steps per control period, the fraction of a
+ * penetration removed per step, and the contact solver's tolerance [m/s], sweeps and regularisation
+ * (docs/walker.md, "Time step" and "Contact") */
+#define SUBSTEPS 3
+#define ERP 0.2
+#define SOLVER_TOL 1e-10
+#define SOLVER_ITER 1000
+#define SOLVER_REG 0.0
 
 void drm_walker_default_params(const drm_walker_model *wm, drm_walker_params *p) {
   int i;
   if (!p) return;
   memset(p, 0, sizeof *p);
-  p->kp[0] = 20.0;
-  p->kp[1] = 290.0;
-  p->kp[2] = 1100.0;
-  p->amp_f5 = 20.0;
-  p->amp_w11 = 50.0;
-  p->period = 1.85;
-  p->mu = 0.7;
-  p->dt_control = 3.0e-3;
-  p->substeps = 3;
-  p->v_d = 0.62;
-  p->head_x0 = 0.0;
-  p->head_z = 2.16;
-  p->head_y = 0.0;
-  p->head_min_z = 1.0;
-  p->target_mode = DRM_WALKER_TARGET_STEP;
-  p->target_lead = 0.70;
-  p->resync_at_swap = 1;
-  p->swap_rule = DRM_WALKER_SWAP_FLAT;
+  /* the robot's and its controller's settings: the walker table's */
+  if (wm) {
+    const drm_walker_defaults *d = &wm->defaults;
+    for (i = 0; i < 3; ++i) p->kp[i] = d->kp[i];
+    p->amp_f5 = d->amp_f5;
+    p->amp_w11 = d->amp_w11;
+    p->period = d->period;
+    p->mu = d->mu;
+    p->dt_control = d->dt_control;
+    p->v_d = d->v_d;
+    p->head_x0 = d->head_x0;
+    p->head_z = d->head_z;
+    p->head_y = d->head_y;
+    p->head_min_z = d->head_min_z;
+    p->target_mode = d->target_mode;
+    p->target_lead = d->target_lead;
+    p->resync_at_swap = d->resync_at_swap;
+    p->swap_rule = d->swap_rule;
+    p->amp_f6 = d->amp_f6;
+    p->period_f6 = d->period_f6;
+    p->phase_f6 = d->phase_f6;
+    p->amp_f7 = d->amp_f7;
+    p->phase_f7 = d->phase_f7;
+    p->k_ankle = d->k_ankle;
+    p->ankle_rest = d->ankle_rest;
+    p->k_trunk = d->k_trunk;
+  }
+  p->substeps = SUBSTEPS;
+  /* the model's joint ranges are hard stops */
   p->limits = 1;
   for (i = 0; i < DRM_WALKER_MAX_NV; ++i) {
     p->lower[i] = -HUGE_VAL;
@@ -43,18 +62,10 @@ void drm_walker_default_params(const drm_walker_model *wm, drm_walker_params *p)
       p->lower[i] = wm->model->lower[i];
       p->upper[i] = wm->model->upper[i];
     }
-  p->erp = 0.2;
-  p->solver_tol = 1e-10;
-  p->solver_iter = 1000;
-  p->solver_reg = 0.0;
-  p->amp_f6 = 25.2;
-  p->period_f6 = 1.85;
-  p->phase_f6 = 0.48;
-  p->amp_f7 = 23.5;
-  p->phase_f7 = PI_;
-  p->k_ankle = 44.0;
-  p->ankle_rest = -0.07;
-  p->k_trunk = 117.0;
+  p->erp = ERP;
+  p->solver_tol = SOLVER_TOL;
+  p->solver_iter = SOLVER_ITER;
+  p->solver_reg = SOLVER_REG;
   p->fault = DRM_WALKER_FAULT_NONE;
 }
 
@@ -100,25 +111,99 @@ size_t drm_walker_work_size(const drm_walker_model *wm) {
   return (16u + body_size(wm->model) + sizeof(double) - 1u) / sizeof(double) + wk;
 }
 
+/* what drm_walker_init accepts, field by field (walker.h, drm_walker_param_range): a real's range
+ * open at an infinite end says "finite"; the finite bounds are the integrator's and the enums' */
+#define ENTRY(f, kind, n, lo, hi, lo_open, hi_open, e) \
+  {#f, kind, n, offsetof(drm_walker_params, f), lo, hi, lo_open, hi_open, e}
+#define ANY_REAL(f) ENTRY(f, DRM_WALKER_PARAM_REAL, 1, -HUGE_VAL, HUGE_VAL, 1, 1, NULL)
+#define POSITIVE(f) ENTRY(f, DRM_WALKER_PARAM_REAL, 1, 0.0, HUGE_VAL, 1, 1, NULL)
+#define NONNEGATIVE(f) ENTRY(f, DRM_WALKER_PARAM_REAL, 1, 0.0, HUGE_VAL, 0, 1, NULL)
+#define FRACTION(f) ENTRY(f, DRM_WALKER_PARAM_REAL, 1, 0.0, 1.0, 0, 1, NULL)
+#define FLAG(f) ENTRY(f, DRM_WALKER_PARAM_BOOL, 1, 0, 1, 0, 0, NULL)
+#define CHOICE(f, e, first, last) ENTRY(f, DRM_WALKER_PARAM_CHOICE, 1, first, last, 0, 0, e)
+#define RANGE(f) ENTRY(f, DRM_WALKER_PARAM_LIMITS, DRM_WALKER_MAX_NV, -HUGE_VAL, HUGE_VAL, 0, 0, NULL)
+static const drm_walker_param_range param_table[] = {
+    ENTRY(kp, DRM_WALKER_PARAM_REAL, 3, -HUGE_VAL, HUGE_VAL, 1, 1, NULL),
+    ANY_REAL(amp_f5),
+    ANY_REAL(amp_w11),
+    POSITIVE(period),
+    NONNEGATIVE(mu),
+    /* a control period from a microsecond to a second */
+    ENTRY(dt_control, DRM_WALKER_PARAM_REAL, 1, 1e-6, 1.0, 0, 0, NULL),
+    /* at most ten thousand time steps a period and a million sweeps a step: beyond is a mistake */
+    ENTRY(substeps, DRM_WALKER_PARAM_INT, 1, 1, 10000, 0, 0, NULL),
+    ANY_REAL(v_d),
+    ANY_REAL(head_x0),
+    ANY_REAL(head_z),
+    ANY_REAL(head_y),
+    ANY_REAL(head_min_z),
+    CHOICE(target_mode, "drm_walker_target", DRM_WALKER_TARGET_CLOCK, DRM_WALKER_TARGET_STEP),
+    ANY_REAL(target_lead),
+    FLAG(resync_at_swap),
+    CHOICE(swap_rule, "drm_walker_swap_rule", DRM_WALKER_SWAP_FLAT, DRM_WALKER_SWAP_LIFTOFF),
+    FLAG(limits),
+    RANGE(lower),
+    RANGE(upper),
+    FRACTION(erp),
+    POSITIVE(solver_tol),
+    ENTRY(solver_iter, DRM_WALKER_PARAM_INT, 1, 1, 1000000, 0, 0, NULL),
+    FRACTION(solver_reg),
+    ANY_REAL(amp_f6),
+    POSITIVE(period_f6),
+    ANY_REAL(phase_f6),
+    ANY_REAL(amp_f7),
+    ANY_REAL(phase_f7),
+    NONNEGATIVE(k_ankle),
+    ANY_REAL(ankle_rest),
+    NONNEGATIVE(k_trunk),
+    CHOICE(fault, "drm_walker_fault", DRM_WALKER_FAULT_NONE, DRM_WALKER_FAULT_PULL),
+};
+#undef ENTRY
+#undef ANY_REAL
+#undef POSITIVE
+#undef NONNEGATIVE
+#undef FRACTION
+#undef FLAG
+#undef CHOICE
+#undef RANGE
+#define NPARAMS ((int)(sizeof param_table / sizeof param_table[0]))
+
+int drm_walker_param_count(void) { return NPARAMS; }
+
+int drm_walker_param_info(int i, drm_walker_param_range *out) {
+  if (!out) return DRM_ERR_NULL;
+  if (i < 0 || i >= NPARAMS) return DRM_ERR_DIM;
+  *out = param_table[i];
+  return DRM_OK;
+}
+
+static int in_range(const drm_walker_param_range *r, double x) {
+  return (r->lo_open ? x > r->lo : x >= r->lo) && (r->hi_open ? x < r->hi : x <= r->hi);
+}
+
 static int params_ok(const drm_walker_params *p, int nv) {
-  int i;
-  for (i = 0; i < 3; ++i)
-    if (!isfinite(p->kp[i])) return 0;
+  const char *base = (const char *)p;
+  int t, i;
+  for (t = 0; t < NPARAMS; ++t) {
+    const drm_walker_param_range *r = &param_table[t];
+    int real = r->kind == DRM_WALKER_PARAM_REAL || r->kind == DRM_WALKER_PARAM_LIMITS;
+    int n = r->kind == DRM_WALKER_PARAM_LIMITS ? nv : r->count;
+    for (i = 0; i < n; ++i) {
+      double x;
+      int v;
+      if (real) {
+        memcpy(&x, base + r->offset + sizeof(double) * (size_t)i, sizeof x);
+      } else {
+        memcpy(&v, base + r->offset + sizeof(int) * (size_t)i, sizeof v);
+        x = (double)v;
+      }
+      if (!in_range(r, x)) return 0;
+    }
+  }
+  /* a joint's range must hold a point */
   for (i = 0; i < nv; ++i)
-    if (isnan(p->lower[i]) || isnan(p->upper[i]) || !(p->lower[i] < p->upper[i])) return 0;
-  return isfinite(p->amp_f5) && isfinite(p->amp_w11) && isfinite(p->period) && p->period > 0.0 &&
-         isfinite(p->mu) && p->mu >= 0.0 && isfinite(p->dt_control) && p->dt_control >= 1e-6 &&
-         p->dt_control <= 1.0 && p->substeps >= 1 && p->substeps <= 10000 && isfinite(p->v_d) &&
-         isfinite(p->head_x0) && isfinite(p->head_z) && isfinite(p->head_y) && isfinite(p->head_min_z) &&
-         (p->target_mode == DRM_WALKER_TARGET_CLOCK || p->target_mode == DRM_WALKER_TARGET_STEP) &&
-         isfinite(p->target_lead) && (p->resync_at_swap == 0 || p->resync_at_swap == 1) &&
-         (p->swap_rule >= DRM_WALKER_SWAP_FLAT && p->swap_rule <= DRM_WALKER_SWAP_LIFTOFF) &&
-         (p->limits == 0 || p->limits == 1) && isfinite(p->erp) && p->erp >= 0.0 && p->erp < 1.0 &&
-         isfinite(p->solver_tol) && p->solver_tol > 0.0 && p->solver_iter >= 1 && p->solver_iter <= 1000000 &&
-         isfinite(p->solver_reg) && p->solver_reg >= 0.0 && p->solver_reg < 1.0 &&
-         isfinite(p->amp_f6) && isfinite(p->period_f6) && p->period_f6 > 0.0 && isfinite(p->phase_f6) &&
-         isfinite(p->amp_f7) && isfinite(p->phase_f7) && isfinite(p->k_ankle) && p->k_ankle >= 0.0 &&
-         isfinite(p->ankle_rest) && isfinite(p->k_trunk) && p->k_trunk >= 0.0 && p->fault >= DRM_WALKER_FAULT_NONE && p->fault <= DRM_WALKER_FAULT_PULL;
+    if (!(p->lower[i] < p->upper[i])) return 0;
+  return 1;
 }
 
 int drm_walker_init(double *work, size_t nwork, const drm_walker_model *wm, const drm_walker_params *p,

@@ -7,7 +7,7 @@
 #include "internal.h"
 #include "walker_internal.h"
 
-/* a normal impulse above this carries load [N s] (the body's weight over a 1 ms step is ~0.6) */
+/* a normal impulse above this carries load [N s] (far below a walking body's weight over a step) */
 #define LOAD_EPS 1e-9
 /* a contact point that ends the step this close to the floor, unloaded, rests on it [m] */
 #define TOUCH_EPS 1e-7
@@ -146,7 +146,7 @@ int walker__swap_map(drm_walker *w, const double *q, const double *qd, double *q
   if ((st = walker__eval1(w, w->k_Jswap, q, w->J6)) != DRM_OK) return st;
   J = w->J6;
   R = w->poses + 12 * wm->swap_link + 3; /* its rotation, column-major */
-  /* the floating toe link only pitches (every leg joint is a pitch joint) */
+  /* the root only pitches, so the floating toe link that becomes it must too */
   if (!(fabs(R[4] - 1.0) < 1e-9)) return DRM_ERR_DOMAIN;
   for (i = 0; i < nv; ++i) {
     qn[i] = wm->swap_source[i] >= 0 ? q[wm->swap_source[i]] : 0.0;
@@ -374,7 +374,7 @@ int walker__step(drm_walker *w, int swaps) {
   for (i = 0; i < nv; ++i)
     if (!(fabs(s->qd[i]) <= 1e3)) {
       /* a state that runs away without overflowing is a numerical failure, not a walk: no joint of
-       * this robot turns at 1000 rad/s */
+       * a walking robot turns at 1000 rad/s */
       walker__fall(w, DRM_WALKER_EV_FAILURE);
       return DRM_OK;
     }

@@ -201,7 +201,7 @@ const drm_model drm_model_humanoid_r_ext = {
   humanoid_r_ext_point_names,
   humanoid_r_ext_damping,
   humanoid_r_ext_kernels,
-  "c50180307d305020c95635b720f3c01c116f8ac6fffcdce9a409a5433a831b97",
+  "ff024616d446d26137f95d6de2c2e8e7b619925feb8299abf3c9de781dbaf9bb",
   humanoid_r_ext_lower,
   humanoid_r_ext_upper
 };

@@ -94,13 +94,13 @@ static inline drm_map_spec arm_spec(const drm_model *m) {
 }
 
 #ifdef HAVE_WALKER
-/* a walker on the generated table (with p, or the default parameters if p is NULL), reset at a
- * crouch: right foot flat, the floating leg behind with its foot in the air */
+/* a walker on the generated table (with p, or the default parameters if p is NULL), reset at the
+ * table's start posture, at rest on right support */
 static inline drm_walker *walker_at_start(double **buf, const drm_walker_params *p) {
   const drm_walker_model *wm = &drm_walker_model_humanoid_r_ext;
   drm_walker_params d;
   drm_walker *w = NULL;
-  double q[DRM_WALKER_MAX_NV] = {0}, qd[DRM_WALKER_MAX_NV] = {0};
+  double qd[DRM_WALKER_MAX_NV] = {0};
   size_t nb = drm_walker_work_size(wm);
   assert_true(nb > 0);
   *buf = malloc(nb * sizeof(double));
@@ -110,9 +110,7 @@ static inline drm_walker *walker_at_start(double **buf, const drm_walker_params 
     p = &d;
   }
   assert_int_equal(drm_walker_init(*buf, nb, wm, p, &w), DRM_OK);
-  /* tx ty tz ry q1..q18: q2 = -0.15, q3 = 0.3, q4 = 0.15, q5 = -0.3, q6 = 0.5 */
-  q[5] = -0.15, q[6] = 0.3, q[7] = 0.15, q[8] = -0.3, q[9] = 0.5;
-  assert_int_equal(drm_walker_reset(w, q, qd, 0), DRM_OK);
+  assert_int_equal(drm_walker_reset(w, wm->q0, qd, 0), DRM_OK);
   return w;
 }
 #endif
