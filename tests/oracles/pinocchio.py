@@ -103,7 +103,7 @@ def errors(model, pm, frames, T, c, arm, rng, trials: int, m_from_rnea: bool = F
     from bindings import InertiaError
 
     pd = pm.createData()
-    singular = model.singular_mass_matrix
+    singular = getattr(model, "singular_mass_matrix", None)  # a Model; the tests' kernel wrappers have none
     err = {k: 0.0 for k in ("M", "h", "g", "P", "J", "Jdqd", "com")}
     for _ in range(trials):
         q = rng.uniform(-1.0, 1.0, model.nv)
@@ -145,6 +145,6 @@ def errors(model, pm, frames, T, c, arm, rng, trials: int, m_from_rnea: bool = F
         for i, fid in enumerate(frames):
             Jp = pin.computeFrameJacobian(pm, pd, qp, fid, pin.LOCAL_WORLD_ALIGNED) @ T
             err["J"] = max(err["J"], rel(model.jacobian(q, i), Jp), rel(Js[i], Jp))
-        if model.total_mass > 0:
+        if getattr(model, "total_mass", 1.0) > 0:
             err["com"] = max(err["com"], rel(model.com(q), pin.centerOfMass(pm, pd, qp)))
     return err
