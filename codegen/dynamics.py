@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .robot import Robot
+from .robot import Robot, rpy_matrix
 
 
 # -- small 3-D helpers on SX ------------------------------------------------------------------------
@@ -33,21 +33,6 @@ def _cross(a, b):
 
 def _dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-def rpy_matrix(rpy) -> np.ndarray:
-    """URDF's fixed-axis roll-pitch-yaw: Rz(yaw) Ry(pitch) Rx(roll)."""
-    r, p, y = (float(v) for v in rpy)
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
-    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
-    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
-    out = rz @ ry @ rx
-    # exact zeros and ones keep the traced expressions sparse
-    out[np.abs(out) < 1e-15] = 0.0
-    out[np.abs(out - 1.0) < 1e-15] = 1.0
-    out[np.abs(out + 1.0) < 1e-15] = -1.0
-    return out
 
 
 def axis_rotation(axis, angle):

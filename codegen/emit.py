@@ -59,8 +59,8 @@ class Kernel:
 def build_kernels(robot: Robot, loops: bool = False) -> list[Kernel]:
     """CasADi Functions of every kernel of ``robot``, dense in and out. With ``loops``, M, h, g, the
     point Jacobians, their J' q' and the kernels that combine them are runtime/tree.c's loops instead
-    (codegen/tree.py's LoopFunction: nothing traced, code linear in nv), only g and the kinematic
-    kernels (point positions, link poses, COM and its Jacobians: code linear in nv) are traced, and
+    (LoopFunction: nothing traced, code linear in nv, over codegen/tree.py's table), only g and the
+    kinematic kernels (point positions, link poses, COM and its Jacobians: code linear in nv) are traced, and
     the gradient's kernel is the looped MASS_JACOBIANS_DIR (no MASS_JACOBIANS_ADJ)."""
     nv = robot.nv
     m = robot.name
@@ -154,9 +154,69 @@ def _kinematics(robot: Robot, q: ca.SX, qd: ca.SX):
     return None, dyn.forward_kinematics(robot, q), qd, range(robot.nv), lambda x: x
 
 
-def _loop_kernels(robot: Robot, q: ca.SX, qd: ca.SX) -> list[Kernel]:
-    from .tree import loop_functions
+class LoopFunction:
+    """What the collector reads of a kernel's CasADi Function (its name, inputs and outputs with
+    their dense shapes), for a kernel that runtime/tree.c's loops compute instead: nothing is traced,
+    ``call`` is the C expression of its body (``arg``, ``res``, ``w`` and ``nw`` in scope)."""
 
+    def __init__(self, name, ins, outs, call):
+        self._name, self._ins, self._outs, self.call = name, ins, outs, call
+
+    def name(self):
+        return self._name
+
+    def n_in(self):
+        return len(self._ins)
+
+    def n_out(self):
+        return len(self._outs)
+
+    def name_in(self, i):
+        return self._ins[i][0]
+
+    def name_out(self, i):
+        return self._outs[i][0]
+
+    def sparsity_in(self, i):
+        return ca.Sparsity.dense(*self._ins[i][1])
+
+    def sparsity_out(self, i):
+        return ca.Sparsity.dense(*self._outs[i][1])
+
+
+def loop_functions(robot: Robot) -> list[tuple[str, int, LoopFunction]]:
+    """(kind, point, function) of every kernel the loops compute, in build_kernels' order: M, h,
+    each point's J and J' q', and the combined DYNAMICS, JACOBIANS, MASS_BIAS_GRAVITY and
+    MASS_JACOBIANS, and MASS_JACOBIANS_DIR unless notes["gradient_kernels"] is False (not g alone:
+    its straight-line kernel is O(nv) code and about 2x faster than the loop at every size
+    measured, bench/README.md; and no MASS_JACOBIANS_ADJ: the gradient takes the forward mode). Each is one
+    call of runtime/tree.c's drm_tree_kernel, on the coupled coordinates of a robot with mimic
+    joints."""
+    m, nv, npts = robot.name, robot.nv, len(robot.points)
+    C = f"&drm_tree_coupling_{m}" if robot.mimic else "NULL"
+    q, qd = ("q", (nv, 1)), ("qd", (nv, 1))
+    Mo, ho, go, Jo = ("M", (nv, nv)), ("h", (nv, 1)), ("g", (nv, 1)), ("J", (6 * npts, nv))
+
+    def f(name, kind, point, ins, outs):
+        call = (f"drm_tree_kernel(&drm_tree_{m}, &drm_tree_points_{m}, {C}, DRM_KERNEL_{kind.upper()}, {point}, "
+                "arg, res, w, nw)")
+        return (kind, point, LoopFunction(f"{m}_{name}", ins, outs, call))
+
+    out = [f("mass_matrix", "mass_matrix", -1, [q], [Mo]), f("bias", "bias", -1, [q, qd], [ho])]
+    out += [f(f"jac_{p.name}", "jacobian", i, [q], [("J", (6, nv))]) for i, p in enumerate(robot.points)]
+    out += [f(f"jdqd_{p.name}", "jacobian_dot_qdot", i, [q, qd], [("a", (6, 1))]) for i, p in enumerate(robot.points)]
+    out += [f("dynamics", "dynamics", -1, [q, qd], [Mo, ho, go, Jo]), f("jacobians", "jacobians", -1, [q], [Jo]),
+            f("mass_bias_gravity", "mass_bias_gravity", -1, [q, qd], [Mo, ho, go]),
+            f("mass_jacobians", "mass_jacobians", -1, [q], [Mo, Jo])]
+    # the measures' exact gradients (runtime/gradient.c) take the forward mode: nv directional calls
+    if robot.notes.get("gradient_kernels", True):
+        out.append(f("mass_jacobians_dir", "mass_jacobians_dir", -1, [q, ("v", (nv, 1))],
+                     [("dM", (nv, nv)), ("dJ", (6 * npts, nv))]))
+    return out
+
+
+
+def _loop_kernels(robot: Robot, q: ca.SX, qd: ca.SX) -> list[Kernel]:
     if "walker" in robot.notes:
         raise ValueError(f"{robot.name}: a walker model's contact kernel is straight-line; generate it with --kernels straight")
     looped = loop_functions(robot)

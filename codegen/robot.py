@@ -334,6 +334,21 @@ class Robot:
         return hashlib.sha256(text.encode()).hexdigest()
 
 
+def rpy_matrix(rpy) -> np.ndarray:
+    """URDF's fixed-axis roll-pitch-yaw: Rz(yaw) Ry(pitch) Rx(roll)."""
+    r, p, y = (float(v) for v in rpy)
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
+    out = rz @ ry @ rx
+    # exact zeros and ones keep the traced expressions sparse
+    out[np.abs(out) < 1e-15] = 0.0
+    out[np.abs(out - 1.0) < 1e-15] = 1.0
+    out[np.abs(out + 1.0) < 1e-15] = -1.0
+    return out
+
+
 def rod_inertia(mass: float, length: float, axis: int = 0) -> Mat3:
     """Inertia of a uniform slender rod about its centre, lying along ``axis`` (0 = x)."""
     i = mass * length**2 / 12.0

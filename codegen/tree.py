@@ -12,6 +12,12 @@ never a general Rodrigues product. No code but the table: the loops are runtime/
 so the C written here grows linearly with nv. No timestamps or paths: the bytes are a function of
 the description alone.
 
+``tree_arrays`` gives the same table as numpy arrays, for a caller that hands it to the runtime in
+memory (bindings/_tree_model.py: a model with no C compiled); ``tree_source`` prints them. This
+module needs numpy alone: what needs CasADi (the per-robot bodies function) is
+codegen/tree_bodies.py, re-exported here on first use, and the looped kernels' descriptions for
+the collector are codegen/emit.py's.
+
 Not part of ``make codegen``'s output (generated/ is unchanged): a standalone piece, measured
 against the straight-line kernels in bench/README.md ("the looped CRBA and RNEA").
 """
@@ -19,12 +25,13 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
-from .dynamics import rpy_matrix
-from .robot import Robot
+from .robot import Robot, rpy_matrix
 
 # runtime/tree.h's enum drm_tree_joint
 KINDS = {"x": 0, "y": 1, "z": 2, "-x": 3, "-y": 4, "-z": 5, "revolute": 6, "prismatic": 7}
@@ -87,43 +94,123 @@ def _c_header(title: str, guard: str, include: str, lines: list[str]) -> list[st
             "#ifdef __cplusplus", "}", "#endif", "#endif", ""]
 
 
-def tree_source(robot: Robot, turn_axes: bool = True, coupled: bool = False) -> tuple[str, str]:
-    """(C source, header) of the robot's drm_tree table; a robot with mimic joints is refused
-    (ValueError) unless ``coupled``: its table is then the tree's (every joint, armature 0) plus a
-    ``drm_tree_coupling`` ``drm_tree_coupling_<m>`` (the armature on the coordinates). ``turn_axes``
-    False keeps every link frame as described (general axes then take the C's Rodrigues path)."""
+@dataclass(frozen=True)
+class CouplingArrays:
+    """runtime/tree.h's drm_tree_coupling as arrays: tree joint j = multiplier[j] q[source[j]] +
+    offset[j] for the nv coordinates q (each array (tree joints,))."""
+
+    nv: int
+    source: np.ndarray  # int32
+    multiplier: np.ndarray
+    offset: np.ndarray
+    armature: float  # on the coordinates [kg m^2, or kg]
+
+
+@dataclass(frozen=True)
+class TreeArrays:
+    """runtime/tree.h's tables of one robot as numpy arrays, laid out as the C reads them: C order,
+    row i joint i's (or point i's) entries, so a (3 x nv) column-major table is an (nv, 3) array;
+    int32 (C's int) or float64, contiguous. Rotations column-major (row i of ``rot`` is joint i's
+    9 doubles). Frames turned as ``tree_source`` prints them (``_axis_frame``)."""
+
+    name: str
+    nv: int  # the tree's joints (every joint, mimic ones too)
+    parent: np.ndarray  # (nv,) int32, -1 = the world
+    kind: np.ndarray  # (nv,) int32, enum drm_tree_joint
+    placed: np.ndarray  # (nv,) int32, 1 where rot is not the identity
+    axis: np.ndarray  # (nv, 3) unit axis in the joint frame
+    rot: np.ndarray  # (nv, 9) placement rotation, parent link -> joint frame
+    xyz: np.ndarray  # (nv, 3) placement translation in the parent link's frame [m]
+    mass: np.ndarray  # (nv,) [kg]
+    com: np.ndarray  # (nv, 3) centre of mass in the link frame [m]
+    inertia: np.ndarray  # (nv, 6) about the COM: xx yy zz xy xz yz [kg m^2]
+    armature: float  # the tree's (0 for a coupled robot: the coupling's is on the coordinates)
+    gravity: np.ndarray  # (3,) [m/s^2]
+    point_link: np.ndarray  # (npoints,) int32, the tree joint whose child holds point i
+    point_offset: np.ndarray  # (npoints, 3) in that link's (turned) frame [m]
+    coupling: Optional[CouplingArrays]  # None without mimic joints
+
+
+def _ints(xs) -> np.ndarray:
+    return np.ascontiguousarray(xs, dtype=np.int32)
+
+
+def _floats(xs, shape) -> np.ndarray:
+    return np.ascontiguousarray(np.asarray(xs, dtype=np.float64).reshape(shape))
+
+
+def tree_arrays(robot: Robot, turn_axes: bool = True, coupled: bool = False) -> TreeArrays:
+    """The robot's drm_tree table, its points and (``coupled``) its coupling, as numpy arrays:
+    what ``tree_source`` prints, and what a caller hands to runtime/tree.c in memory. A robot with
+    mimic joints is refused (ValueError) unless ``coupled``: the table is then the tree's (every
+    joint, armature 0) plus the coupling (the armature on the coordinates). ``turn_axes`` False
+    keeps every link frame as described (general axes then take the C's Rodrigues path)."""
     if robot.mimic and not coupled:
         raise ValueError(f"{robot.name}: mimic joints ({', '.join(mm.joint for mm in robot.mimic)}) have no tree "
                          "table; generate with --mimic independent")
     full = robot
     if robot.mimic:
         robot = robot.tree()  # every joint a coordinate, armature 0
-    m = robot.name
     nv = robot.nv
-    links = robot.links_by_joint
     frames = [_axis_frame(j) if turn_axes else np.eye(3) for j in robot.joints]
-    rows = {"parent": [], "kind": [], "placed": [], "axis": [], "rot": [], "xyz": [], "mass": [], "com": [],
-            "inertia": []}
-    for i, (j, link) in enumerate(zip(robot.joints, links)):
+    parent, kind, placed, axis, rot, xyz, mass, com, inertia = ([] for _ in range(9))
+    for i, (j, link) in enumerate(zip(robot.joints, robot.links_by_joint)):
         par = robot.parent_index(i)
         # the link frames turned by A (a general revolute axis onto +z): constants re-expressed in them
         Ap, Ai = (np.eye(3) if par < 0 else frames[par]), frames[i]
         R = _clean(Ap.T @ rpy_matrix(j.rpy) @ Ai)
         I = Ai.T @ np.asarray(link.inertia, dtype=float) @ Ai
         I = (I + I.T) / 2
-        kind = joint_kind(j)
-        axis = j.axis
-        if turn_axes and kind == KINDS["revolute"]:
-            kind, axis = KINDS["z"], (0.0, 0.0, 1.0)
-        rows["parent"].append(f"  {par}, /* {j.name} */")
-        rows["kind"].append(f"  {kind},")
-        rows["placed"].append(f"  {0 if np.array_equal(R, np.eye(3)) else 1},")
-        rows["axis"].append(f"  {_doubles(axis)},")
-        rows["rot"].append(f"  {_doubles(R.T.reshape(-1))},")  # column-major
-        rows["xyz"].append(f"  {_doubles(Ap.T @ np.asarray(j.xyz))},")
-        rows["mass"].append(f"  {float(link.mass)!r}, /* {link.name} */")
-        rows["com"].append(f"  {_doubles(Ai.T @ np.asarray(link.com))},")
-        rows["inertia"].append(f"  {_doubles([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]])},")
+        k = joint_kind(j)
+        a = j.axis
+        if turn_axes and k == KINDS["revolute"]:
+            k, a = KINDS["z"], (0.0, 0.0, 1.0)
+        parent.append(par)
+        kind.append(k)
+        placed.append(0 if np.array_equal(R, np.eye(3)) else 1)
+        axis.append(a)
+        rot.append(R.T.reshape(-1))  # column-major
+        xyz.append(Ap.T @ np.asarray(j.xyz))
+        mass.append(float(link.mass))
+        com.append(Ai.T @ np.asarray(link.com))
+        inertia.append([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]])
+    # the named points on their links, offsets re-expressed in the turned frames
+    plink = [robot.joint_of(p.link) for p in robot.points]
+    poff = [frames[k].T @ np.asarray(p.offset, dtype=float) for k, p in zip(plink, robot.points)]
+    coupling = None
+    if full.mimic:
+        source, mult, off = coupling_arrays(full)
+        coupling = CouplingArrays(full.nv, _ints(source), _floats(mult, -1), _floats(off, -1), float(full.armature))
+    npts = len(plink)
+    return TreeArrays(robot.name, nv, _ints(parent), _ints(kind), _ints(placed), _floats(axis, (nv, 3)),
+                      _floats(rot, (nv, 9)), _floats(xyz, (nv, 3)), _floats(mass, -1), _floats(com, (nv, 3)),
+                      _floats(inertia, (nv, 6)), float(robot.armature), _floats(robot.gravity, -1), _ints(plink),
+                      _floats(poff, (npts, 3)), coupling)
+
+
+def tree_source(robot: Robot, turn_axes: bool = True, coupled: bool = False) -> tuple[str, str]:
+    """(C source, header) of the robot's drm_tree table (``tree_arrays`` printed); a robot with mimic
+    joints is refused (ValueError) unless ``coupled``: its table is then the tree's (every joint,
+    armature 0) plus a ``drm_tree_coupling`` ``drm_tree_coupling_<m>`` (the armature on the
+    coordinates). ``turn_axes`` False keeps every link frame as described (general axes then take
+    the C's Rodrigues path)."""
+    t = tree_arrays(robot, turn_axes, coupled)
+    full = robot
+    if robot.mimic:
+        robot = robot.tree()
+    m, nv = t.name, t.nv
+    names = [(j.name, link.name) for j, link in zip(robot.joints, robot.links_by_joint)]
+    rows = {
+        "parent": [f"  {int(x)}, /* {jn} */" for x, (jn, _) in zip(t.parent, names)],
+        "kind": [f"  {int(x)}," for x in t.kind],
+        "placed": [f"  {int(x)}," for x in t.placed],
+        "axis": [f"  {_doubles(x)}," for x in t.axis],
+        "rot": [f"  {_doubles(x)}," for x in t.rot],
+        "xyz": [f"  {_doubles(x)}," for x in t.xyz],
+        "mass": [f"  {float(x)!r}, /* {ln} */" for x, (_, ln) in zip(t.mass, names)],
+        "com": [f"  {_doubles(x)}," for x in t.com],
+        "inertia": [f"  {_doubles(x)}," for x in t.inertia],
+    }
     width = {"parent": 1, "kind": 1, "placed": 1, "axis": 3, "rot": 9, "xyz": 3, "mass": 1, "com": 3, "inertia": 6}
     src = [
         f"/* The {m} tree table (runtime/tree.h), written by codegen/tree.py: do not edit. */",
@@ -133,21 +220,18 @@ def tree_source(robot: Robot, turn_axes: bool = True, coupled: bool = False) -> 
     for key, lines in rows.items():
         ctype = "int" if key in ("parent", "kind", "placed") else "double"
         src += [f"static const {ctype} {m}_tree_{key}[{width[key] * nv}] = {{", *lines, "};", ""]
-    # the named points on their links, offsets re-expressed in the turned frames
-    npts = len(robot.points)
-    plink = [robot.joint_of(p.link) for p in robot.points]
+    npts = len(t.point_link)
     src += [f"static const int {m}_tree_point_link[{max(npts, 1)}] = {{",
-            *([f"  {k}, /* {p.name} */" for k, p in zip(plink, robot.points)] or ["  -1"]), "};", ""]
+            *([f"  {int(k)}, /* {p.name} */" for k, p in zip(t.point_link, robot.points)] or ["  -1"]), "};", ""]
     src += [f"static const double {m}_tree_point_offset[{max(3 * npts, 1)}] = {{",
-            *([f"  {_doubles(frames[k].T @ np.asarray(p.offset, dtype=float))},"
-               for k, p in zip(plink, robot.points)] or ["  0.0"]), "};", ""]
+            *([f"  {_doubles(o)}," for o in t.point_offset] or ["  0.0"]), "};", ""]
     src += [
         f"const drm_tree drm_tree_{m} = {{",
         f'  "{m}",',
         f"  {nv},",
         *[f"  {m}_tree_{key}," for key in rows],
-        f"  {float(robot.armature)!r},",
-        f"  {{{_doubles(robot.gravity)}}}",
+        f"  {t.armature!r},",
+        f"  {{{_doubles(t.gravity)}}}",
         "};",
         "",
         f"const drm_tree *drm_tree_{m}_get(void) {{ return &drm_tree_{m}; }}",
@@ -155,16 +239,16 @@ def tree_source(robot: Robot, turn_axes: bool = True, coupled: bool = False) -> 
         f"const drm_tree_points drm_tree_points_{m} = {{{npts}, {m}_tree_point_link, {m}_tree_point_offset}};",
         "",
     ]
-    if full.mimic:
-        source, mult, off = coupling_arrays(full)
+    c = t.coupling
+    if c is not None:
         src += [
-            f"/* the {full.nv} coordinates: tree joint j = multiplier[j] q[source[j]] + offset[j] */",
-            f"static const int {m}_tree_source[{nv}] = {{{', '.join(map(str, source))}}};",
-            f"static const double {m}_tree_multiplier[{nv}] = {{{_doubles(mult)}}};",
-            f"static const double {m}_tree_offset[{nv}] = {{{_doubles(off)}}};",
+            f"/* the {c.nv} coordinates: tree joint j = multiplier[j] q[source[j]] + offset[j] */",
+            f"static const int {m}_tree_source[{nv}] = {{{', '.join(str(int(x)) for x in c.source)}}};",
+            f"static const double {m}_tree_multiplier[{nv}] = {{{_doubles(c.multiplier)}}};",
+            f"static const double {m}_tree_offset[{nv}] = {{{_doubles(c.offset)}}};",
             "",
-            f"const drm_tree_coupling drm_tree_coupling_{m} = {{{full.nv}, {m}_tree_source, {m}_tree_multiplier, "
-            f"{m}_tree_offset, {float(full.armature)!r}}};",
+            f"const drm_tree_coupling drm_tree_coupling_{m} = {{{c.nv}, {m}_tree_source, {m}_tree_multiplier, "
+            f"{m}_tree_offset, {c.armature!r}}};",
             "",
         ]
     hdr = _c_header(f"The {m} tree table", f"DRM_TREE_{m.upper()}_H", "tree.h", [
@@ -173,7 +257,7 @@ def tree_source(robot: Robot, turn_axes: bool = True, coupled: bool = False) -> 
         f"/* points: {', '.join(p.name for p in robot.points)} */",
         f"extern const drm_tree_points drm_tree_points_{m};",
         *([f"/* coordinates: nv = {full.nv} */", f"extern const drm_tree_coupling drm_tree_coupling_{m};"]
-          if full.mimic else []),
+          if c is not None else []),
         "/* cffi-begin */",
         f"const drm_tree *drm_tree_{m}_get(void);",
         "/* cffi-end */",
@@ -191,75 +275,10 @@ def write_tree(robot: Robot, out_dir, turn_axes: bool = True) -> Path:
     return out / f"{robot.name}_tree.c"
 
 
-class LoopFunction:
-    """What codegen/emit.py reads of a kernel's CasADi Function (its name, inputs and outputs with
-    their dense shapes), for a kernel that runtime/tree.c's loops compute instead: nothing is traced,
-    ``call`` is the C expression of its body (``arg``, ``res``, ``w`` and ``nw`` in scope)."""
-
-    def __init__(self, name, ins, outs, call):
-        self._name, self._ins, self._outs, self.call = name, ins, outs, call
-
-    def name(self):
-        return self._name
-
-    def n_in(self):
-        return len(self._ins)
-
-    def n_out(self):
-        return len(self._outs)
-
-    def name_in(self, i):
-        return self._ins[i][0]
-
-    def name_out(self, i):
-        return self._outs[i][0]
-
-    def sparsity_in(self, i):
-        import casadi as ca
-
-        return ca.Sparsity.dense(*self._ins[i][1])
-
-    def sparsity_out(self, i):
-        import casadi as ca
-
-        return ca.Sparsity.dense(*self._outs[i][1])
-
-
-def loop_functions(robot: Robot) -> list[tuple[str, int, LoopFunction]]:
-    """(kind, point, function) of every kernel the loops compute, in codegen/emit.py's order: M, h,
-    each point's J and J' q', and the combined DYNAMICS, JACOBIANS, MASS_BIAS_GRAVITY and
-    MASS_JACOBIANS, and MASS_JACOBIANS_DIR unless notes["gradient_kernels"] is False (not g alone:
-    its straight-line kernel is O(nv) code and about 2x faster than the loop at every size
-    measured, bench/README.md; and no MASS_JACOBIANS_ADJ: the gradient takes the forward mode). Each is one
-    call of runtime/tree.c's drm_tree_kernel, on the coupled coordinates of a robot with mimic
-    joints."""
-    m, nv, npts = robot.name, robot.nv, len(robot.points)
-    C = f"&drm_tree_coupling_{m}" if robot.mimic else "NULL"
-    q, qd = ("q", (nv, 1)), ("qd", (nv, 1))
-    Mo, ho, go, Jo = ("M", (nv, nv)), ("h", (nv, 1)), ("g", (nv, 1)), ("J", (6 * npts, nv))
-
-    def f(name, kind, point, ins, outs):
-        call = (f"drm_tree_kernel(&drm_tree_{m}, &drm_tree_points_{m}, {C}, DRM_KERNEL_{kind.upper()}, {point}, "
-                "arg, res, w, nw)")
-        return (kind, point, LoopFunction(f"{m}_{name}", ins, outs, call))
-
-    out = [f("mass_matrix", "mass_matrix", -1, [q], [Mo]), f("bias", "bias", -1, [q, qd], [ho])]
-    out += [f(f"jac_{p.name}", "jacobian", i, [q], [("J", (6, nv))]) for i, p in enumerate(robot.points)]
-    out += [f(f"jdqd_{p.name}", "jacobian_dot_qdot", i, [q, qd], [("a", (6, 1))]) for i, p in enumerate(robot.points)]
-    out += [f("dynamics", "dynamics", -1, [q, qd], [Mo, ho, go, Jo]), f("jacobians", "jacobians", -1, [q], [Jo]),
-            f("mass_bias_gravity", "mass_bias_gravity", -1, [q, qd], [Mo, ho, go]),
-            f("mass_jacobians", "mass_jacobians", -1, [q], [Mo, Jo])]
-    # the measures' exact gradients (runtime/gradient.c) take the forward mode: nv directional calls
-    if robot.notes.get("gradient_kernels", True):
-        out.append(f("mass_jacobians_dir", "mass_jacobians_dir", -1, [q, ("v", (nv, 1))],
-                     [("dM", (nv, nv)), ("dJ", (6 * npts, nv))]))
-    return out
-
-
-def loops_source(robot: Robot, functions: list[LoopFunction]) -> tuple[str, str]:
-    """(C source, header) of ``<m>_loops``: each looped kernel behind CasADi's calling convention
-    (drm_model.h's drm_eval_fn and drm_work_fn), so that the model table points at it as at any
-    kernel. Returns 0, or 1 when the loops refuse (drm_kernel_eval then says DRM_ERR_KERNEL)."""
+def loops_source(robot: Robot, functions: list) -> tuple[str, str]:
+    """(C source, header) of ``<m>_loops``: each looped kernel (codegen/emit.py's LoopFunction: its
+    name, n_in, n_out and ``call``) behind CasADi's calling convention (drm_model.h's drm_eval_fn and
+    drm_work_fn), so that the model table points at it as at any kernel. Returns 0, or 1 when the loops refuse (drm_kernel_eval then says DRM_ERR_KERNEL)."""
     m = robot.name
     C = f"&drm_tree_coupling_{m}" if robot.mimic else "NULL"
     src = [
@@ -295,47 +314,14 @@ def loops_source(robot: Robot, functions: list[LoopFunction]) -> tuple[str, str]
     return "\n".join(src), "\n".join(hdr)
 
 
-def bodies_function(robot: Robot):
-    """The links' world quantities that runtime/tree.c's ``*_bodies`` calls take, as one CasADi
-    Function ``<m>_tree_bodies(q) -> (S (6 x nv), B (10 x nv))`` traced from codegen/dynamics.py:
-    straight-line code with the constants folded, but no nv^2 part (the recursions over the tree
-    stay in the C loops), so its size grows linearly with nv."""
-    import casadi as ca
+def __getattr__(name: str):
+    """bodies_function and write_bodies, from codegen/tree_bodies.py (CasADi) when first asked for:
+    importing this module imports no CasADi."""
+    if name in ("bodies_function", "write_bodies"):
+        from . import tree_bodies
 
-    from . import dynamics as dyn
-
-    if robot.mimic:
-        raise ValueError(f"{robot.name}: mimic joints have no tree bodies function; generate with --mimic independent")
-    nv = robot.nv
-    q = ca.SX.sym("q", nv)
-    kin = dyn.forward_kinematics(robot, q)
-    S, B = [], []
-    for i in range(nv):
-        S.append(ca.vertcat(*dyn._motion_subspace(kin, i)))
-        mass, h, I = dyn._body_inertia(kin, i)
-        B.append(ca.vertcat(ca.SX(mass), h, I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]))
-    return ca.Function(f"{robot.name}_tree_bodies", [q], [ca.densify(ca.horzcat(*S)), ca.densify(ca.horzcat(*B))],
-                       ["q"], ["S", "B"])
-
-
-def write_bodies(robot: Robot, out_dir) -> Path:
-    """Write ``<out_dir>/<m>_tree_bodies.c`` and ``.h`` (CasADi's CodeGenerator, as codegen/emit.py
-    writes the kernels); returns the .c's path."""
-    import shutil
-    import tempfile
-
-    import casadi as ca
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    name = f"{robot.name}_tree_bodies"
-    with tempfile.TemporaryDirectory() as tmp:
-        cg = ca.CodeGenerator(f"{name}.c", {"with_header": True, "casadi_real": "double"})
-        cg.add(bodies_function(robot))
-        cg.generate(tmp + "/")
-        for f in (f"{name}.c", f"{name}.h"):
-            shutil.copyfile(Path(tmp) / f, out / f)
-    return out / f"{name}.c"
+        return getattr(tree_bodies, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def main(argv=None) -> int:
@@ -367,6 +353,8 @@ def main(argv=None) -> int:
             robot = MODELS[args.model]()
         path = write_tree(robot, args.out)
         if args.bodies:
+            from .tree_bodies import write_bodies
+
             write_bodies(robot, args.out)
     except ValueError as exc:
         print(f"python -m codegen.tree: error: {exc}", file=sys.stderr)

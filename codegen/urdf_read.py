@@ -46,7 +46,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from .dynamics import rpy_matrix
+from .robot import rpy_matrix
 from .robot import Joint, Mimic, Point, RawLink, Robot
 
 MIMIC_MODES = ("coupled", "independent", "refuse")
