@@ -104,6 +104,7 @@ class CouplingArrays:
     multiplier: np.ndarray
     offset: np.ndarray
     armature: float  # on the coordinates [kg m^2, or kg]
+    joint: np.ndarray  # (nv,) int32: the tree joint that is coordinate i
 
 
 @dataclass(frozen=True)
@@ -126,6 +127,8 @@ class TreeArrays:
     inertia: np.ndarray  # (nv, 6) about the COM: xx yy zz xy xz yz [kg m^2]
     armature: float  # the tree's (0 for a coupled robot: the coupling's is on the coordinates)
     gravity: np.ndarray  # (3,) [m/s^2]
+    # (nv, 9): the rotation from each described link frame to the turned one; None: no frame turned
+    frame: Optional[np.ndarray]
     point_link: np.ndarray  # (npoints,) int32, the tree joint whose child holds point i
     point_offset: np.ndarray  # (npoints, 3) in that link's (turned) frame [m]
     coupling: Optional[CouplingArrays]  # None without mimic joints
@@ -180,12 +183,17 @@ def tree_arrays(robot: Robot, turn_axes: bool = True, coupled: bool = False) -> 
     coupling = None
     if full.mimic:
         source, mult, off = coupling_arrays(full)
-        coupling = CouplingArrays(full.nv, _ints(source), _floats(mult, -1), _floats(off, -1), float(full.armature))
+        coupling = CouplingArrays(full.nv, _ints(source), _floats(mult, -1), _floats(off, -1), float(full.armature),
+                                  _ints([robot.joints.index(j) for j in full.coordinates]))
+    # a turned link's pose is turned back (LINK_POSES reports the described frame): R_described =
+    # R_turned A', so the table holds A' (column-major) per link
+    turned = any(not np.array_equal(A, np.eye(3)) for A in frames)
+    frame = _floats([A.reshape(-1) for A in frames], (nv, 9)) if turned else None
     npts = len(plink)
     return TreeArrays(robot.name, nv, _ints(parent), _ints(kind), _ints(placed), _floats(axis, (nv, 3)),
                       _floats(rot, (nv, 9)), _floats(xyz, (nv, 3)), _floats(mass, -1), _floats(com, (nv, 3)),
-                      _floats(inertia, (nv, 6)), float(robot.armature), _floats(robot.gravity, -1), _ints(plink),
-                      _floats(poff, (npts, 3)), coupling)
+                      _floats(inertia, (nv, 6)), float(robot.armature), _floats(robot.gravity, -1), frame,
+                      _ints(plink), _floats(poff, (npts, 3)), coupling)
 
 
 def tree_source(robot: Robot, turn_axes: bool = True, coupled: bool = False) -> tuple[str, str]:
@@ -225,13 +233,18 @@ def tree_source(robot: Robot, turn_axes: bool = True, coupled: bool = False) -> 
             *([f"  {int(k)}, /* {p.name} */" for k, p in zip(t.point_link, robot.points)] or ["  -1"]), "};", ""]
     src += [f"static const double {m}_tree_point_offset[{max(3 * npts, 1)}] = {{",
             *([f"  {_doubles(o)}," for o in t.point_offset] or ["  0.0"]), "};", ""]
+    if t.frame is not None:
+        src += ["/* each link's described frame into the turned one (LINK_POSES turns the pose back) */",
+                f"static const double {m}_tree_frame[{9 * nv}] = {{", *[f"  {_doubles(x)}," for x in t.frame], "};",
+                ""]
     src += [
         f"const drm_tree drm_tree_{m} = {{",
         f'  "{m}",',
         f"  {nv},",
         *[f"  {m}_tree_{key}," for key in rows],
         f"  {t.armature!r},",
-        f"  {{{_doubles(t.gravity)}}}",
+        f"  {{{_doubles(t.gravity)}}},",
+        f"  {'NULL' if t.frame is None else f'{m}_tree_frame'}",
         "};",
         "",
         f"const drm_tree *drm_tree_{m}_get(void) {{ return &drm_tree_{m}; }}",
@@ -246,9 +259,11 @@ def tree_source(robot: Robot, turn_axes: bool = True, coupled: bool = False) -> 
             f"static const int {m}_tree_source[{nv}] = {{{', '.join(str(int(x)) for x in c.source)}}};",
             f"static const double {m}_tree_multiplier[{nv}] = {{{_doubles(c.multiplier)}}};",
             f"static const double {m}_tree_offset[{nv}] = {{{_doubles(c.offset)}}};",
+            "/* the tree joint of each coordinate (LINK_POSES reports its link) */",
+            f"static const int {m}_tree_joint[{c.nv}] = {{{', '.join(str(int(x)) for x in c.joint)}}};",
             "",
             f"const drm_tree_coupling drm_tree_coupling_{m} = {{{c.nv}, {m}_tree_source, {m}_tree_multiplier, "
-            f"{m}_tree_offset, {c.armature!r}}};",
+            f"{m}_tree_offset, {c.armature!r}, {m}_tree_joint}};",
             "",
         ]
     hdr = _c_header(f"The {m} tree table", f"DRM_TREE_{m.upper()}_H", "tree.h", [

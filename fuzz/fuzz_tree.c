@@ -11,7 +11,10 @@
  * outputs on tame inputs, and each combined call the same bits as the calls it combines. And
  * drm_tree_kernel, every kind (MASS_JACOBIANS_DIR with qd as the direction), uncoupled and on a coupling from the input (sources in and out of
  * range): the same refusals, finite outputs on tame inputs, and with the identity coupling the
- * same values as uncoupled. */
+ * same values as uncoupled. The kinematic kinds (point positions, link poses with and without turned
+ * frames, the centre of mass, its Jacobian and J' q'; a coupling's coordinate joints absent, derived
+ * or from the input) the same, and the centre of mass of a tree whose masses do not sum to > 0
+ * refused with DRM_ERR_DOMAIN. */
 #include "fuzz_common.h"
 #include "tree.h"
 
@@ -36,6 +39,10 @@ static int kernel_sizes(int kind, size_t v, size_t rows, size_t *sz) {
   switch (kind) {
   case DRM_KERNEL_MASS_MATRIX: sz[0] = v * v; return 1;
   case DRM_KERNEL_BIAS: case DRM_KERNEL_GRAVITY: sz[0] = v; return 1;
+  case DRM_KERNEL_POINT_POSITIONS: sz[0] = rows / 2; return 1; /* 3 npoints */
+  case DRM_KERNEL_LINK_POSES: sz[0] = 12 * v; return 1;
+  case DRM_KERNEL_COM: case DRM_KERNEL_COM_JACOBIAN_DOT_QDOT: sz[0] = 3; return 1;
+  case DRM_KERNEL_COM_JACOBIAN: sz[0] = 3 * v; return 1;
   case DRM_KERNEL_JACOBIAN: sz[0] = 6 * v; return 1;
   case DRM_KERNEL_JACOBIAN_DOT_QDOT: sz[0] = 6; return 1;
   case DRM_KERNEL_JACOBIANS: sz[0] = rows * v; return 1;
@@ -52,7 +59,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   int parent[MAX_NV], kind[MAX_NV], placed[MAX_NV];
   drm_tree t;
   size_t need, nwork;
-  double *axis, *rot, *xyz, *mass, *com, *inertia, *q, *qd, *S, *B, *M, *h, *g, *M2, *h2, *g2, *work;
+  double *axis, *rot, *xyz, *mass, *com, *inertia, *frame, *q, *qd, *S, *B, *M, *h, *g, *M2, *h2, *g2, *work;
+  double total = 0.0;
   uint8_t which;
 
   if (!fz_dim_valid(nv)) bad = 1;
@@ -73,6 +81,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   mass = tame_block(&f, (size_t)n, &wild);
   com = tame_block(&f, 3 * (size_t)n, &wild);
   inertia = tame_block(&f, 6 * (size_t)n, &wild);
+  frame = tame_block(&f, 9 * (size_t)n, &wild);
+  for (i = 0; i < n; ++i) total += mass[i]; /* in joint order, as the centre of mass divides by it */
   t.name = "fuzz";
   t.nv = nv;
   t.parent = parent;
@@ -86,6 +96,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   t.inertia = inertia;
   t.armature = tame(&f, &wild);
   for (i = 0; i < 3; ++i) t.gravity[i] = tame(&f, &wild);
+  t.frame = fz_u8(&f) & 1 ? frame : NULL; /* turned link frames, or the described ones */
   /* a NULL array: refused */
   which = fz_u8(&f);
   if (which >= 248) {
@@ -226,12 +237,46 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
                   drm_tree_jacobians(&t, NULL, q, J, work, nwork) == DRM_OK))
       FZ_FAIL("a point call returned DRM_OK with a NULL pointer");
     {
+      /* the kinematic quantities: the refusals of every call, DRM_ERR_DOMAIN for the centre of mass
+       * of a tree without mass, finite outputs on tame inputs */
+      const int tfail = bad || short_ws, massless = !(total > 0.0);
+      double *P = fz_out(3 * (size_t)np + 1), *poses = fz_out(12 * (size_t)n), c[3], *Jc = fz_out(3 * (size_t)n), ac[3];
+      int sP = drm_tree_point_positions(&t, &pts, q, P, work, nwork);
+      int sX = drm_tree_link_poses(&t, q, poses, work, nwork);
+      int sc = drm_tree_com(&t, q, c, work, nwork), sJc = drm_tree_com_jacobian(&t, q, Jc, work, nwork);
+      int sa = drm_tree_com_jacobian_dot_qdot(&t, q, qd, ac, work, nwork);
+      fz_expect_error("drm_tree_point_positions", sP, fail, "a bad table, point table or workspace");
+      fz_expect_error("drm_tree_link_poses", sX, tfail, "a bad table or workspace");
+      fz_expect_error("drm_tree_com", sc, tfail || massless, "a bad table or workspace, or no mass");
+      fz_expect_error("drm_tree_com_jacobian", sJc, tfail || massless, "a bad table or workspace, or no mass");
+      fz_expect_error("drm_tree_com_jacobian_dot_qdot", sa, tfail || massless, "a bad table or workspace, or no mass");
+      if (!tfail && massless && (sc != DRM_ERR_DOMAIN || sJc != DRM_ERR_DOMAIN || sa != DRM_ERR_DOMAIN))
+        FZ_FAIL("the centre of mass of a tree of total mass %g: %d %d %d, not DRM_ERR_DOMAIN", total, sc, sJc, sa);
+      if (!wild && sP == DRM_OK) fz_expect_finite("drm_tree_point_positions", "P", 3 * (size_t)np, P);
+      if (!wild && sX == DRM_OK) fz_expect_finite("drm_tree_link_poses", "poses", 12 * (size_t)n, poses);
+      /* a total mass near 0 (masses that nearly cancel) makes the quotient as large as it likes */
+      if (!wild && total >= 1e-6) {
+        if (sc == DRM_OK) fz_expect_finite("drm_tree_com", "c", 3, c);
+        if (sJc == DRM_OK) fz_expect_finite("drm_tree_com_jacobian", "Jc", 3 * (size_t)n, Jc);
+        if (sa == DRM_OK) fz_expect_finite("drm_tree_com_jacobian_dot_qdot", "a", 3, ac);
+      }
+      if (!fail && (drm_tree_point_positions(&t, NULL, q, P, work, nwork) == DRM_OK ||
+                    drm_tree_link_poses(&t, NULL, poses, work, nwork) == DRM_OK ||
+                    drm_tree_com(&t, q, NULL, work, nwork) == DRM_OK ||
+                    drm_tree_com_jacobian(NULL, q, Jc, work, nwork) == DRM_OK ||
+                    drm_tree_com_jacobian_dot_qdot(&t, q, NULL, ac, work, nwork) == DRM_OK))
+        FZ_FAIL("a kinematic call returned DRM_OK with a NULL pointer");
+      free(P), free(poses), free(Jc);
+    }
+    {
       /* drm_tree_kernel: every kind, uncoupled, on the identity coupling and on one from the input */
-      static const int kinds[] = {DRM_KERNEL_MASS_MATRIX, DRM_KERNEL_BIAS, DRM_KERNEL_GRAVITY, DRM_KERNEL_JACOBIAN,
+      static const int kinds[] = {DRM_KERNEL_MASS_MATRIX, DRM_KERNEL_BIAS, DRM_KERNEL_GRAVITY,
+                                  DRM_KERNEL_POINT_POSITIONS, DRM_KERNEL_LINK_POSES, DRM_KERNEL_COM,
+                                  DRM_KERNEL_COM_JACOBIAN, DRM_KERNEL_COM_JACOBIAN_DOT_QDOT, DRM_KERNEL_JACOBIAN,
                                   DRM_KERNEL_JACOBIAN_DOT_QDOT, DRM_KERNEL_JACOBIANS, DRM_KERNEL_MASS_JACOBIANS,
                                   DRM_KERNEL_MASS_BIAS_GRAVITY, DRM_KERNEL_DYNAMICS, DRM_KERNEL_MASS_JACOBIANS_DIR,
-                                  DRM_KERNEL_COM};
-      int src_id[MAX_NV], src_in[MAX_NV], nvc, cbad = 0, k, o;
+                                  DRM_KERNEL_CONTACT_DYNAMICS};
+      int src_id[MAX_NV], src_in[MAX_NV], joint_in[MAX_NV], nvc, cbad = 0, no_joint = 0, k, o;
       double one[MAX_NV], zero[MAX_NV], *mult = tame_block(&f, MAX_NV, &wild), *offs = tame_block(&f, MAX_NV, &wild);
       drm_tree_coupling cid, cin;
       size_t kw_id, kw_in, kw_none, knw;
@@ -243,8 +288,29 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         src_in[i] = b < 240 ? b % nvc : (b % 2 ? nvc : -1);
         if (src_in[i] < 0 || src_in[i] >= nvc) cbad = 1;
       }
-      cid.nv = n, cid.source = src_id, cid.multiplier = one, cid.offset = zero, cid.armature = 0.0;
+      cid.nv = n, cid.source = src_id, cid.multiplier = one, cid.offset = zero, cid.armature = 0.0, cid.joint = src_id;
       cin.nv = nvc, cin.source = src_in, cin.multiplier = mult, cin.offset = offs, cin.armature = tame(&f, &wild);
+      /* the coordinates' tree joints: none (LINK_POSES refuses), each coordinate's first joint that
+       * follows it one to one (-1, refused, where there is none), or bytes of the input */
+      {
+        const uint8_t how = fz_u8(&f);
+        cin.joint = how < 64 ? NULL : joint_in;
+        no_joint = how < 64;
+        for (i = 0; i < nvc; ++i) {
+          int j;
+          joint_in[i] = -1;
+          if (how < 224) {
+            for (j = 0; j < n && joint_in[i] < 0; ++j)
+              if (src_in[j] == i && mult[j] == 1.0 && offs[j] == 0.0) joint_in[i] = j;
+          } else {
+            joint_in[i] = (int)(fz_u8(&f) % (uint8_t)(n + 2)) - 1;
+          }
+          if (how >= 64 && !cbad &&
+              (joint_in[i] < 0 || joint_in[i] >= n || src_in[joint_in[i]] != i || mult[joint_in[i]] != 1.0 ||
+               offs[joint_in[i]] != 0.0))
+            cbad = 1;
+        }
+      }
       if (cc >= 252) cbad = 1, cin.nv = cc % 2 ? n + 1 : 0;
       kw_none = drm_tree_kernel_work_size(&t, &pts, NULL);
       kw_id = drm_tree_kernel_work_size(&t, &pts, &cid);
@@ -258,24 +324,30 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         const double *in[2] = {q, qd};
         size_t sz[4];
         for (o = 0; o < 4; ++o) {
-          o1[o] = fz_out(rows * (size_t)n + nn + 6 * (size_t)n + 6);
-          o2[o] = fz_out(rows * (size_t)n + nn + 6 * (size_t)n + 6);
-          o3[o] = fz_out(rows * (size_t)n + nn + 6 * (size_t)n + 6);
+          o1[o] = fz_out(rows * (size_t)n + nn + 12 * (size_t)n + 6);
+          o2[o] = fz_out(rows * (size_t)n + nn + 12 * (size_t)n + 6);
+          o3[o] = fz_out(rows * (size_t)n + nn + 12 * (size_t)n + 6);
         }
         for (k = 0; k < (int)(sizeof kinds / sizeof kinds[0]); ++k) {
           const int kind = kinds[k], point = np > 0 ? (int)(cc % (uint8_t)np) : 0;
           const int per_point = kind == DRM_KERNEL_JACOBIAN || kind == DRM_KERNEL_JACOBIAN_DOT_QDOT;
-          const int known = kind != DRM_KERNEL_COM && !(per_point && np == 0);
-          int nout, s1, s2, s3;
-          const int kfail = bad || pbad || !known;
+          const int of_com = kind == DRM_KERNEL_COM || kind == DRM_KERNEL_COM_JACOBIAN ||
+                             kind == DRM_KERNEL_COM_JACOBIAN_DOT_QDOT;
+          const int known = kind != DRM_KERNEL_CONTACT_DYNAMICS && !(per_point && np == 0);
+          int nout, s1, s2, s3, kn_in, kn_out;
+          const int kfail = bad || pbad || !known || (of_com && !(total > 0.0));
+          if ((drm_tree_kernel_arity(kind, &kn_in, &kn_out) == DRM_OK) != (kind != DRM_KERNEL_CONTACT_DYNAMICS))
+            FZ_FAIL("drm_tree_kernel_arity: kind %d", kind);
           nout = kernel_sizes(kind, (size_t)n, rows, sz);
           s1 = drm_tree_kernel(&t, &pts, NULL, kind, point, in, o1, kwork, knw);
           s2 = drm_tree_kernel(&t, &pts, &cid, kind, point, in, o2, kwork, knw);
           s3 = drm_tree_kernel(&t, &pts, &cin, kind, point, in, o3, kwork, knw);
           fz_expect_error("drm_tree_kernel (uncoupled)", s1, kfail || knw < kw_none, "a bad table or kind");
           fz_expect_error("drm_tree_kernel (identity)", s2, kfail || knw < kw_id, "a bad table or kind");
-          fz_expect_error("drm_tree_kernel (coupled)", s3, kfail || cbad || knw < kw_id, "a bad coupling");
-          if (!wild && s1 == DRM_OK && s2 == DRM_OK)
+          fz_expect_error("drm_tree_kernel (coupled)", s3,
+                          kfail || cbad || knw < kw_id || (no_joint && kind == DRM_KERNEL_LINK_POSES),
+                          "a bad coupling");
+          if (!wild && s1 == DRM_OK && s2 == DRM_OK && !(of_com && total < 1e-6))
             for (o = 0; o < nout; ++o) {
               size_t e;
               for (e = 0; e < sz[o]; ++e)
@@ -283,7 +355,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
                   FZ_FAIL("drm_tree_kernel kind %d: the identity coupling differs from none (output %d, entry %zu)",
                           kind, o, e);
             }
-          if (!wild && s3 == DRM_OK) {
+          if (!wild && s3 == DRM_OK && !(of_com && total < 1e-6)) {
             size_t szc[4];
             kernel_sizes(kind, (size_t)cin.nv, rows, szc);
             for (o = 0; o < nout; ++o) fz_expect_finite("drm_tree_kernel (coupled)", "out", szc[o], o3[o]);
@@ -299,7 +371,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     }
     free(off), free(J), free(J1), free(a), free(MJ), free(JM), free(JD);
   }
-  free(axis), free(rot), free(xyz), free(mass), free(com), free(inertia), free(work);
+  free(axis), free(rot), free(xyz), free(mass), free(com), free(inertia), free(frame), free(work);
   free(q), free(qd), free(S), free(B), free(M), free(h), free(g), free(M2), free(h2), free(g2);
   return 0;
 }

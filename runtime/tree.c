@@ -1,4 +1,5 @@
-/* tree.c: CRBA and RNEA as loops over a drm_tree table (tree.h). */
+/* tree.c: CRBA, RNEA, the Jacobians and the kinematic quantities as loops over a drm_tree table
+ * (tree.h). */
 #include "tree.h"
 
 #include <math.h>
@@ -668,6 +669,128 @@ int drm_tree_mass_jacobians_dir(const drm_tree *t, const drm_tree_points *pts, c
   return DRM_OK;
 }
 
+/* ---- the kinematic quantities: the points' positions, the links' poses, the centre of mass ---- */
+int drm_tree_point_positions(const drm_tree *t, const drm_tree_points *pts, const double *q, double *P, double *work,
+                             size_t nwork) {
+  const int st = check_points(t, pts, -1, q, P, work, nwork);
+  if (st != DRM_OK) return st;
+  tree_work k = carve(work, t->nv);
+  /* the kinematics up to the last point's link only (parents come first) */
+  int n = 0;
+  for (int i = 0; i < pts->npoints; ++i)
+    if (pts->link[i] + 1 > n) n = pts->link[i] + 1;
+  kinematics_upto(t, q, &k, n);
+  for (int i = 0; i < pts->npoints; ++i) {
+    double *x = P + 3 * (size_t)i;
+    if (pts->link[i] < 0)
+      memcpy(x, pts->offset + 3 * i, sizeof(double) * 3); /* the base does not move */
+    else
+      point_world(&k, pts->link[i], pts->offset + 3 * i, x);
+  }
+  return DRM_OK;
+}
+
+int drm_tree_link_poses(const drm_tree *t, const double *q, double *poses, double *work, size_t nwork) {
+  const int st = check_call(t, q, poses, work, nwork);
+  if (st != DRM_OK) return st;
+  tree_work k = carve(work, t->nv);
+  kinematics(t, q, &k);
+  for (int i = 0; i < t->nv; ++i) {
+    double *c = poses + 12 * (size_t)i;
+    const double *R = k.R + W_R * i;
+    memcpy(c, k.p + W_P * i, sizeof(double) * 3);
+    /* a frame turned onto a general axis is turned back: the kernels report the described link frame */
+    if (t->frame != NULL)
+      mat_mat(R, t->frame + 9 * i, c + 3);
+    else
+      memcpy(c + 3, R, sizeof(double) * 9);
+  }
+  return DRM_OK;
+}
+
+/* the links' total mass, summed in joint order: what the centre of mass is divided by */
+static double total_mass(const drm_tree *t) {
+  double m = 0.0;
+  for (int i = 0; i < t->nv; ++i) m += t->mass[i];
+  return m;
+}
+
+/* the checks of the centre of mass's calls, then the kinematics; *mt the total mass */
+static int com_setup(const drm_tree *t, const double *q, const void *out, double *work, size_t nwork, tree_work *k,
+                     double *mt) {
+  const int st = check_call(t, q, out, work, nwork);
+  if (st != DRM_OK) return st;
+  *mt = total_mass(t);
+  /* no mass anywhere (a kinematics-only robot), or masses that cancel: no centre of mass, rather
+   * than 0 / 0 */
+  if (!(*mt > 0.0)) return DRM_ERR_DOMAIN;
+  *k = carve(work, t->nv);
+  kinematics(t, q, k);
+  return DRM_OK;
+}
+
+int drm_tree_com(const drm_tree *t, const double *q, double *c, double *work, size_t nwork) {
+  tree_work k;
+  double mt, h[3] = {0.0, 0.0, 0.0};
+  const int st = com_setup(t, q, c, work, nwork, &k, &mt);
+  if (st != DRM_OK) return st;
+  link_moments(t, &k);
+  for (int i = 0; i < t->nv; ++i)
+    for (int r = 0; r < 3; ++r) h[r] += k.comp[W_COMP * i + 1 + r];
+  for (int r = 0; r < 3; ++r) c[r] = h[r] / mt;
+  return DRM_OK;
+}
+
+/* column i of Jc from joint i's subtree's mass m and first moment h, as codegen/dynamics.py's
+ * com_jacobian: z x (h - m o) / total about a revolute axis z through o, z m / total along a
+ * prismatic one */
+int drm_tree_com_jacobian(const drm_tree *t, const double *q, double *Jc, double *work, size_t nwork) {
+  tree_work k;
+  double mt;
+  const int st = com_setup(t, q, Jc, work, nwork, &k, &mt);
+  if (st != DRM_OK) return st;
+  link_moments(t, &k);
+  /* subtrees leaves first: joint i's is complete when its turn comes (its children come after it) */
+  for (int i = t->nv - 1; i >= 0; --i) {
+    const double *ci = k.comp + W_COMP * i, *S = k.S + W_S * i;
+    double *col = Jc + 3 * (size_t)i;
+    if (t->kind[i] == DRM_TREE_PRISMATIC) {
+      for (int r = 0; r < 3; ++r) col[r] = S[3 + r] * (ci[0] / mt);
+    } else {
+      const double *o = k.p + W_P * i;
+      double d[3];
+      for (int r = 0; r < 3; ++r) d[r] = ci[1 + r] - ci[0] * o[r];
+      cross(S, d, col);
+      for (int r = 0; r < 3; ++r) col[r] /= mt;
+    }
+    const int par = t->parent[i];
+    if (par >= 0)
+      for (int e = 0; e < 4; ++e) k.comp[W_COMP * par + e] += ci[e];
+  }
+  return DRM_OK;
+}
+
+int drm_tree_com_jacobian_dot_qdot(const drm_tree *t, const double *q, const double *qd, double *a, double *work,
+                                   size_t nwork) {
+  tree_work k;
+  double mt, acc[3] = {0.0, 0.0, 0.0};
+  if (qd == NULL) return DRM_ERR_NULL;
+  const int st = com_setup(t, q, a, work, nwork, &k, &mt);
+  if (st != DRM_OK) return st;
+  /* each link's centre of mass's classical acceleration at q'' = 0, weighted by its mass, as
+   * codegen/dynamics.py's com_jacobian_dot_qdot */
+  for (int i = 0; i < t->nv; ++i) {
+    double x[3], vx[3], c6[6];
+    velocity_step(t, k.S, k.vel, k.acc, qd, i);
+    point_world(&k, i, t->com + 3 * i, x);
+    point_velocity(k.vel + W_VEL * i, x, vx);
+    six_at(k.acc + W_ACC * i, x, k.vel + W_VEL * i, vx, c6);
+    for (int r = 0; r < 3; ++r) acc[r] += t->mass[i] * c6[r];
+  }
+  for (int r = 0; r < 3; ++r) a[r] = acc[r] / mt;
+  return DRM_OK;
+}
+
 /* ---- one kernel of drm_model.h's kinds, on coupled coordinates (URDF mimic joints) or the tree's ---- */
 int drm_tree_coupling_check(const drm_tree *t, const drm_tree_coupling *c) {
   const int st = drm_tree_check(t);
@@ -676,13 +799,26 @@ int drm_tree_coupling_check(const drm_tree *t, const drm_tree_coupling *c) {
   if (c->nv < 1 || c->nv > t->nv) return DRM_ERR_DIM;
   for (int j = 0; j < t->nv; ++j)
     if (c->source[j] < 0 || c->source[j] >= c->nv) return DRM_ERR_DIM;
+  if (c->joint != NULL)
+    for (int i = 0; i < c->nv; ++i) {
+      const int j = c->joint[i];
+      if (j < 0 || j >= t->nv || c->source[j] != i || c->multiplier[j] != 1.0 || c->offset[j] != 0.0)
+        return DRM_ERR_DIM;
+    }
   return DRM_OK;
+}
+
+/* rows of the coupled call's one block for a (rows x t->nv) output: the points' J (6 npoints), the
+ * links' poses (12) or the centre of mass's Jc (3) */
+static size_t coupled_rows(const drm_tree_points *p) {
+  const size_t rows = 6 * (size_t)p->npoints;
+  return rows > 12 ? rows : 12;
 }
 
 /* the coupled call's scratch before the tree's own work: q and qd of the tree, and its outputs */
 static size_t coupled_head(const drm_tree *t, const drm_tree_points *p) {
-  const size_t n = (size_t)t->nv, np = (size_t)(p->npoints > 1 ? p->npoints : 1);
-  return 2 * n + n * n + 2 * n + 6 * np * n + 6;
+  const size_t n = (size_t)t->nv;
+  return 2 * n + n * n + 2 * n + coupled_rows(p) * n + 6;
 }
 
 size_t drm_tree_kernel_work_size(const drm_tree *t, const drm_tree_points *p, const drm_tree_coupling *c) {
@@ -692,8 +828,10 @@ size_t drm_tree_kernel_work_size(const drm_tree *t, const drm_tree_points *p, co
 
 static int kernel_outputs(int kind) {
   switch (kind) {
-  case DRM_KERNEL_MASS_MATRIX: case DRM_KERNEL_BIAS: case DRM_KERNEL_GRAVITY: case DRM_KERNEL_JACOBIAN:
-  case DRM_KERNEL_JACOBIAN_DOT_QDOT: case DRM_KERNEL_JACOBIANS: return 1;
+  case DRM_KERNEL_MASS_MATRIX: case DRM_KERNEL_BIAS: case DRM_KERNEL_GRAVITY: case DRM_KERNEL_POINT_POSITIONS:
+  case DRM_KERNEL_LINK_POSES: case DRM_KERNEL_COM: case DRM_KERNEL_COM_JACOBIAN:
+  case DRM_KERNEL_COM_JACOBIAN_DOT_QDOT: case DRM_KERNEL_JACOBIAN: case DRM_KERNEL_JACOBIAN_DOT_QDOT:
+  case DRM_KERNEL_JACOBIANS: return 1;
   case DRM_KERNEL_MASS_JACOBIANS: case DRM_KERNEL_MASS_JACOBIANS_DIR: return 2;
   case DRM_KERNEL_MASS_BIAS_GRAVITY: return 3;
   case DRM_KERNEL_DYNAMICS: return 4;
@@ -703,7 +841,15 @@ static int kernel_outputs(int kind) {
 
 static int kernel_has_qd(int kind) {
   return kind == DRM_KERNEL_BIAS || kind == DRM_KERNEL_JACOBIAN_DOT_QDOT || kind == DRM_KERNEL_DYNAMICS ||
-         kind == DRM_KERNEL_MASS_BIAS_GRAVITY || kind == DRM_KERNEL_MASS_JACOBIANS_DIR;
+         kind == DRM_KERNEL_MASS_BIAS_GRAVITY || kind == DRM_KERNEL_MASS_JACOBIANS_DIR ||
+         kind == DRM_KERNEL_COM_JACOBIAN_DOT_QDOT;
+}
+
+int drm_tree_kernel_arity(int kind, int *n_in, int *n_out) {
+  if (n_in == NULL || n_out == NULL) return DRM_ERR_NULL;
+  *n_out = kernel_outputs(kind);
+  *n_in = *n_out == 0 ? 0 : 1 + kernel_has_qd(kind);
+  return *n_out == 0 ? DRM_ERR_NOT_FOUND : DRM_OK;
 }
 
 /* the tree's call itself: in/out in the tree's joints */
@@ -713,6 +859,11 @@ static int tree_kernel(const drm_tree *t, const drm_tree_points *p, int kind, in
   case DRM_KERNEL_MASS_MATRIX: return drm_tree_mass_matrix(t, q, out[0], work, nwork);
   case DRM_KERNEL_BIAS: return drm_tree_bias(t, q, qd, out[0], work, nwork);
   case DRM_KERNEL_GRAVITY: return drm_tree_gravity(t, q, out[0], work, nwork);
+  case DRM_KERNEL_POINT_POSITIONS: return drm_tree_point_positions(t, p, q, out[0], work, nwork);
+  case DRM_KERNEL_LINK_POSES: return drm_tree_link_poses(t, q, out[0], work, nwork);
+  case DRM_KERNEL_COM: return drm_tree_com(t, q, out[0], work, nwork);
+  case DRM_KERNEL_COM_JACOBIAN: return drm_tree_com_jacobian(t, q, out[0], work, nwork);
+  case DRM_KERNEL_COM_JACOBIAN_DOT_QDOT: return drm_tree_com_jacobian_dot_qdot(t, q, qd, out[0], work, nwork);
   case DRM_KERNEL_JACOBIAN: return drm_tree_jacobian(t, p, point, q, out[0], work, nwork);
   case DRM_KERNEL_JACOBIAN_DOT_QDOT: return drm_tree_jacobian_dot_qdot(t, p, point, q, qd, out[0], work, nwork);
   case DRM_KERNEL_JACOBIANS: return drm_tree_jacobians(t, p, q, out[0], work, nwork);
@@ -774,10 +925,12 @@ int drm_tree_kernel(const drm_tree *t, const drm_tree_points *p, const drm_tree_
   if (c == NULL) return tree_kernel(t, p, kind, point, in[0], qd, out, work, nwork);
   st = drm_tree_coupling_check(t, c);
   if (st != DRM_OK) return st;
+  /* the coordinates' own joints, which LINK_POSES reports */
+  if (kind == DRM_KERNEL_LINK_POSES && c->joint == NULL) return DRM_ERR_NULL;
   if (nwork < drm_tree_kernel_work_size(t, p, c)) return DRM_ERR_WORKSPACE;
   const size_t n = (size_t)t->nv, np = (size_t)p->npoints;
   double *qt = work, *qdt = qt + n, *Mt = qdt + n, *ht = Mt + n * n, *gt = ht + n, *Jt = gt + n;
-  double *at = Jt + 6 * (np > 1 ? np : 1) * n, *tw = at + 6;
+  double *at = Jt + coupled_rows(p) * n, *tw = at + 6;
   for (size_t j = 0; j < n; ++j) {
     qt[j] = c->multiplier[j] * in[0][c->source[j]] + c->offset[j];
     qdt[j] = qd == NULL ? 0.0 : c->multiplier[j] * qd[c->source[j]];
@@ -787,8 +940,14 @@ int drm_tree_kernel(const drm_tree *t, const drm_tree_points *p, const drm_tree_
   case DRM_KERNEL_MASS_MATRIX: tout[0] = Mt; break;
   case DRM_KERNEL_BIAS: tout[0] = ht; break;
   case DRM_KERNEL_GRAVITY: tout[0] = gt; break;
-  case DRM_KERNEL_JACOBIAN: case DRM_KERNEL_JACOBIANS: tout[0] = Jt; break;
-  case DRM_KERNEL_JACOBIAN_DOT_QDOT: tout[0] = out[0]; break; /* J' q' is the tree's at (T q + c, T q') */
+  case DRM_KERNEL_JACOBIAN: case DRM_KERNEL_JACOBIANS: case DRM_KERNEL_LINK_POSES: case DRM_KERNEL_COM_JACOBIAN:
+    tout[0] = Jt;
+    break;
+  /* J' q' and Jc' q' are the tree's at (T q + c, T q'); the positions the tree's at T q + c */
+  case DRM_KERNEL_JACOBIAN_DOT_QDOT: case DRM_KERNEL_COM_JACOBIAN_DOT_QDOT: case DRM_KERNEL_POINT_POSITIONS:
+  case DRM_KERNEL_COM:
+    tout[0] = out[0];
+    break;
   case DRM_KERNEL_MASS_JACOBIANS: case DRM_KERNEL_MASS_JACOBIANS_DIR: tout[0] = Mt, tout[1] = Jt; break;
   case DRM_KERNEL_MASS_BIAS_GRAVITY: tout[0] = Mt, tout[1] = ht, tout[2] = gt; break;
   default: tout[0] = Mt, tout[1] = ht, tout[2] = gt, tout[3] = Jt; break; /* DYNAMICS */
@@ -801,7 +960,13 @@ int drm_tree_kernel(const drm_tree *t, const drm_tree_points *p, const drm_tree_
   case DRM_KERNEL_GRAVITY: couple_force(t, c, gt, out[0]); break;
   case DRM_KERNEL_JACOBIAN: couple_columns(t, c, 6, Jt, out[0]); break;
   case DRM_KERNEL_JACOBIANS: couple_columns(t, c, 6 * np, Jt, out[0]); break;
-  case DRM_KERNEL_JACOBIAN_DOT_QDOT: break;
+  case DRM_KERNEL_COM_JACOBIAN: couple_columns(t, c, 3, Jt, out[0]); break;
+  case DRM_KERNEL_LINK_POSES:
+    for (int i = 0; i < c->nv; ++i) memcpy(out[0] + 12 * (size_t)i, Jt + 12 * (size_t)c->joint[i], sizeof(double) * 12);
+    break;
+  case DRM_KERNEL_JACOBIAN_DOT_QDOT: case DRM_KERNEL_COM_JACOBIAN_DOT_QDOT: case DRM_KERNEL_POINT_POSITIONS:
+  case DRM_KERNEL_COM:
+    break;
   case DRM_KERNEL_MASS_JACOBIANS:
     couple_mass(t, c, Mt, c->armature, out[0]);
     couple_columns(t, c, 6 * np, Jt, out[1]);

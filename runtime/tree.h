@@ -1,5 +1,5 @@
-/* tree.h: the rigid-body tree as a constant table, and CRBA (M) and RNEA (h, g) as loops over it
- * (issue 14, part 2: code whose size does not grow with nv).
+/* tree.h: the rigid-body tree as a constant table, and CRBA (M), RNEA (h, g), the Jacobians and
+ * the kinematic quantities as loops over it (issue 14, part 2: code whose size does not grow with nv).
  *
  * The straight-line kernels of drm_model.h are CasADi's trace of these same recursions, every
  * entry of M and h written out (code growing about as nv^2). Here the recursion stays in the C: one
@@ -14,7 +14,7 @@
  *   along it);
  * - M(q) q'' + h(q, q') + g(q) + D q' = tau, with the armature added to M's diagonal; damping D is
  *   not in any of these (drm_model's damping table holds it).
- * Trees only: a robot with mimic joints has no table (codegen refuses it).
+ * A robot with mimic joints is a tree plus a coupling (drm_tree_coupling below).
  *
  * Layout: matrices dense and column-major (element (i, j) of M is M[i + j nv]); rotations too
  * (rot[9 i + r + 3 c] is row r, column c of joint i's placement rotation). Units SI.
@@ -22,7 +22,8 @@
  * malloc, no globals, the table is only read, so any number of threads may share one table.
  * Status: DRM_OK (0) or a negative drm_status (drm.h): DRM_ERR_NULL for a NULL pointer,
  * DRM_ERR_DIM for a table that is not a tree in topological order (drm_tree_check), or nv outside
- * 1..DRM_MAX_DIM, DRM_ERR_WORKSPACE for nwork < drm_tree_work_size(t). Inputs are not checked
+ * 1..DRM_MAX_DIM, DRM_ERR_WORKSPACE for nwork < drm_tree_work_size(t), DRM_ERR_DOMAIN for the
+ * centre of mass of a tree without mass (drm_tree_com). Inputs are not checked
  * for finiteness: these are the bare loops, the counterpart of a kernel called through its
  * pointer, not of drm_kernel_eval. */
 #ifndef DRM_TREE_H
@@ -62,6 +63,10 @@ typedef struct drm_tree {
   const double *inertia; /* (6 x nv) rotational inertia about the COM, link frame: xx yy zz xy xz yz [kg m^2] */
   double armature;       /* added to every diagonal entry of M [kg m^2, or kg] */
   double gravity[3];     /* world frame [m/s^2] */
+  const double *frame;   /* (9 x nv) or NULL: the rotation from link i's described frame (URDF's) to the
+                            table's, column-major, where codegen/tree.py turned it onto a general joint
+                            axis (the table's constants are in the turned frame); what LINK_POSES turns
+                            back. NULL: every link frame is the described one */
 } drm_tree;
 
 /* 0 (DRM_OK) if t is a table these functions can use (a tree in topological order, known kinds,
@@ -128,32 +133,61 @@ int drm_tree_dynamics(const drm_tree *t, const drm_tree_points *p, const double 
  * drm_tree_jacobians' J; v = e_k gives dM/dq_k and dJ/dq_k */
 int drm_tree_mass_jacobians_dir(const drm_tree *t, const drm_tree_points *p, const double *q, const double *v,
                                 double *dM, double *dJ, double *work, size_t nwork);
+/* The kinematic quantities (drm_model.h's POINT_POSITIONS, LINK_POSES, COM, COM_JACOBIAN and
+ * COM_JACOBIAN_DOT_QDOT), the same work as above.
+ * P: (3 x npoints) out, column i = point i's world position [m] (a point on the base, link -1: its
+ * offset) */
+int drm_tree_point_positions(const drm_tree *t, const drm_tree_points *p, const double *q, double *P, double *work,
+                             size_t nwork);
+/* poses: (12 x nv) out, column i = [p (3) [m]; R (9), column-major] of joint i's child link: its world
+ * origin and the rotation from its described frame (t->frame) to world axes */
+int drm_tree_link_poses(const drm_tree *t, const double *q, double *poses, double *work, size_t nwork);
+/* The centre of mass of all the links, c = sum m_i c_i / sum m_i. A tree whose total mass (its
+ * mass[] summed in joint order) is not > 0 has none: DRM_ERR_DOMAIN (a kinematics-only tree, whose M
+ * is the armature alone and whose h and g are 0, still has every other call).
+ * c: (3) out, world [m] */
+int drm_tree_com(const drm_tree *t, const double *q, double *c, double *work, size_t nwork);
+/* Jc: (3 x nv) out, dc/dq [m/rad, or m/m], world axes */
+int drm_tree_com_jacobian(const drm_tree *t, const double *q, double *Jc, double *work, size_t nwork);
+/* q, qd: (nv) in; a: (3) out, Jc' q', the centre of mass's acceleration at q'' = 0 [m/s^2] */
+int drm_tree_com_jacobian_dot_qdot(const drm_tree *t, const double *q, const double *qd, double *a, double *work,
+                                   size_t nwork);
 /* Coupled coordinates (URDF mimic joints): the tree's joint j moves as
  * q_tree[j] = multiplier[j] q[source[j]] + offset[j] for the nv coordinates q (each tree joint
  * follows one coordinate; an ordinary joint has multiplier 1, offset 0). The coupled kernels are
- * M = T' M_tree T + armature I, h = T' h_tree, g = T' g_tree, J = J_tree T, and J' q' the tree's at
- * (T q + offset, T q'), with T the (t->nv x nv) matrix of the multipliers: codegen/emit.py's
- * straight-line kernels of a mimic robot, term for term. The table's own armature must then be 0. */
+ * M = T' M_tree T + armature I, h = T' h_tree, g = T' g_tree, J = J_tree T (the centre of mass's
+ * Jc the same), and J' q' the tree's at (T q + offset, T q') (Jc' q' too; the point positions and
+ * the centre of mass the tree's at T q + offset), with T the (t->nv x nv) matrix of the
+ * multipliers: codegen/emit.py's straight-line kernels of a mimic robot, term for term. LINK_POSES
+ * gives the coordinates' own joints' links (`joint`). The table's own armature must then be 0. */
 typedef struct drm_tree_coupling {
   int nv;                   /* coordinates, 1..t->nv */
   const int *source;        /* (t->nv) 0..nv-1 */
   const double *multiplier; /* (t->nv) */
   const double *offset;     /* (t->nv) [rad or m] */
   double armature;          /* added to the coupled M's diagonal [kg m^2, or kg] */
+  const int *joint;         /* (nv) or NULL: the tree joint that is coordinate i (source[joint[i]] = i,
+                               multiplier 1, offset 0); NULL: LINK_POSES refuses (DRM_ERR_NULL) */
 } drm_tree_coupling;
 
-/* 0 (DRM_OK) if c is a coupling of tree t (drm_tree_check(t) too), else DRM_ERR_NULL or DRM_ERR_DIM */
+/* 0 (DRM_OK) if c is a coupling of tree t (drm_tree_check(t) too), else DRM_ERR_NULL or DRM_ERR_DIM
+ * (a joint[] entry that is not its coordinate's tree joint too) */
 int drm_tree_coupling_check(const drm_tree *t, const drm_tree_coupling *c);
 /* doubles of work drm_tree_kernel needs (0 for a table or point table the checks refuse) */
 size_t drm_tree_kernel_work_size(const drm_tree *t, const drm_tree_points *p, const drm_tree_coupling *c);
 /* one kernel of drm_model.h's kinds as the loops compute it, with drm_model.h's inputs and outputs:
- * kind DRM_KERNEL_MASS_MATRIX, _BIAS, _GRAVITY, _JACOBIAN (point 0..npoints-1), _JACOBIAN_DOT_QDOT
- * (point), _JACOBIANS, _MASS_JACOBIANS, _MASS_BIAS_GRAVITY, _DYNAMICS or _MASS_JACOBIANS_DIR (any
- * other: DRM_ERR_NOT_FOUND); in[0] q, in[1] qd (v for _MASS_JACOBIANS_DIR) where the kind takes it, out[0..] as drm_model.h's table,
- * sized by the coordinates (c->nv; t->nv when c is NULL, the coordinates being the tree's
- * joints). What codegen/tree.py's kernel wrappers call. */
+ * kind DRM_KERNEL_MASS_MATRIX, _BIAS, _GRAVITY, _POINT_POSITIONS, _LINK_POSES, _COM, _COM_JACOBIAN,
+ * _COM_JACOBIAN_DOT_QDOT, _JACOBIAN (point 0..npoints-1), _JACOBIAN_DOT_QDOT (point), _JACOBIANS,
+ * _MASS_JACOBIANS, _MASS_BIAS_GRAVITY, _DYNAMICS or _MASS_JACOBIANS_DIR (any other:
+ * DRM_ERR_NOT_FOUND); in[0] q, in[1] qd (v for _MASS_JACOBIANS_DIR) where the kind takes it, out[0..]
+ * as drm_model.h's table, sized by the coordinates (c->nv; t->nv when c is NULL, the coordinates
+ * being the tree's joints). What codegen/tree.py's kernel wrappers and a tree-backed drm_model
+ * (drm_model.h) call. */
 int drm_tree_kernel(const drm_tree *t, const drm_tree_points *p, const drm_tree_coupling *c, int kind, int point,
                     const double *const *in, double *const *out, double *work, size_t nwork);
+/* the inputs (*n_in: 1 q, or 2 q and qd) and outputs (*n_out) drm_tree_kernel takes for a kind, as
+ * drm_model.h's table says; DRM_ERR_NOT_FOUND (both set to 0) for a kind it does not compute */
+int drm_tree_kernel_arity(int kind, int *n_in, int *n_out);
 /* cffi-end */
 
 #ifdef __cplusplus
