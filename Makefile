@@ -101,6 +101,22 @@ pytest-sanitize: develop
 ctest-valgrind: $(TEST_BIN)/test_runtime
 	valgrind --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite,indirect -q $(TEST_BIN)/test_runtime
 
+# the tree-backed drm_model and the loops' kinematic kinds (runtime/tests/test_tree_model.c): the
+# arm's tree table (runtime/tests/tree/, python -m codegen.tree manipulator) against the arm's
+# generated kernels, no other model compiled, so it runs under ASan + UBSan at little cost
+.PHONY: ctest-tree-model
+TREE_MODEL_C := runtime/tests/test_tree_model.c runtime/tests/tree/manipulator_tree.c
+TREE_MODEL_INC := -Iruntime -Igenerated/manipulator -Iruntime/tests/tree
+$(TEST_BIN)/test_tree_model: $(TREE_MODEL_C) $(RUNTIME_SRC) $(wildcard generated/manipulator/*.c) \
+                             $(wildcard runtime/*.h runtime/tests/tree/*.h generated/manipulator/*.h)
+	@mkdir -p $(TEST_BIN)
+	$(CC) $(STRICT) -O1 -g $(SAN) $(TREE_MODEL_INC) -c runtime/tests/test_tree_model.c -o $@.o
+	$(CC) $(GENFLAGS) -O1 -g $(SAN) $(TREE_MODEL_INC) runtime/tests/tree/manipulator_tree.c $(RUNTIME_SRC) \
+	  $(wildcard generated/manipulator/*.c) $@.o -lcmocka -lm -o $@
+ctest-tree-model: $(TEST_BIN)/test_tree_model
+	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 $<
+ctest: ctest-tree-model
+
 -include bench/bench.mk
 bench-humanoid bench-scaling bench-kernels bench-profile bench-sweep bench-walker bench-python bench-gradient bench-tree: bench-setup
 .PHONY: bench-cluster

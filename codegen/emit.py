@@ -383,7 +383,8 @@ def _model_table(robot: Robot, kernels: list[Kernel], digest: str, loops: bool =
         f"  {m}_kernels,",
         f'  "{digest}",',
         f"  {m}_lower,",
-        f"  {m}_upper",
+        f"  {m}_upper,",
+        "  NULL",  # no tree-backed entries: every kernel here is compiled code (the loops' wrappers too)
         "};",
         "",
         f"const drm_model *drm_model_{m}_get(void) {{ return &drm_model_{m}; }}",

@@ -2,9 +2,16 @@
  * drm_find_point and drm_kernel_eval, on every generated model and on damaged copies of their
  * tables (dimensions out of range, missing kernels, NULL or failing kernel functions, absurd
  * work sizes), with short or misaligned work buffers, damaged drm_data structs, NULL pointers
- * and NaN/Inf inputs. fuzz_models.h (written by mk/fuzz.mk) lists the generated models. */
+ * and NaN/Inf inputs. fuzz_models.h (written by mk/fuzz.mk) lists the generated models.
+ *
+ * Tree-backed copies too (drm_model.h): every kernel the loops compute but the damaged one made an
+ * entry with NULL eval and work, on a tree, points and (sometimes) a coupling made from the input
+ * with the model's dimensions, or with tables damaged so that they are not the model's (no loops,
+ * a point count or coordinate count off by one, a parent after its child, an entry's arguments or
+ * point not its kind's): the same calls, the same refusals. */
 #include "fuzz_common.h"
 #include "fuzz_models.h"
+#include "tree.h"
 
 static const drm_model *const MODELS[] = {FUZZ_MODELS};
 #define NMODELS ((int)(sizeof MODELS / sizeof MODELS[0]))
@@ -166,6 +173,52 @@ static void eval_one(fz *f, const drm_model *m, drm_data *wk, int must_fail) {
   for (i = 0; i < n_out; ++i) free(bufs_out[i]);
 }
 
+/* a tree-backed copy's tables, from the input: nv joints (a valid tree), np points on them, and,
+ * when coupled, the identity coupling of nvc coordinates (nvc = nv for the model's own) */
+typedef struct {
+  drm_tree tree;
+  drm_tree_points pts;
+  drm_tree_coupling cpl;
+  drm_model_loops loops;
+  int *ints;     /* parent, kind, placed, point link, source, joint */
+  double *dbls;  /* axis, rot, xyz, mass, com, inertia, offsets, multiplier, offset */
+} fuzz_loops;
+
+static void make_loops(fz *f, fuzz_loops *L, int nv, int np, int coupled, int nvc) {
+  const size_t n = (size_t)nv, p = (size_t)(np > 0 ? np : 0);
+  int i, *parent, *kind, *placed, *link, *source, *joint;
+  double *d;
+  L->ints = (int *)malloc(sizeof(int) * (5 * n + p + 1));
+  L->dbls = fz_doubles(f, 36 * n + 3 * p, NULL); /* NaN and Inf too: the outputs say so (DRM_ERR_OVERFLOW) */
+  if (L->ints == NULL) abort();
+  parent = L->ints, kind = parent + n, placed = kind + n, source = placed + n, joint = source + n, link = joint + n;
+  for (i = 0; i < nv; ++i) {
+    parent[i] = (int)(fz_u8(f) % (uint8_t)(i + 1 > 255 ? 255 : i + 1)) - 1;
+    kind[i] = fz_u8(f) % 8;
+    placed[i] = fz_u8(f) & 1;
+    source[i] = i < nvc ? i : nvc - 1; /* the last coordinate's joint drives the rest one to one */
+    joint[i] = i;
+  }
+  for (i = 0; i < np; ++i) link[i] = (int)(fz_u8(f) % (uint8_t)(nv + 1 > 255 ? 255 : nv + 1)) - 1;
+  d = L->dbls;
+  L->tree.name = "fuzz";
+  L->tree.nv = nv;
+  L->tree.parent = parent, L->tree.kind = kind, L->tree.placed = placed;
+  L->tree.axis = d, L->tree.rot = d + 3 * n, L->tree.xyz = d + 12 * n, L->tree.mass = d + 15 * n;
+  L->tree.com = d + 16 * n, L->tree.inertia = d + 19 * n;
+  L->tree.armature = 0.0;
+  L->tree.gravity[0] = L->tree.gravity[1] = 0.0, L->tree.gravity[2] = -9.81;
+  L->tree.frame = fz_u8(f) & 1 ? d + 25 * n : NULL;
+  L->pts.npoints = np, L->pts.link = link, L->pts.offset = d + 36 * n;
+  /* multipliers 1 and offsets 0: the joints past the coordinates follow the last one */
+  L->cpl.nv = nvc, L->cpl.source = source, L->cpl.joint = joint, L->cpl.armature = 0.0;
+  L->cpl.multiplier = d + 34 * n, L->cpl.offset = d + 35 * n;
+  for (i = 0; i < nv; ++i) d[34 * n + (size_t)i] = 1.0, d[35 * n + (size_t)i] = 0.0;
+  L->loops.tree = &L->tree;
+  L->loops.points = &L->pts;
+  L->loops.coupling = coupled ? &L->cpl : NULL;
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   fz f;
@@ -175,17 +228,48 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   drm_data wk;
   size_t need, nwork;
   double *block;
-  int off, st, short_ws = 0, bad_model = 0, damage, calls, nulls;
+  int off, st, short_ws = 0, bad_model = 0, damage, calls, nulls, k = -1, treed, loops_bad = 0, bad_entry = -1;
+  fuzz_loops L;
   f.p = data;
   f.n = size;
-  m = MODELS[fz_u8(&f) % NMODELS];
+  /* the model, and in the first byte's high bit whether the copy is tree-backed (no byte more for
+   * the seeds made before: they keep their meaning where the bit is clear) */
+  treed = fz_u8(&f);
+  m = MODELS[treed % NMODELS];
   copy = *m;
   if (copy.nkernels > 64) abort();
   memcpy(kernels, m->kernels, sizeof(drm_kernel) * (size_t)copy.nkernels);
   copy.kernels = kernels;
+  memset(&L, 0, sizeof L);
   damage = fz_u8(&f);
+  if (damage >= 192) k = (int)(fz_u8(&f) % (uint8_t)copy.nkernels);
+  if (treed >= 128) {
+    /* a tree-backed copy: the loops' tables with the model's dimensions, or damaged (below) */
+    const uint8_t how = fz_u8(&f);
+    const int coupled = how & 1, nvc = copy.nv - (how % 16 == 15 ? 1 : 0);
+    int i, a, b;
+    make_loops(&f, &L, copy.nv, copy.npoints + (how % 16 == 13 ? 1 : 0), coupled, coupled ? nvc : copy.nv);
+    for (i = 0; i < copy.nkernels; ++i)
+      if (i != k && drm_tree_kernel_arity(kernels[i].kind, &a, &b) == DRM_OK)
+        kernels[i].eval = NULL, kernels[i].work = NULL;
+    copy.loops = &L.loops;
+    switch (how % 16) {
+    case 11: copy.loops = NULL, loops_bad = 1; break;
+    case 12: L.ints[0] = 0, loops_bad = 1; break; /* joint 0 its own parent: not a tree */
+    case 13: loops_bad = 1; break;               /* a point more than the model's */
+    case 14:                                     /* an entry's arguments or point not its kind's */
+      for (i = 0; i < copy.nkernels && bad_entry < 0; ++i)
+        if (kernels[i].eval == NULL) {
+          if (kernels[i].kind == DRM_KERNEL_JACOBIAN) kernels[i].point = copy.npoints;
+          else kernels[i].n_in += 1;
+          bad_entry = i;
+        }
+      break;
+    case 15: loops_bad = coupled; break; /* a coordinate fewer than the model's */
+    default: break;
+    }
+  }
   if (damage >= 192) {
-    int k = (int)(fz_u8(&f) % (uint8_t)copy.nkernels);
     switch (damage % 14) {
     case 0: copy.nv = 0, bad_model = 1; break;
     case 1: copy.nv = -1, bad_model = 1; break;
@@ -202,6 +286,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     case 12: kernels[k].work = work_huge, bad_model = 2; break;
     default: kernels[k].eval = eval_fails, kernels[k].n_in = (int)(fz_u8(&f) % 4) - 1; break;
     }
+  }
+  /* tables not the model's are refused where an entry of the loops is left (a shorter table may
+   * have cut them all away) */
+  if (copy.kernels != NULL && copy.nkernels > 0) {
+    int i;
+    for (i = 0; i < copy.nkernels; ++i)
+      if (kernels[i].eval == NULL && kernels[i].work == NULL && (loops_bad || i == bad_entry) && !bad_model)
+        bad_model = 2;
   }
   m = &copy;
   need = drm_data_work_size(m);
@@ -235,5 +327,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     for (calls = 1 + fz_u8(&f) % 4; calls > 0; --calls) eval_one(&f, m, &wk, bad_model || wk_bad);
   }
   free(block);
+  free(L.ints), free(L.dbls);
   return 0;
 }

@@ -81,7 +81,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   mass = tame_block(&f, (size_t)n, &wild);
   com = tame_block(&f, 3 * (size_t)n, &wild);
   inertia = tame_block(&f, 6 * (size_t)n, &wild);
-  frame = tame_block(&f, 9 * (size_t)n, &wild);
   for (i = 0; i < n; ++i) total += mass[i]; /* in joint order, as the centre of mass divides by it */
   t.name = "fuzz";
   t.nv = nv;
@@ -96,7 +95,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   t.inertia = inertia;
   t.armature = tame(&f, &wild);
   for (i = 0; i < 3; ++i) t.gravity[i] = tame(&f, &wild);
-  t.frame = fz_u8(&f) & 1 ? frame : NULL; /* turned link frames, or the described ones */
+  t.frame = NULL; /* read from the input below, after what the seeds were made for */
   /* a NULL array: refused */
   which = fz_u8(&f);
   if (which >= 248) {
@@ -236,6 +235,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
                   drm_tree_mass_jacobians(&t, &pts, q, MJ, NULL, work, nwork) == DRM_OK ||
                   drm_tree_jacobians(&t, NULL, q, J, work, nwork) == DRM_OK))
       FZ_FAIL("a point call returned DRM_OK with a NULL pointer");
+    /* turned link frames, or the described ones */
+    frame = tame_block(&f, 9 * (size_t)n, &wild);
+    if (fz_u8(&f) & 1) t.frame = frame;
     {
       /* the kinematic quantities: the refusals of every call, DRM_ERR_DOMAIN for the centre of mass
        * of a tree without mass, finite outputs on tame inputs */

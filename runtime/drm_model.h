@@ -45,6 +45,19 @@
  *                                     <Jbar, dJ/dq_k> (<X, Y> = sum of X_ab Y_ab): the gradient of a
  *                                     scalar of M and J, given its partial derivatives, in one call.
  *                                     Both are optional (a model's notes["gradient_kernels"])
+ *
+ * Tree-backed models: a kernel entry whose eval and work are both NULL is evaluated by
+ * runtime/tree.c's loops, drm_tree_kernel(m->loops->tree, m->loops->points, m->loops->coupling,
+ * kind, point, ...), with the same checks and statuses as a CasADi kernel through drm_kernel_eval
+ * and the rest. So a table built at run time, its robot's constants in memory (the drm_tree of
+ * runtime/tree.h), is evaluated with no code of its own (bindings/_tree_model.py builds one from a
+ * URDF). Such an entry's n_in and n_out must be its kind's (drm_tree_kernel_arity: any kind above
+ * but CONTACT_DYNAMICS and MASS_JACOBIANS_ADJ), a per-point kind's point in 0..npoints-1, and the
+ * loops' tables those of this model: m->nv coordinates (the coupling's nv, or the tree's joints
+ * without one) and m->npoints points; otherwise, or on a model whose loops is NULL (and for an
+ * entry with one of eval and work NULL), the table is broken: DRM_ERR_KERNEL. The loops' own
+ * refusal at evaluation comes back as it is: DRM_ERR_DOMAIN for the centre of mass of a model
+ * without mass (a kinematics-only robot).
  */
 #ifndef DRM_MODEL_H
 #define DRM_MODEL_H
@@ -88,9 +101,21 @@ typedef struct drm_kernel {
                           of contact points for CONTACT_DYNAMICS; else -1 */
   int n_in;            /* inputs: 1 (q) or 2 (q, qd), each (nv); MASS_JACOBIANS_ADJ: 3, sized as below */
   int n_out;           /* outputs, sized as in the table above */
-  drm_eval_fn eval;    /* CasADi's entry point; call it through drm_kernel_eval */
+  drm_eval_fn eval;    /* CasADi's entry point; call it through drm_kernel_eval (NULL with work: the loops') */
   drm_work_fn work;    /* CasADi's work-size query */
 } drm_kernel;
+
+/* the loops' tables of a tree-backed model (runtime/tree.h defines them; declared here so that this
+ * header needs no other): its kernels with NULL eval and work are drm_tree_kernel on them */
+struct drm_tree;
+struct drm_tree_points;
+struct drm_tree_coupling;
+typedef struct drm_model_loops {
+  const struct drm_tree *tree;              /* the rigid-body tree */
+  const struct drm_tree_points *points;     /* its named points: the model's, in point order */
+  const struct drm_tree_coupling *coupling; /* the coordinates of a tree with mimic joints; NULL: the
+                                               tree's joints are the coordinates */
+} drm_model_loops;
 
 typedef struct drm_model {
   const char *name;
@@ -106,6 +131,8 @@ typedef struct drm_model {
   const char *description_sha256;  /* the description this was generated from */
   const double *lower;             /* nv, each joint's range [rad, or m for a prismatic one]: lower */
   const double *upper;             /* nv, upper; -HUGE_VAL / HUGE_VAL on an unlimited side */
+  const drm_model_loops *loops;    /* the tables the loops evaluate the NULL-eval kernels on (see the
+                                      top of this header); NULL: every kernel is CasADi's */
 } drm_model;
 
 /* a model's mutable data: pointers carved from one caller-owned work buffer of

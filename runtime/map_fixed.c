@@ -29,6 +29,7 @@
 
 #include "drm.h"
 #include "internal.h"
+#include "tree.h"
 
 #if DRM__MAP_SSE2
 #include <emmintrin.h>
@@ -583,9 +584,10 @@ static void task_rows(const double *J, size_t rowsJ, const size_t *off, double *
  * status, the outputs checked, in that order and with its statuses. What the call would work out
  * again at every configuration is not: the kernel's sizes (q: 4; M then J: nout doubles, which the
  * work block lays back to back, so one pass checks both) */
-static int kernel_mj(const drm_kernel *kr, drm_data *wk, drm_int a, drm_int r, const double *q, double *M, double *J,
-                     size_t nout) {
+static int kernel_mj(const drm_model *model, const drm_kernel *kr, drm_data *wk, drm_int a, drm_int r,
+                     const double *q, double *M, double *J, size_t nout) {
   drm_int i;
+  int st;
   double s = ((q[0] + q[1]) + q[2]) + q[3];
   /* drm__all_finite(4, q): a finite sum proves its terms finite */
   if (!(s - s == 0.0) && !drm__all_finite(4, q)) return DRM_ERR_NONFINITE;
@@ -593,7 +595,13 @@ static int kernel_mj(const drm_kernel *kr, drm_data *wk, drm_int a, drm_int r, c
   for (i = 1; i < a; ++i) wk->arg[i] = NULL;
   wk->res[0] = M, wk->res[1] = J;
   for (i = 2; i < r; ++i) wk->res[i] = NULL;
-  if (kr->eval(wk->arg, wk->res, wk->iw, wk->w, 0) != 0) return DRM_ERR_KERNEL;
+  /* CasADi's kernel, or the loops' on a tree-backed model (drm_model.h), as drm_kernel_eval calls them */
+  if (kr->eval != NULL) {
+    if (kr->eval(wk->arg, wk->res, wk->iw, wk->w, 0) != 0) return DRM_ERR_KERNEL;
+  } else if ((st = drm_tree_kernel(model->loops->tree, model->loops->points, model->loops->coupling, kr->kind,
+                                   kr->point, wk->arg, wk->res, wk->w, wk->sz_w)) != DRM_OK) {
+    return st;
+  }
   return drm__all_finite(nout, M) ? DRM_OK : DRM_ERR_OVERFLOW;
 }
 
@@ -622,7 +630,7 @@ int drm__map_fixed(const drm_model *model, drm_data *wk, const drm_map_spec *spe
      * function of q) */
     int nl = 1;
     for (l = 0; l < DRM__MAP_LANES && c + l < count; ++l) {
-      st = kernel_mj(&model->kernels[kMJ], wk, a, r, Q + 4 * (size_t)(c + l), M[l], J[l], 16 + rowsJ * 4);
+      st = kernel_mj(model, &model->kernels[kMJ], wk, a, r, Q + 4 * (size_t)(c + l), M[l], J[l], 16 + rowsJ * 4);
       if (st != DRM_OK) break;
       task_rows(J[l], rowsJ, off, JjT[l], JnT[l]);
       nl = l + 1;

@@ -1,9 +1,11 @@
-/* model.c: evaluating a generated model's kernels with caller-owned workspace. */
+/* model.c: evaluating a model's kernels, CasADi's or the loops' (tree-backed), with caller-owned
+ * workspace. */
 #include <stdint.h>
 #include <string.h>
 
 #include "drm.h"
 #include "internal.h"
+#include "tree.h"
 
 #define ALIGN 16u
 
@@ -17,6 +19,46 @@ static int model_ok(const drm_model *m) {
          m->npoints >= 0;
 }
 
+/* the work query of a kernel the loops evaluate (eval and work NULL, drm_model.h): its kind's own
+ * arguments and the loops' work, once the entry and the tables are found to be this model's;
+ * nonzero for a broken one, as a CasADi query's */
+static int loops_work(const drm_model *m, const drm_kernel *kr, drm_int *a, drm_int *r, drm_int *iw, drm_int *w) {
+  const drm_model_loops *L = m->loops;
+  int n_in, n_out;
+  size_t nw;
+  if (L == NULL || drm_tree_kernel_arity(kr->kind, &n_in, &n_out) != DRM_OK || kr->n_in != n_in ||
+      kr->n_out != n_out)
+    return 1;
+  /* 0 for a tree or point table the loops refuse */
+  nw = drm_tree_kernel_work_size(L->tree, L->points, L->coupling);
+  if (nw == 0 || L->points->npoints != m->npoints) return 1;
+  if (L->coupling != NULL ? drm_tree_coupling_check(L->tree, L->coupling) != DRM_OK || L->coupling->nv != m->nv
+                          : L->tree->nv != m->nv)
+    return 1;
+  if ((kr->kind == DRM_KERNEL_JACOBIAN || kr->kind == DRM_KERNEL_JACOBIAN_DOT_QDOT) &&
+      (kr->point < 0 || kr->point >= m->npoints))
+    return 1;
+  if (nw > (size_t)MAX_ENTRIES) return 1;
+  *a = n_in, *r = n_out, *iw = 0, *w = (drm_int)nw;
+  return 0;
+}
+
+/* kernel kr's work query: CasADi's, or the loops'; nonzero for a broken entry (one of eval and work
+ * NULL, or both without the loops' tables) */
+static int kernel_work(const drm_model *m, const drm_kernel *kr, drm_int *a, drm_int *r, drm_int *iw, drm_int *w) {
+  if (kr->eval != NULL && kr->work != NULL) return kr->work(a, r, iw, w);
+  if (kr->eval == NULL && kr->work == NULL) return loops_work(m, kr, a, r, iw, w);
+  return 1;
+}
+
+/* one evaluation on wk's arg and res, set up for kernel kr: CasADi's (nonzero: DRM_ERR_KERNEL) or
+ * the loops' (their status) */
+static int kernel_call(const drm_model *m, const drm_kernel *kr, drm_data *wk) {
+  if (kr->eval != NULL) return kr->eval(wk->arg, wk->res, wk->iw, wk->w, 0) != 0 ? DRM_ERR_KERNEL : DRM_OK;
+  return drm_tree_kernel(m->loops->tree, m->loops->points, m->loops->coupling, kr->kind, kr->point, wk->arg,
+                         wk->res, wk->w, wk->sz_w);
+}
+
 /* the largest work sizes over every kernel of the model */
 static int max_work(const drm_model *m, size_t *arg, size_t *res, size_t *iw, size_t *w) {
   int k;
@@ -24,7 +66,7 @@ static int max_work(const drm_model *m, size_t *arg, size_t *res, size_t *iw, si
   for (k = 0; k < m->nkernels; ++k) {
     drm_int a = 0, r = 0, i = 0, x = 0;
     const drm_kernel *kr = &m->kernels[k];
-    if (kr->work == NULL || kr->eval == NULL || kr->work(&a, &r, &i, &x) != 0) return DRM_ERR_KERNEL;
+    if (kernel_work(m, kr, &a, &r, &i, &x) != 0) return DRM_ERR_KERNEL;
     if (a < 0 || r < 0 || i < 0 || x < 0) return DRM_ERR_KERNEL;
     /* a table claiming more than this is broken; the byte count below must not wrap */
     if (a > MAX_ENTRIES || r > MAX_ENTRIES || i > MAX_ENTRIES || x > MAX_ENTRIES) return DRM_ERR_KERNEL;
@@ -137,7 +179,7 @@ static int eval_setup(const drm_model *m, const drm_data *wk, int k, drm_int *a,
   if (k < 0 || k >= m->nkernels) return DRM_ERR_NOT_FOUND;
   kr = &m->kernels[k];
   *a = *r = 0;
-  if (kr->work == NULL || kr->eval == NULL || kr->work(a, r, &iw, &w) != 0) return DRM_ERR_KERNEL;
+  if (kernel_work(m, kr, a, r, &iw, &w) != 0) return DRM_ERR_KERNEL;
   if (*a < kr->n_in || *r < kr->n_out) return DRM_ERR_KERNEL;
   if ((size_t)*a > wk->sz_arg || (size_t)*r > wk->sz_res || (size_t)iw > wk->sz_iw || (size_t)w > wk->sz_w)
     return DRM_ERR_WORKSPACE;
@@ -151,11 +193,12 @@ static int eval_setup(const drm_model *m, const drm_data *wk, int k, drm_int *a,
 static int eval_at(const drm_model *m, drm_data *wk, const drm_kernel *kr, drm_int a, drm_int r,
                    const double *const *in, double *const *out, size_t c) {
   drm_int i;
+  int st;
   for (i = 0; i < kr->n_in; ++i)
     if (!drm__all_finite(in_count(m, kr, (int)i), in[i] + c * in_count(m, kr, (int)i))) return DRM_ERR_NONFINITE;
   for (i = 0; i < a; ++i) wk->arg[i] = i < kr->n_in ? in[i] + c * in_count(m, kr, (int)i) : NULL;
   for (i = 0; i < r; ++i) wk->res[i] = i < kr->n_out ? out[i] + c * out_count(m, kr, (int)i) : NULL;
-  if (kr->eval(wk->arg, wk->res, wk->iw, wk->w, 0) != 0) return DRM_ERR_KERNEL;
+  if ((st = kernel_call(m, kr, wk)) != DRM_OK) return st;
   /* finite q can still give Inf or NaN (sin of q1 + q2 when the sum overflows): say so */
   for (i = 0; i < kr->n_out; ++i)
     if (!drm__all_finite(out_count(m, kr, (int)i), wk->res[i])) return DRM_ERR_OVERFLOW;

@@ -203,7 +203,8 @@ const drm_model drm_model_humanoid_r_ext = {
   humanoid_r_ext_kernels,
   "c50180307d305020c95635b720f3c01c116f8ac6fffcdce9a409a5433a831b97",
   humanoid_r_ext_lower,
-  humanoid_r_ext_upper
+  humanoid_r_ext_upper,
+  NULL
 };
 
 const drm_model *drm_model_humanoid_r_ext_get(void) { return &drm_model_humanoid_r_ext; }

@@ -173,7 +173,8 @@ const drm_model drm_model_humanoid_r_flat = {
   humanoid_r_flat_kernels,
   "84c213e595b43441eae8d8c8e4de4089f627b72107674ebde37e617a499bdc21",
   humanoid_r_flat_lower,
-  humanoid_r_flat_upper
+  humanoid_r_flat_upper,
+  NULL
 };
 
 const drm_model *drm_model_humanoid_r_flat_get(void) { return &drm_model_humanoid_r_flat; }

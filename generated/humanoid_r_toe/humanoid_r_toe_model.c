@@ -182,7 +182,8 @@ const drm_model drm_model_humanoid_r_toe = {
   humanoid_r_toe_kernels,
   "71a5bd59cb78262bdd8c88493d27bf6b3038d7fc3601044dcc9b7ee088dc843c",
   humanoid_r_toe_lower,
-  humanoid_r_toe_upper
+  humanoid_r_toe_upper,
+  NULL
 };
 
 const drm_model *drm_model_humanoid_r_toe_get(void) { return &drm_model_humanoid_r_toe; }

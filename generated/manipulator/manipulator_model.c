@@ -76,7 +76,8 @@ const drm_model drm_model_manipulator = {
   manipulator_kernels,
   "2fa60d5a80a5b628d7b43dd5b2773be67de2b71106e3d3b9b34bba514b166927",
   manipulator_lower,
-  manipulator_upper
+  manipulator_upper,
+  NULL
 };
 
 const drm_model *drm_model_manipulator_get(void) { return &drm_model_manipulator; }

@@ -76,7 +76,8 @@ const drm_model drm_model_manipulator_paper = {
   manipulator_paper_kernels,
   "37e5e0f7f9b797c5c59bc267bc721c0d8b7fdf919901c9b39837c1ade5903720",
   manipulator_paper_lower,
-  manipulator_paper_upper
+  manipulator_paper_upper,
+  NULL
 };
 
 const drm_model *drm_model_manipulator_paper_get(void) { return &drm_model_manipulator_paper; }
