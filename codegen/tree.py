@@ -155,12 +155,17 @@ def tree_arrays(robot: Robot, turn_axes: bool = True, coupled: bool = False) -> 
     if robot.mimic:
         robot = robot.tree()  # every joint a coordinate, armature 0
     nv = robot.nv
-    frames = [_axis_frame(j) if turn_axes else np.eye(3) for j in robot.joints]
+    eye = np.eye(3)
+    frames = [_axis_frame(j) if turn_axes else eye for j in robot.joints]
+    # the joints by child link and the links by name, once (Robot's lookups scan the lists)
+    of_link = {j.child: i for i, j in enumerate(robot.joints)}
+    link_of = {link.name: link for link in robot.links}
     parent, kind, placed, axis, rot, xyz, mass, com, inertia = ([] for _ in range(9))
-    for i, (j, link) in enumerate(zip(robot.joints, robot.links_by_joint)):
-        par = robot.parent_index(i)
+    for i, j in enumerate(robot.joints):
+        link = link_of[j.child]
+        par = -1 if j.parent is None else of_link[j.parent]
         # the link frames turned by A (a general revolute axis onto +z): constants re-expressed in them
-        Ap, Ai = (np.eye(3) if par < 0 else frames[par]), frames[i]
+        Ap, Ai = (eye if par < 0 else frames[par]), frames[i]
         R = _clean(Ap.T @ rpy_matrix(j.rpy) @ Ai)
         I = Ai.T @ np.asarray(link.inertia, dtype=float) @ Ai
         I = (I + I.T) / 2
@@ -170,7 +175,7 @@ def tree_arrays(robot: Robot, turn_axes: bool = True, coupled: bool = False) -> 
             k, a = KINDS["z"], (0.0, 0.0, 1.0)
         parent.append(par)
         kind.append(k)
-        placed.append(0 if np.array_equal(R, np.eye(3)) else 1)
+        placed.append(0 if np.array_equal(R, eye) else 1)
         axis.append(a)
         rot.append(R.T.reshape(-1))  # column-major
         xyz.append(Ap.T @ np.asarray(j.xyz))
@@ -178,16 +183,16 @@ def tree_arrays(robot: Robot, turn_axes: bool = True, coupled: bool = False) -> 
         com.append(Ai.T @ np.asarray(link.com))
         inertia.append([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]])
     # the named points on their links, offsets re-expressed in the turned frames
-    plink = [robot.joint_of(p.link) for p in robot.points]
+    plink = [of_link[p.link] for p in robot.points]
     poff = [frames[k].T @ np.asarray(p.offset, dtype=float) for k, p in zip(plink, robot.points)]
     coupling = None
     if full.mimic:
         source, mult, off = coupling_arrays(full)
         coupling = CouplingArrays(full.nv, _ints(source), _floats(mult, -1), _floats(off, -1), float(full.armature),
-                                  _ints([robot.joints.index(j) for j in full.coordinates]))
+                                  _ints([of_link[j.child] for j in full.coordinates]))
     # a turned link's pose is turned back (LINK_POSES reports the described frame): R_described =
     # R_turned A', so the table holds A' (column-major) per link
-    turned = any(not np.array_equal(A, np.eye(3)) for A in frames)
+    turned = any(not np.array_equal(A, eye) for A in frames)
     frame = _floats([A.reshape(-1) for A in frames], (nv, 9)) if turned else None
     npts = len(plink)
     return TreeArrays(robot.name, nv, _ints(parent), _ints(kind), _ints(placed), _floats(axis, (nv, 3)),
