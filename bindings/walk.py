@@ -1,6 +1,6 @@
 """``python -m bindings.walk``: one walk of the paper's humanoid (Sections IV-V) from the command line.
 
-    python -m bindings.walk --gain 1100 --steps 200 --out DIR
+    python -m bindings.walk --gain 950 --steps 200 --out DIR
 
 runs the time-stepping simulation (unilateral contacts with Coulomb friction, hard joint stops,
 3 ms zero-order-hold control periods) until ``--steps`` support swaps, a fall, or ``--max-time``;
@@ -15,12 +15,14 @@ import math
 import sys
 from pathlib import Path
 
+from codegen.humanoid_model import PAPER_WALK
+
 from .cli import options, output
 from .cli.extras import require
 from .core import DrmError
 from .humanoid.gait import START, run
-from .humanoid.walker import (FAULTS, INITIAL_RANGE, LEAN_RATE_RANGE, MAX_GAIN, MAX_STEPS, MAX_TIME, PAPER_STATE,
-                              PARAM_SPEC, SWAP_RULES, TARGETS, default_params)
+from .humanoid.walker import (FAULTS, INITIAL_RANGE, LEAN_RATE_RANGE, MAX_GAIN, MAX_STEPS, MAX_TIME, PAPER_GAINS,
+                              PAPER_STATE, PARAM_SPEC, SWAP_RULES, TARGETS, default_params)
 
 PROG = "python -m bindings.walk"
 
@@ -28,12 +30,13 @@ PROG = "python -m bindings.walk"
 def _print_summary(s: dict) -> None:
     fmt = lambda v, u: "n/a" if v is None else f"{v:.3f} {u}"
     print(f"steps walked: {s['steps']}")
-    print(f"stride (one step): {fmt(s['stride_m'], 'm')} (paper: 0.43 m)   speed: {fmt(s['speed_kmh'], 'km/h')} "
-          f"(paper: 2.15 km/h)   step time: {fmt(s['step_time_s'], 's')}")
+    print(f"stride (one step): {fmt(s['stride_m'], 'm')} (paper: {PAPER_WALK['stride_m']:g} m)   speed: "
+          f"{fmt(s['speed_kmh'], 'km/h')} (paper: {PAPER_WALK['speed_kmh']:g} km/h)   step time: "
+          f"{fmt(s['step_time_s'], 's')}")
     lc = ("none" if s["limit_cycle_step"] is None else
           f"{s['limit_cycle_step']} (period {s['limit_cycle_period']} step{'s' if s['limit_cycle_period'] == 2 else ''})")
     g2 = lambda v: "n/a" if v is None else f"{v:.2g}"
-    print(f"limit cycle from step: {lc} (paper: 21); the last sections differ by {g2(s['limit_cycle_residual'])}"
+    print(f"limit cycle from step: {lc} (paper: {PAPER_WALK['limit_cycle_step']}); the last sections differ by {g2(s['limit_cycle_residual'])}"
           f" (1 step apart), {g2(s['limit_cycle_residual_period_2'])} (2 steps apart)")
     cs = s["contact_states"]
     top = sorted(cs["fractions"].items(), key=lambda kv: -kv[1])[:6]
@@ -76,8 +79,9 @@ def main(argv=None) -> int:
     ap = options.Parser(prog=prog, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     d = default_params()
     F = options.finite_float
-    ap.add_argument("--gain", type=F(0.0, MAX_GAIN), default=1100.0,
-                    help=f"K_p z (lifting) gain [N/m], in [0, {options.num(MAX_GAIN)}] (paper: 1100, 950, 900)")
+    ap.add_argument("--gain", type=F(0.0, MAX_GAIN), default=d["kp"][2],
+                    help=f"K_p z (lifting) gain [N/m], in [0, {options.num(MAX_GAIN)}] (default {d['kp'][2]:g}; the "
+                         f"paper's: {', '.join(f'{g:g}' for g in PAPER_GAINS)})")
     ap.add_argument("--kx", type=F(), default=d["kp"][0], help="K_p x [N/m] (paper 20)")
     ap.add_argument("--ky", type=F(), default=d["kp"][1], help="K_p y [N/m] (paper 290)")
     ap.add_argument("--steps", type=options.integer(1, MAX_STEPS), default=200,

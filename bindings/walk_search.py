@@ -48,9 +48,9 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=options.finite_float(0.0, 3600.0, lo_open=True), default=30.0,
                     help="simulated seconds per trial, in (0, 3600] (default 30)")
     ap.add_argument("--gains", type=options.finite_float(0.0, walker.MAX_GAIN), nargs="+",
-                    default=[1100.0, 950.0, 900.0],
+                    default=list(walker.PAPER_GAINS),
                     help=f"K_z of every trial, each once, in [0, {options.num(walker.MAX_GAIN)}] "
-                         "(default 1100 950 900, the paper's)")
+                         f"(default {' '.join(f'{g:g}' for g in walker.PAPER_GAINS)}, the paper's)")
     ap.add_argument("--start", type=Path, default=None,
                     help="a best.json of an earlier search: its point is trial 0 and the first centre")
     ap.add_argument("--workers", type=options.integer(1, MAX_WORKERS), default=min(mp.cpu_count(), MAX_WORKERS),

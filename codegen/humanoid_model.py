@@ -97,7 +97,10 @@ JOINT_RANGES = {"q1": TOE_RANGE, "q8": TOE_RANGE, "q3": KNEE_RANGE, "q6": KNEE_R
 # -- the walker's defaults (runtime/walker.h's drm_walker_defaults, emitted into the walker table;
 # drm_walker_default_params copies them): the paper's controller (Section IV, eqs. 25-27) and, where
 # the paper is silent, this project's settings (docs/walker.md, "Controller": rounded from a search)
-WALK_KP = (20.0, 290.0, 1100.0)  # K_p = diag(kx, ky, kz) on the head's position error [N/m] (eq. 25)
+# the lifting gains K_z the paper walks with (Section V-B), and what it reports at the first
+PAPER_GAINS = (1100.0, 950.0, 900.0)
+PAPER_WALK = {"stride_m": 0.43, "speed_kmh": 2.15, "limit_cycle_step": 21}
+WALK_KP = (20.0, 290.0, PAPER_GAINS[0])  # K_p = diag(kx, ky, kz) on the head's position error [N/m] (eq. 25)
 WALK_AMP_F5 = 20.0  # tau_f5's amplitude on the floating hip [N m] (eq. 26)
 WALK_AMP_W11 = 50.0  # tau_w11's amplitude on the waist roll [N m] (eq. 27; its sign is the side's)
 WALK_PERIOD = 1.85  # the period of tau_f5 and tau_w11 [s] (eqs. 26-27)

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields  # noqa: F401 (asdict: the oracle of _plain)
 from typing import Optional, Sequence
 
 import numpy as np
@@ -334,17 +334,102 @@ class Robot:
         return float(sum(link.mass for link in self.links))
 
     def to_dict(self) -> dict:
-        d = asdict(self)
+        d = _plain(self)
         # fields added for URDF robots appear only when used: the built-in models' digests stay
         for key in ("mimic", "armature"):
             if not d[key]:
                 del d[key]
         return d
 
+    def manifest(self) -> dict:
+        """The description's part of a model folder's manifest.json (codegen/emit.py adds the
+        kernels): names, joints, points, limits, notes, and the keys of URDF robots only where
+        they apply, so the built-in models' manifests stay as they are."""
+        out = {
+            "model": self.name,
+            "nv": self.nv,
+            "description_sha256": self.digest(),
+            "gravity": list(self.gravity),
+            "total_mass": self.total_mass,
+            "joints": [
+                {"name": j.name, "type": j.type, "parent": j.parent, "child": j.child, "damping": float(d)}
+                for j, d in zip(self.coordinates, self.damping)
+            ],
+            "points": [{"name": p.name, "link": p.link, "offset": list(p.offset)} for p in self.points],
+            "limits": {j.name: [j.lower, j.upper] for j in self.coordinates
+                       if j.lower is not None or j.upper is not None},
+            "notes": self.notes,
+        }
+        if self.mimic:
+            out["mimic"] = [{"joint": mm.joint, "source": mm.source, "multiplier": mm.multiplier,
+                             "offset": mm.offset} for mm in self.mimic]
+            out["tree_joints"] = [{"name": j.name, "type": j.type, "parent": j.parent, "child": j.child}
+                                  for j in self.joints]
+        if self.armature:
+            out["armature"] = self.armature
+        singular = self.singular_mass_matrix()
+        if singular:  # M, h, g and the dynamic measures of this model are refused (bindings.core.model)
+            out["singular_mass_matrix"] = singular
+        return out
+
     def digest(self) -> str:
         """SHA-256 of the description (its every number, printed to round-trip)."""
         text = json.dumps(self.to_dict(), sort_keys=True, default=repr)
         return hashlib.sha256(text.encode()).hexdigest()
+
+
+_FIELDS: dict = {}
+_SCALARS = (float, int, str, bool, type(None))
+
+
+def _plain(obj):
+    """dataclasses.asdict's values without its copies: dataclasses as dicts of their fields, tuples
+    and lists as lists, dicts as dicts, anything else as it is (the same JSON, a few times faster:
+    a robot of a hundred links is read in tens of milliseconds, and its digest is part of that)."""
+    tp = type(obj)
+    if tp in _SCALARS:
+        return obj
+    if tp is list or tp is tuple:
+        return [_plain(v) for v in obj]
+    if tp is dict:
+        return {k: _plain(v) for k, v in obj.items()}
+    names = _FIELDS.get(tp)
+    if names is None and hasattr(tp, "__dataclass_fields__"):
+        names = _FIELDS[tp] = tuple(f.name for f in fields(obj))
+    if names is not None:
+        return {n: _plain(getattr(obj, n)) for n in names}
+    if isinstance(obj, (list, tuple)):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, dict):
+        return {k: _plain(v) for k, v in obj.items()}
+    return obj
+
+
+_RPY: dict = {}
+
+
+def rpy_matrix(rpy) -> np.ndarray:
+    """URDF's fixed-axis roll-pitch-yaw: Rz(yaw) Ry(pitch) Rx(roll)."""
+    key = tuple(float(v) for v in rpy)
+    R = _RPY.get(key)
+    if R is None:  # a URDF repeats a few placements many times
+        R = _RPY[key] = _rpy_matrix(*key)
+        if len(_RPY) > 4096:
+            _RPY.clear()
+    return R.copy()
+
+
+def _rpy_matrix(r: float, p: float, y: float) -> np.ndarray:
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
+    out = rz @ ry @ rx
+    # exact zeros and ones keep the traced expressions sparse
+    out[np.abs(out) < 1e-15] = 0.0
+    out[np.abs(out - 1.0) < 1e-15] = 1.0
+    out[np.abs(out + 1.0) < 1e-15] = -1.0
+    return out
 
 
 def rod_inertia(mass: float, length: float, axis: int = 0) -> Mat3:

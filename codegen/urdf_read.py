@@ -49,7 +49,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from .dynamics import rpy_matrix
+from .robot import rpy_matrix
 from .robot import Joint, Mimic, Point, RawLink, Robot
 
 MIMIC_MODES = ("coupled", "independent", "refuse")

@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # The package as a user gets it: build the sdist, build the wheel from that sdist (so the sdist is
-# known to be complete too), install only the wheel into a fresh venv, and run the main job
-# (python -m bindings.sweep, every study) and a short walk from a folder outside the checkout,
-# where nothing of the source tree can be imported. Fails if a file is missing from the wheel or
-# the runs do not write what the README says. CI runs it (.ci/run); about 4 min on 2 cores.
+# known to be complete too), install only the wheel into a fresh venv (numpy and cffi come with
+# it) and, from a folder outside the checkout where nothing of the source tree can be imported,
+# load a URDF with the core alone; then add the studies and cluster extras and run the main job
+# (python -m bindings.sweep, every study), a short walk, the chunked runner and an out-of-tree
+# model. Fails if a file is missing from the wheel or the runs do not write what the README says.
+# CI runs it (.ci/run).
 #
 #   scripts/wheel_smoke.sh                        # PY builds (default .venv/bin/python, else python3)
 #   SMOKE_PYTHON=python3.12 scripts/wheel_smoke.sh  # the fresh venv's interpreter (default: PY's)
@@ -81,11 +83,13 @@ sys.exit(1 if bad else 0)
 EOF
 stamp "wheel $(basename "$WHL"), $(du -k "$WHL" | cut -f1) KiB"
 
-# 3. a fresh venv with only the wheel (and its runtime dependencies from PyPI)
+# 3. a fresh venv with only the wheel and what it depends on: numpy and cffi
 "$SMOKE_PYTHON" -m venv "$WORK/venv"
 VPY=$WORK/venv/bin/python
 "$VPY" -m pip install -q "$WHL" >"$WORK/install.log" 2>&1 || { cat "$WORK/install.log" >&2; fail "pip install of the wheel"; }
-stamp "installed into a fresh venv ($("$VPY" -c 'import sys; print(sys.version.split()[0])'))"
+stamp "installed into a fresh venv ($("$VPY" -c 'import sys; print(sys.version.split()[0])')): $("$VPY" -m pip list --format freeze 2>/dev/null | grep -v '^pip=' | tr '\n' ' ')"
+ERD=$(cd "$ROOT" && PYTHONPATH=tests "$PY" -c 'from oracles.pinocchio import robots_dir; print(robots_dir() or "")' 2>/dev/null || true)
+[ -n "$ERD" ] || fail "the wheel's checks need example-robot-data's URDFs in $PY (./scripts/setup.sh installs them)"
 
 # 4. from a folder outside the checkout: the package and its extension come from the venv
 cd "$WORK/run"
@@ -101,6 +105,39 @@ for mod in (bindings.core._drm, bindings.core._fastcall):
     assert venv in so.parents, f"{mod.__name__} comes from {so}, not from {venv}"
     assert so.name.endswith(".abi3.so"), f"{so.name}: not the stable-ABI build"
 EOF
+
+# 4a. the core alone (numpy and cffi: no CasADi, no matplotlib, no Dask, no compiler called): any
+# URDF in one call; and a command whose extra is missing says so in one line
+t=$SECONDS
+"$VPY" - "$ERD" <<'EOF' || fail "the core alone"
+import importlib.util, sys, time
+import numpy as np
+for extra in ("casadi", "matplotlib", "tqdm", "dask", "pyarrow"):
+    assert importlib.util.find_spec(extra) is None, f"{extra} is installed: not the core alone"
+from bindings import Model, drm
+t = time.perf_counter()
+m = Model.from_urdf(f"{sys.argv[1]}/talos_data/robots/talos_full_v2.urdf", root="left_sole_link")
+load = time.perf_counter() - t
+q = np.zeros(m.nv)
+M = m.mass_matrix(q)
+print(f"wheel_smoke: Talos from its URDF: nv {m.nv}, M {M.shape}, {len(m.points)} points, {1e3 * load:.0f} ms")
+assert M.shape == (m.nv, m.nv) and np.all(np.isfinite(M)) and np.all(np.linalg.eigvalsh(M) > 0)
+e = drm(M, m.jacobian(q, "leg_right_4_link", "xyz"), m.jacobian(q, "torso_2_link", "xyz"))
+assert e.rank >= 1 and e.measure > 0
+EOF
+for cmd in "-m bindings.sweep manipulator --out x" "-m codegen --urdf $ERD/ur_description/urdf/ur5_robot.urdf --out x"; do
+  rc=0; "$VPY" $cmd >"$WORK/extra.log" 2>&1 || rc=$?
+  [ $rc -eq 2 ] && [ "$(wc -l <"$WORK/extra.log")" -eq 1 ] && grep -q "extra" "$WORK/extra.log" \
+    || { cat "$WORK/extra.log" >&2; fail "python $cmd without its extra: exit $rc, not one line naming the extra"; }
+  echo "wheel_smoke: python $cmd -> $(cat "$WORK/extra.log")"
+done
+[ ! -e x ] || fail "a command refused for a missing extra wrote x"
+stamp "the core alone: Model.from_urdf(Talos) and the missing extras' lines in $((SECONDS - t)) s"
+
+# 4b. the studies and the cluster extras: the main job and the rest, as a user runs them
+"$VPY" -m pip install -q "$WHL[studies,cluster]" >"$WORK/install2.log" 2>&1 \
+  || { cat "$WORK/install2.log" >&2; fail "pip install of the wheel's studies and cluster extras"; }
+stamp "the studies and cluster extras installed"
 
 t=$SECONDS
 rc=0; "$VPY" -m bindings.sweep --quiet --out out >"$WORK/sweep.log" 2>&1 || rc=$?
@@ -127,8 +164,7 @@ stamp "python -m bindings.sweep humanoid (3 chunks, the default local Dask clust
 # (the fresh venv has no CasADi), compiled and loaded by the installed package against the runtime
 # headers and tree.c the wheel ships (bindings/core/_runtime), and the robot study run on it; its M
 # must be the checkout's to the last bit (same sources, same flags)
-ERD=$(cd "$ROOT" && PYTHONPATH=tests "$PY" -c 'from oracles.pinocchio import robots_dir; print(robots_dir() or "")' 2>/dev/null || true)
-if [ -n "$ERD" ] && (cd "$ROOT" && "$PY" -c 'import casadi') >/dev/null 2>&1; then
+if (cd "$ROOT" && "$PY" -c 'import casadi') >/dev/null 2>&1; then
   t=$SECONDS
   (cd "$ROOT" && "$PY" -m codegen --urdf "$ERD/ur_description/urdf/ur5_robot.urdf" --kernels loops \
       --out "$WORK/run/ur5") >"$WORK/codegen.log" 2>&1 || { cat "$WORK/codegen.log" >&2; fail "python -m codegen --urdf ur5"; }

@@ -437,7 +437,7 @@ def test_every_public_function_is_covered():
     assert public <= covered, f"no bad-input cases for {sorted(public - covered)}"
     methods = {n for n in dir(Model) if not n.startswith("_") and callable(getattr(Model, n))}
     methods -= {"point_index"}  # covered by the point tests below
-    methods -= {"load"}  # bad folders and options: tests/test_urdf_load.py
+    methods -= {"load", "from_urdf"}  # bad folders, files and options: tests/test_urdf_load.py, test_from_urdf.py
     assert methods <= covered, f"no bad-input cases for Model.{sorted(methods - covered)}"
 
 

@@ -419,7 +419,7 @@ def test_gait_drmsi_matches_the_humanoid_study():
     scheme (flat model with the foot flat, toe model with the heel off), NaN elsewhere."""
     from bindings.humanoid import measures as HS
     rng = np.random.default_rng(5)
-    Q = np.array([walk.initial_posture(c) for c in (0.1, 0.3, 0.2)])
+    Q = np.array([walk.initial_posture(crouch=c) for c in (0.1, 0.3, 0.2)])
     Q[:, walk.IDX["q1"]:] += 0.05 * rng.standard_normal((3, 18))
     phases = np.array([lib.DRM_WALKER_FLAT, lib.DRM_WALKER_TOE, lib.DRM_WALKER_HEEL])
     both = gait.gait_drmsi(Q, phases, weights="both")
@@ -432,3 +432,44 @@ def test_gait_drmsi_matches_the_humanoid_study():
         assert np.isnan(both[2, k])
     with pytest.raises(ValueError):
         gait.gait_drmsi(Q, phases, weights="tenfold")
+
+
+def test_the_parameter_checks_are_the_c_walkers():
+    """PARAM_SPEC is read from the C's table of its checks: at each finite end of every range, and
+    just outside it, check_param refuses exactly where drm_walker_init does."""
+    import math
+
+    from bindings.core._drm import ffi, lib
+
+    def c_accepts(name, value):
+        p = ffi.new("drm_walker_params *")
+        lib.drm_walker_default_params(walk.TABLE, p)
+        if name == "kp":
+            p.kp[2] = value
+        else:
+            setattr(p, name, type(getattr(p, name))(value))
+        n = lib.drm_walker_work_size(walk.TABLE)
+        buf, out = ffi.new("double[]", n), ffi.new("drm_walker **")
+        return lib.drm_walker_init(buf, n, walk.TABLE, p, out) == lib.DRM_OK
+
+    def py_accepts(name, value):
+        try:
+            walk.check_param(name, [20.0, 290.0, value] if name == "kp" else value)
+        except ValueError:
+            return False
+        return True
+
+    tried = 0
+    for name, spec in walk.PARAM_SPEC.items():
+        if spec[0] not in ("real", "int", "vec3"):
+            continue
+        _, lo, hi, lo_open, hi_open = spec
+        step = 1 if spec[0] == "int" else None
+        for end, outward in ((lo, -1), (hi, 1)):
+            if not math.isfinite(end):
+                continue
+            beyond = end + outward if step else (math.nextafter(end, outward * math.inf))
+            for v in ((int(end), int(beyond)) if step else (end, beyond)):
+                assert py_accepts(name, v) == c_accepts(name, v), (name, v)
+                tried += 1
+    assert tried >= 20

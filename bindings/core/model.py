@@ -117,6 +117,35 @@ class Model:
         self._setup(man["model"], table, man.get("singular_mass_matrix"))
         return self
 
+    @classmethod
+    def from_urdf(cls, path, root=None, mimic: str = "coupled", armature: float = 0.0, points=None) -> "Model":
+        """The robot of the URDF file at ``path``, read by codegen/urdf_read.py (docs/urdf.md) and
+        evaluated by the runtime's tree loops: no C compiler, no CasADi, the same API as any Model.
+
+        ``root``: the link welded to the world (default the URDF's root; e.g. a sole: the joints on
+        the way are reversed, each keeping its coordinate's value and sign); ``mimic``: "coupled"
+        (a mimic joint follows its source, as Pinocchio's mimic=True), "independent" (a coordinate
+        of its own, Pinocchio's default) or "refuse"; ``armature`` [kg m^2, or kg]: added to M's
+        diagonal, which makes M definite where a coordinate moves no mass; ``points``: extra named
+        points, {name: link} or {name: (link, (x, y, z))}, the offset [m] in the link's frame.
+        The points are every moving link's origin, named after the link (as a C identifier), then
+        ``points``. A URDF without inertias loads: its kinematics, Jacobians, J'q' and the RME
+        work, and M, h, g, the DME and the DRM raise InertiaError, naming the bodies. The model's
+        description (codegen.robot.Robot) is ``description``, and ``manifest`` holds what a
+        codegen folder's manifest.json says of it (joint order, the original URDF names in its
+        ``notes``, mimic, armature). Raises codegen.urdf_read.UrdfError (a ValueError naming the file
+        and the line) for what the reader refuses."""
+        from . import urdf
+
+        robot = urdf.read(path, root, mimic, armature, points)
+        table, keep = urdf.table(robot)
+        self = cls.__new__(cls)
+        self._library = keep  # the table's arrays: kept while the Model lives
+        self.description = robot
+        self.manifest = robot.manifest()
+        self._setup(robot.name, table, robot.singular_mass_matrix())
+        return self
+
     def _setup(self, name: str, table, singular: dict | None = None) -> None:
         """The Model of a model table; ``singular``: codegen.robot.Robot.singular_mass_matrix() of
         its description (None: M is definite)."""
@@ -178,9 +207,8 @@ class Model:
             err = InertiaError(self.name, singular, com=True)
             refused.update(dict.fromkeys((K.DRM_KERNEL_COM, K.DRM_KERNEL_COM_JACOBIAN,
                                           K.DRM_KERNEL_COM_JACOBIAN_DOT_QDOT), err))
-        for kind, err in refused.items():
-            if kind in self._kern:
-                self._kern[kind] = _Refused(err)
+        for kind, err in refused.items():  # also where the table has no such kernel: the reason is this
+            self._kern[kind] = _Refused(err)
 
     def _need_mass(self) -> None:
         """InertiaError if this model refuses M (the maps and the dynamic measures' gradients need it)."""

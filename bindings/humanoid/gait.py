@@ -11,9 +11,11 @@ import numpy as np
 
 from ..core import DEFAULT_RTOL
 from . import measures as HM
-from .walker import (CONTACTS, EVENTS, IDX, LEAN_RATE_RANGE, MAX_GAIN, MAX_RECORDS, MAX_STEPS, MAX_TIME, NAMES, NV,
-                     PHASES, ROOT, Walker, in_range, number, params_dict, section_residual, support_bits, initial_posture,
-                     invariants, poincare_limit_cycle, poincare_section, state_label, waist_pitch)
+from .walker import (CONTACTS, DEFAULTS, EVENTS, IDX, LEAN_RATE_RANGE, MAX_GAIN, MAX_RECORDS, MAX_STEPS, MAX_TIME,
+                     NAMES, NV, PHASES, ROOT, START_VALUES, Walker, in_range, initial_posture, invariants, number,
+                     params_dict, poincare_limit_cycle, poincare_section, section_residual, state_label,
+                     support_bits, waist_pitch)
+
 
 def drm_model_for(phase: int) -> Optional[str]:
     """The fixed-base model the paper's DRM uses in a support phase: the foot-flat model (17 DOF,
@@ -121,17 +123,19 @@ def contact_state_stats(t: np.ndarray, labels: list, swaps: list) -> dict:
 
 
 # the start (docs/walker.md, "Start"): a setting from the search, like the parameters' defaults
-START = {"crouch": 0.21, "hip_f": -0.20, "knee_f": 0.72, "lean_rate": 0.0}
+START = {**START_VALUES, "lean_rate": 0.0}  # the table's posture, at rest
 
 
-def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None, progress: bool = True,
+def run(gain: Optional[float] = None, steps: int = 200, max_time: Optional[float] = None, progress: bool = True,
         crouch: float = START["crouch"], hip_f: float = START["hip_f"], knee_f: float = START["knee_f"],
         lean_rate: float = START["lean_rate"],
         record_every: int = 1, drmsi_every: int = 10, max_records: int = MAX_RECORDS, **params) -> dict:
     """One walk: reset at initial_posture(crouch, hip_f, knee_f) with the supporting ankle turning
     at -lean_rate (the body leaning forward about it), step until ``steps`` swaps, a fall or
-    ``max_time``; returns {"summary": ..., "trajectory": ...} (docs/walker.md, "Outputs")."""
-    g = number("gain", gain)
+    ``max_time``; returns {"summary": ..., "trajectory": ...} (docs/walker.md, "Outputs"). ``gain``:
+    K_p's z (lifting) gain [N/m], default the walker table's; its x and y gains are the table's
+    unless ``kp`` says otherwise."""
+    g = number("gain", DEFAULTS["kp"][2] if gain is None else gain)
     in_range("gain", g, 0.0, MAX_GAIN, False, False)
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or not 1 <= steps <= MAX_STEPS:
         raise ValueError(f"steps: expected an integer in [1, {MAX_STEPS}], got {steps!r}")
@@ -142,13 +146,13 @@ def run(gain: float = 1100.0, steps: int = 200, max_time: Optional[float] = None
         raise ValueError(f"drmsi_every: expected an integer >= 0, got {drmsi_every!r}")
     lr = number("lean_rate", lean_rate)
     in_range("lean_rate", lr, *LEAN_RATE_RANGE, False, False)
-    kp = params.pop("kp", None) or [20.0, 290.0, g]
+    kp = params.pop("kp", None) or [DEFAULTS["kp"][0], DEFAULTS["kp"][1], g]
     w = Walker(kp=kp, **params)
     if max_time is None:
         max_time = 3.0 * steps + 5.0
     mt = number("max_time", max_time)
     in_range("max_time", mt, 0.0, MAX_TIME, True, False)
-    q0 = initial_posture(crouch, hip_f, knee_f)
+    q0 = initial_posture(crouch=crouch, hip_f=hip_f, knee_f=knee_f)
     qd0 = np.zeros(NV)
     qd0[IDX["q2"]] = -lr
     w.reset(q0, qd0)

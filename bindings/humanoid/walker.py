@@ -8,6 +8,8 @@ from typing import Optional
 
 import numpy as np
 
+from codegen import humanoid_model as H
+
 from ..core import DrmError, Model
 from ..core._drm import ffi, lib
 from ..core.arrays import as_input
@@ -41,34 +43,35 @@ MAX_STEPS = 100_000
 # the ranges run() checks (the CLI refuses anything else before it starts)
 MAX_GAIN = 1e6
 MAX_TIME = 1e6
-INITIAL_RANGE = (-math.pi, math.pi)  # initial_posture's crouch, hip_f, knee_f [rad]
+INITIAL_RANGE = (-math.pi, math.pi)  # initial_posture's values [rad]
 LEAN_RATE_RANGE = (-10.0, 10.0)
 MAX_RECORDS = 200_000  # control periods kept in memory at most: beyond, every other one is dropped
 
-# parameter -> (kind, lower, upper, lower open, upper open): the checks drm_walker_init makes, said
-# here with the parameter's name
-_REAL = (-math.inf, math.inf, True, True)
-PARAM_SPEC = {
-    "kp": ("vec3",) + _REAL,
-    "amp_f5": ("real",) + _REAL, "amp_w11": ("real",) + _REAL,
-    "period": ("real", 0.0, math.inf, True, True),
-    "mu": ("real", 0.0, math.inf, False, True),
-    "dt_control": ("real", 1e-6, 1.0, False, False),
-    "substeps": ("int", 1, 10000, False, False),
-    "v_d": ("real",) + _REAL, "head_x0": ("real",) + _REAL, "head_z": ("real",) + _REAL,
-    "head_y": ("real",) + _REAL, "head_min_z": ("real",) + _REAL,
-    "target_mode": ("choice", TARGETS), "target_lead": ("real",) + _REAL,
-    "resync_at_swap": ("bool",), "swap_rule": ("choice", SWAP_RULES), "limits": ("bool",),
-    "lower": ("limits",), "upper": ("limits",),
-    "erp": ("real", 0.0, 1.0, False, True),
-    "solver_tol": ("real", 0.0, math.inf, True, True),
-    "solver_iter": ("int", 1, 1_000_000, False, False),
-    "solver_reg": ("real", 0.0, 1.0, False, True),
-    "amp_f6": ("real",) + _REAL, "period_f6": ("real", 0.0, math.inf, True, True),
-    "phase_f6": ("real",) + _REAL, "amp_f7": ("real",) + _REAL, "phase_f7": ("real",) + _REAL,
-    "k_ankle": ("real", 0.0, math.inf, False, True), "ankle_rest": ("real",) + _REAL,
-    "k_trunk": ("real", 0.0, math.inf, False, True), "fault": ("choice", FAULTS),
-}
+def _param_spec() -> dict:
+    """parameter -> its check, as drm_walker_init makes it (runtime/walker.c's one table of them,
+    read through drm_walker_param_info): ("real" or "int", lower, upper, lower open, upper open),
+    ("vec3", ...) for K_p's three values, ("bool",), ("choice", {name: value}) or ("limits",)."""
+    choices = {"drm_walker_target": TARGETS, "drm_walker_swap_rule": SWAP_RULES, "drm_walker_fault": FAULTS}
+    out = {}
+    r = ffi.new("drm_walker_param_range *")
+    for i in range(lib.drm_walker_param_count()):
+        check(lib.drm_walker_param_info(i, r), "drm_walker_param_info")
+        name = ffi.string(r.name).decode()
+        ends = (r.lo, r.hi, bool(r.lo_open), bool(r.hi_open))
+        if r.kind == lib.DRM_WALKER_PARAM_REAL:
+            out[name] = (("vec3",) if r.count == 3 else ("real",)) + ends
+        elif r.kind == lib.DRM_WALKER_PARAM_INT:
+            out[name] = ("int",) + ends
+        elif r.kind == lib.DRM_WALKER_PARAM_BOOL:
+            out[name] = ("bool",)
+        elif r.kind == lib.DRM_WALKER_PARAM_CHOICE:
+            out[name] = ("choice", choices[ffi.string(r.choices).decode()])
+        else:
+            out[name] = ("limits",)
+    return out
+
+
+PARAM_SPEC = _param_spec()
 
 
 def number(name: str, v) -> float:
@@ -159,16 +162,32 @@ def params_dict(p) -> dict:
     return out
 
 
-def initial_posture(crouch: float = 0.21, hip_f: float = -0.20, knee_f: float = 0.72) -> np.ndarray:
-    """The start: right foot flat, a crouch with a level pelvis (q2 = -a, q3 = 2a, q4 = a), the
-    floating (left) leg behind (hip q5 < 0, knee q6 > 0) with its foot off the ground, trunk, arms
-    and head upright, at rest: the posture just after toe-off of the rear leg."""
+DEFAULTS = default_params()  # the walker table's and the integrator's, as a dict
+PAPER_GAINS = H.PAPER_GAINS  # the lifting gains K_z the paper walks with
+
+
+# the start posture, the walker table's: named values (a crouch, the floating hip, the floating knee
+# [rad]), each setting some coordinates by a factor; START_VALUES the table's values
+START_NAMES = [ffi.string(TABLE.start_name[j]).decode() for j in range(TABLE.nstart)]
+START_VALUES = {n: float(TABLE.start_value[j]) for j, n in enumerate(START_NAMES)}
+_START_SETS = [[(i, float(TABLE.start_factor[i + j * NV])) for i in range(NV) if TABLE.start_factor[i + j * NV]]
+               for j in range(TABLE.nstart)]
+
+
+def initial_posture(**values) -> np.ndarray:
+    """The start (the walker table's): right foot flat, a crouch a with a level pelvis (q2 = -a,
+    q3 = 2a, q4 = a), the floating (left) leg behind (hip_f on q5 < 0, knee_f on q6 > 0) with its
+    foot off the ground, trunk, arms and head upright, at rest: the posture just after toe-off of
+    the rear leg. ``values``: any of START_NAMES [rad] (default START_VALUES)."""
+    for name in values:
+        if name not in START_VALUES:
+            raise ValueError(f"{name}: not a value of the start posture; they are {START_NAMES}")
     q = np.zeros(NV)
-    for name, v in (("crouch", crouch), ("hip_f", hip_f), ("knee_f", knee_f)):
-        x = number(name, v)
+    for name, sets in zip(START_NAMES, _START_SETS):
+        x = number(name, values.get(name, START_VALUES[name]))
         in_range(name, x, *INITIAL_RANGE, False, False)
-    q[IDX["q2"]], q[IDX["q3"]], q[IDX["q4"]] = -crouch, 2 * crouch, crouch
-    q[IDX["q5"]], q[IDX["q6"]] = hip_f, knee_f
+        for i, factor in sets:
+            q[i] += factor * x
     return q
 
 

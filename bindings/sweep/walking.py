@@ -1,5 +1,6 @@
 """The paper's walking study (Section V-B, Figs. 14-16): the humanoid walking under the visual
-lifting controller with K_p = diag(20, 290, G) for the lifting gains G = 1100, 950 and 900.
+lifting controller with K_p = diag(20, 290, G) for the lifting gains G the paper compares
+(codegen/humanoid_model.py's PAPER_GAINS: 1100, 950 and 900).
 
 For every gain it runs runtime/walker.c through bindings.walk (the same run as
 ``python -m bindings.walk --gain G``), samples the DRMSI along the gait, and writes under
@@ -21,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from codegen import humanoid_model as H
+
 from ..cli import options, output
 from ..cli.progress import progress
 from ..figures.walk import grid_figure, write_comparison, write_run
@@ -28,8 +31,8 @@ from ..humanoid import gait, walker
 from ..runner.store import table_bytes
 from . import chunked
 
-GAINS = (1100.0, 950.0, 900.0)
-PAPER = {"stride_m": 0.43, "speed_kmh": 2.15, "limit_cycle_step": 21}
+GAINS = walker.PAPER_GAINS
+PAPER = H.PAPER_WALK
 
 
 LEGACY = ("comparison.json", "comparison.md")  # what a run wrote before the folder marker
@@ -44,7 +47,7 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     g = ap.add_argument_group("walking")
     g.add_argument("--walking-gains", type=options.finite_float(0.0, walker.MAX_GAIN), nargs="+", default=None,
                    metavar="G", help=f"lifting gains K_z to compare, each once, in [0, {options.num(walker.MAX_GAIN)}] "
-                                     "(default 1100 950 900)")
+                                     f"(default {' '.join(f'{g:g}' for g in GAINS)})")
     g.add_argument("--walking-steps", type=options.integer(1, walker.MAX_STEPS), default=200,
                    help=f"support swaps per run, 1..{walker.MAX_STEPS} (default 200)")
     g.add_argument("--walking-max-time", type=options.finite_float(0.0, walker.MAX_TIME, lo_open=True), default=None,
@@ -143,9 +146,9 @@ def _table(rows: list) -> str:
         if r.get("step_sequence"):
             lines.append(f"K_z = {r['gain']:.0f}, the most frequent step: {r['step_sequence']}")
     lines.append("")
-    lines.append(f"Paper (K_z = 1100): stride {PAPER['stride_m']} m, speed {PAPER['speed_kmh']} km/h, limit cycle "
-                 f"after {PAPER['limit_cycle_step']} steps, 200 steps without a fall; DRMSI(900) > DRMSI(950) > "
-                 "DRMSI(1100).")
+    lines.append(f"Paper (K_z = {GAINS[0]:g}): stride {PAPER['stride_m']} m, speed {PAPER['speed_kmh']} km/h, "
+                 f"limit cycle after {PAPER['limit_cycle_step']} steps, 200 steps without a fall; "
+                 + " > ".join(f"DRMSI({g:g})" for g in sorted(GAINS)) + ".")
     return "\n".join(lines) + "\n"
 
 
@@ -332,7 +335,7 @@ WALK_COLUMNS = (("steps", "int64"), ("fell", "bool"), ("fall_t_s", "float64"), (
 def walk_cell(cell: dict, steps: int, max_time) -> dict:
     """One walk at the cell's parameters (the walking study's run: DRMSI every 10 records)."""
     kw = dict(cell)
-    gain = float(kw.pop("gain", 1100.0))
+    gain = float(kw.pop("gain", walker.DEFAULTS["kp"][2]))
     if "toe_min" in kw:
         t = kw.pop("toe_min")
         kw["lower"] = {"q1": t, "q8": t}

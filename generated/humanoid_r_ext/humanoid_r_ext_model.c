@@ -203,7 +203,8 @@ const drm_model drm_model_humanoid_r_ext = {
   humanoid_r_ext_kernels,
   "ff024616d446d26137f95d6de2c2e8e7b619925feb8299abf3c9de781dbaf9bb",
   humanoid_r_ext_lower,
-  humanoid_r_ext_upper
+  humanoid_r_ext_upper,
+  NULL
 };
 
 const drm_model *drm_model_humanoid_r_ext_get(void) { return &drm_model_humanoid_r_ext; }

@@ -69,7 +69,22 @@ def _seed(key: str) -> int:
     return zlib.crc32(key.encode())
 
 
-def _row(urdf: Path, base: Path, opts: list, opt: str) -> dict:
+def _from_urdf(urdf: Path, opts: list, tmp: str):
+    """Model.from_urdf with codegen's options, and its description written as the folder's URDF."""
+    from bindings import Model
+    from codegen.urdf import write_urdf
+
+    kw, i = {}, 0
+    while i < len(opts):
+        name, value = opts[i].lstrip("-"), opts[i + 1]
+        kw[name] = float(value) if name == "armature" else value
+        i += 2
+    model = Model.from_urdf(urdf, **kw)
+    write_urdf(model.description, Path(tmp) / f"{model.name}.urdf")
+    return model
+
+
+def _row(urdf: Path, base: Path, opts: list, opt: str, from_urdf: bool = False) -> dict:
     import pinocchio as pin
 
     from bindings import Model
@@ -82,8 +97,17 @@ def _row(urdf: Path, base: Path, opts: list, opt: str) -> dict:
         return {"robot": key, "skip": "Pinocchio does not load it: " + str(exc).splitlines()[0].replace(str(urdf), rel)[:160]}
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        res = subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(urdf), *opts, "--out", tmp],
-                             cwd=ROOT, capture_output=True, text=True)
+        if from_urdf:  # no codegen, no compiler: the reader's table and the runtime's loops
+            try:
+                model = _from_urdf(urdf, opts, tmp)
+            except ValueError as exc:  # the reader's refusal: one line naming the element
+                return {"robot": key, "refused": str(exc).splitlines()[0].replace(str(urdf), rel)[:300]}
+            except Exception as exc:  # noqa: BLE001 -- a row of the table, not a crash of the run
+                return {"robot": key, "failed": f"Model.from_urdf: {str(exc).splitlines()[0][:200]}"}
+            res = subprocess.CompletedProcess([], 0)
+        else:
+            res = subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(urdf), *opts, "--out", tmp],
+                                 cwd=ROOT, capture_output=True, text=True)
         t_gen = time.perf_counter() - t0
         if res.returncode != 0:
             lines = res.stderr.strip().splitlines() or ["(no message)"]
@@ -94,10 +118,11 @@ def _row(urdf: Path, base: Path, opts: list, opt: str) -> dict:
             return {"robot": key, "failed": f"codegen exit status {res.returncode}: {lines[-1][:300]}"}
         cbytes = sum(p.stat().st_size for p in Path(tmp).glob("*.c"))
         t0 = time.perf_counter()
-        try:
-            model = Model.load(tmp, opt=opt)
-        except Exception as exc:  # noqa: BLE001 -- a row of the table, not a crash of the run
-            return {"robot": key, "failed": f"Model.load: {str(exc).splitlines()[0][:200]}"}
+        if not from_urdf:
+            try:
+                model = Model.load(tmp, opt=opt)
+            except Exception as exc:  # noqa: BLE001 -- a row of the table, not a crash of the run
+                return {"robot": key, "failed": f"Model.load: {str(exc).splitlines()[0][:200]}"}
         t_cc = time.perf_counter() - t0
         rng = np.random.default_rng(_seed(key))
         note = ""
@@ -122,8 +147,12 @@ def _row(urdf: Path, base: Path, opts: list, opt: str) -> dict:
                 err = compare(model, urdf, pin_mimic, rng)
         except Exception as exc:  # noqa: BLE001 -- an order mismatch or a Pinocchio error: a row
             return {"robot": key, "failed": f"comparison: {str(exc)[:200]}"}
+    if model.singular_mass_matrix:
+        note = "; ".join(filter(None, [note, "M is singular (no armature): M, h and g refused, as Pinocchio's M is "
+                                             "singular too"]))
     row = {"robot": key, "nv": model.nv, "points": len(model.points), "gen": t_gen, "bytes": cbytes,
-           "cc": t_cc, "err": err, "note": note, "kernels": model.manifest.get("kernel_code", "straight")}
+           "cc": t_cc, "err": err, "note": note,
+           "kernels": "from_urdf" if from_urdf else model.manifest.get("kernel_code", "straight")}
     if pose is not None:
         row["pose"] = pose
     return row
@@ -163,6 +192,9 @@ def main(argv=None) -> int:
     ap.add_argument("--check", action="store_true",
                     help=f"exit status 1 if a row fails: an error above {TOL:g}, or anything but a "
                     "clear refusal by the reader (the CI's use)")
+    ap.add_argument("--from-urdf", action="store_true",
+                    help="each row by Model.from_urdf (the reader's table on the runtime's loops: no codegen, "
+                    "no compiler) instead of codegen and Model.load")
     ap.add_argument("--rooted", action="append", default=[], type=_rooted, metavar="FILE=LINK",
                     help="also a row of FILE (under example-robot-data's robots/) re-rooted at LINK "
                     "(repeatable; run whatever --only and --skip say)")
@@ -205,7 +237,7 @@ def main(argv=None) -> int:
     t_start = time.perf_counter()
     try:
         with concurrent.futures.ProcessPoolExecutor(args.jobs) as pool:
-            futures = {pool.submit(_row, u, base, opts, args.opt): key for key, u, opts in run}
+            futures = {pool.submit(_row, u, base, opts, args.opt, args.from_urdf): key for key, u, opts in run}
             for n, fut in enumerate(concurrent.futures.as_completed(futures), 1):
                 r = fut.result()
                 rows[r["robot"]] = r
@@ -247,7 +279,7 @@ def _write(args, rows: list, total: int) -> None:
     keys = ("M", "h", "g", "P", "J", "Jdqd", "com")
     flags = (f"{' --opt=' + args.opt if args.opt != '-O1' else ''}{' --only ' + args.only if args.only else ''}"
              f"{''.join(' --skip ' + k for k in args.skip)}{' --jobs ' + str(args.jobs) if args.jobs > 1 else ''}"
-             f"{' --rows ' + Path(args.rows).name if args.rows else ''}"
+             f"{' --rows ' + Path(args.rows).name if args.rows else ''}{' --from-urdf' if args.from_urdf else ''}"
              f"{''.join(f' --rooted {p}={k}' for p, k in args.rooted)}")
     out = [
         f"Measured {datetime.date.today().isoformat()} with `PYTHONPATH=tests python -m oracles.corpus --out {args.out}{flags}`"
