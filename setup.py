@@ -21,7 +21,7 @@ from setuptools.command.build_py import build_py
 # what bindings.core.folder compiles an out-of-tree model against (its table's layout, and the looped
 # kernels' runtime/tree.c), copied into the wheel as bindings/core/_runtime/: an installed package has no
 # checkout's runtime/ beside it. The sdist has them (they are the extensions' sources and depends).
-LOADER_RUNTIME = ["status.h", "drm_model.h", "drm.h", "tree.h", "tree.c"]
+LOADER_RUNTIME = ["status.h", "drm_model.h", "tree.h", "tree.c"]
 
 
 class build_py_with_runtime(build_py):

@@ -90,12 +90,12 @@ def library(folder: str | os.PathLike, opt: str = DEFAULT_OPT) -> tuple[Path, di
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", m):
         raise LoadError(f"{d}/manifest.json: model name {m!r} is not a C identifier")
     sources = [d / f"{m}.c", d / f"{m}_model.c"]
-    headers = [d / f"{m}.h", d / f"{m}_model.h", RUNTIME / "drm_model.h"]
+    headers = [d / f"{m}.h", d / f"{m}_model.h", RUNTIME / "drm_model.h", RUNTIME / "status.h"]
     if man.get("kernel_code", "straight") == "loops":
         # looped kernels: the table, the wrappers and the loops themselves (a copy of runtime/tree.c per
         # library; RTLD_LOCAL keeps it to this model)
         sources += [d / f"{m}_tree.c", d / f"{m}_loops.c", RUNTIME / "tree.c"]
-        headers += [d / f"{m}_tree.h", d / f"{m}_loops.h", RUNTIME / "tree.h", RUNTIME / "drm.h"]
+        headers += [d / f"{m}_tree.h", d / f"{m}_loops.h", RUNTIME / "tree.h"]
     elif man.get("kernel_code", "straight") != "straight":
         raise LoadError(f"{d}/manifest.json: unknown kernel_code {man['kernel_code']!r}")
     files = sources + headers
