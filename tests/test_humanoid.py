@@ -583,10 +583,10 @@ def test_sweep_writes_summary_and_figures(tmp_path):
 
 
 def test_docs_tables_match_the_description():
-    """docs/humanoid.md's frames tables are the ones docs/make_humanoid_figure.py prints."""
+    """docs/humanoid.md's frames tables are the ones scripts/make_humanoid_figure.py prints."""
     import importlib.util
 
-    spec = importlib.util.spec_from_file_location("make_humanoid_figure", ROOT / "docs" / "make_humanoid_figure.py")
+    spec = importlib.util.spec_from_file_location("make_humanoid_figure", ROOT / "scripts" / "make_humanoid_figure.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     assert mod.tables() in (ROOT / "docs" / "humanoid.md").read_text()

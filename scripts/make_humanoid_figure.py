@@ -1,8 +1,8 @@
 """Draw the humanoid in its zero posture (docs/humanoid_zero.png) and print the frames tables of
 docs/humanoid.md, both from the description in codegen/humanoid_model.py (no C needed).
 
-    python docs/make_humanoid_figure.py            # writes docs/humanoid_zero.png
-    python docs/make_humanoid_figure.py --tables   # prints the Markdown tables
+    python scripts/make_humanoid_figure.py            # writes docs/humanoid_zero.png
+    python scripts/make_humanoid_figure.py --tables   # prints the Markdown tables
 """
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from codegen import humanoid_model as H  # noqa: E402
-from codegen.dynamics import rpy_matrix  # noqa: E402
+from codegen.robot import rpy_matrix  # noqa: E402
 
 
 def rotation(axis, angle):
