@@ -55,8 +55,8 @@ pytest:
 cwarnings:
 	@for cc in gcc clang; do \
 	  command -v $$cc >/dev/null || { echo "cwarnings: $$cc not found" >&2; exit 1; }; \
-	  for f in $(RUNTIME_SRC) $(CTEST_SRC) runtime/tests/test_threads.c; do \
-	    $$cc $(STRICT) $(INCLUDES) -fsyntax-only $$f || exit 1; done; \
+	  for f in $(RUNTIME_SRC) $(CTEST_SRC) $(CTEST_FIX_SRC) runtime/tests/test_threads.c; do \
+	    $$cc $(STRICT) $(INCLUDES) $(CTEST_INC) -fsyntax-only $$f || exit 1; done; \
 	  for h in $(wildcard runtime/*.h); do \
 	    echo "#include \"$$h\"" | $$cc $(STRICT) -Iruntime -x c -fsyntax-only - || exit 1; done; \
 	  for f in $(GEN_SRC); do $$cc $(GENFLAGS) $(INCLUDES) -fsyntax-only $$f || exit 1; done; \
@@ -72,7 +72,12 @@ cwarnings:
 CTEST_SRC := $(filter-out runtime/tests/test_threads.c,$(wildcard runtime/tests/test_*.c))
 CTESTS    := $(notdir $(CTEST_SRC:.c=))
 CTEST_CC  := $(notdir $(firstword $(CC)))
-CTEST_HDR := $(wildcard runtime/*.h) $(wildcard runtime/tests/*.h) $(wildcard generated/*/*.h)
+CTEST_HDR := $(wildcard runtime/*.h) $(wildcard runtime/tests/*.h) $(wildcard runtime/tests/tree/*.h) \
+             $(wildcard generated/*/*.h)
+# the tests' fixtures: the arm's tree table (runtime/tests/tree/, python -m codegen.tree manipulator),
+# which test_tree_model.c evaluates as a tree-backed model against the arm's generated kernels
+CTEST_FIX_SRC := $(wildcard runtime/tests/tree/*.c)
+CTEST_INC := -Iruntime/tests/tree
 
 # the generated models at one set of flags, in folder $(1)
 define CTEST_GEN
@@ -95,9 +100,13 @@ $$(CTEST_DIR_$(1))/obj/runtime/%.o: runtime/%.c $(wildcard runtime/*.h)
 	$$(CC) $(GENFLAGS) $(2) $(INCLUDES) -c $$< -o $$@
 $$(CTEST_DIR_$(1))/obj/tests/%.o: runtime/tests/%.c $(CTEST_HDR)
 	@mkdir -p $$(@D)
-	$$(CC) $(STRICT) $(2) $(INCLUDES) -c $$< -o $$@
+	$$(CC) $(STRICT) $(2) $(INCLUDES) $(CTEST_INC) -c $$< -o $$@
+$$(CTEST_DIR_$(1))/obj/fixtures/%.o: runtime/tests/tree/%.c $(CTEST_HDR)
+	@mkdir -p $$(@D)
+	$$(CC) $(STRICT) $(2) $(INCLUDES) $(CTEST_INC) -c $$< -o $$@
 $$(CTEST_LIB_$(1)): $$(patsubst runtime/%.c,$$(CTEST_DIR_$(1))/obj/runtime/%.o,$(RUNTIME_SRC)) \
-                    $$(patsubst generated/%.c,$(3)/%.o,$(GEN_SRC))
+                    $$(patsubst generated/%.c,$(3)/%.o,$(GEN_SRC)) \
+                    $$(patsubst runtime/tests/tree/%.c,$$(CTEST_DIR_$(1))/obj/fixtures/%.o,$(CTEST_FIX_SRC))
 	rm -f $$@
 	ar rcs $$@ $$^
 $$(CTEST_DIR_$(1))/test_%: $$(CTEST_DIR_$(1))/obj/tests/test_%.o $$(CTEST_LIB_$(1))
@@ -148,21 +157,6 @@ pytest-sanitize: develop
 ctest-valgrind: $(CTEST_BINS_o2)
 	$(call ctest_run,$(CTEST_BINS_o2),valgrind --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite$(COMMA)indirect -q,ctest-valgrind)
 
-# the tree-backed drm_model and the loops' kinematic kinds (runtime/tests/test_tree_model.c): the
-# arm's tree table (runtime/tests/tree/, python -m codegen.tree manipulator) against the arm's
-# generated kernels, no other model compiled, so it runs under ASan + UBSan at little cost
-.PHONY: ctest-tree-model
-TREE_MODEL_C := runtime/tests/test_tree_model.c runtime/tests/tree/manipulator_tree.c
-TREE_MODEL_INC := -Iruntime -Igenerated/manipulator -Iruntime/tests/tree
-$(TEST_BIN)/test_tree_model: $(TREE_MODEL_C) $(RUNTIME_SRC) $(wildcard generated/manipulator/*.c) \
-                             $(wildcard runtime/*.h runtime/tests/tree/*.h generated/manipulator/*.h)
-	@mkdir -p $(TEST_BIN)
-	$(CC) $(STRICT) -O1 -g $(SAN) $(TREE_MODEL_INC) -c runtime/tests/test_tree_model.c -o $@.o
-	$(CC) $(GENFLAGS) -O1 -g $(SAN) $(TREE_MODEL_INC) runtime/tests/tree/manipulator_tree.c $(RUNTIME_SRC) \
-	  $(wildcard generated/manipulator/*.c) $@.o -lcmocka -lm -o $@
-ctest-tree-model: $(TEST_BIN)/test_tree_model
-	ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 $<
-ctest: ctest-tree-model
 
 -include bench/bench.mk
 bench-humanoid bench-scaling bench-kernels bench-profile bench-sweep bench-walker bench-python bench-gradient bench-tree: bench-setup

@@ -188,8 +188,9 @@ def loop_functions(robot: Robot) -> list[tuple[str, int, LoopFunction]]:
     """(kind, point, function) of every kernel the loops compute, in build_kernels' order: M, h,
     each point's J and J' q', and the combined DYNAMICS, JACOBIANS, MASS_BIAS_GRAVITY and
     MASS_JACOBIANS, and MASS_JACOBIANS_DIR unless notes["gradient_kernels"] is False (not g alone:
-    its straight-line kernel is O(nv) code and about 2x faster than the loop at every size
-    measured, bench/README.md; and no MASS_JACOBIANS_ADJ: the gradient takes the forward mode). Each is one
+    its straight-line kernel is O(nv) code and faster than the loop at every size measured,
+    bench-tree in docs/measurements.md; and no MASS_JACOBIANS_ADJ: the gradient takes the forward
+    mode). Each is one
     call of runtime/tree.c's drm_tree_kernel, on the coupled coordinates of a robot with mimic
     joints."""
     m, nv, npts = robot.name, robot.nv, len(robot.points)
@@ -518,9 +519,9 @@ def _walker_files(robot: Robot) -> tuple[str, str]:
     return "\n".join(src), "\n".join(hdr)
 
 
-# code="auto" takes the loops from this many coordinates on: a setting, from bench/README.md's
-# "Issue 14, part 2" (straight-line 1.9-5.2x faster up to nv 18, the loops 0.59-0.67x its M and h at
-# iCub's nv 29, iCub's straight-line C 7.35 MB and a 21 min compile); no robot between was measured
+# code="auto" takes the loops from this many coordinates on: a setting, chosen with bench-scaling and
+# bench-tree (docs/measurements.md): the straight-line C is faster on small robots, while past about
+# twenty coordinates its size (it grows as nv^2) makes it slower to compile and to run than the loops
 CODES = ("straight", "loops", "auto")
 AUTO_LOOPS_NV = 24
 

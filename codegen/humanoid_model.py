@@ -340,7 +340,7 @@ def build(support: str = "right", variant: str = "toe", name: str | None = None)
         "mass_jacobians_kernel": False,
     }
     if variant != "toe":
-        # the gradient kernels (emit.gradient_kernels) add 40% to a humanoid's C: only the paper's
+        # the gradient kernels (emit.gradient_kernels) add much to a humanoid's C: only the paper's
         # toe-contact model, the one the null-space climb runs on, carries them
         notes["gradient_kernels"] = False
     if variant == "extended":

@@ -1,4 +1,4 @@
-"""The robot's constants as a C table for runtime/tree.c's looped CRBA and RNEA (issue 14, part 2).
+"""The robot's constants as a C table for runtime/tree.c's looped CRBA and RNEA, with numpy only.
 
 ``python -m codegen.tree MODEL --out DIR`` (a built-in model) or ``python -m codegen.tree --urdf FILE
 --out DIR [--name NAME] [--mimic independent] [--root LINK] [--armature VALUE]`` writes

@@ -1,4 +1,4 @@
-/* nullspace_drmm_exact.c: nullspace_drmm.c's controller with the exact gradient (issue 15). The
+/* nullspace_drmm_exact.c: nullspace_drmm.c's controller with the exact gradient. The
  * paper's 4-link arm holds the hand (link 4's tip, x y) still while climbing link 2's DRMM (tip2,
  * x y); the gradient comes from drm_measure_gradient (the model's adjoint kernel and the runtime's
  * derivative of the measure through M^-1, the pseudo-inverse and the null-space projector), and

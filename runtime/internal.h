@@ -45,9 +45,9 @@ int drm__map_point(int n, int m, int k, const double *M, const double *JjT, cons
                    int general, double *rmm, int *rank_rme, double *sv_rme, double *drmm, int *rank_drm,
                    double *sv_drm, double *work);
 /* the shape the fixed-size path covers, and that path (map_fixed.c): n = 4, m = k = 2 */
-/* configurations the fixed-size loop takes at a time (C driver, 179 x 179 grid, best of 20: 1
- * 345 ns per configuration, 2 307, 3 and 4 304: two hide most of the latency, before the packed
- * path); the packed path (DRM__MAP_SSE2) takes exactly two, so it needs 2 here */
+/* configurations the fixed-size loop takes at a time: two hide most of the latency of one's
+ * chains of divisions and square roots, and more gain nothing (bench-map); the packed path
+ * (DRM__MAP_SSE2) takes exactly two, so it needs 2 here */
 #define DRM__MAP_LANES 2
 #define DRM__MAP_FIXED_SHAPE(n, m, k) ((n) == 4 && (m) == 2 && (k) == 2)
 int drm__map_point_fixed(const double *M, const double *JjT, const double *JnT, double rtol, double *rmm,

@@ -6,7 +6,7 @@
  * measure_of; linalg.c: drm__cholesky, drm__cholesky_solve, drm__jacobi, drm__norm2) is written out
  * with its sizes known: the same operations on the same doubles in the same order, so the same
  * results bit for bit, statuses and the outputs written before a failure included
- * (runtime/tests/test_runtime.c, fuzz_measures and tests/test_map.py compare the two paths for
+ * (runtime/tests/test_map_fixed.c, fuzz_measures and tests/test_map.py compare the two paths for
  * equality). Three places reach the same doubles by a shorter way, each said where it is: the
  * order of the largest-entry scan, the reciprocals the two solves share, the norms taken from a
  * Jacobi's last sums of squares. What goes is what the sizes make redundant: the loops' bounds and
@@ -17,13 +17,11 @@
  *
  * The loop (drm__map_fixed) takes DRM__MAP_LANES configurations a round and runs each stage's
  * Jacobi SVDs side by side: every rotation chains square roots and divisions, and independent
- * chains overlap in the processor (bench/README.md, issue 14 (e): 473 ns a configuration with one
- * chain at a time, 356 with a configuration's two side by side, 307 with two configurations').
- * At that point the loop ran over four instructions a cycle (callgrind: about 4 350 a
- * configuration), so what was left to take was instructions: with SSE2, a pair of configurations
- * whose every step takes its common branch runs packed, one configuration in each half of a
- * register (lanes_run2), and any other pair takes the scalar steps; the kernel is called without
- * the per-call work a general call repeats (kernel_mj). */
+ * chains overlap in the processor (bench-map, bench-sweep: docs/measurements.md). The loop then
+ * retires several instructions a cycle, so what is left to take is instructions: with SSE2, a
+ * pair of configurations whose every step takes its common branch runs packed, one configuration
+ * in each half of a register (lanes_run2), and any other pair takes the scalar steps; the kernel
+ * is called without the per-call work a general call repeats (kernel_mj). */
 #include <float.h>
 #include <math.h>
 
@@ -331,7 +329,7 @@ static void lanes_run(int nl, lane *ln, double rtol) {
  * solves, no Jacobi needing its scaling, every Jacobi converged, both projections of full rank,
  * every sum of squares inside the norms' range. Anything else, in either half, returns 0 with
  * nothing written, and the caller runs the scalar steps for the pair. The time this saves is
- * instructions: the map ran at over four a cycle (bench/README.md, issue 14 (e)). */
+ * instructions: the scalar map already retires several a cycle. */
 typedef __m128d v2;
 
 static v2 v2set(double lo, double hi) { return _mm_set_pd(hi, lo); }

@@ -1,5 +1,5 @@
 /* tree.h: the rigid-body tree as a constant table, and CRBA (M), RNEA (h, g), the Jacobians and
- * the kinematic quantities as loops over it (issue 14, part 2: code whose size does not grow with nv).
+ * the kinematic quantities as loops over it: code whose size does not grow with nv.
  *
  * The straight-line kernels of drm_model.h are CasADi's trace of these same recursions, every
  * entry of M and h written out (code growing about as nv^2). Here the recursion stays in the C: one
@@ -20,7 +20,7 @@
  * (rot[9 i + r + 3 c] is row r, column c of joint i's placement rotation). Units SI.
  * Memory: the caller owns it. drm_tree_work_size(t) doubles of work go with every call; no
  * malloc, no globals, the table is only read, so any number of threads may share one table.
- * Status: DRM_OK (0) or a negative drm_status (drm.h): DRM_ERR_NULL for a NULL pointer,
+ * Status: DRM_OK (0) or a negative drm_status (status.h): DRM_ERR_NULL for a NULL pointer,
  * DRM_ERR_DIM for a table that is not a tree in topological order (drm_tree_check), or nv outside
  * 1..DRM_MAX_DIM, DRM_ERR_WORKSPACE for nwork < drm_tree_work_size(t), DRM_ERR_DOMAIN for the
  * centre of mass of a tree without mass (drm_tree_com). Inputs are not checked

@@ -1,8 +1,8 @@
 /* bindings.core._fastcall: compiled single-call entry points of bindings.core.
  *
- * cffi's generic call costs about a microsecond a call (converting each argument, one
- * ffi.from_buffer per array, copying results out of pooled buffers): more than a 0.1 us Jacobian
- * kernel itself. These functions do the same work in C for the common case only: inputs that are
+ * cffi's generic call costs more than a small kernel itself (converting each argument, one
+ * ffi.from_buffer per array, copying results out of pooled buffers; bench-python,
+ * docs/measurements.md). These functions do the same work in C for the common case only: inputs that are
  * exactly numpy.ndarray, float64 in native byte order, C-contiguous, of the expected shapes. For
  * anything else, and for any status but DRM_OK, they return None and bindings.core takes its
  * general path, which converts, checks and raises the named error. So a None here is never an
@@ -69,7 +69,7 @@ static PyObject *fresh(PyObject *args, Py_buffer *v)
 }
 
 /* numpy.empty's arguments ((d0,) or (d0, d1),) for the measures' outputs, the last SHAPES made:
- * building them costs ~50 ns an output, a lookup here a few */
+ * building the tuples costs more than looking them up here */
 #define SHAPES 32
 static struct {
   Py_ssize_t d0, d1; /* d1 < 0: 1-D */
@@ -96,8 +96,8 @@ static PyObject *fresh_shape(Py_ssize_t d0, Py_ssize_t d1, int ndim, Py_buffer *
 }
 
 /* dst (r x c, C order) = the transpose of src (r x c column-major), i.e. dst[a c + b] = src[b r + a];
- * by 2 x 2 blocks with SSE2 where there is SSE2 (2.2x faster than the plain loop for the
- * humanoid's 126 x 18 J: 360 against 790 ns, measured) */
+ * by 2 x 2 blocks with SSE2 where there is SSE2 (faster than the plain loop on the humanoid's
+ * 126 x 18 J, where the transpose is a visible part of a call) */
 static void transpose(double *dst, const double *src, Py_ssize_t r, Py_ssize_t c)
 {
   Py_ssize_t a = 0, b;

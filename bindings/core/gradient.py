@@ -150,7 +150,7 @@ def climb(model, q0, point_j, point_n, held=None, rows_j="xyz", rows_n="xyz", ki
     """Climb ``point_j``'s measure (``kind``, under the hand task on ``point_n``, rows as in
     measure_gradient) from q0 (nv,) [rad, within the joint limits] by dq = gain (I - J_h+ J_h)
     grad, J_h the rows ``held`` ([(point, rows), ...]; default: point_n's rows_n) kept still,
-    joint limits respected (drm_climb in runtime/climb.c; drm.h says what a step does). Steps
+    joint limits respected (drm_climb in runtime/climb.c; climb.h says what a step does). Steps
     are capped at max_step [rad]; a step that lowers the measure is undone and the cap halved;
     the climb stops below min_step [rad] or after ``iterations``."""
     _require_model(model)

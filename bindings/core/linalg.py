@@ -50,8 +50,8 @@ def svd(A):
 
 
 # pinv and nullspace_projector have the same shape but different C calls and outputs; they are
-# kept apart on purpose: one shared helper measured 0.1-0.4 us more a single call (an extra frame
-# and the unpacking of its arguments), which is a tenth to a quarter of their overhead over C.
+# kept apart on purpose: one shared helper costs a single call an extra frame and the unpacking of
+# its arguments, a visible part of their overhead over C (bench-python, docs/measurements.md).
 def pinv(A, rtol=DEFAULT_RTOL, out=None):
     """(A+ (n, m), rank) with singular values <= rtol * s_max treated as zero; A (N, m, n) gives
     (N, n, m) and ranks (N,). ``out``: an array for A+ (float64, A+'s shape, writable, C-contiguous)."""

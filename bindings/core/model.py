@@ -4,8 +4,8 @@ or a URDF evaluated by the runtime's tree loops) and its kernels, single or batc
 
 A single configuration's kernel outputs come back C-ordered (so M and J go on into dme/rme/drm
 without another copy); a batch's are transposed views of the column-major blocks C wrote. A single
-call whose arrays are already what C reads goes through a compiled entry point (about 0.2-0.3 us
-of overhead instead of cffi's microsecond); any other call, and any call C refuses, takes the
+call whose arrays are already what C reads goes through a compiled entry point (a fraction of
+cffi's overhead: bench-python, docs/measurements.md); any other call, and any call C refuses, takes the
 general path, which converts, checks and names the argument."""
 from __future__ import annotations
 

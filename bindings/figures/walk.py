@@ -1,16 +1,17 @@
-"""Figures and an animation of one walking simulation (bindings/walk.py), like the paper's
+"""Figures and an animation of one walking simulation (bindings.humanoid.gait.run), like the paper's
 Figs. 11-16 (Kobayashi et al., Section V), and a comparison across lifting gains.
 
-    from bindings import walk, walk_figures
-    res = walk.run(gain=950, steps=3)
-    walk_figures.write_figures(Path("out"), res["trajectory"], res["summary"])
+    from bindings.figures import walk as figures
+    from bindings.humanoid import gait
+    res = gait.run(gain=950, steps=3)
+    figures.write_figures(Path("out"), res["trajectory"], res["summary"])
 
 ``write_figures(out_dir, traj, summary)`` writes, into ``out_dir``:
 
 ``fig11_states.png``
     Contact-state transitions over one step (paper Fig. 11): the supporting foot's state (FLAT,
     TOE, HEEL, AIR; ``+DS`` in double support, ``+SLIP`` while it slides; the paper's numerals in
-    brackets, bindings.walk.PAPER_STATE) at every recorded control period against time; heel
+    brackets, bindings.humanoid.walker.PAPER_STATE) at every recorded control period against time; heel
     strikes (solid), the support swap (dashed) and slips (dotted) marked, double support shaded.
     The step is the last complete one (between the last two swaps); with fewer than two swaps the
     whole run is shown, with a note.
@@ -89,7 +90,7 @@ from ..humanoid import measures as HM  # noqa: E402
 from ..humanoid import walker as W  # noqa: E402
 from . import drawing  # noqa: E402
 
-# contact-state labels (bindings.walk.state_label): the supporting foot's phase, "+DS" in double
+# contact-state labels (bindings.humanoid.walker.state_label): the supporting foot's phase, "+DS" in double
 # support, "+SLIP" while a loaded supporting contact slides; their index is STATE_NAMES'
 STATE_NAMES = [W.state_label(ph, ds, sl) for ph in sorted(W.PHASES) for ds in (0, 1) for sl in (0, 1)]
 PAPER_STATE = {k: W.PAPER_STATE.get(k, "?") for k in STATE_NAMES}
@@ -97,7 +98,7 @@ _PHASE_COLOR = {"FLAT": "tab:green", "TOE": "tab:blue", "HEEL": "tab:orange", "A
 STATE_COLOR = [_PHASE_COLOR[n.split("+")[0]] for n in STATE_NAMES]
 SIDE_NAME = {0: "right", 1: "left"}
 SIDE_COLOR = {0: "tab:blue", 1: "tab:orange"}
-# events the figures name beyond the C's (bindings.walk.EVENTS, read from walker.h): events() derives them
+# events the figures name beyond the C's (bindings.humanoid.walker.EVENTS, read from walker.h): events() derives them
 DERIVED_EVENTS = ("heel_strike", "release_f")
 EVENT_STYLE = {  # event -> (marker colour, short label); every key a C event or a DERIVED_EVENTS one
     "heel_strike": ("k", "heel strike"), "swap": ("0.3", "swap"), "slip": ("tab:red", "slip"),
@@ -148,7 +149,7 @@ def matrix_to_world(A, side: int, q_ext=None, which: str = "toe") -> np.ndarray:
 
 
 def measure_row(q_ext, phase: int) -> Optional[dict]:
-    """bindings.walk.gait_measure: the DRM of every link at one walker state, on the model the
+    """bindings.humanoid.gait.gait_measure: the DRM of every link at one walker state, on the model the
     phase calls for (None on the heel alone or in the air); unit weights."""
     return gait.gait_measure(q_ext, phase)
 
@@ -228,7 +229,7 @@ def events(summary: dict, name: Optional[str] = None) -> list:
 
 def swap_times(traj: dict, summary: dict) -> np.ndarray:
     """Support-swap times: the ``swap`` events of the summary. The summary's sequence is capped
-    (2000 events in bindings.walk), so side changes of the trajectory after its last event are
+    (2000 events in bindings.humanoid.gait), so side changes of the trajectory after its last event are
     swaps it did not keep: they are added (at the period's time, within 3 ms). A side change
     whose sampling interval (t[k-1], t[k]] holds a listed swap is that swap, not another one."""
     seq = events(summary)
@@ -990,7 +991,7 @@ def write_figures(out_dir: Path, traj: dict, summary: dict, progress: bool = Fal
                   anim_dt: float = 0.03, film_frames: int = 10, gif: bool = False, dpi: int = 120,
                   anim_dpi: int = 80) -> list[Path]:
     """Draw Figs. 11-16 and the animation of one walking run (see the module docstring) into
-    ``out_dir``; return the written paths. ``traj``/``summary``: bindings.walk.run()'s
+    ``out_dir``; return the written paths. ``traj``/``summary``: bindings.humanoid.gait.run()'s
     "trajectory" and "summary" (or trajectory.npz / summary.json loaded back)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)

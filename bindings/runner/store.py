@@ -72,7 +72,7 @@ def table_bytes(table) -> bytes:
     same bytes; the manifest's hashes compare runs); plain encoding (no dictionary), snappy."""
     import pyarrow.parquet as pq
     buf = io.BytesIO()
-    pq.write_table(table, buf, use_dictionary=False)  # 4x faster on float columns, smaller too
+    pq.write_table(table, buf, use_dictionary=False)  # float columns: no dictionary pages to build, smaller too
     return buf.getvalue()
 
 

@@ -182,7 +182,7 @@ static void test_tree_refuses_bad_tables(void **state) {
   in[0] = q;
   out[0] = c;
   assert_true(nk > 0);
-  assert_int_equal(drm_tree_kernel(&t, &p, NULL, DRM_KERNEL_COM, -1, in, out, w, nk), DRM_ERR_NOT_FOUND);
+  assert_int_equal(drm_tree_kernel(&t, &p, NULL, DRM_KERNEL_CONTACT_DYNAMICS, -1, in, out, w, nk), DRM_ERR_NOT_FOUND);
   free(w);
 }
 

@@ -55,11 +55,11 @@ VARIANTS = {
     "romeo_description/urdf/romeo.urdf": [["--armature", "1e-6"]],
     "romeo_description/urdf/romeo_laas_small.urdf": [["--armature", "1e-6"]],
 }
-# the humanoids also standing on a foot (docs/urdf.md, "Re-rooting")
+# the humanoids also standing on a foot (docs/urdf.md, "Re-rooting")
 VARIANTS["romeo_description/urdf/romeo.urdf"].append(["--armature", "1e-6", "--root", "l_sole"])
 VARIANTS["icub_description/robots/icub.urdf"] = [["--root", "l_sole"]]
 VARIANTS["talos_data/robots/talos_full_v2.urdf"] = [["--root", "left_sole_link"]]
-TOL = 1e-9  # the bound on max |a - b| / max(max |b|, 1)
+TOL = 1e-9  # the bound on max |a - b| / max(max |b|, 1) every row must meet
 # row outcomes: "err" (compared), "refused" (codegen's own clear refusal, exit status 2: intended),
 # "skip" (not run, or a file Pinocchio does not load), "failed" (anything else: a defect)
 
