@@ -7,7 +7,8 @@ MODELS = {
     "manipulator": lambda: manipulator_model.build("rod"),
     "manipulator_paper": lambda: manipulator_model.build("paper"),
     # the paper's humanoid (codegen/humanoid_model.py, docs/humanoid.md) on its right foot: toe
-    # contact (18 DOF), foot flat (17 DOF), extended with the toe link's translations (21 DOF).
+    # contact (18 DOF), foot flat (17 DOF), and extended: the supporting toe link free in x, y, z
+    # and pitch (22 DOF), for the walker.
     # Left support is the mirror image, q_left = S q_right (humanoid_model.mirror_signs): its
     # description is humanoid_model.build("left", ...), not generated to halve the C to compile.
     "humanoid_r_toe": lambda: humanoid_model.build("right", "toe"),

@@ -2,7 +2,8 @@
 # The package as a user gets it: build the sdist, build the wheel from that sdist (so the sdist is
 # known to be complete too), install only the wheel into a fresh venv (numpy and cffi come with
 # it) and, from a folder outside the checkout where nothing of the source tree can be imported,
-# load a URDF with the core alone; then add the studies and cluster extras and run the main job
+# load a URDF with the core alone and check it against Pinocchio (added to the venv for that check
+# only); then add the studies and cluster extras and run the main job
 # (python -m bindings.sweep, every study), a short walk, the chunked runner and an out-of-tree
 # model. Fails if a file is missing from the wheel or the runs do not write what the README says.
 # CI runs it (.ci/run).
@@ -133,6 +134,34 @@ for cmd in "-m bindings.sweep manipulator --out x" "-m codegen --urdf $ERD/ur_de
 done
 [ ! -e x ] || fail "a command refused for a missing extra wrote x"
 stamp "the core alone: Model.from_urdf(Talos) and the missing extras' lines in $((SECONDS - t)) s"
+
+# 4a'. the wheel's from_urdf against Pinocchio on the original URDFs (the oracle added to the venv
+# only now, after the core-alone check): UR5, Panda (mimic fingers coupled) and iCub, M, h, g and
+# every point's J and J'q' to 1e-12 (tests/oracles/pinocchio.py, imported from the checkout's tests/)
+t=$SECONDS
+PIN=$(cd "$ROOT" && "$PY" -c 'import importlib.metadata as m; print(m.version("pin"))' 2>/dev/null) \
+  || fail "the Pinocchio check needs pin in $PY (./scripts/setup.sh installs it)"
+"$VPY" -m pip install -q "pin==$PIN" >"$WORK/install-pin.log" 2>&1 || { cat "$WORK/install-pin.log" >&2; fail "pip install pin==$PIN"; }
+PYTHONPATH="$ROOT/tests" "$VPY" - "$ERD" "$WORK/venv" <<'EOF' || fail "the wheel's from_urdf against Pinocchio"
+import sys, warnings
+from pathlib import Path
+import numpy as np
+import bindings
+from bindings import Model
+from oracles.pinocchio import compare
+assert Path(sys.argv[2]).resolve() in Path(bindings.__file__).resolve().parents, bindings.__file__
+warnings.simplefilter("ignore")  # the corpus's doubtful inertias, said once by the reader
+for rel, mimic in (("ur_description/urdf/ur5_robot.urdf", False), ("panda_description/urdf/panda.urdf", True),
+                   ("icub_description/robots/icub.urdf", False)):
+    urdf = Path(sys.argv[1]) / rel
+    m = Model.from_urdf(urdf)
+    err = compare(m, urdf, mimic, np.random.default_rng(3), trials=4)
+    worst = max(err.values())
+    print(f"wheel_smoke: {urdf.name} (nv {m.nv}) against Pinocchio: worst relative error {worst:.1e} over {sorted(err)}")
+    assert worst <= 1e-12, err
+EOF
+"$VPY" -m pip uninstall -q -y pin >/dev/null 2>&1 || true
+stamp "the wheel's Model.from_urdf on UR5, Panda and iCub against Pinocchio $PIN in $((SECONDS - t)) s"
 
 # 4b. the studies and the cluster extras: the main job and the rest, as a user runs them
 "$VPY" -m pip install -q "$WHL[studies,cluster]" >"$WORK/install2.log" 2>&1 \
