@@ -158,9 +158,11 @@ ctest-valgrind: $(CTEST_BINS_o2)
 	$(call ctest_run,$(CTEST_BINS_o2),valgrind --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite$(COMMA)indirect -q,ctest-valgrind)
 
 
+# the benchmarks' dependencies first (bench/bench.mk's `make bench` runs each benchmark as a sub-make
+# that does not redo them)
 -include bench/bench.mk
-bench-humanoid bench-scaling bench-kernels bench-profile bench-sweep bench-walker bench-python bench-gradient bench-tree: bench-setup
-.PHONY: bench-cluster
+bench bench-humanoid bench-scaling bench-tree bench-kernels bench-profile bench-sweep bench-map bench-walker \
+  bench-python bench-gradient bench-load bench-cluster: bench-setup
 -include mk/lib.mk
 -include mk/fuzz.mk
 
