@@ -1,17 +1,19 @@
-"""The chunked runner's throughput against workers and its per-chunk overhead (issue 16).
+"""The chunked runner's throughput against workers and its per-chunk overhead.
 
-    .venv/bin/python bench/bench_cluster.py [--reps 3] [--step 0.5] [--walk-cells 8] [--walk-steps 4]
-        [--humanoid-steps 1000] [--humanoid-chunks 64 256 512 2048]
+    .venv/bin/python bench/bench_cluster.py [--reps 3] [--step 0.5] [--chunks 1024 ...] [--walk-cells 8]
+        [--walk-steps 4] [--workers 0 1 2] [--humanoid-steps 1000] [--humanoid-chunks 64 256 512 2048]
 
 For the manipulator grid (--step over the default range) at several chunk sizes, and for a walking
-grid (one walk a chunk): the wall time of the chunks alone (bindings.runner.cluster.Runner.run with every
-result written to a bindings.runner.store folder: compute, transfer, Parquet and manifest; the cluster's
-start is not counted), best of --reps, on 0 (serial, in-process), 1 and 2 local Dask workers. The
-pure compute is the study's own loop in-process (manipulator: Model.reconfiguration_map over the
-whole grid; walking: the walks one after another; humanoid: its measures one after another,
-bindings.sweep.humanoid.measure_item). Also the local cluster's start and stop (Runner's
-``with``), which a study whose work is one chunk does not pay (bindings.sweep.chunked.mode). Reported: throughput, efficiency (speed-up over
-1 worker / workers) and per-chunk overhead ((wall - pure) / chunks, and as a fraction of wall).
+grid (one walk a chunk), and for the humanoid's measures: the wall time of the chunks alone
+(bindings.runner.cluster.Runner.run, the chunks of each study's plan(), every result written to a
+bindings.runner.store folder: compute, transfer, Parquet and manifest; the cluster's start is not
+counted), best of --reps, on 0 (serial, in-process), 1 and 2 local Dask workers. The pure compute
+is the study's own loop in-process (manipulator: Model.reconfiguration_map over the whole grid;
+walking: the walks one after another; humanoid: its measures one after another,
+bindings.sweep.humanoid.measure_item), timed alternately with the chunks. Also the local
+cluster's start and stop (Runner's ``with``), which a study whose work is one chunk does not pay
+(bindings.sweep.chunked.mode). Reported: throughput, efficiency (pure / (wall x workers)) and
+per-chunk overhead ((wall x workers - pure) / chunks, and as a fraction of wall x workers).
 """
 from __future__ import annotations
 
@@ -26,9 +28,9 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from bindings import _store, cluster  # noqa: E402
 from bindings.core import Model  # noqa: E402
-from bindings.sweep import _chunked, manipulator as M  # noqa: E402
+from bindings.runner import cluster, store as _store  # noqa: E402
+from bindings.sweep import chunked as _chunked, humanoid as H, manipulator as M, walking as W  # noqa: E402
 
 
 def _ns(**kw):
@@ -52,10 +54,11 @@ def chunk_wall(plan, runner, reps: int, pure=None) -> tuple[float, float]:
         d = Path(tempfile.mkdtemp(prefix="bench-cluster-"))
         try:
             keyed = [(f"bench-{i:06d}-{time.monotonic_ns()}", fn, args) for i, (_inp, fn, args) in enumerate(plan.tasks)]
-            store = _store.Store(d / "s", plan.kind, plan.study, plan.inputs, [(k, {}) for k, _, _ in keyed])
+            store = _store.Store(d / "s", plan.kind, plan.study, plan.inputs,
+                                 [(k, plan.describe(inp)) for (k, _, _), (inp, _, _) in zip(keyed, plan.tasks)])
             store.open()
             t0 = time.perf_counter()
-            runner.run(keyed, store.add, lambda k, e: (_ for _ in ()).throw(e))
+            runner.run(keyed, store.add, lambda k, e: (_ for _ in ()).throw(e), desc="bench chunks")
             best = min(best, time.perf_counter() - t0)
         finally:
             shutil.rmtree(d, ignore_errors=True)
@@ -81,20 +84,19 @@ def pure_walking(cells: list, steps: int, reps: int) -> float:
     for _ in range(reps):
         t0 = time.perf_counter()
         for c in cells:
-            _chunked.walking_cell(c, steps, None)
+            W.walk_cell(c, steps, None)
         best = min(best, time.perf_counter() - t0)
     return best
 
 
 def pure_humanoid(steps: int, reps: int) -> tuple[float, int]:
-    from bindings.sweep import humanoid as Hs
-    items = Hs.study_items(list(Hs.POSTURES), steps)
-    models = {v: _chunked._builtin(m) for v, m in Hs.MODELS.items()}
+    items = H.study_items(list(H.POSTURES), steps)
+    models = {v: _chunked.builtin(m) for v, m in H.MODELS.items()}
     best = float("inf")
     for _ in range(reps):
         t0 = time.perf_counter()
         for it in items:
-            Hs.measure_item(models, it, 1e-9, "unit")
+            H.measure_item(models, it, 1e-9, "unit")
         best = min(best, time.perf_counter() - t0)
     return best, len(items)
 
@@ -125,7 +127,7 @@ def main(argv=None) -> int:
     pure_h, nh = pure_humanoid(a.humanoid_steps, a.reps)
     pure_m, n = pure_manipulator(a.step, a.reps)
     grid = f"gain=800:{800 + 50 * (a.walk_cells - 1)}:50"
-    _axes, cells = _chunked.parse_grid(grid)
+    _axes, cells = W.parse_grid(grid)
     pure_w = pure_walking(cells, a.walk_steps, a.reps)
     pures = {"manipulator": lambda: pure_manipulator(a.step, 1)[0],
              "humanoid": lambda: pure_humanoid(a.humanoid_steps, 1)[0],
@@ -143,18 +145,18 @@ def main(argv=None) -> int:
         with cluster.Runner(workers=w, quiet=True) as runner:
             rows = []
             # the floor: 289 chunks of one posture each, whose compute is nothing
-            plan = _chunked.plan_manipulator(_ns(step=10.0, chunk=1))
+            plan = M.plan(_ns(step=10.0, chunk=1))
             rows.append(("floor (1 posture)", 1, len(plan.tasks), len(plan.tasks),
                          *reversed(chunk_wall(plan, runner, a.reps, lambda: 0.0)), "chunks/s"))
             for c in a.chunks:
-                plan = _chunked.plan_manipulator(_ns(step=a.step, chunk=c))
+                plan = M.plan(_ns(step=a.step, chunk=c))
                 rows.append(("manipulator", c, len(plan.tasks), n,
                              *reversed(chunk_wall(plan, runner, a.reps, pures["manipulator"])), "postures/s"))
             for c in a.humanoid_chunks:
-                plan = _chunked.plan_humanoid(_ns(chunk=c, humanoid_crouch_steps=a.humanoid_steps))
+                plan = H.plan(_ns(chunk=c, humanoid_crouch_steps=a.humanoid_steps))
                 rows.append(("humanoid", c, len(plan.tasks), nh,
                              *reversed(chunk_wall(plan, runner, a.reps, pures["humanoid"])), "measures/s"))
-            plan = _chunked.plan_walking(_ns(grid=grid, walking_steps=a.walk_steps, chunk=1))
+            plan = W.plan(_ns(grid=grid, walking_steps=a.walk_steps, chunk=1))
             rows.append(("walking", 1, len(plan.tasks), len(cells),
                          *reversed(chunk_wall(plan, runner, a.reps, pures["walking"])), "walks/s"))
         for study, c, k, items, pure, wall, unit in rows:

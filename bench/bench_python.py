@@ -1,4 +1,4 @@
-"""The Python API per call (issue 17): ours single and batched against Pinocchio's Python bindings
+"""The Python API per call: ours single and batched against Pinocchio's Python bindings
 and against the bare C, at the paper humanoid's sizes (humanoid_r_toe, nv 18).
 
     .venv/bin/python -m bench.bench_python --c-bin bench/bin/bench_kernels_humanoid [--rounds 9] [--ms 20] [--batch 1000]
@@ -22,7 +22,7 @@ and against the bare C, at the paper humanoid's sizes (humanoid_r_toe, nv 18).
 Every figure is the best (and median) over --rounds rounds; a round times every item once, ours
 and Pinocchio's and one run of the C program in turn, the order reversed on odd rounds, so a noisy
 phase of the shared machine hits all sides alike. Each Python figure is a loop over 16
-configurations calibrated to about --ms ms; it includes the loop's own ~0.03 us per call.
+configurations calibrated to about --ms ms; it includes the loop's own cost per call.
 Goals: per-call overhead (ours - C) <= 2 us for every kernel method and measure; single calls no
 slower than Pinocchio's Python calls for M, h, g, J; batched within 10 % of C for N >= 1000.
 """
@@ -168,9 +168,9 @@ def main(argv=None) -> int:
         return lambda: lib.drm_kernel_eval_batch(m._m, ctx.wk, kr.k, a.batch, pin_, pout, failed)
 
     def c_measure(fn, key, size_fn, dims, args):
-        import bindings.core as api
+        from bindings.core import scratch
 
-        w = api._take_work(key, size_fn, *dims)
+        w = scratch.take_work(("bench", *key), size_fn, *dims)
         ell = ffi.new("drm_ellipsoid[]", a.batch)
         ptrs = [fb("double[]", x) if isinstance(x, np.ndarray) and x.dtype == np.float64 else
                 (fb("int[]", x) if isinstance(x, np.ndarray) else x) for x in args]
@@ -286,8 +286,8 @@ def main(argv=None) -> int:
             for tab, fn in ((batched, fbat), (batched_out, outb.get(name)), (cbatch, cb.get(name))):
                 if fn is None:
                     continue
-                # as many calls as fill --ms (a fixed 5 timed a 35 us batch for 0.2 ms: its first,
-                # colder call was a fifth of the figure)
+                # as many calls as fill --ms: a fixed count would time a short batch for so little
+                # that its first, colder call weighs in the figure
                 t0 = time.perf_counter()
                 fn()
                 reps = max(5, int(target / max(time.perf_counter() - t0, 1e-7)))

@@ -1,11 +1,11 @@
 """The walker's speed (runtime/walker.c), and one time step against MuJoCo's mj_step.
 
 ``python -m bench.bench_walker_mujoco --bin bench/bin/bench_walker [--out FILE] [--rounds N]
-[--reps N] [--nsteps N] [--block N] [--max-time S]`` (``make bench-walker``)
+[--reps N] [--nsteps N] [--block N] [--max-time S] [--gain-steps N]`` (``make bench-walker``)
 
 Three measurements, printed as one table and written to ``--out`` (default bench/bin/walker.json):
 
-1. The default walk: bench_walker (C) runs drm_walker_step from bindings.walk.run's start (the
+1. The default walk: bench_walker (C) runs drm_walker_step from bindings.humanoid.gait.run's start (the
    default parameters, K_p = (20, 290, 1100)) for ``--max-time`` simulated seconds: simulated s per
    wall s and the cost of a 3 ms control period (best and median of ``--reps``).
 2. One time step with contacts, the same model and integrator. Ours: drm_walker_integrate, one
@@ -18,11 +18,11 @@ Three measurements, printed as one table and written to ``--out`` (default bench
    root bodies get 1e-6 kg (it refuses massless moving bodies). Same start state, same applied
    torque; reset every ``--block`` steps outside the timed region; a block is one
    ``mj_step(m, d, nstep=block)`` call. MuJoCo's contacts are soft, ours rigid: the trajectories
-   differ (the table gives both models' drift over a block), the work per step is comparable:
+   differ (the JSON gives both models' drift over a block), the work per step is comparable:
    both solve a contact problem on the same tree every step. The C timings (one process a round)
    and MuJoCo's are interleaved over ``--rounds`` rounds.
 3. The three-gain study: the wall time of the whole C loop (init, reset, stepping) over
-   K_z = 1100, 950, 900, each until 200 support swaps or a fall.
+   K_z = 1100, 950, 900, each until ``--gain-steps`` support swaps (default 200) or a fall.
 
 Without mujoco, only our figures are printed.
 """
@@ -54,14 +54,15 @@ def run_c(binary: Path, what: str, args: list) -> dict:
 
 
 def start_args() -> tuple[list, np.ndarray, np.ndarray]:
-    """bench_walker's --q0/--qd0 for bindings.walk.run's default start"""
+    """bench_walker's --q0/--qd0 for the default start of a walk (bindings.humanoid.gait.run's)"""
     sys.path.insert(0, str(ROOT))
-    from bindings import walk
+    from bindings.humanoid import gait, walker
     import inspect
-    sig = inspect.signature(walk.run).parameters
-    q0 = walk.initial_posture(sig["crouch"].default, sig["hip_f"].default, sig["knee_f"].default)
-    qd0 = np.zeros(walk.NV)
-    qd0[walk.IDX["q2"]] = -sig["lean_rate"].default
+    sig = inspect.signature(gait.run).parameters
+    q0 = walker.initial_posture(crouch=sig["crouch"].default, hip_f=sig["hip_f"].default,
+                                knee_f=sig["knee_f"].default)
+    qd0 = np.zeros(walker.NV)
+    qd0[walker.IDX["q2"]] = -sig["lean_rate"].default
     fmt = lambda v: ",".join(repr(float(x)) for x in v)  # noqa: E731
     return ["--q0", fmt(q0), "--qd0", fmt(qd0)], q0, qd0
 
@@ -139,6 +140,7 @@ def main(argv=None) -> int:
     ap.add_argument("--nsteps", type=int, default=5000)
     ap.add_argument("--block", type=int, default=250)
     ap.add_argument("--max-time", type=float, default=30.0)
+    ap.add_argument("--gain-steps", type=int, default=200, help="support swaps per gain of the study (default 200)")
     a = ap.parse_args(argv)
     start, q0, qd0 = start_args()
     common = start + ["--reps", str(a.reps)]
@@ -161,11 +163,12 @@ def main(argv=None) -> int:
                     mjs = MjSide(mujoco, step["h"] if step else 1e-3)
                 tau = np.array(step["tau"]) if step else np.zeros(len(q0))
                 theirs.append(mjs.time(q0, qd0, tau, a.nsteps, a.block))
-    gains = run_c(a.bin, "gains", start + ["--reps", "1"])
+    gains = run_c(a.bin, "gains", start + ["--reps", "1", "--gain-steps", str(a.gain_steps)])
     ours_ns = statistics.median(ours)
-    table = [("one time step with contacts (1 ms, Euler)", f"{ours_ns / 1e3:.2f} us (min {min(ours) / 1e3:.2f})")]
     out = {"machine": platform.processor() or platform.machine(), "scenario": scen, "step_ns": ours,
-           "gains": gains}
+           "gains": gains, "gain_steps": a.gain_steps}
+    step_row = ["one time step with contacts (1 ms, Euler)", f"{ours_ns / 1e3:.2f} us (min {min(ours) / 1e3:.2f})",
+                "not installed", ""]
     if theirs:
         qm, ncon = mjs.block(q0, qd0, np.array(step["tau"]), a.block)
         th = statistics.median(theirs)
@@ -173,15 +176,21 @@ def main(argv=None) -> int:
                    mujoco_ncon_after_block=ncon,
                    drift_after_block_m={"ours": float(np.max(np.abs(np.array(step["q"][:3]) - q0[:3]))),
                                         "mujoco": float(np.max(np.abs(qm[:3] - q0[:3])))})
-        table[0] = (table[0][0], table[0][1] + f" | MuJoCo {mujoco.__version__} mj_step {th / 1e3:.2f} us "
-                    f"(min {min(theirs) / 1e3:.2f}) | ratio {ours_ns / th:.2f} (min {min(ours) / min(theirs):.2f})")
-    table += [("the default walk: a 3 ms control period", f"{scen['period_us_median']:.1f} us (best "
-               f"{scen['period_us_best']:.1f}); {scen['realtime_median']:.0f}x real time over {scen['t_sim_s']:.1f} s "
-               f"({scen['steps']} steps{', fell' if scen['fell'] else ''})"),
-              ("three gains x 200 steps (C loop)", f"{gains['wall_s_best']:.2f} s for {gains['t_sim_s']:.0f} s "
-               f"simulated (steps {gains['steps']})")]
-    for k, v in table:
-        print(f"bench-walker: {k}: {v}")
+        step_row[2:] = [f"{th / 1e3:.2f} us (min {min(theirs) / 1e3:.2f})",
+                        f"{ours_ns / th:.2f} (min {min(ours) / min(theirs):.2f})"]
+    mj = f"MuJoCo {mujoco.__version__} mj_step" if theirs else "MuJoCo mj_step"
+    rows = [step_row,
+            ["the default walk: a 3 ms control period", f"{scen['period_us_median']:.1f} us (best "
+             f"{scen['period_us_best']:.1f}); {scen['realtime_median']:.0f}x real time over {scen['t_sim_s']:.1f} s "
+             f"({scen['steps']} steps{', fell' if scen['fell'] else ''})", "", ""],
+            [f"three gains x {a.gain_steps} steps (the C loop)", f"{gains['wall_s_best']:.2f} s for "
+             f"{gains['t_sim_s']:.0f} s simulated (steps {gains['steps']})", "", ""]]
+    print(f"| what | ours | {mj} | ours / MuJoCo |")
+    print("|---|---|---|---|")
+    for r in rows:
+        print("| " + " | ".join(r) + " |")
+    print(f"\nthe step: medians (and minima) of {a.rounds} interleaved rounds of {a.nsteps} steps, reset every "
+          f"{a.block}; the walk: median (and best) of {a.reps} runs of {a.max_time:g} s simulated")
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps(out, indent=2) + "\n")
     return 0
