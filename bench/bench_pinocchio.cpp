@@ -25,9 +25,10 @@
  *
  * Ours: the CasADi function called directly through the model table's pointer (as bench_kernels'
  * "direct" column); the drm_kernel_eval column adds the runtime's checks (input and output
- * finiteness). Pinocchio: its C++ API, by default the explicit template instantiations in the
- * wheel's libpinocchio_default.so (PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION), or, built without that
- * macro, the algorithms compiled from the headers into this program.
+ * finiteness). Pinocchio: its C++ API, by default its algorithms compiled from the headers into
+ * this program (bench.mk's BENCH_PIN_INSTANTIATION=0), or, built with
+ * PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION, the explicit instantiations in the wheel's
+ * libpinocchio_default.so.
  *
  * This one source is compiled twice: with -DBENCH_PIN_REGISTRY it is the list of models linked in
  * (DRM_BENCH_MODELS, X(name) entries; no Pinocchio), and without it the program proper, so that
@@ -546,7 +547,7 @@ int main(int argc, char **argv) {
     Timed ours, ours_eval;
     std::vector<Timed> pin;
     bool goal_ratio; /* at most 0.3x Pinocchio */
-    bool goal_abs;   /* at most 800 ns, and below the parts called in sequence (issue 14) */
+    bool goal_abs;   /* at most 800 ns, and below the parts called in sequence */
   };
   std::vector<Row> rows;
   char lbl[160];

@@ -1,4 +1,4 @@
-"""bench_scaling.py: ns per call against nv, ours and Pinocchio's, for robots across sizes (issue 14).
+"""bench_scaling.py: ns per call against nv, ours and Pinocchio's, for robots across sizes.
 
     python -m bench.bench_scaling --pin-obj OBJ --rt-objs "OBJ ..." --pin-libs "FLAGS" [--robots a,b]
         [--reps 7] [--ms 5] [--out bench/bin/scaling.png] [--cxx c++] [--cc cc]
@@ -6,9 +6,10 @@
 `make bench-scaling` (part of `make bench`) passes the objects and flags bench/bench.mk builds for
 bench_pinocchio. For every robot this
 
-1. generates its C out of tree when it has no folder yet (`python -m codegen --urdf FILE --out
-   bench/bin/scaling/<robot>`, the URDF from example-robot-data; the in-tree `manipulator` and
-   `humanoid_r_toe` are used as they are), a cache: delete the folder to regenerate;
+1. generates its C out of tree with codegen's defaults (`python -m codegen --urdf FILE --out
+   bench/bin/scaling/<robot>`, the URDF from example-robot-data; the in-tree `humanoid_r_toe` is
+   used as it is), copying over only the files whose bytes changed, so that an unchanged robot
+   compiles nothing;
 2. compiles its C once at bench_kernels' flags (`cc -O2`) into bench/bin/scaling/obj/, and
    records the wall time of each compile and the size of the C (bench/bin/scaling/compile.json:
    a cached object keeps the time of the compile that made it);
@@ -18,7 +19,7 @@ bench_pinocchio. For every robot this
    reads its medians: M, h, g, all J (the `jacobians` kernel) and the combined `dynamics` call,
    ours (the CasADi function) and Pinocchio's fastest way, plus ours through `drm_kernel_eval`.
 
-It prints the table nv against ns, marks the issue's goals per row (each of M, h, g, all J
+It prints the table nv against ns, marks the goals per row (each of M, h, g, all J
 <= 0.3x Pinocchio, combined <= 0.5x; the checked call within 10 % of the direct one) and writes
 the plot (ns against nv, log-log, ours solid, Pinocchio dashed). Every timing run is one process;
 the two sides are interleaved inside it, so the ratios of a row come from one run.
@@ -54,8 +55,7 @@ ROBOTS: dict[str, tuple[str, list[str]] | None] = {
 QUANTITIES = ["M", "h", "g", "all J", "combined"]
 CFLAGS = ["-O2", "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Wno-unused-parameter"]
 # where a missed goal's measurement says why the generated code cannot meet it and what would
-WHY = ("why it cannot be met this way, and what would: bench/README.md, "
-       "\"Issue 14, part 3: the goals, measured\" and \"Issue 14, part 4\"")
+WHY = "the goals, and what the table compares: bench/README.md, bench-scaling"
 
 def model_dir(name: str) -> Path:
     return ROOT / "generated" / name if ROBOTS[name] is None else SCALING / name
@@ -187,6 +187,9 @@ def main(argv: list[str] | None = None) -> int:
           "ours = the CasADi function, Pin. = Pinocchio's fastest way (bench_pinocchio's table)")
     hdr = f"  {'robot':<16} {'nv':>3} {'pts':>4} " + " ".join(f"{q + ' ours':>12} {'Pin.':>8} {'ratio':>6}"
                                                               for q in QUANTITIES)
+    print("  goals: (a) each of M, h, g, all J <= 0.3x Pinocchio and the combined call <= 0.5x; (b) the paper "
+          "humanoid's combined call <= 800 ns and below its parts called in sequence; (c) Talos's C <= 1.5 MB, "
+          "compiled in <= 15 s; (d) the checked call within 10 % of the direct one")
     print(hdr + f" {'C MB':>6} {'cc s':>6} {'kernels':>8}  goal (a)")
     all_a = True
     for n in names:
@@ -228,7 +231,7 @@ def main(argv: list[str] | None = None) -> int:
             if not (c <= 800.0 and c < s):
                 print(f"  {WHY}")
     # goal (c): Talos's C <= 1.5 MB and its compile <= 15 s at the default flags (the sum of its
-    # files' compiles at CFLAGS, one after another; runtime/tree.c, 15 kB shared by every looped
+    # files' compiles at CFLAGS, one after another; runtime/tree.c, shared by every looped
     # model, is part of the runtime's objects)
     if "talos" in rows:
         r = rows["talos"]

@@ -1,6 +1,6 @@
 /* bench_tree.cpp: runtime/tree.c's looped CRBA and RNEA against the straight-line generated kernels
- * and Pinocchio's C++ API, in one process, on the same configurations, interleaved (issue 14,
- * part 2). bench/bench_tree.py builds and runs it (README: "the looped CRBA and RNEA").
+ * and Pinocchio's C++ API, in one process, on the same configurations, interleaved.
+ * bench/bench_tree.py builds and runs it (bench/README.md, bench-tree).
  *
  *   bench_tree ROBOT --urdf FILE [--reps N] [--ms T] [--tol X] [--tsv]
  *

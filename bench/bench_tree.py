@@ -1,5 +1,5 @@
 """bench_tree.py: runtime/tree.c's looped CRBA and RNEA against the straight-line kernels and Pinocchio,
-across robot sizes (issue 14, part 2).
+across robot sizes.
 
     python -m bench.bench_tree --pin-obj OBJ --rt-objs "OBJ ..." --pin-libs "FLAGS" [--robots a,b]
         [--straight a,b] [--reps 15] [--ms 10] [--cxx c++] [--cc cc]
@@ -14,7 +14,8 @@ list: double pendulum, UR5, Panda, the paper humanoid, iCub reduced, Talos) this
    run; no cache);
 3. for the robots in --straight (default: those whose straight-line object is in bench_scaling's
    cache, bench/bin/scaling/obj/), links the straight-line model too (compiling it if its object is
-   missing: iCub's takes ~20 min, Talos's 9 MB more; leave them out of --straight to skip);
+   missing: the large robots' straight-line C compiles for many minutes; leave them out of --straight
+   to skip);
 4. links bench/bin/bench_tree_run and runs it once per robot: the check (tree vs Pinocchio and vs
    the kernels, exit 1 past 1e-12), then the interleaved timing; prints one table and writes
    bench/bin/tree/tree.json.

@@ -1,4 +1,4 @@
-"""Where a single call's time goes (issue 17): each piece of the compiled single calls
+"""Where a single call's time goes: each piece of the compiled single calls
 (bindings.core._fastcall) of Model.jacobian, Model.dynamics and drm, timed alone, against the whole call,
 the C call and Pinocchio's computeFrameJacobian;
 and a batched call's fixed cost against the bare C loop (the last rows: ratio ours / C).
@@ -8,8 +8,8 @@ and a batched call's fixed cost against the bare C loop (the last rows: ratio ou
 Every figure is the best of --rounds timeit runs of --number calls (us per call), on the paper
 humanoid (humanoid_r_toe, nv 18), one configuration (warm caches: the floor, not a typical call).
 "C through cffi, pointers made" is the C call through cffi with every pointer prepared beforehand
-(cffi's own call costs ~0.3-0.5 us of it). The pieces are timed apart, so their sum is a guide, not
-an identity (each timeit loop adds ~0.02 us of its own).
+(cffi's own call cost is part of it). The pieces are timed apart, so their sum is a guide, not
+an identity (each timeit loop adds a little of its own).
 """
 from __future__ import annotations
 
