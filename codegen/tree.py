@@ -13,13 +13,13 @@ so the C written here grows linearly with nv. No timestamps or paths: the bytes 
 the description alone.
 
 ``tree_arrays`` gives the same table as numpy arrays, for a caller that hands it to the runtime in
-memory (bindings/_tree_model.py: a model with no C compiled); ``tree_source`` prints them. This
+memory (bindings/core/tree_model.py: a model with no C compiled); ``tree_source`` prints them. This
 module needs numpy alone: what needs CasADi (the per-robot bodies function) is
 codegen/tree_bodies.py, re-exported here on first use, and the looped kernels' descriptions for
 the collector are codegen/emit.py's.
 
 Not part of ``make codegen``'s output (generated/ is unchanged): a standalone piece, measured
-against the straight-line kernels in bench/README.md ("the looped CRBA and RNEA").
+against the straight-line kernels by bench-tree (docs/measurements.md).
 """
 from __future__ import annotations
 
