@@ -373,9 +373,14 @@ class Robot:
         return out
 
     def digest(self) -> str:
-        """SHA-256 of the description (its every number, printed to round-trip)."""
-        text = json.dumps(self.to_dict(), sort_keys=True, default=repr)
-        return hashlib.sha256(text.encode()).hexdigest()
+        """SHA-256 of the description (its every number, printed to round-trip); computed once per
+        Robot (it is frozen), as the manifest and the model table both ask for it."""
+        cached = self.__dict__.get("_digest")
+        if cached is None:
+            text = json.dumps(self.to_dict(), sort_keys=True, default=repr)
+            cached = hashlib.sha256(text.encode()).hexdigest()
+            object.__setattr__(self, "_digest", cached)
+        return cached
 
 
 _FIELDS: dict = {}
