@@ -126,7 +126,8 @@ assert M.shape == (m.nv, m.nv) and np.all(np.isfinite(M)) and np.all(np.linalg.e
 e = drm(M, m.jacobian(q, "leg_right_4_link", "xyz"), m.jacobian(q, "torso_2_link", "xyz"))
 assert e.rank >= 1 and e.measure > 0
 EOF
-for cmd in "-m bindings.sweep manipulator --out x" "-m codegen --urdf $ERD/ur_description/urdf/ur5_robot.urdf --out x"; do
+for cmd in "-m bindings.sweep manipulator --out x" "-m bindings.walk --steps 2 --out x" "-m bindings.walk_search --out x" \
+           "-m bindings.figures.walk x" "-m codegen --urdf $ERD/ur_description/urdf/ur5_robot.urdf --out x"; do
   rc=0; "$VPY" $cmd >"$WORK/extra.log" 2>&1 || rc=$?
   [ $rc -eq 2 ] && [ "$(wc -l <"$WORK/extra.log")" -eq 1 ] && grep -q "extra" "$WORK/extra.log" \
     || { cat "$WORK/extra.log" >&2; fail "python $cmd without its extra: exit $rc, not one line naming the extra"; }

@@ -77,6 +77,12 @@ import warnings
 from pathlib import Path
 from typing import Optional
 
+if __name__ == "__main__":  # run as a command: say in one line if its extra is missing
+    from ..cli.extras import require
+
+    if require("studies", "python -m bindings.figures.walk"):
+        sys.exit(2)
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -1239,7 +1245,14 @@ def main(argv=None) -> int:
     ap.add_argument("--gif", action="store_true", help="also write walk.gif")
     ap.add_argument("--no-progress", action="store_true")
     a = ap.parse_args(argv)
-    traj, summary = load_run(a.run_dir)
+    missing = [f for f in ("trajectory.npz", "summary.json") if not (a.run_dir / f).is_file()]
+    if missing:
+        ap.error(f"run_dir: {a.run_dir} has no {' and no '.join(missing)} (write one with "
+                 "python -m bindings.walk --out RUN_DIR)")
+    try:
+        traj, summary = load_run(a.run_dir)
+    except (OSError, ValueError, KeyError) as e:
+        ap.error(f"run_dir: {a.run_dir} cannot be read as a walk: {e}")
     t0 = time.perf_counter()
     paths = write_figures(a.out_dir or a.run_dir / "figures", traj, summary, progress=not a.no_progress,
                           anim_frames=a.frames, gif=a.gif)
