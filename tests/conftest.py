@@ -1,4 +1,12 @@
-"""Shared hypothesis strategies, fixtures and profiles for the test suite.
+"""Shared hypothesis strategies, fixtures and profiles for the test suite (every folder of tests/).
+
+The tests are laid out like the sources (tests/core/ for bindings/core/, tests/codegen/ for
+codegen/, ..., tests/project/ for what the repository promises as a whole), in folders without an
+``__init__.py``, imported by pytest's ``--import-mode=importlib`` (pyproject.toml), so that two
+test files may share a name. Their shared helpers are the package ``support`` and the Pinocchio
+oracles ``oracles``, both under tests/, which this file puts on ``sys.path``: after importing the
+checkout's own ``bindings`` and ``codegen``, so that a folder named like them (tests/codegen/)
+never stands in for them, however pytest was started.
 
 Profiles: ``ci`` (the default: no deadline, modest example counts, derandomized so a run is
 reproducible) and ``dev`` (random, and every test's example count times ten through
@@ -7,7 +15,9 @@ reproducible) and ``dev`` (random, and every test's example count times ten thro
 from __future__ import annotations
 
 import os
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -63,6 +73,11 @@ def _import_bindings(retries: int = 5):
 
 
 _import_bindings()
+import codegen  # noqa: E402,F401 -- the real one, before tests/ (which holds a tests/codegen/ folder) is on sys.path
+
+TESTS = str(Path(__file__).resolve().parent)
+if TESTS not in sys.path:
+    sys.path.insert(0, TESTS)  # support, oracles and this file (``from conftest import examples``)
 
 
 # -- strategies -------------------------------------------------------------------------------------

@@ -1,5 +1,5 @@
-"""The code generator: byte-identical regeneration of generated/, manifest sanity, the kernels'
-numbers against CasADi's own evaluation, and the robot description's validation."""
+"""codegen/emit.py, the code generator: byte-identical regeneration of generated/, manifest sanity,
+the kernels' numbers against CasADi's own evaluation. (The description's validation: test_robot.py.)"""
 from __future__ import annotations
 
 import json
@@ -12,11 +12,10 @@ import pytest
 
 from bindings import Model
 from bindings.core._drm import ffi
-from codegen import emit, manipulator_model
+from codegen import emit
 from codegen.models import MODELS
-from codegen.robot import Joint, Link, Point, Robot, box_inertia, rod_inertia
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 GENERATED = ROOT / "generated"
 
 
@@ -36,6 +35,7 @@ def test_every_generated_model_is_in_the_table():
     assert on_disk == sorted(MODELS)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(MODELS))
 def test_regeneration_is_byte_identical(regenerated, name):
     fresh, committed = _files(regenerated[name]), _files(GENERATED / name)
@@ -220,6 +220,7 @@ def _public_api(model, kind, point, q, qd):
     return None
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(MODELS))
 def test_compiled_kernels_match_casadi(name):
     """Every compiled kernel, called through the C table, equals CasADi's own evaluation of the
@@ -246,89 +247,3 @@ def test_compiled_kernels_match_casadi(name):
                     np.testing.assert_allclose(api[i].reshape(r.shape), r, rtol=0, atol=tol, err_msg=f.name())
 
 
-# -- the robot description --------------------------------------------------------------------------
-def _arm(**overrides):
-    links = [Link("a", 1.0, (0.1, 0, 0), rod_inertia(1.0, 0.2)), Link("b", 1.0, (0.1, 0, 0), rod_inertia(1.0, 0.2))]
-    joints = [Joint("j1", None, "a"), Joint("j2", "a", "b", xyz=(0.2, 0, 0))]
-    points = [Point("tip", "b", (0.2, 0, 0))]
-    kw = dict(name="arm", joints=joints, links=links, points=points)
-    kw.update(overrides)
-    return Robot(**kw)
-
-
-def test_valid_description():
-    r = _arm()
-    assert r.nv == 2 and r.path("b") == [0, 1] and r.parent_index(1) == 0
-    assert r.total_mass == 2.0
-    np.testing.assert_array_equal(r.damping, [0.0, 0.0])
-    assert r.digest() == _arm().digest()
-    assert r.digest() != _arm(name="other").digest()
-    assert box_inertia(12.0, (1.0, 2.0, 3.0))[0][0] == pytest.approx(13.0)
-
-
-@pytest.mark.parametrize(
-    "make",
-    [
-        lambda: Joint("j", None, "a", axis=(0, 0, 2)),  # not a unit vector
-        lambda: Joint("j", None, "a", axis=(0, 0, 0)),
-        lambda: Joint("j", None, "a", axis=(0, np.nan, 1)),
-        lambda: Joint("j", None, "a", axis=(0, 1)),
-        lambda: Joint("j", None, "a", type="spherical"),
-        lambda: Joint("j", None, "a", damping=-1.0),
-        lambda: Joint("j", None, "a", xyz=(0, 0, np.inf)),
-        lambda: Link("l", 1.0, inertia=((1, 0.1, 0), (0, 1, 0), (0, 0, 1))),  # asymmetric
-        lambda: Link("l", 1.0, inertia=((1, 0, 0), (0, 1, 0), (0, 0, 3))),  # triangle inequality
-        lambda: Link("l", 1.0, inertia=((-1, 0, 0), (0, 1, 0), (0, 0, 1))),  # not PSD
-        lambda: Link("l", 1.0, inertia=((1, 0), (0, 1))),
-        lambda: Link("l", -1.0),
-        lambda: Link("l", np.nan),
-        lambda: Link("l", 1.0, com=(0, 0)),
-        lambda: Point("p", "a", (0, 0, np.nan)),
-    ],
-    ids=[
-        "axis_length", "axis_zero", "axis_nan", "axis_2d", "joint_type", "damping", "xyz_inf",
-        "asymmetric_inertia", "triangle_inequality", "inertia_not_psd", "inertia_shape", "negative_mass",
-        "nan_mass", "com_shape", "point_nan",
-    ],
-)
-def test_part_validation(make):
-    with pytest.raises(ValueError):
-        make()
-
-
-@pytest.mark.parametrize(
-    "overrides",
-    [
-        dict(joints=[Joint("j1", None, "a"), Joint("j2", "ghost", "b")]),  # parent not defined
-        dict(joints=[Joint("j1", "b", "a"), Joint("j2", None, "b")]),  # parent defined later
-        dict(joints=[Joint("j1", None, "a"), Joint("j2", "a", "c")]),  # child not described
-        dict(joints=[Joint("j1", None, "a"), Joint("j2", None, "a")]),  # a link with two parents
-        dict(joints=[Joint("j1", None, "a")]),  # a link without a joint
-        dict(joints=[Joint("j1", None, "a"), Joint("j1", "a", "b")]),  # duplicate joint names
-        dict(links=[Link("a", 1.0), Link("a", 1.0)]),  # duplicate link names
-        dict(points=[Point("tip", "nowhere")]),
-        dict(points=[Point("tip", "a"), Point("tip", "b")]),
-        dict(gravity=(0, 0)),
-    ],
-    ids=[
-        "parent_undefined", "parent_later", "child_undefined", "two_parents", "orphan_link",
-        "duplicate_joint", "duplicate_link", "point_link", "duplicate_point", "gravity_shape",
-    ],
-)
-def test_robot_validation(overrides):
-    with pytest.raises(ValueError):
-        _arm(**overrides)
-
-
-def test_manipulator_builder():
-    with pytest.raises(ValueError):
-        manipulator_model.build("lumpy")
-    custom = manipulator_model.build(manipulator_model.MassModel(0.25, 0.01))
-    assert custom.name == "manipulator_custom"
-    assert custom.links[0].com == (0.075, 0.0, 0.0)
-    for name in ("manipulator", "manipulator_paper"):
-        r = MODELS[name]()
-        assert r.name == name and r.nv == 4 and r.gravity == (0.0, -9.81, 0.0)
-        assert [j.damping for j in r.joints] == [2.0] * 4
-    q = manipulator_model.posture(1.0, 0.5)
-    assert q == [-0.5, 1.0, -0.75, 0.5]

@@ -37,7 +37,7 @@ from codegen import emit
 from codegen import humanoid_model as H
 from codegen.urdf import to_urdf
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 GENERATED = ROOT / "generated"
 NAMES = {"toe": "humanoid_r_toe", "flat": "humanoid_r_flat", "extended": "humanoid_r_ext"}
 VARIANTS = tuple(NAMES)
@@ -553,33 +553,6 @@ def test_knee_drme_at_the_upright_posture():
     assert e.rank == 2
 
 
-# -- the sweep --------------------------------------------------------------------------------------
-def test_sweep_writes_summary_and_figures(tmp_path):
-    import argparse
-
-    from bindings.sweep import humanoid as study
-
-    ap = argparse.ArgumentParser()
-    study.add_arguments(ap)
-    args = ap.parse_args(["--humanoid-postures", "crouched", "toe_off", "--humanoid-crouch-steps", "3",
-                          "--humanoid-weights", "hundredfold"])
-    args.quiet = True
-    summary = study.run(tmp_path, args)
-    d = tmp_path / "humanoid"
-    on_disk = json.loads((d / "summary.json").read_text())
-    assert on_disk["paper_check"]["holds"] is True
-    assert set(on_disk["postures"]) == {"crouched", "toe_off"}
-    assert set(on_disk["postures"]["crouched"]["variants"]) == {"flat", "toe"}
-    assert set(on_disk["postures"]["toe_off"]["variants"]) == {"toe"}  # heel off: no flat foot
-    for f in summary["figures"]:
-        assert (d / f).stat().st_size > 10_000
-    r = on_disk["postures"]["crouched"]["variants"]["toe"]
-    assert set(r["links"]) == {str(j) for j in range(1, 18)}
-    assert set(on_disk["postures"]["crouched"]["variants"]["flat"]["links"]) == {str(j) for j in range(2, 18)}
-    total = sum(100.0 ** l["rank"] * l["volume"] for l in r["links"].values())
-    assert r["drmsi"] == pytest.approx(total, rel=1e-12)
-    assert r["points"]["knee_s"]["rank"] == 2
-    assert on_disk["postures"]["crouched"]["variants"]["flat"]["points"]["knee_s"]["rank"] == 1
 
 
 def test_docs_tables_match_the_description():

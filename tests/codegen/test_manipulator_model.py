@@ -16,6 +16,8 @@ import pytest
 import sympy as sp
 from hypothesis import given
 
+from codegen import manipulator_model
+from codegen.models import MODELS
 from conftest import DAMPING, GRAVITY, LENGTH, MASS, MASS_MODELS, configurations, examples, velocities
 
 NV = 4
@@ -351,3 +353,18 @@ def test_energy_balance_rk4(models, q0, qd0, damping_on):
         for coarse, fine in zip(errors, errors[1:]):
             assert fine < coarse / 10.0, errors
         assert errors[-1] < 1e-6 * (kinetic + dissipated), errors
+
+
+# -- the builder -----------------------------------------------------------------------------------------
+def test_manipulator_builder():
+    with pytest.raises(ValueError):
+        manipulator_model.build("lumpy")
+    custom = manipulator_model.build(manipulator_model.MassModel(0.25, 0.01))
+    assert custom.name == "manipulator_custom"
+    assert custom.links[0].com == (0.075, 0.0, 0.0)
+    for name in ("manipulator", "manipulator_paper"):
+        r = MODELS[name]()
+        assert r.name == name and r.nv == 4 and r.gravity == (0.0, -9.81, 0.0)
+        assert [j.damping for j in r.joints] == [2.0] * 4
+    q = manipulator_model.posture(1.0, 0.5)
+    assert q == [-0.5, 1.0, -0.75, 0.5]

@@ -1,8 +1,12 @@
 """codegen/urdf_read.py on small hand-written URDFs: every refusal names its element and line,
 the naming rule, Pinocchio's joint order, fusion of fixed joints, mimic modes and the armature.
-No C is compiled here (the kernels are evaluated as CasADi Functions)."""
+And matrix_to_rpy against codegen.dynamics.rpy_matrix: the round trip holds to rounding for every
+rotation, near gimbal lock (pitch -> +-pi/2) included, where the textbook atan2 of the third row
+loses digits (Tiago's fused joint origins found that). No C is compiled here (the kernels are
+evaluated as CasADi Functions; re-rooting: test_urdf_read_reroot.py)."""
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 import warnings
@@ -10,30 +14,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from codegen import emit
-from codegen.urdf_read import UrdfError, UrdfWarning, c_identifier, read_urdf
+from codegen.dynamics import rpy_matrix
+from codegen.urdf_read import UrdfError, UrdfWarning, c_identifier, matrix_to_rpy, read_urdf
+from support.urdf_xml import chain, joint, link, mimic_parts, urdf
 
-ROOT = Path(__file__).resolve().parent.parent
-
-INERTIAL = '<inertial><mass value="{m}"/><inertia ixx="{i}" ixy="0" ixz="0" iyy="{i}" iyz="0" izz="{i}"/></inertial>'
-
-
-def link(name, m=1.0, i=0.01, extra=""):
-    return f'<link name="{name}">{INERTIAL.format(m=m, i=i)}{extra}</link>'
-
-
-def joint(name, parent, child, type="revolute", xyz="0 0 0.5", axis="0 0 1", extra=""):
-    return (f'<joint name="{name}" type="{type}"><parent link="{parent}"/><child link="{child}"/>'
-            f'<origin xyz="{xyz}" rpy="0 0 0"/><axis xyz="{axis}"/>{extra}</joint>')
-
-
-def urdf(*parts, name="r"):
-    return '<?xml version="1.0"?>\n<robot name="%s">\n%s\n</robot>\n' % (name, "\n".join(parts))
-
-
-def chain():
-    return [link("base"), link("a"), link("b"), joint("j1", "base", "a"), joint("j2", "a", "b")]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def kernels(robot):
@@ -221,10 +210,6 @@ def test_doubtful_inertia_warns_with_the_link():
 
 
 # -- mimic -------------------------------------------------------------------------------------------
-def mimic_parts(extra='<mimic joint="j1" multiplier="-2" offset="0.1"/>'):
-    return [link("base"), link("a"), link("b"), joint("j1", "base", "a"),
-            joint("j2", "a", "b", xyz="1 0 0", extra=extra)]
-
 
 def test_mimic_modes():
     coupled = read_urdf(text=urdf(*mimic_parts()))
@@ -328,3 +313,38 @@ def test_a_coordinate_moving_mass_only_through_its_mimic_is_not_massless():
              joint("j1", "base", "ghost"), joint("j2", "base", "heavy", extra='<mimic joint="j1"/>')]
     assert read_urdf(text=urdf(*parts)).singular_mass_matrix() is None
     assert read_urdf(text=urdf(*parts[:-1], joint("j2", "base", "heavy"))).singular_mass_matrix()["coordinates"] == ["j1"]
+
+
+# -- matrix_to_rpy: the round trip through rpy_matrix -------------------------------------------------
+angle = st.floats(-math.pi, math.pi, allow_nan=False)
+# pitches at and near the lock, down to a distance of 1e-15 rad
+near_lock = st.builds(lambda s, e: s * (math.pi / 2 - 10.0 ** -e), st.sampled_from([-1.0, 1.0]),
+                      st.floats(4.0, 15.0))
+
+
+def _rotation(r, p, y):
+    # built without rpy_matrix's snapping of tiny entries, so the oracle is not the code under test
+    cr, sr, cp, sp, cy, sy = map(np.float64, (math.cos(r), math.sin(r), math.cos(p), math.sin(p),
+                                              math.cos(y), math.sin(y)))
+    Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    Ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    Rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    return Rz @ Ry @ Rx
+
+
+@settings(max_examples=400, deadline=None)
+@given(angle, st.one_of(st.floats(-math.pi / 2, math.pi / 2), near_lock), angle)
+def test_round_trip(r, p, y):
+    R = _rotation(r, p, y)
+    back = rpy_matrix(matrix_to_rpy(R))
+    assert np.max(np.abs(back - R)) <= 4e-15
+
+
+def test_exact_lock():
+    for s in (-1.0, 1.0):
+        R = _rotation(0.3, s * math.pi / 2, -1.1)
+        r, p, y = matrix_to_rpy(R)
+        assert abs(p - s * math.pi / 2) < 1e-15
+        assert np.max(np.abs(rpy_matrix((r, p, y)) - R)) <= 4e-15
+    R = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # Ry(pi/2) exactly
+    assert np.array_equal(rpy_matrix(matrix_to_rpy(R)), R)

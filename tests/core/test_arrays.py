@@ -1,8 +1,12 @@
-"""The batched forms (a leading axis N on every array argument, one C loop) against the single
-calls they stand for, and the thread safety of one Model shared by threads.
+"""bindings/core/arrays.py and scratch.py: how every call takes its arguments and gives its results.
 
+The batched forms (a leading axis N on every array argument, one C loop) against the single calls
+they stand for, and the thread safety of one Model shared by threads (each thread its own scratch).
 A batch runs, problem by problem, the same C code as a single call: the results must be the same
 bits (np.array_equal, not a tolerance). The `out=` forms must write exactly what the call returns.
+
+And the conversion of inputs (lists, strided and Fortran-order views, tolerances), and the
+refusals of bad batches, bad tolerances and bad out= arrays, each naming its argument.
 """
 from __future__ import annotations
 
@@ -13,9 +17,22 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from bindings import Model, analyze, dme, drm, nullspace_projector, pinv, rme, svd
-
+from bindings import (
+    Model,
+    analyze,
+    available_models,
+    cholesky,
+    dme,
+    drm,
+    nullspace_projector,
+    pinv,
+    rme,
+    svd,
+)
 from conftest import examples
+from support.bad_inputs import RTOL
+
+NV = 4
 
 HUMANOID = "humanoid_r_toe"
 
@@ -184,21 +201,6 @@ def test_measure_batches_of_none():
     assert pinv(Jj)[0].shape == (0, 6, 3)
 
 
-def test_the_humanoid_measure_is_the_per_point_calls(hum):
-    """bindings.humanoid.measures.measure (batched) against the single-call loop it replaced."""
-    from bindings.humanoid import measures as HM
-
-    q = HM.H.crouch(0.3, 0.1, "toe")
-    res = HM.measure(hum, q, 1e-9, "unit")
-    ev = HM.Evaluation(hum, q)
-    Jn = ev.J[HM.TASK_POINT][:3]
-    for p, d in res["points"].items():
-        e = drm(ev.M, np.ascontiguousarray(ev.J[p][:3]), Jn, 1e-9)
-        assert d["rank"] == e.rank
-        assert d["drmm"] == e.measure and d["volume"] == e.volume
-        _same(d["matrix"], e.matrix, p)
-
-
 # -- threads ----------------------------------------------------------------------------------------
 def test_two_threads_on_one_model(hum):
     """Threads share one Model: each call takes its own workspace, so every result is the one a
@@ -254,33 +256,223 @@ def test_two_threads_on_the_measures():
     assert not errors
 
 
-@pytest.mark.parametrize("which", ["toe", "flat"])
-def test_drmsi_many_is_measure_by_measure(which):
-    from bindings.humanoid import measures as HM
-
-    model = HM.support_model(which)
-    rng = np.random.default_rng(17)
-    Q = np.array([HM.H.crouch(a, t, which) for a, t in zip(rng.uniform(0.05, 0.6, 5), rng.uniform(-0.2, 0.3, 5))])
-    Q = Q + rng.uniform(-0.05, 0.05, Q.shape)
-    got = HM.drmsi_many(model, Q, 1e-9, ("unit", "hundredfold"), chunk=2)
-    for i, q in enumerate(Q):
-        links = HM.measure(model, q, 1e-9, "unit")["links"]
-        assert got[i, 0] == HM.drmsi(links, "unit")
-        assert got[i, 1] == HM.drmsi(links, "hundredfold")
+# == the conversion of inputs: lists, views, tolerances ================================================
+@pytest.fixture(scope="module")
+def arm_task():
+    m = Model("manipulator")
+    q = np.array([0.3, 0.5, 0.7, 0.9])
+    return m, q, m.mass_matrix(q), m.jacobian(q, "tip2", "xy"), m.jacobian(q, "tip4", "xy")
 
 
-def test_gait_drmsi_is_gait_measure_by_gait_measure():
-    from bindings.humanoid import measures as HM
-    from bindings.humanoid import gait, walker as walk
+def test_python_number_lists_are_converted(arm_task):
+    m, q, M, *_ = arm_task
+    np.testing.assert_array_equal(m.mass_matrix([0, 0, 0, 0]), m.mass_matrix(np.zeros(NV)))
+    np.testing.assert_array_equal(m.mass_matrix(q.tolist()), M)
+    np.testing.assert_array_equal(m.bias([0, 1, 0, 0], [1, 1, 1, 1]), m.bias(np.array([0.0, 1, 0, 0]), np.ones(NV)))
+    U, s, V = svd([[3, 0], [0, 2]])
+    np.testing.assert_allclose(s, [3.0, 2.0])
 
-    rng = np.random.default_rng(3)
-    phases = np.array([p for p in walk.PHASES][:4] * 2)
-    q0 = np.zeros(walk.ext_model().nv)
-    Q = q0 + rng.uniform(-0.2, 0.2, (len(phases), q0.size))
-    got = gait.gait_drmsi(Q, phases, weights="both")
-    for i in range(len(Q)):
-        r = gait.gait_measure(Q[i], phases[i])
-        if r is None:
-            assert np.all(np.isnan(got[i]))
-        else:
-            assert got[i, 0] == HM.drmsi(r["links"], "unit") and got[i, 1] == HM.drmsi(r["links"], "hundredfold")
+
+def test_non_contiguous_inputs_equal_contiguous(arm_task):
+    m, q, M, Jj, Jn = arm_task
+    wide = np.zeros(2 * NV)
+    wide[::2] = q
+    view = wide[::2]
+    assert not view.flags.c_contiguous
+    np.testing.assert_array_equal(m.mass_matrix(view), M)
+    np.testing.assert_array_equal(m.jacobian(view, "tip2", "xy"), Jj)
+    np.testing.assert_array_equal(m.bias(view, view[::-1]), m.bias(q, q[::-1].copy()))
+
+    rng = np.random.default_rng(7)
+    big = rng.standard_normal((5, 8))
+    for A in (big[:, ::2], big[::2, 1::3], big.T, np.asfortranarray(big)):
+        ref = np.ascontiguousarray(A)
+        for got, want in zip(svd(A), svd(ref)):
+            np.testing.assert_array_equal(got, want)
+        np.testing.assert_array_equal(pinv(A)[0], pinv(ref)[0])
+        np.testing.assert_array_equal(nullspace_projector(A)[0], nullspace_projector(ref)[0])
+        np.testing.assert_array_equal(analyze(A).matrix, ref)
+        np.testing.assert_allclose(svd(A)[0] @ np.diag(svd(A)[1]) @ svd(A)[2].T, ref, atol=1e-13)
+
+    # column-major and strided copies of the measures' inputs
+    Mf, Jjf = np.asfortranarray(M), np.asfortranarray(Jj)
+    wideJ = np.zeros((2, 2 * NV))
+    wideJ[:, ::2] = Jn
+    for got, want in [
+        (drm(Mf, Jjf, wideJ[:, ::2]).matrix, drm(M, Jj, Jn).matrix),
+        (rme(Jjf, wideJ[:, ::2]).matrix, rme(Jj, Jn).matrix),
+        (dme(Mf, Jj[:, :]).matrix, dme(M, Jj).matrix),
+    ]:
+        np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(cholesky(Mf), cholesky(M))
+
+    Q = rng.uniform(-3, 3, (6, NV))
+    Qf = np.asfortranarray(Q)
+    stride = np.zeros((12, NV))
+    stride[::2] = Q
+    ref = m.reconfiguration_map(Q, "tip2", "tip4")
+    for Qv in (Qf, stride[::2]):
+        got = m.reconfiguration_map(Qv, "tip2", "tip4")
+        for key in ref:
+            np.testing.assert_array_equal(got[key], ref[key])
+
+
+@pytest.mark.parametrize("rtol", [-0.1, 1.0, 1.5, np.nan, np.inf, -np.inf])
+def test_rtol_outside_unit_interval(arm_task, rtol):
+    m, q, M, Jj, Jn = arm_task
+    Q = np.array([q])
+    for call in (
+        lambda: pinv(M, rtol),
+        lambda: nullspace_projector(Jn, rtol),
+        lambda: analyze(Jj, rtol),
+        lambda: dme(M, Jj, rtol),
+        lambda: rme(Jj, Jn, rtol),
+        lambda: drm(M, Jj, Jn, rtol),
+        lambda: m.reconfiguration_map(Q, "tip2", "tip4", rtol=rtol),
+    ):
+        with pytest.raises(ValueError):
+            call()
+
+
+def test_rtol_zero_is_allowed(arm_task):
+    m, q, M, Jj, Jn = arm_task
+    assert drm(M, Jj, Jn, 0.0).rank == 2
+    assert m.reconfiguration_map(np.array([q]), "tip2", "tip4", rtol=0.0)["rank_drm"][0] == 2
+
+
+def test_rtol_none_is_a_value_error(arm_task):
+    m, q, M, Jj, Jn = arm_task
+    with pytest.raises(ValueError):
+        drm(M, Jj, Jn, None)
+
+
+RTOLS_BAD = [np.nan, np.inf, -np.inf, -1e-3, 1.0, 2.0, "x", 1e308]
+
+
+@pytest.mark.bad_input
+@pytest.mark.parametrize("rtol", RTOLS_BAD)
+def test_bad_tolerances(arm, rtol):
+    A = np.arange(6.0).reshape(2, 3) + 1.0
+    M = np.eye(3) * 2.0
+    calls = [lambda: pinv(A, rtol), lambda: nullspace_projector(A, rtol), lambda: analyze(A, rtol),
+             lambda: dme(M, A, rtol), lambda: rme(A, A[:1], rtol), lambda: drm(M, A, A[:1], rtol),
+             lambda: arm.reconfiguration_map(np.full((2, arm.nv), 1.0), "tip2", "tip4", rtol=rtol)]
+    for c in calls:
+        with pytest.raises(ValueError):
+            c()
+
+
+@pytest.mark.bad_input
+@pytest.mark.parametrize("rtol", [None, [1e-9]])
+def test_non_numeric_tolerances(rtol):
+    with pytest.raises(ValueError):
+        pinv(np.eye(2), rtol)
+
+
+# == bad batches and out= arrays ======================================================================
+@pytest.fixture(scope="module")
+def first_humanoid():
+    return Model([n for n in available_models() if n.startswith("humanoid")][0])
+
+
+@pytest.mark.bad_input
+def test_batch_shapes_are_checked(first_humanoid):
+    n = first_humanoid.nv
+    Q = np.zeros((4, n))
+    for bad in (np.zeros((4, n + 1)), np.zeros((4, 2, n)), np.zeros((0,)), np.zeros((n, 4))):
+        with pytest.raises(ValueError, match="q"):
+            first_humanoid.mass_matrix(bad)
+    for qd in (np.zeros((3, n)), np.zeros(n), np.zeros((4, n, 1))):
+        with pytest.raises(ValueError, match="qd"):
+            first_humanoid.bias(Q, qd)
+    M, J = np.stack([np.eye(5)] * 3), np.ones((3, 2, 5))
+    with pytest.raises(ValueError, match="Jj"):
+        dme(M, np.ones((2, 2, 5)))  # batch axes differ
+    with pytest.raises(ValueError, match="Jn"):
+        drm(M, J, np.ones((2, 5)))  # one argument batched, another not
+    with pytest.raises(ValueError, match="M"):
+        drm(np.ones((3, 5, 4)), J, J)
+    with pytest.raises(ValueError, match="rnd"):
+        drm(M, J, J, RTOL, np.zeros((3, 2)), np.zeros((3, 2)), np.zeros(2))
+    with pytest.raises(ValueError, match="A"):
+        svd(np.ones((2, 3, 4, 5)))
+
+
+@pytest.mark.bad_input
+def test_batches_of_none_are_empty(first_humanoid):
+    n = first_humanoid.nv
+    assert first_humanoid.mass_matrix(np.zeros((0, n))).shape == (0, n, n)
+    M, h, g, J = first_humanoid.dynamics(np.zeros((0, n)), np.zeros((0, n)))
+    assert M.shape == (0, n, n) and h.shape == (0, n) and J.shape == (0, len(first_humanoid.points), 6, n)
+    e = drm(np.zeros((0, 5, 5)), np.zeros((0, 2, 5)), np.zeros((0, 2, 5)))
+    assert e.matrix.shape == (0, 2, 5) and e.measure.shape == (0,)
+    assert pinv(np.zeros((0, 2, 5)))[0].shape == (0, 5, 2)
+
+
+@pytest.mark.bad_input
+def test_a_bad_batch_item_is_named(first_humanoid):
+    Q = np.zeros((5, first_humanoid.nv))
+    Q[3, 2] = np.nan
+    with pytest.raises(ValueError, match=r"q: must be finite.*batch item 3"):
+        first_humanoid.mass_matrix(Q)
+    with pytest.raises(ValueError, match=r"qd: must be finite.*batch item 3"):
+        first_humanoid.bias(np.zeros((5, first_humanoid.nv)), Q)
+    M = np.stack([np.eye(4)] * 3)
+    J = np.ones((3, 2, 4))
+    J[1, 0, 0] = np.inf
+    with pytest.raises(ValueError, match=r"Jj: must be finite.*batch item 1"):
+        drm(M, J, np.ones((3, 2, 4)))
+    M[2, 0, 1] = 1.0  # asymmetric at item 2
+    with pytest.raises(ValueError, match=r"M: must be symmetric.*batch item 2"):
+        dme(M, np.ones((3, 2, 4)))
+
+
+@pytest.mark.bad_input
+@pytest.mark.parametrize("batch", [None, 3])
+def test_bad_out_arrays(first_humanoid, batch):
+    n = first_humanoid.nv
+    lead = () if batch is None else (batch,)
+    q = np.zeros(lead + (n,))
+    M = first_humanoid.mass_matrix(q)
+    ro = M.copy()
+    ro.setflags(write=False)
+    bad = {
+        "shape": np.zeros(lead + (n, n + 1)),
+        "dtype": np.zeros(lead + (n, n), dtype=np.float32),
+        "read-only": ro,
+        "a list": M.tolist(),
+    }
+    for what, out in bad.items():
+        with pytest.raises(ValueError, match="out"):
+            first_humanoid.mass_matrix(q, out=out)
+    # out aliasing the input: a buffer that holds q itself
+    buf = np.zeros(lead + (n, n))
+    qv = buf[..., 0, :]  # q lives in out's first row
+    with pytest.raises(ValueError, match="out"):
+        first_humanoid.mass_matrix(qv, out=buf)
+    with pytest.raises(ValueError, match="out"):
+        first_humanoid.bias(q, qv, out=buf[..., 0, :])
+    h = first_humanoid.bias(q, q)
+    with pytest.raises(ValueError, match="out"):
+        first_humanoid.dynamics(q, q, out=(M, h, h))  # a tuple of 3
+    with pytest.raises(ValueError, match="out"):
+        first_humanoid.dynamics(q, q, out=(M, h, M, first_humanoid.jacobians(q)))
+    with pytest.raises(ValueError, match="out"):
+        first_humanoid.jacobian(q, "head", "xy", out=np.zeros(lead + (3, n)))
+    A = np.ones(lead + (2, 5))
+    with pytest.raises(ValueError, match="out"):
+        pinv(A, out=np.zeros(lead + (2, 5)))
+    with pytest.raises(ValueError, match="out"):
+        nullspace_projector(A, out=np.zeros(lead + (5, 5)).T)  # not C-contiguous (batch: wrong shape)
+    buf = np.ones(lead + (5, 2))
+    with pytest.raises(ValueError, match="out"):
+        pinv(buf.reshape(lead + (2, 5)), out=buf)  # A+ over A
+    # the good form works
+    assert first_humanoid.mass_matrix(q, out=np.empty_like(M)).shape == M.shape
+
+
+@pytest.mark.bad_input
+def test_out_of_an_empty_batch(first_humanoid):
+    n = first_humanoid.nv
+    out = np.empty((0, n, n))
+    assert first_humanoid.mass_matrix(np.zeros((0, n)), out=out) is out

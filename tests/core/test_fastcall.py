@@ -4,7 +4,14 @@ The compiled single calls must give bit for bit what the general (cffi) path giv
 (None) so that the general path answers: for any array a caller may pass, of any shape, dtype,
 byte order or layout, with NaN or Inf anywhere. The general path is forced by an ndarray subclass
 (the compiled calls take exact ndarrays only), so each example compares the two implementations of
-one promise: equal results, or the same error with the same message."""
+one promise: equal results, or the same error with the same message.
+
+And its guards, one by one: a call whose inputs are already what C reads (C-contiguous float64
+ndarrays of the right shapes) goes straight to C; anything else must come back None, so that the
+general path converts, checks and names the argument. Each guard test checks that exact inputs
+take the compiled call, then feeds it what its guards must send back: another dtype, another byte
+order, a non-contiguous view, an ndarray subclass, NaN or Inf (found in C), a bad rtol, another
+shape; and the public function's answer (the same values, or the named error). Removing any one guard fails a test here."""
 from __future__ import annotations
 
 import gc
@@ -189,3 +196,231 @@ def test_batched_results_are_the_general_paths_views():
     assert m._kM.batch(Q) is not None  # the compiled batch takes exact inputs
     for a, b in zip(_flat(m.dynamics(Q, Q)), _flat(m.dynamics(Q.view(Sub), Q.view(Sub)))):
         assert a.shape == b.shape and a.strides == b.strides and np.array_equal(a, b)
+
+
+# == the guards, one by one ==========================================================================
+HUMANOID = "humanoid_r_toe"
+
+
+@pytest.fixture(scope="module")
+def problem():
+    m = Model(HUMANOID)
+    q = np.random.default_rng(3).uniform(-0.6, 0.6, m.nv)
+    M = np.ascontiguousarray(m.mass_matrix(q))
+    Jj = np.ascontiguousarray(m.jacobian(q, "knee_s", "xyz"))
+    Jn = np.ascontiguousarray(m.jacobian(q, "head", "xyz"))
+    return M, Jj, Jn
+
+
+# name -> (call, the arguments' names in order)
+MEASURES = {
+    "svd": (lambda M, Jj, Jn, **kw: svd(Jj), ("A",)),
+    "pinv": (lambda M, Jj, Jn, **kw: pinv(Jn, **kw), ("A",)),
+    "nullspace_projector": (lambda M, Jj, Jn, **kw: nullspace_projector(Jn, **kw), ("B",)),
+    "analyze": (lambda M, Jj, Jn, **kw: analyze(Jj, **kw), ("A",)),
+    "dme": (lambda M, Jj, Jn, **kw: dme(M, Jj, **kw), ("M", "Jj")),
+    "rme": (lambda M, Jj, Jn, **kw: rme(Jj, Jn, **kw), ("Jj", "Jn")),
+    "drm": (lambda M, Jj, Jn, **kw: drm(M, Jj, Jn, **kw), ("M", "Jj", "Jn")),
+}
+ROLE = {"svd": {"A": 1}, "pinv": {"A": 2}, "nullspace_projector": {"B": 2}, "analyze": {"A": 1},
+        "dme": {"M": 0, "Jj": 1}, "rme": {"Jj": 1, "Jn": 2}, "drm": {"M": 0, "Jj": 1, "Jn": 2}}
+
+
+def _same(a, b):
+    fa, fb = _flat(a), _flat(b)
+    assert len(fa) == len(fb)
+    for x, y in zip(fa, fb):
+        assert x.shape == y.shape and np.array_equal(x, y)
+
+
+FC = api._fastcall
+R = api.DEFAULT_RTOL
+# name -> the compiled call the public function tries first, on the same arguments
+COMPILED = {
+    "svd": lambda M, Jj, Jn, rtol=R: FC.svd(Jj),
+    "pinv": lambda M, Jj, Jn, rtol=R: FC.pinv(Jn, rtol),
+    "nullspace_projector": lambda M, Jj, Jn, rtol=R: FC.proj(Jn, rtol),
+    "analyze": lambda M, Jj, Jn, rtol=R: FC.ellipsoid(Jj, rtol),
+    "dme": lambda M, Jj, Jn, rtol=R: FC.dme(M, Jj, rtol),
+    "rme": lambda M, Jj, Jn, rtol=R: FC.rme(Jj, Jn, rtol),
+    "drm": lambda M, Jj, Jn, rtol=R: FC.drm(M, Jj, Jn, rtol),
+}
+
+
+@pytest.mark.parametrize("name", sorted(MEASURES))
+def test_measure_fast_path_guards(problem, name):
+    call, names = MEASURES[name]
+    args = list(problem)
+    fast = COMPILED[name]
+    ref = call(*args)
+    assert fast(*args) is not None, "exact inputs did not take the compiled call"
+    _same(call(*args), ref)
+    for arg in names:
+        i = ROLE[name][arg]
+        # another layout: a Fortran-ordered copy of the same values, same shape (C must not read it raw)
+        bad = list(args)
+        bad[i] = np.asfortranarray(args[i])
+        if not bad[i].flags.c_contiguous:
+            assert fast(*bad) is None
+            _same(call(*bad), ref)
+        # a strided view of the same values
+        bad = list(args)
+        wide = np.zeros((args[i].shape[0], 2 * args[i].shape[1]))
+        wide[:, ::2] = args[i]
+        bad[i] = wide[:, ::2]
+        assert fast(*bad) is None
+        _same(call(*bad), ref)
+        # a subclass: the general path's answer, the same values
+        bad = list(args)
+        bad[i] = args[i].view(Sub)
+        assert fast(*bad) is None
+        _same(call(*bad), ref)
+        # a list of lists: converted by the general path
+        bad = list(args)
+        bad[i] = args[i].tolist()
+        assert fast(*bad) is None
+        _same(call(*bad), ref)
+        # float32 of the same shape: refused, named (C would read half the bytes as doubles)
+        bad = list(args)
+        bad[i] = args[i].astype(np.float32)
+        assert fast(*bad) is None
+        with pytest.raises(ValueError, match=rf"^{arg}: expected dtype float64"):
+            call(*bad)
+        # big-endian float64: another dtype object, refused as well
+        bad = list(args)
+        bad[i] = args[i].astype(">f8")
+        assert fast(*bad) is None
+        with pytest.raises(ValueError, match=rf"^{arg}: expected dtype float64"):
+            call(*bad)
+        # NaN and Inf: found in C, named here
+        for v in (np.nan, np.inf):
+            bad = list(args)
+            bad[i] = args[i].copy()
+            bad[i][-1, -1] = v
+            assert fast(*bad) is None
+            with pytest.raises(ValueError, match=rf"^{arg}: must be finite"):
+                call(*bad)
+        # another shape: the general path's shape check
+        bad = list(args)
+        bad[i] = np.ascontiguousarray(args[i][:, :-1])
+        if len(names) > 1:
+            with pytest.raises(ValueError):
+                call(*bad)
+        else:  # a smaller matrix is another problem: its own plan, the general path's answer
+            sub = list(bad)
+            sub[i] = bad[i].view(Sub)
+            _same(call(*bad), call(*sub))
+            _same(call(*bad), call(*sub))
+    if name != "svd":
+        for r in (float("nan"), 1.5, -0.1, 1.0):
+            assert fast(*args, rtol=r) is None
+            with pytest.raises(ValueError, match="^rtol:"):
+                call(*args, rtol=r)
+        # an int rtol: the general path converts it (the compiled call takes floats only)
+        assert fast(*args, rtol=0) is None
+        _same(call(*args, rtol=0), call(*args, rtol=0.0))
+    _same(call(*args), ref)
+
+
+def test_fast_dme_drm_asymmetric_m_named(problem):
+    M, Jj, Jn = problem
+    dme(M, Jj), drm(M, Jj, Jn)
+    A = M.copy()
+    A[0, 1] += 1.0
+    with pytest.raises(ValueError, match="^M: must be symmetric"):
+        dme(A, Jj)
+    with pytest.raises(ValueError, match="^M: must be symmetric"):
+        drm(A, Jj, Jn)
+
+
+def test_fast_results_are_fresh(problem):
+    """The fast path returns copies, not the scratch it shares with the next call."""
+    M, Jj, Jn = problem
+    e1 = drm(M, Jj, Jn)
+    keep = e1.matrix.copy(), e1.singular_values.copy(), e1.axes.copy()
+    drm(M, 2.0 * Jj, Jn)
+    for x, y in zip((e1.matrix, e1.singular_values, e1.axes), keep):
+        assert np.array_equal(x, y)
+    U, s, V = svd(Jj)
+    U2, s2, V2 = svd(2.0 * Jj)
+    assert not np.shares_memory(U, U2) and not np.shares_memory(s, s2) and not np.shares_memory(V, V2)
+    P1, _ = pinv(Jn)
+    P2, _ = pinv(Jn)
+    assert not np.shares_memory(P1, P2)
+
+
+# -- the kernels' single-call path ------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def hum():
+    return Model(HUMANOID)
+
+
+def _kernels(m):
+    return {
+        "mass_matrix": lambda q, qd: m.mass_matrix(q),
+        "bias": lambda q, qd: m.bias(q, qd),
+        "gravity": lambda q, qd: m.gravity(q),
+        "jacobian": lambda q, qd: m.jacobian(q, "head"),
+        "jacobian_rows": lambda q, qd: m.jacobian(q, "head", "xz"),
+        "jacobians": lambda q, qd: m.jacobians(q),
+        "jacobian_dot_qdot": lambda q, qd: m.jacobian_dot_qdot(q, qd, "toe_f"),
+        "point_positions": lambda q, qd: m.point_positions(q),
+        "com": lambda q, qd: m.com(q),
+        "com_jacobian": lambda q, qd: m.com_jacobian(q),
+        "com_jacobian_dot_qdot": lambda q, qd: m.com_jacobian_dot_qdot(q, qd),
+        "dynamics": lambda q, qd: m.dynamics(q, qd),
+    }
+
+
+def _t(r):
+    return list(r) if isinstance(r, tuple) else [r]
+
+
+@pytest.mark.parametrize("name", sorted(_kernels(Model("manipulator"))))
+def test_kernel_fast_path_guards(hum, name):
+    f = _kernels(hum)[name]
+    rng = np.random.default_rng(5)
+    q, qd = rng.uniform(-1, 1, hum.nv), rng.uniform(-1, 1, hum.nv)
+    ref = _t(f(q, qd))
+    ref2 = _t(f(2 * q, qd))
+    for a, b in zip(ref, ref2):
+        assert not np.shares_memory(a, b)  # fresh results, not the context's buffers
+    for a, b in zip(ref, _t(f(q, qd))):
+        assert np.array_equal(a, b)
+    # a strided q (every other element of a longer array): the same values
+    wide = np.zeros(2 * hum.nv)
+    wide[::2] = q
+    for a, b in zip(ref, _t(f(wide[::2], qd))):
+        assert np.array_equal(a, b)
+    for a, b in zip(ref, _t(f(q.view(Sub), qd))):
+        assert np.array_equal(np.asarray(a), np.asarray(b))
+    with pytest.raises(ValueError, match="^q: expected dtype float64"):
+        f(q.astype(np.float32), qd)
+    with pytest.raises(ValueError, match="^q: expected dtype float64"):
+        f(q.astype(">f8"), qd)
+    with pytest.raises(ValueError, match="^q: expected shape"):
+        f(q[:-1].copy(), qd)
+    for v in (np.nan, np.inf, -np.inf):
+        bad = q.copy()
+        bad[4] = v
+        with pytest.raises(ValueError, match="^q: must be finite"):
+            f(bad, qd)
+    if name in ("bias", "jacobian_dot_qdot", "com_jacobian_dot_qdot", "dynamics"):
+        with pytest.raises(ValueError, match="^qd: expected dtype float64"):
+            f(q, qd.astype(np.float32))
+        with pytest.raises(ValueError, match="^qd: must be finite"):
+            f(q, np.full(hum.nv, np.nan))
+        wide[::2] = qd
+        for a, b in zip(ref, _t(f(q, wide[::2]))):
+            assert np.array_equal(a, b)
+
+
+def test_single_results_are_c_ordered(hum):
+    """M and J of one configuration come back C-ordered: they enter the measures' fast path as they
+    are (a transposed view would be copied there first)."""
+    q = np.linspace(-0.5, 0.5, hum.nv)
+    M, J, Jr = hum.mass_matrix(q), hum.jacobian(q, "head"), hum.jacobian(q, "knee_s", "xyz")
+    for x in (M, J, Jr, hum.com_jacobian(q), hum.point_positions(q), hum.dynamics(q, q)[0]):
+        assert x.flags.c_contiguous
+    _same(drm(M, Jr, J[:3]), drm(M.view(Sub), Jr, J[:3]))
+    assert hum.point_positions(q).shape == (len(hum.points), 3)

@@ -13,9 +13,9 @@ import pytest
 from codegen import emit
 from codegen.urdf_read import read_urdf
 
-from test_urdf_read import mimic_parts, urdf  # tests/ is on sys.path (rootdir conftest)
+from support.urdf_xml import chain, joint, link, mimic_parts, urdf
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture()
@@ -74,12 +74,9 @@ def test_load_errors(folder, tmp_path):
 def test_loaded_model_runs_the_measures(tmp_path, monkeypatch):
     """drm_reconfiguration_map (C) on an external table gives what the Python measures give."""
     from bindings import Model, drm
-    from test_urdf_read import chain
 
     monkeypatch.setenv("DRM_KERNELS_CACHE", str(tmp_path / "cache"))
     f = tmp_path / "three.urdf"
-    from test_urdf_read import joint, link
-
     parts = chain() + [link("c"), joint("j3", "b", "c")]
     f.write_text(urdf(*parts, name="three").replace('axis xyz="0 0 1"', 'axis xyz="0 1 0"'))
     out = tmp_path / "three"
@@ -102,6 +99,7 @@ KINEMATIC = """<robot name="k"><link name="base"/><link name="a"/><link name="b"
 <axis xyz="0 1 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"""
 
 
+@pytest.mark.slow
 def test_a_kinematics_only_urdf_loads(tmp_path, monkeypatch):
     """Its kinematics, Jacobians (against finite differences of the positions), J'q' and the RME
     work; M, h, g, the combined dynamics, the COM, the map and the DMM/DRMM gradients raise one

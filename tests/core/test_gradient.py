@@ -21,6 +21,8 @@ from hypothesis import strategies as st
 
 from bindings import DrmError, Model, dme, drm, measure_adjoint, measure_gradient, rme
 from bindings.core._drm import lib
+from support import bad_inputs
+from support.bad_inputs import Arg, Case
 
 DEG = np.pi / 180
 KINDS = ("dmm", "rmm", "drmm")
@@ -106,7 +108,8 @@ def _get(request, name):
     return request.getfixturevalue(name) if name in ("panda", "talos") else Model(name)
 
 
-@pytest.mark.parametrize("case", [ARM, HUMANOID, PANDA, TALOS], ids=lambda c: c[0])
+@pytest.mark.parametrize("case", [ARM, HUMANOID, pytest.param(PANDA, marks=pytest.mark.slow),
+                                  pytest.param(TALOS, marks=pytest.mark.slow)], ids=lambda c: c[0])
 @pytest.mark.parametrize("kind", KINDS)
 def test_gradient_matches_richardson_differences(request, case, kind):
     name, pj, pn, rows = case
@@ -193,6 +196,7 @@ def _closed_form_drmm_gradient(f, q):
     return w, grad
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name,com", [("manipulator", 0.5), ("manipulator_paper", 1.0)])
 def test_arm_gradient_matches_sympy(name, com):
     f = _sympy_arm(com)
@@ -235,6 +239,7 @@ def test_humanoid_toe_pitch_does_not_change_the_measure(seed, kind):
     assert abs(g.grad[0]) <= 1e-9 * np.abs(g.grad).max()
 
 
+@pytest.mark.slow
 @settings(max_examples=10, deadline=None)
 @given(st.integers(0, 10**6))
 def test_panda_rmm_ignores_the_joints_past_both_points(panda, seed):
@@ -329,6 +334,7 @@ def test_arm_climb_from_the_rmm_peak_ends_at_the_sweeps_drmm_peak(name):
     assert abs(end[0] + end[1] / 2) < 1e-9  # still in the family: q1 = -q2 / 2
 
 
+@pytest.mark.slow
 def test_climb_respects_joint_limits_and_holds_the_hand(panda):
     lo, hi = limits(panda)
     q0 = 0.5 * (lo + hi)
@@ -338,3 +344,40 @@ def test_climb_respects_joint_limits_and_holds_the_hand(panda):
     assert c.drift.max() < 1e-9
     P0, P1 = panda.forward_kinematics(c.Q[0])["panda_hand"], panda.forward_kinematics(c.Q[-1])["panda_hand"]
     assert np.linalg.norm(P1 - P0) < 1e-9
+
+
+# -- bad inputs: every argument of every function, mutated (tests/support/bad_inputs.py) -------------
+def _bad_input_cases() -> list[Case]:
+    def c_adj(M, Jj, Jn):
+        a = measure_adjoint(M, Jj, Jn)
+        return (a["Mbar"], a["Jjbar"], a["Jnbar"], a["measure"], a["volume"])
+
+    out = [Case("measure_adjoint", [Arg("M", (True, True)), Arg("Jj", (False, True)), Arg("Jn", (False, True))],
+                lambda rng: {"M": bad_inputs.spd(rng, 5), "Jj": rng.standard_normal((2, 5)),
+                             "Jn": rng.standard_normal((2, 5))},
+                c_adj, c_adj)]
+    for m in bad_inputs.models():
+        if not ("tip2" in m.points and "tip4" in m.points):
+            continue
+        nv = m.nv
+
+        def grad_call(q, m=m):
+            g = m.measure_gradient(q, "tip2", "tip4", "xy", "xy")
+            return (g.grad, g.grad_volume, g.measure, g.volume, float(g.rank))
+
+        def climb_call(q0, m=m):
+            c = m.climb(q0, "tip2", "tip4", rows_j="xy", rows_n="xy", iterations=5)
+            return (c.Q, c.measure, c.drift)
+
+        # postures where link 2's DRM keeps rank 2 (the gradient exists)
+        def arm_q(rng, nv=nv):
+            return {"q": np.array([-0.6, 1.2, -1.1, 1.0]) + rng.uniform(-0.05, 0.05, nv)}
+
+        out.append(Case(f"{m.name}.measure_gradient", [Arg("q", (True,))], arm_q, grad_call, grad_call))
+        out.append(Case(f"{m.name}.climb", [Arg("q0", (True,))], lambda rng, arm_q=arm_q: {"q0": arm_q(rng)["q"]},
+                        climb_call, climb_call))
+    return out
+
+
+BAD_INPUTS = {c.name: c for c in _bad_input_cases()}
+test_every_bad_input_is_refused_or_right, test_random_bad_calls = bad_inputs.sweep_tests(BAD_INPUTS)

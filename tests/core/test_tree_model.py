@@ -4,7 +4,7 @@ runtime/tree.c's loops evaluate; runtime/drm_model.h, "Tree-backed models"): no 
 Oracles: every kernel of the tree-backed model against the same kernel of the generated
 straight-line model (CasADi's trace of codegen/dynamics.py; another code path) through
 drm_kernel_eval, at random states, to 1e-12 relative (max |a - b| / max(max |b|, 1)): the built-in
-models, the made-up trees of tests/test_loops.py (general axes, so turned link frames; a joint
+models, the made-up trees of tests/support/trees.py (general axes, so turned link frames; a joint
 mimicking its grandparent's), UR5, Panda with its finger coupled and independent, and iCub
 (Model.load'ed from ``python -m codegen --urdf``; iCub's is codegen's looped model, its kinematic
 kernels traced); a combined kernel the reference lacks against the reference's parts, and
@@ -38,10 +38,10 @@ from codegen.models import MODELS
 from codegen.robot import Link, Robot
 
 from conftest import configurations, examples, velocities
-from test_loops import pointed, pointed_mimic
-from test_tree import private_cache as cache  # noqa: F401 -- a fixture: the loaded models' own cache
+from support.trees import pointed, pointed_mimic
+from support.trees import private_cache as cache  # noqa: F401 -- a fixture: the loaded models' own cache
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 TOL = 1e-12
 COM_KINDS = (lib.DRM_KERNEL_COM, lib.DRM_KERNEL_COM_JACOBIAN, lib.DRM_KERNEL_COM_JACOBIAN_DOT_QDOT)
 # what the loops do not compute
@@ -246,6 +246,7 @@ def loaded(tmp_path_factory, cache):
 LOADED = ["pointed", "pointed_mimic", *URDFS]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", LOADED)
 def test_loaded_models_equal_the_generated_kernels(loaded, name):
     tm, ref, robot = loaded(name)
@@ -256,6 +257,7 @@ def test_loaded_models_equal_the_generated_kernels(loaded, name):
     assert not bad, f"{name}: {bad}"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(URDFS))
 def test_urdf_models_equal_pinocchio(loaded, name):
     pytest.importorskip("pinocchio", reason="Pinocchio (pip install pin) is the oracle")
@@ -273,6 +275,7 @@ def massless(robot: Robot, armature: float) -> Robot:
     return dataclasses.replace(robot, name=f"{robot.name}_light", links=links, armature=armature)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("armature", [0.0, 0.25])
 @pytest.mark.parametrize("name", ["manipulator", "humanoid_r_toe", "pointed_mimic", "panda"])
 def test_a_robot_without_mass(loaded, name, armature):

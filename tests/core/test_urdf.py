@@ -16,7 +16,7 @@ import pytest
 
 from bindings import DrmError, InertiaError, Model, drm
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 TOL = 1e-12
 URDFS = {  # name -> (file under robots/, Pinocchio's mimic, from_urdf's keywords)
     "ur5": ("ur_description/urdf/ur5_robot.urdf", False, {}),

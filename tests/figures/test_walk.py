@@ -212,6 +212,7 @@ def test_frame_drmsi_matches_the_recorded_drmsi(run950):
 
 
 # -- the figures ------------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_write_figures_writes_every_file(run950, tmp_path):
     traj, summary = run950
     paths = W.write_figures(tmp_path, traj, summary, **FAST)
@@ -226,6 +227,7 @@ def test_write_figures_writes_every_file(run950, tmp_path):
     assert f"{traj['t'][-1]:.3f} s" in h
 
 
+@pytest.mark.slow
 def test_animation_size_and_frames(run950, tmp_path):
     traj, summary = run950
     (p,) = W.write_animation(tmp_path, traj, summary, frames=12, dt=0.05, dpi=50)
@@ -234,6 +236,7 @@ def test_animation_size_and_frames(run950, tmp_path):
     assert g2.name == "walk.gif" and g2.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
 
 
+@pytest.mark.slow
 def test_step_selection_and_step_figures_with_complete_steps(run950, tmp_path):
     n_run = sum(e["event"] == "swap" for e in run950[1]["state_sequence"])
     seam = int(run950[0]["side"][-1] != run950[0]["side"][0])
@@ -263,6 +266,7 @@ def test_step_selection_and_step_figures_with_complete_steps(run950, tmp_path):
     np.testing.assert_allclose(W.swap_times(traj, su), sw, atol=0.0031)
 
 
+@pytest.mark.slow
 def test_run_that_falls_before_the_first_step_still_draws_everything(run950, tmp_path):
     traj, summary = truncated_before_first_swap(*run950)
     assert W.fall_note(summary).endswith("before the first step")
@@ -277,6 +281,7 @@ def test_run_that_falls_before_the_first_step_still_draws_everything(run950, tmp
     assert f"fell at t = {summary['fall']['t']:.3f} s" in h and "before the first step" in h
 
 
+@pytest.mark.slow
 def test_missing_data_is_drawn_with_a_note(run950, tmp_path):
     traj, summary = run950
     nod = dict(traj, drmsi_t=np.zeros(0), drmsi=np.zeros(0))
@@ -299,6 +304,7 @@ def test_missing_data_is_drawn_with_a_note(run950, tmp_path):
     assert "empty trajectory" in h and "before the first step" in h
 
 
+@pytest.mark.slow
 def test_write_comparison(run950, tmp_path):
     low = gait.run(gain=300, steps=3, max_time=3.5, progress=False)  # collapses within ~1 s
     assert low["summary"]["fell"]
@@ -315,6 +321,7 @@ def test_write_comparison(run950, tmp_path):
         check_png(p)
 
 
+@pytest.mark.slow
 def test_no_pyplot_figures_left_open(run950, tmp_path):
     import matplotlib
     import matplotlib.pyplot as plt
@@ -338,6 +345,7 @@ def test_event_names_come_from_the_c_enum():
     assert set(walk.PHASES.values()) == {"FLAT", "TOE", "HEEL", "AIR"}
 
 
+@pytest.mark.slow
 def test_the_library_never_imports_a_study():
     """bindings.humanoid and bindings.figures are libraries: the studies (bindings.sweep.*) import
     them, never the other way round."""

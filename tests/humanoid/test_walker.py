@@ -1,8 +1,7 @@
-"""Oracles for runtime/walker.c (the time-stepping walking simulator), through bindings.walk.
+"""bindings/humanoid/walker.py: oracles for runtime/walker.c (the time-stepping walking simulator).
 
-The invariants (docs/walker.md, "Invariants") are checked on the runs the project reports (the
-default walk at the paper's three gains) and shown to fail on deliberately broken simulators
-(params.fault). The oracles are the model's own kernels (M, the COM, point positions and
+The invariants (docs/walker.md, "Invariants") are shown to fail on deliberately broken simulators
+(params.fault); the runs the project reports meet them (tests/humanoid/test_gait.py). The oracles are the model's own kernels (M, the COM, point positions and
 Jacobians: bindings.Model), numpy and finite differences in h, never the walker's own code."""
 from __future__ import annotations
 
@@ -15,7 +14,6 @@ from hypothesis import strategies as st
 
 walk = pytest.importorskip("bindings.humanoid.walker")
 from bindings.humanoid import gait  # noqa: E402
-from bindings import walk as walk_cli  # noqa: E402
 from bindings import Model  # noqa: E402
 from bindings.core._drm import ffi, lib  # noqa: E402
 
@@ -212,42 +210,6 @@ def test_energy_ledger_closes_at_first_order():
     assert 1.6 < res[0] / res[1] < 2.5 and 1.6 < res[1] / res[2] < 2.5, res
 
 
-# -- the reported runs --------------------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def reported():
-    """the default walk at the paper's three gains, as the walking study runs it: 200 steps each
-    (the same runs as `python -m bindings.sweep walking`, without the DRMSI sampling; ~12 s)"""
-    return {g: gait.run(gain=g, steps=200, progress=False, drmsi_every=0) for g in GAINS}
-
-
-def test_reported_runs_meet_every_invariant(reported):
-    for g, r in reported.items():
-        inv = r["summary"]["invariants"]
-        bad = {k: v for k, v in inv.items() if isinstance(v, dict) and not v["ok"]}
-        assert inv["all_ok"], (g, bad)
-        assert inv["ledger_residual_J"]["value"] <= 0.05 * inv["ledger_flows_J"]["value"], (g, inv["ledger_residual_J"])
-
-
-def test_reported_runs_have_real_double_support(reported):
-    """Both feet carry load for a nonzero time in every step of the walk (no zero-length double
-    support): at least two control periods (6 ms) between any two support swaps."""
-    for g, r in reported.items():
-        s, tr = r["summary"], r["trajectory"]
-        assert s["double_support_fraction"] > 0.0, g
-        t, ds, sw = tr["t"], tr["ds"], tr["swap_t"]
-        dt = np.diff(t, prepend=0.0)
-        per_step = [float((dt * ds)[(t > a) & (t <= b)].sum()) for a, b in zip(sw[:-1], sw[1:])]
-        assert len(per_step) == s["steps"] - 1, g
-        assert min(per_step) >= 2 * 3e-3 - 1e-9, (g, min(per_step))
-
-
-def test_rerun_is_bit_identical():
-    a = gait.run(steps=3, max_time=4, progress=False, drmsi_every=0)
-    b = gait.run(steps=3, max_time=4, progress=False, drmsi_every=0)
-    for k in ("q", "qd", "force", "energy"):
-        assert np.array_equal(a["trajectory"][k], b["trajectory"][k]), k
-
-
 # -- symmetries and the Poincare map ----------------------------------------------------------------
 def test_waist_angle_is_a_symmetry():
     """Turning the waist link about the hip axis it shares with q4, q5 and q9 (WAIST_MODE) changes
@@ -357,83 +319,7 @@ def test_a_step_depends_only_on_the_state_after_its_swap():
     assert gap < 1e-6, gap
 
 
-# -- the study and the CLI ---------------------------------------------------------------------------
-def test_walk_cli_writes_its_files_and_reports_the_invariants(tmp_path, capsys):
-    rc = walk_cli.main(["--steps", "4", "--out", str(tmp_path), "--no-figures", "--no-progress", "--drmsi-every", "20"])
-    out = capsys.readouterr().out
-    assert rc == 0 and "invariants: all met" in out
-    import json
-    s = json.loads((tmp_path / "summary.json").read_text())
-    for k in ("steps", "fell", "stride_m", "speed_kmh", "step_time_s", "limit_cycle_step", "contact_states",
-              "invariants", "double_support_fraction", "drmsi_mean"):
-        assert k in s, k
-    tr = np.load(tmp_path / "trajectory.npz")
-    for k in ("t", "q", "qd", "phase", "ds", "force", "head", "neck", "points", "drmsi"):
-        assert k in tr, k
-    assert tr["q"].shape == (len(tr["t"]), NV)
-
-
-def test_walk_cli_exits_3_when_an_invariant_fails(tmp_path, capsys):
-    rc = walk_cli.main(["--steps", "2", "--max-time", "3", "--out", str(tmp_path), "--no-figures", "--no-progress",
-                    "--drmsi-every", "0", "--fault", "no_swing_floor"])
-    assert rc == 3 and "FAILED: floor_min_z_m" in capsys.readouterr().out
-
-
-def test_bounded_recording_keeps_the_results():
-    """max_records bounds the recording (every other period dropped when full, the interval
-    doubling); steps, stride and the sections come from the exact swap states, so they stay."""
-    a = gait.run(steps=4, max_time=6, progress=False, drmsi_every=0)
-    b = gait.run(steps=4, max_time=6, progress=False, drmsi_every=0, max_records=64)
-    for k in ("steps", "stride_m", "speed_kmh", "limit_cycle_residual", "t_end"):
-        assert a["summary"][k] == b["summary"][k], k
-    assert len(b["trajectory"]["t"]) <= 64 + 8
-    assert b["summary"]["record_every_final"] > 1
-
-
-def test_sweep_walking_writes_the_gain_table(tmp_path):
-    import json
-    from bindings.sweep import __main__ as sweep
-    rc = sweep.main(["walking", "--out", str(tmp_path), "--quiet", "--walking-steps", "2", "--walking-no-figures",
-                     "--walking-gains", "1100", "900"])
-    assert rc == 0
-    d = json.loads((tmp_path / "walking" / "comparison.json").read_text())
-    assert [r["gain"] for r in d["rows"]] == [1100.0, 900.0]
-    for r in d["rows"]:
-        assert r["invariants_ok"] is True
-    md = (tmp_path / "walking" / "comparison.md").read_text()
-    assert "| 1100 |" in md and "| 900 |" in md
-
-
-def test_sweep_walking_exits_3_when_an_invariant_fails(tmp_path, monkeypatch, capsys):
-    from bindings.sweep import __main__ as sweep
-    real = gait.run
-    monkeypatch.setattr(gait, "run", lambda **kw: real(fault="no_swing_floor", **kw))
-    rc = sweep.main(["walking", "--out", str(tmp_path), "--quiet", "--walking-steps", "2", "--walking-no-figures",
-                     "--walking-gains", "1100", "--walking-max-time", "3"])
-    assert rc == 3 and "invariant failed" in capsys.readouterr().err
-    assert "FAILED: floor_min_z_m" in (tmp_path / "walking" / "comparison.md").read_text()
-
-
-def test_gait_drmsi_matches_the_humanoid_study():
-    """gait_drmsi's two weightings equal bindings.humanoid.measures.measure's own DRMSI with each
-    scheme (flat model with the foot flat, toe model with the heel off), NaN elsewhere."""
-    from bindings.humanoid import measures as HS
-    rng = np.random.default_rng(5)
-    Q = np.array([walk.initial_posture(crouch=c) for c in (0.1, 0.3, 0.2)])
-    Q[:, walk.IDX["q1"]:] += 0.05 * rng.standard_normal((3, 18))
-    phases = np.array([lib.DRM_WALKER_FLAT, lib.DRM_WALKER_TOE, lib.DRM_WALKER_HEEL])
-    both = gait.gait_drmsi(Q, phases, weights="both")
-    flat, toe = Model("humanoid_r_flat"), Model("humanoid_r_toe")
-    q1 = walk.IDX["q1"]
-    for k, sc in enumerate(("unit", "hundredfold")):
-        ref = [HS.measure(flat, Q[0, q1 + 1:], HS.DEFAULT_RTOL, sc)["drmsi"],
-               HS.measure(toe, Q[1, q1:], HS.DEFAULT_RTOL, sc)["drmsi"]]
-        np.testing.assert_allclose(both[:2, k], ref, rtol=1e-12)
-        assert np.isnan(both[2, k])
-    with pytest.raises(ValueError):
-        gait.gait_drmsi(Q, phases, weights="tenfold")
-
-
+# -- the C's parameter checks -------------------------------------------------------------------------
 def test_the_parameter_checks_are_the_c_walkers():
     """PARAM_SPEC is read from the C's table of its checks: at each finite end of every range, and
     just outside it, check_param refuses exactly where drm_walker_init does."""
@@ -473,3 +359,59 @@ def test_the_parameter_checks_are_the_c_walkers():
                 assert py_accepts(name, v) == c_accepts(name, v), (name, v)
                 tried += 1
     assert tried >= 20
+
+
+# -- bad arguments: every one checked before C sees it ---------------------------------------------
+@pytest.fixture(scope="module")
+def walker():
+    w = walk.Walker()
+    w.reset(walk.initial_posture())
+    return w
+
+
+@pytest.mark.bad_input
+@pytest.mark.parametrize("bad", [np.zeros(3), np.zeros(walk.NV, np.float32), np.zeros(walk.NV, bool),
+                                 np.full(walk.NV, np.nan), [0.0] * (walk.NV + 1), None, "tau"])
+def test_walker_integrate_refuses_a_bad_torque(walker, bad):
+    with pytest.raises(ValueError, match="tau"):
+        walker.integrate(bad, 1e-3, 1)
+
+
+@pytest.mark.bad_input
+@pytest.mark.parametrize("duration,nsteps", [(0.0, 1), (-1.0, 1), (math.nan, 1), (math.inf, 1), (1e-3, 0),
+                                             (1e-3, 2.5), (1e-3, True), (1e-3, 10**9)])
+def test_walker_integrate_refuses_bad_times(walker, duration, nsteps):
+    with pytest.raises(ValueError, match="duration|nsteps"):
+        walker.integrate(np.zeros(walk.NV), duration, nsteps)
+
+
+@pytest.mark.bad_input
+@pytest.mark.parametrize("q,qd,side", [(np.zeros(3), None, 0), (np.zeros(walk.NV, np.float32), None, 0),
+                                        (np.zeros(walk.NV, bool), None, 0), (walk.initial_posture(), np.zeros(5), 0),
+                                        (walk.initial_posture(), None, 2), (walk.initial_posture(), None, True),
+                                        (np.full(walk.NV, np.inf), None, 0)])
+def test_walker_reset_refuses_bad_states(walker, q, qd, side):
+    with pytest.raises(ValueError, match="q|qd|side"):
+        walker.reset(q, qd, side)
+
+
+@pytest.mark.bad_input
+def test_walker_reset_refuses_a_foot_under_the_floor(walker):
+    q = walk.initial_posture()
+    q[walk.IDX["tz"]] = -0.01
+    with pytest.raises(ValueError, match="below the floor"):
+        walker.reset(q)
+
+
+@pytest.mark.bad_input
+@pytest.mark.parametrize("kw,name", [({"kp": [1.0]}, "kp"), ({"kp": [1.0, 2.0, "x"]}, "kp"), ({"kp": 3.0}, "kp"),
+                                     ({"dt_control": 1e-300}, "dt_control"), ({"dt_control": math.nan}, "dt_control"),
+                                     ({"substeps": 0}, "substeps"), ({"substeps": 2.5}, "substeps"),
+                                     ({"mu": -0.1}, "mu"), ({"erp": 1.0}, "erp"), ({"swap_rule": "later"}, "swap_rule"),
+                                     ({"target_mode": 7}, "target_mode"), ({"limits": 2}, "limits"),
+                                     ({"lower": {"q99": 0.0}}, "lower"), ({"lower": {"q3": math.nan}}, "lower"),
+                                     ({"lower": {"q3": 3.0}}, "lower"), ({"k_ankle": -1.0}, "k_ankle"),
+                                     ({"fault": "oops"}, "fault"), ({"bogus": 1.0}, "bogus"), ({"amp_f5": True}, "amp_f5")])
+def test_walker_refuses_bad_parameters(kw, name):
+    with pytest.raises(ValueError, match=name):
+        walk.Walker(**kw)

@@ -1,5 +1,5 @@
 """The oracles of a re-rooted URDF model (``python -m codegen --urdf FILE --root LINK``,
-docs/urdf.md, "Re-rooting"), used by tests/test_urdf_reroot.py and ``python -m oracles.corpus
+docs/urdf.md, "Re-rooting"), used by tests/codegen/test_urdf_read_reroot.py and ``python -m oracles.corpus
 --rooted FILE=LINK``:
 
 - ``compare_exported``: the kernels against Pinocchio on the model's own exported URDF

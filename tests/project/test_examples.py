@@ -18,16 +18,19 @@ import pytest
 
 from bindings import Model
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
 WARN = ["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 LIB_MK = (ROOT / "mk" / "lib.mk").read_text()
 VERSION = re.search(r"^LIB_VERSION := (\S+)$", LIB_MK, re.M).group(1)
 SOMAJOR = re.search(r"^LIB_SOMAJOR := (\S+)$", LIB_MK, re.M).group(1)
 
-pytestmark = pytest.mark.skipif(
-    shutil.which("cc") is None or shutil.which("make") is None, reason="needs cc and make"
-)
+pytestmark = [
+    pytest.mark.slow,  # make lib and make install, and every example compiled and run
+    pytest.mark.skipif(
+        shutil.which("cc") is None or shutil.which("make") is None, reason="needs cc and make"
+    ),
+]
 
 # what libdrm-dev (the graphics stack's libdrm) and Linux's UAPI headers put under a prefix, as
 # Debian lays them out; the headers fail any compilation that includes them

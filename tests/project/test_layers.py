@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = ("bindings", "codegen")
 
 # bindings' layers: a module of a layer imports only from its own layer and the ones listed for it

@@ -17,7 +17,9 @@ pin = pytest.importorskip("pinocchio", reason="Pinocchio (pip install pin) is th
 
 from oracles.pinocchio import compare  # noqa: E402
 
-ROOT = Path(__file__).resolve().parent.parent
+pytestmark = pytest.mark.slow  # the corpus robots generated, compiled and compared with Pinocchio
+
+ROOT = Path(__file__).resolve().parents[2]
 TOL = 1e-9
 
 CASES = {

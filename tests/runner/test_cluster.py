@@ -21,6 +21,8 @@ pytest.importorskip("distributed")
 
 from bindings.sweep.__main__ import main as sweep  # noqa: E402
 
+pytestmark = pytest.mark.slow  # a real Dask scheduler and workers on loopback
+
 # `python -m dask` on this interpreter, not the `dask` console script: a copied venv's scripts can
 # name another interpreter, whose workers would run other code (and fail the version check)
 DASK = [sys.executable, "-m", "dask"]
@@ -318,7 +320,7 @@ def test_an_out_of_tree_model_reaches_workers_that_lack_its_folder(cluster, tmp_
     d = robots_dir()
     if d is None:
         pytest.skip("example-robot-data is not installed")
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(d / "ur_description/urdf/ur5_robot.urdf"),
                     "--out", str(tmp_path / "ur5")], cwd=root, check=True, capture_output=True, timeout=WAIT_S)
     monkeypatch.setenv("DRM_KERNELS_CACHE", str(tmp_path / "client-cache"))

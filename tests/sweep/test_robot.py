@@ -21,9 +21,9 @@ import pytest
 from bindings import Model
 from bindings.sweep import __main__ as sweep
 from bindings.sweep import humanoid, manipulator, robot, walking
-from test_cli import one_line  # the one-line check of every CLI refusal
+from support.cli import one_line  # the one-line check of every CLI refusal
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PROG = "python -m bindings.sweep"
 
 
@@ -193,6 +193,7 @@ def _check_entry(e: dict, A: np.ndarray, rtol: float = 1e-9):
 Q_UR5 = [-0.4, -1.1, 1.3, -0.9, 1.2, 0.3]
 
 
+@pytest.mark.slow
 def test_a_posture_matches_numpy(ur5, tmp_path, capsys):
     folder, m = ur5
     q = ",".join(str(x) for x in Q_UR5)
@@ -223,6 +224,7 @@ def test_a_posture_matches_numpy(ur5, tmp_path, capsys):
     assert "forearm_link DRM: rank 2" in out
 
 
+@pytest.mark.slow
 def test_the_default_posture_is_the_middle_of_the_limits(ur5, tmp_path, capsys):
     folder, m = ur5
     rc, _, err = call(["robot", "--model", str(folder), "--hand", "tool0", "--link", "wrist_1_link",
@@ -235,6 +237,7 @@ def test_the_default_posture_is_the_middle_of_the_limits(ur5, tmp_path, capsys):
     assert len(s["points"]["wrist_1_link"]["drm"]["singular_values"]) == 2
 
 
+@pytest.mark.slow
 def test_climb_raises_the_links_drmm_with_the_hand_still(ur5, tmp_path, capsys):
     folder, m = ur5
     rc, out, err = call(["robot", "--model", str(folder), "--hand", "tool0", "--link", "wrist_1_link", "--climb", "--posture", "0.3,-1.0,1.2,-0.5,0.4,0.2",
@@ -252,6 +255,7 @@ def test_climb_raises_the_links_drmm_with_the_hand_still(ur5, tmp_path, capsys):
     assert "climb: wrist_1_link DRMM" in out
 
 
+@pytest.mark.slow
 def test_samples_best_is_the_largest_and_reproducible(ur5, tmp_path, capsys):
     folder, m = ur5
     base = ["robot", "--model", str(folder), "--hand", "tool0", "--link", "wrist_2_link", "--samples", "400",
@@ -283,6 +287,7 @@ def test_samples_best_is_the_largest_and_reproducible(ur5, tmp_path, capsys):
     assert not np.array_equal(z["Q"], z3["Q"]) and s3["best"]["q"] != best["q"]
 
 
+@pytest.mark.slow
 def test_skeleton_follows_the_tree(ur5):
     _, m = ur5
     q = np.array(Q_UR5)

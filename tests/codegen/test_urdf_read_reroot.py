@@ -1,4 +1,4 @@
-"""Re-rooting (``read_urdf(..., root=LINK)``, ``python -m codegen --urdf FILE --root LINK``;
+"""codegen/urdf_read.py's re-rooting (``read_urdf(..., root=LINK)``, ``python -m codegen --urdf FILE --root LINK``;
 docs/urdf.md, "Re-rooting") against three oracles:
 
 (a) the kernels against Pinocchio on the model's exported URDF (the re-rooted tree, fused);
@@ -13,6 +13,7 @@ Most cases evaluate the kernels as CasADi Functions (no C compiled: Talos reduce
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -29,7 +30,7 @@ pin = pytest.importorskip("pinocchio", reason="Pinocchio (pip install pin) is th
 
 from oracles.reroot import compare_exported, relative_pose_errors  # noqa: E402
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 TOL = 1e-9  # the corpus' bound on the kernels
 POSE_TOL = 1e-12
 
@@ -223,6 +224,7 @@ def test_unknown_root_link(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_root_at_the_urdf_root_is_a_no_op(tmp_path):
     f = write(tmp_path, *tree_parts())
     a, b = tmp_path / "a", tmp_path / "b"
@@ -274,6 +276,7 @@ CASES = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_example_robot_data(case, robots, tmp_path):
     rel, root, mimic = CASES[case]
@@ -298,6 +301,7 @@ def private_cache(tmp_path, monkeypatch):
     monkeypatch.setenv("DRM_KERNELS_CACHE", str(tmp_path / "drm-cache"))
 
 
+@pytest.mark.slow
 def test_cli_and_compiled_kernels(robots, tmp_path, private_cache):
     """``python -m codegen --urdf UR5 --root tool0``, the C compiled at -O1 and loaded: oracles (a)
     and (b) on the compiled kernels, and the manifest states the mapping of q."""
@@ -319,12 +323,15 @@ def test_cli_and_compiled_kernels(robots, tmp_path, private_cache):
     assert relative_pose_errors(model.manifest, urdf, exported, True, rng) <= POSE_TOL
 
 
+@pytest.mark.slow
 def test_corpus_rooted_row(robots, tmp_path):
     """``python -m oracles.corpus --rooted FILE=LINK``: a row of the re-rooted model, its
     pose error in the note; a bad spec is one line and exit status 2."""
     out = tmp_path / "rows.md"
     cmd = [sys.executable, "-m", "oracles.corpus", "--out", str(out), "--only", "no file matches this"]
-    res = subprocess.run(cmd + ["--rooted", f"{CASES['double_pendulum_at_link2'][0]}=link2"], cwd=ROOT / "tests",
+    # run as CI runs it: from the checkout, tests/ on the path (tests/codegen/ is no package to shadow codegen)
+    env = dict(os.environ, PYTHONPATH="tests")
+    res = subprocess.run(cmd + ["--rooted", f"{CASES['double_pendulum_at_link2'][0]}=link2"], cwd=ROOT, env=env,
                          capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
     (row,) = [ln for ln in out.read_text().splitlines() if "--root link2 |" in ln]
@@ -334,7 +341,7 @@ def test_corpus_rooted_row(robots, tmp_path):
     assert "relative link poses vs the original" in cells[9] and float(cells[9].split()[-1]) <= POSE_TOL
     assert float(cells[9].split()[-1]) > 0.0  # a pose error was computed, not left at a default
     for bad, needle in (("nope", "expected FILE=LINK"), ("nope.urdf=x", "no file 'nope.urdf'")):
-        res = subprocess.run(cmd + ["--rooted", bad], cwd=ROOT / "tests", capture_output=True, text=True)
+        res = subprocess.run(cmd + ["--rooted", bad], cwd=ROOT, env=env, capture_output=True, text=True)
         assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1, res.stderr
         assert "argument --rooted" in res.stderr and needle in res.stderr
 

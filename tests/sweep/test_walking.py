@@ -1,0 +1,32 @@
+"""python -m bindings.sweep walking (bindings/sweep/walking.py): the gain table of short walks, and
+exit status 3 when an invariant fails."""
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip("bindings.humanoid.walker")
+from bindings.humanoid import gait  # noqa: E402
+
+
+def test_sweep_walking_writes_the_gain_table(tmp_path):
+    import json
+    from bindings.sweep import __main__ as sweep
+    rc = sweep.main(["walking", "--out", str(tmp_path), "--quiet", "--walking-steps", "2", "--walking-no-figures",
+                     "--walking-gains", "1100", "900"])
+    assert rc == 0
+    d = json.loads((tmp_path / "walking" / "comparison.json").read_text())
+    assert [r["gain"] for r in d["rows"]] == [1100.0, 900.0]
+    for r in d["rows"]:
+        assert r["invariants_ok"] is True
+    md = (tmp_path / "walking" / "comparison.md").read_text()
+    assert "| 1100 |" in md and "| 900 |" in md
+
+
+def test_sweep_walking_exits_3_when_an_invariant_fails(tmp_path, monkeypatch, capsys):
+    from bindings.sweep import __main__ as sweep
+    real = gait.run
+    monkeypatch.setattr(gait, "run", lambda **kw: real(fault="no_swing_floor", **kw))
+    rc = sweep.main(["walking", "--out", str(tmp_path), "--quiet", "--walking-steps", "2", "--walking-no-figures",
+                     "--walking-gains", "1100", "--walking-max-time", "3"])
+    assert rc == 3 and "invariant failed" in capsys.readouterr().err
+    assert "FAILED: floor_min_z_m" in (tmp_path / "walking" / "comparison.md").read_text()
