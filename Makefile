@@ -16,7 +16,7 @@ INCLUDES := -Iruntime $(addprefix -I,$(MODEL_DIRS))
 TEST_BIN := runtime/tests/bin
 COMMA := ,
 
-.PHONY: all setup develop bench-setup bench-python codegen sweep test pytest ctest ctest-nosimd ctest-sanitize ctest-valgrind pytest-sanitize cwarnings bench clean lib install ctest-threads fuzz fuzz-ci
+.PHONY: all setup develop bench-setup bench-python codegen sweep test test-fast pytest ctest ctest-nosimd ctest-sanitize ctest-valgrind pytest-sanitize cwarnings bench clean lib install ctest-threads fuzz fuzz-ci
 
 all: develop
 
@@ -49,6 +49,11 @@ test: develop cwarnings ctest ctest-nosimd ctest-threads pytest
 
 pytest:
 	$(PY) -m pytest -q tests
+
+# the Python tests without the slow end-to-end ones (@pytest.mark.slow: corpus runs, compiles of the
+# examples, the Dask cluster, long walks, wheels), for the edit-test loop; make test runs them all
+test-fast: develop
+	$(PY) -m pytest -q -m "not slow" tests
 
 # every C file, runtime, tests and generated, compiled warning-free by gcc and by clang, and every
 # runtime header alone (each includes what it needs)
@@ -142,7 +147,11 @@ ctest-sanitize: $(CTEST_BINS_san)
 # extension; the tests that drive it run from there (so that copy is what imports), the sanitizers'
 # runtimes preloaded into the interpreter (leaks off: CPython's own allocations are not ours); gcc
 SAN_PKG := build/asan
-SAN_TESTS := test_fastcall.py test_fast_path.py test_batch.py test_bad_inputs.py
+# (paths under tests/): the compiled calls' own tests and the arrays', whole; of the others, the
+# bad-input cases (@pytest.mark.bad_input, each beside its module's tests)
+SAN_TESTS := core/test_fastcall.py core/test_arrays.py
+SAN_BAD_INPUTS := core/test_linalg.py core/test_measures.py core/test_gradient.py core/test_model.py \
+                  humanoid/test_walker.py humanoid/test_gait.py project/test_bad_input_coverage.py
 pytest-sanitize: develop
 	rm -rf $(SAN_PKG) && mkdir -p $(SAN_PKG)
 	cp -r bindings $(SAN_PKG)/ && rm -f $(SAN_PKG)/bindings/core/_fastcall*.so
@@ -152,7 +161,8 @@ pytest-sanitize: develop
 	cd $(SAN_PKG) && export ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  LD_PRELOAD="$$(gcc -print-file-name=libasan.so) $$(gcc -print-file-name=libubsan.so)" && \
 	  $(abspath $(PY)) -c 'import bindings.core._fastcall as f, sys; sys.exit(0 if "/$(SAN_PKG)/" in f.__file__ else f"not the sanitized build: {f.__file__}")' && \
-	  $(abspath $(PY)) -m pytest -q -p no:cacheprovider $(addprefix $(CURDIR)/tests/,$(SAN_TESTS))
+	  $(abspath $(PY)) -m pytest -q -p no:cacheprovider $(addprefix $(CURDIR)/tests/,$(SAN_TESTS)) && \
+	  $(abspath $(PY)) -m pytest -q -p no:cacheprovider -m bad_input $(addprefix $(CURDIR)/tests/,$(SAN_BAD_INPUTS))
 
 ctest-valgrind: $(CTEST_BINS_o2)
 	$(call ctest_run,$(CTEST_BINS_o2),valgrind --error-exitcode=1 --leak-check=full --errors-for-leak-kinds=definite$(COMMA)indirect -q,ctest-valgrind)
