@@ -9,7 +9,7 @@
 Both are built against the stable ABI (cffi sets ``py_limited_api`` and defines ``Py_LIMITED_API``;
 _fastcall.c defines Py_LIMITED_API 0x030B0000, 3.11: Py_buffer's first stable version), so one
 wheel serves every CPython from ``requires-python``'s floor on: the wheel's tag says so
-(cp311-abi3). tests/test_packaging.py checks that this tag, the C file's Py_LIMITED_API and
+(cp311-abi3). tests/project/test_packaging.py checks that this tag, the C file's Py_LIMITED_API and
 ``requires-python`` name the same version.
 """
 import shutil

@@ -18,7 +18,7 @@
 # Why drmkernels and not drm: libdrm (the Direct Rendering Manager library that Mesa needs) owns
 # libdrm.so, libdrm.pc, -ldrm and include/libdrm/drm.h, and Linux's UAPI headers own
 # include/drm/drm.h. Every file installed here has drmkernels (DrmKernels) in its path, so an
-# install can neither overwrite nor shadow theirs (tests/test_examples.py installs over fakes of
+# install can neither overwrite nor shadow theirs (tests/project/test_examples.py installs over fakes of
 # them). The headers keep their names inside include/drmkernels/ and are included as
 # <drmkernels/drm.h>, with -I PREFIX/include only: "drm.h" through -I .../drmkernels would be
 # whichever drm.h came first on the include path of a program that also uses libdrm.

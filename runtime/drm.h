@@ -28,7 +28,7 @@
  * DRM_OK, DRM_ERR_*, DRM_KERNEL_*, DRM_WALKER_*, DRM_MAX_DIM, guards DRM_H, DRM_STATUS_H,
  * DRM_MODEL_H, DRM_LINALG_H, DRM_MEASURES_H, DRM_MAP_H, DRM_GRADIENT_H, DRM_CLIMB_H, DRM_TREE_H,
  * DRM_WALKER_H. Both sets of headers compile in one translation unit and both libraries link into
- * one program (tests/test_examples.py, where libdrm-dev is installed). A future kernel header
+ * one program (tests/project/test_examples.py, where libdrm-dev is installed). A future kernel header
  * could still add a drm_ name: the two share the prefix, not the names. */
 #ifndef DRM_H
 #define DRM_H

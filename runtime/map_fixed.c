@@ -6,7 +6,7 @@
  * measure_of; linalg.c: drm__cholesky, drm__cholesky_solve, drm__jacobi, drm__norm2) is written out
  * with its sizes known: the same operations on the same doubles in the same order, so the same
  * results bit for bit, statuses and the outputs written before a failure included
- * (runtime/tests/test_map_fixed.c, fuzz_measures and tests/test_map.py compare the two paths for
+ * (runtime/tests/test_map_fixed.c, fuzz_measures and tests/core/test_model.py compare the two paths for
  * equality). Three places reach the same doubles by a shorter way, each said where it is: the
  * order of the largest-entry scan, the reciprocals the two solves share, the norms taken from a
  * Jacobi's last sums of squares. What goes is what the sizes make redundant: the loops' bounds and

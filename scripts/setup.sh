@@ -17,7 +17,7 @@ elif ! ls "$(clang -print-resource-dir)"/lib/*/libclang_rt.fuzzer*.a >/dev/null 
   need+=("libclang-rt-$(clang -dumpversion | cut -d. -f1)-dev")
 fi
 command -v valgrind >/dev/null 2>&1 || need+=(valgrind)
-# tests/test_examples.py builds the examples through the installed library's CMake package
+# tests/project/test_examples.py builds the examples through the installed library's CMake package
 command -v cmake >/dev/null 2>&1 || need+=(cmake)
 python3 -c 'import venv, ensurepip' >/dev/null 2>&1 || need+=(python3-venv)
 if [ ${#need[@]} -gt 0 ]; then

@@ -338,7 +338,7 @@ class Model:
 
     def _eval(self, kind: int, point: int, inputs: list, shapes: list) -> list:
         """The kernel of ``kind`` (and ``point``) at inputs [q] or [q, qd] (nv,) each, with outputs
-        of ``shapes`` as C-order arrays: the raw kernel call (tests/test_codegen.py compares it to
+        of ``shapes`` as C-order arrays: the raw kernel call (tests/codegen/test_emit.py compares it to
         CasADi)."""
         k = lib.drm_find_kernel(self._m, kind, point)
         if k < 0:

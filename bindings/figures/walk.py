@@ -66,7 +66,7 @@ tz, ry; the flat model's is the supporting foot, posed by the root and q1):
 p_model_world = p + R (p_model - o), (R, p) the base link's pose and o its origin at q = 0. The
 model world is the true world reflected in y when side == 1 (left support), so p_world =
 diag(1, -1, 1) p_model_world and an ellipsoid's A matrix (rows x, y, z) is turned by R and mapped
-the same way. ``model_to_world`` does this; tests/test_walk_figures.py checks it
+the same way. ``model_to_world`` does this; tests/figures/test_walk.py checks it
 against the recorded ``traj["points"]``.
 """
 from __future__ import annotations

@@ -305,7 +305,7 @@ def support_bits(mask: int, foot: int = 0) -> int:
 
 # The waist link (link 4) turns about the hip axis, which the stance hip q4, the floating hip q5 and
 # the trunk pitch q9 share: q -> q + d * WAIST_MODE turns that link alone and changes nothing else
-# (M, h, g, every named point and Jacobian are invariant: tests/test_walker.py checks it), so the
+# (M, h, g, every named point and Jacobian are invariant: tests/humanoid/test_walker.py checks it), so the
 # waist's angle is a cyclic coordinate and drifts freely along a gait.
 WAIST_MODE = np.zeros(NV)
 WAIST_MODE[[IDX["q4"], IDX["q5"]]] = 1.0

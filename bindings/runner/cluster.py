@@ -21,7 +21,7 @@ from . import store as _store
 
 # tests only: a folder; every task, once computed, writes <folder>/<key>.<pid>.started and waits
 # (at most FAULT_HOLD_MAX_S) for <folder>/release before it returns, so a test can SIGKILL the
-# worker while it holds a computed chunk, deterministically (tests/test_cluster.py)
+# worker while it holds a computed chunk, deterministically (tests/runner/test_cluster.py)
 FAULT_HOLD = "DRM_SWEEP_FAULT_HOLD"
 FAULT_HOLD_MAX_S = 120.0
 EXIT_CHUNKS = 4  # some chunks failed (the rest are in the store; a re-run computes only those)

@@ -2,7 +2,7 @@
  * (both joints about +z, gravity -y), whose M, h, g, tip Jacobian and J' q' have textbook closed
  * forms; the combined calls give their parts' doubles; bad tables, points and workspaces get
  * statuses. The generated models' looped kernels are checked against the straight-line ones in
- * Python (tests/test_tree.py); no committed model uses the loops, so this is the C's own test. */
+ * Python (tests/codegen/test_tree.py); no committed model uses the loops, so this is the C's own test. */
 #include "test_common.h"
 #include "drm_model.h"
 #include "tree.h"
