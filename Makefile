@@ -147,9 +147,11 @@ ctest-sanitize: $(CTEST_BINS_san)
 # extension; the tests that drive it run from there (so that copy is what imports), the sanitizers'
 # runtimes preloaded into the interpreter (leaks off: CPython's own allocations are not ours); gcc
 SAN_PKG := build/asan
-# (paths under tests/): the compiled calls' own tests and the arrays', whole; of the others, the
-# bad-input cases (@pytest.mark.bad_input, each beside its module's tests)
-SAN_TESTS := core/test_fastcall.py core/test_arrays.py
+# (paths under tests/): the compiled calls' own tests and the batches' (core/test_arrays.py, and the
+# humanoid's batched measures), whole; of the others, the bad-input cases (@pytest.mark.bad_input,
+# each beside its module's tests)
+SAN_TESTS := core/test_fastcall.py core/test_arrays.py humanoid/test_measures.py \
+             humanoid/test_gait.py::test_gait_drmsi_is_gait_measure_by_gait_measure
 SAN_BAD_INPUTS := core/test_linalg.py core/test_measures.py core/test_gradient.py core/test_model.py \
                   humanoid/test_walker.py humanoid/test_gait.py project/test_bad_input_coverage.py
 pytest-sanitize: develop

@@ -1,4 +1,5 @@
-"""Oracle tests of the generated kinematics and dynamics of the planar 4-link arm.
+"""codegen/manipulator_model.py: oracle tests of the generated kinematics and dynamics of the planar
+4-link arm, and its builder.
 
 Every quantity the C kernels return is checked against something computed another way:
 finite differences of the kernels' own lower-order outputs (J from positions, J'q' from J, g from

@@ -1,4 +1,4 @@
-"""bindings.Model.load on a folder written by python -m codegen --urdf: compiled once into a
+"""bindings/core/folder.py: Model.load on a folder written by python -m codegen --urdf: compiled once into a
 private cache, evaluated by the built-in extension's runtime, the same API as a built-in model."""
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""The exact gradients of the measures (runtime/gradient.c) against their oracles, issue 15:
+"""bindings/core/gradient.py: the exact gradients of the measures (runtime/gradient.c) against their
+oracles, issue 15, and the refusal of bad input (every argument mutated: tests/support/bad_inputs.py):
 
 - central differences of the measure, Richardson-extrapolated, on the 4-link arm, the paper's
   humanoid (humanoid_r_toe) and two corpus robots (Panda; Talos rooted at its left sole):

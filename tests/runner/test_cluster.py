@@ -1,4 +1,4 @@
-"""The chunked studies on real Dask processes over loopback (issue 16): a `dask scheduler` and two
+"""bindings/runner/cluster.py and store.py: the chunked studies on real Dask processes over loopback (issue 16): a `dask scheduler` and two
 `dask worker` processes on 127.0.0.1 (free ports), the study client as a subprocess; a worker
 SIGKILLed mid-run, a client SIGKILLed and resumed, a chunk that raises. Every result is compared
 with the serial run (--workers 0) of the same inputs, byte for byte. Every process is stopped by
