@@ -13,7 +13,7 @@
  * First a check: at every configuration, M, h, g and every point's J from our kernels (the single
  * kernels and the combined DYNAMICS kernel) against Pinocchio's, and each Pinocchio variant timed
  * below against the plain calls. The error printed is max |ours - theirs| / max(max |theirs|, 1)
- * (relative to the quantity's size, absolute below 1 in SI units), as in tests/test_humanoid.py;
+ * (relative to the quantity's size, absolute below 1 in SI units), as in tests/codegen/test_humanoid_model.py;
  * the program exits 1 if any exceeds --tol (default 1e-9).
  *
  * Then the timing: each figure is the median (and min) over N repetitions (default 15) of a loop

@@ -7,7 +7,7 @@ and against the bare C, at the paper humanoid's sizes (humanoid_r_toe, nv 18).
   caller's arrays usually are; every check the API promises runs); "batched" is one call on
   --batch configurations, divided by --batch.
 - "Pinocchio" is its Python bindings (pip `pin`) on the exported URDF with a frame per named point
-  (as tests/test_humanoid.py builds it): crba, nonLinearEffects on a zero-gravity copy of the model
+  (as tests/codegen/test_humanoid_model.py builds it): crba, nonLinearEffects on a zero-gravity copy of the model
   (= h), computeGeneralizedGravity, computeFrameJacobian(..., LOCAL_WORLD_ALIGNED); for "dynamics"
   the five calls that give what ours returns (crba, both nonLinearEffects-based terms,
   computeJointJacobians and getFrameJacobian for each of the 21 points).

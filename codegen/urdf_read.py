@@ -152,7 +152,7 @@ def matrix_to_rpy(R: np.ndarray) -> tuple[float, float, float]:
     is multiplied there by cos p), and r from the second row of Rz(y)^T R = Ry(p) Rx(r), which is
     (0, cos r, -sin r) whatever p: so rpy_matrix(matrix_to_rpy(R)) reproduces R to rounding for
     every p. The textbook atan2 of the third row's two entries loses digits as cos p -> 0 (Tiago's
-    composed joint origins broke the reader's 1e-12 round trip that way; tests/test_urdf_rpy.py)."""
+    composed joint origins broke the reader's 1e-12 round trip that way; tests/codegen/test_urdf_read.py)."""
     sp = -R[2, 0]
     cp = math.hypot(R[0, 0], R[1, 0])
     p = math.atan2(sp, cp)
