@@ -356,3 +356,21 @@ def test_the_library_never_imports_a_study():
             "print(bad); raise SystemExit(1 if bad else 0)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+@pytest.mark.parametrize("make", ["missing", "not_a_walk"])
+def test_the_command_names_run_dir_when_it_holds_no_walk(tmp_path, make):
+    """python -m bindings.figures.walk RUN_DIR: a folder without a walk, or with files that are not
+    one, is refused in one line naming run_dir (exit 2), never a traceback, and nothing is written."""
+    import subprocess
+    import sys
+
+    run = tmp_path / "run"
+    if make == "not_a_walk":
+        run.mkdir()
+        (run / "summary.json").write_text("{")
+        (run / "trajectory.npz").write_bytes(b"not an npz")
+    p = subprocess.run([sys.executable, "-m", "bindings.figures.walk", str(run)], capture_output=True, text=True)
+    assert p.returncode == 2, p.stderr
+    assert "error: run_dir: " in p.stderr and "Traceback" not in p.stderr
+    assert not (run / "figures").exists()
