@@ -26,6 +26,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+from support.differences import EPS, central_difference
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
@@ -42,7 +43,6 @@ GENERATED = ROOT / "generated"
 NAMES = {"toe": "humanoid_r_toe", "flat": "humanoid_r_flat", "extended": "humanoid_r_ext"}
 VARIANTS = tuple(NAMES)
 RTOL = 1e-9
-EPS = 1e-6
 
 fast = examples(30)
 slow = examples(15)
@@ -59,14 +59,6 @@ def assert_close(a, b, rtol=RTOL, floor=1.0, what=""):
     assert err <= rtol * scale, f"{what}: max error {err:.3e} > {rtol:g} x {scale:.3e}"
 
 
-def central_difference(f, x, eps=EPS):
-    x = np.asarray(x, dtype=float)
-    out = []
-    for k in range(x.size):
-        e = np.zeros_like(x)
-        e[k] = eps
-        out.append((np.asarray(f(x + e)) - np.asarray(f(x - e))) / (2 * eps))
-    return np.array(out)
 
 
 def vee(S):

@@ -13,6 +13,7 @@ from __future__ import annotations
 import functools
 
 import numpy as np
+from support.differences import EPS, central_difference
 import pytest
 import sympy as sp
 from hypothesis import given
@@ -22,20 +23,10 @@ from codegen.models import MODELS
 from conftest import DAMPING, GRAVITY, LENGTH, MASS, MASS_MODELS, configurations, examples, velocities
 
 NV = 4
-EPS = 1e-6  # central-difference step: truncation ~EPS^2, roundoff ~1e-16 / EPS
 
 fast = examples(25)
 
 
-def central_difference(f, x, eps=EPS):
-    """d f / d x_k for every k by central differences: an array (nv, *f.shape)."""
-    x = np.asarray(x, dtype=float)
-    out = []
-    for k in range(x.size):
-        e = np.zeros_like(x)
-        e[k] = eps
-        out.append((np.asarray(f(x + e)) - np.asarray(f(x - e))) / (2 * eps))
-    return np.array(out)
 
 
 def potential_energy(model, q):
