@@ -47,13 +47,16 @@ sweep: develop
 
 test: develop cwarnings ctest ctest-nosimd ctest-threads pytest
 
+# the test files spread over the cores (pytest-xdist; a file's tests stay in one process, so its
+# module fixtures are built once); PYTEST_JOBS=0 runs them in this process
+PYTEST_JOBS ?= auto
 pytest:
-	$(PY) -m pytest -q tests
+	$(PY) -m pytest -q -n $(PYTEST_JOBS) --dist loadfile tests
 
 # the Python tests without the slow end-to-end ones (@pytest.mark.slow: corpus runs, compiles of the
 # examples, the Dask cluster, long walks, wheels), for the edit-test loop; make test runs them all
 test-fast: develop
-	$(PY) -m pytest -q -m "not slow" tests
+	$(PY) -m pytest -q -n $(PYTEST_JOBS) --dist loadfile -m "not slow" tests
 
 # every C file, runtime, tests and generated, compiled warning-free by gcc and by clang, and every
 # runtime header alone (each includes what it needs)
