@@ -33,7 +33,7 @@ from .common import add_task_arguments
 
 # studies in the order they run; every one must be importable (an installation that lost one is
 # broken, and says so, rather than running the others and exiting 0)
-STUDIES = ("manipulator", "humanoid", "walking", "robot")
+STUDIES = ("manipulator", "humanoid", "walking", "robot", "humanoids")
 # what runs when no study is named: the paper's studies (robot needs --model, so it is named)
 DEFAULT = ("manipulator", "humanoid", "walking")
 PROG = "python -m bindings.sweep"
