@@ -64,9 +64,9 @@ def draw_posture(path: Path, r: dict) -> None:
 
 
 def draw_drmsi(path: Path, results: list) -> None:
-    """The normalised DRMSI (unit weights, and hundredfold) against the knee bend beyond the reference."""
+    """The normalised DRMSI (unit weights; every link, and the classed links only) against the knee bend."""
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
-    for ax, key in zip(axes, ("unit_normalised", "hundredfold_normalised")):
+    for ax, key in zip(axes, ("unit_normalised", "unit_normalised_classed")):
         for r in results:
             if "error" in r:
                 continue
@@ -74,7 +74,7 @@ def draw_drmsi(path: Path, results: list) -> None:
             y = np.asarray(c["drmsi"][key], dtype=float)
             ax.semilogy(c["knee_bend_rad"], np.maximum(y, 1e-300), "o-", ms=3, label=r["robot"])
         ax.set_xlabel("knee bent beyond the reference posture [rad]")
-        ax.set_ylabel(f"DRMSI, {key.replace('_', ' ')} (dimensionless)")
+        ax.set_ylabel("normalised DRMSI, unit weights" + (", the classed links only" if "classed" in key else ", every link"))
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=8)
     fig.suptitle("DRMSI against crouch depth (head held above the sole, trunk orientation kept); "

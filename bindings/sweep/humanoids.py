@@ -103,9 +103,10 @@ ROBOTS = {
         "reference": {"stated": {"q2": -0.05, "q3": 0.1, "q4": 0.05, "q5": 0.05, "q6": 0.1, "q7": -0.05},
                       "why": "the humanoid study's upright posture (knees bent 0.1 rad; the straight posture "
                              "is degenerate for the DRM, docs/humanoid.md)"},
-        "classes": (("^q[12]$", "ankle"), ("^q3$", "knee"), ("^q[45]$", "hip"), ("^q6$", "knee"), ("^q7$", "ankle"),
-                    ("^q(8|9|10|11)$", "torso"), ("^q(12|15)$", "shoulder"), ("^q(13|16)$", "elbow"),
-                    ("^q(14|17)$", "wrist")),
+        # NOTES.md's numbering: q1 the support toe, q2..q4 the support ankle, knee, hip, q5..q7 the
+        # floating hip, knee, ankle, q8 its toe, q9..q11 the trunk, q12..q17 the arms, q18 the neck
+        "classes": (("^q[27]$", "ankle"), ("^q[36]$", "knee"), ("^q[45]$", "hip"), ("^q(9|10|11)$", "torso"),
+                    ("^q(12|15)$", "shoulder"), ("^q(13|16)$", "elbow"), ("^q(14|17)$", "wrist")),
     },
 }
 DEFAULT_ROBOTS = tuple(ROBOTS)
@@ -365,6 +366,9 @@ def measure_posture(name: str, model: Model, q: np.ndarray, st: dict, links: dic
         for norm in ("", "_normalised"):
             drmsi[scheme + norm] = float(sum(weight(t["drm"]["rank"], scheme) * t["drm"]["volume" + norm]
                                              for t in table.values()))
+            # the body's links alone: fingers, grippers, the head and sensor frames ("other") left out
+            drmsi[scheme + norm + "_classed"] = float(sum(weight(t["drm"]["rank"], scheme) * t["drm"]["volume" + norm]
+                                                          for t in table.values() if t["class"] != "other"))
     share = {}
     for scheme in WEIGHTS:
         tot = drmsi[scheme]
@@ -403,6 +407,8 @@ def study_robot(name: str, st: dict) -> dict:
     lo, hi = limits(model)
     out["reference"] = {"source": source, "q": dict(zip(model.joint_names, q0.tolist())),
                         "within_limits": bool(np.all(q0 >= lo) and np.all(q0 <= hi)),
+                        "joints_outside_limits": {n: [float(x), float(a), float(b)] for n, x, a, b in
+                                                  zip(model.joint_names, q0, lo, hi) if not a <= x <= b},
                         "source_joints_not_coordinates": unused}
     links = link_points(name, model)
     sc = scales(name, model)
@@ -479,7 +485,7 @@ def _summary(results: list, st: dict, seconds: float) -> dict:
             "measure": "product of the nonzero singular values (DRMM, eq. 23)",
             "volume": "rank-dimensional volume: 2 s1, pi s1 s2, 4/3 pi s1 s2 s3",
             "drmsi": "eq. 24 over each robot's link points (a point per moving body), a_j = 1 (unit) or "
-                     "100^rank_j (hundredfold)",
+                     "100^rank_j (hundredfold); *_classed: the links of the seven classes only (no 'other')",
             "normalised": "a DRM/DME semi-axis s [m/s^2 per N m] times m L (accelerations in g, torques in "
                           "m g L: m the mass the model moves, L the support leg's length); an RME's s / L; "
                           "a rank-r measure or volume times the factor^r",
