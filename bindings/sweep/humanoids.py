@@ -451,23 +451,46 @@ def study_robot(name: str, st: dict) -> dict:
         knee["toe"] = _knee(mt, qt, spec, st)
         knee["toe_note"] = f"the toe joint {spec['toe']} free (passive), at 0 rad"
     out["knee"] = knee
-    out["climb"] = _climb(model, q0, spec, st)
+    out["climb"] = _climb(model, q0, spec, st, name)
     out["seconds"] = time.perf_counter() - t0
     return out
 
 
-def _climb(model: Model, q0: np.ndarray, spec: dict, st: dict) -> dict:
+def tree_twin(name: str) -> tuple[Model, str]:
+    """A built-in model's twin on the runtime's tree loops, which have the climb's gradient: its
+    description (codegen.humanoid_model) exported to URDF and read by Model.from_urdf, each named
+    point added under the prefix returned (the same M and J to rounding: tests/sweep/test_humanoids.py)."""
+    import tempfile
+
+    from codegen import humanoid_model as HM
+    from codegen.urdf import write_urdf
+
+    model = ROBOTS[name]["file"][len("builtin:"):]
+    rb = HM.build("right", "flat" if model.endswith("flat") else "toe")
+    with tempfile.TemporaryDirectory() as d:
+        path = write_urdf(rb, Path(d) / f"{model}.urdf")
+        twin = Model.from_urdf(path, points={"p_" + p.name: (p.link, tuple(p.offset)) for p in rb.points})
+    return twin, "p_"
+
+
+def _climb(model: Model, q0: np.ndarray, spec: dict, st: dict, name: str = "") -> dict:
+    prefix, note = "", None
+    if spec["file"].startswith("builtin:"):  # the compiled built-in has no gradient kernels
+        model, prefix = tree_twin(name)
+        note = ("on the built-in model's twin read from its exported URDF (Model.from_urdf: the runtime's tree "
+                "loops, which have the gradient; the built-in model has no gradient kernels)")
     lo, hi = limits(model)
     qs = np.clip(q0, lo, hi)
-    held = [(spec["head"], "xyz")] + ([(spec["hand"], "xyz")] if st["hand"] else [])
+    head, knee = prefix + spec["head"], prefix + spec["knee_point"]
+    held = [(head, "xyz")] + ([(prefix + spec["hand"], "xyz")] if st["hand"] else [])
     try:
-        c = climb(model, qs, spec["knee_point"], spec["head"], held=held, rows_j="xyz", rows_n="xyz",
+        c = climb(model, qs, knee, head, held=held, rows_j="xyz", rows_n="xyz",
                   kind="drmm", iterations=st["climb_steps"], rtol=st["rtol"])
     except DrmError as exc:  # a rank change at the start: no gradient
         return {"status": str(exc), "clipped_start": bool(np.any(qs != q0))}
     qe = c.Q[-1]
-    P0, P1 = model.forward_kinematics(c.Q[0])[spec["head"]], model.forward_kinematics(qe)[spec["head"]]
-    return {"status": "ok", "held": ", ".join(f"{p} {r}" for p, r in held), "steps": int(c.steps),
+    P0, P1 = model.forward_kinematics(c.Q[0])[head], model.forward_kinematics(qe)[head]
+    return {"status": "ok", "note": note, "held": ", ".join(f"{p} {r}" for p, r in held), "steps": int(c.steps),
             "drmm_start": float(c.measure[0]), "drmm_end": float(c.measure[-1]),
             "max_drift_m": float(c.drift.max()), "head_moved_m": float(np.linalg.norm(P1 - P0)),
             "end_within_limits": bool(np.all(qe >= lo) and np.all(qe <= hi)),

@@ -216,3 +216,17 @@ def test_the_study_writes_one_entry_per_robot(tmp_path, capsys):
         assert len(r["crouch"]["drmsi"]["unit_normalised"]) == 3
     for f in s["figures"]:
         assert (tmp_path / "humanoids" / f).stat().st_size > 1000
+
+
+def test_the_paper_robots_tree_twin_is_the_built_in_model():
+    """the climb's model of the paper robot: the same M and J as the compiled built-in one"""
+    twin, prefix = H.tree_twin("paper")
+    built = H.load("paper")
+    q = np.random.default_rng(3).uniform(-0.5, 0.5, built.nv)
+    assert twin.joint_names == built.joint_names
+    assert np.abs(twin.mass_matrix(q) - built.mass_matrix(q)).max() < 1e-12
+    for p in built.points:
+        assert np.abs(twin.jacobian(q, prefix + p) - built.jacobian(q, p)).max() < 1e-12, p
+    r = H.study_robot("paper", dict(ST, robots=["paper"]))
+    assert r["climb"]["status"] == "ok" and r["climb"]["drmm_end"] > r["climb"]["drmm_start"]
+    assert r["climb"]["max_drift_m"] < 1e-9
