@@ -72,9 +72,13 @@ def draw_drmsi(path: Path, results: list) -> None:
                 continue
             c = r["crouch"]
             y = np.asarray(c["drmsi"][key], dtype=float)
-            ax.semilogy(c["knee_bend_rad"], np.maximum(y, 1e-300), "o-", ms=3, label=r["robot"])
+            if "classed" in key:  # relative to the reference posture's: the trend, robot by robot
+                ax.plot(c["knee_bend_rad"], y / y[0], "o-", ms=3, label=r["robot"])
+            else:
+                ax.semilogy(c["knee_bend_rad"], np.maximum(y, 1e-300), "o-", ms=3, label=r["robot"])
         ax.set_xlabel("knee bent beyond the reference posture [rad]")
-        ax.set_ylabel("normalised DRMSI, unit weights" + (", the classed links only" if "classed" in key else ", every link"))
+        ax.set_ylabel("DRMSI / the reference's (classed links, normalised)" if "classed" in key
+                      else "normalised DRMSI, unit weights, every link")
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=8)
     fig.suptitle("DRMSI against crouch depth (head held above the sole, trunk orientation kept); "
@@ -88,15 +92,19 @@ def draw_shares(path: Path, results: list) -> None:
     rows = [r for r in results if "error" not in r]
     S = np.array([[r["posture"]["class_share"]["unit"].get(c, 0.0) for c in CLASSES] for r in rows]) \
         if rows else np.zeros((0, len(CLASSES)))
-    fig, ax = plt.subplots(figsize=(9, 0.6 * max(len(rows), 1) + 1.6), layout="constrained")
-    im = ax.imshow(S, cmap="viridis", vmin=0.0, vmax=1.0, aspect="auto")
-    ax.set_xticks(range(len(CLASSES)), CLASSES)
-    ax.set_yticks(range(len(rows)), [r["robot"] for r in rows])
-    for a in range(S.shape[0]):
-        for b in range(S.shape[1]):
-            ax.text(b, a, f"{S[a, b]:.2f}", ha="center", va="center", fontsize=8,
-                    color="w" if S[a, b] < 0.5 else "k")
-    fig.colorbar(im, ax=ax, label="share of the DRMSI (unit weights)")
-    ax.set_title("each link class's share of the DRMSI at the reference posture", fontsize=10)
+    rest = 1.0 - S[:, -1:] if len(S) else S[:, -1:]
+    body = np.divide(S[:, :-1], rest, out=np.zeros_like(S[:, :-1]), where=rest > 0)
+    fig, axes = plt.subplots(1, 2, figsize=(15, 0.6 * max(len(rows), 1) + 1.8), layout="constrained")
+    for ax, T, cols, title in ((axes[0], S, CLASSES, "of the DRMSI over every link"),
+                               (axes[1], body, CLASSES[:-1], "of the DRMSI over the classed links ('other' left out)")):
+        im = ax.imshow(T, cmap="viridis", vmin=0.0, vmax=1.0, aspect="auto")
+        ax.set_xticks(range(len(cols)), cols)
+        ax.set_yticks(range(len(rows)), [r["robot"] for r in rows])
+        for a in range(T.shape[0]):
+            for b in range(T.shape[1]):
+                ax.text(b, a, f"{T[a, b]:.2f}", ha="center", va="center", fontsize=8,
+                        color="w" if T[a, b] < 0.5 else "k")
+        ax.set_title(f"each link class's share {title}", fontsize=10)
+    fig.colorbar(im, ax=axes, label="share (unit weights, reference posture)")
     output.save_figure(fig, path)
     plt.close(fig)
