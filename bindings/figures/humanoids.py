@@ -1,4 +1,4 @@
-"""The humanoids atlas' figures: each robot's posture with its DRMEs, DRMSI against crouch depth, the class-share heat table."""
+"""The humanoids atlas' figures: postures with their DRMEs, DRMSI against crouch depth, class shares."""
 from __future__ import annotations
 
 from pathlib import Path

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import re
 import sysconfig
 import time
@@ -42,7 +41,8 @@ ROBOTS = {
         "leg_left_6_link by leg_left_sole_fix_joint (the sole's contact frame of the left foot)",
         "head": "head_2_link", "head_source": "head_2_link: the last link of the head chain "
         "(head_1_joint, head_2_joint)",
-        "hand": "arm_left_7_link", "knee": "leg_left_4_joint", "knee_point": "leg_left_4_link", "hip_point": "leg_left_3_link", "ankle_point": "leg_left_5_link",
+        "hand": "arm_left_7_link", "knee": "leg_left_4_joint", "knee_point": "leg_left_4_link",
+        "hip_point": "leg_left_3_link", "ankle_point": "leg_left_5_link",
         "hip": "leg_left_3_joint", "ankle": "leg_left_5_joint", "toe": None,
         "reference": {"srdf": "talos_data/srdf/talos.srdf", "state": "half_sitting"},
         "classes": (("leg_.*_[56]_joint", "ankle"), ("leg_.*_4_joint", "knee"), ("leg_.*_[123]_joint", "hip"),
@@ -55,7 +55,8 @@ ROBOTS = {
                         "smallest eigenvalue is ~7e-17 (numerically singular)",
         "sole": "l_sole", "sole_source": "icub.urdf: link l_sole, fixed to l_foot by l_sole_fixed_joint",
         "head": "head", "head_source": "head: the link neck_yaw moves, the head's own link",
-        "hand": "l_hand", "knee": "l_knee", "knee_point": "l_lower_leg", "hip_point": "l_hip_1", "ankle_point": "l_ankle_1", "hip": "l_hip_pitch",
+        "hand": "l_hand", "knee": "l_knee", "knee_point": "l_lower_leg",
+        "hip_point": "l_hip_1", "ankle_point": "l_ankle_1", "hip": "l_hip_pitch",
         "ankle": "l_ankle_pitch", "toe": None,
         "reference": {"srdf": "icub_description/srdf/icub.srdf", "state": "half_sitting"}, "classes": _LEG,
     },
@@ -65,7 +66,8 @@ ROBOTS = {
         "sole": "l_sole", "sole_source": "romeo.urdf: link l_sole, fixed to l_ankle by l_sole_joint",
         "head": "HeadRollLink", "head_source": "HeadRollLink: the last link of the head chain "
         "(NeckYaw, NeckPitch, HeadPitch, HeadRoll)",
-        "hand": "l_wrist", "knee": "LKneePitch", "knee_point": "LKneePitchLink", "hip_point": "LHipPitchLink", "ankle_point": "LAnklePitchLink", "hip": "LHipPitch",
+        "hand": "l_wrist", "knee": "LKneePitch", "knee_point": "LKneePitchLink",
+        "hip_point": "LHipPitchLink", "ankle_point": "LAnklePitchLink", "hip": "LHipPitch",
         "ankle": "LAnklePitch", "toe": None,
         "reference": {"srdf": "romeo_description/srdf/romeo.srdf", "state": "half_sitting"}, "classes": _LEG,
     },
@@ -74,7 +76,8 @@ ROBOTS = {
         "sole": "left_ankle_roll_link", "sole_source": "g1_29dof_rev_1_0.urdf has no sole link: the foot's "
         "own link left_ankle_roll_link (its origin is on the ankle roll axis, above the sole)",
         "head": "head_link", "head_source": "head_link: a frame fixed to torso_link (the description's head)",
-        "hand": "left_rubber_hand", "knee": "left_knee_joint", "knee_point": "left_knee_link", "hip_point": "left_hip_pitch_link", "ankle_point": "left_ankle_pitch_link",
+        "hand": "left_rubber_hand", "knee": "left_knee_joint", "knee_point": "left_knee_link",
+        "hip_point": "left_hip_pitch_link", "ankle_point": "left_ankle_pitch_link",
         "hip": "left_hip_pitch_joint", "ankle": "left_ankle_pitch_joint", "toe": None,
         "reference": {"stated": {"left_hip_pitch_joint": -0.1, "right_hip_pitch_joint": -0.1,
                                  "left_knee_joint": 0.3, "right_knee_joint": 0.3,
@@ -88,7 +91,8 @@ ROBOTS = {
         "sole": "l_ankle", "sole_source": "simple_humanoid.urdf has no sole link: the foot's link l_ankle "
         "(moved by LLEG_ANKLE_R)",
         "head": "torso", "head_source": "the description has no head: torso, its topmost link (CHEST)",
-        "hand": "l_wrist", "knee": "LLEG_KNEE", "knee_point": "LLEG_LINK4", "hip_point": "LLEG_LINK2", "ankle_point": "LLEG_LINK5", "hip": "LLEG_HIP_P",
+        "hand": "l_wrist", "knee": "LLEG_KNEE", "knee_point": "LLEG_LINK4",
+        "hip_point": "LLEG_LINK2", "ankle_point": "LLEG_LINK5", "hip": "LLEG_HIP_P",
         "ankle": "LLEG_ANKLE_P", "toe": None,
         "reference": {"srdf": "simple_humanoid_description/srdf/simple_humanoid.srdf", "state": "half_sitting"},
         "classes": (("ANKLE", "ankle"), ("KNEE", "knee"), ("HIP", "hip"), ("WAIST|CHEST", "torso"),
@@ -99,7 +103,8 @@ ROBOTS = {
         "sole": "ankle_s", "sole_source": "the paper's right-support model (codegen/humanoid_model.py), "
         "foot flat: the supporting foot is the ground (left support is its mirror image, the same measures)",
         "head": "head", "head_source": "the paper's head point (its prior task, eq. 25)",
-        "hand": "wrist_s", "knee": "q3", "knee_point": "knee_s", "hip_point": "hip_s", "ankle_point": "ankle_s", "hip": "q4", "ankle": "q2", "toe": "q1",
+        "hand": "wrist_s", "knee": "q3", "knee_point": "knee_s",
+        "hip_point": "hip_s", "ankle_point": "ankle_s", "hip": "q4", "ankle": "q2", "toe": "q1",
         "reference": {"stated": {"q2": -0.05, "q3": 0.1, "q4": 0.05, "q5": 0.05, "q6": 0.1, "q7": -0.05},
                       "why": "the humanoid study's upright posture (knees bent 0.1 rad; the straight posture "
                              "is degenerate for the DRM, docs/humanoid.md)"},
@@ -494,7 +499,8 @@ def _climb(model: Model, q0: np.ndarray, spec: dict, st: dict, name: str = "") -
             "drmm_start": float(c.measure[0]), "drmm_end": float(c.measure[-1]),
             "max_drift_m": float(c.drift.max()), "head_moved_m": float(np.linalg.norm(P1 - P0)),
             "end_within_limits": bool(np.all(qe >= lo) and np.all(qe <= hi)),
-            "joints_at_limit": [n for n, x, a, b in zip(model.joint_names, qe, lo, hi) if x <= a + 1e-3 or x >= b - 1e-3],
+            "joints_at_limit": [n for n, x, a, b in zip(model.joint_names, qe, lo, hi)
+                                if x <= a + 1e-3 or x >= b - 1e-3],
             "clipped_start": bool(np.any(qs != q0)), "q_end": qe.tolist()}
 
 
@@ -609,7 +615,3 @@ def plan(args) -> chunked.Plan:
         report(summary, folder)
         return summary
     return chunked.Plan("humanoids", KIND, inputs, tasks, derive, lambda inp: {"robots": robots[inp[0]:inp[1]]})
-
-
-def _finite(x) -> bool:
-    return isinstance(x, float) and math.isfinite(x)

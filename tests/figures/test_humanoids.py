@@ -1,4 +1,4 @@
-"""The humanoids atlas' figures: drawn from a real robot's study, each a non-empty PNG; a robot that failed is left out."""
+"""The humanoids atlas' figures: drawn from a real study, non-empty PNGs; a failed robot left out."""
 from __future__ import annotations
 
 import pytest

@@ -1,4 +1,4 @@
-"""python -m bindings.sweep humanoids: bad options, the crouch rule, the paper's knee, and the DRMMs against Pinocchio on the original URDFs."""
+"""python -m bindings.sweep humanoids: options, crouch rule, the paper's knee, DRMMs against Pinocchio."""
 from __future__ import annotations
 
 import json
@@ -144,14 +144,10 @@ def numpy_drmm(M, Jj, Jh, rank: int) -> float:
 def _three_links(name: str, r: dict) -> list:
     """The support knee, a hip link and a shoulder (or the first arm) link: three classes."""
     links = r["posture"]["links"]
-    out = [ROBOT_KNEE(name)]
+    out = [H.ROBOTS[name]["knee_point"]]
     for cls in ("hip", "shoulder"):
         out.append(next(p for p, t in links.items() if t["class"] == cls and p not in out and t["drm"]["rank"]))
     return out
-
-
-def ROBOT_KNEE(name):
-    return H.ROBOTS[name]["knee_point"]
 
 
 def check_robot(name: str, r: dict) -> float:
