@@ -17,7 +17,7 @@ CLASSES = ("ankle", "knee", "hip", "torso", "shoulder", "elbow", "wrist", "other
 
 
 def draw_posture(path: Path, r: dict) -> None:
-    """The reference posture: every named point, the link points' DRMEs (exact shapes, drawn size
+    """The reference posture: the skeleton, every named point, the link points' DRMEs (exact shapes, drawn size
     DRAW_MAX (s1 / s1_max)^(1/3)), the sole (triangle), the head (square) and the knee (ring)."""
     post = r["posture"]
     P = {p: np.asarray(v) for p, v in post["positions"].items()}
@@ -29,6 +29,8 @@ def draw_posture(path: Path, r: dict) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(10, 6), layout="constrained")
     for ax, (view, i, j, xl, yl) in zip(axes, VIEWS):
         pts = np.array(list(P.values()))
+        for a, b in post.get("segments", []):
+            ax.plot([a[i], b[i]], [a[j], b[j]], "-", color="0.3", lw=1.8, solid_capstyle="round")
         ax.plot(pts[:, i], pts[:, j], ".", color="0.55", ms=3)
         for p, t in links.items():
             c = np.asarray(t["position"])
@@ -58,7 +60,8 @@ def draw_posture(path: Path, r: dict) -> None:
     fig.suptitle(f"{r['robot']} (nv {r['nv']}) on {r['sole']} at {r['reference']['source'][:70]}\n"
                  f"prior task: {r['prior_task']} (green square); knee {r['knee']['point']} (ring): rank "
                  f"{kf['rank']}, DRMM {kf['drmm']:.3g}; DRMSI {post['drmsi']['unit']:.3g}\n"
-                 "red segment rank 1, orange ellipse 2, blue ellipsoid 3; sole (triangle) at the origin", fontsize=9)
+                 "red segment rank 1, orange ellipse 2, blue ellipsoid 3; the world origin (triangle): the sole's frame",
+                 fontsize=9)
     output.save_figure(fig, path)
     plt.close(fig)
 

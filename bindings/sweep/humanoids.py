@@ -382,10 +382,22 @@ def measure_posture(name: str, model: Model, q: np.ndarray, st: dict, links: dic
                          for c in CLASSES}
     out = {"q": q.tolist(), "links": table, "drmsi": drmsi, "class_share": share,
            "head": P[spec["head"]].tolist()}
-    if matrices:
+    if matrices:  # for the figure (left out of summary.json)
         out["matrices"] = {p: m.tolist() for p, m in mats.items()}
         out["positions"] = {p: v.tolist() for p, v in P.items()}
+        out["segments"] = segments(name, model, q, P)
     return out
+
+
+def segments(name: str, model: Model, q: np.ndarray, P: dict) -> list:
+    """The skeleton at q as [[a, b], ...] world points: the kinematic tree's parent -> child body
+    origins (bindings.figures.robot.skeleton), or the paper model's drawn segments."""
+    if ROBOTS[name]["file"].startswith("builtin:"):
+        from ..figures.drawing import SEGMENTS
+        return [[P[a].tolist(), P[b].tolist()] for a, b in SEGMENTS if a in P and b in P]
+    from ..figures.robot import skeleton
+    nodes, segs = skeleton(model.manifest, model.points, model.point_positions(q), model.link_poses(q))
+    return [[np.asarray(nodes[a]).tolist(), np.asarray(nodes[b]).tolist()] for a, b in segs]
 
 
 def _knee(model: Model, q: np.ndarray, spec: dict, st: dict) -> dict:
@@ -530,6 +542,7 @@ def _public(res: dict) -> dict:
     if "posture" in r:
         r["posture"].pop("matrices", None)
         r["posture"].pop("positions", None)
+        r["posture"].pop("segments", None)
     return r
 
 
