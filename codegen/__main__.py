@@ -2,7 +2,10 @@
 
 ``python -m codegen --urdf FILE --out DIR [--name NAME] [--root LINK] [--point NAME=LINK[:x,y,z]]
 ... [--mimic coupled|independent|refuse] [--armature VALUE]``: the same files for any robot, read from
-a URDF (codegen/urdf_read.py, docs/urdf.md), written into DIR itself."""
+a URDF (codegen/urdf_read.py, docs/urdf.md), written into DIR itself.
+
+Either writes only into a new or empty folder, or one codegen wrote (its manifest.json lists its
+files); ``--force`` overwrites any other."""
 from __future__ import annotations
 
 import argparse
@@ -35,6 +38,11 @@ def _point(spec: str) -> tuple[str, str, tuple[float, float, float]]:
     return name, link, offset
 
 
+def _os_error(exc: OSError) -> str:
+    """One line for a folder or file codegen cannot write: the path and the reason."""
+    return f"{exc.filename}: {exc.strerror}" if exc.filename else str(exc)
+
+
 def _urdf(args, ap, emit) -> int:
     from .urdf_read import UrdfError, read_urdf
 
@@ -55,9 +63,12 @@ def _urdf(args, ap, emit) -> int:
         print(f"{PROG}: warning: {w.message}", file=sys.stderr)
     code = emit.kernel_code(robot, args.kernels)
     try:
-        path = emit.generate(robot, args.out, flat=True, code=code)
+        path = emit.generate(robot, args.out, flat=True, code=code, force=args.force)
     except ValueError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"{PROG}: error: {_os_error(exc)}", file=sys.stderr)
         return 2
     print(f"{robot.name}: nv = {robot.nv}, {len(robot.points)} points, {code} kernels; wrote {path} in "
           f"{time.perf_counter() - t0:.1f} s", file=sys.stderr)
@@ -91,6 +102,8 @@ def main(argv=None) -> int:
                     "path to it are reversed (docs/urdf.md, Re-rooting)")
     ap.add_argument("--armature", type=float, default=0.0, metavar="VALUE",
                     help="added to M's diagonal [kg m^2 or kg]: makes M definite where a coordinate moves no mass")
+    ap.add_argument("--force", action="store_true",
+                    help="write into a folder that holds files codegen did not write (default: refuse)")
     ap.add_argument("--kernels", choices=emit.CODES, default="auto",
                     help="with --urdf: M, h, g and the Jacobians as CasADi's straight-line C, as loops over "
                     f"a written table (runtime/tree.c; the gradients in forward mode), or auto (default: loops from "
@@ -105,7 +118,14 @@ def main(argv=None) -> int:
             ap.error(f"unknown model {name!r}; choose from {sorted(MODELS)}")
     for name in names:
         t0 = time.perf_counter()
-        path = emit.generate(MODELS[name](), out, code=args.kernels)
+        try:
+            path = emit.generate(MODELS[name](), out, code=args.kernels, force=args.force)
+        except ValueError as exc:
+            print(f"{PROG}: error: {exc}", file=sys.stderr)
+            return 2
+        except OSError as exc:
+            print(f"{PROG}: error: {_os_error(exc)}", file=sys.stderr)
+            return 2
         print(f"{name}: wrote {path} in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
     return 0
 

@@ -16,7 +16,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import shutil
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,7 +24,7 @@ import casadi as ca
 
 from . import dynamics as dyn
 from .robot import Robot
-from .urdf import write_urdf
+from .urdf import to_urdf
 
 # kernel kinds, shared with runtime/drm_model.h (DRM_KERNEL_*); the order is the enum's
 KINDS = (
@@ -538,45 +537,95 @@ def kernel_code(robot: Robot, code: str) -> str:
     return "loops"
 
 
-def generate(robot: Robot, out_dir: str | os.PathLike, flat: bool = False, code: str = "straight") -> Path:
+# what codegen may write for a model <m>: the folder check's list for a folder whose manifest
+# predates the manifest's own list ("files")
+_SUFFIXES = (".c", ".h", ".urdf", "_model.c", "_model.h", "_tree.c", "_tree.h", "_loops.c", "_loops.h",
+             "_walker.c", "_walker.h")
+
+
+def _own_files(man: dict) -> set[str]:
+    """The files a manifest of codegen's says codegen wrote (manifest.json among them)."""
+    files = man.get("files")
+    own = set(files) if isinstance(files, dict) else {man["model"] + s for s in _SUFFIXES}
+    return own | {"manifest.json"}
+
+
+def check_target(target: Path, force: bool = False) -> dict | None:
+    """ValueError unless codegen may write into ``target``: a new or empty folder, or one whose
+    manifest.json codegen wrote (it names codegen's hash) and that holds no file that manifest does
+    not list; with ``force`` any folder. Returns the manifest of codegen's found there (None)."""
+    if target.exists() and not target.is_dir():
+        raise ValueError(f"{target}: not a folder")
+    if not target.exists():
+        return None
+    present = sorted(p.name for p in target.iterdir())
+    if not present:
+        return None
+    try:
+        man = json.loads((target / "manifest.json").read_text())
+    except (OSError, ValueError):
+        man = None
+    if not (isinstance(man, dict) and isinstance(man.get("codegen_sha256"), str) and isinstance(man.get("model"), str)):
+        if force:
+            return None
+        raise ValueError(f"{target}: holds files codegen did not write (no manifest.json of codegen's); "
+                         "an empty or new folder, or --force to overwrite")
+    foreign = [n for n in present if n not in _own_files(man)]
+    if foreign and not force:
+        raise ValueError(f"{target / foreign[0]}: not written by codegen (its manifest.json does not list it); "
+                         "an empty or new folder, or --force to overwrite")
+    return man
+
+
+def generate(robot: Robot, out_dir: str | os.PathLike, flat: bool = False, code: str = "straight",
+             force: bool = False) -> Path:
     """Write the model's C, header, table and manifest into ``out_dir/<name>/`` (into ``out_dir``
     itself when ``flat``: an out-of-tree model, python -m codegen --urdf); returns it. ``code``:
     "straight" (every kernel CasADi's straight-line C), "loops" (M, h, g, the Jacobians and their
     combinations runtime/tree.c's loops over a written table: ``<m>_tree.c`` and ``<m>_loops.c``
-    beside the rest; the gradient's forward mode only) or "auto" (kernel_code)."""
+    beside the rest; the gradient's forward mode only) or "auto" (kernel_code). The folder must be
+    new, empty or codegen's own (check_target; ``force`` overwrites any); the files codegen wrote
+    there before and does not write now are removed. The manifest lists every other file written,
+    with its SHA-256 ("files"): what Model.load checks before it compiles and what a chunked study
+    ships."""
     m = robot.name
     target = Path(out_dir) if flat else Path(out_dir) / m
+    old = check_target(target, force)
     loops = kernel_code(robot, code) == "loops"
     kernels = build_kernels(robot, loops=loops)
     man = manifest(robot, kernels)
     if loops:
         man["kernel_code"] = "loops"
     traced = [k for k in kernels if isinstance(k.function, ca.Function)]
+    files: dict[str, bytes] = {}
     with tempfile.TemporaryDirectory() as tmp:
         cg = ca.CodeGenerator(f"{m}.c", {"with_header": True, "casadi_real": "double"})
         for k in traced:
             cg.add(k.function)
         cg.generate(tmp + os.sep)
-        target.mkdir(parents=True, exist_ok=True)
         for name in (f"{m}.c", f"{m}.h"):
-            shutil.copyfile(Path(tmp) / name, target / name)
+            files[name] = (Path(tmp) / name).read_bytes()
     if loops:
         from .tree import loops_source, tree_source
 
         for suffix, (src, hdr) in (("tree", tree_source(robot, coupled=True)),
                                    ("loops", loops_source(robot, [k.function for k in kernels if not isinstance(k.function, ca.Function)]))):
-            (target / f"{m}_{suffix}.c").write_text(src)
-            (target / f"{m}_{suffix}.h").write_text(hdr)
-    else:
-        for suffix in ("tree", "loops"):  # a folder regenerated straight keeps no stale loops
-            for ext in (".c", ".h"):
-                (target / f"{m}_{suffix}{ext}").unlink(missing_ok=True)
-    (target / f"{m}_model.c").write_text(_model_table(robot, kernels, man["description_sha256"], loops))
-    (target / f"{m}_model.h").write_text(_model_header(robot))
+            files[f"{m}_{suffix}.c"] = src.encode()
+            files[f"{m}_{suffix}.h"] = hdr.encode()
+    files[f"{m}_model.c"] = _model_table(robot, kernels, man["description_sha256"], loops).encode()
+    files[f"{m}_model.h"] = _model_header(robot).encode()
     if "walker" in robot.notes:
         wsrc, whdr = _walker_files(robot)
-        (target / f"{m}_walker.c").write_text(wsrc)
-        (target / f"{m}_walker.h").write_text(whdr)
+        files[f"{m}_walker.c"] = wsrc.encode()
+        files[f"{m}_walker.h"] = whdr.encode()
+    files[f"{m}.urdf"] = to_urdf(robot).encode()
+    man["files"] = {name: hashlib.sha256(data).hexdigest() for name, data in sorted(files.items())}
+    target.mkdir(parents=True, exist_ok=True)
+    # stale files of codegen's: a folder regenerated straight keeps no loops, another name no old model
+    stale = (_own_files(old) if old else set()) | {f"{m}_{s}{e}" for s in ("tree", "loops") for e in (".c", ".h")}
+    for name in sorted(stale - set(files) - {"manifest.json"}):
+        (target / name).unlink(missing_ok=True)
+    for name, data in files.items():
+        (target / name).write_bytes(data)
     (target / "manifest.json").write_text(json.dumps(man, indent=2, sort_keys=True) + "\n")
-    write_urdf(robot, target / f"{m}.urdf")
     return target

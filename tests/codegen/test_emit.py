@@ -247,3 +247,73 @@ def test_compiled_kernels_match_casadi(name):
                     np.testing.assert_allclose(api[i].reshape(r.shape), r, rtol=0, atol=tol, err_msg=f.name())
 
 
+
+
+# -- the folder codegen writes into -----------------------------------------------------------------
+ONE_LINK = """<robot name="arm"><link name="base"/><link name="a"><inertial><mass value="1"/>
+<inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+<joint name="j1" type="revolute"><parent link="base"/><child link="a"/><axis xyz="0 0 1"/>
+<limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"""
+
+
+def _codegen(*args):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "codegen", *map(str, args)], cwd=ROOT, capture_output=True,
+                          text=True)
+
+
+def test_codegen_writes_only_into_its_own_folders(tmp_path):
+    """Another project's main.c and manifest.json are left as they were, exit 2, one line naming the
+    folder; a file beside codegen's own is refused by name; --force overwrites; a new, an empty and
+    codegen's own folder are written; a file or an unwritable path as --out is one line."""
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(ONE_LINK)
+    other = tmp_path / "other"
+    other.mkdir()
+    theirs = {"main.c": "int main(void) { return 0; }\n", "manifest.json": '{"name": "theirs"}\n'}
+    for name, text in theirs.items():
+        (other / name).write_text(text)
+    res = _codegen("--urdf", urdf, "--out", other)
+    assert res.returncode == 2 and len(res.stderr.splitlines()) == 1 and str(other) in res.stderr, res.stderr
+    assert {p.name: p.read_text() for p in other.iterdir()} == theirs
+    res = _codegen("--urdf", urdf, "--out", other, "--force")
+    assert res.returncode == 0, res.stderr
+    assert (other / "main.c").read_text() == theirs["main.c"] and (other / "arm_model.c").is_file()
+    (tmp_path / "empty").mkdir()
+    for d in ("new", "empty", "new"):  # "new" twice: the second time it is codegen's own
+        res = _codegen("--urdf", urdf, "--out", tmp_path / d)
+        assert res.returncode == 0, res.stderr
+    (tmp_path / "new" / "notes.txt").write_text("mine\n")
+    res = _codegen("--urdf", urdf, "--out", tmp_path / "new")
+    assert res.returncode == 2 and "notes.txt: not written by codegen" in res.stderr, res.stderr
+    assert len(res.stderr.splitlines()) == 1
+    for out, words in ((urdf, "not a folder"), ("/proc/nope", "/proc/nope")):
+        res = _codegen("--urdf", urdf, "--out", out)
+        assert res.returncode == 2 and words in res.stderr and len(res.stderr.splitlines()) == 1, res.stderr
+        assert "Traceback" not in res.stderr
+    assert urdf.read_text() == ONE_LINK
+
+
+def test_the_manifest_lists_every_file_with_its_hash(tmp_path):
+    """"files": every file codegen wrote but manifest.json, each with its SHA-256, in generated/ and
+    in a looped folder; regenerating another way removes what codegen wrote before and does not now."""
+    import hashlib
+
+    from support.trees import twisted
+
+    for d in [GENERATED / n for n in MODELS]:
+        man = json.loads((d / "manifest.json").read_text())
+        on_disk = {p.name for p in d.iterdir()} - {"manifest.json"}
+        assert set(man["files"]) == on_disk, d
+        assert all(hashlib.sha256((d / f).read_bytes()).hexdigest() == h for f, h in man["files"].items()), d
+    robot = twisted("twisted")
+    emit.generate(robot, tmp_path, flat=True, code="loops")
+    man = json.loads((tmp_path / "manifest.json").read_text())
+    assert {"twisted_tree.c", "twisted_loops.c", "twisted_tree.h", "twisted_loops.h"} <= set(man["files"])
+    assert set(man["files"]) == {p.name for p in tmp_path.iterdir()} - {"manifest.json"}
+    emit.generate(robot, tmp_path, flat=True, code="straight")
+    man = json.loads((tmp_path / "manifest.json").read_text())
+    assert set(man["files"]) == {p.name for p in tmp_path.iterdir()} - {"manifest.json"}
+    assert not any("_tree" in f or "_loops" in f for f in man["files"])
