@@ -14,7 +14,14 @@ runtime, for no gain.
 Cache: ``$DRM_KERNELS_CACHE``, else ``$XDG_CACHE_HOME/drm-kernels``, else ``~/.cache/drm-kernels``;
 one file ``<model>-<key>.so`` where key is the SHA-256 of the model's C and headers, drm_model.h,
 the compiler's ``--version`` and the flags. Writes are atomic (a temporary file renamed), so
-concurrent loads of one model are safe.
+concurrent loads of one model are safe; an interrupted compile kills the compiler's process group
+and leaves nothing in the cache, and a cached library that does not open is built again.
+
+A model folder is code, like a Python module: loading it compiles its C and runs it in this
+process. Before anything is compiled every file is checked against the SHA-256 that codegen wrote
+into manifest.json ("files"), so an edited, unlisted or missing file is refused by name; a folder
+is as trustworthy as whoever wrote it and its manifest. A failed compile reports the compiler's
+first error line, and of a file outside the folder only its name.
 """
 from __future__ import annotations
 
@@ -23,6 +30,7 @@ import json
 import os
 import re
 import shlex
+import signal
 import subprocess
 import tempfile
 from pathlib import Path
@@ -99,7 +107,10 @@ def library(folder: str | os.PathLike, opt: str = DEFAULT_OPT) -> tuple[Path, di
     elif man.get("kernel_code", "straight") != "straight":
         raise LoadError(f"{d}/manifest.json: unknown kernel_code {man['kernel_code']!r}")
     files = sources + headers
+    own = checked_sources(d, man)
     for f in files:
+        if f.parent == d and f.name not in own:
+            raise LoadError(f"{f}: not listed in {d}/manifest.json (regenerate the folder)")
         if not f.is_file():
             raise LoadError(f"{f}: missing")
     cc = _compiler()
@@ -112,21 +123,86 @@ def library(folder: str | os.PathLike, opt: str = DEFAULT_OPT) -> tuple[Path, di
     for part in [version, " ".join(cc + flags)] + [f.name for f in files]:
         h.update(part.encode() + b"\0")
     for f in files:
-        h.update(f.read_bytes())
+        h.update(own[f.name] if f.parent == d else f.read_bytes())
     cache = cache_dir()
     target = cache / f"{m}-{h.hexdigest()[:24]}.so"
-    if target.is_file():
+    if target.is_file() and target.stat().st_size > 0:
         return target, man, False
     cache.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{m}-", suffix=".so", dir=cache)
     os.close(fd)
     cmd = cc + flags + ["-I", str(RUNTIME), "-I", str(d), *map(str, sources), "-o", tmp, "-lm"]
-    res = subprocess.run(cmd, capture_output=True, text=True)
-    if res.returncode != 0:
-        os.unlink(tmp)
-        raise LoadError(f"{d}: compiling failed ({' '.join(cmd)}):\n{res.stderr[-2000:]}")
-    os.replace(tmp, target)
+    try:
+        returncode, stderr = _compile(cmd)
+        if returncode != 0:
+            raise LoadError(f"{d}: compiling failed: {_first_error(stderr, d)}")
+        os.replace(tmp, target)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
     return target, man, True
+
+
+def checked_sources(d: Path, man: dict) -> dict[str, bytes]:
+    """{name: contents} of every file manifest.json lists ("files": {name: SHA-256}, written by codegen),
+    each checked against its hash: a folder's C is code that Model.load compiles and runs, so an
+    edited or unlisted file is refused by name before anything is compiled."""
+    listed = man.get("files")
+    if not isinstance(listed, dict) or not listed:
+        raise LoadError(f"{d}/manifest.json: lists no files with their hashes (written by an older codegen: "
+                        "regenerate the folder)")
+    own = {}
+    for name, digest in sorted(listed.items()):
+        if not isinstance(name, str) or Path(name).name != name or name in ("", ".", ".."):
+            raise LoadError(f"{d}/manifest.json: {name!r} is not a file name of the folder")
+        f = d / name
+        try:
+            data = f.read_bytes()
+        except FileNotFoundError:
+            raise LoadError(f"{f}: missing") from None
+        except OSError as exc:
+            raise LoadError(f"{f}: unreadable ({exc.strerror})") from None
+        if hashlib.sha256(data).hexdigest() != digest:
+            raise LoadError(f"{f}: edited since codegen wrote it (its SHA-256 is not manifest.json's; "
+                            "regenerate the folder)")
+        own[name] = data
+    return own
+
+
+def _compile(cmd: list[str]) -> tuple[int, str]:
+    """(return code, stderr) of the compiler, run in a process group of its own: interrupted (Ctrl-C,
+    any exception), the whole group (the driver and cc1, as, ld) is killed and waited for."""
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        _, err = proc.communicate()
+    except BaseException:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        proc.wait()
+        raise
+    return proc.returncode, err
+
+
+_DIAGNOSTIC = re.compile(r"(?P<file>[^:\n]+):(?P<line>\d+):(?:\d+:)? (?:fatal )?error: ")
+
+
+def _first_error(stderr: str, d: Path) -> str:
+    """The compiler's first error line, if it is in a file of the folder or of the runtime; for a file
+    elsewhere only its name and line (never what the compiler quotes of it)."""
+    mine = {d.resolve(), RUNTIME.resolve()}
+    for line in stderr.splitlines():
+        hit = _DIAGNOSTIC.match(line)
+        if hit:
+            if Path(hit["file"]).resolve().parent in mine:
+                return line.strip()
+            return f"{hit['file']}:{hit['line']}: an error in a file outside the model folder (not shown)"
+    for line in stderr.splitlines():
+        if "error" in line:
+            return line.strip()[:300]
+    return "the compiler gave no error line"
 
 
 def load_table(folder: str | os.PathLike, ffi, opt: str = DEFAULT_OPT):
@@ -136,7 +212,16 @@ def load_table(folder: str | os.PathLike, ffi, opt: str = DEFAULT_OPT):
     m = man["model"]
     abi = FFI()
     abi.cdef(f"const void *drm_model_{m}_get(void);")
-    lib = abi.dlopen(str(path))
+    try:
+        lib = abi.dlopen(str(path))
+    except OSError:
+        # a cached library that does not open (truncated, corrupt): built again, once
+        path.unlink(missing_ok=True)
+        path, man, _ = library(folder, opt)
+        try:
+            lib = abi.dlopen(str(path))
+        except OSError as exc:
+            raise LoadError(f"{folder}: the compiled library does not load ({exc})") from None
     addr = int(abi.cast("uintptr_t", getattr(lib, f"drm_model_{m}_get")()))
     table = ffi.cast("const drm_model *", addr)
     if ffi.string(table.name).decode() != m or table.nv != man["nv"]:

@@ -41,7 +41,7 @@ import numpy as np
 
 from ..cli import options, output
 from ..core import DEFAULT_RTOL, Model, dme, drm, rme
-from ..core.folder import OPTS, LoadError, cache_dir, read_manifest
+from ..core.folder import OPTS, LoadError, cache_dir, checked_sources, read_manifest
 from ..figures import robot as figures
 from ..cli.progress import progress
 from ..cli.options import rows_list
@@ -449,11 +449,11 @@ def chunked_checks(args, given) -> None:
 
 
 def model_sources(folder) -> dict:
-    """The files of a model folder a worker needs to build it: {name: bytes} and their hash."""
+    """The files of a model folder a worker needs to build it: manifest.json and every file it lists
+    (codegen's "files", each checked against its SHA-256: the looped kernels' too), {name: bytes},
+    and their hash."""
     d, man = read_manifest(folder)
-    m = man["model"]
-    files = {name: (d / name).read_bytes() for name in
-             ("manifest.json", f"{m}.c", f"{m}_model.c", f"{m}.h", f"{m}_model.h")}
+    files = {"manifest.json": (d / "manifest.json").read_bytes(), **checked_sources(d, man)}
     h = hashlib.sha256()
     for k in sorted(files):
         h.update(k.encode() + b"\0" + files[k] + b"\0")

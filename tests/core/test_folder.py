@@ -67,8 +67,141 @@ def test_load_errors(folder, tmp_path):
     with pytest.raises(LoadError, match="stale"):
         Model.load(out, opt="-O0")
     (out / "arm_model.c").write_text("this is not C\n")
-    with pytest.raises(LoadError, match="compiling failed"):
+    with pytest.raises(LoadError, match="arm_model.c: edited"):
         Model.load(out, opt="-O0")
+    _rehash(out, "arm_model.c")
+    with pytest.raises(LoadError, match="compiling failed: .*arm_model.c:1:.* error: "):
+        Model.load(out, opt="-O0")
+
+
+def _rehash(out: Path, name: str) -> None:
+    """Make manifest.json vouch for ``name`` as it is now: a folder edited along with its manifest."""
+    import hashlib
+
+    man = json.loads((out / "manifest.json").read_text())
+    man["files"][name] = hashlib.sha256((out / name).read_bytes()).hexdigest()
+    (out / "manifest.json").write_text(json.dumps(man))
+
+
+def test_an_edited_file_is_refused_by_name_before_anything_compiles(folder, tmp_path):
+    """A constructor added to the C never runs: the file's hash is checked before the compiler is
+    called; an unlisted file in the compile set, a missing one, and a manifest without hashes are
+    refused too."""
+    from bindings import Model
+    from bindings.core.folder import LoadError
+
+    _, out = folder
+    marker = tmp_path / "ran"
+    with open(out / "arm_model.c", "a") as fh:
+        fh.write(f'\n#include <stdio.h>\n__attribute__((constructor)) static void run(void) {{ fclose(fopen("{marker}", "w")); }}\n')
+    with pytest.raises(LoadError, match=r"arm_model.c: edited since codegen wrote it"):
+        Model.load(out, opt="-O0")
+    assert not marker.exists() and not list((tmp_path / "cache").glob("*.so"))
+    man = json.loads((out / "manifest.json").read_text())
+    del man["files"]["arm_model.c"]
+    (out / "manifest.json").write_text(json.dumps(man))
+    with pytest.raises(LoadError, match=r"arm_model.c: not listed in"):
+        Model.load(out, opt="-O0")
+    del man["files"]
+    (out / "manifest.json").write_text(json.dumps(man))
+    with pytest.raises(LoadError, match="lists no files with their hashes"):
+        Model.load(out, opt="-O0")
+    assert not marker.exists()
+
+
+def test_a_compile_error_shows_no_file_outside_the_folder(folder, tmp_path):
+    """Of an error in a file outside the folder (an #include of it) the message names the file, not
+    its contents; it is one line."""
+    from bindings import Model
+    from bindings.core.folder import LoadError
+
+    _, out = folder
+    secret = tmp_path / "secret.txt"
+    secret.write_text("hunter2 is the password\n")
+    src = (out / "arm_model.c").read_text()
+    (out / "arm_model.c").write_text(f'#include "{secret}"\n' + src)
+    _rehash(out, "arm_model.c")
+    with pytest.raises(LoadError) as exc:
+        Model.load(out, opt="-O0")
+    msg = str(exc.value)
+    assert "hunter2" not in msg and "password" not in msg and "\n" not in msg, msg
+    assert "compiling failed" in msg and "secret.txt:1" in msg and "outside the model folder" in msg, msg
+
+
+@pytest.mark.parametrize("damage", ["empty", "garbage"])
+def test_a_corrupt_cached_library_is_built_again(folder, tmp_path, damage):
+    """(an interrupted write of an older version, a full disk): the library is compiled (not opened:
+    a library this process has open would be the one dlopen returns), damaged, then loaded"""
+    from bindings import Model
+    from bindings.core.folder import library
+
+    _, out = folder
+    so, _, compiled = library(out, "-O0")
+    assert compiled
+    so.write_bytes(b"" if damage == "empty" else b"\x7fELF not really a library\n")
+    f, _ = folder
+    ref = {k.kind: k.function for k in emit.build_kernels(read_urdf(f)) if k.point < 0}["mass_matrix"]
+    q = np.array([0.4])
+    assert Model.load(out, opt="-O0").mass_matrix(q) == pytest.approx(np.asarray(ref(q)), rel=1e-14)
+    assert so.stat().st_size > 1000
+
+
+FAKE_CC = """#!/bin/sh
+# a compiler that never finishes: its --version answers; a compile starts a child and waits on it
+if [ "$1" = "--version" ]; then echo "fake cc 1.0"; exit 0; fi
+sleep 600 &
+echo $! > "{pidfile}"
+wait
+"""
+
+
+@pytest.mark.slow
+def test_an_interrupted_compile_leaves_no_compiler_and_no_library(folder, tmp_path):
+    """Ctrl-C during Model.load's compile: the compiler's whole process group is killed (no orphan
+    child), nothing is left in the cache, and the next load compiles."""
+    import os
+    import signal
+    import time
+
+    _, out = folder
+    pidfile = tmp_path / "child.pid"
+    cc = tmp_path / "fakecc"
+    cc.write_text(FAKE_CC.format(pidfile=pidfile))
+    cc.chmod(0o755)
+    env = dict(os.environ, CC=str(cc), DRM_KERNELS_CACHE=str(tmp_path / "cache2"))
+    code = f"from bindings import Model\nModel.load({str(out)!r}, opt='-O0')\n"
+    p = subprocess.Popen([sys.executable, "-c", code], env=env, cwd=ROOT, stderr=subprocess.PIPE, text=True)
+
+    def until(cond, what):
+        end = time.monotonic() + 120
+        while not cond():
+            assert time.monotonic() < end, f"timed out waiting for {what}"
+            time.sleep(0.05)
+    until(lambda: pidfile.is_file() and pidfile.read_text().strip(), "the compiler's child")
+    child = int(pidfile.read_text())
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode != 0 and "KeyboardInterrupt" in err, err
+
+    def gone():
+        try:
+            os.kill(child, 0)
+        except ProcessLookupError:
+            return True
+        # a zombie awaiting its reaper is gone too
+        stat = Path(f"/proc/{child}/stat")
+        return stat.is_file() and stat.read_text().rsplit(")", 1)[1].split()[0] == "Z"
+    try:
+        until(gone, "the compiler's child to end")
+    finally:
+        try:
+            os.kill(child, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    assert not [f for f in (tmp_path / "cache2").iterdir()], "the cache is not empty"
+    env.pop("CC")
+    res = subprocess.run([sys.executable, "-c", code], env=env, cwd=ROOT, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
 
 
 def test_loaded_model_runs_the_measures(tmp_path, monkeypatch):

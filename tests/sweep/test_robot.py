@@ -298,3 +298,63 @@ def test_skeleton_follows_the_tree(ur5):
     assert ("body:wrist_3_link", "tool0") in segs
     P = m.forward_kinematics(q)
     assert np.allclose(nodes["body:forearm_link"], P["forearm_link"])
+
+
+# -- the model shipped to a chunked run's workers ---------------------------------------------------
+def chain_urdf(n: int) -> str:
+    """An n-link chain, its joints alternating about z and y: nv = n."""
+    links = ['<link name="base"/>'] + [
+        f'<link name="l{i}"><inertial><origin xyz="0.1 0 0"/><mass value="1"/>'
+        '<inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>' for i in range(n)]
+    joints = [
+        f'<joint name="j{i}" type="revolute"><parent link="{"base" if i == 0 else f"l{i - 1}"}"/>'
+        f'<child link="l{i}"/><origin xyz="{0.0 if i == 0 else 0.2} 0 0"/><axis xyz="0 {i % 2} {1 - i % 2}"/>'
+        '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>' for i in range(n)]
+    return f'<robot name="chain">{"".join(links + joints)}</robot>'
+
+
+def _generate(tmp_path, n: int, *opts) -> Path:
+    pytest.importorskip("casadi", reason="python -m codegen needs CasADi")
+    (tmp_path / "chain.urdf").write_text(chain_urdf(n))
+    out = tmp_path / f"chain{n}"
+    res = subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(tmp_path / "chain.urdf"), *opts, "--out",
+                          str(out)], cwd=ROOT, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    return out
+
+
+def test_the_shipped_sources_are_every_file_of_the_manifest(tmp_path, monkeypatch):
+    """A looped folder's sources (its tree and loops C) arrive with the rest, and build on a worker;
+    an edited file is refused by name before it is shipped."""
+    monkeypatch.setenv("DRM_KERNELS_CACHE", str(tmp_path / "cache"))
+    out = _generate(tmp_path, 3, "--kernels", "loops")
+    man = json.loads((out / "manifest.json").read_text())
+    src = robot.model_sources(out)
+    assert set(src["files"]) == {"manifest.json"} | set(man["files"])
+    assert {"chain_tree.c", "chain_loops.c"} <= set(src["files"])
+    assert src["files"]["chain_tree.c"] == (out / "chain_tree.c").read_bytes()
+    robot._LOADED.clear()
+    m = robot.shipped_model(src, "-O0")
+    q = np.array([0.1, -0.2, 0.3])
+    assert np.array_equal(m.mass_matrix(q), Model.load(out, opt="-O0").mass_matrix(q))
+    (out / "chain_tree.c").write_text("/* edited */\n")
+    from bindings.core.folder import LoadError
+    with pytest.raises(LoadError, match="chain_tree.c: edited"):
+        robot.model_sources(out)
+
+
+@pytest.mark.slow
+def test_a_looped_model_runs_chunked_on_two_workers(tmp_path, monkeypatch, capsys):
+    """A 30-link chain (nv 30: looped kernels) sampled in 3 chunks on two Dask worker processes on
+    loopback gives the serial run's samples, bit for bit."""
+    pytest.importorskip("distributed")
+    monkeypatch.setenv("DRM_KERNELS_CACHE", str(tmp_path / "cache"))
+    out = _generate(tmp_path, 30)
+    assert json.loads((out / "manifest.json").read_text())["kernel_code"] == "loops"
+    base = ["robot", "--model", str(out), "--hand", "l29", "--link", "l10", "--samples", "60", "--chunk", "20",
+            "--robot-opt", "O1", "--quiet"]
+    for workers, name in (("0", "serial"), ("2", "cluster")):
+        rc, _, err = call(base + ["--workers", workers, "--out", str(tmp_path / name)], capsys)
+        assert rc == 0, err
+    with np.load(tmp_path / "serial/robot/samples.npz") as a, np.load(tmp_path / "cluster/robot/samples.npz") as b:
+        assert a.files == b.files and all(np.array_equal(a[k], b[k]) for k in a.files)
