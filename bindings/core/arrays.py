@@ -185,6 +185,17 @@ def check_out(out, shape, name: str, inputs=()) -> np.ndarray:
             raise ValueError(f"{name}: shares memory with an input")
     return out
 
+def overlap(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether two arrays share memory: numpy's bounds test, then its exact one (an overlap it
+    cannot decide within its work bound counts as one)."""
+    if not np.may_share_memory(a, b):
+        return False
+    try:
+        return bool(np.shares_memory(a, b, max_work=1 << 20))
+    except np.exceptions.TooHardError:
+        return True
+
+
 def matrix_batch(A, name: str):
     """(array, batch size or None, rows, cols) of a matrix argument: (m, n), or (N, m, n)."""
     a = as_array(A, name)

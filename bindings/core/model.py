@@ -14,7 +14,7 @@ import numpy as np
 from . import _fastcall
 from ._drm import ffi, lib
 from . import gradient
-from .arrays import (DEFAULT_RTOL, ND, as_array, as_input, check_out, dptr, finite_error, map_spec, matrix2d, ptr,
+from .arrays import (DEFAULT_RTOL, ND, as_array, as_input, check_out, dptr, finite_error, map_spec, matrix2d, overlap, ptr,
                      task_rows, view_as, work_buffer, wptr)
 from .errors import DrmError, InertiaError, check
 
@@ -288,7 +288,7 @@ class Model:
             out = (out,)
         elif out is not None and (not isinstance(out, tuple) or len(out) != len(shapes)):
             raise ValueError(f"out: expected a tuple of {len(shapes)} arrays")
-        results, stores, copies = [], [], []
+        results, stores, copies, given = [], [], [], []
         chk = None
         for i, (r, c) in enumerate(shapes):
             name = "out" if single else f"out[{i}]"
@@ -304,6 +304,10 @@ class Model:
                     # the arrays C reads, and the caller's own where a strided one was copied
                     chk = (a, b) + tuple(x for x in (q, qd) if isinstance(x, ND) and x is not a and x is not b)
                 o = check_out(o, shape, name, chk)
+                for j, prev in given:
+                    if overlap(o, prev):
+                        raise ValueError(f"{name}: shares memory with out[{j}]")
+                given.append((i, o))
                 st = o if c is None else (o.T if nb is None else o.transpose(0, 2, 1))
                 res = o
                 if not st.flags.c_contiguous:

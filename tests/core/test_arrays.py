@@ -10,6 +10,8 @@ refusals of bad batches, bad tolerances and bad out= arrays, each naming its arg
 """
 from __future__ import annotations
 
+import re
+
 import threading
 
 import numpy as np
@@ -469,6 +471,36 @@ def test_bad_out_arrays(first_humanoid, batch):
         pinv(buf.reshape(lead + (2, 5)), out=buf)  # A+ over A
     # the good form works
     assert first_humanoid.mass_matrix(q, out=np.empty_like(M)).shape == M.shape
+
+
+@pytest.mark.bad_input
+@pytest.mark.parametrize("batch", [None, 3])
+def test_outputs_that_overlap_each_other_are_refused_by_name(batch):
+    """Every pair of a call's outputs: h written over M's row, M over the Jacobians' block, g over h;
+    the outputs as they were, and nothing wrong returned. Disjoint views of one buffer are fine."""
+    from bindings import Model
+
+    arm = Model("manipulator")
+    n, npt = arm.nv, len(arm.points)
+    lead = () if batch is None else (batch,)
+    q, qd = np.full(lead + (n,), 0.3), np.full(lead + (n,), -0.2)
+    ref = arm.dynamics(q, qd)
+    M, h, g, J = (np.zeros(lead + s) for s in ((n, n), (n,), (n,), (npt, 6, n)))
+    flatJ = J.reshape(-1)
+    cases = {
+        "out[1]: shares memory with out[0]": (M, M[..., 1, :], g, J),
+        "out[2]: shares memory with out[1]": (M, h, h, J),
+        "out[3]: shares memory with out[0]": (flatJ[:M.size].reshape(M.shape), h, g, J),
+    }
+    for msg, out in cases.items():
+        with pytest.raises(ValueError, match=re.escape(msg)):
+            arm.dynamics(q, qd, out=out)
+    # disjoint parts of one buffer: accepted, and right
+    buf = np.zeros(lead + (2 * n + n * n,))
+    got = arm.dynamics(q, qd, out=(buf[..., :n * n].reshape(lead + (n, n)), buf[..., n * n:n * n + n],
+                                   buf[..., n * n + n:], np.zeros(lead + (npt, 6, n))))
+    for a, b in zip(got, ref):
+        np.testing.assert_allclose(a, b, rtol=1e-14, atol=1e-15)
 
 
 @pytest.mark.bad_input
