@@ -90,7 +90,7 @@ class Model:
     axis, Q (N, nv) [and QD (N, nv)], evaluated in one C loop with the GIL released (cffi releases
     it around every C call); each output then gains the leading axis N. ``out=`` takes an array
     (a tuple of them for ``dynamics``) of the result's shape to write into, e.g. a previous result:
-    float64, writable, sharing no memory with the inputs; it is returned.
+    float64, writable, sharing no memory with the inputs or with each other; it is returned.
 
     Thread safety: threads may call one Model at once, batched or not. The general path takes a
     workspace from the Model's pool (making one when every one is in use); a compiled single call
