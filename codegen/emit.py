@@ -15,15 +15,19 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
+import re
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
 from . import dynamics as dyn
 from .robot import Robot
+from .urdf_read import reserved_model_name
 from .urdf import to_urdf
 
 # kernel kinds, shared with runtime/drm_model.h (DRM_KERNEL_*); the order is the enum's
@@ -46,6 +50,67 @@ KINDS = (
     "mass_jacobians_dir",
     "mass_jacobians_adj",
 )
+
+
+# the symbols CasADi's CodeGenerator defines for a function f besides f itself: f_work, f_n_in, ...
+# (and the memory functions it adds for some)
+CASADI_SUFFIXES = ("work", "work_bytes", "n_in", "n_out", "name_in", "name_out", "sparsity_in", "sparsity_out",
+                   "default_in", "incref", "decref", "checkout", "release", "alloc_mem", "init_mem", "free_mem",
+                   "n_mem", "mem")
+_ESCAPED = re.compile(r"_x[0-9a-f]{8}$")
+
+
+def name_part(name: str) -> str:
+    """A point's name as the tail of its kernels' C names (<m>_jac_<part>, <m>_jdqd_<part>): the name
+    itself, or, for a name ending in _<one of CASADI_SUFFIXES> or in _x<8 hex digits>, the name
+    followed by _x and 8 hex digits of its SHA-256.
+
+    Injective, and no symbol of one kernel is a symbol of another: a kept name never ends in
+    _x<8 hex>, an escaped one always does (and gives its name back without its last 11 characters);
+    if <part> + "_" + suffix were another point's part, that part would end in _<suffix>, which a kept
+    name does not and an escaped one (ending in hex digits after _x, no suffix's ending) cannot.
+    generate checks the outcome (check_symbols)."""
+    if _ESCAPED.search(name) or any(name.endswith("_" + s) for s in CASADI_SUFFIXES):
+        return f"{name}_x{hashlib.sha256(name.encode()).hexdigest()[:8]}"
+    return name
+
+
+def check_symbols(robot: Robot, names: list[str]) -> None:
+    """ValueError unless the model's name is not reserved and the kernels' C names and every symbol
+    CasADi derives from them are distinct."""
+    why = reserved_model_name(robot.name)
+    if why:
+        raise ValueError(f"name: {robot.name!r} is reserved ({why})")
+    seen: dict[str, str] = {}
+    for f in names:
+        for sym in [f] + [f"{f}_{s}" for s in CASADI_SUFFIXES]:
+            if sym in seen:
+                raise ValueError(f"{robot.name}: kernels {seen[sym]} and {f} would both define the C symbol {sym}")
+            seen[sym] = f
+
+
+def check_constants(robot: Robot) -> None:
+    """ValueError naming the coordinate and the field of a constant the C would hold as inf or nan
+    (a mimic multiplier of 1e300 squares to inf in the damping); an unlimited joint's HUGE_VAL is
+    the one infinity written."""
+    with np.errstate(all="ignore"):  # the overflow is what is reported
+        damping = robot.damping
+    for i, j in enumerate(robot.coordinates):
+        for field, v in (("damping", damping[i]), ("lower limit", robot.lower[i]), ("upper limit", robot.upper[i])):
+            v = float(v)
+            if math.isnan(v) or (field == "damping" and not math.isfinite(v)):
+                raise ValueError(f"joint {j.name}: {field} is {v!r} (not finite) in the model's C")
+    if robot.mimic:
+        with np.errstate(all="ignore"):
+            T, c = robot.coupling()
+        bad = ~(np.isfinite(T).all(axis=1) & np.isfinite(c))
+        if bad.any():
+            raise ValueError(f"joint {robot.joints[int(np.argmax(bad))].name}: its mimic coupling is not finite")
+    for field, v in (("total mass", robot.total_mass), ("armature", float(robot.armature or 0.0)),
+                     *((f"gravity[{k}]", g) for k, g in enumerate(robot.gravity))):
+        v = float(v)
+        if not math.isfinite(v):
+            raise ValueError(f"{robot.name}: {field} is {v!r} (not finite) in the model's C")
 
 
 @dataclass
@@ -104,9 +169,9 @@ def build_kernels(robot: Robot, loops: bool = False) -> list[Kernel]:
         ),
     ]
     for i, p in enumerate(points):
-        ks.append(Kernel("jacobian", i, fn(f"jac_{p}", [q], ["q"], [jac[i]], ["J"])))
+        ks.append(Kernel("jacobian", i, fn(f"jac_{name_part(p)}", [q], ["q"], [jac[i]], ["J"])))
     for i, p in enumerate(points):
-        ks.append(Kernel("jacobian_dot_qdot", i, fn(f"jdqd_{p}", [q, qd], ["q", "qd"], [jdqd[i]], ["a"])))
+        ks.append(Kernel("jacobian_dot_qdot", i, fn(f"jdqd_{name_part(p)}", [q, qd], ["q", "qd"], [jdqd[i]], ["a"])))
     # one call for a controller's whole cycle: M, h, g and every point Jacobian, CSE'd together
     ks.append(
         Kernel("dynamics", -1, fn("dynamics", [q, qd], ["q", "qd"], [M, h, g, J_all], ["M", "h", "g", "J"]))
@@ -203,8 +268,8 @@ def loop_functions(robot: Robot) -> list[tuple[str, int, LoopFunction]]:
         return (kind, point, LoopFunction(f"{m}_{name}", ins, outs, call))
 
     out = [f("mass_matrix", "mass_matrix", -1, [q], [Mo]), f("bias", "bias", -1, [q, qd], [ho])]
-    out += [f(f"jac_{p.name}", "jacobian", i, [q], [("J", (6, nv))]) for i, p in enumerate(robot.points)]
-    out += [f(f"jdqd_{p.name}", "jacobian_dot_qdot", i, [q, qd], [("a", (6, 1))]) for i, p in enumerate(robot.points)]
+    out += [f(f"jac_{name_part(p.name)}", "jacobian", i, [q], [("J", (6, nv))]) for i, p in enumerate(robot.points)]
+    out += [f(f"jdqd_{name_part(p.name)}", "jacobian_dot_qdot", i, [q, qd], [("a", (6, 1))]) for i, p in enumerate(robot.points)]
     out += [f("dynamics", "dynamics", -1, [q, qd], [Mo, ho, go, Jo]), f("jacobians", "jacobians", -1, [q], [Jo]),
             f("mass_bias_gravity", "mass_bias_gravity", -1, [q, qd], [Mo, ho, go]),
             f("mass_jacobians", "mass_jacobians", -1, [q], [Mo, Jo])]
@@ -591,8 +656,10 @@ def generate(robot: Robot, out_dir: str | os.PathLike, flat: bool = False, code:
     m = robot.name
     target = Path(out_dir) if flat else Path(out_dir) / m
     old = check_target(target, force)
+    check_constants(robot)
     loops = kernel_code(robot, code) == "loops"
     kernels = build_kernels(robot, loops=loops)
+    check_symbols(robot, [k.function.name() for k in kernels])
     man = manifest(robot, kernels)
     if loops:
         man["kernel_code"] = "loops"

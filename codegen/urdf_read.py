@@ -127,6 +127,43 @@ def c_identifier(name: str) -> str:
     return s
 
 
+# the headers of runtime/ (the model's C is compiled against them, its own folder first on the
+# include path) and the prefixes of the runtime's and CasADi's symbols: a model name that would make
+# one of the model's files shadow a runtime header ("drm" -> drm_model.h, "tree" -> tree.h) or its
+# symbols meet theirs ("drm_tree" -> drm_tree_mass_matrix, "kernel" -> drm_tree_kernel: every table
+# codegen writes is drm_<...>_<m>) is reserved; compared case-folded, for case-insensitive file systems
+RUNTIME_HEADERS = ("climb", "drm", "drm_model", "gradient", "internal", "linalg", "map", "measures", "status",
+                   "tree", "walker", "walker_internal")
+RESERVED_PREFIXES = ("drm_", "casadi")
+# the model names m for which a table codegen names drm_tree_<m>, drm_tree_points_<m>,
+# drm_tree_coupling_<m>, drm_model_<m>(_get) or drm_walker_model_<m>(_get) is a runtime symbol
+# (tests/codegen/test_urdf_read.py derives this list from runtime/*.h again)
+RUNTIME_TAILS = ("bias", "bias_bodies", "check", "com", "com_jacobian", "com_jacobian_dot_qdot", "coupling",
+                 "coupling_check", "dynamics", "gravity", "gravity_bodies", "jacobian", "jacobian_dot_qdot",
+                 "jacobians", "joint", "kernel", "kernel_arity", "kernel_work_size", "link_poses", "loops",
+                 "mass_bias_gravity", "mass_jacobians", "mass_jacobians_dir", "mass_matrix", "mass_matrix_bodies",
+                 "point_positions", "points", "points_check", "work_size")
+
+
+def reserved_model_name(name: str) -> str | None:
+    """Why ``name`` cannot name a model's C (None: it can)."""
+    low = name.lower()
+    if low in RUNTIME_HEADERS:
+        return f"its files would shadow the runtime's {low}.h"
+    if low.startswith(RESERVED_PREFIXES):
+        return f"the runtime's and CasADi's symbols begin with {' or '.join(RESERVED_PREFIXES)}"
+    if name in RUNTIME_TAILS:
+        return f"the model's tables drm_tree_{name}, drm_model_{name}, ... would be runtime symbols"
+    return None
+
+
+def model_identifier(robot_name: str) -> str:
+    """The model's C name for a robot name: c_identifier, and "robot_" before one that is reserved
+    (reserved_model_name; no reserved name begins with "robot_", so the result never is)."""
+    s = c_identifier(robot_name)
+    return f"robot_{s}" if reserved_model_name(s) else s
+
+
 class Namespace:
     """Original names -> unique C identifiers; a taken identifier gets _2, _3, ..."""
 
@@ -537,10 +574,13 @@ def read_urdf(
     for jn in joints:
         joint_ns.add(jn)
     robot_name = rd.root.attrib.get("name", "robot")
-    model_name = c_identifier(robot_name) if name is None else name
+    model_name = model_identifier(robot_name) if name is None else name
     if not IDENTIFIER.fullmatch(model_name):
         raise UrdfError(f"name: {model_name!r} is not a letter followed by letters, digits and single "
                         "underscores (none at the end)")
+    why = reserved_model_name(model_name)
+    if why:
+        raise UrdfError(f"name: {model_name!r} is reserved ({why}); choose another with --name")
     L, J = link_ns.map, joint_ns.map
     if reversed_joints:
         # a re-rooted model has no original file to agree with: its q order is the one Pinocchio

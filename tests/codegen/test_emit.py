@@ -317,3 +317,74 @@ def test_the_manifest_lists_every_file_with_its_hash(tmp_path):
     man = json.loads((tmp_path / "manifest.json").read_text())
     assert set(man["files"]) == {p.name for p in tmp_path.iterdir()} - {"manifest.json"}
     assert not any("_tree" in f or "_loops" in f for f in man["files"])
+
+
+# -- the C names ------------------------------------------------------------------------------------
+def _compiles_and_loads(folder: Path, loops: bool):
+    """The folder's C under -Wall -Werror, then Model.load."""
+    import subprocess
+
+    srcs = sorted(str(p) for p in folder.glob("*.c")) + ([str(ROOT / "runtime" / "tree.c")] if loops else [])
+    res = subprocess.run(["cc", "-std=c99", "-Wall", "-Werror", "-Wno-unused-parameter", "-fPIC", "-shared", "-I",
+                          str(ROOT / "runtime"), "-I", str(folder), *srcs, "-o", str(folder.parent / "check.so")],
+                         capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr[-3000:]
+    return Model.load(folder, opt="-O0")
+
+
+ADVERSARIAL = ["a", "a_work", "a_n_in", "int", "Foo", "foo", "brás", "ärm"]
+
+
+@pytest.mark.parametrize("robot,kernels", [("drm", "straight"),
+                                           pytest.param("tree", "loops", marks=pytest.mark.slow),
+                                           pytest.param("drm_tree", "loops", marks=pytest.mark.slow),
+                                           pytest.param("kernel", "loops", marks=pytest.mark.slow)])
+def test_adversarial_names_give_c_that_compiles(robot, kernels, tmp_path, monkeypatch):
+    """Links whose points' kernels would define one another's CasADi symbols (a and a_work), C
+    keywords, names differing only in case, non-ASCII names, points p and p_work, and robot names
+    that would shadow a runtime header or meet its symbols: the C compiles warning-free and loads,
+    each point's Jacobian its own."""
+    from support.urdf_xml import joint, link, urdf
+
+    monkeypatch.setenv("DRM_KERNELS_CACHE", str(tmp_path / "cache"))
+    parts = [link("base")] + [link(n) for n in ADVERSARIAL]
+    parts += [joint(f"j{i}", "base" if i == 0 else ADVERSARIAL[i - 1], n, xyz="0.1 0 0", axis="0 1 0" if i % 2 else "0 0 1")
+              for i, n in enumerate(ADVERSARIAL)]
+    (tmp_path / "r.urdf").write_text(urdf(*parts, name=robot), encoding="utf-8")
+    res = _codegen("--urdf", tmp_path / "r.urdf", "--out", tmp_path / "out", "--kernels", kernels,
+                   "--point", "p=a", "--point", "p_work=a:0.2,0,0")
+    assert res.returncode == 0, res.stderr
+    m = _compiles_and_loads(tmp_path / "out", kernels == "loops")
+    assert m.name == f"robot_{robot}"
+    q = np.linspace(-0.5, 0.5, m.nv)
+    J = {p: m.jacobian(q, p) for p in m.points}
+    assert len(J) == len(ADVERSARIAL) + 2
+    assert not np.allclose(J["p"], J["p_work"]) and not np.allclose(J["a"], J["a_work"])
+    assert np.allclose(m.jacobians(q), np.stack([J[p] for p in m.points]), rtol=0, atol=1e-14)
+
+
+def test_reserved_and_clashing_names_are_refused():
+    """The reserved model names; the points' name scheme is injective and keeps the built-in names."""
+    from codegen.urdf_read import reserved_model_name
+
+    for name in ("drm", "Tree", "drm_tree", "kernel", "casadi_x", "status"):
+        assert reserved_model_name(name), name
+    for name in ("manipulator", "humanoid_r_ext", "robot_drm", "int"):
+        assert reserved_model_name(name) is None, name
+    parts_names = [emit.name_part(n) for n in ADVERSARIAL + ["a_sparsity_out", "p", "p_work", "p_work_x" + "0" * 8]]
+    assert len(set(parts_names)) == len(parts_names)
+    assert emit.name_part("knee_r") == "knee_r" and emit.name_part("a_work").startswith("a_work_x")
+
+
+def test_reserved_name_and_non_finite_constants_are_one_line(tmp_path):
+    from support.urdf_xml import mimic_parts, urdf
+
+    f = tmp_path / "d.urdf"
+    f.write_text(urdf(*mimic_parts('<mimic joint="j1" multiplier="1e300"/>'), name="m").replace('<mimic joint="j1" multiplier="1e300"/>',
+                          '<mimic joint="j1" multiplier="1e300"/><dynamics damping="0.5"/>'))
+    res = _codegen("--urdf", f, "--out", tmp_path / "out")
+    assert res.returncode == 2 and len(res.stderr.splitlines()) == 1, res.stderr
+    assert "joint j1" in res.stderr and "damping" in res.stderr and "not finite" in res.stderr, res.stderr
+    assert not (tmp_path / "out").exists()
+    res = _codegen("--urdf", f, "--name", "drm", "--out", tmp_path / "out")
+    assert res.returncode == 2 and "reserved" in res.stderr and len(res.stderr.splitlines()) == 1, res.stderr

@@ -7,6 +7,7 @@ evaluated as CasADi Functions; re-rooting: test_urdf_read_reroot.py)."""
 from __future__ import annotations
 
 import math
+import re
 import subprocess
 import sys
 import warnings
@@ -348,3 +349,25 @@ def test_exact_lock():
         assert np.max(np.abs(rpy_matrix((r, p, y)) - R)) <= 4e-15
     R = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # Ry(pi/2) exactly
     assert np.array_equal(rpy_matrix(matrix_to_rpy(R)), R)
+
+
+def test_the_reserved_model_names_are_the_runtimes():
+    """RUNTIME_HEADERS are runtime/'s headers, RUNTIME_TAILS every m for which a table named
+    drm_tree_<m>, drm_tree_points_<m>, drm_tree_coupling_<m>, drm_model_<m>(_get) or
+    drm_walker_model_<m>(_get) would be a runtime symbol; a robot of a reserved name gets robot_."""
+    import codegen.urdf_read as ur
+
+    rt = Path(__file__).resolve().parents[2] / "runtime"
+    assert sorted(ur.RUNTIME_HEADERS) == sorted(p.stem for p in rt.glob("*.h"))
+    ids = {i for p in rt.glob("*.h") for i in re.findall(r"\bdrm_\w+", p.read_text())}
+    tails = set()
+    for i in ids:
+        for pre in ("drm_tree_points_", "drm_tree_coupling_", "drm_tree_", "drm_model_", "drm_walker_model_"):
+            if i.startswith(pre):
+                t = i[len(pre):]
+                tails |= {t, t[:-4]} if t.endswith("_get") else {t}
+    assert sorted(ur.RUNTIME_TAILS) == sorted(tails)
+    for name in ("drm", "tree", "drm_tree", "kernel", "Walker"):
+        assert read_urdf(text=urdf(link("base"), link("a"), joint("j", "base", "a"), name=name)).name == f"robot_{name}"
+    with pytest.raises(UrdfError, match="reserved"):
+        read_urdf(text=urdf(link("base"), link("a"), joint("j", "base", "a")), name="tree")
