@@ -41,6 +41,7 @@ import hashlib
 import math
 import os
 import re
+import stat
 import warnings
 import xml.parsers.expat
 from dataclasses import dataclass, field, replace
@@ -81,6 +82,30 @@ class Node:
 
     def findall(self, tag: str) -> list["Node"]:
         return [c for c in self.children if c.tag == tag]
+
+
+# the limits of what the reader takes, each checked before the memory it bounds is used: a URDF's
+# size (the largest of example-robot-data's is under 1 MB) and a link's, joint's or robot's name
+MAX_URDF_BYTES = 64 * 1024 * 1024
+MAX_NAME_CHARS = 256
+
+
+def read_file(path) -> bytes:
+    """The bytes of a URDF file: a regular file of at most MAX_URDF_BYTES (stat first, then a read
+    bounded by the limit, so a file that grows meanwhile is refused too), or UrdfError."""
+    try:
+        st = os.stat(path)
+        if not stat.S_ISREG(st.st_mode):
+            raise UrdfError(f"{path}: not a regular file (a URDF is read from a file)")
+        if st.st_size > MAX_URDF_BYTES:
+            raise UrdfError(f"{path}: {st.st_size} bytes, more than the {MAX_URDF_BYTES} a URDF may have")
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_URDF_BYTES + 1)
+    except OSError as exc:
+        raise UrdfError(f"{path}: {exc.strerror}") from None
+    if len(data) > MAX_URDF_BYTES:
+        raise UrdfError(f"{path}: more than the {MAX_URDF_BYTES} bytes a URDF may have")
+    return data
 
 
 def parse_xml(text: str | bytes, source: str = "<urdf>") -> Node:
@@ -281,6 +306,8 @@ class _Reader:
         name = node.attrib.get("name")
         if name is None:
             raise self.err(node, f"a {kind} without a name")
+        if len(name) > MAX_NAME_CHARS:
+            raise self.err(node, f"a {kind} name of {len(name)} characters, more than {MAX_NAME_CHARS}")
         return name
 
     def links(self) -> dict[str, _Link]:
@@ -483,14 +510,13 @@ def read_urdf(
     if text is None:
         if path is None:
             raise UrdfError("read_urdf: give a path or text")
-        try:
-            text = Path(path).read_bytes()
-        except OSError as exc:
-            raise UrdfError(f"{path}: {exc.strerror}") from None
+        text = read_file(path)
         source = str(path)
     else:
         source = "<urdf>" if path is None else str(path)
     raw = text.encode() if isinstance(text, str) else text
+    if len(raw) > MAX_URDF_BYTES:
+        raise UrdfError(f"{source}: {len(raw)} bytes, more than the {MAX_URDF_BYTES} a URDF may have")
     rd = _Reader(raw, source)
     if rd.root.tag != "robot":
         raise rd.err(rd.root, f"the root element is <{rd.root.tag}>, not <robot>")
@@ -574,7 +600,11 @@ def read_urdf(
     for jn in joints:
         joint_ns.add(jn)
     robot_name = rd.root.attrib.get("name", "robot")
+    if len(robot_name) > MAX_NAME_CHARS:
+        raise rd.err(rd.root, f"a robot name of {len(robot_name)} characters, more than {MAX_NAME_CHARS}")
     model_name = model_identifier(robot_name) if name is None else name
+    if name is not None and (not isinstance(name, str) or len(name) > MAX_NAME_CHARS):
+        raise UrdfError(f"name: expected a name of at most {MAX_NAME_CHARS} characters")
     if not IDENTIFIER.fullmatch(model_name):
         raise UrdfError(f"name: {model_name!r} is not a letter followed by letters, digits and single "
                         "underscores (none at the end)")
@@ -641,6 +671,8 @@ def read_urdf(
             raise UrdfError(f"point {pname!r}: link {plink!r} is not in the URDF")
         if body[plink] == root:
             raise UrdfError(f"point {pname!r}: link {plink!r} is fixed to the world (its Jacobian is zero)")
+        if len(pname) > MAX_NAME_CHARS:
+            raise UrdfError(f"point: a name of {len(pname)} characters, more than {MAX_NAME_CHARS}")
         if not IDENTIFIER.fullmatch(pname):
             raise UrdfError(f"point {pname!r}: not a letter followed by letters, digits and single "
                             "underscores (none at the end)")

@@ -14,6 +14,21 @@ from ._drm import ffi, lib
 from .errors import DrmError
 
 DEFAULT_RTOL = 1e-9  # the rank tolerance every call defaults to: sigma <= rtol sigma_1 counts as zero
+# the most configurations one batched call of a Model takes (larger studies go in chunks: a chunked
+# run's are thousands); checked on the argument's shape, before it is converted or copied
+MAX_BATCH = 10_000_000
+
+
+def check_batch(x, name: str) -> None:
+    """ValueError if ``x`` (an array, or anything with a shape or a length) holds more than MAX_BATCH
+    configurations on its leading axis; nothing is converted or copied to know."""
+    shape = getattr(x, "shape", None)
+    n = shape[0] if isinstance(shape, tuple) and len(shape) >= 2 else None
+    if n is None and isinstance(x, (list, tuple)) and x and isinstance(x[0], (list, tuple, np.ndarray)):
+        n = len(x)
+    if n is not None and n > MAX_BATCH:
+        raise ValueError(f"{name}: a batch of {n} configurations, more than the {MAX_BATCH} one call takes "
+                         "(split it into chunks)")
 
 def as_input(x, name: str, shape: Sequence[int], finite: bool = True) -> np.ndarray:
     """A C-contiguous float64 copy-or-view of ``x`` with exactly ``shape``, or ValueError."""

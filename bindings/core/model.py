@@ -14,7 +14,7 @@ import numpy as np
 from . import _fastcall
 from ._drm import ffi, lib
 from . import gradient
-from .arrays import (DEFAULT_RTOL, ND, as_array, as_input, check_out, dptr, finite_error, map_spec, matrix2d, overlap, ptr,
+from .arrays import (DEFAULT_RTOL, ND, as_array, as_input, check_batch, check_out, dptr, finite_error, map_spec, matrix2d, overlap, ptr,
                      task_rows, view_as, work_buffer, wptr)
 from .errors import DrmError, InertiaError, check
 
@@ -251,6 +251,7 @@ class Model:
     def _inputs(self, q, qd, n_in: int):
         """(q, qd or None, batch size or None): checked C-contiguous float64 inputs."""
         nv = self.nv
+        check_batch(q, "q")
         a = as_array(q, "q")
         sh = a.shape
         if sh == (nv,):
@@ -261,6 +262,7 @@ class Model:
             raise ValueError(f"q: expected shape ({nv},) or (N, {nv}), got {sh}")
         if n_in == 1:
             return a, None, nb
+        check_batch(qd, "qd")
         b = as_array(qd, "qd")
         if b.shape != sh:
             raise ValueError(f"qd: expected shape {sh} (as q), got {b.shape}")
@@ -274,6 +276,7 @@ class Model:
                 raise DrmError(lib.DRM_ERR_NOT_FOUND, f"{self.name}: no such kernel")
             raise kr.error
         if out is None:
+            check_batch(q, "q")
             # the compiled batch (exact (N, nv) inputs, N >= 1; the GIL released around its C loop):
             # C's storage of each output, made the views below make
             st = kr.batch(q) if kr.n_in == 1 else kr.batch(q, qd)
@@ -568,6 +571,7 @@ class Model:
         (count, nv), computed in one C loop. Returns arrays drmm, rmm (count,), rank_drm, rank_rme
         (count,) and sv_drm, sv_rme (count, min(m, nv))."""
         self._need_mass()
+        check_batch(Q, "Q")
         Qa = matrix2d(Q, "Q")
         if Qa.shape[1] != self.nv:
             raise ValueError(f"Q: expected shape (count, {self.nv}), got {Qa.shape}")

@@ -371,3 +371,27 @@ def test_the_reserved_model_names_are_the_runtimes():
         assert read_urdf(text=urdf(link("base"), link("a"), joint("j", "base", "a"), name=name)).name == f"robot_{name}"
     with pytest.raises(UrdfError, match="reserved"):
         read_urdf(text=urdf(link("base"), link("a"), joint("j", "base", "a")), name="tree")
+
+
+def test_the_reader_bounds_what_it_reads(tmp_path, monkeypatch):
+    """A non-regular file (/dev/zero) is refused before any read; a file or a text larger than
+    MAX_URDF_BYTES, and a name longer than MAX_NAME_CHARS, are refused naming the file (and the line)."""
+    import codegen.urdf_read as ur
+
+    with pytest.raises(UrdfError, match="/dev/zero: not a regular file"):
+        read_urdf("/dev/zero")
+    res = subprocess.run([sys.executable, "-m", "codegen", "--urdf", "/dev/zero", "--out", str(tmp_path / "o")],
+                         cwd=Path(__file__).resolve().parents[2], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2 and len(res.stderr.splitlines()) == 1 and "not a regular file" in res.stderr, res.stderr
+    f = tmp_path / "r.urdf"
+    f.write_text(urdf(*chain()))
+    monkeypatch.setattr(ur, "MAX_URDF_BYTES", 100)
+    with pytest.raises(UrdfError, match=r"r.urdf: \d+ bytes, more than the 100"):
+        read_urdf(f)
+    with pytest.raises(UrdfError, match="more than the 100"):
+        read_urdf(text=urdf(*chain()))
+    monkeypatch.undo()
+    long = "l" * (ur.MAX_NAME_CHARS + 1)
+    f.write_text(urdf(link("base"), link(long), joint("j", "base", long)))
+    with pytest.raises(UrdfError, match=rf"r.urdf:\d+: a link name of {len(long)} characters, more than 256"):
+        read_urdf(f)

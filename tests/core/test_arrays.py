@@ -504,6 +504,24 @@ def test_outputs_that_overlap_each_other_are_refused_by_name(batch):
 
 
 @pytest.mark.bad_input
+def test_a_batch_over_the_limit_is_refused_before_it_is_copied(monkeypatch):
+    """Q of more than MAX_BATCH rows: one line, from the shape alone (a broadcast view: a copy or a
+    result would need memory the view does not have), for every batched path."""
+    import bindings.core.arrays as arrays
+    from bindings import Model
+
+    arm = Model("manipulator")
+    monkeypatch.setattr(arrays, "MAX_BATCH", 5)
+    Q = np.broadcast_to(np.zeros(arm.nv), (6, arm.nv))  # strided: the copying path
+    for call in (lambda: arm.mass_matrix(Q), lambda: arm.bias(Q, Q), lambda: arm.dynamics(Q, Q),
+                 lambda: arm.mass_matrix(np.zeros((6, arm.nv))), lambda: arm.jacobian(Q.tolist(), "tip2"),
+                 lambda: arm.reconfiguration_map(Q, "tip2", "tip4")):
+        with pytest.raises(ValueError, match="a batch of 6 configurations, more than the 5"):
+            call()
+    assert arm.mass_matrix(np.zeros((5, arm.nv))).shape == (5, arm.nv, arm.nv)
+
+
+@pytest.mark.bad_input
 def test_out_of_an_empty_batch(first_humanoid):
     n = first_humanoid.nv
     out = np.empty((0, n, n))
