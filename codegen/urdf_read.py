@@ -272,6 +272,19 @@ class _Joint:
     mimic: Optional[tuple]  # (source, multiplier, offset, line)
 
 
+# a number as XML Schema's xs:double writes it (what URDF's numbers are): no underscores (Python's
+# float() takes "1_0" as 10), no hexadecimal; the non-finite ones in any case and spelling (INF,
+# inf, infinity, NaN), so that the reader refuses them as not finite
+_XSD_DOUBLE = re.compile(r"[+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]+)?|(?i:[+-]?inf(inity)?|nan)")
+
+
+def xsd_double(text: str) -> float:
+    """The value of an xs:double lexical form, or ValueError."""
+    if not _XSD_DOUBLE.fullmatch(text):
+        raise ValueError(f"{text!r} is not a number")
+    return float(text)
+
+
 class _Reader:
     def __init__(self, text, source: str):
         self.source = source
@@ -287,7 +300,7 @@ class _Reader:
             return tuple(float(v) for v in default)
         parts = raw.split()
         try:
-            vals = tuple(float(v) for v in parts)
+            vals = tuple(xsd_double(v) for v in parts)
         except ValueError:
             raise self.err(node, f"{what}: {node.tag} {attr}={raw!r} is not {n} numbers") from None
         if len(vals) != n:
@@ -369,10 +382,12 @@ class _Reader:
             damping = 0.0
             mimic = None
             if jtype in MOVABLE:
-                norm = float(np.linalg.norm(axis))
-                if not norm > 0:
+                # scaled first: a direction written with huge numbers (1e300 1e300 0) has no finite norm
+                big = float(np.max(np.abs(axis)))
+                if not big > 0:
                     raise self.err(a if a is not None else node, f"{what}: zero axis")
-                axis = axis / norm
+                axis = axis / big
+                axis = axis / float(np.linalg.norm(axis))
                 lim = node.find("limit")
                 if lim is not None and jtype != "continuous":
                     (lower,) = self.floats(lim, "lower", 1, (0.0,), what)
@@ -725,7 +740,14 @@ def read_urdf(
             armature=float(armature),
         )
     except ValueError as exc:
-        raise UrdfError(f"{source}: {exc}") from None
+        # the description's refusal names a joint or a link by its C name: the line of its element
+        hit = re.match(r"(joint|link) (\w+):", str(exc))
+        lines = {}
+        if hit:
+            lines = ({J[n]: j.line for n, j in joints.items()} if hit[1] == "joint"
+                     else {L[n]: lk.line for n, lk in links.items()})
+        at = f"{source}:{lines[hit[2]]}" if hit and hit[2] in lines else source
+        raise UrdfError(f"{at}: {exc}") from None
     if robot.nv == 0:
         raise UrdfError(f"{source}: no movable joint (nothing to generate)")
     return robot

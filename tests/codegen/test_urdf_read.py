@@ -395,3 +395,25 @@ def test_the_reader_bounds_what_it_reads(tmp_path, monkeypatch):
     f.write_text(urdf(link("base"), link(long), joint("j", "base", long)))
     with pytest.raises(UrdfError, match=rf"r.urdf:\d+: a link name of {len(long)} characters, more than 256"):
         read_urdf(f)
+
+
+def test_numbers_are_xml_schema_doubles(tmp_path):
+    """1_0 (which Python's float() reads as 10) and '0x1p3' are refused naming the file, the line and
+    the joint; the forms XML Schema writes are read (INF and NaN, then refused as not finite)."""
+    from codegen.urdf_read import xsd_double
+
+    for good, v in (("10", 10.0), ("-1.5e3", -1500.0), (".5", 0.5), ("5.", 5.0), ("+2E-1", 0.2), ("-INF", -math.inf)):
+        assert xsd_double(good) == v
+    assert math.isnan(xsd_double("NaN"))
+    for bad in ("1_0", "1_000.5", "0x1p3", "1e", "", " 1", "１", "in_f"):
+        with pytest.raises(ValueError):
+            xsd_double(bad)
+    f = tmp_path / "r.urdf"
+    f.write_text(urdf(link("base"), link("a"), joint("j1", "base", "a", xyz="1_0 0 0")))
+    with pytest.raises(UrdfError, match=r"r.urdf:\d+: joint 'j1': origin xyz='1_0 0 0' is not 3 numbers"):
+        read_urdf(f)
+
+
+def test_an_axis_of_huge_numbers_is_its_direction():
+    r = read_urdf(text=urdf(link("base"), link("a"), joint("j1", "base", "a", axis="1e300 1e300 0")))
+    assert r.joints[0].axis == pytest.approx((2 ** -0.5, 2 ** -0.5, 0.0), rel=1e-15)
