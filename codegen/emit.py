@@ -15,17 +15,20 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
-import shutil
+import re
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
 from . import dynamics as dyn
 from .robot import Robot
-from .urdf import write_urdf
+from .urdf_read import reserved_model_name
+from .urdf import to_urdf
 
 # kernel kinds, shared with runtime/drm_model.h (DRM_KERNEL_*); the order is the enum's
 KINDS = (
@@ -47,6 +50,67 @@ KINDS = (
     "mass_jacobians_dir",
     "mass_jacobians_adj",
 )
+
+
+# the symbols CasADi's CodeGenerator defines for a function f besides f itself: f_work, f_n_in, ...
+# (and the memory functions it adds for some)
+CASADI_SUFFIXES = ("work", "work_bytes", "n_in", "n_out", "name_in", "name_out", "sparsity_in", "sparsity_out",
+                   "default_in", "incref", "decref", "checkout", "release", "alloc_mem", "init_mem", "free_mem",
+                   "n_mem", "mem")
+_ESCAPED = re.compile(r"_x[0-9a-f]{8}$")
+
+
+def name_part(name: str) -> str:
+    """A point's name as the tail of its kernels' C names (<m>_jac_<part>, <m>_jdqd_<part>): the name
+    itself, or, for a name ending in _<one of CASADI_SUFFIXES> or in _x<8 hex digits>, the name
+    followed by _x and 8 hex digits of its SHA-256.
+
+    Injective, and no symbol of one kernel is a symbol of another: a kept name never ends in
+    _x<8 hex>, an escaped one always does (and gives its name back without its last 11 characters);
+    if <part> + "_" + suffix were another point's part, that part would end in _<suffix>, which a kept
+    name does not and an escaped one (ending in hex digits after _x, no suffix's ending) cannot.
+    generate checks the outcome (check_symbols)."""
+    if _ESCAPED.search(name) or any(name.endswith("_" + s) for s in CASADI_SUFFIXES):
+        return f"{name}_x{hashlib.sha256(name.encode()).hexdigest()[:8]}"
+    return name
+
+
+def check_symbols(robot: Robot, names: list[str]) -> None:
+    """ValueError unless the model's name is not reserved and the kernels' C names and every symbol
+    CasADi derives from them are distinct."""
+    why = reserved_model_name(robot.name)
+    if why:
+        raise ValueError(f"name: {robot.name!r} is reserved ({why})")
+    seen: dict[str, str] = {}
+    for f in names:
+        for sym in [f] + [f"{f}_{s}" for s in CASADI_SUFFIXES]:
+            if sym in seen:
+                raise ValueError(f"{robot.name}: kernels {seen[sym]} and {f} would both define the C symbol {sym}")
+            seen[sym] = f
+
+
+def check_constants(robot: Robot) -> None:
+    """ValueError naming the coordinate and the field of a constant the C would hold as inf or nan
+    (a mimic multiplier of 1e300 squares to inf in the damping); an unlimited joint's HUGE_VAL is
+    the one infinity written."""
+    with np.errstate(all="ignore"):  # the overflow is what is reported
+        damping = robot.damping
+    for i, j in enumerate(robot.coordinates):
+        for field, v in (("damping", damping[i]), ("lower limit", robot.lower[i]), ("upper limit", robot.upper[i])):
+            v = float(v)
+            if math.isnan(v) or (field == "damping" and not math.isfinite(v)):
+                raise ValueError(f"joint {j.name}: {field} is {v!r} (not finite) in the model's C")
+    if robot.mimic:
+        with np.errstate(all="ignore"):
+            T, c = robot.coupling()
+        bad = ~(np.isfinite(T).all(axis=1) & np.isfinite(c))
+        if bad.any():
+            raise ValueError(f"joint {robot.joints[int(np.argmax(bad))].name}: its mimic coupling is not finite")
+    for field, v in (("total mass", robot.total_mass), ("armature", float(robot.armature or 0.0)),
+                     *((f"gravity[{k}]", g) for k, g in enumerate(robot.gravity))):
+        v = float(v)
+        if not math.isfinite(v):
+            raise ValueError(f"{robot.name}: {field} is {v!r} (not finite) in the model's C")
 
 
 @dataclass
@@ -105,9 +169,9 @@ def build_kernels(robot: Robot, loops: bool = False) -> list[Kernel]:
         ),
     ]
     for i, p in enumerate(points):
-        ks.append(Kernel("jacobian", i, fn(f"jac_{p}", [q], ["q"], [jac[i]], ["J"])))
+        ks.append(Kernel("jacobian", i, fn(f"jac_{name_part(p)}", [q], ["q"], [jac[i]], ["J"])))
     for i, p in enumerate(points):
-        ks.append(Kernel("jacobian_dot_qdot", i, fn(f"jdqd_{p}", [q, qd], ["q", "qd"], [jdqd[i]], ["a"])))
+        ks.append(Kernel("jacobian_dot_qdot", i, fn(f"jdqd_{name_part(p)}", [q, qd], ["q", "qd"], [jdqd[i]], ["a"])))
     # one call for a controller's whole cycle: M, h, g and every point Jacobian, CSE'd together
     ks.append(
         Kernel("dynamics", -1, fn("dynamics", [q, qd], ["q", "qd"], [M, h, g, J_all], ["M", "h", "g", "J"]))
@@ -204,8 +268,8 @@ def loop_functions(robot: Robot) -> list[tuple[str, int, LoopFunction]]:
         return (kind, point, LoopFunction(f"{m}_{name}", ins, outs, call))
 
     out = [f("mass_matrix", "mass_matrix", -1, [q], [Mo]), f("bias", "bias", -1, [q, qd], [ho])]
-    out += [f(f"jac_{p.name}", "jacobian", i, [q], [("J", (6, nv))]) for i, p in enumerate(robot.points)]
-    out += [f(f"jdqd_{p.name}", "jacobian_dot_qdot", i, [q, qd], [("a", (6, 1))]) for i, p in enumerate(robot.points)]
+    out += [f(f"jac_{name_part(p.name)}", "jacobian", i, [q], [("J", (6, nv))]) for i, p in enumerate(robot.points)]
+    out += [f(f"jdqd_{name_part(p.name)}", "jacobian_dot_qdot", i, [q, qd], [("a", (6, 1))]) for i, p in enumerate(robot.points)]
     out += [f("dynamics", "dynamics", -1, [q, qd], [Mo, ho, go, Jo]), f("jacobians", "jacobians", -1, [q], [Jo]),
             f("mass_bias_gravity", "mass_bias_gravity", -1, [q, qd], [Mo, ho, go]),
             f("mass_jacobians", "mass_jacobians", -1, [q], [Mo, Jo])]
@@ -538,45 +602,97 @@ def kernel_code(robot: Robot, code: str) -> str:
     return "loops"
 
 
-def generate(robot: Robot, out_dir: str | os.PathLike, flat: bool = False, code: str = "straight") -> Path:
+# what codegen may write for a model <m>: the folder check's list for a folder whose manifest
+# predates the manifest's own list ("files")
+_SUFFIXES = (".c", ".h", ".urdf", "_model.c", "_model.h", "_tree.c", "_tree.h", "_loops.c", "_loops.h",
+             "_walker.c", "_walker.h")
+
+
+def _own_files(man: dict) -> set[str]:
+    """The files a manifest of codegen's says codegen wrote (manifest.json among them)."""
+    files = man.get("files")
+    own = set(files) if isinstance(files, dict) else {man["model"] + s for s in _SUFFIXES}
+    return own | {"manifest.json"}
+
+
+def check_target(target: Path, force: bool = False) -> dict | None:
+    """ValueError unless codegen may write into ``target``: a new or empty folder, or one whose
+    manifest.json codegen wrote (it names codegen's hash) and that holds no file that manifest does
+    not list; with ``force`` any folder. Returns the manifest of codegen's found there (None)."""
+    if target.exists() and not target.is_dir():
+        raise ValueError(f"{target}: not a folder")
+    if not target.exists():
+        return None
+    present = sorted(p.name for p in target.iterdir())
+    if not present:
+        return None
+    try:
+        man = json.loads((target / "manifest.json").read_text())
+    except (OSError, ValueError):
+        man = None
+    if not (isinstance(man, dict) and isinstance(man.get("codegen_sha256"), str) and isinstance(man.get("model"), str)):
+        if force:
+            return None
+        raise ValueError(f"{target}: holds files codegen did not write (no manifest.json of codegen's); "
+                         "an empty or new folder, or --force to overwrite")
+    foreign = [n for n in present if n not in _own_files(man)]
+    if foreign and not force:
+        raise ValueError(f"{target / foreign[0]}: not written by codegen (its manifest.json does not list it); "
+                         "an empty or new folder, or --force to overwrite")
+    return man
+
+
+def generate(robot: Robot, out_dir: str | os.PathLike, flat: bool = False, code: str = "straight",
+             force: bool = False) -> Path:
     """Write the model's C, header, table and manifest into ``out_dir/<name>/`` (into ``out_dir``
     itself when ``flat``: an out-of-tree model, python -m codegen --urdf); returns it. ``code``:
     "straight" (every kernel CasADi's straight-line C), "loops" (M, h, g, the Jacobians and their
     combinations runtime/tree.c's loops over a written table: ``<m>_tree.c`` and ``<m>_loops.c``
-    beside the rest; the gradient's forward mode only) or "auto" (kernel_code)."""
+    beside the rest; the gradient's forward mode only) or "auto" (kernel_code). The folder must be
+    new, empty or codegen's own (check_target; ``force`` overwrites any); the files codegen wrote
+    there before and does not write now are removed. The manifest lists every other file written,
+    with its SHA-256 ("files"): what Model.load checks before it compiles and what a chunked study
+    ships."""
     m = robot.name
     target = Path(out_dir) if flat else Path(out_dir) / m
+    old = check_target(target, force)
+    check_constants(robot)
     loops = kernel_code(robot, code) == "loops"
     kernels = build_kernels(robot, loops=loops)
+    check_symbols(robot, [k.function.name() for k in kernels])
     man = manifest(robot, kernels)
     if loops:
         man["kernel_code"] = "loops"
     traced = [k for k in kernels if isinstance(k.function, ca.Function)]
+    files: dict[str, bytes] = {}
     with tempfile.TemporaryDirectory() as tmp:
         cg = ca.CodeGenerator(f"{m}.c", {"with_header": True, "casadi_real": "double"})
         for k in traced:
             cg.add(k.function)
         cg.generate(tmp + os.sep)
-        target.mkdir(parents=True, exist_ok=True)
         for name in (f"{m}.c", f"{m}.h"):
-            shutil.copyfile(Path(tmp) / name, target / name)
+            files[name] = (Path(tmp) / name).read_bytes()
     if loops:
         from .tree import loops_source, tree_source
 
         for suffix, (src, hdr) in (("tree", tree_source(robot, coupled=True)),
                                    ("loops", loops_source(robot, [k.function for k in kernels if not isinstance(k.function, ca.Function)]))):
-            (target / f"{m}_{suffix}.c").write_text(src)
-            (target / f"{m}_{suffix}.h").write_text(hdr)
-    else:
-        for suffix in ("tree", "loops"):  # a folder regenerated straight keeps no stale loops
-            for ext in (".c", ".h"):
-                (target / f"{m}_{suffix}{ext}").unlink(missing_ok=True)
-    (target / f"{m}_model.c").write_text(_model_table(robot, kernels, man["description_sha256"], loops))
-    (target / f"{m}_model.h").write_text(_model_header(robot))
+            files[f"{m}_{suffix}.c"] = src.encode()
+            files[f"{m}_{suffix}.h"] = hdr.encode()
+    files[f"{m}_model.c"] = _model_table(robot, kernels, man["description_sha256"], loops).encode()
+    files[f"{m}_model.h"] = _model_header(robot).encode()
     if "walker" in robot.notes:
         wsrc, whdr = _walker_files(robot)
-        (target / f"{m}_walker.c").write_text(wsrc)
-        (target / f"{m}_walker.h").write_text(whdr)
+        files[f"{m}_walker.c"] = wsrc.encode()
+        files[f"{m}_walker.h"] = whdr.encode()
+    files[f"{m}.urdf"] = to_urdf(robot).encode()
+    man["files"] = {name: hashlib.sha256(data).hexdigest() for name, data in sorted(files.items())}
+    target.mkdir(parents=True, exist_ok=True)
+    # stale files of codegen's: a folder regenerated straight keeps no loops, another name no old model
+    stale = (_own_files(old) if old else set()) | {f"{m}_{s}{e}" for s in ("tree", "loops") for e in (".c", ".h")}
+    for name in sorted(stale - set(files) - {"manifest.json"}):
+        (target / name).unlink(missing_ok=True)
+    for name, data in files.items():
+        (target / name).write_bytes(data)
     (target / "manifest.json").write_text(json.dumps(man, indent=2, sort_keys=True) + "\n")
-    write_urdf(robot, target / f"{m}.urdf")
     return target

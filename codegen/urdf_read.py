@@ -41,6 +41,7 @@ import hashlib
 import math
 import os
 import re
+import stat
 import warnings
 import xml.parsers.expat
 from dataclasses import dataclass, field, replace
@@ -81,6 +82,30 @@ class Node:
 
     def findall(self, tag: str) -> list["Node"]:
         return [c for c in self.children if c.tag == tag]
+
+
+# the limits of what the reader takes, each checked before the memory it bounds is used: a URDF's
+# size (the largest of example-robot-data's is under 1 MB) and a link's, joint's or robot's name
+MAX_URDF_BYTES = 64 * 1024 * 1024
+MAX_NAME_CHARS = 256
+
+
+def read_file(path) -> bytes:
+    """The bytes of a URDF file: a regular file of at most MAX_URDF_BYTES (stat first, then a read
+    bounded by the limit, so a file that grows meanwhile is refused too), or UrdfError."""
+    try:
+        st = os.stat(path)
+        if not stat.S_ISREG(st.st_mode):
+            raise UrdfError(f"{path}: not a regular file (a URDF is read from a file)")
+        if st.st_size > MAX_URDF_BYTES:
+            raise UrdfError(f"{path}: {st.st_size} bytes, more than the {MAX_URDF_BYTES} a URDF may have")
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_URDF_BYTES + 1)
+    except OSError as exc:
+        raise UrdfError(f"{path}: {exc.strerror}") from None
+    if len(data) > MAX_URDF_BYTES:
+        raise UrdfError(f"{path}: more than the {MAX_URDF_BYTES} bytes a URDF may have")
+    return data
 
 
 def parse_xml(text: str | bytes, source: str = "<urdf>") -> Node:
@@ -125,6 +150,43 @@ def c_identifier(name: str) -> str:
     if s[0].isdigit():
         s = "n_" + s
     return s
+
+
+# the headers of runtime/ (the model's C is compiled against them, its own folder first on the
+# include path) and the prefixes of the runtime's and CasADi's symbols: a model name that would make
+# one of the model's files shadow a runtime header ("drm" -> drm_model.h, "tree" -> tree.h) or its
+# symbols meet theirs ("drm_tree" -> drm_tree_mass_matrix, "kernel" -> drm_tree_kernel: every table
+# codegen writes is drm_<...>_<m>) is reserved; compared case-folded, for case-insensitive file systems
+RUNTIME_HEADERS = ("climb", "drm", "drm_model", "gradient", "internal", "linalg", "map", "measures", "status",
+                   "tree", "walker", "walker_internal")
+RESERVED_PREFIXES = ("drm_", "casadi")
+# the model names m for which a table codegen names drm_tree_<m>, drm_tree_points_<m>,
+# drm_tree_coupling_<m>, drm_model_<m>(_get) or drm_walker_model_<m>(_get) is a runtime symbol
+# (tests/codegen/test_urdf_read.py derives this list from runtime/*.h again)
+RUNTIME_TAILS = ("bias", "bias_bodies", "check", "com", "com_jacobian", "com_jacobian_dot_qdot", "coupling",
+                 "coupling_check", "dynamics", "gravity", "gravity_bodies", "jacobian", "jacobian_dot_qdot",
+                 "jacobians", "joint", "kernel", "kernel_arity", "kernel_work_size", "link_poses", "loops",
+                 "mass_bias_gravity", "mass_jacobians", "mass_jacobians_dir", "mass_matrix", "mass_matrix_bodies",
+                 "point_positions", "points", "points_check", "work_size")
+
+
+def reserved_model_name(name: str) -> str | None:
+    """Why ``name`` cannot name a model's C (None: it can)."""
+    low = name.lower()
+    if low in RUNTIME_HEADERS:
+        return f"its files would shadow the runtime's {low}.h"
+    if low.startswith(RESERVED_PREFIXES):
+        return f"the runtime's and CasADi's symbols begin with {' or '.join(RESERVED_PREFIXES)}"
+    if name in RUNTIME_TAILS:
+        return f"the model's tables drm_tree_{name}, drm_model_{name}, ... would be runtime symbols"
+    return None
+
+
+def model_identifier(robot_name: str) -> str:
+    """The model's C name for a robot name: c_identifier, and "robot_" before one that is reserved
+    (reserved_model_name; no reserved name begins with "robot_", so the result never is)."""
+    s = c_identifier(robot_name)
+    return f"robot_{s}" if reserved_model_name(s) else s
 
 
 class Namespace:
@@ -210,6 +272,19 @@ class _Joint:
     mimic: Optional[tuple]  # (source, multiplier, offset, line)
 
 
+# a number as XML Schema's xs:double writes it (what URDF's numbers are): no underscores (Python's
+# float() takes "1_0" as 10), no hexadecimal; the non-finite ones in any case and spelling (INF,
+# inf, infinity, NaN), so that the reader refuses them as not finite
+_XSD_DOUBLE = re.compile(r"[+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]+)?|(?i:[+-]?inf(inity)?|nan)")
+
+
+def xsd_double(text: str) -> float:
+    """The value of an xs:double lexical form, or ValueError."""
+    if not _XSD_DOUBLE.fullmatch(text):
+        raise ValueError(f"{text!r} is not a number")
+    return float(text)
+
+
 class _Reader:
     def __init__(self, text, source: str):
         self.source = source
@@ -225,7 +300,7 @@ class _Reader:
             return tuple(float(v) for v in default)
         parts = raw.split()
         try:
-            vals = tuple(float(v) for v in parts)
+            vals = tuple(xsd_double(v) for v in parts)
         except ValueError:
             raise self.err(node, f"{what}: {node.tag} {attr}={raw!r} is not {n} numbers") from None
         if len(vals) != n:
@@ -244,6 +319,8 @@ class _Reader:
         name = node.attrib.get("name")
         if name is None:
             raise self.err(node, f"a {kind} without a name")
+        if len(name) > MAX_NAME_CHARS:
+            raise self.err(node, f"a {kind} name of {len(name)} characters, more than {MAX_NAME_CHARS}")
         return name
 
     def links(self) -> dict[str, _Link]:
@@ -305,10 +382,12 @@ class _Reader:
             damping = 0.0
             mimic = None
             if jtype in MOVABLE:
-                norm = float(np.linalg.norm(axis))
-                if not norm > 0:
+                # scaled first: a direction written with huge numbers (1e300 1e300 0) has no finite norm
+                big = float(np.max(np.abs(axis)))
+                if not big > 0:
                     raise self.err(a if a is not None else node, f"{what}: zero axis")
-                axis = axis / norm
+                axis = axis / big
+                axis = axis / float(np.linalg.norm(axis))
                 lim = node.find("limit")
                 if lim is not None and jtype != "continuous":
                     (lower,) = self.floats(lim, "lower", 1, (0.0,), what)
@@ -446,14 +525,13 @@ def read_urdf(
     if text is None:
         if path is None:
             raise UrdfError("read_urdf: give a path or text")
-        try:
-            text = Path(path).read_bytes()
-        except OSError as exc:
-            raise UrdfError(f"{path}: {exc.strerror}") from None
+        text = read_file(path)
         source = str(path)
     else:
         source = "<urdf>" if path is None else str(path)
     raw = text.encode() if isinstance(text, str) else text
+    if len(raw) > MAX_URDF_BYTES:
+        raise UrdfError(f"{source}: {len(raw)} bytes, more than the {MAX_URDF_BYTES} a URDF may have")
     rd = _Reader(raw, source)
     if rd.root.tag != "robot":
         raise rd.err(rd.root, f"the root element is <{rd.root.tag}>, not <robot>")
@@ -537,10 +615,17 @@ def read_urdf(
     for jn in joints:
         joint_ns.add(jn)
     robot_name = rd.root.attrib.get("name", "robot")
-    model_name = c_identifier(robot_name) if name is None else name
+    if len(robot_name) > MAX_NAME_CHARS:
+        raise rd.err(rd.root, f"a robot name of {len(robot_name)} characters, more than {MAX_NAME_CHARS}")
+    model_name = model_identifier(robot_name) if name is None else name
+    if name is not None and (not isinstance(name, str) or len(name) > MAX_NAME_CHARS):
+        raise UrdfError(f"name: expected a name of at most {MAX_NAME_CHARS} characters")
     if not IDENTIFIER.fullmatch(model_name):
         raise UrdfError(f"name: {model_name!r} is not a letter followed by letters, digits and single "
                         "underscores (none at the end)")
+    why = reserved_model_name(model_name)
+    if why:
+        raise UrdfError(f"name: {model_name!r} is reserved ({why}); choose another with --name")
     L, J = link_ns.map, joint_ns.map
     if reversed_joints:
         # a re-rooted model has no original file to agree with: its q order is the one Pinocchio
@@ -601,6 +686,8 @@ def read_urdf(
             raise UrdfError(f"point {pname!r}: link {plink!r} is not in the URDF")
         if body[plink] == root:
             raise UrdfError(f"point {pname!r}: link {plink!r} is fixed to the world (its Jacobian is zero)")
+        if len(pname) > MAX_NAME_CHARS:
+            raise UrdfError(f"point: a name of {len(pname)} characters, more than {MAX_NAME_CHARS}")
         if not IDENTIFIER.fullmatch(pname):
             raise UrdfError(f"point {pname!r}: not a letter followed by letters, digits and single "
                             "underscores (none at the end)")
@@ -653,7 +740,14 @@ def read_urdf(
             armature=float(armature),
         )
     except ValueError as exc:
-        raise UrdfError(f"{source}: {exc}") from None
+        # the description's refusal names a joint or a link by its C name: the line of its element
+        hit = re.match(r"(joint|link) (\w+):", str(exc))
+        lines = {}
+        if hit:
+            lines = ({J[n]: j.line for n, j in joints.items()} if hit[1] == "joint"
+                     else {L[n]: lk.line for n, lk in links.items()})
+        at = f"{source}:{lines[hit[2]]}" if hit and hit[2] in lines else source
+        raise UrdfError(f"{at}: {exc}") from None
     if robot.nv == 0:
         raise UrdfError(f"{source}: no movable joint (nothing to generate)")
     return robot

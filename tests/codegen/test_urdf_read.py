@@ -7,6 +7,7 @@ evaluated as CasADi Functions; re-rooting: test_urdf_read_reroot.py)."""
 from __future__ import annotations
 
 import math
+import re
 import subprocess
 import sys
 import warnings
@@ -348,3 +349,71 @@ def test_exact_lock():
         assert np.max(np.abs(rpy_matrix((r, p, y)) - R)) <= 4e-15
     R = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # Ry(pi/2) exactly
     assert np.array_equal(rpy_matrix(matrix_to_rpy(R)), R)
+
+
+def test_the_reserved_model_names_are_the_runtimes():
+    """RUNTIME_HEADERS are runtime/'s headers, RUNTIME_TAILS every m for which a table named
+    drm_tree_<m>, drm_tree_points_<m>, drm_tree_coupling_<m>, drm_model_<m>(_get) or
+    drm_walker_model_<m>(_get) would be a runtime symbol; a robot of a reserved name gets robot_."""
+    import codegen.urdf_read as ur
+
+    rt = Path(__file__).resolve().parents[2] / "runtime"
+    assert sorted(ur.RUNTIME_HEADERS) == sorted(p.stem for p in rt.glob("*.h"))
+    ids = {i for p in rt.glob("*.h") for i in re.findall(r"\bdrm_\w+", p.read_text())}
+    tails = set()
+    for i in ids:
+        for pre in ("drm_tree_points_", "drm_tree_coupling_", "drm_tree_", "drm_model_", "drm_walker_model_"):
+            if i.startswith(pre):
+                t = i[len(pre):]
+                tails |= {t, t[:-4]} if t.endswith("_get") else {t}
+    assert sorted(ur.RUNTIME_TAILS) == sorted(tails)
+    for name in ("drm", "tree", "drm_tree", "kernel", "Walker"):
+        assert read_urdf(text=urdf(link("base"), link("a"), joint("j", "base", "a"), name=name)).name == f"robot_{name}"
+    with pytest.raises(UrdfError, match="reserved"):
+        read_urdf(text=urdf(link("base"), link("a"), joint("j", "base", "a")), name="tree")
+
+
+def test_the_reader_bounds_what_it_reads(tmp_path, monkeypatch):
+    """A non-regular file (/dev/zero) is refused before any read; a file or a text larger than
+    MAX_URDF_BYTES, and a name longer than MAX_NAME_CHARS, are refused naming the file (and the line)."""
+    import codegen.urdf_read as ur
+
+    with pytest.raises(UrdfError, match="/dev/zero: not a regular file"):
+        read_urdf("/dev/zero")
+    res = subprocess.run([sys.executable, "-m", "codegen", "--urdf", "/dev/zero", "--out", str(tmp_path / "o")],
+                         cwd=Path(__file__).resolve().parents[2], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2 and len(res.stderr.splitlines()) == 1 and "not a regular file" in res.stderr, res.stderr
+    f = tmp_path / "r.urdf"
+    f.write_text(urdf(*chain()))
+    monkeypatch.setattr(ur, "MAX_URDF_BYTES", 100)
+    with pytest.raises(UrdfError, match=r"r.urdf: \d+ bytes, more than the 100"):
+        read_urdf(f)
+    with pytest.raises(UrdfError, match="more than the 100"):
+        read_urdf(text=urdf(*chain()))
+    monkeypatch.undo()
+    long = "l" * (ur.MAX_NAME_CHARS + 1)
+    f.write_text(urdf(link("base"), link(long), joint("j", "base", long)))
+    with pytest.raises(UrdfError, match=rf"r.urdf:\d+: a link name of {len(long)} characters, more than 256"):
+        read_urdf(f)
+
+
+def test_numbers_are_xml_schema_doubles(tmp_path):
+    """1_0 (which Python's float() reads as 10) and '0x1p3' are refused naming the file, the line and
+    the joint; the forms XML Schema writes are read (INF and NaN, then refused as not finite)."""
+    from codegen.urdf_read import xsd_double
+
+    for good, v in (("10", 10.0), ("-1.5e3", -1500.0), (".5", 0.5), ("5.", 5.0), ("+2E-1", 0.2), ("-INF", -math.inf)):
+        assert xsd_double(good) == v
+    assert math.isnan(xsd_double("NaN"))
+    for bad in ("1_0", "1_000.5", "0x1p3", "1e", "", " 1", "１", "in_f"):
+        with pytest.raises(ValueError):
+            xsd_double(bad)
+    f = tmp_path / "r.urdf"
+    f.write_text(urdf(link("base"), link("a"), joint("j1", "base", "a", xyz="1_0 0 0")))
+    with pytest.raises(UrdfError, match=r"r.urdf:\d+: joint 'j1': origin xyz='1_0 0 0' is not 3 numbers"):
+        read_urdf(f)
+
+
+def test_an_axis_of_huge_numbers_is_its_direction():
+    r = read_urdf(text=urdf(link("base"), link("a"), joint("j1", "base", "a", axis="1e300 1e300 0")))
+    assert r.joints[0].axis == pytest.approx((2 ** -0.5, 2 ** -0.5, 0.0), rel=1e-15)
