@@ -72,7 +72,9 @@ def grid_axis(lo: float, hi: float, step: float) -> np.ndarray:
         raise ValueError(f"bad grid: range ({lo}, {hi}) step {step}")
     count = int(np.floor((hi - lo) / step + 1e-9))
     axis = lo + step * np.arange(1, count + 1)
-    return axis[axis < hi - 1e-9]
+    # the tolerance is a fraction of the step, as axis_count's: an absolute one would drop every
+    # point of a range narrower than itself (0 1e-10) that axis_count counts
+    return axis[axis < hi - 1e-9 * step]
 
 
 def own(args) -> argparse.Namespace:
@@ -131,9 +133,20 @@ def validate(args) -> list[str]:
     if n < 1:
         raise options.OptionError("--step", f"--step {args.step:g} leaves no grid point strictly inside --range "
                                          f"{lo:g} {hi:g} (the range is open): use a step below {hi - lo:g}")
+    if n <= 1_000_000:  # the axis itself, when it is small enough to make: what the run will use
+        n = len(grid_axis(lo, hi, args.step))
+        if n < 1:
+            raise options.OptionError("--step", f"--step {args.step:g} leaves no grid point strictly inside "
+                                             f"--range {lo:g} {hi:g} (the range is open)")
     p = min(len(_rows_list(args.task_rows)), len(POINTS))
-    need = float(n) ** 2 * bytes_per_posture(p)
     budget = args.max_memory * 1e9
+    if n > 10**9:  # far past any --max-memory (1e4 GB is ~2e13 postures); n * n would not fit a float's range
+        raise options.OptionError("--step", f"--step {args.step:g} over --range {lo:g} {hi:g} gives more than "
+                                         f"{options.count(10**9)} points an axis (over 10^18 postures); the limit "
+                                         f"is --max-memory {args.max_memory:g} GB "
+                                         f"({options.count(budget // bytes_per_posture(p))} postures): use a larger "
+                                         "--step or a smaller --range")
+    need = float(n) ** 2 * bytes_per_posture(p)
     if need > budget:
         raise options.OptionError("--step", f"--step {args.step:g} over --range {lo:g} {hi:g} gives {options.count(n)} x "
                                          f"{options.count(n)} = {options.count(n * n)} postures (~{options.size(need)} at "

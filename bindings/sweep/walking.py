@@ -271,7 +271,10 @@ def _values(name: str, kind: str, text: str) -> list:
             raise options.OptionError("--grid", f"{name}={text}: LO, HI and STEP must be numbers") from None
         if not all(map(math.isfinite, (lo, hi, step))) or step <= 0 or hi < lo:
             raise options.OptionError("--grid", f"{name}={text}: need finite LO <= HI and STEP > 0")
-        n = int(math.floor((hi - lo) / step + 1e-9)) + 1
+        span = (hi - lo) / step  # inf for 0:1e300:1e-300: refused by the count, not by int()
+        if not span <= MAX_CELLS:
+            raise options.OptionError("--grid", f"{name}={text}: more than {options.count(MAX_CELLS)} values")
+        n = int(math.floor(span + 1e-9)) + 1
         if n > MAX_CELLS:
             raise options.OptionError("--grid", f"{name}={text}: {options.count(n)} values; at most {options.count(MAX_CELLS)}")
         vals = [round(lo + i * step, 12) for i in range(n)]
@@ -288,7 +291,7 @@ def _values(name: str, kind: str, text: str) -> list:
             x = float(item)
         except ValueError:
             raise options.OptionError("--grid", f"{name}: {item!r} is not a number") from None
-        out.append(int(x) if kind in ("int", "bool") and x == int(x) else x)
+        out.append(int(x) if kind in ("int", "bool") and math.isfinite(x) and x == int(x) else x)
     return out
 
 

@@ -40,3 +40,14 @@ def test_a_nonzero_measure_has_no_warning(tmp_path, capsys, monkeypatch):
     assert rc == 0 and err == "" and "DRMM peak at" in out
     assert json.loads((tmp_path / "manipulator" / "summary.json").read_text())["warnings"] == []
 
+
+
+@pytest.mark.parametrize("lo,hi,step", [(0.0, 180.0, 1.0), (0.0, 1e-10, 1e-11), (0.0, 1e-300, 1e-301),
+                                        (100.0, 100.0000000001, 1e-11), (-360.0, 360.0, 7.0)])
+def test_the_axis_has_the_points_the_validation_counted(lo, hi, step):
+    """a range narrower than any absolute tolerance still has the points axis_count promised, but
+    for the rounding of the last one (an empty axis was an IndexError once the run had started;
+    validate() counts the axis itself when it is small)"""
+    axis = manipulator.grid_axis(lo, hi, step)
+    assert len(axis) > 0 and abs(len(axis) - manipulator.axis_count(lo, hi, step)) <= 1
+    assert axis[0] > lo and axis[-1] < hi
