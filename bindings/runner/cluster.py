@@ -3,6 +3,10 @@ cluster of N processes (``--workers N``) or on an existing dask.distributed sche
 (``--scheduler tcp://HOST:PORT``), each finished chunk handed to the client, which writes it to the
 study's store (bindings.runner.store) once.
 
+Connecting to a scheduler is bounded (``connect_timeout``, CONNECT_TIMEOUT_S by default): an
+address where nothing answers the Dask protocol (no server, a web server, garbage), or a scheduler
+that has no worker within that time, is a ClusterError, never a wait without end.
+
 Faults: a worker that dies mid-chunk loses nothing: the scheduler gives its tasks to another
 worker (a task that kills ``distributed.scheduler.allowed-failures`` + 1 workers, 4 by default,
 fails as KilledWorker and is reported as a failed chunk); a chunk whose task raises is reported
@@ -25,7 +29,7 @@ from . import store as _store
 FAULT_HOLD = "DRM_SWEEP_FAULT_HOLD"
 FAULT_HOLD_MAX_S = 120.0
 EXIT_CHUNKS = 4  # some chunks failed (the rest are in the store; a re-run computes only those)
-CONNECT_TIMEOUT_S = 30
+CONNECT_TIMEOUT_S = 10.0  # seconds: the scheduler's answer, then its first worker
 
 
 class ClusterError(ValueError):
@@ -66,9 +70,11 @@ def default_workers() -> int:
 class Runner:
     """``with Runner(workers, scheduler) as r: r.run(tasks, done, failed)``"""
 
-    def __init__(self, workers: int | None = None, scheduler: str | None = None, quiet: bool = False):
+    def __init__(self, workers: int | None = None, scheduler: str | None = None, quiet: bool = False,
+                 connect_timeout: float = CONNECT_TIMEOUT_S):
         self.workers = default_workers() if workers is None and scheduler is None else workers
         self.scheduler = scheduler
+        self.connect_timeout = float(connect_timeout)
         self.quiet = quiet
         self.client = None
         self.cluster = None
@@ -88,18 +94,36 @@ class Runner:
         import dask
         from distributed import Client, LocalCluster
         # one thread a worker: the C kernels hold the GIL, a second thread would only wait
-        dask.config.set({"distributed.worker.daemon": False, "distributed.comm.timeouts.connect": CONNECT_TIMEOUT_S})
+        t = self.connect_timeout
+        dask.config.set({"distributed.worker.daemon": False, "distributed.comm.timeouts.connect": t})
         try:
             if self.scheduler:
-                self.client = Client(self.scheduler, timeout=CONNECT_TIMEOUT_S)
+                # Client(timeout=) does not bound the handshake: a server that accepts the connection
+                # and never answers in Dask's protocol (a web server) would hold it for ever
+                why = probe(self.scheduler, t)
+                if why:
+                    raise ClusterError(f"{self.scheduler} {why} (--connect-timeout {t:g} s)")
+                self.client = Client(self.scheduler, timeout=t)
+                try:
+                    self.client.wait_for_workers(1, timeout=t)
+                except TimeoutError:
+                    raise ClusterError(f"the scheduler at {self.scheduler} has no worker after {t:g} s "
+                                       "(--connect-timeout): start one with dask worker "
+                                       f"{self.scheduler}") from None
             else:
                 self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
                                             host="127.0.0.1", dashboard_address=None,
                                             silence_logs=logging.ERROR)
                 self.client = Client(self.cluster)
+        except ClusterError:
+            self.__exit__(None, None, None)
+            raise
         except (OSError, TimeoutError) as exc:
             self.__exit__(None, None, None)
-            raise ClusterError(f"cannot reach {self.describe()}: {exc}") from None
+            raise ClusterError(f"cannot reach {self.describe()}: {exc or type(exc).__name__}") from None
+        except BaseException:  # Ctrl-C while it starts: what was started is stopped
+            self.__exit__(None, None, None)
+            raise
         return self
 
     def __exit__(self, *exc):
@@ -147,6 +171,32 @@ class Runner:
             finally:
                 for f in futures:
                     f.release()
+
+
+def probe(address: str, timeout: float) -> str | None:
+    """None if a Dask scheduler answers at ``address`` within ``timeout`` seconds (its identity, over
+    Dask's own protocol); else why not, in words."""
+    import asyncio
+    from distributed.comm import connect
+
+    async def ask():
+        comm = await connect(address, timeout=timeout)
+        try:
+            await comm.write({"op": "identity"})
+            return await comm.read()
+        finally:
+            comm.abort()
+    try:
+        answer = asyncio.run(asyncio.wait_for(ask(), timeout))
+    except (TimeoutError, asyncio.TimeoutError):
+        return f"did not answer as a Dask scheduler within {timeout:g} s (nothing listening there, or not Dask)"
+    except (KeyboardInterrupt, SystemExit):
+        raise
+    except Exception as exc:  # a server that answers something else: any error of reading it
+        return f"does not answer as a Dask scheduler ({describe_error(exc)[:200]})"
+    if not (isinstance(answer, dict) and answer.get("type") == "Scheduler"):
+        return f"answers, but not as a Dask scheduler ({str(answer)[:120]!r})"
+    return None
 
 
 def describe_error(exc: BaseException) -> str:

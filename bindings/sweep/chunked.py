@@ -45,7 +45,13 @@ def add_arguments(ap: argparse.ArgumentParser, studies: dict) -> None:
                         "is one chunk then runs in this process, unchunked, saying so); 0: the chunks run "
                         "serially in this process")
     g.add_argument("--scheduler", type=scheduler_address, default=None, metavar="tcp://HOST:PORT",
-                   help="an existing dask.distributed scheduler (dask scheduler; dask worker tcp://HOST:PORT)")
+                   help="an existing dask.distributed scheduler (dask scheduler; dask worker tcp://HOST:PORT); "
+                        "PORT in 1..65535")
+    g.add_argument("--connect-timeout", type=options.finite_float(0.0, 3600.0, lo_open=True), default=None,
+                   metavar="SECONDS",
+                   help=f"with --scheduler: how long to wait for it to answer, then for its first worker, in "
+                        f"(0, 3600] (default {cluster.CONNECT_TIMEOUT_S:g}); past it the run stops in one line, "
+                        "exit status 2")
     g.add_argument("--resume", action="store_true",
                    help="resume the store in DIR/<study> (a client killed mid-run): refused unless it holds "
                         "a run of the same inputs and code")
@@ -55,8 +61,11 @@ def add_arguments(ap: argparse.ArgumentParser, studies: dict) -> None:
 
 
 def scheduler_address(text: str) -> str:
-    if not re.fullmatch(r"(tcp|tls|inproc|ucx|ws|wss)://[^\s/:]+(:\d{1,5})?/?", text):
+    m = re.fullmatch(r"(tcp|tls|inproc|ucx|ws|wss)://[^\s/:]+(:(\d{1,5}))?/?", text)
+    if not m:
         raise argparse.ArgumentTypeError(f"expected a scheduler address like tcp://HOST:PORT, got {text!r}")
+    if m.group(3) is not None and not 1 <= int(m.group(3)) <= 65535:
+        raise argparse.ArgumentTypeError(f"the port must be in 1..65535, got {m.group(3)} in {text!r}")
     return text
 
 
@@ -98,6 +107,9 @@ def mode(name: str, mod, args, studies: dict) -> tuple[bool, str | None]:
 
 def validate(names: list, args, studies: dict) -> None:
     """Before any work: OptionError for a chunking option that does not apply."""
+    if getattr(args, "connect_timeout", None) is not None and getattr(args, "scheduler", None) is None:
+        raise options.OptionError("--connect-timeout", "only with --scheduler (a local cluster is started here, "
+                                                       "not connected to)")
     given = engaged(args, studies)
     if not given:
         return
@@ -254,4 +266,5 @@ def _short(inp) -> str:
 
 def make_runner(args) -> cluster.Runner:
     return cluster.Runner(workers=getattr(args, "workers", None), scheduler=getattr(args, "scheduler", None),
-                          quiet=bool(getattr(args, "quiet", False)))
+                          quiet=bool(getattr(args, "quiet", False)),
+                          connect_timeout=getattr(args, "connect_timeout", None) or cluster.CONNECT_TIMEOUT_S)

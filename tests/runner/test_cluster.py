@@ -431,3 +431,53 @@ def test_the_default_runner_is_a_local_cluster_of_the_cores():
     assert not chunked and "one chunk" in note
     assert _chunked.mode("humanoid", humanoid, ap.parse_args(["humanoid", "--humanoid-crouch-steps", "600"]),
                          studies)[0]
+
+
+# -- a scheduler that does not answer, or has no worker: one line within --connect-timeout ----------
+BOUND_S = 60  # "does not hang": the command ends within this when --connect-timeout is 2 s
+
+
+def _refused_within_bound(argv, tmp_path, words) -> None:
+    p = _client(["manipulator", "--step", "30", "--quiet", *argv], tmp_path / "out")
+    try:
+        _out, err = p.communicate(timeout=BOUND_S)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        p.communicate()
+        raise AssertionError(f"{argv}: still running after {BOUND_S} s") from None
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert p.returncode == 2 and len(lines) == 1 and "Traceback" not in err, err
+    assert lines[0].startswith("python -m bindings.sweep: error: argument --scheduler: "), lines[0]
+    assert all(w in lines[0] for w in words), lines[0]
+
+
+def test_a_web_server_for_a_scheduler_is_one_line_within_the_timeout(tmp_path):
+    import http.server
+    import threading
+    srv = http.server.HTTPServer(("127.0.0.1", 0), http.server.SimpleHTTPRequestHandler)
+    th = threading.Thread(target=srv.serve_forever, daemon=True)
+    th.start()
+    try:
+        addr = f"tcp://127.0.0.1:{srv.server_address[1]}"
+        _refused_within_bound(["--scheduler", addr, "--connect-timeout", "2"], tmp_path,
+                              [addr, "as a Dask scheduler", "--connect-timeout 2"])
+    finally:
+        srv.shutdown()
+        srv.server_close()
+
+
+def test_a_closed_port_for_a_scheduler_is_one_line_within_the_timeout(tmp_path):
+    addr = f"tcp://127.0.0.1:{_free_port()}"  # nothing listens there
+    _refused_within_bound(["--scheduler", addr, "--connect-timeout", "2"], tmp_path, [addr, "--connect-timeout"])
+
+
+def test_a_scheduler_with_no_worker_is_one_line_within_the_timeout(tmp_path):
+    c = Cluster(tmp_path)
+    try:
+        c._spawn([*DASK, "scheduler", "--host", "127.0.0.1", "--port", str(c.port), "--no-dashboard"], "scheduler.log")
+        with c.client():  # up (no worker: Client() alone does not wait for one)
+            pass
+        _refused_within_bound(["--scheduler", c.address, "--connect-timeout", "2"], tmp_path,
+                              [c.address, "has no worker after 2 s", "dask worker"])
+    finally:
+        c.stop()

@@ -42,7 +42,12 @@ CASES += [
     (["walking"], "--grid", "substeps=nan"),  # was a ValueError
     (["walking"], "--grid", "substeps=99999999999999999999999"),
     (["walking"], "--grid", "limits=inf"),
+    (["manipulator"], "--scheduler", "tcp://127.0.0.1:99999"),  # was accepted, then an error of Dask's
+    (["manipulator"], "--scheduler", "tcp://127.0.0.1:0"),
 ]
+CASES += [(["manipulator", "--scheduler", "tcp://127.0.0.1:1"], "--connect-timeout", v) for v in EXTREMES
+          if v not in ("1e-300", "1e-11")]
+CASES += [(["manipulator"], "--connect-timeout", "2")]  # without --scheduler: it would be ignored
 for lo, hi in (("nan", "180"), ("0", "inf"), ("1e300", "180"), ("0", "-1e300"), ("0", "0"), ("-inf", "0")):
     CASES.append((["manipulator"], "--range", f"{lo} {hi}"))
 
@@ -56,3 +61,12 @@ def test_an_extreme_value_is_one_line_naming_its_option(before, opt, value, tmp_
     line = one_line(err)
     assert rc == 2, (rc, err)
     assert line.startswith(f"{PROGS['sweep']}: error: argument --") and opt in line, line
+
+
+@pytest.mark.parametrize("port", ["0", "65536", "99999"])
+def test_a_port_outside_the_range_is_refused_at_parsing(port, tmp_path, capsys, tripwire):
+    """not handed to Dask to fail on, later and in its words"""
+    rc, _out, err = call("sweep", ["manipulator", "--scheduler", f"tcp://127.0.0.1:{port}", "--out", str(tmp_path)],
+                         capsys)
+    line = one_line(err)
+    assert rc == 2 and line.startswith(f"{PROGS['sweep']}: error: argument --scheduler: the port must be in 1..65535")
