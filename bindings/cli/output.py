@@ -1,13 +1,15 @@
 """Output helpers: every file is written to a temporary name and renamed into place, so an
 interrupted run never leaves a truncated CSV, JSON or PNG behind; every output folder is written
 as a temporary sibling and renamed into place when complete (staged_folder), so an interrupted
-run never leaves a folder that mixes two runs."""
+run never leaves a folder that mixes two runs; locked() keeps a second process out of a folder
+that a run is writing."""
 from __future__ import annotations
 
 import itertools
 import json
 import os
 import tempfile
+import time
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -154,7 +156,7 @@ def _remove_stale(p: Path) -> None:
             shutil.rmtree(s, ignore_errors=True)
 
 
-def _swap_in(tmp: Path, p: Path) -> None:
+def swap_in(tmp: Path, p: Path) -> None:
     """Rename tmp to p; an existing p is renamed aside first and removed after (restored if the
     second rename fails or is interrupted)."""
     import secrets
@@ -170,6 +172,57 @@ def _swap_in(tmp: Path, p: Path) -> None:
         raise
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
+
+
+def lock_path(folder) -> Path:
+    p = _target(folder)
+    return p.parent / f".{p.name}.lock"
+
+
+@contextmanager
+def locked(folder):
+    """``with locked(DIR):`` this process alone writes DIR (and its temporary siblings): an
+    exclusive flock on the sibling file ``.NAME.lock``, which holds the holder's pid; the OS
+    releases it when the process ends, however it ends (a file left by a killed run is taken over).
+    OutputError, naming the holder's pid, if another process holds it. The file is removed on the
+    way out, while still locked; a run that opened it just before checks, once it holds the lock,
+    that the name still leads to the file it locked, and tries again if not."""
+    import fcntl
+    shown = Path(folder)
+    path = lock_path(folder)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    while True:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            holder = b""
+            for _ in range(50):  # the holder writes its pid just after it takes the lock
+                holder = os.pread(fd, 32, 0).strip()
+                if holder:
+                    break
+                time.sleep(0.01)
+            os.close(fd)
+            raise OutputError(f"{shown} is being written by another run (pid "
+                              f"{holder.decode(errors='replace') or '?'}, holding {path}): wait for it to end, "
+                              "or choose another --out") from None
+        try:
+            same = os.stat(path).st_ino == os.fstat(fd).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)  # locked a file its holder had just removed: again, on the file the name holds now
+    try:
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        yield path
+    finally:
+        try:
+            os.unlink(path)
+        except OSError:
+            pass
+        os.close(fd)  # the lock goes with the descriptor
 
 
 def committed(folder, since: int = -1) -> bool:
@@ -194,7 +247,7 @@ def staged_folder(folder, kind: str, legacy=()):
         yield tmp
         files = sorted(str(f.relative_to(tmp)) for f in tmp.rglob("*") if f.is_file() and f.name != MARKER)
         write_json(tmp / MARKER, {"kind": kind, "complete": True, "files": files})
-        _swap_in(tmp, p)
+        swap_in(tmp, p)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

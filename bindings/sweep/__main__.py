@@ -13,13 +13,21 @@ physical invariants fail exits with status 3.
 
 Studies whose work is more than one chunk run chunked (bindings.sweep.chunked) on a local Dask
 cluster of the cores by default (``--workers N``, ``--workers 0`` serially here, ``--scheduler
-tcp://HOST:PORT``): their folder is then a store of Parquet chunks, kept on Ctrl-C so that
-``--resume`` computes only the missing ones (exit status 4 if a chunk failed). A study whose work
-is one chunk runs in this process as described above, and says so on stderr.
+tcp://HOST:PORT``, bounded by ``--connect-timeout``): their folder is then a store of Parquet
+chunks, built in ``DIR/.<study>.partial`` and renamed to ``DIR/<study>`` when complete, the previous
+folder left as it was until then; on Ctrl-C the partial store is kept so that ``--resume`` computes
+only the missing ones, after checking every kept chunk against the hash in its file name (a
+damaged one is computed again, said on stderr); exit status 4 if a chunk failed. A study whose
+work is one chunk runs in this process as described above, and says so on stderr.
+
+One run at a time writes a study folder: a second run into it is refused in one line naming the
+first one's pid (exit status 2), through a lock (``DIR/.<study>.lock``) that the system releases
+when the first run ends, however it ends.
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import sys
 from pathlib import Path
@@ -107,9 +115,20 @@ def main(argv=None) -> int:
         except output.OutputError as exc:
             ap.error(f"argument --out: {exc}")
     for name in names:
-        if args.resume and modes[name][0] and not (folders[name] / _store.MANIFEST).is_file():
-            ap.error(f"argument --resume: {folders[name]} holds no study store (no {_store.MANIFEST}): "
-                     "nothing to resume")
+        partial = _store.partial_of(folders[name])
+        if args.resume and modes[name][0] and not any((f / _store.MANIFEST).is_file() for f in (partial, folders[name])):
+            ap.error(f"argument --resume: {folders[name]} holds no study store (no {_store.MANIFEST}, nor in "
+                     f"{partial}): nothing to resume")
+    with contextlib.ExitStack() as locks:
+        for name in names:  # one run at a time in a study folder; the OS lets go when this process ends
+            try:
+                locks.enter_context(output.locked(folders[name]))
+            except output.OutputError as exc:
+                ap.error(f"argument --out: {exc}")
+        return _run(names, studies, modes, folders, args)
+
+
+def _run(names, studies, modes, folders, args) -> int:
     started = output.mark()
     status = 0
     done = []
@@ -171,8 +190,9 @@ def _run_chunked(name, mod, folder, args, runner) -> int:
     try:
         res = _chunked.run(name, mod, args.out, args, runner)
     except KeyboardInterrupt:
-        print(f"{PROG}: interrupted: the finished chunks are kept in {folder}/chunks; run the same command "
-              "with --resume to compute only the missing ones", file=sys.stderr)
+        print(f"{PROG}: interrupted: {folder} is as it was; the finished chunks are kept in "
+              f"{_store.partial_of(folder)}/chunks: run the same command with --resume to compute only the "
+              "missing ones", file=sys.stderr)
         return options.EXIT_INTERRUPTED
     except (_store.StoreError, cluster.ClusterError) as exc:
         return options.fail(PROG, f"{name}: {exc}")

@@ -12,7 +12,8 @@ study run chunked. A study module that runs chunked has:
 
 - ``UNIT`` (what it counts: "postures", ...) and ``CHUNK`` (its default chunk size);
 - ``plan(args) -> Plan``: its inputs, its chunks as (span, function, arguments), the files
-  derived from the finished chunks, and what each chunk covers in words;
+  derived from the finished chunks (written into the store being built, named as the folder it
+  will become), and what each chunk covers in words;
 - ``in_process(args)``: None, or why the study runs in this process whatever its size;
 - ``chunked_checks(args, given)``: OptionError for options that a chunked run of it refuses;
 - ``ENGAGE`` (optional): its own options that ask for a chunked run, as (attribute, flag).
@@ -29,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..cli import options
+from ..cli import options, output
 from ..runner import cluster
 from ..runner import store as _store
 
@@ -53,8 +54,9 @@ def add_arguments(ap: argparse.ArgumentParser, studies: dict) -> None:
                         f"(0, 3600] (default {cluster.CONNECT_TIMEOUT_S:g}); past it the run stops in one line, "
                         "exit status 2")
     g.add_argument("--resume", action="store_true",
-                   help="resume the store in DIR/<study> (a client killed mid-run): refused unless it holds "
-                        "a run of the same inputs and code")
+                   help="resume the store in DIR/.<study>.partial or DIR/<study> (a client killed or "
+                        "interrupted mid-run): refused unless it holds a run of the same inputs and code; a kept "
+                        "chunk whose bytes do not match the hash in its file name is computed again")
     sizes = ", ".join(f"{name} {mod.CHUNK}" for name, mod in studies.items() if hasattr(mod, "plan"))
     g.add_argument("--chunk", type=options.integer(1, 10_000_000), default=None, metavar="N",
                    help=f"a chunk's size: postures, measures or walking cells (default {sizes})")
@@ -131,8 +133,9 @@ def validate(names: list, args, studies: dict) -> None:
 # -- what a study's plan is made of ----------------------------------------------------------------
 class Plan:
     """A study's chunked run: ``inputs`` (what its results depend on, the store's key), ``tasks``
-    [(span, function, arguments)], ``derive(folder, tables, elapsed) -> summary`` (the files made
-    from the finished chunks, in order) and ``describe(span) -> dict`` (a chunk in words)."""
+    [(span, function, arguments)], ``derive(folder, tables, elapsed, shown) -> summary`` (the
+    files made from the finished chunks, in order, into ``folder``; ``shown``: the folder it
+    becomes, as said on stdout) and ``describe(span) -> dict`` (a chunk in words)."""
 
     def __init__(self, study, kind, inputs, tasks, derive, describe):
         self.study, self.kind, self.inputs, self.tasks, self.derive, self.describe = \
@@ -212,19 +215,27 @@ class Outcome(dict):
 
 def run(name: str, mod, out: Path, args, runner: cluster.Runner) -> dict:
     """The study ``name`` (module ``mod``) chunked into ``out/<name>`` (a bindings.runner.store
-    folder). Returns the summary, with ``failed_chunks`` (a count) when some chunks failed (then
-    nothing is derived)."""
+    folder). The store is built in ``out/.<name>.partial`` (bindings.runner.store.partial_of), the
+    previous ``out/<name>`` left as it is (its verified chunks of the same inputs reused as hard
+    links), and replaces ``out/<name>`` as a whole, by one rename, once complete; an interrupted
+    or failed run leaves the partial store for a re-run or ``--resume``. Returns the summary, with
+    ``failed_chunks`` (a count) when some chunks failed (then nothing is derived)."""
     plan = mod.plan(args)
-    folder = Path(out) / name
+    final = Path(out) / name
+    folder = _store.partial_of(final)
     keyed = []
     version = _store.code_version()
     skey = _store.study_key(name, plan.inputs, version)
     for i, (inp, fn, fargs) in enumerate(plan.tasks):
         keyed.append((_store.chunk_key(name, skey, i, {"span": list(inp)}), plan.describe(inp), fn, fargs))
     store = _store.Store(folder, plan.kind, name, plan.inputs, [(k, d) for k, d, _, _ in keyed], version)
-    store.open(resume=bool(getattr(args, "resume", False)))
+    store.open(resume=bool(getattr(args, "resume", False)), seed=final if final.is_dir() else None)
     todo = [(k, fn, fargs) for k, _d, fn, fargs in keyed if k not in store.done]
     quiet = bool(getattr(args, "quiet", False))
+    if store.rejected:  # said whatever --quiet: a store that was damaged is news
+        shown = ", ".join(Path(f).name for f in store.rejected[:3]) + (", ..." if len(store.rejected) > 3 else "")
+        print(f"python -m bindings.sweep {name}: {len(store.rejected)} chunk file(s) whose bytes do not match the "
+              f"hash in their name (damaged, or another chunk's file): computed again ({shown})", file=sys.stderr)
     if not quiet:
         cluster.say(f"{name}: {len(keyed)} chunks, {store.resumed} already in {folder}, {len(todo)} to compute "
                     f"({runner.describe()})")
@@ -249,13 +260,14 @@ def run(name: str, mod, out: Path, args, runner: cluster.Runner) -> dict:
             inp = store.chunks[store.index[key]][1]
             print(f"python -m bindings.sweep {name}: chunk {key} {_short(inp)} failed: {text}", file=sys.stderr)
         print(f"python -m bindings.sweep {name}: {len(failures)} of {len(keyed)} chunks failed; the other "
-              f"{len(store.done)} are in {folder}/chunks (see {folder}/{_store.MANIFEST}); a re-run computes only "
-              "the missing ones", file=sys.stderr)
+              f"{len(store.done)} are in {folder}/chunks (see {folder}/{_store.MANIFEST}); {final} is as it was; "
+              "a re-run computes only the missing ones", file=sys.stderr)
         return Outcome(failed_chunks=len(failures))
-    summary = plan.derive(folder, store.tables(), elapsed)
+    summary = plan.derive(folder, store.tables(), elapsed, final)
     files = summary.get("files") or []
     store.finish(files, extra={"compute_wall_s": elapsed, "resumed_chunks": store.resumed,
                                "where": runner.describe()})
+    output.swap_in(folder, final)  # the previous output goes only now, in one rename
     return Outcome(summary)
 
 

@@ -312,12 +312,12 @@ def plan(args) -> chunked.Plan:
               "models": dict(MODELS), "chunk": size}
     tasks = [((s, e), chunk, (items[s:e], rtol, scheme)) for s, e in chunked.spans(len(items), size)]
 
-    def derive(folder: Path, tables: list, elapsed: float) -> dict:
+    def derive(folder: Path, tables: list, elapsed: float, shown: Path | None = None) -> dict:
         models = {v: chunked.builtin(m) for v, m in MODELS.items()}
         summary = _study(folder, models, names, scheme, rtol, steps, True, measured=measures_of(tables))
         summary["seconds"] = elapsed
         output.write_json(folder / "summary.json", summary)
-        report(summary, folder)
+        report(summary, shown or folder)
         return summary
     return chunked.Plan("humanoid", KIND, inputs, tasks, derive,
                         lambda inp: {"measures": [inp[0], inp[1]], "first": _item_text(items[inp[0]]),

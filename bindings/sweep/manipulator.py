@@ -303,10 +303,10 @@ def plan(args) -> chunked.Plan:
     tasks = [((s, e), chunk, (model, a.range[0], a.range[1], a.step, s, e, a.link, a.hand, a.task_rows,
                               a.hand_rows, a.rtol)) for s, e in chunked.spans(len(axis) ** 2, size)]
 
-    def derive(folder: Path, tables: list, elapsed: float) -> dict:
+    def derive(folder: Path, tables: list, elapsed: float, shown: Path | None = None) -> dict:
         res = chunked.table_arrays(tables)
         res["Q"] = postures(res["q2_deg"], res["q4_deg"])
         summary = write_outputs(folder, chunked.builtin(model), axis, res, a, warnings, elapsed)
-        report(summary, folder)
+        report(summary, shown or folder)
         return summary
     return chunked.Plan("manipulator", KIND, inputs, tasks, derive, lambda inp: {"postures": [inp[0], inp[1]]})

@@ -511,7 +511,7 @@ def plan(args) -> chunked.Plan:
     tasks = [((s, e), chunk, (src, opt, a.seed, lo.tolist(), hi.tolist(), s, e, a.link, a.hand, a.task_rows,
                               a.hand_rows, a.rtol)) for s, e in chunked.spans(a.samples, size)]
 
-    def derive(folder: Path, tables: list, elapsed: float) -> dict:
+    def derive(folder: Path, tables: list, elapsed: float, shown: Path | None = None) -> dict:
         s = chunked.table_arrays(tables)
         s["seconds"] = elapsed
         t0 = time.perf_counter()
@@ -520,6 +520,6 @@ def plan(args) -> chunked.Plan:
         summary["samples"]["method"] = (f"Model.reconfiguration_map in chunks of {size} postures "
                                         "(bindings.sweep.robot.plan; seconds: the chunks' wall time)")
         output.write_json(folder / "summary.json", summary)
-        _say(summary, folder)
+        _say(summary, shown or folder)
         return summary
     return chunked.Plan("robot", KIND, inputs, tasks, derive, lambda inp: {"postures": [inp[0], inp[1]]})

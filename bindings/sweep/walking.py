@@ -389,7 +389,7 @@ def plan(args) -> chunked.Plan:
     inputs = {"grid": [[n, list(v)] for n, v in axes], "steps": steps, "max_time": max_time, "chunk": size}
     tasks = [((s, e), chunk, (axes, cells[s:e], steps, max_time)) for s, e in chunked.spans(len(cells), size)]
 
-    def derive(folder: Path, tables: list, elapsed: float) -> dict:
+    def derive(folder: Path, tables: list, elapsed: float, shown: Path | None = None) -> dict:
         import pyarrow as pa
         t = pa.concat_tables(tables)
         output.atomic_write(folder / "grid.parquet", lambda fh: fh.write(table_bytes(t)))
@@ -408,6 +408,6 @@ def plan(args) -> chunked.Plan:
                    "files": ["grid.csv", "grid.parquet", "summary.json"] + written[2:]}
         output.write_json(folder / "summary.json", summary)
         print(f"walking grid ({len(rows)} cells of {', '.join(n for n, _ in axes)}; {steps} steps asked): "
-              f"{len(walked)} walked without a fall with every invariant met; wrote {folder}/")
+              f"{len(walked)} walked without a fall with every invariant met; wrote {shown or folder}/")
         return summary
     return chunked.Plan("walking", KIND, inputs, tasks, derive, lambda inp: {"cells": cells[inp[0]:inp[1]]})

@@ -254,3 +254,31 @@ def test_a_c_error_in_a_study_is_one_line(tmp_path, capsys, monkeypatch):
     rc, _, err = call("sweep", ["manipulator", "--step", "45", "--quiet", "--out", str(tmp_path)], capsys)
     assert rc == 2 and "drm_svd" in one_line(err)
     assert not leftovers(tmp_path) and not (tmp_path / "manipulator").exists()
+
+
+# -- one writer a folder: locked() ------------------------------------------------------------------
+def test_a_second_lock_is_refused_naming_the_holder_and_a_dead_holders_is_taken_over(tmp_path):
+    d = tmp_path / "study"
+    with _io.locked(d):
+        with pytest.raises(_io.OutputError, match=rf"being written by another run \(pid {os.getpid()},"):
+            with _io.locked(d):
+                pass
+    assert not _io.lock_path(d).exists()  # removed by its holder on the way out
+    # a holder killed with SIGKILL: its file stays, the OS has released the lock, the next run takes it
+    p = subprocess.Popen([sys.executable, "-c", "import sys, time; from bindings.cli import output as o\n"
+                          f"with o.locked({str(d)!r}):\n    print('held', flush=True); time.sleep(120)"],
+                         stdout=subprocess.PIPE, text=True)
+    try:
+        assert p.stdout.readline().strip() == "held"
+        with pytest.raises(_io.OutputError, match=rf"\(pid {p.pid},"):
+            with _io.locked(d):
+                pass
+        p.send_signal(signal.SIGKILL)
+        p.wait(30)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait(30)
+    assert _io.lock_path(d).exists()
+    with _io.locked(d) as path:
+        assert path.read_text().strip() == str(os.getpid())

@@ -195,7 +195,7 @@ def _same_as_serial(out: Path, serial: Path, study: str, files=("grid.csv",)) ->
     for k, c in man["chunks"].items():  # every chunk once, the same bytes as the serial run's
         assert c["sha256"] == ref["chunks"][k]["sha256"], k
     files_on_disk = sorted(p.name for p in (out / study / "chunks").iterdir() if not p.name.startswith("."))
-    assert files_on_disk == sorted(f"{k}.parquet" for k in man["chunks"])
+    assert files_on_disk == sorted(c["file"].split("/")[-1] for c in man["chunks"].values())
 
 
 def _walk_cells(folder: Path) -> list:
@@ -242,7 +242,7 @@ def test_a_chunk_that_raises_is_reported_and_the_rest_finishes(cluster, tmp_path
                  "--scheduler", cluster.address], tmp_path)
     rc, _, err = _finish(p)
     assert rc == 4, err
-    man = json.loads((tmp_path / "walking" / "manifest.json").read_text())
+    man = json.loads((tmp_path / ".walking.partial" / "manifest.json").read_text())  # kept for a re-run
     assert list(man["failed"].values())[0]["inputs"] == {"cells": [{"crouch": 1.5}]}
     key = next(iter(man["failed"]))
     line = [ln for ln in err.splitlines() if key in ln]
@@ -253,7 +253,7 @@ def test_a_chunk_that_raises_is_reported_and_the_rest_finishes(cluster, tmp_path
 
 def test_a_killed_client_resumes(cluster, serial, tmp_path):
     p = _client(WALK + ["--scheduler", cluster.address], tmp_path)
-    chunks = tmp_path / "walking" / "chunks"
+    chunks = tmp_path / ".walking.partial" / "chunks"  # the store being built, beside DIR/walking
     try:
         _until(lambda: p.poll() is not None or len(list(chunks.glob("*.parquet"))) >= 3, "3 chunks written")
         assert p.poll() is None, "the client finished before it could be killed"
@@ -270,7 +270,7 @@ def test_a_killed_client_resumes(cluster, serial, tmp_path):
     rc, _, err = _finish(q)
     assert rc == 0, err
     assert f"{len(before)} already in" in err
-    after = {f.name: (f.stat().st_ino, f.stat().st_mtime_ns) for f in chunks.glob("*.parquet")}
+    after = {f.name: (f.stat().st_ino, f.stat().st_mtime_ns) for f in (tmp_path / "walking" / "chunks").glob("*.parquet")}
     assert all(after[k] == v for k, v in before.items())  # the finished chunks were not computed again
     _same_as_serial(tmp_path, serial, "walking", ("grid.csv", "grid.parquet"))
 
@@ -278,7 +278,7 @@ def test_a_killed_client_resumes(cluster, serial, tmp_path):
 def test_a_worker_killed_mid_run_loses_nothing(cluster, serial, tmp_path):
     from distributed import Client
     p = _client(WALK + ["--scheduler", cluster.address], tmp_path)
-    chunks = tmp_path / "walking" / "chunks"
+    chunks = tmp_path / ".walking.partial" / "chunks"
     try:
         _until(lambda: p.poll() is not None or len(list(chunks.glob("*.parquet"))) >= 2, "2 chunks written")
         with Client(cluster.address, timeout=60) as c:
