@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import logging
 import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -111,10 +112,18 @@ class Runner:
                                        "(--connect-timeout): start one with dask worker "
                                        f"{self.scheduler}") from None
             else:
-                self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                            host="127.0.0.1", dashboard_address=None,
-                                            silence_logs=logging.ERROR)
-                self.client = Client(self.cluster)
+                # a terminal's Ctrl-C goes to the whole process group: the worker processes, started
+                # from threads that block SIGINT (a mask they inherit, through exec too), never get it
+                # (each would print its own traceback); this process gets it once the cluster is up
+                # and stops the cluster whole, where a half-built one fails again at exit
+                mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+                try:
+                    self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
+                                                host="127.0.0.1", dashboard_address=None,
+                                                silence_logs=logging.ERROR)
+                    self.client = Client(self.cluster)
+                finally:
+                    signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         except ClusterError:
             self.__exit__(None, None, None)
             raise

@@ -201,5 +201,15 @@ def _run_chunked(name, mod, folder, args, runner) -> int:
     return cluster.EXIT_CHUNKS if res.get("failed_chunks") else 0
 
 
+def _main() -> int:
+    """main(), with a Ctrl-C that it does not handle itself (while the modules load, before any
+    study starts) one line and exit status 130, not a traceback."""
+    try:
+        return main()
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted before any study started: nothing written", file=sys.stderr)
+        return options.EXIT_INTERRUPTED
+
+
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(_main())

@@ -481,3 +481,56 @@ def test_a_scheduler_with_no_worker_is_one_line_within_the_timeout(tmp_path):
                               [c.address, "has no worker after 2 s", "dask worker"])
     finally:
         c.stop()
+
+
+def _children(pid: int) -> list:
+    """the child processes of ``pid``, whichever of its threads started them"""
+    out = []
+    for t in Path(f"/proc/{pid}/task").glob("*"):
+        try:
+            out += [int(c) for c in (t / "children").read_text().split()]
+        except OSError:
+            pass
+    return out
+
+
+def _workers(pid: int) -> list:
+    """the worker processes among them (not multiprocessing's resource tracker)"""
+    def cmd(c):
+        try:
+            return Path(f"/proc/{c}/cmdline").read_bytes()
+        except OSError:
+            return b""
+    return [c for c in _children(pid) if b"resource_tracker" not in cmd(c)]
+
+
+def _python_running(pid: int) -> bool:
+    """the process runs Python (it has installed Python's SIGINT handler: a SIGINT would now be a
+    KeyboardInterrupt in it, not a silent death)"""
+    try:
+        line = next(ln for ln in Path(f"/proc/{pid}/status").read_text().splitlines() if ln.startswith("SigCgt:"))
+    except (OSError, StopIteration):
+        return False
+    return bool(int(line.split()[1], 16) & (1 << (signal.SIGINT - 1)))
+
+
+def test_ctrl_c_while_the_local_cluster_starts_is_one_line(tmp_path):
+    """SIGINT to the whole process group (what a terminal's Ctrl-C does) as soon as a worker process
+    runs Python (it imports distributed: the client waits inside LocalCluster()): exit status 130,
+    the one line, no traceback from the client or the workers, and no worker left behind."""
+    p = _client(["manipulator", "--step", "0.5", "--workers", "2", "--quiet"], tmp_path / "out")
+    try:
+        kids = _until(lambda: p.poll() is not None or [c for c in _workers(p.pid) if _python_running(c)],
+                      "a worker process running Python", every=0.01)
+        assert p.poll() is None, p.communicate()
+        os.killpg(p.pid, signal.SIGINT)
+        rc, _out, err = _finish(p)
+    finally:
+        _stop(p)
+    assert "Traceback" not in err, err
+    assert rc == 130, err
+    assert "python -m bindings.sweep: interrupted while starting a local Dask cluster" in err, err
+    assert [ln for ln in err.splitlines() if ln.startswith("python -m bindings.sweep")] == \
+        [ln for ln in err.splitlines() if "interrupted" in ln], err
+    _until(lambda: not any(Path(f"/proc/{k}").exists() for k in kids), "the workers to end", timeout=60)
+    assert not (tmp_path / "out" / "manipulator").exists()
