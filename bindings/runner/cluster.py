@@ -116,14 +116,24 @@ class Runner:
                 # from threads that block SIGINT (a mask they inherit, through exec too), never get it
                 # (each would print its own traceback); this process gets it once the cluster is up
                 # and stops the cluster whole, where a half-built one fails again at exit
+                # (multiprocessing's resource tracker, started by the first worker's start, would
+                # unblock SIGINT in the thread that starts it: it is started here, first)
+                from multiprocessing import resource_tracker
+                resource_tracker.ensure_running()
                 mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
                 try:
+                    # the workers' logs are silenced up to CRITICAL: a task's error reaches the client
+                    # with its future; what they would log at ERROR is their lost heartbeat when the
+                    # cluster is stopped under them (a Ctrl-C), a traceback that says nothing
                     self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
                                                 host="127.0.0.1", dashboard_address=None,
-                                                silence_logs=logging.ERROR)
+                                                silence_logs=logging.CRITICAL)
                     self.client = Client(self.cluster)
                 finally:
                     signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+                # a thread of a worker may unblock SIGINT (its own multiprocessing does): the
+                # workers ignore it for good, the client stops them when it is interrupted
+                self.client.run(_ignore_sigint)
         except ClusterError:
             self.__exit__(None, None, None)
             raise
@@ -180,6 +190,15 @@ class Runner:
             finally:
                 for f in futures:
                     f.release()
+
+
+def _ignore_sigint() -> bool:
+    """Run on each worker of the local cluster (in its event loop, the main thread)."""
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread: a Ctrl-C may then print the worker's traceback, nothing worse
+        return False
+    return True
 
 
 def probe(address: str, timeout: float) -> str | None:

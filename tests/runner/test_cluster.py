@@ -534,3 +534,19 @@ def test_ctrl_c_while_the_local_cluster_starts_is_one_line(tmp_path):
         [ln for ln in err.splitlines() if "interrupted" in ln], err
     _until(lambda: not any(Path(f"/proc/{k}").exists() for k in kids), "the workers to end", timeout=60)
     assert not (tmp_path / "out" / "manipulator").exists()
+
+
+def test_ctrl_c_mid_run_on_a_local_cluster_is_one_line(tmp_path):
+    """SIGINT to the process group once a chunk is in the store: the workers (which ignore it) print
+    nothing, the client says where the chunks are kept, exit status 130."""
+    p = _client(["manipulator", "--step", "0.5", "--chunk", "4000", "--workers", "2", "--quiet"], tmp_path / "out")
+    chunks = tmp_path / "out" / ".manipulator.partial" / "chunks"
+    try:
+        _until(lambda: p.poll() is not None or list(chunks.glob("*.parquet")), "a chunk written", every=0.01)
+        assert p.poll() is None, p.communicate()
+        os.killpg(p.pid, signal.SIGINT)
+        rc, _out, err = _finish(p)
+    finally:
+        _stop(p)
+    assert "Traceback" not in err and rc == 130, err
+    assert "is as it was; the finished chunks are kept in" in err, err
