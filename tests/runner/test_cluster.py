@@ -195,7 +195,7 @@ def _same_as_serial(out: Path, serial: Path, study: str, files=("grid.csv",)) ->
     for k, c in man["chunks"].items():  # every chunk once, the same bytes as the serial run's
         assert c["sha256"] == ref["chunks"][k]["sha256"], k
     files_on_disk = sorted(p.name for p in (out / study / "chunks").iterdir() if not p.name.startswith("."))
-    assert files_on_disk == sorted(f"{k}.parquet" for k in man["chunks"])
+    assert files_on_disk == sorted(c["file"].split("/")[-1] for c in man["chunks"].values())
 
 
 def _walk_cells(folder: Path) -> list:
@@ -242,7 +242,7 @@ def test_a_chunk_that_raises_is_reported_and_the_rest_finishes(cluster, tmp_path
                  "--scheduler", cluster.address], tmp_path)
     rc, _, err = _finish(p)
     assert rc == 4, err
-    man = json.loads((tmp_path / "walking" / "manifest.json").read_text())
+    man = json.loads((tmp_path / ".walking.partial" / "manifest.json").read_text())  # kept for a re-run
     assert list(man["failed"].values())[0]["inputs"] == {"cells": [{"crouch": 1.5}]}
     key = next(iter(man["failed"]))
     line = [ln for ln in err.splitlines() if key in ln]
@@ -253,7 +253,7 @@ def test_a_chunk_that_raises_is_reported_and_the_rest_finishes(cluster, tmp_path
 
 def test_a_killed_client_resumes(cluster, serial, tmp_path):
     p = _client(WALK + ["--scheduler", cluster.address], tmp_path)
-    chunks = tmp_path / "walking" / "chunks"
+    chunks = tmp_path / ".walking.partial" / "chunks"  # the store being built, beside DIR/walking
     try:
         _until(lambda: p.poll() is not None or len(list(chunks.glob("*.parquet"))) >= 3, "3 chunks written")
         assert p.poll() is None, "the client finished before it could be killed"
@@ -270,7 +270,7 @@ def test_a_killed_client_resumes(cluster, serial, tmp_path):
     rc, _, err = _finish(q)
     assert rc == 0, err
     assert f"{len(before)} already in" in err
-    after = {f.name: (f.stat().st_ino, f.stat().st_mtime_ns) for f in chunks.glob("*.parquet")}
+    after = {f.name: (f.stat().st_ino, f.stat().st_mtime_ns) for f in (tmp_path / "walking" / "chunks").glob("*.parquet")}
     assert all(after[k] == v for k, v in before.items())  # the finished chunks were not computed again
     _same_as_serial(tmp_path, serial, "walking", ("grid.csv", "grid.parquet"))
 
@@ -278,7 +278,7 @@ def test_a_killed_client_resumes(cluster, serial, tmp_path):
 def test_a_worker_killed_mid_run_loses_nothing(cluster, serial, tmp_path):
     from distributed import Client
     p = _client(WALK + ["--scheduler", cluster.address], tmp_path)
-    chunks = tmp_path / "walking" / "chunks"
+    chunks = tmp_path / ".walking.partial" / "chunks"
     try:
         _until(lambda: p.poll() is not None or len(list(chunks.glob("*.parquet"))) >= 2, "2 chunks written")
         with Client(cluster.address, timeout=60) as c:
@@ -431,3 +431,122 @@ def test_the_default_runner_is_a_local_cluster_of_the_cores():
     assert not chunked and "one chunk" in note
     assert _chunked.mode("humanoid", humanoid, ap.parse_args(["humanoid", "--humanoid-crouch-steps", "600"]),
                          studies)[0]
+
+
+# -- a scheduler that does not answer, or has no worker: one line within --connect-timeout ----------
+BOUND_S = 60  # "does not hang": the command ends within this when --connect-timeout is 2 s
+
+
+def _refused_within_bound(argv, tmp_path, words) -> None:
+    p = _client(["manipulator", "--step", "30", "--quiet", *argv], tmp_path / "out")
+    try:
+        _out, err = p.communicate(timeout=BOUND_S)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        p.communicate()
+        raise AssertionError(f"{argv}: still running after {BOUND_S} s") from None
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert p.returncode == 2 and len(lines) == 1 and "Traceback" not in err, err
+    assert lines[0].startswith("python -m bindings.sweep: error: argument --scheduler: "), lines[0]
+    assert all(w in lines[0] for w in words), lines[0]
+
+
+def test_a_web_server_for_a_scheduler_is_one_line_within_the_timeout(tmp_path):
+    import http.server
+    import threading
+    srv = http.server.HTTPServer(("127.0.0.1", 0), http.server.SimpleHTTPRequestHandler)
+    th = threading.Thread(target=srv.serve_forever, daemon=True)
+    th.start()
+    try:
+        addr = f"tcp://127.0.0.1:{srv.server_address[1]}"
+        _refused_within_bound(["--scheduler", addr, "--connect-timeout", "2"], tmp_path,
+                              [addr, "as a Dask scheduler", "--connect-timeout 2"])
+    finally:
+        srv.shutdown()
+        srv.server_close()
+
+
+def test_a_closed_port_for_a_scheduler_is_one_line_within_the_timeout(tmp_path):
+    addr = f"tcp://127.0.0.1:{_free_port()}"  # nothing listens there
+    _refused_within_bound(["--scheduler", addr, "--connect-timeout", "2"], tmp_path, [addr, "--connect-timeout"])
+
+
+def test_a_scheduler_with_no_worker_is_one_line_within_the_timeout(tmp_path):
+    c = Cluster(tmp_path)
+    try:
+        c._spawn([*DASK, "scheduler", "--host", "127.0.0.1", "--port", str(c.port), "--no-dashboard"], "scheduler.log")
+        with c.client():  # up (no worker: Client() alone does not wait for one)
+            pass
+        _refused_within_bound(["--scheduler", c.address, "--connect-timeout", "2"], tmp_path,
+                              [c.address, "has no worker after 2 s", "dask worker"])
+    finally:
+        c.stop()
+
+
+def _children(pid: int) -> list:
+    """the child processes of ``pid``, whichever of its threads started them"""
+    out = []
+    for t in Path(f"/proc/{pid}/task").glob("*"):
+        try:
+            out += [int(c) for c in (t / "children").read_text().split()]
+        except OSError:
+            pass
+    return out
+
+
+def _workers(pid: int) -> list:
+    """the worker processes among them (not multiprocessing's resource tracker)"""
+    def cmd(c):
+        try:
+            return Path(f"/proc/{c}/cmdline").read_bytes()
+        except OSError:
+            return b""
+    return [c for c in _children(pid) if b"resource_tracker" not in cmd(c)]
+
+
+def _python_running(pid: int) -> bool:
+    """the process runs Python (it has installed Python's SIGINT handler: a SIGINT would now be a
+    KeyboardInterrupt in it, not a silent death)"""
+    try:
+        line = next(ln for ln in Path(f"/proc/{pid}/status").read_text().splitlines() if ln.startswith("SigCgt:"))
+    except (OSError, StopIteration):
+        return False
+    return bool(int(line.split()[1], 16) & (1 << (signal.SIGINT - 1)))
+
+
+def test_ctrl_c_while_the_local_cluster_starts_is_one_line(tmp_path):
+    """SIGINT to the whole process group (what a terminal's Ctrl-C does) as soon as a worker process
+    runs Python (it imports distributed: the client waits inside LocalCluster()): exit status 130,
+    the one line, no traceback from the client or the workers, and no worker left behind."""
+    p = _client(["manipulator", "--step", "0.5", "--workers", "2", "--quiet"], tmp_path / "out")
+    try:
+        kids = _until(lambda: p.poll() is not None or [c for c in _workers(p.pid) if _python_running(c)],
+                      "a worker process running Python", every=0.01)
+        assert p.poll() is None, p.communicate()
+        os.killpg(p.pid, signal.SIGINT)
+        rc, _out, err = _finish(p)
+    finally:
+        _stop(p)
+    assert "Traceback" not in err, err
+    assert rc == 130, err
+    assert "python -m bindings.sweep: interrupted while starting a local Dask cluster" in err, err
+    assert [ln for ln in err.splitlines() if ln.startswith("python -m bindings.sweep")] == \
+        [ln for ln in err.splitlines() if "interrupted" in ln], err
+    _until(lambda: not any(Path(f"/proc/{k}").exists() for k in kids), "the workers to end", timeout=60)
+    assert not (tmp_path / "out" / "manipulator").exists()
+
+
+def test_ctrl_c_mid_run_on_a_local_cluster_is_one_line(tmp_path):
+    """SIGINT to the process group once a chunk is in the store: the workers (which ignore it) print
+    nothing, the client says where the chunks are kept, exit status 130."""
+    p = _client(["manipulator", "--step", "0.5", "--chunk", "4000", "--workers", "2", "--quiet"], tmp_path / "out")
+    chunks = tmp_path / "out" / ".manipulator.partial" / "chunks"
+    try:
+        _until(lambda: p.poll() is not None or list(chunks.glob("*.parquet")), "a chunk written", every=0.01)
+        assert p.poll() is None, p.communicate()
+        os.killpg(p.pid, signal.SIGINT)
+        rc, _out, err = _finish(p)
+    finally:
+        _stop(p)
+    assert "Traceback" not in err and rc == 130, err
+    assert "is as it was; the finished chunks are kept in" in err, err
