@@ -201,6 +201,11 @@ typedef struct drm_walker_state {
   double slip_velocity[DRM_WALKER_MAX_CONTACTS][2]; /* contact points' tangential velocity (x, y) [m/s] */
   double stop_torque[DRM_WALKER_MAX_NV]; /* joint stops' mean torque over the last step (+ pushes up) [N m] */
   double tau[DRM_WALKER_MAX_NV];         /* the torque held over the current control period [N m] */
+  /* the state at the start of the last time step (model world, the coordinates of that step: after
+   * a swap the old side's, whose end state is q_pre_swap): with q, qd (or q_pre_swap, qd_pre_swap),
+   * force and stop_torque it gives the step's accelerations and every force of its dynamics */
+  double q_step[DRM_WALKER_MAX_NV];
+  double qd_step[DRM_WALKER_MAX_NV];
   int fell;                              /* 1 once a fall happened; the walker then refuses to step */
   int fall_reason;                       /* enum drm_walker_event of the fall, 0 if none */
   double fall_t;

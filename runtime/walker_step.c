@@ -59,8 +59,9 @@ void walker__fall(drm_walker *w, int reason) {
   walker__log(w, reason, 0);
 }
 
-/* the passive return springs on both ankles (a clearance candidate; 0 by default): their torque
- * into f, their energy as the return value */
+/* the passive springs: the trunk pitch spring on q9 and the return springs on both ankles (the
+ * walker table's defaults set both, k_trunk = 117 and k_ankle = 44; either is off at 0): their
+ * torque into f, their energy as the return value */
 static double springs(const drm_walker *w, const double *q, double *f) {
   double k = w->p.k_ankle, e = 0.0;
   int j[2], a;
@@ -248,6 +249,8 @@ int walker__step(drm_walker *w, int swaps) {
   double h = w->h, vnew[WNV], wt = 0.0, wd = 0.0, wc = 0.0, wi = 0.0, ws = 0.0;
   unsigned load = 0u, touch = 0u, slip = 0u;
   int stop_now[WNV];
+  memcpy(s->q_step, s->q, sizeof(double) * (size_t)nv);
+  memcpy(s->qd_step, s->qd, sizeof(double) * (size_t)nv);
   if ((st = walker__eval_state(w, s->q, s->qd)) != DRM_OK) return st;
   for (c = 0; c < w->nc; ++c) {
     double z = w->Pc[2 + 3 * c];

@@ -383,18 +383,26 @@ TRANSIENT_STEPS = 20  # the paper's Figs. 12-13 leave out steps 0-20
 def _neck_window(traj: dict, summary: dict) -> tuple[np.ndarray, str]:
     """Rows for Figs. 12-13 without the transient: from the limit-cycle step on if one was
     found, else after the paper's transient (steps 0-20) if the run is longer, else all."""
+    rows, which, _ = _neck_window_steps(traj, summary)
+    return rows, which
+
+
+def _neck_window_steps(traj: dict, summary: dict) -> tuple[np.ndarray, str, Optional[int]]:
+    """_neck_window's rows and words, and the last step of the transient left out (None if none):
+    the transient covers steps 0..that step."""
     n = _n(traj)
     k = summary.get("limit_cycle_step")
     sw = swap_times(traj, summary)
     t = np.asarray(traj.get("t", []), dtype=float)
     if k is not None and 0 < int(k) <= len(sw):
         ts = sw[int(k) - 1]
-        return np.flatnonzero(t >= ts), f"from step {int(k)} (limit cycle reached, t >= {ts:.2f} s)"
+        return (np.flatnonzero(t >= ts), f"from step {int(k)} (limit cycle reached, t >= {ts:.2f} s)",
+                int(k) - 1)
     if len(sw) > TRANSIENT_STEPS + 1:
         ts = sw[TRANSIENT_STEPS]
         return np.flatnonzero(t >= ts), (f"after the transient (steps 0-{TRANSIENT_STEPS} left out, as the paper; "
-                                         f"t >= {ts:.2f} s; no limit cycle detected)")
-    return np.arange(n), "whole run (no limit cycle detected, too few steps to leave out a transient)"
+                                         f"t >= {ts:.2f} s; no limit cycle detected)"), TRANSIENT_STEPS
+    return np.arange(n), "whole run (no limit cycle detected, too few steps to leave out a transient)", None
 
 
 def _heel_strikes(traj: dict, summary: dict, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -466,11 +474,11 @@ def fig_neck_planes(path: Path, traj: dict, summary: dict, written: list, dpi: i
         side = _side(traj)
         x0, v = _forward_fit(t, neck[:, 0])
         xr = neck[:, 0] - (x0 + v * t)
-        rows, which = _neck_window(traj, summary)
+        rows, which, last = _neck_window_steps(traj, summary)
         keep = np.zeros(n, bool)
         keep[rows] = True
         if not np.all(keep):  # the transient, drawn faint
-            kw = dict(color="0.75", lw=0.8, label=f"transient (steps 0-{TRANSIENT_STEPS})")
+            kw = dict(color="0.75", lw=0.8, label=f"transient (steps 0-{last})" if last is not None else "transient")
             tr = np.where(~keep, 1.0, np.nan)
             a_xz.plot(neck[:, 0] * tr, neck[:, 2], **kw)
             a_rz.plot(xr * tr, neck[:, 2], **kw)
@@ -634,6 +642,22 @@ def _drmsi(traj: dict) -> tuple[np.ndarray, np.ndarray]:
     return t[:n], d[:n]
 
 
+def drmsi_mean(d: np.ndarray) -> tuple[Optional[float], int, int]:
+    """(mean over the defined samples, their number, all samples): the DRMSI is undefined (NaN) where
+    the support is on the heel alone or in the air (gait.drm_model_for names no model there), and
+    a mean over those would be NaN. None if no sample is defined."""
+    d = np.asarray(d, dtype=float)
+    ok = np.isfinite(d)
+    return (float(np.mean(d[ok])) if np.any(ok) else None), int(ok.sum()), int(len(d))
+
+
+def _mean_words(d: np.ndarray) -> str:
+    m, k, n = drmsi_mean(d)
+    if m is None:
+        return f"mean n/a: no defined sample of {n}"
+    return f"mean {m:.4g}" + ("" if k == n else f" over the {k} defined samples of {n}")
+
+
 def fig_drmsi(path: Path, traj: dict, summary: dict, written: list, dpi: int = 120) -> None:
     fig, (ax, az) = plt.subplots(2, 1, figsize=(11, 7.5), layout="constrained")
     td, d = _drmsi(traj)
@@ -662,8 +686,7 @@ def fig_drmsi(path: Path, traj: dict, summary: dict, written: list, dpi: int = 1
             a.set_xlim(ta, tb if tb > ta else ta + 0.1)
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), framealpha=0.9, title="state, events",
                   title_fontsize=7)
-        mean = np.mean(d)
-        ax.set_title(f"DRMSI over the run (mean {mean:.4g}; sampled every {np.median(np.diff(td)) if len(td) > 1 else 0:.3f} s); "
+        ax.set_title(f"DRMSI over the run ({_mean_words(d)}; sampled every {np.median(np.diff(td)) if len(td) > 1 else 0:.3f} s); "
                      f"background = contact state", fontsize=10)
         az.set_title(f"zoom: t = {z0:.2f}-{z1:.2f} s (the last steps)", fontsize=10)
         if fn:
@@ -876,7 +899,8 @@ def _png_base64(img) -> str:
     import io
 
     b = io.BytesIO()
-    img.save(b, format="PNG", optimize=False)
+    # an adaptive 256-colour palette: the frames are line drawings on white (a third of RGB's bytes)
+    img.quantize(colors=256, method=2).save(b, format="PNG", optimize=False)
     return base64.b64encode(b.getvalue()).decode("ascii")
 
 
@@ -971,10 +995,11 @@ def _run_facts(summary: dict, traj: dict) -> str:
     """One line of the run's numbers for the page: steps, stride, speed, mean DRMSI."""
     fmt = lambda v, f, u: "n/a" if v is None else f"{v:{f}} {u}".strip()  # noqa: E731
     td, d = _drmsi(traj)
-    mean = float(np.mean(d)) if len(d) else None
+    mean, k, n = drmsi_mean(d)
     return (f"steps walked: {int(summary.get('steps') or 0)}; stride {fmt(summary.get('stride_m'), '.3f', 'm')}; "
             f"speed {fmt(summary.get('speed_kmh'), '.2f', 'km/h')}; mean DRMSI over the run "
-            f"{fmt(mean, '.4g', '')} ({len(d)} samples); limit cycle from step "
+            f"{fmt(mean, '.4g', '')} (over the {k} defined samples of {n}; undefined with the support on the "
+            f"heel alone or in the air); limit cycle from step "
             f"{fmt(summary.get('limit_cycle_step'), '', '')}")
 
 
@@ -1053,7 +1078,7 @@ def write_comparison(out_dir: Path, runs: dict, dpi: int = 120) -> list[Path]:
         lab = _gain_label(k, summary)
         fn = fall_note(summary)
         if len(td):
-            ax.plot(td, d, "-", color=colors[k], lw=1.0, label=f"{lab} (mean {np.mean(d):.4g})")
+            ax.plot(td, d, "-", color=colors[k], lw=1.0, label=f"{lab} ({_mean_words(d)})")
             if summary.get("fell") and summary.get("fall"):
                 tf = float(summary["fall"]["t"])
                 ax.plot([td[-1]], [d[-1]], "x", color=colors[k], ms=9, mew=2)
@@ -1170,6 +1195,24 @@ def fig_filmstrip_gains(path: Path, runs: dict, written: list, frames: int = 6, 
     _save(fig, path, written, dpi)
 
 
+def save_trajectory(fh, arrays: dict) -> None:
+    """An .npz that np.load reads as it reads np.savez_compressed's, every array bit for bit, but
+    smaller: members LZMA-compressed (zipfile's ZIP_LZMA, which np.load's zipfile reads) and arrays
+    of two or more axes stored in Fortran order (np.load restores the layout), which puts each
+    coordinate's time series together. A fixed member date keeps reruns byte-identical."""
+    import io
+    import zipfile
+
+    with zipfile.ZipFile(fh, "w", compression=zipfile.ZIP_LZMA, allowZip64=True) as z:
+        for name, a in arrays.items():
+            a = np.asanyarray(a)
+            b = io.BytesIO()
+            np.lib.format.write_array(b, np.asfortranarray(a) if a.ndim >= 2 else a, allow_pickle=False)
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_LZMA
+            z.writestr(info, b.getvalue())
+
+
 WALK_LEGACY = ("summary.json", "trajectory.npz")  # what a run wrote before the folder marker
 
 
@@ -1180,7 +1223,7 @@ def write_run(out: Path, res: dict, figures: bool = True, progress: bool = False
     out = Path(out)
     with output.staged_folder(out, "python -m bindings.walk", WALK_LEGACY) as tmp:
         written = [output.write_json(tmp / "summary.json", res["summary"])]
-        written.append(output.atomic_write(tmp / "trajectory.npz", lambda f: np.savez_compressed(f, **res["trajectory"])))
+        written.append(output.atomic_write(tmp / "trajectory.npz", lambda f: save_trajectory(f, res["trajectory"])))
         if figures:
             written += write_figures(tmp, res["trajectory"], res["summary"], progress=progress)
     return [out / Path(p).relative_to(tmp) for p in written]

@@ -122,6 +122,9 @@ def contact_state_stats(t: np.ndarray, labels: list, swaps: list) -> dict:
     return {"durations_s": dur, "fractions": {k: v / total for k, v in dur.items()}, "step_sequences": top}
 
 
+LIMIT_CYCLE_TOL = 1e-3  # the limit-cycle test's tolerance (max norm of the section's difference)
+LIMIT_CYCLE_TOLS = (1e-2, 1e-3, 1e-4)  # the onsets reported beside it
+
 # the start (docs/walker.md, "Start"): a setting from the search, like the parameters' defaults
 START = {**START_VALUES, "lean_rate": 0.0}  # the table's posture, at rest
 
@@ -174,6 +177,7 @@ def run(gain: Optional[float] = None, steps: int = 200, max_time: Optional[float
             bar = None
     prev_side = 0
     min_z = math.inf
+    cyclic_waist = w.params.k_trunk == 0.0  # the waist's angle is a symmetry only without the trunk spring
     try:
         for k in range(nper):
             w.step()
@@ -188,7 +192,7 @@ def run(gain: Optional[float] = None, steps: int = 200, max_time: Optional[float
                 swap_t.append(s["t1"])
                 swap_states.append((s["q_pre_swap"], s["qd_pre_swap"], prev_side, s["q_swap"], s["qd_swap"],
                                     s["side"]))
-                sections.append(poincare_section(s["q_swap"], s["qd_swap"]))
+                sections.append(poincare_section(s["q_swap"], s["qd_swap"], cyclic_waist))
                 swap_x.append(float(s["q_swap"][ROOT[0]]))
                 if bar is not None:
                     bar.update(1)
@@ -226,11 +230,13 @@ def run(gain: Optional[float] = None, steps: int = 200, max_time: Optional[float
         speed = float((swap_x[-1] - swap_x[0]) / (swap_t[-1] - swap_t[0]) * 3.6)
         st_ = np.diff(swap_t)
         step_time, step_time_sd = float(np.mean(st_)), float(np.std(st_))
-    lc_step, lc_period = poincare_limit_cycle(sections, 1e-3), 1
-    if lc_step is None:
-        lc_step, lc_period = poincare_limit_cycle(sections, 1e-3, period=2), 2
-    if lc_step is None:
-        lc_period = None
+    onsets = {}
+    for tol in LIMIT_CYCLE_TOLS:
+        k1, per = poincare_limit_cycle(sections, tol), 1
+        if k1 is None:
+            k1, per = poincare_limit_cycle(sections, tol, period=2), 2
+        onsets[f"{tol:g}"] = {"step": k1, "period": per if k1 is not None else None}
+    lc_step, lc_period = onsets[f"{LIMIT_CYCLE_TOL:g}"]["step"], onsets[f"{LIMIT_CYCLE_TOL:g}"]["period"]
     t = traj.get("t", np.zeros(0))
     labels = _labels(traj.get("phase", []), traj.get("ds", []), traj.get("slip", []))
     inv = invariants(s, swap_states, min_z)
@@ -247,8 +253,10 @@ def run(gain: Optional[float] = None, steps: int = 200, max_time: Optional[float
         "step_time_sd_s": step_time_sd,
         "limit_cycle_step": lc_step,
         "limit_cycle_period": lc_period,
-        "limit_cycle_test": ("max-norm difference < 1e-3 between post-swap states (q, q' without tx and the waist's "
-                             "free angle) 1 step apart (period 1), else 2 steps apart (period 2), from that step on"),
+        "limit_cycle_test": ("max-norm difference < 1e-3 between post-swap states (q, q' without tx"
+                             + (" and the waist's free angle" if cyclic_waist else "")
+                             + ") 1 step apart (period 1), else 2 steps apart (period 2), from that step on"),
+        "limit_cycle_onsets": onsets,
         "limit_cycle_residual": section_residual(sections, 1),
         "limit_cycle_residual_period_2": section_residual(sections, 2),
         "contact_states": contact_state_stats(t, labels, swap_t),

@@ -197,7 +197,8 @@ _STATE_SCALARS = ("t", "t1", "x_s", "side", "steps", "phase", "double_support", 
                   "max_friction_ratio", "min_foot_z", "period_min_foot_z", "max_stop_overrun", "solver_iter_max",
                   "solver_unconverged", "solver_relaxed", "solver_restarts", "solver_local_fail",
                   "solver_change_max", "flight_time")
-_STATE_VECTORS = ("q", "qd", "stop_torque", "tau", "q_swap", "qd_swap", "q_pre_swap", "qd_pre_swap")
+_STATE_VECTORS = ("q", "qd", "stop_torque", "tau", "q_step", "qd_step", "q_swap", "qd_swap", "q_pre_swap",
+                  "qd_pre_swap")
 
 
 class Walker:
@@ -304,9 +305,10 @@ def support_bits(mask: int, foot: int = 0) -> int:
 
 
 # The waist link (link 4) turns about the hip axis, which the stance hip q4, the floating hip q5 and
-# the trunk pitch q9 share: q -> q + d * WAIST_MODE turns that link alone and changes nothing else
-# (M, h, g, every named point and Jacobian are invariant: tests/humanoid/test_walker.py checks it), so the
-# waist's angle is a cyclic coordinate and drifts freely along a gait.
+# the trunk pitch q9 share: q -> q + d * WAIST_MODE turns that link alone and changes none of M, h,
+# g, the named points or their Jacobians (tests/humanoid/test_walker.py checks it). It is a
+# symmetry of the walker only without the trunk pitch spring (-k_trunk q9 acts on q9, which
+# WAIST_MODE moves): with the default spring on, the waist's angle is a real coordinate.
 WAIST_MODE = np.zeros(NV)
 WAIST_MODE[[IDX["q4"], IDX["q5"]]] = 1.0
 WAIST_MODE[IDX["q9"]] = -1.0
@@ -322,10 +324,15 @@ def waist_pitch(q, wrap: bool = True) -> np.ndarray:
     return np.angle(np.exp(1j * a)) if wrap else a
 
 
-def poincare_section(q, qd) -> np.ndarray:
-    """The Poincare section's coordinates of a post-swap state: q and q' without the two
-    symmetries of the dynamics, the forward position tx and the waist's angle (q4, q5, q9 replaced
-    by q4 + q9 and q5 + q9, which WAIST_MODE leaves unchanged)."""
+def poincare_section(q, qd, cyclic_waist: bool = False) -> np.ndarray:
+    """The Poincare section's coordinates of a post-swap state: q and q' without the forward
+    position tx (a symmetry of the dynamics); with ``cyclic_waist`` (right only when the trunk
+    spring is off, k_trunk = 0) also without the waist's angle (q4, q5, q9 replaced by q4 + q9 and
+    q5 + q9, which WAIST_MODE leaves unchanged)."""
+    if not cyclic_waist:
+        q, qd = np.asarray(q, dtype=np.float64), np.asarray(qd, dtype=np.float64)
+        return np.concatenate([np.delete(q, ROOT[0]), qd])
+
     def reduce(v):
         v = np.asarray(v, dtype=np.float64)
         return np.concatenate([v[_NOT_WAIST], [v[IDX["q4"]] + v[IDX["q9"]], v[IDX["q5"]] + v[IDX["q9"]]]])

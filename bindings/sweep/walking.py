@@ -99,6 +99,7 @@ def _row(gain: float, s: dict, traj: dict) -> dict:
          "stride_m": s["stride_m"], "speed_kmh": s["speed_kmh"], "step_time_s": s["step_time_s"],
          "double_support_fraction": s["double_support_fraction"], "limit_cycle_step": s["limit_cycle_step"],
          "limit_cycle_period": s.get("limit_cycle_period"), "limit_cycle_residual": s.get("limit_cycle_residual"),
+         "limit_cycle_onsets": s.get("limit_cycle_onsets"),
          "drmsi_mean": s["drmsi_mean"], "drmsi_hundredfold_mean": s.get("drmsi_hundredfold_mean"),
          "invariants_ok": s["invariants"]["all_ok"],
          "invariants_failed": [k for k, v in s["invariants"].items() if isinstance(v, dict) and not v["ok"]],
@@ -118,17 +119,24 @@ def _lc(r: dict) -> str:
     return f"{r['limit_cycle_step']} (period {r.get('limit_cycle_period')})"
 
 
+def _onsets(r: dict) -> str:
+    """The limit cycle's first step at each tolerance, 1e-2 / 1e-3 / 1e-4 ("-": none within the run)."""
+    on = r.get("limit_cycle_onsets") or {}
+    return " / ".join("-" if on[k]["step"] is None else str(on[k]["step"]) for k in on) or "n/a"
+
+
 def _table(rows: list) -> str:
     lines = ["| K_z [N/m] | steps | fall | stride [m] | speed [km/h] | step time [s] | double support | limit cycle from "
+             "| limit cycle from, tol 1e-2 / 1e-3 / 1e-4 "
              "| mean head z [m] | mean knee q3 [rad] | DRMSI mean (unit) | DRMSI mean (hundredfold) | invariants |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         fall = "none" if not r["fell"] else f"t = {r['fall']['t']:.3f} s, {r['fall']['state']} ({r['fall']['reason']})"
         ds = r.get("double_support_fraction")
         inv = "all met" if r.get("invariants_ok") else "FAILED: " + ", ".join(r.get("invariants_failed") or [])
         lines.append(f"| {r['gain']:.0f} | {r['steps']} | {fall} | {_fmt(r['stride_m'])} | {_fmt(r['speed_kmh'])} | "
                      f"{_fmt(r.get('step_time_s'))} | {'n/a' if ds is None else f'{100 * ds:.0f} %'} | "
-                     f"{_lc(r)} | {_fmt(r['head_z_mean_m'])} | "
+                     f"{_lc(r)} | {_onsets(r)} | {_fmt(r['head_z_mean_m'])} | "
                      f"{_fmt(r['knee_s_mean_rad'])} | {_fmt(r['drmsi_mean'], '{:.1f}')} | "
                      f"{_fmt(r.get('drmsi_hundredfold_mean'), '{:.4g}')} | {inv} |")
     lines.append("")

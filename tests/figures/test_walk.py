@@ -374,3 +374,45 @@ def test_the_command_names_run_dir_when_it_holds_no_walk(tmp_path, make):
     assert p.returncode == 2, p.stderr
     assert "error: run_dir: " in p.stderr and "Traceback" not in p.stderr
     assert not (run / "figures").exists()
+
+
+def test_the_trajectory_file_loads_back_bit_for_bit_and_smaller(run950, tmp_path):
+    """write_run's trajectory.npz is an ordinary .npz to np.load: every array back with its dtype,
+    shape and bits; smaller than np.savez_compressed's of the same arrays; a rewrite is
+    byte-identical (no timestamps)."""
+    traj, _ = run950
+    a, b, c = tmp_path / "a.npz", tmp_path / "b.npz", tmp_path / "c.npz"
+    with open(a, "wb") as f:
+        W.save_trajectory(f, traj)
+    with open(b, "wb") as f:
+        W.save_trajectory(f, traj)
+    np.savez_compressed(c, **traj)
+    assert a.read_bytes() == b.read_bytes()
+    assert a.stat().st_size < 0.9 * c.stat().st_size, (a.stat().st_size, c.stat().st_size)
+    back = np.load(a)
+    assert set(back.files) == set(traj)
+    for k, v in traj.items():
+        v = np.asarray(v)
+        assert back[k].dtype == v.dtype and back[k].shape == v.shape, k
+        assert np.ascontiguousarray(back[k]).tobytes() == np.ascontiguousarray(v).tobytes(), k
+
+
+def test_means_shown_skip_the_undefined_drmsi_samples():
+    """The DRMSI is NaN where no support model applies (heel alone, air): the means a figure or
+    the page shows are over the defined samples and say how many; never "nan"."""
+    m, k, n = W.drmsi_mean(np.array([1.0, np.nan, 3.0]))
+    assert (m, k, n) == (2.0, 2, 3)
+    assert "nan" not in W._mean_words(np.array([1.0, np.nan, 3.0]))
+    assert "2 defined samples of 3" in W._mean_words(np.array([1.0, np.nan, 3.0]))
+    assert W.drmsi_mean(np.array([np.nan]))[0] is None
+    facts = W._run_facts({"steps": 2}, {"drmsi_t": np.arange(3.0), "drmsi": np.array([1.0, np.nan, 3.0])})
+    assert "nan" not in facts and "mean DRMSI over the run 2" in facts
+
+
+def test_the_transient_label_names_the_steps_it_covers(run950):
+    """Fig. 13's faint transient ends where the limit cycle starts, not at the paper's step 20."""
+    traj, summary = run950
+    s = dict(summary, limit_cycle_step=4)
+    rows, which, last = W._neck_window_steps(traj, s)
+    assert last == 3 and "from step 4" in which
+    assert W._neck_window_steps(traj, dict(summary, limit_cycle_step=None))[2] is None

@@ -228,7 +228,8 @@ def test_waist_angle_is_a_symmetry():
                      np.max(np.abs(M_EXT.jacobians(q2) - M_EXT.jacobians(q)))]
             if same:
                 assert max(diffs) < 1e-11, diffs
-                a, b = walk.poincare_section(q, qd), walk.poincare_section(q2, qd)
+                a, b = (walk.poincare_section(q, qd, cyclic_waist=True),
+                        walk.poincare_section(q2, qd, cyclic_waist=True))
                 assert np.max(np.abs(a - b)) < 1e-12
                 # what turns is the waist link, by d: waist_pitch against the link's own pose
                 assert walk.waist_pitch(q2, wrap=False) - walk.waist_pitch(q, wrap=False) == pytest.approx(d)
@@ -237,6 +238,24 @@ def test_waist_angle_is_a_symmetry():
                     assert walk.waist_pitch(qq) == pytest.approx(np.arctan2(R[0, 2], R[0, 0]), abs=1e-12)
             else:
                 assert max(diffs) > 1e-3
+
+
+def test_the_trunk_spring_breaks_the_waist_symmetry():
+    """With the default trunk spring (-k_trunk q9) the waist's turn changes the spring's energy,
+    so it is no symmetry of the walker: the default section keeps it (two states a waist turn
+    apart differ) and a walk's limit-cycle test says it does; without the spring it may drop it."""
+    assert walk.DEFAULTS["k_trunk"] > 0
+    rng = np.random.default_rng(5)
+    q, qd = rng.uniform(-1, 1, NV), rng.uniform(-1, 1, NV)
+    q2 = q + 0.3 * walk.WAIST_MODE
+    assert abs(walk.spring_energy(q2) - walk.spring_energy(q)) > 1e-3
+    assert np.max(np.abs(walk.poincare_section(q, qd) - walk.poincare_section(q2, qd))) > 0.1
+    assert len(walk.poincare_section(q, qd)) == 2 * NV - 1
+    res = gait.run(steps=1, progress=False, drmsi_every=0)
+    assert "waist" not in res["summary"]["limit_cycle_test"]
+    assert set(res["summary"]["limit_cycle_onsets"]) == {"0.01", "0.001", "0.0001"}
+    res = gait.run(steps=1, progress=False, drmsi_every=0, k_trunk=0.0)
+    assert "waist" in res["summary"]["limit_cycle_test"]
 
 
 def test_poincare_limit_cycle_periods():
