@@ -1034,9 +1034,63 @@ def write_figures(out_dir: Path, traj: dict, summary: dict, progress: bool = Fal
     fig_filmstrip(out_dir / "fig14_filmstrip.png", traj, summary, written, frames=film_frames, dpi=dpi)
     fig_drmsi(out_dir / "fig15_drmsi.png", traj, summary, written, dpi)
     fig_drmsi_step(out_dir / "fig16_drmsi_step.png", traj, summary, written, dpi)
+    fig_locked_moments(out_dir / "fig17_locked_moments.png", traj, summary, written, dpi)
     written += write_animation(out_dir, traj, summary, progress=progress, frames=anim_frames, dt=anim_dt, gif=gif,
                                dpi=anim_dpi)
     return written
+
+
+def fig_locked_moments(path: Path, traj: dict, summary: dict, written: list, dpi: int = 120) -> None:
+    """The roll and yaw moments the locked root coordinates supply (bindings.humanoid.balance):
+    per step, the largest |moment| and the sole's capacity at that instant; and over the last
+    complete steps against time, with the capacity."""
+    fig, axes = plt.subplots(2, 2, figsize=(13, 7.5), layout="constrained")
+    rep = summary.get("locked_moments") or {}
+    steps = rep.get("steps") or []
+    m = np.asarray(traj.get("lock_moment", np.zeros((0, 2))), dtype=float).reshape(-1, 2)
+    cap = np.asarray(traj.get("lock_capacity", np.zeros((0, 2))), dtype=float).reshape(-1, 2)
+    t = np.asarray(traj.get("t", []), dtype=float)
+    fn = fall_note(summary)
+    for j, name in enumerate(("roll (about x)", "yaw (about z)")):
+        key = ("roll", "yaw")[j]
+        a, b = axes[j]
+        a.set_xlabel("step")
+        a.set_ylabel(f"locked {name} moment [N m]")
+        b.set_xlabel("time t [s]")
+        b.set_ylabel(f"locked {name} moment [N m]")
+        for ax in (a, b):
+            ax.grid(alpha=0.3)
+        if steps and len(m) == len(t) and len(t):
+            k = [s["step"] for s in steps]
+            a.plot(k, [s[f"{key}_max_Nm"] for s in steps], ".-", color="k", lw=0.8, ms=3,
+                   label="largest |moment| in the step")
+            a.plot(k, [s[f"{key}_capacity_at_max_Nm"] for s in steps], ".-", color="tab:green", lw=0.8, ms=3,
+                   label="what the sole could supply then")
+            st = (rep.get("stats") or {}).get(key) or {}
+            a.set_title(f"{name}: median |M| {st.get('median_Nm', float('nan')):.3g}, 95th pct "
+                        f"{st.get('p95_Nm', float('nan')):.3g}, max {st.get('max_Nm', float('nan')):.3g} N m; "
+                        f"{100 * st.get('over_capacity_fraction', 0.0):.0f} % of the time above capacity", fontsize=9)
+            a.legend(fontsize=8)
+            sw = swap_times(traj, summary)
+            t0 = float(sw[-4]) if len(sw) >= 4 else float(t[0])
+            sel = t >= t0
+            b.plot(t[sel], m[sel, j], "-", color="k", lw=0.8, label="locked moment (true world)")
+            b.plot(t[sel], cap[sel, j], "-", color="tab:green", lw=0.8, label="+- sole capacity")
+            b.plot(t[sel], -cap[sel, j], "-", color="tab:green", lw=0.8)
+            s_ = sw[(sw >= t0)]
+            if len(s_):
+                b.vlines(s_, 0, 1, transform=b.get_xaxis_transform(), colors="0.3", linestyles="--", lw=0.8,
+                         label="support swap")
+            b.set_title("the last steps", fontsize=9)
+            b.legend(fontsize=8)
+        else:
+            for ax in (a, b):
+                _note(ax, "no locked moments recorded" + (f"\n{fn}" if fn else ""))
+    w, L = rep.get("sole_width_m"), rep.get("sole_length_m")
+    fig.suptitle("What the locked roll and yaw of the support root supply, against a sole "
+                 + (f"{w:g} m wide, {L:g} m long" if w else "") + " (roll: N w / 2; yaw: mu N rho, an upper bound); "
+                 f"{_title_run(summary)}", fontsize=10)
+    _save(fig, path, written, dpi)
 
 
 def _gain_label(key: str, summary: dict) -> str:
@@ -1145,7 +1199,44 @@ def write_comparison(out_dir: Path, runs: dict, dpi: int = 120) -> list[Path]:
     fig.suptitle("Neck trajectory for several lifting gains K_p = diag(20, 290, K_z)", fontsize=11)
     _save(fig, out_dir / "neck_gains.png", written, dpi)
     fig_filmstrip_gains(out_dir / "fig14_gains.png", {k: runs[k] for k in keys}, written, dpi=dpi)
+    fig_drmsi_links(out_dir / "drmsi_links.png", {k: runs[k] for k in keys}, written, dpi=dpi)
     return written
+
+
+def fig_drmsi_links(path: Path, runs: dict, written: list, dpi: int = 120) -> None:
+    """drmsi_links.png: each link's share of the unit DRMSI (gait.drmsi_by_link) over the run and
+    over the last complete step, one bar per gain, on a log scale (two links carry almost all)."""
+    fig, axes = plt.subplots(2, 1, figsize=(12, 7.5), layout="constrained", sharex=True)
+    keys = list(runs)
+    width = 0.8 / max(len(keys), 1)
+    cmap = plt.get_cmap("plasma")
+    names = None
+    for n, k in enumerate(keys):
+        traj, summary = runs[k]
+        b = summary.get("drmsi_by_link") or {}
+        names = names or b.get("links")
+        for ax, key in zip(axes, ("share_run", "share_last_step")):
+            sh = b.get(key)
+            if not sh:
+                continue
+            x = np.arange(len(sh)) + (n - (len(keys) - 1) / 2) * width
+            ax.bar(x, [max(100 * v, 1e-6) for v in sh.values()], width, color=cmap(0.1 + 0.75 * n / max(len(keys) - 1, 1)),
+                   label=_gain_label(k, summary))
+    for ax, title in zip(axes, ("over the run", "over the last complete step")):
+        ax.set_yscale("log")
+        ax.set_ylim(1e-4, 150)
+        ax.set_ylabel("share of the DRMSI [%]")
+        ax.set_title(f"each link's share of the unit-weight DRMSI, {title}", fontsize=10)
+        ax.grid(alpha=0.3, axis="y")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
+        else:
+            _note(ax, "no DRMSI samples")
+    if names:
+        axes[1].set_xticks(range(len(names)))
+        axes[1].set_xticklabels([f"{j} {v}" for j, v in names.items()], rotation=40, ha="right", fontsize=8)
+    fig.suptitle("DRMSI by link (eq. 24, head position as the prior task; links by the paper's numbers)", fontsize=11)
+    _save(fig, path, written, dpi)
 
 
 def fig_filmstrip_gains(path: Path, runs: dict, written: list, frames: int = 6, dpi: int = 120) -> None:

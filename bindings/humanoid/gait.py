@@ -45,8 +45,21 @@ def gait_drmsi(Q: np.ndarray, phases: np.ndarray, progress: bool = False, weight
     schemes = ("unit", "hundredfold") if weights == "both" else (weights,)
     for sc in schemes:
         HM.weight(0, sc)  # an unknown scheme fails here, before any work
+    ranks, vols = gait_link_volumes(Q, phases, progress)
+    out = drmsi_from_links(ranks, vols, schemes)
+    return out if weights == "both" else out[:, 0]
+
+
+LINKS = list(HM.LINK_TIPS)  # the paper's link numbers 1..17, the columns of gait_link_volumes
+
+
+def gait_link_volumes(Q: np.ndarray, phases: np.ndarray, progress: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Every link's DRME at walker states Q (N x nv) in phases (gait_measure's models): (ranks,
+    volumes), each (N, 17) over the paper's links 1..17 (LINKS); rank -1 and volume NaN where the
+    phase names no model, and for link 1 (the foot) in the foot-flat model, where it is the ground."""
     Q = np.asarray(Q, dtype=float)
-    out = np.full((len(Q), len(schemes)), np.nan)
+    ranks = np.full((len(Q), len(LINKS)), -1, dtype=int)
+    vols = np.full((len(Q), len(LINKS)), np.nan)
     which = np.array([drm_model_for(p) or "" for p in phases]) if len(Q) else np.zeros(0, dtype=str)
     q1 = IDX["q1"]
     groups = [(w, np.flatnonzero(which == w)) for w in ("flat", "toe")]
@@ -57,17 +70,84 @@ def gait_drmsi(Q: np.ndarray, phases: np.ndarray, progress: bool = False, weight
             bar = tqdm(total=sum(len(ix) for _, ix in groups), desc="DRMSI", unit="posture", file=sys.stderr)
         except Exception:
             pass
-    # each support model's postures in batches (HM.drmsi_many: the numbers gait_measure gives one by one)
+    # each support model's postures in batches (HM.link_volumes_many: the numbers measure gives one by one)
     for w, ix in groups:
         q18 = Q[ix, q1:q1 + 18]
         qv = q18[:, 1:] if w == "flat" else q18
         for c0 in range(0, len(ix), 256):
-            out[ix[c0:c0 + 256]] = HM.drmsi_many(HM.support_model(w), qv[c0:c0 + 256], DEFAULT_RTOL, schemes)
+            links, r, v = HM.link_volumes_many(HM.support_model(w), qv[c0:c0 + 256], DEFAULT_RTOL)
+            cols = [LINKS.index(j) for j in links]
+            rows = ix[c0:c0 + 256]
+            ranks[np.ix_(rows, cols)] = r
+            vols[np.ix_(rows, cols)] = v
             if bar is not None:
-                bar.update(len(ix[c0:c0 + 256]))
+                bar.update(len(rows))
     if bar is not None:
         bar.close()
-    return out if weights == "both" else out[:, 0]
+    return ranks, vols
+
+
+def drmsi_from_links(ranks: np.ndarray, vols: np.ndarray, schemes=("unit",), keep=None) -> np.ndarray:
+    """eq. (24) from gait_link_volumes' ranks and volumes: (N, len(schemes)), NaN where no link was
+    measured; ``keep``: a boolean (N, 17) or (17,) mask of the links to sum (default all measured).
+    The sums run over the links in order, as measures.drmsi_many's (the same bits)."""
+    ranks, vols = np.asarray(ranks), np.asarray(vols, dtype=float)
+    out = np.full((len(ranks), len(schemes)), np.nan)
+    mask = np.ones(vols.shape, bool) if keep is None else np.broadcast_to(keep, vols.shape)
+    for i in range(len(ranks)):
+        if ranks[i].max(initial=-1) < 0:
+            continue
+        for c, sc in enumerate(schemes):
+            total = 0.0
+            for r, v, k in zip(ranks[i].tolist(), vols[i].tolist(), mask[i].tolist()):
+                if r >= 0 and k:
+                    total += HM.weight(r, sc) * v
+            out[i, c] = total
+    return out
+
+
+TOE_LINKS = (7, 8)  # the floating foot and toe (their tips: the ball and the toe tip)
+
+
+def _mean(x) -> Optional[float]:
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    return float(np.mean(x)) if len(x) else None
+
+
+def drmsi_by_link(t: np.ndarray, phases: np.ndarray, ranks: np.ndarray, vols: np.ndarray, swaps) -> dict:
+    """Each link's share of the unit-weight DRMSI, over the run and over the last complete step
+    (sum of its volume over the step's samples / sum of the DRMSI), its mean rank, and the mean
+    DRMSI under each reading of eq. (24) the paper's ordering may rest on: ``unit``,
+    ``hundredfold``, ``ellipsoids_3d`` (only links whose DRME is a full ellipsoid), ``without_toe_links``
+    (links 7-8 left out), ``toe_contact`` (unit, samples with the heel off only). Means are over the
+    defined samples (the number is given)."""
+    t = np.asarray(t, dtype=float)
+    ok = ranks.max(axis=1, initial=-1) >= 0 if len(ranks) else np.zeros(0, bool)
+    unit = drmsi_from_links(ranks, vols)[:, 0]
+    v0 = np.where(ranks >= 0, vols, 0.0)
+
+    def shares(m):
+        tot = float(np.sum(unit[m & ok]))
+        return ({str(j): float(np.sum(v0[m & ok, c]) / tot) for c, j in enumerate(LINKS)} if tot > 0 else None)
+
+    sw = np.asarray(swaps, dtype=float)
+    last = (t >= sw[-2]) & (t < sw[-1]) if len(sw) >= 2 else np.zeros(len(t), bool)
+    toe = np.array([PHASES.get(int(p)) == "TOE" for p in phases], bool) if len(phases) else np.zeros(0, bool)
+    readings = {
+        "unit": unit,
+        "hundredfold": drmsi_from_links(ranks, vols, ("hundredfold",))[:, 0],
+        "ellipsoids_3d": drmsi_from_links(ranks, vols, keep=ranks == 3)[:, 0],
+        "without_toe_links": drmsi_from_links(ranks, vols, keep=~np.isin(LINKS, TOE_LINKS))[:, 0],
+        "toe_contact": np.where(toe, unit, np.nan),
+    }
+    return {"links": {str(j): HM.LINK_TIPS[j][0] for j in LINKS},
+            "share_run": shares(np.ones(len(t), bool)),
+            "share_last_step": shares(last),
+            "last_step_t": [float(sw[-2]), float(sw[-1])] if len(sw) >= 2 else None,
+            "mean_rank": {str(j): _mean(np.where(ranks[:, c] >= 0, ranks[:, c], np.nan)) for c, j in enumerate(LINKS)},
+            "readings": {k: {"mean": _mean(v), "samples": int(np.sum(np.isfinite(v)))} for k, v in readings.items()},
+            "samples": int(len(t))}
 
 
 class _Recorder:
@@ -124,6 +204,36 @@ def contact_state_stats(t: np.ndarray, labels: list, swaps: list) -> dict:
 
 LIMIT_CYCLE_TOL = 1e-3  # the limit-cycle test's tolerance (max norm of the section's difference)
 LIMIT_CYCLE_TOLS = (1e-2, 1e-3, 1e-4)  # the onsets reported beside it
+
+def _locked_moments(traj: dict, w: Walker, swap_t: list) -> Optional[dict]:
+    """The roll and yaw moments the locked root coordinates supply over the last time step of
+    every recorded control period, true world (bindings.humanoid.balance), with the sole's
+    capacity: traj gains ``lock_moment`` and ``lock_capacity`` (N, 2: roll, yaw) [N m] and
+    ``lock_residual`` (the walker's equation of motion on its free rows, ~0); the step inputs
+    (q_step, qd_step, qd_step_end, side_step) leave traj. Returns balance.per_step's report."""
+    from . import balance
+
+    keys = ("q_step", "qd_step", "qd_step_end", "side_step")
+    if not len(traj.get("t", [])):
+        for k in keys:
+            traj.pop(k, None)
+        traj["lock_moment"] = traj["lock_capacity"] = np.zeros((0, 2))
+        traj["lock_residual"] = np.zeros(0)
+        return None
+    h = w.params.dt_control / w.params.substeps
+    q, qd, qde, side = (traj.pop(k) for k in keys)
+    m = balance.locked_moments(q, qd, qde, traj["force"], h)
+    m *= np.where(side == 1, -1.0, 1.0)[:, None]  # the mirror flips both axial components
+    cap = balance.capacity(traj["force"], w.params.mu)
+    traj["lock_moment"], traj["lock_capacity"] = m, cap
+    traj["lock_residual"] = balance.residual_free(q, qd, qde, traj["force"], traj["stop_torque"], traj["tau"], h,
+                                                  params_dict(w.params))
+    out = balance.per_step(traj["t"], m, cap, np.array(swap_t))
+    out["free_row_residual_max"] = float(np.max(traj["lock_residual"]))
+    out["free_row_residual_median"] = float(np.median(traj["lock_residual"]))
+    out["mu"] = w.params.mu
+    return out
+
 
 # the start (docs/walker.md, "Start"): a setting from the search, like the parameters' defaults
 START = {**START_VALUES, "lean_rate": 0.0}  # the table's posture, at rest
@@ -203,9 +313,12 @@ def run(gain: Optional[float] = None, steps: int = 200, max_time: Optional[float
                 P = w.world_points()
                 sup_slip = bool(support_bits(s["slip_mask"]))
                 rec.add({"t": s["t"], "q": s["q"], "qd": s["qd"], "side": s["side"], "phase": s["phase"],
+                         "q_step": s["q_step"], "qd_step": s["qd_step"],
+                         "qd_step_end": s["qd_pre_swap"] if swapped else s["qd"],
+                         "side_step": s["side"] ^ 1 if swapped else s["side"],
                          "ds": s["double_support"], "slip": int(sup_slip), "contact_mask": s["contact_mask"],
                          "load_mask": s["load_mask"], "slip_mask": s["slip_mask"], "force": s["force"],
-                         "tau": s["tau"], "energy": s["energy"], "work_tau": s["work_tau"],
+                         "tau": s["tau"], "stop_torque": s["stop_torque"], "energy": s["energy"], "work_tau": s["work_tau"],
                          "work_damp": s["work_damp"], "work_contact": s["work_contact"],
                          "min_foot_z": s["period_min_foot_z"], "head": P["head"], "neck": P["neck"],
                          "points": np.array([P[n] for n in w.points])})
@@ -217,6 +330,7 @@ def run(gain: Optional[float] = None, steps: int = 200, max_time: Optional[float
     s = w.state()
     P = w.world_points()
     traj = rec.arrays()
+    locked = _locked_moments(traj, w, swap_t)
     traj["point_names"] = np.array(w.points)
     traj["contact_names"] = np.array(CONTACTS)
     traj["waist_pitch"] = waist_pitch(traj["q"]) if len(traj.get("t", [])) else np.zeros(0)
@@ -276,6 +390,7 @@ def run(gain: Optional[float] = None, steps: int = 200, max_time: Optional[float
         "knee_s_mean_rad": float(np.mean(traj["q"][:, IDX["q3"]])) if len(t) else None,
         "drmsi_mean": None,
         "drmsi_hundredfold_mean": None,
+        "locked_moments": locked,
         "record_every_final": rec.every,
         "kp": list(kp),
         "params": params_dict(w.params),
@@ -284,8 +399,11 @@ def run(gain: Optional[float] = None, steps: int = 200, max_time: Optional[float
     if drmsi_every > 0 and len(t):
         idx = np.arange(0, len(t), drmsi_every)
         traj["drmsi_t"] = t[idx]
-        both = gait_drmsi(traj["q"][idx], traj["phase"][idx], progress=progress, weights="both")
+        ranks, vols = gait_link_volumes(traj["q"][idx], traj["phase"][idx], progress=progress)
+        both = drmsi_from_links(ranks, vols, ("unit", "hundredfold"))
         traj["drmsi"], traj["drmsi_hundredfold"] = both[:, 0], both[:, 1]
+        traj["drmsi_link_rank"], traj["drmsi_link_volume"] = ranks, vols
+        summary["drmsi_by_link"] = drmsi_by_link(traj["drmsi_t"], traj["phase"][idx], ranks, vols, swap_t)
         ok = np.isfinite(both[:, 0])
         if np.any(ok):
             summary["drmsi_mean"] = float(np.mean(both[ok, 0]))
@@ -296,6 +414,8 @@ def run(gain: Optional[float] = None, steps: int = 200, max_time: Optional[float
         traj["drmsi_t"] = np.zeros(0)
         traj["drmsi"] = np.zeros(0)
         traj["drmsi_hundredfold"] = np.zeros(0)
+        traj["drmsi_link_rank"] = np.zeros((0, len(LINKS)), dtype=int)
+        traj["drmsi_link_volume"] = np.zeros((0, len(LINKS)))
     return {"summary": summary, "trajectory": traj}
 
 

@@ -127,14 +127,30 @@ def drmsi_many(model: Model, Q: np.ndarray, rtol: float = DEFAULT_RTOL, schemes=
     len(schemes)). The same numbers as drmsi(measure(model, q, rtol, s)["links"], s) row by row
     (the same C per point, the same sums in the same order), with the kernels and the DRMs batched
     (``chunk`` postures per C call)."""
-    Q = np.ascontiguousarray(np.asarray(Q, dtype=float))
     for sc in schemes:
         weight(0, sc)
+    _, ranks, vols = link_volumes_many(model, Q, rtol, chunk)
+    out = np.zeros((len(ranks), len(schemes)))
+    for i in range(len(ranks)):
+        for c, sc in enumerate(schemes):
+            total = 0.0
+            for r, v in zip(ranks[i], vols[i]):
+                total += weight(int(r), sc) * float(v)
+            out[i, c] = total
+    return out
+
+
+def link_volumes_many(model: Model, Q: np.ndarray, rtol: float = DEFAULT_RTOL, chunk: int = 256):
+    """Every link's DRME at every row of Q (count, nv): (links, ranks, volumes), ``links`` the paper's
+    link numbers the model measures (LINK_TIPS; the foot-flat model has no link 1), ranks and
+    volumes (count, len(links)) as measure()'s ``links`` give them one posture at a time."""
+    Q = np.ascontiguousarray(np.asarray(Q, dtype=float))
     count, n = Q.shape[0], model.nv
     points = [p for p in model.points if p != TASK_POINT] + ["hand_tip_s", "hand_tip_f"]
     first = 1 if n == 18 else 2
     links = [(j, points.index(p)) for j, (_, p) in LINK_TIPS.items() if j >= first]
-    out = np.zeros((count, len(schemes)))
+    ranks_out = np.zeros((count, len(links)), dtype=int)
+    vols_out = np.zeros((count, len(links)))
     for c0 in range(0, count, chunk):
         Qc = Q[c0:c0 + chunk]
         s = len(Qc)
@@ -151,15 +167,12 @@ def drmsi_many(model: Model, Q: np.ndarray, rtol: float = DEFAULT_RTOL, schemes=
         e = drm(np.broadcast_to(M[:, None], (s, P, n, n)).reshape(s * P, n, n), Jj.reshape(s * P, 3, n),
                 np.broadcast_to(Jall[:, model.points.index(TASK_POINT), None, :3], (s, P, 3, n)).reshape(s * P, 3, n),
                 rtol)
-        ranks = e.rank.reshape(s, P).tolist()
-        vols = e.volume.reshape(s, P).tolist()
-        for i in range(s):
-            for c, sc in enumerate(schemes):
-                total = 0.0
-                for _, k in links:
-                    total += weight(ranks[i][k], sc) * vols[i][k]
-                out[c0 + i, c] = total
-    return out
+        ranks = e.rank.reshape(s, P)
+        vols = e.volume.reshape(s, P)
+        cols = [k for _, k in links]
+        ranks_out[c0:c0 + s] = ranks[:, cols]
+        vols_out[c0:c0 + s] = vols[:, cols]
+    return [j for j, _ in links], ranks_out, vols_out
 
 
 def measure(model: Model, q: np.ndarray, rtol: float, scheme: str) -> dict:

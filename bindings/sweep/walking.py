@@ -100,6 +100,9 @@ def _row(gain: float, s: dict, traj: dict) -> dict:
          "double_support_fraction": s["double_support_fraction"], "limit_cycle_step": s["limit_cycle_step"],
          "limit_cycle_period": s.get("limit_cycle_period"), "limit_cycle_residual": s.get("limit_cycle_residual"),
          "limit_cycle_onsets": s.get("limit_cycle_onsets"),
+         "locked_moments": (s.get("locked_moments") or {}).get("stats"),
+         "drmsi_by_link": s.get("drmsi_by_link"),
+         "locked_steps_over_capacity": _steps_over(s.get("locked_moments")),
          "drmsi_mean": s["drmsi_mean"], "drmsi_hundredfold_mean": s.get("drmsi_hundredfold_mean"),
          "invariants_ok": s["invariants"]["all_ok"],
          "invariants_failed": [k for k, v in s["invariants"].items() if isinstance(v, dict) and not v["ok"]],
@@ -119,6 +122,25 @@ def _lc(r: dict) -> str:
     return f"{r['limit_cycle_step']} (period {r.get('limit_cycle_period')})"
 
 
+def _steps_over(rep) -> dict | None:
+    """How many steps' largest locked roll / yaw moment exceeds the sole's capacity at that instant."""
+    if not rep or not rep.get("steps"):
+        return None
+    st = rep["steps"]
+    return {k: sum(1 for s in st if s[f"{k}_max_Nm"] > s[f"{k}_capacity_at_max_Nm"]) for k in ("roll", "yaw")} | \
+        {"steps": len(st)}
+
+
+def _locked(r: dict, key: str) -> str:
+    """median / 95th percentile / max of |moment| [N m], and the steps whose peak exceeds the sole's
+    capacity"""
+    st, ov = (r.get("locked_moments") or {}).get(key), r.get("locked_steps_over_capacity")
+    if not st or not ov:
+        return "n/a"
+    return (f"{st['median_Nm']:.0f} / {st['p95_Nm']:.0f} / {st['max_Nm']:.0f}; over capacity "
+            f"{100 * st['over_capacity_fraction']:.0f} % of the time, in {ov[key]} of {ov['steps']} steps")
+
+
 def _onsets(r: dict) -> str:
     """The limit cycle's first step at each tolerance, 1e-2 / 1e-3 / 1e-4 ("-": none within the run)."""
     on = r.get("limit_cycle_onsets") or {}
@@ -128,8 +150,9 @@ def _onsets(r: dict) -> str:
 def _table(rows: list) -> str:
     lines = ["| K_z [N/m] | steps | fall | stride [m] | speed [km/h] | step time [s] | double support | limit cycle from "
              "| limit cycle from, tol 1e-2 / 1e-3 / 1e-4 "
-             "| mean head z [m] | mean knee q3 [rad] | DRMSI mean (unit) | DRMSI mean (hundredfold) | invariants |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| mean head z [m] | mean knee q3 [rad] | DRMSI mean (unit) | DRMSI mean (hundredfold) "
+             "| locked roll [N m] | locked yaw [N m] | invariants |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         fall = "none" if not r["fell"] else f"t = {r['fall']['t']:.3f} s, {r['fall']['state']} ({r['fall']['reason']})"
         ds = r.get("double_support_fraction")
@@ -138,7 +161,8 @@ def _table(rows: list) -> str:
                      f"{_fmt(r.get('step_time_s'))} | {'n/a' if ds is None else f'{100 * ds:.0f} %'} | "
                      f"{_lc(r)} | {_onsets(r)} | {_fmt(r['head_z_mean_m'])} | "
                      f"{_fmt(r['knee_s_mean_rad'])} | {_fmt(r['drmsi_mean'], '{:.1f}')} | "
-                     f"{_fmt(r.get('drmsi_hundredfold_mean'), '{:.4g}')} | {inv} |")
+                     f"{_fmt(r.get('drmsi_hundredfold_mean'), '{:.4g}')} | {_locked(r, 'roll')} | "
+                     f"{_locked(r, 'yaw')} | {inv} |")
     lines.append("")
     if rows and rows[0].get("common_window_s") is not None:
         lines.append(f"Over the window every run covers, t in [0, {rows[0]['common_window_s']:.3f}] s:")
@@ -154,9 +178,64 @@ def _table(rows: list) -> str:
         if r.get("step_sequence"):
             lines.append(f"K_z = {r['gain']:.0f}, the most frequent step: {r['step_sequence']}")
     lines.append("")
+    lines.append("Locked roll / yaw: the moment the support root's locked roll and yaw coordinates supply "
+                 "(bindings.humanoid.balance), |M| median / 95th percentile / max over the recorded control "
+                 "periods, and the steps whose largest |M| exceeds what a sole "
+                 f"{H.FOOT_WIDTH:g} m wide could supply at that instant (roll N w / 2, yaw mu N rho).")
+    lines.append("")
     lines.append(f"Paper (K_z = {GAINS[0]:g}): stride {PAPER['stride_m']} m, speed {PAPER['speed_kmh']} km/h, "
                  f"limit cycle after {PAPER['limit_cycle_step']} steps, 200 steps without a fall; "
                  + " > ".join(f"DRMSI({g:g})" for g in sorted(GAINS)) + ".")
+    return "\n".join(lines) + "\n"
+
+
+READINGS = (("unit", "unit weights"), ("hundredfold", "hundredfold weights (100^rank)"),
+            ("ellipsoids_3d", "3-D ellipsoids only (unit)"), ("without_toe_links", "without links 7-8 (unit)"),
+            ("toe_contact", "toe-contact samples only (unit)"))
+
+
+def reading_orders(rows: list) -> dict:
+    """For each reading of eq. (24) (gait.drmsi_by_link): the mean DRMSI at each gain and whether the
+    paper's ordering (a lower gain, a larger DRMSI) holds."""
+    out = {}
+    for key, _ in READINGS:
+        vals = [{"gain": r["gain"], "value": ((r.get("drmsi_by_link") or {}).get("readings") or {}).get(key, {}).get("mean")}
+                for r in rows]
+        out[key] = {"means": {f"{v['gain']:g}": v["value"] for v in vals},
+                    "paper_order_holds": drmsi_ordered(vals, "value")}
+    return out
+
+
+def _link_table(rows: list) -> str:
+    """DRMSI by link: each link's share of the unit DRMSI over the run and over the last complete
+    step at each gain, and the paper's ordering under each reading."""
+    if not rows or not all(r.get("drmsi_by_link") and r["drmsi_by_link"].get("share_run") for r in rows):
+        return "DRMSI by link: n/a (no DRMSI samples)\n"
+    links = rows[0]["drmsi_by_link"]["links"]
+    head = " | ".join(f"{r['gain']:.0f}: run / last step" for r in rows)
+    lines = ["DRMSI by link (unit weights): each link's share of the DRMSI summed over the samples, "
+             "over the run and over the last complete step [%]; mean rank of its DRME over the run", "",
+             f"| link | {head} | mean rank ({' / '.join(format(r['gain'], '.0f') for r in rows)}) |",
+             "|---|" + "---|" * (len(rows) + 1)]
+    for j, name in links.items():
+        cells = []
+        for r in rows:
+            b = r["drmsi_by_link"]
+            a, z = b["share_run"].get(j), (b.get("share_last_step") or {}).get(j)
+            cells.append(f"{100 * a:.2f} / " + ("n/a" if z is None else f"{100 * z:.2f}"))
+        rk = " / ".join(_fmt(r["drmsi_by_link"]["mean_rank"].get(j), "{:.2f}") for r in rows)
+        lines.append(f"| {j} {name} | " + " | ".join(cells) + f" | {rk} |")
+    lines += ["", "The paper's ordering DRMSI(900) > DRMSI(950) > DRMSI(1100) under each reading (mean over the "
+              "defined samples):", "", "| reading | " + " | ".join(f"{r['gain']:.0f}" for r in rows) + " | holds? |",
+              "|---|" + "---|" * (len(rows) + 1)]
+    orders = reading_orders(rows)
+    for key, label in READINGS:
+        o = orders[key]
+        ok = {True: "yes", False: "no", None: "n/a"}[o["paper_order_holds"]]
+        lines.append(f"| {label} | " + " | ".join(_fmt(o["means"][f"{r['gain']:g}"], "{:.4g}") for r in rows)
+                     + f" | {ok} |")
+    lines += ["", "Not measured: the reading with the links' centres of mass as the points (the model names "
+              "no point there).", ""]
     return "\n".join(lines) + "\n"
 
 
@@ -228,8 +307,9 @@ def _study(d: Path, gains: list, steps: int, max_time, figures: bool, quiet: boo
            "drmsi_hundredfold_decreases_with_gain_common_window": drmsi_ordered(rows, "drmsi_hundredfold_mean_common"),
            "common_window_s": common, "paper": PAPER,
            "wall_s": time.perf_counter() - t0, "simulate_and_sample_wall_s": sim_wall, "figures": written}
+    out["drmsi_readings"] = reading_orders(rows)
     output.write_json(d / "comparison.json", out)
-    output.write_text(d / "comparison.md", _table(rows))
+    output.write_text(d / "comparison.md", _table(rows) + "\n" + _link_table(rows))
     return out, rows
 
 

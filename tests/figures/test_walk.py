@@ -16,7 +16,7 @@ from bindings.figures import walk as W  # noqa: E402
 from bindings import DEFAULT_RTOL, Model, drm  # noqa: E402
 
 PNGS = ["fig11_states.png", "fig12_neck_3d.png", "fig13_neck_planes.png", "fig14_filmstrip.png",
-        "fig15_drmsi.png", "fig16_drmsi_step.png"]
+        "fig15_drmsi.png", "fig16_drmsi_step.png", "fig17_locked_moments.png"]
 FILES = PNGS + ["walk.html"]
 S = np.diag([1.0, -1.0, 1.0])
 FAST = dict(anim_frames=6, film_frames=4, dpi=50, anim_dpi=50)  # keep the suite fast
@@ -313,7 +313,7 @@ def test_write_comparison(run950, tmp_path):
     runs = {"300": (low["trajectory"], low["summary"]), "950": (traj, summary), "900": (nod, summary),
             "1100": tiled(traj, summary, k=2)}
     paths = W.write_comparison(tmp_path, runs, dpi=50)
-    assert [p.name for p in paths] == ["drmsi_gains.png", "neck_gains.png", "fig14_gains.png"]
+    assert [p.name for p in paths] == ["drmsi_gains.png", "neck_gains.png", "fig14_gains.png", "drmsi_links.png"]
     for p in paths:
         check_png(p)
     paths = W.write_comparison(tmp_path / "none", {}, dpi=50)

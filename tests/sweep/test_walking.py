@@ -20,6 +20,13 @@ def test_sweep_walking_writes_the_gain_table(tmp_path):
         assert r["invariants_ok"] is True
     md = (tmp_path / "walking" / "comparison.md").read_text()
     assert "| 1100 |" in md and "| 900 |" in md
+    # the locked moments, the limit-cycle onsets and the DRMSI by link, with the readings' orderings
+    for r in d["rows"]:
+        assert r["locked_moments"]["roll"]["max_Nm"] > 0 and set(r["limit_cycle_onsets"]) == {"0.01", "0.001", "0.0001"}
+        assert abs(sum(r["drmsi_by_link"]["share_run"].values()) - 1) < 1e-9
+    assert set(d["drmsi_readings"]) == {"unit", "hundredfold", "ellipsoids_3d", "without_toe_links", "toe_contact"}
+    assert "over capacity" in md and "DRMSI by link" in md and "without links 7-8" in md
+    assert "nan" not in md.replace("n/a", "")
 
 
 def test_sweep_walking_exits_3_when_an_invariant_fails(tmp_path, monkeypatch, capsys):
