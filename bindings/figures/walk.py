@@ -36,6 +36,9 @@ Figs. 11-16 (Kobayashi et al., Section V), and a comparison across lifting gains
 ``fig16_drmsi_step.png``
     DRMSI against the phase (0..1) of each complete step, all steps overlaid, with the mean and
     +- 1 standard deviation over steps.
+``fig17_locked_moments.png``
+    The roll and yaw moments the locked root coordinates supply (bindings.humanoid.balance): each
+    step's largest against the sole's capacity at that instant, and the last steps against time.
 ``walk.html``
     A self-contained animation (no network access needed: the frames are inlined as base64 PNG
     with a small inline player: play/pause, step, slider, speed, loop) of the stick figure
@@ -49,8 +52,8 @@ Figs. 11-16 (Kobayashi et al., Section V), and a comparison across lifting gains
 ``write_comparison(out_dir, runs)`` (runs: gain label -> (traj, summary)) writes
 ``drmsi_gains.png`` (DRMSI against time and against step phase for every gain, paper Figs. 15/16),
 ``neck_gains.png`` (neck height against time and against x: a lower lifting gain walks more
-crouched) and ``fig14_gains.png`` (paper Fig. 14 (a)-(c): each gain's last complete step with its
-DRMEs, one row a gain, one drawing scale).
+crouched), ``fig14_gains.png`` (paper Fig. 14 (a)-(c): each gain's last complete step with its
+DRMEs, one row a gain, one drawing scale) and ``drmsi_links.png`` (each link's share of the DRMSI).
 
 From saved files: ``python -m bindings.figures.walk RUN_DIR [OUT_DIR]`` (RUN_DIR written by
 ``python -m bindings.walk --out RUN_DIR``).
