@@ -36,6 +36,9 @@ Figs. 11-16 (Kobayashi et al., Section V), and a comparison across lifting gains
 ``fig16_drmsi_step.png``
     DRMSI against the phase (0..1) of each complete step, all steps overlaid, with the mean and
     +- 1 standard deviation over steps.
+``fig17_locked_moments.png``
+    The roll and yaw moments the locked root coordinates supply (bindings.humanoid.balance): each
+    step's largest against the sole's capacity at that instant, and the last steps against time.
 ``walk.html``
     A self-contained animation (no network access needed: the frames are inlined as base64 PNG
     with a small inline player: play/pause, step, slider, speed, loop) of the stick figure
@@ -49,8 +52,8 @@ Figs. 11-16 (Kobayashi et al., Section V), and a comparison across lifting gains
 ``write_comparison(out_dir, runs)`` (runs: gain label -> (traj, summary)) writes
 ``drmsi_gains.png`` (DRMSI against time and against step phase for every gain, paper Figs. 15/16),
 ``neck_gains.png`` (neck height against time and against x: a lower lifting gain walks more
-crouched) and ``fig14_gains.png`` (paper Fig. 14 (a)-(c): each gain's last complete step with its
-DRMEs, one row a gain, one drawing scale).
+crouched), ``fig14_gains.png`` (paper Fig. 14 (a)-(c): each gain's last complete step with its
+DRMEs, one row a gain, one drawing scale) and ``drmsi_links.png`` (each link's share of the DRMSI).
 
 From saved files: ``python -m bindings.figures.walk RUN_DIR [OUT_DIR]`` (RUN_DIR written by
 ``python -m bindings.walk --out RUN_DIR``).
@@ -383,18 +386,26 @@ TRANSIENT_STEPS = 20  # the paper's Figs. 12-13 leave out steps 0-20
 def _neck_window(traj: dict, summary: dict) -> tuple[np.ndarray, str]:
     """Rows for Figs. 12-13 without the transient: from the limit-cycle step on if one was
     found, else after the paper's transient (steps 0-20) if the run is longer, else all."""
+    rows, which, _ = _neck_window_steps(traj, summary)
+    return rows, which
+
+
+def _neck_window_steps(traj: dict, summary: dict) -> tuple[np.ndarray, str, Optional[int]]:
+    """_neck_window's rows and words, and the last step of the transient left out (None if none):
+    the transient covers steps 0..that step."""
     n = _n(traj)
     k = summary.get("limit_cycle_step")
     sw = swap_times(traj, summary)
     t = np.asarray(traj.get("t", []), dtype=float)
     if k is not None and 0 < int(k) <= len(sw):
         ts = sw[int(k) - 1]
-        return np.flatnonzero(t >= ts), f"from step {int(k)} (limit cycle reached, t >= {ts:.2f} s)"
+        return (np.flatnonzero(t >= ts), f"from step {int(k)} (limit cycle reached, t >= {ts:.2f} s)",
+                int(k) - 1)
     if len(sw) > TRANSIENT_STEPS + 1:
         ts = sw[TRANSIENT_STEPS]
         return np.flatnonzero(t >= ts), (f"after the transient (steps 0-{TRANSIENT_STEPS} left out, as the paper; "
-                                         f"t >= {ts:.2f} s; no limit cycle detected)")
-    return np.arange(n), "whole run (no limit cycle detected, too few steps to leave out a transient)"
+                                         f"t >= {ts:.2f} s; no limit cycle detected)"), TRANSIENT_STEPS
+    return np.arange(n), "whole run (no limit cycle detected, too few steps to leave out a transient)", None
 
 
 def _heel_strikes(traj: dict, summary: dict, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -466,11 +477,11 @@ def fig_neck_planes(path: Path, traj: dict, summary: dict, written: list, dpi: i
         side = _side(traj)
         x0, v = _forward_fit(t, neck[:, 0])
         xr = neck[:, 0] - (x0 + v * t)
-        rows, which = _neck_window(traj, summary)
+        rows, which, last = _neck_window_steps(traj, summary)
         keep = np.zeros(n, bool)
         keep[rows] = True
         if not np.all(keep):  # the transient, drawn faint
-            kw = dict(color="0.75", lw=0.8, label=f"transient (steps 0-{TRANSIENT_STEPS})")
+            kw = dict(color="0.75", lw=0.8, label=f"transient (steps 0-{last})" if last is not None else "transient")
             tr = np.where(~keep, 1.0, np.nan)
             a_xz.plot(neck[:, 0] * tr, neck[:, 2], **kw)
             a_rz.plot(xr * tr, neck[:, 2], **kw)
@@ -634,6 +645,22 @@ def _drmsi(traj: dict) -> tuple[np.ndarray, np.ndarray]:
     return t[:n], d[:n]
 
 
+def drmsi_mean(d: np.ndarray) -> tuple[Optional[float], int, int]:
+    """(mean over the defined samples, their number, all samples): the DRMSI is undefined (NaN) where
+    the support is on the heel alone or in the air (gait.drm_model_for names no model there), and
+    a mean over those would be NaN. None if no sample is defined."""
+    d = np.asarray(d, dtype=float)
+    ok = np.isfinite(d)
+    return (float(np.mean(d[ok])) if np.any(ok) else None), int(ok.sum()), int(len(d))
+
+
+def _mean_words(d: np.ndarray) -> str:
+    m, k, n = drmsi_mean(d)
+    if m is None:
+        return f"mean n/a: no defined sample of {n}"
+    return f"mean {m:.4g}" + ("" if k == n else f" over the {k} defined samples of {n}")
+
+
 def fig_drmsi(path: Path, traj: dict, summary: dict, written: list, dpi: int = 120) -> None:
     fig, (ax, az) = plt.subplots(2, 1, figsize=(11, 7.5), layout="constrained")
     td, d = _drmsi(traj)
@@ -662,8 +689,7 @@ def fig_drmsi(path: Path, traj: dict, summary: dict, written: list, dpi: int = 1
             a.set_xlim(ta, tb if tb > ta else ta + 0.1)
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), framealpha=0.9, title="state, events",
                   title_fontsize=7)
-        mean = np.mean(d)
-        ax.set_title(f"DRMSI over the run (mean {mean:.4g}; sampled every {np.median(np.diff(td)) if len(td) > 1 else 0:.3f} s); "
+        ax.set_title(f"DRMSI over the run ({_mean_words(d)}; sampled every {np.median(np.diff(td)) if len(td) > 1 else 0:.3f} s); "
                      f"background = contact state", fontsize=10)
         az.set_title(f"zoom: t = {z0:.2f}-{z1:.2f} s (the last steps)", fontsize=10)
         if fn:
@@ -876,7 +902,8 @@ def _png_base64(img) -> str:
     import io
 
     b = io.BytesIO()
-    img.save(b, format="PNG", optimize=False)
+    # an adaptive 256-colour palette: the frames are line drawings on white (a third of RGB's bytes)
+    img.quantize(colors=256, method=2).save(b, format="PNG", optimize=False)
     return base64.b64encode(b.getvalue()).decode("ascii")
 
 
@@ -971,10 +998,11 @@ def _run_facts(summary: dict, traj: dict) -> str:
     """One line of the run's numbers for the page: steps, stride, speed, mean DRMSI."""
     fmt = lambda v, f, u: "n/a" if v is None else f"{v:{f}} {u}".strip()  # noqa: E731
     td, d = _drmsi(traj)
-    mean = float(np.mean(d)) if len(d) else None
+    mean, k, n = drmsi_mean(d)
     return (f"steps walked: {int(summary.get('steps') or 0)}; stride {fmt(summary.get('stride_m'), '.3f', 'm')}; "
             f"speed {fmt(summary.get('speed_kmh'), '.2f', 'km/h')}; mean DRMSI over the run "
-            f"{fmt(mean, '.4g', '')} ({len(d)} samples); limit cycle from step "
+            f"{fmt(mean, '.4g', '')} (over the {k} defined samples of {n}; undefined with the support on the "
+            f"heel alone or in the air); limit cycle from step "
             f"{fmt(summary.get('limit_cycle_step'), '', '')}")
 
 
@@ -1009,9 +1037,63 @@ def write_figures(out_dir: Path, traj: dict, summary: dict, progress: bool = Fal
     fig_filmstrip(out_dir / "fig14_filmstrip.png", traj, summary, written, frames=film_frames, dpi=dpi)
     fig_drmsi(out_dir / "fig15_drmsi.png", traj, summary, written, dpi)
     fig_drmsi_step(out_dir / "fig16_drmsi_step.png", traj, summary, written, dpi)
+    fig_locked_moments(out_dir / "fig17_locked_moments.png", traj, summary, written, dpi)
     written += write_animation(out_dir, traj, summary, progress=progress, frames=anim_frames, dt=anim_dt, gif=gif,
                                dpi=anim_dpi)
     return written
+
+
+def fig_locked_moments(path: Path, traj: dict, summary: dict, written: list, dpi: int = 120) -> None:
+    """The roll and yaw moments the locked root coordinates supply (bindings.humanoid.balance):
+    per step, the largest |moment| and the sole's capacity at that instant; and over the last
+    complete steps against time, with the capacity."""
+    fig, axes = plt.subplots(2, 2, figsize=(13, 7.5), layout="constrained")
+    rep = summary.get("locked_moments") or {}
+    steps = rep.get("steps") or []
+    m = np.asarray(traj.get("lock_moment", np.zeros((0, 2))), dtype=float).reshape(-1, 2)
+    cap = np.asarray(traj.get("lock_capacity", np.zeros((0, 2))), dtype=float).reshape(-1, 2)
+    t = np.asarray(traj.get("t", []), dtype=float)
+    fn = fall_note(summary)
+    for j, name in enumerate(("roll (about x)", "yaw (about z)")):
+        key = ("roll", "yaw")[j]
+        a, b = axes[j]
+        a.set_xlabel("step")
+        a.set_ylabel(f"locked {name} moment [N m]")
+        b.set_xlabel("time t [s]")
+        b.set_ylabel(f"locked {name} moment [N m]")
+        for ax in (a, b):
+            ax.grid(alpha=0.3)
+        if steps and len(m) == len(t) and len(t):
+            k = [s["step"] for s in steps]
+            a.plot(k, [s[f"{key}_max_Nm"] for s in steps], ".-", color="k", lw=0.8, ms=3,
+                   label="largest |moment| in the step")
+            a.plot(k, [s[f"{key}_capacity_at_max_Nm"] for s in steps], ".-", color="tab:green", lw=0.8, ms=3,
+                   label="what the sole could supply then")
+            st = (rep.get("stats") or {}).get(key) or {}
+            a.set_title(f"{name}: median |M| {st.get('median_Nm', float('nan')):.3g}, 95th pct "
+                        f"{st.get('p95_Nm', float('nan')):.3g}, max {st.get('max_Nm', float('nan')):.3g} N m; "
+                        f"{100 * st.get('over_capacity_fraction', 0.0):.0f} % of the time above capacity", fontsize=9)
+            a.legend(fontsize=8)
+            sw = swap_times(traj, summary)
+            t0 = float(sw[-4]) if len(sw) >= 4 else float(t[0])
+            sel = t >= t0
+            b.plot(t[sel], m[sel, j], "-", color="k", lw=0.8, label="locked moment (true world)")
+            b.plot(t[sel], cap[sel, j], "-", color="tab:green", lw=0.8, label="+- sole capacity")
+            b.plot(t[sel], -cap[sel, j], "-", color="tab:green", lw=0.8)
+            s_ = sw[(sw >= t0)]
+            if len(s_):
+                b.vlines(s_, 0, 1, transform=b.get_xaxis_transform(), colors="0.3", linestyles="--", lw=0.8,
+                         label="support swap")
+            b.set_title("the last steps", fontsize=9)
+            b.legend(fontsize=8)
+        else:
+            for ax in (a, b):
+                _note(ax, "no locked moments recorded" + (f"\n{fn}" if fn else ""))
+    w, L = rep.get("sole_width_m"), rep.get("sole_length_m")
+    fig.suptitle("What the locked roll and yaw of the support root supply, against a sole "
+                 + (f"{w:g} m wide, {L:g} m long" if w else "") + " (roll: N w / 2; yaw: mu N rho, an upper bound); "
+                 f"{_title_run(summary)}", fontsize=10)
+    _save(fig, path, written, dpi)
 
 
 def _gain_label(key: str, summary: dict) -> str:
@@ -1053,7 +1135,7 @@ def write_comparison(out_dir: Path, runs: dict, dpi: int = 120) -> list[Path]:
         lab = _gain_label(k, summary)
         fn = fall_note(summary)
         if len(td):
-            ax.plot(td, d, "-", color=colors[k], lw=1.0, label=f"{lab} (mean {np.mean(d):.4g})")
+            ax.plot(td, d, "-", color=colors[k], lw=1.0, label=f"{lab} ({_mean_words(d)})")
             if summary.get("fell") and summary.get("fall"):
                 tf = float(summary["fall"]["t"])
                 ax.plot([td[-1]], [d[-1]], "x", color=colors[k], ms=9, mew=2)
@@ -1120,7 +1202,44 @@ def write_comparison(out_dir: Path, runs: dict, dpi: int = 120) -> list[Path]:
     fig.suptitle("Neck trajectory for several lifting gains K_p = diag(20, 290, K_z)", fontsize=11)
     _save(fig, out_dir / "neck_gains.png", written, dpi)
     fig_filmstrip_gains(out_dir / "fig14_gains.png", {k: runs[k] for k in keys}, written, dpi=dpi)
+    fig_drmsi_links(out_dir / "drmsi_links.png", {k: runs[k] for k in keys}, written, dpi=dpi)
     return written
+
+
+def fig_drmsi_links(path: Path, runs: dict, written: list, dpi: int = 120) -> None:
+    """drmsi_links.png: each link's share of the unit DRMSI (gait.drmsi_by_link) over the run and
+    over the last complete step, one bar per gain, on a log scale (two links carry almost all)."""
+    fig, axes = plt.subplots(2, 1, figsize=(12, 7.5), layout="constrained", sharex=True)
+    keys = list(runs)
+    width = 0.8 / max(len(keys), 1)
+    cmap = plt.get_cmap("plasma")
+    names = None
+    for n, k in enumerate(keys):
+        traj, summary = runs[k]
+        b = summary.get("drmsi_by_link") or {}
+        names = names or b.get("links")
+        for ax, key in zip(axes, ("share_run", "share_last_step")):
+            sh = b.get(key)
+            if not sh:
+                continue
+            x = np.arange(len(sh)) + (n - (len(keys) - 1) / 2) * width
+            ax.bar(x, [max(100 * v, 1e-6) for v in sh.values()], width, color=cmap(0.1 + 0.75 * n / max(len(keys) - 1, 1)),
+                   label=_gain_label(k, summary))
+    for ax, title in zip(axes, ("over the run", "over the last complete step")):
+        ax.set_yscale("log")
+        ax.set_ylim(1e-4, 150)
+        ax.set_ylabel("share of the DRMSI [%]")
+        ax.set_title(f"each link's share of the unit-weight DRMSI, {title}", fontsize=10)
+        ax.grid(alpha=0.3, axis="y")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
+        else:
+            _note(ax, "no DRMSI samples")
+    if names:
+        axes[1].set_xticks(range(len(names)))
+        axes[1].set_xticklabels([f"{j} {v}" for j, v in names.items()], rotation=40, ha="right", fontsize=8)
+    fig.suptitle("DRMSI by link (eq. 24, head position as the prior task; links by the paper's numbers)", fontsize=11)
+    _save(fig, path, written, dpi)
 
 
 def fig_filmstrip_gains(path: Path, runs: dict, written: list, frames: int = 6, dpi: int = 120) -> None:
@@ -1170,6 +1289,24 @@ def fig_filmstrip_gains(path: Path, runs: dict, written: list, frames: int = 6, 
     _save(fig, path, written, dpi)
 
 
+def save_trajectory(fh, arrays: dict) -> None:
+    """An .npz that np.load reads as it reads np.savez_compressed's, every array bit for bit, but
+    smaller: members LZMA-compressed (zipfile's ZIP_LZMA, which np.load's zipfile reads) and arrays
+    of two or more axes stored in Fortran order (np.load restores the layout), which puts each
+    coordinate's time series together. A fixed member date keeps reruns byte-identical."""
+    import io
+    import zipfile
+
+    with zipfile.ZipFile(fh, "w", compression=zipfile.ZIP_LZMA, allowZip64=True) as z:
+        for name, a in arrays.items():
+            a = np.asanyarray(a)
+            b = io.BytesIO()
+            np.lib.format.write_array(b, np.asfortranarray(a) if a.ndim >= 2 else a, allow_pickle=False)
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_LZMA
+            z.writestr(info, b.getvalue())
+
+
 WALK_LEGACY = ("summary.json", "trajectory.npz")  # what a run wrote before the folder marker
 
 
@@ -1180,7 +1317,7 @@ def write_run(out: Path, res: dict, figures: bool = True, progress: bool = False
     out = Path(out)
     with output.staged_folder(out, "python -m bindings.walk", WALK_LEGACY) as tmp:
         written = [output.write_json(tmp / "summary.json", res["summary"])]
-        written.append(output.atomic_write(tmp / "trajectory.npz", lambda f: np.savez_compressed(f, **res["trajectory"])))
+        written.append(output.atomic_write(tmp / "trajectory.npz", lambda f: save_trajectory(f, res["trajectory"])))
         if figures:
             written += write_figures(tmp, res["trajectory"], res["summary"], progress=progress)
     return [out / Path(p).relative_to(tmp) for p in written]
