@@ -621,10 +621,10 @@ def plan(args) -> chunked.Plan:
     inputs = dict(st, chunk=size)
     tasks = [((s, e), chunk, (robots[s:e], st)) for s, e in chunked.spans(len(robots), size)]
 
-    def derive(folder: Path, tables: list, elapsed: float) -> dict:
+    def derive(folder: Path, tables: list, elapsed: float, shown: Path | None = None) -> dict:
         import pyarrow as pa
         results = [json.loads(r) for r in pa.concat_tables(tables).column("result").to_pylist()]
         summary = write(folder, results, st, elapsed)
-        report(summary, folder)
+        report(summary, shown or folder)
         return summary
     return chunked.Plan("humanoids", KIND, inputs, tasks, derive, lambda inp: {"robots": robots[inp[0]:inp[1]]})

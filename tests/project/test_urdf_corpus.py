@@ -5,6 +5,7 @@ position, J (LOCAL_WORLD_ALIGNED) and J'q', and the COM at random q, for a few s
 finger coupled and independent). Compiled at -O1 into a private cache to keep the run short."""
 from __future__ import annotations
 
+import hashlib
 import json
 import subprocess
 import sys
@@ -71,7 +72,7 @@ def test_mimic_changes_the_model(robots, tmp_path):
 
 
 def test_load_uses_the_cache(robots, tmp_path):
-    from bindings.core.folder import library
+    from bindings.core.folder import LoadError, library
 
     out = tmp_path / "dp"
     subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(robots / CASES["double_pendulum"][0]),
@@ -79,9 +80,15 @@ def test_load_uses_the_cache(robots, tmp_path):
     p1, _, built1 = library(out, "-O1")
     p2, _, built2 = library(out, "-O1")
     assert p1 == p2 and not built2
-    # a changed C file is a different library
+    # a C file edited behind the manifest's back is refused before anything compiles
     c = out / "n_2dof_planar_model.c"
     c.write_text(c.read_text() + "\n/* changed */\n")
+    with pytest.raises(LoadError, match="edited since codegen wrote it"):
+        library(out, "-O1")
+    # the same change with the manifest's hash of it is another library, built anew
+    man = json.loads((out / "manifest.json").read_text())
+    man["files"][c.name] = hashlib.sha256(c.read_bytes()).hexdigest()
+    (out / "manifest.json").write_text(json.dumps(man))
     p3, _, built3 = library(out, "-O1")
     assert p3 != p1 and built3
 
