@@ -44,17 +44,20 @@ from .walker import CONTACTS, IDX, MODEL, NV, POINTS, ROOT, TABLE, ext_model, sp
 SOLE_WIDTH = H.FOOT_WIDTH    # 0.09 m: the description's foot width (docs/humanoid.md, decision 5)
 SOLE_LENGTH = H.FOOT_LENGTH  # 0.22 m
 LOCKED = ("rz", "rx")        # the locked coordinates' names in LOCKED_URDF: yaw, then roll
-URDF = Path(__file__).resolve().parents[2] / "generated" / MODEL / f"{MODEL}.urdf"
 
 
 def locked_urdf_text() -> str:
     """humanoid_r_ext's URDF with the yaw (rz, about z) and roll (rx, about x) joints inserted
     between the root's last translation (tz) and its pitch (ry), both through the pitch joint's
     origin: the same robot with its two locked root coordinates made free."""
-    s = URDF.read_text()
+    from codegen.models import MODELS
+    from codegen.urdf import to_urdf
+
+    # the description's export, the text of generated/<MODEL>/<MODEL>.urdf (which a wheel does not ship)
+    s = to_urdf(MODELS[MODEL]())
     m = re.search(r'<joint name="ry" type="revolute">\s*<parent link="root_z"/>', s)
     if m is None:
-        raise ValueError(f"{URDF}: no pitch joint ry on root_z")
+        raise ValueError(f"{MODEL}'s URDF export: no pitch joint ry on root_z")
     zero = ('<inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="0"/>'
             '<inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>')
     lim = '<limit lower="-12.566370614359172" upper="12.566370614359172" effort="1000000.0" velocity="1000000.0"/>'

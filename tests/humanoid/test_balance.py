@@ -107,3 +107,18 @@ def test_a_walk_reports_its_locked_moments():
     assert [s["step"] for s in rep["steps"]] == [0, 1, 2, 3][:len(rep["steps"])]
     assert rep["stats"]["roll"]["max_Nm"] == pytest.approx(np.max(np.abs(tr["lock_moment"][:, 0])))
     assert not any(k in tr for k in ("q_step", "qd_step", "qd_step_end", "side_step"))
+
+
+def test_the_locked_model_is_the_generated_one_with_two_joints_more():
+    """The balance model is built from the description's export, which is generated/'s URDF byte
+    for byte (an installed wheel has no generated/ folder to read it from), plus rz and rx."""
+    from pathlib import Path
+
+    from codegen.models import MODELS
+    from codegen.urdf import to_urdf
+
+    shipped = Path(__file__).resolve().parents[2] / "generated" / B.MODEL / f"{B.MODEL}.urdf"
+    assert to_urdf(MODELS[B.MODEL]()) == shipped.read_text()
+    text = B.locked_urdf_text()
+    assert text.count("<joint ") == shipped.read_text().count("<joint ") + 2
+    assert B.locked_model().nv == W.NV + 2
