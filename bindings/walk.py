@@ -21,8 +21,8 @@ from .cli import options, output
 from .cli.extras import require
 from .core import DrmError
 from .humanoid.gait import START, run
-from .humanoid.walker import (FAULTS, INITIAL_RANGE, LEAN_RATE_RANGE, MAX_GAIN, MAX_STEPS, MAX_TIME, PAPER_GAINS,
-                              PAPER_STATE, PARAM_SPEC, SWAP_RULES, TARGETS, default_params)
+from .humanoid.walker import (DEFAULT_ROOT, FAULTS, INITIAL_RANGE, LEAN_RATE_RANGE, MAX_GAIN, MAX_STEPS, MAX_TIME,
+                              PAPER_GAINS, PAPER_STATE, PARAM_SPEC, ROOTS, SWAP_RULES, TARGETS, default_params)
 
 PROG = "python -m bindings.walk"
 
@@ -82,6 +82,10 @@ def main(argv=None) -> int:
     ap.add_argument("--gain", type=F(0.0, MAX_GAIN), default=d["kp"][2],
                     help=f"K_p z (lifting) gain [N/m], in [0, {options.num(MAX_GAIN)}] (default {d['kp'][2]:g}; the "
                          f"paper's: {', '.join(f'{g:g}' for g in PAPER_GAINS)})")
+    ap.add_argument("--root", choices=ROOTS, default=DEFAULT_ROOT,
+                    help="the walker's model: 4dof, the paper's (the support root free in x, y, z and pitch, its roll "
+                         "and yaw held by the ground; default), or 6dof (free in all six, the soles' corners the "
+                         "contacts)")
     ap.add_argument("--kx", type=F(), default=d["kp"][0], help="K_p x [N/m] (paper 20)")
     ap.add_argument("--ky", type=F(), default=d["kp"][1], help="K_p y [N/m] (paper 290)")
     ap.add_argument("--steps", type=options.integer(1, MAX_STEPS), default=200,
@@ -177,7 +181,8 @@ def main(argv=None) -> int:
     started = output.mark()
     try:
         res = run(gain=a.gain, steps=a.steps, max_time=a.max_time, progress=not a.no_progress,
-                  kp=[a.kx, a.ky, a.gain], drmsi_every=a.drmsi_every, record_every=a.record_every, **init, **params)
+                  kp=[a.kx, a.ky, a.gain], drmsi_every=a.drmsi_every, record_every=a.record_every, root=a.root,
+                  **init, **params)
         s = res["summary"]
         written = write_run(a.out, res, figures=not a.no_figures, progress=not a.no_progress)
     except (KeyboardInterrupt, ValueError, OSError, DrmError) as exc:

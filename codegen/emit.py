@@ -476,10 +476,15 @@ def _walker_files(robot: Robot) -> tuple[str, str]:
     points = [p.name for p in robot.points]
     ci = {n: i for i, n in enumerate(coords)}
     pi = {n: i for i, n in enumerate(points)}
-    if [robot.joints[ci[n]].type for n in wt["root"]] != ["prismatic"] * 3 + ["revolute"]:
-        raise ValueError(f"{m}: the walker's root must be three translations and a pitch")
-    if tuple(robot.joints[ci[wt["root"][3]]].axis) != (0.0, 1.0, 0.0):
-        raise ValueError(f"{m}: the walker's root pitch must turn about +y")
+    # the root: three translations, then a pitch about +y, or yaw, pitch and roll (R = Rz Ry Rx)
+    root_axes = {4: [(0.0, 1.0, 0.0)], 6: [(0.0, 0.0, 1.0), (0.0, 1.0, 0.0), (1.0, 0.0, 0.0)]}
+    nroot = len(wt["root"])
+    if nroot not in root_axes or \
+            [robot.joints[ci[n]].type for n in wt["root"]] != ["prismatic"] * 3 + ["revolute"] * (nroot - 3):
+        raise ValueError(f"{m}: the walker's root must be three translations and a pitch, or three "
+                         "translations and a yaw, a pitch and a roll")
+    if [tuple(robot.joints[ci[n]].axis) for n in wt["root"][3:]] != root_axes[nroot]:
+        raise ValueError(f"{m}: the walker's root must turn about +y (a pitch), or about +z, +y, +x in that order")
     nc = len(wt["contacts"])
     ints = lambda xs: ", ".join(str(int(x)) for x in xs)
     dbls = lambda xs: ", ".join(repr(float(x)) for x in xs)
@@ -525,6 +530,7 @@ def _walker_files(robot: Robot) -> tuple[str, str]:
         f"static const int {m}_contact_point[{nc}] = {{{ints(pi[c['point']] for c in wt['contacts'])}}};",
         f"static const int {m}_contact_foot[{nc}] = {{{ints(c['foot'] for c in wt['contacts'])}}};",
         f"static const int {m}_contact_part[{nc}] = {{{ints(c['part'] for c in wt['contacts'])}}};",
+        f"static const int {m}_contact_edge[{nc}] = {{{ints(c.get('edge', 0) for c in wt['contacts'])}}};",
         f"static const int {m}_actuated[{robot.nv}] = {{{ints(wt['actuated'])}}};",
         f"static const char *const {m}_start_name[{ns}] = {{{names}}};",
         f"static const double {m}_start_value[{ns}] = {{{dbls(s['value'] for s in start)}}};",
@@ -534,6 +540,7 @@ def _walker_files(robot: Robot) -> tuple[str, str]:
         "",
         f"const drm_walker_model drm_walker_model_{m} = {{",
         f"  .model = &drm_model_{m},",
+        f"  .nroot = {nroot},",
         f"  .root = {{{ints(ci[n] for n in wt['root'])}}},",
         f"  .root_origin = {{{dbls(wt['root_origin'])}}},",
         f"  .swap_source = {m}_swap_source,",
@@ -544,6 +551,7 @@ def _walker_files(robot: Robot) -> tuple[str, str]:
         f"  .contact_point = {m}_contact_point,",
         f"  .contact_foot = {m}_contact_foot,",
         f"  .contact_part = {m}_contact_part,",
+        f"  .contact_edge = {m}_contact_edge,",
         f"  .actuated = {m}_actuated,",
         f"  .head_point = {pi[wt['head_point']]},",
         f"  .neck_point = {pi[wt['neck_point']]},",

@@ -37,6 +37,11 @@ Variants:
   supporting leg, so neither foot can roll or yaw relative to the other; the robot's roll and yaw
   are held by the ground (a foot twisting about the vertical or rolling about its edge is not
   modelled).
+- ``free`` (24 DOF, q = [tx, ty, tz, rz, ry, rx, q1..q18]): the supporting toe link free in all six
+  coordinates: the translations, then yaw about z, pitch about y and roll about x (R = Rz Ry Rx),
+  nothing locked; each foot touches the ground at its sole's corners (heel and ball, inner and
+  outer edge, FOOT_WIDTH apart) and its toe tip, so the ground supplies a roll or yaw moment only
+  through those points' forces.
 
 The reduced models are sub-blocks of the extended one at zero root pitch: M_toe(q) =
 M_ext(t, 0, q)[4:, 4:] for any t,
@@ -152,7 +157,10 @@ WAIST_SECTION = (0.12, 0.10)  # depth x, height z of the hip-to-hip bar
 X, Y, Z = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)
 NY = (0.0, -1.0, 0.0)
 
-VARIANTS = ("toe", "flat", "extended")
+VARIANTS = ("toe", "flat", "extended", "free")
+# the contact points' parts and edges (runtime/walker.h's contact_part, contact_edge)
+PARTS = ("heel", "ball", "toe")
+EDGES = ("mid", "in", "out")
 SUPPORTS = ("right", "left")
 
 # the 18 paper joints: name, role, axis (in the link frames, world-aligned at zero posture)
@@ -250,7 +258,7 @@ def _paper_joints(s: float, root_parent, root_xyz) -> list[Joint]:
                   upper=JOINT_RANGES.get(n, (None, None))[1]) for n, p, c, xyz, dmp in spec]
 
 
-def _points(variant: str) -> list[Point]:
+def _points(variant: str, support_s: float = -1.0) -> list[Point]:
     pts = [
         Point("head", "head", (0.0, 0.0, HEAD_POINT)),
         Point("neck", "head"),
@@ -273,11 +281,33 @@ def _points(variant: str) -> list[Point]:
         Point("elbow_f", "lower_arm_f"),
         Point("wrist_f", "hand_f"),
     ]
-    if variant in ("toe", "extended"):
+    if variant in ("toe", "extended", "free"):
         pts.append(Point("heel_s", "foot_s", (-(HEEL_BACK + BALL_FORWARD), 0.0, 0.0)))
-    if variant == "extended":
+    if variant in ("extended", "free"):
         pts.append(Point("ball_s", "toe_s"))
         pts.append(Point("toe_s", "toe_s", (TOE_LENGTH, 0.0, 0.0)))
+    if variant == "free":
+        pts.extend(sole_corners(support_s))
+    return pts
+
+
+def edge_offset(edge: str, foot: str, s: float) -> float:
+    """y offset [m] of a sole edge ("mid", "in" toward the mid-sagittal plane, "out" away from it)
+    from the foot's centre line; ``s`` the supporting side's y sign, ``foot`` "s" or "f"."""
+    side = s if foot == "s" else -s  # the y sign of that foot's side
+    return {"mid": 0.0, "in": -side * FOOT_WIDTH / 2, "out": side * FOOT_WIDTH / 2}[edge]
+
+
+def sole_corners(s: float) -> list[Point]:
+    """The corners of both soles, heel and ball on the inner and outer edge: heel_in_s, ... ball_out_f."""
+    heel = {"s": ("foot_s", -(HEEL_BACK + BALL_FORWARD), 0.0), "f": ("foot_f", -HEEL_BACK, -ANKLE_HEIGHT)}
+    pts = []
+    for foot in ("s", "f"):
+        for edge in ("in", "out"):
+            dy = edge_offset(edge, foot, s)
+            link, x, z = heel[foot]
+            pts.append(Point(f"heel_{edge}_{foot}", link, (x, dy, z)))
+            pts.append(Point(f"ball_{edge}_{foot}", f"toe_{foot}", (0.0, dy, 0.0)))
     return pts
 
 
@@ -294,13 +324,14 @@ def ball_position(support: str) -> tuple[float, float, float]:
 
 
 def default_name(support: str, variant: str) -> str:
-    short = {"toe": "toe", "flat": "flat", "extended": "ext"}[variant]
+    short = {"toe": "toe", "flat": "flat", "extended": "ext", "free": "free"}[variant]
     return f"humanoid_{support[0]}_{short}"
 
 
 def build(support: str = "right", variant: str = "toe", name: str | None = None) -> Robot:
     """The humanoid with ``support`` ("right" or "left") the supporting leg and ``variant`` one of
-    "toe" (18 DOF), "flat" (17 DOF) or "extended" (22 DOF); see the module docstring."""
+    "toe" (18 DOF), "flat" (17 DOF), "extended" (22 DOF) or "free" (24 DOF); see the module
+    docstring."""
     s = support_sign(support)
     if variant not in VARIANTS:
         raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
@@ -320,6 +351,18 @@ def build(support: str = "right", variant: str = "toe", name: str | None = None)
         links["root_x"] = Link("root_x", 0.0)
         links["root_y"] = Link("root_y", 0.0)
         links["root_z"] = Link("root_z", 0.0)
+        joints = root + _paper_joints(s, "toe_s", (0.0, 0.0, 0.0))
+    elif variant == "free":
+        root = [
+            Joint("tx", None, "root_x", "prismatic", X, ball),
+            Joint("ty", "root_x", "root_y", "prismatic", Y),
+            Joint("tz", "root_y", "root_z", "prismatic", Z),
+            Joint("rz", "root_z", "root_yaw", "revolute", Z),
+            Joint("ry", "root_yaw", "root_pitch", "revolute", Y),
+            Joint("rx", "root_pitch", "toe_s", "revolute", X),
+        ]
+        for n in ("root_x", "root_y", "root_z", "root_yaw", "root_pitch"):
+            links[n] = Link(n, 0.0)
         joints = root + _paper_joints(s, "toe_s", (0.0, 0.0, 0.0))
     else:  # flat: q1 locked at 0, the supporting foot is the world; q2 at the ankle's world place
         joints = _paper_joints(s, None, ball)[1:]
@@ -343,12 +386,28 @@ def build(support: str = "right", variant: str = "toe", name: str | None = None)
         # the gradient kernels (emit.gradient_kernels) add much to a humanoid's C: only the paper's
         # toe-contact model, the one the null-space climb runs on, carries them
         notes["gradient_kernels"] = False
-    if variant == "extended":
-        notes["walker"] = walker_table(support)
-    return Robot(name, tuple(joints), tuple(link_list), tuple(_points(variant)), (0.0, 0.0, -9.81), notes)
+    if variant in ("extended", "free"):
+        notes["walker"] = walker_table(support, variant)
+    return Robot(name, tuple(joints), tuple(link_list), tuple(_points(variant, s)), (0.0, 0.0, -9.81), notes)
 
 
-def walker_table(support: str = "right") -> dict:
+ROOTS = {"extended": ["tx", "ty", "tz", "ry"], "free": ["tx", "ty", "tz", "rz", "ry", "rx"]}
+
+
+def walker_contacts(variant: str) -> list[tuple[str, int, int, int]]:
+    """The walker's foot contact points (name, foot 0/1, part index, edge index): heel, ball and
+    toe tip on each sole's centre line (extended), or the sole's corners and the toe tip (free)."""
+    out = []
+    for fi, foot in enumerate(("s", "f")):
+        for pi, part in enumerate(PARTS):
+            if variant == "free" and part != "toe":
+                out += [(f"{part}_{e}_{foot}", fi, pi, EDGES.index(e)) for e in ("in", "out")]
+            else:
+                out.append((f"{part}_{foot}", fi, pi, 0))
+    return out
+
+
+def walker_table(support: str = "right", variant: str = "extended") -> dict:
     """What runtime/walker.c needs to know about the extended model, emitted as its walker table
     (``<m>_walker.c``, runtime/walker.h's ``drm_walker_model``) so that no fact about this robot
     is restated in the C:
@@ -364,21 +423,20 @@ def walker_table(support: str = "right") -> dict:
       drives (eqs. 25-27);
     - ``defaults``: the controller's and the contacts' settings (walker_defaults), and ``start``,
       the start posture's named values with the coordinates each sets (WALK_START)."""
-    coords = coordinates("extended")
+    coords = coordinates(variant)
     ix = {n: i for i, n in enumerate(coords)}
     perm = swap_permutation()
-    source = [-1] * 4 + [ix[f"q{perm[k] + 1}"] for k in range(18)]
-    contacts = [(f"{part}_{foot}", fi, pi) for fi, foot in enumerate(("s", "f"))
-                for pi, part in enumerate(("heel", "ball", "toe"))]
-    passive = {"tx", "ty", "tz", "ry", "q1", "q8"}
+    root = ROOTS[variant]
+    source = [-1] * len(root) + [ix[f"q{perm[k] + 1}"] for k in range(18)]
+    passive = set(root) | {"q1", "q8"}
     return {
-        "root": ["tx", "ty", "tz", "ry"],
+        "root": list(root),
         "root_origin": list(ball_position(support)),
         "swap_source": source,
-        "swap_sign": [float(v) for v in mirror_signs("extended")],
+        "swap_sign": [float(v) for v in mirror_signs(variant)],
         "swap_point": "ball_f",
         "swap_link": "q8",
-        "contacts": [{"point": n, "foot": f, "part": p} for n, f, p in contacts],
+        "contacts": [{"point": n, "foot": f, "part": p, "edge": e} for n, f, p, e in walker_contacts(variant)],
         "actuated": [0 if n in passive else 1 for n in coords],
         "head_point": "head",
         "neck_point": "neck",
@@ -410,18 +468,19 @@ def walker_defaults() -> dict:
 def coordinates(variant: str) -> list[str]:
     """Names of the generalized coordinates of a variant, in order."""
     paper = [n for n, _, _ in PAPER_JOINTS]
-    return {"toe": paper, "flat": paper[1:], "extended": ["tx", "ty", "tz", "ry"] + paper}[variant]
+    return {"toe": paper, "flat": paper[1:], "extended": ROOTS["extended"] + paper,
+            "free": ROOTS["free"] + paper}[variant]
 
 
 def mirror_signs(variant: str = "toe") -> np.ndarray:
     """S (nv,) with q_left = S q_right for mirror-image postures (reflection y -> -y).
 
     The left-support model is the right one reflected in the x-z plane with every joint axis kept
-    in the same world direction: reflection keeps a pitch angle and negates a roll angle (and the
-    y translation). Then M_l(Sq) = S M_r(q) S, h_l(Sq, Sq') = S h_r(q, q'), g_l(Sq) = S g_r(q), and a
+    in the same world direction: reflection keeps a pitch angle and negates a roll or a yaw angle
+    (and the y translation). Then M_l(Sq) = S M_r(q) S, h_l(Sq, Sq') = S h_r(q, q'), g_l(Sq) = S g_r(q), and a
     point's position and linear velocity are reflected (y -> -y) while its angular velocity, a
     pseudovector, maps by diag(-1, 1, -1)."""
-    return np.array([-1.0 if n in ROLL_JOINTS or n == "ty" else 1.0 for n in coordinates(variant)])
+    return np.array([-1.0 if n in ROLL_JOINTS or n in ("ty", "rz", "rx") else 1.0 for n in coordinates(variant)])
 
 
 REFLECT_LINEAR = np.diag([1.0, -1.0, 1.0])
@@ -466,6 +525,6 @@ def crouch(a: float, trunk: float = 0.0, variant: str = "toe") -> np.ndarray:
     """A symmetric crouch: both shanks lean forward by ``a`` [rad], both thighs back by ``a``, the
     pelvis level (q2 = -a, q3 = 2a, q4 = a and the same on the floating leg, whose foot stays
     parallel to the ground), trunk pitched forward by ``trunk``."""
-    q = dict.fromkeys(coordinates("extended"), 0.0)
+    q = dict.fromkeys(coordinates(variant), 0.0)
     q.update(q2=-a, q3=2 * a, q4=a, q5=a, q6=2 * a, q7=-a, q9=trunk)
     return np.array([q[n] for n in coordinates(variant)])

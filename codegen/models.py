@@ -14,4 +14,7 @@ MODELS = {
     "humanoid_r_toe": lambda: humanoid_model.build("right", "toe"),
     "humanoid_r_flat": lambda: humanoid_model.build("right", "flat"),
     "humanoid_r_ext": lambda: humanoid_model.build("right", "extended"),
+    # ... and free: the supporting toe link free in all six coordinates, the soles' corners the
+    # contacts (24 DOF), for the walker with side-to-side balance
+    "humanoid_r_free": lambda: humanoid_model.build("right", "free"),
 }

@@ -78,18 +78,19 @@ static int table_ok(const drm_walker_model *wm) {
   const drm_model *m;
   int i, nv, np;
   if (!wm || !(m = wm->model) || !wm->swap_source || !wm->swap_sign || !wm->contact_point || !wm->contact_foot ||
-      !wm->contact_part || !wm->actuated || !m->damping)
+      !wm->contact_part || !wm->contact_edge || !wm->actuated || !m->damping)
     return 0;
   nv = m->nv, np = m->npoints;
   if (nv < 5 || nv > DRM_WALKER_MAX_NV || np < 1 || wm->ncontacts < 1 || wm->ncontacts > DRM_WALKER_MAX_CONTACTS)
     return 0;
-  for (i = 0; i < 4; ++i)
+  if (wm->nroot != 4 && wm->nroot != 6) return 0;
+  for (i = 0; i < wm->nroot; ++i)
     if (!index_ok(wm->root[i], nv)) return 0;
   for (i = 0; i < nv; ++i)
     if (wm->swap_source[i] < -1 || wm->swap_source[i] >= nv || !(fabs(wm->swap_sign[i]) == 1.0)) return 0;
   for (i = 0; i < wm->ncontacts; ++i)
     if (!index_ok(wm->contact_point[i], np) || (wm->contact_foot[i] != 0 && wm->contact_foot[i] != 1) ||
-        !index_ok(wm->contact_part[i], 3))
+        !index_ok(wm->contact_part[i], 3) || !index_ok(wm->contact_edge[i], 3))
       return 0;
   return index_ok(wm->swap_point, np) && index_ok(wm->swap_link, nv) && index_ok(wm->head_point, np) &&
          index_ok(wm->neck_point, np) && index_ok(wm->hip_f, nv) && index_ok(wm->knee_f, nv) &&

@@ -1,8 +1,9 @@
 /* walker_contact.c: the contact problem of one time step (docs/walker.md, "Contact").
  *
  * Rows. The foot contact points near the floor come in groups: points of one foot within FLAT_TOL
- * of the same height lie on a flat stretch of sole and move tangentially as one (the x rows of two
- * sole points differ by exactly their height difference, the y rows not at all), so a group has
+ * of the same height whose tangential rows agree to ROW_TOL lie on a flat stretch of sole and move
+ * tangentially as one (on a root without yaw or roll the x rows of two sole points differ by
+ * exactly their height difference, the y rows not at all), so a group has
  * two tangential rows (x, y), shared, and one normal row (z) per point. A joint near a stop gives
  * one row (+e_i at a lower stop, -e_i at an upper one). With A = M + h D = L L^T and the free
  * velocity v_free (no impulses), the rows' velocities after the step are u = W p + b,
@@ -30,6 +31,10 @@
 #define MARGIN 0.002
 /* points of one foot within this of the same height share their tangential rows [m] */
 #define FLAT_TOL 1e-5
+/* ... if their tangential rows agree to this, entry by entry [m/rad or 1]: on a root that cannot
+ * yaw or roll they differ by the height difference alone; on a free root two points of a sole
+ * differ by their lever arms about the vertical, and each keeps its own rows (and its own cone) */
+#define ROW_TOL 1e-4
 #define PI_ 3.14159265358979323846
 #define NSCAN 32 /* slip directions scanned for a bracket */
 #define GMAX (2 + WGROUP)
@@ -92,6 +97,8 @@ int walker__contact_rows(drm_walker *w, int group) {
           walker_block *b = &pr->blk[a];
           int same = b->kind == 0 && b->foot == f && b->npts < WGROUP;
           for (k = 0; k < b->npts && same; ++k) same = fabs(b->gap[k] - z) <= FLAT_TOL;
+          for (i = 0; i < nv && same; ++i)
+            for (r = 0; r < 2 && same; ++r) same = fabs(jrow(w, b->contact[0], r, i) - jrow(w, c, r, i)) <= ROW_TOL;
           if (same) g = b;
         }
       if (!g) {

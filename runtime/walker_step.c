@@ -97,11 +97,13 @@ double walker__energy(drm_walker *w, const double *q, const double *qd, int *st)
   return e + springs(w, q, NULL);
 }
 
-/* the contact index of the same part on the other foot (the swap relabels the feet) */
+/* the contact index of the same part and edge on the other foot (the swap relabels the feet) */
 static int partner(const drm_walker *w, int c) {
+  const drm_walker_model *wm = w->wm;
   int k;
   for (k = 0; k < w->nc; ++k)
-    if (w->wm->contact_foot[k] != w->wm->contact_foot[c] && w->wm->contact_part[k] == w->wm->contact_part[c])
+    if (wm->contact_foot[k] != wm->contact_foot[c] && wm->contact_part[k] == wm->contact_part[c] &&
+        wm->contact_edge[k] == wm->contact_edge[c])
       return k;
   return c;
 }
@@ -147,8 +149,8 @@ int walker__swap_map(drm_walker *w, const double *q, const double *qd, double *q
   if ((st = walker__eval1(w, w->k_Jswap, q, w->J6)) != DRM_OK) return st;
   J = w->J6;
   R = w->poses + 12 * wm->swap_link + 3; /* its rotation, column-major */
-  /* the root only pitches, so the floating toe link that becomes it must too */
-  if (!(fabs(R[4] - 1.0) < 1e-9)) return DRM_ERR_DOMAIN;
+  /* a root that only pitches needs a floating toe link that only pitches */
+  if (wm->nroot == 4 && !(fabs(R[4] - 1.0) < 1e-9)) return DRM_ERR_DOMAIN;
   for (i = 0; i < nv; ++i) {
     qn[i] = wm->swap_source[i] >= 0 ? q[wm->swap_source[i]] : 0.0;
     qdn[i] = wm->swap_source[i] >= 0 ? qd[wm->swap_source[i]] : 0.0;
@@ -163,11 +165,30 @@ int walker__swap_map(drm_walker *w, const double *q, const double *qd, double *q
     qn[wm->root[r]] = w->P[r + 3 * wm->swap_point] - origin[r];
     qdn[wm->root[r]] = v;
   }
-  {
+  if (wm->nroot == 4) {
     double wy = 0.0;
     for (i = 0; i < nv; ++i) wy += J[4 + 6 * i] * qd[i];
     qn[wm->root[3]] = atan2(R[6], R[0]); /* R = Ry(th): R(0,2) = sin th, R(0,0) = cos th */
     qdn[wm->root[3]] = wy;
+  } else {
+    /* R = Rz(yaw) Ry(pitch) Rx(roll); R(i, j) = R[i + 3 j] */
+    double om[3] = {0.0, 0.0, 0.0}, yaw, pitch, roll, cy, sy, cp, sp, rate_roll;
+    for (r = 0; r < 3; ++r)
+      for (i = 0; i < nv; ++i) om[r] += J[3 + r + 6 * i] * qd[i];
+    yaw = atan2(R[1], R[0]);
+    pitch = atan2(-R[2], sqrt(R[0] * R[0] + R[1] * R[1]));
+    roll = atan2(R[5], R[8]);
+    cy = cos(yaw), sy = sin(yaw), cp = cos(pitch), sp = sin(pitch);
+    /* the world angular velocity is yaw' e_z + pitch' Rz e_y + roll' Rz Ry e_x: solved for the rates
+     * (|pitch| < pi/2: the toe link is never upright) */
+    if (!(cp > 1e-6)) return DRM_ERR_DOMAIN;
+    rate_roll = (om[0] * cy + om[1] * sy) / cp;
+    qn[wm->root[3]] = yaw;
+    qn[wm->root[4]] = pitch;
+    qn[wm->root[5]] = roll;
+    qdn[wm->root[3]] = om[2] + rate_roll * sp;
+    qdn[wm->root[4]] = -om[0] * sy + om[1] * cy;
+    qdn[wm->root[5]] = rate_roll;
   }
   for (i = 0; i < nv; ++i) {
     qn[i] *= wm->swap_sign[i];
@@ -186,8 +207,8 @@ static int do_swap(drm_walker *w) {
   if ((st = walker__swap_map(w, s->q, s->qd, qn, qdn)) != DRM_OK) return st;
   if (w->p.fault == DRM_WALKER_FAULT_SWAP_SNAP) {
     /* the old model's level snap: the new root put on the floor, flat */
-    qn[w->wm->root[2]] = qn[w->wm->root[3]] = 0.0;
-    qdn[w->wm->root[2]] = qdn[w->wm->root[3]] = 0.0;
+    int r;
+    for (r = 2; r < w->wm->nroot; ++r) qn[w->wm->root[r]] = qdn[w->wm->root[r]] = 0.0;
   }
   memcpy(s->q, qn, sizeof(double) * (size_t)nv);
   memcpy(s->qd, qdn, sizeof(double) * (size_t)nv);

@@ -11,10 +11,10 @@ import numpy as np
 
 from ..core import DEFAULT_RTOL
 from . import measures as HM
-from .walker import (CONTACTS, DEFAULTS, EVENTS, IDX, LEAN_RATE_RANGE, MAX_GAIN, MAX_RECORDS, MAX_STEPS, MAX_TIME,
-                     NAMES, NV, PHASES, ROOT, START_VALUES, Walker, in_range, initial_posture, invariants, number,
+from .walker import (DEFAULT_ROOT, DEFAULTS, EVENTS, IDX, LEAN_RATE_RANGE, MAX_GAIN, MAX_RECORDS, MAX_STEPS,
+                     MAX_TIME, PHASES, START_VALUES, Walker, in_range, initial_posture, invariants, number,
                      params_dict, poincare_limit_cycle, poincare_section, section_residual, state_label,
-                     support_bits, waist_pitch)
+                     support_bits, table, waist_pitch)
 
 
 def drm_model_for(phase: int) -> Optional[str]:
@@ -24,7 +24,7 @@ def drm_model_for(phase: int) -> Optional[str]:
     return {"FLAT": "flat", "TOE": "toe"}.get(PHASES.get(int(phase)))
 
 
-def gait_measure(q_ext, phase: int, scheme: str = "unit") -> Optional[dict]:
+def gait_measure(q_ext, phase: int, scheme: str = "unit", root: str = DEFAULT_ROOT) -> Optional[dict]:
     """bindings.humanoid.measure_support() at one walker state (model-world right-support
     coordinates) with the model drm_model_for(phase) names; None where it names none. Left support
     is the mirror image of right support and has the same measures, so the right-support models
@@ -32,11 +32,12 @@ def gait_measure(q_ext, phase: int, scheme: str = "unit") -> Optional[dict]:
     which = drm_model_for(phase)
     if which is None:
         return None
-    q1 = IDX["q1"]
+    q1 = table(root).idx["q1"]
     return HM.measure_support(which, np.asarray(q_ext, dtype=float)[q1:q1 + 18], DEFAULT_RTOL, scheme)
 
 
-def gait_drmsi(Q: np.ndarray, phases: np.ndarray, progress: bool = False, weights: str = "unit") -> np.ndarray:
+def gait_drmsi(Q: np.ndarray, phases: np.ndarray, progress: bool = False, weights: str = "unit",
+               root: str = DEFAULT_ROOT) -> np.ndarray:
     """DRMSI (eq. 24, head position as the prior task) at walker states Q (N x nv) in phases
     (gait_measure: the foot-flat model in FLAT, the toe model in TOE, NaN elsewhere).
     ``weights``: the a_j of bindings.humanoid.measures (``unit``, or ``hundredfold`` = 100^rank_j: the
@@ -45,7 +46,7 @@ def gait_drmsi(Q: np.ndarray, phases: np.ndarray, progress: bool = False, weight
     schemes = ("unit", "hundredfold") if weights == "both" else (weights,)
     for sc in schemes:
         HM.weight(0, sc)  # an unknown scheme fails here, before any work
-    ranks, vols = gait_link_volumes(Q, phases, progress)
+    ranks, vols = gait_link_volumes(Q, phases, progress, root)
     out = drmsi_from_links(ranks, vols, schemes)
     return out if weights == "both" else out[:, 0]
 
@@ -53,7 +54,8 @@ def gait_drmsi(Q: np.ndarray, phases: np.ndarray, progress: bool = False, weight
 LINKS = list(HM.LINK_TIPS)  # the paper's link numbers 1..17, the columns of gait_link_volumes
 
 
-def gait_link_volumes(Q: np.ndarray, phases: np.ndarray, progress: bool = False) -> tuple[np.ndarray, np.ndarray]:
+def gait_link_volumes(Q: np.ndarray, phases: np.ndarray, progress: bool = False,
+                      root: str = DEFAULT_ROOT) -> tuple[np.ndarray, np.ndarray]:
     """Every link's DRME at walker states Q (N x nv) in phases (gait_measure's models): (ranks,
     volumes), each (N, 17) over the paper's links 1..17 (LINKS); rank -1 and volume NaN where the
     phase names no model, and for link 1 (the foot) in the foot-flat model, where it is the ground."""
@@ -61,7 +63,7 @@ def gait_link_volumes(Q: np.ndarray, phases: np.ndarray, progress: bool = False)
     ranks = np.full((len(Q), len(LINKS)), -1, dtype=int)
     vols = np.full((len(Q), len(LINKS)), np.nan)
     which = np.array([drm_model_for(p) or "" for p in phases]) if len(Q) else np.zeros(0, dtype=str)
-    q1 = IDX["q1"]
+    q1 = table(root).idx["q1"]
     groups = [(w, np.flatnonzero(which == w)) for w in ("flat", "toe")]
     bar = None
     if progress:
@@ -235,6 +237,13 @@ def _locked_moments(traj: dict, w: Walker, swap_t: list) -> Optional[dict]:
     return out
 
 
+def _drop_step_inputs(traj: dict) -> None:
+    """No locked coordinate (the 6dof model): the step inputs of _locked_moments leave traj unused."""
+    for k in ("q_step", "qd_step", "qd_step_end", "side_step"):
+        traj.pop(k, None)
+    return None
+
+
 # the start (docs/walker.md, "Start"): a setting from the search, like the parameters' defaults
 START = {**START_VALUES, "lean_rate": 0.0}  # the table's posture, at rest
 
@@ -242,12 +251,16 @@ START = {**START_VALUES, "lean_rate": 0.0}  # the table's posture, at rest
 def run(gain: Optional[float] = None, steps: int = 200, max_time: Optional[float] = None, progress: bool = True,
         crouch: float = START["crouch"], hip_f: float = START["hip_f"], knee_f: float = START["knee_f"],
         lean_rate: float = START["lean_rate"],
-        record_every: int = 1, drmsi_every: int = 10, max_records: int = MAX_RECORDS, **params) -> dict:
+        record_every: int = 1, drmsi_every: int = 10, max_records: int = MAX_RECORDS, root: str = DEFAULT_ROOT,
+        **params) -> dict:
     """One walk: reset at initial_posture(crouch, hip_f, knee_f) with the supporting ankle turning
     at -lean_rate (the body leaning forward about it), step until ``steps`` swaps, a fall or
     ``max_time``; returns {"summary": ..., "trajectory": ...} (docs/walker.md, "Outputs"). ``gain``:
     K_p's z (lifting) gain [N/m], default the walker table's; its x and y gains are the table's
-    unless ``kp`` says otherwise."""
+    unless ``kp`` says otherwise. ``root``: the model (walker.ROOTS; "4dof" the paper's locked roll
+    and yaw, "6dof" the root free in all six coordinates, the soles' corners the contacts)."""
+    T = table(root)
+    NV, IDX_, NAMES, CONTACTS = T.nv, T.idx, T.names, T.contacts
     g = number("gain", DEFAULTS["kp"][2] if gain is None else gain)
     in_range("gain", g, 0.0, MAX_GAIN, False, False)
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or not 1 <= steps <= MAX_STEPS:
@@ -260,19 +273,19 @@ def run(gain: Optional[float] = None, steps: int = 200, max_time: Optional[float
     lr = number("lean_rate", lean_rate)
     in_range("lean_rate", lr, *LEAN_RATE_RANGE, False, False)
     kp = params.pop("kp", None) or [DEFAULTS["kp"][0], DEFAULTS["kp"][1], g]
-    w = Walker(kp=kp, **params)
+    w = Walker(root=root, kp=kp, **params)
     if max_time is None:
         max_time = 3.0 * steps + 5.0
     mt = number("max_time", max_time)
     in_range("max_time", mt, 0.0, MAX_TIME, True, False)
-    q0 = initial_posture(crouch=crouch, hip_f=hip_f, knee_f=knee_f)
+    q0 = initial_posture(root=root, crouch=crouch, hip_f=hip_f, knee_f=knee_f)
     qd0 = np.zeros(NV)
-    qd0[IDX["q2"]] = -lr
+    qd0[IDX_["q2"]] = -lr
     w.reset(q0, qd0)
     head0 = w.world_points()["head"]
     if "head_x0" not in params:  # the clock target starts at the head
         p2 = dict(params, kp=kp, head_x0=float(head0[0]))
-        w = Walker(**p2)
+        w = Walker(root=root, **p2)
         w.reset(q0, qd0)
     dt = w.params.dt_control
     nper = int(math.ceil(mt / dt)) + steps + 1
@@ -287,7 +300,7 @@ def run(gain: Optional[float] = None, steps: int = 200, max_time: Optional[float
             bar = None
     prev_side = 0
     min_z = math.inf
-    cyclic_waist = w.params.k_trunk == 0.0  # the waist's angle is a symmetry only without the trunk spring
+    cyclic_waist = w.params.k_trunk == 0.0 and root == DEFAULT_ROOT  # the waist's angle is a symmetry only without the trunk spring
     try:
         for k in range(nper):
             w.step()
@@ -302,8 +315,8 @@ def run(gain: Optional[float] = None, steps: int = 200, max_time: Optional[float
                 swap_t.append(s["t1"])
                 swap_states.append((s["q_pre_swap"], s["qd_pre_swap"], prev_side, s["q_swap"], s["qd_swap"],
                                     s["side"]))
-                sections.append(poincare_section(s["q_swap"], s["qd_swap"], cyclic_waist))
-                swap_x.append(float(s["q_swap"][ROOT[0]]))
+                sections.append(poincare_section(s["q_swap"], s["qd_swap"], cyclic_waist, root))
+                swap_x.append(float(s["q_swap"][T.root[0]]))
                 if bar is not None:
                     bar.update(1)
             prev_side = s["side"]
@@ -311,7 +324,7 @@ def run(gain: Optional[float] = None, steps: int = 200, max_time: Optional[float
             rec.k = k
             if rec.due() or s["fell"] or swapped:
                 P = w.world_points()
-                sup_slip = bool(support_bits(s["slip_mask"]))
+                sup_slip = bool(support_bits(s["slip_mask"], root=root))
                 rec.add({"t": s["t"], "q": s["q"], "qd": s["qd"], "side": s["side"], "phase": s["phase"],
                          "q_step": s["q_step"], "qd_step": s["qd_step"],
                          "qd_step_end": s["qd_pre_swap"] if swapped else s["qd"],
@@ -330,10 +343,10 @@ def run(gain: Optional[float] = None, steps: int = 200, max_time: Optional[float
     s = w.state()
     P = w.world_points()
     traj = rec.arrays()
-    locked = _locked_moments(traj, w, swap_t)
+    locked = _locked_moments(traj, w, swap_t) if root == DEFAULT_ROOT else _drop_step_inputs(traj)
     traj["point_names"] = np.array(w.points)
     traj["contact_names"] = np.array(CONTACTS)
-    traj["waist_pitch"] = waist_pitch(traj["q"]) if len(traj.get("t", [])) else np.zeros(0)
+    traj["waist_pitch"] = waist_pitch(traj["q"], root=root) if len(traj.get("t", [])) else np.zeros(0)
     traj["swap_t"] = np.array(swap_t)
     traj["swap_q"] = np.array([x[3] for x in swap_states]).reshape(-1, NV)
     traj["swap_qd"] = np.array([x[4] for x in swap_states]).reshape(-1, NV)
@@ -353,7 +366,7 @@ def run(gain: Optional[float] = None, steps: int = 200, max_time: Optional[float
     lc_step, lc_period = onsets[f"{LIMIT_CYCLE_TOL:g}"]["step"], onsets[f"{LIMIT_CYCLE_TOL:g}"]["period"]
     t = traj.get("t", np.zeros(0))
     labels = _labels(traj.get("phase", []), traj.get("ds", []), traj.get("slip", []))
-    inv = invariants(s, swap_states, min_z)
+    inv = invariants(s, swap_states, min_z, root)
     ds_frac = float(np.mean(traj["ds"])) if len(t) else None
     summary = {
         "steps": int(s["steps"]),
@@ -387,19 +400,21 @@ def run(gain: Optional[float] = None, steps: int = 200, max_time: Optional[float
         "t_end": s["t"],
         "head_end": P["head"].tolist(),
         "head_z_mean_m": float(np.mean(traj["head"][:, 2])) if len(t) else None,
-        "knee_s_mean_rad": float(np.mean(traj["q"][:, IDX["q3"]])) if len(t) else None,
+        "knee_s_mean_rad": float(np.mean(traj["q"][:, IDX_["q3"]])) if len(t) else None,
         "drmsi_mean": None,
         "drmsi_hundredfold_mean": None,
         "locked_moments": locked,
         "record_every_final": rec.every,
         "kp": list(kp),
-        "params": params_dict(w.params),
+        "params": params_dict(w.params, root),
+        "root": root,
+        "model": T.model_name,
         "initial": {"crouch": crouch, "hip_f": hip_f, "knee_f": knee_f, "lean_rate": lr},
     }
     if drmsi_every > 0 and len(t):
         idx = np.arange(0, len(t), drmsi_every)
         traj["drmsi_t"] = t[idx]
-        ranks, vols = gait_link_volumes(traj["q"][idx], traj["phase"][idx], progress=progress)
+        ranks, vols = gait_link_volumes(traj["q"][idx], traj["phase"][idx], progress=progress, root=root)
         both = drmsi_from_links(ranks, vols, ("unit", "hundredfold"))
         traj["drmsi"], traj["drmsi_hundredfold"] = both[:, 0], both[:, 1]
         traj["drmsi_link_rank"], traj["drmsi_link_volume"] = ranks, vols

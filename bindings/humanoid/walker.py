@@ -1,6 +1,4 @@
-"""The paper's walking humanoid as the C walker sees it (runtime/walker.c, generated walker table of
-humanoid_r_ext): the table's names and indices, the parameters and their checks, the Walker with
-its caller-owned buffer, and the physical invariants of a run (docs/walker.md, "Invariants")."""
+"""The walking humanoid as the C walker sees it (runtime/walker.c on a generated walker table): names, parameters, the Walker, the invariants."""
 from __future__ import annotations
 
 import math
@@ -15,16 +13,61 @@ from ..core._drm import ffi, lib
 from ..core.arrays import as_input
 from ..core.errors import check
 
-MODEL = "humanoid_r_ext"
-TABLE = getattr(lib, f"drm_walker_model_{MODEL}_get")()
-NV = int(TABLE.model.nv)
-NAMES = [ffi.string(TABLE.model.joint_names[i]).decode() for i in range(NV)]
-IDX = {n: i for i, n in enumerate(NAMES)}
-POINTS = [ffi.string(TABLE.model.point_names[i]).decode() for i in range(TABLE.model.npoints)]
-CONTACTS = [POINTS[TABLE.contact_point[c]] for c in range(TABLE.ncontacts)]
-CONTACT_FOOT = [int(TABLE.contact_foot[c]) for c in range(TABLE.ncontacts)]
-CONTACT_PART = [int(TABLE.contact_part[c]) for c in range(TABLE.ncontacts)]
-ROOT = [int(TABLE.root[i]) for i in range(4)]
+# the walker's models by their support root: "4dof" the paper's (the supporting toe link free in
+# x, y, z and pitch, its roll and yaw held by the ground; the default), "6dof" free in all six
+# coordinates, the soles' corners its contacts (codegen/humanoid_model.py, variant "free")
+MODELS = {"4dof": "humanoid_r_ext", "6dof": "humanoid_r_free"}
+ROOTS = tuple(MODELS)
+DEFAULT_ROOT = "4dof"
+
+
+class Table:
+    """One generated walker table's names and indices, read from the C table (never restated)."""
+
+    def __init__(self, root: str):
+        if root not in MODELS:
+            raise ValueError(f"root: expected one of {list(ROOTS)}, got {root!r}")
+        self.root_kind = root
+        self.model_name = MODELS[root]
+        t = self.c = getattr(lib, f"drm_walker_model_{self.model_name}_get")()
+        self.nv = int(t.model.nv)
+        self.names = [ffi.string(t.model.joint_names[i]).decode() for i in range(self.nv)]
+        self.idx = {n: i for i, n in enumerate(self.names)}
+        self.points = [ffi.string(t.model.point_names[i]).decode() for i in range(t.model.npoints)]
+        self.contacts = [self.points[t.contact_point[c]] for c in range(t.ncontacts)]
+        self.contact_foot = [int(t.contact_foot[c]) for c in range(t.ncontacts)]
+        self.contact_part = [int(t.contact_part[c]) for c in range(t.ncontacts)]
+        self.contact_edge = [int(t.contact_edge[c]) for c in range(t.ncontacts)]
+        self.root = [int(t.root[i]) for i in range(t.nroot)]
+        self.pitch = self.idx["ry"]  # the root's pitch coordinate
+        self.start_names = [ffi.string(t.start_name[j]).decode() for j in range(t.nstart)]
+        self.start_values = {n: float(t.start_value[j]) for j, n in enumerate(self.start_names)}
+        nv = self.nv
+        self.start_sets = [[(i, float(t.start_factor[i + j * nv])) for i in range(nv) if t.start_factor[i + j * nv]]
+                           for j in range(t.nstart)]
+
+
+_TABLES: dict = {}
+
+
+def table(root: str = DEFAULT_ROOT) -> Table:
+    """The walker table of the model with support root ``root`` (one of ROOTS), read once."""
+    if root not in _TABLES:
+        _TABLES[root] = Table(root)
+    return _TABLES[root]
+
+
+_T0 = table(DEFAULT_ROOT)
+MODEL = _T0.model_name
+TABLE = _T0.c
+NV = _T0.nv
+NAMES = _T0.names
+IDX = _T0.idx
+POINTS = _T0.points
+CONTACTS = _T0.contacts
+CONTACT_FOOT = _T0.contact_foot
+CONTACT_PART = _T0.contact_part
+ROOT = _T0.root
 
 
 def _enum(name: str, prefix: str, lower: bool = True) -> dict:
@@ -88,8 +131,8 @@ def in_range(name: str, x: float, lo, hi, lo_open, hi_open) -> None:
         raise ValueError(f"{name}: must be finite and in {lb}{lo:g}, {hi:g}{rb}, got {x!r}")
 
 
-def check_param(name: str, value):
-    """The value drm_walker_params takes for ``name``, or ValueError naming it."""
+def check_param(name: str, value, root: str = DEFAULT_ROOT):
+    """The value drm_walker_params takes for ``name`` (on the model of ``root``), or ValueError naming it."""
     if name not in PARAM_SPEC:
         raise ValueError(f"unknown walker parameter {name!r}; known: {sorted(PARAM_SPEC)}")
     spec = PARAM_SPEC[name]
@@ -126,37 +169,39 @@ def check_param(name: str, value):
         raise ValueError(f"{name}: expected one of {sorted(choices)}, got {value!r}")
     if kind == "limits":
         # a dict {joint name: value} (the rest as the model has them) or an (nv,) array
+        T = table(root)
         if isinstance(value, dict):
             out = {}
             for k, v in value.items():
-                if k not in IDX:
-                    raise ValueError(f"{name}: unknown coordinate {k!r}; coordinates are {NAMES}")
+                if k not in T.idx:
+                    raise ValueError(f"{name}: unknown coordinate {k!r}; coordinates are {T.names}")
                 x = number(f"{name}[{k}]", v)
                 if math.isnan(x):
                     raise ValueError(f"{name}[{k}]: must not be NaN")
-                out[IDX[k]] = x
+                out[T.idx[k]] = x
             return out
-        arr = as_input(value, name, (NV,), finite=False)
+        arr = as_input(value, name, (T.nv,), finite=False)
         if np.any(np.isnan(arr)):
             raise ValueError(f"{name}: must not hold NaN (use +-inf for no limit)")
         return dict(enumerate(arr.tolist()))
     raise AssertionError(kind)
 
 
-def default_params() -> dict:
-    """The C defaults (drm_walker_default_params), as a dict of Python values."""
+def default_params(root: str = DEFAULT_ROOT) -> dict:
+    """The C defaults (drm_walker_default_params) on the model of ``root``, as a dict of Python values."""
     p = ffi.new("drm_walker_params *")
-    lib.drm_walker_default_params(TABLE, p)
-    return params_dict(p)
+    lib.drm_walker_default_params(table(root).c, p)
+    return params_dict(p, root)
 
 
-def params_dict(p) -> dict:
+def params_dict(p, root: str = DEFAULT_ROOT) -> dict:
+    T = table(root)
     out = {}
     for k, spec in PARAM_SPEC.items():
         if spec[0] == "vec3":
             out[k] = list(getattr(p, k))
         elif spec[0] == "limits":
-            out[k] = {NAMES[i]: float(getattr(p, k)[i]) for i in range(NV)}
+            out[k] = {T.names[i]: float(getattr(p, k)[i]) for i in range(T.nv)}
         else:
             out[k] = getattr(p, k)
     return out
@@ -168,23 +213,23 @@ PAPER_GAINS = H.PAPER_GAINS  # the lifting gains K_z the paper walks with
 
 # the start posture, the walker table's: named values (a crouch, the floating hip, the floating knee
 # [rad]), each setting some coordinates by a factor; START_VALUES the table's values
-START_NAMES = [ffi.string(TABLE.start_name[j]).decode() for j in range(TABLE.nstart)]
-START_VALUES = {n: float(TABLE.start_value[j]) for j, n in enumerate(START_NAMES)}
-_START_SETS = [[(i, float(TABLE.start_factor[i + j * NV])) for i in range(NV) if TABLE.start_factor[i + j * NV]]
-               for j in range(TABLE.nstart)]
+START_NAMES = _T0.start_names
+START_VALUES = _T0.start_values
 
 
-def initial_posture(**values) -> np.ndarray:
+def initial_posture(root: str = DEFAULT_ROOT, **values) -> np.ndarray:
     """The start (the walker table's): right foot flat, a crouch a with a level pelvis (q2 = -a,
     q3 = 2a, q4 = a), the floating (left) leg behind (hip_f on q5 < 0, knee_f on q6 > 0) with its
     foot off the ground, trunk, arms and head upright, at rest: the posture just after toe-off of
-    the rear leg. ``values``: any of START_NAMES [rad] (default START_VALUES)."""
+    the rear leg. ``values``: any of START_NAMES [rad] (default START_VALUES); ``root``: the
+    model's (ROOTS)."""
+    T = table(root)
     for name in values:
-        if name not in START_VALUES:
-            raise ValueError(f"{name}: not a value of the start posture; they are {START_NAMES}")
-    q = np.zeros(NV)
-    for name, sets in zip(START_NAMES, _START_SETS):
-        x = number(name, values.get(name, START_VALUES[name]))
+        if name not in T.start_values:
+            raise ValueError(f"{name}: not a value of the start posture; they are {T.start_names}")
+    q = np.zeros(T.nv)
+    for name, sets in zip(T.start_names, T.start_sets):
+        x = number(name, values.get(name, T.start_values[name]))
         in_range(name, x, *INITIAL_RANGE, False, False)
         for i, factor in sets:
             q[i] += factor * x
@@ -202,14 +247,17 @@ _STATE_VECTORS = ("q", "qd", "stop_torque", "tau", "q_step", "qd_step", "q_swap"
 
 
 class Walker:
-    """A C walker with its caller-owned buffer (kept alive by this object); every argument is
-    checked here, before any pointer crosses into C."""
+    """A C walker with its caller-owned buffer (kept alive by this object) on the model of ``root``
+    (ROOTS); every argument is checked here, before any pointer crosses into C."""
 
-    def __init__(self, **params):
+    def __init__(self, root: str = DEFAULT_ROOT, **params):
+        T = self.table = table(root)
+        self.root = root
+        self.nv = NV = T.nv
         self.params = ffi.new("drm_walker_params *")
-        lib.drm_walker_default_params(TABLE, self.params)
+        lib.drm_walker_default_params(T.c, self.params)
         for k, v in params.items():
-            x = check_param(k, v)
+            x = check_param(k, v, root)
             if k == "kp":
                 for i in range(3):
                     self.params.kp[i] = x[i]
@@ -220,22 +268,23 @@ class Walker:
                 setattr(self.params, k, x)
         for i in range(NV):
             if not self.params.lower[i] < self.params.upper[i]:
-                raise ValueError(f"lower, upper: the range of {NAMES[i]} is empty "
+                raise ValueError(f"lower, upper: the range of {T.names[i]} is empty "
                                  f"({self.params.lower[i]!r} >= {self.params.upper[i]!r})")
-        n = lib.drm_walker_work_size(TABLE)
+        n = lib.drm_walker_work_size(T.c)
         if n == 0:
             raise DrmError(lib.DRM_ERR_DIM, "drm_walker_work_size")
         self._buf = ffi.new("double[]", n)
         out = ffi.new("drm_walker **")
-        check(lib.drm_walker_init(self._buf, n, TABLE, self.params, out), "drm_walker_init")
+        check(lib.drm_walker_init(self._buf, n, T.c, self.params, out), "drm_walker_init")
         self.w = out[0]
         self._st = ffi.new("drm_walker_state *")
-        self.npoints = int(TABLE.model.npoints)
-        self.points = list(POINTS)
+        self.npoints = int(T.c.model.npoints)
+        self.points = list(T.points)
         self._P = np.zeros((self.npoints, 3))
 
     def reset(self, q, qd=None, side: int = 0):
         """Start at q (nv), qd (nv, default zero) on support side 0 (right) or 1 (left)."""
+        NV = self.nv
         q = as_input(q, "q", (NV,))
         qd = np.zeros(NV) if qd is None else as_input(qd, "qd", (NV,))
         if isinstance(side, bool) or side not in (0, 1):
@@ -250,7 +299,7 @@ class Walker:
 
     def integrate(self, tau, duration: float, nsteps: int):
         """nsteps time steps over duration [s] with the fixed torque tau (nv), no controller, no swap."""
-        tau = as_input(tau, "tau", (NV,))
+        tau = as_input(tau, "tau", (self.nv,))
         d = number("duration", duration)
         in_range("duration", d, 0.0, 1e3, True, False)
         if isinstance(nsteps, bool) or not isinstance(nsteps, (int, np.integer)) or not 1 <= nsteps <= 10**7:
@@ -259,6 +308,7 @@ class Walker:
                "drm_walker_integrate")
 
     def swap_map(self, q, qd):
+        NV = self.nv
         q = as_input(q, "q", (NV,))
         qd = as_input(qd, "qd", (NV,))
         qn, qdn = np.zeros(NV), np.zeros(NV)
@@ -271,11 +321,11 @@ class Walker:
         """The state after the last call, copied into numpy arrays and Python numbers."""
         check(lib.drm_walker_get_state(self.w, self._st), "drm_walker_get_state")
         s = self._st
-        nc = len(CONTACTS)
+        nc = len(self.table.contacts)
         buf = lambda a, n: np.frombuffer(ffi.buffer(a), dtype=np.float64)[:n].copy()
         out = {k: getattr(s, k) for k in _STATE_SCALARS}
         for k in _STATE_VECTORS:
-            out[k] = buf(getattr(s, k), NV)
+            out[k] = buf(getattr(s, k), self.nv)
         out["force"] = np.frombuffer(ffi.buffer(s.force), dtype=np.float64).reshape(-1, 3)[:nc].copy()
         out["slip_velocity"] = np.frombuffer(ffi.buffer(s.slip_velocity), dtype=np.float64).reshape(-1, 2)[:nc].copy()
         out["fell"] = bool(s.fell)
@@ -300,8 +350,9 @@ PAPER_STATE = {"FLAT": "II", "TOE": "III", "FLAT+SLIP": "IV", "TOE+SLIP": "IV'",
                "HEEL+DS+SLIP": "VI'+slip", "AIR": "air", "AIR+DS": "VI'", "AIR+DS+SLIP": "VI'+slip"}
 
 
-def support_bits(mask: int, foot: int = 0) -> int:
-    return sum(1 << c for c in range(len(CONTACTS)) if mask & (1 << c) and CONTACT_FOOT[c] == foot)
+def support_bits(mask: int, foot: int = 0, root: str = DEFAULT_ROOT) -> int:
+    T = table(root)
+    return sum(1 << c for c in range(len(T.contacts)) if mask & (1 << c) and T.contact_foot[c] == foot)
 
 
 # The waist link (link 4) turns about the hip axis, which the stance hip q4, the floating hip q5 and
@@ -315,23 +366,27 @@ WAIST_MODE[IDX["q9"]] = -1.0
 _NOT_WAIST = [i for i in range(NV) if i not in (IDX["q4"], IDX["q5"], IDX["q9"])]
 
 
-def waist_pitch(q, wrap: bool = True) -> np.ndarray:
-    """The waist link's (the pelvis bar's) world pitch about +y: the root pitch plus the supporting
-    chain's pitch joints up to the hip, each with its axis' sign (q1..q3 turn about -y, q4 about
-    +y), wrapped to (-pi, pi] unless ``wrap`` is False. WAIST_MODE turns it and nothing else."""
+def waist_pitch(q, wrap: bool = True, root: str = DEFAULT_ROOT) -> np.ndarray:
+    """The waist link's (the pelvis bar's) pitch about the supporting toe link's +y: the root pitch
+    plus the supporting chain's pitch joints up to the hip, each with its axis' sign (q1..q3 turn
+    about -y, q4 about +y), wrapped to (-pi, pi] unless ``wrap`` is False (on the 6dof model the
+    world pitch only while the root neither rolls nor yaws). WAIST_MODE turns it and nothing else."""
     q = np.asarray(q, dtype=float)
-    a = q[..., ROOT[3]] - q[..., IDX["q1"]] - q[..., IDX["q2"]] - q[..., IDX["q3"]] + q[..., IDX["q4"]]
+    I = table(root).idx
+    a = q[..., I["ry"]] - q[..., I["q1"]] - q[..., I["q2"]] - q[..., I["q3"]] + q[..., I["q4"]]
     return np.angle(np.exp(1j * a)) if wrap else a
 
 
-def poincare_section(q, qd, cyclic_waist: bool = False) -> np.ndarray:
+def poincare_section(q, qd, cyclic_waist: bool = False, root: str = DEFAULT_ROOT) -> np.ndarray:
     """The Poincare section's coordinates of a post-swap state: q and q' without the forward
     position tx (a symmetry of the dynamics); with ``cyclic_waist`` (right only when the trunk
     spring is off, k_trunk = 0) also without the waist's angle (q4, q5, q9 replaced by q4 + q9 and
     q5 + q9, which WAIST_MODE leaves unchanged)."""
+    if cyclic_waist and root != DEFAULT_ROOT:
+        raise ValueError("cyclic_waist: only on the 4dof model")
     if not cyclic_waist:
         q, qd = np.asarray(q, dtype=np.float64), np.asarray(qd, dtype=np.float64)
-        return np.concatenate([np.delete(q, ROOT[0]), qd])
+        return np.concatenate([np.delete(q, table(root).root[0]), qd])
 
     def reduce(v):
         v = np.asarray(v, dtype=np.float64)
@@ -390,35 +445,37 @@ def _role_swap(n: str) -> str:
 _MODEL_CACHE: dict = {}
 
 
-def ext_model() -> Model:
-    """The walker's model (humanoid_r_ext) as a bindings.core.Model, loaded once per process."""
-    if "ext" not in _MODEL_CACHE:
-        _MODEL_CACHE["ext"] = Model(MODEL)
-    return _MODEL_CACHE["ext"]
+def ext_model(root: str = DEFAULT_ROOT) -> Model:
+    """The walker's model of ``root`` (humanoid_r_ext, humanoid_r_free) as a bindings.core.Model,
+    loaded once per process."""
+    if root not in _MODEL_CACHE:
+        _MODEL_CACHE[root] = Model(table(root).model_name)
+    return _MODEL_CACHE[root]
 
 
-def spring_energy(q, params: Optional[dict] = None) -> float:
+def spring_energy(q, params: Optional[dict] = None, root: str = DEFAULT_ROOT) -> float:
     """The passive springs' energy (the ankles' return springs and the trunk pitch spring,
     docs/walker.md) for walker parameters ``params`` (default_params() if None)."""
-    p = default_params() if params is None else params
+    p = default_params(root) if params is None else params
     q = np.asarray(q, dtype=float)
-    ankles = (int(TABLE.ankle_f), int(TABLE.swap_source[TABLE.ankle_f]))
+    t = table(root).c
+    ankles = (int(t.ankle_f), int(t.swap_source[t.ankle_f]))
     e = sum(0.5 * p["k_ankle"] * (q[j] - p["ankle_rest"]) ** 2 for j in ankles)
-    return float(e + 0.5 * p["k_trunk"] * q[int(TABLE.trunk_pitch)] ** 2)
+    return float(e + 0.5 * p["k_trunk"] * q[int(t.trunk_pitch)] ** 2)
 
 
-def mechanical_energy(q, qd, params: Optional[dict] = None) -> float:
+def mechanical_energy(q, qd, params: Optional[dict] = None, root: str = DEFAULT_ROOT) -> float:
     """Kinetic + gravitational + the springs' energy of a state, from the model's own kernels (M
     and the COM) and the spring constants: an oracle independent of the walker's code."""
-    m = ext_model()
+    m = ext_model(root)
     return float(0.5 * qd @ m.mass_matrix(q) @ qd - m.total_mass * (m.gravity_vector @ m.com(q))
-                 + spring_energy(q, params))
+                 + spring_energy(q, params, root))
 
 
-def true_world_kinematics(q, qd, side: int):
+def true_world_kinematics(q, qd, side: int, root: str = DEFAULT_ROOT):
     """Every named point's true-world position and velocity (npoints, 3) from the model's kernels,
     the model world mirrored back when side == 1."""
-    m = ext_model()
+    m = ext_model(root)
     P = m.point_positions(q)
     V = (m.jacobians(q) @ qd)[:, :3]
     if side:
@@ -426,25 +483,26 @@ def true_world_kinematics(q, qd, side: int):
     return P, V
 
 
-def swap_continuity(q_pre, qd_pre, side_pre, q_post, qd_post, side_post) -> dict:
+def swap_continuity(q_pre, qd_pre, side_pre, q_post, qd_post, side_post, root: str = DEFAULT_ROOT) -> dict:
     """How far the support swap moved anything: every named point's world position and velocity
     and the mechanical energy, before against after (names trade roles, _s <-> _f), from the
     model's kernels, not from the walker's swap map."""
-    Pa, Va = true_world_kinematics(q_pre, qd_pre, side_pre)
-    Pb, Vb = true_world_kinematics(q_post, qd_post, side_post)
-    perm = [POINTS.index(_role_swap(n)) for n in POINTS]
+    Pa, Va = true_world_kinematics(q_pre, qd_pre, side_pre, root)
+    Pb, Vb = true_world_kinematics(q_post, qd_post, side_post, root)
+    pts = table(root).points
+    perm = [pts.index(_role_swap(n)) for n in pts]
     return {"position_m": float(np.max(np.abs(Pa - Pb[perm]))),
             "velocity_mps": float(np.max(np.abs(Va - Vb[perm]))),
-            "energy_J": abs(mechanical_energy(q_pre, qd_pre) - mechanical_energy(q_post, qd_post))}
+            "energy_J": abs(mechanical_energy(q_pre, qd_pre, root=root) - mechanical_energy(q_post, qd_post, root=root))}
 
 
-def invariants(final: dict, swaps: list, min_foot_z: float) -> dict:
+def invariants(final: dict, swaps: list, min_foot_z: float, root: str = DEFAULT_ROOT) -> dict:
     """The physical invariants of a run (docs/walker.md, "Invariants"), each {value, limit, ok}:
     from the C's running extremes over every time step (floor, impulses, impacts, stops, friction)
     and from the model's kernels at every swap (continuity)."""
     def item(value, limit, ok):
         return {"value": value, "limit": limit, "ok": bool(ok)}
-    cont = [swap_continuity(*s) for s in swaps]
+    cont = [swap_continuity(*s, root=root) for s in swaps]
     worst = {k: max([c[k] for c in cont], default=0.0) for k in ("position_m", "velocity_mps", "energy_J")}
     led = final["energy"] - final["energy0"] - (final["work_tau"] - final["work_damp"] + final["work_contact"])
     flows = abs(final["work_tau"]) + abs(final["work_damp"]) + abs(final["work_contact"])

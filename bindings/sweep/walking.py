@@ -54,6 +54,10 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
                    help=f"simulated seconds per run at most, in (0, {options.num(walker.MAX_TIME)}] "
                         "(default 3 s per step + 5 s)")
     g.add_argument("--walking-no-figures", action="store_true", help="numbers only (no figures, no animation)")
+    g.add_argument("--walking-roots", choices=walker.ROOTS, nargs="+", default=None, metavar="ROOT",
+                   help="the walker models to run: 4dof (the paper's: the support root's roll and yaw locked; "
+                        "its results in walking/) and 6dof (the root free in all six coordinates, the soles' "
+                        f"corners the contacts; in walking/6dof/) (default: {' '.join(walker.ROOTS)})")
     g.add_argument("--grid", default=None, metavar="SPEC",
                    help="a grid over walker parameters instead of the gain comparison, run chunked, e.g. "
                         "\"gain=800:1200:50,swap_rule=flat|strike\" (LO:HI:STEP includes HI; A|B|C a list)")
@@ -71,15 +75,15 @@ def _opt(args, name, default):
     return default if v is None else v
 
 
-def _posture_stats(traj: dict) -> dict:
+def _posture_stats(traj: dict, root: str = walker.DEFAULT_ROOT) -> dict:
     """Mean head height and mean supporting-knee angle q3 over the run (the crouch measure)."""
     if len(traj["t"]) == 0:
         return {"head_z_mean_m": None, "knee_s_mean_rad": None}
     return {"head_z_mean_m": float(np.mean(traj["head"][:, 2])),
-            "knee_s_mean_rad": float(np.mean(traj["q"][:, walker.IDX["q3"]]))}
+            "knee_s_mean_rad": float(np.mean(traj["q"][:, walker.table(root).idx["q3"]]))}
 
 
-def _window_stats(traj: dict, t_end: float) -> dict:
+def _window_stats(traj: dict, t_end: float, root: str = walker.DEFAULT_ROOT) -> dict:
     """DRMSI, head height and knee angle averaged over [0, t_end]: the window every run covers
     before any of them falls, so runs of different length are compared on the same time span."""
     m = traj["t"] <= t_end
@@ -91,10 +95,10 @@ def _window_stats(traj: dict, t_end: float) -> dict:
     return {"drmsi_mean_common": float(np.nanmean(traj["drmsi"][md])) if np.any(md) else None,
             "drmsi_hundredfold_mean_common": float(np.nanmean(hf[md])) if np.any(md) and len(hf) == len(md) else None,
             "head_z_mean_common_m": float(np.mean(traj["head"][m, 2])),
-            "knee_s_mean_common_rad": float(np.mean(traj["q"][m, walker.IDX["q3"]]))}
+            "knee_s_mean_common_rad": float(np.mean(traj["q"][m, walker.table(root).idx["q3"]]))}
 
 
-def _row(gain: float, s: dict, traj: dict) -> dict:
+def _row(gain: float, s: dict, traj: dict, root: str = walker.DEFAULT_ROOT) -> dict:
     r = {"gain": gain, "steps": s["steps"], "fell": s["fell"], "fall": s["fall"], "t_end_s": s["t_end"],
          "stride_m": s["stride_m"], "speed_kmh": s["speed_kmh"], "step_time_s": s["step_time_s"],
          "double_support_fraction": s["double_support_fraction"], "limit_cycle_step": s["limit_cycle_step"],
@@ -107,7 +111,7 @@ def _row(gain: float, s: dict, traj: dict) -> dict:
          "invariants_ok": s["invariants"]["all_ok"],
          "invariants_failed": [k for k, v in s["invariants"].items() if isinstance(v, dict) and not v["ok"]],
          "step_sequence": next(iter(s["contact_states"]["step_sequences"]), None)}
-    r.update(_posture_stats(traj))
+    r.update(_posture_stats(traj, root))
     return r
 
 
@@ -268,37 +272,51 @@ def run(out_dir: Path, args) -> dict:
     max_time = _opt(args, "walking_max_time", None)
     figures = not bool(getattr(args, "walking_no_figures", False))
     quiet = bool(getattr(args, "quiet", False))
+    roots = list(dict.fromkeys(_opt(args, "walking_roots", walker.ROOTS)))
     d = Path(out_dir) / "walking"
+    outs = {}
     with output.staged_folder(d, KIND, LEGACY) as tmp:
-        out, rows = _study(tmp, gains, steps, max_time, figures, quiet)
+        for root in roots:
+            sub = tmp if root == walker.DEFAULT_ROOT else tmp / root
+            outs[root] = _study(sub, gains, steps, max_time, figures, quiet, root)
     if not quiet:
-        print(_table(rows))
+        for root in roots:
+            print(f"model {root} ({walker.MODELS[root]}):")
+            print(_table(outs[root][1]))
+    out = dict(outs[roots[0]][0])
+    out["models"] = {r: {"folder": "." if r == walker.DEFAULT_ROOT else r, "rows": o[1],
+                         "invariants_all_ok": o[0]["invariants_all_ok"]} for r, o in outs.items()}
+    out["invariants_all_ok"] = all(o[0]["invariants_all_ok"] for o in outs.values())
     return out
 
 
-def _study(d: Path, gains: list, steps: int, max_time, figures: bool, quiet: bool):
-    """Every gain's run (d/gain_<G>/), the comparison and its figures, written into ``d``."""
+def _study(d: Path, gains: list, steps: int, max_time, figures: bool, quiet: bool,
+           root: str = walker.DEFAULT_ROOT):
+    """Every gain's run (d/gain_<G>/) on the model of ``root``, the comparison and its figures,
+    written into ``d``."""
+    d.mkdir(parents=True, exist_ok=True)
     rows, runs = [], {}
     t0 = time.perf_counter()
     sim_wall = 0.0
     with progress(total=len(gains), desc="walking gains", unit="gain", disable=quiet) as bar:
         for g in gains:
             t1 = time.perf_counter()
-            res = gait.run(gain=g, steps=steps, max_time=max_time, progress=not quiet)
+            res = gait.run(gain=g, steps=steps, max_time=max_time, progress=not quiet, root=root)
             sim_wall += time.perf_counter() - t1
             s, traj = res["summary"], res["trajectory"]
             write_run(d / f"gain_{g:g}", res, figures=figures, progress=not quiet)
-            rows.append(_row(g, s, traj))
+            rows.append(_row(g, s, traj, root))
             runs[f"{g:g}"] = (traj, s)
             bar.update(1)
     common = min(r["t_end_s"] for r in rows)
     for r, (traj, _s) in zip(rows, runs.values()):
         r["common_window_s"] = common
-        r.update(_window_stats(traj, common))
+        r.update(_window_stats(traj, common, root))
     written = []
     if figures:
         written = [str(Path(p).relative_to(d)) for p in write_comparison(d, runs)]
-    out = {"study": "walking", "gains": gains, "steps_requested": steps, "rows": rows,
+    out = {"study": "walking", "root": root, "model": walker.MODELS[root], "gains": gains,
+           "steps_requested": steps, "rows": rows,
            "invariants_all_ok": all(r["invariants_ok"] for r in rows),
            "crouch_increases_as_gain_drops": _crouch_ordered(rows),
            "drmsi_decreases_with_gain": drmsi_ordered(rows),

@@ -201,7 +201,7 @@ const drm_model drm_model_humanoid_r_ext = {
   humanoid_r_ext_point_names,
   humanoid_r_ext_damping,
   humanoid_r_ext_kernels,
-  "ff024616d446d26137f95d6de2c2e8e7b619925feb8299abf3c9de781dbaf9bb",
+  "6acac34c21779061e2ebf93b2689359101324ef973b7333e50f291f75d68b7d5",
   humanoid_r_ext_lower,
   humanoid_r_ext_upper,
   NULL

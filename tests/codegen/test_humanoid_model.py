@@ -40,7 +40,7 @@ from codegen.urdf import to_urdf
 
 ROOT = Path(__file__).resolve().parents[2]
 GENERATED = ROOT / "generated"
-NAMES = {"toe": "humanoid_r_toe", "flat": "humanoid_r_flat", "extended": "humanoid_r_ext"}
+NAMES = {"toe": "humanoid_r_toe", "flat": "humanoid_r_flat", "extended": "humanoid_r_ext", "free": "humanoid_r_free"}
 VARIANTS = tuple(NAMES)
 RTOL = 1e-9
 
@@ -246,7 +246,8 @@ def test_head_jacobian_columns(variant, data):
     names = H.coordinates(variant)
     nonzero = {n for n, c in zip(names, J.T) if np.linalg.norm(c) > 1e-9}
     exact_zero = {n for n, c in zip(names, J.T) if not np.any(c)}
-    expect = {"toe": JH_COLUMNS, "flat": JH_COLUMNS - {"q1"}, "extended": JH_COLUMNS | {"tx", "ty", "tz", "ry"}}[variant]
+    expect = {"toe": JH_COLUMNS, "flat": JH_COLUMNS - {"q1"}, "extended": JH_COLUMNS | {"tx", "ty", "tz", "ry"},
+              "free": JH_COLUMNS | {"tx", "ty", "tz", "rz", "ry", "rx"}}[variant]
     assert nonzero == expect
     assert exact_zero == set(names) - expect  # the others are structural zeros
 
@@ -286,6 +287,35 @@ def test_reduced_models_are_sub_blocks(q, qd):
     for p in flat.points:
         assert_close(flat.jacobian(qf, p), ext.jacobian(q_f, p)[:, iflat], what=f"J {p} flat")
         assert_close(flat.jacobian_dot_qdot(qf, qdf, p), ext.jacobian_dot_qdot(q_f, qd_f, p), what=f"J'q' {p} flat")
+
+
+@slow
+@given(q=postures("extended"), qd=rates(22))
+def test_extended_is_the_free_model_without_yaw_and_roll(q, qd):
+    """The 4-coordinate root is the 6-coordinate one with its yaw rz and roll rx held at 0: M, g,
+    h, the points and their Jacobians of the extended model are the free model's on the shared
+    coordinates (the corner points are the free model's alone)."""
+    ext, free = generated("extended"), generated("free")
+    names = H.coordinates("free")
+    ie = [names.index(n) for n in H.coordinates("extended")]
+    qf, qdf = np.zeros(free.nv), np.zeros(free.nv)
+    qf[ie], qdf[ie] = q, qd
+    assert_close(ext.mass_matrix(q), free.mass_matrix(qf)[np.ix_(ie, ie)], what="M")
+    assert_close(ext.gravity(q), free.gravity(qf)[ie], what="g")
+    assert_close(ext.bias(q, qd), free.bias(qf, qdf)[ie], what="h")
+    Pe = dict(zip(ext.points, ext.point_positions(q)))
+    Pf = dict(zip(free.points, free.point_positions(qf)))
+    for p in ext.points:
+        assert_close(Pe[p], Pf[p], what=f"position {p}")
+        assert_close(ext.jacobian(q, p), free.jacobian(qf, p)[:, ie], what=f"J {p}")
+    # the corners lie FOOT_WIDTH / 2 either side of the centre line, on the sole's plane
+    R = free.link_poses(qf)[names.index("q1")][:3, :3]  # the supporting foot
+    for part in ("heel", "ball"):
+        for foot in ("s", "f"):
+            d = Pf[f"{part}_out_{foot}"] - Pf[f"{part}_in_{foot}"]
+            assert np.linalg.norm(d) == pytest.approx(H.FOOT_WIDTH, abs=1e-12)
+    d = R.T @ (Pf["heel_out_s"] - Pf["heel_s"])
+    assert_close(d, [0.0, -H.FOOT_WIDTH / 2, 0.0], what="outer heel corner, right foot frame")
 
 
 def test_extended_root_rows():

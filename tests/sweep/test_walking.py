@@ -27,6 +27,13 @@ def test_sweep_walking_writes_the_gain_table(tmp_path):
     assert set(d["drmsi_readings"]) == {"unit", "hundredfold", "ellipsoids_3d", "without_toe_links", "toe_contact"}
     assert "over capacity" in md and "DRMSI by link" in md and "without links 7-8" in md
     assert "nan" not in md.replace("n/a", "")
+    # the 6-coordinate model's table beside it: no locked coordinate, so no locked moment
+    d6 = json.loads((tmp_path / "walking" / "6dof" / "comparison.json").read_text())
+    assert d6["root"] == "6dof" and d6["model"] == "humanoid_r_free"
+    assert [r["gain"] for r in d6["rows"]] == [1100.0, 900.0]
+    for r in d6["rows"]:
+        assert r["invariants_ok"] is True and r["locked_moments"] is None
+    assert "| 1100 |" in (tmp_path / "walking" / "6dof" / "comparison.md").read_text()
 
 
 def test_sweep_walking_exits_3_when_an_invariant_fails(tmp_path, monkeypatch, capsys):
@@ -34,6 +41,6 @@ def test_sweep_walking_exits_3_when_an_invariant_fails(tmp_path, monkeypatch, ca
     real = gait.run
     monkeypatch.setattr(gait, "run", lambda **kw: real(fault="no_swing_floor", **kw))
     rc = sweep.main(["walking", "--out", str(tmp_path), "--quiet", "--walking-steps", "2", "--walking-no-figures",
-                     "--walking-gains", "1100", "--walking-max-time", "3"])
+                     "--walking-gains", "1100", "--walking-max-time", "3", "--walking-roots", "4dof"])
     assert rc == 3 and "invariant failed" in capsys.readouterr().err
     assert "FAILED: floor_min_z_m" in (tmp_path / "walking" / "comparison.md").read_text()
