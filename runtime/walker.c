@@ -157,6 +157,8 @@ static const drm_walker_param_range param_table[] = {
     NONNEGATIVE(k_ankle),
     ANY_REAL(ankle_rest),
     NONNEGATIVE(k_trunk),
+    ANY_REAL(k_roll),
+    ANY_REAL(d_roll),
     CHOICE(fault, "drm_walker_fault", DRM_WALKER_FAULT_NONE, DRM_WALKER_FAULT_PULL),
 };
 #undef ENTRY

@@ -185,6 +185,11 @@ typedef struct drm_walker_params {
   double k_ankle;      /* a passive return spring on both ankles, -k_ankle (q - ankle_rest) [N m/rad] */
   double ankle_rest;   /* [rad] */
   double k_trunk;      /* a passive spring on the trunk pitch joint, -k_trunk q [N m/rad] */
+  /* side-to-side balance (docs/walker.md, "Balance on the 6dof model"); 0 turns it off, and a root
+   * without a roll coordinate (nroot 4) has none: a torque -(k_roll rx + d_roll rx') on the waist
+   * roll joint from the support root's roll rx and its rate, in the model world */
+  double k_roll;       /* [N m/rad] */
+  double d_roll;       /* [N m s/rad] */
   int fault;           /* enum drm_walker_fault: tests only */
 } drm_walker_params;
 

@@ -18,7 +18,7 @@ int walker__mark_head(drm_walker *w) {
 
 /* the controller, sampled at the current state: tau = J_h^T K_p dp (eq. 25) on the actuated
  * coordinates, + tau_f5 (eq. 26) + tau_w11 (eq. 27), + the swing knee's and ankle's clearance
- * torques (docs/walker.md, "Controller") */
+ * torques (docs/walker.md, "Controller"), + the balance torque on the waist roll (k_roll, d_roll) */
 int walker__control(drm_walker *w) {
   const drm_walker_model *wm = w->wm;
   drm_walker_state *s = &w->s;
@@ -45,5 +45,11 @@ int walker__control(drm_walker *w) {
     s->tau[wm->knee_f] += w->p.amp_f6 * cos(2.0 * PI_ * (s->t - s->t1) / w->p.period_f6 + w->p.phase_f6);
   if (w->p.amp_f7 != 0.0)
     s->tau[wm->ankle_f] += w->p.amp_f7 * cos(2.0 * PI_ * (s->t - s->t1) / w->p.period_f6 + w->p.phase_f7);
+  /* the balance torque: the support root's roll fed back to the waist roll (a root with a roll
+   * coordinate only; the mirror flips both, so the law is the same on either support) */
+  if (wm->nroot == 6 && (w->p.k_roll != 0.0 || w->p.d_roll != 0.0)) {
+    int rx = wm->root[5];
+    s->tau[wm->waist_roll] -= w->p.k_roll * s->q[rx] + w->p.d_roll * s->qd[rx];
+  }
   return DRM_OK;
 }

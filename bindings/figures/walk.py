@@ -131,6 +131,10 @@ def _root_pose(q_ext, which: str = "toe") -> tuple[np.ndarray, np.ndarray, np.nd
     at q = 0) is at p + R (x - o)."""
     q_ext = np.asarray(q_ext, dtype=float)
     o = ROOT_ORIGIN
+    root = W.root_of(q_ext)
+    if root != W.DEFAULT_ROOT:  # the toe link's pose from the kernels: its root turns about three axes
+        T = W.ext_model(root).link_poses(q_ext)[W.table(root).idx["q1" if which != "toe" else "rx"]]
+        return T[:3, :3], T[:3, 3], o
     if which == "toe":
         a = q_ext[W.ROOT[3]]
         c, s_ = np.cos(a), np.sin(a)

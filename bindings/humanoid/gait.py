@@ -11,10 +11,10 @@ import numpy as np
 
 from ..core import DEFAULT_RTOL
 from . import measures as HM
-from .walker import (DEFAULT_ROOT, DEFAULTS, EVENTS, IDX, LEAN_RATE_RANGE, MAX_GAIN, MAX_RECORDS, MAX_STEPS,
+from .walker import (DEFAULT_ROOT, DEFAULTS, EVENTS, LEAN_RATE_RANGE, MAX_GAIN, MAX_RECORDS, MAX_STEPS,
                      MAX_TIME, PHASES, START_VALUES, Walker, in_range, initial_posture, invariants, number,
                      params_dict, poincare_limit_cycle, poincare_section, section_residual, state_label,
-                     support_bits, table, waist_pitch)
+                     root_of, support_bits, table, waist_pitch)
 
 
 def drm_model_for(phase: int) -> Optional[str]:
@@ -24,7 +24,7 @@ def drm_model_for(phase: int) -> Optional[str]:
     return {"FLAT": "flat", "TOE": "toe"}.get(PHASES.get(int(phase)))
 
 
-def gait_measure(q_ext, phase: int, scheme: str = "unit", root: str = DEFAULT_ROOT) -> Optional[dict]:
+def gait_measure(q_ext, phase: int, scheme: str = "unit", root: Optional[str] = None) -> Optional[dict]:
     """bindings.humanoid.measure_support() at one walker state (model-world right-support
     coordinates) with the model drm_model_for(phase) names; None where it names none. Left support
     is the mirror image of right support and has the same measures, so the right-support models
@@ -32,7 +32,7 @@ def gait_measure(q_ext, phase: int, scheme: str = "unit", root: str = DEFAULT_RO
     which = drm_model_for(phase)
     if which is None:
         return None
-    q1 = table(root).idx["q1"]
+    q1 = table(root or root_of(q_ext)).idx["q1"]
     return HM.measure_support(which, np.asarray(q_ext, dtype=float)[q1:q1 + 18], DEFAULT_RTOL, scheme)
 
 

@@ -57,6 +57,15 @@ def table(root: str = DEFAULT_ROOT) -> Table:
     return _TABLES[root]
 
 
+def root_of(q) -> str:
+    """The root (ROOTS) of the model whose states are q (..., nv): told apart by nv."""
+    n = np.shape(q)[-1]
+    for r in ROOTS:
+        if table(r).nv == n:
+            return r
+    raise ValueError(f"q: no walker model has {n} coordinates")
+
+
 _T0 = table(DEFAULT_ROOT)
 MODEL = _T0.model_name
 TABLE = _T0.c

@@ -166,3 +166,28 @@ def test_energy_ledger_closes_at_first_order():
     res = [x[0] for x in r]
     assert res[2] < 1e-3 * r[2][1]
     assert 1.6 < res[0] / res[1] < 2.5 and 1.6 < res[1] / res[2] < 2.5, res
+
+
+def test_the_balance_torque_is_the_roll_feedback_on_the_waist_roll():
+    """k_roll, d_roll add -(k_roll rx + d_roll rx') to the waist roll's held torque at the period's
+    start state, and nothing else; on the locked model (no roll coordinate) they change nothing."""
+    q = walk.initial_posture(root=ROOT)
+    qd = np.zeros(NV)
+    q[T.idx["rx"]], qd[T.idx["rx"]] = -0.02, -0.1
+    taus = {}
+    for k, d in ((0.0, 0.0), (400.0, 30.0)):
+        w = walk.Walker(root=ROOT, k_roll=k, d_roll=d)
+        w.reset(q, qd)
+        w.step()
+        taus[k] = w.state()["tau"]
+    diff = taus[400.0] - taus[0.0]
+    w11 = T.idx["q11"]
+    assert diff[w11] == pytest.approx(-(400.0 * -0.02 + 30.0 * -0.1), rel=1e-12)
+    assert np.all(np.delete(diff, w11) == 0.0)
+    t4 = {}
+    for k in (0.0, 400.0):
+        w = walk.Walker(k_roll=k, d_roll=k)
+        w.reset(walk.initial_posture())
+        w.step()
+        t4[k] = w.state()["tau"]
+    assert np.array_equal(t4[0.0], t4[400.0])
