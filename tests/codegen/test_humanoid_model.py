@@ -183,6 +183,7 @@ def test_damping_from_table_i():
               "q8": 10, "q9": 10, "q10": 10, "q11": 10, "q12": 0.03, "q13": 1.0, "q14": 2.0, "q15": 0.03,
               "q16": 1.0, "q17": 2.0, "q18": 0.5}
     assert d == pytest.approx(expect)
+    expect.update(rz=0, rx=0)  # the free variant's yaw and roll: undamped, like the other root coordinates
     for v in VARIANTS:
         gm = generated(v)
         assert list(gm.damping) == pytest.approx([expect[n] for n in H.coordinates(v)])
