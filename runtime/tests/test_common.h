@@ -26,6 +26,10 @@
 #include "humanoid_r_ext_walker.h"
 #include "walker.h"
 #define HAVE_WALKER 1
+#if __has_include("humanoid_r_free_walker.h")
+#include "humanoid_r_free_walker.h"
+#define HAVE_WALKER_FREE 1
+#endif
 #endif
 #endif
 
@@ -94,10 +98,9 @@ static inline drm_map_spec arm_spec(const drm_model *m) {
 }
 
 #ifdef HAVE_WALKER
-/* a walker on the generated table (with p, or the default parameters if p is NULL), reset at the
- * table's start posture, at rest on right support */
-static inline drm_walker *walker_at_start(double **buf, const drm_walker_params *p) {
-  const drm_walker_model *wm = &drm_walker_model_humanoid_r_ext;
+/* a walker on the generated table wm (with p, or the default parameters if p is NULL), reset at
+ * the table's start posture, at rest on right support */
+static inline drm_walker *walker_at_start_on(const drm_walker_model *wm, double **buf, const drm_walker_params *p) {
   drm_walker_params d;
   drm_walker *w = NULL;
   double qd[DRM_WALKER_MAX_NV] = {0};
@@ -112,6 +115,11 @@ static inline drm_walker *walker_at_start(double **buf, const drm_walker_params 
   assert_int_equal(drm_walker_init(*buf, nb, wm, p, &w), DRM_OK);
   assert_int_equal(drm_walker_reset(w, wm->q0, qd, 0), DRM_OK);
   return w;
+}
+
+/* the same on the locked-roll table, humanoid_r_ext */
+static inline drm_walker *walker_at_start(double **buf, const drm_walker_params *p) {
+  return walker_at_start_on(&drm_walker_model_humanoid_r_ext, buf, p);
 }
 #endif
 

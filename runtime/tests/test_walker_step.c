@@ -20,23 +20,22 @@ static void test_walker_swap_map_refuses_nonfinite_rates(void **state) {
 }
 
 /* the swap is a relabelling: at random postures every named point is where it was (names
- * trading roles, the world mirrored), and swapping twice is the identity */
-static void test_walker_swap_map_moves_nothing(void **state) {
-  const drm_walker_model *wm = &drm_walker_model_humanoid_r_ext;
+ * trading roles, the world mirrored), and swapping twice is the identity; on table wm */
+static void swap_map_moves_nothing(const drm_walker_model *wm) {
   const drm_model *m = wm->model;
   double *buf, *wbuf;
-  drm_walker *w = walker_at_start(&buf, NULL);
+  drm_walker *w = walker_at_start_on(wm, &buf, NULL);
   drm_data wk;
   size_t nw = drm_data_work_size(m);
   int kP = drm_find_kernel(m, DRM_KERNEL_POINT_POSITIONS, -1), trial, i, k, nv = m->nv;
   uint64_t seed = 11;
-  (void)state;
+  assert_true(m->npoints <= 64);
   wbuf = malloc(nw * sizeof(double));
   assert_non_null(wbuf);
   assert_int_equal(drm_data_init(&wk, m, wbuf, nw), DRM_OK);
   for (trial = 0; trial < 20; ++trial) {
     double q[DRM_WALKER_MAX_NV], qd[DRM_WALKER_MAX_NV], qn[DRM_WALKER_MAX_NV], qdn[DRM_WALKER_MAX_NV];
-    double q2[DRM_WALKER_MAX_NV], qd2[DRM_WALKER_MAX_NV], Pa[3 * 32], Pb[3 * 32];
+    double q2[DRM_WALKER_MAX_NV], qd2[DRM_WALKER_MAX_NV], Pa[3 * 64], Pb[3 * 64];
     const double *in[1];
     double *out[1];
     fill_random(&seed, (size_t)nv, q);
@@ -71,6 +70,20 @@ static void test_walker_swap_map_moves_nothing(void **state) {
   free(wbuf);
   free(buf);
 }
+
+static void test_walker_swap_map_moves_nothing(void **state) {
+  (void)state;
+  swap_map_moves_nothing(&drm_walker_model_humanoid_r_ext);
+}
+
+#ifdef HAVE_WALKER_FREE
+/* the root free in all six coordinates: its yaw, pitch and roll are read back from the floating
+ * toe link's rotation */
+static void test_walker_swap_map_moves_nothing_free(void **state) {
+  (void)state;
+  swap_map_moves_nothing(&drm_walker_model_humanoid_r_free);
+}
+#endif
 
 /* dropped 2 cm onto the floor under gravity alone: no foot point below 1 mm, no pulling impulse,
  * no step whose impulses add energy; and a second walker doing the same is bit for bit the same */
@@ -113,6 +126,9 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_walker_swap_map_refuses_nonfinite_rates),
       cmocka_unit_test(test_walker_swap_map_moves_nothing),
+#ifdef HAVE_WALKER_FREE
+      cmocka_unit_test(test_walker_swap_map_moves_nothing_free),
+#endif
       cmocka_unit_test(test_walker_drop_and_rerun),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
