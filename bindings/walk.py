@@ -21,8 +21,8 @@ from .cli import options, output
 from .cli.extras import require
 from .core import DrmError
 from .humanoid.gait import START, run
-from .humanoid.walker import (FAULTS, INITIAL_RANGE, LEAN_RATE_RANGE, MAX_GAIN, MAX_STEPS, MAX_TIME, PAPER_GAINS,
-                              PAPER_STATE, PARAM_SPEC, SWAP_RULES, TARGETS, default_params)
+from .humanoid.walker import (DEFAULT_ROOT, FAULTS, INITIAL_RANGE, LEAN_RATE_RANGE, MAX_GAIN, MAX_STEPS, MAX_TIME,
+                              PAPER_GAINS, PAPER_STATE, PARAM_SPEC, ROOTS, SWAP_RULES, TARGETS, default_params)
 
 PROG = "python -m bindings.walk"
 
@@ -82,6 +82,10 @@ def main(argv=None) -> int:
     ap.add_argument("--gain", type=F(0.0, MAX_GAIN), default=d["kp"][2],
                     help=f"K_p z (lifting) gain [N/m], in [0, {options.num(MAX_GAIN)}] (default {d['kp'][2]:g}; the "
                          f"paper's: {', '.join(f'{g:g}' for g in PAPER_GAINS)})")
+    ap.add_argument("--root", choices=ROOTS, default=DEFAULT_ROOT,
+                    help="the walker's model: 4dof, the paper's (the support root free in x, y, z and pitch, its roll "
+                         "and yaw held by the ground; default), or 6dof (free in all six, the soles' corners the "
+                         "contacts)")
     ap.add_argument("--kx", type=F(), default=d["kp"][0], help="K_p x [N/m] (paper 20)")
     ap.add_argument("--ky", type=F(), default=d["kp"][1], help="K_p y [N/m] (paper 290)")
     ap.add_argument("--steps", type=options.integer(1, MAX_STEPS), default=200,
@@ -92,7 +96,7 @@ def main(argv=None) -> int:
                     help=f"simulated seconds at most, in (0, {options.num(MAX_TIME)}] (default 3 s a step + 5 s)")
     real = ("amp_f5", "amp_w11", "period", "mu", "dt_control", "v_d", "head_min_z", "head_y", "target_lead", "erp",
             "amp_f6", "period_f6", "phase_f6", "amp_f7", "phase_f7", "k_ankle", "ankle_rest", "k_trunk",
-            "solver_tol", "solver_reg")
+            "k_roll", "d_roll", "solver_tol", "solver_reg")
     helps = {"amp_f5": "tau_f5 amplitude [N m] (paper 20)", "amp_w11": "tau_w11 amplitude [N m] (paper 50)",
              "period": "feed-forward period [s] (paper 1.85)", "mu": "friction coefficient (paper 0.7)",
              "dt_control": "control period [s] (paper 3e-3)", "v_d": "head target speed [m/s]",
@@ -104,6 +108,8 @@ def main(argv=None) -> int:
              "amp_f7": "swing-ankle torque amplitude [N m] (0 = off)", "phase_f7": "its phase [rad]",
              "k_ankle": "return spring on both ankles [N m/rad] (0 = off)", "ankle_rest": "its rest angle [rad]",
              "k_trunk": "spring on the trunk pitch joint q9 [N m/rad] (0 = off)",
+             "k_roll": "6dof only: balance torque on the waist roll q11 from the support root's roll [N m/rad] (0 = off)",
+             "d_roll": "6dof only: ... and from its rate [N m s/rad] (0 = off)",
              "solver_tol": "contact solver: velocity tolerance [m/s]",
              "solver_reg": "contact solver: relative regularisation of W's diagonal"}
     for k in real:
@@ -177,7 +183,8 @@ def main(argv=None) -> int:
     started = output.mark()
     try:
         res = run(gain=a.gain, steps=a.steps, max_time=a.max_time, progress=not a.no_progress,
-                  kp=[a.kx, a.ky, a.gain], drmsi_every=a.drmsi_every, record_every=a.record_every, **init, **params)
+                  kp=[a.kx, a.ky, a.gain], drmsi_every=a.drmsi_every, record_every=a.record_every, root=a.root,
+                  **init, **params)
         s = res["summary"]
         written = write_run(a.out, res, figures=not a.no_figures, progress=not a.no_progress)
     except (KeyboardInterrupt, ValueError, OSError, DrmError) as exc:
