@@ -106,8 +106,9 @@ def main(argv=None) -> int:
                     help="write into a folder that holds files codegen did not write (default: refuse)")
     ap.add_argument("--kernels", choices=emit.CODES, default="auto",
                     help="with --urdf: M, h, g and the Jacobians as CasADi's straight-line C, as loops over "
-                    f"a written table (runtime/tree.c; the gradients in forward mode), or auto (default: loops from "
-                    f"nv {emit.AUTO_LOOPS_NV} on)")
+                    "a written table (runtime/tree.c; the gradients in forward mode), folded (codegen/folded.py: "
+                    "per-joint C with each joint's constants folded, the recursion unrolled; the gradients as "
+                    f"loops), or auto (default: {emit.AUTO_RULE})")
     args = ap.parse_args(argv)
     if args.urdf is not None:
         return _urdf(args, ap, emit)

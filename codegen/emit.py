@@ -120,18 +120,20 @@ class Kernel:
     function: ca.Function
 
 
-def build_kernels(robot: Robot, loops: bool = False) -> list[Kernel]:
+def build_kernels(robot: Robot, loops: bool = False, folded: bool = False) -> list[Kernel]:
     """CasADi Functions of every kernel of ``robot``, dense in and out. With ``loops``, M, h, g, the
     point Jacobians, their J' q' and the kernels that combine them are runtime/tree.c's loops instead
     (LoopFunction: nothing traced, code linear in nv, over codegen/tree.py's table), only g and the
     kinematic kernels (point positions, link poses, COM and its Jacobians: code linear in nv) are traced, and
-    the gradient's kernel is the looped MASS_JACOBIANS_DIR (no MASS_JACOBIANS_ADJ)."""
+    the gradient's kernel is the looped MASS_JACOBIANS_DIR (no MASS_JACOBIANS_ADJ). With ``folded``,
+    the same as ``loops`` but M, h, g, the point Jacobians, their J' q' and the kernels that combine
+    them are codegen/folded.py's per-joint C (FoldedFunction)."""
     nv = robot.nv
     m = robot.name
     q = ca.SX.sym("q", nv)
     qd = ca.SX.sym("qd", nv)
-    if loops:
-        return _loop_kernels(robot, q, qd)
+    if loops or folded:
+        return _loop_kernels(robot, q, qd, folded)
     T, kin, qd_tree, coords, cols = _kinematics(robot, q, qd)
 
     def fn(name, ins, in_names, outs, out_names):
@@ -281,10 +283,24 @@ def loop_functions(robot: Robot) -> list[tuple[str, int, LoopFunction]]:
 
 
 
-def _loop_kernels(robot: Robot, q: ca.SX, qd: ca.SX) -> list[Kernel]:
+class FoldedFunction(LoopFunction):
+    """A kernel codegen/folded.py writes as C of its own (per-joint bodies, constants folded): its
+    kind and point say which; nothing is traced."""
+
+    def __init__(self, name, ins, outs, kind, point):
+        super().__init__(name, ins, outs, None)
+        self.kind, self.point = kind, point
+
+
+def _loop_kernels(robot: Robot, q: ca.SX, qd: ca.SX, folded: bool = False) -> list[Kernel]:
     if "walker" in robot.notes:
         raise ValueError(f"{robot.name}: a walker model's contact kernel is straight-line; generate it with --kernels straight")
     looped = loop_functions(robot)
+    if folded:
+        from .folded import FOLDED_KINDS
+
+        looped = [(kind, point, FoldedFunction(f._name, f._ins, f._outs, kind, point) if kind in FOLDED_KINDS else f)
+                  for kind, point, f in looped]
     m = robot.name
     T, kin, qd_tree, coords, cols = _kinematics(robot, q, qd)
     g = dyn.gravity_forces(kin)
@@ -296,8 +312,11 @@ def _loop_kernels(robot: Robot, q: ca.SX, qd: ca.SX) -> list[Kernel]:
     def fn(name, ins, in_names, outs, out_names):
         return ca.Function(f"{m}_{name}", ins, [ca.densify(o) for o in outs], in_names, out_names)
 
+    nv = robot.nv
+    gravity = (FoldedFunction(f"{m}_gravity", [("q", (nv, 1))], [("g", (nv, 1))], "gravity", -1) if folded
+               else fn("gravity", [q], ["q"], [g], ["g"]))
     traced = [
-        Kernel("gravity", -1, fn("gravity", [q], ["q"], [g], ["g"])),
+        Kernel("gravity", -1, gravity),
         Kernel("point_positions", -1, fn("point_positions", [q], ["q"], [P], ["P"])),
         Kernel("link_poses", -1, fn("link_poses", [q], ["q"], [poses], ["poses"])),
         Kernel("com", -1, fn("com", [q], ["q"], [dyn.com_position(kin)], ["c"])),
@@ -384,7 +403,7 @@ def _c_limit(v: float) -> str:
     return repr(float(v))
 
 
-def _model_table(robot: Robot, kernels: list[Kernel], digest: str, loops: bool = False) -> str:
+def _model_table(robot: Robot, kernels: list[Kernel], digest: str, loops: bool = False, folded: bool = False) -> str:
     m = robot.name
     lines = [
         f"/* The {m} model table, written by codegen/emit.py: do not edit. */",
@@ -392,6 +411,7 @@ def _model_table(robot: Robot, kernels: list[Kernel], digest: str, loops: bool =
         f'#include "{m}_model.h"',
         f'#include "{m}.h"',
         *([f'#include "{m}_loops.h"'] if loops else []),
+        *([f'#include "{m}_folded.h"'] if folded else []),
         "",
         f"static const char *const {m}_point_names[] = {{",
     ]
@@ -586,13 +606,14 @@ def _walker_files(robot: Robot) -> tuple[str, str]:
 # code="auto" takes the loops from this many coordinates on: a setting, chosen with bench-scaling and
 # bench-tree (docs/measurements.md): the straight-line C is faster on small robots, while past about
 # twenty coordinates its size (it grows as nv^2) makes it slower to compile and to run than the loops
-CODES = ("straight", "loops", "auto")
+CODES = ("straight", "loops", "folded", "auto")
 AUTO_LOOPS_NV = 24
+AUTO_RULE = f"loops from nv {AUTO_LOOPS_NV} on"
 
 
 def kernel_code(robot: Robot, code: str) -> str:
-    """"straight" or "loops" for ``code`` (CODES); "auto" takes the loops from AUTO_LOOPS_NV
-    coordinates on, for robots the loops take (no walker table)."""
+    """"straight", "loops" or "folded" for ``code`` (CODES); "auto" takes the loops from
+    AUTO_LOOPS_NV coordinates on, for robots the loops take (no walker table)."""
     if code not in CODES:
         raise ValueError(f"kernels: expected one of {CODES}, got {code!r}")
     if code != "auto":
@@ -604,7 +625,8 @@ def kernel_code(robot: Robot, code: str) -> str:
 
 # what codegen may write for a model <m>: the folder check's list for a folder whose manifest
 # predates the manifest's own list ("files")
-_SUFFIXES = (".c", ".h", ".urdf", "_model.c", "_model.h", "_tree.c", "_tree.h", "_loops.c", "_loops.h",
+_SUFFIXES = (".c", ".h", ".urdf", "_model.c", "_model.h", "_tree.c", "_tree.h", "_loops.c", "_loops.h", "_folded.c",
+             "_folded.h",
              "_walker.c", "_walker.h")
 
 
@@ -648,7 +670,8 @@ def generate(robot: Robot, out_dir: str | os.PathLike, flat: bool = False, code:
     itself when ``flat``: an out-of-tree model, python -m codegen --urdf); returns it. ``code``:
     "straight" (every kernel CasADi's straight-line C), "loops" (M, h, g, the Jacobians and their
     combinations runtime/tree.c's loops over a written table: ``<m>_tree.c`` and ``<m>_loops.c``
-    beside the rest; the gradient's forward mode only) or "auto" (kernel_code). The folder must be
+    beside the rest; the gradient's forward mode only), "folded" (those kernels codegen/folded.py's
+    per-joint C, ``<m>_folded.c``, the gradient's the loops') or "auto" (kernel_code). The folder must be
     new, empty or codegen's own (check_target; ``force`` overwrites any); the files codegen wrote
     there before and does not write now are removed. The manifest lists every other file written,
     with its SHA-256 ("files"): what Model.load checks before it compiles and what a chunked study
@@ -657,12 +680,14 @@ def generate(robot: Robot, out_dir: str | os.PathLike, flat: bool = False, code:
     target = Path(out_dir) if flat else Path(out_dir) / m
     old = check_target(target, force)
     check_constants(robot)
-    loops = kernel_code(robot, code) == "loops"
-    kernels = build_kernels(robot, loops=loops)
+    chosen = kernel_code(robot, code)
+    folded = chosen == "folded"
+    loops = chosen in ("loops", "folded")  # the folded mode keeps the looped gradient kernel
+    kernels = build_kernels(robot, loops=loops, folded=folded)
     check_symbols(robot, [k.function.name() for k in kernels])
     man = manifest(robot, kernels)
     if loops:
-        man["kernel_code"] = "loops"
+        man["kernel_code"] = chosen
     traced = [k for k in kernels if isinstance(k.function, ca.Function)]
     files: dict[str, bytes] = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -675,11 +700,17 @@ def generate(robot: Robot, out_dir: str | os.PathLike, flat: bool = False, code:
     if loops:
         from .tree import loops_source, tree_source
 
-        for suffix, (src, hdr) in (("tree", tree_source(robot, coupled=True)),
-                                   ("loops", loops_source(robot, [k.function for k in kernels if not isinstance(k.function, ca.Function)]))):
+        from .folded import folded_source
+
+        untraced = [k.function for k in kernels if not isinstance(k.function, ca.Function)]
+        parts = [("tree", tree_source(robot, coupled=True)),
+                 ("loops", loops_source(robot, [f for f in untraced if not isinstance(f, FoldedFunction)]))]
+        if folded:
+            parts.append(("folded", folded_source(robot, [f for f in untraced if isinstance(f, FoldedFunction)])))
+        for suffix, (src, hdr) in parts:
             files[f"{m}_{suffix}.c"] = src.encode()
             files[f"{m}_{suffix}.h"] = hdr.encode()
-    files[f"{m}_model.c"] = _model_table(robot, kernels, man["description_sha256"], loops).encode()
+    files[f"{m}_model.c"] = _model_table(robot, kernels, man["description_sha256"], loops, folded).encode()
     files[f"{m}_model.h"] = _model_header(robot).encode()
     if "walker" in robot.notes:
         wsrc, whdr = _walker_files(robot)
@@ -689,7 +720,8 @@ def generate(robot: Robot, out_dir: str | os.PathLike, flat: bool = False, code:
     man["files"] = {name: hashlib.sha256(data).hexdigest() for name, data in sorted(files.items())}
     target.mkdir(parents=True, exist_ok=True)
     # stale files of codegen's: a folder regenerated straight keeps no loops, another name no old model
-    stale = (_own_files(old) if old else set()) | {f"{m}_{s}{e}" for s in ("tree", "loops") for e in (".c", ".h")}
+    stale = (_own_files(old) if old else set()) | {f"{m}_{s}{e}" for s in ("tree", "loops", "folded")
+                                                   for e in (".c", ".h")}
     for name in sorted(stale - set(files) - {"manifest.json"}):
         (target / name).unlink(missing_ok=True)
     for name, data in files.items():

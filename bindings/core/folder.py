@@ -99,11 +99,14 @@ def library(folder: str | os.PathLike, opt: str = DEFAULT_OPT) -> tuple[Path, di
         raise LoadError(f"{d}/manifest.json: model name {m!r} is not a C identifier")
     sources = [d / f"{m}.c", d / f"{m}_model.c"]
     headers = [d / f"{m}.h", d / f"{m}_model.h", RUNTIME / "drm_model.h", RUNTIME / "status.h"]
-    if man.get("kernel_code", "straight") == "loops":
+    if man.get("kernel_code", "straight") in ("loops", "folded"):
         # looped kernels: the table, the wrappers and the loops themselves (a copy of runtime/tree.c per
-        # library; RTLD_LOCAL keeps it to this model)
+        # library; RTLD_LOCAL keeps it to this model); the folded ones' own C besides
         sources += [d / f"{m}_tree.c", d / f"{m}_loops.c", RUNTIME / "tree.c"]
         headers += [d / f"{m}_tree.h", d / f"{m}_loops.h", RUNTIME / "tree.h"]
+        if man["kernel_code"] == "folded":
+            sources.append(d / f"{m}_folded.c")
+            headers.append(d / f"{m}_folded.h")
     elif man.get("kernel_code", "straight") != "straight":
         raise LoadError(f"{d}/manifest.json: unknown kernel_code {man['kernel_code']!r}")
     files = sources + headers
