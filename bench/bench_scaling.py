@@ -51,14 +51,43 @@ ROBOTS: dict[str, tuple[str, list[str]] | None] = {
     "icub": ("icub_description/robots/icub_reduced.urdf", []),
     # bench_pinocchio loads URDFs without mimic: the 12 mimic joints are free coordinates there
     "talos": ("talos_data/robots/talos_full_v2.urdf", ["--mimic", "independent"]),
+    "tiago_dual": ("tiago_description/robots/tiago_dual.urdf", []),  # nv 101, no mimic joints
 }
 QUANTITIES = ["M", "h", "g", "all J", "combined"]
+# the kernel modes a robot is generated in: "auto" (codegen's default) under the robot's name,
+# any other (python -m codegen --kernels MODE) under <robot>_<SUFFIX[MODE]>
+MODES = ("auto", "straight", "loops", "folded")
+SUFFIX = {"straight": "st", "loops": "lp", "folded": "fd"}
 CFLAGS = ["-O2", "-std=c99", "-Wall", "-Wextra", "-pedantic", "-Wno-unused-parameter"]
 # where a missed goal's measurement says why the generated code cannot meet it and what would
 WHY = "the goals, and what the table compares: bench/README.md, bench-scaling"
 
+def robot_of(name: str) -> tuple[str, str]:
+    """(robot, mode) of a generated model's name: <robot> (auto) or <robot>_<suffix>"""
+    for mode, suf in SUFFIX.items():
+        if name.endswith("_" + suf) and name[:-len(suf) - 1] in ROBOTS:
+            return name[:-len(suf) - 1], mode
+    return name, "auto"
+
+
+def model_name(robot: str, mode: str) -> str:
+    return robot if mode == "auto" else f"{robot}_{SUFFIX[mode]}"
+
+
 def model_dir(name: str) -> Path:
-    return ROOT / "generated" / name if ROBOTS[name] is None else SCALING / name
+    robot, mode = robot_of(name)
+    return ROOT / "generated" / name if ROBOTS[robot] is None and mode == "auto" else SCALING / name
+
+
+def _generate_builtin(robot: str, mode: str, out: str) -> None:
+    """a built-in model (codegen/models.py) in another mode, under its bench name"""
+    import dataclasses
+
+    from codegen import emit
+    from codegen.models import MODELS
+
+    desc = dataclasses.replace(MODELS[robot](), name=model_name(robot, mode))
+    emit.generate(desc, out, flat=True, code=mode, force=True)
 
 
 def ensure_generated(name: str) -> None:
@@ -70,15 +99,19 @@ def ensure_generated(name: str) -> None:
     import shutil
     import tempfile
 
-    spec = ROBOTS[name]
+    robot, mode = robot_of(name)
+    spec = ROBOTS[robot]
     d = model_dir(name)
-    if spec is None:
+    if spec is None and mode == "auto":
         return
-    urdf, opts = spec
     t0 = time.monotonic()
     with tempfile.TemporaryDirectory() as tmp:
-        subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(ERD / urdf), "--name", name, *opts,
-                        "--out", tmp], check=True, cwd=ROOT, capture_output=True)
+        if spec is None:
+            _generate_builtin(robot, mode, tmp)
+        else:
+            urdf, opts = spec
+            subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(ERD / urdf), "--name", name, *opts,
+                            "--kernels", mode, "--out", tmp], check=True, cwd=ROOT, capture_output=True)
         d.mkdir(parents=True, exist_ok=True)
         new = {p.name for p in Path(tmp).iterdir()}
         changed = [f for f in sorted(new) if not (d / f).exists() or not filecmp.cmp(Path(tmp) / f, d / f, shallow=False)]
@@ -130,17 +163,26 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rt-objs", required=True, help="the runtime's objects, space-separated")
     ap.add_argument("--pin-libs", required=True, help="Pinocchio's link flags")
     ap.add_argument("--robots", default=",".join(ROBOTS), help=f"comma-separated subset of {','.join(ROBOTS)}")
+    ap.add_argument("--modes", default="auto,folded",
+                    help=f"comma-separated kernel modes, each robot generated in each (of {','.join(MODES)}); "
+                    "a mode the robot cannot take (a walker model's loops) is left out")
     ap.add_argument("--reps", type=int, default=7)
     ap.add_argument("--ms", type=float, default=5.0)
     ap.add_argument("--cxx", default=os.environ.get("CXX", "c++"))
     ap.add_argument("--cc", default=os.environ.get("CC", "cc"))
     ap.add_argument("--out", default=str(ROOT / "bench" / "bin" / "scaling.png"))
     args = ap.parse_args(argv)
-    names = [n for n in args.robots.split(",") if n]
-    for n in names:
+    robots = [n for n in args.robots.split(",") if n]
+    modes = [m for m in args.modes.split(",") if m]
+    for n in robots:
         if n not in ROBOTS:
             print(f"bench_scaling: unknown robot {n!r} (known: {', '.join(ROBOTS)})", file=sys.stderr)
             return 2
+    for m in modes:
+        if m not in MODES:
+            print(f"bench_scaling: unknown mode {m!r} (known: {', '.join(MODES)})", file=sys.stderr)
+            return 2
+    names = [model_name(r, m) for r in robots for m in modes]
     SCALING.mkdir(parents=True, exist_ok=True)
     rec_path = SCALING / "compile.json"
     record = json.loads(rec_path.read_text()) if rec_path.exists() else {}
@@ -183,28 +225,50 @@ def main(argv: list[str] | None = None) -> int:
         secs = [record.get(str(f.relative_to(ROOT)), {}).get("seconds") for f in d.glob("*.c")]
         rows[n]["compile_s"] = None if None in secs else round(sum(secs), 1)
 
-    print("\nbench_scaling: ns per call against nv (median of interleaved reps, one process per robot); "
-          "ours = the CasADi function, Pin. = Pinocchio's fastest way (bench_pinocchio's table)")
-    hdr = f"  {'robot':<16} {'nv':>3} {'pts':>4} " + " ".join(f"{q + ' ours':>12} {'Pin.':>8} {'ratio':>6}"
-                                                              for q in QUANTITIES)
-    print("  goals: (a) each of M, h, g, all J <= 0.3x Pinocchio and the combined call <= 0.5x; (b) the paper "
-          "humanoid's combined call <= 800 ns and below its parts called in sequence; (c) Talos's C <= 1.5 MB, "
-          "compiled in <= 15 s; (d) the checked call within 10 % of the direct one")
-    print(hdr + f" {'C MB':>6} {'cc s':>6} {'kernels':>8}  goal (a)")
-    all_a = True
+    print("\nbench_scaling: ns per call against nv (median of interleaved reps, one process per robot and mode); "
+          "ours = the kernel through the table's pointer, Pin. = Pinocchio's fastest way (bench_pinocchio's table)")
+    print("  goals: (1) every kernel <= 1.0x Pinocchio at every size; (2) every kernel <= 0.5x for nv <= 44; "
+          "(3) the paper humanoid's M, h and all J <= 0.3x; (b) the paper humanoid's combined call <= 800 ns and "
+          "below its parts called in sequence; (c) Talos's C <= 1.5 MB, compiled in <= 15 s; (d) the checked call "
+          "within 10 % of the direct one")
+    hdr = f"  {'model':<20} {'nv':>3} {'pts':>4} {'kernels':>8} " + " ".join(f"{q + ' ours':>12} {'Pin.':>8} {'ratio':>6}"
+                                                                         for q in QUANTITIES)
+    print(hdr + f" {'C MB':>6} {'cc s':>6}  goal (1)  goal (2)  goal (3)")
+    goals = {1: True, 2: True, 3: True}
+
+    def mark(ok):
+        return "n/a" if ok is None else ("met" if ok else "missed")
+
     for n in names:
         r = rows[n]
         k = r["kernels"]
-        cells, met = [], True
+        cells, ratios = [], {}
         for q in QUANTITIES:
             o, pn = k[q]["ours"], k[q]["pin"]
-            ratio = o / pn
-            met = met and ratio <= (0.5 if q == "combined" else 0.3)
-            cells.append(f"{o:12.1f} {pn:8.1f} {ratio:6.3f}")
-        all_a = all_a and met
-        print(f"  {n:<16} {r['nv']:>3} {r['points']:>4} " + " ".join(cells) +
-              f" {r['c_bytes'] / 1e6:6.2f} {'?' if r['compile_s'] is None else r['compile_s']:>6} {r['code']:>8}"
-              f"  {'met' if met else 'MISSED'}")
+            ratios[q] = o / pn
+            cells.append(f"{o:12.1f} {pn:8.1f} {ratios[q]:6.3f}")
+        g1 = max(ratios.values()) <= 1.0
+        g2 = max(ratios.values()) <= 0.5 if r["nv"] <= 44 else None
+        g3 = max(ratios[q] for q in ("M", "h", "all J")) <= 0.3 if robot_of(n)[0].startswith("humanoid") else None
+        r["goals"] = {"1": g1, "2": g2, "3": g3}
+        for i, g in ((1, g1), (2, g2), (3, g3)):
+            goals[i] = goals[i] and g is not False
+        print(f"  {n:<20} {r['nv']:>3} {r['points']:>4} {r['code']:>8} " + " ".join(cells) +
+              f" {r['c_bytes'] / 1e6:6.2f} {'?' if r['compile_s'] is None else r['compile_s']:>6}"
+              f"  {mark(g1):>8}  {mark(g2):>8}  {mark(g3):>8}")
+    # per robot and kernel, the fastest mode measured (what --kernels auto's rule is read from)
+    if len(modes) > 1:
+        print("\n  the fastest mode per robot and kernel (ratio to Pinocchio)")
+        for rb in robots:
+            best = []
+            for q in QUANTITIES:
+                cand = [(rows[model_name(rb, m)]["kernels"][q]["ours"] / rows[model_name(rb, m)]["kernels"][q]["pin"],
+                         rows[model_name(rb, m)]["code"]) for m in modes if model_name(rb, m) in rows]
+                ratio, code = min(cand)
+                best.append(f"{q} {code} {ratio:.3f}")
+            print(f"  {rb:<16} " + "; ".join(best))
+    print(f"\n  goal (1), every row: {mark(goals[1])}; goal (2), nv <= 44: {mark(goals[2])}; goal (3), the "
+          f"humanoid: {mark(goals[3])}")
     print("\n  the checked call (drm_kernel_eval) against the direct one, goal (d): within 10 %")
     all_d = True
     for n in names:
@@ -215,15 +279,14 @@ def main(argv: list[str] | None = None) -> int:
             parts.append(f"{q}: {c:.1f} vs {o:.1f} ns ({c / o - 1:+.0%})")
             all_d = all_d and c <= 1.1 * o
         print(f"  {n:<16} " + "; ".join(parts))
-    print(f"\n  goal (a), every robot: {'met' if all_a else 'MISSED'}; goal (d) on these kernels: "
-          f"{'met' if all_d else 'MISSED'}")
-    if not (all_a and all_d):
+    print(f"\n  goal (d) on these kernels: {'met' if all_d else 'MISSED'}")
+    if not (all(goals.values()) and all_d):
         print(f"  {WHY}")
     # goal (b): the paper humanoid's combined call <= 800 ns and below its four parts called one
     # after another at each configuration (bench_pinocchio's "parts" row)
     for n in names:
         k = rows[n]["kernels"]
-        if n.startswith("humanoid") and "parts" in k:
+        if robot_of(n)[0].startswith("humanoid") and "parts" in k:
             c, s = k["combined"]["ours"], k["parts"]["ours"]
             print(f"  goal (b), {n}: dynamics {c:.1f} ns, its parts in sequence {s:.1f} ns: "
                   f"{'met' if c <= 800.0 and c < s else 'MISSED'} (<= 800 ns: {'yes' if c <= 800.0 else 'no'}; "
@@ -233,11 +296,13 @@ def main(argv: list[str] | None = None) -> int:
     # goal (c): Talos's C <= 1.5 MB and its compile <= 15 s at the default flags (the sum of its
     # files' compiles at CFLAGS, one after another; runtime/tree.c, shared by every looped
     # model, is part of the runtime's objects)
-    if "talos" in rows:
-        r = rows["talos"]
+    for n in names:
+        if robot_of(n)[0] != "talos":
+            continue
+        r = rows[n]
         mb, cs = r["c_bytes"] / 1e6, r["compile_s"]
         ok = mb <= 1.5 and cs is not None and cs <= 15.0
-        print(f"  goal (c), talos ({r['code']} kernels): C {mb:.2f} MB, compile {'?' if cs is None else cs} s: "
+        print(f"  goal (c), {n} ({r['code']} kernels): C {mb:.2f} MB, compile {'?' if cs is None else cs} s: "
               f"{'met' if ok else 'MISSED'}")
     (SCALING / "scaling.json").write_text(json.dumps(rows, indent=1) + "\n")
 
@@ -249,11 +314,15 @@ def main(argv: list[str] | None = None) -> int:
         print("bench_scaling: matplotlib missing: no plot")
         return 0
     fig, ax = plt.subplots(figsize=(7, 5))
-    nvs = [rows[n]["nv"] for n in names]
-    for i, q in enumerate(QUANTITIES):
-        col = f"C{i}"
-        ax.plot(nvs, [rows[n]["kernels"][q]["ours"] for n in names], "o-", color=col, label=f"{q} ours")
-        ax.plot(nvs, [rows[n]["kernels"][q]["pin"] for n in names], "s--", color=col, label=f"{q} Pinocchio")
+    for mi, mode in enumerate(modes):
+        ns = [model_name(rb, mode) for rb in robots if model_name(rb, mode) in rows]
+        nvs = [rows[n]["nv"] for n in ns]
+        for i, q in enumerate(QUANTITIES):
+            col = f"C{i}"
+            ax.plot(nvs, [rows[n]["kernels"][q]["ours"] for n in ns], ["o-", "^:", "v-.", "d-"][mi % 4], color=col,
+                    label=f"{q} ours ({mode})")
+            if mi == 0:
+                ax.plot(nvs, [rows[n]["kernels"][q]["pin"] for n in ns], "s--", color=col, label=f"{q} Pinocchio")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("nv")

@@ -352,8 +352,8 @@ def _jdqd(tr: _Tree, k: int) -> list:
 
 # the doubles per joint of a kernel's work, shared by its parts: the link's rotation (9, column-major),
 # origin (3) and motion subspace (6) from <m>_fk, its inertia at the world origin (10) from
-# <m>_inertias
-_KIN, _BODY = 18, 10
+# <m>_inertias, its spatial velocity and acceleration at q'' = 0 (6 + 6) from <m>_vel
+_KIN, _BODY, _VEL = 18, 10, 12
 
 
 class _Shared:
@@ -362,14 +362,17 @@ class _Shared:
 
     def __init__(self, nv: int):
         self.nv = nv
-        self.R, self.p, self.S, self.body = {}, {}, {}, {}
+        self.R, self.p, self.S, self.body, self.V, self.A = {}, {}, {}, {}, {}, {}
 
-    def prefill(self, tr: "_Tree", bodies: bool) -> None:
+    def prefill(self, tr: "_Tree", bodies: bool, vel: bool = False) -> None:
         tr.R.update(self.R)
         tr.p.update(self.p)
         tr.S.update(self.S)
         if bodies:
             tr.body.update(self.body)
+        if vel:
+            tr.V.update(self.V)
+            tr.A.update(self.A)
 
 
 def _store(e: _Body, values: list, base: int, out: list) -> list:
@@ -465,9 +468,10 @@ class _Parts:
         self.sh = _Shared(t.nv)
         self.src: list[str] = []
         self.kin_words = _KIN * t.nv
-        self.work = (_KIN + _BODY) * t.nv
+        self.work = (_KIN + _BODY + _VEL) * t.nv
         self._fk()
         self._inertias()
+        self._vel()
 
     def _fk(self) -> None:
         e = _Body()
@@ -483,11 +487,24 @@ class _Parts:
             outs += tr.R[i] + tr.p[i] + tr.S[i]
         self.src.append(_part(f"{self.m}_fk", "const double *q, double *k", e, outs, tail))
 
-    def tree(self, bodies: bool) -> tuple[_Body, _Tree]:
+    def tree(self, bodies: bool, vel: bool = False) -> tuple[_Body, _Tree]:
         e = _Body()
         tr = _Tree(self.t, e)
-        self.sh.prefill(tr, bodies)
+        self.sh.prefill(tr, bodies, vel)
         return e, tr
+
+    def _vel(self) -> None:
+        """every link's velocity and acceleration at q'' = 0, into k (what h and J' q' read)"""
+        e, tr = self.tree(False)
+        tail: list[str] = []
+        outs = []
+        base = (_KIN + _BODY) * self.t.nv
+        for i in range(self.t.nv):
+            tr.velocity(i)
+            self.sh.V[i] = _store(e, tr.V[i], base + _VEL * i, tail)
+            self.sh.A[i] = _store(e, tr.A[i], base + _VEL * i + 6, tail)
+            outs += tr.V[i] + tr.A[i]
+        self.src.append(_part(f"{self.m}_vel", "const double *qd, double *k", e, outs, tail))
 
     def _inertias(self) -> None:
         e, tr = self.tree(False)
@@ -508,9 +525,9 @@ class _Parts:
         self.src.append(_part(f"{self.m}_crba", "const double *k, double *M", e, vals, lines))
 
     def rnea(self) -> None:
-        e, tr = self.tree(True)
+        e, tr = self.tree(True, vel=True)
         vals, lines = _writes("h", self.coords().force(e, _rnea_bias(tr)))
-        self.src.append(_part(f"{self.m}_rnea", "const double *k, const double *qd, double *h", e, vals, lines))
+        self.src.append(_part(f"{self.m}_rnea", "const double *k, double *h", e, vals, lines))
 
     def gravity(self) -> None:
         e, tr = self.tree(False)
@@ -525,11 +542,10 @@ class _Parts:
         self.src.append(_part(f"{self.m}_jac{point}", "const double *k, double *J, int ld", e, vals, lines))
 
     def jdqd(self, point: int) -> None:
-        e, tr = self.tree(False)
+        e, tr = self.tree(False, vel=True)
         a = _jdqd(tr, point)
         vals, lines = _writes("a", dict(enumerate(a)))
-        self.src.append(_part(f"{self.m}_jdqd{point}", "const double *k, const double *qd, double *a", e, vals,
-                              lines))
+        self.src.append(_part(f"{self.m}_jdqd{point}", "const double *k, double *a", e, vals, lines))
 
 
 # the kinds the folded mode writes (drm_model.h's): the rest are the loops' or traced
@@ -550,12 +566,14 @@ def _kernel(p: _Parts, name: str, kind: str, point: int, n_in: int) -> str:
              "  (void)iw;", "  (void)mem;", "  (void)i;", f"  {m}_fk(arg[0], w);"]
     if "M" in outs or "h" in outs:
         lines.append(f"  {m}_inertias(w);")
+    if "h" in outs or "a" in outs:
+        lines.append(f"  {m}_vel(arg[1], w);")
     for r, o in enumerate(outs):
         lines.append(f"  if (res[{r}] != 0) {{")
         if o == "M":
             lines += [_zero(f"res[{r}]", nv * nv), f"    {m}_crba(w, res[{r}]);"]
         elif o == "h":
-            lines += [_zero(f"res[{r}]", nv), f"    {m}_rnea(w, arg[1], res[{r}]);"]
+            lines += [_zero(f"res[{r}]", nv), f"    {m}_rnea(w, res[{r}]);"]
         elif o == "g":
             lines += [_zero(f"res[{r}]", nv), f"    {m}_grav(w, res[{r}]);"]
         elif o == "J" and kind == "jacobian":
@@ -564,7 +582,7 @@ def _kernel(p: _Parts, name: str, kind: str, point: int, n_in: int) -> str:
             lines.append(_zero(f"res[{r}]", rows * nv))
             lines += [f"    {m}_jac{k}(w, res[{r}] + {6 * k}, {rows});" for k in range(p.npts)]
         else:  # a: J' q'
-            lines += [_zero(f"res[{r}]", 6), f"    {m}_jdqd{point}(w, arg[1], res[{r}]);"]
+            lines += [_zero(f"res[{r}]", 6), f"    {m}_jdqd{point}(w, res[{r}]);"]
         lines.append("  }")
     lines += ["  return 0;", "}", ""]
     return "\n".join(lines)
@@ -573,13 +591,15 @@ def _kernel(p: _Parts, name: str, kind: str, point: int, n_in: int) -> str:
 def folded_source(robot: Robot, functions: list) -> tuple[str, str]:
     """(C source, header) of ``<m>_folded``: each function (codegen/emit.py's FoldedFunction: name,
     kind, point, n_in, n_out) as one C function and its ``_work`` (the shared per-joint quantities
-    in w: (18 + 10) doubles per tree joint), over static parts each written once: the kinematics
-    (``<m>_fk``), the links' inertias, CRBA, RNEA, gravity, and each point's Jacobian columns and
-    J' q'."""
+    in w: (18 + 10 + 12) doubles per tree joint), over static parts each written once: the
+    kinematics (``<m>_fk``), the links' inertias, their velocities, CRBA, RNEA, gravity, and each
+    point's Jacobian columns and J' q'."""
     m = robot.name
     t = tree_arrays(robot, coupled=True)
     p = _Parts(robot, t)
     kinds = {fn.kind for fn in functions}
+    if not kinds & {"bias", "dynamics", "mass_bias_gravity", "jacobian_dot_qdot"}:
+        p.src = [x for x in p.src if not x.startswith(f"static void {m}_vel(")]
     if kinds & {"mass_matrix", "dynamics", "mass_bias_gravity", "mass_jacobians"}:
         p.crba()
     if kinds & {"bias", "dynamics", "mass_bias_gravity"}:

@@ -93,6 +93,12 @@ def _limb_tree(limbs: int, depth: int = 6, massless: int = -1, armature: float =
                  armature=armature)
 
 
+def _part(src: str, name: str) -> str:
+    """the static function ``name`` of a folded source"""
+    start = src.index(f"static void {name}(")
+    return src[start:src.index("\n}\n", start)]
+
+
 def test_folded_c_grows_linearly_with_the_bodies():
     """C bytes per joint of trees of 2, 4 and 8 limbs of depth 6 (nv 12, 24, 48): within 10 % of
     each other, and every revolute joint turns by one sine and one cosine in the kinematics"""
@@ -103,7 +109,7 @@ def test_folded_c_grows_linearly_with_the_bodies():
                if isinstance(k.function, emit.FoldedFunction)]
         src, _ = folded_source(robot, fns)
         per_joint.append(len(src) / robot.nv)
-        fk = src[src.index(f"static void {robot.name}_fk("):src.index(f"static void {robot.name}_inertias(")]
+        fk = _part(src, f"{robot.name}_fk")
         assert len(re.findall(r"\bsin\(", fk)) == robot.nv and len(re.findall(r"\bcos\(", fk)) == robot.nv
         assert len(re.findall(r"\bsin\(", src)) == robot.nv  # the kinematics once, shared by every kernel
     assert max(per_joint) <= 1.1 * min(per_joint), per_joint
@@ -118,8 +124,7 @@ def test_constants_are_folded():
     src, _ = folded_source(robot, fns)
     assert not re.search(r"[^0-9.e]0\.0 \*|\* 0\.0\b|[^0-9.e]1\.0 \*|\* 1\.0\b", src)
     src_light, _ = folded_source(_limb_tree(2, massless=0), fns)
-    inert = lambda s: s[s.index("_inertias("):s.index("_crba(")]
-    assert len(inert(src_light)) < 0.6 * len(inert(src))
+    assert len(_part(src_light, "limbs2_inertias")) < 0.6 * len(_part(src, "limbs2_inertias"))
 
 
 def test_folded_equals_loops_on_a_built_in_tree(tmp_path):
