@@ -1,7 +1,7 @@
 """The URDF corpus oracle: generated kernels against Pinocchio on the original URDF files.
 
 ``PYTHONPATH=tests python -m oracles.corpus --out docs/robots.md [--opt=-O1] [--only SUBSTRING] [--jobs N] [--check]
-[--rooted FILE=LINK ...]``: for every
+[--rooted FILE=LINK ...] [--kernels MODE]``: for every
 URDF of example-robot-data that Pinocchio loads, ``python -m codegen --urdf FILE --out TMP``,
 ``Model.load(TMP)``, and the largest relative error (max |a - b| / max(max |b|, 1)) of M, h, g,
 the points' positions, J (LOCAL_WORLD_ALIGNED), J'q' and the COM at random q, written as a
@@ -195,6 +195,9 @@ def main(argv=None) -> int:
     ap.add_argument("--from-urdf", action="store_true",
                     help="each row by Model.from_urdf (the reader's table on the runtime's loops: no codegen, "
                     "no compiler) instead of codegen and Model.load")
+    ap.add_argument("--kernels", choices=("auto", "straight", "loops", "folded"), default="auto",
+                    help="codegen's --kernels for every row (default auto, codegen's own default); each row's "
+                    "options then end with it")
     ap.add_argument("--rooted", action="append", default=[], type=_rooted, metavar="FILE=LINK",
                     help="also a row of FILE (under example-robot-data's robots/) re-rooted at LINK "
                     "(repeatable; run whatever --only and --skip say)")
@@ -214,14 +217,17 @@ def main(argv=None) -> int:
     os.environ["DRM_KERNELS_CACHE"] = cache
     files = [u for u in sorted(base.rglob("*.urdf")) if args.only in str(u.relative_to(base))]
     todo = []  # (key, urdf, options)
+    if args.kernels != "auto" and args.from_urdf:
+        ap.error("--kernels: codegen's option; --from-urdf runs no codegen")
+    mode = [] if args.kernels == "auto" else ["--kernels", args.kernels]
     for u in files:
         rel = str(u.relative_to(base))
         for opts in [[], *VARIANTS.get(rel, [])]:
-            todo.append((" ".join([rel, *opts]), u, opts))
+            todo.append((" ".join([rel, *opts, *mode]), u, [*opts, *mode]))
     asked = set()
     for path, link in args.rooted:
-        asked.add(" ".join([path, "--root", link]))
-        todo.append((" ".join([path, "--root", link]), base / path, ["--root", link]))
+        asked.add(" ".join([path, "--root", link, *mode]))
+        todo.append((" ".join([path, "--root", link, *mode]), base / path, ["--root", link, *mode]))
     done = {}
     if args.rows and Path(args.rows).exists():
         for line in Path(args.rows).read_text().splitlines():

@@ -2,7 +2,8 @@
 ``python -m codegen --urdf FILE --out DIR``, ``Model.load(DIR)``, then M, h, g, every point's
 position, J (LOCAL_WORLD_ALIGNED) and J'q', and the COM at random q, for a few small robots
 (the double pendulum, its continuous variant, UR5 with fixed joints to fuse, Panda with its mimic
-finger coupled and independent). Compiled at -O1 into a private cache to keep the run short."""
+finger coupled and independent), each in codegen's default kernel mode and in the folded one.
+Compiled at -O1 into a private cache to keep the run short."""
 from __future__ import annotations
 
 import json
@@ -39,19 +40,21 @@ def private_cache(tmp_path_factory):
     mp.undo()
 
 
+@pytest.mark.parametrize("kernels", ["auto", "folded"])
 @pytest.mark.parametrize("case", sorted(CASES))
-def test_against_pinocchio(case, robots, tmp_path):
+def test_against_pinocchio(case, kernels, robots, tmp_path):
     from bindings import Model
 
     rel, mimic = CASES[case]
     urdf = robots / rel
     out = tmp_path / case
     res = subprocess.run(
-        [sys.executable, "-m", "codegen", "--urdf", str(urdf), "--mimic", mimic, "--out", str(out)],
+        [sys.executable, "-m", "codegen", "--urdf", str(urdf), "--mimic", mimic, "--kernels", kernels, "--out", str(out)],
         cwd=ROOT, capture_output=True, text=True,
     )
     assert res.returncode == 0, res.stderr
     model = Model.load(out, opt="-O1")
+    assert model.manifest.get("kernel_code", "straight") == ("straight" if kernels == "auto" else kernels)
     man = json.loads((out / "manifest.json").read_text())
     assert model.manifest == man
     errors = compare(model, urdf, mimic == "coupled", np.random.default_rng(7), trials=3)
@@ -113,6 +116,10 @@ def test_corpus_check_passes_and_fails(robots, tmp_path, monkeypatch):
     assert C.main(["--out", str(out), "--opt=-O0", "--only", "double_pendulum", "--jobs", "2", "--check"]) == 0
     text = out.read_text()
     assert text.count("| double_pendulum_description/") == 3 and "FAILED" not in text
+    # the same rows in the folded mode
+    assert C.main(["--out", str(out), "--opt=-O0", "--only", "double_pendulum", "--kernels", "folded", "--check"]) == 0
+    text = out.read_text()
+    assert text.count("--kernels folded | ") == 3 and "| folded |" in text and "FAILED" not in text
     real = C.compare
     monkeypatch.setattr(C, "compare", lambda *a, **k: {**real(*a, **k), "J": 1.0})  # the pool forks
     assert C.main(["--out", str(out), "--opt=-O0", "--only", "double_pendulum_simple", "--check"]) == 1
