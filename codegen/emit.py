@@ -324,6 +324,18 @@ def _loop_kernels(robot: Robot, q: ca.SX, qd: ca.SX, folded: bool = False) -> li
         Kernel("com_jacobian_dot_qdot", -1,
                fn("com_jacobian_dot_qdot", [q, qd], ["q", "qd"], [dyn.com_jacobian_dot_qdot(kin, qd_tree)], ["a"])),
     ]
+    if folded:  # the kinematic kernels folded too (the centre of mass's where there is mass)
+        from .folded import KIN_KINDS
+
+        def folded_kin(k: Kernel) -> Kernel:
+            if k.kind not in KIN_KINDS or (k.kind.startswith("com") and not robot.total_mass > 0):
+                return k
+            f = k.function
+            ins = [(f.name_in(i), _shape(f.sparsity_in(i))) for i in range(f.n_in())]
+            outs = [(f.name_out(i), _shape(f.sparsity_out(i))) for i in range(f.n_out())]
+            return Kernel(k.kind, k.point, FoldedFunction(f.name(), ins, outs, k.kind, k.point))
+
+        traced = [folded_kin(k) for k in traced]
     # build_kernels' order: M, h, g, the kinematic kernels, then the rest
     return [Kernel(*x) for x in looped[:2]] + traced + [Kernel(*x) for x in looped[2:]]
 

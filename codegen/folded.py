@@ -465,6 +465,7 @@ class _Parts:
     def __init__(self, robot: Robot, t):
         self.robot, self.t, self.m = robot, t, robot.name
         self.nv, self.npts = robot.nv, len(robot.points)
+        self.total_mass = float(robot.total_mass)
         self.sh = _Shared(t.nv)
         self.src: list[str] = []
         self.kin_words = _KIN * t.nv
@@ -485,7 +486,7 @@ class _Parts:
             self.sh.p[i] = _store(e, tr.p[i], base + 9, tail)
             self.sh.S[i] = _store(e, tr.S[i], base + 12, tail)
             outs += tr.R[i] + tr.p[i] + tr.S[i]
-        self.src.append(_part(f"{self.m}_fk", "const double *q, double *k", e, outs, tail))
+        self.src.append(_part(f"{self.m}_part_fk", "const double *q, double *k", e, outs, tail))
 
     def tree(self, bodies: bool, vel: bool = False) -> tuple[_Body, _Tree]:
         e = _Body()
@@ -504,7 +505,7 @@ class _Parts:
             self.sh.V[i] = _store(e, tr.V[i], base + _VEL * i, tail)
             self.sh.A[i] = _store(e, tr.A[i], base + _VEL * i + 6, tail)
             outs += tr.V[i] + tr.A[i]
-        self.src.append(_part(f"{self.m}_vel", "const double *qd, double *k", e, outs, tail))
+        self.src.append(_part(f"{self.m}_part_vel", "const double *qd, double *k", e, outs, tail))
 
     def _inertias(self) -> None:
         e, tr = self.tree(False)
@@ -514,7 +515,7 @@ class _Parts:
             b = tr.inertia(i)
             self.sh.body[i] = _store(e, b, self.kin_words + _BODY * i, tail)
             outs += b
-        self.src.append(_part(f"{self.m}_inertias", "double *k", e, outs, tail))
+        self.src.append(_part(f"{self.m}_part_inertias", "double *k", e, outs, tail))
 
     def coords(self) -> _Coords:
         return _Coords(self.t, self.nv)
@@ -522,67 +523,152 @@ class _Parts:
     def crba(self) -> None:
         e, tr = self.tree(True)
         vals, lines = _writes("M", self.coords().mass(e, _crba(tr)))
-        self.src.append(_part(f"{self.m}_crba", "const double *k, double *M", e, vals, lines))
+        self.src.append(_part(f"{self.m}_part_crba", "const double *k, double *M", e, vals, lines))
 
     def rnea(self) -> None:
         e, tr = self.tree(True, vel=True)
         vals, lines = _writes("h", self.coords().force(e, _rnea_bias(tr)))
-        self.src.append(_part(f"{self.m}_rnea", "const double *k, double *h", e, vals, lines))
+        self.src.append(_part(f"{self.m}_part_rnea", "const double *k, double *h", e, vals, lines))
 
     def gravity(self) -> None:
         e, tr = self.tree(False)
         vals, lines = _writes("g", self.coords().force(e, _gravity(tr)))
-        self.src.append(_part(f"{self.m}_grav", "const double *k, double *g", e, vals, lines))
+        self.src.append(_part(f"{self.m}_part_grav", "const double *k, double *g", e, vals, lines))
 
     def jacobian(self, point: int) -> None:
         """point's columns into J (rows 0..5, leading dimension ld; the rest of J is the caller's zeros)"""
         e, tr = self.tree(False)
         cols = self.coords().columns(e, _jacobian(tr, point))
         vals, lines = _writes("J", {f"{r} + ld * {a}" if a else str(r): v for (r, a), v in cols.items()})
-        self.src.append(_part(f"{self.m}_jac{point}", "const double *k, double *J, int ld", e, vals, lines))
+        self.src.append(_part(f"{self.m}_part_jac{point}", "const double *k, double *J, int ld", e, vals, lines))
 
     def jdqd(self, point: int) -> None:
         e, tr = self.tree(False, vel=True)
         a = _jdqd(tr, point)
         vals, lines = _writes("a", dict(enumerate(a)))
-        self.src.append(_part(f"{self.m}_jdqd{point}", "const double *k, double *a", e, vals, lines))
+        self.src.append(_part(f"{self.m}_part_jdqd{point}", "const double *k, double *a", e, vals, lines))
 
 
 # the kinds the folded mode writes (drm_model.h's): the rest are the loops' or traced
 FOLDED_KINDS = ("mass_matrix", "bias", "gravity", "jacobian", "jacobian_dot_qdot", "dynamics", "jacobians",
                 "mass_bias_gravity", "mass_jacobians")
+# the kinematic kinds the folded mode writes (the centre of mass's only for a robot with mass: one
+# without has no centre of mass, and keeps the traced kernels' behaviour), each one part's
+KIN_KINDS = ("point_positions", "link_poses", "com", "com_jacobian", "com_jacobian_dot_qdot")
+_KIN_PARTS = {"point_positions": "positions", "link_poses": "poses", "com": "com", "com_jacobian": "comjac",
+              "com_jacobian_dot_qdot": "comjdqd"}
 # each kind's outputs, in drm_model.h's order
 _OUTPUTS = {"mass_matrix": ("M",), "bias": ("h",), "gravity": ("g",), "jacobian": ("J",),
             "jacobian_dot_qdot": ("a",), "dynamics": ("M", "h", "g", "J"), "jacobians": ("J",),
             "mass_bias_gravity": ("M", "h", "g"), "mass_jacobians": ("M", "J")}
 
 
+def _kin_parts(p: "_Parts", kinds: set) -> None:
+    """the kinematic kernels' parts: the points' positions, the links' poses, the centre of mass,
+    its Jacobian and its J' q'"""
+    t, m = p.t, p.m
+    if "point_positions" in kinds:
+        e, tr = p.tree(False)
+        vals = {}
+        for k in range(p.npts):
+            x = [float(v) for v in t.point_offset[k]] if int(t.point_link[k]) < 0 else _point_x(tr, k)
+            vals.update({3 * k + r: x[r] for r in range(3)})
+        v, lines = _writes("P", vals)
+        p.src.append(_part(f"{m}_part_positions", "const double *k, double *P", e, v, lines))
+    if "link_poses" in kinds:
+        e, tr = p.tree(False)
+        c = t.coupling
+        vals = {}
+        for i in range(p.nv):
+            j = i if c is None else int(c.joint[i])
+            R = tr.R[j]
+            if t.frame is not None:  # a turned frame turned back: R_described = R_turned F
+                F = [float(x) for x in t.frame[j]]
+                R = [e.sum([(R[r + 3 * n], F[n + 3 * col]) for n in range(3)]) for col in range(3) for r in range(3)]
+            vals.update({12 * i + r: v for r, v in enumerate(list(tr.p[j]) + list(R))})
+        v, lines = _writes("poses", vals)
+        p.src.append(_part(f"{m}_part_poses", "const double *k, double *poses", e, v, lines))
+    inv = 1.0 / p.total_mass if p.total_mass > 0 else 0.0
+    if "com" in kinds:
+        e, tr = p.tree(False)
+        mom = [tr.moments(i) for i in range(t.nv)]
+        vals = {r: e.sum([(inv, mo[1 + r]) for mo in mom]) for r in range(3)}
+        v, lines = _writes("c", vals)
+        p.src.append(_part(f"{m}_part_com", "const double *k, double *c", e, v, lines))
+    if "com_jacobian" in kinds:
+        e, tr = p.tree(False)
+        comp = {i: list(tr.moments(i)) for i in range(t.nv)}
+        cols = {}
+        for i in range(t.nv - 1, -1, -1):
+            S, ci = tr.S[i], comp[i]
+            if int(t.kind[i]) == 7:
+                cols[i] = [e.sum([(S[3 + r], ci[0], inv)]) for r in range(3)]
+            else:
+                d = [e.sum([(ci[1 + r],), (-1.0, ci[0], tr.p[i][r])]) for r in range(3)]
+                cols[i] = [e.mul(x, inv) for x in _cross(e, S[:3], d)]
+            par = int(t.parent[i])
+            if par >= 0:
+                comp[par] = [e.add(x, y) for x, y in zip(comp[par], ci)]
+        co = p.coords()
+        terms: dict = {}
+        for j, col in cols.items():
+            for r in range(3):
+                terms.setdefault((r, co.src[j]), []).append((co.mult[j], col[r]))
+        v, lines = _writes("J", {r + 3 * a: e.sum(ts) for (r, a), ts in terms.items()})
+        p.src.append(_part(f"{m}_part_comjac", "const double *k, double *J", e, v, lines))
+    if "com_jacobian_dot_qdot" in kinds:
+        e, tr = p.tree(False, vel=True)
+        acc = [[], [], []]
+        for i in range(t.nv):
+            mi = float(t.mass[i])
+            if mi == 0.0:
+                continue
+            cl = [float(x) for x in t.com[i]]
+            R, V, A = tr.R[i], tr.V[i], tr.A[i]
+            x = [e.sum([(R[r + 3 * n], cl[n]) for n in range(3)] + [(tr.p[i][r],)]) for r in range(3)]
+            wx = _cross(e, V[:3], x)
+            vx = [e.add(V[3 + r], wx[r]) for r in range(3)]
+            a, b = _cross(e, A[:3], x), _cross(e, V[:3], vx)
+            for r in range(3):
+                acc[r] += [(mi * inv, A[3 + r]), (mi * inv, a[r]), (mi * inv, b[r])]
+        v, lines = _writes("a", {r: e.sum(acc[r]) for r in range(3)})
+        p.src.append(_part(f"{m}_part_comjdqd", "const double *k, double *a", e, v, lines))
+
+
 def _kernel(p: _Parts, name: str, kind: str, point: int, n_in: int) -> str:
     """one kernel: the kinematics, then for each output wanted (res[r] not NULL) its parts"""
     m, nv = p.m, p.nv
     rows = 6 * p.npts
-    outs = _OUTPUTS[kind]
     lines = [f"int {name}(const double **arg, double **res, drm_int *iw, double *w, int mem) {{", "  int i;",
-             "  (void)iw;", "  (void)mem;", "  (void)i;", f"  {m}_fk(arg[0], w);"]
+             "  (void)iw;", "  (void)mem;", "  (void)i;", f"  {m}_part_fk(arg[0], w);"]
+    if kind in _KIN_PARTS:
+        part, size = _KIN_PARTS[kind], {"point_positions": 3 * p.npts, "link_poses": 12 * nv, "com": 3,
+                                        "com_jacobian": 3 * nv, "com_jacobian_dot_qdot": 3}[kind]
+        if kind == "com_jacobian_dot_qdot":
+            lines.append(f"  {m}_part_vel(arg[1], w);")
+        lines += ["  if (res[0] != 0) {", _zero("res[0]", size), f"    {m}_part_{part}(w, res[0]);", "  }", "  return 0;",
+                  "}", ""]
+        return "\n".join(lines)
+    outs = _OUTPUTS[kind]
     if "M" in outs or "h" in outs:
-        lines.append(f"  {m}_inertias(w);")
+        lines.append(f"  {m}_part_inertias(w);")
     if "h" in outs or "a" in outs:
-        lines.append(f"  {m}_vel(arg[1], w);")
+        lines.append(f"  {m}_part_vel(arg[1], w);")
     for r, o in enumerate(outs):
         lines.append(f"  if (res[{r}] != 0) {{")
         if o == "M":
-            lines += [_zero(f"res[{r}]", nv * nv), f"    {m}_crba(w, res[{r}]);"]
+            lines += [_zero(f"res[{r}]", nv * nv), f"    {m}_part_crba(w, res[{r}]);"]
         elif o == "h":
-            lines += [_zero(f"res[{r}]", nv), f"    {m}_rnea(w, res[{r}]);"]
+            lines += [_zero(f"res[{r}]", nv), f"    {m}_part_rnea(w, res[{r}]);"]
         elif o == "g":
-            lines += [_zero(f"res[{r}]", nv), f"    {m}_grav(w, res[{r}]);"]
+            lines += [_zero(f"res[{r}]", nv), f"    {m}_part_grav(w, res[{r}]);"]
         elif o == "J" and kind == "jacobian":
-            lines += [_zero(f"res[{r}]", 6 * nv), f"    {m}_jac{point}(w, res[{r}], 6);"]
+            lines += [_zero(f"res[{r}]", 6 * nv), f"    {m}_part_jac{point}(w, res[{r}], 6);"]
         elif o == "J":
             lines.append(_zero(f"res[{r}]", rows * nv))
-            lines += [f"    {m}_jac{k}(w, res[{r}] + {6 * k}, {rows});" for k in range(p.npts)]
+            lines += [f"    {m}_part_jac{k}(w, res[{r}] + {6 * k}, {rows});" for k in range(p.npts)]
         else:  # a: J' q'
-            lines += [_zero(f"res[{r}]", 6), f"    {m}_jdqd{point}(w, res[{r}]);"]
+            lines += [_zero(f"res[{r}]", 6), f"    {m}_part_jdqd{point}(w, res[{r}]);"]
         lines.append("  }")
     lines += ["  return 0;", "}", ""]
     return "\n".join(lines)
@@ -598,8 +684,9 @@ def folded_source(robot: Robot, functions: list) -> tuple[str, str]:
     t = tree_arrays(robot, coupled=True)
     p = _Parts(robot, t)
     kinds = {fn.kind for fn in functions}
-    if not kinds & {"bias", "dynamics", "mass_bias_gravity", "jacobian_dot_qdot"}:
-        p.src = [x for x in p.src if not x.startswith(f"static void {m}_vel(")]
+    _kin_parts(p, kinds)
+    if not kinds & {"bias", "dynamics", "mass_bias_gravity", "jacobian_dot_qdot", "com_jacobian_dot_qdot"}:
+        p.src = [x for x in p.src if not x.startswith(f"static void {m}_part_vel(")]
     if kinds & {"mass_matrix", "dynamics", "mass_bias_gravity", "mass_jacobians"}:
         p.crba()
     if kinds & {"bias", "dynamics", "mass_bias_gravity"}:

@@ -109,7 +109,7 @@ def test_folded_c_grows_linearly_with_the_bodies():
                if isinstance(k.function, emit.FoldedFunction)]
         src, _ = folded_source(robot, fns)
         per_joint.append(len(src) / robot.nv)
-        fk = _part(src, f"{robot.name}_fk")
+        fk = _part(src, f"{robot.name}_part_fk")
         assert len(re.findall(r"\bsin\(", fk)) == robot.nv and len(re.findall(r"\bcos\(", fk)) == robot.nv
         assert len(re.findall(r"\bsin\(", src)) == robot.nv  # the kinematics once, shared by every kernel
     assert max(per_joint) <= 1.1 * min(per_joint), per_joint
@@ -124,31 +124,57 @@ def test_constants_are_folded():
     src, _ = folded_source(robot, fns)
     assert not re.search(r"[^0-9.e]0\.0 \*|\* 0\.0\b|[^0-9.e]1\.0 \*|\* 1\.0\b", src)
     src_light, _ = folded_source(_limb_tree(2, massless=0), fns)
-    assert len(_part(src_light, "limbs2_inertias")) < 0.6 * len(_part(src, "limbs2_inertias"))
+    assert len(_part(src_light, "limbs2_part_inertias")) < 0.6 * len(_part(src, "limbs2_part_inertias"))
 
 
-def test_folded_equals_loops_on_a_built_in_tree(tmp_path):
-    """The folded kernels of a tree with general axes, placed rotations, a massless limb and
-    an armature against runtime/tree.c's loops on the same table, every kernel kind the folded mode writes."""
+def _mimic_mid(name: str) -> Robot:
+    """support/trees.py's ``pointed`` with j2, a joint in the middle of the order, following j0: the
+    coordinates after it are not the tree joints of the same index"""
+    from codegen.robot import Mimic
+    from support.trees import pointed
+
+    r = pointed(name)
+    return Robot(r.name, r.joints, r.links, r.points, r.gravity, r.notes, armature=0.02,
+                 mimic=(Mimic("j2", "j0", 1.3, -0.2),))
+
+
+@pytest.mark.parametrize("name", ["limbs", "pointed", "pointed_mimic", "mimic_mid"])
+def test_folded_equals_loops(name, tmp_path):
+    """Every kernel of the folded mode against runtime/tree.c's loops on the same table: a tree with
+    general axes, placed rotations, a massless limb and an armature; support/trees.py's made-up tree
+    with a prismatic joint and points on every kind of link, and the same with a mimic joint (last,
+    and in the middle of the joints' order)."""
     from bindings import Model
+    from support.trees import pointed, pointed_mimic
 
-    robot = _limb_tree(3, massless=1, armature=0.01)
+    robot = {"limbs": lambda: _limb_tree(3, massless=1, armature=0.01), "pointed": lambda: pointed("pointed"),
+             "pointed_mimic": lambda: pointed_mimic("pointed_mimic"), "mimic_mid": lambda: _mimic_mid("mimic_mid")}[name]()
     for code in ("folded", "loops"):
         emit.generate(robot, tmp_path / code, flat=True, code=code)
     fo, lo = Model.load(tmp_path / "folded", opt="-O1"), Model.load(tmp_path / "loops", opt="-O1")
     assert fo.manifest["kernel_code"] == "folded"
     rng = np.random.default_rng(3)
+
+    def same(a, b):
+        a, b = np.asarray(a), np.asarray(b)
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * max(1.0, np.abs(b).max()))
+
     for _ in range(3):
         q, qd = rng.uniform(-2, 2, robot.nv), rng.uniform(-2, 2, robot.nv)
         for a, b in zip(fo.dynamics(q, qd), lo.dynamics(q, qd)):
-            np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * max(1.0, np.abs(b).max()))
-        np.testing.assert_allclose(fo.mass_matrix(q), lo.mass_matrix(q), rtol=0, atol=1e-12)
-        np.testing.assert_allclose(fo.bias(q, qd), lo.bias(q, qd), rtol=0, atol=1e-12)
-        np.testing.assert_allclose(fo.gravity(q), lo.gravity(q), rtol=0, atol=1e-12)
+            same(a, b)
+        same(fo.mass_matrix(q), lo.mass_matrix(q))
+        same(fo.bias(q, qd), lo.bias(q, qd))
+        same(fo.gravity(q), lo.gravity(q))
+        same(fo.jacobians(q), lo.jacobians(q))
+        same(fo.point_positions(q), lo.point_positions(q))
+        same(fo.link_poses(q), lo.link_poses(q))
+        same(fo.com(q), lo.com(q))
+        same(fo.com_jacobian(q), lo.com_jacobian(q))
+        same(fo.com_jacobian_dot_qdot(q, qd), lo.com_jacobian_dot_qdot(q, qd))
         for i in range(len(robot.points)):
-            np.testing.assert_allclose(fo.jacobian(q, i), lo.jacobian(q, i), rtol=0, atol=1e-12)
-            np.testing.assert_allclose(fo.jacobian_dot_qdot(q, qd, i), lo.jacobian_dot_qdot(q, qd, i),
-                                       rtol=0, atol=1e-12)
+            same(fo.jacobian(q, i), lo.jacobian(q, i))
+            same(fo.jacobian_dot_qdot(q, qd, i), lo.jacobian_dot_qdot(q, qd, i))
 
 
 def test_folded_source_is_reproducible():
