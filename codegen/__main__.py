@@ -63,7 +63,7 @@ def _urdf(args, ap, emit) -> int:
         print(f"{PROG}: warning: {w.message}", file=sys.stderr)
     code = emit.kernel_code(robot, args.kernels)
     try:
-        path = emit.generate(robot, args.out, flat=True, code=code, force=args.force)
+        path = emit.generate(robot, args.out, flat=True, code=args.kernels, force=args.force)
     except ValueError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2

@@ -120,20 +120,22 @@ class Kernel:
     function: ca.Function
 
 
-def build_kernels(robot: Robot, loops: bool = False, folded: bool = False) -> list[Kernel]:
+def build_kernels(robot: Robot, loops: bool = False, folded: bool = False, traced_kinematics: bool = False
+                  ) -> list[Kernel]:
     """CasADi Functions of every kernel of ``robot``, dense in and out. With ``loops``, M, h, g, the
     point Jacobians, their J' q' and the kernels that combine them are runtime/tree.c's loops instead
     (LoopFunction: nothing traced, code linear in nv, over codegen/tree.py's table), only g and the
     kinematic kernels (point positions, link poses, COM and its Jacobians: code linear in nv) are traced, and
     the gradient's kernel is the looped MASS_JACOBIANS_DIR (no MASS_JACOBIANS_ADJ). With ``folded``,
     the same as ``loops`` but M, h, g, the point Jacobians, their J' q' and the kernels that combine
-    them are codegen/folded.py's per-joint C (FoldedFunction)."""
+    them are codegen/folded.py's per-joint C (FoldedFunction), and g and the kinematic kernels too
+    unless ``traced_kinematics`` (--kernels auto's choice: those traced, as with the loops)."""
     nv = robot.nv
     m = robot.name
     q = ca.SX.sym("q", nv)
     qd = ca.SX.sym("qd", nv)
     if loops or folded:
-        return _loop_kernels(robot, q, qd, folded)
+        return _loop_kernels(robot, q, qd, folded, traced_kinematics)
     T, kin, qd_tree, coords, cols = _kinematics(robot, q, qd)
 
     def fn(name, ins, in_names, outs, out_names):
@@ -292,7 +294,8 @@ class FoldedFunction(LoopFunction):
         self.kind, self.point = kind, point
 
 
-def _loop_kernels(robot: Robot, q: ca.SX, qd: ca.SX, folded: bool = False) -> list[Kernel]:
+def _loop_kernels(robot: Robot, q: ca.SX, qd: ca.SX, folded: bool = False, traced_kinematics: bool = False
+                  ) -> list[Kernel]:
     if "walker" in robot.notes:
         raise ValueError(f"{robot.name}: a walker model's contact kernel is straight-line; generate it with --kernels straight")
     looped = loop_functions(robot)
@@ -313,7 +316,8 @@ def _loop_kernels(robot: Robot, q: ca.SX, qd: ca.SX, folded: bool = False) -> li
         return ca.Function(f"{m}_{name}", ins, [ca.densify(o) for o in outs], in_names, out_names)
 
     nv = robot.nv
-    gravity = (FoldedFunction(f"{m}_gravity", [("q", (nv, 1))], [("g", (nv, 1))], "gravity", -1) if folded
+    fold_kin = folded and not traced_kinematics
+    gravity = (FoldedFunction(f"{m}_gravity", [("q", (nv, 1))], [("g", (nv, 1))], "gravity", -1) if fold_kin
                else fn("gravity", [q], ["q"], [g], ["g"]))
     traced = [
         Kernel("gravity", -1, gravity),
@@ -324,7 +328,7 @@ def _loop_kernels(robot: Robot, q: ca.SX, qd: ca.SX, folded: bool = False) -> li
         Kernel("com_jacobian_dot_qdot", -1,
                fn("com_jacobian_dot_qdot", [q, qd], ["q", "qd"], [dyn.com_jacobian_dot_qdot(kin, qd_tree)], ["a"])),
     ]
-    if folded:  # the kinematic kernels folded too (the centre of mass's where there is mass)
+    if fold_kin:  # the kinematic kernels folded too (the centre of mass's where there is mass)
         from .folded import KIN_KINDS
 
         def folded_kin(k: Kernel) -> Kernel:
@@ -615,24 +619,28 @@ def _walker_files(robot: Robot) -> tuple[str, str]:
     return "\n".join(src), "\n".join(hdr)
 
 
-# code="auto" takes the loops from this many coordinates on: a setting, chosen with bench-scaling and
-# bench-tree (docs/measurements.md): the straight-line C is faster on small robots, while past about
-# twenty coordinates its size (it grows as nv^2) makes it slower to compile and to run than the loops
+# code="auto": a rule per kernel, read from bench-scaling's runs (docs/urdf.md, "Folded kernels";
+# docs/measurements.md): below AUTO_FOLDED_NV coordinates every kernel CasADi's straight-line C
+# (the fastest there for M, g and the Jacobians); from AUTO_FOLDED_NV on, M, h, the Jacobians, J'q'
+# and their combinations folded (faster than the loops and never nv^2 code), g and the kinematic
+# kernels traced (straight-line code linear in nv, faster than both there), the gradient the loops'
 CODES = ("straight", "loops", "folded", "auto")
-AUTO_LOOPS_NV = 24
-AUTO_RULE = f"loops from nv {AUTO_LOOPS_NV} on"
+AUTO_FOLDED_NV = 24
+AUTO_RULE = (f"straight-line below nv {AUTO_FOLDED_NV}; from nv {AUTO_FOLDED_NV} on M, h, the Jacobians and "
+             "their combinations folded, g and the kinematic kernels straight-line")
 
 
 def kernel_code(robot: Robot, code: str) -> str:
-    """"straight", "loops" or "folded" for ``code`` (CODES); "auto" takes the loops from
-    AUTO_LOOPS_NV coordinates on, for robots the loops take (no walker table)."""
+    """"straight", "loops" or "folded" for ``code`` (CODES); "auto" takes "folded" from
+    AUTO_FOLDED_NV coordinates on, for robots the folded mode takes (no walker table), with g and
+    the kinematic kernels traced (generate)."""
     if code not in CODES:
         raise ValueError(f"kernels: expected one of {CODES}, got {code!r}")
     if code != "auto":
         return code
-    if robot.nv < AUTO_LOOPS_NV or "walker" in robot.notes:
+    if robot.nv < AUTO_FOLDED_NV or "walker" in robot.notes:
         return "straight"
-    return "loops"
+    return "folded"
 
 
 # what codegen may write for a model <m>: the folder check's list for a folder whose manifest
@@ -695,7 +703,7 @@ def generate(robot: Robot, out_dir: str | os.PathLike, flat: bool = False, code:
     chosen = kernel_code(robot, code)
     folded = chosen == "folded"
     loops = chosen in ("loops", "folded")  # the folded mode keeps the looped gradient kernel
-    kernels = build_kernels(robot, loops=loops, folded=folded)
+    kernels = build_kernels(robot, loops=loops, folded=folded, traced_kinematics=code == "auto")
     check_symbols(robot, [k.function.name() for k in kernels])
     man = manifest(robot, kernels)
     if loops:

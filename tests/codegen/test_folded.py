@@ -27,6 +27,8 @@ URDFS = {
     "talos": ("talos_data/robots/talos_full_v2.urdf", ["--mimic", "independent"], False),  # nv 44
     # Pinocchio 4.1's mimic=True refuses this file: compared through the manifest's couplings
     "talos_coupled": ("talos_data/robots/talos_full_v2.urdf", [], False),
+    # --kernels auto from nv 24: M, h, the Jacobians folded, g and the kinematics traced
+    "icub_reduced_auto": ("icub_description/robots/icub_reduced.urdf", ["--kernels", "auto"], True),
 }
 FAST = {"double_pendulum_continuous", "ur5"}
 
@@ -39,9 +41,11 @@ def private_cache(tmp_path_factory):
     mp.undo()
 
 
-def _generate(urdf: Path, opts: list, out: Path, code: str = "folded") -> None:
-    res = subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(urdf), *opts, "--kernels", code,
-                          "--out", str(out)], cwd=ROOT, capture_output=True, text=True)
+def _generate(urdf: Path, opts: list, out: Path) -> None:
+    """codegen --urdf, --kernels folded unless opts say otherwise"""
+    mode = [] if "--kernels" in opts else ["--kernels", "folded"]
+    res = subprocess.run([sys.executable, "-m", "codegen", "--urdf", str(urdf), *opts, *mode, "--out", str(out)],
+                         cwd=ROOT, capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
 
 

@@ -437,10 +437,11 @@ def _chain(nv: int, **kw) -> Robot:
     return Robot(f"chain{nv}", joints, links, (Point("tip", f"l{nv - 1}", (0.0, 0.0, 0.1)),), **kw)
 
 
-def test_auto_takes_the_loops_for_large_trees_only():
-    n = emit.AUTO_LOOPS_NV
+def test_auto_takes_the_folded_kernels_for_large_trees_only():
+    n = emit.AUTO_FOLDED_NV
     assert emit.kernel_code(_chain(n - 1), "auto") == "straight"
-    assert emit.kernel_code(_chain(n), "auto") == "loops"
+    assert emit.kernel_code(_chain(n), "auto") == "folded"
+    assert emit.kernel_code(_chain(n - 1), "folded") == "folded"
     assert emit.kernel_code(_chain(n - 1), "loops") == "loops"
     assert emit.kernel_code(_chain(n), "straight") == "straight"
     # a walker table's contact kernel is straight-line
@@ -459,21 +460,25 @@ def test_cli_auto_loops_and_mimic_refusal(tmp_path):
     if erd is None:
         pytest.skip("example-robot-data is not installed")
     run = lambda *a: subprocess.run([sys.executable, "-m", "codegen", *a], cwd=ROOT, capture_output=True, text=True)
-    # iCub reduced (nv 29, no mimic joints): loops by default
+    # iCub reduced (nv 29, no mimic joints): folded by default, g and the kinematics traced, the
+    # gradient looped
     res = run("--urdf", str(erd / "icub_description/robots/icub_reduced.urdf"), "--out", str(tmp_path / "icub"))
     assert res.returncode == 0, res.stderr
-    assert "loops kernels" in res.stderr
+    assert "folded kernels" in res.stderr
     man = json.loads((tmp_path / "icub" / "manifest.json").read_text())
-    assert man["kernel_code"] == "loops"
+    assert man["kernel_code"] == "folded"
     kinds = {k["kind"] for k in man["kernels"]}
     assert "mass_jacobians_dir" in kinds and "mass_jacobians_adj" not in kinds
     m = man["model"]
     assert (tmp_path / "icub" / f"{m}_tree.c").is_file() and (tmp_path / "icub" / f"{m}_loops.c").is_file()
-    # Talos (nv 32, its 12 mimic joints coupled): loops too, on the tree, projected
+    folded = (tmp_path / "icub" / f"{m}_folded.c").read_text()
+    assert f"int {m}_mass_matrix(" in folded and f"int {m}_gravity(" not in folded
+    assert f"int {m}_gravity(" in (tmp_path / "icub" / f"{m}.c").read_text()
+    # Talos (nv 32, its 12 mimic joints coupled): folded too, on the tree, projected
     res = run("--urdf", str(erd / "talos_data/robots/talos_full_v2.urdf"), "--out", str(tmp_path / "talos"))
     assert res.returncode == 0, res.stderr
     man = json.loads((tmp_path / "talos" / "manifest.json").read_text())
-    assert man["kernel_code"] == "loops" and man["nv"] == 32 and len(man["mimic"]) == 12
+    assert man["kernel_code"] == "folded" and man["nv"] == 32 and len(man["mimic"]) == 12
     assert "drm_tree_coupling_" in (tmp_path / "talos" / f"{man['model']}_tree.c").read_text()
     res = run("--urdf", str(erd / LOOP_URDFS["panda"][0]), "--kernels", "fast", "--out", str(tmp_path / "panda"))
     assert res.returncode == 2 and "--kernels" in res.stderr and "Traceback" not in res.stderr
