@@ -263,7 +263,8 @@ def main(argv: list[str] | None = None) -> int:
             best = []
             for q in QUANTITIES:
                 cand = [(rows[model_name(rb, m)]["kernels"][q]["ours"] / rows[model_name(rb, m)]["kernels"][q]["pin"],
-                         rows[model_name(rb, m)]["code"]) for m in modes if model_name(rb, m) in rows]
+                         m if m != "auto" else f"auto={rows[model_name(rb, m)]['code']}")
+                        for m in modes if model_name(rb, m) in rows]
                 ratio, code = min(cand)
                 best.append(f"{q} {code} {ratio:.3f}")
             print(f"  {rb:<16} " + "; ".join(best))
