@@ -52,8 +52,8 @@ BENCHES = {
                       "against Pinocchio's C++ API on the same URDF: checked equal first, then timed "
                       "interleaved in one process.",
     "bench-scaling": "ns per call against nv of M, h, g, all J and the combined call, ours (codegen's default "
-                     "kernels) against Pinocchio's C++ API, interleaved in one process per robot, on robots "
-                     "of 2 to 44 coordinates.",
+                     "kernels, and each other mode asked for: the folded ones by default) against Pinocchio's "
+                     "C++ API, interleaved in one process per robot and mode, on robots of 2 to 101 coordinates.",
     "bench-tree": "runtime/tree.c's looped CRBA and RNEA, and the hybrid (straight-line bodies, looped "
                   "recursion), against the straight-line kernels and Pinocchio's C++ API, interleaved in "
                   "one process per robot.",
