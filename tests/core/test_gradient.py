@@ -115,9 +115,9 @@ def _get(request, name):
 def test_gradient_matches_richardson_differences(request, case, kind):
     name, pj, pn, rows = case
     model = _get(request, name)
-    # the adjoint where the model has it (a looped model, Talos here, has the forward mode only)
+    # the adjoint where the model has it (a looped or folded model, Talos here, has the forward mode only)
     exact = "reverse" if lib.drm_find_kernel(model._m, lib.DRM_KERNEL_MASS_JACOBIANS_ADJ, -1) >= 0 else "forward"
-    assert exact == "reverse" or model.manifest["kernel_code"] == "loops"
+    assert exact == "reverse" or model.manifest["kernel_code"] in ("loops", "folded")
     checked = 0
     for q in postures(model, 3, seed=7):
         try:

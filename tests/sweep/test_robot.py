@@ -344,13 +344,15 @@ def test_the_shipped_sources_are_every_file_of_the_manifest(tmp_path, monkeypatc
 
 
 @pytest.mark.slow
-def test_a_looped_model_runs_chunked_on_two_workers(tmp_path, monkeypatch, capsys):
-    """A 30-link chain (nv 30: looped kernels) sampled in 3 chunks on two Dask worker processes on
-    loopback gives the serial run's samples, bit for bit."""
+@pytest.mark.parametrize("kernels", ["loops", "auto"])
+def test_a_looped_model_runs_chunked_on_two_workers(tmp_path, monkeypatch, capsys, kernels):
+    """A 30-link chain (nv 30: looped kernels, or auto's folded ones) sampled in 3 chunks on two Dask
+    worker processes on loopback gives the serial run's samples, bit for bit."""
     pytest.importorskip("distributed")
     monkeypatch.setenv("DRM_KERNELS_CACHE", str(tmp_path / "cache"))
-    out = _generate(tmp_path, 30)
-    assert json.loads((out / "manifest.json").read_text())["kernel_code"] == "loops"
+    out = _generate(tmp_path, 30, "--kernels", kernels)
+    code = json.loads((out / "manifest.json").read_text())["kernel_code"]
+    assert code == ("loops" if kernels == "loops" else "folded")
     base = ["robot", "--model", str(out), "--hand", "l29", "--link", "l10", "--samples", "60", "--chunk", "20",
             "--robot-opt", "O1", "--quiet"]
     for workers, name in (("0", "serial"), ("2", "cluster")):
