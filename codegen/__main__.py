@@ -38,6 +38,20 @@ def _point(spec: str) -> tuple[str, str, tuple[float, float, float]]:
     return name, link, offset
 
 
+def _write(robot, out, **kw):
+    """emit.generate(robot, out, **kw), a refusal or an OS error printed as one line: the folder
+    written, or None."""
+    from . import emit  # after main's check that CasADi is there
+
+    try:
+        return emit.generate(robot, out, **kw)
+    except ValueError as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+    except OSError as exc:
+        print(f"{PROG}: error: {_os_error(exc)}", file=sys.stderr)
+    return None
+
+
 def _os_error(exc: OSError) -> str:
     """One line for a folder or file codegen cannot write: the path and the reason."""
     return f"{exc.filename}: {exc.strerror}" if exc.filename else str(exc)
@@ -62,13 +76,8 @@ def _urdf(args, ap, emit) -> int:
     for w in caught:
         print(f"{PROG}: warning: {w.message}", file=sys.stderr)
     code = emit.kernel_code(robot, args.kernels)
-    try:
-        path = emit.generate(robot, args.out, flat=True, code=args.kernels, force=args.force)
-    except ValueError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return 2
-    except OSError as exc:
-        print(f"{PROG}: error: {_os_error(exc)}", file=sys.stderr)
+    path = _write(robot, args.out, flat=True, code=args.kernels, force=args.force)
+    if path is None:
         return 2
     print(f"{robot.name}: nv = {robot.nv}, {len(robot.points)} points, {code} kernels; wrote {path} in "
           f"{time.perf_counter() - t0:.1f} s", file=sys.stderr)
@@ -119,13 +128,8 @@ def main(argv=None) -> int:
             ap.error(f"unknown model {name!r}; choose from {sorted(MODELS)}")
     for name in names:
         t0 = time.perf_counter()
-        try:
-            path = emit.generate(MODELS[name](), out, code=args.kernels, force=args.force)
-        except ValueError as exc:
-            print(f"{PROG}: error: {exc}", file=sys.stderr)
-            return 2
-        except OSError as exc:
-            print(f"{PROG}: error: {_os_error(exc)}", file=sys.stderr)
+        path = _write(MODELS[name](), out, code=args.kernels, force=args.force)
+        if path is None:
             return 2
         print(f"{name}: wrote {path} in {time.perf_counter() - t0:.1f} s", file=sys.stderr)
     return 0
