@@ -16,6 +16,8 @@
 
 static const drm_model *const MODELS[] = {FUZZ_MODELS};
 #define NMODELS ((int)(sizeof MODELS / sizeof MODELS[0]))
+/* the kernel table a model's copy holds (humanoid_r_free, the largest built-in, has 74) */
+#define FUZZ_MAX_KERNELS 256
 
 /* stand-ins for a broken table's kernel functions */
 static int work_fails(drm_int *a, drm_int *r, drm_int *iw, drm_int *w) {
@@ -224,7 +226,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   fz f;
   drm_model copy;
-  drm_kernel kernels[64];
+  drm_kernel kernels[FUZZ_MAX_KERNELS];
   const drm_model *m;
   drm_data wk;
   size_t need, nwork;
@@ -238,7 +240,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   treed = fz_u8(&f);
   m = MODELS[treed % NMODELS];
   copy = *m;
-  if (copy.nkernels > 64) abort();
+  if (copy.nkernels > FUZZ_MAX_KERNELS) abort(); /* a model with more: raise FUZZ_MAX_KERNELS */
   memcpy(kernels, m->kernels, sizeof(drm_kernel) * (size_t)copy.nkernels);
   copy.kernels = kernels;
   memset(&L, 0, sizeof L);
