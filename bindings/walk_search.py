@@ -29,7 +29,7 @@ from .cli.extras import require
 from .core import DrmError
 from .humanoid import walker
 from .humanoid.search import (ABLATE_KIND, ABLATE_LEGACY, MAX_TRIALS, MAX_WORKERS, SEARCH_KIND, SEARCH_LEGACY, SPACE,
-                              ablate, search, write)
+                              OBJECTIVES, ablate, default_point, search, write)
 
 PROG = "python -m bindings.walk_search"
 
@@ -51,8 +51,13 @@ def main(argv=None) -> int:
                     default=list(walker.PAPER_GAINS),
                     help=f"K_z of every trial, each once, in [0, {options.num(walker.MAX_GAIN)}] "
                          f"(default {' '.join(f'{g:g}' for g in walker.PAPER_GAINS)}, the paper's)")
-    ap.add_argument("--start", type=Path, default=None,
-                    help="a best.json of an earlier search: its point is trial 0 and the first centre")
+    ap.add_argument("--objective", choices=OBJECTIVES, default="distance",
+                    help="distance: rank the trials that walk by the distance walked (default); paper: by the "
+                         "distance to the paper's stride (0.43 m) and speed (2.15 km/h) with the least work of "
+                         "the added mechanisms, each of which may be switched off")
+    ap.add_argument("--start", default=None, metavar="FILE|defaults",
+                    help="a best.json of an earlier search, or 'defaults' (the walker's defaults): its point is "
+                         "trial 0 and the first centre")
     ap.add_argument("--workers", type=options.integer(1, MAX_WORKERS), default=min(mp.cpu_count(), MAX_WORKERS),
                     help=f"processes, 1..{MAX_WORKERS} (default: the cores)")
     ap.add_argument("--no-progress", action="store_true")
@@ -67,9 +72,11 @@ def main(argv=None) -> int:
     except options.OptionError as exc:
         ap.error(str(exc))
     start = None
-    if a.start is not None and not a.ablate:
+    if a.start == "defaults" and not a.ablate:
+        start = default_point(a.objective)
+    elif a.start is not None and not a.ablate:
         try:
-            start = json.loads(a.start.read_text())["point"]
+            start = json.loads(Path(a.start).read_text())["point"]
         except (OSError, ValueError, KeyError, TypeError) as exc:
             ap.error(f"argument --start: cannot read a search result from {a.start}: {exc}")
         missing = [k for k in SPACE if k not in start]
@@ -89,8 +96,8 @@ def main(argv=None) -> int:
             return 0
         t0 = time.perf_counter()
         rows = search(a.trials, a.refine, a.seed, a.duration, a.gains, a.workers, progress=not a.no_progress,
-                      start=start)
-        meta = {"trials": a.trials, "refine": a.refine, "seed": a.seed, "duration": a.duration, "gains": a.gains,
+                      start=start, objective=a.objective)
+        meta = {"objective": a.objective, "trials": a.trials, "refine": a.refine, "seed": a.seed, "duration": a.duration, "gains": a.gains,
                 "start": str(a.start) if a.start else None, "wall_s": time.perf_counter() - t0}
         files = write(a.out, rows, meta)
     except (KeyboardInterrupt, ValueError, OSError, DrmError) as exc:

@@ -339,6 +339,7 @@ int drm_walker_integrate(drm_walker *w, const double *tau, double duration, int 
   if (nsteps < 1 || !isfinite(duration) || duration <= 0.0 || !drm__all_finite((size_t)nv, tau))
     return DRM_ERR_DOMAIN;
   memcpy(w->s.tau, tau, sizeof(double) * (size_t)nv);
+  for (k = 0; k < DRM_WALKER_NSRC; ++k) w->src_tau[k] = 0.0; /* the caller's torque books as the first source */
   keep = w->h;
   w->h = duration / (double)nsteps;
   for (k = 0; k < nsteps && !w->s.fell; ++k)

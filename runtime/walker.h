@@ -124,6 +124,21 @@ enum drm_walker_phase {
   DRM_WALKER_AIR = 3   /* the supporting foot does not touch the ground */
 };
 
+/* the sources of the joint torques, each one's work booked apart (drm_walker_state.work_source):
+ * the paper's three terms, the project's added torques and the passive springs */
+enum drm_walker_source {
+  DRM_WALKER_SRC_TASK = 0,         /* eq. (25): J_h^T K_p (p_d - p_h) on the actuated joints (under
+                                      drm_walker_integrate: the caller's torque) */
+  DRM_WALKER_SRC_HIP = 1,          /* eq. (26): tau_f5 on the floating hip */
+  DRM_WALKER_SRC_WAIST = 2,        /* eq. (27): tau_w11 on the waist roll */
+  DRM_WALKER_SRC_SWING_KNEE = 3,   /* added: amp_f6's torque on the floating knee */
+  DRM_WALKER_SRC_SWING_ANKLE = 4,  /* added: amp_f7's torque on the floating ankle */
+  DRM_WALKER_SRC_BALANCE = 5,      /* added: k_roll, d_roll's feedback on the waist roll */
+  DRM_WALKER_SRC_ANKLE_SPRING = 6, /* added, passive: k_ankle on both ankles */
+  DRM_WALKER_SRC_TRUNK_SPRING = 7  /* added, passive: k_trunk on the trunk pitch joint */
+};
+#define DRM_WALKER_NSRC 8
+
 /* events, as logged in drm_walker_state.ev_kind (ev_arg: the contact or coordinate) */
 enum drm_walker_event {
   DRM_WALKER_EV_TOUCHDOWN = 1,  /* a foot contact starts carrying load (arg: contact index) */
@@ -228,6 +243,11 @@ typedef struct drm_walker_state {
   double work_damp;                      /* joint damping: sum of h (D v+) . (v + v+) / 2 */
   double work_contact;                   /* contacts and stops: sum of p . J (v + v+) / 2 */
   double work_stab;                      /* of that, the penetration correction's (>= 0; 0 with erp = 0) */
+  /* each torque source's work (enum drm_walker_source), at the same mean velocity: its net work
+   * (the actuators' sum to work_tau; a spring's is minus the change of its stored energy) and its
+   * absolute work, the sum over time steps of |h tau_src . (v + v+) / 2| */
+  double work_source[DRM_WALKER_NSRC];
+  double work_source_abs[DRM_WALKER_NSRC];
   /* invariants, over every step since reset (docs/walker.md, "Invariants") */
   double max_step_contact_work;          /* largest kinetic energy a step's impulses added against the same
                                             step without them, p . (u_free + u+) / 2, less the correction's

@@ -37,19 +37,28 @@ int walker__control(drm_walker *w) {
                                       w->J6[2 + i * 6] * w->p.kp[2] * dp[2]
                                 : 0.0;
   ph = 2.0 * PI_ * (s->t - s->t1) / w->p.period;
-  s->tau[wm->hip_f] += w->p.amp_f5 * cos(ph);
+  for (i = 0; i < DRM_WALKER_NSRC; ++i) w->src_tau[i] = 0.0;
+  w->src_joint[DRM_WALKER_SRC_HIP] = wm->hip_f;
+  w->src_joint[DRM_WALKER_SRC_WAIST] = wm->waist_roll;
+  w->src_joint[DRM_WALKER_SRC_SWING_KNEE] = wm->knee_f;
+  w->src_joint[DRM_WALKER_SRC_SWING_ANKLE] = wm->ankle_f;
+  w->src_joint[DRM_WALKER_SRC_BALANCE] = wm->waist_roll;
+  w->src_tau[DRM_WALKER_SRC_HIP] = w->p.amp_f5 * cos(ph);
   /* +amp_w11 sin on right support; on left support -amp_w11 sin in left coordinates, which the
    * mirror (S = -1 on the roll joint) turns into +amp_w11 sin in the model world's right ones */
-  s->tau[wm->waist_roll] += w->p.amp_w11 * sin(ph);
+  w->src_tau[DRM_WALKER_SRC_WAIST] = w->p.amp_w11 * sin(ph);
   if (w->p.amp_f6 != 0.0)
-    s->tau[wm->knee_f] += w->p.amp_f6 * cos(2.0 * PI_ * (s->t - s->t1) / w->p.period_f6 + w->p.phase_f6);
+    w->src_tau[DRM_WALKER_SRC_SWING_KNEE] =
+        w->p.amp_f6 * cos(2.0 * PI_ * (s->t - s->t1) / w->p.period_f6 + w->p.phase_f6);
   if (w->p.amp_f7 != 0.0)
-    s->tau[wm->ankle_f] += w->p.amp_f7 * cos(2.0 * PI_ * (s->t - s->t1) / w->p.period_f6 + w->p.phase_f7);
+    w->src_tau[DRM_WALKER_SRC_SWING_ANKLE] =
+        w->p.amp_f7 * cos(2.0 * PI_ * (s->t - s->t1) / w->p.period_f6 + w->p.phase_f7);
   /* the balance torque: the support root's roll fed back to the waist roll (a root with a roll
    * coordinate only; the mirror flips both, so the law is the same on either support) */
   if (wm->nroot == 6 && (w->p.k_roll != 0.0 || w->p.d_roll != 0.0)) {
     int rx = wm->root[5];
-    s->tau[wm->waist_roll] -= w->p.k_roll * s->q[rx] + w->p.d_roll * s->qd[rx];
+    w->src_tau[DRM_WALKER_SRC_BALANCE] = -(w->p.k_roll * s->q[rx] + w->p.d_roll * s->qd[rx]);
   }
+  for (i = DRM_WALKER_SRC_HIP; i <= DRM_WALKER_SRC_BALANCE; ++i) s->tau[w->src_joint[i]] += w->src_tau[i];
   return DRM_OK;
 }

@@ -81,6 +81,38 @@ static double springs(const drm_walker *w, const double *q, double *f) {
   return e;
 }
 
+/* each torque source's work over the step at its mean velocity (drm_walker_state.work_source):
+ * the single-joint torques the controller held (src_tau), eq. (25)'s as the rest of wt (the
+ * actuators' work), the springs' at the step's start q, as springs() applied them */
+static void book_sources(drm_walker *w, const double *vnew, double wt) {
+  drm_walker_state *s = &w->s;
+  double h = w->h, wk[DRM_WALKER_NSRC], rest = wt;
+  int k, a;
+#define VM(j) (0.5 * (s->qd[j] + vnew[j]))
+  for (k = 0; k < DRM_WALKER_NSRC; ++k) wk[k] = 0.0;
+  for (k = DRM_WALKER_SRC_HIP; k <= DRM_WALKER_SRC_BALANCE; ++k) {
+    wk[k] = h * w->src_tau[k] * VM(w->src_joint[k]);
+    rest -= wk[k];
+  }
+  wk[DRM_WALKER_SRC_TASK] = rest;
+  if (w->p.k_trunk != 0.0) {
+    int t = w->wm->trunk_pitch;
+    wk[DRM_WALKER_SRC_TRUNK_SPRING] = h * -w->p.k_trunk * s->q[t] * VM(t);
+  }
+  if (w->p.k_ankle != 0.0) {
+    int j[2];
+    j[0] = w->wm->ankle_f;
+    j[1] = w->ankle_s;
+    for (a = 0; a < 2; ++a)
+      wk[DRM_WALKER_SRC_ANKLE_SPRING] += h * -w->p.k_ankle * (s->q[j[a]] - w->p.ankle_rest) * VM(j[a]);
+  }
+#undef VM
+  for (k = 0; k < DRM_WALKER_NSRC; ++k) {
+    s->work_source[k] += wk[k];
+    s->work_source_abs[k] += fabs(wk[k]);
+  }
+}
+
 double walker__energy(drm_walker *w, const double *q, const double *qd, int *st) {
   double c[3], e = 0.0;
   const double *G = w->m->gravity;
@@ -301,6 +333,7 @@ int walker__step(drm_walker *w, int swaps) {
     wt += h * s->tau[i] * vm;
     wd += h * D[i] * vnew[i] * vm;
   }
+  book_sources(w, vnew, wt);
   for (i = 0; i < nv; ++i) s->stop_torque[i] = 0.0, stop_now[i] = 0;
   for (c = 0; c < w->nc; ++c) s->force[c][0] = s->force[c][1] = s->force[c][2] = 0.0;
   for (a = 0; a < pr->nb; ++a) {

@@ -11,7 +11,7 @@ import numpy as np
 
 from ..core import DEFAULT_RTOL
 from . import measures as HM
-from .walker import (DEFAULT_ROOT, DEFAULTS, EVENTS, LEAN_RATE_RANGE, MAX_GAIN, MAX_RECORDS, MAX_STEPS,
+from .walker import (ADDED, DEFAULT_ROOT, DEFAULTS, EVENTS, LEAN_RATE_RANGE, MAX_GAIN, MAX_RECORDS, MAX_STEPS,
                      MAX_TIME, PHASES, START_VALUES, Walker, in_range, initial_posture, invariants, number,
                      params_dict, poincare_limit_cycle, poincare_section, section_residual, state_label,
                      root_of, support_bits, table, waist_pitch)
@@ -244,6 +244,18 @@ def _drop_step_inputs(traj: dict) -> None:
     return None
 
 
+def work_by_source(s: dict) -> dict:
+    """Each torque source's work since reset [J] (walker.SOURCES): net and absolute (the sum over
+    time steps of |its work|), and the added mechanisms' share of all sources' absolute work
+    (walker.ADDED: the torques and springs this project adds to the paper's controller)."""
+    net, ab = s["work_source"], s["work_source_abs"]
+    total = sum(ab.values())
+    added = sum(ab[k] for k in ADDED)
+    return {"net": {k: float(v) for k, v in net.items()}, "abs": {k: float(v) for k, v in ab.items()},
+            "added_abs": float(added), "all_abs": float(total),
+            "added_share": float(added / total) if total > 0 else None}
+
+
 # the start (docs/walker.md, "Start"): a setting from the search, like the parameters' defaults
 START = {**START_VALUES, "lean_rate": 0.0}  # the table's posture, at rest
 
@@ -395,6 +407,7 @@ def run(gain: Optional[float] = None, steps: int = 200, max_time: Optional[float
                                      "solver_local_fail", "solver_change_max")},
         "energy_ledger_J": {k: s[k] for k in ("energy", "energy0", "work_tau", "work_damp", "work_contact",
                                                "work_stab")},
+        "work_by_source_J": work_by_source(s),
         "waist_pitch_range_rad": ([float(np.min(traj["waist_pitch"])), float(np.max(traj["waist_pitch"]))]
                                   if len(t) else None),
         "t_end": s["t"],

@@ -7,8 +7,10 @@ candidate mechanisms this project adds (swing-knee and swing-ankle torques phase
 a return spring on the ankles, a spring on the trunk pitch joint, the swap rule, the toe joint's
 range) are drawn from SPACE: first ``trials`` uniformly at random, then ``refine`` more as
 Gaussian perturbations of the best so far. Every trial simulates ``duration`` seconds at each
-gain; it is ranked by (1) no fall and every physical invariant met, (2) the forward distance
-walked. Same seed, same table.
+gain; it is ranked by OBJECTIVES: "distance", (1) no fall and every physical invariant met, (2)
+the forward distance walked; or "paper", (1) the same, (2) the closest to the paper's stride and
+speed with the least work of the added mechanisms (each of which may then also be switched off).
+Same seed, same table.
 """
 from __future__ import annotations
 
@@ -21,6 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from ..cli import output
+from codegen.humanoid_model import PAPER_WALK
+
 from . import gait, walker
 
 # name -> (low, high, where): "param" a walker parameter, "init" a start-posture argument of
@@ -43,10 +47,37 @@ SPACE = {
     "lean_rate": (0.0, 1.5, "init"),
     "swap_rule": (None, None, "choice", ("flat", "strike", "liftoff")),
 }
+# the added mechanisms, each as the parameters that switch it off (the "paper" objective draws an
+# on/off choice for each: fewer mechanisms are preferred)
+MECHANISMS = {"swing_knee": {"amp_f6": 0.0}, "swing_ankle": {"amp_f7": 0.0}, "ankle_spring": {"k_ankle": 0.0},
+              "trunk_spring": {"k_trunk": 0.0}}
+# the "paper" objective's penalty of a walk that lasted: relative distances to the paper's stride and
+# speed, the added mechanisms' share of all torque sources' absolute work, each mechanism switched on
+PAPER_WEIGHTS = {"stride": 1.0, "speed": 1.0, "added_share": 0.5, "mechanism": 0.05}
+OBJECTIVES = ("distance", "paper")
 MAX_TRIALS = 1_000_000
 MAX_WORKERS = 256
-COLUMNS = ["trial", "stage", "score", "walked", "t_end", "steps_per_gain", "distance_per_gain", "mean_step_m",
-           "step_time_s", "invariants_ok"] + list(SPACE)
+OUTCOME = ["trial", "stage", "score", "walked", "t_end", "steps_per_gain", "distance_per_gain", "mean_step_m",
+           "step_time_s", "invariants_ok"]
+# the "paper" objective's columns: per gain, and (what limits a longer step) over the gains: the fall
+# reasons, the largest fraction of time a loaded contact slid, the closest approach to a joint stop
+# (max_stop_overrun: < 0 short of it), the largest friction ratio |p_t| / (mu p_n)
+PAPER_OUTCOME = ["stride_per_gain", "speed_per_gain", "added_share", "mechanisms_on", "penalty", "fall_reasons",
+                 "slip_fraction", "stop_approach_rad", "friction_ratio"]
+
+
+def space(objective: str = "distance") -> dict:
+    """the points a search of that objective draws: SPACE, and for "paper" an on/off choice per
+    added mechanism (MECHANISMS) after it"""
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective: expected one of {OBJECTIVES}, got {objective!r}")
+    if objective == "distance":
+        return dict(SPACE)
+    return {**SPACE, **{f"{m}_on": (None, None, "choice", (1, 0)) for m in MECHANISMS}}
+
+
+def columns(objective: str = "distance") -> list:
+    return OUTCOME + (PAPER_OUTCOME if objective == "paper" else []) + list(space(objective))
 
 
 def _ignore_sigint() -> None:
@@ -56,11 +87,11 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def sample(rng: np.random.Generator, center: dict | None = None, sigma: float = 0.1) -> dict:
-    """One point of SPACE: uniform, or (center given) a Gaussian step of sigma times each range
-    from center, clipped to the range (a discrete choice kept with probability 0.8)."""
+def sample(rng: np.random.Generator, center: dict | None = None, sigma: float = 0.1, objective: str = "distance") -> dict:
+    """One point of space(objective): uniform, or (center given) a Gaussian step of sigma times
+    each range from center, clipped to the range (a discrete choice kept with probability 0.8)."""
     x = {}
-    for k, spec in SPACE.items():
+    for k, spec in space(objective).items():
         if spec[2] == "choice":
             if center is not None and rng.random() < 0.8:
                 x[k] = center[k]
@@ -82,7 +113,48 @@ def run_kwargs(x: dict, gain: float) -> dict:
         if spec[2] in ("param", "init", "choice"):
             kw[k] = x[k]
     kw["lower"] = {"q1": x["toe_min"], "q8": x["toe_min"]}
+    for m, off in MECHANISMS.items():
+        if x.get(f"{m}_on", 1) == 0:
+            kw.update(off)
     return kw
+
+
+def default_point(objective: str = "distance") -> dict:
+    """the walker table's defaults and gait.START as a point of space(objective) (every mechanism on):
+    what ``--start defaults`` starts a search from"""
+    d = walker.DEFAULTS
+    x = {}
+    for k, spec in space(objective).items():
+        if k.endswith("_on"):
+            x[k] = 1
+        elif k == "swap_rule":
+            x[k] = {v: n for n, v in walker.SWAP_RULES.items()}[int(d["swap_rule"])]
+        elif k == "toe_min":
+            x[k] = float(d["lower"]["q1"])
+        elif spec[2] == "init":
+            x[k] = float(gait.START[k])
+        else:
+            x[k] = float(d[k])
+    return x
+
+
+def mechanisms_in(params: dict) -> list:
+    """the added mechanisms a walker's parameters (gait's summary "params") have on"""
+    return [m for m, off in MECHANISMS.items() if any(params[k] != v for k, v in off.items())]
+
+
+def mechanisms_on(x: dict) -> int:
+    """how many of the added mechanisms the point x keeps on (a mechanism without a switch is on)"""
+    return sum(1 for m in MECHANISMS if x.get(f"{m}_on", 1) != 0)
+
+
+def paper_penalty(stride, speed, added_share, n_on: int):
+    """the "paper" objective's penalty (PAPER_WEIGHTS; None without a stride or a speed)"""
+    if stride is None or speed is None:
+        return None
+    w = PAPER_WEIGHTS
+    return (w["stride"] * abs(stride / PAPER_WALK["stride_m"] - 1.0) + w["speed"] * abs(speed / PAPER_WALK["speed_kmh"] - 1.0)
+            + w["added_share"] * (added_share or 0.0) + w["mechanism"] * n_on)
 
 
 def _one(x: dict, gain: float, duration: float) -> dict:
@@ -99,24 +171,45 @@ def _one(x: dict, gain: float, duration: float) -> dict:
     dist = float(swap_q[-1, walker.ROOT[0]] - swap_q[0, walker.ROOT[0]]) if len(swap_q) > 1 else 0.0
     ok = bool(s["invariants"]["all_ok"])
     walked = (not s["fell"]) and ok
+    share = s["work_by_source_J"]["added_share"]
+    inv = s["invariants"]
+    slip = sum(v for k, v in s["contact_states"]["fractions"].items() if "SLIP" in k)
     return {"score": (100.0 if walked else s["t_end"]) + max(dist, 0.0), "walked": walked, "fell": s["fell"],
             "t_end": s["t_end"], "steps": s["steps"], "distance_m": dist, "mean_step_m": s["stride_m"],
-            "step_time_s": s["step_time_s"], "invariants_ok": ok}
+            "step_time_s": s["step_time_s"], "invariants_ok": ok, "speed_kmh": s["speed_kmh"],
+            "added_share": share, "penalty": paper_penalty(s["stride_m"], s["speed_kmh"], share, mechanisms_on(x)),
+            "fall_reason": s["fall"]["reason"] if s["fell"] else "", "slip_fraction": float(slip),
+            "stop_approach_rad": inv["max_stop_overrun_rad"]["value"], "friction_ratio": inv["max_friction_ratio"]["value"]}
 
 
 def evaluate(args) -> dict:
     """One point at every gain: the score is the mean over the gains of (100 if it walked the
     whole duration with every invariant met, else the time it lasted) + the distance walked; the
     other columns are the first gain's, with walked_all and the worst t_end over the gains."""
-    x, gains, duration = args
+    x, gains, duration, objective = args
     runs = []
     for g in gains:
         r = _one(x, g, duration)
         if "error" in r:
             return r
+        if objective == "paper":  # a walk that lasted: 100 less ten times its penalty; else the time it lasted
+            r["score"] = 100.0 - 10.0 * r["penalty"] if r["walked"] and r["penalty"] is not None else r["t_end"]
         runs.append(r)
     out = dict(runs[0])
     out["score"] = float(np.mean([r["score"] for r in runs]))
+    if objective == "paper":
+        f = lambda v: "n/a" if v is None else f"{v:.3f}"  # noqa: E731
+        out["stride_per_gain"] = "/".join(f(r["mean_step_m"]) for r in runs)
+        out["speed_per_gain"] = "/".join(f(r["speed_kmh"]) for r in runs)
+        shares = [r["added_share"] for r in runs if r["added_share"] is not None]
+        out["added_share"] = float(np.mean(shares)) if shares else None
+        out["mechanisms_on"] = mechanisms_on(x)
+        out["fall_reasons"] = "/".join(r["fall_reason"] or "-" for r in runs)
+        out["slip_fraction"] = max(r["slip_fraction"] for r in runs)
+        out["stop_approach_rad"] = max(r["stop_approach_rad"] for r in runs)
+        out["friction_ratio"] = max(r["friction_ratio"] for r in runs)
+        pens = [r["penalty"] for r in runs]
+        out["penalty"] = float(np.mean(pens)) if all(p is not None for p in pens) else None
     out["walked"] = all(r["walked"] for r in runs)
     out["t_end"] = min(r["t_end"] for r in runs)
     out["steps_per_gain"] = "/".join(str(r["steps"]) for r in runs)
@@ -125,7 +218,9 @@ def evaluate(args) -> dict:
 
 
 def search(trials: int, refine: int, seed: int, duration: float, gains: list, workers: int,
-           progress: bool = True, start: dict | None = None) -> list:
+           progress: bool = True, start: dict | None = None, objective: str = "distance") -> list:
+    sp = space(objective)
+    cols = columns(objective)
     rng = np.random.default_rng(seed)
     rows = []
     gain = gains
@@ -141,10 +236,10 @@ def search(trials: int, refine: int, seed: int, duration: float, gains: list, wo
 
     def batch(points, stage):
         out = []
-        it = mapper(evaluate, [(p, gain, duration) for p in points])
+        it = mapper(evaluate, [(p, gain, duration, objective) for p in points])
         for p, r in zip(points, it):
             row = {"trial": len(rows) + len(out), "stage": stage}
-            row.update({k: r.get(k) for k in COLUMNS if k in r})
+            row.update({k: r.get(k) for k in cols if k in r})
             row.update(p)
             if "error" in r:
                 row.update(score=-1.0, walked=False, fell=None)
@@ -155,14 +250,14 @@ def search(trials: int, refine: int, seed: int, duration: float, gains: list, wo
         return out
 
     try:
-        if start is not None:
-            rows += batch([dict(start)], "start")
-        rows += batch([sample(rng) for _ in range(trials)], "random")
+        if start is not None:  # a switch the start lacks (a "distance" search's point) is on
+            rows += batch([{k: start.get(k, 1) if k.endswith("_on") else start[k] for k in sp}], "start")
+        rows += batch([sample(rng, objective=objective) for _ in range(trials)], "random")
         done = 0
         while done < refine:
             top = sorted(rows, key=lambda r: -r["score"])[:8]
             n = min(16, refine - done)
-            pts = [sample(rng, center=top[i % len(top)], sigma=0.08) for i in range(n)]
+            pts = [sample(rng, center=top[i % len(top)], sigma=0.08, objective=objective) for i in range(n)]
             rows += batch(pts, "refine")
             done += n
     except BaseException:
@@ -202,12 +297,14 @@ def write(out: Path, rows: list, meta: dict) -> list:
 
 def _write(out: Path, rows: list, meta: dict) -> list:
     out = Path(out)
+    objective = meta.get("objective", "distance")
+    sp, cols = space(objective), columns(objective)
     ranked = sorted(rows, key=lambda r: -r["score"])
 
     def csv_text(fh):
         import io
         s = io.StringIO()
-        wr = csv.DictWriter(s, fieldnames=COLUMNS, extrasaction="ignore")
+        wr = csv.DictWriter(s, fieldnames=cols, extrasaction="ignore")
         wr.writeheader()
         for r in rows:
             wr.writerow(r)
@@ -217,16 +314,19 @@ def _write(out: Path, rows: list, meta: dict) -> list:
              f"{' from ' + meta['start'] if meta.get('start') else ''}, seed {meta['seed']}, {meta['duration']} s each "
              f"at K_z = {', '.join(f'{g:g}' for g in meta['gains'])} ({meta['wall_s']:.0f} s wall). "
              f"{sum(1 for r in rows if r['walked'])} of {len(rows)} walked at every gain without a fall with every "
-             "invariant met.",
-             "", "| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
+             "invariant met." + (" Ranked by the paper objective: 100 - 10 x (|stride / 0.43 - 1| + |speed / 2.15 - 1| "
+                                 f"+ {PAPER_WEIGHTS['added_share']:g} x the added mechanisms' work share + "
+                                 f"{PAPER_WEIGHTS['mechanism']:g} per mechanism on), averaged over the gains."
+                                 if objective == "paper" else ""),
+             "", "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for r in ranked[:20]:
-        lines.append("| " + " | ".join(_fmt(r.get(k)) for k in COLUMNS) + " |")
+        lines.append("| " + " | ".join(_fmt(r.get(k)) for k in cols) + " |")
     files.append(output.write_text(out / "search.md", "\n".join(lines) + "\n"))
     best = ranked[0]
-    files.append(output.write_json(out / "best.json", {"point": {k: best[k] for k in SPACE},
-                                                    "run_kwargs": run_kwargs({k: best[k] for k in SPACE},
-                                                                             meta["gains"][0]),
-                                                    "outcome": {k: best.get(k) for k in COLUMNS[:10]}, "meta": meta}))
+    point = {k: best[k] for k in sp}
+    files.append(output.write_json(out / "best.json", {"point": point, "run_kwargs": run_kwargs(point, meta["gains"][0]),
+                                                    "outcome": {k: best.get(k) for k in cols[:len(cols) - len(sp)]},
+                                                    "meta": meta}))
     return files
 
 

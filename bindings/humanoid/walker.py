@@ -255,6 +255,15 @@ _STATE_VECTORS = ("q", "qd", "stop_torque", "tau", "q_step", "qd_step", "q_swap"
                   "qd_pre_swap")
 
 
+# the torque sources whose work the C books apart (runtime/walker.h, enum drm_walker_source), in its
+# order; ADDED: the ones this project adds to the paper's controller (docs/walker.md, "Controller")
+SOURCES = ("task", "hip", "waist", "swing_knee", "swing_ankle", "balance", "ankle_spring", "trunk_spring")
+PAPER_SOURCES = ("task", "hip", "waist")
+ADDED = tuple(k for k in SOURCES if k not in PAPER_SOURCES)
+if len(SOURCES) != lib.DRM_WALKER_NSRC:  # the two lists are one list
+    raise RuntimeError(f"SOURCES names {len(SOURCES)} torque sources, runtime/walker.h {lib.DRM_WALKER_NSRC}")
+
+
 class Walker:
     """A C walker with its caller-owned buffer (kept alive by this object) on the model of ``root``
     (ROOTS); every argument is checked here, before any pointer crosses into C."""
@@ -337,6 +346,8 @@ class Walker:
             out[k] = buf(getattr(s, k), self.nv)
         out["force"] = np.frombuffer(ffi.buffer(s.force), dtype=np.float64).reshape(-1, 3)[:nc].copy()
         out["slip_velocity"] = np.frombuffer(ffi.buffer(s.slip_velocity), dtype=np.float64).reshape(-1, 2)[:nc].copy()
+        out["work_source"] = dict(zip(SOURCES, buf(s.work_source, len(SOURCES))))
+        out["work_source_abs"] = dict(zip(SOURCES, buf(s.work_source_abs, len(SOURCES))))
         out["fell"] = bool(s.fell)
         out["events"] = [(EVENTS.get(s.ev_kind[i], str(s.ev_kind[i])), s.ev_t[i], s.ev_arg[i]) for i in range(s.n_ev)]
         out["events_lost"] = s.ev_lost

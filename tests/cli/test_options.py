@@ -100,6 +100,7 @@ BAD = [
     ("search", ["--workers", "0"], ["argument --workers:", "[1, 256]"]),
     ("search", ["--ablate", "--steps", "0"], ["argument --steps:", "[1, 100000]"]),
     ("search", ["--start", "/nonexistent/best.json"], ["argument --start:", "cannot read"]),
+    ("search", ["--objective", "stride"], ["argument --objective:", "invalid choice"]),
 ]
 
 
