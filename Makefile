@@ -176,7 +176,7 @@ ctest-valgrind: $(CTEST_BINS_o2)
 # the benchmarks' dependencies first (bench/bench.mk's `make bench` runs each benchmark as a sub-make
 # that does not redo them)
 -include bench/bench.mk
-bench bench-humanoid bench-scaling bench-tree bench-kernels bench-profile bench-sweep bench-map bench-walker \
+bench bench-humanoid bench-scaling bench-counts bench-tree bench-kernels bench-profile bench-sweep bench-map bench-walker \
   bench-python bench-gradient bench-load bench-cluster: bench-setup
 -include mk/lib.mk
 -include mk/fuzz.mk

@@ -29,6 +29,7 @@ BENCH_TREE_ARGS ?= --robots double_pendulum,ur5 --reps 3 --ms 1
 BENCH_KERNEL_ARGS ?= --reps 3 --ms 1
 BENCH_PROFILE_MODELS ?= manipulator
 BENCH_PROFILE_ARGS ?= --calls 2
+BENCH_COUNTS_ARGS ?= --robots double_pendulum --calls 16
 BENCH_PY_ARGS ?= --step 10 --repeat 2
 BENCH_MAP_ARGS ?= 3
 BENCH_WALKER_ARGS ?= --rounds 2 --reps 1 --nsteps 250 --block 50 --max-time 0.5 --gain-steps 4
@@ -81,7 +82,7 @@ bench_record = cd $(BENCH_ROOT) && $(PY) -m bench.measurements record $(1) $(cal
 
 .PHONY: bench bench-page bench-force bench-kernels bench-sweep bench-map bench-cluster bench-profile
 .PHONY: bench-humanoid bench-humanoid-run bench-scaling bench-scaling-run bench-tree bench-tree-run bench-walker
-.PHONY: bench-python bench-gradient bench-load
+.PHONY: bench-python bench-gradient bench-load bench-counts bench-counts-run
 
 # one identifier per make command, shared by its sub-makes (exported): the page made by `make
 # bench` takes only results recorded under its own
@@ -306,6 +307,33 @@ BENCH_SCALING_CMD = $(call bench_q,$(PY) -m bench.bench_scaling --pin-obj $(absp
 bench-scaling-run: $(BENCH_PIN_OBJ) $(BENCH_RT_OBJS)
 	@$(call bench_record,bench-scaling,$(BENCH_SCALING_KNOBS)) --data bench/bin/scaling/scaling.json -- \
 	  $(BENCH_SCALING_CMD)
+
+# ---- bench-counts: instructions and simulated cache misses per call, ours against Pinocchio's -----
+# bench/count_kernels.py reuses bench-scaling's generated and compiled robots (bench/bin/scaling/),
+# links bench/bin/count_pinocchio (bench/count_pinocchio.cpp at bench-humanoid's Pinocchio flags)
+# and runs it under valgrind's callgrind twice per robot and mode, N and 2N calls per loop: M, h, g,
+# all J and the combined call, ours and each of Pinocchio's ways. Counts, not timings. Writes
+# bench/bin/counts/counts.json. Skipped, with the reason, without valgrind or Pinocchio's C++ side.
+# Knob: BENCH_COUNTS_ARGS (e.g. --robots ur5,talos --modes auto --calls 32 --phases).
+BENCH_COUNTS_ARGS ?=
+BENCH_COUNTS_KNOBS := BENCH_COUNTS_ARGS $(BENCH_PIN_KNOBS)
+BENCH_COUNTS_OBJ := $(BENCH_OBJDIR)/count_pinocchio.o
+$(BENCH_COUNTS_OBJ): $(BENCH_DIR)/count_pinocchio.cpp $(wildcard $(BENCH_PFX)runtime/*.h) $(BENCH_PIN_FLAGSTAMP)
+	@mkdir -p $(@D)
+	$(CXX) $(BENCH_PIN_CXXFLAGS) $(BENCH_PIN_DEFS) $(BENCH_PIN_INCS) -c $< -o $@
+
+bench-counts:
+	@if ! command -v valgrind >/dev/null; then echo "bench-counts: skipped: valgrind is not installed"; \
+	  $(call bench_record,bench-counts,$(BENCH_COUNTS_KNOBS)) --skip "valgrind is not installed"; exit 0; fi; \
+	$(BENCH_PIN_REASON); \
+	if [ -n "$$reason" ]; then echo "bench-counts: skipped: $$reason"; \
+	  $(call bench_record,bench-counts,$(BENCH_COUNTS_KNOBS)) --skip "$$reason"; exit 0; fi; \
+	$(MAKE) --no-print-directory -f $(BENCH_DIR)/bench.mk bench-counts-run BENCH_PIN_PREFIX="$$prefix"
+
+BENCH_COUNTS_CMD = $(call bench_q,$(PY) -m bench.count_kernels --count-obj $(abspath $(BENCH_COUNTS_OBJ)) \
+	--rt-objs "$(abspath $(BENCH_RT_OBJS))" --pin-libs "$(BENCH_PIN_LIBS)" --cxx $(CXX) --cc $(CC) $(BENCH_COUNTS_ARGS))
+bench-counts-run: $(BENCH_COUNTS_OBJ) $(BENCH_RT_OBJS)
+	@$(call bench_record,bench-counts,$(BENCH_COUNTS_KNOBS)) --data bench/bin/counts/counts.json -- $(BENCH_COUNTS_CMD)
 
 # ---- bench-tree: runtime/tree.c's looped CRBA and RNEA against the straight-line kernels and Pinocchio --
 # bench/bench_tree.py writes each robot's tree table (codegen/tree.py) under bench/bin/tree/, links

@@ -54,6 +54,9 @@ BENCHES = {
     "bench-scaling": "ns per call against nv of M, h, g, all J and the combined call, ours (codegen's default "
                      "kernels, and each other mode asked for: the folded ones by default) against Pinocchio's "
                      "C++ API, interleaved in one process per robot and mode, on robots of 2 to 101 coordinates.",
+    "bench-counts": "Instructions and simulated I1 and D1 misses per call of M, h, g, all J and the combined "
+                    "call, ours against Pinocchio's C++ API (its way with the fewest instructions), counted under "
+                    "valgrind's callgrind on bench-scaling's robots: counts, not timings.",
     "bench-tree": "runtime/tree.c's looped CRBA and RNEA, and the hybrid (straight-line bodies, looped "
                   "recursion), against the straight-line kernels and Pinocchio's C++ API, interleaved in "
                   "one process per robot.",
