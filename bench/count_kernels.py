@@ -47,6 +47,11 @@ QUANTITIES = bs.QUANTITIES
 KIND = {"M": "mass_matrix", "h": "bias", "g": "gravity", "all J": "jacobians", "combined": "dynamics"}
 EVENTS = ("Ir", "I1mr", "D1mr", "D1mw")
 TOOLS = ("valgrind", "callgrind_annotate", "nm", "objdump")
+# callgrind counts every iteration of a rep-prefixed string instruction as one instruction: glibc's
+# memset and memcpy take `rep stosb` / `rep movsb` from a few KB on, and a folded kernel's zeroing of
+# its stacked J (6 points nv doubles) would count one instruction per byte. These thresholds keep
+# them in their vector loops (one instruction per 32 bytes), whose count is the work done.
+TUNABLES = "glibc.cpu.x86_rep_stosb_threshold=0x7fffffffffffffff:glibc.cpu.x86_rep_movsb_threshold=0x7fffffffffffffff"
 
 
 def loops(exe: Path) -> list[dict]:
@@ -65,7 +70,8 @@ def callgrind(exe: Path, name: str, calls: int, tmp: Path, only: str | None = No
     cmd = ["valgrind", "--tool=callgrind", "--cache-sim=yes", f"--callgrind-out-file={cg}", str(exe), name,
            "--urdf", str(bs.model_dir(name) / f"{name}.urdf"), "--points", str(bs.SCALING / f"{name}.points"),
            "--calls", str(calls)] + (["--only", only] if only else [])
-    p = subprocess.run(cmd, capture_output=True, text=True)
+    env = dict(os.environ, GLIBC_TUNABLES=":".join(filter(None, [os.environ.get("GLIBC_TUNABLES"), TUNABLES])))
+    p = subprocess.run(cmd, capture_output=True, text=True, env=env)
     if p.returncode != 0:
         raise SystemExit(f"count_kernels: {' '.join(cmd)} failed:\n{p.stdout}{p.stderr}")
     return _annotate(cg, True), _annotate(cg, False), _cache_config(cg)
@@ -202,7 +208,8 @@ def main(argv: list[str] | None = None) -> int:
                     _, sa, _ = callgrind(exe, n, n1, tmp, only=fn)
                     _, sb, _ = callgrind(exe, n, n2, tmp, only=fn)
                     tot = r["quantities"][q]["ours"]["Ir"]
-                    parts = sorted(((f, (sb[f]["Ir"] - sa.get(f, {}).get("Ir", 0)) / n1) for f in sb), key=lambda t: -t[1])
+                    parts = sorted(((f, (sb[f]["Ir"] - sa.get(f, {}).get("Ir", 0)) / n1) for f in sb if f != "PROGRAM"),
+                                   key=lambda t: -t[1])
                     r["phases"][q] = [(f, ir) for f, ir in parts if ir >= 0.02 * tot][:8]
             rows[n] = r
     lines = [f"count_kernels: per call, (counts of {n2} calls - counts of {n1}) / {n1}, callgrind's inclusive counts "
