@@ -145,6 +145,9 @@ def main(argv=None) -> int:
                     help="initial forward lean rate about the supporting ankle [rad/s], in [-10, 10]")
     ap.add_argument("--from-search", type=Path, default=None,
                     help="start from a search's best.json (bindings.walk_search): its parameters, overridable")
+    ap.add_argument("--settings", choices=("defaults", "paper_closest"), default="defaults",
+                    help="defaults: the walker table's; paper_closest: the walking study's settings closest to the "
+                         "paper's stride and speed (bindings.humanoid.search.PAPER_CLOSEST), each overridable")
     ap.add_argument("--record-every", type=options.integer(1, None), default=1,
                     help="keep every Nth control period in trajectory.npz (memory is bounded either way)")
     ap.add_argument("--drmsi-every", type=options.integer(0, None), default=10,
@@ -164,12 +167,19 @@ def main(argv=None) -> int:
         if getattr(a, k) is not None:
             params[k] = getattr(a, k)
     init = {"crouch": a.crouch, "hip_f": a.hip_f, "knee_f": a.knee_f, "lean_rate": a.lean_rate}
+    if a.from_search is not None and a.settings != "defaults":
+        ap.error("argument --settings: not with --from-search (each gives the settings)")
+    found = None
+    if a.settings == "paper_closest":
+        from .humanoid.search import closest_kwargs
+        found = closest_kwargs(a.gain)
     if a.from_search is not None:
         import json
         try:
             found = json.loads(a.from_search.read_text())["run_kwargs"]
         except (OSError, ValueError, KeyError) as exc:
             ap.error(f"argument --from-search: cannot read a search result from {a.from_search}: {exc}")
+    if found is not None:
         given = {x.split("=")[0].lstrip("-").replace("-", "_") for x in (argv if argv is not None else sys.argv[1:])
                  if x.startswith("--")}
         for k, v in found.items():

@@ -38,7 +38,7 @@ def main(argv=None) -> int:
     if require("studies", PROG):
         return 2
     ap = options.Parser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", type=Path, required=True,
+    ap.add_argument("--out", type=Path, default=None,
                     help="output folder, replaced as a whole when the search (or the ablation) is complete")
     ap.add_argument("--trials", type=options.integer(0, MAX_TRIALS), default=400,
                     help=f"uniform random trials, 0..{MAX_TRIALS} (default 400)")
@@ -64,9 +64,18 @@ def main(argv=None) -> int:
     ap.add_argument("--ablate", action="store_true",
                     help="instead of searching: the defaults with one choice changed at a time, --steps steps at "
                          "each of --gains (DIR/ablation.md)")
+    ap.add_argument("--limits", type=Path, default=None, metavar="DIR",
+                    help="instead of searching: what DIR/search.csv (a --objective paper search) says stops a longer "
+                         "step, with up to 40 of its long-step trials rerun at the first of --gains, and the "
+                         "fewest added mechanisms that walked, their best trials run --steps steps at each of "
+                         "--gains (printed; nothing is written, --out is not needed)")
     ap.add_argument("--steps", type=options.integer(1, walker.MAX_STEPS), default=200,
                     help=f"--ablate: steps asked, 1..{walker.MAX_STEPS} (default 200)")
     a = ap.parse_args(argv)
+    if a.limits is not None:
+        return _limits(ap, a)
+    if a.out is None:
+        ap.error("the following arguments are required: --out")
     try:
         options.unique("--gains", a.gains, "gain")
     except options.OptionError as exc:
@@ -106,6 +115,31 @@ def main(argv=None) -> int:
     print(f"best: trial {best['trial']} ({best['stage']}): walked at every gain {best['walked']}, "
           f"steps {best.get('steps_per_gain')}, distance {best.get('distance_per_gain')} m")
     print(f"wrote {len(files)} files under {a.out}")
+    return 0
+
+
+def _limits(ap, a) -> int:
+    """--limits DIR: stride_limits of DIR/search.csv and stop_sides of its long-step trials, printed"""
+    from .humanoid.search import LONG_STEP_M, fewest_mechanisms, read_rows, stop_sides, stride_limits
+    path = a.limits / "search.csv"
+    try:
+        rows = read_rows(path)
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        ap.error(f"argument --limits: cannot read a paper search's table from {path}: {exc}")
+    if not rows or "stride_per_gain" not in rows[0]:
+        ap.error(f"argument --limits: {path} is not a --objective paper search's table")
+    print("\n".join(stride_limits(rows)))
+    try:
+        st = stop_sides(rows, a.gains[0])
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted (nothing was written)", file=sys.stderr)
+        return 130
+    except (ValueError, DrmError) as exc:
+        return options.fail(PROG, str(exc))
+    print("\n" + "\n".join(fewest_mechanisms(rows, a.gains, a.steps)))
+    print(f"\n{st['trials']} of the {st['of']} trials with a mean step >= {LONG_STEP_M:g} m, rerun at K_z = "
+          f"{st['gain']:g}: joints at a stop (trials) " + ", ".join(f"{k} {v}" for k, v in st["stops"].items())
+          + "; ends: " + ", ".join(f"{k} {v}" for k, v in st["ends"].items()))
     return 0
 
 

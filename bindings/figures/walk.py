@@ -1314,14 +1314,15 @@ def save_trajectory(fh, arrays: dict) -> None:
 WALK_LEGACY = ("summary.json", "trajectory.npz")  # what a run wrote before the folder marker
 
 
-def write_run(out: Path, res: dict, figures: bool = True, progress: bool = False) -> list:
-    """DIR/summary.json, DIR/trajectory.npz and (figures=True) the figures and animation below,
+def write_run(out: Path, res: dict, figures: bool = True, progress: bool = False, trajectory: bool = True) -> list:
+    """DIR/summary.json, (trajectory=True) DIR/trajectory.npz and (figures=True) the figures and animation below,
     written into a temporary sibling of DIR that replaces DIR when complete (cli.output.staged_folder:
     an interrupted write leaves the old DIR as it was). Returns the paths under DIR."""
     out = Path(out)
     with output.staged_folder(out, "python -m bindings.walk", WALK_LEGACY) as tmp:
         written = [output.write_json(tmp / "summary.json", res["summary"])]
-        written.append(output.atomic_write(tmp / "trajectory.npz", lambda f: save_trajectory(f, res["trajectory"])))
+        if trajectory:
+            written.append(output.atomic_write(tmp / "trajectory.npz", lambda f: save_trajectory(f, res["trajectory"])))
         if figures:
             written += write_figures(tmp, res["trajectory"], res["summary"], progress=progress)
     return [out / Path(p).relative_to(tmp) for p in written]

@@ -138,6 +138,39 @@ def default_point(objective: str = "distance") -> dict:
     return x
 
 
+# the walking study's second settings set, "closest to the paper" (docs/walker.md, "Closest to the
+# paper"): the best point of this "paper" search, as it wrote it in best.json; a setting, not a result
+PAPER_CLOSEST_COMMAND = ("python -m bindings.walk_search --objective paper --start defaults --out DIR --trials 500 "
+                         "--refine 3000 --seed 5 --duration 20")
+PAPER_CLOSEST = {
+    "target_lead": 0.5450415344495825,
+    "v_d": 0.8813267503886858,
+    "head_z": 2.2213300678216124,
+    "amp_f6": 13.976007732719689,
+    "phase_f6": 0.3515929085903164,
+    "amp_f7": 23.97163338369354,
+    "phase_f7": 3.117549226937505,
+    "k_ankle": 49.383631108781174,
+    "ankle_rest": 0.039230252324761426,
+    "k_trunk": 204.27481424417502,
+    "toe_min": -0.6476582793514265,
+    "crouch": 0.07519673609220064,
+    "hip_f": -0.1332702038153283,
+    "knee_f": 0.6915861182093257,
+    "lean_rate": 0.0,
+    "swap_rule": "flat",
+    "swing_knee_on": 1,
+    "swing_ankle_on": 1,
+    "ankle_spring_on": 1,
+    "trunk_spring_on": 1,
+}
+
+
+def closest_kwargs(gain: float) -> dict:
+    """gait.run's keyword arguments of the "closest to the paper" settings at that gain"""
+    return run_kwargs(PAPER_CLOSEST, gain)
+
+
 def mechanisms_in(params: dict) -> list:
     """the added mechanisms a walker's parameters (gait's summary "params") have on"""
     return [m for m, off in MECHANISMS.items() if any(params[k] != v for k, v in off.items())]
@@ -198,7 +231,7 @@ def evaluate(args) -> dict:
     out = dict(runs[0])
     out["score"] = float(np.mean([r["score"] for r in runs]))
     if objective == "paper":
-        f = lambda v: "n/a" if v is None else f"{v:.3f}"  # noqa: E731
+        f = lambda v: "-" if v is None else f"{v:.3f}"  # noqa: E731
         out["stride_per_gain"] = "/".join(f(r["mean_step_m"]) for r in runs)
         out["speed_per_gain"] = "/".join(f(r["speed_kmh"]) for r in runs)
         shares = [r["added_share"] for r in runs if r["added_share"] is not None]
@@ -275,6 +308,123 @@ def search(trials: int, refine: int, seed: int, duration: float, gains: list, wo
     return rows
 
 
+LONG_STEP_M = 0.25  # stride_limits: a trial's step counts as long from here (the defaults walk 0.14-0.16 m)
+
+
+def _strides(r: dict) -> list:
+    return [float(v) for v in str(r.get("stride_per_gain") or "").split("/") if v not in ("", "-")]
+
+
+def stride_limits(rows: list) -> list:
+    """What the trials of a "paper" search say about what stops a longer step: the longest mean
+    step of the trials that walked at every gain, and for the trials whose mean step at some gain
+    was at least LONG_STEP_M, how they ended (fall reasons), how far they came to a joint stop, how
+    much they slid and whether friction reached its cone."""
+    walked = [r for r in rows if r.get("walked")]
+    best = max(walked, key=lambda r: min(_strides(r) or [0.0]), default=None)
+    out = [f"What stops a longer step ({len(rows)} trials):", ""]
+    if best is not None:
+        out.append(f"- walked at every gain: {len(walked)}; the longest mean step among them (its shortest over "
+                   f"the gains): {min(_strides(best)):.3f} m (trial {best['trial']}, {best['stride_per_gain']} m)")
+    longs = [r for r in rows if max(_strides(r) or [0.0]) >= LONG_STEP_M and (r.get("steps_per_gain") or "")]
+    out.append(f"- trials with a mean step >= {LONG_STEP_M:g} m at some gain: {len(longs)}, of which walked at every "
+               f"gain: {sum(1 for r in longs if r.get('walked'))}")
+    if longs:
+        reasons = {}
+        for r in longs:
+            for x in str(r.get("fall_reasons") or "").split("/"):
+                reasons[x] = reasons.get(x, 0) + 1
+        out.append("- how their walks ended, over the gains (\"-\": no fall): "
+                   + ", ".join(f"{k} {v}" for k, v in sorted(reasons.items(), key=lambda kv: -kv[1])))
+        stop = np.array([float(r["stop_approach_rad"]) for r in longs if r.get("stop_approach_rad") is not None])
+        slip = np.array([float(r["slip_fraction"]) for r in longs if r.get("slip_fraction") is not None])
+        fr = np.array([float(r["friction_ratio"]) for r in longs if r.get("friction_ratio") is not None])
+        if len(stop):
+            out.append(f"- closest approach to a joint stop (max_stop_overrun, < 0 short of it): median {np.median(stop):.3f} "
+                       f"rad, {int(np.sum(stop > 0))} of {len(stop)} reached a stop")
+        if len(slip):
+            out.append(f"- time a loaded contact slid (largest over the gains): median {100 * np.median(slip):.1f} %, "
+                       f"max {100 * np.max(slip):.1f} %")
+        if len(fr):
+            out.append(f"- friction at its cone (|p_t| = mu p_n) at some step: {int(np.sum(fr > 1 - 1e-9))} of {len(fr)}")
+    return out
+
+
+def read_rows(path: Path, objective: str = "paper") -> list:
+    """A search.csv written by a search of that objective, its values typed back (the points'
+    numbers as floats, the switches as ints, walked as a bool)"""
+    sp = space(objective)
+    rows = []
+    with open(path, newline="") as fh:
+        for r in csv.DictReader(fh):
+            r = dict(r)
+            r["walked"] = r.get("walked") == "True"
+            r["stride_per_gain"] = (r.get("stride_per_gain") or "").replace("n/a", "-")
+            for k in ("stop_approach_rad", "slip_fraction", "friction_ratio"):
+                r[k] = float(r[k]) if r.get(k) not in (None, "") else None
+            r["point"] = None if not r.get("steps_per_gain") else {
+                k: (r[k] if sp[k][2] == "choice" and not k.endswith("_on") else int(r[k]) if k.endswith("_on")
+                    else float(r[k])) for k in sp}
+            rows.append(r)
+    return rows
+
+
+def stop_sides(rows: list, gain: float, n: int = 40, seed: int = 0) -> dict:
+    """Up to n of the trials whose mean step reached LONG_STEP_M (drawn with seed), rerun at that
+    gain with every control period recorded: in how many each joint with a stop reached its lower
+    or its upper stop (within 0.002 rad), and how each ended."""
+    longs = [r for r in rows if r.get("point") and max(_strides(r) or [0.0]) >= LONG_STEP_M]
+    rng = np.random.default_rng(seed)
+    pick = [longs[i] for i in rng.choice(len(longs), min(n, len(longs)), replace=False)] if longs else []
+    idx = walker.table(walker.DEFAULT_ROOT).idx
+    counts, ends = {}, {}
+    for r in pick:
+        kw = run_kwargs(r["point"], gain)
+        kw.pop("gain")
+        res = gait.run(gain=gain, steps=walker.MAX_STEPS, max_time=20.0, progress=False, drmsi_every=0, **kw)
+        q, p = res["trajectory"]["q"], res["summary"]["params"]
+        for j in ("q1", "q3", "q6", "q8"):
+            lo, hi = p["lower"][j], p["upper"][j]
+            for side, hit in (("lower", q[:, idx[j]].min() <= lo + 0.002), ("upper", q[:, idx[j]].max() >= hi - 0.002)):
+                if hit:
+                    counts[f"{j} {side}"] = counts.get(f"{j} {side}", 0) + 1
+        e = (res["summary"]["fall"] or {}).get("reason") or "no fall"
+        ends[e] = ends.get(e, 0) + 1
+    return {"trials": len(pick), "of": len(longs), "gain": gain, "stops": dict(sorted(counts.items())), "ends": ends}
+
+
+def fewest_mechanisms(rows: list, gains: list, steps: int = 200) -> list:
+    """The trials that walked at every gain with the fewest added mechanisms on: for each set of
+    mechanisms switched off, how many, and the best of them (by score) walked ``steps`` steps at
+    each gain (lines of text)."""
+    walked = [r for r in rows if r.get("walked") and r.get("point")]
+    if not walked:
+        return ["No trial walked at every gain."]
+    least = min(mechanisms_on(r["point"]) for r in walked)
+    groups = {}
+    for r in walked:
+        if mechanisms_on(r["point"]) == least:
+            off = tuple(m for m in MECHANISMS if r["point"].get(f"{m}_on", 1) == 0)
+            groups.setdefault(off, []).append(r)
+    out = [f"The fewest added mechanisms among the {len(walked)} trials that walked at every gain: {least} of "
+           f"{len(MECHANISMS)}"]
+    for off, rs in sorted(groups.items()):
+        b = max(rs, key=lambda r: float(r["score"]))
+        cells = []
+        for g in gains:
+            kw = run_kwargs(b["point"], g)
+            kw.pop("gain")
+            s = gait.run(gain=g, steps=steps, progress=False, drmsi_every=0, record_every=50, **kw)["summary"]
+            fell = f"falls at {s['fall']['t']:.2f} s" if s["fell"] else "no fall"
+            st = "n/a" if s["stride_m"] is None else f"{s['stride_m']:.3f} m"
+            cells.append(f"K_z {g:g}: {s['steps']} steps, {fell}, {st}, added work share "
+                         f"{100 * (s['work_by_source_J']['added_share'] or 0):.1f} %, invariants "
+                         f"{'met' if s['invariants']['all_ok'] else 'FAILED'}")
+        out.append(f"- off: {', '.join(off) or 'none'}: {len(rs)} trials; the best (trial {b['trial']}) for {steps} "
+                   f"steps: " + "; ".join(cells))
+    return out
+
+
 def _fmt(v):
     if isinstance(v, float):
         return f"{v:.3g}"
@@ -321,6 +471,8 @@ def _write(out: Path, rows: list, meta: dict) -> list:
              "", "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for r in ranked[:20]:
         lines.append("| " + " | ".join(_fmt(r.get(k)) for k in cols) + " |")
+    if objective == "paper":
+        lines += ["", *stride_limits(rows)]
     files.append(output.write_text(out / "search.md", "\n".join(lines) + "\n"))
     best = ranked[0]
     point = {k: best[k] for k in sp}

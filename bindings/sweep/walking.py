@@ -27,7 +27,7 @@ from codegen import humanoid_model as H
 from ..cli import options, output
 from ..cli.progress import progress
 from ..figures.walk import grid_figure, write_comparison, write_run
-from ..humanoid import gait, walker
+from ..humanoid import gait, search, walker
 from ..runner.store import table_bytes
 from . import chunked
 
@@ -35,6 +35,7 @@ GAINS = walker.PAPER_GAINS
 PAPER = H.PAPER_WALK
 
 
+SETTINGS = ("defaults", "paper_closest")  # the 4dof model's settings sets the study runs
 LEGACY = ("comparison.json", "comparison.md")  # what a run wrote before the folder marker
 KIND = "python -m bindings.sweep walking"
 CHUNK = 1  # walking cells a chunk: one walk is long against a chunk's fixed cost (bench/README.md)
@@ -58,6 +59,10 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
                    help="the walker models to run: 4dof (the paper's: the support root's roll and yaw locked; "
                         "its results in walking/) and 6dof (the root free in all six coordinates, the soles' "
                         f"corners the contacts; in walking/6dof/) (default: {' '.join(walker.ROOTS)})")
+    g.add_argument("--walking-settings", choices=SETTINGS, nargs="+", default=None, metavar="SET",
+                   help="the 4dof model's settings sets: defaults (the walker table's; in walking/) and "
+                        "paper_closest (a search's point closest to the paper's stride and speed; in "
+                        f"walking/paper_closest/) (default: {' '.join(SETTINGS)})")
     g.add_argument("--grid", default=None, metavar="SPEC",
                    help="a grid over walker parameters instead of the gain comparison, run chunked, e.g. "
                         "\"gain=800:1200:50,swap_rule=flat|strike\" (LO:HI:STEP includes HI; A|B|C a list)")
@@ -108,6 +113,9 @@ def _row(gain: float, s: dict, traj: dict, root: str = walker.DEFAULT_ROOT) -> d
          "drmsi_by_link": s.get("drmsi_by_link"),
          "locked_steps_over_capacity": _steps_over(s.get("locked_moments")),
          "drmsi_mean": s["drmsi_mean"], "drmsi_hundredfold_mean": s.get("drmsi_hundredfold_mean"),
+         "work_by_source_J": s.get("work_by_source_J"),
+         "added_work_share": (s.get("work_by_source_J") or {}).get("added_share"),
+         "mechanisms_on": search.mechanisms_in(s["params"]),
          "invariants_ok": s["invariants"]["all_ok"],
          "invariants_failed": [k for k, v in s["invariants"].items() if isinstance(v, dict) and not v["ok"]],
          "step_sequence": next(iter(s["contact_states"]["step_sequences"]), None)}
@@ -145,6 +153,40 @@ def _locked(r: dict, key: str) -> str:
             f"{100 * st['over_capacity_fraction']:.0f} % of the time, in {ov[key]} of {ov['steps']} steps")
 
 
+def _pct(v) -> str:
+    return "n/a" if v is None else f"{100 * v:.1f} %"
+
+
+def _rel(v, ref) -> str:
+    """v and its distance to the paper's ref, relative"""
+    return "n/a" if v is None else f"{v:.3f} ({100 * (v / ref - 1):+.0f} %)"
+
+
+def paper_table(sets: dict) -> str:
+    """Each settings set's walks against the paper's figures: {name: rows}."""
+    lines = ["Each settings set against the paper's Section V figures (K_z = 1100 / 950 / 900 per row; the distance "
+             "to the paper's figure in brackets):", "",
+             f"| settings | K_z [N/m] | steps (paper {200}, no fall) | stride [m] (paper {PAPER['stride_m']}) "
+             f"| speed [km/h] (paper {PAPER['speed_kmh']}) | limit cycle from (paper {PAPER['limit_cycle_step']}) "
+             "| added mechanisms on | added work share | invariants |", "|---|---|---|---|---|---|---|---|---|"]
+    for name, rows in sets.items():
+        for r in rows:
+            fall = "" if not r["fell"] else f", falls at {r['fall']['t']:.2f} s"
+            lc = r.get("limit_cycle_step")
+            lc_s = "none" if lc is None else f"{lc} ({lc - PAPER['limit_cycle_step']:+d})"
+            mech = r.get("mechanisms_on") or []
+            lines.append(f"| {name} | {r['gain']:.0f} | {r['steps']}{fall} | {_rel(r['stride_m'], PAPER['stride_m'])} | "
+                         f"{_rel(r['speed_kmh'], PAPER['speed_kmh'])} | {lc_s} | {len(mech)}: "
+                         f"{', '.join(mech) or 'none'} | {_pct(r.get('added_work_share'))} | "
+                         f"{'all met' if r.get('invariants_ok') else 'FAILED'} |")
+    lines.append("")
+    for name, rows in sets.items():
+        order = drmsi_ordered(rows)
+        lines.append(f"{name}: the paper's DRMSI ordering " + " > ".join(f"DRMSI({g:g})" for g in sorted(GAINS))
+                     + f" (unit weights) {({True: 'holds', False: 'does not hold', None: 'n/a'})[order]}.")
+    return "\n".join(lines) + "\n"
+
+
 def _onsets(r: dict) -> str:
     """The limit cycle's first step at each tolerance, 1e-2 / 1e-3 / 1e-4 ("-": none within the run)."""
     on = r.get("limit_cycle_onsets") or {}
@@ -155,8 +197,8 @@ def _table(rows: list) -> str:
     lines = ["| K_z [N/m] | steps | fall | stride [m] | speed [km/h] | step time [s] | double support | limit cycle from "
              "| limit cycle from, tol 1e-2 / 1e-3 / 1e-4 "
              "| mean head z [m] | mean knee q3 [rad] | DRMSI mean (unit) | DRMSI mean (hundredfold) "
-             "| locked roll [N m] | locked yaw [N m] | invariants |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| locked roll [N m] | locked yaw [N m] | added work share | invariants |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         fall = "none" if not r["fell"] else f"t = {r['fall']['t']:.3f} s, {r['fall']['state']} ({r['fall']['reason']})"
         ds = r.get("double_support_fraction")
@@ -166,7 +208,7 @@ def _table(rows: list) -> str:
                      f"{_lc(r)} | {_onsets(r)} | {_fmt(r['head_z_mean_m'])} | "
                      f"{_fmt(r['knee_s_mean_rad'])} | {_fmt(r['drmsi_mean'], '{:.1f}')} | "
                      f"{_fmt(r.get('drmsi_hundredfold_mean'), '{:.4g}')} | {_locked(r, 'roll')} | "
-                     f"{_locked(r, 'yaw')} | {inv} |")
+                     f"{_locked(r, 'yaw')} | {_pct(r.get('added_work_share'))} | {inv} |")
     lines.append("")
     if rows and rows[0].get("common_window_s") is not None:
         lines.append(f"Over the window every run covers, t in [0, {rows[0]['common_window_s']:.3f}] s:")
@@ -186,6 +228,10 @@ def _table(rows: list) -> str:
                  "(bindings.humanoid.balance), |M| median / 95th percentile / max over the recorded control "
                  "periods, and the steps whose largest |M| exceeds what a sole "
                  f"{H.FOOT_WIDTH:g} m wide could supply at that instant (roll N w / 2, yaw mu N rho).")
+    lines.append("")
+    lines.append("Added work share: the absolute work of the torques and springs this project adds to the paper's "
+                 "controller (" + ", ".join(search.MECHANISMS) + ") as a share of all torque sources' absolute work "
+                 "(eqs. 25-27's and theirs; gait's work_by_source_J).")
     lines.append("")
     lines.append(f"Paper (K_z = {GAINS[0]:g}): stride {PAPER['stride_m']} m, speed {PAPER['speed_kmh']} km/h, "
                  f"limit cycle after {PAPER['limit_cycle_step']} steps, 200 steps without a fall; "
@@ -273,27 +319,48 @@ def run(out_dir: Path, args) -> dict:
     figures = not bool(getattr(args, "walking_no_figures", False))
     quiet = bool(getattr(args, "quiet", False))
     roots = list(dict.fromkeys(_opt(args, "walking_roots", walker.ROOTS)))
+    sets = list(dict.fromkeys(_opt(args, "walking_settings", SETTINGS)))
     d = Path(out_dir) / "walking"
-    outs = {}
+    outs, closest = {}, None
     with output.staged_folder(d, KIND, LEGACY) as tmp:
         for root in roots:
             sub = tmp if root == walker.DEFAULT_ROOT else tmp / root
+            if root == walker.DEFAULT_ROOT and "defaults" not in sets:
+                continue
             outs[root] = _study(sub, gains, steps, max_time, figures, quiet, root)
+        if walker.DEFAULT_ROOT in roots and "paper_closest" in sets:
+            closest = _study(tmp / "paper_closest", gains, steps, max_time, figures, quiet, walker.DEFAULT_ROOT,
+                             settings=search.closest_kwargs)
+            named = ({"defaults": outs[walker.DEFAULT_ROOT][1]} if walker.DEFAULT_ROOT in outs else {}) | \
+                {"paper_closest": closest[1]}
+            output.write_text(tmp / "paper.md", paper_table(named))
+            output.write_json(tmp / "paper.json", {"paper": PAPER, "sets": named,
+                                                   "paper_closest": {"point": dict(search.PAPER_CLOSEST),
+                                                                     "command": search.PAPER_CLOSEST_COMMAND}})
     if not quiet:
-        for root in roots:
+        for root in outs:
             print(f"model {root} ({walker.MODELS[root]}):")
             print(_table(outs[root][1]))
-    out = dict(outs[roots[0]][0])
+        if closest is not None:
+            print(paper_table(named))
+    if closest is not None:
+        outs["paper_closest"] = closest
+    out = dict(next(iter(outs.values()))[0])
     out["models"] = {r: {"folder": "." if r == walker.DEFAULT_ROOT else r, "rows": o[1],
                          "invariants_all_ok": o[0]["invariants_all_ok"]} for r, o in outs.items()}
+    if closest is not None:
+        out["paper_closest"] = {"point": dict(search.PAPER_CLOSEST), "command": search.PAPER_CLOSEST_COMMAND,
+                                "rows": closest[1]}
     out["invariants_all_ok"] = all(o[0]["invariants_all_ok"] for o in outs.values())
     return out
 
 
 def _study(d: Path, gains: list, steps: int, max_time, figures: bool, quiet: bool,
-           root: str = walker.DEFAULT_ROOT):
+           root: str = walker.DEFAULT_ROOT, settings=None):
     """Every gain's run (d/gain_<G>/) on the model of ``root``, the comparison and its figures,
-    written into ``d``."""
+    written into ``d``; ``settings(gain)``: gait.run's keyword arguments (default: the walker's
+    defaults), whose runs keep no trajectory.npz (``python -m bindings.walk --settings paper_closest``
+    writes one: the walking output stays within its size)."""
     d.mkdir(parents=True, exist_ok=True)
     rows, runs = [], {}
     t0 = time.perf_counter()
@@ -301,10 +368,11 @@ def _study(d: Path, gains: list, steps: int, max_time, figures: bool, quiet: boo
     with progress(total=len(gains), desc="walking gains", unit="gain", disable=quiet) as bar:
         for g in gains:
             t1 = time.perf_counter()
-            res = gait.run(gain=g, steps=steps, max_time=max_time, progress=not quiet, root=root)
+            kw = {} if settings is None else {k: v for k, v in settings(g).items() if k != "gain"}
+            res = gait.run(gain=g, steps=steps, max_time=max_time, progress=not quiet, root=root, **kw)
             sim_wall += time.perf_counter() - t1
             s, traj = res["summary"], res["trajectory"]
-            write_run(d / f"gain_{g:g}", res, figures=figures, progress=not quiet)
+            write_run(d / f"gain_{g:g}", res, figures=figures, progress=not quiet, trajectory=settings is None)
             rows.append(_row(g, s, traj, root))
             runs[f"{g:g}"] = (traj, s)
             bar.update(1)

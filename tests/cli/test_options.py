@@ -88,6 +88,9 @@ BAD = [
     ("walk", ["--lean-rate", "11"], ["argument --lean-rate:", "[-10, 10]"]),
     ("walk", ["--toe-min", "0.6"], ["argument --toe-min:", "0.5)"]),
     ("walk", ["--from-search", "/nonexistent/best.json"], ["argument --from-search:", "cannot read"]),
+    ("walk", ["--settings", "paper_closest", "--from-search", "/nonexistent/best.json"],
+     ["argument --settings:", "not with --from-search"]),
+    ("walk", ["--settings", "paper"], ["argument --settings:", "invalid choice"]),
     # bindings.walk_search
     ("search", ["--trials", "-1"], ["argument --trials:", "[0, 1000000]"]),
     ("search", ["--trials", "0"], ["argument --trials:", "without --start"]),
@@ -101,6 +104,7 @@ BAD = [
     ("search", ["--ablate", "--steps", "0"], ["argument --steps:", "[1, 100000]"]),
     ("search", ["--start", "/nonexistent/best.json"], ["argument --start:", "cannot read"]),
     ("search", ["--objective", "stride"], ["argument --objective:", "invalid choice"]),
+    ("search", ["--limits", "/nonexistent"], ["argument --limits:", "cannot read"]),
 ]
 
 

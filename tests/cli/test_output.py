@@ -98,8 +98,10 @@ def test_walking_interrupted_keeps_the_old_folder_and_its_gain_folders(tmp_path,
     monkeypatch.setattr(walk, "run", lambda **kw: real_run(**dict(kw, drmsi_every=0)))  # fast: no DRMSI
     assert call("sweep", WALKING + ["--walking-gains", "1100", "--out", str(tmp_path)], capsys)[0] == 0
     d = tmp_path / "walking"
-    # the 6dof model's walks beside the 4dof model's (bindings/sweep/walking.py)
-    assert {p.name for p in d.iterdir()} == {"gain_1100", "comparison.json", "comparison.md", "6dof", _io.MARKER}
+    # the 6dof model's walks and the settings closest to the paper beside the 4dof model's defaults
+    # (bindings/sweep/walking.py)
+    both = {"comparison.json", "comparison.md", "6dof", "paper_closest", "paper.md", "paper.json", _io.MARKER}
+    assert {p.name for p in d.iterdir()} == {"gain_1100"} | both
     before = snapshot(tmp_path)
     real_write = walk_figs.write_run
     seen = []
@@ -115,8 +117,9 @@ def test_walking_interrupted_keeps_the_old_folder_and_its_gain_folders(tmp_path,
     # a complete re-run: no gain folder of the old run survives
     monkeypatch.setattr(walking, "write_run", real_write)
     assert call("sweep", WALKING + ["--walking-gains", "950", "--out", str(tmp_path)], capsys)[0] == 0
-    assert {p.name for p in d.iterdir()} == {"gain_950", "comparison.json", "comparison.md", "6dof", _io.MARKER}
+    assert {p.name for p in d.iterdir()} == {"gain_950"} | both
     assert {p.name for p in (d / "6dof").iterdir()} == {"gain_950", "comparison.json", "comparison.md"}
+    assert {p.name for p in (d / "paper_closest").iterdir()} == {"gain_950", "comparison.json", "comparison.md"}
     assert json.loads((d / "gain_950" / "summary.json").read_text())["kp"][2] == 950
     assert json.loads((d / "comparison.json").read_text())["gains"] == [950.0]
     assert not leftovers(tmp_path)

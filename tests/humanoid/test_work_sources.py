@@ -134,3 +134,25 @@ def test_the_paper_search_from_the_defaults_writes_its_columns(tmp_path, capsys)
         assert c in cols
     row0 = dict(zip(cols, head[1].split(",")))
     assert row0["stage"] == "start" and row0["mechanisms_on"] == "4" and 0 < float(row0["added_share"]) < 1
+    assert "What stops a longer step" in (tmp_path / "s" / "search.md").read_text()
+    capsys.readouterr()
+    rc = walk_search.main(["--limits", str(tmp_path / "s"), "--gains", "1100"])
+    out = capsys.readouterr().out
+    assert rc == 0 and "What stops a longer step (3 trials)" in out and "rerun at K_z = 1100" in out
+    rows = search.read_rows(tmp_path / "s" / "search.csv")
+    assert rows[0]["point"] == search.default_point("paper") and rows[0]["walked"] in (True, False)
+
+
+def test_stride_limits_reads_the_trials():
+    rows = [{"trial": 0, "walked": True, "stride_per_gain": "0.150/0.140/-", "steps_per_gain": "30/30/30",
+             "fall_reasons": "-/-/-", "stop_approach_rad": -0.2, "slip_fraction": 0.01, "friction_ratio": 0.5},
+            {"trial": 1, "walked": False, "stride_per_gain": "0.300/0.100/-", "steps_per_gain": "5/2/1",
+             "fall_reasons": "collapse/collapse/-", "stop_approach_rad": 0.001, "slip_fraction": 0.2,
+             "friction_ratio": 1.0},
+            {"trial": 2, "walked": True, "stride_per_gain": "0.260/0.270/0.280", "steps_per_gain": "30/30/30",
+             "fall_reasons": "-/-/-", "stop_approach_rad": -0.1, "slip_fraction": 0.0, "friction_ratio": 0.9}]
+    text = "\n".join(search.stride_limits(rows))
+    assert "walked at every gain: 2" in text and "0.260 m (trial 2" in text
+    assert "at some gain: 2, of which walked at every gain: 1" in text
+    assert "collapse 2" in text and "- 4" in text
+    assert "1 of 2 reached a stop" in text and "friction at its cone" in text and ": 1 of 2" in text
