@@ -89,6 +89,26 @@ def gait_link_volumes(Q: np.ndarray, phases: np.ndarray, progress: bool = False,
     return ranks, vols
 
 
+def gait_com_volumes(Q: np.ndarray, phases: np.ndarray, root: str = DEFAULT_ROOT) -> tuple[np.ndarray, np.ndarray]:
+    """gait_link_volumes with each link represented by its centre of mass (measures.com_volumes_many):
+    (ranks, volumes), each (N, 17) over LINKS, rank -1 and volume NaN where nothing is measured."""
+    Q = np.asarray(Q, dtype=float)
+    ranks = np.full((len(Q), len(LINKS)), -1, dtype=int)
+    vols = np.full((len(Q), len(LINKS)), np.nan)
+    which = np.array([drm_model_for(p) or "" for p in phases]) if len(Q) else np.zeros(0, dtype=str)
+    q1 = table(root).idx["q1"]
+    for w in ("flat", "toe"):
+        ix = np.flatnonzero(which == w)
+        if not len(ix):
+            continue
+        q18 = Q[ix, q1:q1 + 18]
+        links, r, v = HM.com_volumes_many(HM.support_model(w), q18[:, 1:] if w == "flat" else q18, DEFAULT_RTOL)
+        cols = [LINKS.index(j) for j in links]
+        ranks[np.ix_(ix, cols)] = r
+        vols[np.ix_(ix, cols)] = v
+    return ranks, vols
+
+
 def drmsi_from_links(ranks: np.ndarray, vols: np.ndarray, schemes=("unit",), keep=None) -> np.ndarray:
     """eq. (24) from gait_link_volumes' ranks and volumes: (N, len(schemes)), NaN where no link was
     measured; ``keep``: a boolean (N, 17) or (17,) mask of the links to sum (default all measured).
@@ -117,13 +137,15 @@ def _mean(x) -> Optional[float]:
     return float(np.mean(x)) if len(x) else None
 
 
-def drmsi_by_link(t: np.ndarray, phases: np.ndarray, ranks: np.ndarray, vols: np.ndarray, swaps) -> dict:
+def drmsi_by_link(t: np.ndarray, phases: np.ndarray, ranks: np.ndarray, vols: np.ndarray, swaps,
+                  com: tuple | None = None) -> dict:
     """Each link's share of the unit-weight DRMSI, over the run and over the last complete step
     (sum of its volume over the step's samples / sum of the DRMSI), its mean rank, and the mean
     DRMSI under each reading of eq. (24) the paper's ordering may rest on: ``unit``,
     ``hundredfold``, ``ellipsoids_3d`` (only links whose DRME is a full ellipsoid), ``without_toe_links``
-    (links 7-8 left out), ``toe_contact`` (unit, samples with the heel off only). Means are over the
-    defined samples (the number is given)."""
+    (links 7-8 left out), ``toe_contact`` (unit, samples with the heel off only), and with ``com``
+    (gait_com_volumes' ranks and volumes at the same samples) ``com_points`` (unit, each link at its
+    centre of mass). Means are over the defined samples (the number is given)."""
     t = np.asarray(t, dtype=float)
     ok = ranks.max(axis=1, initial=-1) >= 0 if len(ranks) else np.zeros(0, bool)
     unit = drmsi_from_links(ranks, vols)[:, 0]
@@ -143,6 +165,8 @@ def drmsi_by_link(t: np.ndarray, phases: np.ndarray, ranks: np.ndarray, vols: np
         "without_toe_links": drmsi_from_links(ranks, vols, keep=~np.isin(LINKS, TOE_LINKS))[:, 0],
         "toe_contact": np.where(toe, unit, np.nan),
     }
+    if com is not None:
+        readings["com_points"] = drmsi_from_links(*com)[:, 0]
     return {"links": {str(j): HM.LINK_TIPS[j][0] for j in LINKS},
             "share_run": shares(np.ones(len(t), bool)),
             "share_last_step": shares(last),
@@ -431,7 +455,8 @@ def run(gain: Optional[float] = None, steps: int = 200, max_time: Optional[float
         both = drmsi_from_links(ranks, vols, ("unit", "hundredfold"))
         traj["drmsi"], traj["drmsi_hundredfold"] = both[:, 0], both[:, 1]
         traj["drmsi_link_rank"], traj["drmsi_link_volume"] = ranks, vols
-        summary["drmsi_by_link"] = drmsi_by_link(traj["drmsi_t"], traj["phase"][idx], ranks, vols, swap_t)
+        com = gait_com_volumes(traj["q"][idx], traj["phase"][idx], root=root)
+        summary["drmsi_by_link"] = drmsi_by_link(traj["drmsi_t"], traj["phase"][idx], ranks, vols, swap_t, com)
         ok = np.isfinite(both[:, 0])
         if np.any(ok):
             summary["drmsi_mean"] = float(np.mean(both[ok, 0]))

@@ -175,6 +175,68 @@ def link_volumes_many(model: Model, Q: np.ndarray, rtol: float = DEFAULT_RTOL, c
     return [j for j, _ in links], ranks_out, vols_out
 
 
+# paper link number -> the description's link (LINK_TIPS' links, measured at their centres of mass)
+LINK_BODIES = {1: "foot_s", 2: "shank_s", 3: "thigh_s", 4: "waist", 5: "thigh_f", 6: "shank_f", 7: "foot_f",
+               8: "toe_f", 9: "lower_body", 10: "middle_body", 11: "upper_body", 12: "upper_arm_s",
+               13: "lower_arm_s", 14: "hand_s", 15: "upper_arm_f", 16: "lower_arm_f", 17: "hand_f"}
+_COM_PLANS: dict = {}
+
+
+def _com_plan(model: Model) -> list:
+    """For each measured link of the support model (link 1 only with the toe joint): (paper link
+    number, the joint whose child it is, a named point on it, that point's offset and the link's
+    centre of mass, both in the link's frame), from the humanoid's description."""
+    key = model.nv
+    if key not in _COM_PLANS:
+        which = "toe" if model.nv == 18 else "flat"
+        desc = H.build("right", which)
+        com = {link.name: np.array(link.com, dtype=float) for link in desc.links}
+        joint_of = {j.child: j.name for j in desc.joints}
+        on = {}
+        for p in desc.points:  # the first named point on each link
+            on.setdefault(p.link, (p.name, np.array(p.offset, dtype=float)))
+        first = 1 if model.nv == 18 else 2
+        _COM_PLANS[key] = [(j, joint_of[b], *on[b], com[b]) for j, b in LINK_BODIES.items() if j >= first]
+    return _COM_PLANS[key]
+
+
+def com_jacobians(model: Model, q: np.ndarray) -> dict:
+    """{paper link number: (position (3,), position Jacobian (3, n))} of each measured link's centre
+    of mass at q: a named point's Jacobian on that link moved to the centre of mass (J_c = J_p -
+    [R (c - o)]x J_w, R the link's rotation, o the point's offset, c the COM, both in the link's frame)."""
+    q = np.asarray(q, dtype=float)
+    T = model.link_poses(q)
+    J = dict(zip(model.points, model.jacobians(q)))
+    P = dict(zip(model.points, model.point_positions(q)))
+    out = {}
+    for j, joint, point, off, c in _com_plan(model):
+        R = T[model.joint_names.index(joint), :3, :3]
+        r = R @ (c - off)
+        Jp = J[point]
+        out[j] = (P[point] + r, Jp[:3] - _skew(r) @ Jp[3:])
+    return out
+
+
+def com_volumes_many(model: Model, Q: np.ndarray, rtol: float = DEFAULT_RTOL) -> tuple[list, np.ndarray, np.ndarray]:
+    """link_volumes_many with each link represented by its centre of mass instead of its distal
+    point: (links, ranks, volumes), the same head-position prior task."""
+    Q = np.ascontiguousarray(np.asarray(Q, dtype=float))
+    plan = _com_plan(model)
+    links = [j for j, *_ in plan]
+    n = model.nv
+    ranks_out = np.zeros((len(Q), len(links)), dtype=int)
+    vols_out = np.zeros((len(Q), len(links)))
+    for i, q in enumerate(Q):
+        cj = com_jacobians(model, q)
+        M = model.mass_matrix(q)
+        Jh = model.jacobians(q)[model.points.index(TASK_POINT)][:3]
+        Jj = np.stack([cj[j][1] for j in links])
+        e = drm(np.broadcast_to(M, (len(links), n, n)), Jj, np.broadcast_to(Jh, (len(links), 3, n)), rtol)
+        ranks_out[i] = e.rank
+        vols_out[i] = e.volume
+    return links, ranks_out, vols_out
+
+
 def measure(model: Model, q: np.ndarray, rtol: float, scheme: str) -> dict:
     """DRM of every measured point of ``model`` at ``q`` with the head position as the prior task."""
     ev = Evaluation(model, q)

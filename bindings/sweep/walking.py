@@ -241,7 +241,8 @@ def _table(rows: list) -> str:
 
 READINGS = (("unit", "unit weights"), ("hundredfold", "hundredfold weights (100^rank)"),
             ("ellipsoids_3d", "3-D ellipsoids only (unit)"), ("without_toe_links", "without links 7-8 (unit)"),
-            ("toe_contact", "toe-contact samples only (unit)"))
+            ("toe_contact", "toe-contact samples only (unit)"),
+            ("com_points", "each link at its centre of mass (unit)"))
 
 
 def reading_orders(rows: list) -> dict:
@@ -284,8 +285,7 @@ def _link_table(rows: list) -> str:
         ok = {True: "yes", False: "no", None: "n/a"}[o["paper_order_holds"]]
         lines.append(f"| {label} | " + " | ".join(_fmt(o["means"][f"{r['gain']:g}"], "{:.4g}") for r in rows)
                      + f" | {ok} |")
-    lines += ["", "Not measured: the reading with the links' centres of mass as the points (the model names "
-              "no point there).", ""]
+    lines += [""]
     return "\n".join(lines) + "\n"
 
 

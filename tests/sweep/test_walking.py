@@ -24,7 +24,8 @@ def test_sweep_walking_writes_the_gain_table(tmp_path):
     for r in d["rows"]:
         assert r["locked_moments"]["roll"]["max_Nm"] > 0 and set(r["limit_cycle_onsets"]) == {"0.01", "0.001", "0.0001"}
         assert abs(sum(r["drmsi_by_link"]["share_run"].values()) - 1) < 1e-9
-    assert set(d["drmsi_readings"]) == {"unit", "hundredfold", "ellipsoids_3d", "without_toe_links", "toe_contact"}
+    assert set(d["drmsi_readings"]) == {"unit", "hundredfold", "ellipsoids_3d", "without_toe_links", "toe_contact",
+                                        "com_points"}
     assert "over capacity" in md and "DRMSI by link" in md and "without links 7-8" in md
     assert "nan" not in md.replace("n/a", "")
     # the 6-coordinate model's table beside it: no locked coordinate, so no locked moment
