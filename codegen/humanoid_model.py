@@ -42,6 +42,13 @@ Variants:
   nothing locked; each foot touches the ground at its sole's corners (heel and ball, inner and
   outer edge, FOOT_WIDTH apart) and its toe tip, so the ground supplies a roll or yaw moment only
   through those points' forces.
+- ``free_roll`` (26 DOF, q = [tx, ty, tz, rz, ry, rx, q1, q2r, q2..q7, q7r, q8..q18]): the free
+  model plus an ankle roll joint on each leg (the paper's robot has none): q2r between the
+  supporting foot and its ankle pitch q2, q7r between the floating ankle pitch q7 and its foot,
+  each about +x through the ankle (the pitch axis's point), the pitch joint and the roll joint
+  joined by a massless link (the talus); + = the foot turns about +x relative to the shank on both
+  legs, so the swap relabels q2r <-> q7r and the mirror negates them, like the trunk rolls. With
+  q2r = q7r = 0 it is the free model.
 
 The reduced models are sub-blocks of the extended one at zero root pitch: M_toe(q) =
 M_ext(t, 0, q)[4:, 4:] for any t,
@@ -97,7 +104,11 @@ HEAD_POINT = 0.12  # the "head" point: the head's centre (its COM), 0.12 m above
 # hyperextend.
 TOE_RANGE = (-0.54, 0.5)
 KNEE_RANGE = (0.0, 2.5)
-JOINT_RANGES = {"q1": TOE_RANGE, "q8": TOE_RANGE, "q3": KNEE_RANGE, "q6": KNEE_RANGE}
+# the ankle rolls (variant free_roll): 0.35 rad (20 degrees) either way, about a human ankle's
+# inversion and eversion together; symmetric so the mirror keeps it (docs/humanoid.md)
+ANKLE_ROLL_RANGE = (-0.35, 0.35)
+JOINT_RANGES = {"q1": TOE_RANGE, "q8": TOE_RANGE, "q3": KNEE_RANGE, "q6": KNEE_RANGE,
+                "q2r": ANKLE_ROLL_RANGE, "q7r": ANKLE_ROLL_RANGE}
 
 # -- the walker's defaults (runtime/walker.h's drm_walker_defaults, emitted into the walker table;
 # drm_walker_default_params copies them): the paper's controller (Section IV, eqs. 25-27) and, where
@@ -157,7 +168,9 @@ WAIST_SECTION = (0.12, 0.10)  # depth x, height z of the hip-to-hip bar
 X, Y, Z = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)
 NY = (0.0, -1.0, 0.0)
 
-VARIANTS = ("toe", "flat", "extended", "free")
+VARIANTS = ("toe", "flat", "extended", "free", "free_roll")
+# the variants whose root is free in all six coordinates, the soles' corners their contacts
+FREE_VARIANTS = ("free", "free_roll")
 # the contact points' parts and edges (runtime/walker.h's contact_part, contact_edge)
 PARTS = ("heel", "ball", "toe")
 EDGES = ("mid", "in", "out")
@@ -185,6 +198,17 @@ PAPER_JOINTS = (
     ("q18", "neck pitch; + = nod forward", Y),
 )
 ROLL_JOINTS = ("q10", "q11")
+# the ankle roll joints (variant free_roll): name, role, axis; each sits beside its leg's ankle
+# pitch joint, on the foot's side of it (the child of the pitch joint's talus link on the floating
+# leg, the parent of it on the supporting leg), so both measure the foot relative to the shank
+ANKLE_ROLL_JOINTS = (
+    ("q2r", "supporting ankle roll (free_roll); + = the foot turns about +x relative to the shank", (-1.0, 0.0, 0.0)),
+    ("q7r", "floating ankle roll (free_roll); + = the foot turns about +x relative to the shank", X),
+)
+# a support swap's relabelling by name: each leg and arm joint trades with its twin on the other
+# side (the trunk and neck keep theirs)
+SWAP_PARTNER = {a: b for x, y in (("q1", "q8"), ("q2", "q7"), ("q3", "q6"), ("q4", "q5"), ("q12", "q15"),
+                                  ("q13", "q16"), ("q14", "q17"), ("q2r", "q7r")) for a, b in ((x, y), (y, x))}
 
 
 def _box_link(name: str, key: str, com) -> Link:
@@ -281,12 +305,12 @@ def _points(variant: str, support_s: float = -1.0) -> list[Point]:
         Point("elbow_f", "lower_arm_f"),
         Point("wrist_f", "hand_f"),
     ]
-    if variant in ("toe", "extended", "free"):
+    if variant in ("toe", "extended") + FREE_VARIANTS:
         pts.append(Point("heel_s", "foot_s", (-(HEEL_BACK + BALL_FORWARD), 0.0, 0.0)))
-    if variant in ("extended", "free"):
+    if variant in ("extended",) + FREE_VARIANTS:
         pts.append(Point("ball_s", "toe_s"))
         pts.append(Point("toe_s", "toe_s", (TOE_LENGTH, 0.0, 0.0)))
-    if variant == "free":
+    if variant in FREE_VARIANTS:
         pts.extend(sole_corners(support_s))
     return pts
 
@@ -324,13 +348,14 @@ def ball_position(support: str) -> tuple[float, float, float]:
 
 
 def default_name(support: str, variant: str) -> str:
-    short = {"toe": "toe", "flat": "flat", "extended": "ext", "free": "free"}[variant]
+    short = {"toe": "toe", "flat": "flat", "extended": "ext", "free": "free", "free_roll": "froll"}[variant]
     return f"humanoid_{support[0]}_{short}"
 
 
 def build(support: str = "right", variant: str = "toe", name: str | None = None) -> Robot:
     """The humanoid with ``support`` ("right" or "left") the supporting leg and ``variant`` one of
-    "toe" (18 DOF), "flat" (17 DOF), "extended" (22 DOF) or "free" (24 DOF); see the module
+    "toe" (18 DOF), "flat" (17 DOF), "extended" (22 DOF), "free" (24 DOF) or "free_roll" (26 DOF,
+    the free model with an ankle roll joint on each leg); see the module
     docstring."""
     s = support_sign(support)
     if variant not in VARIANTS:
@@ -352,7 +377,7 @@ def build(support: str = "right", variant: str = "toe", name: str | None = None)
         links["root_y"] = Link("root_y", 0.0)
         links["root_z"] = Link("root_z", 0.0)
         joints = root + _paper_joints(s, "toe_s", (0.0, 0.0, 0.0))
-    elif variant == "free":
+    elif variant in FREE_VARIANTS:
         root = [
             Joint("tx", None, "root_x", "prismatic", X, ball),
             Joint("ty", "root_x", "root_y", "prismatic", Y),
@@ -364,6 +389,8 @@ def build(support: str = "right", variant: str = "toe", name: str | None = None)
         for n in ("root_x", "root_y", "root_z", "root_yaw", "root_pitch"):
             links[n] = Link(n, 0.0)
         joints = root + _paper_joints(s, "toe_s", (0.0, 0.0, 0.0))
+        if variant == "free_roll":
+            joints = _with_ankle_rolls(joints, links)
     else:  # flat: q1 locked at 0, the supporting foot is the world; q2 at the ankle's world place
         joints = _paper_joints(s, None, ball)[1:]
         ankle = (ball[0] - BALL_FORWARD, ball[1], ANKLE_HEIGHT)
@@ -386,12 +413,38 @@ def build(support: str = "right", variant: str = "toe", name: str | None = None)
         # the gradient kernels (emit.gradient_kernels) add much to a humanoid's C: only the paper's
         # toe-contact model, the one the null-space climb runs on, carries them
         notes["gradient_kernels"] = False
-    if variant in ("extended", "free"):
+    if variant in ("extended",) + FREE_VARIANTS:
         notes["walker"] = walker_table(support, variant)
     return Robot(name, tuple(joints), tuple(link_list), tuple(_points(variant, s)), (0.0, 0.0, -9.81), notes)
 
 
 ROOTS = {"extended": ["tx", "ty", "tz", "ry"], "free": ["tx", "ty", "tz", "rz", "ry", "rx"]}
+ROOTS["free_roll"] = ROOTS["free"]
+
+
+def _with_ankle_rolls(joints: list[Joint], links: dict[str, Link]) -> list[Joint]:
+    """The paper's joints with an ankle roll joint on each leg (ANKLE_ROLL_JOINTS): the supporting
+    foot -> q2r -> talus_s -> q2 -> shank, the floating shank -> q7 -> talus_f -> q7r -> foot, both
+    at the ankle (q2's and q7's place), the talus links massless; in topological order."""
+    from dataclasses import replace
+
+    d = TABLE_I["foot"][2]
+    ax = {n: a for n, _, a in ANKLE_ROLL_JOINTS}
+    links["talus_s"] = Link("talus_s", 0.0)
+    links["talus_f"] = Link("talus_f", 0.0)
+    out = []
+    for j in joints:
+        if j.name == "q2":
+            lo, hi = JOINT_RANGES["q2r"]
+            out.append(Joint("q2r", j.parent, "talus_s", "revolute", ax["q2r"], j.xyz, damping=d, lower=lo, upper=hi))
+            out.append(replace(j, parent="talus_s", xyz=(0.0, 0.0, 0.0)))
+        elif j.name == "q7":
+            lo, hi = JOINT_RANGES["q7r"]
+            out.append(replace(j, child="talus_f"))
+            out.append(Joint("q7r", "talus_f", j.child, "revolute", ax["q7r"], damping=d, lower=lo, upper=hi))
+        else:
+            out.append(j)
+    return out
 
 
 def walker_contacts(variant: str) -> list[tuple[str, int, int, int]]:
@@ -400,7 +453,7 @@ def walker_contacts(variant: str) -> list[tuple[str, int, int, int]]:
     out = []
     for fi, foot in enumerate(("s", "f")):
         for pi, part in enumerate(PARTS):
-            if variant == "free" and part != "toe":
+            if variant in FREE_VARIANTS and part != "toe":
                 out += [(f"{part}_{e}_{foot}", fi, pi, EDGES.index(e)) for e in ("in", "out")]
             else:
                 out.append((f"{part}_{foot}", fi, pi, 0))
@@ -425,9 +478,8 @@ def walker_table(support: str = "right", variant: str = "extended") -> dict:
       the start posture's named values with the coordinates each sets (WALK_START)."""
     coords = coordinates(variant)
     ix = {n: i for i, n in enumerate(coords)}
-    perm = swap_permutation()
     root = ROOTS[variant]
-    source = [-1] * len(root) + [ix[f"q{perm[k] + 1}"] for k in range(18)]
+    source = [-1] * len(root) + [ix[SWAP_PARTNER.get(n, n)] for n in coords[len(root):]]
     passive = set(root) | {"q1", "q8"}
     return {
         "root": list(root),
@@ -468,8 +520,10 @@ def walker_defaults() -> dict:
 def coordinates(variant: str) -> list[str]:
     """Names of the generalized coordinates of a variant, in order."""
     paper = [n for n, _, _ in PAPER_JOINTS]
+    if variant == "free_roll":
+        paper = paper[:1] + ["q2r"] + paper[1:7] + ["q7r"] + paper[7:]
     return {"toe": paper, "flat": paper[1:], "extended": ROOTS["extended"] + paper,
-            "free": ROOTS["free"] + paper}[variant]
+            "free": ROOTS["free"] + paper, "free_roll": ROOTS["free_roll"] + paper}[variant]
 
 
 def mirror_signs(variant: str = "toe") -> np.ndarray:
@@ -480,7 +534,8 @@ def mirror_signs(variant: str = "toe") -> np.ndarray:
     (and the y translation). Then M_l(Sq) = S M_r(q) S, h_l(Sq, Sq') = S h_r(q, q'), g_l(Sq) = S g_r(q), and a
     point's position and linear velocity are reflected (y -> -y) while its angular velocity, a
     pseudovector, maps by diag(-1, 1, -1)."""
-    return np.array([-1.0 if n in ROLL_JOINTS or n in ("ty", "rz", "rx") else 1.0 for n in coordinates(variant)])
+    rolls = set(ROLL_JOINTS) | {n for n, _, _ in ANKLE_ROLL_JOINTS}
+    return np.array([-1.0 if n in rolls or n in ("ty", "rz", "rx") else 1.0 for n in coordinates(variant)])
 
 
 REFLECT_LINEAR = np.diag([1.0, -1.0, 1.0])
@@ -494,7 +549,8 @@ def swap_permutation() -> list[int]:
     knee and hip (q1..q4) are the old floating leg's toe, ankle, knee and hip (q8, q7, q6, q5) and
     vice versa; the arms swap (q12..q14 <-> q15..q17); the trunk and neck keep theirs. The swapped
     coordinates describe the same posture in the other support's model (right <-> left) when the new
-    supporting toe link is world-aligned (flat on the ground)."""
+    supporting toe link is world-aligned (flat on the ground). SWAP_PARTNER is the same map by
+    name, and covers the ankle rolls."""
     old = [8, 7, 6, 5, 4, 3, 2, 1, 9, 10, 11, 15, 16, 17, 12, 13, 14, 18]
     return [i - 1 for i in old]
 

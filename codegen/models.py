@@ -17,4 +17,7 @@ MODELS = {
     # ... and free: the supporting toe link free in all six coordinates, the soles' corners the
     # contacts (24 DOF), for the walker with side-to-side balance
     "humanoid_r_free": lambda: humanoid_model.build("right", "free"),
+    # ... and free_roll: the free model plus an ankle roll joint on each leg (26 DOF), the least
+    # addition the walker tried for side-to-side balance (docs/walker.md)
+    "humanoid_r_froll": lambda: humanoid_model.build("right", "free_roll"),
 }

@@ -30,6 +30,10 @@
 #include "humanoid_r_free_walker.h"
 #define HAVE_WALKER_FREE 1
 #endif
+#if __has_include("humanoid_r_froll_walker.h")
+#include "humanoid_r_froll_walker.h"
+#define HAVE_WALKER_FROLL 1
+#endif
 #endif
 #endif
 

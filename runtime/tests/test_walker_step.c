@@ -85,6 +85,14 @@ static void test_walker_swap_map_moves_nothing_free(void **state) {
 }
 #endif
 
+#ifdef HAVE_WALKER_FROLL
+/* the same root with an ankle roll joint on each leg: the swap relabels the two rolls */
+static void test_walker_swap_map_moves_nothing_froll(void **state) {
+  (void)state;
+  swap_map_moves_nothing(&drm_walker_model_humanoid_r_froll);
+}
+#endif
+
 /* dropped 2 cm onto the floor under gravity alone: no foot point below 1 mm, no pulling impulse,
  * no step whose impulses add energy; and a second walker doing the same is bit for bit the same */
 static void test_walker_drop_and_rerun(void **state) {
@@ -128,6 +136,9 @@ int main(void) {
       cmocka_unit_test(test_walker_swap_map_moves_nothing),
 #ifdef HAVE_WALKER_FREE
       cmocka_unit_test(test_walker_swap_map_moves_nothing_free),
+#endif
+#ifdef HAVE_WALKER_FROLL
+      cmocka_unit_test(test_walker_swap_map_moves_nothing_froll),
 #endif
       cmocka_unit_test(test_walker_drop_and_rerun),
   };

@@ -40,7 +40,8 @@ from codegen.urdf import to_urdf
 
 ROOT = Path(__file__).resolve().parents[2]
 GENERATED = ROOT / "generated"
-NAMES = {"toe": "humanoid_r_toe", "flat": "humanoid_r_flat", "extended": "humanoid_r_ext", "free": "humanoid_r_free"}
+NAMES = {"toe": "humanoid_r_toe", "flat": "humanoid_r_flat", "extended": "humanoid_r_ext", "free": "humanoid_r_free",
+         "free_roll": "humanoid_r_froll"}
 VARIANTS = tuple(NAMES)
 RTOL = 1e-9
 
@@ -184,6 +185,7 @@ def test_damping_from_table_i():
               "q16": 1.0, "q17": 2.0, "q18": 0.5}
     assert d == pytest.approx(expect)
     expect.update(rz=0, rx=0)  # the free variant's yaw and roll: undamped, like the other root coordinates
+    expect.update(q2r=10, q7r=10)  # free_roll's ankle rolls: the ankle's (Table I's foot entry)
     for v in VARIANTS:
         gm = generated(v)
         assert list(gm.damping) == pytest.approx([expect[n] for n in H.coordinates(v)])
@@ -248,7 +250,9 @@ def test_head_jacobian_columns(variant, data):
     nonzero = {n for n, c in zip(names, J.T) if np.linalg.norm(c) > 1e-9}
     exact_zero = {n for n, c in zip(names, J.T) if not np.any(c)}
     expect = {"toe": JH_COLUMNS, "flat": JH_COLUMNS - {"q1"}, "extended": JH_COLUMNS | {"tx", "ty", "tz", "ry"},
-              "free": JH_COLUMNS | {"tx", "ty", "tz", "rz", "ry", "rx"}}[variant]
+              "free": JH_COLUMNS | {"tx", "ty", "tz", "rz", "ry", "rx"},
+              # the supporting ankle roll turns the whole body above the foot; the floating one only its foot
+              "free_roll": JH_COLUMNS | {"tx", "ty", "tz", "rz", "ry", "rx", "q2r"}}[variant]
     assert nonzero == expect
     assert exact_zero == set(names) - expect  # the others are structural zeros
 
