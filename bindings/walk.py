@@ -22,7 +22,7 @@ from .cli.extras import require
 from .core import DrmError
 from .humanoid.gait import START, run
 from .humanoid.walker import (DEFAULT_ROOT, FAULTS, INITIAL_RANGE, LEAN_RATE_RANGE, MAX_GAIN, MAX_STEPS, MAX_TIME,
-                              PAPER_GAINS, PAPER_STATE, PARAM_SPEC, ROOTS, SWAP_RULES, TARGETS, default_params)
+                              PAPER_GAINS, PAPER_STATE, PARAM_SPEC, SWAP_RULES, TARGETS, WALKER_MODELS, default_params)
 
 PROG = "python -m bindings.walk"
 
@@ -82,10 +82,10 @@ def main(argv=None) -> int:
     ap.add_argument("--gain", type=F(0.0, MAX_GAIN), default=d["kp"][2],
                     help=f"K_p z (lifting) gain [N/m], in [0, {options.num(MAX_GAIN)}] (default {d['kp'][2]:g}; the "
                          f"paper's: {', '.join(f'{g:g}' for g in PAPER_GAINS)})")
-    ap.add_argument("--root", choices=ROOTS, default=DEFAULT_ROOT,
+    ap.add_argument("--root", choices=WALKER_MODELS, default=DEFAULT_ROOT,
                     help="the walker's model: 4dof, the paper's (the support root free in x, y, z and pitch, its roll "
-                         "and yaw held by the ground; default), or 6dof (free in all six, the soles' corners the "
-                         "contacts)")
+                         "and yaw held by the ground; default), 6dof (free in all six, the soles' corners the "
+                         "contacts), or 6dof_ankle_roll (6dof with an ankle roll joint on each leg, driven by eq. (25))")
     ap.add_argument("--kx", type=F(), default=d["kp"][0], help="K_p x [N/m] (paper 20)")
     ap.add_argument("--ky", type=F(), default=d["kp"][1], help="K_p y [N/m] (paper 290)")
     ap.add_argument("--steps", type=options.integer(1, MAX_STEPS), default=200,

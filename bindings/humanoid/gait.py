@@ -269,8 +269,9 @@ def run(gain: Optional[float] = None, steps: int = 200, max_time: Optional[float
     at -lean_rate (the body leaning forward about it), step until ``steps`` swaps, a fall or
     ``max_time``; returns {"summary": ..., "trajectory": ...} (docs/walker.md, "Outputs"). ``gain``:
     K_p's z (lifting) gain [N/m], default the walker table's; its x and y gains are the table's
-    unless ``kp`` says otherwise. ``root``: the model (walker.ROOTS; "4dof" the paper's locked roll
-    and yaw, "6dof" the root free in all six coordinates, the soles' corners the contacts)."""
+    unless ``kp`` says otherwise. ``root``: the model (walker.WALKER_MODELS; "4dof" the paper's locked
+    roll and yaw, "6dof" the root free in all six coordinates, the soles' corners the contacts,
+    "6dof_ankle_roll" the 6dof model with an ankle roll joint on each leg)."""
     T = table(root)
     NV, IDX_, NAMES, CONTACTS = T.nv, T.idx, T.names, T.contacts
     g = number("gain", DEFAULTS["kp"][2] if gain is None else gain)

@@ -15,9 +15,14 @@ from ..core.errors import check
 
 # the walker's models by their support root: "4dof" the paper's (the supporting toe link free in
 # x, y, z and pitch, its roll and yaw held by the ground; the default), "6dof" free in all six
-# coordinates, the soles' corners its contacts (codegen/humanoid_model.py, variant "free")
-MODELS = {"4dof": "humanoid_r_ext", "6dof": "humanoid_r_free"}
-ROOTS = tuple(MODELS)
+# coordinates, the soles' corners its contacts (codegen/humanoid_model.py, variant "free"); and
+# "6dof_ankle_roll", the 6dof root on a robot with one joint more per leg than the paper's, an
+# ankle roll (variant "free_roll"; docs/walker.md, "The 6dof model with ankle roll joints")
+MODELS = {"4dof": "humanoid_r_ext", "6dof": "humanoid_r_free", "6dof_ankle_roll": "humanoid_r_froll"}
+# the paper's robot on either root: the walking study's models (bindings/sweep/walking.py)
+ROOTS = ("4dof", "6dof")
+# every model a walker runs on (the ``root`` argument of Walker, table, gait.run; bindings.walk's --root)
+WALKER_MODELS = tuple(MODELS)
 DEFAULT_ROOT = "4dof"
 
 
@@ -26,7 +31,7 @@ class Table:
 
     def __init__(self, root: str):
         if root not in MODELS:
-            raise ValueError(f"root: expected one of {list(ROOTS)}, got {root!r}")
+            raise ValueError(f"root: expected one of {list(WALKER_MODELS)}, got {root!r}")
         self.root_kind = root
         self.model_name = MODELS[root]
         t = self.c = getattr(lib, f"drm_walker_model_{self.model_name}_get")()
@@ -51,16 +56,16 @@ _TABLES: dict = {}
 
 
 def table(root: str = DEFAULT_ROOT) -> Table:
-    """The walker table of the model with support root ``root`` (one of ROOTS), read once."""
+    """The walker table of the model with support root ``root`` (one of WALKER_MODELS), read once."""
     if root not in _TABLES:
         _TABLES[root] = Table(root)
     return _TABLES[root]
 
 
 def root_of(q) -> str:
-    """The root (ROOTS) of the model whose states are q (..., nv): told apart by nv."""
+    """The root (WALKER_MODELS) of the model whose states are q (..., nv): told apart by nv."""
     n = np.shape(q)[-1]
-    for r in ROOTS:
+    for r in WALKER_MODELS:
         if table(r).nv == n:
             return r
     raise ValueError(f"q: no walker model has {n} coordinates")
