@@ -96,7 +96,7 @@ def main(argv=None) -> int:
                     help=f"simulated seconds at most, in (0, {options.num(MAX_TIME)}] (default 3 s a step + 5 s)")
     real = ("amp_f5", "amp_w11", "period", "mu", "dt_control", "v_d", "head_min_z", "head_y", "target_lead", "erp",
             "amp_f6", "period_f6", "phase_f6", "amp_f7", "phase_f7", "k_ankle", "ankle_rest", "k_trunk",
-            "k_roll", "d_roll", "solver_tol", "solver_reg")
+            "k_roll", "d_roll", "k_level", "d_level", "solver_tol", "solver_reg")
     helps = {"amp_f5": "tau_f5 amplitude [N m] (paper 20)", "amp_w11": "tau_w11 amplitude [N m] (paper 50)",
              "period": "feed-forward period [s] (paper 1.85)", "mu": "friction coefficient (paper 0.7)",
              "dt_control": "control period [s] (paper 3e-3)", "v_d": "head target speed [m/s]",
@@ -110,6 +110,9 @@ def main(argv=None) -> int:
              "k_trunk": "spring on the trunk pitch joint q9 [N m/rad] (0 = off)",
              "k_roll": "6dof only: balance torque on the waist roll q11 from the support root's roll [N m/rad] (0 = off)",
              "d_roll": "6dof only: ... and from its rate [N m s/rad] (0 = off)",
+             "k_level": "6dof_ankle_roll only: torque on the floating ankle roll q7r levelling its sole [N m/rad] "
+                        "(0 = off)",
+             "d_level": "6dof_ankle_roll only: ... and against q7r's rate [N m s/rad] (0 = off)",
              "solver_tol": "contact solver: velocity tolerance [m/s]",
              "solver_reg": "contact solver: relative regularisation of W's diagonal"}
     for k in real:

@@ -596,6 +596,7 @@ def _walker_files(robot: Robot) -> tuple[str, str]:
         f"  .ankle_f = {ci[wt['ankle_f']]},",
         f"  .waist_roll = {ci[wt['waist_roll']]},",
         f"  .trunk_pitch = {ci[wt['trunk_pitch']]},",
+        *([f"  .has_ankle_roll = 1,", f"  .ankle_roll_f = {ci[wt['ankle_roll_f']]},"] if "ankle_roll_f" in wt else []),
         "  .defaults = {",
         *defaults,
         "  },",

@@ -497,6 +497,7 @@ def walker_table(support: str = "right", variant: str = "extended") -> dict:
         "ankle_f": "q7",
         "waist_roll": "q11",
         "trunk_pitch": "q9",
+        **({"ankle_roll_f": "q7r"} if variant == "free_roll" else {}),
         "defaults": walker_defaults(),
         "start": [{"name": n, "value": v, "factors": dict(f)} for n, (v, f) in WALK_START.items()],
     }

@@ -159,6 +159,8 @@ static const drm_walker_param_range param_table[] = {
     NONNEGATIVE(k_trunk),
     ANY_REAL(k_roll),
     ANY_REAL(d_roll),
+    ANY_REAL(k_level),
+    ANY_REAL(d_level),
     CHOICE(fault, "drm_walker_fault", DRM_WALKER_FAULT_NONE, DRM_WALKER_FAULT_PULL),
 };
 #undef ENTRY

@@ -86,6 +86,8 @@ typedef struct drm_walker_model {
   int ankle_f;
   int waist_roll;              /* eq. (27)'s waist roll */
   int trunk_pitch;             /* the pelvis-to-trunk pitch joint (the lumbar spring candidate) */
+  int has_ankle_roll;          /* 1 if the legs have ankle roll joints (humanoid_r_froll), 0 if not: then */
+  int ankle_roll_f;            /* the floating ankle roll joint, whose child is the floating foot */
   drm_walker_defaults defaults; /* the robot's and its controller's settings (above) */
   /* The start posture, for callers (the walker reads none of it): nstart named values
    * (humanoid_r_ext's: a crouch, the floating hip, the floating knee [rad]), each setting some
@@ -135,9 +137,10 @@ enum drm_walker_source {
   DRM_WALKER_SRC_SWING_ANKLE = 4,  /* added: amp_f7's torque on the floating ankle */
   DRM_WALKER_SRC_BALANCE = 5,      /* added: k_roll, d_roll's feedback on the waist roll */
   DRM_WALKER_SRC_ANKLE_SPRING = 6, /* added, passive: k_ankle on both ankles */
-  DRM_WALKER_SRC_TRUNK_SPRING = 7  /* added, passive: k_trunk on the trunk pitch joint */
+  DRM_WALKER_SRC_TRUNK_SPRING = 7, /* added, passive: k_trunk on the trunk pitch joint */
+  DRM_WALKER_SRC_LEVEL_FOOT = 8    /* added: k_level, d_level's levelling of the floating foot */
 };
-#define DRM_WALKER_NSRC 8
+#define DRM_WALKER_NSRC 9
 
 /* events, as logged in drm_walker_state.ev_kind (ev_arg: the contact or coordinate) */
 enum drm_walker_event {
@@ -205,6 +208,12 @@ typedef struct drm_walker_params {
    * roll joint from the support root's roll rx and its rate, in the model world */
   double k_roll;       /* [N m/rad] */
   double d_roll;       /* [N m s/rad] */
+  /* the landing foot levelled (a model with ankle rolls only, has_ankle_roll; 0 turns it off): a
+   * torque -(k_level phi + d_level q') on the floating ankle roll, phi = asin of the world z
+   * component of the floating foot's y axis (its sole's side-to-side tilt, + = inner edge up on
+   * the model world's left foot), q' that joint's rate */
+  double k_level;      /* [N m/rad] */
+  double d_level;      /* [N m s/rad] */
   int fault;           /* enum drm_walker_fault: tests only */
 } drm_walker_params;
 

@@ -18,7 +18,8 @@ int walker__mark_head(drm_walker *w) {
 
 /* the controller, sampled at the current state: tau = J_h^T K_p dp (eq. 25) on the actuated
  * coordinates, + tau_f5 (eq. 26) + tau_w11 (eq. 27), + the swing knee's and ankle's clearance
- * torques (docs/walker.md, "Controller"), + the balance torque on the waist roll (k_roll, d_roll) */
+ * torques (docs/walker.md, "Controller"), + the balance torque on the waist roll (k_roll, d_roll)
+ * and the floating foot's levelling on its ankle roll (k_level, d_level) */
 int walker__control(drm_walker *w) {
   const drm_walker_model *wm = w->wm;
   drm_walker_state *s = &w->s;
@@ -60,5 +61,18 @@ int walker__control(drm_walker *w) {
     w->src_tau[DRM_WALKER_SRC_BALANCE] = -(w->p.k_roll * s->q[rx] + w->p.d_roll * s->qd[rx]);
   }
   for (i = DRM_WALKER_SRC_HIP; i <= DRM_WALKER_SRC_BALANCE; ++i) s->tau[w->src_joint[i]] += w->src_tau[i];
+  /* the landing foot levelled: the floating foot's sole tilt about its length fed back to its
+   * ankle roll (the mirror flips both, so the law is the same on either support) */
+  w->src_joint[DRM_WALKER_SRC_LEVEL_FOOT] = wm->has_ankle_roll ? wm->ankle_roll_f : 0;
+  if (wm->has_ankle_roll && (w->p.k_level != 0.0 || w->p.d_level != 0.0)) {
+    int j = wm->ankle_roll_f;
+    const double *R;
+    double yz;
+    if ((st = walker__eval1(w, w->k_poses, s->q, w->poses)) != DRM_OK) return st;
+    R = w->poses + 12 * j + 3; /* the foot's rotation, column-major: R[3..5] its y axis */
+    yz = R[5] > 1.0 ? 1.0 : (R[5] < -1.0 ? -1.0 : R[5]);
+    w->src_tau[DRM_WALKER_SRC_LEVEL_FOOT] = -(w->p.k_level * asin(yz) + w->p.d_level * s->qd[j]);
+    s->tau[j] += w->src_tau[DRM_WALKER_SRC_LEVEL_FOOT];
+  }
   return DRM_OK;
 }

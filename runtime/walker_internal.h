@@ -87,7 +87,8 @@ struct drm_walker {
   int flight;
   int swing_air; /* the floating foot has left the ground since the last swap */
   /* the control period's single-joint torques by source (the rest of s.tau is eq. 25's):
-   * src_tau[k] on coordinate src_joint[k], for k in (HIP, WAIST, SWING_KNEE, SWING_ANKLE, BALANCE) */
+   * src_tau[k] on coordinate src_joint[k], for k in (HIP, WAIST, SWING_KNEE, SWING_ANKLE, BALANCE,
+   * LEVEL_FOOT) */
   double src_tau[DRM_WALKER_NSRC];
   int src_joint[DRM_WALKER_NSRC];
 };

@@ -94,6 +94,9 @@ static void book_sources(drm_walker *w, const double *vnew, double wt) {
     wk[k] = h * w->src_tau[k] * VM(w->src_joint[k]);
     rest -= wk[k];
   }
+  /* the floating foot's levelling: a held torque on one joint too, booked like the others */
+  wk[DRM_WALKER_SRC_LEVEL_FOOT] = h * w->src_tau[DRM_WALKER_SRC_LEVEL_FOOT] * VM(w->src_joint[DRM_WALKER_SRC_LEVEL_FOOT]);
+  rest -= wk[DRM_WALKER_SRC_LEVEL_FOOT];
   wk[DRM_WALKER_SRC_TASK] = rest;
   if (w->p.k_trunk != 0.0) {
     int t = w->wm->trunk_pitch;

@@ -262,7 +262,8 @@ _STATE_VECTORS = ("q", "qd", "stop_torque", "tau", "q_step", "qd_step", "q_swap"
 
 # the torque sources whose work the C books apart (runtime/walker.h, enum drm_walker_source), in its
 # order; ADDED: the ones this project adds to the paper's controller (docs/walker.md, "Controller")
-SOURCES = ("task", "hip", "waist", "swing_knee", "swing_ankle", "balance", "ankle_spring", "trunk_spring")
+SOURCES = ("task", "hip", "waist", "swing_knee", "swing_ankle", "balance", "ankle_spring", "trunk_spring",
+           "level_foot")
 PAPER_SOURCES = ("task", "hip", "waist")
 ADDED = tuple(k for k in SOURCES if k not in PAPER_SOURCES)
 if len(SOURCES) != lib.DRM_WALKER_NSRC:  # the two lists are one list

@@ -241,7 +241,7 @@ const drm_model drm_model_humanoid_r_froll = {
   humanoid_r_froll_point_names,
   humanoid_r_froll_damping,
   humanoid_r_froll_kernels,
-  "db15797919781f16862586fe54b66b03c3ac8546ea23452cf3220583636566d0",
+  "a963d7815ca72eaf85646ba6d684b7aefe7117f15191df54f267e9b29d0d1c3f",
   humanoid_r_froll_lower,
   humanoid_r_froll_upper,
   NULL

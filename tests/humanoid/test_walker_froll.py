@@ -141,3 +141,66 @@ def test_energy_ledger_closes_at_first_order():
     res = [x[0] for x in r]
     assert res[2] < 2e-3 * r[2][1]
     assert 1.6 < res[0] / res[1] < 2.5 and 1.6 < res[1] / res[2] < 2.5, res
+
+
+def _floating_tilt(q):
+    """The floating sole's side-to-side tilt: asin of the world z component of the floating foot's
+    y axis, from the model's link poses (the foot is q7r's child)."""
+    R = walk.ext_model(ROOT).link_poses(q)[T.idx["q7r"], :3, :3]
+    return float(np.arcsin(R[2, 1]))
+
+
+def test_the_level_foot_torque_is_the_floating_soles_tilt_fed_back_to_its_ankle_roll():
+    """k_level, d_level add -(k_level phi + d_level q7r') to the floating ankle roll's held torque
+    at the period's start state (phi the floating sole's tilt, from the link poses), and nothing
+    else; on the models without ankle rolls they change nothing."""
+    q = walk.initial_posture(root=ROOT)
+    qd = np.zeros(NV)
+    q[T.idx["q7r"]], qd[T.idx["q7r"]] = 0.1, 0.2
+    phi = _floating_tilt(q)
+    assert abs(phi) > 0.01
+    taus = {}
+    for k, d in ((0.0, 0.0), (400.0, 30.0)):
+        w = walk.Walker(root=ROOT, k_level=k, d_level=d)
+        w.reset(q, qd)
+        w.step()
+        taus[k] = w.state()["tau"]
+    diff = taus[400.0] - taus[0.0]
+    j = T.idx["q7r"]
+    assert diff[j] == pytest.approx(-(400.0 * phi + 30.0 * 0.2), rel=1e-9)
+    assert np.all(np.delete(diff, j) == 0.0)
+    for root in ("4dof", "6dof"):
+        t = {}
+        for k in (0.0, 400.0):
+            w = walk.Walker(root=root, k_level=k, d_level=k)
+            w.reset(walk.initial_posture(root=root))
+            w.step()
+            t[k] = w.state()["tau"]
+        assert np.array_equal(t[0.0], t[400.0]), root
+
+
+def test_the_level_foot_source_alone_books_all_the_work():
+    """Only the levelling on (no task gains, no feed-forward, no springs), one time step a control
+    period, the floating foot tilted and moving: work_tau is level_foot's alone, the other sources
+    book nothing, and its work from the recorded states, h tau (v + v+) / 2 summed, agrees."""
+    off = {"kp": [0.0, 0.0, 0.0], "amp_f5": 0.0, "amp_w11": 0.0, "amp_f6": 0.0, "amp_f7": 0.0, "k_ankle": 0.0,
+           "k_trunk": 0.0}
+    w = walk.Walker(root=ROOT, **dict(off, k_level=200.0, d_level=5.0, substeps=1))
+    q = walk.initial_posture(root=ROOT)
+    q[T.idx["q7r"]] = 0.2
+    w.reset(q)
+    j = T.idx["q7r"]
+    h = w.params.dt_control
+    oracle, prev = 0.0, w.state()
+    for _ in range(60):
+        w.step()
+        s = w.state()
+        assert s["steps"] == prev["steps"]
+        oracle += h * s["tau"][j] * 0.5 * (prev["qd"][j] + s["qd"][j])
+        prev = s
+    net = s["work_source"]
+    assert abs(s["work_tau"]) > 1e-3
+    assert abs(net["level_foot"] - s["work_tau"]) <= 1e-12 * abs(s["work_tau"])
+    assert abs(net["level_foot"] - oracle) <= 1e-9 * abs(oracle)
+    assert all(net[k] == 0.0 for k in walk.SOURCES if k not in ("level_foot", "task"))
+    assert abs(net["task"]) <= 1e-12 * abs(s["work_tau"])
