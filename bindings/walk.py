@@ -22,7 +22,7 @@ from .cli.extras import require
 from .core import DrmError
 from .humanoid.gait import START, run
 from .humanoid.walker import (DEFAULT_ROOT, FAULTS, INITIAL_RANGE, LEAN_RATE_RANGE, MAX_GAIN, MAX_STEPS, MAX_TIME,
-                              PAPER_GAINS, PAPER_STATE, PARAM_SPEC, ROOTS, SWAP_RULES, TARGETS, default_params)
+                              PAPER_GAINS, PAPER_STATE, PARAM_SPEC, SWAP_RULES, TARGETS, WALKER_MODELS, default_params)
 
 PROG = "python -m bindings.walk"
 
@@ -82,10 +82,10 @@ def main(argv=None) -> int:
     ap.add_argument("--gain", type=F(0.0, MAX_GAIN), default=d["kp"][2],
                     help=f"K_p z (lifting) gain [N/m], in [0, {options.num(MAX_GAIN)}] (default {d['kp'][2]:g}; the "
                          f"paper's: {', '.join(f'{g:g}' for g in PAPER_GAINS)})")
-    ap.add_argument("--root", choices=ROOTS, default=DEFAULT_ROOT,
+    ap.add_argument("--root", choices=WALKER_MODELS, default=DEFAULT_ROOT,
                     help="the walker's model: 4dof, the paper's (the support root free in x, y, z and pitch, its roll "
-                         "and yaw held by the ground; default), or 6dof (free in all six, the soles' corners the "
-                         "contacts)")
+                         "and yaw held by the ground; default), 6dof (free in all six, the soles' corners the "
+                         "contacts), or 6dof_ankle_roll (6dof with an ankle roll joint on each leg, driven by eq. (25))")
     ap.add_argument("--kx", type=F(), default=d["kp"][0], help="K_p x [N/m] (paper 20)")
     ap.add_argument("--ky", type=F(), default=d["kp"][1], help="K_p y [N/m] (paper 290)")
     ap.add_argument("--steps", type=options.integer(1, MAX_STEPS), default=200,
@@ -96,7 +96,7 @@ def main(argv=None) -> int:
                     help=f"simulated seconds at most, in (0, {options.num(MAX_TIME)}] (default 3 s a step + 5 s)")
     real = ("amp_f5", "amp_w11", "period", "mu", "dt_control", "v_d", "head_min_z", "head_y", "target_lead", "erp",
             "amp_f6", "period_f6", "phase_f6", "amp_f7", "phase_f7", "k_ankle", "ankle_rest", "k_trunk",
-            "k_roll", "d_roll", "solver_tol", "solver_reg")
+            "k_roll", "d_roll", "k_level", "d_level", "solver_tol", "solver_reg")
     helps = {"amp_f5": "tau_f5 amplitude [N m] (paper 20)", "amp_w11": "tau_w11 amplitude [N m] (paper 50)",
              "period": "feed-forward period [s] (paper 1.85)", "mu": "friction coefficient (paper 0.7)",
              "dt_control": "control period [s] (paper 3e-3)", "v_d": "head target speed [m/s]",
@@ -110,6 +110,9 @@ def main(argv=None) -> int:
              "k_trunk": "spring on the trunk pitch joint q9 [N m/rad] (0 = off)",
              "k_roll": "6dof only: balance torque on the waist roll q11 from the support root's roll [N m/rad] (0 = off)",
              "d_roll": "6dof only: ... and from its rate [N m s/rad] (0 = off)",
+             "k_level": "6dof_ankle_roll only: torque on the floating ankle roll q7r levelling its sole [N m/rad] "
+                        "(0 = off)",
+             "d_level": "6dof_ankle_roll only: ... and against q7r's rate [N m s/rad] (0 = off)",
              "solver_tol": "contact solver: velocity tolerance [m/s]",
              "solver_reg": "contact solver: relative regularisation of W's diagonal"}
     for k in real:
