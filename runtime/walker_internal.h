@@ -93,6 +93,12 @@ struct drm_walker {
   int src_joint[DRM_WALKER_NSRC];
 };
 
+/* the torque sources that hold a torque on one joint, src_tau[k] on src_joint[k]: every source
+ * but eq. (25)'s task torque (the rest of s.tau) and the two springs (applied in the step) */
+static inline int walker__one_joint_source(int k) {
+  return k != DRM_WALKER_SRC_TASK && k != DRM_WALKER_SRC_ANKLE_SPRING && k != DRM_WALKER_SRC_TRUNK_SPRING;
+}
+
 /* walker_contact.c: build the rows and the Delassus matrix W (from the Cholesky factor L of
  * A = M + h D, and vfree) and solve the contact problem by Gauss-Seidel; returns a status */
 int walker__contact_rows(drm_walker *w, int group); /* group: 0 one block per point (the fallback) */

@@ -90,13 +90,11 @@ static void book_sources(drm_walker *w, const double *vnew, double wt) {
   int k, a;
 #define VM(j) (0.5 * (s->qd[j] + vnew[j]))
   for (k = 0; k < DRM_WALKER_NSRC; ++k) wk[k] = 0.0;
-  for (k = DRM_WALKER_SRC_HIP; k <= DRM_WALKER_SRC_BALANCE; ++k) {
-    wk[k] = h * w->src_tau[k] * VM(w->src_joint[k]);
-    rest -= wk[k];
-  }
-  /* the floating foot's levelling: a held torque on one joint too, booked like the others */
-  wk[DRM_WALKER_SRC_LEVEL_FOOT] = h * w->src_tau[DRM_WALKER_SRC_LEVEL_FOOT] * VM(w->src_joint[DRM_WALKER_SRC_LEVEL_FOOT]);
-  rest -= wk[DRM_WALKER_SRC_LEVEL_FOOT];
+  for (k = 0; k < DRM_WALKER_NSRC; ++k)
+    if (walker__one_joint_source(k)) {
+      wk[k] = h * w->src_tau[k] * VM(w->src_joint[k]);
+      rest -= wk[k];
+    }
   wk[DRM_WALKER_SRC_TASK] = rest;
   if (w->p.k_trunk != 0.0) {
     int t = w->wm->trunk_pitch;
